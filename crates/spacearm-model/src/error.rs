@@ -1,0 +1,59 @@
+//! Errors raised while building or loading a [`crate::Model`]. Every variant names the element at fault.
+
+use thiserror::Error;
+
+/// A model that cannot be built, with the offending link, joint or value named.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum ModelError {
+    #[error("URDF could not be parsed: {0}")]
+    UrdfParse(String),
+    #[error("could not read URDF file '{path}': {message}")]
+    Io { path: String, message: String },
+    #[error("JSON model could not be parsed: {0}")]
+    Json(String),
+    #[error("the model has no links")]
+    Empty,
+    #[error("{element} has an empty name")]
+    EmptyName { element: &'static str },
+    #[error("duplicate link name '{0}'")]
+    DuplicateLink(String),
+    #[error("duplicate joint name '{0}'")]
+    DuplicateJoint(String),
+    #[error("joint '{joint}' names {role} link '{link}', which does not exist")]
+    MissingLink { joint: String, role: &'static str, link: String },
+    #[error("link '{link}' is the child of more than one joint: {joints:?}")]
+    MultipleParents { link: String, joints: Vec<String> },
+    #[error("the model has more than one root link (links with no parent joint): {0:?}; connect them into one tree")]
+    MultipleRoots(Vec<String>),
+    #[error("the joints form a cycle through links {0:?}; a kinematic tree is required")]
+    Cycle(Vec<String>),
+    #[error("{element} '{name}': {field} is not finite ({value})")]
+    NonFinite { element: &'static str, name: String, field: &'static str, value: f64 },
+    #[error("link '{link}': mass {mass} kg is negative")]
+    NegativeMass { link: String, mass: f64 },
+    #[error("link '{link}': mass is 0 kg but its rotational inertia is not zero")]
+    InertiaWithoutMass { link: String },
+    #[error("link '{link}': rotational inertia is not positive semidefinite (principal moments {moments:?} kg·m²)")]
+    InertiaNotPositive { link: String, moments: [f64; 3] },
+    #[error("link '{link}': principal moments {moments:?} kg·m² violate the triangle inequality (each must be ≤ the sum of the other two)")]
+    InertiaTriangle { link: String, moments: [f64; 3] },
+    #[error("link '{link}': rotational inertia matrix is not symmetric")]
+    InertiaNotSymmetric { link: String },
+    #[error("joint '{joint}': axis is zero")]
+    ZeroAxis { joint: String },
+    #[error("joint '{joint}': axis {axis:?} has norm {norm}, not 1 (within 1e-9); give a unit axis (spacearm does not rescale axes silently)")]
+    NonUnitAxis { joint: String, axis: [f64; 3], norm: f64 },
+    #[error("joint '{joint}': type '{kind}' is not supported (use revolute, continuous, prismatic or fixed; a floating base is chosen with Base::Floating)")]
+    UnsupportedJoint { joint: String, kind: String },
+    #[error("joint '{joint}': lower limit {lower} is above upper limit {upper}")]
+    LimitOrder { joint: String, lower: f64, upper: f64 },
+    #[error("joint '{joint}': {field} limit {value} is negative")]
+    NegativeLimit { joint: String, field: &'static str, value: f64 },
+    #[error("unknown frame '{name}'; known frames: {known}")]
+    UnknownFrame { name: String, known: String },
+    #[error("unknown joint '{name}'")]
+    UnknownJoint { name: String },
+    #[error("gravity {0:?} is not finite")]
+    BadGravity([f64; 3]),
+}

@@ -1,0 +1,204 @@
+//! The compiled multibody tree used by every algorithm (SPEC §0, DESIGN "Model / Data").
+
+use nalgebra::{Isometry3, Unit, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::description::{JointLimits, ModelDescription};
+use crate::error::ModelError;
+use crate::inertia::Inertia;
+
+/// How the root link is attached to the world.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Base {
+    /// The root link is the world: it never moves.
+    Fixed,
+    /// The root link is a free-flying body with a 6-DOF twist (SPEC §4).
+    Floating,
+}
+
+/// A one-degree-of-freedom joint of the compiled tree (fixed joints are merged away).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JointType {
+    /// Rotation about `axis` by `q` rad, within position limits.
+    Revolute,
+    /// Rotation about `axis`, no position limits.
+    Continuous,
+    /// Translation along `axis` by `q` m.
+    Prismatic,
+}
+
+/// The joint that moves a body relative to its parent body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    pub name: String,
+    pub kind: JointType,
+    /// Unit axis in the joint (= child body) frame.
+    pub axis: Unit<Vector3<f64>>,
+    /// The joint frame at `q = 0`, in the parent body's frame.
+    pub placement: Isometry3<f64>,
+    pub limits: JointLimits,
+}
+
+impl Joint {
+    /// The motion of the joint, `X_J(q)`: child frame in the joint frame at zero.
+    #[inline]
+    pub fn motion(&self, q: f64) -> Isometry3<f64> {
+        match self.kind {
+            JointType::Revolute | JointType::Continuous => {
+                Isometry3::from_parts(nalgebra::Translation3::identity(), nalgebra::UnitQuaternion::from_axis_angle(&self.axis, q))
+            }
+            JointType::Prismatic => Isometry3::translation(self.axis.x * q, self.axis.y * q, self.axis.z * q),
+        }
+    }
+    pub fn is_prismatic(&self) -> bool {
+        self.kind == JointType::Prismatic
+    }
+}
+
+/// A moving rigid body: one URDF link plus every link attached to it through fixed joints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Body {
+    /// Name of the URDF link whose frame is the body frame.
+    pub name: String,
+    /// Parent body index, `None` for the base. Invariant: `parent < self` (topological order).
+    pub parent: Option<usize>,
+    pub joint: Joint,
+    /// Inertia in the body frame, including merged fixed-joint links.
+    pub inertia: Inertia,
+}
+
+/// A named frame rigidly attached to a body (or to the base).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    pub name: String,
+    /// The body carrying it, `None` for the base.
+    pub body: Option<usize>,
+    /// The frame in that body's frame.
+    pub placement: Isometry3<f64>,
+}
+
+/// Index of a frame in [`Model::frames`], from [`Model::frame_id`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct FrameId(pub usize);
+
+/// The validated multibody tree. Immutable but for gravity; see [`Model::from_description`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model {
+    pub(crate) description: ModelDescription,
+    pub(crate) base: Base,
+    pub(crate) base_link: String,
+    pub(crate) base_inertia: Inertia,
+    pub(crate) bodies: Vec<Body>,
+    pub(crate) frames: Vec<Frame>,
+    pub(crate) gravity: Vector3<f64>,
+}
+
+impl Model {
+    /// Standard gravity for a fixed base, m/s²; a floating base defaults to zero (orbit).
+    pub const EARTH_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
+
+    pub fn name(&self) -> &str {
+        &self.description.name
+    }
+    pub fn base(&self) -> Base {
+        self.base
+    }
+    pub fn is_floating(&self) -> bool {
+        self.base == Base::Floating
+    }
+    /// The root link's name (the base body).
+    pub fn base_link(&self) -> &str {
+        &self.base_link
+    }
+    /// Inertia of the base body (root link plus links fixed to it), in the base frame.
+    pub fn base_inertia(&self) -> &Inertia {
+        &self.base_inertia
+    }
+    /// The moving bodies in topological order; body `i` is moved by joint `i`.
+    pub fn bodies(&self) -> &[Body] {
+        &self.bodies
+    }
+    pub fn frames(&self) -> &[Frame] {
+        &self.frames
+    }
+    pub fn frame(&self, id: FrameId) -> &Frame {
+        &self.frames[id.0]
+    }
+    /// The description this model was built from, unchanged.
+    pub fn description(&self) -> &ModelDescription {
+        &self.description
+    }
+    /// Number of joint coordinates (the base pose is given separately; DESIGN "Conventions").
+    pub fn nq(&self) -> usize {
+        self.bodies.len()
+    }
+    /// Number of generalized velocities: `nq`, plus 6 for a floating base (base twist first).
+    pub fn nv(&self) -> usize {
+        self.nq() + self.base_dofs()
+    }
+    /// 6 for a floating base, 0 for a fixed one.
+    pub fn base_dofs(&self) -> usize {
+        match self.base {
+            Base::Fixed => 0,
+            Base::Floating => 6,
+        }
+    }
+    pub fn joint_names(&self) -> Vec<&str> {
+        self.bodies.iter().map(|b| b.joint.name.as_str()).collect()
+    }
+    pub fn frame_names(&self) -> Vec<&str> {
+        self.frames.iter().map(|f| f.name.as_str()).collect()
+    }
+    /// Index of a joint by name.
+    pub fn joint_index(&self, name: &str) -> Result<usize, ModelError> {
+        self.bodies.iter().position(|b| b.joint.name == name).ok_or_else(|| ModelError::UnknownJoint { name: name.into() })
+    }
+    /// Frame by name; every URDF link is a frame.
+    pub fn frame_id(&self, name: &str) -> Result<FrameId, ModelError> {
+        self.frames.iter().position(|f| f.name == name).map(FrameId).ok_or_else(|| {
+            let mut known: Vec<&str> = self.frame_names();
+            let more = known.len() > 12;
+            known.truncate(12);
+            ModelError::UnknownFrame { name: name.into(), known: format!("{}{}", known.join(", "), if more { ", …" } else { "" }) }
+        })
+    }
+    /// Mass of every link, base included, kg.
+    pub fn total_mass(&self) -> f64 {
+        self.base_inertia.mass + self.bodies.iter().map(|b| b.inertia.mass).sum::<f64>()
+    }
+    /// Gravity, m/s², in the world frame.
+    pub fn gravity(&self) -> Vector3<f64> {
+        self.gravity
+    }
+    pub fn set_gravity(&mut self, g: Vector3<f64>) -> Result<(), ModelError> {
+        if !g.iter().all(|x| x.is_finite()) {
+            return Err(ModelError::BadGravity([g.x, g.y, g.z]));
+        }
+        self.gravity = g;
+        Ok(())
+    }
+    /// Effort limits per joint (N·m or N), as given; infinite when none was given.
+    pub fn effort_limits(&self) -> Vec<f64> {
+        self.bodies.iter().map(|b| b.joint.limits.effort).collect()
+    }
+    /// A neutral configuration: zero where allowed, else the mid-point of the position limits.
+    pub fn neutral(&self) -> Vec<f64> {
+        self.bodies
+            .iter()
+            .map(|b| {
+                let l = b.joint.limits;
+                if l.lower <= 0.0 && 0.0 <= l.upper {
+                    0.0
+                } else if l.lower.is_finite() && l.upper.is_finite() {
+                    0.5 * (l.lower + l.upper)
+                } else if l.lower.is_finite() {
+                    l.lower
+                } else {
+                    l.upper
+                }
+            })
+            .collect()
+    }
+}

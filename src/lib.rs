@@ -1,0 +1,1 @@
+//! spacearm facade
