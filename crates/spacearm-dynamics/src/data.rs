@@ -1,0 +1,149 @@
+//! `Data`: every buffer the algorithms need, allocated once per model (DESIGN "Model / Data").
+
+use nalgebra::{DMatrix, DVector, Matrix6, Matrix6xX, UnitQuaternion, Vector3};
+use spacearm_model::{FrameId, Model};
+
+use crate::error::DynamicsError;
+use crate::spatial::{Force, Motion, Se3, SpatialInertia};
+
+/// Work space and results for one model, one thread. Create with [`ModelData::data`]; after
+/// that no algorithm of this crate allocates.
+#[derive(Debug, Clone)]
+pub struct Data {
+    pub(crate) nq: usize,
+    pub(crate) nv: usize,
+    pub(crate) nb: usize,
+    pub(crate) floating: bool,
+    pub(crate) base_pose: Se3,
+    // Model constants in the form the loops want.
+    pub(crate) parent: Vec<Option<usize>>,
+    pub(crate) placement: Vec<Se3>,
+    pub(crate) axis: Vec<Vector3<f64>>,
+    pub(crate) prismatic: Vec<bool>,
+    pub(crate) inertia: Vec<SpatialInertia>,
+    pub(crate) base_inertia: SpatialInertia,
+    pub(crate) frame_body: Vec<Option<usize>>,
+    pub(crate) frame_placement: Vec<Se3>,
+    pub(crate) gravity: Vector3<f64>,
+    // Kinematics.
+    pub(crate) li_x: Vec<Se3>,
+    pub(crate) o_x: Vec<Se3>,
+    pub(crate) v: Vec<Motion>,
+    pub(crate) a: Vec<Motion>,
+    pub(crate) f: Vec<Force>,
+    pub(crate) ic: Vec<SpatialInertia>,
+    // Results and linear-algebra scratch.
+    pub(crate) tau: DVector<f64>,
+    pub(crate) mass_matrix: DMatrix<f64>,
+    pub(crate) jacobian: Matrix6xX<f64>,
+    pub(crate) chol: DMatrix<f64>,
+    pub(crate) minv_jt: DMatrix<f64>,
+    pub(crate) lambda: Matrix6<f64>,
+}
+
+/// `model.data()`.
+pub trait ModelData {
+    /// Allocates the [`Data`] for this model (base pose: identity).
+    fn data(&self) -> Data;
+}
+
+impl ModelData for Model {
+    fn data(&self) -> Data {
+        Data::new(self)
+    }
+}
+
+impl Data {
+    pub fn new(model: &Model) -> Self {
+        let n = model.nq();
+        let nv = model.nv();
+        let bodies = model.bodies();
+        Data {
+            nq: n,
+            nv,
+            nb: model.base_dofs(),
+            floating: model.is_floating(),
+            base_pose: Se3::IDENTITY,
+            parent: bodies.iter().map(|b| b.parent).collect(),
+            placement: bodies.iter().map(|b| Se3::from_isometry(&b.joint.placement)).collect(),
+            axis: bodies.iter().map(|b| b.joint.axis.into_inner()).collect(),
+            prismatic: bodies.iter().map(|b| b.joint.is_prismatic()).collect(),
+            inertia: bodies.iter().map(|b| SpatialInertia::from_inertia(&b.inertia)).collect(),
+            base_inertia: SpatialInertia::from_inertia(model.base_inertia()),
+            frame_body: model.frames().iter().map(|f| f.body).collect(),
+            frame_placement: model.frames().iter().map(|f| Se3::from_isometry(&f.placement)).collect(),
+            gravity: model.gravity(),
+            li_x: vec![Se3::IDENTITY; n],
+            o_x: vec![Se3::IDENTITY; n],
+            v: vec![Motion::ZERO; n],
+            a: vec![Motion::ZERO; n],
+            f: vec![Force::ZERO; n],
+            ic: vec![SpatialInertia::ZERO; n],
+            tau: DVector::zeros(nv),
+            mass_matrix: DMatrix::zeros(nv, nv),
+            jacobian: Matrix6xX::zeros(nv),
+            chol: DMatrix::zeros(nv, nv),
+            minv_jt: DMatrix::zeros(nv, 6),
+            lambda: Matrix6::zeros(),
+        }
+    }
+
+    /// Sets the base pose: position (m) and unit quaternion `[x, y, z, w]` of the root link in
+    /// the world. The quaternion must have norm 1 within 1e-9 (it is not rescaled silently).
+    pub fn set_base_pose(&mut self, position: [f64; 3], quaternion_xyzw: [f64; 4]) -> Result<(), DynamicsError> {
+        if !position.iter().chain(quaternion_xyzw.iter()).all(|x| x.is_finite()) {
+            return Err(DynamicsError::BadBasePose(format!("non-finite value in {position:?} / {quaternion_xyzw:?}")));
+        }
+        let [x, y, z, w] = quaternion_xyzw;
+        let q = nalgebra::Quaternion::new(w, x, y, z);
+        if (q.norm() - 1.0).abs() > 1e-9 {
+            return Err(DynamicsError::BadBasePose(format!("quaternion {quaternion_xyzw:?} has norm {}, not 1", q.norm())));
+        }
+        let r = UnitQuaternion::new_unchecked(q).to_rotation_matrix();
+        self.base_pose = Se3 { rot: *r.matrix(), trans: Vector3::from(position) };
+        Ok(())
+    }
+
+    /// The base pose (root link in the world).
+    pub fn base_pose(&self) -> Se3 {
+        self.base_pose
+    }
+    /// World pose of body `i` after the last kinematics pass.
+    pub fn body_pose(&self, i: usize) -> Option<Se3> {
+        self.o_x.get(i).copied()
+    }
+    /// Torques of the last [`crate::rnea`] call.
+    pub fn tau(&self) -> &DVector<f64> {
+        &self.tau
+    }
+    /// Mass matrix of the last [`crate::crba`] call (both triangles filled).
+    pub fn mass_matrix(&self) -> &DMatrix<f64> {
+        &self.mass_matrix
+    }
+    /// Jacobian of the last [`crate::frame_jacobian`] call.
+    pub fn jacobian(&self) -> &Matrix6xX<f64> {
+        &self.jacobian
+    }
+
+    pub(crate) fn check(&self, model: &Model) -> Result<(), DynamicsError> {
+        if self.nq != model.nq() || self.nv != model.nv() || self.frame_body.len() != model.frames().len() {
+            return Err(DynamicsError::DataMismatch { data_nq: self.nq, data_nv: self.nv, data_frames: self.frame_body.len() });
+        }
+        Ok(())
+    }
+
+    pub(crate) fn check_frame(&self, frame: FrameId) -> Result<(), DynamicsError> {
+        if frame.0 >= self.frame_body.len() { Err(DynamicsError::BadFrameId(frame.0)) } else { Ok(()) }
+    }
+
+    /// Gravity (world) the algorithms use; copied from the model when the data was made.
+    pub fn gravity(&self) -> Vector3<f64> {
+        self.gravity
+    }
+    /// Overrides gravity for this data (e.g. zero for a fixed-base arm in orbit), m/s².
+    pub fn set_gravity(&mut self, g: Vector3<f64>) -> Result<(), DynamicsError> {
+        crate::error::check_vector("gravity", g.as_slice(), 3)?;
+        self.gravity = g;
+        Ok(())
+    }
+}

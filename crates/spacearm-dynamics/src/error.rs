@@ -1,0 +1,36 @@
+//! Errors of the dynamics algorithms: every one names the argument or element at fault.
+
+use spacearm_model::ModelError;
+use thiserror::Error;
+
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum DynamicsError {
+    #[error("{arg} has length {got}, expected {expected}")]
+    WrongLength { arg: &'static str, expected: usize, got: usize },
+    #[error("{arg}[{index}] is not finite ({value})")]
+    NonFinite { arg: &'static str, index: usize, value: f64 },
+    #[error("frame id {0} is out of range for this model")]
+    BadFrameId(usize),
+    #[error("this Data was made for another model (nq {data_nq}, nv {data_nv}, {data_frames} frames); make one with model.data()")]
+    DataMismatch { data_nq: usize, data_nv: usize, data_frames: usize },
+    #[error("{what} is not positive definite (pivot {pivot} is {value:e}); {hint}")]
+    NotPositiveDefinite { what: &'static str, pivot: usize, value: f64, hint: &'static str },
+    #[error("task row {0} is out of range (rows are 0..6: vx vy vz wx wy wz)")]
+    BadTaskRow(usize),
+    #[error("base pose is not valid: {0}")]
+    BadBasePose(String),
+    #[error(transparent)]
+    Model(#[from] ModelError),
+}
+
+/// Checks that `x` has `expected` entries, all finite.
+pub(crate) fn check_vector(arg: &'static str, x: &[f64], expected: usize) -> Result<(), DynamicsError> {
+    if x.len() != expected {
+        return Err(DynamicsError::WrongLength { arg, expected, got: x.len() });
+    }
+    match x.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(DynamicsError::NonFinite { arg, index, value: x[index] }),
+        None => Ok(()),
+    }
+}

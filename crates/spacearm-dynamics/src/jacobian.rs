@@ -1,0 +1,74 @@
+//! Frame Jacobians, world-aligned at the frame origin (SPEC §0), and the bias `J̇ν`.
+
+use nalgebra::{Matrix3, Matrix6xX, Vector6};
+use spacearm_model::{FrameId, Model};
+
+use crate::data::Data;
+use crate::error::{DynamicsError, check_vector};
+use crate::kinematics::{check_q, frame_pose_updated, update_poses, update_velocities_bias};
+
+/// `J(q)` of `frame` (6 × nv): `[ṗ; ω] = J ν` with `ṗ` the velocity of the frame origin and
+/// `ω` the angular velocity, both in world axes. Floating base: the first 6 columns map the
+/// base twist (base frame). Returns `data.jacobian`.
+pub fn frame_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: FrameId) -> Result<&'d Matrix6xX<f64>, DynamicsError> {
+    data.check_frame(frame)?;
+    check_q(model, data, q)?;
+    update_poses(data, q);
+    fill_jacobian(data, frame);
+    Ok(&data.jacobian)
+}
+
+/// Fills `data.jacobian` from up-to-date poses.
+pub(crate) fn fill_jacobian(data: &mut Data, frame: FrameId) {
+    let p_f = frame_pose_updated(data, frame).trans;
+    let nb = data.nb;
+    data.jacobian.fill(0.0);
+    let mut body = data.frame_body[frame.0];
+    while let Some(j) = body {
+        let x = &data.o_x[j];
+        let axis = x.rot * data.axis[j];
+        let mut col = data.jacobian.column_mut(nb + j);
+        if data.prismatic[j] {
+            col.fixed_rows_mut::<3>(0).copy_from(&axis);
+        } else {
+            col.fixed_rows_mut::<3>(0).copy_from(&axis.cross(&(p_f - x.trans)));
+            col.fixed_rows_mut::<3>(3).copy_from(&axis);
+        }
+        body = data.parent[j];
+    }
+    if data.floating {
+        // ṗ_f = R_b v_b + (R_b ω_b) × (p_f − p_b), ω = R_b ω_b.
+        let b = data.base_pose;
+        let r: Matrix3<f64> = b.rot;
+        let lever = -(p_f - b.trans).cross_matrix() * r;
+        data.jacobian.fixed_view_mut::<3, 3>(0, 0).copy_from(&r);
+        data.jacobian.fixed_view_mut::<3, 3>(0, 3).copy_from(&lever);
+        data.jacobian.fixed_view_mut::<3, 3>(3, 3).copy_from(&r);
+    }
+}
+
+/// `J̇(q, ν) ν`: the frame's acceleration at `ν̇ = 0` (classical acceleration of the origin and
+/// angular acceleration, world axes), so that `[p̈; ω̇] = J ν̇ + J̇ν` (Eq. 7).
+pub fn frame_jdot_qdot(model: &Model, data: &mut Data, q: &[f64], v: &[f64], frame: FrameId) -> Result<Vector6<f64>, DynamicsError> {
+    data.check_frame(frame)?;
+    check_q(model, data, q)?;
+    check_vector("v", v, data.nv)?;
+    update_poses(data, q);
+    update_velocities_bias(data, v);
+    let local = data.frame_placement[frame.0];
+    let (vb, ab) = match data.frame_body[frame.0] {
+        Some(b) => (data.v[b], data.a[b]),
+        None if data.floating => {
+            let m = crate::spatial::Motion::from_vector(&Vector6::from_column_slice(&v[..6]));
+            (m, crate::spatial::Motion::ZERO)
+        }
+        None => (crate::spatial::Motion::ZERO, crate::spatial::Motion::ZERO),
+    };
+    let vf = local.inv_act_motion(&vb);
+    let af = local.inv_act_motion(&ab);
+    let r = frame_pose_updated(data, frame).rot;
+    // Classical acceleration of a body-fixed point: a + ω × v (RBDA §2.11).
+    let lin = r * (af.v + vf.w.cross(&vf.v));
+    let ang = r * af.w;
+    Ok(Vector6::new(lin.x, lin.y, lin.z, ang.x, ang.y, ang.z))
+}

@@ -1,0 +1,104 @@
+//! Forward kinematics: the one pass every algorithm shares (joint transforms and world poses).
+
+use nalgebra::Vector3;
+use spacearm_model::{FrameId, Model};
+
+use crate::data::Data;
+use crate::error::{DynamicsError, check_vector};
+use crate::spatial::{Motion, Se3, axis_angle};
+
+/// The motion subspace `S` of joint `i` in its body frame.
+#[inline]
+pub(crate) fn joint_subspace(data: &Data, i: usize) -> Motion {
+    let a = data.axis[i];
+    if data.prismatic[i] { Motion::new(a, Vector3::zeros()) } else { Motion::new(Vector3::zeros(), a) }
+}
+
+/// `λX_i(q)`: body `i` in its parent body, placement ∘ joint motion.
+#[inline]
+fn joint_transform(data: &Data, i: usize, q: f64) -> Se3 {
+    let p = &data.placement[i];
+    let a = &data.axis[i];
+    if data.prismatic[i] {
+        Se3 { rot: p.rot, trans: p.trans + p.rot * (a * q) }
+    } else {
+        Se3 { rot: p.rot * axis_angle(a, q), trans: p.trans }
+    }
+}
+
+/// Fills `li_x` and `o_x` for joint positions `q` (input already checked).
+pub(crate) fn update_poses(data: &mut Data, q: &[f64]) {
+    for i in 0..data.nq {
+        let x = joint_transform(data, i, q[i]);
+        data.li_x[i] = x;
+        data.o_x[i] = match data.parent[i] {
+            Some(p) => data.o_x[p].compose(&x),
+            None => data.base_pose.compose(&x),
+        };
+    }
+}
+
+pub(crate) fn check_q(model: &Model, data: &Data, q: &[f64]) -> Result<(), DynamicsError> {
+    data.check(model)?;
+    check_vector("q", q, data.nq)
+}
+
+/// Forward kinematics: world poses of every body for joint positions `q` (rad or m).
+/// Read them with [`Data::body_pose`].
+pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), DynamicsError> {
+    check_q(model, data, q)?;
+    update_poses(data, q);
+    Ok(())
+}
+
+/// World pose of a frame once poses are up to date.
+pub(crate) fn frame_pose_updated(data: &Data, frame: FrameId) -> Se3 {
+    let local = &data.frame_placement[frame.0];
+    match data.frame_body[frame.0] {
+        Some(b) => data.o_x[b].compose(local),
+        None => data.base_pose.compose(local),
+    }
+}
+
+/// World pose of `frame` at joint positions `q`.
+pub fn frame_placement(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -> Result<Se3, DynamicsError> {
+    data.check_frame(frame)?;
+    forward_kinematics(model, data, q)?;
+    Ok(frame_pose_updated(data, frame))
+}
+
+/// Centre of mass of the whole robot (base included) in the world, m.
+pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Result<Vector3<f64>, DynamicsError> {
+    forward_kinematics(model, data, q)?;
+    let b = &data.base_inertia;
+    let mut mass = b.m;
+    let mut moment = data.base_pose.rot * b.h + data.base_pose.trans * b.m;
+    for i in 0..data.nq {
+        let x = &data.o_x[i];
+        let bi = &data.inertia[i];
+        mass += bi.m;
+        moment += x.rot * bi.h + x.trans * bi.m;
+    }
+    if mass <= 0.0 {
+        return Err(DynamicsError::NotPositiveDefinite { what: "total mass", pivot: 0, value: mass, hint: "the model has no mass" });
+    }
+    Ok(moment / mass)
+}
+
+/// Body velocities and velocity-product accelerations `v × Sq̇` with zero `ν̇` and no gravity
+/// (the bias of [`crate::frame_jdot_qdot`]). `v` has length `nv`.
+pub(crate) fn update_velocities_bias(data: &mut Data, v: &[f64]) {
+    let nb = data.nb;
+    let v0 = if data.floating { Motion::new(Vector3::new(v[0], v[1], v[2]), Vector3::new(v[3], v[4], v[5])) } else { Motion::ZERO };
+    for i in 0..data.nq {
+        let s = joint_subspace(data, i).scale(v[nb + i]);
+        let (vp, ap) = match data.parent[i] {
+            Some(p) => (data.v[p], data.a[p]),
+            None => (v0, Motion::ZERO),
+        };
+        let x = &data.li_x[i];
+        let vi = x.inv_act_motion(&vp) + s;
+        data.a[i] = x.inv_act_motion(&ap) + vi.cross_motion(&s);
+        data.v[i] = vi;
+    }
+}

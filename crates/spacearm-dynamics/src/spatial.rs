@@ -1,0 +1,232 @@
+//! Spatial algebra, linear part first (SPEC §0): motions `[v; ω]`, forces `[f; n]`, rigid
+//! transforms and rigid-body inertias in the compact forms of Featherstone, RBDA ch. 2.
+
+use core::ops::{Add, AddAssign, Neg, Sub};
+
+use nalgebra::{Isometry3, Matrix3, Matrix6, Vector3, Vector6};
+use spacearm_model::Inertia;
+
+/// A spatial motion vector (twist or spatial acceleration): linear part `v`, angular part `w`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Motion {
+    pub v: Vector3<f64>,
+    pub w: Vector3<f64>,
+}
+
+/// A spatial force vector (wrench): force `f`, moment `n`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Force {
+    pub f: Vector3<f64>,
+    pub n: Vector3<f64>,
+}
+
+impl Motion {
+    pub const ZERO: Motion = Motion { v: Vector3::new(0.0, 0.0, 0.0), w: Vector3::new(0.0, 0.0, 0.0) };
+    #[inline]
+    pub fn new(v: Vector3<f64>, w: Vector3<f64>) -> Self {
+        Self { v, w }
+    }
+    #[inline]
+    pub fn from_vector(x: &Vector6<f64>) -> Self {
+        Self { v: x.fixed_rows::<3>(0).into(), w: x.fixed_rows::<3>(3).into() }
+    }
+    #[inline]
+    pub fn to_vector(&self) -> Vector6<f64> {
+        Vector6::new(self.v.x, self.v.y, self.v.z, self.w.x, self.w.y, self.w.z)
+    }
+    #[inline]
+    pub fn scale(&self, s: f64) -> Self {
+        Self { v: self.v * s, w: self.w * s }
+    }
+    /// `self ×ₘ m` (RBDA Eq. 2.31, linear first).
+    #[inline]
+    pub fn cross_motion(&self, m: &Motion) -> Motion {
+        Motion { v: self.w.cross(&m.v) + self.v.cross(&m.w), w: self.w.cross(&m.w) }
+    }
+    /// `self ×* f` (RBDA Eq. 2.32, force first).
+    #[inline]
+    pub fn cross_force(&self, f: &Force) -> Force {
+        Force { f: self.w.cross(&f.f), n: self.w.cross(&f.n) + self.v.cross(&f.f) }
+    }
+    /// Power pairing `fᵀ m`.
+    #[inline]
+    pub fn dot(&self, f: &Force) -> f64 {
+        self.v.dot(&f.f) + self.w.dot(&f.n)
+    }
+}
+
+impl Force {
+    pub const ZERO: Force = Force { f: Vector3::new(0.0, 0.0, 0.0), n: Vector3::new(0.0, 0.0, 0.0) };
+    #[inline]
+    pub fn to_vector(&self) -> Vector6<f64> {
+        Vector6::new(self.f.x, self.f.y, self.f.z, self.n.x, self.n.y, self.n.z)
+    }
+    #[inline]
+    pub fn from_vector(x: &Vector6<f64>) -> Self {
+        Self { f: x.fixed_rows::<3>(0).into(), n: x.fixed_rows::<3>(3).into() }
+    }
+}
+
+macro_rules! vector_ops {
+    ($t:ident, $a:ident, $b:ident) => {
+        impl Add for $t {
+            type Output = $t;
+            #[inline]
+            fn add(self, o: $t) -> $t {
+                $t { $a: self.$a + o.$a, $b: self.$b + o.$b }
+            }
+        }
+        impl Sub for $t {
+            type Output = $t;
+            #[inline]
+            fn sub(self, o: $t) -> $t {
+                $t { $a: self.$a - o.$a, $b: self.$b - o.$b }
+            }
+        }
+        impl AddAssign for $t {
+            #[inline]
+            fn add_assign(&mut self, o: $t) {
+                self.$a += o.$a;
+                self.$b += o.$b;
+            }
+        }
+        impl Neg for $t {
+            type Output = $t;
+            #[inline]
+            fn neg(self) -> $t {
+                $t { $a: -self.$a, $b: -self.$b }
+            }
+        }
+    };
+}
+vector_ops!(Motion, v, w);
+vector_ops!(Force, f, n);
+
+/// A rigid transform: the pose of a child frame in a parent frame, `x_parent = rot · x_child + trans`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Se3 {
+    pub rot: Matrix3<f64>,
+    pub trans: Vector3<f64>,
+}
+
+impl Default for Se3 {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+impl Se3 {
+    pub const IDENTITY: Se3 = Se3 {
+        rot: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+        trans: Vector3::new(0.0, 0.0, 0.0),
+    };
+    pub fn from_isometry(iso: &Isometry3<f64>) -> Self {
+        Self { rot: *iso.rotation.to_rotation_matrix().matrix(), trans: iso.translation.vector }
+    }
+    pub fn to_isometry(&self) -> Isometry3<f64> {
+        let r = nalgebra::Rotation3::from_matrix_unchecked(self.rot);
+        Isometry3::from_parts(self.trans.into(), nalgebra::UnitQuaternion::from_rotation_matrix(&r))
+    }
+    /// `self ∘ other`.
+    #[inline]
+    pub fn compose(&self, o: &Se3) -> Se3 {
+        Se3 { rot: self.rot * o.rot, trans: self.rot * o.trans + self.trans }
+    }
+    #[inline]
+    pub fn inverse(&self) -> Se3 {
+        let rt = self.rot.transpose();
+        Se3 { rot: rt, trans: -(rt * self.trans) }
+    }
+    #[inline]
+    pub fn transform_point(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        self.rot * p + self.trans
+    }
+    /// Motion given in the child frame, expressed in the parent frame.
+    #[inline]
+    pub fn act_motion(&self, m: &Motion) -> Motion {
+        let w = self.rot * m.w;
+        Motion { v: self.rot * m.v + self.trans.cross(&w), w }
+    }
+    /// Motion given in the parent frame, expressed in the child frame.
+    #[inline]
+    pub fn inv_act_motion(&self, m: &Motion) -> Motion {
+        let rt = self.rot.transpose();
+        Motion { v: rt * (m.v - self.trans.cross(&m.w)), w: rt * m.w }
+    }
+    /// Force given in the child frame, expressed in the parent frame.
+    #[inline]
+    pub fn act_force(&self, f: &Force) -> Force {
+        let ff = self.rot * f.f;
+        Force { f: ff, n: self.rot * f.n + self.trans.cross(&ff) }
+    }
+    /// Force given in the parent frame, expressed in the child frame.
+    #[inline]
+    pub fn inv_act_force(&self, f: &Force) -> Force {
+        let rt = self.rot.transpose();
+        Force { f: rt * f.f, n: rt * (f.n - self.trans.cross(&f.f)) }
+    }
+    /// The 6×6 motion transform (child coordinates → parent coordinates).
+    pub fn motion_matrix(&self) -> Matrix6<f64> {
+        let mut x = Matrix6::zeros();
+        x.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.rot);
+        x.fixed_view_mut::<3, 3>(0, 3).copy_from(&(self.trans.cross_matrix() * self.rot));
+        x.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.rot);
+        x
+    }
+}
+
+/// Rigid-body inertia about a frame origin in compact form: mass `m`, first moment
+/// `h = m c`, rotational inertia `i` about the origin (RBDA §2.13).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SpatialInertia {
+    pub m: f64,
+    pub h: Vector3<f64>,
+    pub i: Matrix3<f64>,
+}
+
+impl SpatialInertia {
+    pub const ZERO: SpatialInertia =
+        SpatialInertia { m: 0.0, h: Vector3::new(0.0, 0.0, 0.0), i: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0) };
+
+    pub fn from_inertia(b: &Inertia) -> Self {
+        Self { m: b.mass, h: b.com * b.mass, i: b.rotational_about_origin() }
+    }
+    /// `I m` = `[m v − h × ω; h × v + I ω]`.
+    #[inline]
+    pub fn mul_motion(&self, x: &Motion) -> Force {
+        Force { f: x.v * self.m - self.h.cross(&x.w), n: self.h.cross(&x.v) + self.i * x.w }
+    }
+    /// The same inertia expressed in the parent frame of `x` (x: child pose in parent).
+    #[inline]
+    pub fn transformed(&self, x: &Se3) -> SpatialInertia {
+        // I_o' = R I Rᵀ − (h̃' p̃ + p̃ h̃') − m p̃ p̃ with h' = R h (from I_c = I_o + m c̃ c̃).
+        let hr = x.rot * self.h;
+        let p = x.trans.cross_matrix();
+        let hx = hr.cross_matrix();
+        SpatialInertia { m: self.m, h: hr + x.trans * self.m, i: x.rot * self.i * x.rot.transpose() - (hx * p + p * hx) - p * p * self.m }
+    }
+    #[inline]
+    pub fn add_assign(&mut self, o: &SpatialInertia) {
+        self.m += o.m;
+        self.h += o.h;
+        self.i += o.i;
+    }
+    /// The 6×6 matrix `[[m I, −h̃], [h̃, I]]` (SPEC §4.3's `W` form).
+    pub fn matrix(&self) -> Matrix6<f64> {
+        let mut out = Matrix6::zeros();
+        let hx = self.h.cross_matrix();
+        out.fixed_view_mut::<3, 3>(0, 0).copy_from(&(Matrix3::identity() * self.m));
+        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-hx));
+        out.fixed_view_mut::<3, 3>(3, 0).copy_from(&hx);
+        out.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.i);
+        out
+    }
+}
+
+/// Rotation by `angle` about the unit `axis` (Rodrigues).
+#[inline]
+pub fn axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
+    let (s, c) = angle.sin_cos();
+    let k = axis.cross_matrix();
+    Matrix3::identity() + k * s + k * k * (1.0 - c)
+}
