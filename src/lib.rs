@@ -1,1 +1,31 @@
-//! spacearm facade
+//! # spacearm
+//!
+//! Floating-base dynamics and the Impedance Matching Ellipsoid (IME) for robot arms, fixed
+//! or free-flying (Kurazume & Hasegawa; see `SPEC.md`). This facade re-exports the crates:
+//!
+//! - [`model`]: the multibody tree, URDF / builder / JSON, validation;
+//! - [`dynamics`]: kinematics, Jacobians, RNEA, CRBA, operational-space inertia;
+//! - [`capability`]: IME, DME, MFE ellipsoids and the impedance-matching index;
+//! - [`models`]: the worked examples' robots, built in code.
+//!
+//! ```
+//! use spacearm::prelude::*;
+//! let model = spacearm::models::arm_7dof(Base::Fixed);
+//! let mut data = model.data();
+//! let q = vec![0.3; model.nq()];
+//! let m = spacearm::dynamics::crba(&model, &mut data, &q).unwrap();
+//! assert_eq!(m.nrows(), 7);
+//! ```
+
+pub use spacearm_capability as capability;
+pub use spacearm_dynamics as dynamics;
+pub use spacearm_model as model;
+
+pub mod models;
+pub mod studies;
+
+/// The names most programs need.
+pub mod prelude {
+    pub use spacearm_dynamics::{Data, DynamicsError, ModelData};
+    pub use spacearm_model::{Base, FrameId, Inertia, Model, ModelError};
+}

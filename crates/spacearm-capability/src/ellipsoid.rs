@@ -1,0 +1,391 @@
+//! The ellipsoid `{F : ‖A F + c‖² ≤ 1}` of SPEC §2.1, its principal axes, and directional queries.
+//!
+//! Every capability set of this crate has this form: `A` (N×M) maps a task-space quantity `F`
+//! (a wrench in N / N·m, or an acceleration in m/s² / rad/s²) to normalized joint torques, and `c`
+//! (N) is the normalized bias torque. With `F₀ = −A⁺c` (least squares, minimum norm) and
+//! `r² = ‖c + A F₀‖²`, the set is
+//!
+//! ```text
+//! (F − F₀)ᵀ AᵀA (F − F₀) ≤ 1 − r²        (Eq. 18 when c = 0)
+//! ```
+//!
+//! It is empty when `r² ≥ 1`, and unbounded along the null space of `A`.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::error::{CapabilityError, Result};
+use crate::validate;
+
+/// Relative tolerance below which a singular value `σᵢ` of `A` counts as zero:
+/// `σᵢ ≤ UNBOUNDED_RTOL · σ_max` (i.e. eigenvalue `λᵢ ≤ 1e-24 · λ_max` of `AᵀA`). Such a principal
+/// axis is reported with an infinite semi-axis, and [`Ellipsoid::length_along`] is infinite along
+/// any direction `d` with `‖A d‖ ≤ UNBOUNDED_RTOL · σ_max`.
+///
+/// The tolerance is relative to `σ_max`, so it only catches rank deficiency at round-off level:
+/// a genuinely elongated ellipsoid (axis ratio up to 10¹²) keeps finite axes.
+pub const UNBOUNDED_RTOL: f64 = 1e-12;
+
+/// An ellipsoid `{F : ‖A F + c‖² ≤ 1}` in an M-dimensional task space, possibly empty or
+/// unbounded along some axes.
+///
+/// Units are those of the task quantity: N (and N·m for moment rows) for the IME and MFE, m/s²
+/// (and rad/s²) for the DME.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ellipsoid {
+    /// `F₀ = −A⁺c` (M).
+    center: DVector<f64>,
+    /// Semi-axis lengths, descending; `+∞` for unbounded axes, all zero when empty (M).
+    semi_axes: DVector<f64>,
+    /// Unit principal directions as columns, matching `semi_axes` (M×M, orthogonal).
+    axes: DMatrix<f64>,
+    /// `r² ≥ 1`: no `F` satisfies the limits.
+    empty: bool,
+    /// `r² = ‖c + A F₀‖²`, the part of the normalized bias no `F` can cancel.
+    residual_sq: f64,
+    /// `R = diag(σᵢ) Vᵀ` with the round-off singular values set to zero (M×M), so that
+    /// `RᵀR = AᵀA` and `‖R d‖ = ‖A d‖` for every `d`.
+    factor: DMatrix<f64>,
+    /// `UNBOUNDED_RTOL · σ_max`: `‖A d‖` at or below this is treated as zero.
+    unbounded_below: f64,
+    /// Scalar capability index attached by the function that built the ellipsoid (e.g. the
+    /// impedance-matching index `w` of Eq. 13), `None` for a bare [`Ellipsoid::from_torque_map`].
+    index: Option<f64>,
+}
+
+/// The answer of [`Ellipsoid::reach_along`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reach {
+    /// The origin (zero wrench / zero acceleration) is inside the set; the value is the largest
+    /// `t ≥ 0` with `t·d̂` inside, `+∞` if the set is unbounded that way.
+    Feasible(f64),
+    /// The origin itself is outside the set (or the set is empty): even a zero task quantity
+    /// violates the torque limits, e.g. the arm cannot hold itself against gravity.
+    OriginOutside,
+}
+
+impl Reach {
+    /// The reach as a number: `0` when the origin is outside.
+    pub fn value(self) -> f64 {
+        match self {
+            Reach::Feasible(t) => t,
+            Reach::OriginOutside => 0.0,
+        }
+    }
+}
+
+impl Ellipsoid {
+    /// The set `{F : ‖A F + c‖² ≤ 1}` for `a` (N×M, N, M ≥ 1) and `c` (N), both finite.
+    ///
+    /// Center `F₀ = −(AᵀA)⁺Aᵀc` (minimum-norm least squares), residual `r² = ‖c + A F₀‖²`,
+    /// empty if `r² ≥ 1` (SPEC §2.1). Principal axes are the eigenvectors of `AᵀA`, computed as
+    /// the right singular vectors of `A` (eigenvalues `λᵢ = σᵢ²`, without squaring the condition
+    /// number); semi-axes are `sqrt((1 − r²)/λᵢ)`, infinite when `σᵢ ≤ UNBOUNDED_RTOL · σ_max`
+    /// (see [`UNBOUNDED_RTOL`]). N < M is allowed: `A` then has a null space, hence infinite axes.
+    pub fn from_torque_map(a: &DMatrix<f64>, c: &DVector<f64>) -> Result<Self> {
+        let (n, m) = a.shape();
+        if n == 0 || m == 0 {
+            return Err(CapabilityError::Shape {
+                argument: "a",
+                found: format!("{n}×{m}"),
+                expected: "N×M with N ≥ 1 joints and M ≥ 1 task axes".to_owned(),
+            });
+        }
+        validate::vector_len("c", c, n, "one entry per row of a")?;
+        validate::finite_matrix("a", a)?;
+        validate::finite_vector("c", c)?;
+
+        // Pad with zero rows to at least M×M so the SVD returns all M right singular vectors.
+        let rows = n.max(m);
+        let mut a_pad = DMatrix::zeros(rows, m);
+        a_pad.rows_mut(0, n).copy_from(a);
+        let mut c_pad = DVector::zeros(rows);
+        c_pad.rows_mut(0, n).copy_from(c);
+        let svd = validate::svd("the SVD of a", a_pad, true, true)?;
+        let (Some(u), Some(v_t)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
+            return Err(CapabilityError::Numerical {
+                what: "the SVD of a",
+            });
+        };
+        let sigma = &svd.singular_values; // descending, length M
+        let unbounded_below = UNBOUNDED_RTOL * sigma[0];
+        let bounded = |i: usize| sigma[i] > unbounded_below;
+
+        // F₀ = −A⁺c = −Σ vᵢ (uᵢᵀc)/σᵢ over the non-zero σᵢ.
+        let mut center = DVector::zeros(m);
+        let mut factor = DMatrix::zeros(m, m);
+        for i in (0..m).filter(|&i| bounded(i)) {
+            let coeff = u.column(i).dot(&c_pad) / sigma[i];
+            center -= v_t.row(i).transpose() * coeff;
+            factor.row_mut(i).copy_from(&(v_t.row(i) * sigma[i]));
+        }
+        let residual_sq = (c + a * &center).norm_squared();
+        if !(center.iter().all(|x| x.is_finite()) && residual_sq.is_finite()) {
+            return Err(CapabilityError::Numerical {
+                what: "the ellipsoid center",
+            });
+        }
+        let empty = residual_sq >= 1.0;
+
+        // Semi-axes descending = singular values ascending: walk the SVD backwards.
+        let mut semi_axes = DVector::zeros(m);
+        let mut axes = DMatrix::zeros(m, m);
+        for (k, i) in (0..m).rev().enumerate() {
+            semi_axes[k] = if empty {
+                0.0
+            } else if bounded(i) {
+                (1.0 - residual_sq).sqrt() / sigma[i]
+            } else {
+                f64::INFINITY
+            };
+            let mut axis = v_t.row(i).transpose();
+            // Deterministic sign: the largest-magnitude component is positive.
+            if axis[axis.iamax()] < 0.0 {
+                axis = -axis;
+            }
+            axes.set_column(k, &axis);
+        }
+
+        Ok(Ellipsoid {
+            center,
+            semi_axes,
+            axes,
+            empty,
+            residual_sq,
+            factor,
+            unbounded_below,
+            index: None,
+        })
+    }
+
+    /// Attaches a scalar index (see [`Ellipsoid::index`]).
+    pub(crate) fn with_index(mut self, index: f64) -> Self {
+        self.index = Some(index);
+        self
+    }
+
+    /// Task dimension `M`.
+    pub fn dim(&self) -> usize {
+        self.center.len()
+    }
+
+    /// Center `F₀ = −A⁺c` (M). For an empty set, the point that comes closest to satisfying the
+    /// limits (least squares).
+    pub fn center(&self) -> &DVector<f64> {
+        &self.center
+    }
+
+    /// Semi-axis lengths in descending order (M); `+∞` marks an unbounded axis. All zero when
+    /// the set is empty.
+    pub fn semi_axes(&self) -> &DVector<f64> {
+        &self.semi_axes
+    }
+
+    /// Unit principal directions as columns (M×M, orthogonal), column `k` matching
+    /// `semi_axes()[k]`. Each column's largest-magnitude component is positive.
+    pub fn axes(&self) -> &DMatrix<f64> {
+        &self.axes
+    }
+
+    /// `true` when `r² ≥ 1`: the bias torque alone (e.g. holding the payload and the arm against
+    /// gravity) already exceeds the torque limits, so no task quantity is achievable.
+    pub fn is_empty(&self) -> bool {
+        self.empty
+    }
+
+    /// `r² = ‖c + A F₀‖²` (dimensionless), the squared normalized torque that no choice of `F`
+    /// can cancel; the set is empty when it reaches 1.
+    pub fn residual_sq(&self) -> f64 {
+        self.residual_sq
+    }
+
+    /// The shape matrix `AᵀA` (M×M, symmetric positive semidefinite), with round-off singular
+    /// values removed: the set is `(F − F₀)ᵀ AᵀA (F − F₀) ≤ 1 − r²`.
+    pub fn shape(&self) -> DMatrix<f64> {
+        self.factor.transpose() * &self.factor
+    }
+
+    /// Whether every principal axis is finite.
+    pub fn is_bounded(&self) -> bool {
+        self.semi_axes.iter().all(|s| s.is_finite())
+    }
+
+    /// The scalar index attached by the function that built this ellipsoid: `w` of Eq. 13 for the
+    /// IME (see [`crate::impedance_index`]); `None` for [`Ellipsoid::from_torque_map`].
+    pub fn index(&self) -> Option<f64> {
+        self.index
+    }
+
+    /// Distance from the center to the boundary along direction `d` (normalized here; any
+    /// non-zero finite M-vector): `sqrt(1 − r²)/‖A d̂‖` (SPEC §2.1).
+    ///
+    /// `+∞` when `‖A d̂‖ ≤ UNBOUNDED_RTOL · σ_max` (an unbounded direction). `0` when the set is
+    /// empty: no task quantity at all is achievable, so no length is, in any direction.
+    pub fn length_along(&self, d: &DVector<f64>) -> Result<f64> {
+        let d = self.unit_direction(d)?;
+        if self.empty {
+            return Ok(0.0);
+        }
+        let ad = (&self.factor * d).norm();
+        if ad <= self.unbounded_below {
+            return Ok(f64::INFINITY);
+        }
+        Ok((1.0 - self.residual_sq).sqrt() / ad)
+    }
+
+    /// How far one can go from the ORIGIN along `d` (normalized here) and stay inside: the
+    /// largest `t ≥ 0` with `t·d̂` in the set, i.e. the force (or acceleration) achievable along
+    /// `d` starting from a zero one. Solves the scalar quadratic
+    /// `t²‖A d̂‖² − 2t (A d̂)ᵀ(A F₀) + ‖A F₀‖² − (1 − r²) ≤ 0`.
+    ///
+    /// [`Reach::OriginOutside`] when the origin is not in the set (the reach is then not defined
+    /// from rest); `Feasible(+∞)` along an unbounded direction.
+    pub fn reach_along(&self, d: &DVector<f64>) -> Result<Reach> {
+        let d = self.unit_direction(d)?;
+        if self.empty {
+            return Ok(Reach::OriginOutside);
+        }
+        let h = &self.factor * &self.center; // A F₀ up to an orthogonal map
+        let k = h.norm_squared() - (1.0 - self.residual_sq); // > 0 ⇔ origin outside
+        if k > 0.0 {
+            return Ok(Reach::OriginOutside);
+        }
+        let g = &self.factor * d;
+        if g.norm() <= self.unbounded_below {
+            return Ok(Reach::Feasible(f64::INFINITY));
+        }
+        let a = g.norm_squared();
+        let beta = g.dot(&h);
+        let sqrt_disc = (beta * beta - a * k).sqrt(); // ≥ |β| since k ≤ 0
+        // Larger root of a t² − 2β t + k, in the cancellation-free form.
+        let t = if beta >= 0.0 {
+            (beta + sqrt_disc) / a
+        } else {
+            k / (beta - sqrt_disc)
+        };
+        Ok(Reach::Feasible(t.max(0.0)))
+    }
+
+    /// Whether `f` (M) is in the set: `‖A(f − F₀)‖² ≤ 1 − r²`. Always `false` when empty.
+    pub fn contains(&self, f: &DVector<f64>) -> Result<bool> {
+        validate::vector_len("f", f, self.dim(), "one entry per task axis")?;
+        validate::finite_vector("f", f)?;
+        if self.empty {
+            return Ok(false);
+        }
+        Ok((&self.factor * (f - &self.center)).norm_squared() <= 1.0 - self.residual_sq)
+    }
+
+    /// M-dimensional volume: the unit-ball volume `π^{M/2}/Γ(M/2 + 1)` times the product of the
+    /// semi-axes. `0` when empty, `+∞` when unbounded.
+    pub fn volume(&self) -> f64 {
+        if self.empty {
+            return 0.0;
+        }
+        unit_ball_volume(self.dim()) * self.semi_axes.iter().product::<f64>()
+    }
+
+    fn unit_direction(&self, d: &DVector<f64>) -> Result<DVector<f64>> {
+        validate::vector_len("d", d, self.dim(), "one entry per task axis")?;
+        validate::finite_vector("d", d)?;
+        let norm = d.norm();
+        if norm == 0.0 {
+            return Err(CapabilityError::ZeroDirection { argument: "d" });
+        }
+        if !norm.is_finite() {
+            // Finite entries whose norm overflows: rescale first.
+            let scaled = d / d.amax();
+            return Ok(&scaled / scaled.norm());
+        }
+        Ok(d / norm)
+    }
+}
+
+/// Volume of the unit ball in `m` dimensions: `V₀ = 1`, `V₁ = 2`, `V_m = V_{m−2} · 2π/m`.
+fn unit_ball_volume(m: usize) -> f64 {
+    match m {
+        0 => 1.0,
+        1 => 2.0,
+        _ => unit_ball_volume(m - 2) * 2.0 * std::f64::consts::PI / m as f64,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn unit_ball_volumes_match_closed_forms() {
+        let expected = [
+            2.0,
+            PI,
+            4.0 * PI / 3.0,
+            PI * PI / 2.0,
+            8.0 * PI * PI / 15.0,
+            PI.powi(3) / 6.0,
+        ];
+        for (m, v) in expected.iter().enumerate() {
+            assert!(
+                (unit_ball_volume(m + 1) - v).abs() < 1e-14 * v,
+                "m = {}",
+                m + 1
+            );
+        }
+    }
+
+    #[test]
+    fn diagonal_map_gives_axis_aligned_ellipse() {
+        // ‖diag(2, 0.5) F‖ ≤ 1: semi-axes 2 (along y) and 0.5 (along x).
+        let a = DMatrix::from_row_slice(2, 2, &[2.0, 0.0, 0.0, 0.5]);
+        let e = Ellipsoid::from_torque_map(&a, &DVector::zeros(2)).unwrap();
+        assert!((e.semi_axes()[0] - 2.0).abs() < 1e-14);
+        assert!((e.semi_axes()[1] - 0.5).abs() < 1e-14);
+        assert!((e.axes()[(1, 0)] - 1.0).abs() < 1e-14);
+        assert!((e.axes()[(0, 1)] - 1.0).abs() < 1e-14);
+        assert!((e.volume() - PI).abs() < 1e-13);
+        let diag = DVector::from_vec(vec![1.0, 1.0]);
+        // ‖A d̂‖ = sqrt((4 + 0.25)/2)
+        assert!((e.length_along(&diag).unwrap() - 1.0 / (4.25f64 / 2.0).sqrt()).abs() < 1e-14);
+    }
+
+    #[test]
+    fn direction_errors() {
+        let e = Ellipsoid::from_torque_map(&DMatrix::identity(2, 2), &DVector::zeros(2)).unwrap();
+        assert_eq!(
+            e.length_along(&DVector::zeros(2)),
+            Err(CapabilityError::ZeroDirection { argument: "d" })
+        );
+        assert!(matches!(
+            e.length_along(&DVector::from_vec(vec![f64::NAN, 1.0])),
+            Err(CapabilityError::NonFinite { argument: "d", .. })
+        ));
+        assert!(matches!(
+            e.reach_along(&DVector::zeros(3)),
+            Err(CapabilityError::Shape { argument: "d", .. })
+        ));
+        // Huge but finite direction is fine.
+        let big = DVector::from_vec(vec![1e300, 1e300]);
+        assert!((e.length_along(&big).unwrap() - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn zero_map_is_the_whole_space_or_empty() {
+        let a = DMatrix::zeros(2, 2);
+        let whole = Ellipsoid::from_torque_map(&a, &DVector::from_vec(vec![0.5, 0.0])).unwrap();
+        assert!(!whole.is_empty());
+        assert!(whole.semi_axes().iter().all(|s| *s == f64::INFINITY));
+        assert_eq!(whole.volume(), f64::INFINITY);
+        let d = DVector::from_vec(vec![1.0, 2.0]);
+        assert_eq!(whole.length_along(&d).unwrap(), f64::INFINITY);
+        assert_eq!(
+            whole.reach_along(&d).unwrap(),
+            Reach::Feasible(f64::INFINITY)
+        );
+
+        let none = Ellipsoid::from_torque_map(&a, &DVector::from_vec(vec![1.5, 0.0])).unwrap();
+        assert!(none.is_empty());
+        assert_eq!(none.volume(), 0.0);
+        assert_eq!(none.length_along(&d).unwrap(), 0.0);
+        assert_eq!(none.reach_along(&d).unwrap(), Reach::OriginOutside);
+    }
+}

@@ -1,0 +1,141 @@
+//! The one error type of this crate.
+//!
+//! Every public function validates its inputs and returns one of these instead of panicking or
+//! returning NaN. Messages name the offending argument (by its Rust name), the joint or entry, and
+//! what was expected.
+
+use crate::task::TaskAxis;
+
+/// Shorthand for `Result<T, CapabilityError>`.
+pub type Result<T, E = CapabilityError> = std::result::Result<T, E>;
+
+/// Why a capability computation was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum CapabilityError {
+    /// A task-axis name is not one of `vx, vy, vz, wx, wy, wz`.
+    #[error("unknown task axis {name:?} (expected one of vx, vy, vz, wx, wy, wz)")]
+    UnknownTaskAxis {
+        /// The name as given.
+        name: String,
+    },
+
+    /// A task axis was listed twice.
+    #[error("task axis {axis} is listed more than once")]
+    DuplicateTaskAxis {
+        /// The repeated axis.
+        axis: TaskAxis,
+    },
+
+    /// A task must select at least one twist component.
+    #[error("a task needs at least one axis, got none")]
+    EmptyTask,
+
+    /// A matrix or vector has the wrong size.
+    #[error("{argument} is {found} but must be {expected}")]
+    Shape {
+        /// The argument's name, e.g. `"jacobian"`.
+        argument: &'static str,
+        /// What was passed, e.g. `"3×4"` or `"of length 3"`.
+        found: String,
+        /// What was expected and why, e.g. `"2×4 (one row per task axis, M = 2)"`.
+        expected: String,
+    },
+
+    /// An input contains NaN or ±∞.
+    #[error("{argument} has a non-finite entry {value} at {position}")]
+    NonFinite {
+        /// The argument's name.
+        argument: &'static str,
+        /// Where, e.g. `"index 2"` or `"row 1, column 0"` (0-based).
+        position: String,
+        /// The offending value.
+        value: f64,
+    },
+
+    /// A torque limit `τᵢ^lim` (N·m or N) is zero, negative or not finite.
+    #[error("torque limit of joint {joint} is {value} (must be finite and > 0)")]
+    TorqueLimit {
+        /// 0-based joint index.
+        joint: usize,
+        /// The offending value.
+        value: f64,
+    },
+
+    /// A payload mass (kg) is zero, negative or not finite.
+    #[error("payload mass must be > 0 and finite, got {value}")]
+    PayloadMass {
+        /// The offending value.
+        value: f64,
+    },
+
+    /// A matrix that must be symmetric is not (beyond a relative tolerance).
+    #[error(
+        "{argument} is not symmetric: largest |a_ij - a_ji| is {asymmetry:e}, more than \
+         {tolerance:e} (1e-9 times its largest entry)"
+    )]
+    NotSymmetric {
+        /// The argument's name.
+        argument: &'static str,
+        /// `max |a_ij − a_ji|`.
+        asymmetry: f64,
+        /// The tolerance it was compared with.
+        tolerance: f64,
+    },
+
+    /// A matrix that must be symmetric positive definite is not.
+    #[error("{argument} is not positive definite")]
+    NotPositiveDefinite {
+        /// The argument's name.
+        argument: &'static str,
+    },
+
+    /// The Jacobian does not have full row rank (a singular posture, or fewer joints than task
+    /// axes), so the operational-space inertia `Λ = (J M⁻¹ Jᵀ)⁻¹` of Eq. 11 does not exist.
+    #[error(
+        "jacobian is singular: numerical rank {rank} but the task has {task_dim} axes \
+         (singular posture or fewer joints than task axes), so Λ = (J M⁻¹ Jᵀ)⁻¹ does not exist"
+    )]
+    SingularJacobian {
+        /// Numerical rank found (see [`crate::SINGULAR_JACOBIAN_RTOL`]).
+        rank: usize,
+        /// The task dimension `M` (rows of the Jacobian).
+        task_dim: usize,
+    },
+
+    /// A direction vector is zero, so it defines no direction.
+    #[error("{argument} is the zero vector, which defines no direction")]
+    ZeroDirection {
+        /// The argument's name.
+        argument: &'static str,
+    },
+
+    /// An intermediate result overflowed or a decomposition did not converge (inputs with
+    /// extreme magnitudes, around 1e150 and beyond).
+    #[error("numerical failure while computing {what}: inputs too large or too ill-conditioned")]
+    Numerical {
+        /// What was being computed.
+        what: &'static str,
+    },
+
+    /// A joint of the model has no usable effort limit and none was given.
+    #[error("joint '{joint}' has effort limit {value} in the model (must be finite and > 0); pass torque limits explicitly")]
+    MissingEffortLimit {
+        /// The joint's name.
+        joint: String,
+        /// Its effort limit in the model.
+        value: f64,
+    },
+
+    /// A fixed-base function was given a floating-base model.
+    #[error("this function is for a fixed-base model; use the free-flying quantities for a floating base")]
+    FloatingBase,
+
+    /// The dynamics layer refused its input (bad q, frame, data).
+    #[error(transparent)]
+    Dynamics(#[from] spacearm_dynamics::DynamicsError),
+
+    /// A model lookup failed (unknown frame or joint).
+    #[error(transparent)]
+    Model(#[from] spacearm_model::ModelError),
+}

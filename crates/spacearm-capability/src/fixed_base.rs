@@ -1,0 +1,102 @@
+//! The capability sets of a fixed-base [`Model`] at one state: gathers `J`, `M`, `C + G` and
+//! `J̇q̇` from spacearm-dynamics into [`ImeTerms`] (SPEC §2), then calls [`ime`], [`dme`], [`mfe`].
+
+use nalgebra::{DMatrix, DVector, Vector6};
+use spacearm_dynamics::{Data, crba, frame_jacobian, frame_jdot_qdot, gravity_torques, nonlinear_effects};
+use spacearm_model::{FrameId, Model};
+
+use crate::ellipsoid::Ellipsoid;
+use crate::error::{CapabilityError, Result};
+use crate::task::TaskAxes;
+use crate::terms::{ImeTerms, PayloadInertia};
+use crate::variant::ImeVariant;
+use crate::{dme, ime, mfe};
+
+/// Where the torque limits `τ^lim` come from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TorqueLimits {
+    /// The effort limits of the model's joints (URDF `<limit effort>`); a joint without a
+    /// finite, positive one is an error naming it.
+    FromModel,
+    /// One limit per joint (N·m or N), in the model's joint order.
+    Given(Vec<f64>),
+}
+
+/// What the capability is asked about: a frame of the model, task axes, torque limits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Task {
+    pub frame: FrameId,
+    pub axes: TaskAxes,
+    pub torque_limits: TorqueLimits,
+}
+
+impl Task {
+    /// All six axes of `frame`, limits from the model.
+    pub fn new(frame: FrameId) -> Self {
+        Task { frame, axes: TaskAxes::ALL, torque_limits: TorqueLimits::FromModel }
+    }
+    pub fn axes(mut self, axes: TaskAxes) -> Self {
+        self.axes = axes;
+        self
+    }
+    pub fn torque_limits(mut self, limits: TorqueLimits) -> Self {
+        self.torque_limits = limits;
+        self
+    }
+}
+
+fn limits(model: &Model, given: &TorqueLimits) -> Result<DVector<f64>> {
+    match given {
+        TorqueLimits::Given(v) => Ok(DVector::from_column_slice(v)),
+        TorqueLimits::FromModel => {
+            for b in model.bodies() {
+                let e = b.joint.limits.effort;
+                if !(e.is_finite() && e > 0.0) {
+                    return Err(CapabilityError::MissingEffortLimit { joint: b.joint.name.clone(), value: e });
+                }
+            }
+            Ok(DVector::from_iterator(model.nq(), model.bodies().iter().map(|b| b.joint.limits.effort)))
+        }
+    }
+}
+
+/// The [`ImeTerms`] of a fixed-base arm at `(q, q̇)` with the data's gravity: `bias = C + G`,
+/// `J̇q̇`, the payload's gravity `a_grav` on the linear task rows. At rest with zero gravity
+/// (`data.set_gravity(0)`, `qd = 0`) the bias vanishes and the IME is Eq. 18 exactly.
+pub fn ime_terms(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], task: &Task) -> Result<ImeTerms> {
+    if model.is_floating() {
+        return Err(CapabilityError::FloatingBase);
+    }
+    let torque_limits = limits(model, &task.torque_limits)?;
+    let bias = DVector::from_column_slice(nonlinear_effects(model, data, q, qd)?.as_slice());
+    let jdot = frame_jdot_qdot(model, data, q, qd, task.frame)?;
+    let mass_matrix: DMatrix<f64> = crba(model, data, q)?.clone();
+    let j6 = frame_jacobian(model, data, q, task.frame)?;
+    let jacobian = task.axes.select_rows(&DMatrix::from_column_slice(6, j6.ncols(), j6.as_slice()))?;
+    let g = data.gravity();
+    let gravity = task.axes.select(&Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0));
+    Ok(ImeTerms { jacobian, mass_matrix, bias, jdot_qdot: task.axes.select(&jdot), gravity, torque_limits })
+}
+
+/// The IME (SPEC §2.1) of a fixed-base arm at `(q, q̇)` carrying `payload` at `task.frame`.
+pub fn ime_at(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], task: &Task, payload: &PayloadInertia, variant: ImeVariant) -> Result<Ellipsoid> {
+    ime(&ime_terms(model, data, q, qd, task)?, payload, variant)
+}
+
+/// The DME (Eq. 20) at `(q, q̇)`, accelerations in m/s² and rad/s².
+pub fn dme_at(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], task: &Task, variant: ImeVariant) -> Result<Ellipsoid> {
+    dme(&ime_terms(model, data, q, qd, task)?, variant)
+}
+
+/// The MFE (Eq. 21) at `q`, holding the arm against the data's gravity (`bias = G(q)`; zero
+/// gravity gives Eq. 21 exactly).
+pub fn mfe_at(model: &Model, data: &mut Data, q: &[f64], task: &Task) -> Result<Ellipsoid> {
+    if model.is_floating() {
+        return Err(CapabilityError::FloatingBase);
+    }
+    let torque_limits = limits(model, &task.torque_limits)?;
+    let bias = DVector::from_column_slice(gravity_torques(model, data, q)?.as_slice());
+    let j6 = frame_jacobian(model, data, q, task.frame)?;
+    let jacobian = task.axes.select_rows(&DMatrix::from_column_slice(6, j6.ncols(), j6.as_slice()))?;
+    mfe(&jacobian, &torque_limits, &bias)
+}

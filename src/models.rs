@@ -1,0 +1,45 @@
+//! The robots of the worked examples, built in code (each also shipped as a URDF under
+//! `examples/models/`, and the tests check both give the same numbers).
+
+use nalgebra::Vector3;
+use spacearm_model::{Base, Inertia, JointLimits, JointSpec, LinkSpec, Model, ModelDescription, Placement};
+
+/// The jumping leg of SPEC §3 (paper Fig. 2): a planar 2-DOF leg in the x–z plane, the foot
+/// pinned at the origin (the fixed base), links 1 kg, 1 m uniform rods, joint axes −y so that
+/// `φ₁` lifts link 1 from the ground (+x) toward +z and `φ₂` is the knee's relative angle;
+/// `τ^lim = 10 N·m`. Frame `hip` is the end of link 2, where the 1 kg body (the payload) sits.
+pub fn jumping_leg() -> Model {
+    let rod = Inertia::rod(1.0, 1.0, Vector3::x());
+    let limits = JointLimits::new(-std::f64::consts::PI, std::f64::consts::PI, 20.0, 10.0);
+    ModelDescription::new("jumping_leg")
+        .link(LinkSpec::new("foot"))
+        .link(LinkSpec::new("shank").with_inertia(rod))
+        .link(LinkSpec::new("thigh").with_inertia(rod))
+        .link(LinkSpec::new("hip"))
+        .joint(JointSpec::revolute("ankle", "foot", "shank", [0.0, -1.0, 0.0]).limits(limits))
+        .joint(JointSpec::revolute("knee", "shank", "thigh", [0.0, -1.0, 0.0]).origin(Placement::translation([1.0, 0.0, 0.0])).limits(limits))
+        .joint(JointSpec::fixed("hip_joint", "thigh", "hip").origin(Placement::translation([1.0, 0.0, 0.0])))
+        .build(Base::Fixed)
+        .expect("the built-in jumping leg is valid")
+}
+
+/// A 7-DOF serial arm: 7 revolute joints with axes alternating z, y, z, y, z, y, z, links
+/// 1 m long along their local z and 10 kg (uniform rods), effort limits 100 N·m; frame `hand`
+/// at the tip. The benchmark arm of the README.
+pub fn arm_7dof(base: Base) -> Model {
+    let mut d = ModelDescription::new("arm_7dof").link(LinkSpec::new("base").with_inertia(Inertia::cuboid(100.0, Vector3::new(0.5, 0.5, 0.5), Vector3::zeros())));
+    let mut parent = "base".to_string();
+    for i in 1..=7 {
+        let link = format!("link{i}");
+        let axis = if i % 2 == 1 { [0.0, 0.0, 1.0] } else { [0.0, 1.0, 0.0] };
+        let z = if i == 1 { 0.25 } else { 1.0 };
+        d = d
+            .link(LinkSpec::new(link.clone()).with_inertia(Inertia::rod(10.0, 1.0, Vector3::z())))
+            .joint(JointSpec::revolute(&format!("joint{i}"), &parent, &link, axis).origin(Placement::translation([0.0, 0.0, z])).limits(JointLimits::new(-3.0, 3.0, 2.0, 100.0)));
+        parent = link;
+    }
+    d.link(LinkSpec::new("hand"))
+        .joint(JointSpec::fixed("hand_joint", &parent, "hand").origin(Placement::translation([0.0, 0.0, 1.0])))
+        .build(base)
+        .expect("the built-in 7-DOF arm is valid")
+}

@@ -1,0 +1,4 @@
+//! The paper's worked examples as functions returning plain data, shared by the example
+//! programs (which print and plot them) and the tests (which check them).
+
+pub mod jumping_leg;
