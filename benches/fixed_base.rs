@@ -5,6 +5,8 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use spacearm::dynamics::{crba, forward_kinematics, frame_jacobian, frame_jdot_qdot, rnea};
+use spacearm::capability::fixed_base::{Task, TorqueLimits, ime_at};
+use spacearm::capability::{ImeVariant, PayloadInertia, TaskAxes};
 use spacearm::prelude::*;
 
 fn bench(c: &mut Criterion) {
@@ -19,6 +21,21 @@ fn bench(c: &mut Criterion) {
     c.bench_function("jdot_qdot/arm7_fixed", |b| b.iter(|| frame_jdot_qdot(&model, &mut data, black_box(&q), black_box(&v), hand).unwrap()));
     c.bench_function("rnea/arm7_fixed", |b| b.iter(|| rnea(&model, &mut data, black_box(&q), black_box(&v), black_box(&a)).unwrap()[0]));
     c.bench_function("crba/arm7_fixed", |b| b.iter(|| crba(&model, &mut data, black_box(&q)).unwrap()[(0, 0)]));
+
+    // The whole IME: J, M, C + G, J̇q̇ from the model, then Q, the ellipsoid and its SVD.
+    let task = Task::new(hand).torque_limits(TorqueLimits::FromModel);
+    let payload = PayloadInertia::Mass(100.0);
+    let rest = [0.0; 7];
+    c.bench_function("ime/arm7_fixed_6d", |b| {
+        b.iter(|| ime_at(&model, &mut data, black_box(&q), &rest, &task, &payload, ImeVariant::Paper).unwrap().semi_axes()[0])
+    });
+    let task3 = task.clone().axes(TaskAxes::LINEAR);
+    c.bench_function("ime/arm7_fixed_3d", |b| {
+        b.iter(|| ime_at(&model, &mut data, black_box(&q), &rest, &task3, &payload, ImeVariant::Paper).unwrap().semi_axes()[0])
+    });
+    c.bench_function("ime_torque_optimal/arm7_fixed_3d", |b| {
+        b.iter(|| ime_at(&model, &mut data, black_box(&q), &rest, &task3, &payload, ImeVariant::TorqueOptimal).unwrap().semi_axes()[0])
+    });
 }
 
 criterion_group!(benches, bench);

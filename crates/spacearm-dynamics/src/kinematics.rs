@@ -28,8 +28,8 @@ fn joint_transform(data: &Data, i: usize, q: f64) -> Se3 {
 
 /// Fills `li_x` and `o_x` for joint positions `q` (input already checked).
 pub(crate) fn update_poses(data: &mut Data, q: &[f64]) {
-    for i in 0..data.nq {
-        let x = joint_transform(data, i, q[i]);
+    for (i, &qi) in q.iter().enumerate().take(data.nq) {
+        let x = joint_transform(data, i, qi);
         data.li_x[i] = x;
         data.o_x[i] = match data.parent[i] {
             Some(p) => data.o_x[p].compose(&x),
