@@ -24,8 +24,9 @@ pub fn jumping_leg() -> Model {
 }
 
 /// A 7-DOF serial arm: 7 revolute joints with axes alternating z, y, z, y, z, y, z, links
-/// 1 m long along their local z and 10 kg (uniform rods), effort limits 100 N·m; frame `hand`
-/// at the tip. The benchmark arm of the README.
+/// 1 m long along their local z and 10 kg (uniform 0.1 × 0.1 × 1 m bars: a slender rod has no
+/// inertia about its own axis, which would make `M` singular for joint 7), effort limits
+/// 100 N·m; frame `hand` at the tip. The benchmark arm of the README.
 pub fn arm_7dof(base: Base) -> Model {
     let mut d = ModelDescription::new("arm_7dof").link(LinkSpec::new("base").with_inertia(Inertia::cuboid(100.0, Vector3::new(0.5, 0.5, 0.5), Vector3::zeros())));
     let mut parent = "base".to_string();
@@ -34,7 +35,7 @@ pub fn arm_7dof(base: Base) -> Model {
         let axis = if i % 2 == 1 { [0.0, 0.0, 1.0] } else { [0.0, 1.0, 0.0] };
         let z = if i == 1 { 0.25 } else { 1.0 };
         d = d
-            .link(LinkSpec::new(link.clone()).with_inertia(Inertia::rod(10.0, 1.0, Vector3::z())))
+            .link(LinkSpec::new(link.clone()).with_inertia(Inertia::cuboid(10.0, Vector3::new(0.1, 0.1, 1.0), Vector3::new(0.0, 0.0, 0.5))))
             .joint(JointSpec::revolute(&format!("joint{i}"), &parent, &link, axis).origin(Placement::translation([0.0, 0.0, z])).limits(JointLimits::new(-3.0, 3.0, 2.0, 100.0)));
         parent = link;
     }
