@@ -21,6 +21,7 @@ fn bench(c: &mut Criterion) {
     c.bench_function("jdot_qdot/arm7_fixed", |b| b.iter(|| frame_jdot_qdot(&model, &mut data, black_box(&q), black_box(&v), hand).unwrap()));
     c.bench_function("rnea/arm7_fixed", |b| b.iter(|| rnea(&model, &mut data, black_box(&q), black_box(&v), black_box(&a)).unwrap()[0]));
     c.bench_function("crba/arm7_fixed", |b| b.iter(|| crba(&model, &mut data, black_box(&q)).unwrap()[(0, 0)]));
+    c.bench_function("aba/arm7_fixed", |b| b.iter(|| spacearm::dynamics::aba(&model, &mut data, black_box(&q), black_box(&v), black_box(&a)).unwrap()[0]));
 
     // The whole IME: J, M, C + G, J̇q̇ from the model, then Q, the ellipsoid and its SVD.
     let task = Task::new(hand).torque_limits(TorqueLimits::FromModel);

@@ -39,6 +39,20 @@ pub struct Data {
     pub(crate) chol: DMatrix<f64>,
     pub(crate) minv_jt: DMatrix<f64>,
     pub(crate) lambda: Matrix6<f64>,
+    // Free-flying buffers (crate::centroidal, crate::free_flying; SPEC §4): the centroidal
+    // result (A_g is 6 × nv) and the free-flying one (J*, H*, H_b⁻¹H_bm, the H* factor, H*⁻¹J*ᵀ).
+    // Sized 0 for a fixed base, which those algorithms reject.
+    pub(crate) centroidal: crate::centroidal::Centroidal,
+    pub(crate) free_flying: crate::free_flying::FreeFlying,
+    // ABA buffers (crate::aba, RBDA Table 7.1): per body IAᵢ, pAᵢ, cᵢ = vᵢ × vJ, Uᵢ = IAᵢSᵢ,
+    // Dᵢ = SᵢᵀUᵢ, uᵢ = τᵢ − SᵢᵀpAᵢ; and the result ν̇.
+    pub(crate) aba_ia: Vec<Matrix6<f64>>,
+    pub(crate) aba_pa: Vec<Force>,
+    pub(crate) aba_c: Vec<Motion>,
+    pub(crate) aba_big_u: Vec<Force>,
+    pub(crate) aba_d: Vec<f64>,
+    pub(crate) aba_u: Vec<f64>,
+    pub(crate) qdd: DVector<f64>,
 }
 
 /// `model.data()`.
@@ -85,6 +99,17 @@ impl Data {
             chol: DMatrix::zeros(nv, nv),
             minv_jt: DMatrix::zeros(nv, 6),
             lambda: Matrix6::zeros(),
+            // Free-flying buffers
+            centroidal: crate::centroidal::Centroidal::new(if model.is_floating() { nv } else { 0 }),
+            free_flying: crate::free_flying::FreeFlying::new(if model.is_floating() { n } else { 0 }),
+            // ABA buffers
+            aba_ia: vec![Matrix6::zeros(); n],
+            aba_pa: vec![Force::ZERO; n],
+            aba_c: vec![Motion::ZERO; n],
+            aba_big_u: vec![Force::ZERO; n],
+            aba_d: vec![0.0; n],
+            aba_u: vec![0.0; n],
+            qdd: DVector::zeros(nv),
         }
     }
 
@@ -123,6 +148,10 @@ impl Data {
     /// Jacobian of the last [`crate::frame_jacobian`] call.
     pub fn jacobian(&self) -> &Matrix6xX<f64> {
         &self.jacobian
+    }
+    /// Accelerations `ν̇` of the last [`aba`](fn@crate::aba) call.
+    pub fn qdd(&self) -> &DVector<f64> {
+        &self.qdd
     }
 
     pub(crate) fn check(&self, model: &Model) -> Result<(), DynamicsError> {

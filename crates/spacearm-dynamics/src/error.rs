@@ -20,6 +20,10 @@ pub enum DynamicsError {
     BadTaskRow(usize),
     #[error("base pose is not valid: {0}")]
     BadBasePose(String),
+    #[error("{what} needs a floating base (Base::Floating); this model's base is fixed")]
+    FixedBase { what: &'static str },
+    #[error("payload {field}: {reason}")]
+    BadPayload { field: &'static str, reason: String },
     #[error(transparent)]
     Model(#[from] ModelError),
 }

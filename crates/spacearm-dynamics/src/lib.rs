@@ -13,23 +13,37 @@
 //! | [`frame_jacobian`], [`frame_jdot_qdot`] | `J`, `J̇ν` (Eq. 7) |
 //! | [`rnea`], [`nonlinear_effects`], [`gravity_torques`], [`coriolis_torques`] | `τ = Mν̇ + Cν + G` (Eq. 5) |
 //! | [`crba`] | `M(q)` |
+//! | [`aba`](fn@aba) | `ν̇ = M⁻¹(τ − Cν − G)` (forward dynamics, O(n)) |
 //! | [`operational_space_inertia`] | `Λ = (J M⁻¹ Jᵀ)⁻¹` (Eq. 11) |
+//! | [`centroidal`](fn@centroidal) | `w`, `r_g`, `I_g`, `M_c`, `A_g` (SPEC §4.1, Eqs. 22–23) |
+//! | [`Payload`] | payload `W` about the hand point (SPEC §4.3) |
+//! | [`free_flying`](fn@free_flying), [`effective_payload`], [`s_matrix`], [`q_star_into`] | `J*`, `H*`, `R_h`, `K`; `W·S`, `S`, `Q*` (SPEC §4.2–4.5, Eqs. 24–35) |
 
+pub mod aba;
+pub mod centroidal;
 pub mod crba;
 pub mod data;
 pub mod error;
+pub mod free_flying;
 pub mod jacobian;
 pub mod kinematics;
 pub mod linalg;
 pub mod opspace;
+pub mod payload;
 pub mod rnea;
 pub mod spatial;
 
 pub use crate::crba::crba;
+pub use aba::aba;
+pub use centroidal::{Centroidal, centroidal};
 pub use data::{Data, ModelData};
 pub use error::DynamicsError;
+pub use free_flying::{
+    FreeFlying, effective_payload, effective_payload_inverse_form, free_flying, q_star, q_star_eq35_into, q_star_into, q_star_range_into, s_matrix,
+};
 pub use jacobian::{frame_jacobian, frame_jdot_qdot};
 pub use kinematics::{center_of_mass, forward_kinematics, frame_placement};
 pub use opspace::operational_space_inertia;
+pub use payload::Payload;
 pub use rnea::{coriolis_torques, gravity_torques, nonlinear_effects, rnea};
 pub use spatial::{Force, Motion, Se3, SpatialInertia};

@@ -1,10 +1,10 @@
 //! Small dense kernels that work in place, so the hot path allocates nothing.
 
-use nalgebra::{DMatrix, Dim, Matrix, RawStorageMut};
+use nalgebra::{Dim, Matrix, RawStorage, RawStorageMut};
 
 /// In-place Cholesky factorization `A = L Lᵀ` of the leading `n × n` block of `a` (lower
 /// triangle read and overwritten with `L`). On failure returns the pivot that was not positive.
-pub fn cholesky_in_place(a: &mut DMatrix<f64>, n: usize) -> Result<(), (usize, f64)> {
+pub fn cholesky_in_place<R: Dim, C: Dim, S: RawStorageMut<f64, R, C>>(a: &mut Matrix<f64, R, C, S>, n: usize) -> Result<(), (usize, f64)> {
     for j in 0..n {
         let mut d = a[(j, j)];
         for k in 0..j {
@@ -27,7 +27,12 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>, n: usize) -> Result<(), (usize, f
 }
 
 /// Solves `L Lᵀ X = B` in place for the leading `n` rows of the first `m` columns of `b`.
-pub fn cholesky_solve_in_place<R: Dim, C: Dim, S: RawStorageMut<f64, R, C>>(l: &DMatrix<f64>, n: usize, b: &mut Matrix<f64, R, C, S>, m: usize) {
+pub fn cholesky_solve_in_place<RL: Dim, CL: Dim, SL: RawStorage<f64, RL, CL>, R: Dim, C: Dim, S: RawStorageMut<f64, R, C>>(
+    l: &Matrix<f64, RL, CL, SL>,
+    n: usize,
+    b: &mut Matrix<f64, R, C, S>,
+    m: usize,
+) {
     for c in 0..m {
         for i in 0..n {
             let mut s = b[(i, c)];

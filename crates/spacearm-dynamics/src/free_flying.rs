@@ -1,0 +1,341 @@
+//! Free-flying manipulator quantities (SPEC §4.2–4.5, Eqs. 24–35): the generalized Jacobian
+//! `J*`, the generalized inertia `H*`, the hand map `R_h`, the locked robot's inertia at the hand
+//! `K`, the effective payload `W·S` and the torque map `Q*`.
+//!
+//! All at rest, in orbit (no gravity), for a floating-base model: `ν = [V_b; φ̇]` with `V_b` in
+//! the base frame, `H = [H_b H_bm; H_bmᵀ H_m]` from [`crba`], the hand Jacobian
+//! `J = [J_b J_m]` world-aligned at the hand point. Every result is independent of how the base
+//! twist is parameterized.
+
+use nalgebra::{Cholesky, DMatrix, Matrix6, Matrix6xX, Vector3};
+use spacearm_model::{FrameId, Model};
+
+use crate::centroidal::fill_locked;
+use crate::crba::crba;
+use crate::data::Data;
+use crate::error::DynamicsError;
+use crate::jacobian::fill_jacobian;
+use crate::kinematics::frame_pose_updated;
+use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use crate::payload::{SPATIAL_INERTIA_RANK_TOL, check_spatial_inertia};
+
+/// The free-flying quantities of one hand frame at one posture, filled by [`free_flying`] and
+/// held in [`Data`]. World axes; `n` is the number of joints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FreeFlying {
+    /// The hand frame these were computed for.
+    pub frame: FrameId,
+    /// `J* = J_m − J_b H_b⁻¹ H_bm` (6 × n): `V_h = J* φ̇` at zero total momentum (SPEC §4.3).
+    pub j_star: Matrix6xX<f64>,
+    /// `H* = H_m − H_bmᵀ H_b⁻¹ H_bm` (n × n, symmetric): `τ = H* φ̈ + J*ᵀ F_h` at rest (Eq. 32).
+    pub h_star: DMatrix<f64>,
+    /// `R_h = [[I₃, −r̃_gh], [0, I₃]]`, `r_gh = r_h − r_g` (Eqs. 24–27): `V_h = J* φ̇ + R_h V_g`.
+    pub r_h: Matrix6<f64>,
+    /// `K = R_h⁻ᵀ M_c R_h⁻¹`: the locked robot's spatial inertia about the hand point (§4.4).
+    pub k: Matrix6<f64>,
+    /// `M_c = diag(w I₃, I_g)` (§4.1).
+    pub m_c: Matrix6<f64>,
+    /// `r_g`, the robot's CoM in the world, m.
+    pub com: Vector3<f64>,
+    /// `w`, kg.
+    pub total_mass: f64,
+    /// `r_h`, the hand point (frame origin) in the world, m.
+    pub hand_point: Vector3<f64>,
+    /// `H_b⁻¹ H_bm` (6 × n).
+    pub(crate) hb_inv_hbm: Matrix6xX<f64>,
+    /// Cholesky factor of `H*` (lower triangle) when `h_star_pivot` is `None`.
+    pub(crate) h_star_chol: DMatrix<f64>,
+    /// The failed pivot of the `H*` factorization, if it failed.
+    pub(crate) h_star_pivot: Option<(usize, f64)>,
+    /// `H*⁻¹ J*ᵀ` (n × 6).
+    pub(crate) h_star_inv_jt: DMatrix<f64>,
+    /// `Λ*⁻¹ = J* H*⁻¹ J*ᵀ`.
+    pub(crate) lambda_star_inv: Matrix6<f64>,
+}
+
+impl FreeFlying {
+    /// Buffers for `n` joints (0 for a fixed base: never filled).
+    pub(crate) fn new(n: usize) -> Self {
+        FreeFlying {
+            frame: FrameId(0),
+            j_star: Matrix6xX::zeros(n),
+            h_star: DMatrix::zeros(n, n),
+            r_h: Matrix6::identity(),
+            k: Matrix6::zeros(),
+            m_c: Matrix6::zeros(),
+            com: Vector3::zeros(),
+            total_mass: 0.0,
+            hand_point: Vector3::zeros(),
+            hb_inv_hbm: Matrix6xX::zeros(n),
+            h_star_chol: DMatrix::zeros(n, n),
+            h_star_pivot: None,
+            h_star_inv_jt: DMatrix::zeros(n, 6),
+            lambda_star_inv: Matrix6::zeros(),
+        }
+    }
+
+    /// `H_b⁻¹ H_bm` (6 × n): the zero-momentum base twist (base frame) is `V_b = −H_b⁻¹ H_bm φ̇`.
+    pub fn hb_inv_hbm(&self) -> &Matrix6xX<f64> {
+        &self.hb_inv_hbm
+    }
+
+    /// `Λ* = (J* H*⁻¹ J*ᵀ)⁻¹`, the free-flying operational-space inertia at the hand.
+    /// Errors when `H*` is not positive definite or `J*` has rank < 6 (singular posture).
+    pub fn lambda_star(&self) -> Result<Matrix6<f64>, DynamicsError> {
+        self.check_h_star()?;
+        Ok(lambda_chol(&self.lambda_star_inv)?.inverse())
+    }
+
+    fn check_h_star(&self) -> Result<(), DynamicsError> {
+        match self.h_star_pivot {
+            None => Ok(()),
+            Some((pivot, value)) => Err(DynamicsError::NotPositiveDefinite {
+                what: "the generalized inertia H*",
+                pivot,
+                value,
+                hint: "a moving body without mass or inertia about its joint axis makes H* singular",
+            }),
+        }
+    }
+}
+
+fn lambda_chol(a: &Matrix6<f64>) -> Result<Cholesky<f64, nalgebra::U6>, DynamicsError> {
+    Cholesky::new(*a).ok_or(DynamicsError::NotPositiveDefinite {
+        what: "J* H*⁻¹ J*ᵀ",
+        pivot: 0,
+        value: 0.0,
+        hint: "J* loses rank: a singular posture, or fewer than 6 joints for a 6-D task",
+    })
+}
+
+fn symmetrize<R: nalgebra::Dim, S: nalgebra::RawStorageMut<f64, R, R>>(a: &mut nalgebra::Matrix<f64, R, R, S>) {
+    let n = a.nrows();
+    for i in 0..n {
+        for k in i + 1..n {
+            let s = 0.5 * (a[(i, k)] + a[(k, i)]);
+            a[(i, k)] = s;
+            a[(k, i)] = s;
+        }
+    }
+}
+
+/// `J*`, `H*`, `R_h`, `K`, `M_c` of hand `frame` for a floating-base model at joint positions
+/// `q` (base pose from `data`). Returns `data`'s [`FreeFlying`]; allocates nothing.
+///
+/// Errors: fixed base ([`DynamicsError::FixedBase`]); `H_b` not positive definite (no mass, or a
+/// robot whose locked inertia is singular, e.g. point masses on a line); bad `q` or `frame`.
+/// A singular `H*` (a massless moving body) is not an error here: `J*` and `H*` are still
+/// returned, and the functions that need `H*⁻¹` ([`q_star_into`], [`FreeFlying::lambda_star`])
+/// report it.
+pub fn free_flying<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: FrameId) -> Result<&'d FreeFlying, DynamicsError> {
+    data.check_frame(frame)?;
+    if !data.floating {
+        return Err(DynamicsError::FixedBase { what: "the free-flying quantities (J*, H*, K)" });
+    }
+    crba(model, data, q)?;
+    let n = data.nq;
+    let mut hb: Matrix6<f64> = data.mass_matrix.fixed_view::<6, 6>(0, 0).into_owned();
+    cholesky_in_place(&mut hb, 6).map_err(|(pivot, value)| DynamicsError::NotPositiveDefinite {
+        what: "the base block H_b of the mass matrix (the composite inertia of the whole robot)",
+        pivot,
+        value,
+        hint: "the robot needs mass and a locked inertia about its CoM that is not singular",
+    })?;
+    fill_jacobian(data, frame);
+    fill_locked(model, data)?;
+    let hand = frame_pose_updated(data, frame).trans;
+    let h = &data.mass_matrix;
+    let j = &data.jacobian;
+    let ff = &mut data.free_flying;
+    ff.frame = frame;
+    // SPEC §4.3: V_b = −H_b⁻¹ H_bm φ̇ at zero momentum.
+    ff.hb_inv_hbm.copy_from(&h.view((0, 6), (6, n)));
+    cholesky_solve_in_place(&hb, 6, &mut ff.hb_inv_hbm, n);
+    // J* = J_m − J_b H_b⁻¹ H_bm.
+    ff.j_star.copy_from(&j.columns(6, n));
+    ff.j_star.gemm(-1.0, &j.fixed_columns::<6>(0), &ff.hb_inv_hbm, 1.0);
+    // H* = H_m − H_bmᵀ H_b⁻¹ H_bm (Schur complement).
+    ff.h_star.copy_from(&h.view((6, 6), (n, n)));
+    ff.h_star.gemm_tr(-1.0, &h.view((0, 6), (6, n)), &ff.hb_inv_hbm, 1.0);
+    symmetrize(&mut ff.h_star);
+    // Eqs. 24–27: R_h and K = R_h⁻ᵀ M_c R_h⁻¹.
+    let c = &data.centroidal;
+    ff.total_mass = c.total_mass;
+    ff.com = c.com;
+    ff.m_c = c.m_c;
+    ff.hand_point = hand;
+    let r_gh = (hand - c.com).cross_matrix();
+    ff.r_h = Matrix6::identity();
+    ff.r_h.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-r_gh));
+    let mut r_h_inv = Matrix6::identity();
+    r_h_inv.fixed_view_mut::<3, 3>(0, 3).copy_from(&r_gh);
+    ff.k = r_h_inv.transpose() * c.m_c * r_h_inv;
+    symmetrize(&mut ff.k);
+    // H* factor, H*⁻¹J*ᵀ and Λ*⁻¹ = J* H*⁻¹ J*ᵀ for Q* (Eq. 35).
+    ff.h_star_chol.copy_from(&ff.h_star);
+    ff.h_star_pivot = cholesky_in_place(&mut ff.h_star_chol, n).err();
+    if ff.h_star_pivot.is_none() {
+        ff.h_star_inv_jt.tr_copy_from(&ff.j_star);
+        cholesky_solve_in_place(&ff.h_star_chol, n, &mut ff.h_star_inv_jt, 6);
+        ff.j_star.mul_to(&ff.h_star_inv_jt, &mut ff.lambda_star_inv);
+        symmetrize(&mut ff.lambda_star_inv);
+    } else {
+        ff.lambda_star_inv.fill(0.0);
+    }
+    Ok(&data.free_flying)
+}
+
+/// `(K + W)` factored; errors name `K + W`.
+fn k_plus_w(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<Cholesky<f64, nalgebra::U6>, DynamicsError> {
+    check_spatial_inertia(w)?;
+    Cholesky::new(ff.k + w).ok_or(DynamicsError::NotPositiveDefinite {
+        what: "K + W",
+        pivot: 0,
+        value: 0.0,
+        hint: "K (the locked robot at the hand) must be positive definite and W positive semidefinite",
+    })
+}
+
+/// The effective payload `W·S = W − W (K + W)⁻¹ W` (SPEC §4.4, Eqs. 31, 35): the payload as the
+/// joints feel it, `F_h = (W·S) J* φ̈`. `w` is the payload's spatial inertia about the hand point,
+/// world axes ([`crate::Payload::spatial_inertia`]). This form needs only `K + W` invertible, so
+/// a singular `W` (a point mass) is fine. Symmetric, `0 ≤ W·S ≤ W` and `≤ K`.
+pub fn effective_payload(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<Matrix6<f64>, DynamicsError> {
+    let chol = k_plus_w(ff, w)?;
+    let mut ws = w - w * chol.solve(w);
+    symmetrize(&mut ws);
+    Ok(ws)
+}
+
+/// `W·S` in the paper's form `(W⁻¹ + K⁻¹)⁻¹` (Eq. 35). Needs `W` positive definite (errors for a
+/// point mass); [`effective_payload`] is the form to use. Kept for cross-checking.
+pub fn effective_payload_inverse_form(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<Matrix6<f64>, DynamicsError> {
+    check_spatial_inertia(w)?;
+    let w_inv = Cholesky::new(*w).ok_or(not_pd_w())?.inverse();
+    let k_inv = k_chol(ff)?.inverse();
+    let mut ws = Cholesky::new(w_inv + k_inv).ok_or(not_pd_w())?.inverse();
+    symmetrize(&mut ws);
+    Ok(ws)
+}
+
+fn not_pd_w() -> DynamicsError {
+    DynamicsError::NotPositiveDefinite {
+        what: "the payload inertia W",
+        pivot: 0,
+        value: 0.0,
+        hint: "this form needs W⁻¹; a point mass has no rotational inertia (use effective_payload / q_star_into)",
+    }
+}
+
+fn k_chol(ff: &FreeFlying) -> Result<Cholesky<f64, nalgebra::U6>, DynamicsError> {
+    Cholesky::new(ff.k).ok_or(DynamicsError::NotPositiveDefinite {
+        what: "K",
+        pivot: 0,
+        value: 0.0,
+        hint: "call free_flying first; K is positive definite whenever H_b is",
+    })
+}
+
+/// `S = (K + W)⁻¹ K` (Eq. 30): the hand's acceleration at rest is `V̇_h = S J* φ̈`.
+pub fn s_matrix(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<Matrix6<f64>, DynamicsError> {
+    Ok(k_plus_w(ff, w)?.solve(&ff.k))
+}
+
+/// `Q*` (n × 6) into `out`: `τ = Q* F_h` at rest in orbit (Eqs. 33–35), the joint torques that
+/// make the hand exert the wrench `F_h` on a payload of spatial inertia `w`. Allocates nothing.
+///
+/// - `W` positive definite (numerical rank 6): the paper's `Q* = J*ᵀ (I + Λ* (W⁻¹ + K⁻¹))`
+///   ([`q_star_eq35_into`]).
+/// - `W` singular (a point mass, a thin rod; eigenvalues below [`SPATIAL_INERTIA_RANK_TOL`]
+///   × the largest count as zero): only wrenches in `range(W·S) = range(W)` can be exerted
+///   (a point mass at `c` takes `[f; c × f]`), and they do not fix `J* φ̈` (e.g. the hand's spin
+///   under a point mass is free). [`q_star_range_into`] then picks, as Eq. 11 does, the `φ̈` of
+///   least `φ̈ᵀ H* φ̈` among those producing `F_h`. `Q* F_h` is meaningful only for `F_h` in
+///   `range(W)`; the component outside is not produced (it enters only through `J*ᵀ F_h`).
+///
+/// Errors: bad `w` (named `W`), `out` not n × 6, `H*` or `J* H*⁻¹ J*ᵀ` (restricted to
+/// `range(W)` for a singular `W`) not positive definite.
+pub fn q_star_into(ff: &FreeFlying, w: &Matrix6<f64>, out: &mut DMatrix<f64>) -> Result<(), DynamicsError> {
+    let eig = check_spatial_inertia(w)?;
+    if eig.eigenvalues.min() > SPATIAL_INERTIA_RANK_TOL * eig.eigenvalues.max() {
+        q_star_eq35_into(ff, w, out)
+    } else {
+        q_star_range_into(ff, w, out)
+    }
+}
+
+/// [`q_star_into`], allocating the result.
+pub fn q_star(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<DMatrix<f64>, DynamicsError> {
+    let mut out = DMatrix::zeros(ff.j_star.ncols(), 6);
+    q_star_into(ff, w, &mut out)?;
+    Ok(out)
+}
+
+/// The paper's `Q* = J*ᵀ (I + Λ* (W⁻¹ + K⁻¹))` (Eq. 35, `(W·S)⁻¹ = W⁻¹ + K⁻¹`). Needs `W`
+/// positive definite.
+pub fn q_star_eq35_into(ff: &FreeFlying, w: &Matrix6<f64>, out: &mut DMatrix<f64>) -> Result<(), DynamicsError> {
+    check_out(ff, out)?;
+    check_spatial_inertia(w)?;
+    ff.check_h_star()?;
+    let lambda = lambda_chol(&ff.lambda_star_inv)?.inverse();
+    let w_inv = Cholesky::new(*w).ok_or(not_pd_w())?.inverse();
+    let k_inv = k_chol(ff)?.inverse();
+    apply(ff, &(lambda * (w_inv + k_inv)), out);
+    Ok(())
+}
+
+/// `Q*` for any positive semidefinite `W`, through the numerical range of `W`: with `U` an
+/// orthonormal basis of `range(W)`, `Q* = J*ᵀ (I + U (Uᵀ Λ*⁻¹ U)⁻¹ (Uᵀ (W·S) U)⁻¹ Uᵀ)` — the
+/// least-`φ̈ᵀH*φ̈` joint acceleration that produces `F_h ∈ range(W)` (see [`q_star_into`]).
+/// Equals [`q_star_eq35_into`] when `W` is positive definite.
+pub fn q_star_range_into(ff: &FreeFlying, w: &Matrix6<f64>, out: &mut DMatrix<f64>) -> Result<(), DynamicsError> {
+    check_out(ff, out)?;
+    let eig = check_spatial_inertia(w)?;
+    ff.check_h_star()?;
+    let ws = effective_payload(ff, w)?;
+    let tol = SPATIAL_INERTIA_RANK_TOL * eig.eigenvalues.max();
+    let mut u = Matrix6::<f64>::zeros();
+    let mut r = 0;
+    for k in 0..6 {
+        if eig.eigenvalues[k] > tol {
+            u.column_mut(r).copy_from(&eig.eigenvectors.column(k));
+            r += 1;
+        }
+    }
+    // r × r blocks in 6×6 buffers, padded with the identity (U's unused columns are zero).
+    let pad = |mut m: Matrix6<f64>| {
+        for i in r..6 {
+            m.row_mut(i).fill(0.0);
+            m.column_mut(i).fill(0.0);
+            m[(i, i)] = 1.0;
+        }
+        m
+    };
+    let a_inv = lambda_chol(&pad(u.transpose() * ff.lambda_star_inv * u))?.inverse();
+    let m_inv = Cholesky::new(pad(u.transpose() * ws * u))
+        .ok_or(DynamicsError::NotPositiveDefinite {
+            what: "W·S on range(W)",
+            pivot: 0,
+            value: 0.0,
+            hint: "W·S must have the rank of W (K positive definite)",
+        })?
+        .inverse();
+    apply(ff, &(u * a_inv * m_inv * u.transpose()), out);
+    Ok(())
+}
+
+fn check_out(ff: &FreeFlying, out: &DMatrix<f64>) -> Result<(), DynamicsError> {
+    let n = ff.j_star.ncols();
+    if out.nrows() != n {
+        return Err(DynamicsError::WrongLength { arg: "Q* output rows", expected: n, got: out.nrows() });
+    }
+    if out.ncols() != 6 {
+        return Err(DynamicsError::WrongLength { arg: "Q* output columns", expected: 6, got: out.ncols() });
+    }
+    Ok(())
+}
+
+/// `out = J*ᵀ (I + c)`.
+fn apply(ff: &FreeFlying, c: &Matrix6<f64>, out: &mut DMatrix<f64>) {
+    ff.j_star.tr_mul_to(&(Matrix6::identity() + c), out);
+}

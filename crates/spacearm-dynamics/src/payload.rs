@@ -1,0 +1,122 @@
+//! A rigid payload held at the hand and its spatial inertia `W` about the hand point (SPEC §4.3).
+//!
+//! Coordinates: everything is **world-aligned at the hand point**, like the frame Jacobians and
+//! `J*` it is combined with (SPEC §0): `com` is the vector from the hand frame's origin to the
+//! payload's CoM and `inertia` its rotational inertia about that CoM, both in world axes. A
+//! payload described in the hand frame (e.g. from a CAD file) is turned into this form with
+//! [`Payload::in_world`] and the hand frame's world rotation.
+
+use nalgebra::{Matrix3, Matrix6, SymmetricEigen, Vector3};
+use spacearm_model::validate::INERTIA_REL_TOL;
+
+use crate::error::DynamicsError;
+
+/// A validated rigid payload: mass > 0, CoM offset from the hand point, rotational inertia
+/// about the CoM (symmetric, positive semidefinite, principal moments obeying the triangle
+/// inequality within [`INERTIA_REL_TOL`]). World-aligned hand-point coordinates (module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Payload {
+    mass: f64,
+    com: Vector3<f64>,
+    inertia: Matrix3<f64>,
+}
+
+impl Payload {
+    /// A payload of `mass` kg with CoM at `com` (m, from the hand point) and rotational inertia
+    /// `inertia` (kg·m², about the CoM), both in world axes. Errors name the field at fault.
+    pub fn new(mass: f64, com: Vector3<f64>, inertia: Matrix3<f64>) -> Result<Self, DynamicsError> {
+        let bad = |field, reason: String| Err(DynamicsError::BadPayload { field, reason });
+        if !(mass.is_finite() && mass > 0.0) {
+            return bad("mass", format!("{mass} kg; it must be finite and > 0"));
+        }
+        if let Some(k) = com.iter().position(|x| !x.is_finite()) {
+            return bad("com", format!("component {k} is {}", com[k]));
+        }
+        if let Some(k) = inertia.iter().position(|x| !x.is_finite()) {
+            return bad("inertia", format!("entry {} is {}", k, inertia[k]));
+        }
+        let scale = inertia.abs().max().max(f64::MIN_POSITIVE);
+        if (inertia - inertia.transpose()).abs().max() > 1e-9 * scale {
+            return bad("inertia", format!("not symmetric: {inertia:?}"));
+        }
+        let mut moments: [f64; 3] = SymmetricEigen::new(inertia).eigenvalues.into();
+        moments.sort_by(f64::total_cmp);
+        let tol = INERTIA_REL_TOL * moments.iter().map(|x| x.abs()).sum::<f64>();
+        if moments[0] < -tol {
+            return bad("inertia", format!("not positive semidefinite (principal moments {moments:?} kg·m²)"));
+        }
+        if moments[2] > moments[0] + moments[1] + tol {
+            return bad("inertia", format!("principal moments {moments:?} kg·m² violate the triangle inequality"));
+        }
+        Ok(Payload { mass, com, inertia })
+    }
+
+    /// A point mass of `mass` kg at the hand point: its `W = diag(m I₃, 0)` is singular.
+    pub fn point_mass(mass: f64) -> Result<Self, DynamicsError> {
+        Self::new(mass, Vector3::zeros(), Matrix3::zeros())
+    }
+
+    /// Reads `com` and `inertia` as given in the **hand frame** and returns the payload in
+    /// world axes: `c_w = R c`, `I_w = R I Rᵀ`, with `hand_rotation` the hand frame's rotation
+    /// in the world (e.g. `frame_placement(..).rot`). Errors if it is not a rotation.
+    pub fn in_world(&self, hand_rotation: &Matrix3<f64>) -> Result<Self, DynamicsError> {
+        let r = hand_rotation;
+        let orthonormal = (r.transpose() * r - Matrix3::identity()).abs().max() <= 1e-9;
+        if !(orthonormal && r.determinant() > 0.0) {
+            return Err(DynamicsError::BadPayload { field: "hand_rotation", reason: format!("not a rotation matrix: {r:?}") });
+        }
+        let inertia = r * self.inertia * r.transpose();
+        Ok(Payload { mass: self.mass, com: r * self.com, inertia: (inertia + inertia.transpose()) * 0.5 })
+    }
+
+    pub fn mass(&self) -> f64 {
+        self.mass
+    }
+    /// CoM offset from the hand point, world axes, m.
+    pub fn com(&self) -> Vector3<f64> {
+        self.com
+    }
+    /// Rotational inertia about the CoM, world axes, kg·m².
+    pub fn inertia(&self) -> Matrix3<f64> {
+        self.inertia
+    }
+
+    /// `W = [[m I₃, −m c̃], [m c̃, I_c − m c̃ c̃]]` (SPEC §4.3), the payload's spatial inertia about
+    /// the hand point: `F_h = W V̇_h` at rest (Eq. 29).
+    pub fn spatial_inertia(&self) -> Matrix6<f64> {
+        let m = self.mass;
+        let cx = self.com.cross_matrix();
+        let mut w = Matrix6::zeros();
+        w.fixed_view_mut::<3, 3>(0, 0).fill_diagonal(m);
+        w.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-cx * m));
+        w.fixed_view_mut::<3, 3>(3, 0).copy_from(&(cx * m));
+        w.fixed_view_mut::<3, 3>(3, 3).copy_from(&(self.inertia - cx * cx * m));
+        w
+    }
+}
+
+/// Relative size below which an eigenvalue of a spatial inertia `W` counts as zero
+/// (a point mass has three exact zeros, computed as ~1e-16·m).
+pub const SPATIAL_INERTIA_RANK_TOL: f64 = 1e-9;
+
+/// Checks a 6×6 spatial inertia given as a matrix (finite, symmetric, positive semidefinite
+/// within [`SPATIAL_INERTIA_RANK_TOL`], not zero) and returns its eigen-decomposition.
+pub(crate) fn check_spatial_inertia(w: &Matrix6<f64>) -> Result<SymmetricEigen<f64, nalgebra::U6>, DynamicsError> {
+    let bad = |reason: String| Err(DynamicsError::BadPayload { field: "W", reason });
+    if let Some(k) = w.iter().position(|x| !x.is_finite()) {
+        return bad(format!("entry ({}, {}) is {}", k % 6, k / 6, w[k]));
+    }
+    let scale = w.abs().max();
+    if scale == 0.0 {
+        return bad("is zero".into());
+    }
+    if (w - w.transpose()).abs().max() > 1e-9 * scale {
+        return bad("is not symmetric".into());
+    }
+    let eig = SymmetricEigen::new((w + w.transpose()) * 0.5);
+    let (lo, hi) = (eig.eigenvalues.min(), eig.eigenvalues.max());
+    if lo < -SPATIAL_INERTIA_RANK_TOL * hi {
+        return bad(format!("is not positive semidefinite (smallest eigenvalue {lo:e}, largest {hi:e})"));
+    }
+    Ok(eig)
+}

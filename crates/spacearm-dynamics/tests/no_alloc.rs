@@ -1,0 +1,59 @@
+//! After `model.data()`, the fixed- and floating-base hot paths allocate nothing.
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use common::{Rng, random_tree};
+use spacearm_dynamics::*;
+use spacearm_model::{Base, FrameId};
+
+struct CountingAlloc;
+thread_local! { static ALLOCS: Cell<usize> = const { Cell::new(0) }; }
+unsafe impl GlobalAlloc for CountingAlloc {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+#[global_allocator]
+static GLOBAL: CountingAlloc = CountingAlloc;
+
+fn count(f: impl FnOnce()) -> usize {
+    let before = ALLOCS.with(|c| c.get());
+    f();
+    ALLOCS.with(|c| c.get()) - before
+}
+
+#[test]
+fn dynamics_hot_paths_do_not_allocate() {
+    for base in [Base::Fixed, Base::Floating] {
+        let model = random_tree(21, 7, base);
+        let mut data = model.data();
+        let mut rng = Rng(21);
+        let q = rng.vec(model.nq(), -1.0, 1.0);
+        let v = rng.vec(model.nv(), -1.0, 1.0);
+        let a = rng.vec(model.nv(), -1.0, 1.0);
+        let frame = FrameId(model.frames().len() - 1);
+        let checks: [(&str, usize); 9] = [
+            ("forward_kinematics", count(|| forward_kinematics(&model, &mut data, &q).unwrap())),
+            ("frame_placement", count(|| drop(frame_placement(&model, &mut data, &q, frame).unwrap()))),
+            ("center_of_mass", count(|| drop(center_of_mass(&model, &mut data, &q).unwrap()))),
+            ("frame_jacobian", count(|| drop(frame_jacobian(&model, &mut data, &q, frame).unwrap()))),
+            ("frame_jdot_qdot", count(|| drop(frame_jdot_qdot(&model, &mut data, &q, &v, frame).unwrap()))),
+            ("rnea", count(|| drop(rnea(&model, &mut data, &q, &v, &a).unwrap()))),
+            ("nonlinear_effects", count(|| drop(nonlinear_effects(&model, &mut data, &q, &v).unwrap()))),
+            ("crba", count(|| drop(crba(&model, &mut data, &q).unwrap()))),
+            // A singular posture is possible on a random tree; the error path must not allocate either.
+            ("operational_space_inertia", count(|| drop(operational_space_inertia(&model, &mut data, &q, frame, &[0, 1, 2])))),
+        ];
+        for (name, n) in checks {
+            assert_eq!(n, 0, "{base:?}: {name} allocated {n} times");
+        }
+        // Errors for bad input must not allocate either (they carry only static strings).
+        assert_eq!(count(|| drop(rnea(&model, &mut data, &q[..1], &v, &a))), 0);
+    }
+}
