@@ -4,9 +4,9 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use spacearm::dynamics::{crba, forward_kinematics, frame_jacobian, frame_jdot_qdot, rnea};
 use spacearm::capability::fixed_base::{Task, TorqueLimits, ime_at};
 use spacearm::capability::{ImeVariant, PayloadInertia, TaskAxes};
+use spacearm::dynamics::{crba, forward_kinematics, frame_jacobian, frame_jdot_qdot, rnea};
 use spacearm::prelude::*;
 
 fn bench(c: &mut Criterion) {

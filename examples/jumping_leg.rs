@@ -53,11 +53,7 @@ enum Parsed {
 }
 
 fn parse_args(mut it: impl Iterator<Item = String>) -> Result<Parsed, String> {
-    let mut args = Args {
-        out: PathBuf::from("target/figures/jumping_leg"),
-        json: false,
-        urdf: None,
-    };
+    let mut args = Args { out: PathBuf::from("target/figures/jumping_leg"), json: false, urdf: None };
     while let Some(a) = it.next() {
         let (flag, inline) = match a.split_once('=') {
             Some((f, v)) if f.starts_with("--") => (f.to_string(), Some(v.to_string())),
@@ -103,10 +99,7 @@ fn main() -> ExitCode {
         },
     };
     if model.nq() != 2 {
-        eprintln!(
-            "jumping_leg: the model has {} joints, the jumping leg needs 2 (ankle, knee)",
-            model.nq()
-        );
+        eprintln!("jumping_leg: the model has {} joints, the jumping leg needs 2 (ankle, knee)", model.nq());
         return ExitCode::from(2);
     }
     let setup = match Setup::of(&model) {
@@ -123,12 +116,7 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let knees = match study
-        .fig67
-        .iter()
-        .map(|p| knee(&model, p))
-        .collect::<Result<Vec<_>, _>>()
-    {
+    let knees = match study.fig67.iter().map(|p| knee(&model, p)).collect::<Result<Vec<_>, _>>() {
         Ok(k) => k,
         Err(e) => {
             eprintln!("jumping_leg: {e}");
@@ -138,10 +126,7 @@ fn main() -> ExitCode {
     let figures = match write_figures(&args.out, &study, &knees) {
         Ok(f) => f,
         Err(e) => {
-            eprintln!(
-                "jumping_leg: writing the figures under {} failed: {e}",
-                args.out.display()
-            );
+            eprintln!("jumping_leg: writing the figures under {} failed: {e}", args.out.display());
             return ExitCode::from(1);
         }
     };
@@ -196,22 +181,11 @@ impl Setup {
         let mut data = model.data();
         let hip = model.frame_id("hip").map_err(|e| e.to_string())?;
         let q = [0.0; 2];
-        let h = spacearm::dynamics::frame_placement(model, &mut data, &q, hip)
-            .map_err(|e| e.to_string())?
-            .trans;
-        let k = data
-            .body_pose(1)
-            .ok_or("the model has no second body")?
-            .trans;
-        let f = data
-            .body_pose(0)
-            .ok_or("the model has no first body")?
-            .trans;
+        let h = spacearm::dynamics::frame_placement(model, &mut data, &q, hip).map_err(|e| e.to_string())?.trans;
+        let k = data.body_pose(1).ok_or("the model has no second body")?.trans;
+        let f = data.body_pose(0).ok_or("the model has no first body")?.trans;
         let mass = |i: usize| model.bodies().get(i).map_or(0.0, |b| b.inertia.mass);
-        Ok(Setup {
-            link_mass: [mass(0), mass(1)],
-            link_length: [(k - f).norm(), (h - k).norm()],
-        })
+        Ok(Setup { link_mass: [mass(0), mass(1)], link_length: [(k - f).norm(), (h - k).norm()] })
     }
 }
 
@@ -219,10 +193,7 @@ impl Setup {
 fn knee(model: &Model, p: &Posture) -> Result<[f64; 2], String> {
     let mut data = model.data();
     forward_kinematics(model, &mut data, &[p.phi1, p.phi2]).map_err(|e| e.to_string())?;
-    let k = data
-        .body_pose(1)
-        .ok_or("the model has no second body")?
-        .trans;
+    let k = data.body_pose(1).ok_or("the model has no second body")?.trans;
     Ok([k.x, k.z])
 }
 
@@ -250,18 +221,10 @@ fn radial(e: &Ellipse, t: f64) -> f64 {
     let s: f64 = (0..2)
         .map(|k| {
             let c = d[0] * e.axes[k][0] + d[1] * e.axes[k][1];
-            if e.semi_axes[k].is_finite() {
-                (c / e.semi_axes[k]).powi(2)
-            } else {
-                0.0
-            }
+            if e.semi_axes[k].is_finite() { (c / e.semi_axes[k]).powi(2) } else { 0.0 }
         })
         .sum();
-    if s > 0.0 {
-        1.0 / s.sqrt()
-    } else {
-        f64::INFINITY
-    }
+    if s > 0.0 { 1.0 / s.sqrt() } else { f64::INFINITY }
 }
 
 /// IME vs MFE at one posture: the largest radial ratio over 3600 directions, and where.
@@ -281,21 +244,12 @@ fn containment(p: &Posture) -> Containment {
             (max_ratio, at_deg) = (r, t.to_degrees());
         }
     }
-    Containment {
-        max_ratio,
-        at_deg,
-        along_x: p.ime.along_x / p.mfe.along_x,
-        along_z: p.ime.along_z / p.mfe.along_z,
-    }
+    Containment { max_ratio, at_deg, along_x: p.ime.along_x / p.mfe.along_x, along_z: p.ime.along_z / p.mfe.along_z }
 }
 
 /// Whether the IME's major axis lies on the shorter arc between the DME's and the MFE's.
 fn ime_axis_between(p: &Posture) -> bool {
-    let (d, i, m) = (
-        axis_deg(p.dme.axes[0]),
-        axis_deg(p.ime.axes[0]),
-        axis_deg(p.mfe.axes[0]),
-    );
+    let (d, i, m) = (axis_deg(p.dme.axes[0]), axis_deg(p.ime.axes[0]), axis_deg(p.mfe.axes[0]));
     (axis_diff(d, i).abs() + axis_diff(i, m).abs() - axis_diff(d, m).abs()).abs() < 1e-9
 }
 
@@ -308,19 +262,12 @@ fn single_interior_peak(v: &[f64]) -> bool {
     let Some(k) = (0..v.len()).max_by(|&a, &b| v[a].total_cmp(&v[b])) else {
         return false;
     };
-    k > 0
-        && k + 1 < v.len()
-        && v[..=k].windows(2).all(|w| w[1] > w[0])
-        && v[k..].windows(2).all(|w| w[1] < w[0])
+    k > 0 && k + 1 < v.len() && v[..=k].windows(2).all(|w| w[1] > w[0]) && v[k..].windows(2).all(|w| w[1] < w[0])
 }
 
 /// Sweep rows to print: every ~0.1 rad plus the last sample.
 fn table_rows(phi1: &[f64]) -> Vec<usize> {
-    let step = if phi1.len() > 2 {
-        ((0.1 / (phi1[1] - phi1[0])).round() as usize).max(1)
-    } else {
-        1
-    };
+    let step = if phi1.len() > 2 { ((0.1 / (phi1[1] - phi1[0])).round() as usize).max(1) } else { 1 };
     let mut rows: Vec<usize> = (0..phi1.len()).step_by(step).collect();
     if let Some(last) = phi1.len().checked_sub(1)
         && rows.last() != Some(&last)
@@ -338,10 +285,7 @@ fn report(o: &mut String, s: &JumpingLeg, setup: &Setup, knees: &[[f64; 2]], urd
         Some(p) => format!("URDF {}", p.display()),
         None => "built-in spacearm::models::jumping_leg()".to_string(),
     };
-    w!(
-        o,
-        "Jumping leg: Kurazume & Hasegawa §3.1 (SPEC §3), model: {model}"
-    );
+    w!(o, "Jumping leg: Kurazume & Hasegawa §3.1 (SPEC §3), model: {model}");
     w!(o);
     w!(o, "Setup");
     w!(
@@ -352,50 +296,16 @@ fn report(o: &mut String, s: &JumpingLeg, setup: &Setup, knees: &[[f64; 2]], urd
         setup.link_mass[1],
         setup.link_length[1]
     );
-    w!(
-        o,
-        "  body           {BODY_MASS} kg point mass at frame `hip` (the payload)"
-    );
-    w!(
-        o,
-        "  torque limits  τ^lim = {TORQUE_LIMIT} N·m on both joints"
-    );
-    w!(
-        o,
-        "  task           hip [x, z]; at rest (q̇ = 0), no gravity in b: every set is centred at 0 (Eq. 18)"
-    );
-    w!(
-        o,
-        "  angles         φ₁ of link 1 from the ground (+x), φ₂ the knee's relative angle"
-    );
+    w!(o, "  body           {BODY_MASS} kg point mass at frame `hip` (the payload)");
+    w!(o, "  torque limits  τ^lim = {TORQUE_LIMIT} N·m on both joints");
+    w!(o, "  task           hip [x, z]; at rest (q̇ = 0), no gravity in b: every set is centred at 0 (Eq. 18)");
+    w!(o, "  angles         φ₁ of link 1 from the ground (+x), φ₂ the knee's relative angle");
 
     let p = &s.fig3;
     w!(o);
-    w!(
-        o,
-        "Fig. 3  φ₁ = {:.0}°, φ₂ = {:.0}°, hip at (x, z) = ({:.3}, {:.3}) m",
-        p.phi1.to_degrees(),
-        p.phi2.to_degrees(),
-        p.hip[0],
-        p.hip[1]
-    );
-    w!(
-        o,
-        "  {:<4} {:<5} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}",
-        "set",
-        "unit",
-        "semi-ax 1",
-        "semi-ax 2",
-        "dir 1 [°]",
-        "dir 2 [°]",
-        "along x",
-        "along z"
-    );
-    for (name, unit, e) in [
-        ("IME", "N", &p.ime),
-        ("DME", "m/s²", &p.dme),
-        ("MFE", "N", &p.mfe),
-    ] {
+    w!(o, "Fig. 3  φ₁ = {:.0}°, φ₂ = {:.0}°, hip at (x, z) = ({:.3}, {:.3}) m", p.phi1.to_degrees(), p.phi2.to_degrees(), p.hip[0], p.hip[1]);
+    w!(o, "  {:<4} {:<5} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}", "set", "unit", "semi-ax 1", "semi-ax 2", "dir 1 [°]", "dir 2 [°]", "along x", "along z");
+    for (name, unit, e) in [("IME", "N", &p.ime), ("DME", "m/s²", &p.dme), ("MFE", "N", &p.mfe)] {
         w!(
             o,
             "  {:<4} {:<5} {:>10.3} {:>10.3} {:>10.1} {:>10.1} {:>10.3} {:>10.3}{}",
@@ -410,24 +320,10 @@ fn report(o: &mut String, s: &JumpingLeg, setup: &Setup, knees: &[[f64; 2]], urd
             if e.empty { "  (empty)" } else { "" }
         );
     }
-    w!(
-        o,
-        "  (dir k: principal direction of semi-axis k, degrees from +x; along x/z: center-to-boundary length)"
-    );
+    w!(o, "  (dir k: principal direction of semi-axis k, degrees from +x; along x/z: center-to-boundary length)");
     let c = containment(p);
-    w!(
-        o,
-        "  IME / MFE      along x {:.3}, along z {:.3}; largest over all directions {:.3} (at {:.1}° from +x)",
-        c.along_x,
-        c.along_z,
-        c.max_ratio,
-        c.at_deg
-    );
-    w!(
-        o,
-        "                 → IME inside the MFE in every direction: {}",
-        yes_no(c.max_ratio < 1.0)
-    );
+    w!(o, "  IME / MFE      along x {:.3}, along z {:.3}; largest over all directions {:.3} (at {:.1}° from +x)", c.along_x, c.along_z, c.max_ratio, c.at_deg);
+    w!(o, "                 → IME inside the MFE in every direction: {}", yes_no(c.max_ratio < 1.0));
     w!(
         o,
         "  major axes     DME {:.1}°, IME {:.1}°, MFE {:.1}° → IME's between DME's and MFE's: {}",
@@ -439,16 +335,9 @@ fn report(o: &mut String, s: &JumpingLeg, setup: &Setup, knees: &[[f64; 2]], urd
 
     let w = &s.fig4;
     let rows = table_rows(&w.phi1);
-    let (first, last) = (
-        w.phi1.first().copied().unwrap_or(0.0),
-        w.phi1.last().copied().unwrap_or(0.0),
-    );
+    let (first, last) = (w.phi1.first().copied().unwrap_or(0.0), w.phi1.last().copied().unwrap_or(0.0));
     w!(o);
-    w!(
-        o,
-        "Fig. 4  IME length along +z, foot under the hip (φ₂ = π − 2φ₁); {} samples, φ₁ ∈ [{first:.2}, {last:.2}] rad",
-        w.phi1.len()
-    );
+    w!(o, "Fig. 4  IME length along +z, foot under the hip (φ₂ = π − 2φ₁); {} samples, φ₁ ∈ [{first:.2}, {last:.2}] rad", w.phi1.len());
     sweep_table(o, &w.phi1, &w.ime_z, &rows, "IME z [N]", setup);
     w!(
         o,
@@ -458,21 +347,12 @@ fn report(o: &mut String, s: &JumpingLeg, setup: &Setup, knees: &[[f64; 2]], urd
         PI - 2.0 * w.peak_phi1,
         w.peak_ime_z
     );
-    w!(
-        o,
-        "  single interior peak: {}",
-        yes_no(single_interior_peak(&w.ime_z))
-    );
+    w!(o, "  single interior peak: {}", yes_no(single_interior_peak(&w.ime_z)));
 
     w!(o);
     w!(o, "Fig. 5  DME length along +z, same sweep");
     sweep_table(o, &w.phi1, &w.dme_z, &rows, "DME z [m/s²]", setup);
-    w!(
-        o,
-        "  strictly decreasing over all {} samples: {}",
-        w.dme_z.len(),
-        yes_no(strictly_decreasing(&w.dme_z))
-    );
+    w!(o, "  strictly decreasing over all {} samples: {}", w.dme_z.len(), yes_no(strictly_decreasing(&w.dme_z)));
 
     w!(o);
     w!(o, "Figs. 6–7  four postures, foot under the hip");
@@ -514,27 +394,11 @@ fn report(o: &mut String, s: &JumpingLeg, setup: &Setup, knees: &[[f64; 2]], urd
 
 fn sweep_table(o: &mut String, phi1: &[f64], v: &[f64], rows: &[usize], head: &str, setup: &Setup) {
     let reach = setup.link_length[0] + setup.link_length[1];
-    w!(
-        o,
-        "  {:>8} {:>8} {:>8} {:>9} {:>13}",
-        "φ₁ [rad]",
-        "φ₁ [°]",
-        "φ₂ [rad]",
-        "hip z [m]",
-        head
-    );
+    w!(o, "  {:>8} {:>8} {:>8} {:>9} {:>13}", "φ₁ [rad]", "φ₁ [°]", "φ₂ [rad]", "hip z [m]", head);
     for &i in rows {
         let (p, y) = (phi1[i], v[i]);
         // With φ₂ = π − 2φ₁ the thigh is at π − φ₁ from +x, so the hip is at z = (l₁ + l₂) sin φ₁.
-        w!(
-            o,
-            "  {:>8.2} {:>8.1} {:>8.3} {:>9.3} {:>13.3}",
-            p,
-            p.to_degrees(),
-            PI - 2.0 * p,
-            reach * p.sin(),
-            y
-        );
+        w!(o, "  {:>8.2} {:>8.1} {:>8.3} {:>9.3} {:>13.3}", p, p.to_degrees(), PI - 2.0 * p, reach * p.sin(), y);
     }
 }
 
@@ -545,13 +409,7 @@ fn yes_no(b: bool) -> &'static str {
 // ---------------------------------------------------------------------------------------------
 // JSON.
 
-fn to_json(
-    s: &JumpingLeg,
-    setup: &Setup,
-    knees: &[[f64; 2]],
-    figures: &[PathBuf],
-    urdf: Option<&Path>,
-) -> Result<Value, String> {
+fn to_json(s: &JumpingLeg, setup: &Setup, knees: &[[f64; 2]], figures: &[PathBuf], urdf: Option<&Path>) -> Result<Value, String> {
     let err = |e: serde_json::Error| format!("cannot serialize the study: {e}");
     let c = containment(&s.fig3);
     let mut fig3 = serde_json::to_value(&s.fig3).map_err(err)?;
@@ -566,10 +424,7 @@ fn to_json(
                 "ime_inside_mfe": c.max_ratio < 1.0,
             }),
         );
-        m.insert(
-            "ime_major_axis_between_dme_and_mfe".into(),
-            json!(ime_axis_between(&s.fig3)),
-        );
+        m.insert("ime_major_axis_between_dme_and_mfe".into(), json!(ime_axis_between(&s.fig3)));
     }
     let mut fig67 = Vec::with_capacity(s.fig67.len());
     for (p, k) in s.fig67.iter().zip(knees) {
@@ -613,34 +468,19 @@ fn to_json(
 // ---------------------------------------------------------------------------------------------
 // Figures.
 
-fn write_figures(
-    out: &Path,
-    s: &JumpingLeg,
-    knees: &[[f64; 2]],
-) -> Result<Vec<PathBuf>, svg::Error> {
+fn write_figures(out: &Path, s: &JumpingLeg, knees: &[[f64; 2]]) -> Result<Vec<PathBuf>, svg::Error> {
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let mut written = Vec::new();
-    let mut put =
-        |name: &str, size: (u32, u32), caption: &str, panels: &[Panel]| -> Result<(), svg::Error> {
-            let path = out.join(name);
-            svg::write(&path, size, caption, panels)?;
-            written.push(path);
-            Ok(())
-        };
+    let mut put = |name: &str, size: (u32, u32), caption: &str, panels: &[Panel]| -> Result<(), svg::Error> {
+        let path = out.join(name);
+        svg::write(&path, size, caption, panels)?;
+        written.push(path);
+        Ok(())
+    };
     let (c3, p3) = fig3(&s.fig3);
     put("fig3.svg", (1200, 620), &c3, &p3)?;
-    put(
-        "fig4.svg",
-        (900, 560),
-        "Fig. 4 — vertical force from the IME (foot under the hip, φ₂ = π − 2φ₁)",
-        &[fig4(s)],
-    )?;
-    put(
-        "fig5.svg",
-        (900, 560),
-        "Fig. 5 — vertical acceleration from the DME (same sweep)",
-        &[fig5(s)],
-    )?;
+    put("fig4.svg", (900, 560), "Fig. 4 — vertical force from the IME (foot under the hip, φ₂ = π − 2φ₁)", &[fig4(s)])?;
+    put("fig5.svg", (900, 560), "Fig. 5 — vertical acceleration from the DME (same sweep)", &[fig5(s)])?;
     let (c6, p6) = fig67(s, knees, true);
     put("fig6.svg", (1400, 560), &c6, &p6)?;
     let (c7, p7) = fig67(s, knees, false);
@@ -649,38 +489,20 @@ fn write_figures(
 }
 
 fn ellipse_shape(e: &Ellipse, center: [f64; 2], scale: f64, color: svg::RGBColor) -> Shape {
-    let c = [
-        center[0] + scale * e.center[0],
-        center[1] + scale * e.center[1],
-    ];
-    Shape::line(
-        svg::ellipse_boundary(c, e.semi_axes, e.axes, scale, 240),
-        color,
-    )
-    .width(3)
+    let c = [center[0] + scale * e.center[0], center[1] + scale * e.center[1]];
+    Shape::line(svg::ellipse_boundary(c, e.semi_axes, e.axes, scale, 240), color).width(3)
 }
 
 fn major_axis(e: &Ellipse, color: svg::RGBColor) -> Shape {
-    Shape::line(
-        svg::axis_segment(e.center, e.axes[0], e.semi_axes[0]),
-        color,
-    )
-    .width(1)
-    .dashed()
+    Shape::line(svg::axis_segment(e.center, e.axes[0], e.semi_axes[0]), color).width(1).dashed()
 }
 
 fn fig3(p: &Posture) -> (String, Vec<Panel>) {
-    let caption = format!(
-        "Fig. 3 — IME, MFE and DME at φ₁ = {:.0}°, φ₂ = {:.0}° (body 1 kg, τ^lim = 10 N·m)",
-        p.phi1.to_degrees(),
-        p.phi2.to_degrees()
-    );
+    let caption = format!("Fig. 3 — IME, MFE and DME at φ₁ = {:.0}°, φ₂ = {:.0}° (body 1 kg, τ^lim = 10 N·m)", p.phi1.to_degrees(), p.phi2.to_degrees());
     let mut force = Panel::new("force on the body [N]", "x [N]", "z [N]");
     force.shapes = vec![
-        ellipse_shape(&p.mfe, [0.0; 2], 1.0, svg::ORANGE_)
-            .label(format!("MFE (major axis {:.0}°)", axis_deg(p.mfe.axes[0]))),
-        ellipse_shape(&p.ime, [0.0; 2], 1.0, svg::BLUE_)
-            .label(format!("IME (major axis {:.0}°)", axis_deg(p.ime.axes[0]))),
+        ellipse_shape(&p.mfe, [0.0; 2], 1.0, svg::ORANGE_).label(format!("MFE (major axis {:.0}°)", axis_deg(p.mfe.axes[0]))),
+        ellipse_shape(&p.ime, [0.0; 2], 1.0, svg::BLUE_).label(format!("IME (major axis {:.0}°)", axis_deg(p.ime.axes[0]))),
         major_axis(&p.mfe, svg::ORANGE_),
         major_axis(&p.ime, svg::BLUE_),
     ];
@@ -690,8 +512,7 @@ fn fig3(p: &Posture) -> (String, Vec<Panel>) {
     force.range = svg::bbox(&force.shapes, &[]).map(|b| svg::pad(b, 0.06));
     let mut acc = Panel::new("acceleration of the body [m/s²]", "x [m/s²]", "z [m/s²]");
     acc.shapes = vec![
-        ellipse_shape(&p.dme, [0.0; 2], 1.0, svg::GREEN_)
-            .label(format!("DME (major axis {:.0}°)", axis_deg(p.dme.axes[0]))),
+        ellipse_shape(&p.dme, [0.0; 2], 1.0, svg::GREEN_).label(format!("DME (major axis {:.0}°)", axis_deg(p.dme.axes[0]))),
         major_axis(&p.dme, svg::GREEN_),
     ];
     acc.equal_aspect = true;
@@ -703,16 +524,8 @@ fn fig3(p: &Posture) -> (String, Vec<Panel>) {
 
 fn sweep_panel(phi1: &[f64], v: &[f64], y_label: &str, label: &str, color: svg::RGBColor) -> Panel {
     let mut panel = Panel::new("", "φ₁ [rad]", y_label);
-    panel.shapes = vec![
-        Shape::line(phi1.iter().copied().zip(v.iter().copied()).collect(), color)
-            .width(3)
-            .label(label),
-    ];
-    let top = v
-        .iter()
-        .copied()
-        .filter(|y| y.is_finite())
-        .fold(0.0, f64::max);
+    panel.shapes = vec![Shape::line(phi1.iter().copied().zip(v.iter().copied()).collect(), color).width(3).label(label)];
+    let top = v.iter().copied().filter(|y| y.is_finite()).fold(0.0, f64::max);
     panel.range = Some(((0.0, PI / 2.0), (0.0, 1.15 * top.max(1e-9))));
     panel.legend = Some(LegendPos::UpperRight);
     panel
@@ -720,70 +533,27 @@ fn sweep_panel(phi1: &[f64], v: &[f64], y_label: &str, label: &str, color: svg::
 
 fn fig4(s: &JumpingLeg) -> Panel {
     let w = &s.fig4;
-    let mut panel = sweep_panel(
-        &w.phi1,
-        &w.ime_z,
-        "IME length along z [N]",
-        "IME along +z",
-        svg::BLUE_,
-    );
-    panel.shapes.push(
-        Shape::line(
-            vec![(w.peak_phi1, 0.0), (w.peak_phi1, w.peak_ime_z)],
-            svg::GREY_,
-        )
-        .width(1)
-        .dashed(),
-    );
-    let text = format!(
-        "peak: φ₁ = {:.4} rad ({:.1}°), {:.2} N",
-        w.peak_phi1,
-        w.peak_phi1.to_degrees(),
-        w.peak_ime_z
-    );
+    let mut panel = sweep_panel(&w.phi1, &w.ime_z, "IME length along z [N]", "IME along +z", svg::BLUE_);
+    panel.shapes.push(Shape::line(vec![(w.peak_phi1, 0.0), (w.peak_phi1, w.peak_ime_z)], svg::GREY_).width(1).dashed());
+    let text = format!("peak: φ₁ = {:.4} rad ({:.1}°), {:.2} N", w.peak_phi1, w.peak_phi1.to_degrees(), w.peak_ime_z);
     // Annotation above the peak, shifted left when the peak is in the right half.
-    let dx = if w.peak_phi1 > 0.5 * PI / 2.0 {
-        -150
-    } else {
-        10
-    };
-    panel
-        .notes
-        .push(Note::new((w.peak_phi1, w.peak_ime_z), text, svg::RED_).offset(dx, -26));
+    let dx = if w.peak_phi1 > 0.5 * PI / 2.0 { -150 } else { 10 };
+    panel.notes.push(Note::new((w.peak_phi1, w.peak_ime_z), text, svg::RED_).offset(dx, -26));
     panel.legend = Some(LegendPos::UpperRight);
     panel
 }
 
 fn fig5(s: &JumpingLeg) -> Panel {
     let w = &s.fig4;
-    let label = if strictly_decreasing(&w.dme_z) {
-        "DME along +z (strictly decreasing)"
-    } else {
-        "DME along +z"
-    };
-    sweep_panel(
-        &w.phi1,
-        &w.dme_z,
-        "DME length along z [m/s²]",
-        label,
-        svg::GREEN_,
-    )
+    let label = if strictly_decreasing(&w.dme_z) { "DME along +z (strictly decreasing)" } else { "DME along +z" };
+    sweep_panel(&w.phi1, &w.dme_z, "DME length along z [m/s²]", label, svg::GREEN_)
 }
 
 fn fig67(s: &JumpingLeg, knees: &[[f64; 2]], ime: bool) -> (String, Vec<Panel>) {
     let pick = |p: &Posture| if ime { p.ime.clone() } else { p.dme.clone() };
-    let largest = s
-        .fig67
-        .iter()
-        .map(|p| pick(p).semi_axes[0])
-        .filter(|a| a.is_finite())
-        .fold(0.0, f64::max);
+    let largest = s.fig67.iter().map(|p| pick(p).semi_axes[0]).filter(|a| a.is_finite()).fold(0.0, f64::max);
     let scale = svg::nice_scale(largest, 0.7);
-    let (name, unit, color) = if ime {
-        ("IME", "N", svg::BLUE_)
-    } else {
-        ("DME", "m/s²", svg::GREEN_)
-    };
+    let (name, unit, color) = if ime { ("IME", "N", svg::BLUE_) } else { ("DME", "m/s²", svg::GREEN_) };
     let caption = format!(
         "Fig. {} — {name} at four postures, foot under the hip; ellipse drawn at the hip, scale 1 {unit} ↦ {} m",
         if ime { 6 } else { 7 },
@@ -795,35 +565,12 @@ fn fig67(s: &JumpingLeg, knees: &[[f64; 2]], ime: bool) -> (String, Vec<Panel>) 
         .zip(knees)
         .map(|(p, k)| {
             let e = pick(p);
-            let mut panel = Panel::new(
-                format!(
-                    "φ₁ = {:.0}°, φ₂ = {:.0}°; {name} z = {:.2} {unit}",
-                    p.phi1.to_degrees(),
-                    p.phi2.to_degrees(),
-                    e.along_z
-                ),
-                "x [m]",
-                "z [m]",
-            );
+            let mut panel =
+                Panel::new(format!("φ₁ = {:.0}°, φ₂ = {:.0}°; {name} z = {:.2} {unit}", p.phi1.to_degrees(), p.phi2.to_degrees(), e.along_z), "x [m]", "z [m]");
             panel.shapes = vec![
-                Shape::line(
-                    vec![(0.0, 0.0), (k[0], k[1]), (p.hip[0], p.hip[1])],
-                    svg::GREY_,
-                )
-                .width(4)
-                .dots(5)
-                .label("leg"),
-                ellipse_shape(&e, p.hip, scale, color)
-                    .label(format!("{name} (1 {unit} ↦ {} m)", fmt_scale(scale))),
-                Shape::line(
-                    vec![
-                        (p.hip[0], p.hip[1]),
-                        (p.hip[0], p.hip[1] + scale * e.along_z),
-                    ],
-                    svg::RED_,
-                )
-                .width(2)
-                .label(format!("{name} along +z")),
+                Shape::line(vec![(0.0, 0.0), (k[0], k[1]), (p.hip[0], p.hip[1])], svg::GREY_).width(4).dots(5).label("leg"),
+                ellipse_shape(&e, p.hip, scale, color).label(format!("{name} (1 {unit} ↦ {} m)", fmt_scale(scale))),
+                Shape::line(vec![(p.hip[0], p.hip[1]), (p.hip[0], p.hip[1] + scale * e.along_z)], svg::RED_).width(2).label(format!("{name} along +z")),
             ];
             panel.equal_aspect = true;
             panel
@@ -836,17 +583,12 @@ fn fig67(s: &JumpingLeg, knees: &[[f64; 2]], ime: bool) -> (String, Vec<Panel>) 
             range = Some(range.map_or(b, |r| svg::union(r, b)));
         }
     }
-    let range =
-        range.map(|((x0, x1), (y0, y1))| svg::pad(((x0.min(-0.2), x1), (y0.min(0.0), y1)), 0.05));
+    let range = range.map(|((x0, x1), (y0, y1))| svg::pad(((x0.min(-0.2), x1), (y0.min(0.0), y1)), 0.05));
     for (i, panel) in panels.iter_mut().enumerate() {
         panel.range = range;
         panel.hlines = vec![0.0];
         // One legend, in the first drawing (the folded leg leaves its upper right free).
-        panel.legend = if i == 0 {
-            Some(LegendPos::UpperRight)
-        } else {
-            None
-        };
+        panel.legend = if i == 0 { Some(LegendPos::UpperRight) } else { None };
     }
     (caption, panels)
 }

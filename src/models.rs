@@ -28,15 +28,18 @@ pub fn jumping_leg() -> Model {
 /// inertia about its own axis, which would make `M` singular for joint 7), effort limits
 /// 100 N·m; frame `hand` at the tip. The benchmark arm of the README.
 pub fn arm_7dof(base: Base) -> Model {
-    let mut d = ModelDescription::new("arm_7dof").link(LinkSpec::new("base").with_inertia(Inertia::cuboid(100.0, Vector3::new(0.5, 0.5, 0.5), Vector3::zeros())));
+    let mut d =
+        ModelDescription::new("arm_7dof").link(LinkSpec::new("base").with_inertia(Inertia::cuboid(100.0, Vector3::new(0.5, 0.5, 0.5), Vector3::zeros())));
     let mut parent = "base".to_string();
     for i in 1..=7 {
         let link = format!("link{i}");
         let axis = if i % 2 == 1 { [0.0, 0.0, 1.0] } else { [0.0, 1.0, 0.0] };
         let z = if i == 1 { 0.25 } else { 1.0 };
-        d = d
-            .link(LinkSpec::new(link.clone()).with_inertia(Inertia::cuboid(10.0, Vector3::new(0.1, 0.1, 1.0), Vector3::new(0.0, 0.0, 0.5))))
-            .joint(JointSpec::revolute(&format!("joint{i}"), &parent, &link, axis).origin(Placement::translation([0.0, 0.0, z])).limits(JointLimits::new(-3.0, 3.0, 2.0, 100.0)));
+        d = d.link(LinkSpec::new(link.clone()).with_inertia(Inertia::cuboid(10.0, Vector3::new(0.1, 0.1, 1.0), Vector3::new(0.0, 0.0, 0.5)))).joint(
+            JointSpec::revolute(&format!("joint{i}"), &parent, &link, axis)
+                .origin(Placement::translation([0.0, 0.0, z]))
+                .limits(JointLimits::new(-3.0, 3.0, 2.0, 100.0)),
+        );
         parent = link;
     }
     d.link(LinkSpec::new("hand"))

@@ -58,14 +58,7 @@ pub struct Shape {
 
 impl Shape {
     pub fn line(points: Vec<(f64, f64)>, color: RGBColor) -> Self {
-        Shape {
-            points,
-            label: None,
-            color,
-            width: 2,
-            dashed: false,
-            dots: 0,
-        }
+        Shape { points, label: None, color, width: 2, dashed: false, dots: 0 }
     }
     pub fn label(mut self, label: impl Into<String>) -> Self {
         self.label = Some(label.into());
@@ -99,13 +92,7 @@ pub struct Note {
 
 impl Note {
     pub fn new(at: (f64, f64), text: impl Into<String>, color: RGBColor) -> Self {
-        Note {
-            at,
-            text: text.into(),
-            color,
-            offset: (8, -22),
-            marker: 5,
-        }
+        Note { at, text: text.into(), color, offset: (8, -22), marker: 5 }
     }
     pub fn offset(mut self, dx: i32, dy: i32) -> Self {
         self.offset = (dx, dy);
@@ -137,11 +124,7 @@ pub struct Panel {
 }
 
 impl Panel {
-    pub fn new(
-        title: impl Into<String>,
-        x_label: impl Into<String>,
-        y_label: impl Into<String>,
-    ) -> Self {
+    pub fn new(title: impl Into<String>, x_label: impl Into<String>, y_label: impl Into<String>) -> Self {
         Panel {
             title: title.into(),
             x_label: x_label.into(),
@@ -160,13 +143,7 @@ impl Panel {
 /// Boundary of the ellipse `center + Σ_k scale·semi_axes[k]·(cos t | sin t)·axes[k]`
 /// (`axes[k]` the k-th unit principal direction), `n` segments, closed. Non-finite semi-axes
 /// (an unbounded direction) give an empty boundary.
-pub fn ellipse_boundary(
-    center: [f64; 2],
-    semi_axes: [f64; 2],
-    axes: [[f64; 2]; 2],
-    scale: f64,
-    n: usize,
-) -> Vec<(f64, f64)> {
+pub fn ellipse_boundary(center: [f64; 2], semi_axes: [f64; 2], axes: [[f64; 2]; 2], scale: f64, n: usize) -> Vec<(f64, f64)> {
     if !semi_axes.iter().all(|s| s.is_finite()) {
         return Vec::new();
     }
@@ -174,32 +151,20 @@ pub fn ellipse_boundary(
     (0..=n)
         .map(|i| {
             let t = std::f64::consts::TAU * i as f64 / n as f64;
-            let (a, b) = (
-                scale * semi_axes[0] * t.cos(),
-                scale * semi_axes[1] * t.sin(),
-            );
-            (
-                center[0] + a * axes[0][0] + b * axes[1][0],
-                center[1] + a * axes[0][1] + b * axes[1][1],
-            )
+            let (a, b) = (scale * semi_axes[0] * t.cos(), scale * semi_axes[1] * t.sin());
+            (center[0] + a * axes[0][0] + b * axes[1][0], center[1] + a * axes[0][1] + b * axes[1][1])
         })
         .collect()
 }
 
 /// Segment through `center` along unit `dir`, half-length `len`.
 pub fn axis_segment(center: [f64; 2], dir: [f64; 2], len: f64) -> Vec<(f64, f64)> {
-    vec![
-        (center[0] - len * dir[0], center[1] - len * dir[1]),
-        (center[0] + len * dir[0], center[1] + len * dir[1]),
-    ]
+    vec![(center[0] - len * dir[0], center[1] - len * dir[1]), (center[0] + len * dir[0], center[1] + len * dir[1])]
 }
 
 /// Bounding box of the finite points of `shapes` (and notes), `None` when there are none.
 pub fn bbox(shapes: &[Shape], notes: &[Note]) -> Option<Range2> {
-    let pts = shapes
-        .iter()
-        .flat_map(|s| s.points.iter().copied())
-        .chain(notes.iter().map(|n| n.at));
+    let pts = shapes.iter().flat_map(|s| s.points.iter().copied()).chain(notes.iter().map(|n| n.at));
     let mut r: Option<Range2> = None;
     for (x, y) in pts.filter(|(x, y)| x.is_finite() && y.is_finite()) {
         r = Some(match r {
@@ -212,21 +177,14 @@ pub fn bbox(shapes: &[Shape], notes: &[Note]) -> Option<Range2> {
 
 /// Union of two ranges.
 pub fn union(a: Range2, b: Range2) -> Range2 {
-    (
-        (a.0.0.min(b.0.0), a.0.1.max(b.0.1)),
-        (a.1.0.min(b.1.0), a.1.1.max(b.1.1)),
-    )
+    ((a.0.0.min(b.0.0), a.0.1.max(b.0.1)), (a.1.0.min(b.1.0), a.1.1.max(b.1.1)))
 }
 
 /// `r` grown by `frac` of its extent on every side (a degenerate side gets ±0.5).
 pub fn pad(r: Range2, frac: f64) -> Range2 {
     let grow = |(a, b): (f64, f64)| {
         let d = b - a;
-        if d > 0.0 {
-            (a - frac * d, b + frac * d)
-        } else {
-            (a - 0.5, b + 0.5)
-        }
+        if d > 0.0 { (a - frac * d, b + frac * d) } else { (a - 0.5, b + 0.5) }
     };
     (grow(r.0), grow(r.1))
 }
@@ -256,11 +214,7 @@ pub fn nice_scale(max_len: f64, target: f64) -> f64 {
     }
     let raw = target / max_len;
     let p = 10f64.powf(raw.log10().floor());
-    [5.0, 2.0, 1.0]
-        .iter()
-        .map(|m| m * p)
-        .find(|&s| s <= raw)
-        .unwrap_or(p)
+    [5.0, 2.0, 1.0].iter().map(|m| m * p).find(|&s| s <= raw).unwrap_or(p)
 }
 
 /// Renders `panels` side by side (one row) under `caption` into an SVG document.
@@ -273,9 +227,7 @@ pub fn render(size: (u32, u32), caption: &str, panels: &[Panel]) -> Result<Strin
         let body = if caption.is_empty() {
             root.clone()
         } else {
-            root.margin(px(8), 0, 0, 0)
-                .titled(caption, (FONT, font(20)).into_font().color(&BLACK))?
-                .margin(px(6), 0, 0, 0)
+            root.margin(px(8), 0, 0, 0).titled(caption, (FONT, font(20)).into_font().color(&BLACK))?.margin(px(6), 0, 0, 0)
         };
         let cells = body.split_evenly((1, panels.len().max(1)));
         for (cell, panel) in cells.iter().zip(panels) {
@@ -295,19 +247,12 @@ pub fn write(path: &Path, size: (u32, u32), caption: &str, panels: &[Panel]) -> 
     Ok(())
 }
 
-fn draw_panel<DB: DrawingBackend>(
-    cell: &DrawingArea<DB, plotters::coord::Shift>,
-    panel: &Panel,
-) -> Result<(), Error>
+fn draw_panel<DB: DrawingBackend>(cell: &DrawingArea<DB, plotters::coord::Shift>, panel: &Panel) -> Result<(), Error>
 where
     DB::ErrorType: 'static,
 {
-    let area = if panel.title.is_empty() {
-        cell.clone()
-    } else {
-        cell.margin(px(4), 0, 0, 0)
-            .titled(&panel.title, (FONT, font(15)).into_font().color(&BLACK))?
-    };
+    let area =
+        if panel.title.is_empty() { cell.clone() } else { cell.margin(px(4), 0, 0, 0).titled(&panel.title, (FONT, font(15)).into_font().color(&BLACK))? };
     let (margin, x_lab, y_lab) = (px(12), px(45), px(62));
     let data = bbox(&panel.shapes, &panel.notes);
     let mut r = match (panel.range, data) {
@@ -352,10 +297,7 @@ where
         .draw()?;
     for &y in &panel.hlines {
         if y0 <= y && y <= y1 {
-            chart.draw_series(LineSeries::new(
-                [(x0, y), (x1, y)],
-                LIGHT_GREY_.stroke_width(px(2)),
-            ))?;
+            chart.draw_series(LineSeries::new([(x0, y), (x1, y)], LIGHT_GREY_.stroke_width(px(2))))?;
         }
     }
     if panel.zero_lines {
@@ -374,20 +316,13 @@ where
         }
         let style = s.color.stroke_width(px(s.width));
         let drawn = if s.dashed {
-            chart.draw_series(DashedLineSeries::new(
-                s.points.iter().copied(),
-                pxi(6),
-                pxi(4),
-                style,
-            ))?
+            chart.draw_series(DashedLineSeries::new(s.points.iter().copied(), pxi(6), pxi(4), style))?
         } else {
             chart.draw_series(LineSeries::new(s.points.iter().copied(), style))?
         };
         if let Some(l) = &s.label {
             any_label = true;
-            drawn
-                .label(l.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + pxi(22), y)], style));
+            drawn.label(l.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + pxi(22), y)], style));
         }
         if s.dots > 0 {
             let r = px(s.dots);
@@ -399,9 +334,7 @@ where
         let style = (FONT, font(14)).into_font().color(&n.color);
         let c = n.color;
         let offset = (pxi(n.offset.0), pxi(n.offset.1));
-        let el = EmptyElement::at(n.at)
-            + Circle::new((0, 0), px(n.marker), c.filled())
-            + Text::new(n.text.clone(), offset, style);
+        let el = EmptyElement::at(n.at) + Circle::new((0, 0), px(n.marker), c.filled()) + Text::new(n.text.clone(), offset, style);
         chart.draw_series(std::iter::once(el))?;
     }
     if let (Some(pos), true) = (panel.legend.clone(), any_label) {

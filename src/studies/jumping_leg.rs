@@ -140,10 +140,8 @@ pub fn run(model: Model) -> Result<JumpingLeg, CapabilityError> {
     let (lo, hi) = (phi1[k.saturating_sub(1)], phi1[(k + 1).min(phi1.len() - 1)]);
     let peak_phi1 = golden_max(lo, hi, |p| leg.ime_z(p))?;
     let peak_ime_z = leg.ime_z(peak_phi1)?;
-    let fig67 = [30.0f64, 45.0, 60.0, 75.0]
-        .iter()
-        .map(|d| leg.posture(d.to_radians(), std::f64::consts::PI - 2.0 * d.to_radians()))
-        .collect::<Result<Vec<_>, _>>()?;
+    let fig67 =
+        [30.0f64, 45.0, 60.0, 75.0].iter().map(|d| leg.posture(d.to_radians(), std::f64::consts::PI - 2.0 * d.to_radians())).collect::<Result<Vec<_>, _>>()?;
     Ok(JumpingLeg { fig3, fig4: Sweep { phi1, ime_z, dme_z, peak_phi1, peak_ime_z }, fig67 })
 }
 

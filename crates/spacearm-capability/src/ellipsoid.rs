@@ -85,9 +85,7 @@ impl Ellipsoid {
         let (n, m) = a.shape();
         if n == 0 || m == 0 {
             return Err(CapabilityError::Shape {
-                argument: "a",
-                found: format!("{n}×{m}"),
-                expected: "N×M with N ≥ 1 joints and M ≥ 1 task axes".to_owned(),
+                argument: "a", found: format!("{n}×{m}"), expected: "N×M with N ≥ 1 joints and M ≥ 1 task axes".to_owned()
             });
         }
         validate::vector_len("c", c, n, "one entry per row of a")?;
@@ -102,9 +100,7 @@ impl Ellipsoid {
         c_pad.rows_mut(0, n).copy_from(c);
         let svd = validate::svd("the SVD of a", a_pad, true, true)?;
         let (Some(u), Some(v_t)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
-            return Err(CapabilityError::Numerical {
-                what: "the SVD of a",
-            });
+            return Err(CapabilityError::Numerical { what: "the SVD of a" });
         };
         let sigma = &svd.singular_values; // descending, length M
         let unbounded_below = UNBOUNDED_RTOL * sigma[0];
@@ -120,9 +116,7 @@ impl Ellipsoid {
         }
         let residual_sq = (c + a * &center).norm_squared();
         if !(center.iter().all(|x| x.is_finite()) && residual_sq.is_finite()) {
-            return Err(CapabilityError::Numerical {
-                what: "the ellipsoid center",
-            });
+            return Err(CapabilityError::Numerical { what: "the ellipsoid center" });
         }
         let empty = residual_sq >= 1.0;
 
@@ -145,16 +139,7 @@ impl Ellipsoid {
             axes.set_column(k, &axis);
         }
 
-        Ok(Ellipsoid {
-            center,
-            semi_axes,
-            axes,
-            empty,
-            residual_sq,
-            factor,
-            unbounded_below,
-            index: None,
-        })
+        Ok(Ellipsoid { center, semi_axes, axes, empty, residual_sq, factor, unbounded_below, index: None })
     }
 
     /// Attaches a scalar index (see [`Ellipsoid::index`]).
@@ -257,11 +242,7 @@ impl Ellipsoid {
         let beta = g.dot(&h);
         let sqrt_disc = (beta * beta - a * k).sqrt(); // ≥ |β| since k ≤ 0
         // Larger root of a t² − 2β t + k, in the cancellation-free form.
-        let t = if beta >= 0.0 {
-            (beta + sqrt_disc) / a
-        } else {
-            k / (beta - sqrt_disc)
-        };
+        let t = if beta >= 0.0 { (beta + sqrt_disc) / a } else { k / (beta - sqrt_disc) };
         Ok(Reach::Feasible(t.max(0.0)))
     }
 
@@ -316,20 +297,9 @@ mod tests {
 
     #[test]
     fn unit_ball_volumes_match_closed_forms() {
-        let expected = [
-            2.0,
-            PI,
-            4.0 * PI / 3.0,
-            PI * PI / 2.0,
-            8.0 * PI * PI / 15.0,
-            PI.powi(3) / 6.0,
-        ];
+        let expected = [2.0, PI, 4.0 * PI / 3.0, PI * PI / 2.0, 8.0 * PI * PI / 15.0, PI.powi(3) / 6.0];
         for (m, v) in expected.iter().enumerate() {
-            assert!(
-                (unit_ball_volume(m + 1) - v).abs() < 1e-14 * v,
-                "m = {}",
-                m + 1
-            );
+            assert!((unit_ball_volume(m + 1) - v).abs() < 1e-14 * v, "m = {}", m + 1);
         }
     }
 
@@ -351,18 +321,9 @@ mod tests {
     #[test]
     fn direction_errors() {
         let e = Ellipsoid::from_torque_map(&DMatrix::identity(2, 2), &DVector::zeros(2)).unwrap();
-        assert_eq!(
-            e.length_along(&DVector::zeros(2)),
-            Err(CapabilityError::ZeroDirection { argument: "d" })
-        );
-        assert!(matches!(
-            e.length_along(&DVector::from_vec(vec![f64::NAN, 1.0])),
-            Err(CapabilityError::NonFinite { argument: "d", .. })
-        ));
-        assert!(matches!(
-            e.reach_along(&DVector::zeros(3)),
-            Err(CapabilityError::Shape { argument: "d", .. })
-        ));
+        assert_eq!(e.length_along(&DVector::zeros(2)), Err(CapabilityError::ZeroDirection { argument: "d" }));
+        assert!(matches!(e.length_along(&DVector::from_vec(vec![f64::NAN, 1.0])), Err(CapabilityError::NonFinite { argument: "d", .. })));
+        assert!(matches!(e.reach_along(&DVector::zeros(3)), Err(CapabilityError::Shape { argument: "d", .. })));
         // Huge but finite direction is fine.
         let big = DVector::from_vec(vec![1e300, 1e300]);
         assert!((e.length_along(&big).unwrap() - 1.0).abs() < 1e-14);
@@ -377,10 +338,7 @@ mod tests {
         assert_eq!(whole.volume(), f64::INFINITY);
         let d = DVector::from_vec(vec![1.0, 2.0]);
         assert_eq!(whole.length_along(&d).unwrap(), f64::INFINITY);
-        assert_eq!(
-            whole.reach_along(&d).unwrap(),
-            Reach::Feasible(f64::INFINITY)
-        );
+        assert_eq!(whole.reach_along(&d).unwrap(), Reach::Feasible(f64::INFINITY));
 
         let none = Ellipsoid::from_torque_map(&a, &DVector::from_vec(vec![1.5, 0.0])).unwrap();
         assert!(none.is_empty());

@@ -27,10 +27,7 @@ use crate::variant::{self, ImeVariant};
 ///
 /// Errors: shapes, non-finite entries, torque limits, a non-SPD mass matrix or payload, an
 /// invalid payload mass, or [`CapabilityError::SingularJacobian`].
-pub fn q_matrix(
-    terms: &ImeTerms,
-    payload: &PayloadInertia,
-) -> Result<(DMatrix<f64>, DVector<f64>)> {
+pub fn q_matrix(terms: &ImeTerms, payload: &PayloadInertia) -> Result<(DMatrix<f64>, DVector<f64>)> {
     let checked = terms.check()?;
     let payload = payload.check(terms.jacobian.nrows())?;
     let ops = OperationalSpace::new(&checked)?;
@@ -41,11 +38,7 @@ pub fn q_matrix(
 }
 
 /// `Q = Jᵀ + (JᵀΛ) M_p⁻¹` and `b`, given `JᵀΛ M_p⁻¹`.
-fn q_and_b(
-    checked: &CheckedTerms<'_>,
-    ops: &OperationalSpace,
-    jt_lambda_mp_inv: &DMatrix<f64>,
-) -> (DMatrix<f64>, DVector<f64>) {
+fn q_and_b(checked: &CheckedTerms<'_>, ops: &OperationalSpace, jt_lambda_mp_inv: &DMatrix<f64>) -> (DMatrix<f64>, DVector<f64>) {
     let t = checked.terms;
     let q = t.jacobian.transpose() + jt_lambda_mp_inv; // Eq. 10
     let b = &t.bias - &ops.jt_lambda * (&t.jdot_qdot - &t.gravity);
@@ -90,9 +83,7 @@ pub fn impedance_index(q: &DMatrix<f64>) -> Result<f64> {
     let (n, m) = q.shape();
     if n == 0 || m == 0 {
         return Err(CapabilityError::Shape {
-            argument: "q",
-            found: format!("{n}×{m}"),
-            expected: "N×M with N ≥ 1 joints and M ≥ 1 task axes".to_owned(),
+            argument: "q", found: format!("{n}×{m}"), expected: "N×M with N ≥ 1 joints and M ≥ 1 task axes".to_owned()
         });
     }
     validate::finite_matrix("q", q)?;
@@ -101,11 +92,5 @@ pub fn impedance_index(q: &DMatrix<f64>) -> Result<f64> {
     }
     let svd = validate::svd("the SVD of Q", q.clone(), false, false)?;
     let w: f64 = svd.singular_values.iter().product();
-    if w.is_finite() {
-        Ok(w)
-    } else {
-        Err(CapabilityError::Numerical {
-            what: "the impedance index",
-        })
-    }
+    if w.is_finite() { Ok(w) } else { Err(CapabilityError::Numerical { what: "the impedance index" }) }
 }

@@ -72,8 +72,8 @@
 
 pub mod dme;
 pub mod ellipsoid;
-pub mod fixed_base;
 pub mod error;
+pub mod fixed_base;
 pub mod ime;
 pub mod mfe;
 mod operational_space;

@@ -19,11 +19,7 @@ use crate::validate;
 /// A rank-deficient `J` (singular posture, or N < M) is allowed: the ellipsoid is then unbounded
 /// along the null space of `Jᵀ`. The result's [`Ellipsoid::index`] is `σ₁⋯σ_M` of `Jᵀ`, the
 /// `M_p → ∞` limit of the impedance index.
-pub fn mfe(
-    jacobian: &DMatrix<f64>,
-    torque_limits: &DVector<f64>,
-    bias: &DVector<f64>,
-) -> Result<Ellipsoid> {
+pub fn mfe(jacobian: &DMatrix<f64>, torque_limits: &DVector<f64>, bias: &DVector<f64>) -> Result<Ellipsoid> {
     let (m, n) = jacobian.shape();
     if m == 0 || n == 0 {
         return Err(CapabilityError::Shape {

@@ -32,11 +32,7 @@ impl OperationalSpace {
         let task_dim = j.nrows();
         let l_m = checked.mass_chol.l();
         let jt = j.transpose();
-        let g = l_m
-            .solve_lower_triangular(&jt)
-            .ok_or(CapabilityError::NotPositiveDefinite {
-                argument: "mass_matrix",
-            })?;
+        let g = l_m.solve_lower_triangular(&jt).ok_or(CapabilityError::NotPositiveDefinite { argument: "mass_matrix" })?;
         let svd = validate::svd("the SVD of L_M⁻¹Jᵀ", g, true, true)?;
         let sigma = &svd.singular_values; // descending, length min(N, M)
         let tol = SINGULAR_JACOBIAN_RTOL * sigma[0];
@@ -45,9 +41,7 @@ impl OperationalSpace {
             return Err(CapabilityError::SingularJacobian { rank, task_dim });
         }
         let (Some(u), Some(v_t)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
-            return Err(CapabilityError::Numerical {
-                what: "the SVD of L_M⁻¹Jᵀ",
-            });
+            return Err(CapabilityError::Numerical { what: "the SVD of L_M⁻¹Jᵀ" });
         };
         let mut u_sigma_inv = u.clone();
         for (i, mut col) in u_sigma_inv.column_iter_mut().enumerate() {

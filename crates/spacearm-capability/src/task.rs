@@ -14,9 +14,7 @@ use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
 use crate::error::{CapabilityError, Result};
 
 /// One component of a twist (or, dually, of a wrench), linear first as in SPEC §0.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TaskAxis {
     /// Linear velocity along x (m/s); force along x (N).
@@ -35,14 +33,7 @@ pub enum TaskAxis {
 
 impl TaskAxis {
     /// All six, in canonical order.
-    pub const ALL: [TaskAxis; 6] = [
-        TaskAxis::Vx,
-        TaskAxis::Vy,
-        TaskAxis::Vz,
-        TaskAxis::Wx,
-        TaskAxis::Wy,
-        TaskAxis::Wz,
-    ];
+    pub const ALL: [TaskAxis; 6] = [TaskAxis::Vx, TaskAxis::Vy, TaskAxis::Vz, TaskAxis::Wx, TaskAxis::Wy, TaskAxis::Wz];
 
     /// Row of this component in a 6-vector `[v; ω]` (0..6).
     pub const fn index(self) -> usize {
@@ -63,12 +54,7 @@ impl TaskAxis {
 
     /// Parses `"vx"`, …, `"wz"` (exact, lowercase).
     pub fn from_name(name: &str) -> Result<Self> {
-        TaskAxis::ALL
-            .into_iter()
-            .find(|axis| axis.name() == name)
-            .ok_or_else(|| CapabilityError::UnknownTaskAxis {
-                name: name.to_owned(),
-            })
+        TaskAxis::ALL.into_iter().find(|axis| axis.name() == name).ok_or_else(|| CapabilityError::UnknownTaskAxis { name: name.to_owned() })
     }
 }
 
@@ -123,10 +109,7 @@ impl TaskAxes {
 
     /// The set of the named axes (`"vx"`, …, `"wz"`). Errors name the unknown or repeated axis.
     pub fn from_names<S: AsRef<str>>(names: &[S]) -> Result<Self> {
-        let axes = names
-            .iter()
-            .map(|name| TaskAxis::from_name(name.as_ref()))
-            .collect::<Result<Vec<_>>>()?;
+        let axes = names.iter().map(|name| TaskAxis::from_name(name.as_ref())).collect::<Result<Vec<_>>>()?;
         TaskAxes::new(&axes)
     }
 
@@ -142,10 +125,7 @@ impl TaskAxes {
 
     /// The selected axes in canonical order.
     pub fn axes(&self) -> Vec<TaskAxis> {
-        TaskAxis::ALL
-            .into_iter()
-            .filter(|&axis| self.contains(axis))
-            .collect()
+        TaskAxis::ALL.into_iter().filter(|&axis| self.contains(axis)).collect()
     }
 
     /// Rows of the selected components in a 6-vector, ascending (canonical order).
@@ -231,17 +211,9 @@ mod tests {
     #[test]
     fn bad_sets_are_errors() {
         assert_eq!(TaskAxes::new(&[]), Err(CapabilityError::EmptyTask));
-        assert_eq!(
-            TaskAxes::new(&[TaskAxis::Wy, TaskAxis::Wy]),
-            Err(CapabilityError::DuplicateTaskAxis { axis: TaskAxis::Wy })
-        );
+        assert_eq!(TaskAxes::new(&[TaskAxis::Wy, TaskAxis::Wy]), Err(CapabilityError::DuplicateTaskAxis { axis: TaskAxis::Wy }));
         let err = TaskAxes::from_names(&["vx", "vq"]).unwrap_err();
-        assert_eq!(
-            err,
-            CapabilityError::UnknownTaskAxis {
-                name: "vq".to_owned()
-            }
-        );
+        assert_eq!(err, CapabilityError::UnknownTaskAxis { name: "vq".to_owned() });
         assert!(err.to_string().contains("\"vq\""));
     }
 
@@ -259,10 +231,7 @@ mod tests {
 
         let m6 = Matrix6::from_fn(|r, c| (10 * r + c) as f64);
         let block = axes.select_block(&m6);
-        assert_eq!(
-            block,
-            DMatrix::from_row_slice(2, 2, &[11.0, 15.0, 51.0, 55.0])
-        );
+        assert_eq!(block, DMatrix::from_row_slice(2, 2, &[11.0, 15.0, 51.0, 55.0]));
 
         let err = axes.select_rows(&DMatrix::zeros(5, 3)).unwrap_err();
         assert!(err.to_string().contains("jacobian6 is 5×3 but must be 6×3"));

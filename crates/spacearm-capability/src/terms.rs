@@ -32,20 +32,9 @@ pub struct ImeTerms {
 impl ImeTerms {
     /// Terms at rest (`q̇ = 0`) without gravity, as in orbit or in the paper's Eq. 18:
     /// `bias`, `jdot_qdot` and `gravity` are zero.
-    pub fn at_rest(
-        jacobian: DMatrix<f64>,
-        mass_matrix: DMatrix<f64>,
-        torque_limits: DVector<f64>,
-    ) -> Self {
+    pub fn at_rest(jacobian: DMatrix<f64>, mass_matrix: DMatrix<f64>, torque_limits: DVector<f64>) -> Self {
         let (m, n) = jacobian.shape();
-        ImeTerms {
-            jacobian,
-            mass_matrix,
-            bias: DVector::zeros(n),
-            jdot_qdot: DVector::zeros(m),
-            gravity: DVector::zeros(m),
-            torque_limits,
-        }
+        ImeTerms { jacobian, mass_matrix, bias: DVector::zeros(n), jdot_qdot: DVector::zeros(m), gravity: DVector::zeros(m), torque_limits }
     }
 
     /// Validates every field against the Jacobian's shape and factors `M = L_M L_Mᵀ`.
@@ -71,10 +60,7 @@ impl ImeTerms {
         validate::finite_vector("gravity", &self.gravity)?;
         validate::torque_limits(&self.torque_limits, n)?;
         let mass_chol = validate::spd("mass_matrix", &self.mass_matrix)?;
-        Ok(CheckedTerms {
-            terms: self,
-            mass_chol,
-        })
+        Ok(CheckedTerms { terms: self, mass_chol })
     }
 }
 

@@ -9,36 +9,17 @@ use crate::error::{CapabilityError, Result};
 const SYMMETRY_RTOL: f64 = 1e-9;
 
 /// Errors unless `m` is `rows×cols`; `expected` explains the required shape.
-pub(crate) fn matrix_shape(
-    argument: &'static str,
-    m: &DMatrix<f64>,
-    rows: usize,
-    cols: usize,
-    why: &str,
-) -> Result<()> {
+pub(crate) fn matrix_shape(argument: &'static str, m: &DMatrix<f64>, rows: usize, cols: usize, why: &str) -> Result<()> {
     if m.shape() != (rows, cols) {
-        return Err(CapabilityError::Shape {
-            argument,
-            found: format!("{}×{}", m.nrows(), m.ncols()),
-            expected: format!("{rows}×{cols} ({why})"),
-        });
+        return Err(CapabilityError::Shape { argument, found: format!("{}×{}", m.nrows(), m.ncols()), expected: format!("{rows}×{cols} ({why})") });
     }
     Ok(())
 }
 
 /// Errors unless `v` has length `len`; `why` explains the required length.
-pub(crate) fn vector_len(
-    argument: &'static str,
-    v: &DVector<f64>,
-    len: usize,
-    why: &str,
-) -> Result<()> {
+pub(crate) fn vector_len(argument: &'static str, v: &DVector<f64>, len: usize, why: &str) -> Result<()> {
     if v.len() != len {
-        return Err(CapabilityError::Shape {
-            argument,
-            found: format!("of length {}", v.len()),
-            expected: format!("of length {len} ({why})"),
-        });
+        return Err(CapabilityError::Shape { argument, found: format!("of length {}", v.len()), expected: format!("of length {len} ({why})") });
     }
     Ok(())
 }
@@ -49,11 +30,7 @@ pub(crate) fn finite_matrix(argument: &'static str, m: &DMatrix<f64>) -> Result<
         for r in 0..m.nrows() {
             let value = m[(r, c)];
             if !value.is_finite() {
-                return Err(CapabilityError::NonFinite {
-                    argument,
-                    position: format!("row {r}, column {c}"),
-                    value,
-                });
+                return Err(CapabilityError::NonFinite { argument, position: format!("row {r}, column {c}"), value });
             }
         }
     }
@@ -63,11 +40,7 @@ pub(crate) fn finite_matrix(argument: &'static str, m: &DMatrix<f64>) -> Result<
 /// Errors on the first NaN/±∞ entry of `v`, naming its index.
 pub(crate) fn finite_vector(argument: &'static str, v: &DVector<f64>) -> Result<()> {
     match v.iter().position(|x| !x.is_finite()) {
-        Some(i) => Err(CapabilityError::NonFinite {
-            argument,
-            position: format!("index {i}"),
-            value: v[i],
-        }),
+        Some(i) => Err(CapabilityError::NonFinite { argument, position: format!("index {i}"), value: v[i] }),
         None => Ok(()),
     }
 }
@@ -76,10 +49,7 @@ pub(crate) fn finite_vector(argument: &'static str, v: &DVector<f64>) -> Result<
 pub(crate) fn torque_limits(limits: &DVector<f64>, n: usize) -> Result<()> {
     vector_len("torque_limits", limits, n, "one per joint")?;
     match limits.iter().position(|&t| !(t.is_finite() && t > 0.0)) {
-        Some(joint) => Err(CapabilityError::TorqueLimit {
-            joint,
-            value: limits[joint],
-        }),
+        Some(joint) => Err(CapabilityError::TorqueLimit { joint, value: limits[joint] }),
         None => Ok(()),
     }
 }
@@ -92,19 +62,13 @@ pub(crate) fn spd(argument: &'static str, m: &DMatrix<f64>) -> Result<Cholesky<f
     let asymmetry = (m - m.transpose()).amax();
     let tolerance = SYMMETRY_RTOL * scale;
     if asymmetry > tolerance {
-        return Err(CapabilityError::NotSymmetric {
-            argument,
-            asymmetry,
-            tolerance,
-        });
+        return Err(CapabilityError::NotSymmetric { argument, asymmetry, tolerance });
     }
     let chol = Cholesky::new(m.clone()).ok_or(CapabilityError::NotPositiveDefinite { argument })?;
     // Cholesky accepts pivots that are positive but lost to rounding (a singular matrix plus
     // round-off); require pivot² > ε · max|m_ij|, i.e. a condition number below about 1/ε.
     let l = chol.l_dirty();
-    let min_pivot = (0..m.nrows())
-        .map(|i| l[(i, i)])
-        .fold(f64::INFINITY, f64::min);
+    let min_pivot = (0..m.nrows()).map(|i| l[(i, i)]).fold(f64::INFINITY, f64::min);
     if !(min_pivot > 0.0 && min_pivot * min_pivot > f64::EPSILON * scale) {
         return Err(CapabilityError::NotPositiveDefinite { argument });
     }
@@ -112,38 +76,19 @@ pub(crate) fn spd(argument: &'static str, m: &DMatrix<f64>) -> Result<Cholesky<f
 }
 
 /// Errors unless every computed value is finite (guards intermediate overflow).
-pub(crate) fn finite_result<'a>(
-    what: &'static str,
-    values: impl IntoIterator<Item = &'a f64>,
-) -> Result<()> {
-    if values.into_iter().all(|x| x.is_finite()) {
-        Ok(())
-    } else {
-        Err(CapabilityError::Numerical { what })
-    }
+pub(crate) fn finite_result<'a>(what: &'static str, values: impl IntoIterator<Item = &'a f64>) -> Result<()> {
+    if values.into_iter().all(|x| x.is_finite()) { Ok(()) } else { Err(CapabilityError::Numerical { what }) }
 }
 
 /// SVD with singular values sorted descending, without the panics of `SVD::new` (non-finite
 /// input, overflow inside the iteration, non-convergence). The matrix is scaled by its largest
 /// entry first, so any finite input is safe; the singular values are scaled back.
-pub(crate) fn svd(
-    what: &'static str,
-    m: DMatrix<f64>,
-    compute_u: bool,
-    compute_v: bool,
-) -> Result<SVD<f64, Dyn, Dyn>> {
+pub(crate) fn svd(what: &'static str, m: DMatrix<f64>, compute_u: bool, compute_v: bool) -> Result<SVD<f64, Dyn, Dyn>> {
     finite_result(what, m.iter())?;
     let scale = m.amax();
     let scaled = if scale > 0.0 { m / scale } else { m };
     let max_iterations = 1000 * (scaled.nrows() + scaled.ncols()).max(1);
-    let mut svd = SVD::try_new_unordered(
-        scaled,
-        compute_u,
-        compute_v,
-        f64::EPSILON * 5.0,
-        max_iterations,
-    )
-    .ok_or(CapabilityError::Numerical { what })?;
+    let mut svd = SVD::try_new_unordered(scaled, compute_u, compute_v, f64::EPSILON * 5.0, max_iterations).ok_or(CapabilityError::Numerical { what })?;
     if !svd.singular_values.iter().all(|s| s.is_finite()) {
         return Err(CapabilityError::Numerical { what });
     }

@@ -36,10 +36,7 @@ fn length_along_matches_bisection_from_the_center() {
             let d = rng.unit_vector(m);
             let brute = bisect_boundary(|t| torque_norm_sq(&a, &c, &(&f0 + &d * t)));
             let got = e.length_along(&(&d * 3.7)).unwrap(); // not normalized on purpose
-            assert!(
-                (got - brute).abs() <= 1e-9 * brute,
-                "n={n} m={m}: length {got} vs bisection {brute}"
-            );
+            assert!((got - brute).abs() <= 1e-9 * brute, "n={n} m={m}: length {got} vs bisection {brute}");
         }
     }
 }
@@ -56,10 +53,7 @@ fn reach_along_matches_bisection_from_the_origin() {
             let Reach::Feasible(got) = e.reach_along(&d).unwrap() else {
                 panic!("origin reported outside although ‖c‖ < 1");
             };
-            assert!(
-                (got - brute).abs() <= 1e-9 * brute,
-                "n={n} m={m}: reach {got} vs bisection {brute}"
-            );
+            assert!((got - brute).abs() <= 1e-9 * brute, "n={n} m={m}: reach {got} vs bisection {brute}");
         }
     }
 }
@@ -87,10 +81,7 @@ fn center_and_residual_match_the_normal_equations() {
         let (a, c) = random_map(&mut rng, n, m, 0.8);
         let e = Ellipsoid::from_torque_map(&a, &c).unwrap();
         let f0 = normal_equations_center(&a, &c);
-        assert!(
-            (e.center() - &f0).norm() <= 1e-8 * (1.0 + f0.norm()),
-            "n={n} m={m}"
-        );
+        assert!((e.center() - &f0).norm() <= 1e-8 * (1.0 + f0.norm()), "n={n} m={m}");
         let r2 = torque_norm_sq(&a, &c, &f0);
         assert!((e.residual_sq() - r2).abs() <= 1e-10, "n={n} m={m}");
         if n == m {
@@ -107,20 +98,12 @@ fn semi_axes_match_eigenvalues_and_bound_every_length() {
         let e = Ellipsoid::from_torque_map(&a, &c).unwrap();
         let r2 = torque_norm_sq(&a, &c, &normal_equations_center(&a, &c));
         // Independent: symmetric eigenvalues of AᵀA, sorted ascending → semi-axes descending.
-        let mut lambda: Vec<f64> = (a.transpose() * &a)
-            .symmetric_eigen()
-            .eigenvalues
-            .iter()
-            .copied()
-            .collect();
+        let mut lambda: Vec<f64> = (a.transpose() * &a).symmetric_eigen().eigenvalues.iter().copied().collect();
         lambda.sort_by(|x, y| x.partial_cmp(y).unwrap());
         for (k, l) in lambda.iter().enumerate() {
             let expected = ((1.0 - r2) / l).sqrt();
             let got = e.semi_axes()[k];
-            assert!(
-                (got - expected).abs() <= 1e-7 * expected,
-                "n={n} m={m} k={k}: {got} vs {expected}"
-            );
+            assert!((got - expected).abs() <= 1e-7 * expected, "n={n} m={m} k={k}: {got} vs {expected}");
         }
         // Axes: orthonormal, and the length along each is its semi-axis (checked by bisection).
         let v = e.axes();
@@ -152,11 +135,7 @@ fn contains_agrees_with_the_definition() {
             let f = e.center() + rng.vector(m) * (0.6 * scale);
             let value = torque_norm_sq(&a, &c, &f);
             if (value - 1.0).abs() > 1e-9 {
-                assert_eq!(
-                    e.contains(&f).unwrap(),
-                    value <= 1.0,
-                    "n={n} m={m} value={value}"
-                );
+                assert_eq!(e.contains(&f).unwrap(), value <= 1.0, "n={n} m={m} value={value}");
             }
         }
     }
@@ -172,10 +151,7 @@ fn volume_matches_the_determinant_formula() {
         let r2 = torque_norm_sq(&a, &c, &normal_equations_center(&a, &c));
         let det = (a.transpose() * &a).determinant();
         let expected = unit_ball[m - 1] * (1.0 - r2).powf(m as f64 / 2.0) / det.sqrt();
-        assert!(
-            (e.volume() - expected).abs() <= 1e-9 * expected,
-            "n={n} m={m}"
-        );
+        assert!((e.volume() - expected).abs() <= 1e-9 * expected, "n={n} m={m}");
     }
 }
 
@@ -188,12 +164,7 @@ fn empty_when_the_residual_reaches_one() {
     assert!(e.is_empty());
     assert!((e.residual_sq() - 2.25).abs() < 1e-14);
     assert!(e.semi_axes().iter().all(|&s| s == 0.0));
-    assert!(
-        e.center()
-            .iter()
-            .chain(e.axes().iter())
-            .all(|x| x.is_finite())
-    );
+    assert!(e.center().iter().chain(e.axes().iter()).all(|x| x.is_finite()));
     assert!((e.center() - DVector::from_vec(vec![-0.3, 0.1])).norm() < 1e-14);
     let d = DVector::from_vec(vec![1.0, 1.0]);
     assert_eq!(e.length_along(&d).unwrap(), 0.0);
@@ -217,12 +188,7 @@ fn rank_deficient_map_is_unbounded_along_its_null_space() {
         let infinite = e.semi_axes().iter().filter(|s| s.is_infinite()).count();
         assert_eq!(infinite, m - k, "n={n} m={m}");
         assert!(e.semi_axes().iter().take(m - k).all(|s| s.is_infinite()));
-        assert!(
-            e.semi_axes()
-                .iter()
-                .skip(m - k)
-                .all(|s| s.is_finite() && *s > 0.0)
-        );
+        assert!(e.semi_axes().iter().skip(m - k).all(|s| s.is_finite() && *s > 0.0));
         assert_eq!(e.volume(), f64::INFINITY);
 
         // A null direction, by projecting a random vector off range(Y) (Gram–Schmidt via QR of Y
@@ -232,10 +198,7 @@ fn rank_deficient_map_is_unbounded_along_its_null_space() {
         let null = &w - &y * yty.lu().solve(&(y.transpose() * &w)).unwrap();
         assert!((&a * &null).norm() < 1e-10 * null.norm());
         assert_eq!(e.length_along(&null).unwrap(), f64::INFINITY);
-        assert_eq!(
-            e.reach_along(&null).unwrap(),
-            Reach::Feasible(f64::INFINITY)
-        );
+        assert_eq!(e.reach_along(&null).unwrap(), Reach::Feasible(f64::INFINITY));
 
         // Directions with a range component: finite and equal to bisection from the center.
         for _ in 0..20 {
@@ -243,10 +206,7 @@ fn rank_deficient_map_is_unbounded_along_its_null_space() {
             let brute = bisect_boundary(|t| torque_norm_sq(&a, &c, &(e.center() + &d * t)));
             let got = e.length_along(&d).unwrap();
             assert!(got.is_finite());
-            assert!(
-                (got - brute).abs() <= 1e-8 * brute,
-                "n={n} m={m}: {got} vs {brute}"
-            );
+            assert!((got - brute).abs() <= 1e-8 * brute, "n={n} m={m}: {got} vs {brute}");
         }
     }
 }

@@ -47,10 +47,7 @@ fn torque_q_f_plus_b_produces_the_wrench_f_in_forward_dynamics() {
             let rhs = &tau - &t.bias - j.transpose() * &mp * (&t.jdot_qdot - &t.gravity);
             let qdd = lhs.lu().solve(&rhs).unwrap();
             let f_back = &mp * (j * &qdd + &t.jdot_qdot - &t.gravity);
-            assert!(
-                (&f_back - &f).norm() <= 1e-8 * (1.0 + f.norm()),
-                "m={m} n={n}"
-            );
+            assert!((&f_back - &f).norm() <= 1e-8 * (1.0 + f.norm()), "m={m} n={n}");
         }
     }
 }
@@ -70,10 +67,7 @@ fn ime_boundary_uses_exactly_the_torque_limits() {
             let d = rng.unit_vector(m);
             let f = e.center() + &d * e.length_along(&d).unwrap();
             let tau_norm = (&a * &f + &c).norm();
-            assert!(
-                (tau_norm - 1.0).abs() < 1e-9,
-                "m={m} n={n}: ‖L⁻¹τ‖ = {tau_norm}"
-            );
+            assert!((tau_norm - 1.0).abs() < 1e-9, "m={m} n={n}: ‖L⁻¹τ‖ = {tau_norm}");
         }
     }
 }
@@ -84,18 +78,10 @@ fn matrix_payload_m_identity_equals_mass_payload() {
     let t = rng.arm_moving(3, 5, 0.2);
     for variant in [ImeVariant::Paper, ImeVariant::TorqueOptimal] {
         let by_mass = ime(&t, &PayloadInertia::Mass(4.0), variant).unwrap();
-        let by_matrix = ime(
-            &t,
-            &PayloadInertia::Matrix(DMatrix::identity(3, 3) * 4.0),
-            variant,
-        )
-        .unwrap();
+        let by_matrix = ime(&t, &PayloadInertia::Matrix(DMatrix::identity(3, 3) * 4.0), variant).unwrap();
         assert!(rel_diff(&by_mass.shape(), &by_matrix.shape()) < 1e-12);
         assert!((by_mass.center() - by_matrix.center()).norm() < 1e-10);
-        assert!(
-            (by_mass.index().unwrap() - by_matrix.index().unwrap()).abs()
-                < 1e-10 * by_mass.index().unwrap()
-        );
+        assert!((by_mass.index().unwrap() - by_matrix.index().unwrap()).abs() < 1e-10 * by_mass.index().unwrap());
     }
 }
 
@@ -109,10 +95,7 @@ fn impedance_index_is_the_square_root_of_det_qtq() {
         let (q, _) = q_matrix(&t, &payload).unwrap();
         let w = impedance_index(&q).unwrap();
         let expected = (q.transpose() * &q).determinant().sqrt();
-        assert!(
-            (w - expected).abs() <= 1e-9 * expected,
-            "m={m} n={n}: {w} vs {expected}"
-        );
+        assert!((w - expected).abs() <= 1e-9 * expected, "m={m} n={n}: {w} vs {expected}");
         let e = ime(&t, &payload, ImeVariant::Paper).unwrap();
         assert!((e.index().unwrap() - expected).abs() <= 1e-9 * expected);
     }
@@ -135,9 +118,7 @@ fn ime_volume_is_inversely_proportional_to_the_index() {
 fn large_bias_on_a_redundant_arm_empties_the_paper_ime_without_nan() {
     let mut rng = Rng::new(16);
     let mut t = rng.arm_at_rest(2, 4);
-    t.bias = DVector::from_fn(4, |i, _| {
-        50.0 * t.torque_limits[i] * if i % 2 == 0 { 1.0 } else { -1.0 }
-    });
+    t.bias = DVector::from_fn(4, |i, _| 50.0 * t.torque_limits[i] * if i % 2 == 0 { 1.0 } else { -1.0 });
     t.gravity = DVector::from_vec(vec![0.0, -9.81 * 100.0]);
     let e = ime(&t, &PayloadInertia::Mass(1.0), ImeVariant::Paper).unwrap();
     // Independent residual: the part of L⁻¹b outside range(L⁻¹Q), by the normal equations.
@@ -148,17 +129,10 @@ fn large_bias_on_a_redundant_arm_empties_the_paper_ime_without_nan() {
     assert!(r2 >= 1.0);
     assert!(e.is_empty());
     assert!((e.residual_sq() - r2).abs() <= 1e-9 * r2);
-    let all = e
-        .center()
-        .iter()
-        .chain(e.semi_axes().iter())
-        .chain(e.axes().iter());
+    let all = e.center().iter().chain(e.semi_axes().iter()).chain(e.axes().iter());
     assert!(all.clone().all(|x| !x.is_nan()));
     assert!(e.semi_axes().iter().all(|&s| s == 0.0));
     assert!(!e.index().unwrap().is_nan());
-    assert_eq!(
-        e.length_along(&DVector::from_vec(vec![0.0, 1.0])).unwrap(),
-        0.0
-    );
+    assert_eq!(e.length_along(&DVector::from_vec(vec![0.0, 1.0])).unwrap(), 0.0);
     assert_eq!(e.volume(), 0.0);
 }

@@ -5,9 +5,7 @@ mod common;
 
 use common::leg;
 use nalgebra::{DMatrix, DVector};
-use spacearm_capability::{
-    Ellipsoid, ImeTerms, ImeVariant, PayloadInertia, TaskAxes, dme, ime, mfe,
-};
+use spacearm_capability::{Ellipsoid, ImeTerms, ImeVariant, PayloadInertia, TaskAxes, dme, ime, mfe};
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
 const TAU_LIM: f64 = 10.0;
@@ -21,27 +19,15 @@ fn task_jacobian(phi1: f64, phi2: f64) -> DMatrix<f64> {
     j6.row_mut(0).copy_from(&planar.row(0));
     j6.row_mut(2).copy_from(&planar.row(1));
     j6.row_mut(4).fill(-1.0); // ωy
-    TaskAxes::from_names(&["vx", "vz"])
-        .unwrap()
-        .select_rows(&j6)
-        .unwrap()
+    TaskAxes::from_names(&["vx", "vz"]).unwrap().select_rows(&j6).unwrap()
 }
 
 fn terms_at_rest(phi1: f64, phi2: f64) -> ImeTerms {
-    ImeTerms::at_rest(
-        task_jacobian(phi1, phi2),
-        leg::mass_matrix(phi2),
-        DVector::from_element(2, TAU_LIM),
-    )
+    ImeTerms::at_rest(task_jacobian(phi1, phi2), leg::mass_matrix(phi2), DVector::from_element(2, TAU_LIM))
 }
 
 fn leg_ime(phi1: f64, phi2: f64) -> Ellipsoid {
-    ime(
-        &terms_at_rest(phi1, phi2),
-        &PayloadInertia::Mass(BODY_MASS),
-        ImeVariant::Paper,
-    )
-    .unwrap()
+    ime(&terms_at_rest(phi1, phi2), &PayloadInertia::Mass(BODY_MASS), ImeVariant::Paper).unwrap()
 }
 
 fn up() -> DVector<f64> {
@@ -73,19 +59,10 @@ fn closed_form_jacobian_matches_finite_differences_of_the_hip() {
 #[test]
 fn fig4_ime_length_along_z_has_a_single_interior_peak_near_0_95() {
     let phis = sweep();
-    let lengths: Vec<f64> = phis
-        .iter()
-        .map(|&p| leg_ime(p, PI - 2.0 * p).length_along(&up()).unwrap())
-        .collect();
-    let peak = (0..lengths.len())
-        .max_by(|&a, &b| lengths[a].partial_cmp(&lengths[b]).unwrap())
-        .unwrap();
+    let lengths: Vec<f64> = phis.iter().map(|&p| leg_ime(p, PI - 2.0 * p).length_along(&up()).unwrap()).collect();
+    let peak = (0..lengths.len()).max_by(|&a, &b| lengths[a].partial_cmp(&lengths[b]).unwrap()).unwrap();
     assert!(peak > 0 && peak < lengths.len() - 1, "peak at the boundary");
-    assert!(
-        (phis[peak] - 0.95).abs() < 0.01,
-        "peak at φ₁ = {}",
-        phis[peak]
-    );
+    assert!((phis[peak] - 0.95).abs() < 0.01, "peak at φ₁ = {}", phis[peak]);
     // Single peak: strictly increasing before it, strictly decreasing after.
     assert!(lengths[..=peak].windows(2).all(|w| w[1] > w[0]));
     assert!(lengths[peak..].windows(2).all(|w| w[1] < w[0]));
@@ -93,15 +70,7 @@ fn fig4_ime_length_along_z_has_a_single_interior_peak_near_0_95() {
 
 #[test]
 fn fig5_dme_length_along_z_decreases_monotonically() {
-    let lengths: Vec<f64> = sweep()
-        .iter()
-        .map(|&p| {
-            dme(&terms_at_rest(p, PI - 2.0 * p), ImeVariant::Paper)
-                .unwrap()
-                .length_along(&up())
-                .unwrap()
-        })
-        .collect();
+    let lengths: Vec<f64> = sweep().iter().map(|&p| dme(&terms_at_rest(p, PI - 2.0 * p), ImeVariant::Paper).unwrap().length_along(&up()).unwrap()).collect();
     assert!(lengths.windows(2).all(|w| w[1] < w[0]));
 }
 

@@ -26,23 +26,13 @@ fn directions(rng: &mut Rng, m: usize, count: usize) -> Vec<DVector<f64>> {
 /// the mass ratio (the last steps each gain about a factor 10, so there is no offset left), and
 /// below `final_tol` at the end.
 fn assert_converges(errors: &[f64], final_tol: f64, what: &str) {
-    assert!(
-        errors.windows(2).all(|w| w[1] < w[0]),
-        "{what}: not decreasing: {errors:?}"
-    );
+    assert!(errors.windows(2).all(|w| w[1] < w[0]), "{what}: not decreasing: {errors:?}");
     let last = errors.len() - 1;
     for k in last - 2..last {
         let ratio = errors[k + 1] / errors[k];
-        assert!(
-            ratio < 0.15,
-            "{what}: slow convergence ({ratio}) in {errors:?}"
-        );
+        assert!(ratio < 0.15, "{what}: slow convergence ({ratio}) in {errors:?}");
     }
-    assert!(
-        errors[last] < final_tol,
-        "{what}: final error {} in {errors:?}",
-        errors[last]
-    );
+    assert!(errors[last] < final_tol, "{what}: final error {} in {errors:?}", errors[last]);
 }
 
 #[test]
@@ -53,8 +43,7 @@ fn ime_tends_to_dme_as_payload_mass_vanishes() {
         let dirs = directions(&mut rng, m, 30);
         for variant in [ImeVariant::Paper, ImeVariant::TorqueOptimal] {
             let d = dme(&t, variant).unwrap();
-            let (mut lengths, mut centers, mut residuals, mut indices) =
-                (vec![], vec![], vec![], vec![]);
+            let (mut lengths, mut centers, mut residuals, mut indices) = (vec![], vec![], vec![], vec![]);
             for k in 3..=9 {
                 let mass = 10f64.powi(-k);
                 let e = ime(&t, &PayloadInertia::Mass(mass), variant).unwrap();
@@ -73,15 +62,9 @@ fn ime_tends_to_dme_as_payload_mass_vanishes() {
             assert_converges(&indices, 1e-5, &format!("{what} index"));
             // range(L⁻¹Q) = range(L⁻¹Jᵀ) for every mass and the bias difference L⁻¹JᵀΛa_grav lies
             // in it, so r² does not depend on the payload mass at all.
-            assert!(
-                residuals.iter().all(|&r| r < 1e-12),
-                "{what}: {residuals:?}"
-            );
+            assert!(residuals.iter().all(|&r| r < 1e-12), "{what}: {residuals:?}");
             if n > m && variant == ImeVariant::Paper {
-                assert!(
-                    d.residual_sq() > 1e-6,
-                    "{what}: the test should exercise r² > 0"
-                );
+                assert!(d.residual_sq() > 1e-6, "{what}: the test should exercise r² > 0");
             }
         }
     }
@@ -136,10 +119,7 @@ fn dme_matches_yoshikawa_closed_form_for_a_square_jacobian() {
         let m_inv = t.mass_matrix.clone().try_inverse().unwrap();
         let center = &t.jdot_qdot - &t.jacobian * &m_inv * &t.bias;
         assert!(rel_diff(&e.shape(), &(a.transpose() * &a)) < 1e-9, "m={m}");
-        assert!(
-            (e.center() - &center).norm() <= 1e-9 * (1.0 + center.norm()),
-            "m={m}"
-        );
+        assert!((e.center() - &center).norm() <= 1e-9 * (1.0 + center.norm()), "m={m}");
         assert!(e.residual_sq() < 1e-18);
     }
 }

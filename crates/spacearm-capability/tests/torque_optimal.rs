@@ -33,12 +33,8 @@ fn projected(t: &ImeTerms, x: &DMatrix<f64>, y: &DVector<f64>) -> (DMatrix<f64>,
     let n = t.jacobian.ncols();
     let z = null_space_basis(&t.jacobian);
     let b = normalize(&t.torque_limits, &(&t.mass_matrix * z));
-    let p =
-        DMatrix::identity(n, n) - &b * (b.transpose() * &b).try_inverse().unwrap() * b.transpose();
-    (
-        &p * normalize(&t.torque_limits, x),
-        &p * y.component_div(&t.torque_limits),
-    )
+    let p = DMatrix::identity(n, n) - &b * (b.transpose() * &b).try_inverse().unwrap() * b.transpose();
+    (&p * normalize(&t.torque_limits, x), &p * y.component_div(&t.torque_limits))
 }
 
 #[test]
@@ -50,15 +46,9 @@ fn torque_optimal_ime_matches_the_explicit_projection() {
         let e = ime(&t, &PayloadInertia::Mass(mass), ImeVariant::TorqueOptimal).unwrap();
         let (q, b) = explicit_q_b(&t, &(DMatrix::identity(m, m) * mass));
         let (a, c) = projected(&t, &q, &b);
-        assert!(
-            rel_diff(&e.shape(), &(a.transpose() * &a)) < 1e-8,
-            "m={m} n={n}"
-        );
+        assert!(rel_diff(&e.shape(), &(a.transpose() * &a)) < 1e-8, "m={m} n={n}");
         let f0 = normal_equations_center(&a, &c);
-        assert!(
-            (e.center() - &f0).norm() <= 1e-8 * (1.0 + f0.norm()),
-            "m={m} n={n}"
-        );
+        assert!((e.center() - &f0).norm() <= 1e-8 * (1.0 + f0.norm()), "m={m} n={n}");
         let r2 = (&a * &f0 + &c).norm_squared();
         assert!((e.residual_sq() - r2).abs() < 1e-9, "m={m} n={n}");
     }
@@ -73,15 +63,9 @@ fn torque_optimal_dme_matches_the_explicit_projection() {
         let m_jd = common::explicit_m_jdagger(&t);
         let bias = &t.bias - &m_jd * &t.jdot_qdot;
         let (a, c) = projected(&t, &m_jd, &bias);
-        assert!(
-            rel_diff(&e.shape(), &(a.transpose() * &a)) < 1e-8,
-            "m={m} n={n}"
-        );
+        assert!(rel_diff(&e.shape(), &(a.transpose() * &a)) < 1e-8, "m={m} n={n}");
         let f0 = normal_equations_center(&a, &c);
-        assert!(
-            (e.center() - &f0).norm() <= 1e-8 * (1.0 + f0.norm()),
-            "m={m} n={n}"
-        );
+        assert!((e.center() - &f0).norm() <= 1e-8 * (1.0 + f0.norm()), "m={m} n={n}");
     }
 }
 
@@ -96,17 +80,11 @@ fn torque_optimal_ime_contains_the_paper_ime() {
         let best = ime(&t, &payload, ImeVariant::TorqueOptimal).unwrap();
         for _ in 0..50 {
             let d = rng.unit_vector(m);
-            let (lp, lb) = (
-                paper.length_along(&d).unwrap(),
-                best.length_along(&d).unwrap(),
-            );
+            let (lp, lb) = (paper.length_along(&d).unwrap(), best.length_along(&d).unwrap());
             assert!(lb >= lp * (1.0 - 1e-12), "m={m} n={n}: {lb} < {lp}");
         }
         let diff = paper.shape() - best.shape();
-        assert!(
-            min_eigenvalue(&diff) >= -1e-10 * paper.shape().norm(),
-            "m={m} n={n}"
-        );
+        assert!(min_eigenvalue(&diff) >= -1e-10 * paper.shape().norm(), "m={m} n={n}");
 
         // General bias: every boundary point of the paper IME lies in the torque-optimal one.
         let t = rng.arm_moving(m, n, 0.2);
@@ -127,25 +105,15 @@ fn torque_optimal_equals_paper_when_the_jacobian_is_square() {
         let t = rng.arm_moving(m, m, 0.3);
         let payload = PayloadInertia::Matrix(rng.spd(m));
         let pairs = [
-            (
-                ime(&t, &payload, ImeVariant::Paper).unwrap(),
-                ime(&t, &payload, ImeVariant::TorqueOptimal).unwrap(),
-            ),
-            (
-                dme(&t, ImeVariant::Paper).unwrap(),
-                dme(&t, ImeVariant::TorqueOptimal).unwrap(),
-            ),
+            (ime(&t, &payload, ImeVariant::Paper).unwrap(), ime(&t, &payload, ImeVariant::TorqueOptimal).unwrap()),
+            (dme(&t, ImeVariant::Paper).unwrap(), dme(&t, ImeVariant::TorqueOptimal).unwrap()),
         ];
         for (paper, best) in pairs {
             assert!(rel_diff(&best.shape(), &paper.shape()) < 1e-10, "m={m}");
+            assert!((best.center() - paper.center()).norm() <= 1e-10 * (1.0 + paper.center().norm()));
             assert!(
-                (best.center() - paper.center()).norm() <= 1e-10 * (1.0 + paper.center().norm())
-            );
-            assert!(
-                rel_diff(
-                    &DMatrix::from_column_slice(m, 1, best.semi_axes().as_slice()),
-                    &DMatrix::from_column_slice(m, 1, paper.semi_axes().as_slice()),
-                ) < 1e-10
+                rel_diff(&DMatrix::from_column_slice(m, 1, best.semi_axes().as_slice()), &DMatrix::from_column_slice(m, 1, paper.semi_axes().as_slice()),)
+                    < 1e-10
             );
             assert_eq!(best.index(), paper.index());
         }

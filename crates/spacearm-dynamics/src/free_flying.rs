@@ -151,12 +151,18 @@ pub fn free_flying<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: Fram
     // SPEC §4.3: V_b = −H_b⁻¹ H_bm φ̇ at zero momentum.
     ff.hb_inv_hbm.copy_from(&h.view((0, 6), (6, n)));
     cholesky_solve_in_place(&hb, 6, &mut ff.hb_inv_hbm, n);
-    // J* = J_m − J_b H_b⁻¹ H_bm.
-    ff.j_star.copy_from(&j.columns(6, n));
-    ff.j_star.gemm(-1.0, &j.fixed_columns::<6>(0), &ff.hb_inv_hbm, 1.0);
-    // H* = H_m − H_bmᵀ H_b⁻¹ H_bm (Schur complement).
-    ff.h_star.copy_from(&h.view((6, 6), (n, n)));
-    ff.h_star.gemm_tr(-1.0, &h.view((0, 6), (6, n)), &ff.hb_inv_hbm, 1.0);
+    // Plain loops below: nalgebra's gemm packs large operands into a heap buffer.
+    let x = &ff.hb_inv_hbm;
+    for c in 0..n {
+        // J* = J_m − J_b H_b⁻¹ H_bm.
+        for r in 0..6 {
+            ff.j_star[(r, c)] = j[(r, 6 + c)] - (0..6).map(|k| j[(r, k)] * x[(k, c)]).sum::<f64>();
+        }
+        // H* = H_m − H_bmᵀ H_b⁻¹ H_bm (Schur complement).
+        for r in 0..n {
+            ff.h_star[(r, c)] = h[(6 + r, 6 + c)] - (0..6).map(|k| h[(k, 6 + r)] * x[(k, c)]).sum::<f64>();
+        }
+    }
     symmetrize(&mut ff.h_star);
     // Eqs. 24–27: R_h and K = R_h⁻ᵀ M_c R_h⁻¹.
     let c = &data.centroidal;
@@ -177,7 +183,11 @@ pub fn free_flying<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: Fram
     if ff.h_star_pivot.is_none() {
         ff.h_star_inv_jt.tr_copy_from(&ff.j_star);
         cholesky_solve_in_place(&ff.h_star_chol, n, &mut ff.h_star_inv_jt, 6);
-        ff.j_star.mul_to(&ff.h_star_inv_jt, &mut ff.lambda_star_inv);
+        for r in 0..6 {
+            for c in 0..6 {
+                ff.lambda_star_inv[(r, c)] = (0..n).map(|k| ff.j_star[(r, k)] * ff.h_star_inv_jt[(k, c)]).sum();
+            }
+        }
         symmetrize(&mut ff.lambda_star_inv);
     } else {
         ff.lambda_star_inv.fill(0.0);
@@ -210,12 +220,20 @@ pub fn effective_payload(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<Matrix6<f6
 /// `W·S` in the paper's form `(W⁻¹ + K⁻¹)⁻¹` (Eq. 35). Needs `W` positive definite (errors for a
 /// point mass); [`effective_payload`] is the form to use. Kept for cross-checking.
 pub fn effective_payload_inverse_form(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<Matrix6<f64>, DynamicsError> {
-    check_spatial_inertia(w)?;
+    check_full_rank(w)?;
     let w_inv = Cholesky::new(*w).ok_or(not_pd_w())?.inverse();
     let k_inv = k_chol(ff)?.inverse();
     let mut ws = Cholesky::new(w_inv + k_inv).ok_or(not_pd_w())?.inverse();
     symmetrize(&mut ws);
     Ok(ws)
+}
+
+/// Checks `w` and that its numerical rank is 6 (a Cholesky factorization alone accepts the
+/// ~1e-16 eigenvalues of a point mass and returns garbage).
+fn check_full_rank(w: &Matrix6<f64>) -> Result<(), DynamicsError> {
+    let eig = check_spatial_inertia(w)?;
+    let (lo, hi) = (eig.eigenvalues.min(), eig.eigenvalues.max());
+    if lo > SPATIAL_INERTIA_RANK_TOL * hi { Ok(()) } else { Err(not_pd_w()) }
 }
 
 fn not_pd_w() -> DynamicsError {
@@ -257,11 +275,7 @@ pub fn s_matrix(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<Matrix6<f64>, Dynam
 /// `range(W)` for a singular `W`) not positive definite.
 pub fn q_star_into(ff: &FreeFlying, w: &Matrix6<f64>, out: &mut DMatrix<f64>) -> Result<(), DynamicsError> {
     let eig = check_spatial_inertia(w)?;
-    if eig.eigenvalues.min() > SPATIAL_INERTIA_RANK_TOL * eig.eigenvalues.max() {
-        q_star_eq35_into(ff, w, out)
-    } else {
-        q_star_range_into(ff, w, out)
-    }
+    if eig.eigenvalues.min() > SPATIAL_INERTIA_RANK_TOL * eig.eigenvalues.max() { q_star_eq35_into(ff, w, out) } else { q_star_range_into(ff, w, out) }
 }
 
 /// [`q_star_into`], allocating the result.
@@ -272,10 +286,10 @@ pub fn q_star(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<DMatrix<f64>, Dynamic
 }
 
 /// The paper's `Q* = J*ᵀ (I + Λ* (W⁻¹ + K⁻¹))` (Eq. 35, `(W·S)⁻¹ = W⁻¹ + K⁻¹`). Needs `W`
-/// positive definite.
+/// positive definite (numerical rank 6, [`SPATIAL_INERTIA_RANK_TOL`]).
 pub fn q_star_eq35_into(ff: &FreeFlying, w: &Matrix6<f64>, out: &mut DMatrix<f64>) -> Result<(), DynamicsError> {
     check_out(ff, out)?;
-    check_spatial_inertia(w)?;
+    check_full_rank(w)?;
     ff.check_h_star()?;
     let lambda = lambda_chol(&ff.lambda_star_inv)?.inverse();
     let w_inv = Cholesky::new(*w).ok_or(not_pd_w())?.inverse();
@@ -314,10 +328,7 @@ pub fn q_star_range_into(ff: &FreeFlying, w: &Matrix6<f64>, out: &mut DMatrix<f6
     let a_inv = lambda_chol(&pad(u.transpose() * ff.lambda_star_inv * u))?.inverse();
     let m_inv = Cholesky::new(pad(u.transpose() * ws * u))
         .ok_or(DynamicsError::NotPositiveDefinite {
-            what: "W·S on range(W)",
-            pivot: 0,
-            value: 0.0,
-            hint: "W·S must have the rank of W (K positive definite)",
+            what: "W·S on range(W)", pivot: 0, value: 0.0, hint: "W·S must have the rank of W (K positive definite)"
         })?
         .inverse();
     apply(ff, &(u * a_inv * m_inv * u.transpose()), out);

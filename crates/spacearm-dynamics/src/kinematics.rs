@@ -19,11 +19,7 @@ pub(crate) fn joint_subspace(data: &Data, i: usize) -> Motion {
 fn joint_transform(data: &Data, i: usize, q: f64) -> Se3 {
     let p = &data.placement[i];
     let a = &data.axis[i];
-    if data.prismatic[i] {
-        Se3 { rot: p.rot, trans: p.trans + p.rot * (a * q) }
-    } else {
-        Se3 { rot: p.rot * axis_angle(a, q), trans: p.trans }
-    }
+    if data.prismatic[i] { Se3 { rot: p.rot, trans: p.trans + p.rot * (a * q) } } else { Se3 { rot: p.rot * axis_angle(a, q), trans: p.trans } }
 }
 
 /// Fills `li_x` and `o_x` for joint positions `q` (input already checked).

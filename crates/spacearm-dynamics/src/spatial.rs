@@ -116,10 +116,7 @@ impl Default for Se3 {
 }
 
 impl Se3 {
-    pub const IDENTITY: Se3 = Se3 {
-        rot: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
-        trans: Vector3::new(0.0, 0.0, 0.0),
-    };
+    pub const IDENTITY: Se3 = Se3 { rot: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0), trans: Vector3::new(0.0, 0.0, 0.0) };
     pub fn from_isometry(iso: &Isometry3<f64>) -> Self {
         Self { rot: *iso.rotation.to_rotation_matrix().matrix(), trans: iso.translation.vector }
     }
@@ -185,8 +182,7 @@ pub struct SpatialInertia {
 }
 
 impl SpatialInertia {
-    pub const ZERO: SpatialInertia =
-        SpatialInertia { m: 0.0, h: Vector3::new(0.0, 0.0, 0.0), i: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0) };
+    pub const ZERO: SpatialInertia = SpatialInertia { m: 0.0, h: Vector3::new(0.0, 0.0, 0.0), i: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0) };
 
     pub fn from_inertia(b: &Inertia) -> Self {
         Self { m: b.mass, h: b.com * b.mass, i: b.rotational_about_origin() }

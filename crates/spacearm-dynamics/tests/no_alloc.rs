@@ -40,15 +40,55 @@ fn dynamics_hot_paths_do_not_allocate() {
         let frame = FrameId(model.frames().len() - 1);
         let checks: [(&str, usize); 9] = [
             ("forward_kinematics", count(|| forward_kinematics(&model, &mut data, &q).unwrap())),
-            ("frame_placement", count(|| drop(frame_placement(&model, &mut data, &q, frame).unwrap()))),
-            ("center_of_mass", count(|| drop(center_of_mass(&model, &mut data, &q).unwrap()))),
-            ("frame_jacobian", count(|| drop(frame_jacobian(&model, &mut data, &q, frame).unwrap()))),
-            ("frame_jdot_qdot", count(|| drop(frame_jdot_qdot(&model, &mut data, &q, &v, frame).unwrap()))),
-            ("rnea", count(|| drop(rnea(&model, &mut data, &q, &v, &a).unwrap()))),
-            ("nonlinear_effects", count(|| drop(nonlinear_effects(&model, &mut data, &q, &v).unwrap()))),
-            ("crba", count(|| drop(crba(&model, &mut data, &q).unwrap()))),
+            (
+                "frame_placement",
+                count(|| {
+                    let _ = frame_placement(&model, &mut data, &q, frame).unwrap();
+                }),
+            ),
+            (
+                "center_of_mass",
+                count(|| {
+                    let _ = center_of_mass(&model, &mut data, &q).unwrap();
+                }),
+            ),
+            (
+                "frame_jacobian",
+                count(|| {
+                    let _ = frame_jacobian(&model, &mut data, &q, frame).unwrap();
+                }),
+            ),
+            (
+                "frame_jdot_qdot",
+                count(|| {
+                    let _ = frame_jdot_qdot(&model, &mut data, &q, &v, frame).unwrap();
+                }),
+            ),
+            (
+                "rnea",
+                count(|| {
+                    let _ = rnea(&model, &mut data, &q, &v, &a).unwrap();
+                }),
+            ),
+            (
+                "nonlinear_effects",
+                count(|| {
+                    let _ = nonlinear_effects(&model, &mut data, &q, &v).unwrap();
+                }),
+            ),
+            (
+                "crba",
+                count(|| {
+                    let _ = crba(&model, &mut data, &q).unwrap();
+                }),
+            ),
             // A singular posture is possible on a random tree; the error path must not allocate either.
-            ("operational_space_inertia", count(|| drop(operational_space_inertia(&model, &mut data, &q, frame, &[0, 1, 2])))),
+            (
+                "operational_space_inertia",
+                count(|| {
+                    let _ = operational_space_inertia(&model, &mut data, &q, frame, &[0, 1, 2]);
+                }),
+            ),
         ];
         for (name, n) in checks {
             assert_eq!(n, 0, "{base:?}: {name} allocated {n} times");

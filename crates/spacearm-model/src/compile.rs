@@ -38,14 +38,7 @@ fn topology(d: &ModelDescription) -> Result<Topology, ModelError> {
             return Err(ModelError::DuplicateJoint(joint.name.clone()));
         }
         let find = |role: &'static str, link: &str| {
-            index
-                .get(link)
-                .copied()
-                .ok_or_else(|| ModelError::MissingLink {
-                    joint: joint.name.clone(),
-                    role,
-                    link: link.into(),
-                })
+            index.get(link).copied().ok_or_else(|| ModelError::MissingLink { joint: joint.name.clone(), role, link: link.into() })
         };
         let p = find("parent", &joint.parent)?;
         let c = find("child", &joint.child)?;
@@ -53,32 +46,21 @@ fn topology(d: &ModelDescription) -> Result<Topology, ModelError> {
             return Err(ModelError::Cycle(vec![joint.parent.clone()]));
         }
         if let Some(other) = parent_joint[c] {
-            return Err(ModelError::MultipleParents {
-                link: joint.child.clone(),
-                joints: vec![d.joints[other].name.clone(), joint.name.clone()],
-            });
+            return Err(ModelError::MultipleParents { link: joint.child.clone(), joints: vec![d.joints[other].name.clone(), joint.name.clone()] });
         }
         parent_joint[c] = Some(j);
         parent_link[c] = Some(p);
         children[p].push(j);
         joint_child.push(c);
     }
-    let roots: Vec<usize> = (0..d.links.len())
-        .filter(|&i| parent_joint[i].is_none())
-        .collect();
+    let roots: Vec<usize> = (0..d.links.len()).filter(|&i| parent_joint[i].is_none()).collect();
     let cycle_from = |start: usize| {
         // Every link here has a parent: walking up must revisit one; report that loop.
         let mut path = vec![start];
         let mut at = start;
         while let Some(p) = parent_link[at] {
             if let Some(k) = path.iter().position(|&x| x == p) {
-                return ModelError::Cycle(
-                    path[k..]
-                        .iter()
-                        .rev()
-                        .map(|&i| d.links[i].name.clone())
-                        .collect(),
-                );
+                return ModelError::Cycle(path[k..].iter().rev().map(|&i| d.links[i].name.clone()).collect());
             }
             path.push(p);
             at = p;
@@ -89,9 +71,7 @@ fn topology(d: &ModelDescription) -> Result<Topology, ModelError> {
         0 => return Err(cycle_from(0)),
         1 => {}
         _ => {
-            return Err(ModelError::MultipleRoots(
-                roots.iter().map(|&i| d.links[i].name.clone()).collect(),
-            ));
+            return Err(ModelError::MultipleRoots(roots.iter().map(|&i| d.links[i].name.clone()).collect()));
         }
     }
     let root = roots[0];
@@ -104,11 +84,7 @@ fn topology(d: &ModelDescription) -> Result<Topology, ModelError> {
     if let Some(unreached) = reached.iter().position(|r| !r) {
         return Err(cycle_from(unreached));
     }
-    Ok(Topology {
-        root,
-        children,
-        joint_child,
-    })
+    Ok(Topology { root, children, joint_child })
 }
 
 impl Model {
@@ -118,14 +94,9 @@ impl Model {
     /// must have zero inertia), rotational inertias positive semidefinite and satisfying the
     /// triangle inequality, unit joint axes (normalized only within 1e-9), ordered limits,
     /// supported joint types, unique names, existing links, a single root, no cycles.
-    pub fn from_description(
-        description: ModelDescription,
-        base: Base,
-    ) -> Result<Model, ModelError> {
+    pub fn from_description(description: ModelDescription, base: Base) -> Result<Model, ModelError> {
         if description.name.is_empty() {
-            return Err(ModelError::EmptyName {
-                element: "the robot",
-            });
+            return Err(ModelError::EmptyName { element: "the robot" });
         }
         description.links.iter().try_for_each(validate::link)?;
         description.joints.iter().try_for_each(validate::joint)?;
@@ -147,11 +118,7 @@ impl Model {
                 };
                 *target = target.combined(&inertia);
             }
-            frames.push(Frame {
-                name: spec.name.clone(),
-                body,
-                placement,
-            });
+            frames.push(Frame { name: spec.name.clone(), body, placement });
             for &j in topo.children[link].iter().rev() {
                 let js = &d.joints[j];
                 let child = topo.joint_child[j];
@@ -171,23 +138,13 @@ impl Model {
                 };
                 let mut limits = js.limits;
                 if kind == JointType::Continuous {
-                    limits = JointLimits {
-                        lower: f64::NEG_INFINITY,
-                        upper: f64::INFINITY,
-                        ..limits
-                    };
+                    limits = JointLimits { lower: f64::NEG_INFINITY, upper: f64::INFINITY, ..limits };
                 }
                 // Pushed now so indices follow the (reversed) push order; fixed below.
                 bodies.push(Body {
                     name: d.links[child].name.clone(),
                     parent: body,
-                    joint: Joint {
-                        name: js.name.clone(),
-                        kind,
-                        axis: Unit::new_normalize(Vector3::from(js.axis)),
-                        placement: origin,
-                        limits,
-                    },
+                    joint: Joint { name: js.name.clone(), kind, axis: Unit::new_normalize(Vector3::from(js.axis)), placement: origin, limits },
                     inertia: Inertia::zero(),
                 });
                 stack.push((child, Some(bodies.len() - 1), Isometry3::identity()));
@@ -198,15 +155,7 @@ impl Model {
             Base::Fixed => Vector3::from(Model::EARTH_GRAVITY),
             Base::Floating => Vector3::zeros(),
         };
-        Ok(Model {
-            base_link: d.links[topo.root].name.clone(),
-            description,
-            base,
-            base_inertia,
-            bodies,
-            frames,
-            gravity,
-        })
+        Ok(Model { base_link: d.links[topo.root].name.clone(), description, base, base_inertia, bodies, frames, gravity })
     }
 }
 
@@ -230,12 +179,6 @@ fn renumber_depth_first(bodies: Vec<Body>, frames: Vec<Frame>) -> (Vec<Body>, Ve
         slots[new_index[old]] = Some(body);
     }
     let bodies: Vec<Body> = slots.into_iter().flatten().collect();
-    let frames = frames
-        .into_iter()
-        .map(|f| Frame {
-            body: f.body.map(|b| new_index[b]),
-            ..f
-        })
-        .collect();
+    let frames = frames.into_iter().map(|f| Frame { body: f.body.map(|b| new_index[b]), ..f }).collect();
     (bodies, frames)
 }

@@ -30,18 +30,12 @@ impl Placement {
     pub fn from_isometry(iso: &Isometry3<f64>) -> Self {
         let (r, p, y) = iso.rotation.euler_angles();
         let t = iso.translation.vector;
-        Self {
-            xyz: [t.x, t.y, t.z],
-            rpy: [r, p, y],
-        }
+        Self { xyz: [t.x, t.y, t.z], rpy: [r, p, y] }
     }
     /// The isometry mapping the child frame into the parent frame.
     pub fn isometry(&self) -> Isometry3<f64> {
         let [r, p, y] = self.rpy;
-        Isometry3::from_parts(
-            Translation3::new(self.xyz[0], self.xyz[1], self.xyz[2]),
-            UnitQuaternion::from_euler_angles(r, p, y),
-        )
+        Isometry3::from_parts(Translation3::new(self.xyz[0], self.xyz[1], self.xyz[2]), UnitQuaternion::from_euler_angles(r, p, y))
     }
     pub(crate) fn values(&self) -> [(&'static str, f64); 6] {
         [
@@ -70,18 +64,7 @@ impl InertialSpec {
     /// Only the upper triangle of `rotational` is read (the lower one is assumed to mirror it).
     pub fn new(mass: f64, com: Vector3<f64>, rotational: Matrix3<f64>) -> Self {
         let i = rotational;
-        Self {
-            origin: Placement::translation([com.x, com.y, com.z]),
-            mass,
-            inertia: [
-                i[(0, 0)],
-                i[(0, 1)],
-                i[(0, 2)],
-                i[(1, 1)],
-                i[(1, 2)],
-                i[(2, 2)],
-            ],
-        }
+        Self { origin: Placement::translation([com.x, com.y, com.z]), mass, inertia: [i[(0, 0)], i[(0, 1)], i[(0, 2)], i[(1, 1)], i[(1, 2)], i[(2, 2)]] }
     }
     pub fn from_inertia(i: &Inertia) -> Self {
         Self::new(i.mass, i.com, i.rotational)
@@ -96,11 +79,7 @@ impl InertialSpec {
         let iso = self.origin.isometry();
         let r = iso.rotation.to_rotation_matrix();
         let r = r.matrix();
-        Inertia {
-            mass: self.mass,
-            com: iso.translation.vector,
-            rotational: r * self.matrix() * r.transpose(),
-        }
+        Inertia { mass: self.mass, com: iso.translation.vector, rotational: r * self.matrix() * r.transpose() }
     }
 }
 
@@ -114,10 +93,7 @@ pub struct LinkSpec {
 
 impl LinkSpec {
     pub fn new(name: impl Into<String>) -> Self {
-        Self {
-            name: name.into(),
-            inertial: None,
-        }
+        Self { name: name.into(), inertial: None }
     }
     pub fn with_inertia(mut self, inertia: Inertia) -> Self {
         self.inertial = Some(InertialSpec::from_inertia(&inertia));
@@ -177,11 +153,7 @@ macro_rules! limit_serde {
         mod $name {
             use serde::{Deserialize, Deserializer, Serializer};
             pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
-                if v.is_finite() {
-                    s.serialize_f64(*v)
-                } else {
-                    s.serialize_none()
-                }
+                if v.is_finite() { s.serialize_f64(*v) } else { s.serialize_none() }
             }
             pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
                 Ok(Option::<f64>::deserialize(d)?.unwrap_or($inf))
@@ -194,20 +166,10 @@ limit_serde!(limit_upper, f64::INFINITY);
 
 impl JointLimits {
     pub fn unlimited() -> Self {
-        Self {
-            lower: f64::NEG_INFINITY,
-            upper: f64::INFINITY,
-            velocity: f64::INFINITY,
-            effort: f64::INFINITY,
-        }
+        Self { lower: f64::NEG_INFINITY, upper: f64::INFINITY, velocity: f64::INFINITY, effort: f64::INFINITY }
     }
     pub fn new(lower: f64, upper: f64, velocity: f64, effort: f64) -> Self {
-        Self {
-            lower,
-            upper,
-            velocity,
-            effort,
-        }
+        Self { lower, upper, velocity, effort }
     }
 }
 
@@ -238,22 +200,8 @@ fn default_axis() -> [f64; 3] {
 }
 
 impl JointSpec {
-    fn with_kind(
-        kind: JointSpecKind,
-        name: &str,
-        parent: &str,
-        child: &str,
-        axis: [f64; 3],
-    ) -> Self {
-        Self {
-            name: name.into(),
-            kind,
-            parent: parent.into(),
-            child: child.into(),
-            origin: Placement::identity(),
-            axis,
-            limits: JointLimits::unlimited(),
-        }
+    fn with_kind(kind: JointSpecKind, name: &str, parent: &str, child: &str, axis: [f64; 3]) -> Self {
+        Self { name: name.into(), kind, parent: parent.into(), child: child.into(), origin: Placement::identity(), axis, limits: JointLimits::unlimited() }
     }
     pub fn revolute(name: &str, parent: &str, child: &str, axis: [f64; 3]) -> Self {
         Self::with_kind(JointSpecKind::Revolute, name, parent, child, axis)
@@ -287,11 +235,7 @@ pub struct ModelDescription {
 
 impl ModelDescription {
     pub fn new(name: impl Into<String>) -> Self {
-        Self {
-            name: name.into(),
-            links: Vec::new(),
-            joints: Vec::new(),
-        }
+        Self { name: name.into(), links: Vec::new(), joints: Vec::new() }
     }
     /// Adds a link (builder style).
     pub fn link(mut self, link: LinkSpec) -> Self {

@@ -21,64 +21,33 @@ pub enum ModelError {
     #[error("duplicate joint name '{0}'")]
     DuplicateJoint(String),
     #[error("joint '{joint}' names {role} link '{link}', which does not exist")]
-    MissingLink {
-        joint: String,
-        role: &'static str,
-        link: String,
-    },
+    MissingLink { joint: String, role: &'static str, link: String },
     #[error("link '{link}' is the child of more than one joint: {joints:?}")]
     MultipleParents { link: String, joints: Vec<String> },
-    #[error(
-        "the model has more than one root link (links with no parent joint): {0:?}; connect them into one tree"
-    )]
+    #[error("the model has more than one root link (links with no parent joint): {0:?}; connect them into one tree")]
     MultipleRoots(Vec<String>),
     #[error("the joints form a cycle through links {0:?}; a kinematic tree is required")]
     Cycle(Vec<String>),
     #[error("{element} '{name}': {field} is not finite ({value})")]
-    NonFinite {
-        element: &'static str,
-        name: String,
-        field: &'static str,
-        value: f64,
-    },
+    NonFinite { element: &'static str, name: String, field: &'static str, value: f64 },
     #[error("link '{link}': mass {mass} kg is negative")]
     NegativeMass { link: String, mass: f64 },
     #[error("link '{link}': mass is 0 kg but its rotational inertia is not zero")]
     InertiaWithoutMass { link: String },
-    #[error(
-        "link '{link}': rotational inertia is not positive semidefinite (principal moments {moments:?} kg·m²)"
-    )]
+    #[error("link '{link}': rotational inertia is not positive semidefinite (principal moments {moments:?} kg·m²)")]
     InertiaNotPositive { link: String, moments: [f64; 3] },
-    #[error(
-        "link '{link}': principal moments {moments:?} kg·m² violate the triangle inequality (each must be ≤ the sum of the other two)"
-    )]
+    #[error("link '{link}': principal moments {moments:?} kg·m² violate the triangle inequality (each must be ≤ the sum of the other two)")]
     InertiaTriangle { link: String, moments: [f64; 3] },
     #[error("joint '{joint}': axis is zero")]
     ZeroAxis { joint: String },
-    #[error(
-        "joint '{joint}': axis {axis:?} has norm {norm}, not 1 (within 1e-9); give a unit axis (spacearm does not rescale axes silently)"
-    )]
-    NonUnitAxis {
-        joint: String,
-        axis: [f64; 3],
-        norm: f64,
-    },
-    #[error(
-        "joint '{joint}': type '{kind}' is not supported (use revolute, continuous, prismatic or fixed; a floating base is chosen with Base::Floating)"
-    )]
+    #[error("joint '{joint}': axis {axis:?} has norm {norm}, not 1 (within 1e-9); give a unit axis (spacearm does not rescale axes silently)")]
+    NonUnitAxis { joint: String, axis: [f64; 3], norm: f64 },
+    #[error("joint '{joint}': type '{kind}' is not supported (use revolute, continuous, prismatic or fixed; a floating base is chosen with Base::Floating)")]
     UnsupportedJoint { joint: String, kind: String },
     #[error("joint '{joint}': lower limit {lower} is above upper limit {upper}")]
-    LimitOrder {
-        joint: String,
-        lower: f64,
-        upper: f64,
-    },
+    LimitOrder { joint: String, lower: f64, upper: f64 },
     #[error("joint '{joint}': {field} limit {value} is negative")]
-    NegativeLimit {
-        joint: String,
-        field: &'static str,
-        value: f64,
-    },
+    NegativeLimit { joint: String, field: &'static str, value: f64 },
     #[error("unknown frame '{name}'; known frames: {known}")]
     UnknownFrame { name: String, known: String },
     #[error("unknown joint '{name}'")]

@@ -28,9 +28,7 @@ mod serde_model;
 pub mod urdf;
 pub mod validate;
 
-pub use description::{
-    InertialSpec, JointLimits, JointSpec, JointSpecKind, LinkSpec, ModelDescription, Placement,
-};
+pub use description::{InertialSpec, JointLimits, JointSpec, JointSpecKind, LinkSpec, ModelDescription, Placement};
 pub use error::ModelError;
 pub use inertia::Inertia;
 pub use model::{Base, Body, Frame, FrameId, Joint, JointType, Model};

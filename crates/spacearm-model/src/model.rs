@@ -46,13 +46,10 @@ impl Joint {
     #[inline]
     pub fn motion(&self, q: f64) -> Isometry3<f64> {
         match self.kind {
-            JointType::Revolute | JointType::Continuous => Isometry3::from_parts(
-                nalgebra::Translation3::identity(),
-                nalgebra::UnitQuaternion::from_axis_angle(&self.axis, q),
-            ),
-            JointType::Prismatic => {
-                Isometry3::translation(self.axis.x * q, self.axis.y * q, self.axis.z * q)
+            JointType::Revolute | JointType::Continuous => {
+                Isometry3::from_parts(nalgebra::Translation3::identity(), nalgebra::UnitQuaternion::from_axis_angle(&self.axis, q))
             }
+            JointType::Prismatic => Isometry3::translation(self.axis.x * q, self.axis.y * q, self.axis.z * q),
         }
     }
     pub fn is_prismatic(&self) -> bool {
@@ -156,26 +153,16 @@ impl Model {
     }
     /// Index of a joint by name.
     pub fn joint_index(&self, name: &str) -> Result<usize, ModelError> {
-        self.bodies
-            .iter()
-            .position(|b| b.joint.name == name)
-            .ok_or_else(|| ModelError::UnknownJoint { name: name.into() })
+        self.bodies.iter().position(|b| b.joint.name == name).ok_or_else(|| ModelError::UnknownJoint { name: name.into() })
     }
     /// Frame by name; every URDF link is a frame.
     pub fn frame_id(&self, name: &str) -> Result<FrameId, ModelError> {
-        self.frames
-            .iter()
-            .position(|f| f.name == name)
-            .map(FrameId)
-            .ok_or_else(|| {
-                let mut known: Vec<&str> = self.frame_names();
-                let more = known.len() > 12;
-                known.truncate(12);
-                ModelError::UnknownFrame {
-                    name: name.into(),
-                    known: format!("{}{}", known.join(", "), if more { ", …" } else { "" }),
-                }
-            })
+        self.frames.iter().position(|f| f.name == name).map(FrameId).ok_or_else(|| {
+            let mut known: Vec<&str> = self.frame_names();
+            let more = known.len() > 12;
+            known.truncate(12);
+            ModelError::UnknownFrame { name: name.into(), known: format!("{}{}", known.join(", "), if more { ", …" } else { "" }) }
+        })
     }
     /// Mass of every link, base included, kg.
     pub fn total_mass(&self) -> f64 {

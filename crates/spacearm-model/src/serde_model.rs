@@ -17,22 +17,15 @@ struct ModelFile {
 
 impl Serialize for Model {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        ModelFile {
-            base: self.base,
-            gravity: self.gravity.into(),
-            description: self.description.clone(),
-        }
-        .serialize(s)
+        ModelFile { base: self.base, gravity: self.gravity.into(), description: self.description.clone() }.serialize(s)
     }
 }
 
 impl<'de> Deserialize<'de> for Model {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let f = ModelFile::deserialize(d)?;
-        let mut m =
-            Model::from_description(f.description, f.base).map_err(serde::de::Error::custom)?;
-        m.set_gravity(Vector3::from(f.gravity))
-            .map_err(serde::de::Error::custom)?;
+        let mut m = Model::from_description(f.description, f.base).map_err(serde::de::Error::custom)?;
+        m.set_gravity(Vector3::from(f.gravity)).map_err(serde::de::Error::custom)?;
         Ok(m)
     }
 }
@@ -40,19 +33,14 @@ impl<'de> Deserialize<'de> for Model {
 impl Model {
     /// The model as JSON: `{"base", "gravity", "description"}`; infinite limits are `null`.
     pub fn to_json(&self) -> String {
-        let f = ModelFile {
-            base: self.base,
-            gravity: self.gravity.into(),
-            description: self.description.clone(),
-        };
+        let f = ModelFile { base: self.base, gravity: self.gravity.into(), description: self.description.clone() };
         // A struct of strings, finite floats and nulls always serializes.
         serde_json::to_string_pretty(&f).unwrap_or_default()
     }
 
     /// A model from [`Model::to_json`] output, validated like any other.
     pub fn from_json(json: &str) -> Result<Model, ModelError> {
-        let f: ModelFile =
-            serde_json::from_str(json).map_err(|e| ModelError::Json(e.to_string()))?;
+        let f: ModelFile = serde_json::from_str(json).map_err(|e| ModelError::Json(e.to_string()))?;
         let mut m = Model::from_description(f.description, f.base)?;
         m.set_gravity(Vector3::from(f.gravity))?;
         Ok(m)

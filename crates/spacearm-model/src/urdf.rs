@@ -4,9 +4,7 @@
 
 use std::path::Path;
 
-use crate::description::{
-    InertialSpec, JointLimits, JointSpec, JointSpecKind, LinkSpec, ModelDescription, Placement,
-};
+use crate::description::{InertialSpec, JointLimits, JointSpec, JointSpecKind, LinkSpec, ModelDescription, Placement};
 use crate::error::ModelError;
 use crate::model::{Base, Model};
 
@@ -23,10 +21,7 @@ fn kind(k: &urdf_rs::JointType) -> JointSpecKind {
 }
 
 fn placement(p: &urdf_rs::Pose) -> Placement {
-    Placement {
-        xyz: p.xyz.0,
-        rpy: p.rpy.0,
-    }
+    Placement { xyz: p.xyz.0, rpy: p.rpy.0 }
 }
 
 /// Deepest element nesting accepted. A URDF needs about five levels; the XML layers below
@@ -38,12 +33,7 @@ pub const MAX_XML_DEPTH: usize = 64;
 /// cannot make sense of is left for the real parser to report.
 fn check_nesting(xml: &str) -> Result<(), ModelError> {
     let b = xml.as_bytes();
-    let skip_past = |from: usize, end: &[u8]| {
-        b[from..]
-            .windows(end.len())
-            .position(|w| w == end)
-            .map_or(b.len(), |k| from + k + end.len())
-    };
+    let skip_past = |from: usize, end: &[u8]| b[from..].windows(end.len()).position(|w| w == end).map_or(b.len(), |k| from + k + end.len());
     let (mut i, mut depth) = (0, 0usize);
     while i < b.len() {
         if b[i] != b'<' {
@@ -76,9 +66,7 @@ fn check_nesting(xml: &str) -> Result<(), ModelError> {
             if j < b.len() && b[j - 1] != b'/' {
                 depth += 1;
                 if depth > MAX_XML_DEPTH {
-                    return Err(ModelError::UrdfParse(format!(
-                        "elements are nested more than {MAX_XML_DEPTH} deep; a URDF needs only a few levels"
-                    )));
+                    return Err(ModelError::UrdfParse(format!("elements are nested more than {MAX_XML_DEPTH} deep; a URDF needs only a few levels")));
                 }
             }
             i = j + 1;
@@ -114,17 +102,8 @@ pub fn description_from_urdf_str(xml: &str) -> Result<ModelDescription, ModelErr
             let it = &i.inertia;
             let inertia = [it.ixx, it.ixy, it.ixz, it.iyy, it.iyz, it.izz];
             // urdf-rs fills a missing <inertial> with zeros; a massless link is kept as "none".
-            let none = i.mass.value == 0.0
-                && inertia.iter().all(|x| *x == 0.0)
-                && placement(&i.origin) == Placement::identity();
-            LinkSpec {
-                name: l.name.clone(),
-                inertial: (!none).then(|| InertialSpec {
-                    origin: placement(&i.origin),
-                    mass: i.mass.value,
-                    inertia,
-                }),
-            }
+            let none = i.mass.value == 0.0 && inertia.iter().all(|x| *x == 0.0) && placement(&i.origin) == Placement::identity();
+            LinkSpec { name: l.name.clone(), inertial: (!none).then(|| InertialSpec { origin: placement(&i.origin), mass: i.mass.value, inertia }) }
         })
         .collect();
     let joints = parsed
@@ -133,12 +112,7 @@ pub fn description_from_urdf_str(xml: &str) -> Result<ModelDescription, ModelErr
         .map(|j| {
             let k = kind(&j.joint_type);
             let l = &j.limit;
-            let given = JointLimits {
-                lower: l.lower,
-                upper: l.upper,
-                velocity: l.velocity,
-                effort: l.effort,
-            };
+            let given = JointLimits { lower: l.lower, upper: l.upper, velocity: l.velocity, effort: l.effort };
             // urdf-rs reads a missing <limit> as all zeros (any version); URDF < 1.2 also reads
             // a missing effort as 0. Neither means "zero": both mean "no limit given".
             let absent = given == JointLimits::new(0.0, 0.0, 0.0, 0.0);
@@ -149,22 +123,10 @@ pub fn description_from_urdf_str(xml: &str) -> Result<ModelDescription, ModelErr
                 JointSpecKind::Continuous if !v1_2 => JointLimits {
                     lower: f64::NEG_INFINITY,
                     upper: f64::INFINITY,
-                    velocity: if l.velocity == 0.0 {
-                        f64::INFINITY
-                    } else {
-                        l.velocity
-                    },
-                    effort: if l.effort == 0.0 {
-                        f64::INFINITY
-                    } else {
-                        l.effort
-                    },
+                    velocity: if l.velocity == 0.0 { f64::INFINITY } else { l.velocity },
+                    effort: if l.effort == 0.0 { f64::INFINITY } else { l.effort },
                 },
-                JointSpecKind::Continuous => JointLimits {
-                    lower: f64::NEG_INFINITY,
-                    upper: f64::INFINITY,
-                    ..given
-                },
+                JointSpecKind::Continuous => JointLimits { lower: f64::NEG_INFINITY, upper: f64::INFINITY, ..given },
                 _ => given,
             };
             JointSpec {
@@ -178,11 +140,7 @@ pub fn description_from_urdf_str(xml: &str) -> Result<ModelDescription, ModelErr
             }
         })
         .collect();
-    Ok(ModelDescription {
-        name: parsed.name.clone(),
-        links,
-        joints,
-    })
+    Ok(ModelDescription { name: parsed.name.clone(), links, joints })
 }
 
 impl Model {
@@ -194,10 +152,7 @@ impl Model {
     /// A model from a URDF file.
     pub fn from_urdf_file(path: impl AsRef<Path>, base: Base) -> Result<Model, ModelError> {
         let path = path.as_ref();
-        let xml = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let xml = std::fs::read_to_string(path).map_err(|e| ModelError::Io { path: path.display().to_string(), message: e.to_string() })?;
         Model::from_urdf_str(&xml, base)
     }
 
@@ -222,18 +177,12 @@ fn origin_tag(p: &Placement) -> String {
 }
 
 fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('"', "&quot;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
+    s.replace('&', "&amp;").replace('"', "&quot;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
 /// URDF text of a description (no geometry).
 pub fn description_to_urdf(d: &ModelDescription) -> String {
-    let mut out = format!(
-        "<?xml version=\"1.0\"?>\n<robot name=\"{}\" version=\"1.2\">\n",
-        escape(&d.name)
-    );
+    let mut out = format!("<?xml version=\"1.0\"?>\n<robot name=\"{}\" version=\"1.2\">\n", escape(&d.name));
     for l in &d.links {
         match &l.inertial {
             None => out += &format!("  <link name=\"{}\"/>\n", escape(&l.name)),
@@ -257,12 +206,7 @@ pub fn description_to_urdf(d: &ModelDescription) -> String {
             escape(&j.parent),
             escape(&j.child)
         );
-        out += &format!(
-            "    <axis xyz=\"{} {} {}\"/>\n",
-            fmt(j.axis[0]),
-            fmt(j.axis[1]),
-            fmt(j.axis[2])
-        );
+        out += &format!("    <axis xyz=\"{} {} {}\"/>\n", fmt(j.axis[0]), fmt(j.axis[1]), fmt(j.axis[2]));
         let l = &j.limits;
         if j.kind != JointSpecKind::Fixed || *l != JointLimits::unlimited() {
             let mut attrs = String::new();

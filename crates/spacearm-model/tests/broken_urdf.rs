@@ -22,10 +22,7 @@ fn expect(file: &str, check: impl Fn(&ModelError) -> bool, names: &[&str]) {
     assert!(check(&err), "{file}: wrong error variant: {err:?}");
     let msg = err.to_string();
     for n in names {
-        assert!(
-            msg.contains(n),
-            "{file}: message does not name '{n}': {msg}"
-        );
+        assert!(msg.contains(n), "{file}: message does not name '{n}': {msg}");
     }
 }
 
@@ -37,75 +34,23 @@ fn non_finite_numbers_name_the_element_and_field() {
                 if *el == element && n == name && *f == field && (if nan { value.is_nan() } else { value.is_infinite() }))
         }
     };
-    expect(
-        "nan_joint_origin.urdf",
-        nf("joint", "j_nan_origin", "origin y", true),
-        &["j_nan_origin", "origin y"],
-    );
-    expect(
-        "inf_joint_origin.urdf",
-        nf("joint", "j_inf_origin", "origin yaw", false),
-        &["j_inf_origin", "origin yaw"],
-    );
-    expect(
-        "nan_inertial_origin.urdf",
-        nf("link", "l_nan_com", "origin y", true),
-        &["l_nan_com"],
-    );
-    expect(
-        "inf_inertial_origin.urdf",
-        nf("link", "l_inf_com_rpy", "origin roll", false),
-        &["l_inf_com_rpy"],
-    );
-    expect(
-        "nan_axis.urdf",
-        nf("joint", "j_nan_axis", "axis y", true),
-        &["j_nan_axis", "axis"],
-    );
-    expect(
-        "inf_axis.urdf",
-        nf("joint", "j_inf_axis", "axis x", false),
-        &["j_inf_axis", "axis"],
-    );
-    expect(
-        "nan_mass.urdf",
-        nf("link", "l_nan_mass", "mass", true),
-        &["l_nan_mass", "mass"],
-    );
-    expect(
-        "inf_mass.urdf",
-        nf("link", "l_inf_mass", "mass", false),
-        &["l_inf_mass", "mass"],
-    );
-    expect(
-        "nan_inertia.urdf",
-        nf("link", "l_nan_inertia", "iyy", true),
-        &["l_nan_inertia", "iyy"],
-    );
-    expect(
-        "inf_inertia.urdf",
-        nf("link", "l_inf_inertia", "ixy", false),
-        &["l_inf_inertia", "ixy"],
-    );
-    expect(
-        "nan_limit.urdf",
-        nf("joint", "j_nan_limit", "lower limit", true),
-        &["j_nan_limit", "lower"],
-    );
+    expect("nan_joint_origin.urdf", nf("joint", "j_nan_origin", "origin y", true), &["j_nan_origin", "origin y"]);
+    expect("inf_joint_origin.urdf", nf("joint", "j_inf_origin", "origin yaw", false), &["j_inf_origin", "origin yaw"]);
+    expect("nan_inertial_origin.urdf", nf("link", "l_nan_com", "origin y", true), &["l_nan_com"]);
+    expect("inf_inertial_origin.urdf", nf("link", "l_inf_com_rpy", "origin roll", false), &["l_inf_com_rpy"]);
+    expect("nan_axis.urdf", nf("joint", "j_nan_axis", "axis y", true), &["j_nan_axis", "axis"]);
+    expect("inf_axis.urdf", nf("joint", "j_inf_axis", "axis x", false), &["j_inf_axis", "axis"]);
+    expect("nan_mass.urdf", nf("link", "l_nan_mass", "mass", true), &["l_nan_mass", "mass"]);
+    expect("inf_mass.urdf", nf("link", "l_inf_mass", "mass", false), &["l_inf_mass", "mass"]);
+    expect("nan_inertia.urdf", nf("link", "l_nan_inertia", "iyy", true), &["l_nan_inertia", "iyy"]);
+    expect("inf_inertia.urdf", nf("link", "l_inf_inertia", "ixy", false), &["l_inf_inertia", "ixy"]);
+    expect("nan_limit.urdf", nf("joint", "j_nan_limit", "lower limit", true), &["j_nan_limit", "lower"]);
 }
 
 #[test]
 fn non_physical_inertias() {
-    expect(
-        "negative_mass.urdf",
-        |e| matches!(e, ModelError::NegativeMass { link, mass } if link == "l_negative_mass" && *mass == -2.5),
-        &["l_negative_mass"],
-    );
-    expect(
-        "massless_with_inertia.urdf",
-        |e| matches!(e, ModelError::InertiaWithoutMass { link } if link == "l_massless_inertia"),
-        &["l_massless_inertia"],
-    );
+    expect("negative_mass.urdf", |e| matches!(e, ModelError::NegativeMass { link, mass } if link == "l_negative_mass" && *mass == -2.5), &["l_negative_mass"]);
+    expect("massless_with_inertia.urdf", |e| matches!(e, ModelError::InertiaWithoutMass { link } if link == "l_massless_inertia"), &["l_massless_inertia"]);
     // [[1, 2, 0], [2, 1, 0], [0, 0, 1]]: every diagonal entry positive, eigenvalues -1, 1, 3.
     expect(
         "inertia_not_psd.urdf",
@@ -115,11 +60,7 @@ fn non_physical_inertias() {
         },
         &["l_not_psd"],
     );
-    expect(
-        "inertia_negative_moment.urdf",
-        |e| matches!(e, ModelError::InertiaNotPositive { link, .. } if link == "l_negative_moment"),
-        &["l_negative_moment"],
-    );
+    expect("inertia_negative_moment.urdf", |e| matches!(e, ModelError::InertiaNotPositive { link, .. } if link == "l_negative_moment"), &["l_negative_moment"]);
     expect(
         "inertia_triangle.urdf",
         |e| matches!(e, ModelError::InertiaTriangle { link, moments } if link == "l_triangle" && *moments == [1.0, 1.0, 3.0]),
@@ -129,21 +70,13 @@ fn non_physical_inertias() {
 
 #[test]
 fn bad_axes() {
-    expect(
-        "zero_axis.urdf",
-        |e| matches!(e, ModelError::ZeroAxis { joint } if joint == "j_zero_axis"),
-        &["j_zero_axis"],
-    );
+    expect("zero_axis.urdf", |e| matches!(e, ModelError::ZeroAxis { joint } if joint == "j_zero_axis"), &["j_zero_axis"]);
     expect(
         "non_unit_axis.urdf",
         |e| matches!(e, ModelError::NonUnitAxis { joint, axis, norm } if joint == "j_long_axis" && *axis == [0.0, 0.0, 2.0] && *norm == 2.0),
         &["j_long_axis"],
     );
-    expect(
-        "non_unit_axis_just_outside.urdf",
-        |e| matches!(e, ModelError::NonUnitAxis { joint, .. } if joint == "j_almost_axis"),
-        &["j_almost_axis"],
-    );
+    expect("non_unit_axis_just_outside.urdf", |e| matches!(e, ModelError::NonUnitAxis { joint, .. } if joint == "j_almost_axis"), &["j_almost_axis"]);
 }
 
 #[test]
@@ -171,43 +104,23 @@ fn missing_and_duplicate_names() {
         |e| matches!(e, ModelError::MissingLink { joint, role, link } if joint == "j_missing_child" && *role == "child" && link == "no_such_child"),
         &["j_missing_child", "no_such_child", "child"],
     );
-    expect(
-        "duplicate_link.urdf",
-        |e| matches!(e, ModelError::DuplicateLink(l) if l == "twin_link"),
-        &["twin_link"],
-    );
-    expect(
-        "duplicate_joint.urdf",
-        |e| matches!(e, ModelError::DuplicateJoint(j) if j == "twin_joint"),
-        &["twin_joint"],
-    );
+    expect("duplicate_link.urdf", |e| matches!(e, ModelError::DuplicateLink(l) if l == "twin_link"), &["twin_link"]);
+    expect("duplicate_joint.urdf", |e| matches!(e, ModelError::DuplicateJoint(j) if j == "twin_joint"), &["twin_joint"]);
 }
 
 #[test]
 fn bad_topology() {
-    expect(
-        "two_roots.urdf",
-        |e| matches!(e, ModelError::MultipleRoots(r) if *r == ["root_one", "root_two"]),
-        &["root_one", "root_two"],
-    );
+    expect("two_roots.urdf", |e| matches!(e, ModelError::MultipleRoots(r) if *r == ["root_one", "root_two"]), &["root_one", "root_two"]);
     let set = |v: &[String]| v.iter().cloned().collect::<BTreeSet<_>>();
     let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<BTreeSet<_>>();
-    expect(
-        "cycle_two.urdf",
-        |e| matches!(e, ModelError::Cycle(c) if c.len() == 2 && set(c) == names(&["cyc_a", "cyc_b"])),
-        &["cyc_a", "cyc_b"],
-    );
+    expect("cycle_two.urdf", |e| matches!(e, ModelError::Cycle(c) if c.len() == 2 && set(c) == names(&["cyc_a", "cyc_b"])), &["cyc_a", "cyc_b"]);
     // Only the cycle's links are named, not the valid tree next to it.
     expect(
         "cycle_three_with_root.urdf",
         |e| matches!(e, ModelError::Cycle(c) if c.len() == 3 && set(c) == names(&["cyc_p", "cyc_q", "cyc_r"])),
         &["cyc_p", "cyc_q", "cyc_r"],
     );
-    expect(
-        "self_loop.urdf",
-        |e| matches!(e, ModelError::Cycle(c) if *c == ["self_loop"]),
-        &["self_loop"],
-    );
+    expect("self_loop.urdf", |e| matches!(e, ModelError::Cycle(c) if *c == ["self_loop"]), &["self_loop"]);
     expect(
         "two_parents.urdf",
         |e| matches!(e, ModelError::MultipleParents { link, joints } if link == "orphan_twice" && *joints == ["j_first", "j_second"]),
@@ -217,23 +130,13 @@ fn bad_topology() {
 
 #[test]
 fn unsupported_joint_types() {
-    for (file, joint, kind) in [
-        ("floating_joint.urdf", "j_floating", "floating"),
-        ("planar_joint.urdf", "j_planar", "planar"),
-        ("spherical_joint.urdf", "j_spherical", "spherical"),
-    ] {
-        expect(
-            file,
-            |e| matches!(e, ModelError::UnsupportedJoint { joint: j, kind: k } if j == joint && k == kind),
-            &[joint, kind],
-        );
+    for (file, joint, kind) in
+        [("floating_joint.urdf", "j_floating", "floating"), ("planar_joint.urdf", "j_planar", "planar"), ("spherical_joint.urdf", "j_spherical", "spherical")]
+    {
+        expect(file, |e| matches!(e, ModelError::UnsupportedJoint { joint: j, kind: k } if j == joint && k == kind), &[joint, kind]);
     }
     // Not a URDF joint type at all: the parser rejects it.
-    expect(
-        "unknown_joint_type.urdf",
-        |e| matches!(e, ModelError::UrdfParse(_)),
-        &["banana"],
-    );
+    expect("unknown_joint_type.urdf", |e| matches!(e, ModelError::UrdfParse(_)), &["banana"]);
 }
 
 #[test]
@@ -259,32 +162,17 @@ fn bad_limits() {
         &["j_negative_velocity", "velocity"],
     );
     // URDF 1.2 documents: urdf-rs itself rejects these; the message still names the joint.
-    expect(
-        "limit_order_v1_2.urdf",
-        |e| matches!(e, ModelError::UrdfParse(_)),
-        &["j_limit_order"],
-    );
-    expect(
-        "negative_effort_v1_2.urdf",
-        |e| matches!(e, ModelError::UrdfParse(_)),
-        &["j_negative_effort", "effort"],
-    );
+    expect("limit_order_v1_2.urdf", |e| matches!(e, ModelError::UrdfParse(_)), &["j_limit_order"]);
+    expect("negative_effort_v1_2.urdf", |e| matches!(e, ModelError::UrdfParse(_)), &["j_negative_effort", "effort"]);
 }
 
 #[test]
 fn unreadable_documents() {
-    expect(
-        "malformed_xml.urdf",
-        |e| matches!(e, ModelError::UrdfParse(_)),
-        &[],
-    );
+    expect("malformed_xml.urdf", |e| matches!(e, ModelError::UrdfParse(_)), &[]);
     expect("empty.urdf", |e| matches!(e, ModelError::UrdfParse(_)), &[]);
     let missing = data("broken/no_such_file.urdf");
     let err = Model::from_urdf_file(&missing, Base::Fixed).unwrap_err();
-    assert!(
-        matches!(&err, ModelError::Io { path, .. } if path.ends_with("no_such_file.urdf")),
-        "{err:?}"
-    );
+    assert!(matches!(&err, ModelError::Io { path, .. } if path.ends_with("no_such_file.urdf")), "{err:?}");
     assert!(err.to_string().contains("no_such_file.urdf"));
 }
 
@@ -297,11 +185,7 @@ fn every_broken_file_is_exercised_and_fails() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "urdf") {
             n += 1;
-            assert!(
-                Model::from_urdf_file(&path, Base::Fixed).is_err(),
-                "{} loaded",
-                path.display()
-            );
+            assert!(Model::from_urdf_file(&path, Base::Fixed).is_err(), "{} loaded", path.display());
         }
     }
     assert!(n >= 39, "only {n} broken files");
@@ -394,24 +278,14 @@ fn mangled_documents_never_panic() {
 #[test]
 fn deeply_nested_xml_is_an_error_not_a_crash() {
     let depth = 100_000;
-    let xml = format!(
-        "<robot name=\"deep\">{}{}</robot>",
-        "<link name=\"a\">".repeat(depth),
-        "</link>".repeat(depth)
-    );
+    let xml = format!("<robot name=\"deep\">{}{}</robot>", "<link name=\"a\">".repeat(depth), "</link>".repeat(depth));
     assert!(Model::from_urdf_str(&xml, Base::Fixed).is_err());
 }
 
 #[test]
 fn nesting_limit_spares_real_documents() {
     // Vendor extensions nest a little deeper than URDF proper; comments and quoted '>' don't count.
-    let nest = |n: usize| {
-        format!(
-            "{}{}",
-            "<plugin name=\"p\">".repeat(n),
-            "</plugin>".repeat(n)
-        )
-    };
+    let nest = |n: usize| format!("{}{}", "<plugin name=\"p\">".repeat(n), "</plugin>".repeat(n));
     let xml = |n: usize| {
         format!(
             "<robot name=\"r\"><!-- <<<< not a tag > --><gazebo reference=\"a>b\">{}</gazebo>\
@@ -422,10 +296,7 @@ fn nesting_limit_spares_real_documents() {
     };
     assert_eq!(Model::from_urdf_str(&xml(40), Base::Fixed).unwrap().nq(), 1);
     let err = Model::from_urdf_str(&xml(80), Base::Fixed).unwrap_err();
-    assert!(
-        matches!(&err, ModelError::UrdfParse(m) if m.contains("nested")),
-        "{err:?}"
-    );
+    assert!(matches!(&err, ModelError::UrdfParse(m) if m.contains("nested")), "{err:?}");
 }
 
 #[test]
@@ -444,10 +315,5 @@ fn a_long_chain_loads() {
     let m = Model::from_urdf_str(&xml, Base::Floating).unwrap();
     assert_eq!(m.nq(), (1..n).filter(|i| i % 3 != 0).count());
     assert_eq!(m.total_mass(), (n - 1) as f64);
-    assert!(
-        m.bodies()
-            .iter()
-            .enumerate()
-            .all(|(i, b)| b.parent.is_none_or(|p| p < i))
-    );
+    assert!(m.bodies().iter().enumerate().all(|(i, b)| b.parent.is_none_or(|p| p < i)));
 }

@@ -7,20 +7,12 @@ mod common;
 
 use std::f64::consts::FRAC_PI_2;
 
-use common::{
-    Pose, assert_mat_close, assert_pose_close, assert_vec_close, parallel_axis, rpy_matrix,
-};
+use common::{Pose, assert_mat_close, assert_pose_close, assert_vec_close, parallel_axis, rpy_matrix};
 use nalgebra::{Matrix3, Vector3};
-use spacearm_model::{
-    Base, InertialSpec, JointLimits, JointSpec, LinkSpec, Model, ModelDescription, Placement,
-};
+use spacearm_model::{Base, InertialSpec, JointLimits, JointSpec, LinkSpec, Model, ModelDescription, Placement};
 
 fn inertial(mass: f64, xyz: [f64; 3], rpy: [f64; 3], inertia: [f64; 6]) -> InertialSpec {
-    InertialSpec {
-        origin: Placement::new(xyz, rpy),
-        mass,
-        inertia,
-    }
+    InertialSpec { origin: Placement::new(xyz, rpy), mass, inertia }
 }
 
 /// A point-like part of a body: mass, CoM and rotational inertia about the CoM, all in the body frame.
@@ -35,21 +27,14 @@ fn part(link: &Pose, spec: &InertialSpec) -> Part {
     let [xx, xy, xz, yy, yz, zz] = spec.inertia;
     let i_com = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
     let r = link.r * rpy_matrix(spec.origin.rpy);
-    Part {
-        m: spec.mass,
-        c: link.apply(Vector3::from(spec.origin.xyz)),
-        i: r * i_com * r.transpose(),
-    }
+    Part { m: spec.mass, c: link.apply(Vector3::from(spec.origin.xyz)), i: r * i_com * r.transpose() }
 }
 
 /// Σ of parts about their common CoM, explicitly: c = Σ mᵢcᵢ / Σ mᵢ, I = Σ Iᵢ + mᵢ(|dᵢ|²1 − dᵢdᵢᵀ).
 fn sum(parts: &[Part]) -> Part {
     let m: f64 = parts.iter().map(|p| p.m).sum();
     let c = parts.iter().map(|p| p.c * p.m).sum::<Vector3<f64>>() / m;
-    let i = parts
-        .iter()
-        .map(|p| p.i + parallel_axis(p.c - c) * p.m)
-        .sum();
+    let i = parts.iter().map(|p| p.i + parallel_axis(p.c - c) * p.m).sum();
     Part { m, c, i }
 }
 
@@ -58,52 +43,14 @@ const HAND: [f64; 6] = [0.02, 0.001, 0.002, 0.03, -0.003, 0.04];
 
 fn specs() -> Vec<(&'static str, Option<InertialSpec>)> {
     vec![
-        (
-            "base",
-            Some(inertial(20.0, [0.1, -0.2, 0.05], [0.3, 0.2, -0.1], BASE)),
-        ),
-        (
-            "antenna",
-            Some(inertial(
-                5.0,
-                [0.0, 0.0, 0.5],
-                [0.1, 0.0, 0.0],
-                [0.4, 0.0, 0.0, 0.4, 0.0, 0.02],
-            )),
-        ),
-        (
-            "arm",
-            Some(inertial(
-                2.0,
-                [0.5, 0.0, 0.0],
-                [0.0; 3],
-                [0.001, 0.0, 0.0, 0.17, 0.0, 0.17],
-            )),
-        ),
-        (
-            "hand",
-            Some(inertial(1.5, [0.05, 0.1, 0.0], [0.2, 0.1, -0.4], HAND)),
-        ),
-        (
-            "tool",
-            Some(inertial(
-                0.5,
-                [0.0, 0.0, 0.05],
-                [0.0; 3],
-                [1e-4, 0.0, 0.0, 1e-4, 0.0, 1e-4],
-            )),
-        ),
+        ("base", Some(inertial(20.0, [0.1, -0.2, 0.05], [0.3, 0.2, -0.1], BASE))),
+        ("antenna", Some(inertial(5.0, [0.0, 0.0, 0.5], [0.1, 0.0, 0.0], [0.4, 0.0, 0.0, 0.4, 0.0, 0.02]))),
+        ("arm", Some(inertial(2.0, [0.5, 0.0, 0.0], [0.0; 3], [0.001, 0.0, 0.0, 0.17, 0.0, 0.17]))),
+        ("hand", Some(inertial(1.5, [0.05, 0.1, 0.0], [0.2, 0.1, -0.4], HAND))),
+        ("tool", Some(inertial(0.5, [0.0, 0.0, 0.05], [0.0; 3], [1e-4, 0.0, 0.0, 1e-4, 0.0, 1e-4]))),
         ("tcp", None),
         ("finger", None),
-        (
-            "nail",
-            Some(inertial(
-                0.1,
-                [0.01, 0.0, 0.0],
-                [0.0, 0.0, 0.3],
-                [1e-5, 0.0, 0.0, 2e-5, 0.0, 2e-5],
-            )),
-        ),
+        ("nail", Some(inertial(0.1, [0.01, 0.0, 0.0], [0.0, 0.0, 0.3], [1e-5, 0.0, 0.0, 2e-5, 0.0, 2e-5]))),
     ]
 }
 
@@ -129,19 +76,11 @@ fn description() -> ModelDescription {
     }
     let lim = JointLimits::new(-1.0, 1.0, 2.0, 30.0);
     d.joint(JointSpec::fixed("j_antenna", "base", "antenna").origin(p(ANTENNA.0, ANTENNA.1)))
-        .joint(
-            JointSpec::revolute("j1", "antenna", "arm", [0.0, 0.0, 1.0])
-                .origin(p(J1.0, J1.1))
-                .limits(lim),
-        )
+        .joint(JointSpec::revolute("j1", "antenna", "arm", [0.0, 0.0, 1.0]).origin(p(J1.0, J1.1)).limits(lim))
         .joint(JointSpec::fixed("jf1", "arm", "hand").origin(p(JF1.0, JF1.1)))
         .joint(JointSpec::fixed("jf2", "hand", "tool").origin(p(JF2.0, JF2.1)))
         .joint(JointSpec::fixed("jf3", "tool", "tcp").origin(p(JF3.0, JF3.1)))
-        .joint(
-            JointSpec::revolute("j2", "tool", "finger", [0.0, 1.0, 0.0])
-                .origin(p(J2.0, J2.1))
-                .limits(lim),
-        )
+        .joint(JointSpec::revolute("j2", "tool", "finger", [0.0, 1.0, 0.0]).origin(p(J2.0, J2.1)).limits(lim))
         .joint(JointSpec::fixed("j_nail", "finger", "nail").origin(p(JNAIL.0, JNAIL.1)))
 }
 
@@ -149,27 +88,12 @@ fn pose(x: ([f64; 3], [f64; 3])) -> Pose {
     Pose::from_placement(&p(x.0, x.1))
 }
 fn spec(name: &str) -> InertialSpec {
-    specs()
-        .into_iter()
-        .find(|(n, _)| *n == name)
-        .unwrap()
-        .1
-        .unwrap()
+    specs().into_iter().find(|(n, _)| *n == name).unwrap().1.unwrap()
 }
 fn assert_inertia(got: &spacearm_model::Inertia, want: &Part, what: &str) {
-    assert!(
-        (got.mass - want.m).abs() < 1e-12 * want.m,
-        "{what} mass {} vs {}",
-        got.mass,
-        want.m
-    );
+    assert!((got.mass - want.m).abs() < 1e-12 * want.m, "{what} mass {} vs {}", got.mass, want.m);
     assert_vec_close(&got.com, &want.c, 1e-12, &format!("{what} CoM"));
-    assert_mat_close(
-        &got.rotational,
-        &want.i,
-        1e-12,
-        &format!("{what} rotational inertia"),
-    );
+    assert_mat_close(&got.rotational, &want.i, 1e-12, &format!("{what} rotational inertia"));
 }
 
 #[test]
@@ -184,21 +108,14 @@ fn merged_bodies_match_hand_computation() {
 
         // Base: base link plus the antenna fixed to it.
         let antenna = pose(ANTENNA);
-        let want_base = sum(&[
-            part(&Pose::identity(), &spec("base")),
-            part(&antenna, &spec("antenna")),
-        ]);
+        let want_base = sum(&[part(&Pose::identity(), &spec("base")), part(&antenna, &spec("antenna"))]);
         assert_inertia(m.base_inertia(), &want_base, "base");
         assert!((want_base.m - 25.0).abs() < 1e-15);
 
         // Arm body: arm + hand (fixed, rpy origin) + tool (a chain of two fixed joints); tcp massless.
         let hand = pose(JF1);
         let tool = hand.then(&pose(JF2));
-        let want_arm = sum(&[
-            part(&Pose::identity(), &spec("arm")),
-            part(&hand, &spec("hand")),
-            part(&tool, &spec("tool")),
-        ]);
+        let want_arm = sum(&[part(&Pose::identity(), &spec("arm")), part(&hand, &spec("hand")), part(&tool, &spec("tool"))]);
         assert_inertia(&m.bodies()[0].inertia, &want_arm, "arm body");
         assert!((want_arm.m - 4.0).abs() < 1e-15);
 
@@ -207,34 +124,15 @@ fn merged_bodies_match_hand_computation() {
         assert_inertia(&m.bodies()[1].inertia, &want_finger, "finger body");
 
         // The same inertias about the body origin: Σ Rᵢ Iᵢ Rᵢᵀ + mᵢ(|cᵢ|²1 − cᵢcᵢᵀ), part by part.
-        let about_origin: Matrix3<f64> = [
-            part(&Pose::identity(), &spec("arm")),
-            part(&hand, &spec("hand")),
-            part(&tool, &spec("tool")),
-        ]
-        .iter()
-        .map(|q| q.i + parallel_axis(q.c) * q.m)
-        .sum();
-        assert_mat_close(
-            &m.bodies()[0].inertia.rotational_about_origin(),
-            &about_origin,
-            1e-12,
-            "arm about origin",
-        );
+        let about_origin: Matrix3<f64> = [part(&Pose::identity(), &spec("arm")), part(&hand, &spec("hand")), part(&tool, &spec("tool"))]
+            .iter()
+            .map(|q| q.i + parallel_axis(q.c) * q.m)
+            .sum();
+        assert_mat_close(&m.bodies()[0].inertia.rotational_about_origin(), &about_origin, 1e-12, "arm about origin");
 
         // Joint placements cross the fixed joints above them.
-        assert_pose_close(
-            &Pose::from_iso(&m.bodies()[0].joint.placement),
-            &antenna.then(&pose(J1)),
-            1e-14,
-            "j1 placement",
-        );
-        assert_pose_close(
-            &Pose::from_iso(&m.bodies()[1].joint.placement),
-            &tool.then(&pose(J2)),
-            1e-14,
-            "j2 placement",
-        );
+        assert_pose_close(&Pose::from_iso(&m.bodies()[0].joint.placement), &antenna.then(&pose(J1)), 1e-14, "j1 placement");
+        assert_pose_close(&Pose::from_iso(&m.bodies()[1].joint.placement), &tool.then(&pose(J2)), 1e-14, "j2 placement");
 
         // Every link is a frame, on the right body, at the right placement.
         let frame = |name: &str| m.frame(m.frame_id(name).unwrap()).clone();
@@ -252,12 +150,7 @@ fn merged_bodies_match_hand_computation() {
         for (name, body, placement) in expect {
             let f = frame(name);
             assert_eq!(f.body, body, "frame {name}");
-            assert_pose_close(
-                &Pose::from_iso(&f.placement),
-                &placement,
-                1e-14,
-                &format!("frame {name}"),
-            );
+            assert_pose_close(&Pose::from_iso(&f.placement), &placement, 1e-14, &format!("frame {name}"));
         }
 
         // Every link counts, base and merged ones included.
@@ -280,11 +173,7 @@ fn rpy_convention_is_urdf() {
     // Yaw then pitch then roll about fixed axes: roll 0.3 applied first.
     let (r, pi, y) = (0.3, -0.5, 0.7);
     let want = rpy_matrix([r, pi, y]);
-    let got = m
-        .frame(m.frame_id("hand").unwrap())
-        .placement
-        .rotation
-        .to_rotation_matrix();
+    let got = m.frame(m.frame_id("hand").unwrap()).placement.rotation.to_rotation_matrix();
     assert_mat_close(got.matrix(), &want, 1e-15, "hand rotation");
     let wrong_order = common::rot_x(r) * common::rot_y(pi) * common::rot_z(y);
     assert!((got.matrix() - wrong_order).norm() > 0.1);
@@ -295,37 +184,13 @@ fn fixed_children_of_a_massless_root_go_to_the_base() {
     // A fixed base whose root link is massless: only the link fixed to it has mass.
     let d = ModelDescription::new("root")
         .link(LinkSpec::new("world"))
-        .link(LinkSpec::new("pedestal").with_inertial(inertial(
-            7.0,
-            [0.0, 0.0, 0.25],
-            [0.0, 0.0, 0.5],
-            [0.2, 0.0, 0.0, 0.3, 0.0, 0.1],
-        )))
-        .link(LinkSpec::new("arm").with_inertial(inertial(
-            1.0,
-            [0.5, 0.0, 0.0],
-            [0.0; 3],
-            [0.0, 0.0, 0.0, 0.08, 0.0, 0.08],
-        )))
-        .joint(
-            JointSpec::fixed("bolt", "world", "pedestal")
-                .origin(p([1.0, 2.0, 0.0], [0.0, 0.0, 0.7])),
-        )
-        .joint(
-            JointSpec::continuous("j", "pedestal", "arm", [0.0, 0.0, 1.0])
-                .origin(p([0.0, 0.0, 0.5], [0.0; 3])),
-        );
+        .link(LinkSpec::new("pedestal").with_inertial(inertial(7.0, [0.0, 0.0, 0.25], [0.0, 0.0, 0.5], [0.2, 0.0, 0.0, 0.3, 0.0, 0.1])))
+        .link(LinkSpec::new("arm").with_inertial(inertial(1.0, [0.5, 0.0, 0.0], [0.0; 3], [0.0, 0.0, 0.0, 0.08, 0.0, 0.08])))
+        .joint(JointSpec::fixed("bolt", "world", "pedestal").origin(p([1.0, 2.0, 0.0], [0.0, 0.0, 0.7])))
+        .joint(JointSpec::continuous("j", "pedestal", "arm", [0.0, 0.0, 1.0]).origin(p([0.0, 0.0, 0.5], [0.0; 3])));
     let m = d.build(Base::Fixed).unwrap();
     let ped = Pose::from_placement(&p([1.0, 2.0, 0.0], [0.0, 0.0, 0.7]));
-    let want = part(
-        &ped,
-        &inertial(
-            7.0,
-            [0.0, 0.0, 0.25],
-            [0.0, 0.0, 0.5],
-            [0.2, 0.0, 0.0, 0.3, 0.0, 0.1],
-        ),
-    );
+    let want = part(&ped, &inertial(7.0, [0.0, 0.0, 0.25], [0.0, 0.0, 0.5], [0.2, 0.0, 0.0, 0.3, 0.0, 0.1]));
     assert_inertia(m.base_inertia(), &want, "base");
     assert_eq!(m.base_link(), "world");
     assert_eq!(m.bodies()[0].parent, None);

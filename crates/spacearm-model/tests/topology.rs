@@ -7,10 +7,7 @@ mod common;
 
 use std::collections::HashMap;
 
-use common::{
-    Pose, assert_mat_close, assert_pose_close, assert_vec_close, parallel_axis, random_tree,
-    rpy_matrix,
-};
+use common::{Pose, assert_mat_close, assert_pose_close, assert_vec_close, parallel_axis, random_tree, rpy_matrix};
 use nalgebra::{Matrix3, Vector3};
 use spacearm_model::{Base, JointSpecKind, ModelDescription};
 
@@ -27,19 +24,8 @@ struct Reference {
 }
 
 fn reference(d: &ModelDescription) -> Reference {
-    let root = d
-        .links
-        .iter()
-        .find(|l| !d.joints.iter().any(|j| j.child == l.name))
-        .unwrap()
-        .name
-        .clone();
-    let mut r = Reference {
-        joint_order: vec![],
-        parent_joint: HashMap::new(),
-        link_pose: HashMap::new(),
-        link_body: HashMap::new(),
-    };
+    let root = d.links.iter().find(|l| !d.joints.iter().any(|j| j.child == l.name)).unwrap().name.clone();
+    let mut r = Reference { joint_order: vec![], parent_joint: HashMap::new(), link_pose: HashMap::new(), link_body: HashMap::new() };
     fn walk(d: &ModelDescription, r: &mut Reference, link: &str, pose: Pose, body: Option<String>) {
         r.link_pose.insert(link.to_string(), pose);
         r.link_body.insert(link.to_string(), body.clone());
@@ -65,45 +51,24 @@ fn random_trees_compile_in_topological_order() {
     for seed in 0..200u64 {
         let n = 1 + (seed as usize * 7) % 40;
         let (d, _) = random_tree(seed, n);
-        let base = if seed % 2 == 0 {
-            Base::Fixed
-        } else {
-            Base::Floating
-        };
-        let m = d
-            .clone()
-            .build(base)
-            .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        let base = if seed % 2 == 0 { Base::Fixed } else { Base::Floating };
+        let m = d.clone().build(base).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
         let r = reference(&d);
 
         // One body per non-fixed joint, in depth-first order with siblings as described.
-        let n_moving = d
-            .joints
-            .iter()
-            .filter(|j| j.kind != JointSpecKind::Fixed)
-            .count();
+        let n_moving = d.joints.iter().filter(|j| j.kind != JointSpecKind::Fixed).count();
         seen_fixed += d.joints.len() - n_moving;
         assert_eq!(m.nq(), n_moving, "seed {seed}");
-        assert_eq!(
-            m.nv(),
-            n_moving + if base == Base::Floating { 6 } else { 0 }
-        );
+        assert_eq!(m.nv(), n_moving + if base == Base::Floating { 6 } else { 0 });
         assert_eq!(m.joint_names(), r.joint_order, "seed {seed}");
 
         // Parent before child, and the right parent.
-        let index: HashMap<&str, usize> = m
-            .joint_names()
-            .into_iter()
-            .enumerate()
-            .map(|(i, n)| (n, i))
-            .collect();
+        let index: HashMap<&str, usize> = m.joint_names().into_iter().enumerate().map(|(i, n)| (n, i)).collect();
         for (i, b) in m.bodies().iter().enumerate() {
             if let Some(p) = b.parent {
                 assert!(p < i, "seed {seed}: body {i} has parent {p}");
             }
-            let want = r.parent_joint[&b.joint.name]
-                .as_ref()
-                .map(|j| index[j.as_str()]);
+            let want = r.parent_joint[&b.joint.name].as_ref().map(|j| index[j.as_str()]);
             assert_eq!(b.parent, want, "seed {seed}: parent of {}", b.joint.name);
             let spec = d.joints.iter().find(|j| j.name == b.joint.name).unwrap();
             assert_eq!(b.name, spec.child);
@@ -113,17 +78,9 @@ fn random_trees_compile_in_topological_order() {
         }
         // Siblings directly under the same link keep the description's joint order.
         for link in &d.links {
-            let under: Vec<usize> = d
-                .joints
-                .iter()
-                .filter(|j| j.parent == link.name && j.kind != JointSpecKind::Fixed)
-                .map(|j| index[j.name.as_str()])
-                .collect();
-            assert!(
-                under.windows(2).all(|w| w[0] < w[1]),
-                "seed {seed}: siblings under {} reordered",
-                link.name
-            );
+            let under: Vec<usize> =
+                d.joints.iter().filter(|j| j.parent == link.name && j.kind != JointSpecKind::Fixed).map(|j| index[j.name.as_str()]).collect();
+            assert!(under.windows(2).all(|w| w[0] < w[1]), "seed {seed}: siblings under {} reordered", link.name);
         }
 
         // Every link is a frame, exactly once, on the right body, at the right place at q = 0.
@@ -137,24 +94,10 @@ fn random_trees_compile_in_topological_order() {
             let f = m.frame(m.frame_id(&l.name).unwrap());
             let want_body = r.link_body[&l.name].as_ref().map(|j| index[j.as_str()]);
             assert_eq!(f.body, want_body, "seed {seed}: body of frame {}", l.name);
-            let world = f
-                .body
-                .map_or(Pose::identity(), |b| body_pose[b])
-                .then(&Pose::from_iso(&f.placement));
-            assert_pose_close(
-                &world,
-                &r.link_pose[&l.name],
-                1e-12,
-                &format!("seed {seed}: frame {}", l.name),
-            );
+            let world = f.body.map_or(Pose::identity(), |b| body_pose[b]).then(&Pose::from_iso(&f.placement));
+            assert_pose_close(&world, &r.link_pose[&l.name], 1e-12, &format!("seed {seed}: frame {}", l.name));
         }
-        let root = m
-            .frames()
-            .iter()
-            .filter(|f| f.body.is_none())
-            .map(|f| f.name.as_str())
-            .next()
-            .unwrap();
+        let root = m.frames().iter().filter(|f| f.body.is_none()).map(|f| f.name.as_str()).next().unwrap();
         assert_eq!(root, m.base_link());
 
         // Mass distribution at q = 0: total mass, CoM and inertia about the world origin.
@@ -169,44 +112,24 @@ fn random_trees_compile_in_topological_order() {
                 second += rot * i.matrix() * rot.transpose() + parallel_axis(c) * i.mass;
             }
         }
-        assert!(
-            (m.total_mass() - mass).abs() <= 1e-12 * (1.0 + mass),
-            "seed {seed}: total mass"
-        );
+        assert!((m.total_mass() - mass).abs() <= 1e-12 * (1.0 + mass), "seed {seed}: total mass");
         let (mut m_mass, mut m_first, mut m_second) = (0.0, Vector3::zeros(), Matrix3::zeros());
         let mut add = |pose: &Pose, inertia: &spacearm_model::Inertia| {
             let c = pose.apply(inertia.com);
             m_mass += inertia.mass;
             m_first += c * inertia.mass;
-            m_second +=
-                pose.r * inertia.rotational * pose.r.transpose() + parallel_axis(c) * inertia.mass;
+            m_second += pose.r * inertia.rotational * pose.r.transpose() + parallel_axis(c) * inertia.mass;
         };
         add(&Pose::identity(), m.base_inertia());
         for (b, pose) in m.bodies().iter().zip(&body_pose) {
             add(pose, &b.inertia);
         }
         assert!((m_mass - mass).abs() <= 1e-12 * (1.0 + mass));
-        assert_vec_close(
-            &m_first,
-            &first,
-            1e-11,
-            &format!("seed {seed}: first moment"),
-        );
-        assert_mat_close(
-            &m_second,
-            &second,
-            1e-11,
-            &format!("seed {seed}: second moment"),
-        );
+        assert_vec_close(&m_first, &first, 1e-11, &format!("seed {seed}: first moment"));
+        assert_mat_close(&m_second, &second, 1e-11, &format!("seed {seed}: second moment"));
     }
-    assert!(
-        seen_fixed > 500,
-        "the generator must exercise fixed joints ({seen_fixed})"
-    );
-    assert!(
-        seen_massless_body > 10,
-        "and massless bodies ({seen_massless_body})"
-    );
+    assert!(seen_fixed > 500, "the generator must exercise fixed joints ({seen_fixed})");
+    assert!(seen_massless_body > 10, "and massless bodies ({seen_massless_body})");
 }
 
 #[test]
@@ -221,14 +144,8 @@ fn compiled_joints_carry_the_description() {
             match spec.kind {
                 JointSpecKind::Continuous => {
                     assert_eq!(b.joint.kind, spacearm_model::JointType::Continuous);
-                    assert_eq!(
-                        (b.joint.limits.lower, b.joint.limits.upper),
-                        (f64::NEG_INFINITY, f64::INFINITY)
-                    );
-                    assert_eq!(
-                        (b.joint.limits.velocity, b.joint.limits.effort),
-                        (spec.limits.velocity, spec.limits.effort)
-                    );
+                    assert_eq!((b.joint.limits.lower, b.joint.limits.upper), (f64::NEG_INFINITY, f64::INFINITY));
+                    assert_eq!((b.joint.limits.velocity, b.joint.limits.effort), (spec.limits.velocity, spec.limits.effort));
                 }
                 JointSpecKind::Revolute => {
                     assert_eq!(b.joint.kind, spacearm_model::JointType::Revolute);
@@ -241,13 +158,7 @@ fn compiled_joints_carry_the_description() {
                 _ => unreachable!(),
             }
         }
-        assert_eq!(
-            m.effort_limits(),
-            m.bodies()
-                .iter()
-                .map(|b| b.joint.limits.effort)
-                .collect::<Vec<_>>()
-        );
+        assert_eq!(m.effort_limits(), m.bodies().iter().map(|b| b.joint.limits.effort).collect::<Vec<_>>());
     }
 }
 
@@ -258,10 +169,7 @@ fn link_order_in_the_description_does_not_matter() {
         let (d, _) = random_tree(seed, 20);
         let mut d2 = d.clone();
         d2.links.reverse();
-        let (a, b) = (
-            d.build(Base::Fixed).unwrap(),
-            d2.build(Base::Fixed).unwrap(),
-        );
+        let (a, b) = (d.build(Base::Fixed).unwrap(), d2.build(Base::Fixed).unwrap());
         assert_eq!(a.bodies(), b.bodies());
         assert_eq!(a.base_inertia(), b.base_inertia());
     }

@@ -113,9 +113,7 @@ pub fn torque_norm_sq(a: &DMatrix<f64>, c: &DVector<f64>, f: &DVector<f64>) -> f
 /// Least-squares center by the normal equations (A full column rank): F₀ = −(AᵀA)⁻¹Aᵀc.
 pub fn normal_equations_center(a: &DMatrix<f64>, c: &DVector<f64>) -> DVector<f64> {
     let ata = a.transpose() * a;
-    -ata.lu()
-        .solve(&(a.transpose() * c))
-        .expect("AᵀA invertible")
+    -ata.lu().solve(&(a.transpose() * c)).expect("AᵀA invertible")
 }
 
 /// `diag(1/l) x`: rows of x divided by the limits.
@@ -165,26 +163,14 @@ pub mod leg {
 
     /// Hip position [x, z] for foot angle φ₁ (from the ground) and knee angle φ₂ (relative).
     pub fn hip(phi1: f64, phi2: f64) -> [f64; 2] {
-        [
-            LENGTH * phi1.cos() + LENGTH * (phi1 + phi2).cos(),
-            LENGTH * phi1.sin() + LENGTH * (phi1 + phi2).sin(),
-        ]
+        [LENGTH * phi1.cos() + LENGTH * (phi1 + phi2).cos(), LENGTH * phi1.sin() + LENGTH * (phi1 + phi2).sin()]
     }
 
     /// Hip Jacobian rows [vx, vz].
     pub fn jacobian(phi1: f64, phi2: f64) -> DMatrix<f64> {
         let (s1, c1) = phi1.sin_cos();
         let (s12, c12) = (phi1 + phi2).sin_cos();
-        DMatrix::from_row_slice(
-            2,
-            2,
-            &[
-                -LENGTH * s1 - LENGTH * s12,
-                -LENGTH * s12,
-                LENGTH * c1 + LENGTH * c12,
-                LENGTH * c12,
-            ],
-        )
+        DMatrix::from_row_slice(2, 2, &[-LENGTH * s1 - LENGTH * s12, -LENGTH * s12, LENGTH * c1 + LENGTH * c12, LENGTH * c12])
     }
 
     /// Joint-space mass matrix of two uniform rods.
@@ -205,9 +191,6 @@ pub mod leg {
         let lc = l / 2.0;
         let c1 = phi1.cos();
         let c12 = (phi1 + phi2).cos();
-        DVector::from_vec(vec![
-            G * (m * lc * c1 + m * (l * c1 + lc * c12)),
-            G * m * lc * c12,
-        ])
+        DVector::from_vec(vec![G * (m * lc * c1 + m * (l * c1 + lc * c12)), G * m * lc * c12])
     }
 }

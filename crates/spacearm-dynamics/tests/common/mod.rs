@@ -52,7 +52,10 @@ pub fn random_tree(seed: u64, n: usize, base: Base) -> Model {
         k += 1;
         let parent = names[rng.below(names.len())].clone();
         let child = format!("l{k}");
-        let origin = Placement::new([rng.uniform(-1., 1.), rng.uniform(-1., 1.), rng.uniform(-1., 1.)], [rng.uniform(-3., 3.), rng.uniform(-1.5, 1.5), rng.uniform(-3., 3.)]);
+        let origin = Placement::new(
+            [rng.uniform(-1., 1.), rng.uniform(-1., 1.), rng.uniform(-1., 1.)],
+            [rng.uniform(-3., 3.), rng.uniform(-1.5, 1.5), rng.uniform(-3., 3.)],
+        );
         let axis = rng.unit();
         let axis = [axis.x, axis.y, axis.z];
         let kind = rng.below(10);

@@ -4,9 +4,7 @@
 #![allow(dead_code)]
 
 use nalgebra::{Matrix3, Vector3};
-use spacearm_model::{
-    InertialSpec, JointLimits, JointSpec, JointSpecKind, LinkSpec, ModelDescription, Placement,
-};
+use spacearm_model::{InertialSpec, JointLimits, JointSpec, JointSpecKind, LinkSpec, ModelDescription, Placement};
 
 /// splitmix64: small, deterministic, good enough for test data.
 pub struct Rng(u64);
@@ -83,29 +81,17 @@ pub struct Pose {
 
 impl Pose {
     pub fn identity() -> Self {
-        Self {
-            r: Matrix3::identity(),
-            p: Vector3::zeros(),
-        }
+        Self { r: Matrix3::identity(), p: Vector3::zeros() }
     }
     pub fn from_placement(pl: &Placement) -> Self {
-        Self {
-            r: rpy_matrix(pl.rpy),
-            p: Vector3::from(pl.xyz),
-        }
+        Self { r: rpy_matrix(pl.rpy), p: Vector3::from(pl.xyz) }
     }
     pub fn from_iso(iso: &nalgebra::Isometry3<f64>) -> Self {
-        Self {
-            r: *iso.rotation.to_rotation_matrix().matrix(),
-            p: iso.translation.vector,
-        }
+        Self { r: *iso.rotation.to_rotation_matrix().matrix(), p: iso.translation.vector }
     }
     /// `self * other`: `other` expressed in `self`'s parent frame.
     pub fn then(&self, other: &Pose) -> Pose {
-        Pose {
-            r: self.r * other.r,
-            p: self.p + self.r * other.p,
-        }
+        Pose { r: self.r * other.r, p: self.p + self.r * other.p }
     }
     pub fn apply(&self, x: Vector3<f64>) -> Vector3<f64> {
         self.p + self.r * x
@@ -114,17 +100,11 @@ impl Pose {
 
 pub fn assert_mat_close(a: &Matrix3<f64>, b: &Matrix3<f64>, tol: f64, what: &str) {
     let scale = 1.0 + b.norm();
-    assert!(
-        (a - b).norm() <= tol * scale,
-        "{what}: got\n{a}\nexpected\n{b}"
-    );
+    assert!((a - b).norm() <= tol * scale, "{what}: got\n{a}\nexpected\n{b}");
 }
 pub fn assert_vec_close(a: &Vector3<f64>, b: &Vector3<f64>, tol: f64, what: &str) {
     let scale = 1.0 + b.norm();
-    assert!(
-        (a - b).norm() <= tol * scale,
-        "{what}: got {a:?}, expected {b:?}"
-    );
+    assert!((a - b).norm() <= tol * scale, "{what}: got {a:?}, expected {b:?}");
 }
 pub fn assert_pose_close(a: &Pose, b: &Pose, tol: f64, what: &str) {
     assert_mat_close(&a.r, &b.r, tol, &format!("{what} (rotation)"));
@@ -148,14 +128,7 @@ pub fn random_inertial(rng: &mut Rng) -> InertialSpec {
     InertialSpec {
         origin: Placement::new(rng.vec3(-0.5, 0.5), rng.vec3(-3.0, 3.0)),
         mass,
-        inertia: [
-            i[(0, 0)],
-            0.5 * (i[(0, 1)] + i[(1, 0)]),
-            0.5 * (i[(0, 2)] + i[(2, 0)]),
-            i[(1, 1)],
-            0.5 * (i[(1, 2)] + i[(2, 1)]),
-            i[(2, 2)],
-        ],
+        inertia: [i[(0, 0)], 0.5 * (i[(0, 1)] + i[(1, 0)]), 0.5 * (i[(0, 2)] + i[(2, 0)]), i[(1, 1)], 0.5 * (i[(1, 2)] + i[(2, 1)]), i[(2, 2)]],
     }
 }
 
@@ -190,38 +163,24 @@ pub fn random_tree(seed: u64, n: usize) -> (ModelDescription, Vec<String>) {
         let j = match kind {
             JointSpecKind::Fixed => JointSpec::fixed(&name, &names[parent], &names[k]),
             JointSpecKind::Continuous => {
-                let mut j =
-                    JointSpec::continuous(&name, &names[parent], &names[k], rng.unit_vec3());
+                let mut j = JointSpec::continuous(&name, &names[parent], &names[k], rng.unit_vec3());
                 if rng.chance(0.5) {
-                    j = j.limits(JointLimits {
-                        velocity: rng.range(0.5, 5.0),
-                        effort: rng.range(1.0, 100.0),
-                        ..JointLimits::unlimited()
-                    });
+                    j = j.limits(JointLimits { velocity: rng.range(0.5, 5.0), effort: rng.range(1.0, 100.0), ..JointLimits::unlimited() });
                 }
                 j
             }
-            JointSpecKind::Prismatic => {
-                JointSpec::prismatic(&name, &names[parent], &names[k], rng.unit_vec3()).limits(
-                    JointLimits::new(
-                        rng.range(-1.0, 0.0),
-                        rng.range(0.0, 1.0),
-                        rng.range(0.1, 2.0),
-                        rng.range(1.0, 500.0),
-                    ),
-                )
-            }
+            JointSpecKind::Prismatic => JointSpec::prismatic(&name, &names[parent], &names[k], rng.unit_vec3()).limits(JointLimits::new(
+                rng.range(-1.0, 0.0),
+                rng.range(0.0, 1.0),
+                rng.range(0.1, 2.0),
+                rng.range(1.0, 500.0),
+            )),
             _ => {
                 let j = JointSpec::revolute(&name, &names[parent], &names[k], rng.unit_vec3());
                 if rng.chance(0.3) {
                     j // no limits at all: every limit infinite
                 } else {
-                    j.limits(JointLimits::new(
-                        rng.range(-3.0, 0.5),
-                        rng.range(0.5, 3.0),
-                        rng.range(0.5, 5.0),
-                        rng.range(1.0, 100.0),
-                    ))
+                    j.limits(JointLimits::new(rng.range(-3.0, 0.5), rng.range(0.5, 3.0), rng.range(0.5, 5.0), rng.range(1.0, 100.0)))
                 }
             }
         };
@@ -229,19 +188,10 @@ pub fn random_tree(seed: u64, n: usize) -> (ModelDescription, Vec<String>) {
     }
     rng.shuffle(&mut links);
     rng.shuffle(&mut joints);
-    (
-        ModelDescription {
-            name: format!("random_tree_{seed}"),
-            links,
-            joints,
-        },
-        names,
-    )
+    (ModelDescription { name: format!("random_tree_{seed}"), links, joints }, names)
 }
 
 /// Path of a file under `tests/data/`.
 pub fn data(path: &str) -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(path)
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(path)
 }
