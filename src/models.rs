@@ -20,6 +20,7 @@ pub fn jumping_leg() -> Model {
         .joint(JointSpec::revolute("knee", "shank", "thigh", [0.0, -1.0, 0.0]).origin(Placement::translation([1.0, 0.0, 0.0])).limits(limits))
         .joint(JointSpec::fixed("hip_joint", "thigh", "hip").origin(Placement::translation([1.0, 0.0, 0.0])))
         .build(Base::Fixed)
+        // Constant, valid input (tests/jumping_leg.rs builds it): this cannot fail.
         .expect("the built-in jumping leg is valid")
 }
 
@@ -45,5 +46,6 @@ pub fn arm_7dof(base: Base) -> Model {
     d.link(LinkSpec::new("hand"))
         .joint(JointSpec::fixed("hand_joint", &parent, "hand").origin(Placement::translation([0.0, 0.0, 1.0])))
         .build(base)
+        // Constant, valid input for either base (tests/models.rs builds it): this cannot fail.
         .expect("the built-in 7-DOF arm is valid")
 }

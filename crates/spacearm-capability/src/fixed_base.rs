@@ -60,6 +60,12 @@ fn limits(model: &Model, given: &TorqueLimits) -> Result<DVector<f64>> {
     }
 }
 
+/// The task rows of `task.frame`'s world-aligned Jacobian at `q`.
+fn task_jacobian(model: &Model, data: &mut Data, q: &[f64], task: &Task) -> Result<DMatrix<f64>> {
+    let j6 = frame_jacobian(model, data, q, task.frame)?;
+    task.axes.select_rows(&DMatrix::from_column_slice(6, j6.ncols(), j6.as_slice()))
+}
+
 /// The [`ImeTerms`] of a fixed-base arm at `(q, q̇)` with the data's gravity: `bias = C + G`,
 /// `J̇q̇`, the payload's gravity `a_grav` on the linear task rows. At rest with zero gravity
 /// (`data.set_gravity(0)`, `qd = 0`) the bias vanishes and the IME is Eq. 18 exactly.
@@ -71,8 +77,7 @@ pub fn ime_terms(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], task: &T
     let bias = DVector::from_column_slice(nonlinear_effects(model, data, q, qd)?.as_slice());
     let jdot = frame_jdot_qdot(model, data, q, qd, task.frame)?;
     let mass_matrix: DMatrix<f64> = crba(model, data, q)?.clone();
-    let j6 = frame_jacobian(model, data, q, task.frame)?;
-    let jacobian = task.axes.select_rows(&DMatrix::from_column_slice(6, j6.ncols(), j6.as_slice()))?;
+    let jacobian = task_jacobian(model, data, q, task)?;
     let g = data.gravity();
     let gravity = task.axes.select(&Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0));
     Ok(ImeTerms { jacobian, mass_matrix, bias, jdot_qdot: task.axes.select(&jdot), gravity, torque_limits })
@@ -96,7 +101,6 @@ pub fn mfe_at(model: &Model, data: &mut Data, q: &[f64], task: &Task) -> Result<
     }
     let torque_limits = limits(model, &task.torque_limits)?;
     let bias = DVector::from_column_slice(gravity_torques(model, data, q)?.as_slice());
-    let j6 = frame_jacobian(model, data, q, task.frame)?;
-    let jacobian = task.axes.select_rows(&DMatrix::from_column_slice(6, j6.ncols(), j6.as_slice()))?;
+    let jacobian = task_jacobian(model, data, q, task)?;
     mfe(&jacobian, &torque_limits, &bias)
 }

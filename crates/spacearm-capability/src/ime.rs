@@ -28,13 +28,19 @@ use crate::variant::{self, ImeVariant};
 /// Errors: shapes, non-finite entries, torque limits, a non-SPD mass matrix or payload, an
 /// invalid payload mass, or [`CapabilityError::SingularJacobian`].
 pub fn q_matrix(terms: &ImeTerms, payload: &PayloadInertia) -> Result<(DMatrix<f64>, DVector<f64>)> {
+    let (_, _, q, b) = checked_q_and_b(terms, payload)?;
+    Ok((q, b))
+}
+
+/// The checked terms, `Λ` factors, and a finite `(Q, b)`: the steps [`q_matrix`] and [`ime`] share.
+fn checked_q_and_b<'t>(terms: &'t ImeTerms, payload: &PayloadInertia) -> Result<(CheckedTerms<'t>, OperationalSpace, DMatrix<f64>, DVector<f64>)> {
     let checked = terms.check()?;
     let payload = payload.check(terms.jacobian.nrows())?;
     let ops = OperationalSpace::new(&checked)?;
     let (q, b) = q_and_b(&checked, &ops, &payload.right_solve(&ops.jt_lambda));
     validate::finite_result("Q", q.iter())?;
     validate::finite_result("b", b.iter())?;
-    Ok((q, b))
+    Ok((checked, ops, q, b))
 }
 
 /// `Q = Jᵀ + (JᵀΛ) M_p⁻¹` and `b`, given `JᵀΛ M_p⁻¹`.
@@ -58,12 +64,7 @@ fn q_and_b(checked: &CheckedTerms<'_>, ops: &OperationalSpace, jt_lambda_mp_inv:
 /// `M_p → ∞` limit contains the MFE rather than equalling it, because null-space accelerations
 /// still redistribute torque when the hand cannot move.
 pub fn ime(terms: &ImeTerms, payload: &PayloadInertia, variant: ImeVariant) -> Result<Ellipsoid> {
-    let checked = terms.check()?;
-    let payload = payload.check(terms.jacobian.nrows())?;
-    let ops = OperationalSpace::new(&checked)?;
-    let (q, b) = q_and_b(&checked, &ops, &payload.right_solve(&ops.jt_lambda));
-    validate::finite_result("Q", q.iter())?;
-    validate::finite_result("b", b.iter())?;
+    let (checked, ops, q, b) = checked_q_and_b(terms, payload)?;
     let index = impedance_index(&q)?;
     let a = checked.normalize_torque(&q);
     let c = checked.normalize_torque_vector(&b);
