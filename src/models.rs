@@ -49,3 +49,32 @@ pub fn arm_7dof(base: Base) -> Model {
         // Constant, valid input for either base (tests/models.rs builds it): this cannot fail.
         .expect("the built-in 7-DOF arm is valid")
 }
+
+/// The satellite of SPEC §4.6 (paper Fig. 10), floating by default: a 2 m cube base of 1000 kg
+/// (uniform), a 7-DOF arm mounted at the centre of its +x face, links 1 m and 10 kg each.
+///
+/// Joint 1 sits at `(1, 0, 0)` in the base frame with its frame turned so that the links run
+/// along world +x at `q = 0`. Joint axes alternate roll (along the link, local z) and pitch
+/// (local y = world y at `q = 0`): joints 1, 3, 5, 7 roll, 2, 4, 6 pitch. Links are uniform
+/// 0.1 × 0.1 × 1 m bars (not slender rods: a rod has no inertia about its own axis, and the roll
+/// joints would make `H*` singular). Effort limits 100 N·m, ranges ±3 rad. Frame `hand` is the
+/// tip of link 7. Shipped as `examples/models/sat7.urdf`.
+pub fn sat7(base: Base) -> Model {
+    let mut d =
+        ModelDescription::new("sat7").link(LinkSpec::new("satellite").with_inertia(Inertia::cuboid(1000.0, Vector3::new(2.0, 2.0, 2.0), Vector3::zeros())));
+    let mut parent = "satellite".to_string();
+    for i in 1..=7 {
+        let link = format!("link{i}");
+        let axis = if i % 2 == 1 { [0.0, 0.0, 1.0] } else { [0.0, 1.0, 0.0] };
+        let origin = if i == 1 { Placement::new([1.0, 0.0, 0.0], [0.0, std::f64::consts::FRAC_PI_2, 0.0]) } else { Placement::translation([0.0, 0.0, 1.0]) };
+        d = d.link(LinkSpec::new(link.clone()).with_inertia(Inertia::cuboid(10.0, Vector3::new(0.1, 0.1, 1.0), Vector3::new(0.0, 0.0, 0.5)))).joint(
+            JointSpec::revolute(&format!("joint{i}"), &parent, &link, axis).origin(origin).limits(JointLimits::new(-3.0, 3.0, 1.0, 100.0)),
+        );
+        parent = link;
+    }
+    d.link(LinkSpec::new("hand"))
+        .joint(JointSpec::fixed("hand_joint", &parent, "hand").origin(Placement::translation([0.0, 0.0, 1.0])))
+        .build(base)
+        // Constant, valid input for either base (tests/models.rs builds it): this cannot fail.
+        .expect("the built-in satellite is valid")
+}
