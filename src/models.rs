@@ -67,9 +67,9 @@ pub fn sat7(base: Base) -> Model {
         let link = format!("link{i}");
         let axis = if i % 2 == 1 { [0.0, 0.0, 1.0] } else { [0.0, 1.0, 0.0] };
         let origin = if i == 1 { Placement::new([1.0, 0.0, 0.0], [0.0, std::f64::consts::FRAC_PI_2, 0.0]) } else { Placement::translation([0.0, 0.0, 1.0]) };
-        d = d.link(LinkSpec::new(link.clone()).with_inertia(Inertia::cuboid(10.0, Vector3::new(0.1, 0.1, 1.0), Vector3::new(0.0, 0.0, 0.5)))).joint(
-            JointSpec::revolute(&format!("joint{i}"), &parent, &link, axis).origin(origin).limits(JointLimits::new(-3.0, 3.0, 1.0, 100.0)),
-        );
+        d = d
+            .link(LinkSpec::new(link.clone()).with_inertia(Inertia::cuboid(10.0, Vector3::new(0.1, 0.1, 1.0), Vector3::new(0.0, 0.0, 0.5))))
+            .joint(JointSpec::revolute(&format!("joint{i}"), &parent, &link, axis).origin(origin).limits(JointLimits::new(-3.0, 3.0, 1.0, 100.0)));
         parent = link;
     }
     d.link(LinkSpec::new("hand"))

@@ -265,6 +265,31 @@ impl Ellipsoid {
         unit_ball_volume(self.dim()) * self.semi_axes.iter().product::<f64>()
     }
 
+    /// The section `{F_t : F ∈ self, F_j = 0 for every axis j not in coords}`: the set in the
+    /// coordinates `coords` (0-based, distinct, ascending order not required) with all others
+    /// held at zero — e.g. the pure forces `[0, 1, 2]` of a six-axis IME (zero moment). The result
+    /// is again `{x : ‖A' x + c'‖ ≤ 1}` with `A' = R P/√(1 − r²)`, `c' = −R F₀/√(1 − r²)`
+    /// (`R` the factor of `AᵀA`, `P` the selection); empty if the plane misses the set. The index
+    /// is not carried over.
+    pub fn section(&self, coords: &[usize]) -> Result<Ellipsoid> {
+        let m = self.dim();
+        if coords.is_empty() || coords.iter().any(|&c| c >= m) || (1..coords.len()).any(|i| coords[..i].contains(&coords[i])) {
+            return Err(CapabilityError::Shape {
+                argument: "coords",
+                found: format!("{coords:?}"),
+                expected: format!("distinct axis indices in 0..{m}, at least one"),
+            });
+        }
+        if self.empty {
+            let k = coords.len();
+            return Ellipsoid::from_torque_map(&DMatrix::zeros(1, k), &DVector::from_element(1, 1.0));
+        }
+        let s = (1.0 - self.residual_sq).sqrt();
+        let a = DMatrix::from_fn(m, coords.len(), |r, j| self.factor[(r, coords[j])] / s);
+        let c = -(&self.factor * &self.center) / s;
+        Ellipsoid::from_torque_map(&a, &c)
+    }
+
     fn unit_direction(&self, d: &DVector<f64>) -> Result<DVector<f64>> {
         validate::vector_len("d", d, self.dim(), "one entry per task axis")?;
         validate::finite_vector("d", d)?;

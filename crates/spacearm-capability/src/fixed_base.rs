@@ -3,65 +3,18 @@
 
 use nalgebra::{DMatrix, DVector, Vector6};
 use spacearm_dynamics::{Data, crba, frame_jacobian, frame_jdot_qdot, gravity_torques, nonlinear_effects};
-use spacearm_model::{FrameId, Model};
+use spacearm_model::Model;
 
 use crate::ellipsoid::Ellipsoid;
 use crate::error::{CapabilityError, Result};
-use crate::task::TaskAxes;
+use crate::model_task::torque_limits;
+pub use crate::model_task::{Task, TorqueLimits};
 use crate::terms::{ImeTerms, PayloadInertia};
 use crate::variant::ImeVariant;
 use crate::{dme, ime, mfe};
 
-/// Where the torque limits `τ^lim` come from.
-#[derive(Debug, Clone, PartialEq)]
-pub enum TorqueLimits {
-    /// The effort limits of the model's joints (URDF `<limit effort>`); a joint without a
-    /// finite, positive one is an error naming it.
-    FromModel,
-    /// One limit per joint (N·m or N), in the model's joint order.
-    Given(Vec<f64>),
-}
-
-/// What the capability is asked about: a frame of the model, task axes, torque limits.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Task {
-    pub frame: FrameId,
-    pub axes: TaskAxes,
-    pub torque_limits: TorqueLimits,
-}
-
-impl Task {
-    /// All six axes of `frame`, limits from the model.
-    pub fn new(frame: FrameId) -> Self {
-        Task { frame, axes: TaskAxes::ALL, torque_limits: TorqueLimits::FromModel }
-    }
-    pub fn axes(mut self, axes: TaskAxes) -> Self {
-        self.axes = axes;
-        self
-    }
-    pub fn torque_limits(mut self, limits: TorqueLimits) -> Self {
-        self.torque_limits = limits;
-        self
-    }
-}
-
-fn limits(model: &Model, given: &TorqueLimits) -> Result<DVector<f64>> {
-    match given {
-        TorqueLimits::Given(v) => Ok(DVector::from_column_slice(v)),
-        TorqueLimits::FromModel => {
-            for b in model.bodies() {
-                let e = b.joint.limits.effort;
-                if !(e.is_finite() && e > 0.0) {
-                    return Err(CapabilityError::MissingEffortLimit { joint: b.joint.name.clone(), value: e });
-                }
-            }
-            Ok(DVector::from_iterator(model.nq(), model.bodies().iter().map(|b| b.joint.limits.effort)))
-        }
-    }
-}
-
 /// The task rows of `task.frame`'s world-aligned Jacobian at `q`.
-fn task_jacobian(model: &Model, data: &mut Data, q: &[f64], task: &Task) -> Result<DMatrix<f64>> {
+pub(crate) fn task_jacobian(model: &Model, data: &mut Data, q: &[f64], task: &Task) -> Result<DMatrix<f64>> {
     let j6 = frame_jacobian(model, data, q, task.frame)?;
     task.axes.select_rows(&DMatrix::from_column_slice(6, j6.ncols(), j6.as_slice()))
 }
@@ -73,7 +26,7 @@ pub fn ime_terms(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], task: &T
     if model.is_floating() {
         return Err(CapabilityError::FloatingBase);
     }
-    let torque_limits = limits(model, &task.torque_limits)?;
+    let torque_limits = torque_limits(model, &task.torque_limits)?;
     let bias = DVector::from_column_slice(nonlinear_effects(model, data, q, qd)?.as_slice());
     let jdot = frame_jdot_qdot(model, data, q, qd, task.frame)?;
     let mass_matrix: DMatrix<f64> = crba(model, data, q)?.clone();
@@ -99,7 +52,7 @@ pub fn mfe_at(model: &Model, data: &mut Data, q: &[f64], task: &Task) -> Result<
     if model.is_floating() {
         return Err(CapabilityError::FloatingBase);
     }
-    let torque_limits = limits(model, &task.torque_limits)?;
+    let torque_limits = torque_limits(model, &task.torque_limits)?;
     let bias = DVector::from_column_slice(gravity_torques(model, data, q)?.as_slice());
     let jacobian = task_jacobian(model, data, q, task)?;
     mfe(&jacobian, &torque_limits, &bias)

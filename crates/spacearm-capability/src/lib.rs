@@ -51,6 +51,8 @@
 //! - [`mod@ime`] — [`q_matrix`], [`ime()`], [`impedance_index`].
 //! - [`mod@dme`], [`mod@mfe`] — the two limits.
 //! - [`variant`] — [`ImeVariant`].
+//! - [`model_task`] — [`Task`] (frame, axes, [`TorqueLimits`]) for the model-level functions of
+//!   [`fixed_base`] (`J`, `M`, SPEC §2) and [`free_flying`] (`J*`, `H*`, `W·S`, SPEC §4.5).
 //! - [`error`] — [`CapabilityError`]. Every public function validates its input and returns
 //!   `Result`; none panics on bad input or returns NaN as a success.
 //!
@@ -74,8 +76,10 @@ pub mod dme;
 pub mod ellipsoid;
 pub mod error;
 pub mod fixed_base;
+pub mod free_flying;
 pub mod ime;
 pub mod mfe;
+pub mod model_task;
 mod operational_space;
 pub mod task;
 pub mod terms;
@@ -87,6 +91,7 @@ pub use ellipsoid::{Ellipsoid, Reach, UNBOUNDED_RTOL};
 pub use error::{CapabilityError, Result};
 pub use ime::{ime, impedance_index, q_matrix};
 pub use mfe::mfe;
+pub use model_task::{Task, TorqueLimits};
 pub use operational_space::SINGULAR_JACOBIAN_RTOL;
 pub use task::{TaskAxes, TaskAxis};
 pub use terms::{ImeTerms, PayloadInertia};

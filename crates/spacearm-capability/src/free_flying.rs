@@ -1,0 +1,103 @@
+//! The capability sets of a free-flying [`Model`] at rest in orbit (SPEC §4.5, Eqs. 32–35):
+//! the IME, DME and MFE of [`crate::fixed_base`] with `J → J*`, `M → H*`, `M_p → W·S` and no
+//! bias (`b = 0`: at rest, no gravity).
+//!
+//! Task subsets (e.g. `[vx, vy, vz]`) take the task rows of `J*` and the payload as felt along
+//! them with no wrench on the other axes, `((W·S)⁻¹)_tt⁻¹` ([`effective_payload_on_axes`]): the
+//! same convention as the rows of `J*` (whose `Λ*_t = (J*_t H*⁻¹ J*_tᵀ)⁻¹` also leaves the other
+//! axes free). For the exact forces a rigid payload takes with zero moment, ask the six-axis IME
+//! and use [`Ellipsoid::section`] or [`Ellipsoid::length_along`] with a pure force.
+
+use nalgebra::{DMatrix, DVector, Matrix6};
+use spacearm_dynamics::{Data, FreeFlying, Payload, effective_payload, free_flying};
+use spacearm_model::Model;
+
+use crate::ellipsoid::Ellipsoid;
+use crate::error::{CapabilityError, Result};
+use crate::model_task::{Task, torque_limits};
+use crate::task::TaskAxes;
+use crate::terms::{ImeTerms, PayloadInertia};
+use crate::variant::ImeVariant;
+use crate::{dme, ime};
+
+/// Eigenvalues of the non-task block of `W·S` at or below this fraction of `W·S`'s largest are
+/// treated as zero in [`effective_payload_on_axes`] (a point mass has no rotational inertia).
+pub const PAYLOAD_RANK_RTOL: f64 = 1e-12;
+
+/// The [`ImeTerms`] of a free-flying arm at rest at joint positions `q` (base pose from `data`):
+/// the task rows of `J*`, `H*`, the torque limits, zero bias, `J̇q̇` and gravity (SPEC §4.5).
+pub fn ime_terms(model: &Model, data: &mut Data, q: &[f64], task: &Task) -> Result<ImeTerms> {
+    let limits = torque_limits(model, &task.torque_limits)?;
+    let ff = free_flying(model, data, q, task.frame)?;
+    terms_from(ff, task, limits)
+}
+
+fn terms_from(ff: &FreeFlying, task: &Task, limits: DVector<f64>) -> Result<ImeTerms> {
+    let j_star = DMatrix::from_column_slice(6, ff.j_star.ncols(), ff.j_star.as_slice());
+    Ok(ImeTerms::at_rest(task.axes.select_rows(&j_star)?, ff.h_star.clone(), limits))
+}
+
+/// `M_p` on `axes` for the 6×6 effective payload `ws` (`W·S`, or `K` for the MFE): the Schur
+/// complement `ws_tt − ws_tn ws_nn⁺ ws_nt`, i.e. `((W·S)⁻¹)_tt⁻¹` when `W·S` is invertible, the
+/// inertia the payload shows along the task axes when no wrench acts on the others. All six axes
+/// give `ws` itself. The pseudo-inverse drops eigenvalues of `ws_nn` below
+/// [`PAYLOAD_RANK_RTOL`] × the largest of `ws` (a point mass on a force task: `ws_nn = 0`).
+pub fn effective_payload_on_axes(ws: &Matrix6<f64>, axes: &TaskAxes) -> Result<DMatrix<f64>> {
+    let t = axes.indices();
+    let n: Vec<usize> = (0..6).filter(|i| !t.contains(i)).collect();
+    let full = DMatrix::from_column_slice(6, 6, ws.as_slice());
+    let block = |r: &[usize], c: &[usize]| DMatrix::from_fn(r.len(), c.len(), |i, j| full[(r[i], c[j])]);
+    let tt = block(&t, &t);
+    if n.is_empty() {
+        return Ok(tt);
+    }
+    let scale = ws.symmetric_eigenvalues().amax();
+    let eig = block(&n, &n).symmetric_eigen();
+    let mut nn_pinv = DMatrix::zeros(n.len(), n.len());
+    for k in 0..n.len() {
+        let l = eig.eigenvalues[k];
+        if l > PAYLOAD_RANK_RTOL * scale {
+            let v = eig.eigenvectors.column(k);
+            nn_pinv += v * v.transpose() / l;
+        }
+    }
+    let tn = block(&t, &n);
+    let mut schur = &tt - &tn * nn_pinv * tn.transpose();
+    let sym = 0.5 * (&schur + schur.transpose());
+    schur.copy_from(&sym);
+    if schur.iter().all(|x| x.is_finite()) { Ok(schur) } else { Err(CapabilityError::Numerical { what: "the effective payload on the task axes" }) }
+}
+
+/// The free-flying IME (SPEC §4.5): wrenches `F_h` the hand can exert on `payload` from rest in
+/// orbit, `{F : ‖L⁻¹ Q* F‖ ≤ 1}`, `Q* = J*ᵀ (I + Λ* (W·S)⁻¹)` on the task axes (Eq. 35). N, N·m.
+/// `payload` is world-aligned at the hand point ([`Payload::in_world`] converts hand-frame
+/// values).
+///
+/// Errors: fixed base, bad `q`/frame, missing effort limits, `H*` or the task block of `J*` rank
+/// deficient ([`CapabilityError::SingularJacobian`]), or a payload with no inertia on a task axis
+/// (a point mass on a moment axis: [`CapabilityError::NotPositiveDefinite`] naming `payload`).
+pub fn ime_at(model: &Model, data: &mut Data, q: &[f64], task: &Task, payload: &Payload, variant: ImeVariant) -> Result<Ellipsoid> {
+    let limits = torque_limits(model, &task.torque_limits)?;
+    let ff = free_flying(model, data, q, task.frame)?;
+    let mp = effective_payload_on_axes(&effective_payload(ff, &payload.spatial_inertia())?, &task.axes)?;
+    ime(&terms_from(ff, task, limits)?, &PayloadInertia::Matrix(mp), variant)
+}
+
+/// The free-flying DME: hand accelerations (m/s², rad/s²) from rest with no payload,
+/// `{V̇ : ‖L⁻¹ J*ᵀ Λ* V̇‖ ≤ 1}` (Eq. 20 with `J*`, `H*`; the IME's `W → 0` limit).
+pub fn dme_at(model: &Model, data: &mut Data, q: &[f64], task: &Task, variant: ImeVariant) -> Result<Ellipsoid> {
+    dme(&ime_terms(model, data, q, task)?, variant)
+}
+
+/// The free-flying IME's `W → ∞` limit: the wrenches the hand can exert on an immovable payload.
+///
+/// In orbit this is NOT the fixed-base MFE `{F : ‖L⁻¹ J*ᵀ F‖ ≤ 1}` (Eq. 21): as `W → ∞`,
+/// `W·S → K`, the robot's own locked inertia at the hand, so `Q* → J*ᵀ (I + Λ* K⁻¹)` — the
+/// torque must also accelerate the robot, which the payload pushes back. The set is the IME with
+/// `M_p = K` (on the task axes as in [`effective_payload_on_axes`]).
+pub fn mfe_at(model: &Model, data: &mut Data, q: &[f64], task: &Task, variant: ImeVariant) -> Result<Ellipsoid> {
+    let limits = torque_limits(model, &task.torque_limits)?;
+    let ff = free_flying(model, data, q, task.frame)?;
+    let mp = effective_payload_on_axes(&ff.k, &task.axes)?;
+    ime(&terms_from(ff, task, limits)?, &PayloadInertia::Matrix(mp), variant)
+}

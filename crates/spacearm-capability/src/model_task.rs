@@ -1,0 +1,57 @@
+//! What a capability is asked about on a model: a frame, task axes and torque limits. Shared by
+//! [`crate::fixed_base`] and [`crate::free_flying`].
+
+use nalgebra::DVector;
+use spacearm_model::{FrameId, Model};
+
+use crate::error::{CapabilityError, Result};
+use crate::task::TaskAxes;
+
+/// Where the torque limits `τ^lim` come from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TorqueLimits {
+    /// The effort limits of the model's joints (URDF `<limit effort>`); a joint without a
+    /// finite, positive one is an error naming it.
+    FromModel,
+    /// One limit per joint (N·m or N), in the model's joint order.
+    Given(Vec<f64>),
+}
+
+/// What the capability is asked about: a frame of the model, task axes, torque limits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Task {
+    pub frame: FrameId,
+    pub axes: TaskAxes,
+    pub torque_limits: TorqueLimits,
+}
+
+impl Task {
+    /// All six axes of `frame`, limits from the model.
+    pub fn new(frame: FrameId) -> Self {
+        Task { frame, axes: TaskAxes::ALL, torque_limits: TorqueLimits::FromModel }
+    }
+    pub fn axes(mut self, axes: TaskAxes) -> Self {
+        self.axes = axes;
+        self
+    }
+    pub fn torque_limits(mut self, limits: TorqueLimits) -> Self {
+        self.torque_limits = limits;
+        self
+    }
+}
+
+/// `τ^lim` (one per joint, model order) from `given`.
+pub(crate) fn torque_limits(model: &Model, given: &TorqueLimits) -> Result<DVector<f64>> {
+    match given {
+        TorqueLimits::Given(v) => Ok(DVector::from_column_slice(v)),
+        TorqueLimits::FromModel => {
+            for b in model.bodies() {
+                let e = b.joint.limits.effort;
+                if !(e.is_finite() && e > 0.0) {
+                    return Err(CapabilityError::MissingEffortLimit { joint: b.joint.name.clone(), value: e });
+                }
+            }
+            Ok(DVector::from_iterator(model.nq(), model.bodies().iter().map(|b| b.joint.limits.effort)))
+        }
+    }
+}
