@@ -1,5 +1,5 @@
-"""Checks that an example's --json output has the given dotted keys, all finite numbers
-(or arrays of them). Usage: python3 check_example_json.py FILE KEY [KEY ...]"""
+"""Checks that an example's --json output has the given dotted keys (a number indexes a list),
+all finite numbers (or arrays of them, nested). Usage: python3 check_example_json.py FILE KEY [KEY ...]"""
 import json
 import math
 import sys
@@ -7,9 +7,12 @@ import sys
 
 def get(obj, dotted):
     for part in dotted.split("."):
-        if not isinstance(obj, dict) or part not in obj:
+        if isinstance(obj, list) and part.isdigit() and int(part) < len(obj):
+            obj = obj[int(part)]
+        elif isinstance(obj, dict) and part in obj:
+            obj = obj[part]
+        else:
             raise KeyError(dotted)
-        obj = obj[part]
     return obj
 
 

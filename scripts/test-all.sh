@@ -23,4 +23,22 @@ python3 scripts/check_example_json.py "$out/jumping_leg.json" \
 for f in fig3 fig4 fig5 fig6 fig7; do
   test -s "$out/jumping_leg/$f.svg" || { echo "missing $out/jumping_leg/$f.svg" >&2; exit 1; }
 done
-echo "examples: 1 passed, 0 failed"
+cargo run --release --quiet --example release_7dof -- --json --out "$out/release_7dof" > "$out/release_7dof.json"
+python3 scripts/check_example_json.py "$out/release_7dof.json" \
+  postures.A.q postures.B.q fig12.A.semi_axes fig12.A.along_x fig12.B.semi_axes fig12.B.along_x \
+  fig13.masses fig13.payloads.0.mass fig13.payloads.0.com fig13.payloads.0.inertia fig13.payloads.0.accel \
+  fig13.A.tau fig13.A.sum_abs_tau fig13.A.efficiency fig13.B.tau fig13.B.sum_abs_tau fig13.B.efficiency
+python3 - "$out/release_7dof.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["model_urdf"].endswith("examples/models/sat7.urdf") and d["frame"] == "hand", (d["model_urdf"], d["frame"])
+assert len(d["fig13"]["payloads"]) == len(d["fig13"]["masses"]) == len(d["fig13"]["A"]["tau"])
+assert all(a < b for a, b in zip(d["fig13"]["A"]["sum_abs_tau"], d["fig13"]["B"]["sum_abs_tau"])), "posture A must need less torque"
+print("release_7dof.json: model_urdf, frame, payload table consistent")
+PY
+for f in fig12 fig13; do
+  test -s "$out/release_7dof/$f.svg" || { echo "missing $out/release_7dof/$f.svg" >&2; exit 1; }
+done
+# --urdf/--frame on another robot: the two-arm satellite, left hand.
+cargo run --release --quiet --example release_7dof -- --urdf crates/spacearm-model/tests/data/two_arm.urdf --frame left_tool --out "$out/release_two_arm" > "$out/release_two_arm.txt"
+echo "examples: 2 passed, 0 failed"

@@ -2,3 +2,4 @@
 //! programs (which print and plot them) and the tests (which check them).
 
 pub mod jumping_leg;
+pub mod release;

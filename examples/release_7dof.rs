@@ -1,0 +1,367 @@
+//! Worked example 2 of the paper (Kurazume & Hasegawa §3.2, SPEC §4.6): a 7-DOF arm on a
+//! 1000 kg satellite releases a small satellite. The main job of spacearm.
+//!
+//! ```text
+//! cargo run --release --example release_7dof -- [--out DIR] [--json] [--urdf PATH] [--frame NAME]
+//!                                                [--qa ANGLES] [--qb ANGLES] [--builtin]
+//! ```
+//!
+//! Prints Fig. 12 (the free-flying IME of postures A and B) and the Fig. 13 table (payload
+//! 10–1000 kg: `Σ|τᵢ|`, `‖f_h‖`, efficiency `‖f_h‖/Σ|τᵢ|`), or with `--json` one JSON object,
+//! and writes `fig12.svg`, `fig13.svg` under `--out DIR` (default
+//! `target/figures/release_7dof/`). The study itself is [`spacearm::studies::release::run`].
+
+#[path = "common/svg.rs"]
+mod svg;
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use serde_json::{Value, json};
+use spacearm::model::{Base, Model};
+use spacearm::studies::release::{self, ACCEL, FIG12_MASS, MASSES, PAYLOAD_EDGE, Release, SAT7_POSTURE_A, SAT7_POSTURE_B};
+use svg::{LegendPos, Note, Panel, Shape};
+
+/// `writeln!` into a `String` (which cannot fail).
+macro_rules! w {
+    ($o:expr) => {
+        $o.push('\n')
+    };
+    ($o:expr, $($arg:tt)*) => {{
+        use std::fmt::Write as _;
+        let _ = writeln!($o, $($arg)*);
+    }};
+}
+
+const USAGE: &str = "\
+usage: release_7dof [--out DIR] [--json] [--urdf PATH] [--frame NAME] [--qa ANGLES] [--qb ANGLES] [--builtin]
+
+  --out DIR      directory for fig12.svg and fig13.svg (default target/figures/release_7dof/)
+  --json         print one JSON object on stdout instead of the tables
+  --urdf PATH    any robot (its root link becomes the free-flying base; default: the shipped
+                 examples/models/sat7.urdf)
+  --frame NAME   the hand frame holding the payload (default: hand, else the last frame)
+  --qa ANGLES    posture A, comma-separated joint angles in rad, model joint order
+  --qb ANGLES    posture B (defaults: the documented sat7 postures for sat7's joints;
+                 for another robot, generic folds of the first / second half of the arm)
+  --builtin      use the satellite built in code (spacearm::models::sat7) instead of the URDF
+  -h, --help     this message";
+
+/// The shipped URDF of the built-in satellite.
+const SAT7_URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/models/sat7.urdf");
+
+struct Args {
+    out: PathBuf,
+    json: bool,
+    urdf: Option<PathBuf>,
+    frame: Option<String>,
+    qa: Option<Vec<f64>>,
+    qb: Option<Vec<f64>>,
+    builtin: bool,
+}
+
+enum Parsed {
+    Run(Args),
+    Help,
+}
+
+fn angles(flag: &str, s: &str) -> Result<Vec<f64>, String> {
+    s.split(',')
+        .map(|t| match t.trim().parse::<f64>() {
+            Ok(x) if x.is_finite() => Ok(x),
+            _ => Err(format!("{flag}: {t:?} is not a finite number (expected comma-separated angles in rad)")),
+        })
+        .collect()
+}
+
+fn parse_args(mut it: impl Iterator<Item = String>) -> Result<Parsed, String> {
+    let mut args = Args { out: PathBuf::from("target/figures/release_7dof"), json: false, urdf: None, frame: None, qa: None, qb: None, builtin: false };
+    while let Some(a) = it.next() {
+        let (flag, inline) = match a.split_once('=') {
+            Some((f, v)) if f.starts_with("--") => (f.to_string(), Some(v.to_string())),
+            _ => (a.clone(), None),
+        };
+        let mut value = |name: &str| -> Result<String, String> {
+            match inline.clone().or_else(|| it.next()) {
+                Some(v) if !v.is_empty() => Ok(v),
+                _ => Err(format!("{name} needs a value")),
+            }
+        };
+        match flag.as_str() {
+            "--out" => args.out = PathBuf::from(value("--out")?),
+            "--urdf" => args.urdf = Some(PathBuf::from(value("--urdf")?)),
+            "--frame" => args.frame = Some(value("--frame")?),
+            "--qa" => args.qa = Some(angles("--qa", &value("--qa")?)?),
+            "--qb" => args.qb = Some(angles("--qb", &value("--qb")?)?),
+            "--json" if inline.is_none() => args.json = true,
+            "--builtin" if inline.is_none() => args.builtin = true,
+            "-h" | "--help" if inline.is_none() => return Ok(Parsed::Help),
+            _ => return Err(format!("unknown argument {a:?}")),
+        }
+    }
+    if args.builtin && args.urdf.is_some() {
+        return Err("--builtin and --urdf exclude each other".into());
+    }
+    Ok(Parsed::Run(args))
+}
+
+/// Whether `model` has sat7's joints, so that the documented postures apply.
+fn is_sat7_like(model: &Model) -> bool {
+    model.joint_names() == (1..=7).map(|i| format!("joint{i}")).collect::<Vec<_>>()
+}
+
+/// Generic postures for any robot: every joint at 0.3 rad (clamped into its range), and the
+/// first (A) or second (B) half of the joints folded by alternating ±1.2 rad.
+fn generic_postures(model: &Model) -> (Vec<f64>, Vec<f64>) {
+    let n = model.nq();
+    let clamp = |i: usize, x: f64| {
+        let l = &model.bodies()[i].joint.limits;
+        if l.lower.is_finite() && l.upper.is_finite() { x.clamp(l.lower, l.upper) } else { x }
+    };
+    let fold = |first: bool| -> Vec<f64> {
+        (0..n)
+            .map(|i| {
+                let in_half = if first { i < n.div_ceil(2) } else { i >= n / 2 };
+                let x = if in_half { if i % 2 == 0 { 1.2 } else { -1.2 } } else { 0.3 };
+                clamp(i, x)
+            })
+            .collect()
+    };
+    (fold(true), fold(false))
+}
+
+fn fail(msg: impl std::fmt::Display, code: u8) -> ExitCode {
+    eprintln!("release_7dof: {msg}");
+    ExitCode::from(code)
+}
+
+fn main() -> ExitCode {
+    let args = match parse_args(std::env::args().skip(1)) {
+        Ok(Parsed::Run(a)) => a,
+        Ok(Parsed::Help) => {
+            println!("{USAGE}");
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => return fail(format!("{e}\n{USAGE}"), 2),
+    };
+    let urdf: Option<PathBuf> = if args.builtin { None } else { Some(args.urdf.clone().unwrap_or_else(|| PathBuf::from(SAT7_URDF))) };
+    let model = match &urdf {
+        None => spacearm::models::sat7(Base::Floating),
+        Some(p) => match Model::from_urdf_file(p, Base::Floating) {
+            Ok(m) => m,
+            Err(e) => return fail(format!("cannot load {}: {e}", p.display()), 2),
+        },
+    };
+    let frame_name = match &args.frame {
+        Some(f) => f.clone(),
+        None if model.frame_id("hand").is_ok() => "hand".into(),
+        None => model.frame_names().last().map(|s| s.to_string()).unwrap_or_default(),
+    };
+    let frame = match model.frame_id(&frame_name) {
+        Ok(f) => f,
+        Err(e) => return fail(e, 2),
+    };
+    let (default_a, default_b) = if is_sat7_like(&model) { (SAT7_POSTURE_A.to_vec(), SAT7_POSTURE_B.to_vec()) } else { generic_postures(&model) };
+    let qa = args.qa.clone().unwrap_or(default_a);
+    let qb = args.qb.clone().unwrap_or(default_b);
+    for (name, q) in [("--qa", &qa), ("--qb", &qb)] {
+        if q.len() != model.nq() {
+            return fail(format!("{name} has {} angles, the model has {} joints ({})", q.len(), model.nq(), model.joint_names().join(", ")), 2);
+        }
+        for (i, (x, b)) in q.iter().zip(model.bodies()).enumerate() {
+            let l = &b.joint.limits;
+            if *x < l.lower || *x > l.upper {
+                return fail(format!("{name}: joint {i} '{}' at {x} rad is outside its range [{}, {}]", b.joint.name, l.lower, l.upper), 2);
+            }
+        }
+    }
+    // One posture at a time, so that an error says which posture it is about.
+    let mut study: Option<Release> = None;
+    for (name, q) in [("A", &qa), ("B", &qb)] {
+        match release::run(&model, frame, &[(name, q)], &MASSES) {
+            Ok(s) => match &mut study {
+                None => study = Some(s),
+                Some(all) => all.postures.extend(s.postures),
+            },
+            Err(e) => return fail(format!("posture {name} (q = [{}] rad): {e}", fmt_list(q, 3)), 2),
+        }
+    }
+    let Some(study) = study else { return fail("no posture", 2) };
+    let figures = match write_figures(&args.out, &study) {
+        Ok(f) => f,
+        Err(e) => return fail(format!("writing the figures under {} failed: {e}", args.out.display()), 1),
+    };
+    if args.json {
+        match serde_json::to_string_pretty(&to_json(&study, urdf.as_deref(), &figures)) {
+            Ok(s) => println!("{s}"),
+            Err(e) => return fail(e, 1),
+        }
+    } else {
+        print!("{}", tables(&study, urdf.as_deref(), &figures));
+    }
+    ExitCode::SUCCESS
+}
+
+// ---------------------------------------------------------------------------------------------
+// Output.
+
+fn winner(s: &Release, k: usize) -> &str {
+    let (a, b) = (&s.postures[0].torques.sum_abs_tau[k], &s.postures[1].torques.sum_abs_tau[k]);
+    if a < b {
+        "A"
+    } else if b < a {
+        "B"
+    } else {
+        "tie"
+    }
+}
+
+fn tables(s: &Release, urdf: Option<&Path>, figures: &[PathBuf]) -> String {
+    let mut o = String::new();
+    let src = urdf.map_or("the built-in spacearm::models::sat7".to_string(), |p| p.display().to_string());
+    w!(o, "Releasing a payload from a free-flying robot (SPEC §4.6): {src}");
+    w!(o, "robot {:.1} kg, hand frame '{}', V̇_h = {:?} m/s² (world), payload a {PAYLOAD_EDGE} m uniform cube held at one face", s.total_mass, s.frame, ACCEL);
+    for p in &s.postures {
+        w!(o, "  posture {}: q = [{}] rad, hand at ({:.3}, {:.3}, {:.3}) m", p.name, fmt_list(&p.q, 3), p.hand[0], p.hand[1], p.hand[2]);
+    }
+    w!(o);
+    w!(o, "Fig. 12 — free-flying IME with a {FIG12_MASS} kg payload (6 task axes, paper variant, τ^lim from the model)");
+    w!(o, "  posture   along +x [N]   x–z section semi-axes [N]   index w     6-D semi-axes [N | N·m]");
+    for p in &s.postures {
+        let e = &p.ime;
+        w!(
+            o,
+            "  {:7} {:12.3}     {:9.3} {:9.3}          {:9.3e}   [{}]",
+            p.name,
+            e.along_x,
+            e.xz_semi_axes[0],
+            e.xz_semi_axes[1],
+            e.index,
+            fmt_list(&e.semi_axes, 2)
+        );
+    }
+    w!(o);
+    w!(o, "Fig. 13 — torque-to-force efficiency, τ = Q* W V̇_h (Eq. 35)");
+    w!(o, "  mass [kg]   ‖f_h‖ [N]   Σ|τ| A [N·m]   Σ|τ| B [N·m]   eff. A [N/N·m]   eff. B [N/N·m]   better   max|τ|/τ^lim A, B");
+    for (k, m) in s.masses.iter().enumerate() {
+        let (a, b) = (&s.postures[0].torques, &s.postures[1].torques);
+        let flag = |r: f64| if r > 1.0 { format!("{r:.2}!") } else { format!("{r:.2}") };
+        w!(
+            o,
+            "  {:9.0} {:11.3} {:14.3} {:14.3} {:16.4} {:16.4}   {:6}   {}, {}",
+            m,
+            a.force[k],
+            a.sum_abs_tau[k],
+            b.sum_abs_tau[k],
+            a.efficiency[k],
+            b.efficiency[k],
+            winner(s, k),
+            flag(a.max_torque_ratio[k]),
+            flag(b.max_torque_ratio[k])
+        );
+    }
+    w!(o, "  (! = a joint would exceed its effort limit: the push is not achievable at 0.1 m/s² in that posture)");
+    w!(o);
+    for f in figures {
+        w!(o, "wrote {}", f.display());
+    }
+    o
+}
+
+fn fmt_list(v: &[f64], digits: usize) -> String {
+    v.iter().map(|x| format!("{x:.digits$}")).collect::<Vec<_>>().join(", ")
+}
+
+fn to_json(s: &Release, urdf: Option<&Path>, figures: &[PathBuf]) -> Value {
+    let mut postures = serde_json::Map::new();
+    let mut fig12 = serde_json::Map::new();
+    let mut fig13 = serde_json::Map::new();
+    fig13.insert("masses".into(), json!(s.masses));
+    fig13.insert("payloads".into(), json!(s.payloads));
+    for p in &s.postures {
+        postures.insert(p.name.clone(), json!({ "q": p.q, "hand": p.hand, "chain": p.chain }));
+        fig12.insert(p.name.clone(), json!(p.ime));
+        fig13.insert(p.name.clone(), json!(p.torques));
+    }
+    fig13.insert("winner".into(), json!((0..s.masses.len()).map(|k| winner(s, k)).collect::<Vec<_>>()));
+    json!({
+        "model_urdf": urdf.map(|p| p.display().to_string()),
+        "frame": s.frame,
+        "total_mass": s.total_mass,
+        "setup": {
+            "accel": ACCEL,
+            "fig12_payload_mass": FIG12_MASS,
+            "payload_edge_m": PAYLOAD_EDGE,
+            "task": ["vx", "vy", "vz", "wx", "wy", "wz"],
+            "variant": "paper",
+            "torque_limits": "model effort limits",
+        },
+        "postures": postures,
+        "fig12": fig12,
+        "fig13": fig13,
+        "figures": figures.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(),
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Figures.
+
+const COLORS: [svg::RGBColor; 2] = [svg::BLUE_, svg::ORANGE_];
+
+fn write_figures(out: &Path, s: &Release) -> Result<Vec<PathBuf>, svg::Error> {
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let fig12 = out.join("fig12.svg");
+    svg::write(
+        &fig12,
+        (1300, 600),
+        &format!("Fig. 11–12 — postures A and B, and the x–z force section of the IME ({FIG12_MASS} kg payload)"),
+        &fig12_panels(s),
+    )?;
+    let fig13 = out.join("fig13.svg");
+    svg::write(&fig13, (1300, 560), "Fig. 13 — torque-to-force efficiency ‖f_h‖ / Σ|τᵢ| when pushing the payload at 0.1 m/s²", &fig13_panels(s))?;
+    Ok(vec![fig12, fig13])
+}
+
+fn fig12_panels(s: &Release) -> Vec<Panel> {
+    let mut arm = Panel::new("postures (x–z plane)", "x [m]", "z [m]");
+    arm.equal_aspect = true;
+    arm.legend = Some(LegendPos::LowerRight);
+    // The base cube's x–z outline (sat7: 2 m cube at the origin), from the first chain point.
+    let b = s.postures.first().map_or([0.0; 3], |p| p.chain[0]);
+    arm.shapes.push(
+        Shape::line(
+            vec![(b[0] - 1.0, b[2] - 1.0), (b[0] + 1.0, b[2] - 1.0), (b[0] + 1.0, b[2] + 1.0), (b[0] - 1.0, b[2] + 1.0), (b[0] - 1.0, b[2] - 1.0)],
+            svg::GREY_,
+        )
+        .label("base (2 m cube)"),
+    );
+    let mut ime = Panel::new("IME section: forces f_x, f_z on the payload (zero moment) [N]", "f_x [N]", "f_z [N]");
+    ime.equal_aspect = true;
+    ime.zero_lines = true;
+    ime.legend = Some(LegendPos::UpperRight);
+    for (p, &c) in s.postures.iter().zip(&COLORS) {
+        arm.shapes.push(Shape::line(p.chain.iter().skip(1).map(|x| (x[0], x[2])).collect(), c).width(3).dots(3).label(format!("posture {}", p.name)));
+        arm.notes.push(Note::new((p.hand[0], p.hand[2]), "hand", c).marker(4).offset(8, -8));
+        ime.shapes.push(
+            Shape::line(svg::ellipse_boundary([0.0, 0.0], p.ime.xz_semi_axes, p.ime.xz_axes, 1.0, 240), c)
+                .width(3)
+                .label(format!("{}: {:.1} N along x", p.name, p.ime.along_x)),
+        );
+        ime.notes.push(Note::new((p.ime.along_x, 0.0), format!("{:.1}", p.ime.along_x), c).marker(4).offset(6, if p.name == "A" { -14 } else { 14 }));
+    }
+    vec![arm, ime]
+}
+
+fn fig13_panels(s: &Release) -> Vec<Panel> {
+    let mut eff = Panel::new("efficiency ‖f_h‖ / Σ|τᵢ| [N per N·m]", "log10 payload mass [kg]", "efficiency");
+    eff.legend = Some(LegendPos::LowerRight);
+    let mut sum = Panel::new("Σ|τᵢ| [N·m]", "log10 payload mass [kg]", "Σ|τᵢ| [N·m]");
+    sum.legend = Some(LegendPos::UpperLeft);
+    let x: Vec<f64> = s.masses.iter().map(|m| m.log10()).collect();
+    for (p, &c) in s.postures.iter().zip(&COLORS) {
+        let t = &p.torques;
+        eff.shapes.push(Shape::line(x.iter().copied().zip(t.efficiency.iter().copied()).collect(), c).width(3).dots(3).label(format!("posture {}", p.name)));
+        sum.shapes.push(Shape::line(x.iter().copied().zip(t.sum_abs_tau.iter().copied()).collect(), c).width(3).dots(3).label(format!("posture {}", p.name)));
+    }
+    vec![eff, sum]
+}
