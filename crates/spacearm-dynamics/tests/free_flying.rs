@@ -681,10 +681,17 @@ fn two_arm_satellite_counts_fixed_joint_links() {
     let q = rng.vec(6, -2.0, 2.0);
     let ff = free_flying(&model, &mut data, &q, frame).unwrap().clone();
     assert!((ff.total_mass - w_urdf).abs() < 1e-12);
-    let (h, j) = dense(&model, &mut data, &q, frame);
-    let (js, hs, _) = dense_star(&h, &j);
-    assert_mat_close(&dm(&ff.j_star), &js, 1e-10, "two-arm J*");
-    assert_mat_close(&ff.h_star, &hs, 1e-10, "two-arm H*");
+    // Each arm's own end effector (a branched tree: the other arm's joints still move the base).
+    for name in ["left_tool", "right_tool", "left_hand", "right_hand"] {
+        let f = model.frame_id(name).unwrap();
+        let ffi = free_flying(&model, &mut data, &q, f).unwrap().clone();
+        let (h, j) = dense(&model, &mut data, &q, f);
+        let (js, hs, _) = dense_star(&h, &j);
+        assert_mat_close(&dm(&ffi.j_star), &js, 1e-10, &format!("two-arm J* at {name}"));
+        assert_mat_close(&ffi.h_star, &hs, 1e-10, "two-arm H*");
+        let other = if name.starts_with("left") { 3..6 } else { 0..3 };
+        assert!(other.clone().all(|c| ffi.j_star.column(c).norm() > 1e-6), "{name}: the other arm's joints move this hand through the base");
+    }
     // The same satellite without the two 2 kg hands: every free-flying quantity changes.
     let mut d = model.description().clone();
     for l in d.links.iter_mut().filter(|l| l.name.ends_with("_hand")) {
