@@ -1,0 +1,117 @@
+//! Inner problems built from a model at a posture (SPEC §5): release/capture of a payload held
+//! rigidly at a hand frame, from rest, free-flying (`A = S J*`, `H = H*`, `τ₀ = J*ᵀ W V̇_h`,
+//! Eqs. 30–32) or fixed-base (`A = J`, `H = M`, `τ₀ = G + Jᵀ W (V̇_h − a_grav)`, Eqs. 5–7).
+
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix3xX, Matrix6, Vector3, Vector6};
+use spacearm_dynamics::{Data, Payload, crba, frame_jacobian, frame_placement, free_flying, gravity_torques, s_matrix};
+use spacearm_model::{FrameId, Model};
+
+use crate::error::{OptimizeError, Result, check_finite};
+use crate::inner::{BaseAccelBound, TorqueProblem};
+
+/// What the hand must do with the payload, and within which limits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HandTask {
+    /// The hand frame holding the payload.
+    pub frame: FrameId,
+    /// The payload, CoM offset and rotational inertia in the HAND frame (it turns with the hand
+    /// as the posture changes).
+    pub payload: Payload,
+    /// Commanded hand (= payload) spatial acceleration `V̇_h`, world axes, m/s² and rad/s².
+    pub accel: Vector6<f64>,
+    /// Torque limits `τ^lim` (N·m), model joint order.
+    pub limits: Vec<f64>,
+    /// Optional bound on the base's angular acceleration, rad/s² (free-flying only).
+    pub base_accel_bound: Option<f64>,
+}
+
+impl HandTask {
+    /// A task with the model's effort limits; errors naming a joint without one.
+    pub fn new(model: &Model, frame: FrameId, payload: Payload, accel: [f64; 6]) -> Result<Self> {
+        let mut limits = Vec::with_capacity(model.nq());
+        for b in model.bodies() {
+            let e = b.joint.limits.effort;
+            if !(e.is_finite() && e > 0.0) {
+                return Err(spacearm_capability::CapabilityError::MissingEffortLimit { joint: b.joint.name.clone(), value: e }.into());
+            }
+            limits.push(e);
+        }
+        check_finite("accel", &accel)?;
+        Ok(HandTask { frame, payload, accel: Vector6::from_column_slice(&accel), limits, base_accel_bound: None })
+    }
+
+    pub fn with_limits(mut self, limits: Vec<f64>) -> Self {
+        self.limits = limits;
+        self
+    }
+
+    pub fn with_base_accel_bound(mut self, bound: f64) -> Self {
+        self.base_accel_bound = Some(bound);
+        self
+    }
+}
+
+/// The payload's spatial inertia `W` (world axes, about the hand point) at posture `q`.
+pub fn payload_inertia_at(model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<Matrix6<f64>> {
+    let r = frame_placement(model, data, q, task.frame)?.rot;
+    Ok(task.payload.in_world(&r)?.spatial_inertia())
+}
+
+fn dm(m: &nalgebra::Matrix6xX<f64>) -> DMatrix<f64> {
+    DMatrix::from_column_slice(6, m.ncols(), m.as_slice())
+}
+
+/// The inner problem of `task` at posture `q` (base pose from `data`).
+pub fn torque_problem(model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<TorqueProblem> {
+    if task.limits.len() != model.nq() {
+        return Err(OptimizeError::Shape {
+            argument: "limits",
+            found: format!("of length {}", task.limits.len()),
+            expected: format!("of length {} (joints)", model.nq()),
+        });
+    }
+    let w = payload_inertia_at(model, data, q, task)?;
+    let f_h = w * task.accel; // Eq. 29 (at rest: no velocity-product term)
+    let limits = DVector::from_column_slice(&task.limits);
+    if !model.is_floating() {
+        if task.base_accel_bound.is_some() {
+            return Err(OptimizeError::BadParameter { argument: "base_accel_bound (a fixed base does not move)", value: f64::NAN });
+        }
+        // Eqs. 5–7 at rest: τ = M q̈ + G + Jᵀ W (V̇_h − a_grav), V̇_h = J q̈.
+        let g = data.gravity();
+        let f = w * (task.accel - Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0));
+        let h = crba(model, data, q)?.clone();
+        let gq = DVector::from_column_slice(gravity_torques(model, data, q)?.as_slice());
+        let j = dm(frame_jacobian(model, data, q, task.frame)?);
+        let tau0 = gq + j.transpose() * DVector::from_column_slice(f.as_slice());
+        return Ok(TorqueProblem { a: j, b: DVector::from_column_slice(task.accel.as_slice()), h, tau0, limits, base_accel: None });
+    }
+    let base_accel = match task.base_accel_bound {
+        None => None,
+        Some(bound) => Some(base_angular_accel(model, data, q, task, &f_h, bound)?),
+    };
+    let ff = free_flying(model, data, q, task.frame)?;
+    let s = s_matrix(ff, &w)?;
+    let j_star = dm(&ff.j_star);
+    let a = DMatrix::from_column_slice(6, 6, s.as_slice()) * &j_star; // Eq. 30
+    let tau0 = j_star.transpose() * DVector::from_column_slice(f_h.as_slice()); // Eq. 32
+    Ok(TorqueProblem { a, b: DVector::from_column_slice(task.accel.as_slice()), h: ff.h_star.clone(), tau0, limits, base_accel })
+}
+
+/// The base's angular acceleration (world) at rest as `C φ̈ + d`: the base rows of
+/// `H ν̇ + J_hᵀ F_h = [0; τ]` give `V̇_b = −H_b⁻¹ (H_bm φ̈ + J_bᵀ F_h)` (base frame).
+fn base_angular_accel(model: &Model, data: &mut Data, q: &[f64], task: &HandTask, f_h: &Vector6<f64>, bound: f64) -> Result<BaseAccelBound> {
+    let n = model.nq();
+    let h = crba(model, data, q)?.clone();
+    let j = dm(frame_jacobian(model, data, q, task.frame)?);
+    let hb = h.view((0, 0), (6, 6)).into_owned();
+    let chol = hb.cholesky().ok_or(OptimizeError::Solver("the base block H_b is not positive definite".into()))?;
+    let hbm = h.view((0, 6), (6, n)).into_owned();
+    let jb_f = j.view((0, 0), (6, 6)).transpose() * DVector::from_column_slice(f_h.as_slice());
+    let x = chol.solve(&hbm);
+    let y = chol.solve(&jb_f);
+    let rb: Matrix3<f64> = data.base_pose().rot;
+    let c = Matrix3xX::from_fn(n, |r, col| -(0..3).map(|k| rb[(r, k)] * x[(3 + k, col)]).sum::<f64>());
+    let d = -(rb * Vector3::new(y[3], y[4], y[5]));
+    Ok(BaseAccelBound { c, d, bound })
+}
