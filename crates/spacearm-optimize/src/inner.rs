@@ -9,8 +9,9 @@
 //!             ‖C φ̈ + d‖ ≤ β                 optional (base angular acceleration)
 //! ```
 //!
-//! Equalities are first reduced to the row space of `A` (an SVD, so a planar robot's zero rows
-//! are fine); a task outside it is [`InnerStatus::TaskUnreachable`]. The quadratic cost with no
+//! The equality is eliminated first: `φ̈ = x_p + Z y` over the null space of `A` (an SVD, so a
+//! planar robot's zero rows are fine); a task outside `range(A)` is
+//! [`InnerStatus::TaskUnreachable`]. The quadratic cost with no
 //! limit active is solved in closed form (the KKT system); everything else by clarabel.
 //!
 //! The solution carries the sensitivities of the optimal cost to the data (`∂c*/∂τ₀`, `∂c*/∂b`,
@@ -160,82 +161,122 @@ impl TorqueProblem {
     }
 }
 
-/// The row space of `A`: `U_r` (m × r) with `U_rᵀ A` of full row rank, and the residual of `b`.
-fn row_space(a: &DMatrix<f64>, b: &DVector<f64>) -> Result<(DMatrix<f64>, f64)> {
-    let svd = a.clone().svd(true, false);
-    let u = svd.u.ok_or(OptimizeError::Solver("SVD of A".into()))?;
-    let smax = svd.singular_values.max();
-    let keep: Vec<usize> = (0..svd.singular_values.len()).filter(|&i| svd.singular_values[i] > TASK_RANK_RTOL * smax && smax > 0.0).collect();
-    let ur = DMatrix::from_fn(a.nrows(), keep.len(), |i, j| u[(i, keep[j])]);
-    let residual = (b - &ur * (ur.transpose() * b)).norm();
-    Ok((ur, residual))
+/// The task's solution set `{φ̈ : A φ̈ = b} = {x_p + Z y}` (SVD: `x_p = A⁺ b`, `Z` an orthonormal
+/// basis of `null(A)`), `A⁺`, and the residual `‖b − A x_p‖` (non-zero: `b ∉ range(A)`).
+struct Reduced {
+    xp: DVector<f64>,
+    z: DMatrix<f64>,
+    a_pinv: DMatrix<f64>,
+    residual: f64,
+}
+
+impl Reduced {
+    fn new(a: &DMatrix<f64>, b: &DVector<f64>) -> Result<Self> {
+        let (m, n) = a.shape();
+        // Pad to at least n rows so that the SVD returns all n right singular vectors.
+        let mut padded = DMatrix::zeros(m.max(n), n);
+        padded.view_mut((0, 0), (m, n)).copy_from(a);
+        let svd = padded.svd(true, true);
+        let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else { return Err(OptimizeError::Solver("SVD of A".into())) };
+        let sv = &svd.singular_values;
+        let smax = sv.max();
+        let mut a_pinv = DMatrix::zeros(n, m);
+        let mut null = Vec::new();
+        for i in 0..n {
+            if smax > 0.0 && sv[i] > TASK_RANK_RTOL * smax {
+                a_pinv += v_t.row(i).transpose() * u.column(i).rows(0, m).transpose() / sv[i];
+            } else {
+                null.push(i);
+            }
+        }
+        let z = DMatrix::from_fn(n, null.len(), |r, c| v_t[(null[c], r)]);
+        let xp = &a_pinv * b;
+        let residual = (b - a * &xp).norm();
+        Ok(Reduced { xp, z, a_pinv, residual })
+    }
 }
 
 /// Solves one inner problem with `cost` (see the module docs).
 pub fn solve(p: &TorqueProblem, cost: TorqueCost) -> Result<TorqueSolution> {
     let (m, n) = p.check()?;
-    let (ur, residual) = row_space(&p.a, &p.b)?;
-    if residual > TASK_RESIDUAL_RTOL * p.b.norm() + 1e-12 || ur.ncols() == 0 && p.b.norm() > 0.0 {
-        return Ok(TorqueSolution::failed(n, m, InnerStatus::TaskUnreachable { residual }));
+    let red = Reduced::new(&p.a, &p.b)?;
+    if red.residual > TASK_RESIDUAL_RTOL * p.b.norm() + 1e-12 {
+        return Ok(TorqueSolution::failed(n, m, InnerStatus::TaskUnreachable { residual: red.residual }));
     }
-    let ar = ur.transpose() * &p.a;
-    let br = ur.transpose() * &p.b;
+    if red.z.ncols() == 0 {
+        // A unique φ̈ (as many independent task rows as joints): nothing to optimize.
+        let linv = DVector::from_iterator(n, p.limits.iter().map(|l| 1.0 / l));
+        return Ok(unique(p, &red, cost, true, &linv));
+    }
     if cost == TorqueCost::WeightedSquares
         && p.base_accel.is_none()
-        && let Some(s) = closed_form(p, &ar, &br, &ur)?
+        && let Some(s) = closed_form(p, &red)
     {
         return Ok(s);
     }
-    let s = conic(p, &ar, &br, &ur, cost, true)?;
+    let s = conic(p, &red, cost, true)?;
     if matches!(s.status, InnerStatus::Infeasible { .. }) {
-        return diagnose(p, &ar, &br, &ur, m, n);
+        return diagnose(p, &red, m, n);
     }
     Ok(s)
 }
 
-/// `min ‖L⁻¹(Hφ̈ + τ₀)‖²` s.t. `A_r φ̈ = b_r` by its KKT system; `None` if a limit is violated
-/// (the constrained problem then needs clarabel).
-fn closed_form(p: &TorqueProblem, ar: &DMatrix<f64>, br: &DVector<f64>, ur: &DMatrix<f64>) -> Result<Option<TorqueSolution>> {
-    let n = p.h.nrows();
-    let r = ar.nrows();
-    let linv2 = DVector::from_iterator(n, p.limits.iter().map(|l| 1.0 / (l * l)));
-    let hl = DMatrix::from_fn(n, n, |i, j| p.h[(j, i)] * linv2[j]); // Hᵀ L⁻²
-    let pm = &hl * &p.h * 2.0;
-    let qv = &hl * &p.tau0 * 2.0;
-    let mut kkt = DMatrix::zeros(n + r, n + r);
-    kkt.view_mut((0, 0), (n, n)).copy_from(&pm);
-    kkt.view_mut((0, n), (n, r)).copy_from(&ar.transpose());
-    kkt.view_mut((n, 0), (r, n)).copy_from(ar);
-    let mut rhs = DVector::zeros(n + r);
-    rhs.rows_mut(0, n).copy_from(&(-qv));
-    rhs.rows_mut(n, r).copy_from(br);
-    let Some(sol) = kkt.lu().solve(&rhs) else { return Ok(None) };
-    if !sol.iter().all(|x| x.is_finite()) {
-        return Ok(None);
-    }
-    let accel = sol.rows(0, n).into_owned();
-    let nu = sol.rows(n, r).into_owned();
+/// The solution at `φ̈`, with `g = ∂c*/∂τ₀` and `p_d = ∂c*/∂d`: `∂c*/∂b = A⁺ᵀ(Hᵀ g + Cᵀ p_d)`
+/// (the solution set moves with `b` through `x_p = A⁺ b`).
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    p: &TorqueProblem,
+    red: &Reduced,
+    accel: DVector<f64>,
+    cost: f64,
+    g: DVector<f64>,
+    pd: Vector3<f64>,
+    iterations: u32,
+    closed_form: bool,
+) -> TorqueSolution {
     let tau = &p.h * &accel + &p.tau0;
-    if tau.iter().zip(p.limits.iter()).any(|(t, l)| t.abs() >= *l) {
-        return Ok(None);
+    let mut w = p.h.transpose() * &g;
+    if let Some(bb) = &p.base_accel {
+        w += bb.c.transpose() * pd;
     }
-    let cost = tau.component_mul(&linv2).dot(&tau);
-    let g = tau.component_mul(&linv2) * 2.0;
-    Ok(Some(TorqueSolution {
+    let pb = red.a_pinv.transpose() * w;
+    TorqueSolution {
         status: InnerStatus::Solved,
         cost,
         accel: accel.iter().copied().collect(),
         tau: tau.iter().copied().collect(),
         d_cost_d_tau0: g.iter().copied().collect(),
-        d_cost_d_b: (ur * -nu).iter().copied().collect(),
-        d_cost_d_base: [0.0; 3],
-        iterations: 0,
-        closed_form: true,
-    }))
+        d_cost_d_b: pb.iter().copied().collect(),
+        d_cost_d_base: [pd.x, pd.y, pd.z],
+        iterations,
+        closed_form,
+    }
+}
+
+/// `min ‖L⁻¹(τ_p + H Z y)‖²` by least squares in `y`; `None` if a limit is reached (the
+/// constrained problem then needs clarabel).
+fn closed_form(p: &TorqueProblem, red: &Reduced) -> Option<TorqueSolution> {
+    let n = p.h.nrows();
+    let linv = DVector::from_iterator(n, p.limits.iter().map(|l| 1.0 / l));
+    let tau_p = &p.h * &red.xp + &p.tau0;
+    let mut accel = red.xp.clone();
+    if red.z.ncols() > 0 {
+        let m = DMatrix::from_fn(n, red.z.ncols(), |i, j| linv[i] * (p.h.row(i) * red.z.column(j))[0]);
+        let rhs = -tau_p.component_mul(&linv);
+        let y = m.svd(true, true).solve(&rhs, 1e-14).ok()?;
+        accel += &red.z * y;
+    }
+    let tau = &p.h * &accel + &p.tau0;
+    if !tau.iter().all(|t| t.is_finite()) || tau.iter().zip(p.limits.iter()).any(|(t, l)| t.abs() >= *l) {
+        return None;
+    }
+    let scaled = tau.component_mul(&linv);
+    let g = scaled.component_mul(&linv) * 2.0;
+    Some(finish(p, red, accel, scaled.norm_squared(), g, Vector3::zeros(), 0, true))
 }
 
 /// Builds `[x cols] → CSC` from a dense matrix, dropping exact zeros; `upper` keeps `i ≤ j` only.
-fn csc(a: &DMatrix<f64>, upper: bool) -> CscMatrix<f64> {
+pub(crate) fn csc(a: &DMatrix<f64>, upper: bool) -> CscMatrix<f64> {
     let (m, n) = a.shape();
     let mut colptr = Vec::with_capacity(n + 1);
     let mut rowval = Vec::new();
@@ -254,72 +295,66 @@ fn csc(a: &DMatrix<f64>, upper: bool) -> CscMatrix<f64> {
     CscMatrix::new(m, n, colptr, rowval, nzval)
 }
 
-/// The conic program for `cost`, with (`with_limits`) or without the torque limits.
-/// Variables `x = [φ̈ (n); t (n, SumAbs) | s (1, MaxRatio)]`.
-fn conic(p: &TorqueProblem, ar: &DMatrix<f64>, br: &DVector<f64>, ur: &DMatrix<f64>, cost: TorqueCost, with_limits: bool) -> Result<TorqueSolution> {
+/// The conic program for `cost` over the solution set `φ̈ = x_p + Z y`, with (`with_limits`) or
+/// without the torque limits. Variables `x = [y (k); t (n, SumAbs) | s (1, MaxRatio)]`; with
+/// `τ = τ_p + G y`, `τ_p = H x_p + τ₀`, `G = H Z`.
+fn conic(p: &TorqueProblem, red: &Reduced, cost: TorqueCost, with_limits: bool) -> Result<TorqueSolution> {
     let n = p.h.nrows();
-    let r = ar.nrows();
+    let k = red.z.ncols();
+    let m = p.b.len();
     let aux = match cost {
         TorqueCost::SumAbs => n,
         TorqueCost::MaxRatio => 1,
         TorqueCost::WeightedSquares => 0,
     };
-    let nx = n + aux;
+    let nx = k + aux;
     let linv = DVector::from_iterator(n, p.limits.iter().map(|l| 1.0 / l));
-    // Rows: [zero: A_r φ̈ = b_r] [nonneg: cost rows (2n), limit rows (2n, or s ≤ 1)] [SOC 4].
+    let gm = &p.h * &red.z;
+    let tau_p = &p.h * &red.xp + &p.tau0;
+    if nx == 0 {
+        // A unique φ̈ (square, full-rank task) and the quadratic cost: nothing to optimize.
+        return Ok(unique(p, red, cost, with_limits, &linv));
+    }
+    // Rows: [nonneg: cost rows (2n), limit rows (2n, or s ≤ 1)] [SOC 4].
     let cost_rows = if aux > 0 { 2 * n } else { 0 };
-    let limit_rows = if !with_limits {
-        0
-    } else if cost == TorqueCost::MaxRatio {
-        1
-    } else {
-        2 * n
+    let limit_rows = match (with_limits, cost) {
+        (false, _) => 0,
+        (true, TorqueCost::MaxRatio) => 1,
+        (true, _) => 2 * n,
     };
     let soc = p.base_accel.is_some();
-    let rows = r + cost_rows + limit_rows + if soc { 4 } else { 0 };
+    let rows = cost_rows + limit_rows + if soc { 4 } else { 0 };
     let mut a = DMatrix::zeros(rows, nx);
     let mut b = DVector::zeros(rows);
-    a.view_mut((0, 0), (r, n)).copy_from(ar);
-    b.rows_mut(0, r).copy_from(br);
-    let mut row = r;
-    for i in 0..n {
-        for sign in [1.0, -1.0] {
-            match cost {
-                // ±(Hφ̈ + τ₀)ᵢ ≤ tᵢ
-                TorqueCost::SumAbs => {
-                    for j in 0..n {
-                        a[(row, j)] = sign * p.h[(i, j)];
-                    }
-                    a[(row, n + i)] = -1.0;
-                    b[row] = -sign * p.tau0[i];
-                    row += 1;
+    let mut row = 0;
+    if aux > 0 {
+        for i in 0..n {
+            let scale = if cost == TorqueCost::MaxRatio { linv[i] } else { 1.0 };
+            let t_col = if cost == TorqueCost::SumAbs { k + i } else { k };
+            for sign in [1.0, -1.0] {
+                // ±τᵢ (/τᵢ^lim) ≤ tᵢ (or s)
+                for j in 0..k {
+                    a[(row, j)] = sign * gm[(i, j)] * scale;
                 }
-                // ±(Hφ̈ + τ₀)ᵢ/τᵢ^lim ≤ s
-                TorqueCost::MaxRatio => {
-                    for j in 0..n {
-                        a[(row, j)] = sign * p.h[(i, j)] * linv[i];
-                    }
-                    a[(row, n)] = -1.0;
-                    b[row] = -sign * p.tau0[i] * linv[i];
-                    row += 1;
-                }
-                TorqueCost::WeightedSquares => {}
+                a[(row, t_col)] = -1.0;
+                b[row] = -sign * tau_p[i] * scale;
+                row += 1;
             }
         }
     }
     let limit_start = row;
     if with_limits {
         if cost == TorqueCost::MaxRatio {
-            a[(row, n)] = 1.0; // s ≤ 1
+            a[(row, k)] = 1.0; // s ≤ 1
             b[row] = 1.0;
             row += 1;
         } else {
             for i in 0..n {
                 for sign in [1.0, -1.0] {
-                    for j in 0..n {
-                        a[(row, j)] = sign * p.h[(i, j)];
+                    for j in 0..k {
+                        a[(row, j)] = sign * gm[(i, j)];
                     }
-                    b[row] = p.limits[i] - sign * p.tau0[i];
+                    b[row] = p.limits[i] - sign * tau_p[i];
                     row += 1;
                 }
             }
@@ -327,40 +362,44 @@ fn conic(p: &TorqueProblem, ar: &DMatrix<f64>, br: &DVector<f64>, ur: &DMatrix<f
     }
     let soc_start = row;
     if let Some(bb) = &p.base_accel {
-        // s = [β; C φ̈ + d] ∈ SOC(4): row 0 is all zeros with b = β; rows 1..4 are −C, b = d.
+        // s = [β; C φ̈ + d] ∈ SOC(4), C φ̈ + d = (C x_p + d) + C Z y: row 0 has b = β; rows
+        // 1..4 are −C Z with b = C x_p + d.
+        let cz = &bb.c * &red.z;
+        let c0 = &bb.c * &red.xp + bb.d;
         b[row] = bb.bound;
-        for k in 0..3 {
-            for j in 0..n {
-                a[(row + 1 + k, j)] = -bb.c[(k, j)];
+        for r in 0..3 {
+            for j in 0..k {
+                a[(row + 1 + r, j)] = -cz[(r, j)];
             }
-            b[row + 1 + k] = bb.d[k];
+            b[row + 1 + r] = c0[r];
         }
     }
     let mut q = vec![0.0; nx];
     let mut pm = DMatrix::zeros(nx, nx);
     match cost {
-        TorqueCost::SumAbs => q[n..].iter_mut().for_each(|x| *x = 1.0),
-        TorqueCost::MaxRatio => q[n] = 1.0,
+        TorqueCost::SumAbs => q[k..].iter_mut().for_each(|x| *x = 1.0),
+        TorqueCost::MaxRatio => q[k] = 1.0,
         TorqueCost::WeightedSquares => {
-            let hl = DMatrix::from_fn(n, n, |i, j| p.h[(j, i)] * linv[j] * linv[j]);
-            pm.view_mut((0, 0), (n, n)).copy_from(&(&hl * &p.h * 2.0));
-            let qv = &hl * &p.tau0 * 2.0;
-            q[..n].copy_from_slice(qv.as_slice());
+            // ‖L⁻¹(τ_p + G y)‖² = yᵀ(GᵀL⁻²G)y + 2 τ_pᵀL⁻²G y + const
+            let lg = DMatrix::from_fn(n, k, |i, j| gm[(i, j)] * linv[i]);
+            pm.view_mut((0, 0), (k, k)).copy_from(&(lg.transpose() * &lg * 2.0));
+            let qv = lg.transpose() * tau_p.component_mul(&linv) * 2.0;
+            q[..k].copy_from_slice(qv.as_slice());
         }
     }
-    let mut cones = vec![SupportedConeT::ZeroConeT(r)];
+    let mut cones = Vec::new();
     if cost_rows + limit_rows > 0 {
         cones.push(SupportedConeT::NonnegativeConeT(cost_rows + limit_rows));
     }
     if soc {
         cones.push(SupportedConeT::SecondOrderConeT(4));
     }
-    let settings = DefaultSettingsBuilder::default().verbose(false).max_iter(100).build().map_err(|e| OptimizeError::Solver(e.to_string()))?;
+    let settings =
+        DefaultSettingsBuilder::default().verbose(false).max_iter(100).equilibrate_enable(false).build().map_err(|e| OptimizeError::Solver(e.to_string()))?;
     let mut solver =
         DefaultSolver::new(&csc(&pm, true), &q, &csc(&a, false), b.as_slice(), &cones, settings).map_err(|e| OptimizeError::Solver(format!("{e:?}")))?;
     solver.solve();
     let sol = &solver.solution;
-    let m = ur.nrows();
     match sol.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {}
         SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
@@ -368,20 +407,15 @@ fn conic(p: &TorqueProblem, ar: &DMatrix<f64>, br: &DVector<f64>, ur: &DMatrix<f
         }
         other => return Ok(TorqueSolution::failed(n, m, InnerStatus::SolverFailed { status: format!("{other:?}") })),
     }
-    let accel = DVector::from_column_slice(&sol.x[..n]);
+    let accel = &red.xp + &red.z * DVector::from_column_slice(&sol.x[..k]);
     let tau = &p.h * &accel + &p.tau0;
     let z = &sol.z;
-    // ∂c*/∂τ₀: rows whose b contains ∓τ₀ contribute ±z (∂c*/∂b = −z).
+    // ∂c*/∂τ₀ = ∂c*/∂τ_p: rows whose b holds ∓τ_p contribute ±z (∂c*/∂b_row = −z_row).
     let mut g = DVector::zeros(n);
-    let mut k = r;
-    for i in 0..n {
-        match cost {
-            TorqueCost::SumAbs => g[i] += z[k] - z[k + 1],
-            TorqueCost::MaxRatio => g[i] += (z[k] - z[k + 1]) * linv[i],
-            TorqueCost::WeightedSquares => {}
-        }
-        if cost != TorqueCost::WeightedSquares {
-            k += 2;
+    if aux > 0 {
+        for i in 0..n {
+            let scale = if cost == TorqueCost::MaxRatio { linv[i] } else { 1.0 };
+            g[i] += (z[2 * i] - z[2 * i + 1]) * scale;
         }
     }
     if with_limits && cost != TorqueCost::MaxRatio {
@@ -397,26 +431,49 @@ fn conic(p: &TorqueProblem, ar: &DMatrix<f64>, br: &DVector<f64>, ur: &DMatrix<f
             tau.component_mul(&linv).norm_squared()
         }
     };
-    let zeq = DVector::from_column_slice(&z[..r]);
-    let d_base = if soc { [-z[soc_start + 1], -z[soc_start + 2], -z[soc_start + 3]] } else { [0.0; 3] };
-    Ok(TorqueSolution {
-        status: InnerStatus::Solved,
-        cost: value,
-        accel: accel.iter().copied().collect(),
-        tau: tau.iter().copied().collect(),
-        d_cost_d_tau0: g.iter().copied().collect(),
-        d_cost_d_b: (ur * -zeq).iter().copied().collect(),
-        d_cost_d_base: d_base,
-        iterations: sol.iterations,
-        closed_form: false,
-    })
+    let pd = if soc { -Vector3::new(z[soc_start + 1], z[soc_start + 2], z[soc_start + 3]) } else { Vector3::zeros() };
+    Ok(finish(p, red, accel, value, g, pd, sol.iterations, false))
+}
+
+/// A unique `φ̈ = x_p` (no null space): the cost and its (sub)gradient in closed form.
+fn unique(p: &TorqueProblem, red: &Reduced, cost: TorqueCost, with_limits: bool, linv: &DVector<f64>) -> TorqueSolution {
+    let n = p.h.nrows();
+    let tau = &p.h * &red.xp + &p.tau0;
+    let scaled = tau.component_mul(linv);
+    let ratio = scaled.amax();
+    if with_limits && ratio > 1.0 {
+        return TorqueSolution::failed(n, p.b.len(), InnerStatus::Infeasible { joint: Some(scaled.iamax()), required_ratio: ratio });
+    }
+    if with_limits && p.base_accel.as_ref().is_some_and(|bb| (&bb.c * &red.xp + bb.d).norm() > bb.bound) {
+        return TorqueSolution::failed(n, p.b.len(), InnerStatus::Infeasible { joint: None, required_ratio: ratio });
+    }
+    let sign = |x: f64| {
+        if x > 0.0 {
+            1.0
+        } else if x < 0.0 {
+            -1.0
+        } else {
+            0.0
+        }
+    };
+    let (value, g) = match cost {
+        TorqueCost::SumAbs => (tau.iter().map(|t| t.abs()).sum(), tau.map(sign)),
+        TorqueCost::MaxRatio => {
+            let i = scaled.iamax();
+            let mut g = DVector::zeros(n);
+            g[i] = sign(tau[i]) * linv[i];
+            (ratio, g)
+        }
+        TorqueCost::WeightedSquares => (scaled.norm_squared(), scaled.component_mul(linv) * 2.0),
+    };
+    finish(p, red, red.xp.clone(), value, g, Vector3::zeros(), 0, true)
 }
 
 /// Why a problem is infeasible: the least `max |τᵢ|/τᵢ^lim` without limits (> 1: the limits
 /// cannot be met; its bottleneck joint), else the base-acceleration bound.
-fn diagnose(p: &TorqueProblem, ar: &DMatrix<f64>, br: &DVector<f64>, ur: &DMatrix<f64>, m: usize, n: usize) -> Result<TorqueSolution> {
+fn diagnose(p: &TorqueProblem, red: &Reduced, m: usize, n: usize) -> Result<TorqueSolution> {
     let free = TorqueProblem { base_accel: None, ..p.clone() };
-    let s = conic(&free, ar, br, ur, TorqueCost::MaxRatio, false)?;
+    let s = conic(&free, red, TorqueCost::MaxRatio, false)?;
     let status = if s.is_solved() && s.cost > 1.0 {
         let joint = (0..n).max_by(|&i, &j| (s.tau[i] / p.limits[i]).abs().total_cmp(&(s.tau[j] / p.limits[j]).abs()));
         InnerStatus::Infeasible { joint, required_ratio: s.cost }

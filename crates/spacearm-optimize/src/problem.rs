@@ -3,6 +3,7 @@
 //! Eqs. 30–32) or fixed-base (`A = J`, `H = M`, `τ₀ = G + Jᵀ W (V̇_h − a_grav)`, Eqs. 5–7).
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix3xX, Matrix6, Vector3, Vector6};
+use spacearm_capability::TaskAxes;
 use spacearm_dynamics::{Data, Payload, crba, frame_jacobian, frame_placement, free_flying, gravity_torques, s_matrix};
 use spacearm_model::{FrameId, Model};
 
@@ -23,25 +24,54 @@ pub struct HandTask {
     pub limits: Vec<f64>,
     /// Optional bound on the base's angular acceleration, rad/s² (free-flying only).
     pub base_accel_bound: Option<f64>,
+    /// The components of `V̇_h` that are commanded (default all six). A subset is exact when the
+    /// payload has no inertia on the free axes (a point mass on `[vx, vy, vz]`); otherwise the
+    /// free components of the hand's acceleration are left to the optimizer.
+    pub axes: TaskAxes,
 }
 
 impl HandTask {
     /// A task with the model's effort limits; errors naming a joint without one.
     pub fn new(model: &Model, frame: FrameId, payload: Payload, accel: [f64; 6]) -> Result<Self> {
-        let mut limits = Vec::with_capacity(model.nq());
-        for b in model.bodies() {
-            let e = b.joint.limits.effort;
+        let task = Self::new_unchecked(model, frame, payload, accel)?;
+        task.check_limits(model)?;
+        Ok(task)
+    }
+
+    /// [`HandTask::new`] without checking the limits (to replace them first).
+    pub(crate) fn new_unchecked(model: &Model, frame: FrameId, payload: Payload, accel: [f64; 6]) -> Result<Self> {
+        check_finite("accel", &accel)?;
+        if frame.0 >= model.frames().len() {
+            return Err(spacearm_dynamics::DynamicsError::BadFrameId(frame.0).into());
+        }
+        let limits = model.bodies().iter().map(|b| b.joint.limits.effort).collect();
+        Ok(HandTask { frame, payload, accel: Vector6::from_column_slice(&accel), limits, base_accel_bound: None, axes: TaskAxes::ALL })
+    }
+
+    /// Every limit finite and > 0, one per joint; errors name the joint.
+    pub(crate) fn check_limits(&self, model: &Model) -> Result<()> {
+        if self.limits.len() != model.nq() {
+            return Err(OptimizeError::Shape {
+                argument: "limits",
+                found: format!("of length {}", self.limits.len()),
+                expected: format!("of length {} (joints)", model.nq()),
+            });
+        }
+        for (b, &e) in model.bodies().iter().zip(&self.limits) {
             if !(e.is_finite() && e > 0.0) {
                 return Err(spacearm_capability::CapabilityError::MissingEffortLimit { joint: b.joint.name.clone(), value: e }.into());
             }
-            limits.push(e);
         }
-        check_finite("accel", &accel)?;
-        Ok(HandTask { frame, payload, accel: Vector6::from_column_slice(&accel), limits, base_accel_bound: None })
+        Ok(())
     }
 
     pub fn with_limits(mut self, limits: Vec<f64>) -> Self {
         self.limits = limits;
+        self
+    }
+
+    pub fn with_axes(mut self, axes: TaskAxes) -> Self {
+        self.axes = axes;
         self
     }
 
@@ -84,7 +114,7 @@ pub fn torque_problem(model: &Model, data: &mut Data, q: &[f64], task: &HandTask
         let gq = DVector::from_column_slice(gravity_torques(model, data, q)?.as_slice());
         let j = dm(frame_jacobian(model, data, q, task.frame)?);
         let tau0 = gq + j.transpose() * DVector::from_column_slice(f.as_slice());
-        return Ok(TorqueProblem { a: j, b: DVector::from_column_slice(task.accel.as_slice()), h, tau0, limits, base_accel: None });
+        return Ok(TorqueProblem { a: task.axes.select_rows(&j)?, b: task.axes.select(&task.accel), h, tau0, limits, base_accel: None });
     }
     let base_accel = match task.base_accel_bound {
         None => None,
@@ -95,7 +125,7 @@ pub fn torque_problem(model: &Model, data: &mut Data, q: &[f64], task: &HandTask
     let j_star = dm(&ff.j_star);
     let a = DMatrix::from_column_slice(6, 6, s.as_slice()) * &j_star; // Eq. 30
     let tau0 = j_star.transpose() * DVector::from_column_slice(f_h.as_slice()); // Eq. 32
-    Ok(TorqueProblem { a, b: DVector::from_column_slice(task.accel.as_slice()), h: ff.h_star.clone(), tau0, limits, base_accel })
+    Ok(TorqueProblem { a: task.axes.select_rows(&a)?, b: task.axes.select(&task.accel), h: ff.h_star.clone(), tau0, limits, base_accel })
 }
 
 /// The base's angular acceleration (world) at rest as `C φ̈ + d`: the base rows of

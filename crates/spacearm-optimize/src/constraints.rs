@@ -1,0 +1,88 @@
+//! Optional constraints of the outer problem (SPEC §5): the hand at a pose (capture), distance
+//! from singularity `σ_min(J*) ≥ ε`. (The base angular-acceleration bound lives in the inner
+//! problem, [`crate::HandTask::base_accel_bound`], where it is linear in `φ̈`.)
+
+use nalgebra::{DVector, Matrix3, Rotation3, Vector3};
+use spacearm_dynamics::{Data, frame_placement, free_flying};
+use spacearm_model::Model;
+
+use crate::error::{OptimizeError, Result, check_finite};
+use crate::problem::HandTask;
+
+/// The hand frame's pose to reach (world, with the base pose of the `Data`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct HandPose {
+    /// Position of the hand frame origin, m.
+    pub position: [f64; 3],
+    /// Orientation (rotation matrix, row-major), or `None` for position only.
+    pub orientation: Option<[[f64; 3]; 3]>,
+    /// Accepted residual: m for position, rad for the orientation error angle.
+    pub tolerance: f64,
+}
+
+/// The outer problem's constraints.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
+pub struct Constraints {
+    pub hand_pose: Option<HandPose>,
+    /// `σ_min(J*) ≥ ε` (free-flying) or `σ_min(J) ≥ ε` (fixed base), in m/rad·s⁻¹ per rad/s.
+    pub min_singular_value: Option<f64>,
+}
+
+impl Constraints {
+    pub(crate) fn check(&self) -> Result<()> {
+        if let Some(h) = &self.hand_pose {
+            check_finite("hand_pose.position", &h.position)?;
+            if let Some(r) = &h.orientation {
+                let flat: Vec<f64> = r.iter().flatten().copied().collect();
+                check_finite("hand_pose.orientation", &flat)?;
+                let m = Matrix3::from_row_slice(&flat);
+                if (m.transpose() * m - Matrix3::identity()).abs().max() > 1e-9 || m.determinant() <= 0.0 {
+                    return Err(OptimizeError::BadParameter { argument: "hand_pose.orientation (not a rotation matrix)", value: m.determinant() });
+                }
+            }
+            if !(h.tolerance.is_finite() && h.tolerance > 0.0) {
+                return Err(OptimizeError::BadParameter { argument: "hand_pose.tolerance", value: h.tolerance });
+            }
+        }
+        if let Some(e) = self.min_singular_value
+            && !(e.is_finite() && e > 0.0)
+        {
+            return Err(OptimizeError::BadParameter { argument: "min_singular_value", value: e });
+        }
+        Ok(())
+    }
+
+    /// Equality residuals `c(φ)` (hand pose: position error, then the rotation vector of
+    /// `R_targetᵀ R_hand` expressed in world axes).
+    pub(crate) fn equalities(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<DVector<f64>> {
+        let Some(h) = &self.hand_pose else { return Ok(DVector::zeros(0)) };
+        let pose = frame_placement(model, data, q, task.frame)?;
+        let mut c = (pose.trans - Vector3::from(h.position)).as_slice().to_vec();
+        if let Some(r) = &h.orientation {
+            let target = Matrix3::from_row_slice(&r.iter().flatten().copied().collect::<Vec<_>>());
+            let err = Rotation3::from_matrix_unchecked(pose.rot * target.transpose()).scaled_axis();
+            c.extend_from_slice(err.as_slice());
+        }
+        Ok(DVector::from_vec(c))
+    }
+
+    /// Inequality residuals `g(φ) ≥ 0`.
+    pub(crate) fn inequalities(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<DVector<f64>> {
+        let Some(eps) = self.min_singular_value else { return Ok(DVector::zeros(0)) };
+        Ok(DVector::from_vec(vec![sigma_min(model, data, q, task)? - eps]))
+    }
+}
+
+/// `σ_min` of `J*` (floating) or `J` (fixed) at the hand; 0 where undefined.
+pub fn sigma_min(model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<f64> {
+    let j = if model.is_floating() {
+        match free_flying(model, data, q, task.frame) {
+            Ok(ff) => nalgebra::DMatrix::from_column_slice(6, ff.j_star.ncols(), ff.j_star.as_slice()),
+            Err(_) => return Ok(0.0),
+        }
+    } else {
+        let j = spacearm_dynamics::frame_jacobian(model, data, q, task.frame)?;
+        nalgebra::DMatrix::from_column_slice(6, j.ncols(), j.as_slice())
+    };
+    Ok(j.singular_values().min())
+}

@@ -1,0 +1,186 @@
+//! What the outer problem minimizes over the joint angles `φ`, and its gradient.
+//!
+//! - [`PostureObjective::Torque`]: the inner optimum `c*(φ)` of SPEC §5. Its gradient is exact
+//!   by the envelope theorem: `∂c*/∂φₖ = gᵀ(∂ₖH φ̈* + ∂ₖτ₀) − pᵀ ∂ₖA φ̈* + p_dᵀ(∂ₖC φ̈* + ∂ₖd)`
+//!   with `g = ∂c*/∂τ₀`, `p = ∂c*/∂b`, `p_d = ∂c*/∂d` from the inner solution's multipliers,
+//!   and `∂ₖ` of the problem DATA (`A = S J*`, `H*`, `τ₀ = J*ᵀ W V̇_h`, `C`, `d`) by central
+//!   differences of the dynamics — no inner re-solve per joint.
+//! - [`PostureObjective::EffectiveMass`]: `dᵀ (W·S) d` along a unit world direction (the impact
+//!   the arm feels when catching along `d`, SPEC §5), central differences.
+//! - [`PostureObjective::ImeLength`]: minus the free-flying IME's length along the pure force
+//!   `d` (N), central differences.
+
+use nalgebra::{DVector, Vector3, Vector6};
+use spacearm_capability::free_flying::ime_at;
+use spacearm_capability::{ImeVariant, Task, TorqueLimits};
+use spacearm_dynamics::{Data, effective_payload, frame_placement, free_flying};
+use spacearm_model::Model;
+
+use crate::error::Result;
+use crate::inner::{InnerStatus, TorqueCost, TorqueProblem, TorqueSolution, solve};
+use crate::problem::{HandTask, payload_inertia_at, torque_problem};
+
+/// Central-difference step on joint angles, rad.
+pub const FD_STEP: f64 = 1e-6;
+
+/// The outer objective (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum PostureObjective {
+    /// The inner optimum with this cost.
+    Torque(TorqueCost),
+    /// `dᵀ(W·S)d`, kg, along a unit world direction.
+    EffectiveMass([f64; 3]),
+    /// `−(IME length along d)`, N (so that minimizing maximizes the force along `d`).
+    ImeLength([f64; 3]),
+}
+
+/// One evaluation at `φ`.
+#[derive(Debug, Clone)]
+pub struct Evaluation {
+    /// The objective; `+∞` where it is undefined (inner infeasible, singular posture).
+    pub value: f64,
+    pub gradient: DVector<f64>,
+    /// The inner solution (for every objective: torques are always reported).
+    pub inner: TorqueSolution,
+    /// Inner solves used (1 + those of any finite differences).
+    pub solves: usize,
+}
+
+impl PostureObjective {
+    /// Value and gradient at `q`. `phase1`: minimize the least `max |τᵢ|/τᵢ^lim` without limits
+    /// instead (used to reach a posture where the limits can be met).
+    pub(crate) fn evaluate(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask, phase1: bool) -> Result<Evaluation> {
+        let n = q.len();
+        let p = match torque_problem(model, data, q, task) {
+            Ok(p) => p,
+            Err(e) if is_posture_error(&e) => return Ok(undefined(n)),
+            Err(e) => return Err(e),
+        };
+        let (p, cost) = if phase1 { (relaxed(&p), TorqueCost::MaxRatio) } else { (p, self.torque_cost()) };
+        let inner = solve(&p, cost)?;
+        match self {
+            PostureObjective::Torque(_) => {
+                if !inner.is_solved() {
+                    return Ok(Evaluation { value: f64::INFINITY, gradient: DVector::zeros(n), inner, solves: 1 });
+                }
+                let gradient = envelope_gradient(model, data, q, task, &inner, phase1)?;
+                let value = if phase1 { inner.cost * RELAX } else { inner.cost };
+                let gradient = if phase1 { gradient * RELAX } else { gradient };
+                Ok(Evaluation { value, gradient, inner, solves: 1 })
+            }
+            _ => {
+                let f0 = self.scalar(model, data, q, task)?;
+                if !f0.is_finite() {
+                    return Ok(Evaluation { value: f64::INFINITY, gradient: DVector::zeros(n), inner, solves: 1 });
+                }
+                let mut gradient = DVector::zeros(n);
+                let mut qq = q.to_vec();
+                for k in 0..n {
+                    qq[k] = q[k] + FD_STEP;
+                    let fp = self.scalar(model, data, &qq, task)?;
+                    qq[k] = q[k] - FD_STEP;
+                    let fm = self.scalar(model, data, &qq, task)?;
+                    qq[k] = q[k];
+                    gradient[k] = (fp - fm) / (2.0 * FD_STEP);
+                }
+                Ok(Evaluation { value: f0, gradient, inner, solves: 1 })
+            }
+        }
+    }
+
+    /// The objective's value at `q` (no gradient): the inner optimum or the closed form.
+    pub fn value_at(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<f64> {
+        Ok(self.evaluate(model, data, q, task, false)?.value)
+    }
+
+    fn torque_cost(&self) -> TorqueCost {
+        match self {
+            PostureObjective::Torque(c) => *c,
+            _ => TorqueCost::SumAbs,
+        }
+    }
+
+    /// The closed-form objectives (not the inner optimum).
+    fn scalar(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<f64> {
+        match self {
+            // Not a closed form: `evaluate` solves the inner problem instead.
+            PostureObjective::Torque(_) => Ok(f64::INFINITY),
+            PostureObjective::EffectiveMass(d) => {
+                let w = payload_inertia_at(model, data, q, task)?;
+                let ff = match free_flying(model, data, q, task.frame) {
+                    Ok(ff) => ff,
+                    Err(_) => return Ok(f64::INFINITY),
+                };
+                let ws = effective_payload(ff, &w)?;
+                let d6 = Vector6::new(d[0], d[1], d[2], 0.0, 0.0, 0.0);
+                Ok(d6.dot(&(ws * d6)))
+            }
+            PostureObjective::ImeLength(d) => {
+                let r = frame_placement(model, data, q, task.frame)?.rot;
+                let payload = task.payload.in_world(&r)?;
+                let t = Task::new(task.frame).torque_limits(TorqueLimits::Given(task.limits.clone()));
+                match ime_at(model, data, q, &t, &payload, ImeVariant::Paper) {
+                    Ok(e) => Ok(-e.length_along(&DVector::from_vec(vec![d[0], d[1], d[2], 0.0, 0.0, 0.0]))?),
+                    Err(_) => Ok(f64::INFINITY),
+                }
+            }
+        }
+    }
+}
+
+/// Phase-1 relaxation: limits scaled by this, so the max-ratio LP is unconstrained in practice.
+const RELAX: f64 = 1e6;
+
+fn relaxed(p: &TorqueProblem) -> TorqueProblem {
+    TorqueProblem { limits: p.limits.map(|l| l * RELAX), base_accel: None, ..p.clone() }
+}
+
+fn undefined(n: usize) -> Evaluation {
+    let inner = TorqueSolution {
+        status: InnerStatus::TaskUnreachable { residual: f64::NAN },
+        cost: f64::INFINITY,
+        accel: vec![0.0; n],
+        tau: vec![0.0; n],
+        d_cost_d_tau0: vec![0.0; n],
+        d_cost_d_b: vec![0.0; 6],
+        d_cost_d_base: [0.0; 3],
+        iterations: 0,
+        closed_form: false,
+    };
+    Evaluation { value: f64::INFINITY, gradient: DVector::zeros(n), inner, solves: 0 }
+}
+
+/// Errors that mean "this posture is singular", not "bad input".
+fn is_posture_error(e: &crate::OptimizeError) -> bool {
+    matches!(e, crate::OptimizeError::Dynamics(spacearm_dynamics::DynamicsError::NotPositiveDefinite { .. }) | crate::OptimizeError::Solver(_))
+}
+
+/// The envelope-theorem gradient (module docs).
+fn envelope_gradient(model: &Model, data: &mut Data, q: &[f64], task: &HandTask, s: &TorqueSolution, phase1: bool) -> Result<DVector<f64>> {
+    let n = q.len();
+    let x = DVector::from_column_slice(&s.accel);
+    let g = DVector::from_column_slice(&s.d_cost_d_tau0);
+    let pb = DVector::from_column_slice(&s.d_cost_d_b);
+    let pd = Vector3::from_column_slice(&s.d_cost_d_base);
+    let mut grad = DVector::zeros(n);
+    let mut qq = q.to_vec();
+    for k in 0..n {
+        qq[k] = q[k] + FD_STEP;
+        let pp = torque_problem(model, data, &qq, task)?;
+        qq[k] = q[k] - FD_STEP;
+        let pm = torque_problem(model, data, &qq, task)?;
+        qq[k] = q[k];
+        let inv = 1.0 / (2.0 * FD_STEP);
+        let dh = (&pp.h - &pm.h) * inv;
+        let dtau0 = (&pp.tau0 - &pm.tau0) * inv;
+        let da = (&pp.a - &pm.a) * inv;
+        let mut v = g.dot(&(&dh * &x + &dtau0)) - pb.dot(&(&da * &x));
+        if let (false, Some(bp), Some(bm)) = (phase1, &pp.base_accel, &pm.base_accel) {
+            let dc = (&bp.c - &bm.c) * inv;
+            let dd = (bp.d - bm.d) * inv;
+            v += pd.dot(&(dc * &x + dd));
+        }
+        grad[k] = v;
+    }
+    Ok(grad)
+}

@@ -1,0 +1,343 @@
+//! The outer problem of SPEC §5: minimize an objective over the joint angles within their
+//! limits, subject to optional constraints — a local SQP.
+//!
+//! Sℓ₁QP with a trust region (Fletcher): each iteration solves, with clarabel, the QP
+//!
+//! ```text
+//! min_d  ∇fᵀd + ½dᵀBd + ρ(Σ eᵢ⁺ + eᵢ⁻ + Σ vⱼ)
+//! s.t.   c + ∇c d = e⁺ − e⁻,   g + ∇g d + v ≥ 0,   e, v ≥ 0,
+//!        max(lb − φ, −Δ) ≤ d ≤ min(ub − φ, Δ)
+//! ```
+//!
+//! (always feasible), and accepts the step by the ratio of actual to predicted decrease of the
+//! exact penalty `f + ρ(‖c‖₁ + ‖min(g, 0)‖₁)`. `B` is a damped-BFGS (Powell) approximation of
+//! the Lagrangian's Hessian; `∇f` comes from [`crate::objective`], `∇c`, `∇g` by central
+//! differences of kinematics. Where the limits cannot be met at the start, a first phase
+//! minimizes the required `max |τᵢ|/τᵢ^lim` until it drops below 1.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+use spacearm_dynamics::Data;
+use spacearm_model::Model;
+
+use crate::constraints::Constraints;
+use crate::error::{OptimizeError, Result};
+use crate::inner::TorqueSolution;
+use crate::objective::{Evaluation, FD_STEP, PostureObjective};
+use crate::problem::HandTask;
+
+/// Settings of one local solve.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LocalSettings {
+    pub max_iterations: usize,
+    /// Initial trust-region radius, rad.
+    pub initial_radius: f64,
+    /// Stop when the trust region or the accepted step is below this, rad.
+    pub step_tolerance: f64,
+    /// Stop when the predicted decrease is below this fraction of `1 + |f|`.
+    pub decrease_tolerance: f64,
+}
+
+impl Default for LocalSettings {
+    fn default() -> Self {
+        LocalSettings { max_iterations: 60, initial_radius: 0.4, step_tolerance: 1e-7, decrease_tolerance: 1e-10 }
+    }
+}
+
+/// How a local solve ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum LocalStatus {
+    /// Converged (step or predicted decrease below tolerance) at a point satisfying every
+    /// constraint within its tolerance.
+    Converged,
+    /// Iteration limit reached; the point is feasible.
+    MaxIterations,
+    /// Stopped at a point violating a constraint (or where no torque within the limits exists).
+    Infeasible,
+}
+
+/// Result of one local solve.
+#[derive(Debug, Clone, Serialize)]
+pub struct LocalResult {
+    pub status: LocalStatus,
+    pub q: Vec<f64>,
+    pub value: f64,
+    pub inner: TorqueSolution,
+    pub iterations: usize,
+    pub evaluations: usize,
+    /// Largest equality residual (m / rad) and largest inequality violation at `q`.
+    pub equality_residual: f64,
+    pub inequality_violation: f64,
+}
+
+/// Joint bounds `[lb, ub]` from the model's limits (±π for unlimited joints).
+pub fn joint_bounds(model: &Model) -> (Vec<f64>, Vec<f64>) {
+    let pi = std::f64::consts::PI;
+    model
+        .bodies()
+        .iter()
+        .map(|b| {
+            let l = &b.joint.limits;
+            (if l.lower.is_finite() { l.lower } else { -pi }, if l.upper.is_finite() { l.upper } else { pi })
+        })
+        .unzip()
+}
+
+struct Point {
+    q: Vec<f64>,
+    eval: Evaluation,
+    c: DVector<f64>,
+    g: DVector<f64>,
+    jc: DMatrix<f64>,
+    jg: DMatrix<f64>,
+}
+
+/// The objective of an outer problem with its constraints.
+pub struct OuterProblem<'a> {
+    pub model: &'a Model,
+    pub task: &'a HandTask,
+    pub objective: PostureObjective,
+    pub constraints: &'a Constraints,
+}
+
+impl OuterProblem<'_> {
+    fn point(&self, data: &mut Data, q: &[f64], phase1: bool, evals: &mut usize) -> Result<Point> {
+        let eval = self.objective.evaluate(self.model, data, q, self.task, phase1)?;
+        *evals += 1;
+        let c = self.constraints.equalities(self.model, data, q, self.task)?;
+        let g = self.constraints.inequalities(self.model, data, q, self.task)?;
+        let n = q.len();
+        let mut jc = DMatrix::zeros(c.len(), n);
+        let mut jg = DMatrix::zeros(g.len(), n);
+        if !c.is_empty() || !g.is_empty() {
+            let mut qq = q.to_vec();
+            for k in 0..n {
+                qq[k] = q[k] + FD_STEP;
+                let (cp, gp) =
+                    (self.constraints.equalities(self.model, data, &qq, self.task)?, self.constraints.inequalities(self.model, data, &qq, self.task)?);
+                qq[k] = q[k] - FD_STEP;
+                let (cm, gm) =
+                    (self.constraints.equalities(self.model, data, &qq, self.task)?, self.constraints.inequalities(self.model, data, &qq, self.task)?);
+                qq[k] = q[k];
+                jc.set_column(k, &((cp - cm) / (2.0 * FD_STEP)));
+                jg.set_column(k, &((gp - gm) / (2.0 * FD_STEP)));
+            }
+        }
+        Ok(Point { q: q.to_vec(), eval, c, g, jc, jg })
+    }
+
+    fn violation(&self, p: &Point) -> f64 {
+        p.c.iter().map(|x| x.abs()).sum::<f64>() + p.g.iter().map(|x| (-x).max(0.0)).sum::<f64>()
+    }
+
+    fn tolerance(&self) -> f64 {
+        self.constraints.hand_pose.as_ref().map_or(1e-6, |h| h.tolerance)
+    }
+
+    /// One local solve from `q0` (clamped into the joint bounds).
+    pub fn local_solve(&self, data: &mut Data, q0: &[f64], settings: &LocalSettings) -> Result<LocalResult> {
+        self.constraints.check()?;
+        if q0.len() != self.model.nq() {
+            return Err(OptimizeError::Shape {
+                argument: "q0",
+                found: format!("of length {}", q0.len()),
+                expected: format!("of length {} (joints)", self.model.nq()),
+            });
+        }
+        crate::error::check_finite("q0", q0)?;
+        let (lb, ub) = joint_bounds(self.model);
+        let q: Vec<f64> = q0.iter().zip(lb.iter().zip(&ub)).map(|(x, (l, u))| x.clamp(*l, *u)).collect();
+        let mut evals = 0;
+        let mut iterations = 0;
+        let is_torque = matches!(self.objective, PostureObjective::Torque(_));
+        // Phase 1 when the limits cannot be met at the start.
+        let mut phase1 = false;
+        let mut cur = self.point(data, &q, false, &mut evals)?;
+        if is_torque && !cur.eval.value.is_finite() {
+            let p1 = self.point(data, &q, true, &mut evals)?;
+            if p1.eval.value.is_finite() {
+                phase1 = true;
+                cur = p1;
+            }
+        }
+        let mut radius = settings.initial_radius;
+        let mut rho = 10.0 * (1.0 + cur.eval.value.abs().min(1e6));
+        let n = q.len();
+        let mut b = DMatrix::<f64>::identity(n, n) * (1.0 + cur.eval.gradient.norm());
+        while iterations < settings.max_iterations && cur.eval.value.is_finite() {
+            iterations += 1;
+            let Some((d, lambda, pred_model)) = qp_step(&cur, &b, rho, radius, &lb, &ub)? else { break };
+            rho = rho.max(2.0 * lambda.amax());
+            let merit = cur.eval.value + rho * self.violation(&cur);
+            let pred = merit - (cur.eval.value + pred_model(rho));
+            if pred <= settings.decrease_tolerance * (1.0 + cur.eval.value.abs()) {
+                break;
+            }
+            let qn: Vec<f64> = cur.q.iter().zip(d.iter()).zip(lb.iter().zip(&ub)).map(|((x, s), (l, u))| (x + s).clamp(*l, *u)).collect();
+            let next = self.point(data, &qn, phase1, &mut evals)?;
+            let actual = merit - (next.eval.value + rho * self.violation(&next));
+            let ratio = if next.eval.value.is_finite() { actual / pred } else { -1.0 };
+            let dnorm = d.amax();
+            if ratio < 0.25 {
+                radius = 0.25 * dnorm.max(settings.step_tolerance);
+            } else if ratio > 0.75 && dnorm > 0.9 * radius {
+                radius = (2.0 * radius).min(2.0);
+            }
+            if ratio > 0.1 {
+                // Damped BFGS on the Lagrangian gradient ∇f + ∇cᵀλ_c − ∇gᵀλ_g.
+                let s = DVector::from_iterator(n, qn.iter().zip(&cur.q).map(|(a, b)| a - b));
+                let lag = |p: &Point| &p.eval.gradient + p.jc.transpose() * lambda.rows(0, p.c.len()) - p.jg.transpose() * lambda.rows(p.c.len(), p.g.len());
+                let y = lag(&next) - lag(&cur);
+                bfgs_update(&mut b, &s, &y);
+                cur = next;
+                if phase1 && cur.eval.value < 0.95 {
+                    // The limits can now be met: switch to the real objective.
+                    let real = self.point(data, &cur.q, false, &mut evals)?;
+                    if real.eval.value.is_finite() {
+                        phase1 = false;
+                        cur = real;
+                        rho = rho.max(10.0 * (1.0 + cur.eval.value.abs()));
+                        b = DMatrix::identity(n, n) * (1.0 + cur.eval.gradient.norm());
+                        radius = settings.initial_radius;
+                    }
+                }
+                if dnorm < settings.step_tolerance {
+                    break;
+                }
+            }
+            if radius < settings.step_tolerance {
+                break;
+            }
+        }
+        if phase1 {
+            // Never reached a posture where the limits can be met: report it with the real
+            // (infinite) objective and the inner problem's diagnosis.
+            let real = self.point(data, &cur.q, false, &mut evals)?;
+            cur = real;
+        }
+        let equality_residual = cur.c.amax();
+        let inequality_violation = cur.g.iter().map(|x| (-x).max(0.0)).fold(0.0, f64::max);
+        let feasible = cur.eval.value.is_finite() && cur.eval.inner.is_solved() && equality_residual <= self.tolerance() && inequality_violation <= 1e-9;
+        let status = if !feasible {
+            LocalStatus::Infeasible
+        } else if iterations >= settings.max_iterations {
+            LocalStatus::MaxIterations
+        } else {
+            LocalStatus::Converged
+        };
+        Ok(LocalResult {
+            status,
+            q: cur.q,
+            value: cur.eval.value,
+            inner: cur.eval.inner,
+            iterations,
+            evaluations: evals,
+            equality_residual,
+            inequality_violation,
+        })
+    }
+}
+
+/// The Sℓ₁QP step: `(d, multipliers [λ_c; λ_g], model(ρ))`, where `model(ρ)` is the QP's
+/// predicted objective `∇fᵀd + ½dᵀBd + ρ(‖c + ∇c d‖₁ + ‖min(g + ∇g d, 0)‖₁)` without `f`.
+#[allow(clippy::type_complexity)]
+fn qp_step(
+    p: &Point,
+    b: &DMatrix<f64>,
+    rho: f64,
+    radius: f64,
+    lb: &[f64],
+    ub: &[f64],
+) -> Result<Option<(DVector<f64>, DVector<f64>, Box<dyn Fn(f64) -> f64>)>> {
+    let n = p.q.len();
+    let (ne, ni) = (p.c.len(), p.g.len());
+    // x = [d (n), e⁺ (ne), e⁻ (ne), v (ni)]
+    let nx = n + 2 * ne + ni;
+    let rows = ne + ni + 2 * n + 2 * ne + ni;
+    let mut a = DMatrix::zeros(rows, nx);
+    let mut rhs = DVector::zeros(rows);
+    // Zero cone: ∇c d − e⁺ + e⁻ = −c
+    for i in 0..ne {
+        for k in 0..n {
+            a[(i, k)] = p.jc[(i, k)];
+        }
+        a[(i, n + i)] = -1.0;
+        a[(i, n + ne + i)] = 1.0;
+        rhs[i] = -p.c[i];
+    }
+    let mut r = ne;
+    // −∇g d − v ≤ g
+    for j in 0..ni {
+        for k in 0..n {
+            a[(r, k)] = -p.jg[(j, k)];
+        }
+        a[(r, n + 2 * ne + j)] = -1.0;
+        rhs[r] = p.g[j];
+        r += 1;
+    }
+    for k in 0..n {
+        a[(r, k)] = 1.0;
+        rhs[r] = (ub[k] - p.q[k]).min(radius).max(0.0);
+        r += 1;
+        a[(r, k)] = -1.0;
+        rhs[r] = (p.q[k] - lb[k]).min(radius).max(0.0);
+        r += 1;
+    }
+    for k in 0..2 * ne + ni {
+        a[(r, n + k)] = -1.0;
+        r += 1;
+    }
+    let mut pm = DMatrix::zeros(nx, nx);
+    pm.view_mut((0, 0), (n, n)).copy_from(b);
+    let mut q = vec![rho; nx];
+    q[..n].copy_from_slice(p.eval.gradient.as_slice());
+    let cones = [SupportedConeT::ZeroConeT(ne), SupportedConeT::NonnegativeConeT(rows - ne)];
+    let settings = DefaultSettingsBuilder::default().verbose(false).max_iter(100).build().map_err(|e| OptimizeError::Solver(e.to_string()))?;
+    let mut solver =
+        DefaultSolver::new(&csc(&pm, true), &q, &csc(&a, false), rhs.as_slice(), &cones, settings).map_err(|e| OptimizeError::Solver(format!("{e:?}")))?;
+    solver.solve();
+    let sol = &solver.solution;
+    if !matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+        return Ok(None);
+    }
+    let d = DVector::from_column_slice(&sol.x[..n]);
+    let mut lambda = DVector::zeros(ne + ni);
+    for i in 0..ne {
+        lambda[i] = sol.z[i];
+    }
+    for j in 0..ni {
+        lambda[ne + j] = sol.z[ne + j];
+    }
+    let grad = p.eval.gradient.clone();
+    let (c_lin, g_lin) = (&p.c + &p.jc * &d, &p.g + &p.jg * &d);
+    let quad = 0.5 * d.dot(&(b * &d));
+    let lin = grad.dot(&d);
+    let viol = c_lin.iter().map(|x| x.abs()).sum::<f64>() + g_lin.iter().map(|x| (-x).max(0.0)).sum::<f64>();
+    Ok(Some((d, lambda, Box::new(move |rho| lin + quad + rho * viol))))
+}
+
+/// Powell-damped BFGS update of `b` (kept positive definite).
+fn bfgs_update(b: &mut DMatrix<f64>, s: &DVector<f64>, y: &DVector<f64>) {
+    let bs = &*b * s;
+    let sbs = s.dot(&bs);
+    if !(sbs.is_finite() && sbs > 1e-300) {
+        return;
+    }
+    let sy = s.dot(y);
+    let theta = if sy >= 0.2 * sbs { 1.0 } else { 0.8 * sbs / (sbs - sy) };
+    let r = y * theta + &bs * (1.0 - theta);
+    let sr = s.dot(&r);
+    if !(sr.is_finite() && sr > 1e-300) {
+        return;
+    }
+    let upd = &*b - (&bs * bs.transpose()) / sbs + (&r * r.transpose()) / sr;
+    if upd.iter().all(|x| x.is_finite()) {
+        *b = upd;
+    }
+}
+
+fn csc(a: &DMatrix<f64>, upper: bool) -> CscMatrix<f64> {
+    crate::inner::csc(a, upper)
+}

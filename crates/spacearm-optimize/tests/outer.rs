@@ -1,0 +1,204 @@
+//! The posture optimizer (SPEC §5) against brute force: a grid over a planar two-joint arm
+//! (fixed and free-flying), 2000 random postures of the satellite, the paper's postures A and B;
+//! constraints re-checked independently; infeasibility reported; runs reproducible.
+
+use nalgebra::{Matrix3, Vector3};
+use spacearm_capability::TaskAxes;
+use spacearm_dynamics::{ModelData, Payload, frame_placement};
+use spacearm_model::{Base, Inertia, JointLimits, JointSpec, LinkSpec, Model, ModelDescription, Placement};
+use spacearm_optimize::{
+    Capture, CaptureObjective, Constraints, Deceleration, HandPose, HandTask, MultiStart, Options, Status, TorqueCost, optimize_capture, optimize_release,
+    random_start, solve, torque_problem,
+};
+
+const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/models/sat7.urdf");
+const A: [f64; 7] = [0.0, -2.3, 0.0, 2.3, 0.0, 0.0, 0.0];
+const B: [f64; 7] = [0.0, 0.0, 0.0, -2.3, 0.0, 2.3, 0.0];
+
+/// A planar 2R arm in the x–z plane (joints about y, 1 m / 2 kg bars), on a fixed base or a
+/// 20 kg floating base; no gravity; frame `hand` at the tip.
+fn planar_2r(base: Base) -> Model {
+    let bar = Inertia::cuboid(2.0, Vector3::new(1.0, 0.1, 0.1), Vector3::new(0.5, 0.0, 0.0));
+    let lim = JointLimits::new(-3.0, 3.0, 1.0, 30.0);
+    let mut m = ModelDescription::new("planar_2r")
+        .link(LinkSpec::new("base").with_inertia(Inertia::cuboid(20.0, Vector3::new(0.5, 0.5, 0.5), Vector3::zeros())))
+        .link(LinkSpec::new("l1").with_inertia(bar))
+        .link(LinkSpec::new("l2").with_inertia(bar))
+        .link(LinkSpec::new("hand"))
+        .joint(JointSpec::revolute("j1", "base", "l1", [0.0, 1.0, 0.0]).origin(Placement::translation([0.25, 0.0, 0.0])).limits(lim))
+        .joint(JointSpec::revolute("j2", "l1", "l2", [0.0, 1.0, 0.0]).origin(Placement::translation([1.0, 0.0, 0.0])).limits(lim))
+        .joint(JointSpec::fixed("tip", "l2", "hand").origin(Placement::translation([1.0, 0.0, 0.0])))
+        .build(base)
+        .unwrap();
+    m.set_gravity(Vector3::zeros()).unwrap();
+    m
+}
+
+fn grid_min(model: &Model, task: &HandTask, cost: TorqueCost, steps: usize) -> (f64, [f64; 2]) {
+    let mut data = model.data();
+    let mut best = (f64::INFINITY, [0.0; 2]);
+    for i in 0..=steps {
+        for j in 0..=steps {
+            let q = [-3.0 + 6.0 * i as f64 / steps as f64, -3.0 + 6.0 * j as f64 / steps as f64];
+            let Ok(p) = torque_problem(model, &mut data, &q, task) else { continue };
+            let s = solve(&p, cost).unwrap();
+            if s.is_solved() && s.cost < best.0 {
+                best = (s.cost, q);
+            }
+        }
+    }
+    best
+}
+
+#[test]
+fn planar_arm_matches_a_grid_search() {
+    for base in [Base::Fixed, Base::Floating] {
+        let model = planar_2r(base);
+        let hand = model.frame_id("hand").unwrap();
+        let payload = Payload::point_mass(3.0).unwrap();
+        let accel = [0.4, 0.0, 0.25, 0.0, 0.0, 0.0];
+        let axes = TaskAxes::from_names(&["vx", "vz"]).unwrap();
+        for cost in [TorqueCost::SumAbs, TorqueCost::MaxRatio, TorqueCost::WeightedSquares] {
+            let task = HandTask::new(&model, hand, payload, accel).unwrap().with_axes(axes);
+            let (grid, at) = grid_min(&model, &task, cost, 240);
+            let mut opts = Options { multistart: MultiStart { starts: 12, seed: 3, ..Default::default() }, ..Default::default() };
+            opts.start = Some(vec![at[0] + 0.05, at[1] - 0.05]);
+            let r = optimize_release_axes(&model, hand, &payload, accel, cost, &opts, &axes);
+            assert_eq!(r.status, Status::Optimal, "{base:?} {cost:?}");
+            assert!(r.cost <= grid * 1.01, "{base:?} {cost:?}: optimizer {} vs grid {grid} at {at:?}", r.cost);
+            // Re-evaluate the returned posture independently.
+            let mut data = model.data();
+            let s = solve(&torque_problem(&model, &mut data, &r.q, &task).unwrap(), cost).unwrap();
+            assert!((s.cost - r.cost).abs() <= 1e-9 * (1.0 + r.cost));
+        }
+    }
+}
+
+/// optimize_release with task axes (the planar arm commands only [vx, vz]).
+fn optimize_release_axes(
+    model: &Model,
+    frame: spacearm_model::FrameId,
+    payload: &Payload,
+    accel: [f64; 6],
+    cost: TorqueCost,
+    opts: &Options,
+    axes: &TaskAxes,
+) -> spacearm_optimize::PostureResult {
+    spacearm_optimize::release::optimize_release_on_axes(model, frame, payload, accel, axes, cost, opts, None).unwrap()
+}
+
+fn sat7() -> Model {
+    Model::from_urdf_file(URDF, Base::Floating).unwrap()
+}
+
+fn cube(mass: f64) -> Payload {
+    Payload::new(mass, Vector3::new(0.0, 0.0, 0.25), Matrix3::from_diagonal_element(mass * 0.25 / 6.0)).unwrap()
+}
+
+const PUSH: [f64; 6] = [0.1, 0.0, 0.0, 0.0, 0.0, 0.0];
+
+#[test]
+fn satellite_beats_random_postures_and_the_papers_postures() {
+    let model = sat7();
+    let hand = model.frame_id("hand").unwrap();
+    let mut data = model.data();
+    let (lb, ub) = spacearm_optimize::joint_bounds(&model);
+    for mass in [10.0, 100.0, 1000.0] {
+        let task = HandTask::new(&model, hand, cube(mass), PUSH).unwrap();
+        let eval = |data: &mut spacearm_dynamics::Data, q: &[f64]| -> f64 {
+            match torque_problem(&model, data, q, &task) {
+                Ok(p) => solve(&p, TorqueCost::SumAbs).unwrap().cost,
+                Err(_) => f64::INFINITY,
+            }
+        };
+        let random_best =
+            if mass == 100.0 { (0..2000).map(|i| eval(&mut data, &random_start(99, i, &lb, &ub))).fold(f64::INFINITY, f64::min) } else { f64::INFINITY };
+        let (ca, cb) = (eval(&mut data, &A), eval(&mut data, &B));
+        let opts = Options { start: Some(A.to_vec()), multistart: MultiStart { starts: 8, seed: 7, ..Default::default() }, ..Default::default() };
+        let r = optimize_release(&model, hand, &cube(mass), PUSH, TorqueCost::SumAbs, &opts, None).unwrap();
+        assert!(matches!(r.status, Status::Optimal | Status::MaxIterations), "{:?}", r.status);
+        assert!(r.cost <= random_best * (1.0 + 1e-9), "m={mass}: {} vs best random {random_best}", r.cost);
+        assert!(r.cost <= ca.min(cb) * (1.0 + 1e-9), "m={mass}: {} vs A {ca}, B {cb}", r.cost);
+        assert_eq!(r.start_cost, ca.is_finite().then_some(ca));
+        // The reported torques are those of the inner problem at q, within limits.
+        assert!((eval(&mut data, &r.q) - r.cost).abs() <= 1e-9 * r.cost);
+        assert!(r.residuals.max_torque_ratio <= 1.0 + 1e-9);
+        assert!(r.q.iter().zip(lb.iter().zip(&ub)).all(|(x, (l, u))| *x >= *l && *x <= *u));
+    }
+}
+
+#[test]
+fn runs_are_reproducible_whatever_the_thread_count() {
+    let model = sat7();
+    let hand = model.frame_id("hand").unwrap();
+    let opts = Options { multistart: MultiStart { starts: 6, seed: 42, ..Default::default() }, ..Default::default() };
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| optimize_release(&model, hand, &cube(100.0), PUSH, TorqueCost::MaxRatio, &opts, None).unwrap())
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!(one.q, two.q);
+    assert_eq!(one.cost, two.cost);
+    assert_eq!(one.tau, two.tau);
+    assert_eq!(one.evaluations, two.evaluations);
+}
+
+#[test]
+fn infeasible_release_is_reported_not_returned_as_optimal() {
+    let model = sat7();
+    let hand = model.frame_id("hand").unwrap();
+    // 1000 kg at 5 m/s² needs 5 kN at the hand: far beyond 100 N·m joints anywhere.
+    let opts = Options { multistart: MultiStart { starts: 3, seed: 1, ..Default::default() }, ..Default::default() };
+    let r = optimize_release(&model, hand, &cube(1000.0), [5.0, 0.0, 0.0, 0.0, 0.0, 0.0], TorqueCost::SumAbs, &opts, None).unwrap();
+    assert_eq!(r.status, Status::Infeasible);
+    assert!(r.residuals.max_torque_ratio > 1.0, "{:?}", r.residuals);
+}
+
+#[test]
+fn capture_reaches_the_grasp_pose_and_every_objective_is_honest() {
+    let model = sat7();
+    let hand = model.frame_id("hand").unwrap();
+    let mut data = model.data();
+    // The grasp pose: where posture A puts the hand, pointing +x; the target comes in along −x.
+    let pose = frame_placement(&model, &mut data, &A, hand).unwrap();
+    let r = pose.rot;
+    let grasp = HandPose {
+        position: [pose.trans.x, pose.trans.y, pose.trans.z],
+        orientation: Some([[r[(0, 0)], r[(0, 1)], r[(0, 2)]], [r[(1, 0)], r[(1, 1)], r[(1, 2)]], [r[(2, 0)], r[(2, 1)], r[(2, 2)]]]),
+        tolerance: 1e-6,
+    };
+    let capture = Capture {
+        frame: hand,
+        target: cube(100.0),
+        grasp,
+        approach: [-1.0, 0.0, 0.0],
+        deceleration: Deceleration::StopWithin { relative_velocity: 0.05, time: 1.0 },
+    };
+    let opts = Options { start: Some(A.to_vec()), multistart: MultiStart { starts: 4, seed: 5, ..Default::default() }, ..Default::default() };
+    for objective in [CaptureObjective::Torque(TorqueCost::SumAbs), CaptureObjective::EffectiveMass, CaptureObjective::ImeLength] {
+        let res = optimize_capture(&model, &capture, objective, &opts, None).unwrap();
+        assert!(matches!(res.status, Status::Optimal | Status::MaxIterations), "{objective:?}: {:?}", res.status);
+        // Independent FK: the hand is at the grasp pose.
+        let p = frame_placement(&model, &mut data, &res.q, hand).unwrap();
+        assert!((p.trans - pose.trans).norm() <= 1e-5, "{objective:?}: position error {}", (p.trans - pose.trans).norm());
+        assert!((p.rot - pose.rot).norm() <= 1e-5, "{objective:?}: orientation error");
+        assert!(res.residuals.hand_position <= 1e-5 && res.residuals.hand_orientation <= 1e-5);
+        // No worse than the start (posture A satisfies the grasp exactly).
+        let start = res.start_cost.unwrap();
+        assert!(res.cost <= start + 1e-9 * start.abs(), "{objective:?}: {} vs start {start}", res.cost);
+    }
+}
+
+#[test]
+fn bad_input_is_an_error() {
+    let model = sat7();
+    let hand = model.frame_id("hand").unwrap();
+    let o = Options::default();
+    assert!(optimize_release(&model, hand, &cube(1.0), [f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0], TorqueCost::SumAbs, &o, None).is_err());
+    let bad = Options { limits: Some(vec![1.0; 6]), ..Default::default() };
+    assert!(optimize_release(&model, hand, &cube(1.0), PUSH, TorqueCost::SumAbs, &bad, None).is_err());
+    let bad = Options { start: Some(vec![0.0; 3]), ..Default::default() };
+    assert!(optimize_release(&model, hand, &cube(1.0), PUSH, TorqueCost::SumAbs, &bad, None).is_err());
+    let bad = Options { constraints: Constraints { min_singular_value: Some(-1.0), hand_pose: None }, ..Default::default() };
+    assert!(optimize_release(&model, hand, &cube(1.0), PUSH, TorqueCost::SumAbs, &bad, None).is_err());
+}
