@@ -3,11 +3,12 @@
 //!
 //! ```text
 //! cargo run --release --example release_7dof -- [--out DIR] [--json] [--urdf PATH] [--frame NAME]
-//!                                                [--qa ANGLES] [--qb ANGLES] [--builtin]
+//!                                                [--qa ANGLES] [--qb ANGLES] [--builtin] [--no-optimize] [--starts N]
 //! ```
 //!
 //! Prints Fig. 12 (the free-flying IME of postures A and B) and the Fig. 13 table (payload
-//! 10–1000 kg: `Σ|τᵢ|`, `‖f_h‖`, efficiency `‖f_h‖/Σ|τᵢ|`), or with `--json` one JSON object,
+//! 10–1000 kg: `Σ|τᵢ|`, `‖f_h‖`, efficiency `‖f_h‖/Σ|τᵢ|`) beside the optimizer's posture for
+//! each mass (least `Σ|τᵢ|`, SPEC §5), or with `--json` one JSON object,
 //! and writes `fig12.svg`, `fig13.svg` under `--out DIR` (default
 //! `target/figures/release_7dof/`). The study itself is [`spacearm::studies::release::run`].
 
@@ -18,8 +19,9 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use serde_json::{Value, json};
+use spacearm::dynamics::ModelData;
 use spacearm::model::{Base, Model};
-use spacearm::studies::release::{self, ACCEL, FIG12_MASS, MASSES, PAYLOAD_EDGE, Release, SAT7_POSTURE_A, SAT7_POSTURE_B};
+use spacearm::studies::release::{self, ACCEL, FIG12_MASS, MASSES, Optimized, PAYLOAD_EDGE, Release, SAT7_POSTURE_A, SAT7_POSTURE_B};
 use svg::{LegendPos, Note, Panel, Shape};
 
 /// `writeln!` into a `String` (which cannot fail).
@@ -45,6 +47,11 @@ usage: release_7dof [--out DIR] [--json] [--urdf PATH] [--frame NAME] [--qa ANGL
   --qb ANGLES    posture B (defaults: the documented sat7 postures for sat7's joints;
                  for another robot, generic folds of the first / second half of the arm)
   --builtin      use the satellite built in code (spacearm::models::sat7) instead of the URDF
+  --no-optimize  skip the posture optimizer (SPEC §5)
+  --min-sigma S  keep σ_min(J*) ≥ S at the optimized posture, away from singular ones
+                 (default 0.1; posture A has 0.265, B 0.357; 0 = unconstrained)
+  --starts N     random starts of the optimizer per payload mass, besides A, B and the previous
+                 mass's optimum (default 8; seeded, reproducible)
   -h, --help     this message";
 
 /// The shipped URDF of the built-in satellite.
@@ -58,6 +65,9 @@ struct Args {
     qa: Option<Vec<f64>>,
     qb: Option<Vec<f64>>,
     builtin: bool,
+    optimize: bool,
+    starts: usize,
+    min_sigma: Option<f64>,
 }
 
 enum Parsed {
@@ -75,7 +85,18 @@ fn angles(flag: &str, s: &str) -> Result<Vec<f64>, String> {
 }
 
 fn parse_args(mut it: impl Iterator<Item = String>) -> Result<Parsed, String> {
-    let mut args = Args { out: PathBuf::from("target/figures/release_7dof"), json: false, urdf: None, frame: None, qa: None, qb: None, builtin: false };
+    let mut args = Args {
+        out: PathBuf::from("target/figures/release_7dof"),
+        json: false,
+        urdf: None,
+        frame: None,
+        qa: None,
+        qb: None,
+        builtin: false,
+        optimize: true,
+        starts: 8,
+        min_sigma: Some(0.1),
+    };
     while let Some(a) = it.next() {
         let (flag, inline) = match a.split_once('=') {
             Some((f, v)) if f.starts_with("--") => (f.to_string(), Some(v.to_string())),
@@ -95,6 +116,19 @@ fn parse_args(mut it: impl Iterator<Item = String>) -> Result<Parsed, String> {
             "--qb" => args.qb = Some(angles("--qb", &value("--qb")?)?),
             "--json" if inline.is_none() => args.json = true,
             "--builtin" if inline.is_none() => args.builtin = true,
+            "--no-optimize" if inline.is_none() => args.optimize = false,
+            "--min-sigma" => {
+                let v = value("--min-sigma")?;
+                args.min_sigma = match v.parse::<f64>() {
+                    Ok(x) if x == 0.0 => None,
+                    Ok(x) if x.is_finite() && x > 0.0 => Some(x),
+                    _ => return Err(format!("--min-sigma: {v:?} is not a number ≥ 0")),
+                };
+            }
+            "--starts" => {
+                let v = value("--starts")?;
+                args.starts = v.parse().map_err(|_| format!("--starts: {v:?} is not a count"))?;
+            }
             "-h" | "--help" if inline.is_none() => return Ok(Parsed::Help),
             _ => return Err(format!("unknown argument {a:?}")),
         }
@@ -187,19 +221,63 @@ fn main() -> ExitCode {
         }
     }
     let Some(study) = study else { return fail("no posture", 2) };
-    let figures = match write_figures(&args.out, &study) {
+    let optimized = if args.optimize {
+        match optimize(&model, frame, &qa, &qb, args.starts, args.min_sigma) {
+            Ok(o) => Some(o),
+            Err(e) => return fail(format!("optimizer: {e}"), 2),
+        }
+    } else {
+        None
+    };
+    let figures = match write_figures(&args.out, &study, optimized.as_ref()) {
         Ok(f) => f,
         Err(e) => return fail(format!("writing the figures under {} failed: {e}", args.out.display()), 1),
     };
     if args.json {
-        match serde_json::to_string_pretty(&to_json(&study, urdf.as_deref(), &figures)) {
+        match serde_json::to_string_pretty(&to_json(&study, optimized.as_ref(), urdf.as_deref(), &figures)) {
             Ok(s) => println!("{s}"),
             Err(e) => return fail(e, 1),
         }
     } else {
-        print!("{}", tables(&study, urdf.as_deref(), &figures));
+        print!("{}", tables(&study, optimized.as_ref(), urdf.as_deref(), &figures));
     }
     ExitCode::SUCCESS
+}
+
+/// The optimizer for every mass, with a progress bar on stderr (hidden when it is not a terminal).
+fn optimize(
+    model: &Model,
+    frame: spacearm::model::FrameId,
+    qa: &[f64],
+    qb: &[f64],
+    starts: usize,
+    min_sigma: Option<f64>,
+) -> Result<Optimized, spacearm::optimize::OptimizeError> {
+    let per_mass = starts + 6;
+    let bar = indicatif::ProgressBar::new((MASSES.len() * per_mass) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("optimizing postures {bar:30} {pos}/{len} local solves [{elapsed_precise}] {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let progress = |k: usize, p: spacearm::optimize::Progress| {
+        bar.set_position((k * per_mass + p.finished) as u64);
+        bar.set_message(format!("{} kg", MASSES[k]));
+    };
+    let ms = spacearm::optimize::MultiStart { starts, seed: 2026, ..Default::default() };
+    // The hand stays where posture A holds it (A and B of sat7 share that pose): the optimizer
+    // chooses how to fold the arm behind the same grasp, as the paper's comparison does.
+    let mut data = model.data();
+    let pose = spacearm::dynamics::frame_placement(model, &mut data, qa, frame)?;
+    let r = pose.rot;
+    let hand_pose = spacearm::optimize::HandPose {
+        position: [pose.trans.x, pose.trans.y, pose.trans.z],
+        orientation: Some([[r[(0, 0)], r[(0, 1)], r[(0, 2)]], [r[(1, 0)], r[(1, 1)], r[(1, 2)]], [r[(2, 0)], r[(2, 1)], r[(2, 2)]]]),
+        tolerance: 1e-6,
+    };
+    let constraints = spacearm::optimize::Constraints { hand_pose: Some(hand_pose), min_singular_value: min_sigma };
+    let r = release::optimize(model, frame, &MASSES, &[qa, qb], &ms, &constraints, Some(&progress));
+    bar.finish_and_clear();
+    r
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -216,13 +294,22 @@ fn winner(s: &Release, k: usize) -> &str {
     }
 }
 
-fn tables(s: &Release, urdf: Option<&Path>, figures: &[PathBuf]) -> String {
+fn tables(s: &Release, opt: Option<&Optimized>, urdf: Option<&Path>, figures: &[PathBuf]) -> String {
     let mut o = String::new();
     let src = urdf.map_or("the built-in spacearm::models::sat7".to_string(), |p| p.display().to_string());
     w!(o, "Releasing a payload from a free-flying robot (SPEC §4.6): {src}");
     w!(o, "robot {:.1} kg, hand frame '{}', V̇_h = {:?} m/s² (world), payload a {PAYLOAD_EDGE} m uniform cube held at one face", s.total_mass, s.frame, ACCEL);
     for p in &s.postures {
-        w!(o, "  posture {}: q = [{}] rad, hand at ({:.3}, {:.3}, {:.3}) m", p.name, fmt_list(&p.q, 3), p.hand[0], p.hand[1], p.hand[2]);
+        w!(
+            o,
+            "  posture {}: q = [{}] rad, hand at ({:.3}, {:.3}, {:.3}) m, σ_min(J*) = {:.3}",
+            p.name,
+            fmt_list(&p.q, 3),
+            p.hand[0],
+            p.hand[1],
+            p.hand[2],
+            p.min_singular_value
+        );
     }
     w!(o);
     w!(o, "Fig. 12 — free-flying IME with a {FIG12_MASS} kg payload (6 task axes, paper variant, τ^lim from the model)");
@@ -262,6 +349,32 @@ fn tables(s: &Release, urdf: Option<&Path>, figures: &[PathBuf]) -> String {
     }
     w!(o, "  (! = a joint would exceed its effort limit: the push is not achievable at 0.1 m/s² in that posture)");
     w!(o);
+    if let Some(p) = opt {
+        w!(o, "Optimized posture (SPEC §5): least Σ|τ| for the same push within the effort limits, the hand held at A's (= B's) pose,");
+        w!(o, "  σ_min(J*) ≥ {} (--min-sigma);", p.min_singular_value_bound.map_or("none".to_string(), |b| b.to_string()));
+        w!(o, "  starts A, B, the previous mass's optimum and seeded random postures");
+        w!(o, "  mass [kg]   Σ|τ| opt [N·m]   vs A     vs B     eff. opt   max|τ|/τ^lim   σ_min(J*)   status          q [rad]");
+        for (k, m) in s.masses.iter().enumerate() {
+            let (a, b, t) = (&s.postures[0].torques, &s.postures[1].torques, &p.torques);
+            w!(
+                o,
+                "  {:9.0} {:16.3} {:7.1}% {:7.1}% {:10.4} {:14.2} {:11.3}   {:14}  [{}]",
+                m,
+                t.sum_abs_tau[k],
+                100.0 * (t.sum_abs_tau[k] / a.sum_abs_tau[k] - 1.0),
+                100.0 * (t.sum_abs_tau[k] / b.sum_abs_tau[k] - 1.0),
+                t.efficiency[k],
+                t.max_torque_ratio[k],
+                p.min_singular_value[k],
+                p.status[k],
+                fmt_list(&p.q[k], 3)
+            );
+        }
+        w!(o, "  (A and B use τ = Q* F_h, the paper's torque; the optimizer also chooses the null-space part of φ̈. Where A or B");
+        w!(o, "   exceed a limit (!), the optimizer's posture is the cheapest admissible one, so it can cost more than theirs.)");
+        w!(o, "  optimizer wall time: {:.3} s in all", p.wall_time_s.iter().sum::<f64>());
+        w!(o);
+    }
     for f in figures {
         w!(o, "wrote {}", f.display());
     }
@@ -272,7 +385,7 @@ fn fmt_list(v: &[f64], digits: usize) -> String {
     v.iter().map(|x| format!("{x:.digits$}")).collect::<Vec<_>>().join(", ")
 }
 
-fn to_json(s: &Release, urdf: Option<&Path>, figures: &[PathBuf]) -> Value {
+fn to_json(s: &Release, opt: Option<&Optimized>, urdf: Option<&Path>, figures: &[PathBuf]) -> Value {
     let mut postures = serde_json::Map::new();
     let mut fig12 = serde_json::Map::new();
     let mut fig13 = serde_json::Map::new();
@@ -284,6 +397,19 @@ fn to_json(s: &Release, urdf: Option<&Path>, figures: &[PathBuf]) -> Value {
         fig13.insert(p.name.clone(), json!(p.torques));
     }
     fig13.insert("winner".into(), json!((0..s.masses.len()).map(|k| winner(s, k)).collect::<Vec<_>>()));
+    if let Some(p) = opt {
+        // `postures.optimized.q` is the posture for the Fig. 12 mass; every mass's is in `q_per_mass`.
+        let k12 = s.masses.iter().position(|m| *m == FIG12_MASS).unwrap_or(0);
+        postures.insert("optimized".into(), json!({ "q": p.q.get(k12), "q_per_mass": p.q, "masses": s.masses, "objective": "sum_abs_tau" }));
+        let mut t = serde_json::to_value(&p.torques).unwrap_or(Value::Null);
+        if let Value::Object(m) = &mut t {
+            m.insert("q".into(), json!(p.q));
+            m.insert("status".into(), json!(p.status));
+            m.insert("start_sum_abs_tau".into(), json!(p.start_sum_abs_tau));
+            m.insert("wall_time_s".into(), json!(p.wall_time_s));
+        }
+        fig13.insert("optimized".into(), t);
+    }
     json!({
         "model_urdf": urdf.map(|p| p.display().to_string()),
         "frame": s.frame,
@@ -308,7 +434,7 @@ fn to_json(s: &Release, urdf: Option<&Path>, figures: &[PathBuf]) -> Value {
 
 const COLORS: [svg::RGBColor; 2] = [svg::BLUE_, svg::ORANGE_];
 
-fn write_figures(out: &Path, s: &Release) -> Result<Vec<PathBuf>, svg::Error> {
+fn write_figures(out: &Path, s: &Release, opt: Option<&Optimized>) -> Result<Vec<PathBuf>, svg::Error> {
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let fig12 = out.join("fig12.svg");
     svg::write(
@@ -318,7 +444,7 @@ fn write_figures(out: &Path, s: &Release) -> Result<Vec<PathBuf>, svg::Error> {
         &fig12_panels(s),
     )?;
     let fig13 = out.join("fig13.svg");
-    svg::write(&fig13, (1300, 560), "Fig. 13 — torque-to-force efficiency ‖f_h‖ / Σ|τᵢ| when pushing the payload at 0.1 m/s²", &fig13_panels(s))?;
+    svg::write(&fig13, (1300, 560), "Fig. 13 — torque-to-force efficiency ‖f_h‖ / Σ|τᵢ| when pushing the payload at 0.1 m/s²", &fig13_panels(s, opt))?;
     Ok(vec![fig12, fig13])
 }
 
@@ -352,7 +478,7 @@ fn fig12_panels(s: &Release) -> Vec<Panel> {
     vec![arm, ime]
 }
 
-fn fig13_panels(s: &Release) -> Vec<Panel> {
+fn fig13_panels(s: &Release, opt: Option<&Optimized>) -> Vec<Panel> {
     let mut eff = Panel::new("efficiency ‖f_h‖ / Σ|τᵢ| [N per N·m]", "log10 payload mass [kg]", "efficiency");
     eff.legend = Some(LegendPos::LowerRight);
     let mut sum = Panel::new("Σ|τᵢ| [N·m]", "log10 payload mass [kg]", "Σ|τᵢ| [N·m]");
@@ -362,6 +488,11 @@ fn fig13_panels(s: &Release) -> Vec<Panel> {
         let t = &p.torques;
         eff.shapes.push(Shape::line(x.iter().copied().zip(t.efficiency.iter().copied()).collect(), c).width(3).dots(3).label(format!("posture {}", p.name)));
         sum.shapes.push(Shape::line(x.iter().copied().zip(t.sum_abs_tau.iter().copied()).collect(), c).width(3).dots(3).label(format!("posture {}", p.name)));
+    }
+    if let Some(p) = opt {
+        let t = &p.torques;
+        eff.shapes.push(Shape::line(x.iter().copied().zip(t.efficiency.iter().copied()).collect(), svg::GREEN_).width(3).dots(3).label("optimized"));
+        sum.shapes.push(Shape::line(x.iter().copied().zip(t.sum_abs_tau.iter().copied()).collect(), svg::GREEN_).width(3).dots(3).label("optimized"));
     }
     vec![eff, sum]
 }

@@ -6,6 +6,7 @@
 //! - [`model`]: the multibody tree, URDF / builder / JSON, validation;
 //! - [`dynamics`]: kinematics, Jacobians, RNEA, CRBA, operational-space inertia;
 //! - [`capability`]: IME, DME, MFE ellipsoids and the impedance-matching index;
+//! - [`optimize`]: the posture optimizer for release and capture (SPEC §5);
 //! - [`models`]: the worked examples' robots, built in code.
 //!
 //! ```
@@ -20,6 +21,7 @@
 pub use spacearm_capability as capability;
 pub use spacearm_dynamics as dynamics;
 pub use spacearm_model as model;
+pub use spacearm_optimize as optimize;
 
 pub mod models;
 pub mod studies;

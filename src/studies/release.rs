@@ -92,6 +92,8 @@ pub struct Posture {
     pub hand: [f64; 3],
     /// Body origins (world, m) in model order, then the hand: the arm as a polyline.
     pub chain: Vec<[f64; 3]>,
+    /// `σ_min(J*)`, the distance from a singular posture (m/s per rad/s, mixed with rad/s).
+    pub min_singular_value: f64,
     pub ime: Ime,
     pub torques: Torques,
 }
@@ -133,6 +135,8 @@ pub fn run(model: &Model, frame: FrameId, postures: &[(&str, &[f64])], masses: &
         let h = hand_pose.trans;
         chain.push([h.x, h.y, h.z]);
 
+        let j_star = free_flying(model, &mut data, q, frame)?.j_star.clone();
+        let min_singular_value = nalgebra::DMatrix::from_column_slice(6, j_star.ncols(), j_star.as_slice()).singular_values().min();
         let fig12 = payload_in_hand(FIG12_MASS)?.in_world(&hand_pose.rot)?;
         let e = ime_at(model, &mut data, q, &task, &fig12, ImeVariant::Paper)?;
         let ime = describe(&e)?;
@@ -151,7 +155,7 @@ pub fn run(model: &Model, frame: FrameId, postures: &[(&str, &[f64])], masses: &
             torques.force.push(force);
             torques.efficiency.push(force / sum);
         }
-        out.push(Posture { name: name.to_string(), q: q.to_vec(), hand: [h.x, h.y, h.z], chain, ime, torques });
+        out.push(Posture { name: name.to_string(), q: q.to_vec(), hand: [h.x, h.y, h.z], chain, min_singular_value, ime, torques });
     }
     Ok(Release { frame: model.frames()[frame.0].name.clone(), total_mass: model.total_mass(), masses: masses.to_vec(), payloads, postures: out })
 }
@@ -167,4 +171,136 @@ fn describe(e: &Ellipsoid) -> Result<Ime, CapabilityError> {
         xz_axes: [[a[(0, 0)], a[(1, 0)]], [a[(0, 1)], a[(1, 1)]]],
         index: e.index().unwrap_or(f64::NAN),
     })
+}
+
+/// The optimizer's posture for each payload mass (SPEC §4.6, §5): least `Σ|τᵢ|` for the same
+/// push, torque limits from the model, started from every given posture plus random ones.
+#[derive(Debug, Clone, Serialize)]
+pub struct Optimized {
+    /// One posture per mass, rad.
+    pub q: Vec<Vec<f64>>,
+    pub torques: Torques,
+    /// Optimizer status per mass (`Optimal`, `MaxIterations`, `Infeasible`).
+    pub status: Vec<String>,
+    /// `Σ|τᵢ|` at the best of the given starting postures, per mass (N·m; null if none is admissible).
+    pub start_sum_abs_tau: Vec<Option<f64>>,
+    /// Wall time of each multi-start run, s.
+    pub wall_time_s: Vec<f64>,
+    /// `σ_min(J*)` at each optimized posture (distance from singularity), and its bound.
+    pub min_singular_value: Vec<f64>,
+    pub min_singular_value_bound: Option<f64>,
+}
+
+/// Runs [`spacearm_optimize::optimize_release`] for each mass under `constraints` (e.g. the hand
+/// held where A and B hold it); `starts` are added to the multi-start's random postures.
+pub fn optimize(
+    model: &Model,
+    frame: FrameId,
+    masses: &[f64],
+    starts: &[&[f64]],
+    multistart: &spacearm_optimize::MultiStart,
+    constraints: &spacearm_optimize::Constraints,
+    progress: Option<&(dyn Fn(usize, spacearm_optimize::Progress) + Sync)>,
+) -> Result<Optimized, spacearm_optimize::OptimizeError> {
+    use spacearm_optimize::{Options, TorqueCost, optimize_release};
+    let limits = model.effort_limits();
+    let mut data = model.data();
+    let mut out = Optimized {
+        q: vec![],
+        torques: Torques { tau: vec![], sum_abs_tau: vec![], force: vec![], efficiency: vec![], max_torque_ratio: vec![] },
+        status: vec![],
+        start_sum_abs_tau: vec![],
+        wall_time_s: vec![],
+        min_singular_value: vec![],
+        min_singular_value_bound: constraints.min_singular_value,
+    };
+    let accel = Vector6::from_column_slice(&ACCEL);
+    let mut previous: Option<Vec<f64>> = None;
+    let mut results: Vec<spacearm_optimize::PostureResult> = Vec::new();
+    let mut starts_used: Vec<(Option<f64>, f64)> = Vec::new();
+    for (k, &m) in masses.iter().enumerate() {
+        let payload = payload_in_hand(m)?;
+        // Each start, then the previous mass's optimum (continuation), as extra local solves.
+        let mut best: Option<spacearm_optimize::PostureResult> = None;
+        let mut start_cost: Option<f64> = None;
+        let mut time = 0.0;
+        let mut candidates: Vec<Vec<f64>> = starts.iter().map(|s| s.to_vec()).collect();
+        candidates.extend(previous.clone());
+        // The given postures perturbed by ±0.1 rad (seeded): A and B are symmetric (the roll
+        // joints carry exactly zero torque), a kink of Σ|τ| where a gradient method can stall.
+        for (i, s) in starts.iter().enumerate() {
+            let (lb, ub) = spacearm_optimize::joint_bounds(model);
+            let r = spacearm_optimize::random_start(multistart.seed ^ 0xA5A5, i, &vec![-0.1; s.len()], &vec![0.1; s.len()]);
+            candidates.push(s.iter().zip(&r).zip(lb.iter().zip(&ub)).map(|((x, d), (l, u))| (x + d).clamp(*l, *u)).collect());
+        }
+        for (i, s) in candidates.iter().enumerate() {
+            // The random starts run once, with the first candidate.
+            let ms = if i == 0 { multistart.clone() } else { spacearm_optimize::MultiStart { starts: 0, ..multistart.clone() } };
+            let opts = Options { start: Some(s.clone()), multistart: ms, constraints: constraints.clone(), ..Default::default() };
+            let cb = progress.map(|f| move |p: spacearm_optimize::Progress| f(k, p));
+            let r = optimize_release(
+                model,
+                frame,
+                &payload,
+                ACCEL,
+                TorqueCost::SumAbs,
+                &opts,
+                cb.as_ref().map(|c| c as &(dyn Fn(spacearm_optimize::Progress) + Sync)),
+            )?;
+            time += r.wall_time_s;
+            if i < starts.len()
+                && let Some(c) = r.start_cost
+            {
+                start_cost = Some(start_cost.map_or(c, |b: f64| b.min(c)));
+            }
+            let better = match &best {
+                None => true,
+                Some(b) => (r.status == spacearm_optimize::Status::Infeasible, r.cost) < (b.status == spacearm_optimize::Status::Infeasible, b.cost),
+            };
+            if better {
+                best = Some(r);
+            }
+        }
+        let Some(r) = best else { continue };
+        results.push(r);
+        starts_used.push((start_cost, time));
+        previous = Some(results.last().map(|r| r.q.clone()).unwrap_or_default());
+    }
+    // Backward continuation: a heavier mass's posture also serves the lighter ones (their
+    // torques are smaller there); re-solve from it where it could help.
+    for k in (0..results.len().saturating_sub(1)).rev() {
+        let payload = payload_in_hand(masses[k])?;
+        let opts = Options {
+            start: Some(results[k + 1].q.clone()),
+            multistart: spacearm_optimize::MultiStart { starts: 0, ..multistart.clone() },
+            constraints: constraints.clone(),
+            ..Default::default()
+        };
+        let r = optimize_release(model, frame, &payload, ACCEL, TorqueCost::SumAbs, &opts, None)?;
+        starts_used[k].1 += r.wall_time_s;
+        let key = |r: &spacearm_optimize::PostureResult| (r.status == spacearm_optimize::Status::Infeasible, r.cost);
+        if key(&r) < key(&results[k]) {
+            results[k] = r;
+        }
+    }
+    for ((r, &m), (start_cost, time)) in results.into_iter().zip(masses).zip(starts_used) {
+        let payload = payload_in_hand(m)?;
+        // Torques and efficiency of the optimized posture, as for A and B.
+        let hand_pose = frame_placement(model, &mut data, &r.q, frame)?;
+        let w = payload.in_world(&hand_pose.rot)?.spatial_inertia();
+        let f_h = w * accel;
+        let force = f_h.fixed_rows::<3>(0).norm();
+        let sum: f64 = r.tau.iter().map(|t| t.abs()).sum();
+        out.torques.max_torque_ratio.push(r.tau.iter().zip(&limits).map(|(t, l)| t.abs() / l).fold(0.0, f64::max));
+        out.torques.tau.push(r.tau.clone());
+        out.torques.sum_abs_tau.push(sum);
+        out.torques.force.push(force);
+        out.torques.efficiency.push(force / sum);
+        out.status.push(format!("{:?}", r.status));
+        out.start_sum_abs_tau.push(start_cost);
+        out.wall_time_s.push(time);
+        out.min_singular_value.push(r.residuals.min_singular_value);
+        out.q.push(r.q);
+    }
+    Ok(out)
 }

@@ -18,6 +18,7 @@
 //! | [`centroidal`](fn@centroidal) | `w`, `r_g`, `I_g`, `M_c`, `A_g` (SPEC §4.1, Eqs. 22–23) |
 //! | [`Payload`] | payload `W` about the hand point (SPEC §4.3) |
 //! | [`free_flying`](fn@free_flying), [`effective_payload`], [`s_matrix`], [`q_star_into`] | `J*`, `H*`, `R_h`, `K`; `W·S`, `S`, `Q*` (SPEC §4.2–4.5, Eqs. 24–35) |
+//! | [`Simulator`], [`State`], [`Trajectory`] | free-floating RK4 simulation with momentum record and payload release (SPEC §4) |
 
 pub mod aba;
 pub mod centroidal;
@@ -31,6 +32,7 @@ pub mod linalg;
 pub mod opspace;
 pub mod payload;
 pub mod rnea;
+pub mod simulate;
 pub mod spatial;
 
 pub use crate::crba::crba;
@@ -46,4 +48,5 @@ pub use kinematics::{center_of_mass, forward_kinematics, frame_placement};
 pub use opspace::operational_space_inertia;
 pub use payload::Payload;
 pub use rnea::{coriolis_torques, gravity_torques, nonlinear_effects, rnea};
+pub use simulate::{PayloadState, Sample, Simulator, State, Trajectory};
 pub use spatial::{Force, Motion, Se3, SpatialInertia};
