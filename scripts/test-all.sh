@@ -41,4 +41,6 @@ for f in fig12 fig13; do
 done
 # --urdf/--frame on another robot: the two-arm satellite, left hand.
 cargo run --release --quiet --example release_7dof -- --urdf crates/spacearm-model/tests/data/two_arm.urdf --frame left_tool --out "$out/release_two_arm" > "$out/release_two_arm.txt"
-echo "examples: 2 passed, 0 failed"
+cargo run --release --quiet --example free_flying > "$out/free_flying.txt"
+grep -q "payload released" "$out/free_flying.txt" || { echo "free_flying example: unexpected output" >&2; exit 1; }
+echo "examples: 3 passed, 0 failed"
