@@ -43,4 +43,19 @@ done
 cargo run --release --quiet --example release_7dof -- --urdf crates/spacearm-model/tests/data/two_arm.urdf --frame left_tool --out "$out/release_two_arm" > "$out/release_two_arm.txt"
 cargo run --release --quiet --example free_flying > "$out/free_flying.txt"
 grep -q "payload released" "$out/free_flying.txt" || { echo "free_flying example: unexpected output" >&2; exit 1; }
-echo "examples: 3 passed, 0 failed"
+cargo run --release --quiet --example capture_7dof -- --json > "$out/capture_7dof.json"
+python3 - "$out/capture_7dof.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+rows = {r["posture"]: r for r in d["rows"]}
+a = rows["posture A"]
+for r in d["optimized"]:
+    res = r["result"]
+    assert res["status"] in ("Optimal", "MaxIterations"), r
+    assert res["residuals"]["hand_position"] <= 1e-5, res["residuals"]
+assert rows["torque Σ|τ|"]["sum_abs_tau"] <= a["sum_abs_tau"] + 1e-9
+assert rows["effective mass"]["effective_mass"] <= a["effective_mass"] + 1e-9
+assert rows["IME length"]["ime_along_brake"] >= a["ime_along_brake"] - 1e-9
+print("capture_7dof.json: each objective no worse than posture A, grasp pose held")
+PY
+echo "examples: 4 passed, 0 failed"
