@@ -53,7 +53,7 @@ fn scores(model: &Model, task: &HandTask, q: &[f64]) -> Result<Scores, Box<dyn s
 
 fn main() -> ExitCode {
     let mut json_out = false;
-    let mut starts = 8usize;
+    let mut starts = 16usize;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {

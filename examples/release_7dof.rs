@@ -51,7 +51,7 @@ usage: release_7dof [--out DIR] [--json] [--urdf PATH] [--frame NAME] [--qa ANGL
   --min-sigma S  keep σ_min(J*) ≥ S at the optimized posture, away from singular ones
                  (default 0.1; posture A has 0.265, B 0.357; 0 = unconstrained)
   --starts N     random starts of the optimizer per payload mass, besides A, B and the previous
-                 mass's optimum (default 8; seeded, reproducible)
+                 mass's optimum (default 4; seeded, reproducible)
   -h, --help     this message";
 
 /// The shipped URDF of the built-in satellite.

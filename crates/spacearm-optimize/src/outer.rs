@@ -12,8 +12,9 @@
 //! (always feasible), and accepts the step by the ratio of actual to predicted decrease of the
 //! exact penalty `f + ρ(‖c‖₁ + ‖min(g, 0)‖₁)`. `B` is a damped-BFGS (Powell) approximation of
 //! the Lagrangian's Hessian; `∇f` comes from [`crate::objective`], `∇c`, `∇g` by central
-//! differences of kinematics. Where the limits cannot be met at the start, a first phase
-//! minimizes the required `max |τᵢ|/τᵢ^lim` until it drops below 1.
+//! differences of kinematics. Each start is first moved onto the equality constraints (the
+//! grasp pose) by Levenberg–Marquardt inverse kinematics. Where the limits cannot be met at the
+//! start, a first phase minimizes the required `max |τᵢ|/τᵢ^lim` until it drops below 1.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -128,6 +129,48 @@ impl OuterProblem<'_> {
         Ok(Point { q: q.to_vec(), eval, c, g, jc, jg })
     }
 
+    /// Feasibility restoration for the equality constraints (the grasp pose: inverse
+    /// kinematics): Levenberg–Marquardt on `½‖c(φ)‖²` within the joint bounds, from `q`.
+    fn restore(&self, data: &mut Data, q: &[f64], lb: &[f64], ub: &[f64]) -> Result<Vec<f64>> {
+        let n = q.len();
+        let mut q = q.to_vec();
+        let mut c = self.constraints.equalities(self.model, data, &q, self.task)?;
+        if c.is_empty() {
+            return Ok(q);
+        }
+        let mut mu = 1e-2;
+        for _ in 0..100 {
+            if c.amax() <= 0.1 * self.tolerance() {
+                break;
+            }
+            let mut jc = DMatrix::zeros(c.len(), n);
+            let mut qq = q.clone();
+            for k in 0..n {
+                qq[k] = q[k] + FD_STEP;
+                let cp = self.constraints.equalities(self.model, data, &qq, self.task)?;
+                qq[k] = q[k] - FD_STEP;
+                let cm = self.constraints.equalities(self.model, data, &qq, self.task)?;
+                qq[k] = q[k];
+                jc.set_column(k, &((cp - cm) / (2.0 * FD_STEP)));
+            }
+            let jjt = &jc * jc.transpose() + DMatrix::identity(c.len(), c.len()) * mu;
+            let Some(step) = jjt.cholesky().map(|ch| jc.transpose() * ch.solve(&c)) else { break };
+            let trial: Vec<f64> = q.iter().zip(step.iter()).zip(lb.iter().zip(ub)).map(|((x, d), (l, u))| (x - d).clamp(*l, *u)).collect();
+            let ct = self.constraints.equalities(self.model, data, &trial, self.task)?;
+            if ct.norm() < c.norm() {
+                q = trial;
+                c = ct;
+                mu = (mu * 0.3).max(1e-12);
+            } else {
+                mu *= 10.0;
+                if mu > 1e6 {
+                    break;
+                }
+            }
+        }
+        Ok(q)
+    }
+
     fn violation(&self, p: &Point) -> f64 {
         p.c.iter().map(|x| x.abs()).sum::<f64>() + p.g.iter().map(|x| (-x).max(0.0)).sum::<f64>()
     }
@@ -149,6 +192,8 @@ impl OuterProblem<'_> {
         crate::error::check_finite("q0", q0)?;
         let (lb, ub) = joint_bounds(self.model);
         let q: Vec<f64> = q0.iter().zip(lb.iter().zip(&ub)).map(|(x, (l, u))| x.clamp(*l, *u)).collect();
+        // Start on the constraint manifold (e.g. the hand at the grasp pose).
+        let q = self.restore(data, &q, &lb, &ub)?;
         let mut evals = 0;
         let mut iterations = 0;
         let is_torque = matches!(self.objective, PostureObjective::Torque(_));
