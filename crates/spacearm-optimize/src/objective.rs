@@ -3,7 +3,7 @@
 //! - [`PostureObjective::Torque`]: the inner optimum `c*(φ)` of SPEC §5. Its gradient is exact
 //!   by the envelope theorem: `∂c*/∂φₖ = gᵀ(∂ₖH φ̈* + ∂ₖτ₀) − pᵀ ∂ₖA φ̈* + p_dᵀ(∂ₖC φ̈* + ∂ₖd)`
 //!   with `g = ∂c*/∂τ₀`, `p = ∂c*/∂b`, `p_d = ∂c*/∂d` from the inner solution's multipliers,
-//!   and `∂ₖ` of the problem DATA (`A = S J*`, `H*`, `τ₀ = J*ᵀ W V̇_h`, `C`, `d`) by central
+//!   and `∂ₖ` of the problem DATA (`A = S J*`, `H*`, `τ₀ = J*ᵀ W V̇_h`, `C`, `d`) by forward
 //!   differences of the dynamics — no inner re-solve per joint.
 //! - [`PostureObjective::EffectiveMass`]: `dᵀ (W·S) d` along a unit world direction (the impact
 //!   the arm feels when catching along `d`, SPEC §5), central differences.
@@ -63,7 +63,7 @@ impl PostureObjective {
                 if !inner.is_solved() {
                     return Ok(Evaluation { value: f64::INFINITY, gradient: DVector::zeros(n), inner, solves: 1 });
                 }
-                let gradient = envelope_gradient(model, data, q, task, &inner, phase1)?;
+                let gradient = envelope_gradient(model, data, q, task, &p, &inner, phase1)?;
                 let value = if phase1 { inner.cost * RELAX } else { inner.cost };
                 let gradient = if phase1 { gradient * RELAX } else { gradient };
                 Ok(Evaluation { value, gradient, inner, solves: 1 })
@@ -156,7 +156,7 @@ fn is_posture_error(e: &crate::OptimizeError) -> bool {
 }
 
 /// The envelope-theorem gradient (module docs).
-fn envelope_gradient(model: &Model, data: &mut Data, q: &[f64], task: &HandTask, s: &TorqueSolution, phase1: bool) -> Result<DVector<f64>> {
+fn envelope_gradient(model: &Model, data: &mut Data, q: &[f64], task: &HandTask, p0: &TorqueProblem, s: &TorqueSolution, phase1: bool) -> Result<DVector<f64>> {
     let n = q.len();
     let x = DVector::from_column_slice(&s.accel);
     let g = DVector::from_column_slice(&s.d_cost_d_tau0);
@@ -165,12 +165,13 @@ fn envelope_gradient(model: &Model, data: &mut Data, q: &[f64], task: &HandTask,
     let mut grad = DVector::zeros(n);
     let mut qq = q.to_vec();
     for k in 0..n {
+        // Forward differences of the data (one problem build per joint; the O(h) error, ~1e-6
+        // relative, is far below what the SQP needs).
         qq[k] = q[k] + FD_STEP;
         let pp = torque_problem(model, data, &qq, task)?;
-        qq[k] = q[k] - FD_STEP;
-        let pm = torque_problem(model, data, &qq, task)?;
         qq[k] = q[k];
-        let inv = 1.0 / (2.0 * FD_STEP);
+        let pm = p0;
+        let inv = 1.0 / FD_STEP;
         let dh = (&pp.h - &pm.h) * inv;
         let dtau0 = (&pp.tau0 - &pm.tau0) * inv;
         let da = (&pp.a - &pm.a) * inv;
