@@ -39,11 +39,13 @@ pub struct LocalSettings {
     pub step_tolerance: f64,
     /// Stop when the predicted decrease is below this fraction of `1 + |f|`.
     pub decrease_tolerance: f64,
+    /// Stop when 8 iterations decreased the merit by less than this fraction of `1 + |f|`.
+    pub stagnation_tolerance: f64,
 }
 
 impl Default for LocalSettings {
     fn default() -> Self {
-        LocalSettings { max_iterations: 60, initial_radius: 0.4, step_tolerance: 1e-7, decrease_tolerance: 1e-10 }
+        LocalSettings { max_iterations: 60, initial_radius: 0.4, step_tolerance: 1e-7, decrease_tolerance: 1e-10, stagnation_tolerance: 1e-5 }
     }
 }
 
@@ -211,8 +213,16 @@ impl OuterProblem<'_> {
         let mut rho = 10.0 * (1.0 + cur.eval.value.abs().min(1e6));
         let n = q.len();
         let mut b = DMatrix::<f64>::identity(n, n) * (1.0 + cur.eval.gradient.norm());
+        // Merit after each iteration: stagnation over 8 iterations ends the solve (at a kink of
+        // Σ|τ| the last digits come only slowly).
+        let mut history: Vec<f64> = Vec::with_capacity(settings.max_iterations);
         while iterations < settings.max_iterations && cur.eval.value.is_finite() {
             iterations += 1;
+            let m_now = cur.eval.value + rho * self.violation(&cur);
+            history.push(m_now);
+            if history.len() > 8 && history[history.len() - 9] - m_now <= settings.stagnation_tolerance * (1.0 + m_now.abs()) {
+                break;
+            }
             let Some((d, lambda, pred_model)) = qp_step(&cur, &b, rho, radius, &lb, &ub)? else { break };
             rho = rho.max(2.0 * lambda.amax());
             let merit = cur.eval.value + rho * self.violation(&cur);
@@ -225,10 +235,12 @@ impl OuterProblem<'_> {
             let actual = merit - (next.eval.value + rho * self.violation(&next));
             let ratio = if next.eval.value.is_finite() { actual / pred } else { -1.0 };
             let dnorm = d.amax();
+            // Σ|τ| has kinks where a torque changes sign: shrink gently on failure and regrow
+            // fast after a good step, so one kink does not leave the radius collapsed.
             if ratio < 0.25 {
-                radius = 0.25 * dnorm.max(settings.step_tolerance);
+                radius = 0.5 * dnorm.max(settings.step_tolerance);
             } else if ratio > 0.75 && dnorm > 0.9 * radius {
-                radius = (2.0 * radius).min(2.0);
+                radius = (4.0 * radius).min(std::f64::consts::PI);
             }
             if ratio > 0.1 {
                 // Damped BFGS on the Lagrangian gradient ∇f + ∇cᵀλ_c − ∇gᵀλ_g.
