@@ -59,3 +59,6 @@ assert rows["IME length"]["ime_along_brake"] >= a["ime_along_brake"] - 1e-9
 print("capture_7dof.json: each objective no worse than posture A, grasp pose held")
 PY
 echo "examples: 4 passed, 0 failed"
+
+echo "== C ABI: header up to date, examples/c/release.c against the Rust numbers, valgrind =="
+bash scripts/test-c.sh

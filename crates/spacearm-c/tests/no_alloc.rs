@@ -1,0 +1,89 @@
+//! The dynamics entry points do not allocate after `sa_data_new` (the header's promise): a
+//! counting global allocator sees no allocation on this thread during successful calls.
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use common::*;
+use spacearm_c::*;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+// SAFETY: forwards to the system allocator; the counter has no destructor and never allocates.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        // SAFETY: forwarded.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwarded.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        // SAFETY: forwarded.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations_in(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.with(Cell::get);
+    f();
+    ALLOCATIONS.with(Cell::get) - before
+}
+
+#[test]
+fn dynamics_calls_do_not_allocate() {
+    for floating in [0, 1] {
+        let (model, data) = load(floating);
+        let frame = hand(model);
+        let (mut nv, q) = (0usize, POSTURE_A);
+        // SAFETY: live handle, valid out pointer.
+        assert_eq!(unsafe { sa_model_nv(model, &mut nv) }, SA_OK);
+        let v: Vec<f64> = (0..nv).map(|i| 0.1 * i as f64).collect();
+        let (mut m, mut tau, mut a, mut j) = (vec![0.0; nv * nv], vec![0.0; nv], vec![0.0; nv], vec![0.0; 6 * nv]);
+        let (mut com, mut p, mut r) = ([0.0; 3], [0.0; 3], [0.0; 9]);
+        let (mut js, mut hs, mut k, mut qs) = (vec![0.0; 42], vec![0.0; 49], [0.0; 36], vec![0.0; 42]);
+        let mut w = [0.0; 36];
+        let payload = cube_payload(model, data, 100.0);
+        let point = sa_payload { mass: 5.0, com: [0.0; 3], inertia: [0.0; 9] };
+        let mut w_point = [0.0; 36];
+        // SAFETY: valid payloads and buffers.
+        unsafe {
+            assert_eq!(sa_payload_spatial_inertia(&payload, w.as_mut_ptr()), SA_OK);
+            assert_eq!(sa_payload_spatial_inertia(&point, w_point.as_mut_ptr()), SA_OK);
+        }
+        let n = allocations_in(|| {
+            // SAFETY: live handles, buffers of the documented sizes.
+            unsafe {
+                assert_eq!(sa_crba(model, data, q.as_ptr(), 7, m.as_mut_ptr(), nv * nv), SA_OK);
+                assert_eq!(sa_rnea(model, data, q.as_ptr(), 7, v.as_ptr(), nv, v.as_ptr(), nv, tau.as_mut_ptr(), nv), SA_OK);
+                assert_eq!(sa_aba(model, data, q.as_ptr(), 7, v.as_ptr(), nv, tau.as_ptr(), nv, a.as_mut_ptr(), nv), SA_OK);
+                assert_eq!(sa_frame_jacobian(model, data, q.as_ptr(), 7, frame, j.as_mut_ptr(), 6 * nv), SA_OK);
+                assert_eq!(sa_center_of_mass(model, data, q.as_ptr(), 7, com.as_mut_ptr()), SA_OK);
+                assert_eq!(sa_frame_placement(model, data, q.as_ptr(), 7, frame, p.as_mut_ptr(), r.as_mut_ptr()), SA_OK);
+                if floating == 1 {
+                    assert_eq!(sa_free_flying(model, data, q.as_ptr(), 7, frame, js.as_mut_ptr(), 42, hs.as_mut_ptr(), 49, k.as_mut_ptr()), SA_OK);
+                    assert_eq!(sa_q_star(model, data, q.as_ptr(), 7, frame, w.as_ptr(), qs.as_mut_ptr(), 42), SA_OK);
+                    assert_eq!(sa_q_star(model, data, q.as_ptr(), 7, frame, w_point.as_ptr(), qs.as_mut_ptr(), 42), SA_OK);
+                }
+            }
+        });
+        assert_eq!(n, 0, "{n} allocations in the dynamics calls (floating = {floating})");
+        // The counter works: a failing call allocates its message.
+        // SAFETY: live handles; the wrong length is rejected before any access.
+        let failing = allocations_in(|| assert_eq!(unsafe { sa_crba(model, data, q.as_ptr(), 6, m.as_mut_ptr(), nv * nv) }, SA_ERR_ARGUMENT));
+        assert!(failing > 0);
+        free(model, data);
+    }
+}
