@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs every test of spacearm from a fresh clone: the Rust workspace (unit, integration,
-# doc tests, benchmarks in test mode) and the example programs end to end.
+# doc tests, benchmarks in test mode), the example programs end to end, the Python wheel's
+# pytest suite against Pinocchio (own venv under target/venv) and the C ABI (valgrind).
 # Usage: bash scripts/test-all.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -59,6 +60,9 @@ assert rows["IME length"]["ime_along_brake"] >= a["ime_along_brake"] - 1e-9
 print("capture_7dof.json: each objective no worse than posture A, grasp pose held")
 PY
 echo "examples: 4 passed, 0 failed"
+
+echo "== Python wheel: build with maturin into target/venv, pytest against Pinocchio =="
+bash scripts/test-python.sh
 
 echo "== C ABI: header up to date, examples/c/release.c against the Rust numbers, valgrind =="
 bash scripts/test-c.sh

@@ -1,0 +1,105 @@
+//! Rust errors as Python exceptions (DESIGN "Python"): bad arguments are `ValueError`, a model
+//! that cannot be built is `spacearm.ModelError`, a posture where a quantity does not exist
+//! (singular Jacobian, a mass matrix that is not positive definite) is `spacearm.SingularError`,
+//! a subclass of `ValueError`.
+
+use pyo3::exceptions::{PyException, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use spacearm::capability::CapabilityError;
+use spacearm::dynamics::DynamicsError;
+use spacearm::model::ModelError as RustModelError;
+
+pyo3::create_exception!(
+    spacearm,
+    ModelError,
+    PyException,
+    "A model that cannot be built: a URDF that does not parse, a missing or duplicate link, a \
+     non-physical inertia, ... The message names the element at fault."
+);
+
+pyo3::create_exception!(
+    spacearm,
+    SingularError,
+    PyValueError,
+    "The quantity asked for does not exist at this posture: a singular Jacobian (J M^-1 J^T not \
+     invertible), a mass matrix or generalized inertia that is not positive definite (a massless \
+     moving body), ... A subclass of ValueError."
+);
+
+/// `ValueError("{arg}: {msg}")`.
+pub(crate) fn value_error(arg: &str, msg: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(format!("{arg}: {msg}"))
+}
+
+/// A model-loading error.
+pub(crate) fn model_error(e: RustModelError) -> PyErr {
+    ModelError::new_err(e.to_string())
+}
+
+/// An error of a dynamics algorithm (inputs are checked before the call, so these are rare).
+pub(crate) fn dynamics_error(e: DynamicsError) -> PyErr {
+    let msg = e.to_string();
+    match e {
+        DynamicsError::NotPositiveDefinite { .. } => SingularError::new_err(msg),
+        DynamicsError::DataMismatch { .. } => PyRuntimeError::new_err(msg),
+        _ => PyValueError::new_err(msg),
+    }
+}
+
+/// An error of a capability computation.
+pub(crate) fn capability_error(e: CapabilityError) -> PyErr {
+    let msg = e.to_string();
+    match e {
+        CapabilityError::NotPositiveDefinite { argument: "payload" } => value_error(
+            "payload",
+            "its inertia on the task axes is not positive definite (a point mass has no rotational inertia: give the Payload an \
+             inertia, or ask force axes only, e.g. axes=[\"vx\", \"vy\", \"vz\"])",
+        ),
+        CapabilityError::SingularJacobian { .. } | CapabilityError::NotPositiveDefinite { .. } | CapabilityError::Numerical { .. } => {
+            SingularError::new_err(msg)
+        }
+        CapabilityError::Dynamics(d) => dynamics_error(d),
+        _ => PyValueError::new_err(msg),
+    }
+}
+
+/// An error that can cross threads (batch calls) and become a `PyErr` afterwards.
+#[derive(Debug, Clone)]
+pub(crate) enum Error {
+    Dynamics(DynamicsError),
+    Capability(CapabilityError),
+    /// A broken invariant of these bindings (a bug), raised as RuntimeError.
+    Internal(&'static str),
+}
+
+impl From<DynamicsError> for Error {
+    fn from(e: DynamicsError) -> Self {
+        Error::Dynamics(e)
+    }
+}
+
+impl From<CapabilityError> for Error {
+    fn from(e: CapabilityError) -> Self {
+        Error::Capability(e)
+    }
+}
+
+impl From<Error> for PyErr {
+    fn from(e: Error) -> PyErr {
+        match e {
+            Error::Dynamics(d) => dynamics_error(d),
+            Error::Capability(c) => capability_error(c),
+            Error::Internal(what) => PyRuntimeError::new_err(format!("internal error in spacearm: {what}")),
+        }
+    }
+}
+
+impl std::fmt::Display for Error {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Error::Dynamics(d) => d.fmt(f),
+            Error::Capability(c) => c.fmt(f),
+            Error::Internal(what) => what.fmt(f),
+        }
+    }
+}

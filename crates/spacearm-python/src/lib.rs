@@ -1,0 +1,35 @@
+//! # spacearm-python
+//!
+//! The `spacearm._spacearm` extension module of the `spacearm` Python package (DESIGN "Python"):
+//! numpy in and out, errors as `ValueError` / `spacearm.ModelError` / `spacearm.SingularError`,
+//! batch calls over many postures on every core with the GIL released. Built by maturin from
+//! `python/pyproject.toml`; the pure-Python parts (plots, type stubs) live in `python/spacearm`.
+
+use pyo3::prelude::*;
+
+mod batch;
+mod convert;
+mod ellipsoid;
+mod errors;
+mod free_flying;
+mod payload;
+mod robot;
+mod simulate;
+mod task;
+
+/// Floating-base dynamics and the Impedance Matching Ellipsoid (the Rust core of `spacearm`).
+#[pymodule]
+fn _spacearm(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add_class::<robot::Robot>()?;
+    m.add_class::<payload::Payload>()?;
+    m.add_class::<ellipsoid::Ellipsoid>()?;
+    m.add_class::<free_flying::FreeFlying>()?;
+    m.add_class::<robot::EllipsoidBatch>()?;
+    m.add_class::<robot::FreeFlyingBatch>()?;
+    m.add_class::<simulate::Trajectory>()?;
+    m.add("ModelError", py.get_type::<errors::ModelError>())?;
+    m.add("SingularError", py.get_type::<errors::SingularError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

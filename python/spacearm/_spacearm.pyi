@@ -1,0 +1,374 @@
+"""Type stubs of the Rust extension ``spacearm._spacearm`` (crates/spacearm-python).
+
+Conventions (SPEC §0): SI units and radians; twists ``[v; w]`` and wrenches ``[f; n]``, linear
+first; frame Jacobians world-aligned at the frame origin. A floating base has ``nv = 6 + nq``,
+the base twist (base frame) first; ``q`` always holds the ``nq`` joint positions only.
+Array arguments accept any float64 array-like (integer arrays are cast); wrong shapes,
+non-float or non-finite entries raise ``ValueError`` naming the argument.
+"""
+
+from os import PathLike
+from typing import Callable, Literal, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+ArrayLike = npt.ArrayLike
+F64 = npt.NDArray[np.float64]
+Bools = npt.NDArray[np.bool_]
+Axis = Literal["vx", "vy", "vz", "wx", "wy", "wz"]
+Axes = Union[Sequence[Axis], Axis, None]
+Variant = Literal["paper", "torque_optimal"]
+OnError = Literal["raise", "nan"]
+TorqueLimits = Union[ArrayLike, float, None]
+PayloadLike = Union["Payload", float]
+
+class ModelError(Exception):
+    """A model that cannot be built (bad URDF, non-physical inertia, ...); the message names the element."""
+
+class SingularError(ValueError):
+    """The quantity does not exist at this posture (singular Jacobian, matrix not positive definite)."""
+
+class Payload:
+    """A rigid payload held at the hand.
+
+    ``mass`` in kg (> 0); ``com`` the offset of its centre of mass from the hand point in m
+    (default 0); ``inertia`` its rotational inertia about the CoM in kg·m², a (3, 3) matrix or
+    (3,) principal moments (default 0: a point mass). World axes (see ``in_world``).
+    """
+
+    def __init__(self, mass: float, com: Optional[ArrayLike] = None, inertia: Optional[ArrayLike] = None) -> None: ...
+    @property
+    def mass(self) -> float:
+        """Mass, kg."""
+    @property
+    def com(self) -> F64:
+        """CoM offset from the hand point (3,), world axes, m."""
+    @property
+    def inertia(self) -> F64:
+        """Rotational inertia about the CoM (3, 3), world axes, kg·m²."""
+    def spatial_inertia(self) -> F64:
+        """``W`` (6, 6), the spatial inertia about the hand point (kg, kg·m, kg·m²)."""
+    def in_world(self, rotation: ArrayLike) -> "Payload":
+        """The payload with ``com``/``inertia`` read in the hand frame of world rotation ``rotation`` (3, 3)."""
+
+class Ellipsoid:
+    """A capability set ``{x : |A x + c| <= 1}`` at one posture: IME/MFE in wrench space (N, N·m),
+    DME in acceleration space (m/s², rad/s²), in the coordinates ``task_axes``."""
+
+    @property
+    def center(self) -> F64:
+        """Center (M,)."""
+    @property
+    def radii(self) -> F64:
+        """Semi-axis lengths (M,), descending; inf for unbounded axes, all 0 when empty."""
+    @property
+    def axes(self) -> F64:
+        """Principal directions (M, M) as unit columns; column k goes with ``radii[k]``."""
+    @property
+    def index(self) -> Optional[float]:
+        """The set's scalar index: Eq. 13's ``w = σ1…σM(Q)`` for the IME."""
+    @property
+    def empty(self) -> bool:
+        """True when the bias torque alone exceeds the limits."""
+    @property
+    def residual_sq(self) -> float:
+        """``r²``, the normalized bias torque no task quantity cancels (empty at 1)."""
+    @property
+    def dim(self) -> int:
+        """Task dimension M."""
+    @property
+    def task_axes(self) -> list[str]:
+        """The task axes, canonical order."""
+    @property
+    def kind(self) -> Literal["ime", "dme", "mfe"]:
+        """Which set."""
+    @property
+    def units(self) -> list[str]:
+        """Unit of each component."""
+    @property
+    def bounded(self) -> bool:
+        """True when every radius is finite."""
+    def length_along(self, d: ArrayLike) -> float:
+        """Center-to-boundary distance along direction ``d`` (M,); inf if unbounded, 0 if empty."""
+    def reach_along(self, d: ArrayLike) -> Optional[float]:
+        """Distance from the origin to the boundary along ``d``; None when the origin is outside."""
+    def contains(self, f: ArrayLike) -> bool:
+        """Whether ``f`` (M,) is in the set."""
+    def volume(self) -> float:
+        """M-dimensional volume (0 when empty, inf when unbounded)."""
+    def shape(self) -> F64:
+        """``AᵀA`` (M, M): the set is ``(x - center)ᵀ AᵀA (x - center) <= 1 - r²``."""
+    def section(self, axes: Axes) -> "Ellipsoid":
+        """The slice with every component not in ``axes`` held at zero (e.g. pure forces)."""
+
+class EllipsoidBatch:
+    """Stacked results of ``ime_batch``/``dme_batch``/``mfe_batch`` over k postures."""
+
+    center: F64
+    """(k, M)"""
+    radii: F64
+    """(k, M)"""
+    axes: F64
+    """(k, M, M)"""
+    index: F64
+    """(k,)"""
+    residual_sq: F64
+    """(k,)"""
+    empty: Bools
+    """(k,)"""
+    length: Optional[F64]
+    """(k,) length along the requested direction, or None."""
+    valid: Bools
+    """(k,) False for rows that failed with ``on_error="nan"``."""
+    kind: str
+    task_axes: list[str]
+    def __len__(self) -> int: ...
+
+class FreeFlying:
+    """Free-flying quantities of one hand frame at one posture (SPEC §4), world axes."""
+
+    @property
+    def J_star(self) -> F64:
+        """``J* = J_m − J_b H_b⁻¹ H_bm`` (6, nq): hand twist per joint rate at zero momentum."""
+    @property
+    def H_star(self) -> F64:
+        """``H* = H_m − H_bmᵀ H_b⁻¹ H_bm`` (nq, nq), kg·m²."""
+    @property
+    def R_h(self) -> F64:
+        """``R_h = [[I, −r_gh×], [0, I]]`` (6, 6)."""
+    @property
+    def K(self) -> F64:
+        """``K = R_h⁻ᵀ M_c R_h⁻¹`` (6, 6): the locked robot's inertia at the hand point."""
+    @property
+    def M_c(self) -> F64:
+        """``M_c = diag(w I, I_g)`` (6, 6)."""
+    @property
+    def com(self) -> F64:
+        """The robot's CoM (3,), m."""
+    @property
+    def total_mass(self) -> float:
+        """kg."""
+    @property
+    def hand_point(self) -> F64:
+        """The hand frame's origin (3,), m."""
+    @property
+    def frame(self) -> str: ...
+    def hb_inv_hbm(self) -> F64:
+        """``H_b⁻¹ H_bm`` (6, nq)."""
+    def effective_payload(self, W: Union[Payload, ArrayLike]) -> F64:
+        """``W·S = W − W (K + W)⁻¹ W`` (6, 6)."""
+    def s_matrix(self, W: Union[Payload, ArrayLike]) -> F64:
+        """``S = (K + W)⁻¹ K`` (6, 6)."""
+    def q_star(self, W: Union[Payload, ArrayLike]) -> F64:
+        """``Q*`` (nq, 6): ``τ = Q* F_h`` at rest in orbit."""
+    def lambda_star(self) -> F64:
+        """``Λ* = (J* H*⁻¹ J*ᵀ)⁻¹`` (6, 6)."""
+
+class FreeFlyingBatch:
+    """Stacked results of ``free_flying_batch`` over k postures."""
+
+    J_star: F64
+    """(k, 6, nq)"""
+    H_star: F64
+    """(k, nq, nq)"""
+    R_h: F64
+    """(k, 6, 6)"""
+    K: F64
+    """(k, 6, 6)"""
+    M_c: F64
+    """(k, 6, 6)"""
+    com: F64
+    """(k, 3)"""
+    hand_point: F64
+    """(k, 3)"""
+    total_mass: F64
+    """(k,)"""
+    valid: Bools
+    """(k,)"""
+    def __len__(self) -> int: ...
+
+class Trajectory:
+    """A recorded free-floating simulation (``Robot.simulate``): one row per sample. Payload
+    columns are NaN before the release and without a payload."""
+
+    time: F64
+    """(n,) s"""
+    q: F64
+    """(n, nq) joint positions"""
+    qd: F64
+    """(n, nq) joint velocities"""
+    base_position: F64
+    """(n, 3) m, world"""
+    base_orientation: F64
+    """(n, 4) unit quaternion [x, y, z, w]"""
+    base_twist: F64
+    """(n, 6) [v; w] in the base frame"""
+    linear_momentum: F64
+    """(n, 3) total, N·s"""
+    angular_momentum: F64
+    """(n, 3) total about the world origin, N·m·s"""
+    attached: Bools
+    """(n,) the payload is still held"""
+    payload_position: F64
+    """(n, 3) released payload frame origin, m"""
+    payload_orientation: F64
+    """(n, 4)"""
+    payload_twist: F64
+    """(n, 6) world-aligned at the payload frame origin"""
+    payload_com: F64
+    """(n, 3) m"""
+    release_time: Optional[float]
+    def __len__(self) -> int: ...
+
+class Robot:
+    """A robot model, fixed or floating base, with its work buffers."""
+
+    @staticmethod
+    def from_urdf(path: Union[str, PathLike], base: Literal["fixed", "floating"] = "fixed") -> "Robot":
+        """Loads a URDF file; ``spacearm.ModelError`` on a bad model."""
+    @staticmethod
+    def from_urdf_string(xml: str, base: Literal["fixed", "floating"] = "fixed") -> "Robot":
+        """Parses a URDF document."""
+    @staticmethod
+    def builtin(name: Literal["jumping_leg", "arm_7dof", "sat7"], base: Optional[Literal["fixed", "floating"]] = None) -> "Robot":
+        """A robot of the worked examples (sat7 defaults to floating, the others to fixed)."""
+    @property
+    def name(self) -> str: ...
+    @property
+    def base(self) -> Literal["fixed", "floating"]: ...
+    @property
+    def base_link(self) -> str: ...
+    @property
+    def nq(self) -> int:
+        """Number of joint coordinates."""
+    @property
+    def nv(self) -> int:
+        """Generalized velocities: nq (+ 6 for a floating base, first)."""
+    @property
+    def joint_names(self) -> list[str]:
+        """Joint names in the order of ``q``."""
+    @property
+    def frame_names(self) -> list[str]:
+        """Every URDF link."""
+    @property
+    def total_mass(self) -> float:
+        """kg, base included."""
+    @property
+    def effort_limits(self) -> F64:
+        """(nq,) N·m or N; inf when the URDF gives none."""
+    @property
+    def lower_limits(self) -> F64:
+        """(nq,) rad or m."""
+    @property
+    def upper_limits(self) -> F64:
+        """(nq,) rad or m."""
+    @property
+    def gravity(self) -> F64:
+        """(3,) m/s², world; [0, 0, -9.81] fixed, 0 floating by default. Settable."""
+    @gravity.setter
+    def gravity(self, g: ArrayLike) -> None: ...
+    @property
+    def base_pose(self) -> Tuple[F64, F64]:
+        """(position (3,), quaternion [x, y, z, w] (4,))."""
+    def set_base_pose(self, position: ArrayLike, quaternion: Optional[ArrayLike] = None) -> None:
+        """Sets the base pose (unit quaternion, not rescaled)."""
+    def neutral(self) -> F64:
+        """(nq,) zero where allowed, else mid-limits."""
+    def mass_matrix(self, q: ArrayLike) -> F64:
+        """``M(q)`` (nv, nv)."""
+    def rnea(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> F64:
+        """``τ = M a + C v + G`` (nv,)."""
+    def aba(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> F64:
+        """``a = M⁻¹ (τ − C v − G)`` (nv,)."""
+    def nonlinear_effects(self, q: ArrayLike, v: ArrayLike) -> F64:
+        """``C v + G`` (nv,)."""
+    def gravity_torques(self, q: ArrayLike) -> F64:
+        """``G`` (nv,)."""
+    def jacobian(self, q: ArrayLike, frame: str) -> F64:
+        """(6, nv), world-aligned at the frame origin."""
+    def frame_placement(self, q: ArrayLike, frame: str) -> F64:
+        """(4, 4) homogeneous pose in the world."""
+    def center_of_mass(self, q: ArrayLike) -> F64:
+        """(3,) m."""
+    def free_flying(self, q: ArrayLike, frame: str) -> FreeFlying:
+        """``J*``, ``H*``, ``R_h``, ``K``, ``M_c``, CoM (floating base only)."""
+    def ime(
+        self,
+        q: ArrayLike,
+        frame: str,
+        payload: PayloadLike,
+        torque_limits: TorqueLimits = None,
+        axes: Axes = None,
+        variant: Variant = "paper",
+        qd: Optional[ArrayLike] = None,
+    ) -> Ellipsoid:
+        """Impedance Matching Ellipsoid in wrench space (N, N·m). Floating base: at rest in orbit with ``J*``, ``H*``, ``W·S``."""
+    def dme(
+        self, q: ArrayLike, frame: str, torque_limits: TorqueLimits = None, axes: Axes = None, variant: Variant = "paper", qd: Optional[ArrayLike] = None
+    ) -> Ellipsoid:
+        """Dynamic Manipulability Ellipsoid in acceleration space (m/s², rad/s²)."""
+    def mfe(self, q: ArrayLike, frame: str, torque_limits: TorqueLimits = None, axes: Axes = None, variant: Variant = "paper") -> Ellipsoid:
+        """Manipulating-Force Ellipsoid (N, N·m); floating base: the IME's W → ∞ limit."""
+    def ime_batch(
+        self,
+        qs: ArrayLike,
+        frame: str,
+        payload: PayloadLike,
+        torque_limits: TorqueLimits = None,
+        axes: Axes = None,
+        variant: Variant = "paper",
+        direction: Optional[ArrayLike] = None,
+        on_error: OnError = "raise",
+    ) -> EllipsoidBatch:
+        """``ime`` over (k, nq) postures in parallel, GIL released; equal to a loop of ``ime``."""
+    def dme_batch(
+        self,
+        qs: ArrayLike,
+        frame: str,
+        torque_limits: TorqueLimits = None,
+        axes: Axes = None,
+        variant: Variant = "paper",
+        direction: Optional[ArrayLike] = None,
+        on_error: OnError = "raise",
+    ) -> EllipsoidBatch:
+        """``dme`` over (k, nq) postures."""
+    def mfe_batch(
+        self,
+        qs: ArrayLike,
+        frame: str,
+        torque_limits: TorqueLimits = None,
+        axes: Axes = None,
+        variant: Variant = "paper",
+        direction: Optional[ArrayLike] = None,
+        on_error: OnError = "raise",
+    ) -> EllipsoidBatch:
+        """``mfe`` over (k, nq) postures."""
+    def free_flying_batch(self, qs: ArrayLike, frame: str, on_error: OnError = "raise") -> FreeFlyingBatch:
+        """``free_flying`` over (k, nq) postures."""
+    def mass_matrix_batch(self, qs: ArrayLike) -> F64:
+        """(k, nv, nv)."""
+    def jacobian_batch(self, qs: ArrayLike, frame: str) -> F64:
+        """(k, 6, nv)."""
+    def center_of_mass_batch(self, qs: ArrayLike) -> F64:
+        """(k, 3)."""
+    def simulate(
+        self,
+        duration: float,
+        dt: float = 0.001,
+        q: Optional[ArrayLike] = None,
+        qd: Optional[ArrayLike] = None,
+        base_twist: Optional[ArrayLike] = None,
+        torque: Union[ArrayLike, Callable[[float, F64, F64], ArrayLike], None] = None,
+        payload: Optional[PayloadLike] = None,
+        frame: Optional[str] = None,
+        release_time: Optional[float] = None,
+        record_every: int = 1,
+    ) -> Trajectory:
+        """Free-floating RK4 simulation (floating base) for ``duration`` s at steps ``dt``;
+        ``torque`` is None, (nq,), (steps, nq) or ``torque(t, q, qd)``; a ``payload`` held at
+        ``frame`` is released at ``release_time`` s."""
+    def to_urdf(self) -> str:
+        """The model as URDF (no geometry)."""

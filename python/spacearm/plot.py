@@ -1,0 +1,185 @@
+"""Plots of capability ellipsoids and of capability-vs-parameter curves, on matplotlib.
+
+>>> import matplotlib.pyplot as plt, numpy as np, spacearm
+>>> from spacearm import plot
+>>> robot = spacearm.Robot.builtin("jumping_leg")
+>>> robot.gravity = [0, 0, 0]
+>>> e = robot.ime(np.radians([45, 90]), "hip", 1.0, axes=["vx", "vz"])
+>>> fig, ax = plt.subplots()
+>>> artists = plot.ellipsoid(ax, e, label="IME")
+
+An ellipsoid is drawn from its ``center``, ``radii`` and ``axes``. A set with more than two
+(or three) task axes is drawn through ``dims``: ``mode="section"`` (default) is the slice with
+every other component at zero (``Ellipsoid.section``), ``mode="projection"`` its shadow on those
+coordinates. Empty sets draw nothing; unbounded ones raise ``ValueError``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+__all__ = ["ellipsoid", "ellipsoids", "curves", "ellipse_points", "ellipsoid_surface"]
+
+
+def _resolve_dims(e: Any, dims: Optional[Sequence[Union[int, str]]], want: int) -> list:
+    names = list(e.task_axes)
+    if dims is None:
+        if e.dim != want:
+            raise ValueError(f"dims: this set has {e.dim} task axes {names}; pick {want} of them, e.g. dims={names[:want]}")
+        return names
+    out = []
+    for d in dims:
+        if isinstance(d, str):
+            if d not in names:
+                raise ValueError(f"dims: {d!r} is not one of this set's task axes {names}")
+            out.append(d)
+        else:
+            out.append(names[int(d)])
+    if len(out) != want or len(set(out)) != want:
+        raise ValueError(f"dims: expected {want} distinct task axes, got {list(dims)}")
+    return out
+
+
+def _reduced(e: Any, dims: list, mode: str):
+    """(center, radii, axes) of the 2-D/3-D set to draw, in the order of ``dims``."""
+    names = list(e.task_axes)
+    if list(dims) == names:
+        return np.asarray(e.center), np.asarray(e.radii), np.asarray(e.axes)
+    idx = [names.index(d) for d in dims]
+    if mode == "section":
+        s = e.section(list(dims))
+        order = [list(s.task_axes).index(d) for d in dims]
+        return np.asarray(s.center)[order], np.asarray(s.radii), np.asarray(s.axes)[order, :]
+    if mode == "projection":
+        radii = np.asarray(e.radii)
+        if not np.all(np.isfinite(radii)):
+            raise ValueError("the set is unbounded; its projection is not an ellipse")
+        axes = np.asarray(e.axes)
+        cov = (axes * radii**2) @ axes.T  # the set is {c + C^(1/2) u : |u| <= 1}
+        sub = cov[np.ix_(idx, idx)]
+        lam, vec = np.linalg.eigh(sub)
+        order = np.argsort(lam)[::-1]
+        return np.asarray(e.center)[idx], np.sqrt(np.clip(lam[order], 0.0, None)), vec[:, order]
+    raise ValueError(f"mode: {mode!r} is not one of 'section', 'projection'")
+
+
+def ellipse_points(center: Any, radii: Any, axes: Any, n: int = 200) -> np.ndarray:
+    """Boundary points (n, 2) of the 2-D ellipse ``{c + A diag(r) u : |u| = 1}``."""
+    t = np.linspace(0.0, 2.0 * np.pi, n)
+    u = np.stack([np.cos(t), np.sin(t)])
+    return (np.asarray(center)[:, None] + np.asarray(axes) @ (np.asarray(radii)[:, None] * u)).T
+
+
+def ellipsoid_surface(center: Any, radii: Any, axes: Any, n: int = 40):
+    """Surface grids (x, y, z), each (n, n), of the 3-D ellipsoid, for ``plot_surface``."""
+    u = np.linspace(0.0, 2.0 * np.pi, n)
+    v = np.linspace(0.0, np.pi, n)
+    sphere = np.stack([np.outer(np.cos(u), np.sin(v)), np.outer(np.sin(u), np.sin(v)), np.outer(np.ones_like(u), np.cos(v))])
+    pts = np.einsum("ij,jkl->ikl", np.asarray(axes) * np.asarray(radii), sphere) + np.asarray(center)[:, None, None]
+    return pts[0], pts[1], pts[2]
+
+
+def ellipsoid(
+    ax: Any,
+    e: Any,
+    dims: Optional[Sequence[Union[int, str]]] = None,
+    mode: str = "section",
+    scale: float = 1.0,
+    center: bool = True,
+    principal_axes: bool = False,
+    label: Optional[str] = None,
+    **kwargs: Any,
+):
+    """Draws the capability set ``e`` (a ``spacearm.Ellipsoid``) on ``ax``.
+
+    A 2-D axes gets the boundary ellipse of two task components (``dims``, names or indices;
+    default: the set's own two axes); a 3-D axes (``projection="3d"``) gets a surface of three.
+    ``scale`` multiplies the coordinates (e.g. ``1e-3`` for kN); ``center`` marks the center,
+    ``principal_axes`` draws the semi-axes; extra keyword arguments go to ``ax.plot`` (2-D) or
+    ``ax.plot_surface`` (3-D). Axis labels are set from the task axes and units when empty.
+    Returns the matplotlib artists drawn (an empty list for an empty set).
+    """
+    is3d = hasattr(ax, "plot_surface") and getattr(ax, "name", "") == "3d"
+    want = 3 if is3d else 2
+    dims = _resolve_dims(e, dims, want)
+    if e.empty:
+        return []
+    c, r, a = _reduced(e, dims, mode)
+    if not np.all(np.isfinite(r)):
+        raise ValueError(f"the set is unbounded along {dims} (radii {r}); nothing finite to draw")
+    c, r = c * scale, r * scale
+    units = dict(zip(e.task_axes, e.units))
+    artists = []
+    if is3d:
+        x, y, z = ellipsoid_surface(c, r, a)
+        opts = {"alpha": 0.35, "linewidth": 0.0}
+        opts.update(kwargs)
+        if label is not None:
+            opts["label"] = label
+        artists.append(ax.plot_surface(x, y, z, **opts))
+        if center:
+            artists.append(ax.scatter([c[0]], [c[1]], [c[2]], marker="+", color="k"))
+        for setter, getter, d in ((ax.set_xlabel, ax.get_xlabel, dims[0]), (ax.set_ylabel, ax.get_ylabel, dims[1]), (ax.set_zlabel, ax.get_zlabel, dims[2])):
+            if not getter():
+                setter(f"{d} [{units[d]}]")
+        return artists
+    pts = ellipse_points(c, r, a)
+    (line,) = ax.plot(pts[:, 0], pts[:, 1], label=label, **kwargs)
+    artists.append(line)
+    color = line.get_color()
+    if center:
+        artists.append(ax.plot([c[0]], [c[1]], marker="+", color=color, linestyle="none")[0])
+    if principal_axes:
+        for k in range(2):
+            tip = c + a[:, k] * r[k]
+            artists.append(ax.plot([c[0], tip[0]], [c[1], tip[1]], color=color, linewidth=0.8, linestyle="--")[0])
+    if not ax.get_xlabel():
+        ax.set_xlabel(f"{dims[0]} [{units[dims[0]]}]")
+    if not ax.get_ylabel():
+        ax.set_ylabel(f"{dims[1]} [{units[dims[1]]}]")
+    ax.set_aspect("equal", adjustable="datalim")
+    return artists
+
+
+def ellipsoids(ax: Any, sets: Mapping[str, Any], **kwargs: Any) -> dict:
+    """Draws several sets ``{label: Ellipsoid}`` on one axes with a legend; returns the artists."""
+    out = {label: ellipsoid(ax, e, label=label, **kwargs) for label, e in sets.items()}
+    ax.legend()
+    return out
+
+
+def curves(
+    ax: Any,
+    x: Any,
+    ys: Mapping[str, Any],
+    xlabel: Optional[str] = None,
+    ylabel: Optional[str] = None,
+    mark_peak: bool = False,
+    **kwargs: Any,
+) -> dict:
+    """Capability-vs-parameter curves: one line per ``{label: y}`` over the shared ``x``
+    (e.g. the IME length along +z against a joint angle, or the torque-to-force efficiency
+    against the payload mass). ``mark_peak`` marks and annotates each curve's maximum (NaN
+    entries are skipped). Returns ``{label: line}``."""
+    x = np.asarray(x, dtype=float)
+    lines = {}
+    for label, y in ys.items():
+        y = np.asarray(y, dtype=float)
+        if y.shape != x.shape:
+            raise ValueError(f"ys[{label!r}]: expected shape {x.shape} like x, got {y.shape}")
+        (line,) = ax.plot(x, y, label=label, **kwargs)
+        lines[label] = line
+        if mark_peak and np.any(np.isfinite(y)):
+            i = int(np.nanargmax(y))
+            ax.plot([x[i]], [y[i]], marker="o", color=line.get_color())
+            ax.annotate(f"{x[i]:.3g}", (x[i], y[i]), textcoords="offset points", xytext=(4, 4), fontsize=8)
+    if xlabel:
+        ax.set_xlabel(xlabel)
+    if ylabel:
+        ax.set_ylabel(ylabel)
+    if len(ys) > 1:
+        ax.legend()
+    ax.grid(True, alpha=0.3)
+    return lines
