@@ -21,6 +21,8 @@ Errors: wrong shapes, non-float or non-finite input, unknown frames -> ``ValueEr
 a URDF that cannot be loaded -> ``spacearm.ModelError``; a posture where the quantity does not
 exist (singular Jacobian, ...) -> ``spacearm.SingularError`` (a ``ValueError``).
 
+Posture optimization (SPEC §5): ``spacearm.optimize_release`` and ``spacearm.optimize_capture``.
+
 Plots: ``spacearm.plot`` (matplotlib, imported on use).
 """
 
@@ -30,11 +32,14 @@ from ._spacearm import (
     FreeFlying,
     FreeFlyingBatch,
     ModelError,
+    OptimizeResult,
     Payload,
     Robot,
     SingularError,
     Trajectory,
     __version__,
+    optimize_capture,
+    optimize_release,
 )
 
 #: The task components, in canonical order.
@@ -47,11 +52,14 @@ __all__ = [
     "FreeFlying",
     "FreeFlyingBatch",
     "ModelError",
+    "OptimizeResult",
     "Payload",
     "Robot",
     "SingularError",
     "Trajectory",
     "__version__",
+    "optimize_capture",
+    "optimize_release",
     "plot",
 ]
 

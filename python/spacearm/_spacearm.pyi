@@ -16,7 +16,7 @@ import numpy.typing as npt
 __version__: str
 
 ArrayLike = npt.ArrayLike
-F64 = npt.NDArray[np.float64]
+F64 = npt.F64
 Bools = npt.NDArray[np.bool_]
 Axis = Literal["vx", "vy", "vz", "wx", "wy", "wz"]
 Axes = Union[Sequence[Axis], Axis, None]
@@ -372,3 +372,89 @@ class Robot:
         ``frame`` is released at ``release_time`` s."""
     def to_urdf(self) -> str:
         """The model as URDF (no geometry)."""
+
+
+class OptimizeResult:
+    """The answer of ``optimize_release`` / ``optimize_capture`` (SPEC §5)."""
+
+    @property
+    def status(self) -> str:
+        """"Optimal", "MaxIterations" (best feasible point at the iteration limit) or "Infeasible"."""
+    @property
+    def q(self) -> F64:
+        """Joint angles, rad, shape (nq,)."""
+    @property
+    def tau(self) -> F64:
+        """Joint torques for the task at ``q``, N·m, shape (nq,)."""
+    @property
+    def accel(self) -> F64:
+        """Joint accelerations, rad/s², shape (nq,)."""
+    @property
+    def cost(self) -> float:
+        """The objective at ``q`` (N·m for Σ|τᵢ|, kg for the effective mass, −N for the IME length)."""
+    @property
+    def start_cost(self) -> float | None:
+        """The objective at ``start`` (None without a start or where it is undefined)."""
+    @property
+    def residuals(self) -> dict[str, object]:
+        """Re-evaluated at ``q``: max_torque_ratio, hand_position (m), hand_orientation (rad),
+        min_singular_value, min_singular_value_bound, inner (the inner problem's status)."""
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def evaluations(self) -> int: ...
+    @property
+    def starts(self) -> int: ...
+    @property
+    def wall_time_s(self) -> float: ...
+
+def optimize_release(
+    robot: Robot,
+    frame: str,
+    payload: Payload | float,
+    accel: ArrayLike,
+    cost: str = "sum_abs",
+    torque_limits: ArrayLike | None = None,
+    start: ArrayLike | None = None,
+    starts: int = 32,
+    seed: int = 1,
+    max_iterations: int = 60,
+    grasp_position: ArrayLike | None = None,
+    grasp_orientation: ArrayLike | None = None,
+    tolerance: float = 1e-6,
+    min_singular_value: float | None = None,
+    base_accel_bound: float | None = None,
+    progress: Callable[[int, int], object] | None = None,
+) -> OptimizeResult:
+    """Least-torque posture for pushing ``payload`` (com and inertia in the HAND frame) held at
+    ``frame`` with hand acceleration ``accel`` (world, (6,), m/s² and rad/s²) from rest.
+    ``cost``: "sum_abs" (Σ|τᵢ|), "max_ratio" (max |τᵢ|/τᵢ^lim), "weighted_squares" (‖L⁻¹τ‖²).
+    Seeded multi-start (``starts`` random postures plus ``start``), reproducible whatever the
+    thread count; optional grasp pose, σ_min(J*) bound and base angular-acceleration bound;
+    ``progress(finished, total)`` after each local solve."""
+
+def optimize_capture(
+    robot: Robot,
+    frame: str,
+    target: Payload | float,
+    grasp_position: ArrayLike,
+    approach: ArrayLike,
+    grasp_orientation: ArrayLike | None = None,
+    tolerance: float = 1e-6,
+    deceleration: float | None = None,
+    relative_velocity: float | None = None,
+    stop_time: float | None = None,
+    objective: str = "torque",
+    cost: str = "sum_abs",
+    torque_limits: ArrayLike | None = None,
+    start: ArrayLike | None = None,
+    starts: int = 32,
+    seed: int = 1,
+    max_iterations: int = 60,
+    min_singular_value: float | None = None,
+    base_accel_bound: float | None = None,
+    progress: Callable[[int, int], object] | None = None,
+) -> OptimizeResult:
+    """Best posture for catching ``target`` at the grasp pose while braking it along
+    ``-approach`` (``deceleration`` m/s², or ``relative_velocity`` m/s within ``stop_time`` s).
+    ``objective``: "torque", "effective_mass" (dᵀ(W·S)d along the approach) or "ime_length"."""

@@ -12,6 +12,7 @@ mod convert;
 mod ellipsoid;
 mod errors;
 mod free_flying;
+mod optimize;
 mod payload;
 mod robot;
 mod simulate;
@@ -28,6 +29,9 @@ fn _spacearm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::EllipsoidBatch>()?;
     m.add_class::<robot::FreeFlyingBatch>()?;
     m.add_class::<simulate::Trajectory>()?;
+    m.add_class::<optimize::OptimizeResult>()?;
+    m.add_function(wrap_pyfunction!(optimize::optimize_release, m)?)?;
+    m.add_function(wrap_pyfunction!(optimize::optimize_capture, m)?)?;
     m.add("ModelError", py.get_type::<errors::ModelError>())?;
     m.add("SingularError", py.get_type::<errors::SingularError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -1,0 +1,279 @@
+//! `spacearm.optimize_release` / `spacearm.optimize_capture` (SPEC §5): the posture optimizer of
+//! `spacearm-optimize`, with the GIL released while it runs (the progress callback re-acquires it).
+
+use nalgebra::Matrix3;
+use numpy::PyArray1;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use spacearm::optimize::{
+    Capture, CaptureObjective, Constraints, Deceleration, HandPose, LocalSettings, MultiStart, OptimizeError, Options, PostureResult, Progress, TorqueCost,
+    optimize_capture as rust_capture, optimize_release as rust_release,
+};
+
+use crate::convert::{array, matrix, vec_out, vector};
+use crate::errors::{capability_error, dynamics_error, model_error, value_error};
+use crate::payload::payload_arg;
+use crate::robot::Robot;
+
+fn optimize_error(e: OptimizeError) -> PyErr {
+    match e {
+        OptimizeError::Capability(c) => capability_error(c),
+        OptimizeError::Dynamics(d) => dynamics_error(d),
+        OptimizeError::Model(m) => model_error(m),
+        other => PyValueError::new_err(other.to_string()),
+    }
+}
+
+fn cost_arg(cost: &str) -> PyResult<TorqueCost> {
+    match cost {
+        "sum_abs" => Ok(TorqueCost::SumAbs),
+        "max_ratio" => Ok(TorqueCost::MaxRatio),
+        "weighted_squares" => Ok(TorqueCost::WeightedSquares),
+        other => {
+            Err(value_error("cost", format!("{other:?}: expected \"sum_abs\" (Σ|τᵢ|), \"max_ratio\" (max |τᵢ|/τᵢ^lim) or \"weighted_squares\" (‖L⁻¹τ‖²)")))
+        }
+    }
+}
+
+/// The result of a posture optimization (same fields as the Rust `PostureResult`).
+#[pyclass(frozen, module = "spacearm._spacearm", name = "OptimizeResult")]
+pub struct OptimizeResult {
+    inner: PostureResult,
+}
+
+#[pymethods]
+impl OptimizeResult {
+    /// `"Optimal"`, `"MaxIterations"` (best feasible point at the iteration limit) or `"Infeasible"`.
+    #[getter]
+    fn status(&self) -> String {
+        format!("{:?}", self.inner.status)
+    }
+    /// Joint angles, rad (nq,).
+    #[getter]
+    fn q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec_out(py, &self.inner.q)
+    }
+    /// Joint torques for the task at `q`, N·m (nq,).
+    #[getter]
+    fn tau<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec_out(py, &self.inner.tau)
+    }
+    /// Joint accelerations, rad/s² (nq,).
+    #[getter]
+    fn accel<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec_out(py, &self.inner.accel)
+    }
+    /// The objective at `q` (N·m for Σ|τᵢ|, kg for the effective mass, −N for the IME length).
+    #[getter]
+    fn cost(&self) -> f64 {
+        self.inner.cost
+    }
+    /// The objective at `start`, or None.
+    #[getter]
+    fn start_cost(&self) -> Option<f64> {
+        self.inner.start_cost
+    }
+    /// Constraint residuals re-evaluated at `q`: max_torque_ratio, hand_position (m),
+    /// hand_orientation (rad), min_singular_value, min_singular_value_bound, inner (status).
+    #[getter]
+    fn residuals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let r = &self.inner.residuals;
+        let d = PyDict::new(py);
+        d.set_item("max_torque_ratio", r.max_torque_ratio)?;
+        d.set_item("hand_position", r.hand_position)?;
+        d.set_item("hand_orientation", r.hand_orientation)?;
+        d.set_item("min_singular_value", r.min_singular_value)?;
+        d.set_item("min_singular_value_bound", r.min_singular_value_bound)?;
+        d.set_item("inner", format!("{:?}", r.inner))?;
+        Ok(d)
+    }
+    #[getter]
+    fn iterations(&self) -> usize {
+        self.inner.iterations
+    }
+    #[getter]
+    fn evaluations(&self) -> usize {
+        self.inner.evaluations
+    }
+    #[getter]
+    fn starts(&self) -> usize {
+        self.inner.starts
+    }
+    #[getter]
+    fn wall_time_s(&self) -> f64 {
+        self.inner.wall_time_s
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "OptimizeResult(status={:?}, cost={}, starts={}, wall_time_s={:.3})",
+            self.inner.status, self.inner.cost, self.inner.starts, self.inner.wall_time_s
+        )
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn options(
+    robot: &Robot,
+    torque_limits: Option<&Bound<'_, PyAny>>,
+    start: Option<&Bound<'_, PyAny>>,
+    starts: usize,
+    seed: u64,
+    max_iterations: usize,
+    min_singular_value: Option<f64>,
+    base_accel_bound: Option<f64>,
+) -> PyResult<Options> {
+    let nq = robot.model.nq();
+    let limits = match torque_limits.filter(|o| !o.is_none()) {
+        None => None,
+        Some(o) => Some(vector(o, "torque_limits", nq, &format!("one limit per joint, N·m, nq = {nq}"))?),
+    };
+    let start = match start.filter(|o| !o.is_none()) {
+        None => None,
+        Some(o) => Some(robot.q_arg(o).map_err(|e| value_error("start", e))?),
+    };
+    if max_iterations == 0 {
+        return Err(value_error("max_iterations", "must be at least 1"));
+    }
+    Ok(Options {
+        limits,
+        start,
+        multistart: MultiStart { starts, seed, local: LocalSettings { max_iterations, ..Default::default() } },
+        constraints: Constraints { hand_pose: None, min_singular_value },
+        base_accel_bound,
+    })
+}
+
+fn hand_pose(position: &Bound<'_, PyAny>, orientation: Option<&Bound<'_, PyAny>>, tolerance: f64) -> PyResult<HandPose> {
+    let position = array::<3>(position, "grasp_position", "hand position in the world, m")?;
+    let orientation = match orientation.filter(|o| !o.is_none()) {
+        None => None,
+        Some(o) => {
+            let m = Matrix3::from_row_slice(&matrix(o, "grasp_orientation", 3, 3, "hand rotation matrix in the world")?);
+            Some([[m[(0, 0)], m[(0, 1)], m[(0, 2)]], [m[(1, 0)], m[(1, 1)], m[(1, 2)]], [m[(2, 0)], m[(2, 1)], m[(2, 2)]]])
+        }
+    };
+    Ok(HandPose { position, orientation, tolerance })
+}
+
+/// Calls `progress(finished, total)` under the GIL; a failing callback is reported once and
+/// then ignored (the optimization itself cannot be interrupted from it).
+fn with_progress<T: Send>(py: Python<'_>, progress: Option<Py<PyAny>>, f: impl FnOnce(Option<&(dyn Fn(Progress) + Sync)>) -> T + Send) -> T {
+    match progress {
+        None => py.detach(|| f(None)),
+        Some(cb) => {
+            let call = move |p: Progress| {
+                Python::attach(|py| {
+                    if let Err(e) = cb.call1(py, (p.finished, p.total)) {
+                        e.print(py);
+                    }
+                });
+            };
+            py.detach(|| f(Some(&call)))
+        }
+    }
+}
+
+/// Least-torque posture for pushing `payload` held at `frame` with hand acceleration `accel`
+/// (world, [ax, ay, az, αx, αy, αz], m/s² and rad/s²) from rest (SPEC §5).
+///
+/// `payload`: a `spacearm.Payload` whose `com` and `inertia` are given in the HAND frame (they turn
+/// with the hand as the posture changes), or a mass in kg. `cost`: "sum_abs" | "max_ratio" |
+/// "weighted_squares". `torque_limits`: None (the model's effort limits) or (nq,). `start`: a
+/// posture to start from and compare with. `starts` seeded random starts (reproducible for the
+/// same `seed`, whatever the thread count). Optional `grasp_position` (3,) / `grasp_orientation`
+/// (3, 3) keep the hand at a pose (to `tolerance`), `min_singular_value` keeps σ_min(J*) above a
+/// bound, `base_accel_bound` bounds the base's angular acceleration (rad/s²). `progress(finished,
+/// total)` is called after each local solve.
+#[pyfunction]
+#[pyo3(signature = (robot, frame, payload, accel, cost="sum_abs", torque_limits=None, start=None, starts=32, seed=1, max_iterations=60,
+    grasp_position=None, grasp_orientation=None, tolerance=1e-6, min_singular_value=None, base_accel_bound=None, progress=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn optimize_release(
+    py: Python<'_>,
+    robot: &Robot,
+    frame: &str,
+    payload: &Bound<'_, PyAny>,
+    accel: &Bound<'_, PyAny>,
+    cost: &str,
+    torque_limits: Option<&Bound<'_, PyAny>>,
+    start: Option<&Bound<'_, PyAny>>,
+    starts: usize,
+    seed: u64,
+    max_iterations: usize,
+    grasp_position: Option<&Bound<'_, PyAny>>,
+    grasp_orientation: Option<&Bound<'_, PyAny>>,
+    tolerance: f64,
+    min_singular_value: Option<f64>,
+    base_accel_bound: Option<f64>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<OptimizeResult> {
+    let frame_id = robot.frame_arg(frame)?;
+    let payload = payload_arg(payload, "payload")?;
+    let accel = array::<6>(accel, "accel", "hand acceleration [ax, ay, az, αx, αy, αz], world, m/s² and rad/s²")?;
+    let cost = cost_arg(cost)?;
+    let mut opts = options(robot, torque_limits, start, starts, seed, max_iterations, min_singular_value, base_accel_bound)?;
+    if let Some(p) = grasp_position.filter(|o| !o.is_none()) {
+        opts.constraints.hand_pose = Some(hand_pose(p, grasp_orientation, tolerance)?);
+    }
+    let model = &robot.model;
+    let r = with_progress(py, progress, |cb| rust_release(model, frame_id, &payload, accel, cost, &opts, cb)).map_err(optimize_error)?;
+    Ok(OptimizeResult { inner: r })
+}
+
+/// Best posture for catching `target` (hand-frame `Payload`, or a mass) at the grasp pose
+/// (`grasp_position` (3,), optional `grasp_orientation` (3, 3), world) while braking it: the target
+/// moves along the unit world direction `approach` relative to the hand, and is decelerated by
+/// `deceleration` m/s², or stopped from `relative_velocity` m/s within `stop_time` s.
+/// `objective`: "torque" (the inner `cost`), "effective_mass" (dᵀ(W·S)d along the approach, kg)
+/// or "ime_length" (the IME's length along the braking force, maximized). Other arguments as in
+/// `optimize_release`.
+#[pyfunction]
+#[pyo3(signature = (robot, frame, target, grasp_position, approach, grasp_orientation=None, tolerance=1e-6, deceleration=None, relative_velocity=None,
+    stop_time=None, objective="torque", cost="sum_abs", torque_limits=None, start=None, starts=32, seed=1, max_iterations=60,
+    min_singular_value=None, base_accel_bound=None, progress=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn optimize_capture(
+    py: Python<'_>,
+    robot: &Robot,
+    frame: &str,
+    target: &Bound<'_, PyAny>,
+    grasp_position: &Bound<'_, PyAny>,
+    approach: &Bound<'_, PyAny>,
+    grasp_orientation: Option<&Bound<'_, PyAny>>,
+    tolerance: f64,
+    deceleration: Option<f64>,
+    relative_velocity: Option<f64>,
+    stop_time: Option<f64>,
+    objective: &str,
+    cost: &str,
+    torque_limits: Option<&Bound<'_, PyAny>>,
+    start: Option<&Bound<'_, PyAny>>,
+    starts: usize,
+    seed: u64,
+    max_iterations: usize,
+    min_singular_value: Option<f64>,
+    base_accel_bound: Option<f64>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<OptimizeResult> {
+    let frame_id = robot.frame_arg(frame)?;
+    let target = payload_arg(target, "target")?;
+    let grasp = hand_pose(grasp_position, grasp_orientation, tolerance)?;
+    let approach = array::<3>(approach, "approach", "unit direction of the target's velocity relative to the hand, world")?;
+    let deceleration = match (deceleration, relative_velocity, stop_time) {
+        (Some(a), None, None) => Deceleration::Accel(a),
+        (None, Some(v), Some(t)) => Deceleration::StopWithin { relative_velocity: v, time: t },
+        _ => return Err(value_error("deceleration", "give either deceleration (m/s²) or both relative_velocity (m/s) and stop_time (s)")),
+    };
+    let objective = match objective {
+        "torque" => CaptureObjective::Torque(cost_arg(cost)?),
+        "effective_mass" => CaptureObjective::EffectiveMass,
+        "ime_length" => CaptureObjective::ImeLength,
+        other => return Err(value_error("objective", format!("{other:?}: expected \"torque\", \"effective_mass\" or \"ime_length\""))),
+    };
+    let opts = options(robot, torque_limits, start, starts, seed, max_iterations, min_singular_value, base_accel_bound)?;
+    let capture = Capture { frame: frame_id, target, grasp, approach, deceleration };
+    let model = &robot.model;
+    let r = with_progress(py, progress, |cb| rust_capture(model, &capture, objective, &opts, cb)).map_err(optimize_error)?;
+    Ok(OptimizeResult { inner: r })
+}
