@@ -157,7 +157,13 @@ pub fn run(model: &Model, frame: FrameId, postures: &[(&str, &[f64])], masses: &
         }
         out.push(Posture { name: name.to_string(), q: q.to_vec(), hand: [h.x, h.y, h.z], chain, min_singular_value, ime, torques });
     }
-    Ok(Release { frame: model.frames()[frame.0].name.clone(), total_mass: model.total_mass(), masses: masses.to_vec(), payloads, postures: out })
+    Ok(Release {
+        frame: model.frame(frame).map_or_else(String::new, |f| f.name.clone()),
+        total_mass: model.total_mass(),
+        masses: masses.to_vec(),
+        payloads,
+        postures: out,
+    })
 }
 
 fn describe(e: &Ellipsoid) -> Result<Ime, CapabilityError> {

@@ -304,7 +304,7 @@ impl Simulator {
 
         // The frame's link (every frame is a link of the description) gets the payload as a
         // child on a fixed joint at its origin.
-        let link = model.frame(frame).name.clone();
+        let link = model.frame(frame).ok_or(DynamicsError::BadFrameId(frame.0))?.name.clone();
         let mut d = model.description().clone();
         if !d.links.iter().any(|l| l.name == link) {
             return Err(DynamicsError::BadFrameId(frame.0));

@@ -123,8 +123,10 @@ impl Model {
     pub fn frames(&self) -> &[Frame] {
         &self.frames
     }
-    pub fn frame(&self, id: FrameId) -> &Frame {
-        &self.frames[id.0]
+    /// The frame `id`, or `None` if this model has no such frame (ids come from
+    /// [`Model::frame_id`]; a `FrameId` built by hand may be out of range).
+    pub fn frame(&self, id: FrameId) -> Option<&Frame> {
+        self.frames.get(id.0)
     }
     /// The description this model was built from, unchanged.
     pub fn description(&self) -> &ModelDescription {

@@ -45,7 +45,7 @@ fn neutral_is_zero_where_allowed_else_inside_the_limits() {
 #[test]
 fn unknown_frame_lists_known_frames() {
     let m = chain(&[JointLimits::unlimited(); 3]).build(Base::Fixed).unwrap();
-    assert_eq!(m.frame_id("l2").map(|f| m.frame(f).name.clone()), Ok("l2".to_string()));
+    assert_eq!(m.frame_id("l2").map(|f| m.frame(f).unwrap().name.clone()), Ok("l2".to_string()));
     let err = m.frame_id("hand").unwrap_err();
     match &err {
         ModelError::UnknownFrame { name, known } => {
@@ -132,4 +132,12 @@ fn limits_that_exclude_every_position_are_rejected() {
         assert!(matches!(&err, ModelError::NonFinite { name, .. } if name == "j2"), "{err:?}");
         assert!(err.to_string().contains(field), "{err}");
     }
+}
+
+#[test]
+fn an_out_of_range_frame_id_is_none_not_a_panic() {
+    let m = spacearm_model::ModelDescription::new("one").link(spacearm_model::LinkSpec::new("base")).build(spacearm_model::Base::Fixed).unwrap();
+    assert!(m.frame(spacearm_model::FrameId(0)).is_some());
+    assert!(m.frame(spacearm_model::FrameId(1)).is_none());
+    assert!(m.frame(spacearm_model::FrameId(usize::MAX)).is_none());
 }

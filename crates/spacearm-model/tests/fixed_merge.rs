@@ -135,7 +135,7 @@ fn merged_bodies_match_hand_computation() {
         assert_pose_close(&Pose::from_iso(&m.bodies()[1].joint.placement), &tool.then(&pose(J2)), 1e-14, "j2 placement");
 
         // Every link is a frame, on the right body, at the right placement.
-        let frame = |name: &str| m.frame(m.frame_id(name).unwrap()).clone();
+        let frame = |name: &str| m.frame(m.frame_id(name).unwrap()).unwrap().clone();
         let expect = [
             ("base", None, Pose::identity()),
             ("antenna", None, antenna),
@@ -166,14 +166,14 @@ fn rpy_convention_is_urdf() {
     let r = rpy_matrix([0.0, FRAC_PI_2, 0.0]);
     assert!((r * Vector3::x() + Vector3::z()).norm() < 1e-15);
     let m = description().build(Base::Fixed).unwrap();
-    let tool = m.frame(m.frame_id("tool").unwrap()).placement;
-    let hand = m.frame(m.frame_id("hand").unwrap()).placement;
+    let tool = m.frame(m.frame_id("tool").unwrap()).unwrap().placement;
+    let hand = m.frame(m.frame_id("hand").unwrap()).unwrap().placement;
     let rel = hand.inverse() * tool;
     assert!((rel.rotation * Vector3::x() + Vector3::z()).norm() < 1e-14);
     // Yaw then pitch then roll about fixed axes: roll 0.3 applied first.
     let (r, pi, y) = (0.3, -0.5, 0.7);
     let want = rpy_matrix([r, pi, y]);
-    let got = m.frame(m.frame_id("hand").unwrap()).placement.rotation.to_rotation_matrix();
+    let got = m.frame(m.frame_id("hand").unwrap()).unwrap().placement.rotation.to_rotation_matrix();
     assert_mat_close(got.matrix(), &want, 1e-15, "hand rotation");
     let wrong_order = common::rot_x(r) * common::rot_y(pi) * common::rot_z(y);
     assert!((got.matrix() - wrong_order).norm() > 0.1);

@@ -91,7 +91,7 @@ fn random_trees_compile_in_topological_order() {
             body_pose.push(parent.then(&Pose::from_iso(&b.joint.placement)));
         }
         for l in &d.links {
-            let f = m.frame(m.frame_id(&l.name).unwrap());
+            let f = m.frame(m.frame_id(&l.name).unwrap()).unwrap();
             let want_body = r.link_body[&l.name].as_ref().map(|j| index[j.as_str()]);
             assert_eq!(f.body, want_body, "seed {seed}: body of frame {}", l.name);
             let world = f.body.map_or(Pose::identity(), |b| body_pose[b]).then(&Pose::from_iso(&f.placement));

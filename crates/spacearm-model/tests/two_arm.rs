@@ -62,7 +62,7 @@ fn frames_at_rest() {
         body_pose.push(parent.then(&Pose::from_iso(&b.joint.placement)));
     }
     let world = |name: &str| {
-        let f = m.frame(m.frame_id(name).unwrap());
+        let f = m.frame(m.frame_id(name).unwrap()).unwrap();
         f.body.map_or(Pose::identity(), |b| body_pose[b]).then(&Pose::from_iso(&f.placement)).p
     };
     for (side, s) in [("left", 1.0), ("right", -1.0)] {
