@@ -77,9 +77,21 @@ pub fn effective_payload_on_axes(ws: &Matrix6<f64>, axes: &TaskAxes) -> Result<D
 /// deficient ([`CapabilityError::SingularJacobian`]), or a payload with no inertia on a task axis
 /// (a point mass on a moment axis: [`CapabilityError::NotPositiveDefinite`] naming `payload`).
 pub fn ime_at(model: &Model, data: &mut Data, q: &[f64], task: &Task, payload: &Payload, variant: ImeVariant) -> Result<Ellipsoid> {
+    ime_with(model, data, q, task, variant, |ff| Ok(effective_payload(ff, &payload.spatial_inertia())?))
+}
+
+/// The IME with the 6×6 payload inertia `payload(ff)` restricted to the task axes.
+fn ime_with(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    task: &Task,
+    variant: ImeVariant,
+    payload: impl FnOnce(&FreeFlying) -> Result<Matrix6<f64>>,
+) -> Result<Ellipsoid> {
     let limits = torque_limits(model, &task.torque_limits)?;
     let ff = free_flying(model, data, q, task.frame)?;
-    let mp = effective_payload_on_axes(&effective_payload(ff, &payload.spatial_inertia())?, &task.axes)?;
+    let mp = effective_payload_on_axes(&payload(ff)?, &task.axes)?;
     ime(&terms_from(ff, task, limits)?, &PayloadInertia::Matrix(mp), variant)
 }
 
@@ -96,8 +108,5 @@ pub fn dme_at(model: &Model, data: &mut Data, q: &[f64], task: &Task, variant: I
 /// torque must also accelerate the robot, which the payload pushes back. The set is the IME with
 /// `M_p = K` (on the task axes as in [`effective_payload_on_axes`]).
 pub fn mfe_at(model: &Model, data: &mut Data, q: &[f64], task: &Task, variant: ImeVariant) -> Result<Ellipsoid> {
-    let limits = torque_limits(model, &task.torque_limits)?;
-    let ff = free_flying(model, data, q, task.frame)?;
-    let mp = effective_payload_on_axes(&ff.k, &task.axes)?;
-    ime(&terms_from(ff, task, limits)?, &PayloadInertia::Matrix(mp), variant)
+    ime_with(model, data, q, task, variant, |ff| Ok(ff.k))
 }

@@ -16,7 +16,6 @@
 //! grasp pose) by Levenberg–Marquardt inverse kinematics. Where the limits cannot be met at the
 //! start, a first phase minimizes the required `max |τᵢ|/τᵢ^lim` until it drops below 1.
 
-use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
@@ -25,7 +24,7 @@ use spacearm_model::Model;
 
 use crate::constraints::Constraints;
 use crate::error::{OptimizeError, Result};
-use crate::inner::TorqueSolution;
+use crate::inner::{TorqueSolution, csc};
 use crate::objective::{Evaluation, FD_STEP, PostureObjective};
 use crate::problem::HandTask;
 
@@ -111,30 +110,33 @@ impl OuterProblem<'_> {
         *evals += 1;
         let c = self.constraints.equalities(self.model, data, q, self.task)?;
         let g = self.constraints.inequalities(self.model, data, q, self.task)?;
-        let n = q.len();
-        let mut jc = DMatrix::zeros(c.len(), n);
-        let mut jg = DMatrix::zeros(g.len(), n);
-        if !c.is_empty() || !g.is_empty() {
-            let mut qq = q.to_vec();
-            for k in 0..n {
-                qq[k] = q[k] + FD_STEP;
-                let (cp, gp) =
-                    (self.constraints.equalities(self.model, data, &qq, self.task)?, self.constraints.inequalities(self.model, data, &qq, self.task)?);
-                qq[k] = q[k] - FD_STEP;
-                let (cm, gm) =
-                    (self.constraints.equalities(self.model, data, &qq, self.task)?, self.constraints.inequalities(self.model, data, &qq, self.task)?);
-                qq[k] = q[k];
-                jc.set_column(k, &((cp - cm) / (2.0 * FD_STEP)));
-                jg.set_column(k, &((gp - gm) / (2.0 * FD_STEP)));
-            }
-        }
+        let jc = self.jacobian(data, q, c.len(), |p, d, x| p.constraints.equalities(p.model, d, x, p.task))?;
+        let jg = self.jacobian(data, q, g.len(), |p, d, x| p.constraints.inequalities(p.model, d, x, p.task))?;
         Ok(Point { q: q.to_vec(), eval, c, g, jc, jg })
+    }
+
+    /// Central-difference Jacobian (`rows` × n) of a constraint function at `q`.
+    fn jacobian(&self, data: &mut Data, q: &[f64], rows: usize, f: impl Fn(&Self, &mut Data, &[f64]) -> Result<DVector<f64>>) -> Result<DMatrix<f64>> {
+        let n = q.len();
+        let mut j = DMatrix::zeros(rows, n);
+        if rows == 0 {
+            return Ok(j);
+        }
+        let mut qq = q.to_vec();
+        for k in 0..n {
+            qq[k] = q[k] + FD_STEP;
+            let fp = f(self, data, &qq)?;
+            qq[k] = q[k] - FD_STEP;
+            let fm = f(self, data, &qq)?;
+            qq[k] = q[k];
+            j.set_column(k, &((fp - fm) / (2.0 * FD_STEP)));
+        }
+        Ok(j)
     }
 
     /// Feasibility restoration for the equality constraints (the grasp pose: inverse
     /// kinematics): Levenberg–Marquardt on `½‖c(φ)‖²` within the joint bounds, from `q`.
     fn restore(&self, data: &mut Data, q: &[f64], lb: &[f64], ub: &[f64]) -> Result<Vec<f64>> {
-        let n = q.len();
         let mut q = q.to_vec();
         let mut c = self.constraints.equalities(self.model, data, &q, self.task)?;
         if c.is_empty() {
@@ -145,16 +147,7 @@ impl OuterProblem<'_> {
             if c.amax() <= 0.1 * self.tolerance() {
                 break;
             }
-            let mut jc = DMatrix::zeros(c.len(), n);
-            let mut qq = q.clone();
-            for k in 0..n {
-                qq[k] = q[k] + FD_STEP;
-                let cp = self.constraints.equalities(self.model, data, &qq, self.task)?;
-                qq[k] = q[k] - FD_STEP;
-                let cm = self.constraints.equalities(self.model, data, &qq, self.task)?;
-                qq[k] = q[k];
-                jc.set_column(k, &((cp - cm) / (2.0 * FD_STEP)));
-            }
+            let jc = self.jacobian(data, &q, c.len(), |p, d, x| p.constraints.equalities(p.model, d, x, p.task))?;
             let jjt = &jc * jc.transpose() + DMatrix::identity(c.len(), c.len()) * mu;
             let Some(step) = jjt.cholesky().map(|ch| jc.transpose() * ch.solve(&c)) else { break };
             let trial: Vec<f64> = q.iter().zip(step.iter()).zip(lb.iter().zip(ub)).map(|((x, d), (l, u))| (x - d).clamp(*l, *u)).collect();
@@ -393,8 +386,4 @@ fn bfgs_update(b: &mut DMatrix<f64>, s: &DVector<f64>, y: &DVector<f64>) {
     if upd.iter().all(|x| x.is_finite()) {
         *b = upd;
     }
-}
-
-fn csc(a: &DMatrix<f64>, upper: bool) -> CscMatrix<f64> {
-    crate::inner::csc(a, upper)
 }
