@@ -142,6 +142,57 @@ impl Ellipsoid {
         Ok(Ellipsoid { center, semi_axes, axes, empty, residual_sq, factor, unbounded_below, index: None })
     }
 
+    /// An `m`-dimensional ellipsoid to be filled by [`Ellipsoid::set_centered`] (buffers only).
+    pub(crate) fn with_dim(m: usize) -> Self {
+        Ellipsoid {
+            center: DVector::zeros(m),
+            semi_axes: DVector::zeros(m),
+            axes: DMatrix::zeros(m, m),
+            empty: false,
+            residual_sq: 0.0,
+            factor: DMatrix::zeros(m, m),
+            unbounded_below: 0.0,
+            index: None,
+        }
+    }
+
+    /// Overwrites `self` (dimension `m`, from [`Ellipsoid::with_dim`]) with `{F : ‖A F‖ ≤ 1}`
+    /// (`c = 0`: center 0, `r² = 0`, never empty) given the singular values `sigma` of `A` and its
+    /// right singular vectors (columns of `v`), in the order `order` (descending `σ`), exactly as
+    /// [`Ellipsoid::from_torque_map`] lays them out. Allocates nothing.
+    pub(crate) fn set_centered(&mut self, sigma: &[f64; 6], v: &nalgebra::Matrix6<f64>, order: &[usize; 6], index: f64) {
+        let m = self.dim();
+        let unbounded_below = UNBOUNDED_RTOL * sigma[order[0]];
+        self.center.fill(0.0);
+        self.factor.fill(0.0);
+        for (row, &i) in order[..m].iter().enumerate() {
+            if sigma[i] > unbounded_below {
+                for c in 0..m {
+                    self.factor[(row, c)] = v[(c, i)] * sigma[i];
+                }
+            }
+        }
+        // Semi-axes descending = singular values ascending.
+        for k in 0..m {
+            let i = order[m - 1 - k];
+            self.semi_axes[k] = if sigma[i] > unbounded_below { 1.0 / sigma[i] } else { f64::INFINITY };
+            let mut big = 0;
+            for r in 1..m {
+                if v[(r, i)].abs() > v[(big, i)].abs() {
+                    big = r;
+                }
+            }
+            let sign = if v[(big, i)] < 0.0 { -1.0 } else { 1.0 };
+            for r in 0..m {
+                self.axes[(r, k)] = sign * v[(r, i)];
+            }
+        }
+        self.empty = false;
+        self.residual_sq = 0.0;
+        self.unbounded_below = unbounded_below;
+        self.index = Some(index);
+    }
+
     /// Attaches a scalar index (see [`Ellipsoid::index`]).
     pub(crate) fn with_index(mut self, index: f64) -> Self {
         self.index = Some(index);

@@ -9,16 +9,16 @@
 //! and use [`Ellipsoid::section`] or [`Ellipsoid::length_along`] with a pure force.
 
 use nalgebra::{DMatrix, DVector, Matrix6};
-use spacearm_dynamics::{Data, FreeFlying, Payload, effective_payload, free_flying};
+use spacearm_dynamics::{Data, FreeFlying, Payload, free_flying};
 use spacearm_model::Model;
 
 use crate::ellipsoid::Ellipsoid;
 use crate::error::{CapabilityError, Result};
 use crate::model_task::{Task, torque_limits};
 use crate::task::TaskAxes;
-use crate::terms::{ImeTerms, PayloadInertia};
+use crate::terms::ImeTerms;
 use crate::variant::ImeVariant;
-use crate::{dme, ime};
+use crate::workspace::ImeWorkspace;
 
 /// Eigenvalues of the non-task block of `W·S` at or below this fraction of `W·S`'s largest are
 /// treated as zero in [`effective_payload_on_axes`] (a point mass has no rotational inertia).
@@ -76,29 +76,17 @@ pub fn effective_payload_on_axes(ws: &Matrix6<f64>, axes: &TaskAxes) -> Result<D
 /// Errors: fixed base, bad `q`/frame, missing effort limits, `H*` or the task block of `J*` rank
 /// deficient ([`CapabilityError::SingularJacobian`]), or a payload with no inertia on a task axis
 /// (a point mass on a moment axis: [`CapabilityError::NotPositiveDefinite`] naming `payload`).
+///
+/// Makes an [`ImeWorkspace`] per call: keep one ([`ImeWorkspace::ime`]) for repeated calls, which
+/// then allocate nothing.
 pub fn ime_at(model: &Model, data: &mut Data, q: &[f64], task: &Task, payload: &Payload, variant: ImeVariant) -> Result<Ellipsoid> {
-    ime_with(model, data, q, task, variant, |ff| Ok(effective_payload(ff, &payload.spatial_inertia())?))
-}
-
-/// The IME with the 6×6 payload inertia `payload(ff)` restricted to the task axes.
-fn ime_with(
-    model: &Model,
-    data: &mut Data,
-    q: &[f64],
-    task: &Task,
-    variant: ImeVariant,
-    payload: impl FnOnce(&FreeFlying) -> Result<Matrix6<f64>>,
-) -> Result<Ellipsoid> {
-    let limits = torque_limits(model, &task.torque_limits)?;
-    let ff = free_flying(model, data, q, task.frame)?;
-    let mp = effective_payload_on_axes(&payload(ff)?, &task.axes)?;
-    ime(&terms_from(ff, task, limits)?, &PayloadInertia::Matrix(mp), variant)
+    Ok(ImeWorkspace::new(model, task)?.ime(model, data, q, payload, variant)?.clone())
 }
 
 /// The free-flying DME: hand accelerations (m/s², rad/s²) from rest with no payload,
 /// `{V̇ : ‖L⁻¹ J*ᵀ Λ* V̇‖ ≤ 1}` (Eq. 20 with `J*`, `H*`; the IME's `W → 0` limit).
 pub fn dme_at(model: &Model, data: &mut Data, q: &[f64], task: &Task, variant: ImeVariant) -> Result<Ellipsoid> {
-    dme(&ime_terms(model, data, q, task)?, variant)
+    Ok(ImeWorkspace::new(model, task)?.dme(model, data, q, variant)?.clone())
 }
 
 /// The free-flying IME's `W → ∞` limit: the wrenches the hand can exert on an immovable payload.
@@ -108,5 +96,5 @@ pub fn dme_at(model: &Model, data: &mut Data, q: &[f64], task: &Task, variant: I
 /// torque must also accelerate the robot, which the payload pushes back. The set is the IME with
 /// `M_p = K` (on the task axes as in [`effective_payload_on_axes`]).
 pub fn mfe_at(model: &Model, data: &mut Data, q: &[f64], task: &Task, variant: ImeVariant) -> Result<Ellipsoid> {
-    ime_with(model, data, q, task, variant, |ff| Ok(ff.k))
+    Ok(ImeWorkspace::new(model, task)?.mfe(model, data, q, variant)?.clone())
 }

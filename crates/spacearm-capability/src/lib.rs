@@ -53,6 +53,8 @@
 //! - [`variant`] — [`ImeVariant`].
 //! - [`model_task`] — [`Task`] (frame, axes, [`TorqueLimits`]) for the model-level functions of
 //!   [`fixed_base`] (`J`, `M`, SPEC §2) and [`free_flying`] (`J*`, `H*`, `W·S`, SPEC §4.5).
+//! - [`workspace`] — [`ImeWorkspace`]: the free-flying IME, DME and MFE on buffers allocated once
+//!   (nothing allocated per call; what [`free_flying::ime_at`] and friends run).
 //! - [`error`] — [`CapabilityError`]. Every public function validates its input and returns
 //!   `Result`; none panics on bad input or returns NaN as a success.
 //!
@@ -81,10 +83,13 @@ pub mod ime;
 pub mod mfe;
 pub mod model_task;
 mod operational_space;
+mod payload_axes;
+mod small_linalg;
 pub mod task;
 pub mod terms;
 mod validate;
 pub mod variant;
+pub mod workspace;
 
 pub use dme::dme;
 pub use ellipsoid::{Ellipsoid, Reach, UNBOUNDED_RTOL};
@@ -93,6 +98,8 @@ pub use ime::{ime, impedance_index, q_matrix};
 pub use mfe::mfe;
 pub use model_task::{Task, TorqueLimits};
 pub use operational_space::SINGULAR_JACOBIAN_RTOL;
+pub use payload_axes::effective_payload_on_axes_into;
 pub use task::{TaskAxes, TaskAxis};
 pub use terms::{ImeTerms, PayloadInertia};
 pub use variant::ImeVariant;
+pub use workspace::ImeWorkspace;

@@ -1,11 +1,13 @@
-//! Composite-rigid-body algorithm for the joint-space inertia matrix (RBDA Table 6.2).
+//! Composite-rigid-body algorithm for the joint-space inertia matrix (RBDA Table 6.2), in world
+//! coordinates as in Pinocchio v3: composite inertias ⁰Iᶜᵢ add without a transform, and
+//! `M(λ, i) = ⁰Sλᵀ ⁰Fᵢ` is a 6-term dot product for every ancestor `λ` of `i`.
 
 use nalgebra::DMatrix;
 use spacearm_model::Model;
 
 use crate::data::Data;
 use crate::error::DynamicsError;
-use crate::kinematics::{check_q, joint_subspace, update_poses};
+use crate::kinematics::{check_q, update_poses, update_world_subspaces};
 
 /// The mass matrix `M(q)` (`nv × nv`, both triangles). For a floating base the first 6 rows
 /// and columns belong to the base twist in the base frame (Pinocchio's free-flyer layout), and
@@ -13,37 +15,40 @@ use crate::kinematics::{check_q, joint_subspace, update_poses};
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DMatrix<f64>, DynamicsError> {
     check_q(model, data, q)?;
     update_poses(data, q);
+    update_world_subspaces(data);
+    for ((ic, inertia), x) in data.ic.iter_mut().zip(&data.inertia).zip(&data.o_x) {
+        *ic = inertia.transformed(x);
+    }
     let nb = data.nb;
-    data.ic.copy_from_slice(&data.inertia);
-    let mut ic0 = data.base_inertia;
+    let mut ic0 = data.base_inertia.transformed(&data.base_pose);
+    let m = &mut data.mass_matrix;
     for i in (0..data.nq).rev() {
-        // Ic_i is complete here: its children have larger indices.
-        let to_parent = data.ic[i].transformed(&data.li_x[i]);
-        match data.parent[i] {
-            Some(p) => data.ic[p].add_assign(&to_parent),
-            None => ic0.add_assign(&to_parent),
-        }
-        let s = joint_subspace(data, i);
-        let mut f = data.ic[i].mul_motion(&s);
-        data.mass_matrix[(nb + i, nb + i)] = s.dot(&f);
+        // ⁰Iᶜᵢ is complete here: its children have larger indices.
+        let f = data.ic[i].mul_motion(&data.o_s[i]);
+        m[(nb + i, nb + i)] = data.o_s[i].dot(&f);
         let mut j = i;
         while let Some(p) = data.parent[j] {
-            f = data.li_x[j].act_force(&f);
-            let h = joint_subspace(data, p).dot(&f);
-            data.mass_matrix[(nb + p, nb + i)] = h;
-            data.mass_matrix[(nb + i, nb + p)] = h;
+            let h = data.o_s[p].dot(&f);
+            m[(nb + p, nb + i)] = h;
+            m[(nb + i, nb + p)] = h;
             j = p;
         }
         if data.floating {
-            let fb = data.li_x[j].act_force(&f).to_vector();
-            for r in 0..6 {
-                data.mass_matrix[(r, nb + i)] = fb[r];
-                data.mass_matrix[(nb + i, r)] = fb[r];
-            }
+            // M_bi: ⁰Fᵢ in base coordinates.
+            let fb = data.base_pose.inv_act_force(&f).to_vector();
+            m.fixed_view_mut::<6, 1>(0, nb + i).copy_from(&fb);
+            m.fixed_view_mut::<1, 6>(nb + i, 0).copy_from(&fb.transpose());
+        }
+        let ic = data.ic[i];
+        match data.parent[i] {
+            Some(p) => data.ic[p].add_assign(&ic),
+            None => ic0.add_assign(&ic),
         }
     }
     if data.floating {
-        data.mass_matrix.fixed_view_mut::<6, 6>(0, 0).copy_from(&ic0.matrix());
+        // M_bb: the whole robot's composite inertia in base coordinates.
+        m.fixed_view_mut::<6, 6>(0, 0).copy_from(&ic0.transformed(&data.base_pose.inverse()).matrix());
     }
+    crate::error::check_result("the mass matrix", data.mass_matrix.iter())?;
     Ok(&data.mass_matrix)
 }

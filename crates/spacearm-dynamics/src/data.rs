@@ -1,9 +1,10 @@
 //! `Data`: every buffer the algorithms need, allocated once per model (DESIGN "Model / Data").
 
-use nalgebra::{DMatrix, DVector, Matrix6, Matrix6xX, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix6, Matrix6xX, UnitQuaternion, Vector3, Vector6};
 use spacearm_model::{FrameId, Model};
 
 use crate::error::DynamicsError;
+use crate::joint::JointModel;
 use crate::spatial::{Force, Motion, Se3, SpatialInertia};
 
 /// Work space and results for one model, one thread. Create with [`ModelData::data`]; after
@@ -17,20 +18,23 @@ pub struct Data {
     pub(crate) base_pose: Se3,
     // Model constants in the form the loops want.
     pub(crate) parent: Vec<Option<usize>>,
-    pub(crate) placement: Vec<Se3>,
-    pub(crate) axis: Vec<Vector3<f64>>,
-    pub(crate) prismatic: Vec<bool>,
+    pub(crate) joints: Vec<JointModel>,
     pub(crate) inertia: Vec<SpatialInertia>,
     pub(crate) base_inertia: SpatialInertia,
     pub(crate) frame_body: Vec<Option<usize>>,
     pub(crate) frame_placement: Vec<Se3>,
     pub(crate) gravity: Vector3<f64>,
-    // Kinematics.
+    // Kinematics: `li_x`, `o_x` poses; `v`, `a`, `f` body-frame twists, accelerations, forces
+    // (RNEA, `update_velocities_bias`); `o_s` world motion subspaces ⁰Sᵢ; `o_v`, `o_a` world
+    // twists and accelerations (ABA); `ic` world composite inertias (CRBA).
     pub(crate) li_x: Vec<Se3>,
     pub(crate) o_x: Vec<Se3>,
     pub(crate) v: Vec<Motion>,
     pub(crate) a: Vec<Motion>,
     pub(crate) f: Vec<Force>,
+    pub(crate) o_s: Vec<Motion>,
+    pub(crate) o_v: Vec<Motion>,
+    pub(crate) o_a: Vec<Motion>,
     pub(crate) ic: Vec<SpatialInertia>,
     // Results and linear-algebra scratch.
     pub(crate) tau: DVector<f64>,
@@ -44,12 +48,12 @@ pub struct Data {
     // Sized 0 for a fixed base, which those algorithms reject.
     pub(crate) centroidal: crate::centroidal::Centroidal,
     pub(crate) free_flying: crate::free_flying::FreeFlying,
-    // ABA buffers (crate::aba, RBDA Table 7.1): per body IAᵢ, pAᵢ, cᵢ = vᵢ × vJ, Uᵢ = IAᵢSᵢ,
-    // Dᵢ = SᵢᵀUᵢ, uᵢ = τᵢ − SᵢᵀpAᵢ; and the result ν̇.
+    // ABA buffers (crate::aba, RBDA Table 7.1 in world coordinates): per body IAᵢ, pAᵢ,
+    // cᵢ = vᵢ × vJ, Uᵢ = IAᵢSᵢ, Dᵢ = SᵢᵀUᵢ, uᵢ = τᵢ − SᵢᵀpAᵢ; and the result ν̇.
     pub(crate) aba_ia: Vec<Matrix6<f64>>,
-    pub(crate) aba_pa: Vec<Force>,
+    pub(crate) aba_pa: Vec<Vector6<f64>>,
     pub(crate) aba_c: Vec<Motion>,
-    pub(crate) aba_big_u: Vec<Force>,
+    pub(crate) aba_big_u: Vec<Vector6<f64>>,
     pub(crate) aba_d: Vec<f64>,
     pub(crate) aba_u: Vec<f64>,
     pub(crate) qdd: DVector<f64>,
@@ -79,9 +83,7 @@ impl Data {
             floating: model.is_floating(),
             base_pose: Se3::IDENTITY,
             parent: bodies.iter().map(|b| b.parent).collect(),
-            placement: bodies.iter().map(|b| Se3::from_isometry(&b.joint.placement)).collect(),
-            axis: bodies.iter().map(|b| b.joint.axis.into_inner()).collect(),
-            prismatic: bodies.iter().map(|b| b.joint.is_prismatic()).collect(),
+            joints: bodies.iter().map(|b| JointModel::new(&b.joint)).collect(),
             inertia: bodies.iter().map(|b| SpatialInertia::from_inertia(&b.inertia)).collect(),
             base_inertia: SpatialInertia::from_inertia(model.base_inertia()),
             frame_body: model.frames().iter().map(|f| f.body).collect(),
@@ -92,6 +94,9 @@ impl Data {
             v: vec![Motion::ZERO; n],
             a: vec![Motion::ZERO; n],
             f: vec![Force::ZERO; n],
+            o_s: vec![Motion::ZERO; n],
+            o_v: vec![Motion::ZERO; n],
+            o_a: vec![Motion::ZERO; n],
             ic: vec![SpatialInertia::ZERO; n],
             tau: DVector::zeros(nv),
             mass_matrix: DMatrix::zeros(nv, nv),
@@ -104,9 +109,9 @@ impl Data {
             free_flying: crate::free_flying::FreeFlying::new(if model.is_floating() { n } else { 0 }),
             // ABA buffers
             aba_ia: vec![Matrix6::zeros(); n],
-            aba_pa: vec![Force::ZERO; n],
+            aba_pa: vec![Vector6::zeros(); n],
             aba_c: vec![Motion::ZERO; n],
-            aba_big_u: vec![Force::ZERO; n],
+            aba_big_u: vec![Vector6::zeros(); n],
             aba_d: vec![0.0; n],
             aba_u: vec![0.0; n],
             qdd: DVector::zeros(nv),

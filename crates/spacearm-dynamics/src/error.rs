@@ -24,6 +24,8 @@ pub enum DynamicsError {
     FixedBase { what: &'static str },
     #[error("payload {field}: {reason}")]
     BadPayload { field: &'static str, reason: String },
+    #[error("{what} is not finite (entry {index} is {value}): the inputs are too large for double precision")]
+    NonFiniteResult { what: &'static str, index: usize, value: f64 },
     #[error(transparent)]
     Model(#[from] ModelError),
 }
@@ -35,6 +37,15 @@ pub(crate) fn check_vector(arg: &'static str, x: &[f64], expected: usize) -> Res
     }
     match x.iter().position(|v| !v.is_finite()) {
         Some(index) => Err(DynamicsError::NonFinite { arg, index, value: x[index] }),
+        None => Ok(()),
+    }
+}
+
+/// Checks that an algorithm's output is finite: finite inputs can still overflow (e.g. `|ν| ~ 1e155`
+/// squares to infinity in the Coriolis terms), and a non-finite result is never reported as success.
+pub(crate) fn check_result<'a>(what: &'static str, x: impl IntoIterator<Item = &'a f64>) -> Result<(), DynamicsError> {
+    match x.into_iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        Some((index, &value)) => Err(DynamicsError::NonFiniteResult { what, index, value }),
         None => Ok(()),
     }
 }

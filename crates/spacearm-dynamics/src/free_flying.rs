@@ -17,7 +17,8 @@ use crate::error::DynamicsError;
 use crate::jacobian::fill_jacobian;
 use crate::kinematics::frame_pose_updated;
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
-use crate::payload::{SPATIAL_INERTIA_RANK_TOL, check_spatial_inertia};
+use crate::locked_inertia::LockedInertia;
+use crate::payload::{Payload, SPATIAL_INERTIA_RANK_TOL, check_spatial_inertia};
 
 /// The free-flying quantities of one hand frame at one posture, filled by [`free_flying`] and
 /// held in [`Data`]. World axes; `n` is the number of joints.
@@ -47,6 +48,8 @@ pub struct FreeFlying {
     pub(crate) h_star_chol: DMatrix<f64>,
     /// The failed pivot of the `H*` factorization, if it failed.
     pub(crate) h_star_pivot: Option<(usize, f64)>,
+    /// Whether the `H*` factor, `H*⁻¹J*ᵀ` and `Λ*⁻¹` are up to date ([`free_flying`]).
+    pub(crate) factored: bool,
     /// `H*⁻¹ J*ᵀ` (n × 6).
     pub(crate) h_star_inv_jt: DMatrix<f64>,
     /// `Λ*⁻¹ = J* H*⁻¹ J*ᵀ`.
@@ -69,6 +72,7 @@ impl FreeFlying {
             hb_inv_hbm: Matrix6xX::zeros(n),
             h_star_chol: DMatrix::zeros(n, n),
             h_star_pivot: None,
+            factored: false,
             h_star_inv_jt: DMatrix::zeros(n, 6),
             lambda_star_inv: Matrix6::zeros(),
         }
@@ -87,6 +91,14 @@ impl FreeFlying {
     }
 
     fn check_h_star(&self) -> Result<(), DynamicsError> {
+        if !self.factored {
+            return Err(DynamicsError::NotPositiveDefinite {
+                what: "the generalized inertia H* (not factored)",
+                pivot: 0,
+                value: 0.0,
+                hint: "jstar_hstar and free_flying_terms skip the H* factorization: call free_flying",
+            });
+        }
         match self.h_star_pivot {
             None => Ok(()),
             Some((pivot, value)) => Err(DynamicsError::NotPositiveDefinite {
@@ -99,13 +111,26 @@ impl FreeFlying {
     }
 }
 
+/// A pivot `L_kk²` of the Cholesky factor of `Λ*⁻¹ = J* H*⁻¹ J*ᵀ` at or below this fraction of
+/// its largest diagonal entry counts as zero: at an exactly singular posture rounding leaves a
+/// pivot of ~1e-16 that a plain Cholesky accepts, and `Λ*` from it is noise. (Equivalently
+/// `σ_min/σ_max` of `J* H*^{-1/2}` below ~1e-6 is reported as singular.)
+pub const LAMBDA_STAR_PIVOT_RTOL: f64 = 1e-12;
+
 fn lambda_chol(a: &Matrix6<f64>) -> Result<Cholesky<f64, nalgebra::U6>, DynamicsError> {
-    Cholesky::new(*a).ok_or(DynamicsError::NotPositiveDefinite {
+    let singular = |pivot, value| DynamicsError::NotPositiveDefinite {
         what: "J* H*⁻¹ J*ᵀ",
-        pivot: 0,
-        value: 0.0,
+        pivot,
+        value,
         hint: "J* loses rank: a singular posture, or fewer than 6 joints for a 6-D task",
-    })
+    };
+    let chol = Cholesky::new(*a).ok_or(singular(0, 0.0))?;
+    let scale = (0..6).map(|k| a[(k, k)]).fold(0.0, f64::max);
+    let l = chol.l_dirty();
+    match (0..6).map(|k| (k, l[(k, k)] * l[(k, k)])).find(|&(_, d)| !(d > LAMBDA_STAR_PIVOT_RTOL * scale)) {
+        Some((k, d)) => Err(singular(k, d)),
+        None => Ok(chol),
+    }
 }
 
 fn symmetrize<R: nalgebra::Dim, S: nalgebra::RawStorageMut<f64, R, R>>(a: &mut nalgebra::Matrix<f64, R, R, S>) {
@@ -120,7 +145,8 @@ fn symmetrize<R: nalgebra::Dim, S: nalgebra::RawStorageMut<f64, R, R>>(a: &mut n
 }
 
 /// `J*`, `H*`, `R_h`, `K`, `M_c` of hand `frame` for a floating-base model at joint positions
-/// `q` (base pose from `data`). Returns `data`'s [`FreeFlying`]; allocates nothing.
+/// `q` (base pose from `data`), and the `H*` factorization and `Λ*⁻¹` that [`q_star_into`] and
+/// [`FreeFlying::lambda_star`] use. Returns `data`'s [`FreeFlying`]; allocates nothing.
 ///
 /// Errors: fixed base ([`DynamicsError::FixedBase`]); `H_b` not positive definite (no mass, or a
 /// robot whose locked inertia is singular, e.g. point masses on a line); bad `q` or `frame`.
@@ -128,6 +154,31 @@ fn symmetrize<R: nalgebra::Dim, S: nalgebra::RawStorageMut<f64, R, R>>(a: &mut n
 /// returned, and the functions that need `H*⁻¹` ([`q_star_into`], [`FreeFlying::lambda_star`])
 /// report it.
 pub fn free_flying<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: FrameId) -> Result<&'d FreeFlying, DynamicsError> {
+    fill_terms(model, data, q, frame, true)?;
+    factor_h_star(&mut data.free_flying);
+    Ok(&data.free_flying)
+}
+
+/// [`free_flying`] without the `H*` factorization and `Λ*⁻¹`: `J*`, `H*`, `R_h`, `K`, `M_c`, the
+/// CoM and the total mass, what the capability sets need (the locked terms from `H_b`, equal to
+/// [`free_flying`]'s up to rounding). [`q_star_into`] and
+/// [`FreeFlying::lambda_star`] refuse the result (call [`free_flying`] for them).
+pub fn free_flying_terms<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: FrameId) -> Result<&'d FreeFlying, DynamicsError> {
+    fill_terms(model, data, q, frame, false)?;
+    Ok(&data.free_flying)
+}
+
+/// `J*` and `H*` alone (SPEC §4.3), with `H_b⁻¹ H_bm` and the hand point: one CRBA, the hand
+/// Jacobian and the Schur complement. Only `frame`, `j_star`, `h_star`, `hand_point` and
+/// [`FreeFlying::hb_inv_hbm`] of the result are updated; `K`, `R_h`, `M_c`, the CoM and the mass
+/// keep the values of an earlier call (use [`free_flying_terms`] for them). Allocates nothing.
+pub fn jstar_hstar<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: FrameId) -> Result<&'d FreeFlying, DynamicsError> {
+    fill_jstar_hstar(model, data, q, frame)?;
+    Ok(&data.free_flying)
+}
+
+/// `J*`, `H*` into `data.free_flying`; returns the Cholesky factor of `H_b` (lower triangle).
+fn fill_jstar_hstar(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -> Result<Matrix6<f64>, DynamicsError> {
     data.check_frame(frame)?;
     if !data.floating {
         return Err(DynamicsError::FixedBase { what: "the free-flying quantities (J*, H*, K)" });
@@ -142,42 +193,83 @@ pub fn free_flying<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: Fram
         hint: "the robot needs mass and a locked inertia about its CoM that is not singular",
     })?;
     fill_jacobian(data, frame);
-    fill_locked(model, data)?;
     let hand = frame_pose_updated(data, frame).trans;
     let h = &data.mass_matrix;
     let j = &data.jacobian;
     let ff = &mut data.free_flying;
     ff.frame = frame;
+    ff.hand_point = hand;
+    ff.factored = false;
     // SPEC §4.3: V_b = −H_b⁻¹ H_bm φ̇ at zero momentum.
     ff.hb_inv_hbm.copy_from(&h.view((0, 6), (6, n)));
     cholesky_solve_in_place(&hb, 6, &mut ff.hb_inv_hbm, n);
-    // Plain loops below: nalgebra's gemm packs large operands into a heap buffer.
-    let x = &ff.hb_inv_hbm;
+    // Plain loops on the column-major storage below: nalgebra's gemm packs large operands into a
+    // heap buffer, and slices let the compiler drop the bounds checks.
+    let nv = n + 6;
+    let (js, hs) = (j.as_slice(), h.as_slice());
+    let x = ff.hb_inv_hbm.as_slice();
+    let (j_star, h_star) = (ff.j_star.as_mut_slice(), ff.h_star.as_mut_slice());
     for c in 0..n {
-        // J* = J_m − J_b H_b⁻¹ H_bm.
+        let xc = &x[6 * c..6 * c + 6];
+        // J* = J_m − J_b H_b⁻¹ H_bm (J_b: the first 6 columns of J).
+        let jm = &js[6 * (6 + c)..6 * (7 + c)];
         for r in 0..6 {
-            ff.j_star[(r, c)] = j[(r, 6 + c)] - (0..6).map(|k| j[(r, k)] * x[(k, c)]).sum::<f64>();
+            let mut s = jm[r];
+            for k in 0..6 {
+                s -= js[6 * k + r] * xc[k];
+            }
+            j_star[6 * c + r] = s;
         }
-        // H* = H_m − H_bmᵀ H_b⁻¹ H_bm (Schur complement).
-        for r in 0..n {
-            ff.h_star[(r, c)] = h[(6 + r, 6 + c)] - (0..6).map(|k| h[(k, 6 + r)] * x[(k, c)]).sum::<f64>();
+        // H* = H_m − H_bmᵀ H_b⁻¹ H_bm (Schur complement), lower triangle then mirrored.
+        let hm = &hs[nv * (6 + c) + 6..nv * (7 + c)];
+        for r in c..n {
+            let hbm_r = &hs[nv * (6 + r)..nv * (6 + r) + 6];
+            let mut s = hm[r];
+            for k in 0..6 {
+                s -= hbm_r[k] * xc[k];
+            }
+            h_star[n * c + r] = s;
+            h_star[n * r + c] = s;
         }
     }
-    symmetrize(&mut ff.h_star);
+    // Finite inputs far from any robot (a base 1e300 m away) can overflow J.
+    crate::error::check_result("J*", ff.j_star.iter())?;
+    Ok(hb)
+}
+
+/// [`fill_jstar_hstar`], then `R_h`, `K`, `M_c`, `r_g`, `w`: from the bodies (as
+/// [`crate::centroidal()`], bit for bit) when `from_bodies`, else from the base block `H_b`
+/// ([`LockedInertia`], no pass over the bodies; equal up to rounding).
+fn fill_terms(model: &Model, data: &mut Data, q: &[f64], frame: FrameId, from_bodies: bool) -> Result<(), DynamicsError> {
+    fill_jstar_hstar(model, data, q, frame)?;
+    let (w, com, m_c) = if from_bodies {
+        fill_locked(model, data)?;
+        let c = &data.centroidal;
+        (c.total_mass, c.com, c.m_c)
+    } else {
+        let hb = data.mass_matrix.fixed_view::<6, 6>(0, 0).into_owned();
+        let locked = LockedInertia::from_base_block(&hb, &data.base_pose.rot, &data.base_pose.trans)?;
+        (locked.total_mass, locked.com, locked.m_c())
+    };
+    let ff = &mut data.free_flying;
+    ff.total_mass = w;
+    ff.com = com;
+    ff.m_c = m_c;
     // Eqs. 24–27: R_h and K = R_h⁻ᵀ M_c R_h⁻¹.
-    let c = &data.centroidal;
-    ff.total_mass = c.total_mass;
-    ff.com = c.com;
-    ff.m_c = c.m_c;
-    ff.hand_point = hand;
-    let r_gh = (hand - c.com).cross_matrix();
+    let r_gh = (ff.hand_point - com).cross_matrix();
     ff.r_h = Matrix6::identity();
     ff.r_h.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-r_gh));
     let mut r_h_inv = Matrix6::identity();
     r_h_inv.fixed_view_mut::<3, 3>(0, 3).copy_from(&r_gh);
-    ff.k = r_h_inv.transpose() * c.m_c * r_h_inv;
+    ff.k = r_h_inv.transpose() * m_c * r_h_inv;
     symmetrize(&mut ff.k);
-    // H* factor, H*⁻¹J*ᵀ and Λ*⁻¹ = J* H*⁻¹ J*ᵀ for Q* (Eq. 35).
+    Ok(())
+}
+
+/// The `H*` factor, `H*⁻¹J*ᵀ` and `Λ*⁻¹ = J* H*⁻¹ J*ᵀ` for `Q*` (Eq. 35).
+fn factor_h_star(ff: &mut FreeFlying) {
+    let n = ff.j_star.ncols();
+    ff.factored = true;
     ff.h_star_chol.copy_from(&ff.h_star);
     ff.h_star_pivot = cholesky_in_place(&mut ff.h_star_chol, n).err();
     if ff.h_star_pivot.is_none() {
@@ -192,7 +284,6 @@ pub fn free_flying<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: Fram
     } else {
         ff.lambda_star_inv.fill(0.0);
     }
-    Ok(&data.free_flying)
 }
 
 /// `(K + W)` factored; errors name `K + W`.
@@ -211,7 +302,24 @@ fn k_plus_w(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<Cholesky<f64, nalgebra:
 /// world axes ([`crate::Payload::spatial_inertia`]). This form needs only `K + W` invertible, so
 /// a singular `W` (a point mass) is fine. Symmetric, `0 ≤ W·S ≤ W` and `≤ K`.
 pub fn effective_payload(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<Matrix6<f64>, DynamicsError> {
-    let chol = k_plus_w(ff, w)?;
+    check_spatial_inertia(w)?;
+    effective_inertia(ff, w)
+}
+
+/// [`effective_payload`] of a [`Payload`] (already validated, so the matrix checks of `W` are
+/// skipped): `W·S = W − W (K + W)⁻¹ W`. Allocates nothing.
+pub fn effective_payload_of(ff: &FreeFlying, payload: &Payload) -> Result<Matrix6<f64>, DynamicsError> {
+    effective_inertia(ff, &payload.spatial_inertia())
+}
+
+/// `W − W (K + W)⁻¹ W` for a `w` known to be a spatial inertia.
+fn effective_inertia(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<Matrix6<f64>, DynamicsError> {
+    let chol = Cholesky::new(ff.k + w).ok_or(DynamicsError::NotPositiveDefinite {
+        what: "K + W",
+        pivot: 0,
+        value: 0.0,
+        hint: "K (the locked robot at the hand) must be positive definite and W positive semidefinite",
+    })?;
     let mut ws = w - w * chol.solve(w);
     symmetrize(&mut ws);
     Ok(ws)

@@ -26,9 +26,10 @@ pub(crate) fn fill_jacobian(data: &mut Data, frame: FrameId) {
     let mut body = data.frame_body[frame.0];
     while let Some(j) = body {
         let x = &data.o_x[j];
-        let axis = x.rot * data.axis[j];
+        let joint = &data.joints[j];
+        let axis = joint.rotate_axis(&x.rot);
         let mut col = data.jacobian.column_mut(nb + j);
-        if data.prismatic[j] {
+        if joint.prismatic {
             col.fixed_rows_mut::<3>(0).copy_from(&axis);
         } else {
             col.fixed_rows_mut::<3>(0).copy_from(&axis.cross(&(p_f - x.trans)));
@@ -70,5 +71,7 @@ pub fn frame_jdot_qdot(model: &Model, data: &mut Data, q: &[f64], v: &[f64], fra
     // Classical acceleration of a body-fixed point: a + ω × v (RBDA §2.11).
     let lin = r * (af.v + vf.w.cross(&vf.v));
     let ang = r * af.w;
-    Ok(Vector6::new(lin.x, lin.y, lin.z, ang.x, ang.y, ang.z))
+    let jdot_qdot = Vector6::new(lin.x, lin.y, lin.z, ang.x, ang.y, ang.z);
+    crate::error::check_result("J̇ν", jdot_qdot.iter())?;
+    Ok(jdot_qdot)
 }

@@ -5,32 +5,23 @@ use spacearm_model::{FrameId, Model};
 
 use crate::data::Data;
 use crate::error::{DynamicsError, check_vector};
-use crate::spatial::{Motion, Se3, axis_angle};
-
-/// The motion subspace `S` of joint `i` in its body frame.
-#[inline]
-pub(crate) fn joint_subspace(data: &Data, i: usize) -> Motion {
-    let a = data.axis[i];
-    if data.prismatic[i] { Motion::new(a, Vector3::zeros()) } else { Motion::new(Vector3::zeros(), a) }
-}
-
-/// `λX_i(q)`: body `i` in its parent body, placement ∘ joint motion.
-#[inline]
-fn joint_transform(data: &Data, i: usize, q: f64) -> Se3 {
-    let p = &data.placement[i];
-    let a = &data.axis[i];
-    if data.prismatic[i] { Se3 { rot: p.rot, trans: p.trans + p.rot * (a * q) } } else { Se3 { rot: p.rot * axis_angle(a, q), trans: p.trans } }
-}
+use crate::spatial::{Motion, Se3};
 
 /// Fills `li_x` and `o_x` for joint positions `q` (input already checked).
 pub(crate) fn update_poses(data: &mut Data, q: &[f64]) {
     for (i, &qi) in q.iter().enumerate().take(data.nq) {
-        let x = joint_transform(data, i, qi);
-        data.li_x[i] = x;
-        data.o_x[i] = match data.parent[i] {
-            Some(p) => data.o_x[p].compose(&x),
-            None => data.base_pose.compose(&x),
+        let o_parent = match data.parent[i] {
+            Some(p) => data.o_x[p],
+            None => data.base_pose,
         };
+        (data.li_x[i], data.o_x[i]) = data.joints[i].poses(qi, &o_parent);
+    }
+}
+
+/// Fills `o_s` (⁰Sᵢ, world motion subspaces) from up-to-date poses.
+pub(crate) fn update_world_subspaces(data: &mut Data) {
+    for ((s, joint), x) in data.o_s.iter_mut().zip(&data.joints).zip(&data.o_x) {
+        *s = joint.world_subspace(x);
     }
 }
 
@@ -87,7 +78,7 @@ pub(crate) fn update_velocities_bias(data: &mut Data, v: &[f64]) {
     let nb = data.nb;
     let v0 = if data.floating { Motion::new(Vector3::new(v[0], v[1], v[2]), Vector3::new(v[3], v[4], v[5])) } else { Motion::ZERO };
     for i in 0..data.nq {
-        let s = joint_subspace(data, i).scale(v[nb + i]);
+        let s = data.joints[i].motion(v[nb + i]);
         let (vp, ap) = match data.parent[i] {
             Some(p) => (data.v[p], data.a[p]),
             None => (v0, Motion::ZERO),

@@ -27,8 +27,10 @@ pub mod data;
 pub mod error;
 pub mod free_flying;
 pub mod jacobian;
+pub(crate) mod joint;
 pub mod kinematics;
 pub mod linalg;
+pub mod locked_inertia;
 pub mod opspace;
 pub mod payload;
 pub mod rnea;
@@ -41,10 +43,12 @@ pub use centroidal::{Centroidal, centroidal};
 pub use data::{Data, ModelData};
 pub use error::DynamicsError;
 pub use free_flying::{
-    FreeFlying, effective_payload, effective_payload_inverse_form, free_flying, q_star, q_star_eq35_into, q_star_into, q_star_range_into, s_matrix,
+    FreeFlying, effective_payload, effective_payload_inverse_form, effective_payload_of, free_flying, free_flying_terms, jstar_hstar, q_star, q_star_eq35_into,
+    q_star_into, q_star_range_into, s_matrix,
 };
 pub use jacobian::{frame_jacobian, frame_jdot_qdot};
 pub use kinematics::{center_of_mass, forward_kinematics, frame_placement};
+pub use locked_inertia::LockedInertia;
 pub use opspace::operational_space_inertia;
 pub use payload::Payload;
 pub use rnea::{coriolis_torques, gravity_torques, nonlinear_effects, rnea};

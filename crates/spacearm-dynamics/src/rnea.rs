@@ -4,8 +4,8 @@ use nalgebra::{DVector, Vector3};
 use spacearm_model::Model;
 
 use crate::data::Data;
-use crate::error::{DynamicsError, check_vector};
-use crate::kinematics::{check_q, joint_subspace, update_poses};
+use crate::error::{DynamicsError, check_result, check_vector};
+use crate::kinematics::{check_q, update_poses};
 use crate::spatial::{Force, Motion};
 
 /// Inverse dynamics `τ = M(q)ν̇ + C(q, ν)ν + G(q)` with the data's gravity.
@@ -18,32 +18,50 @@ pub fn rnea<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64], a: &[f6
     check_vector("v", v, data.nv)?;
     check_vector("a", a, data.nv)?;
     let g = data.gravity;
-    Ok(rnea_pass(data, q, Some(v), Some(a), g))
+    finite_torques(rnea_pass(data, q, v, a, g))
 }
 
-/// The RNEA passes on checked inputs; `None` stands for a zero vector, `gravity` is in the world.
-fn rnea_pass<'d>(data: &'d mut Data, q: &[f64], v: Option<&[f64]>, a: Option<&[f64]>, gravity: Vector3<f64>) -> &'d DVector<f64> {
+/// A generalized vector the RNEA reads: given, or zero (resolved at compile time).
+trait Input: Copy {
+    fn at(self, k: usize) -> f64;
+    #[inline]
+    fn motion6(self) -> Motion {
+        Motion::new(Vector3::new(self.at(0), self.at(1), self.at(2)), Vector3::new(self.at(3), self.at(4), self.at(5)))
+    }
+}
+impl Input for &[f64] {
+    #[inline]
+    fn at(self, k: usize) -> f64 {
+        self[k]
+    }
+}
+#[derive(Clone, Copy)]
+struct Zero;
+impl Input for Zero {
+    #[inline]
+    fn at(self, _: usize) -> f64 {
+        0.0
+    }
+}
+
+/// The RNEA passes on checked inputs; `gravity` is in the world.
+fn rnea_pass<'d>(data: &'d mut Data, q: &[f64], v: impl Input, a: impl Input, gravity: Vector3<f64>) -> &'d DVector<f64> {
     update_poses(data, q);
     let nb = data.nb;
-    let at = |x: Option<&[f64]>, k: usize| x.map_or(0.0, |x| x[k]);
     // Gravity enters as a fictitious upward acceleration of the base (RBDA §5.3).
-    let g_base = data.base_pose.rot.transpose() * gravity;
-    let (v0, a0) = if data.floating {
-        let m6 = |x: Option<&[f64]>| Motion::new(Vector3::new(at(x, 0), at(x, 1), at(x, 2)), Vector3::new(at(x, 3), at(x, 4), at(x, 5)));
-        (m6(v), m6(a) - Motion::new(g_base, Vector3::zeros()))
-    } else {
-        (Motion::ZERO, Motion::new(-g_base, Vector3::zeros()))
-    };
+    let g_base = Motion::new(data.base_pose.rot.transpose() * gravity, Vector3::zeros());
+    let (v0, a0) = if data.floating { (v.motion6(), a.motion6() - g_base) } else { (Motion::ZERO, -g_base) };
+    // Outward: vᵢ = iXλ vλ + Sᵢq̇ᵢ, aᵢ = iXλ aλ + Sᵢq̈ᵢ + vᵢ × Sᵢq̇ᵢ, fᵢ = Iᵢaᵢ + vᵢ ×* Iᵢvᵢ.
     for i in 0..data.nq {
-        let s = joint_subspace(data, i);
-        let vj = s.scale(at(v, nb + i));
+        let joint = &data.joints[i];
+        let vj = joint.motion(v.at(nb + i));
         let (vp, ap) = match data.parent[i] {
             Some(p) => (data.v[p], data.a[p]),
             None => (v0, a0),
         };
         let x = &data.li_x[i];
         let vi = x.inv_act_motion(&vp) + vj;
-        let ai = x.inv_act_motion(&ap) + s.scale(at(a, nb + i)) + vi.cross_motion(&vj);
+        let ai = x.inv_act_motion(&ap) + joint.motion(a.at(nb + i)) + vi.cross_motion(&vj);
         let inertia = &data.inertia[i];
         data.f[i] = inertia.mul_motion(&ai) + vi.cross_force(&inertia.mul_motion(&vi));
         data.v[i] = vi;
@@ -55,9 +73,11 @@ fn rnea_pass<'d>(data: &'d mut Data, q: &[f64], v: Option<&[f64]>, a: Option<&[f
     } else {
         Force::ZERO
     };
+    // Inward: τᵢ = Sᵢᵀfᵢ, fλ += λXᵢ* fᵢ.
     for i in (0..data.nq).rev() {
-        data.tau[nb + i] = joint_subspace(data, i).dot(&data.f[i]);
-        let fp = data.li_x[i].act_force(&data.f[i]);
+        let fi = data.f[i];
+        data.tau[nb + i] = data.joints[i].dot_force(&fi);
+        let fp = data.li_x[i].act_force(&fi);
         match data.parent[i] {
             Some(p) => data.f[p] += fp,
             None => f0 += fp,
@@ -74,19 +94,25 @@ pub fn nonlinear_effects<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[
     check_q(model, data, q)?;
     check_vector("v", v, data.nv)?;
     let g = data.gravity;
-    Ok(rnea_pass(data, q, Some(v), None, g))
+    finite_torques(rnea_pass(data, q, v, Zero, g))
 }
 
 /// `G(q)`: RNEA at rest.
 pub fn gravity_torques<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DVector<f64>, DynamicsError> {
     check_q(model, data, q)?;
     let g = data.gravity;
-    Ok(rnea_pass(data, q, None, None, g))
+    finite_torques(rnea_pass(data, q, Zero, Zero, g))
 }
 
 /// `C(q, ν)ν`: the velocity-product terms alone (nonlinear effects at zero gravity).
 pub fn coriolis_torques<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64]) -> Result<&'d DVector<f64>, DynamicsError> {
     check_q(model, data, q)?;
     check_vector("v", v, data.nv)?;
-    Ok(rnea_pass(data, q, Some(v), None, Vector3::zeros()))
+    finite_torques(rnea_pass(data, q, v, Zero, Vector3::zeros()))
+}
+
+/// Finite inputs can still overflow (`|ν| ~ 1e155` squares to infinity): never report that as τ.
+fn finite_torques(tau: &DVector<f64>) -> Result<&DVector<f64>, DynamicsError> {
+    check_result("the joint torques τ", tau.iter())?;
+    Ok(tau)
 }

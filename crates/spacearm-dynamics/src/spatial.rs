@@ -193,13 +193,26 @@ impl SpatialInertia {
         Force { f: x.v * self.m - self.h.cross(&x.w), n: self.h.cross(&x.v) + self.i * x.w }
     }
     /// The same inertia expressed in the parent frame of `x` (x: child pose in parent).
-    #[inline]
+    #[inline(always)]
     pub fn transformed(&self, x: &Se3) -> SpatialInertia {
-        // I_o' = R I Rᵀ − (h̃' p̃ + p̃ h̃') − m p̃ p̃ with h' = R h (from I_c = I_o + m c̃ c̃).
+        // From I_c = I_o + m c̃ c̃ with c' = R c + p: I_o' = R I_o Rᵀ − (h̃' p̃ + p̃ h̃') − m p̃ p̃,
+        // h' = R h. With ã b̃ = b aᵀ − (a·b) 1 and u = h' + (m/2) p this is
+        // I_o' = R I_o Rᵀ − (p uᵀ + u pᵀ) + 2 (p·u) 1.
         let hr = x.rot * self.h;
-        let p = x.trans.cross_matrix();
-        let hx = hr.cross_matrix();
-        SpatialInertia { m: self.m, h: hr + x.trans * self.m, i: x.rot * self.i * x.rot.transpose() - (hx * p + p * hx) - p * p * self.m }
+        let p = &x.trans;
+        let u = hr + p * (self.m * 0.5);
+        let pu2 = 2.0 * p.dot(&u);
+        let a = x.rot * self.i;
+        let mut i = Matrix3::zeros();
+        for r in 0..3 {
+            for c in r..3 {
+                let rir = a[(r, 0)] * x.rot[(c, 0)] + a[(r, 1)] * x.rot[(c, 1)] + a[(r, 2)] * x.rot[(c, 2)];
+                let e = rir - (p[r] * u[c] + u[r] * p[c]) + if r == c { pu2 } else { 0.0 };
+                i[(r, c)] = e;
+                i[(c, r)] = e;
+            }
+        }
+        SpatialInertia { m: self.m, h: hr + p * self.m, i }
     }
     #[inline]
     pub fn add_assign(&mut self, o: &SpatialInertia) {

@@ -38,7 +38,7 @@ fn dynamics_hot_paths_do_not_allocate() {
         let v = rng.vec(model.nv(), -1.0, 1.0);
         let a = rng.vec(model.nv(), -1.0, 1.0);
         let frame = FrameId(model.frames().len() - 1);
-        let checks: [(&str, usize); 9] = [
+        let mut checks: Vec<(&str, usize)> = vec![
             ("forward_kinematics", count(|| forward_kinematics(&model, &mut data, &q).unwrap())),
             (
                 "frame_placement",
@@ -90,6 +90,13 @@ fn dynamics_hot_paths_do_not_allocate() {
                 }),
             ),
         ];
+        checks.push(("aba", count(|| drop(aba(&model, &mut data, &q, &v, &a)))));
+        checks.push(("gravity_torques", count(|| drop(gravity_torques(&model, &mut data, &q)))));
+        checks.push(("coriolis_torques", count(|| drop(coriolis_torques(&model, &mut data, &q, &v)))));
+        if base == Base::Floating {
+            checks.push(("centroidal", count(|| drop(centroidal(&model, &mut data, &q)))));
+            checks.push(("free_flying", count(|| drop(free_flying(&model, &mut data, &q, frame)))));
+        }
         for (name, n) in checks {
             assert_eq!(n, 0, "{base:?}: {name} allocated {n} times");
         }

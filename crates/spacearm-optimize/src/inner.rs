@@ -11,8 +11,11 @@
 //!
 //! The equality is eliminated first: `φ̈ = x_p + Z y` over the null space of `A` (an SVD, so a
 //! planar robot's zero rows are fine); a task outside `range(A)` is
-//! [`InnerStatus::TaskUnreachable`]. The quadratic cost with no
-//! limit active is solved in closed form (the KKT system); everything else by clarabel.
+//! [`InnerStatus::TaskUnreachable`]. A one-dimensional null space without a base bound (7 joints,
+//! a 6-D task) is solved exactly by `null1d` (weighted median / minimax of lines /
+//! clamped parabola, tested against clarabel); otherwise the quadratic cost with no limit active
+//! is solved in closed form (the KKT system), and everything else by clarabel
+//! ([`solve_clarabel`] forces this path).
 //!
 //! The solution carries the sensitivities of the optimal cost to the data (`∂c*/∂τ₀`, `∂c*/∂b`,
 //! `∂c*/∂d`, from clarabel's duals or the KKT multipliers): by the envelope theorem they give
@@ -96,14 +99,15 @@ pub struct TorqueSolution {
     pub d_cost_d_b: Vec<f64>,
     /// `∂c*/∂d` (3), zero without a base bound.
     pub d_cost_d_base: [f64; 3],
-    /// clarabel iterations (0 for the closed form).
+    /// clarabel iterations (0 without clarabel).
     pub iterations: u32,
-    /// Whether the closed form (quadratic cost, no active limit) was used.
+    /// Whether the solution is in closed form, without clarabel: the quadratic cost with no
+    /// active limit, a unique `φ̈`, or a one-dimensional null space (`null1d`).
     pub closed_form: bool,
 }
 
 impl TorqueSolution {
-    fn failed(n: usize, m: usize, status: InnerStatus) -> Self {
+    pub(crate) fn failed(n: usize, m: usize, status: InnerStatus) -> Self {
         TorqueSolution {
             status,
             cost: f64::INFINITY,
@@ -163,15 +167,15 @@ impl TorqueProblem {
 
 /// The task's solution set `{φ̈ : A φ̈ = b} = {x_p + Z y}` (SVD: `x_p = A⁺ b`, `Z` an orthonormal
 /// basis of `null(A)`), `A⁺`, and the residual `‖b − A x_p‖` (non-zero: `b ∉ range(A)`).
-struct Reduced {
-    xp: DVector<f64>,
-    z: DMatrix<f64>,
-    a_pinv: DMatrix<f64>,
-    residual: f64,
+pub(crate) struct Reduced {
+    pub(crate) xp: DVector<f64>,
+    pub(crate) z: DMatrix<f64>,
+    pub(crate) a_pinv: DMatrix<f64>,
+    pub(crate) residual: f64,
 }
 
 impl Reduced {
-    fn new(a: &DMatrix<f64>, b: &DVector<f64>) -> Result<Self> {
+    pub(crate) fn new(a: &DMatrix<f64>, b: &DVector<f64>) -> Result<Self> {
         let (m, n) = a.shape();
         // Pad to at least n rows so that the SVD returns all n right singular vectors.
         let mut padded = DMatrix::zeros(m.max(n), n);
@@ -198,6 +202,16 @@ impl Reduced {
 
 /// Solves one inner problem with `cost` (see the module docs).
 pub fn solve(p: &TorqueProblem, cost: TorqueCost) -> Result<TorqueSolution> {
+    solve_by(p, cost, true)
+}
+
+/// [`solve`] without the exact one-dimensional solver: clarabel (or the closed forms) only. For
+/// cross-checks of `null1d`.
+pub fn solve_clarabel(p: &TorqueProblem, cost: TorqueCost) -> Result<TorqueSolution> {
+    solve_by(p, cost, false)
+}
+
+fn solve_by(p: &TorqueProblem, cost: TorqueCost, exact: bool) -> Result<TorqueSolution> {
     let (m, n) = p.check()?;
     let red = Reduced::new(&p.a, &p.b)?;
     if red.residual > TASK_RESIDUAL_RTOL * p.b.norm() + 1e-12 {
@@ -207,6 +221,9 @@ pub fn solve(p: &TorqueProblem, cost: TorqueCost) -> Result<TorqueSolution> {
         // A unique φ̈ (as many independent task rows as joints): nothing to optimize.
         let linv = DVector::from_iterator(n, p.limits.iter().map(|l| 1.0 / l));
         return Ok(unique(p, &red, cost, true, &linv));
+    }
+    if exact && red.z.ncols() == 1 && p.base_accel.is_none() {
+        return Ok(crate::null1d::solve(p, &red, cost));
     }
     if cost == TorqueCost::WeightedSquares
         && p.base_accel.is_none()
@@ -224,7 +241,7 @@ pub fn solve(p: &TorqueProblem, cost: TorqueCost) -> Result<TorqueSolution> {
 /// The solution at `φ̈`, with `g = ∂c*/∂τ₀` and `p_d = ∂c*/∂d`: `∂c*/∂b = A⁺ᵀ(Hᵀ g + Cᵀ p_d)`
 /// (the solution set moves with `b` through `x_p = A⁺ b`).
 #[allow(clippy::too_many_arguments)]
-fn finish(
+pub(crate) fn finish(
     p: &TorqueProblem,
     red: &Reduced,
     accel: DVector<f64>,

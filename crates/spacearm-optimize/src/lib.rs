@@ -4,10 +4,12 @@
 //! arm (SPEC §5): the convex inner problem — the least-torque joint accelerations for a task at
 //! one posture ([`inner`]) — and, over the joint angles, a multi-start SQP (later modules).
 
+pub(crate) mod boxqp;
 pub mod constraints;
 pub mod error;
 pub mod inner;
 pub mod multistart;
+pub(crate) mod null1d;
 pub mod objective;
 pub mod outer;
 pub mod problem;
@@ -15,8 +17,8 @@ pub mod release;
 
 pub use constraints::{Constraints, HandPose};
 pub use error::{OptimizeError, Result};
-pub use inner::{BaseAccelBound, InnerStatus, TorqueCost, TorqueProblem, TorqueSolution, solve};
-pub use multistart::{MultiStart, MultiStartResult, Progress, multi_start, random_start};
+pub use inner::{BaseAccelBound, InnerStatus, TorqueCost, TorqueProblem, TorqueSolution, solve, solve_clarabel};
+pub use multistart::{MultiStart, MultiStartResult, Progress, Screening, multi_start, multi_start_with, random_start};
 pub use objective::PostureObjective;
 pub use outer::{LocalResult, LocalSettings, LocalStatus, OuterProblem, joint_bounds};
 pub use problem::{HandTask, torque_problem};

@@ -3,6 +3,10 @@
 //! stream seeded with `(seed, start index)`. Starts run in parallel (rayon); the best result is
 //! chosen by (feasible first, value, start index), so the answer does not depend on the number
 //! of threads or on the order in which starts finish.
+//!
+//! Two phases (a standard screening scheme): every start runs a few SQP iterations, then only
+//! the best few (and the caller's posture) are continued to convergence ([`Screening`]); most
+//! random starts fall into poor basins that a short run already reveals.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
@@ -69,11 +73,47 @@ pub fn random_start(seed: u64, i: usize, lb: &[f64], ub: &[f64]) -> Vec<f64> {
     lb.iter().zip(ub).map(|(l, u)| l + (u - l) * rng.next()).collect()
 }
 
-/// Runs the local solve from `q0` (if given) and `settings.starts` random postures.
+/// The two-phase schedule of [`multi_start_with`]: every start runs `iterations` SQP
+/// iterations (screening), then the `keep` best of them (ranked by admissibility, objective,
+/// start index) and the caller's posture continue to the full [`LocalSettings::max_iterations`].
+/// The others end with [`LocalStatus::MaxIterations`] unless they already converged.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Screening {
+    /// Screening iterations per start; `0`: no screening (every start runs to the end).
+    pub iterations: usize,
+    /// Starts continued after screening.
+    pub keep: usize,
+}
+
+impl Default for Screening {
+    fn default() -> Self {
+        Screening { iterations: 35, keep: 8 }
+    }
+}
+
+impl Screening {
+    /// Every start runs to the end (the single-phase multi-start).
+    pub const NONE: Screening = Screening { iterations: 0, keep: 0 };
+}
+
+/// Runs the local solve from `q0` (if given) and `settings.starts` random postures, with the
+/// default [`Screening`].
 pub fn multi_start(
     problem: &OuterProblem<'_>,
     q0: Option<&[f64]>,
     settings: &MultiStart,
+    progress: Option<&(dyn Fn(Progress) + Sync)>,
+) -> Result<MultiStartResult> {
+    multi_start_with(problem, q0, settings, &Screening::default(), progress)
+}
+
+/// [`multi_start`] with an explicit screening schedule. Deterministic: each run depends only on
+/// its start, and the runs kept are chosen by `(admissible, objective, index)`.
+pub fn multi_start_with(
+    problem: &OuterProblem<'_>,
+    q0: Option<&[f64]>,
+    settings: &MultiStart,
+    screening: &Screening,
     progress: Option<&(dyn Fn(Progress) + Sync)>,
 ) -> Result<MultiStartResult> {
     let clock = Instant::now();
@@ -82,12 +122,42 @@ pub fn multi_start(
     starts.extend((0..settings.starts).map(|i| random_start(settings.seed, i, &lb, &ub)));
     let total = starts.len();
     let done = AtomicUsize::new(0);
-    let results = starts
+    let local = &settings.local;
+    let screen = if screening.iterations == 0 { local.max_iterations } else { screening.iterations };
+    // Phase 1: every start for `screen` iterations.
+    let runs = starts
         .par_iter()
         .map_init(
             || problem.model.data(),
             |data, q| {
-                let r = problem.local_solve(data, q, &settings.local);
+                let mut run = problem.begin(data, q, local)?;
+                problem.iterate(data, &mut run, local, screen)?;
+                Ok(run)
+            },
+        )
+        .collect::<Result<Vec<_>>>()?;
+    // The runs to continue: the caller's posture and the `keep` best.
+    let mut order: Vec<usize> = (0..runs.len()).collect();
+    let keys: Vec<(bool, f64)> = runs.iter().map(|r| r.rank(problem)).collect();
+    order.sort_by(|&a, &b| keys[a].0.cmp(&keys[b].0).then(keys[a].1.total_cmp(&keys[b].1)).then(a.cmp(&b)));
+    let mut keep = vec![screening.iterations == 0; runs.len()];
+    for &i in order.iter().take(screening.keep) {
+        keep[i] = true;
+    }
+    if q0.is_some() {
+        keep[0] = true;
+    }
+    // Phase 2: continue the kept runs; end every run.
+    let results = runs
+        .into_par_iter()
+        .zip(keep)
+        .map_init(
+            || problem.model.data(),
+            |data, (mut run, keep)| {
+                if keep {
+                    problem.iterate(data, &mut run, local, local.max_iterations)?;
+                }
+                let r = problem.end(data, run, local);
                 let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
                 if let Some(cb) = progress {
                     cb(Progress { finished, total });

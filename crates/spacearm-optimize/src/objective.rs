@@ -47,32 +47,52 @@ pub struct Evaluation {
 }
 
 impl PostureObjective {
-    /// Value and gradient at `q`. `phase1`: minimize the least `max |τᵢ|/τᵢ^lim` without limits
-    /// instead (used to reach a posture where the limits can be met).
-    pub(crate) fn evaluate(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask, phase1: bool) -> Result<Evaluation> {
+    /// The value at `q` with a zero gradient, and the inner problem it solved (for
+    /// [`PostureObjective::gradient`]): the SQP needs the gradient only at accepted points.
+    /// `phase1`: minimize the least `max |τᵢ|/τᵢ^lim` without limits instead (used to reach a
+    /// posture where the limits can be met).
+    pub(crate) fn value(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask, phase1: bool) -> Result<(Evaluation, Option<TorqueProblem>)> {
         let n = q.len();
         let p = match torque_problem(model, data, q, task) {
             Ok(p) => p,
-            Err(e) if is_posture_error(&e) => return Ok(undefined(n)),
+            Err(e) if is_posture_error(&e) => return Ok((undefined(n), None)),
             Err(e) => return Err(e),
         };
         let (p, cost) = if phase1 { (relaxed(&p), TorqueCost::MaxRatio) } else { (p, self.torque_cost()) };
         let inner = solve(&p, cost)?;
-        match self {
+        let value = match self {
+            PostureObjective::Torque(_) if !inner.is_solved() => f64::INFINITY,
+            PostureObjective::Torque(_) if phase1 => inner.cost * RELAX,
+            PostureObjective::Torque(_) => inner.cost,
+            _ => self.scalar(model, data, q, task)?,
+        };
+        Ok((Evaluation { value, gradient: DVector::zeros(n), inner, solves: 1 }, Some(p)))
+    }
+
+    /// Fills in `e.gradient` at `q` (zero where the value is not finite); `p` is the inner problem
+    /// [`PostureObjective::value`] returned.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn gradient(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        task: &HandTask,
+        phase1: bool,
+        p: Option<&TorqueProblem>,
+        e: &mut Evaluation,
+    ) -> Result<()> {
+        let n = q.len();
+        let Some(p) = p else { return Ok(()) };
+        if !e.value.is_finite() {
+            return Ok(());
+        }
+        e.gradient = match self {
             PostureObjective::Torque(_) => {
-                if !inner.is_solved() {
-                    return Ok(Evaluation { value: f64::INFINITY, gradient: DVector::zeros(n), inner, solves: 1 });
-                }
-                let gradient = envelope_gradient(model, data, q, task, &p, &inner, phase1)?;
-                let value = if phase1 { inner.cost * RELAX } else { inner.cost };
-                let gradient = if phase1 { gradient * RELAX } else { gradient };
-                Ok(Evaluation { value, gradient, inner, solves: 1 })
+                let gradient = envelope_gradient(model, data, q, task, p, &e.inner, phase1)?;
+                if phase1 { gradient * RELAX } else { gradient }
             }
             _ => {
-                let f0 = self.scalar(model, data, q, task)?;
-                if !f0.is_finite() {
-                    return Ok(Evaluation { value: f64::INFINITY, gradient: DVector::zeros(n), inner, solves: 1 });
-                }
                 let mut gradient = DVector::zeros(n);
                 let mut qq = q.to_vec();
                 for k in 0..n {
@@ -83,14 +103,15 @@ impl PostureObjective {
                     qq[k] = q[k];
                     gradient[k] = (fp - fm) / (2.0 * FD_STEP);
                 }
-                Ok(Evaluation { value: f0, gradient, inner, solves: 1 })
+                gradient
             }
-        }
+        };
+        Ok(())
     }
 
     /// The objective's value at `q` (no gradient): the inner optimum or the closed form.
     pub fn value_at(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<f64> {
-        Ok(self.evaluate(model, data, q, task, false)?.value)
+        Ok(self.value(model, data, q, task, false)?.0.value)
     }
 
     fn torque_cost(&self) -> TorqueCost {

@@ -1,7 +1,8 @@
 //! The outer problem of SPEC §5: minimize an objective over the joint angles within their
 //! limits, subject to optional constraints — a local SQP.
 //!
-//! Sℓ₁QP with a trust region (Fletcher): each iteration solves, with clarabel, the QP
+//! Sℓ₁QP with a trust region (Fletcher): each iteration solves the QP (with clarabel; without
+//! equality or inequality constraints it is a box QP, solved exactly by `boxqp`)
 //!
 //! ```text
 //! min_d  ∇fᵀd + ½dᵀBd + ρ(Σ eᵢ⁺ + eᵢ⁻ + Σ vⱼ)
@@ -12,8 +13,9 @@
 //! (always feasible), and accepts the step by the ratio of actual to predicted decrease of the
 //! exact penalty `f + ρ(‖c‖₁ + ‖min(g, 0)‖₁)`. `B` is a damped-BFGS (Powell) approximation of
 //! the Lagrangian's Hessian; `∇f` comes from [`crate::objective`], `∇c`, `∇g` by central
-//! differences of kinematics. Each start is first moved onto the equality constraints (the
-//! grasp pose) by Levenberg–Marquardt inverse kinematics. Where the limits cannot be met at the
+//! differences of kinematics — both only at accepted points (a rejected trial point costs one
+//! problem build and inner solve, not the `n` more of the gradient). Each start is first moved
+//! onto the equality constraints (the grasp pose) by Levenberg–Marquardt inverse kinematics. Where the limits cannot be met at the
 //! start, a first phase minimizes the required `max |τᵢ|/τᵢ^lim` until it drops below 1.
 
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -90,6 +92,9 @@ pub fn joint_bounds(model: &Model) -> (Vec<f64>, Vec<f64>) {
 struct Point {
     q: Vec<f64>,
     eval: Evaluation,
+    /// The inner problem at `q`, kept until the gradient is computed.
+    problem: Option<crate::inner::TorqueProblem>,
+    phase1: bool,
     c: DVector<f64>,
     g: DVector<f64>,
     jc: DMatrix<f64>,
@@ -106,13 +111,29 @@ pub struct OuterProblem<'a> {
 
 impl OuterProblem<'_> {
     fn point(&self, data: &mut Data, q: &[f64], phase1: bool, evals: &mut usize) -> Result<Point> {
-        let eval = self.objective.evaluate(self.model, data, q, self.task, phase1)?;
+        let mut p = self.trial(data, q, phase1, evals)?;
+        self.complete(data, &mut p)?;
+        Ok(p)
+    }
+
+    /// A trial point: objective value and constraint residuals only (a rejected step needs no
+    /// derivatives; [`OuterProblem::complete`] adds them on acceptance).
+    fn trial(&self, data: &mut Data, q: &[f64], phase1: bool, evals: &mut usize) -> Result<Point> {
+        let (eval, problem) = self.objective.value(self.model, data, q, self.task, phase1)?;
         *evals += 1;
         let c = self.constraints.equalities(self.model, data, q, self.task)?;
         let g = self.constraints.inequalities(self.model, data, q, self.task)?;
-        let jc = self.jacobian(data, q, c.len(), |p, d, x| p.constraints.equalities(p.model, d, x, p.task))?;
-        let jg = self.jacobian(data, q, g.len(), |p, d, x| p.constraints.inequalities(p.model, d, x, p.task))?;
-        Ok(Point { q: q.to_vec(), eval, c, g, jc, jg })
+        let (jc, jg) = (DMatrix::zeros(0, 0), DMatrix::zeros(0, 0));
+        Ok(Point { q: q.to_vec(), eval, problem, phase1, c, g, jc, jg })
+    }
+
+    /// The objective's gradient and the constraint Jacobians at a trial point.
+    fn complete(&self, data: &mut Data, p: &mut Point) -> Result<()> {
+        let problem = p.problem.take();
+        self.objective.gradient(self.model, data, &p.q, self.task, p.phase1, problem.as_ref(), &mut p.eval)?;
+        p.jc = self.jacobian(data, &p.q, p.c.len(), |s, d, x| s.constraints.equalities(s.model, d, x, s.task))?;
+        p.jg = self.jacobian(data, &p.q, p.g.len(), |s, d, x| s.constraints.inequalities(s.model, d, x, s.task))?;
+        Ok(())
     }
 
     /// Central-difference Jacobian (`rows` × n) of a constraint function at `q`.
@@ -176,6 +197,14 @@ impl OuterProblem<'_> {
 
     /// One local solve from `q0` (clamped into the joint bounds).
     pub fn local_solve(&self, data: &mut Data, q0: &[f64], settings: &LocalSettings) -> Result<LocalResult> {
+        let mut run = self.begin(data, q0, settings)?;
+        self.iterate(data, &mut run, settings, settings.max_iterations)?;
+        self.end(data, run, settings)
+    }
+
+    /// Starts a local solve at `q0`: clamps, restores the equality constraints, evaluates, and
+    /// enters phase 1 where the limits cannot be met.
+    pub(crate) fn begin(&self, data: &mut Data, q0: &[f64], settings: &LocalSettings) -> Result<LocalRun> {
         self.constraints.check()?;
         if q0.len() != self.model.nq() {
             return Err(OptimizeError::Shape {
@@ -190,7 +219,6 @@ impl OuterProblem<'_> {
         // Start on the constraint manifold (e.g. the hand at the grasp pose).
         let q = self.restore(data, &q, &lb, &ub)?;
         let mut evals = 0;
-        let mut iterations = 0;
         let is_torque = matches!(self.objective, PostureObjective::Torque(_));
         // Phase 1 when the limits cannot be met at the start.
         let mut phase1 = false;
@@ -202,77 +230,117 @@ impl OuterProblem<'_> {
                 cur = p1;
             }
         }
-        let mut radius = settings.initial_radius;
-        let mut rho = 10.0 * (1.0 + cur.eval.value.abs().min(1e6));
+        let rho = 10.0 * (1.0 + cur.eval.value.abs().min(1e6));
         let n = q.len();
-        let mut b = DMatrix::<f64>::identity(n, n) * (1.0 + cur.eval.gradient.norm());
-        // Merit after each iteration: stagnation over 8 iterations ends the solve (at a kink of
-        // Σ|τ| the last digits come only slowly).
-        let mut history: Vec<f64> = Vec::with_capacity(settings.max_iterations);
-        while iterations < settings.max_iterations && cur.eval.value.is_finite() {
-            iterations += 1;
-            let m_now = cur.eval.value + rho * self.violation(&cur);
+        let b = DMatrix::<f64>::identity(n, n) * (1.0 + cur.eval.gradient.norm());
+        Ok(LocalRun {
+            cur,
+            phase1,
+            radius: settings.initial_radius,
+            rho,
+            b,
+            history: Vec::with_capacity(settings.max_iterations),
+            iterations: 0,
+            evals,
+            stopped: false,
+            lb,
+            ub,
+        })
+    }
+
+    /// Runs SQP iterations until `run` stops (converged, stagnated, no finite objective) or has
+    /// done `max_iterations` in all (so a run can be resumed with a larger budget).
+    pub(crate) fn iterate(&self, data: &mut Data, run: &mut LocalRun, settings: &LocalSettings, max_iterations: usize) -> Result<()> {
+        let max_iterations = max_iterations.min(settings.max_iterations);
+        let n = run.cur.q.len();
+        let LocalRun { cur, phase1, radius, rho, b, history, iterations, evals, stopped, lb, ub } = run;
+        if *stopped {
+            return Ok(());
+        }
+        while *iterations < max_iterations {
+            if !cur.eval.value.is_finite() {
+                *stopped = true;
+                break;
+            }
+            *iterations += 1;
+            let m_now = cur.eval.value + *rho * self.violation(cur);
             history.push(m_now);
+            // Merit after each iteration: stagnation over 8 iterations ends the solve (at a kink
+            // of Σ|τ| the last digits come only slowly).
             if history.len() > 8 && history[history.len() - 9] - m_now <= settings.stagnation_tolerance * (1.0 + m_now.abs()) {
+                *stopped = true;
                 break;
             }
-            let Some((d, lambda, pred_model)) = qp_step(&cur, &b, rho, radius, &lb, &ub)? else { break };
-            rho = rho.max(2.0 * lambda.amax());
-            let merit = cur.eval.value + rho * self.violation(&cur);
-            let pred = merit - (cur.eval.value + pred_model(rho));
+            let Some((d, lambda, pred_model)) = qp_step(cur, b, *rho, *radius, lb, ub)? else {
+                *stopped = true;
+                break;
+            };
+            *rho = rho.max(2.0 * lambda.amax());
+            let merit = cur.eval.value + *rho * self.violation(cur);
+            let pred = merit - (cur.eval.value + pred_model(*rho));
             if pred <= settings.decrease_tolerance * (1.0 + cur.eval.value.abs()) {
+                *stopped = true;
                 break;
             }
-            let qn: Vec<f64> = cur.q.iter().zip(d.iter()).zip(lb.iter().zip(&ub)).map(|((x, s), (l, u))| (x + s).clamp(*l, *u)).collect();
-            let next = self.point(data, &qn, phase1, &mut evals)?;
-            let actual = merit - (next.eval.value + rho * self.violation(&next));
+            let qn: Vec<f64> = cur.q.iter().zip(d.iter()).zip(lb.iter().zip(ub.iter())).map(|((x, s), (l, u))| (x + s).clamp(*l, *u)).collect();
+            let mut next = self.trial(data, &qn, *phase1, evals)?;
+            let actual = merit - (next.eval.value + *rho * self.violation(&next));
             let ratio = if next.eval.value.is_finite() { actual / pred } else { -1.0 };
             let dnorm = d.amax();
             // Σ|τ| has kinks where a torque changes sign: shrink gently on failure and regrow
             // fast after a good step, so one kink does not leave the radius collapsed.
             if ratio < 0.25 {
-                radius = 0.5 * dnorm.max(settings.step_tolerance);
-            } else if ratio > 0.75 && dnorm > 0.9 * radius {
-                radius = (4.0 * radius).min(std::f64::consts::PI);
+                *radius = 0.5 * dnorm.max(settings.step_tolerance);
+            } else if ratio > 0.75 && dnorm > 0.9 * *radius {
+                *radius = (4.0 * *radius).min(std::f64::consts::PI);
             }
             if ratio > 0.1 {
+                self.complete(data, &mut next)?;
                 // Damped BFGS on the Lagrangian gradient ∇f + ∇cᵀλ_c − ∇gᵀλ_g.
                 let s = DVector::from_iterator(n, qn.iter().zip(&cur.q).map(|(a, b)| a - b));
                 let lag = |p: &Point| &p.eval.gradient + p.jc.transpose() * lambda.rows(0, p.c.len()) - p.jg.transpose() * lambda.rows(p.c.len(), p.g.len());
-                let y = lag(&next) - lag(&cur);
-                bfgs_update(&mut b, &s, &y);
-                cur = next;
-                if phase1 && cur.eval.value < 0.95 {
+                let y = lag(&next) - lag(cur);
+                bfgs_update(b, &s, &y);
+                *cur = next;
+                if *phase1 && cur.eval.value < 0.95 {
                     // The limits can now be met: switch to the real objective.
-                    let real = self.point(data, &cur.q, false, &mut evals)?;
+                    let real = self.point(data, &cur.q, false, evals)?;
                     if real.eval.value.is_finite() {
-                        phase1 = false;
-                        cur = real;
-                        rho = rho.max(10.0 * (1.0 + cur.eval.value.abs()));
-                        b = DMatrix::identity(n, n) * (1.0 + cur.eval.gradient.norm());
-                        radius = settings.initial_radius;
+                        *phase1 = false;
+                        *cur = real;
+                        *rho = rho.max(10.0 * (1.0 + cur.eval.value.abs()));
+                        *b = DMatrix::identity(n, n) * (1.0 + cur.eval.gradient.norm());
+                        *radius = settings.initial_radius;
                     }
                 }
                 if dnorm < settings.step_tolerance {
+                    *stopped = true;
                     break;
                 }
             }
-            if radius < settings.step_tolerance {
+            if *radius < settings.step_tolerance {
+                *stopped = true;
                 break;
             }
         }
+        Ok(())
+    }
+
+    /// Ends a run: its status (stopped by a criterion: converged; by the iteration budget:
+    /// max iterations; either at an infeasible point: infeasible) and result.
+    pub(crate) fn end(&self, data: &mut Data, run: LocalRun, _settings: &LocalSettings) -> Result<LocalResult> {
+        let LocalRun { mut cur, phase1, iterations, mut evals, stopped, .. } = run;
         if phase1 {
             // Never reached a posture where the limits can be met: report it with the real
             // (infinite) objective and the inner problem's diagnosis.
-            let real = self.point(data, &cur.q, false, &mut evals)?;
-            cur = real;
+            cur = self.point(data, &cur.q, false, &mut evals)?;
         }
         let equality_residual = cur.c.amax();
         let inequality_violation = cur.g.iter().map(|x| (-x).max(0.0)).fold(0.0, f64::max);
         let feasible = cur.eval.value.is_finite() && cur.eval.inner.is_solved() && equality_residual <= self.tolerance() && inequality_violation <= 1e-9;
         let status = if !feasible {
             LocalStatus::Infeasible
-        } else if iterations >= settings.max_iterations {
+        } else if !stopped {
             LocalStatus::MaxIterations
         } else {
             LocalStatus::Converged
@@ -290,6 +358,33 @@ impl OuterProblem<'_> {
     }
 }
 
+/// A local solve between iterations ([`OuterProblem::begin`], [`OuterProblem::iterate`],
+/// [`OuterProblem::end`]): the multi-start screens every start for a few iterations, then
+/// resumes the best.
+pub(crate) struct LocalRun {
+    cur: Point,
+    phase1: bool,
+    radius: f64,
+    rho: f64,
+    /// The damped-BFGS Hessian approximation.
+    b: DMatrix<f64>,
+    history: Vec<f64>,
+    iterations: usize,
+    evals: usize,
+    /// A stopping criterion (not the iteration budget) ended the run.
+    stopped: bool,
+    lb: Vec<f64>,
+    ub: Vec<f64>,
+}
+
+impl LocalRun {
+    /// For ranking runs: `(not yet admissible, objective)`.
+    pub(crate) fn rank(&self, problem: &OuterProblem<'_>) -> (bool, f64) {
+        let bad = self.phase1 || !self.cur.eval.value.is_finite() || problem.violation(&self.cur) > problem.tolerance();
+        (bad, self.cur.eval.value)
+    }
+}
+
 /// The Sℓ₁QP step: `(d, multipliers [λ_c; λ_g], model(ρ))`, where `model(ρ)` is the QP's
 /// predicted objective `∇fᵀd + ½dᵀBd + ρ(‖c + ∇c d‖₁ + ‖min(g + ∇g d, 0)‖₁)` without `f`.
 #[allow(clippy::type_complexity)]
@@ -303,6 +398,16 @@ fn qp_step(
 ) -> Result<Option<(DVector<f64>, DVector<f64>, Box<dyn Fn(f64) -> f64>)>> {
     let n = p.q.len();
     let (ne, ni) = (p.c.len(), p.g.len());
+    if ne + ni == 0 {
+        // Only the box max(lb − φ, −Δ) ≤ d ≤ min(ub − φ, Δ): the exact dense active set.
+        let hi: Vec<f64> = (0..n).map(|k| (ub[k] - p.q[k]).min(radius).max(0.0)).collect();
+        let lo: Vec<f64> = (0..n).map(|k| -(p.q[k] - lb[k]).min(radius).max(0.0)).collect();
+        if let Some(d) = crate::boxqp::solve(b, &p.eval.gradient, &lo, &hi) {
+            let quad = 0.5 * d.dot(&(b * &d));
+            let lin = p.eval.gradient.dot(&d);
+            return Ok(Some((d, DVector::zeros(0), Box::new(move |_| lin + quad))));
+        }
+    }
     // x = [d (n), e⁺ (ne), e⁻ (ne), v (ni)]
     let nx = n + 2 * ne + ni;
     let rows = ne + ni + 2 * n + 2 * ne + ni;

@@ -1,6 +1,7 @@
 //! Batch calls: one computation over a `(k, nq)` stack of postures on every core (rayon), with
-//! the GIL released. Each worker clones the robot's `Data` once (`for_each_init`) and runs the
-//! very function a single call runs, so a batch equals a loop of single calls bit for bit.
+//! the GIL released. Each worker job clones the robot's `Data` (and the capability workspace, if
+//! any) once (`for_each_init`) and runs the very function a single call runs, so a batch equals a
+//! loop of single calls bit for bit.
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -8,7 +9,6 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use numpy::{PyArray1, PyArrayDyn};
 use pyo3::prelude::*;
 use rayon::prelude::*;
-use spacearm::dynamics::Data;
 
 use crate::convert::owned_out;
 use crate::errors::{Error, value_error};
@@ -56,11 +56,12 @@ pub(crate) struct Records<const N: usize> {
     pub valid: Vec<bool>,
 }
 
-/// Runs `row(data, q_i, outs_i)` for every posture `q_i` (row `i` of `qs`, `nq` entries), where
+/// Runs `row(work, q_i, outs_i)` for every posture `q_i` (row `i` of `qs`, `nq` entries), where
 /// `outs_i[f]` is row `i` of output field `f` (`widths[f]` numbers), in parallel over blocks of
-/// postures, each worker with its own clone of `template`. Call it inside `py.detach`.
-pub(crate) fn run<const N: usize, F>(
-    template: &Data,
+/// postures, each worker with its own clone of `template` (a `Data`, or a `Data` with a
+/// capability workspace). Call it inside `py.detach`.
+pub(crate) fn run<const N: usize, S, F>(
+    template: &S,
     qs: &[f64],
     nq: usize,
     k: usize,
@@ -69,7 +70,8 @@ pub(crate) fn run<const N: usize, F>(
     row: F,
 ) -> Result<Records<N>, BatchError>
 where
-    F: Fn(&mut Data, &[f64], &mut [&mut [f64]; N]) -> Result<(), Error> + Sync,
+    S: Clone + Send + Sync,
+    F: Fn(&mut S, &[f64], &mut [&mut [f64]; N]) -> Result<(), Error> + Sync,
 {
     let mut fields: [Vec<f64>; N] = widths.map(|w| vec![0.0; k * w]);
     let mut valid = vec![false; k];

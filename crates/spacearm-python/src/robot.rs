@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 use pyo3::sync::MutexExt;
 use pyo3::types::PyTuple;
 use spacearm::capability::free_flying::effective_payload_on_axes;
-use spacearm::capability::{Ellipsoid as RustEllipsoid, ImeVariant, PayloadInertia, Task, TaskAxes, fixed_base, free_flying as ff_cap};
+use spacearm::capability::{Ellipsoid as RustEllipsoid, ImeVariant, ImeWorkspace, PayloadInertia, Task, TaskAxes, fixed_base};
 use spacearm::dynamics::{
     Data, ModelData, Payload as RustPayload, aba, center_of_mass, crba, frame_jacobian, frame_placement, free_flying, gravity_torques, nonlinear_effects, rnea,
 };
@@ -39,6 +39,8 @@ pub struct Robot {
 
 pub(crate) struct State {
     pub(crate) data: Data,
+    /// The free-flying capability workspace of the last task asked (floating base).
+    ws: Option<ImeWorkspace>,
     base_position: [f64; 3],
     base_quaternion: [f64; 4],
 }
@@ -71,23 +73,41 @@ pub(crate) struct CapRequest {
     qd: Vec<f64>,
 }
 
-/// The ellipsoid of `req` at `q`: the one function single and batch calls share.
-pub(crate) fn capability(model: &Model, data: &mut Data, q: &[f64], req: &CapRequest) -> Result<RustEllipsoid, Error> {
-    let floating = model.is_floating();
-    Ok(match (req.kind, floating) {
-        (Kind::Ime, false) => {
+/// `f` of the ellipsoid of `req` at `q`: the one function single and batch calls share. A
+/// floating base goes through the allocation-free [`ImeWorkspace`] in `ws` (made, or remade, for
+/// `req.task` when it holds another task's).
+pub(crate) fn capability<R>(
+    model: &Model,
+    data: &mut Data,
+    ws: &mut Option<ImeWorkspace>,
+    q: &[f64],
+    req: &CapRequest,
+    f: impl FnOnce(&RustEllipsoid) -> Result<R, Error>,
+) -> Result<R, Error> {
+    if model.is_floating() {
+        let w = match ws {
+            Some(w) if w.task() == &req.task => w,
+            _ => ws.insert(ImeWorkspace::new(model, &req.task)?),
+        };
+        let e = match req.kind {
+            Kind::Ime => {
+                let p = req.payload.as_ref().ok_or(Error::Internal("free-flying IME without a payload"))?;
+                w.ime(model, data, q, p, req.variant)?
+            }
+            Kind::Dme => w.dme(model, data, q, req.variant)?,
+            Kind::Mfe => w.mfe(model, data, q, req.variant)?,
+        };
+        return f(e);
+    }
+    let e = match req.kind {
+        Kind::Ime => {
             let mp = req.fixed_payload.as_ref().ok_or(Error::Internal("fixed-base IME without a payload"))?;
             fixed_base::ime_at(model, data, q, &req.qd, &req.task, mp, req.variant)?
         }
-        (Kind::Ime, true) => {
-            let p = req.payload.as_ref().ok_or(Error::Internal("free-flying IME without a payload"))?;
-            ff_cap::ime_at(model, data, q, &req.task, p, req.variant)?
-        }
-        (Kind::Dme, false) => fixed_base::dme_at(model, data, q, &req.qd, &req.task, req.variant)?,
-        (Kind::Dme, true) => ff_cap::dme_at(model, data, q, &req.task, req.variant)?,
-        (Kind::Mfe, false) => fixed_base::mfe_at(model, data, q, &req.task)?,
-        (Kind::Mfe, true) => ff_cap::mfe_at(model, data, q, &req.task, req.variant)?,
-    })
+        Kind::Dme => fixed_base::dme_at(model, data, q, &req.qd, &req.task, req.variant)?,
+        Kind::Mfe => fixed_base::mfe_at(model, data, q, &req.task)?,
+    };
+    f(&e)
 }
 
 /// `M_p` on the task axes of a fixed-base arm for `payload`: the payload's `W` seen on the task
@@ -124,7 +144,7 @@ fn write_ellipsoid(e: &RustEllipsoid, direction: Option<&DVector<f64>>, out: &mu
 impl Robot {
     pub(crate) fn from_model(model: Model) -> Self {
         let data = model.data();
-        Robot { model, state: Mutex::new(State { data, base_position: [0.0; 3], base_quaternion: [0.0, 0.0, 0.0, 1.0] }) }
+        Robot { model, state: Mutex::new(State { data, ws: None, base_position: [0.0; 3], base_quaternion: [0.0, 0.0, 0.0, 1.0] }) }
     }
 
     /// The robot's `Data`. Waiting for it detaches from the interpreter: another thread may hold
@@ -186,8 +206,9 @@ impl Robot {
 
     fn single(&self, q: &Bound<'_, PyAny>, req: CapRequest) -> PyResult<Ellipsoid> {
         let q_vec = self.q_arg(q)?;
-        let mut s = self.lock(q.py());
-        let e = capability(&self.model, &mut s.data, &q_vec, &req)?;
+        let mut guard = self.lock(q.py());
+        let s = &mut *guard;
+        let e = capability(&self.model, &mut s.data, &mut s.ws, &q_vec, &req, |e| Ok(e.clone()))?;
         Ok(Ellipsoid::new(e, req.kind, req.task.axes))
     }
 
@@ -212,14 +233,18 @@ impl Robot {
                 Some(d)
             }
         };
-        let template = self.lock(py).data.clone();
         let model = &self.model;
+        let template = {
+            let s = self.lock(py);
+            // A task the workspace refuses fails in every row instead (as `on_error` says).
+            let ws = if model.is_floating() { ImeWorkspace::new(model, &req.task).ok() } else { None };
+            (s.data.clone(), ws)
+        };
         let nq = model.nq();
         let mut rec = py
             .detach(|| {
-                batch::run(&template, &qs, nq, k, ellipsoid_widths(m), on_error, |data, q, out| {
-                    let e = capability(model, data, q, &req)?;
-                    write_ellipsoid(&e, direction.as_ref(), out)
+                batch::run(&template, &qs, nq, k, ellipsoid_widths(m), on_error, |(data, ws), q, out| {
+                    capability(model, data, ws, q, &req, |e| write_ellipsoid(e, direction.as_ref(), out))
                 })
             })
             .map_err(|e| batch_error(py, e))?;

@@ -1,0 +1,118 @@
+//! The payload on a subset of the task axes, fixed size: the Schur complement of
+//! [`crate::free_flying::effective_payload_on_axes`] without allocating.
+
+use nalgebra::Matrix6;
+use spacearm_dynamics::linalg::cholesky_in_place;
+
+use crate::error::{CapabilityError, Result};
+use crate::free_flying::PAYLOAD_RANK_RTOL;
+use crate::task::TaskAxes;
+
+/// `M_p = ws_tt − ws_tn ws_nn⁺ ws_nt` on `axes` (the leading `M × M` block of the result), as
+/// [`crate::free_flying::effective_payload_on_axes`]: `((W·S)⁻¹)_tt⁻¹` when `ws_nn` is well
+/// inside [`PAYLOAD_RANK_RTOL`] of being singular (one Cholesky), else through its eigenvalues.
+pub fn effective_payload_on_axes_into(ws: &Matrix6<f64>, axes: &TaskAxes) -> Result<Matrix6<f64>> {
+    let (t, m) = axes_of(axes, true);
+    let (n, k) = axes_of(axes, false);
+    let mut out = Matrix6::zeros();
+    for i in 0..m {
+        for j in 0..m {
+            out[(i, j)] = ws[(t[i], t[j])];
+        }
+    }
+    if k == 0 {
+        return Ok(out);
+    }
+    let mut nn = Matrix6::zeros();
+    for i in 0..k {
+        for j in 0..k {
+            nn[(i, j)] = ws[(n[i], n[j])];
+        }
+    }
+    let nn_pinv = match well_conditioned_inverse(&nn, k, ws) {
+        Some(inv) => inv,
+        None => eigen_pinv(&nn, ws),
+    };
+    // out −= tn · nn⁺ · tnᵀ
+    for i in 0..m {
+        for j in 0..m {
+            let mut s = 0.0;
+            for a in 0..k {
+                for b in 0..k {
+                    s += ws[(t[i], n[a])] * nn_pinv[(a, b)] * ws[(n[b], t[j])];
+                }
+            }
+            out[(i, j)] -= s;
+        }
+    }
+    for i in 0..m {
+        for j in i + 1..m {
+            let s = 0.5 * (out[(i, j)] + out[(j, i)]);
+            out[(i, j)] = s;
+            out[(j, i)] = s;
+        }
+    }
+    if out.iter().all(|x| x.is_finite()) { Ok(out) } else { Err(CapabilityError::Numerical { what: "the effective payload on the task axes" }) }
+}
+
+/// Selected (or, `selected = false`, the other) axes of `axes`, ascending, and their count.
+pub(crate) fn axes_of(axes: &TaskAxes, selected: bool) -> ([usize; 6], usize) {
+    let mut idx = [0; 6];
+    let mut m = 0;
+    for (i, axis) in crate::task::TaskAxis::ALL.iter().enumerate() {
+        if axes.contains(*axis) == selected {
+            idx[m] = i;
+            m += 1;
+        }
+    }
+    (idx, m)
+}
+
+/// `nn⁻¹` (leading `k × k`) when every eigenvalue of `nn` provably exceeds
+/// `PAYLOAD_RANK_RTOL · λ_max(ws)`: `λ_min(nn) ≥ 1/‖nn⁻¹‖_F` and `λ_max(ws) ≤ tr(ws)`.
+fn well_conditioned_inverse(nn: &Matrix6<f64>, k: usize, ws: &Matrix6<f64>) -> Option<Matrix6<f64>> {
+    let mut l = *nn;
+    cholesky_in_place(&mut l, k).ok()?;
+    let mut inv = Matrix6::zeros();
+    for c in 0..k {
+        // Solve L Lᵀ x = e_c.
+        let mut x = [0.0f64; 6];
+        x[c] = 1.0;
+        for i in 0..k {
+            let mut s = x[i];
+            for j in 0..i {
+                s -= l[(i, j)] * x[j];
+            }
+            x[i] = s / l[(i, i)];
+        }
+        for i in (0..k).rev() {
+            let mut s = x[i];
+            for j in i + 1..k {
+                s -= l[(j, i)] * x[j];
+            }
+            x[i] = s / l[(i, i)];
+        }
+        for i in 0..k {
+            inv[(i, c)] = x[i];
+        }
+    }
+    let norm = crate::small_linalg::frobenius(&inv, k);
+    let trace = ws.trace();
+    (norm.is_finite() && 1.0 / norm > 2.0 * PAYLOAD_RANK_RTOL * trace).then_some(inv)
+}
+
+/// `nn⁺` dropping eigenvalues at or below `PAYLOAD_RANK_RTOL · max |λ(ws)|` (the zero padding
+/// of `nn` beyond `k` only adds dropped zero eigenvalues).
+fn eigen_pinv(nn: &Matrix6<f64>, ws: &Matrix6<f64>) -> Matrix6<f64> {
+    let scale = ws.symmetric_eigenvalues().amax();
+    let eig = nn.symmetric_eigen();
+    let mut pinv = Matrix6::zeros();
+    for i in 0..6 {
+        let l = eig.eigenvalues[i];
+        if l > PAYLOAD_RANK_RTOL * scale {
+            let v = eig.eigenvectors.column(i);
+            pinv += v * v.transpose() / l;
+        }
+    }
+    pinv
+}

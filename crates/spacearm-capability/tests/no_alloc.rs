@@ -1,0 +1,95 @@
+//! After setup (`model.data()`, `ImeWorkspace::new`), the free-flying capability path allocates
+//! nothing: `free_flying`, `free_flying_terms`, `jstar_hstar`, `W·S` (`effective_payload`,
+//! `effective_payload_of`), `M_p` on the task axes, `q_star_into`, and the IME / MFE / DME of
+//! `ImeWorkspace` for every task subset and variant.
+#[path = "../../spacearm-dynamics/tests/common/mod.rs"]
+mod dyn_common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use dyn_common::{Rng, random_tree};
+use nalgebra::{DMatrix, Matrix3, Vector3};
+use spacearm_capability::{ImeVariant, ImeWorkspace, Task, TaskAxes, TorqueLimits, effective_payload_on_axes_into};
+use spacearm_dynamics::{ModelData, Payload, effective_payload, effective_payload_of, free_flying, free_flying_terms, jstar_hstar, q_star_into};
+use spacearm_model::{Base, FrameId, Model};
+
+struct CountingAlloc;
+thread_local! { static ALLOCS: Cell<usize> = const { Cell::new(0) }; }
+unsafe impl GlobalAlloc for CountingAlloc {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+#[global_allocator]
+static GLOBAL: CountingAlloc = CountingAlloc;
+
+fn count(f: impl FnOnce()) -> usize {
+    let before = ALLOCS.with(|c| c.get());
+    f();
+    ALLOCS.with(|c| c.get()) - before
+}
+
+/// Evaluates and discards (a `&T` result too).
+fn ignore<T>(_: T) {}
+
+fn check(model: &Model, frame: FrameId, q: &[f64], label: &str) {
+    let n = model.nq();
+    let mut data = model.data();
+    let rigid = Payload::new(50.0, Vector3::new(0.1, -0.2, 0.3), Matrix3::from_diagonal(&Vector3::new(2.0, 3.0, 4.0))).unwrap();
+    let point = Payload::point_mass(20.0).unwrap();
+    let w = rigid.spatial_inertia();
+    let mut out = DMatrix::zeros(n, 6);
+    let ffc = free_flying(model, &mut data, q, frame).unwrap().clone(); // warm up
+    let dynamics: [(&str, usize); 7] = [
+        ("free_flying", count(|| ignore(free_flying(model, &mut data, q, frame).unwrap()))),
+        ("free_flying_terms", count(|| ignore(free_flying_terms(model, &mut data, q, frame).unwrap()))),
+        ("jstar_hstar", count(|| ignore(jstar_hstar(model, &mut data, q, frame).unwrap()))),
+        ("effective_payload", count(|| ignore(effective_payload(&ffc, &w).unwrap()))),
+        ("effective_payload_of", count(|| ignore(effective_payload_of(&ffc, &rigid).unwrap()))),
+        (
+            "q_star_into (rigid)",
+            count(|| {
+                let ff = free_flying(model, &mut data, q, frame).unwrap();
+                q_star_into(ff, &w, &mut out).unwrap()
+            }),
+        ),
+        ("q_star_into (point mass)", count(|| q_star_into(&ffc, &point.spatial_inertia(), &mut out).unwrap())),
+    ];
+    for (what, allocs) in dynamics {
+        assert_eq!(allocs, 0, "{label}: {what} allocated {allocs} times");
+    }
+    for axes in [TaskAxes::ALL, TaskAxes::LINEAR, TaskAxes::ANGULAR, TaskAxes::from_names(&["vx", "wz"]).unwrap()] {
+        let ws6 = effective_payload_of(&ffc, &point).unwrap();
+        assert_eq!(count(|| ignore(effective_payload_on_axes_into(&ws6, &axes).unwrap())), 0, "{label}: M_p on {axes}");
+        for limits in [TorqueLimits::FromModel, TorqueLimits::Given(vec![25.0; n])] {
+            let task = Task::new(frame).axes(axes).torque_limits(limits);
+            let mut ws = ImeWorkspace::new(model, &task).unwrap();
+            for variant in [ImeVariant::Paper, ImeVariant::TorqueOptimal] {
+                let _ = ws.ime(model, &mut data, q, &rigid, variant).unwrap(); // warm up
+                let calls: [(&str, usize); 4] = [
+                    ("ime (rigid)", count(|| ignore(ws.ime(model, &mut data, q, &rigid, variant).unwrap()))),
+                    ("ime (point mass)", count(|| ignore(ws.ime(model, &mut data, q, &point, variant)))),
+                    ("mfe", count(|| ignore(ws.mfe(model, &mut data, q, variant).unwrap()))),
+                    ("dme", count(|| ignore(ws.dme(model, &mut data, q, variant).unwrap()))),
+                ];
+                for (what, allocs) in calls {
+                    assert_eq!(allocs, 0, "{label}: {what} on {axes}, {variant:?}, allocated {allocs} times");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn free_flying_capability_path_does_not_allocate() {
+    let model = random_tree(31, 7, Base::Floating);
+    let q = Rng(31).vec(7, -1.0, 1.0);
+    check(&model, FrameId(model.frames().len() - 1), &q, "random tree");
+    let sat7 = Model::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/models/sat7.urdf"), Base::Floating).unwrap();
+    check(&sat7, sat7.frame_id("hand").unwrap(), &[0.1, -0.9, 0.7, 1.1, -0.3, 0.5, 0.2], "sat7");
+}

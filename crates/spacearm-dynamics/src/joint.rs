@@ -1,0 +1,174 @@
+//! The one place joint types live (RBDA §4.4, `jcalc`): the joint transform `λXᵢ(q)` and the
+//! motion subspace `Sᵢ` of a revolute or prismatic joint, specialized once per model for axes
+//! that are exactly `±x`, `±y` or `±z` (the usual URDF case), with a general-axis fallback.
+
+use nalgebra::{Matrix3, Vector3};
+use spacearm_model::Joint;
+
+use crate::spatial::{Force, Motion, Se3, axis_angle};
+
+/// Where the unit axis points, classified exactly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Axis {
+    /// `σ eₖ`: coordinate `k` with sign `σ = ±1`.
+    Canonical {
+        k: usize,
+        sign: f64,
+    },
+    General(Vector3<f64>),
+}
+
+impl Axis {
+    fn classify(a: &Vector3<f64>) -> Axis {
+        for k in 0..3 {
+            let (o1, o2) = ((k + 1) % 3, (k + 2) % 3);
+            if a[o1] == 0.0 && a[o2] == 0.0 && a[k].abs() == 1.0 {
+                return Axis::Canonical { k, sign: a[k] };
+            }
+        }
+        Axis::General(*a)
+    }
+}
+
+/// A one-degree-of-freedom joint: its placement `λX_J` at `q = 0` and its axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct JointModel {
+    pub placement: Se3,
+    pub axis: Axis,
+    pub prismatic: bool,
+    /// The placement's rotation is exactly the identity (no 3×3 product needed).
+    placement_rot_identity: bool,
+}
+
+impl JointModel {
+    pub fn new(joint: &Joint) -> Self {
+        let placement = Se3::from_isometry(&joint.placement);
+        let placement_rot_identity = placement.rot == Matrix3::identity();
+        Self { placement, axis: Axis::classify(&joint.axis), prismatic: joint.is_prismatic(), placement_rot_identity }
+    }
+
+    /// The unit axis in the body frame.
+    #[inline]
+    pub fn axis_vector(&self) -> Vector3<f64> {
+        match self.axis {
+            Axis::Canonical { k, sign } => {
+                let mut a = Vector3::zeros();
+                a[k] = sign;
+                a
+            }
+            Axis::General(a) => a,
+        }
+    }
+
+    /// `Sᵢ` in the body frame.
+    #[inline]
+    pub fn subspace(&self) -> Motion {
+        let a = self.axis_vector();
+        if self.prismatic { Motion::new(a, Vector3::zeros()) } else { Motion::new(Vector3::zeros(), a) }
+    }
+
+    /// `Sᵢ q̇`.
+    #[inline]
+    pub fn motion(&self, qd: f64) -> Motion {
+        self.subspace().scale(qd)
+    }
+
+    /// `Sᵢᵀ f` (one component for a canonical axis).
+    #[inline]
+    pub fn dot_force(&self, f: &Force) -> f64 {
+        let m = if self.prismatic { &f.f } else { &f.n };
+        match self.axis {
+            Axis::Canonical { k, sign } => sign * component(m, k),
+            Axis::General(a) => a.dot(m),
+        }
+    }
+
+    /// `x.rot · axis` for a pose `x` of the body (a column of `x.rot` for a canonical axis).
+    #[inline]
+    pub fn rotate_axis(&self, rot: &Matrix3<f64>) -> Vector3<f64> {
+        match self.axis {
+            Axis::Canonical { k, sign } => column(rot, k) * sign,
+            Axis::General(a) => rot * a,
+        }
+    }
+
+    /// `⁰Sᵢ = ⁰Xᵢ Sᵢ`: the motion subspace in world coordinates, given the body's world pose.
+    #[inline]
+    pub fn world_subspace(&self, o_x: &Se3) -> Motion {
+        let a = self.rotate_axis(&o_x.rot);
+        if self.prismatic { Motion::new(a, Vector3::zeros()) } else { Motion::new(o_x.trans.cross(&a), a) }
+    }
+
+    /// `λXᵢ(q) = λX_J X_J(q)` (RBDA Table 4.1: rotation about or translation along the axis).
+    #[inline]
+    pub fn transform(&self, q: f64) -> Se3 {
+        let p = &self.placement;
+        if self.prismatic {
+            return Se3 { rot: p.rot, trans: p.trans + self.rotate_axis(&p.rot) * q };
+        }
+        match self.axis {
+            Axis::Canonical { k, sign } => Se3 { rot: rotate_columns(&p.rot, k, (sign * q).sin_cos()), trans: p.trans },
+            Axis::General(a) => Se3 { rot: p.rot * axis_angle(&a, q), trans: p.trans },
+        }
+    }
+
+    /// `(λXᵢ(q), ⁰Xᵢ = ⁰Xλ λXᵢ)` given the parent's world pose `o_parent`.
+    #[inline(always)]
+    pub fn poses(&self, q: f64, o_parent: &Se3) -> (Se3, Se3) {
+        match self.axis {
+            Axis::Canonical { k, sign } if !self.prismatic && self.placement_rot_identity => {
+                // ⁰Rᵢ = ⁰Rλ rot_k(σq): two columns instead of a 3×3 product.
+                let sc = (sign * q).sin_cos();
+                let li = Se3 { rot: rotate_columns(&self.placement.rot, k, sc), trans: self.placement.trans };
+                let o = Se3 { rot: rotate_columns(&o_parent.rot, k, sc), trans: o_parent.transform_point(&li.trans) };
+                (li, o)
+            }
+            _ => {
+                let li = self.transform(q);
+                (li, o_parent.compose(&li))
+            }
+        }
+    }
+}
+
+/// `R · rot_k(θ)` with `(sin θ, cos θ)`: a rotation about coordinate axis `k` mixes only the
+/// other two columns (constant indices, so the matrix stays in registers).
+#[inline(always)]
+fn rotate_columns(r: &Matrix3<f64>, k: usize, sc: (f64, f64)) -> Matrix3<f64> {
+    match k {
+        0 => mix_columns::<1, 2>(r, sc),
+        1 => mix_columns::<2, 0>(r, sc),
+        _ => mix_columns::<0, 1>(r, sc),
+    }
+}
+
+#[inline(always)]
+fn mix_columns<const I: usize, const J: usize>(r: &Matrix3<f64>, (s, c): (f64, f64)) -> Matrix3<f64> {
+    let mut out = *r;
+    for row in 0..3 {
+        let (a, b) = (r[(row, I)], r[(row, J)]);
+        out[(row, I)] = a * c + b * s;
+        out[(row, J)] = b * c - a * s;
+    }
+    out
+}
+
+/// Coordinate `k` of `x`, `k` dispatched to a constant index.
+#[inline(always)]
+fn component(x: &Vector3<f64>, k: usize) -> f64 {
+    match k {
+        0 => x.x,
+        1 => x.y,
+        _ => x.z,
+    }
+}
+
+/// Column `k` of `r`, `k` dispatched to a constant index.
+#[inline(always)]
+fn column(r: &Matrix3<f64>, k: usize) -> Vector3<f64> {
+    match k {
+        0 => r.fixed_view::<3, 1>(0, 0).into_owned(),
+        1 => r.fixed_view::<3, 1>(0, 1).into_owned(),
+        _ => r.fixed_view::<3, 1>(0, 2).into_owned(),
+    }
+}
