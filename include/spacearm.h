@@ -323,7 +323,8 @@ int sa_payload_in_world(const sa_payload *in_hand, const double *hand_rotation, 
 //   ellipsoid's length along it (normalized here; e.g. [1,0,0,0,0,0] = the largest pure force
 //   along world +x with zero moment, N); `length_out` must then not be NULL.
 //
-// Allocates temporaries (freed before it returns). Floating base only.
+// The first call for a task (frame, torque limits) allocates the IME buffers in `data`; later
+// calls with the same task allocate nothing. Floating base only.
 //
 // # Safety
 // Handles NULL or live; each array NULL or of its stated length; outputs not overlapping inputs.

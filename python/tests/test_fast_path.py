@@ -118,3 +118,40 @@ def test_errors_are_typed_and_leave_the_robot_usable(sat):
     b = sat.ime_batch(np.vstack([q + 0.3, q - 0.3]), "hand", 10.0, axes=AX3)
     assert b.valid.all()
     np.testing.assert_array_equal(b.radii[0], e.radii)
+
+
+def test_q_in_any_form_gives_the_same_set(sat):
+    """The fast input path (1-D float64 arrays, lists and tuples of floats) and the general one
+    (numpy.asarray: ints, float32, strided views, numpy scalars) read q alike."""
+    q = np.random.default_rng(7).uniform(-1.0, 1.0, sat.nq)
+    ref = sat.ime(q, "hand", 30.0, axes=AX3)
+    wide = np.zeros((sat.nq, 2))
+    wide[:, 0] = q
+    for form in [q.copy(), list(q), tuple(q), wide[:, 0], [np.float64(x) for x in q], np.array(q, order="F")[::-1][::-1]]:
+        e = sat.ime(form, "hand", 30.0, axes=AX3)
+        np.testing.assert_array_equal(e.radii, ref.radii)
+        np.testing.assert_array_equal(e.axes, ref.axes)
+        assert e.index == ref.index
+    qi = [0, 1, 0, -1, 0, 1, 0]
+    np.testing.assert_array_equal(sat.ime(qi, "hand", 30.0, axes=AX3).radii, sat.ime(np.array(qi, dtype=float), "hand", 30.0, axes=AX3).radii)
+    # Errors are those of the general path, whatever the form.
+    bad = list(q)
+    bad[3] = float("nan")
+    for form in [bad, tuple(bad), np.array(bad)]:
+        with pytest.raises(ValueError, match=r"q.*entry \[3\] is not finite"):
+            sat.ime(form, "hand", 30.0)
+    for form in [list(q[:-1]), q[:-1], [True] * sat.nq, ["0.1"] * sat.nq]:
+        with pytest.raises(ValueError, match="q"):
+            sat.ime(form, "hand", 30.0)
+
+
+def test_ellipsoid_attributes_keep_their_types(sat):
+    e = sat.ime(np.full(sat.nq, 0.3), "hand", spacearm.Payload(30.0, inertia=[1.0, 1.0, 1.0]), axes=["vx", "wz"])
+    assert e.task_axes == ["vx", "wz"] and e.units == ["N", "N·m"] and e.dim == 2
+    assert e.radii.shape == (2,) and e.axes.shape == (2, 2) and e.center.shape == (2,)
+    assert e.radii.dtype == np.float64 and e.axes.flags["C_CONTIGUOUS"]
+    assert repr(e).startswith("Ellipsoid(kind='ime', task_axes=[vx, wz], radii=[")
+    s = e.section(["wz"])
+    assert s.task_axes == ["wz"] and s.radii.shape == (1,)
+    with pytest.raises(ValueError, match="not one of this set's task axes"):
+        e.section(["vy"])

@@ -8,7 +8,8 @@
 //!
 //! Allocation: [`sa_model_from_urdf_file`], [`sa_model_from_urdf_string`] and [`sa_data_new`]
 //! allocate; the dynamics calls do not on success (`tests/no_alloc.rs` checks it);
-//! [`sa_free_flying_ime`] allocates temporaries. A failure may allocate its message.
+//! [`sa_free_flying_ime`] allocates its buffers on the first call for a task (frame, torque
+//! limits) and nothing after that. A failure may allocate its message.
 
 #![allow(non_camel_case_types)]
 
@@ -18,8 +19,7 @@ use std::fmt::Display;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3};
-use spacearm_capability::free_flying::ime_at;
-use spacearm_capability::{CapabilityError, ImeVariant, Task, TorqueLimits};
+use spacearm_capability::{CapabilityError, ImeVariant, ImeWorkspace, Task, TorqueLimits};
 use spacearm_dynamics::{Data, DynamicsError, Payload, aba, center_of_mass, crba, frame_jacobian, frame_placement, free_flying, q_star_into, rnea};
 use spacearm_model::{Base, FrameId, Model, ModelError};
 
@@ -62,6 +62,10 @@ pub struct sa_data {
     nv: usize,
     nframes: usize,
     q_star: DMatrix<f64>,
+    /// The IME buffers of the last `sa_free_flying_ime` task (frame, limits), made on its first
+    /// call and reused while the task stays the same, so repeated calls allocate nothing.
+    ime: Option<ImeWorkspace>,
+    direction: DVector<f64>,
 }
 
 /// A rigid payload held at a frame, as in the Rust `Payload`: `mass` (kg, > 0), `com` (m) the
@@ -479,7 +483,15 @@ pub unsafe extern "C" fn sa_data_new(model: *const sa_model, out: *mut *mut sa_d
         *out = std::ptr::null_mut();
         // SAFETY: contract.
         let model = unsafe { model_ref(model)? };
-        let d = sa_data { data: Data::new(model), nq: model.nq(), nv: model.nv(), nframes: model.frames().len(), q_star: DMatrix::zeros(model.nq(), 6) };
+        let d = sa_data {
+            data: Data::new(model),
+            nq: model.nq(),
+            nv: model.nv(),
+            nframes: model.frames().len(),
+            q_star: DMatrix::zeros(model.nq(), 6),
+            ime: None,
+            direction: DVector::zeros(6),
+        };
         *out = Box::into_raw(Box::new(d));
         Ok(())
     })
@@ -823,7 +835,8 @@ pub unsafe extern "C" fn sa_payload_in_world(in_hand: *const sa_payload, hand_ro
 ///   ellipsoid's length along it (normalized here; e.g. [1,0,0,0,0,0] = the largest pure force
 ///   along world +x with zero moment, N); `length_out` must then not be NULL.
 ///
-/// Allocates temporaries (freed before it returns). Floating base only.
+/// The first call for a task (frame, torque limits) allocates the IME buffers in `data`; later
+/// calls with the same task allocate nothing. Floating base only.
 ///
 /// # Safety
 /// Handles NULL or live; each array NULL or of its stated length; outputs not overlapping inputs.
@@ -853,10 +866,10 @@ pub unsafe extern "C" fn sa_free_flying_ime(
         // SAFETY: contract.
         let p = payload_of(unsafe { payload.as_ref() }.ok_or_else(|| null("payload"))?)?;
         let limits = if torque_limits.is_null() {
-            TorqueLimits::FromModel
+            None
         } else {
             // SAFETY: contract.
-            TorqueLimits::Given(unsafe { input("torque_limits", torque_limits, torque_limits_len, n)? }.to_vec())
+            Some(unsafe { input("torque_limits", torque_limits, torque_limits_len, n)? })
         };
         let variant = match variant {
             SA_IME_PAPER => ImeVariant::Paper,
@@ -876,8 +889,23 @@ pub unsafe extern "C" fn sa_free_flying_ime(
             let len = unsafe { length_out.as_mut() }.ok_or_else(|| null("length_out (direction is not NULL)"))?;
             Some((dir, len))
         };
-        let task = Task::new(frame).torque_limits(limits);
-        let e = ime_at(model, &mut d.data, q, &task, &p, variant)?;
+        let same_task = |ws: &ImeWorkspace| {
+            ws.task().frame == frame
+                && match (&ws.task().torque_limits, limits) {
+                    (TorqueLimits::FromModel, None) => true,
+                    (TorqueLimits::Given(given), Some(l)) => given.as_slice() == l,
+                    _ => false,
+                }
+        };
+        let ws = match d.ime.take() {
+            Some(ws) if same_task(&ws) => ws,
+            _ => {
+                let limits = limits.map_or(TorqueLimits::FromModel, |l| TorqueLimits::Given(l.to_vec()));
+                ImeWorkspace::new(model, &Task::new(frame).torque_limits(limits))?
+            }
+        };
+        let ws = d.ime.insert(ws);
+        let e = ws.ime(model, &mut d.data, q, &p, variant)?;
         if let Some(s) = semi {
             s.copy_from_slice(e.semi_axes().as_slice());
         }
@@ -885,7 +913,8 @@ pub unsafe extern "C" fn sa_free_flying_ime(
             a.copy_from_slice(e.axes().as_slice());
         }
         if let Some((dir, len)) = along {
-            *len = e.length_along(&DVector::from_column_slice(&dir))?;
+            d.direction.copy_from_slice(&dir);
+            *len = e.length_along(&d.direction)?;
         }
         Ok(())
     })

@@ -5,6 +5,7 @@ mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
+use std::ptr;
 
 use common::*;
 use spacearm_c::*;
@@ -80,6 +81,35 @@ fn dynamics_calls_do_not_allocate() {
             }
         });
         assert_eq!(n, 0, "{n} allocations in the dynamics calls (floating = {floating})");
+        if floating == 1 {
+            // The IME allocates its buffers on the first call for a task, then nothing.
+            let (mut semi, mut axes, mut len) = ([0.0; 6], [0.0; 36], 0.0);
+            let dir = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+            // SAFETY: live handles, buffers of the documented sizes.
+            let ime = |semi: &mut [f64; 6], axes: &mut [f64; 36], len: &mut f64| unsafe {
+                sa_free_flying_ime(
+                    model,
+                    data,
+                    q.as_ptr(),
+                    7,
+                    frame,
+                    &payload,
+                    ptr::null(),
+                    0,
+                    SA_IME_PAPER,
+                    semi.as_mut_ptr(),
+                    axes.as_mut_ptr(),
+                    dir.as_ptr(),
+                    len,
+                )
+            };
+            assert_eq!(ime(&mut semi, &mut axes, &mut len), SA_OK);
+            let first = semi;
+            let n = allocations_in(|| assert_eq!(ime(&mut semi, &mut axes, &mut len), SA_OK));
+            assert_eq!(n, 0, "{n} allocations in a repeated sa_free_flying_ime");
+            assert_eq!(semi, first);
+            assert!((len - 41.062).abs() < 1e-3, "IME along +x at posture A: {len}");
+        }
         // The counter works: a failing call allocates its message.
         // SAFETY: live handles; the wrong length is rejected before any access.
         let failing = allocations_in(|| assert_eq!(unsafe { sa_crba(model, data, q.as_ptr(), 6, m.as_mut_ptr(), nv * nv) }, SA_ERR_ARGUMENT));

@@ -257,11 +257,13 @@ impl Ellipsoid {
     /// `+∞` when `‖A d̂‖ ≤ UNBOUNDED_RTOL · σ_max` (an unbounded direction). `0` when the set is
     /// empty: no task quantity at all is achievable, so no length is, in any direction.
     pub fn length_along(&self, d: &DVector<f64>) -> Result<f64> {
-        let d = self.unit_direction(d)?;
+        let scale = self.direction_scale(d)?;
         if self.empty {
             return Ok(0.0);
         }
-        let ad = (&self.factor * d).norm();
+        // ‖A d̂‖ with d̂ = scale·d, without temporaries (allocation-free).
+        let m = self.dim();
+        let ad = (0..self.factor.nrows()).map(|r| (0..m).map(|c| self.factor[(r, c)] * (d[c] * scale)).sum::<f64>().powi(2)).sum::<f64>().sqrt();
         if ad <= self.unbounded_below {
             return Ok(f64::INFINITY);
         }
@@ -342,6 +344,12 @@ impl Ellipsoid {
     }
 
     fn unit_direction(&self, d: &DVector<f64>) -> Result<DVector<f64>> {
+        Ok(d * self.direction_scale(d)?)
+    }
+
+    /// `1/‖d‖` for a direction `d` (checked: length, finite, non-zero), also when the entries
+    /// are finite but their norm overflows.
+    fn direction_scale(&self, d: &DVector<f64>) -> Result<f64> {
         validate::vector_len("d", d, self.dim(), "one entry per task axis")?;
         validate::finite_vector("d", d)?;
         let norm = d.norm();
@@ -349,11 +357,10 @@ impl Ellipsoid {
             return Err(CapabilityError::ZeroDirection { argument: "d" });
         }
         if !norm.is_finite() {
-            // Finite entries whose norm overflows: rescale first.
-            let scaled = d / d.amax();
-            return Ok(&scaled / scaled.norm());
+            let big = d.amax();
+            return Ok(1.0 / (big * d.iter().map(|x| (x / big).powi(2)).sum::<f64>().sqrt()));
         }
-        Ok(d / norm)
+        Ok(1.0 / norm)
     }
 }
 

@@ -33,15 +33,16 @@ pub fn effective_payload_on_axes_into(ws: &Matrix6<f64>, axes: &TaskAxes) -> Res
         Some(inv) => inv,
         None => eigen_pinv(&nn, ws),
     };
-    // out −= tn · nn⁺ · tnᵀ
-    for i in 0..m {
+    // out −= (tn · nn⁺) · nt
+    let mut tn_pinv = [[0.0f64; 6]; 6]; // row i of tn · nn⁺
+    for (i, row) in tn_pinv.iter_mut().enumerate().take(m) {
+        for (b, x) in row.iter_mut().enumerate().take(k) {
+            *x = (0..k).map(|a| ws[(t[i], n[a])] * nn_pinv[(a, b)]).sum();
+        }
+    }
+    for (i, row) in tn_pinv.iter().enumerate().take(m) {
         for j in 0..m {
-            let mut s = 0.0;
-            for a in 0..k {
-                for b in 0..k {
-                    s += ws[(t[i], n[a])] * nn_pinv[(a, b)] * ws[(n[b], t[j])];
-                }
-            }
+            let s: f64 = (0..k).map(|b| row[b] * ws[(n[b], t[j])]).sum();
             out[(i, j)] -= s;
         }
     }

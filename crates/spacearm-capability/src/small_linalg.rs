@@ -16,11 +16,12 @@ pub(crate) fn householder_qr(a: &mut DMatrix<f64>, n: usize, m: usize, tau: &mut
 
 /// Reflector `k` of the QR: zeroes column `k` below the diagonal, updates columns `k+1..m`.
 fn householder_step(a: &mut DMatrix<f64>, n: usize, m: usize, k: usize, tau: &mut [f64; 6]) {
-    let mut norm_sq = 0.0;
-    for i in k + 1..n {
-        norm_sq += a[(i, k)] * a[(i, k)];
-    }
-    let alpha = a[(k, k)];
+    let ld = a.nrows();
+    let a = a.as_mut_slice();
+    let (head, tail) = a.split_at_mut((k + 1) * ld);
+    let col = &mut head[k * ld..k * ld + n];
+    let norm_sq: f64 = col[k + 1..].iter().map(|x| x * x).sum();
+    let alpha = col[k];
     if norm_sq == 0.0 {
         tau[k] = 0.0;
         return;
@@ -28,22 +29,25 @@ fn householder_step(a: &mut DMatrix<f64>, n: usize, m: usize, k: usize, tau: &mu
     let norm = (alpha * alpha + norm_sq).sqrt();
     let beta = if alpha >= 0.0 { -norm } else { norm };
     let scale = 1.0 / (alpha - beta);
-    for i in k + 1..n {
-        a[(i, k)] *= scale;
+    for x in col[k + 1..].iter_mut() {
+        *x *= scale;
     }
-    tau[k] = (beta - alpha) / beta;
-    a[(k, k)] = beta;
+    let t = (beta - alpha) / beta;
+    tau[k] = t;
+    col[k] = beta;
+    let v = &col[k + 1..];
     // Apply H = I − τ v vᵀ to the remaining columns.
-    for j in k + 1..m {
-        let mut s = a[(k, j)];
-        for i in k + 1..n {
-            s += a[(i, k)] * a[(i, j)];
+    for j in 0..m - k - 1 {
+        let cj = &mut tail[j * ld + k..j * ld + n];
+        let (top, below) = cj.split_first_mut().expect("k < n");
+        let mut s = *top;
+        for (x, vi) in below.iter().zip(v) {
+            s += vi * x;
         }
-        s *= tau[k];
-        a[(k, j)] -= s;
-        for i in k + 1..n {
-            let v = a[(i, k)];
-            a[(i, j)] -= s * v;
+        s *= t;
+        *top -= s;
+        for (x, vi) in below.iter_mut().zip(v) {
+            *x -= s * vi;
         }
     }
 }

@@ -149,21 +149,35 @@ impl ImeWorkspace {
         self.g.copy_from(&self.jt);
         lower_solve(&self.h_chol, n, &mut self.g, m);
         let lambda = self.lambda(n, m)?;
-        for i in 0..n {
+        {
+            // Column j of J*ᵀΛ* = Σ_k column k of J*ᵀ · Λ*[k, j] (contiguous columns).
+            let jt = self.jt.as_slice();
+            let out = self.jt_lambda.as_mut_slice();
             for j in 0..m {
-                self.jt_lambda[(i, j)] = (0..m).map(|k| self.jt[(i, k)] * lambda[(k, j)]).sum();
+                let oj = &mut out[j * n..(j + 1) * n];
+                oj.fill(0.0);
+                for k in 0..m {
+                    let c = lambda[(k, j)];
+                    for (o, x) in oj.iter_mut().zip(&jt[k * n..(k + 1) * n]) {
+                        *o += x * c;
+                    }
+                }
             }
         }
         validate::finite_result("Jᵀ Λ", self.jt_lambda.iter())?;
         // Eq. 35: Q* = J*ᵀ + (J*ᵀΛ*) M_p⁻¹ (M_p symmetric: solve per row); the DME takes J*ᵀΛ*.
         match &mp_chol {
             Some(l) => {
+                let mut inv = [0.0; 6];
+                for (k, x) in inv.iter_mut().enumerate().take(m) {
+                    *x = 1.0 / l[(k, k)];
+                }
                 for i in 0..n {
                     let mut x = [0.0; 6];
                     for (k, xk) in x.iter_mut().enumerate().take(m) {
                         *xk = self.jt_lambda[(i, k)];
                     }
-                    chol_solve6(l, m, &mut x);
+                    chol_solve6(l, &inv, m, &mut x);
                     for k in 0..m {
                         self.q[(i, k)] = self.jt[(i, k)] + x[k];
                     }
@@ -181,9 +195,12 @@ impl ImeWorkspace {
             return Err(CapabilityError::Numerical { what: "the impedance index" });
         }
         // A = L⁻¹ Q (Eqs. 15–17).
-        for i in 0..n {
-            for k in 0..m {
-                self.a[(i, k)] = self.q[(i, k)] / self.limits[i];
+        {
+            let lim = self.limits.as_slice();
+            for (a, q) in self.a.as_mut_slice().chunks_exact_mut(n).zip(self.q.as_slice().chunks_exact(n)) {
+                for ((a, q), l) in a.iter_mut().zip(q).zip(lim) {
+                    *a = q / l;
+                }
             }
         }
         let mut perm = [0, 1, 2, 3, 4, 5];
@@ -290,15 +307,39 @@ fn spd_factor<R: nalgebra::Dim, C: nalgebra::Dim, S: nalgebra::RawStorageMut<f64
     if min_pivot > 0.0 && min_pivot * min_pivot > f64::EPSILON * scale { Ok(()) } else { Err(CapabilityError::NotPositiveDefinite { argument }) }
 }
 
-/// `b ← L⁻¹ b` (leading `n` rows, `m` columns), `L` the lower triangle of `l`.
+/// `b ← L⁻¹ b` (leading `n` rows, `m` columns), `L` the lower triangle of `l` (column-oriented:
+/// each step reads one contiguous column of `L`; the pivots' reciprocals computed once).
 fn lower_solve(l: &DMatrix<f64>, n: usize, b: &mut DMatrix<f64>, m: usize) {
+    let (ldl, ldb) = (l.nrows(), b.nrows());
+    let l = l.as_slice();
+    let mut inv = [0.0f64; 64];
+    let inv = if n <= 64 { &mut inv[..n] } else { return lower_solve_slow(l, ldl, n, b, m) };
+    for (i, x) in inv.iter_mut().enumerate() {
+        *x = 1.0 / l[i * ldl + i];
+    }
+    let b = b.as_mut_slice();
     for c in 0..m {
-        for i in 0..n {
-            let mut s = b[(i, c)];
-            for k in 0..i {
-                s -= l[(i, k)] * b[(k, c)];
+        let col = &mut b[c * ldb..c * ldb + n];
+        for k in 0..n {
+            let x = col[k] * inv[k];
+            col[k] = x;
+            let lk = &l[k * ldl + k + 1..k * ldl + n];
+            for (bi, li) in col[k + 1..].iter_mut().zip(lk) {
+                *bi -= li * x;
             }
-            b[(i, c)] = s / l[(i, i)];
+        }
+    }
+}
+
+/// [`lower_solve`] for more than 64 joints.
+fn lower_solve_slow(l: &[f64], ldl: usize, n: usize, b: &mut DMatrix<f64>, m: usize) {
+    for c in 0..m {
+        for k in 0..n {
+            let x = b[(k, c)] / l[k * ldl + k];
+            b[(k, c)] = x;
+            for i in k + 1..n {
+                b[(i, c)] -= l[k * ldl + i] * x;
+            }
         }
     }
 }
@@ -316,20 +357,20 @@ fn upper_solve(l: &DMatrix<f64>, n: usize, b: &mut DMatrix<f64>, m: usize) {
     }
 }
 
-/// `x ← (L Lᵀ)⁻¹ x` for the leading `m × m` factor `l`.
-fn chol_solve6(l: &Matrix6<f64>, m: usize, x: &mut [f64; 6]) {
+/// `x ← (L Lᵀ)⁻¹ x` for the leading `m × m` factor `l`, `inv` the reciprocals of its pivots.
+fn chol_solve6(l: &Matrix6<f64>, inv: &[f64; 6], m: usize, x: &mut [f64; 6]) {
     for i in 0..m {
         let mut s = x[i];
         for k in 0..i {
             s -= l[(i, k)] * x[k];
         }
-        x[i] = s / l[(i, i)];
+        x[i] = s * inv[i];
     }
     for i in (0..m).rev() {
         let mut s = x[i];
         for k in i + 1..m {
             s -= l[(k, i)] * x[k];
         }
-        x[i] = s / l[(i, i)];
+        x[i] = s * inv[i];
     }
 }

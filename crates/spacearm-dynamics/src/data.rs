@@ -26,7 +26,8 @@ pub struct Data {
     pub(crate) gravity: Vector3<f64>,
     // Kinematics: `li_x`, `o_x` poses; `v`, `a`, `f` body-frame twists, accelerations, forces
     // (RNEA, `update_velocities_bias`); `o_s` world motion subspaces ⁰Sᵢ; `o_v`, `o_a` world
-    // twists and accelerations (ABA); `ic` world composite inertias (CRBA).
+    // twists and accelerations (ABA); `ic[i]` the contributions to Iᶜᵢ (body coordinates) of the
+    // children of body i other than i + 1 (CRBA).
     pub(crate) li_x: Vec<Se3>,
     pub(crate) o_x: Vec<Se3>,
     pub(crate) v: Vec<Motion>,
@@ -36,6 +37,12 @@ pub struct Data {
     pub(crate) o_v: Vec<Motion>,
     pub(crate) o_a: Vec<Motion>,
     pub(crate) ic: Vec<SpatialInertia>,
+    // CRBA topology (crate::crba): a body's composite inertia goes to its parent in registers when
+    // the parent is the previous index, else through `ic`: `ic_first[i]`, body i is the first
+    // child of its parent to write there (the highest index); `ic_from_memory[i]`, body i has a
+    // child other than `i + 1`.
+    pub(crate) ic_first: Vec<bool>,
+    pub(crate) ic_from_memory: Vec<bool>,
     // Results and linear-algebra scratch.
     pub(crate) tau: DVector<f64>,
     pub(crate) mass_matrix: DMatrix<f64>,
@@ -98,6 +105,8 @@ impl Data {
             o_v: vec![Motion::ZERO; n],
             o_a: vec![Motion::ZERO; n],
             ic: vec![SpatialInertia::ZERO; n],
+            ic_first: (0..n).map(|i| bodies[i].parent.is_some_and(|p| p + 1 != i && !(i + 1..n).any(|j| bodies[j].parent == Some(p)))).collect(),
+            ic_from_memory: (0..n).map(|i| (i + 2..n).any(|j| bodies[j].parent == Some(i))).collect(),
             tau: DVector::zeros(nv),
             mass_matrix: DMatrix::zeros(nv, nv),
             jacobian: Matrix6xX::zeros(nv),

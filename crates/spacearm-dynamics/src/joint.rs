@@ -5,7 +5,7 @@
 use nalgebra::{Matrix3, Vector3};
 use spacearm_model::Joint;
 
-use crate::spatial::{Force, Motion, Se3, axis_angle};
+use crate::spatial::{Force, Motion, Se3, SpatialInertia, axis_angle};
 
 /// Where the unit axis points, classified exactly.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,6 +80,46 @@ impl JointModel {
         match self.axis {
             Axis::Canonical { k, sign } => sign * component(m, k),
             Axis::General(a) => a.dot(m),
+        }
+    }
+
+    /// `I Sᵢ` for an inertia `I` in the body frame: for a canonical axis one column of the 6×6
+    /// inertia, no product (revolute `σ[eₖ × h; I eₖ]`, prismatic `σ[m eₖ; h × eₖ]`).
+    #[inline(always)]
+    pub fn inertia_times_subspace(&self, ic: &SpatialInertia) -> Force {
+        match self.axis {
+            Axis::Canonical { k, sign } => {
+                let h = &ic.h;
+                let ek_x_h = match k {
+                    0 => Vector3::new(0.0, -h.z, h.y),
+                    1 => Vector3::new(h.z, 0.0, -h.x),
+                    _ => Vector3::new(-h.y, h.x, 0.0),
+                };
+                if self.prismatic {
+                    let mut f = Vector3::zeros();
+                    f[k] = sign * ic.m;
+                    Force { f, n: ek_x_h * -sign }
+                } else {
+                    Force { f: ek_x_h * sign, n: column(&ic.i, k) * sign }
+                }
+            }
+            Axis::General(_) => ic.mul_motion(&self.subspace()),
+        }
+    }
+
+    /// `λXᵢ* I iXλ`: an inertia in this body's frame expressed in the parent's (as
+    /// [`SpatialInertia::transformed`]). For a canonical revolute axis with an unrotated placement,
+    /// `li.rot` is a rotation about `eₖ` (see [`Self::poses`]): `R I Rᵀ` mixes two rows and two
+    /// columns instead of two 3×3 products.
+    #[inline(always)]
+    pub fn inertia_to_parent(&self, li: &Se3, ic: &SpatialInertia) -> SpatialInertia {
+        match self.axis {
+            Axis::Canonical { k, .. } if !self.prismatic && self.placement_rot_identity => match k {
+                0 => inertia_rot_translate::<1, 2>(li, ic),
+                1 => inertia_rot_translate::<2, 0>(li, ic),
+                _ => inertia_rot_translate::<0, 1>(li, ic),
+            },
+            _ => ic.transformed(li),
         }
     }
 
@@ -171,4 +211,33 @@ fn column(r: &Matrix3<f64>, k: usize) -> Vector3<f64> {
         1 => r.fixed_view::<3, 1>(0, 1).into_owned(),
         _ => r.fixed_view::<3, 1>(0, 2).into_owned(),
     }
+}
+
+/// `R x` for `R` a rotation in the `(A, B)` plane with `R[A][A] = R[B][B] = c`, `R[B][A] = s`,
+/// `R[A][B] = −s` (the other entries exactly 0 and 1).
+#[inline(always)]
+fn rot_plane<const A: usize, const B: usize>(c: f64, s: f64, x: &Vector3<f64>) -> Vector3<f64> {
+    let mut out = *x;
+    out[A] = c * x[A] - s * x[B];
+    out[B] = s * x[A] + c * x[B];
+    out
+}
+
+/// [`SpatialInertia::transformed`] for `li.rot` a rotation in the `(A, B)` plane: `R I Rᵀ`
+/// mixes rows `A`, `B` then columns `A`, `B`; then the translation.
+#[inline(always)]
+fn inertia_rot_translate<const A: usize, const B: usize>(li: &Se3, ic: &SpatialInertia) -> SpatialInertia {
+    let (c, s) = (li.rot[(A, A)], li.rot[(B, A)]);
+    let mut i = ic.i;
+    for col in 0..3 {
+        let (a, b) = (i[(A, col)], i[(B, col)]);
+        i[(A, col)] = c * a - s * b;
+        i[(B, col)] = s * a + c * b;
+    }
+    for row in 0..3 {
+        let (a, b) = (i[(row, A)], i[(row, B)]);
+        i[(row, A)] = c * a - s * b;
+        i[(row, B)] = s * a + c * b;
+    }
+    SpatialInertia { m: ic.m, h: rot_plane::<A, B>(c, s, &ic.h), i }.translated(&li.trans)
 }

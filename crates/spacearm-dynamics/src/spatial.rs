@@ -214,6 +214,21 @@ impl SpatialInertia {
         }
         SpatialInertia { m: self.m, h: hr + p * self.m, i }
     }
+    /// [`Self::transformed`] for a pure translation `p` (no rotation).
+    #[inline(always)]
+    pub fn translated(&self, p: &Vector3<f64>) -> SpatialInertia {
+        let u = self.h + p * (self.m * 0.5);
+        let pu2 = 2.0 * p.dot(&u);
+        let mut i = self.i;
+        for r in 0..3 {
+            for c in r..3 {
+                let e = self.i[(r, c)] - (p[r] * u[c] + u[r] * p[c]) + if r == c { pu2 } else { 0.0 };
+                i[(r, c)] = e;
+                i[(c, r)] = e;
+            }
+        }
+        SpatialInertia { m: self.m, h: self.h + p * self.m, i }
+    }
     #[inline]
     pub fn add_assign(&mut self, o: &SpatialInertia) {
         self.m += o.m;

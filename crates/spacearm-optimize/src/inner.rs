@@ -177,6 +177,11 @@ pub(crate) struct Reduced {
 impl Reduced {
     pub(crate) fn new(a: &DMatrix<f64>, b: &DVector<f64>) -> Result<Self> {
         let (m, n) = a.shape();
+        if n == m + 1
+            && let Some(r) = Self::by_qr(a, b)
+        {
+            return Ok(r);
+        }
         // Pad to at least n rows so that the SVD returns all n right singular vectors.
         let mut padded = DMatrix::zeros(m.max(n), n);
         padded.view_mut((0, 0), (m, n)).copy_from(a);
@@ -197,6 +202,38 @@ impl Reduced {
         let xp = &a_pinv * b;
         let residual = (b - a * &xp).norm();
         Ok(Reduced { xp, z, a_pinv, residual })
+    }
+
+    /// The common case of one task row fewer than joints, without the SVD: `Aᵀ = Q R` (thin),
+    /// `A⁺ = Q R⁻ᵀ`, and `z` the unit vector orthogonal to `range(Q)`. Only when `A` is
+    /// certainly of full row rank (`σ_min ≥ 1/‖R⁻¹‖_F` above `1e-8 ‖R‖_F`, far above the SVD's
+    /// [`TASK_RANK_RTOL`], so both paths agree on the rank); `None` otherwise (the SVD decides).
+    fn by_qr(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<Self> {
+        let (m, n) = a.shape();
+        let qr = a.transpose().qr();
+        let (q, r) = (qr.q(), qr.r());
+        let r_inv = r.solve_upper_triangular(&DMatrix::identity(m, m))?;
+        let (rn, rin) = (r.norm(), r_inv.norm());
+        if !(rn.is_finite() && rin.is_finite() && rn > 0.0 && 1.0 / rin > 1e-8 * rn) {
+            return None;
+        }
+        let a_pinv = &q * r_inv.transpose();
+        // The basis vector least in range(Q), projected out twice (re-orthogonalization).
+        let j = (0..n).min_by(|&i, &k| q.row(i).norm_squared().total_cmp(&q.row(k).norm_squared()))?;
+        let mut z = DVector::zeros(n);
+        z[j] = 1.0;
+        for _ in 0..2 {
+            let c = q.transpose() * &z;
+            z -= &q * c;
+        }
+        let zn = z.norm();
+        if !(zn > 0.1) {
+            return None;
+        }
+        z /= zn;
+        let xp = &a_pinv * b;
+        let residual = (b - a * &xp).norm();
+        Some(Reduced { xp, z: DMatrix::from_column_slice(n, 1, z.as_slice()), a_pinv, residual })
     }
 }
 

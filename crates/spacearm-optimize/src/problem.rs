@@ -2,9 +2,9 @@
 //! rigidly at a hand frame, from rest, free-flying (`A = S J*`, `H = H*`, `τ₀ = J*ᵀ W V̇_h`,
 //! Eqs. 30–32) or fixed-base (`A = J`, `H = M`, `τ₀ = G + Jᵀ W (V̇_h − a_grav)`, Eqs. 5–7).
 
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix3xX, Matrix6, Vector3, Vector6};
+use nalgebra::{Cholesky, DMatrix, DVector, Matrix3, Matrix3xX, Matrix6, Vector3, Vector6};
 use spacearm_capability::TaskAxes;
-use spacearm_dynamics::{Data, Payload, crba, frame_jacobian, frame_placement, free_flying, gravity_torques, s_matrix};
+use spacearm_dynamics::{Data, DynamicsError, Payload, crba, frame_jacobian, frame_placement, free_flying_terms, gravity_torques};
 use spacearm_model::{FrameId, Model};
 
 use crate::error::{OptimizeError, Result, check_finite};
@@ -100,10 +100,9 @@ pub fn torque_problem(model: &Model, data: &mut Data, q: &[f64], task: &HandTask
             expected: format!("of length {} (joints)", model.nq()),
         });
     }
-    let w = payload_inertia_at(model, data, q, task)?;
-    let f_h = w * task.accel; // Eq. 29 (at rest: no velocity-product term)
     let limits = DVector::from_column_slice(&task.limits);
     if !model.is_floating() {
+        let w = payload_inertia_at(model, data, q, task)?;
         if task.base_accel_bound.is_some() {
             return Err(OptimizeError::BadParameter { argument: "base_accel_bound (a fixed base does not move)", value: f64::NAN });
         }
@@ -116,16 +115,41 @@ pub fn torque_problem(model: &Model, data: &mut Data, q: &[f64], task: &HandTask
         let tau0 = gq + j.transpose() * DVector::from_column_slice(f.as_slice());
         return Ok(TorqueProblem { a: task.axes.select_rows(&j)?, b: task.axes.select(&task.accel), h, tau0, limits, base_accel: None });
     }
+    // `J*`, `H*` and `K` only: the `H*` factorization of `free_flying` is not needed here.
+    let (j_star, h_star, k) = {
+        let ff = free_flying_terms(model, data, q, task.frame)?;
+        (ff.j_star.clone(), ff.h_star.clone(), ff.k)
+    };
+    // The hand's rotation from the body poses that pass left in `data` (what `frame_placement`
+    // computes, without a second kinematics pass), then `W` and `F_h` (Eq. 29, at rest).
+    let frame = &model.frames()[task.frame.0];
+    let parent = match frame.body {
+        Some(b) => data.body_pose(b).ok_or(DynamicsError::BadFrameId(task.frame.0))?.rot,
+        None => data.base_pose().rot,
+    };
+    let r = parent * frame.placement.rotation.to_rotation_matrix().matrix();
+    let w = task.payload.in_world(&r)?.spatial_inertia();
+    let f_h = w * task.accel;
     let base_accel = match task.base_accel_bound {
         None => None,
         Some(bound) => Some(base_angular_accel(model, data, q, task, &f_h, bound)?),
     };
-    let ff = free_flying(model, data, q, task.frame)?;
-    let s = s_matrix(ff, &w)?;
-    let j_star = dm(&ff.j_star);
-    let a = DMatrix::from_column_slice(6, 6, s.as_slice()) * &j_star; // Eq. 30
-    let tau0 = j_star.transpose() * DVector::from_column_slice(f_h.as_slice()); // Eq. 32
-    Ok(TorqueProblem { a: task.axes.select_rows(&a)?, b: task.axes.select(&task.accel), h: ff.h_star.clone(), tau0, limits, base_accel })
+    // `S = (K + W)⁻¹ K` (Eq. 30; `W` comes from a validated payload, so the checks of
+    // `s_matrix` are skipped).
+    let s = Cholesky::new(k + w)
+        .ok_or(DynamicsError::NotPositiveDefinite {
+            what: "K + W",
+            pivot: 0,
+            value: 0.0,
+            hint: "K (the locked robot at the hand) must be positive definite and W positive semidefinite",
+        })?
+        .solve(&k);
+    let n = j_star.ncols();
+    let a = DMatrix::from_fn(6, n, |r, c| (0..6).map(|i| s[(r, i)] * j_star[(i, c)]).sum::<f64>()); // Eq. 30
+    let tau0 = DVector::from_fn(n, |c, _| (0..6).map(|i| j_star[(i, c)] * f_h[i]).sum::<f64>()); // Eq. 32
+    let a = if task.axes == TaskAxes::ALL { a } else { task.axes.select_rows(&a)? };
+    let b = if task.axes == TaskAxes::ALL { DVector::from_column_slice(task.accel.as_slice()) } else { task.axes.select(&task.accel) };
+    Ok(TorqueProblem { a, b, h: h_star, tau0, limits, base_accel })
 }
 
 /// The base's angular acceleration (world) at rest as `C φ̈ + d`: the base rows of

@@ -276,3 +276,35 @@ fn singular_postures_and_bad_input() {
     assert!(torque_problem(&model, &mut data, &[0.0; 6], &task(&model, 1.0, [0.0; 6])).is_err());
     assert!(HandTask::new(&model, model.frame_id("hand").unwrap(), payload(1.0), [f64::INFINITY, 0.0, 0.0, 0.0, 0.0, 0.0]).is_err());
 }
+
+/// `torque_problem` (which skips the `H*` factorization, the checks of `s_matrix` and a second
+/// kinematics pass) against the textbook construction from the dynamics crate: `A = S J*`,
+/// `S = s_matrix(free_flying, W)`, `W` from `frame_placement`, `τ₀ = J*ᵀ W V̇_h`.
+#[test]
+fn torque_problem_matches_the_reference_construction() {
+    let model = sat7(Base::Floating);
+    let mut data = model.data();
+    let (lb, ub) = spacearm_optimize::joint_bounds(&model);
+    for (i, mass) in [1.0, 100.0, 1000.0].into_iter().enumerate() {
+        let t = task(&model, mass, [0.1, -0.05, 0.02, 0.01, 0.0, -0.02]);
+        for k in 0..5 {
+            let q = if k == 0 { GENERIC.to_vec() } else { spacearm_optimize::random_start(11 + i as u64, k, &lb, &ub) };
+            let p = torque_problem(&model, &mut data, &q, &t).unwrap();
+            let r = frame_placement(&model, &mut data, &q, t.frame).unwrap().rot;
+            let w = t.payload.in_world(&r).unwrap().spatial_inertia();
+            let ff = free_flying(&model, &mut data, &q, t.frame).unwrap();
+            let s = spacearm_dynamics::s_matrix(ff, &w).unwrap();
+            let j = DMatrix::from_column_slice(6, 7, ff.j_star.as_slice());
+            let a = DMatrix::from_column_slice(6, 6, s.as_slice()) * &j;
+            let tau0 = j.transpose() * DVector::from_column_slice((w * t.accel).as_slice());
+            let close = |x: &DMatrix<f64>, y: &DMatrix<f64>, what: &str| {
+                let err = (x - y).amax();
+                assert!(err <= 1e-9 * (1.0 + y.amax()), "{what} at {q:?}, {mass} kg: off by {err:e}");
+            };
+            close(&p.a, &a, "A");
+            close(&p.h, &ff.h_star, "H*");
+            close(&DMatrix::from_column_slice(7, 1, p.tau0.as_slice()), &DMatrix::from_column_slice(7, 1, tau0.as_slice()), "tau0");
+            assert_eq!(p.b, DVector::from_column_slice(t.accel.as_slice()));
+        }
+    }
+}

@@ -8,6 +8,7 @@ use numpy::{PyArray1, PyArray2, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods,
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyFloat, PyList, PyTuple};
 
 use crate::errors::value_error;
 
@@ -79,6 +80,40 @@ pub(crate) fn vector(obj: &Bound<'_, PyAny>, arg: &str, n: usize, what: &str) ->
     }
     check_finite(arg, &a)?;
     Ok(a.data)
+}
+
+/// [`vector`] with the message built only on error, and without numpy calls for the common
+/// inputs: a 1-D float64 ndarray (contiguous) or a list/tuple of Python floats. Anything else, or
+/// any problem (shape, non-finite entries), goes through [`vector`] for the same result and error.
+pub(crate) fn vector_with(obj: &Bound<'_, PyAny>, arg: &str, n: usize, what: impl FnOnce() -> String) -> PyResult<Vec<f64>> {
+    if let Some(v) = fast_vector(obj, n)
+        && v.iter().all(|x| x.is_finite())
+    {
+        return Ok(v);
+    }
+    vector(obj, arg, n, &what())
+}
+
+/// The entries of a contiguous 1-D float64 ndarray, or of a list/tuple of `n` floats, when `obj`
+/// is one of those with `n` entries.
+fn fast_vector(obj: &Bound<'_, PyAny>, n: usize) -> Option<Vec<f64>> {
+    if let Ok(a) = obj.cast::<PyArray1<f64>>() {
+        return if a.len() == n { a.to_vec().ok() } else { None };
+    }
+    let floats = |items: &mut dyn Iterator<Item = Bound<'_, PyAny>>| -> Option<Vec<f64>> {
+        let mut v = Vec::with_capacity(n);
+        for item in items {
+            v.push(item.cast::<PyFloat>().ok()?.value());
+        }
+        Some(v)
+    };
+    if let Ok(l) = obj.cast_exact::<PyList>() {
+        return if l.len() == n { floats(&mut l.iter()) } else { None };
+    }
+    if let Ok(t) = obj.cast_exact::<PyTuple>() {
+        return if t.len() == n { floats(&mut t.iter()) } else { None };
+    }
+    None
 }
 
 /// A finite fixed-size vector.

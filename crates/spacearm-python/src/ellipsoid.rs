@@ -3,7 +3,7 @@
 use nalgebra::DVector;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
-use spacearm::capability::{Ellipsoid as RustEllipsoid, Reach, TaskAxes, TaskAxis};
+use spacearm::capability::{Ellipsoid as RustEllipsoid, Reach, TaskAxes};
 
 use crate::convert::{na_out, vec_out, vector};
 use crate::errors::{capability_error, value_error};
@@ -45,12 +45,13 @@ impl Kind {
 pub struct Ellipsoid {
     pub(crate) inner: RustEllipsoid,
     pub(crate) kind: Kind,
-    pub(crate) task_axes: Vec<TaskAxis>,
+    /// The task axes (a bit set: nothing to allocate per call).
+    pub(crate) task_axes: TaskAxes,
 }
 
 impl Ellipsoid {
     pub(crate) fn new(inner: RustEllipsoid, kind: Kind, axes: TaskAxes) -> Self {
-        Ellipsoid { inner, kind, task_axes: axes.axes() }
+        Ellipsoid { inner, kind, task_axes: axes }
     }
 
     fn direction(&self, d: &Bound<'_, PyAny>, arg: &str) -> PyResult<DVector<f64>> {
@@ -60,7 +61,7 @@ impl Ellipsoid {
     }
 
     fn axes_str(&self) -> String {
-        format!("[{}]", self.task_axes.iter().map(|a| a.name()).collect::<Vec<_>>().join(", "))
+        format!("[{}]", self.task_axes.axes().iter().map(|a| a.name()).collect::<Vec<_>>().join(", "))
     }
 }
 
@@ -112,7 +113,7 @@ impl Ellipsoid {
     /// The task axes, e.g. `["vx", "vz"]`, in canonical order.
     #[getter]
     fn task_axes(&self) -> Vec<&'static str> {
-        self.task_axes.iter().map(|a| a.name()).collect()
+        self.task_axes.axes().iter().map(|a| a.name()).collect()
     }
 
     /// `"ime"`, `"dme"` or `"mfe"`.
@@ -125,7 +126,7 @@ impl Ellipsoid {
     #[getter]
     fn units(&self) -> Vec<&'static str> {
         let (lin, ang) = self.kind.units();
-        self.task_axes.iter().map(|a| if a.index() < 3 { lin } else { ang }).collect()
+        self.task_axes.axes().iter().map(|a| if a.index() < 3 { lin } else { ang }).collect()
     }
 
     /// True when every radius is finite.
@@ -172,12 +173,12 @@ impl Ellipsoid {
     /// e.g. the pure forces of a six-axis IME. The index is not carried over.
     fn section(&self, axes: &Bound<'_, PyAny>) -> PyResult<Ellipsoid> {
         let wanted = axes_arg(Some(axes))?;
+        let own = self.task_axes.axes();
         let coords = wanted
             .axes()
             .iter()
             .map(|axis| {
-                self.task_axes
-                    .iter()
+                own.iter()
                     .position(|a| a == axis)
                     .ok_or_else(|| value_error("axes", format!("'{}' is not one of this set's task axes {}", axis.name(), self.axes_str())))
             })

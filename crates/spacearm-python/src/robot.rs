@@ -16,7 +16,7 @@ use spacearm::dynamics::{
 use spacearm::model::{Base, FrameId, Model};
 
 use crate::batch::{self, OnError, Records, batch_error, on_error_arg};
-use crate::convert::{array, mat_out, na_out, stack, vec_out, vector};
+use crate::convert::{array, mat_out, na_out, stack, vec_out, vector, vector_with};
 use crate::ellipsoid::{Ellipsoid, Kind};
 use crate::errors::{Error, dynamics_error, model_error, value_error};
 use crate::free_flying::FreeFlying;
@@ -156,7 +156,7 @@ impl Robot {
 
     pub(crate) fn q_arg(&self, q: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
         let nq = self.model.nq();
-        vector(q, "q", nq, &format!("joint positions in rad or m, nq = {nq}"))
+        vector_with(q, "q", nq, || format!("joint positions in rad or m, nq = {nq}"))
     }
 
     pub(crate) fn nv_arg(&self, x: &Bound<'_, PyAny>, arg: &str, what: &str) -> PyResult<Vec<f64>> {
@@ -192,6 +192,8 @@ impl Robot {
         let nq = self.model.nq();
         let floating = self.model.is_floating();
         let qd = match qd.filter(|o| !o.is_none()) {
+            // Only a fixed base reads qd.
+            None if floating => Vec::new(),
             None => vec![0.0; nq],
             Some(_) if floating => return Err(value_error("qd", "the free-flying sets are at rest in orbit; leave qd out")),
             Some(o) => vector(o, "qd", nq, &format!("joint velocities in rad/s or m/s, nq = {nq}"))?,
