@@ -27,6 +27,7 @@ use nalgebra::{DMatrix, DVector, Matrix3xX, Vector3};
 use serde::Serialize;
 
 use crate::error::{OptimizeError, Result, check_finite};
+use crate::null1d::sign;
 
 /// Singular values of `A` at or below this fraction of the largest count as zero.
 pub const TASK_RANK_RTOL: f64 = 1e-10;
@@ -501,15 +502,6 @@ fn unique(p: &TorqueProblem, red: &Reduced, cost: TorqueCost, with_limits: bool,
     if with_limits && p.base_accel.as_ref().is_some_and(|bb| (&bb.c * &red.xp + bb.d).norm() > bb.bound) {
         return TorqueSolution::failed(n, p.b.len(), InnerStatus::Infeasible { joint: None, required_ratio: ratio });
     }
-    let sign = |x: f64| {
-        if x > 0.0 {
-            1.0
-        } else if x < 0.0 {
-            -1.0
-        } else {
-            0.0
-        }
-    };
     let (value, g) = match cost {
         TorqueCost::SumAbs => (tau.iter().map(|t| t.abs()).sum(), tau.map(sign)),
         TorqueCost::MaxRatio => {

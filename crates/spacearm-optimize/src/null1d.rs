@@ -79,7 +79,8 @@ impl Interval {
     }
 }
 
-fn sign(x: f64) -> f64 {
+/// `sign(x)` with `sign(0) = 0` (`f64::signum` gives ±1 at ±0).
+pub(crate) fn sign(x: f64) -> f64 {
     if x > 0.0 {
         1.0
     } else if x < 0.0 {
