@@ -39,7 +39,8 @@ fn householder_step(a: &mut DMatrix<f64>, n: usize, m: usize, k: usize, tau: &mu
     // Apply H = I − τ v vᵀ to the remaining columns.
     for j in 0..m - k - 1 {
         let cj = &mut tail[j * ld + k..j * ld + n];
-        let (top, below) = cj.split_first_mut().expect("k < n");
+        // `cj` has n − k ≥ 1 entries (k < n), so the split always succeeds.
+        let Some((top, below)) = cj.split_first_mut() else { continue };
         let mut s = *top;
         for (x, vi) in below.iter().zip(v) {
             s += vi * x;
