@@ -6,7 +6,7 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Matrix3, Vector3};
 use spacearm_capability::free_flying::ime_at;
-use spacearm_capability::{ImeVariant, ImeWorkspace, Task, TaskAxes};
+use spacearm_capability::{ImeVariant, ImeWorkspace, Task, TaskAxes, effective_payload_on_axes_into};
 use spacearm_dynamics::{ModelData, Payload, effective_payload_of, free_flying, free_flying_terms, jstar_hstar};
 use spacearm_model::{Base, Model};
 
@@ -27,6 +27,9 @@ fn bench(c: &mut Criterion) {
         c.bench_function(&format!("ime_workspace/{name}"), |b| {
             b.iter(|| ws.ime(&model, &mut data, black_box(&q), &payload, ImeVariant::Paper).unwrap().semi_axes()[0])
         });
+        // The kernel alone (SPEC §4.5 after J*, H*, W·S): Λ*, Q*, the index and the SVD of A.
+        let mp = effective_payload_on_axes_into(&effective_payload_of(&ff, &payload).unwrap(), &axes).unwrap();
+        c.bench_function(&format!("ime_kernel/{name}"), |b| b.iter(|| ws.solve(black_box(&ff), Some(&mp), ImeVariant::Paper).unwrap().semi_axes()[0]));
         c.bench_function(&format!("ime_workspace_torque_optimal/{name}"), |b| {
             b.iter(|| ws.ime(&model, &mut data, black_box(&q), &payload, ImeVariant::TorqueOptimal).unwrap().semi_axes()[0])
         });

@@ -10,7 +10,8 @@ use crate::task::TaskAxes;
 
 /// `M_p = ws_tt − ws_tn ws_nn⁺ ws_nt` on `axes` (the leading `M × M` block of the result), as
 /// [`crate::free_flying::effective_payload_on_axes`]: `((W·S)⁻¹)_tt⁻¹` when `ws_nn` is well
-/// inside [`PAYLOAD_RANK_RTOL`] of being singular (one Cholesky), else through its eigenvalues.
+/// inside [`PAYLOAD_RANK_RTOL`] of being singular (one Cholesky: `ws_tt − YᵀY`,
+/// `Y = L⁻¹ ws_nt`), else through its eigenvalues.
 pub fn effective_payload_on_axes_into(ws: &Matrix6<f64>, axes: &TaskAxes) -> Result<Matrix6<f64>> {
     let (t, m) = axes_of(axes, true);
     let (n, k) = axes_of(axes, false);
@@ -29,28 +30,45 @@ pub fn effective_payload_on_axes_into(ws: &Matrix6<f64>, axes: &TaskAxes) -> Res
             nn[(i, j)] = ws[(n[i], n[j])];
         }
     }
-    let nn_pinv = match well_conditioned_inverse(&nn, k, ws) {
-        Some(inv) => inv,
-        None => eigen_pinv(&nn, ws),
-    };
-    // out −= (tn · nn⁺) · nt
-    let mut tn_pinv = [[0.0f64; 6]; 6]; // row i of tn · nn⁺
-    for (i, row) in tn_pinv.iter_mut().enumerate().take(m) {
-        for (b, x) in row.iter_mut().enumerate().take(k) {
-            *x = (0..k).map(|a| ws[(t[i], n[a])] * nn_pinv[(a, b)]).sum();
+    match well_conditioned_factor(&nn, k, ws) {
+        // out −= YᵀY, Y = L⁻¹ ws_nt (ws_nn = L Lᵀ).
+        Some(l_inv) => {
+            let mut y = [[0.0f64; 6]; 6]; // y[j] = column j of Y
+            for (j, yj) in y.iter_mut().enumerate().take(m) {
+                for (a, ya) in yj.iter_mut().enumerate().take(k) {
+                    *ya = (0..=a).map(|b| l_inv[(a, b)] * ws[(n[b], t[j])]).sum();
+                }
+            }
+            for i in 0..m {
+                for j in i..m {
+                    let s: f64 = (0..k).map(|a| y[i][a] * y[j][a]).sum();
+                    out[(i, j)] = 0.5 * (out[(i, j)] + out[(j, i)]) - s;
+                    out[(j, i)] = out[(i, j)];
+                }
+            }
         }
-    }
-    for (i, row) in tn_pinv.iter().enumerate().take(m) {
-        for j in 0..m {
-            let s: f64 = (0..k).map(|b| row[b] * ws[(n[b], t[j])]).sum();
-            out[(i, j)] -= s;
-        }
-    }
-    for i in 0..m {
-        for j in i + 1..m {
-            let s = 0.5 * (out[(i, j)] + out[(j, i)]);
-            out[(i, j)] = s;
-            out[(j, i)] = s;
+        // out −= (tn · nn⁺) · nt
+        None => {
+            let nn_pinv = eigen_pinv(&nn, ws);
+            let mut tn_pinv = [[0.0f64; 6]; 6]; // row i of tn · nn⁺
+            for (i, row) in tn_pinv.iter_mut().enumerate().take(m) {
+                for (b, x) in row.iter_mut().enumerate().take(k) {
+                    *x = (0..k).map(|a| ws[(t[i], n[a])] * nn_pinv[(a, b)]).sum();
+                }
+            }
+            for (i, row) in tn_pinv.iter().enumerate().take(m) {
+                for j in 0..m {
+                    let s: f64 = (0..k).map(|b| row[b] * ws[(n[b], t[j])]).sum();
+                    out[(i, j)] -= s;
+                }
+            }
+            for i in 0..m {
+                for j in i + 1..m {
+                    let s = 0.5 * (out[(i, j)] + out[(j, i)]);
+                    out[(i, j)] = s;
+                    out[(j, i)] = s;
+                }
+            }
         }
     }
     if out.iter().all(|x| x.is_finite()) { Ok(out) } else { Err(CapabilityError::Numerical { what: "the effective payload on the task axes" }) }
@@ -69,37 +87,23 @@ pub(crate) fn axes_of(axes: &TaskAxes, selected: bool) -> ([usize; 6], usize) {
     (idx, m)
 }
 
-/// `nn⁻¹` (leading `k × k`) when every eigenvalue of `nn` provably exceeds
-/// `PAYLOAD_RANK_RTOL · λ_max(ws)`: `λ_min(nn) ≥ 1/‖nn⁻¹‖_F` and `λ_max(ws) ≤ tr(ws)`.
-fn well_conditioned_inverse(nn: &Matrix6<f64>, k: usize, ws: &Matrix6<f64>) -> Option<Matrix6<f64>> {
+/// `L⁻¹` (leading `k × k`, lower triangular) of `nn = L Lᵀ` when every eigenvalue of `nn`
+/// provably exceeds `PAYLOAD_RANK_RTOL · λ_max(ws)`: `λ_min(nn) = σ_min(L)² ≥ 1/‖L⁻¹‖_F²` and
+/// `λ_max(ws) ≤ tr(ws)`.
+fn well_conditioned_factor(nn: &Matrix6<f64>, k: usize, ws: &Matrix6<f64>) -> Option<Matrix6<f64>> {
     let mut l = *nn;
     cholesky_in_place(&mut l, k).ok()?;
     let mut inv = Matrix6::zeros();
     for c in 0..k {
-        // Solve L Lᵀ x = e_c.
-        let mut x = [0.0f64; 6];
-        x[c] = 1.0;
-        for i in 0..k {
-            let mut s = x[i];
-            for j in 0..i {
-                s -= l[(i, j)] * x[j];
-            }
-            x[i] = s / l[(i, i)];
-        }
-        for i in (0..k).rev() {
-            let mut s = x[i];
-            for j in i + 1..k {
-                s -= l[(j, i)] * x[j];
-            }
-            x[i] = s / l[(i, i)];
-        }
-        for i in 0..k {
-            inv[(i, c)] = x[i];
+        inv[(c, c)] = 1.0 / l[(c, c)];
+        for i in c + 1..k {
+            let s: f64 = (c..i).map(|j| l[(i, j)] * inv[(j, c)]).sum();
+            inv[(i, c)] = -s / l[(i, i)];
         }
     }
-    let norm = crate::small_linalg::frobenius(&inv, k);
+    let norm_sq: f64 = (0..k).map(|c| (c..k).map(|i| inv[(i, c)] * inv[(i, c)]).sum::<f64>()).sum();
     let trace = ws.trace();
-    (norm.is_finite() && 1.0 / norm > 2.0 * PAYLOAD_RANK_RTOL * trace).then_some(inv)
+    (norm_sq.is_finite() && 1.0 / norm_sq > 2.0 * PAYLOAD_RANK_RTOL * trace).then_some(inv)
 }
 
 /// `nn⁺` dropping eigenvalues at or below `PAYLOAD_RANK_RTOL · max |λ(ws)|` (the zero padding

@@ -22,7 +22,10 @@ use crate::error::{CapabilityError, Result};
 use crate::model_task::{Task, torque_limits};
 use crate::operational_space::SINGULAR_JACOBIAN_RTOL;
 use crate::payload_axes::{axes_of, effective_payload_on_axes_into};
-use crate::small_linalg::{apply_qt, descending, frobenius, householder_qr, householder_qr_pivoted, jacobi_svd, right_singular, upper_inverse};
+use crate::small_linalg::{
+    all_finite, apply_qt, cholesky_lower, descending, frobenius, gram, gram_accurate, householder_qr, householder_qr_pivoted, jacobi_svd, lower_solve,
+    pivoted_cholesky, right_singular, upper_inverse, upper_solve,
+};
 use crate::validate;
 use crate::variant::ImeVariant;
 
@@ -38,13 +41,18 @@ pub struct ImeWorkspace {
     m: usize,
     t: [usize; 6],
     limits: DVector<f64>,
+    /// `1 / τ^lim` per joint (`A = L⁻¹ Q`).
+    limits_inv: Vec<f64>,
+    /// `κ(L) = max τ^lim / min τ^lim`.
+    limits_kappa: f64,
     /// The check of `limits`, reported where [`crate::ime()`] reports it.
     limits_check: Result<()>,
-    /// `L_H` (N×N); `J*ᵀ` on the task rows, `G`, `J*ᵀΛ*`, `Q*`, `A` and a scratch copy (N×M).
+    /// `1 / (L_H)_ii`.
+    h_inv: Vec<f64>,
+    /// `L_H` (N×N); `J*ᵀ` on the task rows, `G`, `Q*`, `A` and a scratch copy (N×M).
     h_chol: DMatrix<f64>,
     jt: DMatrix<f64>,
     g: DMatrix<f64>,
-    jt_lambda: DMatrix<f64>,
     q: DMatrix<f64>,
     a: DMatrix<f64>,
     scratch: DMatrix<f64>,
@@ -65,12 +73,14 @@ impl ImeWorkspace {
             n,
             m,
             t,
+            limits_inv: limits.iter().map(|l| 1.0 / l).collect(),
+            limits_kappa: limits.max() / limits.min(),
             limits,
             limits_check,
+            h_inv: vec![0.0; n],
             h_chol: DMatrix::zeros(n, n),
             jt: buf(),
             g: buf(),
-            jt_lambda: buf(),
             q: buf(),
             a: buf(),
             scratch: buf(),
@@ -122,93 +132,114 @@ impl ImeWorkspace {
                 expected: format!("M×N with M ≥ 1 task axes and N = {n} ≥ 1 joints (the workspace's model)"),
             });
         }
-        for i in 0..n {
-            for k in 0..m {
-                self.jt[(i, k)] = ff.j_star[(self.t[k], i)];
+        // J*ᵀ on the task rows, column k = row t_k of J*.
+        let js = ff.j_star.as_slice();
+        for (k, col) in self.jt.as_mut_slice().chunks_exact_mut(n).enumerate() {
+            let row = self.t[k];
+            for (x, j) in col.iter_mut().zip(js.chunks_exact(6)) {
+                *x = j[row];
             }
         }
-        finite("jacobian", &self.jt, true)?;
-        finite("mass_matrix", &ff.h_star, false)?;
+        if !all_finite(self.jt.as_slice()) {
+            finite("jacobian", &self.jt, true)?;
+        }
+        let hs = ff.h_star.as_slice();
+        if !all_finite(hs) {
+            finite("mass_matrix", &ff.h_star, false)?;
+        }
         self.limits_check.clone()?;
         // H* = L_H L_Hᵀ (the checks of validate::spd).
-        self.h_chol.copy_from(&ff.h_star);
-        spd_factor(&mut self.h_chol, n, ff.h_star.amax(), "mass_matrix")?;
+        let h_chol = self.h_chol.as_mut_slice();
+        h_chol.copy_from_slice(hs);
+        let scale = hs.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let not_pd = CapabilityError::NotPositiveDefinite { argument: "mass_matrix" };
+        cholesky_lower(h_chol, n, &mut self.h_inv).map_err(|_| not_pd.clone())?;
+        let h_chol = self.h_chol.as_slice();
+        if !min_pivot_ok((0..n).map(|i| h_chol[i * n + i]), scale) {
+            return Err(not_pd);
+        }
         let mp_chol = match mp {
             Some(mp) => {
                 let mut l = *mp;
-                let scale = (0..m).flat_map(|i| (0..m).map(move |j| (i, j))).map(|ij| mp[ij].abs()).fold(0.0, f64::max);
-                if !mp.iter().all(|x| x.is_finite()) {
+                if !all_finite(mp.as_slice()) {
                     return Err(CapabilityError::NotPositiveDefinite { argument: "payload" });
                 }
+                let scale = mp.as_slice().chunks_exact(6).take(m).flat_map(|c| &c[..m]).fold(0.0f64, |a, x| a.max(x.abs()));
                 spd_factor(&mut l, m, scale, "payload")?;
                 Some(l)
             }
             None => None,
         };
         // G = L_H⁻¹ J*ᵀ; Λ*⁻¹ = GᵀG = R_Gᵀ R_G.
-        self.g.copy_from(&self.jt);
-        lower_solve(&self.h_chol, n, &mut self.g, m);
+        self.g.as_mut_slice().copy_from_slice(self.jt.as_slice());
+        lower_solve(self.h_chol.as_slice(), &self.h_inv, n, self.g.as_mut_slice());
         let lambda = self.lambda(n, m)?;
-        {
-            // Column j of J*ᵀΛ* = Σ_k column k of J*ᵀ · Λ*[k, j] (contiguous columns).
-            let jt = self.jt.as_slice();
-            let out = self.jt_lambda.as_mut_slice();
-            for j in 0..m {
-                let oj = &mut out[j * n..(j + 1) * n];
-                oj.fill(0.0);
+        // Eq. 35: Q* = J*ᵀ (I + Λ* M_p⁻¹) (row i of Λ* M_p⁻¹ = M_p⁻¹ Λ*[:, i], both symmetric); the
+        // DME takes Q = J*ᵀ Λ*.
+        let mut c = lambda;
+        if let Some(l) = &mp_chol {
+            let mut inv = [0.0; 6];
+            for (k, x) in inv.iter_mut().enumerate().take(m) {
+                *x = 1.0 / l[(k, k)];
+            }
+            for i in 0..m {
+                let mut x = [0.0; 6];
+                for (k, xk) in x.iter_mut().enumerate().take(m) {
+                    *xk = lambda[(k, i)];
+                }
+                chol_solve6(l, &inv, m, &mut x);
                 for k in 0..m {
-                    let c = lambda[(k, j)];
-                    for (o, x) in oj.iter_mut().zip(&jt[k * n..(k + 1) * n]) {
-                        *o += x * c;
+                    c[(i, k)] = x[k] + if i == k { 1.0 } else { 0.0 };
+                }
+            }
+        }
+        {
+            // Column j of Q = Σ_k column k of J*ᵀ · C[k, j] (contiguous columns).
+            let jt = self.jt.as_slice();
+            for (j, qj) in self.q.as_mut_slice().chunks_exact_mut(n).enumerate() {
+                qj.fill(0.0);
+                for (k, jk) in jt.chunks_exact(n).enumerate() {
+                    let ckj = c[(k, j)];
+                    for (o, x) in qj.iter_mut().zip(jk) {
+                        *o += x * ckj;
                     }
                 }
             }
         }
-        validate::finite_result("Jᵀ Λ", self.jt_lambda.iter())?;
-        // Eq. 35: Q* = J*ᵀ + (J*ᵀΛ*) M_p⁻¹ (M_p symmetric: solve per row); the DME takes J*ᵀΛ*.
-        match &mp_chol {
-            Some(l) => {
-                let mut inv = [0.0; 6];
-                for (k, x) in inv.iter_mut().enumerate().take(m) {
-                    *x = 1.0 / l[(k, k)];
-                }
-                for i in 0..n {
-                    let mut x = [0.0; 6];
-                    for (k, xk) in x.iter_mut().enumerate().take(m) {
-                        *xk = self.jt_lambda[(i, k)];
-                    }
-                    chol_solve6(l, &inv, m, &mut x);
-                    for k in 0..m {
-                        self.q[(i, k)] = self.jt[(i, k)] + x[k];
-                    }
-                }
-                validate::finite_result("Q", self.q.iter())?;
-            }
-            None => self.q.copy_from(&self.jt_lambda),
-        }
-        // Eq. 13: w = ∏σᵢ(Q) = |det R_Q| (n ≥ m here: the rank test passed).
-        self.scratch.copy_from(&self.q);
-        let mut tau = [0.0; 6];
-        let r_q = householder_qr(&mut self.scratch, n, m, &mut tau);
-        let index: f64 = (0..m).map(|i| r_q[(i, i)].abs()).product();
-        if !index.is_finite() {
-            return Err(CapabilityError::Numerical { what: "the impedance index" });
+        if !all_finite(self.q.as_slice()) {
+            return Err(CapabilityError::Numerical { what: if mp_chol.is_some() { "Q" } else { "Jᵀ Λ" } });
         }
         // A = L⁻¹ Q (Eqs. 15–17).
-        {
-            let lim = self.limits.as_slice();
-            for (a, q) in self.a.as_mut_slice().chunks_exact_mut(n).zip(self.q.as_slice().chunks_exact(n)) {
-                for ((a, q), l) in a.iter_mut().zip(q).zip(lim) {
-                    *a = q / l;
-                }
+        let mut tau = [0.0; 6];
+        for (a, q) in self.a.as_mut_slice().chunks_exact_mut(n).zip(self.q.as_slice().chunks_exact(n)) {
+            for ((a, q), r) in a.iter_mut().zip(q).zip(&self.limits_inv) {
+                *a = q * r;
             }
         }
         let mut perm = [0, 1, 2, 3, 4, 5];
-        let b = match variant {
-            ImeVariant::Paper => householder_qr_pivoted(&mut self.a, n, m, &mut tau, &mut perm),
-            ImeVariant::TorqueOptimal => self.torque_optimal(n, m)?,
+        let (sigma, w) = match variant {
+            // A P = Q R: R from the pivoted Cholesky of AᵀA when κ(A) allows, else from the QR.
+            ImeVariant::Paper => match self.svd_by_gram(n, m, &mut perm) {
+                Some(x) => x,
+                None => {
+                    let b = householder_qr_pivoted(self.a.as_mut_slice(), n, m, &mut tau, &mut perm);
+                    right_singular(&b, m).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?
+                }
+            },
+            ImeVariant::TorqueOptimal => {
+                let b = self.torque_optimal(n, m)?;
+                right_singular(&b, m).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?
+            }
         };
-        let (sigma, w) = right_singular(&b, m).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?;
+        // κ(Q) ≤ κ(L) κ(A) bounds the Gram route of the index (the paper's A only).
+        let kappa_q = match variant {
+            ImeVariant::Paper => {
+                let (lo, hi) = sigma[..m].iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+                Some(self.limits_kappa * hi / lo)
+            }
+            ImeVariant::TorqueOptimal => None,
+        };
+        let index = self.index(n, m, kappa_q)?;
         // A P = Q R: the right singular vectors of A are P w.
         let mut v = Matrix6::zeros();
         for j in 0..m {
@@ -224,10 +255,17 @@ impl ImeWorkspace {
     /// [`crate::SINGULAR_JACOBIAN_RTOL`] on `σ(G) = σ(R_G)`: decided by the bound
     /// `κ(R_G) ≤ ‖R_G‖_F ‖R_G⁻¹‖_F` when that is small, else by the singular values.
     fn lambda(&mut self, n: usize, m: usize) -> Result<Matrix6<f64>> {
+        // GᵀG = RᵀR by Cholesky when that keeps the accuracy (then κ(G) ≤ a few hundred: full rank).
+        if let Some(r) = gram_factor(self.g.as_slice(), n, m) {
+            let r_inv = upper_inverse(&r, m);
+            if gram_accurate(frobenius(&r, m) * frobenius(&r_inv, m), n, m) {
+                return lambda_of(&r_inv, m);
+            }
+        }
         let r = if n >= m {
-            self.scratch.copy_from(&self.g);
+            self.scratch.as_mut_slice().copy_from_slice(self.g.as_slice());
             let mut tau = [0.0; 6];
-            householder_qr(&mut self.scratch, n, m, &mut tau)
+            householder_qr(self.scratch.as_mut_slice(), n, m, &mut tau)
         } else {
             let mut r = Matrix6::zeros(); // G padded with zero rows: σ(G) and zeros
             for i in 0..n {
@@ -247,30 +285,56 @@ impl ImeWorkspace {
                 return Err(CapabilityError::SingularJacobian { rank, task_dim: m });
             }
         }
-        let mut lambda = Matrix6::zeros();
-        for i in 0..m {
-            for j in 0..m {
-                lambda[(i, j)] = (i.max(j)..m).map(|k| r_inv[(i, k)] * r_inv[(j, k)]).sum();
+        lambda_of(&r_inv, m)
+    }
+
+    /// Eq. 13: `w = ∏ σᵢ(Q) = |det R_Q|` (n ≥ m here: the rank test passed), `R_Q` by Cholesky
+    /// of `QᵀQ` when `κ(Q)` allows (at most `kappa_q`, else bounded from `R_Q`), else by
+    /// Householder QR.
+    fn index(&mut self, n: usize, m: usize, kappa_q: Option<f64>) -> Result<f64> {
+        let fast = gram_factor(self.q.as_slice(), n, m).filter(|r| {
+            let kappa = kappa_q.unwrap_or_else(|| frobenius(r, m) * frobenius(&upper_inverse(r, m), m));
+            gram_accurate(kappa, n, m)
+        });
+        let r = match fast {
+            Some(r) => r,
+            None => {
+                self.scratch.as_mut_slice().copy_from_slice(self.q.as_slice());
+                let mut tau = [0.0; 6];
+                householder_qr(self.scratch.as_mut_slice(), n, m, &mut tau)
             }
+        };
+        let index: f64 = (0..m).map(|i| r[(i, i)].abs()).product();
+        if index.is_finite() { Ok(index) } else { Err(CapabilityError::Numerical { what: "the impedance index" }) }
+    }
+
+    /// Singular values and right singular vectors of `A P` (`perm`) from the pivoted Cholesky
+    /// factor of `AᵀA`, or `None` when `κ(A)` is too large for the Gram matrix ([`gram_accurate`]).
+    fn svd_by_gram(&self, n: usize, m: usize, perm: &mut [usize; 6]) -> Option<([f64; 6], Matrix6<f64>)> {
+        if n < m {
+            return None;
         }
-        validate::finite_result("Λ", lambda.iter())?;
-        Ok(lambda)
+        let r = pivoted_cholesky(&gram(self.a.as_slice(), n, m), m, perm)?;
+        let (sigma, w) = right_singular(&r, m)?;
+        let (lo, hi) = sigma[..m].iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+        gram_accurate(hi / lo, n, m).then_some((sigma, w))
     }
 
     /// SPEC §2.3: `Yᵀ A` (M×M) with `Y` an orthonormal basis of `range(L H*⁻¹ J*ᵀ)` (QR).
     fn torque_optimal(&mut self, n: usize, m: usize) -> Result<Matrix6<f64>> {
         // H*⁻¹ J*ᵀ = L_H⁻ᵀ G.
-        self.scratch.copy_from(&self.g);
-        upper_solve(&self.h_chol, n, &mut self.scratch, m);
-        for i in 0..n {
-            for k in 0..m {
-                self.scratch[(i, k)] *= self.limits[i];
+        let d = self.scratch.as_mut_slice();
+        d.copy_from_slice(self.g.as_slice());
+        upper_solve(self.h_chol.as_slice(), &self.h_inv, n, d);
+        for col in d.chunks_exact_mut(n) {
+            for (x, l) in col.iter_mut().zip(self.limits.iter()) {
+                *x *= l;
             }
         }
-        validate::finite_result("L M⁻¹ Jᵀ", self.scratch.iter())?;
+        validate::finite_result("L M⁻¹ Jᵀ", d.iter())?;
         let mut tau = [0.0; 6];
-        householder_qr(&mut self.scratch, n, m, &mut tau);
-        apply_qt(&self.scratch, &tau, n, m, &mut self.a);
+        householder_qr(d, n, m, &mut tau);
+        apply_qt(d, &tau, n, m, self.a.as_mut_slice());
         let mut b = Matrix6::zeros();
         for i in 0..m {
             for j in 0..m {
@@ -279,6 +343,36 @@ impl ImeWorkspace {
         }
         Ok(b)
     }
+}
+
+/// `Λ = R⁻¹ R⁻ᵀ` (leading `m × m`) from `R⁻¹`.
+fn lambda_of(r_inv: &Matrix6<f64>, m: usize) -> Result<Matrix6<f64>> {
+    let mut lambda = Matrix6::zeros();
+    for i in 0..m {
+        for j in i..m {
+            let x: f64 = (j..m).map(|k| r_inv[(i, k)] * r_inv[(j, k)]).sum();
+            lambda[(i, j)] = x;
+            lambda[(j, i)] = x;
+        }
+    }
+    if all_finite(lambda.as_slice()) { Ok(lambda) } else { Err(CapabilityError::Numerical { what: "Λ" }) }
+}
+
+/// `R` (upper, leading `m × m`) with `AᵀA = RᵀR` for the `n × m` column-major `a` (`n ≥ m`), or
+/// `None` when the Cholesky fails.
+fn gram_factor(a: &[f64], n: usize, m: usize) -> Option<Matrix6<f64>> {
+    if n < m {
+        return None;
+    }
+    let mut l = gram(a, n, m);
+    cholesky_in_place(&mut l, m).ok()?;
+    let mut r = Matrix6::zeros();
+    for j in 0..m {
+        for i in 0..=j {
+            r[(i, j)] = l[(j, i)];
+        }
+    }
+    Some(r)
 }
 
 /// Errors on the first non-finite entry (`transposed`: `x` holds `Jᵀ`, report `J`'s position).
@@ -303,58 +397,13 @@ fn spd_factor<R: nalgebra::Dim, C: nalgebra::Dim, S: nalgebra::RawStorageMut<f64
     argument: &'static str,
 ) -> Result<()> {
     cholesky_in_place(a, n).map_err(|_| CapabilityError::NotPositiveDefinite { argument })?;
-    let min_pivot = (0..n).map(|i| a[(i, i)]).fold(f64::INFINITY, f64::min);
-    if min_pivot > 0.0 && min_pivot * min_pivot > f64::EPSILON * scale { Ok(()) } else { Err(CapabilityError::NotPositiveDefinite { argument }) }
+    if min_pivot_ok((0..n).map(|i| a[(i, i)]), scale) { Ok(()) } else { Err(CapabilityError::NotPositiveDefinite { argument }) }
 }
 
-/// `b ← L⁻¹ b` (leading `n` rows, `m` columns), `L` the lower triangle of `l` (column-oriented:
-/// each step reads one contiguous column of `L`; the pivots' reciprocals computed once).
-fn lower_solve(l: &DMatrix<f64>, n: usize, b: &mut DMatrix<f64>, m: usize) {
-    let (ldl, ldb) = (l.nrows(), b.nrows());
-    let l = l.as_slice();
-    let mut inv = [0.0f64; 64];
-    let inv = if n <= 64 { &mut inv[..n] } else { return lower_solve_slow(l, ldl, n, b, m) };
-    for (i, x) in inv.iter_mut().enumerate() {
-        *x = 1.0 / l[i * ldl + i];
-    }
-    let b = b.as_mut_slice();
-    for c in 0..m {
-        let col = &mut b[c * ldb..c * ldb + n];
-        for k in 0..n {
-            let x = col[k] * inv[k];
-            col[k] = x;
-            let lk = &l[k * ldl + k + 1..k * ldl + n];
-            for (bi, li) in col[k + 1..].iter_mut().zip(lk) {
-                *bi -= li * x;
-            }
-        }
-    }
-}
-
-/// [`lower_solve`] for more than 64 joints.
-fn lower_solve_slow(l: &[f64], ldl: usize, n: usize, b: &mut DMatrix<f64>, m: usize) {
-    for c in 0..m {
-        for k in 0..n {
-            let x = b[(k, c)] / l[k * ldl + k];
-            b[(k, c)] = x;
-            for i in k + 1..n {
-                b[(i, c)] -= l[k * ldl + i] * x;
-            }
-        }
-    }
-}
-
-/// `b ← L⁻ᵀ b`.
-fn upper_solve(l: &DMatrix<f64>, n: usize, b: &mut DMatrix<f64>, m: usize) {
-    for c in 0..m {
-        for i in (0..n).rev() {
-            let mut s = b[(i, c)];
-            for k in i + 1..n {
-                s -= l[(k, i)] * b[(k, c)];
-            }
-            b[(i, c)] = s / l[(i, i)];
-        }
-    }
+/// The acceptance test of `validate::spd` on the Cholesky pivots `L_ii`: every `L_ii² > ε · scale`.
+fn min_pivot_ok(pivots: impl Iterator<Item = f64>, scale: f64) -> bool {
+    let min_pivot = pivots.fold(f64::INFINITY, f64::min);
+    min_pivot > 0.0 && min_pivot * min_pivot > f64::EPSILON * scale
 }
 
 /// `x ← (L Lᵀ)⁻¹ x` for the leading `m × m` factor `l`, `inv` the reciprocals of its pivots.

@@ -82,15 +82,6 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DMat
             }
         }
     }
-    if !all_finite(m) {
-        crate::error::check_result("the mass matrix", data.mass_matrix.iter())?;
-    }
+    crate::error::check_result_slice("the mass matrix", m)?;
     Ok(&data.mass_matrix)
-}
-
-/// No infinity or NaN in `x` (a branch-free reduction the compiler vectorizes).
-#[inline]
-fn all_finite(x: &[f64]) -> bool {
-    const EXP: u64 = 0x7ff0_0000_0000_0000;
-    !x.iter().fold(false, |bad, v| bad | (v.to_bits() & EXP == EXP))
 }

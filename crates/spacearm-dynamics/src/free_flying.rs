@@ -15,8 +15,7 @@ use crate::crba::crba;
 use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::jacobian::fill_jacobian;
-use crate::kinematics::frame_pose_updated;
-use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, cholesky6, cholesky6_solve, lower6_solve};
 use crate::locked_inertia::LockedInertia;
 use crate::payload::{Payload, SPATIAL_INERTIA_RANK_TOL, check_spatial_inertia};
 
@@ -177,64 +176,66 @@ pub fn jstar_hstar<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: Fram
     Ok(&data.free_flying)
 }
 
-/// `J*`, `H*` into `data.free_flying`; returns the Cholesky factor of `H_b` (lower triangle).
-fn fill_jstar_hstar(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -> Result<Matrix6<f64>, DynamicsError> {
+/// `J*`, `H*` into `data.free_flying`.
+fn fill_jstar_hstar(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -> Result<(), DynamicsError> {
     data.check_frame(frame)?;
     if !data.floating {
         return Err(DynamicsError::FixedBase { what: "the free-flying quantities (J*, H*, K)" });
     }
     crba(model, data, q)?;
     let n = data.nq;
-    let mut hb: Matrix6<f64> = data.mass_matrix.fixed_view::<6, 6>(0, 0).into_owned();
-    cholesky_in_place(&mut hb, 6).map_err(|(pivot, value)| DynamicsError::NotPositiveDefinite {
+    let nv = n + 6;
+    let mut hb = Matrix6::zeros();
+    for (c, col) in hb.as_mut_slice().chunks_exact_mut(6).enumerate() {
+        col.copy_from_slice(&data.mass_matrix.as_slice()[nv * c..nv * c + 6]);
+    }
+    let hb_inv = cholesky6(&mut hb).map_err(|(pivot, value)| DynamicsError::NotPositiveDefinite {
         what: "the base block H_b of the mass matrix (the composite inertia of the whole robot)",
         pivot,
         value,
         hint: "the robot needs mass and a locked inertia about its CoM that is not singular",
     })?;
-    fill_jacobian(data, frame);
-    let hand = frame_pose_updated(data, frame).trans;
-    let h = &data.mass_matrix;
-    let j = &data.jacobian;
+    let hand = fill_jacobian(data, frame);
+    let (js, hs) = (data.jacobian.as_slice(), data.mass_matrix.as_slice());
     let ff = &mut data.free_flying;
     ff.frame = frame;
     ff.hand_point = hand;
     ff.factored = false;
-    // SPEC §4.3: V_b = −H_b⁻¹ H_bm φ̇ at zero momentum.
-    ff.hb_inv_hbm.copy_from(&h.view((0, 6), (6, n)));
-    cholesky_solve_in_place(&hb, 6, &mut ff.hb_inv_hbm, n);
+    // SPEC §4.3: V_b = −H_b⁻¹ H_bm φ̇ at zero momentum (column c of H_bm: rows 0..6 of column 6 + c).
+    let x = ff.hb_inv_hbm.as_mut_slice();
+    for (c, xc) in x.chunks_exact_mut(6).enumerate() {
+        xc.copy_from_slice(&hs[nv * (6 + c)..nv * (6 + c) + 6]);
+    }
+    cholesky6_solve(&hb, &hb_inv, x);
     // Plain loops on the column-major storage below: nalgebra's gemm packs large operands into a
-    // heap buffer, and slices let the compiler drop the bounds checks.
-    let nv = n + 6;
-    let (js, hs) = (j.as_slice(), h.as_slice());
+    // heap buffer, and fixed-size chunks let the compiler drop the bounds checks.
     let x = ff.hb_inv_hbm.as_slice();
     let (j_star, h_star) = (ff.j_star.as_mut_slice(), ff.h_star.as_mut_slice());
-    for c in 0..n {
-        let xc = &x[6 * c..6 * c + 6];
+    let (Some((jb, jm_all)), true) = (js.split_first_chunk::<36>(), hs.len() == nv * nv) else {
+        return Err(DynamicsError::WrongLength { arg: "the floating-base Jacobian", expected: 6 * nv, got: js.len() });
+    };
+    for (c, (xc, (jm, out))) in x.chunks_exact(6).zip(jm_all.chunks_exact(6).zip(j_star.chunks_exact_mut(6))).enumerate() {
         // J* = J_m − J_b H_b⁻¹ H_bm (J_b: the first 6 columns of J).
-        let jm = &js[6 * (6 + c)..6 * (7 + c)];
         for r in 0..6 {
             let mut s = jm[r];
             for k in 0..6 {
-                s -= js[6 * k + r] * xc[k];
+                s -= jb[6 * k + r] * xc[k];
             }
-            j_star[6 * c + r] = s;
+            out[r] = s;
         }
         // H* = H_m − H_bmᵀ H_b⁻¹ H_bm (Schur complement), lower triangle then mirrored.
-        let hm = &hs[nv * (6 + c) + 6..nv * (7 + c)];
         for r in c..n {
-            let hbm_r = &hs[nv * (6 + r)..nv * (6 + r) + 6];
-            let mut s = hm[r];
+            let col = &hs[nv * (6 + r)..nv * (7 + r)];
+            let mut s = col[6 + c];
             for k in 0..6 {
-                s -= hbm_r[k] * xc[k];
+                s -= col[k] * xc[k];
             }
             h_star[n * c + r] = s;
             h_star[n * r + c] = s;
         }
     }
     // Finite inputs far from any robot (a base 1e300 m away) can overflow J.
-    crate::error::check_result("J*", ff.j_star.iter())?;
-    Ok(hb)
+    crate::error::check_result_slice("J*", j_star)
 }
 
 /// [`fill_jstar_hstar`], then `R_h`, `K`, `M_c`, `r_g`, `w`: from the bodies (as
@@ -242,27 +243,23 @@ fn fill_jstar_hstar(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -
 /// ([`LockedInertia`], no pass over the bodies; equal up to rounding).
 fn fill_terms(model: &Model, data: &mut Data, q: &[f64], frame: FrameId, from_bodies: bool) -> Result<(), DynamicsError> {
     fill_jstar_hstar(model, data, q, frame)?;
-    let (w, com, m_c) = if from_bodies {
+    let locked = if from_bodies {
         fill_locked(model, data)?;
         let c = &data.centroidal;
-        (c.total_mass, c.com, c.m_c)
+        LockedInertia { total_mass: c.total_mass, com: c.com, inertia: c.inertia }
     } else {
         let hb = data.mass_matrix.fixed_view::<6, 6>(0, 0).into_owned();
-        let locked = LockedInertia::from_base_block(&hb, &data.base_pose.rot, &data.base_pose.trans)?;
-        (locked.total_mass, locked.com, locked.m_c())
+        LockedInertia::from_base_block(&hb, &data.base_pose.rot, &data.base_pose.trans)?
     };
     let ff = &mut data.free_flying;
-    ff.total_mass = w;
-    ff.com = com;
-    ff.m_c = m_c;
-    // Eqs. 24–27: R_h and K = R_h⁻ᵀ M_c R_h⁻¹.
-    let r_gh = (ff.hand_point - com).cross_matrix();
+    ff.total_mass = locked.total_mass;
+    ff.com = locked.com;
+    ff.m_c = locked.m_c();
+    // Eqs. 24–27: R_h, and K = R_h⁻ᵀ M_c R_h⁻¹ in closed form.
+    let r_gh = (ff.hand_point - locked.com).cross_matrix();
     ff.r_h = Matrix6::identity();
     ff.r_h.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-r_gh));
-    let mut r_h_inv = Matrix6::identity();
-    r_h_inv.fixed_view_mut::<3, 3>(0, 3).copy_from(&r_gh);
-    ff.k = r_h_inv.transpose() * m_c * r_h_inv;
-    symmetrize(&mut ff.k);
+    ff.k = locked.at_point(&ff.hand_point);
     Ok(())
 }
 
@@ -312,16 +309,26 @@ pub fn effective_payload_of(ff: &FreeFlying, payload: &Payload) -> Result<Matrix
     effective_inertia(ff, &payload.spatial_inertia())
 }
 
-/// `W − W (K + W)⁻¹ W` for a `w` known to be a spatial inertia.
+/// `W − W (K + W)⁻¹ W = W − YᵀY` with `Y = L⁻¹ W`, `K + W = L Lᵀ`, for a `w` known to be a
+/// spatial inertia (symmetric by construction).
 fn effective_inertia(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<Matrix6<f64>, DynamicsError> {
-    let chol = Cholesky::new(ff.k + w).ok_or(DynamicsError::NotPositiveDefinite {
+    let mut l = ff.k + w;
+    let inv = cholesky6(&mut l).map_err(|(pivot, value)| DynamicsError::NotPositiveDefinite {
         what: "K + W",
-        pivot: 0,
-        value: 0.0,
+        pivot,
+        value,
         hint: "K (the locked robot at the hand) must be positive definite and W positive semidefinite",
     })?;
-    let mut ws = w - w * chol.solve(w);
-    symmetrize(&mut ws);
+    let mut y = *w;
+    lower6_solve(&l, &inv, y.as_mut_slice());
+    let mut ws = Matrix6::zeros();
+    for c in 0..6 {
+        for r in c..6 {
+            let s: f64 = (0..6).map(|k| y[(k, r)] * y[(k, c)]).sum();
+            ws[(r, c)] = 0.5 * (w[(r, c)] + w[(c, r)]) - s;
+            ws[(c, r)] = ws[(r, c)];
+        }
+    }
     Ok(ws)
 }
 

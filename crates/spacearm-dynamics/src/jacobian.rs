@@ -18,11 +18,11 @@ pub fn frame_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: F
     Ok(&data.jacobian)
 }
 
-/// Fills `data.jacobian` from up-to-date poses.
-pub(crate) fn fill_jacobian(data: &mut Data, frame: FrameId) {
+/// Fills `data.jacobian` from up-to-date poses; returns the frame origin.
+pub(crate) fn fill_jacobian(data: &mut Data, frame: FrameId) -> nalgebra::Vector3<f64> {
     let p_f = frame_pose_updated(data, frame).trans;
     let nb = data.nb;
-    data.jacobian.fill(0.0);
+    data.jacobian.as_mut_slice().fill(0.0);
     let mut body = data.frame_body[frame.0];
     while let Some(j) = body {
         let x = &data.o_x[j];
@@ -46,6 +46,7 @@ pub(crate) fn fill_jacobian(data: &mut Data, frame: FrameId) {
         data.jacobian.fixed_view_mut::<3, 3>(0, 3).copy_from(&lever);
         data.jacobian.fixed_view_mut::<3, 3>(3, 3).copy_from(&r);
     }
+    p_f
 }
 
 /// `J̇(q, ν) ν`: the frame's acceleration at `ν̇ = 0` (classical acceleration of the origin and
