@@ -102,14 +102,27 @@ impl ImeWorkspace {
     /// [`free_flying_terms`], `M_p` = `W·S` of `payload` on the task axes, then the kernel.
     pub fn ime(&mut self, model: &Model, data: &mut Data, q: &[f64], payload: &Payload, variant: ImeVariant) -> Result<&Ellipsoid> {
         let ff = free_flying_terms(model, data, q, self.task.frame)?;
+        // (W·S)⁻¹ = W⁻¹ + K⁻¹ (Eq. 35) in closed form when both are safely invertible, so that
+        // M_p⁻¹ = ((W·S)⁻¹)_tt; else the Schur complement of W·S = W − W (K + W)⁻¹ W.
+        // (A sum of two positive definite matrices: no cancellation, unlike W − W (K + W)⁻¹ W,
+        // which loses ε κ(W·S) along the weak directions of W·S.)
+        if let (Some(w_inv), Some(k_inv)) = (payload.spatial_inertia_inverse(), ff.k_inverse()) {
+            if let Some(mp_inv) = task_block(&(w_inv + k_inv), &self.t, self.m) {
+                return self.solve_with(ff, PayloadTerm::Inverse(&mp_inv), variant);
+            }
+        }
         let ws = effective_payload_of(ff, payload)?;
         let mp = effective_payload_on_axes_into(&ws, &self.task.axes)?;
         self.solve(ff, Some(&mp), variant)
     }
 
-    /// The free-flying MFE at `q` (as [`crate::free_flying::mfe_at`]): the IME with `M_p = K`.
+    /// The free-flying MFE at `q` (as [`crate::free_flying::mfe_at`]): the IME with `M_p = K`
+    /// (`M_p⁻¹ = (K⁻¹)_tt` in closed form when `I_g` allows).
     pub fn mfe(&mut self, model: &Model, data: &mut Data, q: &[f64], variant: ImeVariant) -> Result<&Ellipsoid> {
         let ff = free_flying_terms(model, data, q, self.task.frame)?;
+        if let Some(mp_inv) = ff.k_inverse().and_then(|k_inv| task_block(&k_inv, &self.t, self.m)) {
+            return self.solve_with(ff, PayloadTerm::Inverse(&mp_inv), variant);
+        }
         let mp = effective_payload_on_axes_into(&ff.k, &self.task.axes)?;
         self.solve(ff, Some(&mp), variant)
     }
@@ -124,6 +137,10 @@ impl ImeWorkspace {
     /// inertia on the task axes (leading M×M block; e.g. [`effective_payload_on_axes_into`] of
     /// `W·S`), or `None` for the DME (`A = L⁻¹ J*ᵀ Λ*`).
     pub fn solve(&mut self, ff: &FreeFlying, mp: Option<&Matrix6<f64>>, variant: ImeVariant) -> Result<&Ellipsoid> {
+        self.solve_with(ff, mp.map_or(PayloadTerm::None, PayloadTerm::Inertia), variant)
+    }
+
+    fn solve_with(&mut self, ff: &FreeFlying, mp: PayloadTerm<'_>, variant: ImeVariant) -> Result<&Ellipsoid> {
         let (n, m) = (self.n, self.m);
         if ff.j_star.ncols() != n || n == 0 {
             return Err(CapabilityError::Shape {
@@ -159,7 +176,7 @@ impl ImeWorkspace {
             return Err(not_pd);
         }
         let mp_chol = match mp {
-            Some(mp) => {
+            PayloadTerm::Inertia(mp) => {
                 let mut l = *mp;
                 if !all_finite(mp.as_slice()) {
                     return Err(CapabilityError::NotPositiveDefinite { argument: "payload" });
@@ -168,7 +185,7 @@ impl ImeWorkspace {
                 spd_factor(&mut l, m, scale, "payload")?;
                 Some(l)
             }
-            None => None,
+            PayloadTerm::Inverse(_) | PayloadTerm::None => None,
         };
         // G = L_H⁻¹ J*ᵀ; Λ*⁻¹ = GᵀG = R_Gᵀ R_G.
         self.g.as_mut_slice().copy_from_slice(self.jt.as_slice());
@@ -177,21 +194,32 @@ impl ImeWorkspace {
         // Eq. 35: Q* = J*ᵀ (I + Λ* M_p⁻¹) (row i of Λ* M_p⁻¹ = M_p⁻¹ Λ*[:, i], both symmetric); the
         // DME takes Q = J*ᵀ Λ*.
         let mut c = lambda;
-        if let Some(l) = &mp_chol {
-            let mut inv = [0.0; 6];
-            for (k, x) in inv.iter_mut().enumerate().take(m) {
-                *x = 1.0 / l[(k, k)];
-            }
-            for i in 0..m {
-                let mut x = [0.0; 6];
-                for (k, xk) in x.iter_mut().enumerate().take(m) {
-                    *xk = lambda[(k, i)];
+        match (&mp, &mp_chol) {
+            (_, Some(l)) => {
+                let mut inv = [0.0; 6];
+                for (k, x) in inv.iter_mut().enumerate().take(m) {
+                    *x = 1.0 / l[(k, k)];
                 }
-                chol_solve6(l, &inv, m, &mut x);
-                for k in 0..m {
-                    c[(i, k)] = x[k] + if i == k { 1.0 } else { 0.0 };
+                for i in 0..m {
+                    let mut x = [0.0; 6];
+                    for (k, xk) in x.iter_mut().enumerate().take(m) {
+                        *xk = lambda[(k, i)];
+                    }
+                    chol_solve6(l, &inv, m, &mut x);
+                    for k in 0..m {
+                        c[(i, k)] = x[k] + if i == k { 1.0 } else { 0.0 };
+                    }
                 }
             }
+            (PayloadTerm::Inverse(mp_inv), None) => {
+                for i in 0..m {
+                    for k in 0..m {
+                        let x: f64 = (0..m).map(|j| lambda[(i, j)] * mp_inv[(j, k)]).sum();
+                        c[(i, k)] = x + if i == k { 1.0 } else { 0.0 };
+                    }
+                }
+            }
+            _ => {}
         }
         {
             // Column j of Q = Σ_k column k of J*ᵀ · C[k, j] (contiguous columns).
@@ -207,7 +235,7 @@ impl ImeWorkspace {
             }
         }
         if !all_finite(self.q.as_slice()) {
-            return Err(CapabilityError::Numerical { what: if mp_chol.is_some() { "Q" } else { "Jᵀ Λ" } });
+            return Err(CapabilityError::Numerical { what: if matches!(mp, PayloadTerm::None) { "Jᵀ Λ" } else { "Q" } });
         }
         // A = L⁻¹ Q (Eqs. 15–17).
         let mut tau = [0.0; 6];
@@ -343,6 +371,27 @@ impl ImeWorkspace {
         }
         Ok(b)
     }
+}
+
+/// What the kernel knows of the payload on the task axes.
+enum PayloadTerm<'a> {
+    /// The DME: no payload.
+    None,
+    /// `M_p` (leading `M × M`).
+    Inertia(&'a Matrix6<f64>),
+    /// `M_p⁻¹` (leading `M × M`), positive definite by construction.
+    Inverse(&'a Matrix6<f64>),
+}
+
+/// The task block `x_tt` (leading `m × m`) of a 6×6 `x`, `None` if it is not finite.
+fn task_block(x: &Matrix6<f64>, t: &[usize; 6], m: usize) -> Option<Matrix6<f64>> {
+    let mut out = Matrix6::zeros();
+    for i in 0..m {
+        for j in 0..m {
+            out[(i, j)] = x[(t[i], t[j])];
+        }
+    }
+    all_finite(out.as_slice()).then_some(out)
 }
 
 /// `Λ = R⁻¹ R⁻ᵀ` (leading `m × m`) from `R⁻¹`.

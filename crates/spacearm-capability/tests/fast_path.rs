@@ -6,7 +6,7 @@
 mod dyn_common;
 
 use dyn_common::{Rng, random_tree};
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3};
 use spacearm_capability::free_flying::{dme_at, effective_payload_on_axes, ime_at, mfe_at};
 use spacearm_capability::{
     CapabilityError, Ellipsoid, ImeTerms, ImeVariant, ImeWorkspace, PayloadInertia, Task, TaskAxes, TorqueLimits, dme, effective_payload_on_axes_into, ime,
@@ -29,13 +29,33 @@ fn generic(model: &Model, data: &mut Data, q: &[f64], task: &Task, limits: &[f64
     let j6 = DMatrix::from_column_slice(6, ff.j_star.ncols(), ff.j_star.as_slice());
     let terms = ImeTerms::at_rest(task.axes.select_rows(&j6)?, ff.h_star.clone(), DVector::from_column_slice(limits));
     match kind {
+        // W invertible: Eq. 35's (W·S)⁻¹ = W⁻¹ + K⁻¹ by generic Cholesky inverses, so that
+        // M_p = ((W⁻¹ + K⁻¹)_tt)⁻¹ (W − W (K + W)⁻¹ W loses ε κ(W·S) along its weak directions).
+        // A singular W (a point mass): the Schur complement of W·S.
         Kind::Ime(p) => {
-            let mp = effective_payload_on_axes(&effective_payload(&ff, &p.spatial_inertia())?, &task.axes)?;
+            let w = p.spatial_inertia();
+            let mp = match (p.spatial_inertia_inverse(), w.cholesky(), ff.k.cholesky()) {
+                (Some(_), Some(w_chol), Some(k_chol)) => inverse_on_axes(&(w_chol.inverse() + k_chol.inverse()), &task.axes),
+                _ => effective_payload_on_axes(&effective_payload(&ff, &w)?, &task.axes)?,
+            };
             ime(&terms, &PayloadInertia::Matrix(mp), variant)
         }
-        Kind::Mfe => ime(&terms, &PayloadInertia::Matrix(effective_payload_on_axes(&ff.k, &task.axes)?), variant),
+        Kind::Mfe => {
+            let mp = match ff.k.cholesky() {
+                Some(k_chol) => inverse_on_axes(&k_chol.inverse(), &task.axes),
+                None => effective_payload_on_axes(&ff.k, &task.axes)?,
+            };
+            ime(&terms, &PayloadInertia::Matrix(mp), variant)
+        }
         Kind::Dme => dme(&terms, variant),
     }
+}
+
+/// `(x_tt)⁻¹` on `axes` for a 6×6 `x` (the task rows and columns, then a generic inverse).
+fn inverse_on_axes(x: &Matrix6<f64>, axes: &TaskAxes) -> DMatrix<f64> {
+    let t = axes.indices();
+    let block = DMatrix::from_fn(t.len(), t.len(), |i, j| x[(t[i], t[j])]);
+    block.cholesky().expect("a principal block of a positive definite matrix").inverse()
 }
 
 fn fast(model: &Model, data: &mut Data, q: &[f64], task: &Task, kind: Kind, variant: ImeVariant) -> Result<Ellipsoid, CapabilityError> {

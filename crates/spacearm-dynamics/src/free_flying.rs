@@ -7,7 +7,7 @@
 //! `J = [J_b J_m]` world-aligned at the hand point. Every result is independent of how the base
 //! twist is parameterized.
 
-use nalgebra::{Cholesky, DMatrix, Matrix6, Matrix6xX, Vector3};
+use nalgebra::{Cholesky, DMatrix, Matrix3, Matrix6, Matrix6xX, Vector3};
 use spacearm_model::{FrameId, Model};
 
 use crate::centroidal::fill_locked;
@@ -15,7 +15,7 @@ use crate::crba::crba;
 use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::jacobian::fill_jacobian;
-use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, cholesky6, cholesky6_solve, lower6_solve};
+use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, cholesky6, lower6_solve};
 use crate::locked_inertia::LockedInertia;
 use crate::payload::{Payload, SPATIAL_INERTIA_RANK_TOL, check_spatial_inertia};
 
@@ -80,6 +80,14 @@ impl FreeFlying {
     /// `H_b⁻¹ H_bm` (6 × n): the zero-momentum base twist (base frame) is `V_b = −H_b⁻¹ H_bm φ̇`.
     pub fn hb_inv_hbm(&self) -> &Matrix6xX<f64> {
         &self.hb_inv_hbm
+    }
+
+    /// `K⁻¹` in closed form ([`crate::payload::spatial_inertia_inverse`] of the locked robot:
+    /// mass `w`, CoM `r_g − r_h` from the hand point, `I_g`), `None` when `I_g` is too close to
+    /// singular for it. Reads the fields [`free_flying`] / [`free_flying_terms`] fill.
+    pub fn k_inverse(&self) -> Option<Matrix6<f64>> {
+        let i_g: Matrix3<f64> = self.m_c.fixed_view::<3, 3>(3, 3).into_owned();
+        crate::payload::spatial_inertia_inverse(self.total_mass, &(self.com - self.hand_point), &i_g)
     }
 
     /// `Λ* = (J* H*⁻¹ J*ᵀ)⁻¹`, the free-flying operational-space inertia at the hand.
@@ -185,11 +193,7 @@ fn fill_jstar_hstar(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -
     crba(model, data, q)?;
     let n = data.nq;
     let nv = n + 6;
-    let mut hb = Matrix6::zeros();
-    for (c, col) in hb.as_mut_slice().chunks_exact_mut(6).enumerate() {
-        col.copy_from_slice(&data.mass_matrix.as_slice()[nv * c..nv * c + 6]);
-    }
-    let hb_inv = cholesky6(&mut hb).map_err(|(pivot, value)| DynamicsError::NotPositiveDefinite {
+    let hb = BaseBlock::new(&data.mass_matrix.as_slice()[..6 * nv], nv).map_err(|(pivot, value)| DynamicsError::NotPositiveDefinite {
         what: "the base block H_b of the mass matrix (the composite inertia of the whole robot)",
         pivot,
         value,
@@ -206,7 +210,9 @@ fn fill_jstar_hstar(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -
     for (c, xc) in x.chunks_exact_mut(6).enumerate() {
         xc.copy_from_slice(&hs[nv * (6 + c)..nv * (6 + c) + 6]);
     }
-    cholesky6_solve(&hb, &hb_inv, x);
+    for xc in x.chunks_exact_mut(6) {
+        hb.solve_in_place(xc);
+    }
     // Plain loops on the column-major storage below: nalgebra's gemm packs large operands into a
     // heap buffer, and fixed-size chunks let the compiler drop the bounds checks.
     let x = ff.hb_inv_hbm.as_slice();
@@ -215,27 +221,104 @@ fn fill_jstar_hstar(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -
         return Err(DynamicsError::WrongLength { arg: "the floating-base Jacobian", expected: 6 * nv, got: js.len() });
     };
     for (c, (xc, (jm, out))) in x.chunks_exact(6).zip(jm_all.chunks_exact(6).zip(j_star.chunks_exact_mut(6))).enumerate() {
-        // J* = J_m − J_b H_b⁻¹ H_bm (J_b: the first 6 columns of J).
-        for r in 0..6 {
-            let mut s = jm[r];
-            for k in 0..6 {
-                s -= jb[6 * k + r] * xc[k];
+        let (Some(xc), Some(jm)) = (xc.first_chunk::<6>(), jm.first_chunk::<6>()) else { continue };
+        // J* = J_m − J_b H_b⁻¹ H_bm (J_b: the first 6 columns of J), column by column of J_b.
+        let mut o = *jm;
+        for (k, jk) in jb.chunks_exact(6).enumerate() {
+            for (o, j) in o.iter_mut().zip(jk) {
+                *o -= j * xc[k];
             }
-            out[r] = s;
         }
+        out.copy_from_slice(&o);
         // H* = H_m − H_bmᵀ H_b⁻¹ H_bm (Schur complement), lower triangle then mirrored.
         for r in c..n {
             let col = &hs[nv * (6 + r)..nv * (7 + r)];
-            let mut s = col[6 + c];
-            for k in 0..6 {
-                s -= col[k] * xc[k];
-            }
+            let (Some(hbm), Some(&hm)) = (col.first_chunk::<6>(), col.get(6 + c)) else { continue };
+            let s = hm - dot6(hbm, xc);
             h_star[n * c + r] = s;
             h_star[n * r + c] = s;
         }
     }
     // Finite inputs far from any robot (a base 1e300 m away) can overflow J.
     crate::error::check_result_slice("J*", j_star)
+}
+
+/// `H_b = [[w I₃, −w c̃], [w c̃, I_o]]`, the whole robot's composite inertia at the base origin
+/// in base axes (the mass matrix's base block), factored through its CoM form
+/// `H_b = Tᵀ diag(w I₃, I_c) T`, `T = [[I₃, −c̃], [0, I₃]]`, `I_c = I_o + w c̃ c̃` (the Schur
+/// complement a 6×6 Cholesky would form): `H_b⁻¹ [f; n] = [f/w + c × x_ω; x_ω]` with
+/// `x_ω = I_c⁻¹ (n − c × f)`.
+struct BaseBlock {
+    w: f64,
+    c: Vector3<f64>,
+    /// Cholesky factor of `I_c` (lower) and the reciprocals of its pivots.
+    l: Matrix3<f64>,
+    inv: [f64; 3],
+}
+
+impl BaseBlock {
+    /// From the first 6 rows of the mass matrix's first 6 columns (`h`, leading dimension `ld`).
+    /// Errors as a 6×6 Cholesky would: the failed pivot (0 for the mass, 3 + k for `I_c`).
+    fn new(h: &[f64], ld: usize) -> Result<Self, (usize, f64)> {
+        let at = |r: usize, c: usize| h[ld * c + r];
+        let w = at(0, 0);
+        if !(w > 0.0 && w.is_finite()) {
+            return Err((0, w));
+        }
+        // w c̃ is the lower-left block.
+        let c = Vector3::new(at(5, 1), at(3, 2), at(4, 0)) / w;
+        let mut i_c = Matrix3::from_fn(|r, k| at(3 + r, 3 + k));
+        // I_c = I_o + w c̃ c̃ = I_o + w (c cᵀ − |c|² I).
+        let c2 = c.norm_squared();
+        for r in 0..3 {
+            for k in 0..3 {
+                i_c[(r, k)] += w * (c[r] * c[k] - if r == k { c2 } else { 0.0 });
+            }
+        }
+        let mut l = i_c;
+        let mut inv = [0.0; 3];
+        for j in 0..3 {
+            let mut d = l[(j, j)];
+            for k in 0..j {
+                d -= l[(j, k)] * l[(j, k)];
+            }
+            if !(d > 0.0 && d.is_finite()) {
+                return Err((3 + j, d));
+            }
+            let d = d.sqrt();
+            l[(j, j)] = d;
+            inv[j] = 1.0 / d;
+            for i in j + 1..3 {
+                let mut s = l[(i, j)];
+                for k in 0..j {
+                    s -= l[(i, k)] * l[(j, k)];
+                }
+                l[(i, j)] = s * inv[j];
+            }
+        }
+        Ok(BaseBlock { w, c, l, inv })
+    }
+
+    /// `x ← H_b⁻¹ x` for a 6-vector `[f; n]`.
+    fn solve_in_place(&self, x: &mut [f64]) {
+        let (f, n) = (Vector3::new(x[0], x[1], x[2]), Vector3::new(x[3], x[4], x[5]));
+        let mut y = n - self.c.cross(&f);
+        let (l, inv) = (&self.l, &self.inv);
+        y[0] *= inv[0];
+        y[1] = (y[1] - l[(1, 0)] * y[0]) * inv[1];
+        y[2] = (y[2] - l[(2, 0)] * y[0] - l[(2, 1)] * y[1]) * inv[2];
+        y[2] *= inv[2];
+        y[1] = (y[1] - l[(2, 1)] * y[2]) * inv[1];
+        y[0] = (y[0] - l[(1, 0)] * y[1] - l[(2, 0)] * y[2]) * inv[0];
+        let v = f / self.w + self.c.cross(&y);
+        x.copy_from_slice(&[v.x, v.y, v.z, y.x, y.y, y.z]);
+    }
+}
+
+/// `a · b` of two 6-vectors (pairwise, so the compiler can use vector lanes).
+#[inline]
+fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
+    (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
 }
 
 /// [`fill_jstar_hstar`], then `R_h`, `K`, `M_c`, `r_g`, `w`: from the bodies (as

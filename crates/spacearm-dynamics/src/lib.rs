@@ -50,7 +50,7 @@ pub use jacobian::{frame_jacobian, frame_jdot_qdot};
 pub use kinematics::{center_of_mass, forward_kinematics, frame_placement};
 pub use locked_inertia::LockedInertia;
 pub use opspace::operational_space_inertia;
-pub use payload::Payload;
+pub use payload::{Payload, spatial_inertia_inverse};
 pub use rnea::{coriolis_torques, gravity_torques, nonlinear_effects, rnea};
 pub use simulate::{PayloadState, Sample, Simulator, State, Trajectory};
 pub use spatial::{Force, Motion, Se3, SpatialInertia};

@@ -95,6 +95,49 @@ impl Payload {
     }
 }
 
+impl Payload {
+    /// `W⁻¹` in closed form ([`spatial_inertia_inverse`]), `None` when the rotational inertia is
+    /// too close to singular for it (a point mass, a thin rod): use `W` itself then.
+    pub fn spatial_inertia_inverse(&self) -> Option<Matrix6<f64>> {
+        spatial_inertia_inverse(self.mass, &self.com, &self.inertia)
+    }
+}
+
+/// `λ_min(I_c) > INVERSE_RTOL · tr(I_c)` admits [`spatial_inertia_inverse`] (checked through
+/// `λ_min ≥ 1/‖I_c⁻¹‖_F`).
+pub const INVERSE_RTOL: f64 = 1e-6;
+
+/// The inverse of the spatial inertia `M = [[m I₃, −m c̃], [m c̃, I_c − m c̃ c̃]]` of a body of mass
+/// `m` with CoM `c` (from the reference point) and rotational inertia `I_c` about its CoM: with
+/// `M = Tᵀ diag(m I₃, I_c) T`, `T = [[I₃, −c̃], [0, I₃]]`,
+///
+/// ```text
+/// M⁻¹ = [[I₃/m − c̃ I_c⁻¹ c̃,  c̃ I_c⁻¹], [−I_c⁻¹ c̃,  I_c⁻¹]]
+/// ```
+///
+/// `None` unless `m > 0` and `I_c` is positive definite with `λ_min > INVERSE_RTOL · tr(I_c)`.
+pub fn spatial_inertia_inverse(m: f64, c: &Vector3<f64>, i_c: &Matrix3<f64>) -> Option<Matrix6<f64>> {
+    if !(m > 0.0 && m.is_finite()) {
+        return None;
+    }
+    let i_inv = i_c.try_inverse()?;
+    let i_inv = (i_inv + i_inv.transpose()) * 0.5;
+    let norm = i_inv.norm();
+    if !(norm.is_finite() && 1.0 / norm > INVERSE_RTOL * i_c.trace()) {
+        return None;
+    }
+    let cx = c.cross_matrix();
+    let upper_right = cx * i_inv;
+    let mut out = Matrix6::zeros();
+    let mut top_left = Matrix3::identity() / m - upper_right * cx;
+    top_left = (top_left + top_left.transpose()) * 0.5;
+    out.fixed_view_mut::<3, 3>(0, 0).copy_from(&top_left);
+    out.fixed_view_mut::<3, 3>(0, 3).copy_from(&upper_right);
+    out.fixed_view_mut::<3, 3>(3, 0).copy_from(&upper_right.transpose());
+    out.fixed_view_mut::<3, 3>(3, 3).copy_from(&i_inv);
+    Some(out)
+}
+
 /// Relative size below which an eigenvalue of a spatial inertia `W` counts as zero
 /// (a point mass has three exact zeros, computed as ~1e-16·m).
 pub const SPATIAL_INERTIA_RANK_TOL: f64 = 1e-9;

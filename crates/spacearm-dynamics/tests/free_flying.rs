@@ -804,3 +804,37 @@ fn free_flying_calls_do_not_allocate() {
     assert_eq!(after - before, 0, "allocations in the free-flying hot path");
     assert!(total > 0.0 && ws.norm() > 0.0 && s.norm() > 0.0 && lambda.norm() > 0.0 && out.norm() > 0.0);
 }
+
+// ---------------------------------------------------------------------------------------------
+// Closed-form inverses of spatial inertias (W⁻¹, K⁻¹).
+
+#[test]
+fn spatial_inertia_inverses_invert_w_and_k() {
+    for seed in [41, 42, 43, 44] {
+        let mut rng = Rng(seed);
+        let i = random_payload_inertia(&mut rng);
+        let p = Payload::new(i.mass, i.com * 4.0, i.rotational).unwrap();
+        let w = p.spatial_inertia();
+        let w_inv = p.spatial_inertia_inverse().expect("a rigid payload has an invertible W");
+        assert!((w * w_inv - Matrix6::identity()).amax() < 1e-10 * w.amax() * w_inv.amax(), "W W⁻¹ (seed {seed})");
+        assert!((w_inv - w_inv.transpose()).amax() == 0.0, "W⁻¹ symmetric");
+
+        let model = random_tree(seed, 6, Base::Floating);
+        let mut data = model.data();
+        random_base_pose(&mut rng, &mut data);
+        let q = rng.vec(model.nq(), -2.0, 2.0);
+        for f in 0..model.frames().len() {
+            let ff = free_flying(&model, &mut data, &q, FrameId(f)).unwrap();
+            let k_inv = ff.k_inverse().expect("K is invertible when H_b is");
+            // Against an independent inverse (nalgebra's Cholesky of the matrix K).
+            let reference = ff.k.cholesky().unwrap().inverse();
+            assert!((k_inv - reference).amax() < 1e-9 * reference.amax(), "K⁻¹ (seed {seed}, frame {f})");
+        }
+    }
+    // Singular rotational inertia: no closed-form inverse (point mass, thin rod).
+    assert!(Payload::point_mass(3.0).unwrap().spatial_inertia_inverse().is_none());
+    let rod = Payload::new(2.0, Vector3::new(0.1, 0.0, 0.0), Matrix3::from_diagonal(&Vector3::new(0.0, 0.5, 0.5))).unwrap();
+    assert!(rod.spatial_inertia_inverse().is_none());
+    assert!(spatial_inertia_inverse(0.0, &Vector3::zeros(), &Matrix3::identity()).is_none());
+    assert!(spatial_inertia_inverse(f64::NAN, &Vector3::zeros(), &Matrix3::identity()).is_none());
+}
