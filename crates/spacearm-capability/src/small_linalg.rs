@@ -312,11 +312,17 @@ fn round_robin(m: usize) -> ([(usize, usize); 15], usize) {
 /// `gamma ≠ 0` orthogonal: `t = tan θ` (|θ| ≤ π/4), `c = cos θ`, `s = sin θ`. With `d = β − α`,
 /// `h = √(d² + 4γ²)`: `t = sign(d)·2γ / (|d| + h)` and `c = √((|d| + h) / 2h)`, Rutishauser's
 /// rotation with one division and two square roots on the dependency chain (the textbook
-/// `ζ = d/2γ` form has three divisions); that form only when `d² + 4γ²` overflows.
+/// `ζ = d/2γ` form has three divisions); that form only when `d² + 4γ²` overflows, and
+/// `t = s = γ/d`, `c = 1` once `|2γ| ≤ 10⁻⁸ |d|` (exact to rounding).
 #[inline]
 fn rotation(alpha: f64, beta: f64, gamma: f64) -> (f64, f64, f64) {
     let d = beta - alpha;
     let g = 2.0 * gamma;
+    if g.abs() <= 1e-8 * d.abs() {
+        // (g/d)² ≤ 1e-16 < ε/2: h = |d| and c = 1 to working precision (the last sweeps).
+        let t = g / (2.0 * d);
+        return (t, 1.0, t);
+    }
     let h = (d * d + g * g).sqrt();
     if h.is_finite() {
         let u = d.abs() + h;
@@ -550,7 +556,13 @@ mod tests {
     #[test]
     fn rotation_orthogonalizes_two_columns() {
         // Columns x, y with ‖x‖² = α, ‖y‖² = β, x·y = γ; after the rotation x·y = 0.
-        for &(x, y) in &[([1.0, 2.0, 0.5], [0.3, -1.0, 2.0]), ([1.0, 0.0, 0.0], [1.0, 1e-9, 0.0]), ([1e-3, 2.0, 0.0], [2.0, 1e-3, 1.0])] {
+        for &(x, y) in &[
+            ([1.0, 2.0, 0.5], [0.3, -1.0, 2.0]),
+            ([1.0, 0.0, 0.0], [1.0, 1e-9, 0.0]),
+            ([1e-3, 2.0, 0.0], [2.0, 1e-3, 1.0]),
+            ([1.0, 0.0, 0.0], [1e-10, 2.0, 0.0]),
+            ([1.0, 1e-9, 0.0], [-1e-9, 1.0, 3.0]),
+        ] {
             let dot = |a: &[f64; 3], b: &[f64; 3]| a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>();
             let (t, c, s) = rotation(dot(&x, &x), dot(&y, &y), dot(&x, &y));
             assert!((c * c + s * s - 1.0).abs() < 1e-15 && (s / c - t).abs() < 1e-15 * t.abs().max(1.0) && t.abs() <= 1.0);

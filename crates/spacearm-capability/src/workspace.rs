@@ -57,6 +57,8 @@ pub struct ImeWorkspace {
     a: DMatrix<f64>,
     scratch: DMatrix<f64>,
     out: Ellipsoid,
+    /// The last payload and its `W⁻¹` ([`Payload::spatial_inertia_inverse`]; posture independent).
+    payload_inverse: Option<(Payload, Option<Matrix6<f64>>)>,
 }
 
 impl ImeWorkspace {
@@ -85,6 +87,7 @@ impl ImeWorkspace {
             a: buf(),
             scratch: buf(),
             out: Ellipsoid::with_dim(m),
+            payload_inverse: None,
         })
     }
 
@@ -106,7 +109,11 @@ impl ImeWorkspace {
         // M_p⁻¹ = ((W·S)⁻¹)_tt; else the Schur complement of W·S = W − W (K + W)⁻¹ W.
         // (A sum of two positive definite matrices: no cancellation, unlike W − W (K + W)⁻¹ W,
         // which loses ε κ(W·S) along the weak directions of W·S.)
-        if let (Some(w_inv), Some(k_inv)) = (payload.spatial_inertia_inverse(), ff.k_inverse()) {
+        let w_inv = match &self.payload_inverse {
+            Some((p, w_inv)) if p == payload => *w_inv,
+            _ => self.payload_inverse.insert((*payload, payload.spatial_inertia_inverse())).1,
+        };
+        if let (Some(w_inv), Some(k_inv)) = (w_inv, ff.k_inverse()) {
             if let Some(mp_inv) = task_block(&(w_inv + k_inv), &self.t, self.m) {
                 return self.solve_with(ff, PayloadTerm::Inverse(&mp_inv), variant);
             }
