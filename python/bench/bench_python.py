@@ -147,6 +147,11 @@ def main():
     row("sat7", "free_flying (J*, H*, K)", per_call_us(ours_ff, number, repeat), pin and per_call_us(pin_free_flying, number, repeat), "pin: + numpy")
     row("sat7", "ime (3-D, 100 kg)", per_call_us(ours_ime, number, repeat), pin and per_call_us(pin_ime, number, repeat), "pin: + numpy")
     row("sat7", "free_flying + ime", per_call_us(ours_ff_ime, number, repeat), None, "target < 5 µs")
+    # The single-posture calls alone (no attribute read): what the binding adds to the kernels.
+    row("sat7", "ime (3-D, call only)", per_call_us(lambda: r.ime(q, frame, payload, axes=axes), number, repeat), None)
+    row("sat7", "ime (6-D, call only)", per_call_us(lambda: r.ime(q, frame, payload), number, repeat), None)
+    row("sat7", "dme (3-D, call only)", per_call_us(lambda: r.dme(q, frame, axes=axes), number, repeat), None)
+    row("sat7", "mfe (3-D, call only)", per_call_us(lambda: r.mfe(q, frame, axes=axes), number, repeat), None)
     ff_only = per_call_us(lambda: r.free_flying(q, frame), number, repeat)
     row("sat7", "free_flying (call only)", ff_only, None)
 

@@ -149,9 +149,22 @@ pub(crate) fn vec_out<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f6
     PyArray1::from_slice(py, v)
 }
 
+/// A zero-filled C-ordered `rows × cols` float64 array. Made uninitialized and zeroed here:
+/// `PyArray2::zeros` goes through numpy's calloc, which releases and retakes the GIL for every
+/// buffer above 1 KiB (a 13 × 13 mass matrix).
+pub(crate) fn zeros2(py: Python<'_>, rows: usize, cols: usize) -> Bound<'_, PyArray2<f64>> {
+    // SAFETY: f64 is trivially copyable; the fresh C-contiguous array of rows·cols entries is
+    // zeroed through its raw data pointer before anything reads it.
+    unsafe {
+        let a = PyArray2::<f64>::new(py, [rows, cols], false);
+        std::ptr::write_bytes(a.data(), 0, rows * cols);
+        a
+    }
+}
+
 /// A `rows × cols` float64 array with entries `f(r, c)`.
 pub(crate) fn mat_out<'py>(py: Python<'py>, rows: usize, cols: usize, f: impl Fn(usize, usize) -> f64) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let a = PyArray2::<f64>::zeros(py, [rows, cols], false);
+    let a = zeros2(py, rows, cols);
     {
         // SAFETY: the array was just created here; nothing else can read or write it.
         let s = unsafe { a.as_slice_mut() }.map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
@@ -164,14 +177,45 @@ pub(crate) fn mat_out<'py>(py: Python<'py>, rows: usize, cols: usize, f: impl Fn
     Ok(a)
 }
 
-/// A nalgebra matrix (any storage) as a C-ordered 2-D array.
+/// A nalgebra matrix (any contiguous storage) as a C-ordered 2-D array.
 pub(crate) fn na_out<'py, R, C, S>(py: Python<'py>, m: &nalgebra::Matrix<f64, R, C, S>) -> PyResult<Bound<'py, PyArray2<f64>>>
 where
     R: nalgebra::Dim,
     C: nalgebra::Dim,
-    S: nalgebra::RawStorage<f64, R, C>,
+    S: nalgebra::RawStorage<f64, R, C> + nalgebra::IsContiguous,
 {
-    mat_out(py, m.nrows(), m.ncols(), |r, c| m[(r, c)])
+    let a = zeros2(py, m.nrows(), m.ncols());
+    fill_out(&a, |s| write_row_major(m, s))?;
+    Ok(a)
+}
+
+/// Runs `f` on the entries of `a`, a C-contiguous array the caller just made and has not handed
+/// to Python yet (no Python code runs in `f`).
+pub(crate) fn fill_out<D: numpy::ndarray::Dimension, R>(a: &Bound<'_, numpy::PyArray<f64, D>>, f: impl FnOnce(&mut [f64]) -> R) -> PyResult<R> {
+    // SAFETY: the array was just created by the caller; nothing else can read or write it.
+    let s = unsafe { a.as_slice_mut() }.map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    Ok(f(s))
+}
+
+/// `m` (column-major, contiguous) into the row-major buffer `out` of `m.nrows() * m.ncols()`
+/// entries.
+pub(crate) fn write_row_major<R, C, S>(m: &nalgebra::Matrix<f64, R, C, S>, out: &mut [f64])
+where
+    R: nalgebra::Dim,
+    C: nalgebra::Dim,
+    S: nalgebra::RawStorage<f64, R, C> + nalgebra::IsContiguous,
+{
+    let (rows, cols) = m.shape();
+    if rows == 0 {
+        return;
+    }
+    for (c, col) in m.as_slice().chunks_exact(rows).enumerate() {
+        for (r, x) in col.iter().enumerate() {
+            if let Some(o) = out.get_mut(r * cols + c) {
+                *o = *x;
+            }
+        }
+    }
 }
 
 /// A row-major buffer as an array of `shape`, without copying.

@@ -4,6 +4,7 @@
 use nalgebra::DMatrix;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
+use pyo3::types::PyString;
 use spacearm::dynamics::{FreeFlying as RustFreeFlying, effective_payload, q_star_into, s_matrix};
 
 use crate::convert::{na_out, vec_out};
@@ -14,8 +15,8 @@ use crate::payload::spatial_inertia_arg;
 /// frame at one posture, at rest in orbit. World axes at the hand point; `nq` joints.
 #[pyclass(frozen, module = "spacearm._spacearm", name = "FreeFlying")]
 pub struct FreeFlying {
-    pub(crate) inner: RustFreeFlying,
-    pub(crate) frame: String,
+    pub(crate) inner: Box<RustFreeFlying>,
+    pub(crate) frame: Py<PyString>,
 }
 
 #[pymethods]
@@ -71,8 +72,8 @@ impl FreeFlying {
 
     /// The hand frame's name.
     #[getter]
-    fn frame(&self) -> &str {
-        &self.frame
+    fn frame(&self, py: Python<'_>) -> Py<PyString> {
+        self.frame.clone_ref(py)
     }
 
     /// `H_b⁻¹ H_bm` (6, nq): the zero-momentum base twist (base frame) is `−H_b⁻¹ H_bm φ̇`.
@@ -111,7 +112,8 @@ impl FreeFlying {
         na_out(py, &self.inner.lambda_star().map_err(dynamics_error)?)
     }
 
-    fn __repr__(&self) -> String {
-        format!("FreeFlying(frame='{}', nq={}, total_mass={})", self.frame, self.inner.j_star.ncols(), self.inner.total_mass)
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let frame = self.frame.bind(py).to_cow()?;
+        Ok(format!("FreeFlying(frame='{}', nq={}, total_mass={})", frame, self.inner.j_star.ncols(), self.inner.total_mass))
     }
 }

@@ -1,13 +1,13 @@
 //! `spacearm.Robot`: a model and its `Data`, with every algorithm as a method (DESIGN "Python").
 
 use std::path::PathBuf;
-use std::sync::{Mutex, MutexGuard};
+use std::sync::{Mutex, MutexGuard, PoisonError};
 
 use nalgebra::{DVector, Vector3};
 use numpy::{PyArray1, PyArray2, PyArrayDyn};
 use pyo3::prelude::*;
 use pyo3::sync::MutexExt;
-use pyo3::types::PyTuple;
+use pyo3::types::{PyString, PyTuple};
 use spacearm::capability::free_flying::effective_payload_on_axes;
 use spacearm::capability::{Ellipsoid as RustEllipsoid, ImeVariant, ImeWorkspace, PayloadInertia, Task, TaskAxes, fixed_base};
 use spacearm::dynamics::{
@@ -16,7 +16,7 @@ use spacearm::dynamics::{
 use spacearm::model::{Base, FrameId, Model};
 
 use crate::batch::{self, OnError, Records, batch_error, on_error_arg};
-use crate::convert::{array, mat_out, na_out, stack, vec_out, vector, vector_with};
+use crate::convert::{array, fill_out, mat_out, stack, vec_out, vector, vector_with, write_row_major, zeros2};
 use crate::ellipsoid::{Ellipsoid, Kind};
 use crate::errors::{Error, dynamics_error, model_error, value_error};
 use crate::free_flying::FreeFlying;
@@ -35,6 +35,10 @@ use crate::task::{axes_arg, limits_arg, variant_arg};
 pub struct Robot {
     pub(crate) model: Model,
     state: Mutex<State>,
+    /// The `str` object of the last frame name looked up and its frame: a call that names the
+    /// frame with that same object (a string literal, a variable) skips the UTF-8 copy and the
+    /// lookup by name. Held only to compare or swap, never while Python code runs.
+    last_frame: Mutex<Option<(Py<PyString>, FrameId)>>,
 }
 
 pub(crate) struct State {
@@ -130,7 +134,7 @@ fn write_ellipsoid(e: &RustEllipsoid, direction: Option<&DVector<f64>>, out: &mu
     let [center, radii, axes, index, residual, empty, length] = out;
     center.copy_from_slice(e.center().as_slice());
     radii.copy_from_slice(e.semi_axes().as_slice());
-    write_rows(e.axes(), axes);
+    write_row_major(e.axes(), axes);
     index[0] = e.index().unwrap_or(f64::NAN);
     residual[0] = e.residual_sq();
     empty[0] = if e.is_empty() { 1.0 } else { 0.0 };
@@ -144,7 +148,8 @@ fn write_ellipsoid(e: &RustEllipsoid, direction: Option<&DVector<f64>>, out: &mu
 impl Robot {
     pub(crate) fn from_model(model: Model) -> Self {
         let data = model.data();
-        Robot { model, state: Mutex::new(State { data, ws: None, base_position: [0.0; 3], base_quaternion: [0.0, 0.0, 0.0, 1.0] }) }
+        let state = State { data, ws: None, base_position: [0.0; 3], base_quaternion: [0.0, 0.0, 0.0, 1.0] };
+        Robot { model, state: Mutex::new(state), last_frame: Mutex::new(None) }
     }
 
     /// The robot's `Data`. Waiting for it detaches from the interpreter: another thread may hold
@@ -174,18 +179,34 @@ impl Robot {
         self.model.frame_id(frame).map_err(|e| value_error("frame", e))
     }
 
+    /// [`Robot::frame_arg`] of a Python `str`, by identity when it is the object of the last
+    /// lookup (strings are immutable: the same object is the same name). Any other string is
+    /// looked up by name, with the same result and errors, and becomes the cached one.
+    pub(crate) fn frame_of(&self, frame: &Bound<'_, PyString>) -> PyResult<FrameId> {
+        if let Some((name, id)) = self.last_frame.lock().unwrap_or_else(PoisonError::into_inner).as_ref()
+            && name.as_ptr() == frame.as_ptr()
+        {
+            return Ok(*id);
+        }
+        let id = self.frame_arg(&frame.to_cow()?)?;
+        if frame.is_exact_instance_of::<PyString>() {
+            // The previous name is released after the lock.
+            let _previous = self.last_frame.lock().unwrap_or_else(PoisonError::into_inner).replace((frame.clone().unbind(), id));
+        }
+        Ok(id)
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn cap_request(
         &self,
         kind: Kind,
-        frame: &str,
+        frame: FrameId,
         payload: Option<&Bound<'_, PyAny>>,
         torque_limits: Option<&Bound<'_, PyAny>>,
         axes: Option<&Bound<'_, PyAny>>,
         variant: &str,
         qd: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<CapRequest> {
-        let frame = self.frame_arg(frame)?;
         let axes = axes_arg(axes)?;
         let limits = limits_arg(&self.model, torque_limits)?;
         let variant = variant_arg(variant)?;
@@ -419,8 +440,11 @@ impl Robot {
     /// rows/columns belong to the base twist in the base frame.
     fn mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = self.q_arg(q)?;
-        let m = crba(&self.model, &mut self.lock(py).data, &q).map_err(dynamics_error)?.clone();
-        na_out(py, &m)
+        let nv = self.model.nv();
+        // Made before the lock (allocating can run Python code), filled under it.
+        let out = zeros2(py, nv, nv);
+        fill_out(&out, |s| crba(&self.model, &mut self.lock(py).data, &q).map(|m| write_row_major(m, s)))?.map_err(dynamics_error)?;
+        Ok(out)
     }
 
     /// Inverse dynamics `τ = M(q) a + C(q, v) v + G(q)` (nv,) with the robot's gravity; `v`, `a`
@@ -460,17 +484,18 @@ impl Robot {
 
     /// The frame Jacobian (6, nv): `[ṗ; ω] = J ν`, velocity of the frame origin and angular
     /// velocity in world axes (Pinocchio's LOCAL_WORLD_ALIGNED).
-    fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &Bound<'py, PyString>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = self.q_arg(q)?;
-        let f = self.frame_arg(frame)?;
-        let j = frame_jacobian(&self.model, &mut self.lock(py).data, &q, f).map_err(dynamics_error)?.clone();
-        na_out(py, &j)
+        let f = self.frame_of(frame)?;
+        let out = zeros2(py, 6, self.model.nv());
+        fill_out(&out, |s| frame_jacobian(&self.model, &mut self.lock(py).data, &q, f).map(|j| write_row_major(j, s)))?.map_err(dynamics_error)?;
+        Ok(out)
     }
 
     /// The frame's pose in the world as a 4×4 homogeneous matrix (rotation, position in m).
-    fn frame_placement<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn frame_placement<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &Bound<'py, PyString>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = self.q_arg(q)?;
-        let f = self.frame_arg(frame)?;
+        let f = self.frame_of(frame)?;
         let x = frame_placement(&self.model, &mut self.lock(py).data, &q, f).map_err(dynamics_error)?;
         mat_out(py, 4, 4, |r, c| match (r, c) {
             (3, 3) => 1.0,
@@ -489,12 +514,15 @@ impl Robot {
 
     /// The free-flying quantities of hand `frame` at joint positions `q` (floating base only):
     /// `J*`, `H*`, `R_h`, `K`, `M_c`, CoM, total mass (SPEC §4).
-    fn free_flying(&self, q: &Bound<'_, PyAny>, frame: &str) -> PyResult<FreeFlying> {
+    fn free_flying(&self, q: &Bound<'_, PyAny>, frame: &Bound<'_, PyString>) -> PyResult<FreeFlying> {
         let py = q.py();
         let q = self.q_arg(q)?;
-        let f = self.frame_arg(frame)?;
-        let ff = free_flying(&self.model, &mut self.lock(py).data, &q, f).map_err(dynamics_error)?.clone();
-        Ok(FreeFlying { inner: ff, frame: frame.to_owned() })
+        let f = self.frame_of(frame)?;
+        // Boxed: the Python object then holds a pointer, not a copy moved through every frame.
+        let ff = Box::new(free_flying(&self.model, &mut self.lock(py).data, &q, f).map_err(dynamics_error)?.clone());
+        // The name as an exact `str` (a subclass instance is copied, as extracting it did).
+        let name = if frame.is_exact_instance_of::<PyString>() { frame.clone() } else { PyString::new(py, &frame.to_cow()?) };
+        Ok(FreeFlying { inner: ff, frame: name.unbind() })
     }
 
     /// The Impedance Matching Ellipsoid: the wrenches (N, N·m) the hand at `frame` can apply to
@@ -511,14 +539,14 @@ impl Robot {
     fn ime(
         &self,
         q: &Bound<'_, PyAny>,
-        frame: &str,
+        frame: &Bound<'_, PyString>,
         payload: &Bound<'_, PyAny>,
         torque_limits: Option<&Bound<'_, PyAny>>,
         axes: Option<&Bound<'_, PyAny>>,
         variant: &str,
         qd: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Ellipsoid> {
-        let req = self.cap_request(Kind::Ime, frame, Some(payload), torque_limits, axes, variant, qd)?;
+        let req = self.cap_request(Kind::Ime, self.frame_of(frame)?, Some(payload), torque_limits, axes, variant, qd)?;
         self.single(q, req)
     }
 
@@ -528,13 +556,13 @@ impl Robot {
     fn dme(
         &self,
         q: &Bound<'_, PyAny>,
-        frame: &str,
+        frame: &Bound<'_, PyString>,
         torque_limits: Option<&Bound<'_, PyAny>>,
         axes: Option<&Bound<'_, PyAny>>,
         variant: &str,
         qd: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Ellipsoid> {
-        let req = self.cap_request(Kind::Dme, frame, None, torque_limits, axes, variant, qd)?;
+        let req = self.cap_request(Kind::Dme, self.frame_of(frame)?, None, torque_limits, axes, variant, qd)?;
         self.single(q, req)
     }
 
@@ -545,12 +573,12 @@ impl Robot {
     fn mfe(
         &self,
         q: &Bound<'_, PyAny>,
-        frame: &str,
+        frame: &Bound<'_, PyString>,
         torque_limits: Option<&Bound<'_, PyAny>>,
         axes: Option<&Bound<'_, PyAny>>,
         variant: &str,
     ) -> PyResult<Ellipsoid> {
-        let req = self.cap_request(Kind::Mfe, frame, None, torque_limits, axes, variant, None)?;
+        let req = self.cap_request(Kind::Mfe, self.frame_of(frame)?, None, torque_limits, axes, variant, None)?;
         self.single(q, req)
     }
 
@@ -572,7 +600,7 @@ impl Robot {
         direction: Option<&Bound<'py, PyAny>>,
         on_error: &str,
     ) -> PyResult<EllipsoidBatch> {
-        let req = self.cap_request(Kind::Ime, frame, Some(payload), torque_limits, axes, variant, None)?;
+        let req = self.cap_request(Kind::Ime, self.frame_arg(frame)?, Some(payload), torque_limits, axes, variant, None)?;
         self.cap_batch(py, qs, req, direction, on_error)
     }
 
@@ -590,7 +618,7 @@ impl Robot {
         direction: Option<&Bound<'py, PyAny>>,
         on_error: &str,
     ) -> PyResult<EllipsoidBatch> {
-        let req = self.cap_request(Kind::Dme, frame, None, torque_limits, axes, variant, None)?;
+        let req = self.cap_request(Kind::Dme, self.frame_arg(frame)?, None, torque_limits, axes, variant, None)?;
         self.cap_batch(py, qs, req, direction, on_error)
     }
 
@@ -608,7 +636,7 @@ impl Robot {
         direction: Option<&Bound<'py, PyAny>>,
         on_error: &str,
     ) -> PyResult<EllipsoidBatch> {
-        let req = self.cap_request(Kind::Mfe, frame, None, torque_limits, axes, variant, None)?;
+        let req = self.cap_request(Kind::Mfe, self.frame_arg(frame)?, None, torque_limits, axes, variant, None)?;
         self.cap_batch(py, qs, req, direction, on_error)
     }
 
@@ -633,7 +661,7 @@ impl Robot {
         let nv = self.model.nv();
         let model = &self.model;
         let mut rec = self.run_batch(py, qs, [nv * nv], OnError::Raise, |data, q, out| {
-            write_rows(crba(model, data, q)?, out[0]);
+            write_row_major(crba(model, data, q)?, out[0]);
             Ok(())
         })?;
         rec.take(py, 0, &[nv, nv])
@@ -645,7 +673,7 @@ impl Robot {
         let f = self.frame_arg(frame)?;
         let model = &self.model;
         let mut rec = self.run_batch(py, qs, [6 * nv], OnError::Raise, |data, q, out| {
-            write_rows(frame_jacobian(model, data, q, f)?, out[0]);
+            write_row_major(frame_jacobian(model, data, q, f)?, out[0]);
             Ok(())
         })?;
         rec.take(py, 0, &[6, nv])
@@ -702,16 +730,6 @@ impl Robot {
     }
 }
 
-/// A matrix into a row-major buffer.
-fn write_rows<R: nalgebra::Dim, C: nalgebra::Dim, S: nalgebra::RawStorage<f64, R, C>>(m: &nalgebra::Matrix<f64, R, C, S>, out: &mut [f64]) {
-    let cols = m.ncols();
-    for r in 0..m.nrows() {
-        for c in 0..cols {
-            out[r * cols + c] = m[(r, c)];
-        }
-    }
-}
-
 /// Output fields of a free-flying batch (n joints): J*, H*, R_h, K, M_c, CoM, hand point, mass.
 fn ff_widths(n: usize) -> [usize; 8] {
     [6 * n, n * n, 36, 36, 36, 3, 3, 1]
@@ -719,11 +737,11 @@ fn ff_widths(n: usize) -> [usize; 8] {
 
 fn write_free_flying(ff: &spacearm::dynamics::FreeFlying, out: &mut [&mut [f64]; 8]) {
     let [j_star, h_star, r_h, k, m_c, com, hand, mass] = out;
-    write_rows(&ff.j_star, j_star);
-    write_rows(&ff.h_star, h_star);
-    write_rows(&ff.r_h, r_h);
-    write_rows(&ff.k, k);
-    write_rows(&ff.m_c, m_c);
+    write_row_major(&ff.j_star, j_star);
+    write_row_major(&ff.h_star, h_star);
+    write_row_major(&ff.r_h, r_h);
+    write_row_major(&ff.k, k);
+    write_row_major(&ff.m_c, m_c);
     com.copy_from_slice(ff.com.as_slice());
     hand.copy_from_slice(ff.hand_point.as_slice());
     mass[0] = ff.total_mass;

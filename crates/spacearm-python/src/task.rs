@@ -1,7 +1,8 @@
 //! The arguments that say what a capability is asked about: task axes, torque limits, variant.
 
 use pyo3::prelude::*;
-use pyo3::types::PyString;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyList, PyString, PyTuple};
 use spacearm::capability::{ImeVariant, TaskAxes, TaskAxis, TorqueLimits};
 use spacearm::model::Model;
 
@@ -13,6 +14,9 @@ pub(crate) fn axes_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<TaskAxes> {
     let Some(obj) = obj.filter(|o| !o.is_none()) else {
         return Ok(TaskAxes::ALL);
     };
+    if let Some(axes) = interned_axes(obj) {
+        return TaskAxes::new(axes.as_slice()).map_err(|e| value_error("axes", e));
+    }
     let bad = || value_error("axes", "expected a list of task axes from [\"vx\", \"vy\", \"vz\", \"wx\", \"wy\", \"wz\"]");
     let parse = |item: &Bound<'_, PyAny>| -> PyResult<TaskAxis> {
         let name = item.cast::<PyString>().map_err(|_| bad())?.to_cow()?;
@@ -24,6 +28,63 @@ pub(crate) fn axes_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<TaskAxes> {
         obj.try_iter().map_err(|_| bad())?.map(|item| parse(&item?)).collect::<PyResult<_>>()?
     };
     TaskAxes::new(&axes).map_err(|e| value_error("axes", e))
+}
+
+/// Up to six task axes, on the stack.
+struct AxisList {
+    axes: [TaskAxis; 6],
+    len: usize,
+}
+
+impl AxisList {
+    fn as_slice(&self) -> &[TaskAxis] {
+        self.axes.get(..self.len).unwrap_or(&[])
+    }
+}
+
+/// The axis names as interned Python strings, in [`TaskAxis::ALL`] order.
+fn axis_names(py: Python<'_>) -> &[Py<PyString>; 6] {
+    static NAMES: PyOnceLock<[Py<PyString>; 6]> = PyOnceLock::new();
+    NAMES.get_or_init(py, || TaskAxis::ALL.map(|a| PyString::intern(py, a.name()).unbind()))
+}
+
+/// The axis whose interned name `item` is (the same object, as a string literal is).
+fn interned_axis(names: &[Py<PyString>; 6], item: *mut pyo3::ffi::PyObject) -> Option<TaskAxis> {
+    names.iter().zip(TaskAxis::ALL).find_map(|(n, a)| (n.as_ptr() == item).then_some(a))
+}
+
+/// The fast path of [`axes_arg`]: `obj` is one interned axis name, or an exact list or tuple of
+/// at most six of them (string literals are interned). `None` for anything else, which the
+/// general path then parses (a string equal to an axis name but not interned included): the
+/// result is the same either way, this only skips the UTF-8 copies and the Python iterator.
+fn interned_axes(obj: &Bound<'_, PyAny>) -> Option<AxisList> {
+    let names = axis_names(obj.py());
+    let mut list = AxisList { axes: [TaskAxis::Vx; 6], len: 0 };
+    if let Some(a) = interned_axis(names, obj.as_ptr()) {
+        list.axes[0] = a;
+        list.len = 1;
+    } else if let Ok(l) = obj.cast_exact::<PyList>() {
+        let n = l.len();
+        if n > list.axes.len() {
+            return None;
+        }
+        for (i, slot) in list.axes.iter_mut().enumerate().take(n) {
+            *slot = interned_axis(names, l.get_item(i).ok()?.as_ptr())?;
+        }
+        list.len = n;
+    } else if let Ok(t) = obj.cast_exact::<PyTuple>() {
+        let n = t.len();
+        if n > list.axes.len() {
+            return None;
+        }
+        for (i, slot) in list.axes.iter_mut().enumerate().take(n) {
+            *slot = interned_axis(names, t.get_borrowed_item(i).ok()?.as_ptr())?;
+        }
+        list.len = n;
+    } else {
+        return None;
+    }
+    Some(list)
 }
 
 /// `torque_limits`: `None` (the model's effort limits), one positive float for every joint, or an
