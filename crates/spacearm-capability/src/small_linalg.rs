@@ -366,25 +366,23 @@ pub(crate) fn jacobi_svd(b: &Matrix6<f64>, m: usize) -> Option<([f64; 6], Matrix
     for _ in 0..MAX_SWEEPS {
         let mut rotated = false;
         for &(p, q) in &pairs[..count] {
-            {
-                let (alpha, beta) = (norms[p], norms[q]);
-                let gamma: f64 = (0..m).map(|i| a[p][i] * a[q][i]).sum();
-                if gamma == 0.0 || alpha <= floor || beta <= floor || gamma * gamma <= tol_sq * (alpha * beta) {
-                    continue;
-                }
-                rotated = true;
-                let (t, c, s) = rotation(alpha, beta, gamma);
-                for i in 0..m {
-                    let (x, y) = (a[p][i], a[q][i]);
-                    a[p][i] = c * x - s * y;
-                    a[q][i] = s * x + c * y;
-                    let (x, y) = (v[p][i], v[q][i]);
-                    v[p][i] = c * x - s * y;
-                    v[q][i] = s * x + c * y;
-                }
-                norms[p] = alpha - t * gamma;
-                norms[q] = beta + t * gamma;
+            let (alpha, beta) = (norms[p], norms[q]);
+            let gamma: f64 = (0..m).map(|i| a[p][i] * a[q][i]).sum();
+            if gamma == 0.0 || alpha <= floor || beta <= floor || gamma * gamma <= tol_sq * (alpha * beta) {
+                continue;
             }
+            rotated = true;
+            let (t, c, s) = rotation(alpha, beta, gamma);
+            for i in 0..m {
+                let (x, y) = (a[p][i], a[q][i]);
+                a[p][i] = c * x - s * y;
+                a[q][i] = s * x + c * y;
+                let (x, y) = (v[p][i], v[q][i]);
+                v[p][i] = c * x - s * y;
+                v[q][i] = s * x + c * y;
+            }
+            norms[p] = alpha - t * gamma;
+            norms[q] = beta + t * gamma;
         }
         if !norms[..m].iter().all(|x| x.is_finite()) {
             return None;
@@ -434,26 +432,21 @@ pub(crate) fn right_singular(b: &Matrix6<f64>, m: usize) -> Option<([f64; 6], Ma
     for _ in 0..MAX_SWEEPS {
         let mut rotated = false;
         for &(p, q) in &pairs[..count] {
-            {
-                let (alpha, beta) = (norms[p], norms[q]);
-                let mut gamma = 0.0;
-                for i in 0..m {
-                    gamma += a[p][i] * a[q][i];
-                }
-                if gamma == 0.0 || alpha <= floor || beta <= floor || gamma * gamma <= tol_sq * (alpha * beta) {
-                    continue;
-                }
-                rotated = true;
-                let (t, c, s) = rotation(alpha, beta, gamma);
-                let [cp, cq] = a.get_disjoint_mut([p, q]).ok()?;
-                for i in 0..m {
-                    let (x, y) = (cp[i], cq[i]);
-                    cp[i] = c * x - s * y;
-                    cq[i] = s * x + c * y;
-                }
-                norms[p] = alpha - t * gamma;
-                norms[q] = beta + t * gamma;
+            let (alpha, beta) = (norms[p], norms[q]);
+            let gamma: f64 = a[p][..m].iter().zip(&a[q][..m]).map(|(x, y)| x * y).sum();
+            if gamma == 0.0 || alpha <= floor || beta <= floor || gamma * gamma <= tol_sq * (alpha * beta) {
+                continue;
             }
+            rotated = true;
+            let (t, c, s) = rotation(alpha, beta, gamma);
+            let [cp, cq] = a.get_disjoint_mut([p, q]).ok()?;
+            for i in 0..m {
+                let (x, y) = (cp[i], cq[i]);
+                cp[i] = c * x - s * y;
+                cq[i] = s * x + c * y;
+            }
+            norms[p] = alpha - t * gamma;
+            norms[q] = beta + t * gamma;
         }
         if !norms[..m].iter().all(|x| x.is_finite()) {
             return None;

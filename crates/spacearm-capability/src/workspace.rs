@@ -113,10 +113,10 @@ impl ImeWorkspace {
             Some((p, w_inv)) if p == payload => *w_inv,
             _ => self.payload_inverse.insert((*payload, payload.spatial_inertia_inverse())).1,
         };
-        if let (Some(w_inv), Some(k_inv)) = (w_inv, ff.k_inverse()) {
-            if let Some(mp_inv) = task_block(&(w_inv + k_inv), &self.t, self.m) {
-                return self.solve_with(ff, PayloadTerm::Inverse(&mp_inv), variant);
-            }
+        if let (Some(w_inv), Some(k_inv)) = (w_inv, ff.k_inverse())
+            && let Some(mp_inv) = task_block(&(w_inv + k_inv), &self.t, self.m)
+        {
+            return self.solve_with(ff, PayloadTerm::Inverse(&mp_inv), variant);
         }
         let ws = effective_payload_of(ff, payload)?;
         let mp = effective_payload_on_axes_into(&ws, &self.task.axes)?;

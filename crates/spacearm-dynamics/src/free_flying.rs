@@ -134,7 +134,7 @@ fn lambda_chol(a: &Matrix6<f64>) -> Result<Cholesky<f64, nalgebra::U6>, Dynamics
     let chol = Cholesky::new(*a).ok_or(singular(0, 0.0))?;
     let scale = (0..6).map(|k| a[(k, k)]).fold(0.0, f64::max);
     let l = chol.l_dirty();
-    match (0..6).map(|k| (k, l[(k, k)] * l[(k, k)])).find(|&(_, d)| !(d > LAMBDA_STAR_PIVOT_RTOL * scale)) {
+    match (0..6).map(|k| (k, l[(k, k)] * l[(k, k)])).find(|&(_, d)| d.partial_cmp(&(LAMBDA_STAR_PIVOT_RTOL * scale)) != Some(std::cmp::Ordering::Greater)) {
         Some((k, d)) => Err(singular(k, d)),
         None => Ok(chol),
     }
