@@ -14,6 +14,9 @@ Python inputs and return numpy arrays:
   ime           robot.ime(q, frame, payload, axes)   the same terms as free_flying, then W·S, Λ*, Q*
                                                        and the SVD of L⁻¹Q* in numpy (SPEC §4.5)
 
+On a floating base `robot.ime` is itself the free-flying computation plus the IME in one call
+(J*, H*, K by CRBA, then W·S, Λ*, Q* and the SVD; SPEC §4.3-4.5): the "free_flying + ime, one
+call" row is that call alone (the issue's < 5 µs target); "free_flying, then ime" is two calls.
 Pinocchio has no IME, so its column is Pinocchio + numpy. Times are the median of repeated
 timeit runs, in µs per call; batch calls are timed once per repeat over 100 000 postures.
 """
@@ -146,9 +149,9 @@ def main():
     )
     row("sat7", "free_flying (J*, H*, K)", per_call_us(ours_ff, number, repeat), pin and per_call_us(pin_free_flying, number, repeat), "pin: + numpy")
     row("sat7", "ime (3-D, 100 kg)", per_call_us(ours_ime, number, repeat), pin and per_call_us(pin_ime, number, repeat), "pin: + numpy")
-    row("sat7", "free_flying + ime", per_call_us(ours_ff_ime, number, repeat), None, "target < 5 µs")
+    row("sat7", "free_flying+ime, one call", per_call_us(lambda: r.ime(q, frame, payload, axes=axes), number, repeat), None, "robot.ime (3-D, 100 kg); target < 5 µs")
+    row("sat7", "free_flying, then ime", per_call_us(ours_ff_ime, number, repeat), None, "two calls")
     # The single-posture calls alone (no attribute read): what the binding adds to the kernels.
-    row("sat7", "ime (3-D, call only)", per_call_us(lambda: r.ime(q, frame, payload, axes=axes), number, repeat), None)
     row("sat7", "ime (6-D, call only)", per_call_us(lambda: r.ime(q, frame, payload), number, repeat), None)
     row("sat7", "dme (3-D, call only)", per_call_us(lambda: r.dme(q, frame, axes=axes), number, repeat), None)
     row("sat7", "mfe (3-D, call only)", per_call_us(lambda: r.mfe(q, frame, axes=axes), number, repeat), None)
