@@ -36,17 +36,21 @@ fn householder_step(a: &mut [f64], n: usize, m: usize, k: usize, tau: &mut [f64;
     let v = &col[k + 1..];
     // Apply H = I − τ v vᵀ to the remaining columns.
     for cj in tail.chunks_exact_mut(n).take(m - k - 1) {
-        // `cj[k..]` has n − k ≥ 1 entries (k < n), so the split always succeeds.
-        let Some((top, below)) = cj[k..].split_first_mut() else { continue };
-        let mut s = *top;
-        for (x, vi) in below.iter().zip(v) {
-            s += vi * x;
-        }
-        s *= t;
-        *top -= s;
-        for (x, vi) in below.iter_mut().zip(v) {
-            *x -= s * vi;
-        }
+        reflect(&mut cj[k..], v, t);
+    }
+}
+
+/// `c ← (I − τ u uᵀ) c` with `u = [1; v]` (a Householder reflector; `c` empty: nothing).
+fn reflect(c: &mut [f64], v: &[f64], t: f64) {
+    let Some((top, below)) = c.split_first_mut() else { return };
+    let mut s = *top;
+    for (x, vi) in below.iter().zip(v) {
+        s += vi * x;
+    }
+    s *= t;
+    *top -= s;
+    for (x, vi) in below.iter_mut().zip(v) {
+        *x -= s * vi;
     }
 }
 
@@ -102,16 +106,7 @@ pub(crate) fn apply_qt(qr: &[f64], tau: &[f64; 6], n: usize, m: usize, b: &mut [
         }
         let v = &v[k + 1..];
         for bj in b.chunks_exact_mut(n).take(m) {
-            let Some((top, below)) = bj[k..].split_first_mut() else { continue };
-            let mut s = *top;
-            for (x, vi) in below.iter().zip(v) {
-                s += vi * x;
-            }
-            s *= t;
-            *top -= s;
-            for (x, vi) in below.iter_mut().zip(v) {
-                *x -= s * vi;
-            }
+            reflect(&mut bj[k..], v, t);
         }
     }
 }

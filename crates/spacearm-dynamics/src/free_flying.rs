@@ -15,7 +15,7 @@ use crate::crba::crba;
 use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::jacobian::fill_jacobian;
-use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, cholesky6, lower6_solve};
+use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, cholesky3, cholesky6, lower6_solve};
 use crate::locked_inertia::LockedInertia;
 use crate::payload::{Payload, SPATIAL_INERTIA_RANK_TOL, check_spatial_inertia};
 
@@ -276,26 +276,7 @@ impl BaseBlock {
             }
         }
         let mut l = i_c;
-        let mut inv = [0.0; 3];
-        for j in 0..3 {
-            let mut d = l[(j, j)];
-            for k in 0..j {
-                d -= l[(j, k)] * l[(j, k)];
-            }
-            if !(d > 0.0 && d.is_finite()) {
-                return Err((3 + j, d));
-            }
-            let d = d.sqrt();
-            l[(j, j)] = d;
-            inv[j] = 1.0 / d;
-            for i in j + 1..3 {
-                let mut s = l[(i, j)];
-                for k in 0..j {
-                    s -= l[(i, k)] * l[(j, k)];
-                }
-                l[(i, j)] = s * inv[j];
-            }
-        }
+        let inv = cholesky3(&mut l).map_err(|(j, d)| (3 + j, d))?;
         Ok(BaseBlock { w, c, l, inv })
     }
 

@@ -4,11 +4,17 @@
 //! serializes the substitutions); the multi-column solves run row by row across the columns, so
 //! the independent columns overlap instead of each waiting on its own chain.
 
-use nalgebra::{Dim, Matrix, Matrix6, RawStorage, RawStorageMut};
+use nalgebra::{Dim, Matrix, Matrix3, Matrix6, RawStorage, RawStorageMut};
 
 /// In-place Cholesky factorization `A = L Lᵀ` of the leading `n × n` block of `a` (lower
 /// triangle read and overwritten with `L`). On failure returns the pivot that was not positive.
 pub fn cholesky_in_place<R: Dim, C: Dim, S: RawStorageMut<f64, R, C>>(a: &mut Matrix<f64, R, C, S>, n: usize) -> Result<(), (usize, f64)> {
+    factor(a, n, |_, _| ())
+}
+
+/// The column-by-column Cholesky of [`cholesky_in_place`]; `pivot(j, 1 / L_jj)` per column.
+#[inline(always)]
+fn factor<R: Dim, C: Dim, S: RawStorageMut<f64, R, C>>(a: &mut Matrix<f64, R, C, S>, n: usize, mut pivot: impl FnMut(usize, f64)) -> Result<(), (usize, f64)> {
     for j in 0..n {
         let mut d = a[(j, j)];
         for k in 0..j {
@@ -20,6 +26,7 @@ pub fn cholesky_in_place<R: Dim, C: Dim, S: RawStorageMut<f64, R, C>>(a: &mut Ma
         let d = d.sqrt();
         a[(j, j)] = d;
         let inv = 1.0 / d;
+        pivot(j, inv);
         for i in j + 1..n {
             let mut s = a[(i, j)];
             for k in 0..j {
@@ -61,28 +68,17 @@ pub fn cholesky_solve_in_place<RL: Dim, CL: Dim, SL: RawStorage<f64, RL, CL>, R:
 }
 
 /// [`cholesky_in_place`] of a whole 6×6 matrix (fixed size: unrolled, no bounds checks);
-/// returns the reciprocals of the pivots for [`cholesky6_solve`] / [`lower6_solve`].
+/// returns the reciprocals of the pivots for [`lower6_solve`].
 pub fn cholesky6(a: &mut Matrix6<f64>) -> Result<[f64; 6], (usize, f64)> {
     let mut inv = [0.0; 6];
-    for j in 0..6 {
-        let mut d = a[(j, j)];
-        for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
-        }
-        if d.is_nan() || d <= 0.0 || d.is_infinite() {
-            return Err((j, d));
-        }
-        let d = d.sqrt();
-        a[(j, j)] = d;
-        inv[j] = 1.0 / d;
-        for i in j + 1..6 {
-            let mut s = a[(i, j)];
-            for k in 0..j {
-                s -= a[(i, k)] * a[(j, k)];
-            }
-            a[(i, j)] = s * inv[j];
-        }
-    }
+    factor(a, 6, |j, r| inv[j] = r)?;
+    Ok(inv)
+}
+
+/// [`cholesky6`] for a 3×3 matrix.
+pub fn cholesky3(a: &mut Matrix3<f64>) -> Result<[f64; 3], (usize, f64)> {
+    let mut inv = [0.0; 3];
+    factor(a, 3, |j, r| inv[j] = r)?;
     Ok(inv)
 }
 
@@ -94,26 +90,6 @@ pub fn lower6_solve(l: &Matrix6<f64>, inv: &[f64; 6], b: &mut [f64]) {
             let mut s = col[i];
             for k in 0..i {
                 s -= l[(i, k)] * col[k];
-            }
-            col[i] = s * inv[i];
-        }
-    }
-}
-
-/// `B ← (L Lᵀ)⁻¹ B` for a column-major stack of 6-vectors, `L` and `inv` from [`cholesky6`].
-pub fn cholesky6_solve(l: &Matrix6<f64>, inv: &[f64; 6], b: &mut [f64]) {
-    for col in b.chunks_exact_mut(6) {
-        for i in 0..6 {
-            let mut s = col[i];
-            for k in 0..i {
-                s -= l[(i, k)] * col[k];
-            }
-            col[i] = s * inv[i];
-        }
-        for i in (0..6).rev() {
-            let mut s = col[i];
-            for k in i + 1..6 {
-                s -= l[(k, i)] * col[k];
             }
             col[i] = s * inv[i];
         }

@@ -63,26 +63,25 @@ fn interned_axes(obj: &Bound<'_, PyAny>) -> Option<AxisList> {
     if let Some(a) = interned_axis(names, obj.as_ptr()) {
         list.axes[0] = a;
         list.len = 1;
-    } else if let Ok(l) = obj.cast_exact::<PyList>() {
-        let n = l.len();
-        if n > list.axes.len() {
-            return None;
-        }
-        for (i, slot) in list.axes.iter_mut().enumerate().take(n) {
-            *slot = interned_axis(names, l.get_item(i).ok()?.as_ptr())?;
-        }
-        list.len = n;
-    } else if let Ok(t) = obj.cast_exact::<PyTuple>() {
-        let n = t.len();
-        if n > list.axes.len() {
-            return None;
-        }
-        for (i, slot) in list.axes.iter_mut().enumerate().take(n) {
-            *slot = interned_axis(names, t.get_borrowed_item(i).ok()?.as_ptr())?;
-        }
-        list.len = n;
     } else {
-        return None;
+        // Only the items' addresses are compared: the list or tuple keeps them alive.
+        let (from_list, from_tuple);
+        let (n, item): (usize, &dyn Fn(usize) -> Option<*mut pyo3::ffi::PyObject>) = if let Ok(l) = obj.cast_exact::<PyList>() {
+            from_list = move |i| l.get_item(i).ok().map(|x| x.as_ptr());
+            (l.len(), &from_list)
+        } else if let Ok(t) = obj.cast_exact::<PyTuple>() {
+            from_tuple = move |i| t.get_borrowed_item(i).ok().map(|x| x.as_ptr());
+            (t.len(), &from_tuple)
+        } else {
+            return None;
+        };
+        if n > list.axes.len() {
+            return None;
+        }
+        for (i, slot) in list.axes.iter_mut().enumerate().take(n) {
+            *slot = interned_axis(names, item(i)?)?;
+        }
+        list.len = n;
     }
     Some(list)
 }
