@@ -332,21 +332,13 @@ fn rotation(alpha: f64, beta: f64, gamma: f64) -> (f64, f64, f64) {
     }
 }
 
-/// One-sided (Hestenes) Jacobi SVD of the leading `m × m` block of `b`: rotates its columns until
-/// they are orthogonal, `B V = U Σ`. Returns the singular values (unsorted, index `j` ↔ column `j`
-/// of `v`) and `V` (orthogonal), or `None` on non-finite input or no convergence. Each singular
-/// value has a small relative error (Demmel & Veselić), better than the Golub–Kahan SVD.
-pub(crate) fn jacobi_svd(b: &Matrix6<f64>, m: usize) -> Option<([f64; 6], Matrix6<f64>)> {
-    let mut a = [[0.0f64; 6]; 6]; // columns
-    for (j, col) in a.iter_mut().enumerate().take(m) {
-        for (i, x) in col.iter_mut().enumerate().take(m) {
-            *x = b[(i, j)];
-        }
-    }
-    let mut v = [[0.0f64; 6]; 6];
-    for (j, col) in v.iter_mut().enumerate().take(m) {
-        col[j] = 1.0;
-    }
+/// Columns `0..m` of `a` (each of length `m`), stored as rows of the array.
+type Columns = [[f64; 6]; 6];
+
+/// One-sided (Hestenes) Jacobi sweeps: rotates the columns of `a` until they are pairwise
+/// orthogonal, applying the same rotations to the columns of `v` when given. `None` on
+/// non-finite values or no convergence in [`MAX_SWEEPS`].
+fn orthogonalize(a: &mut Columns, m: usize, mut v: Option<&mut Columns>) -> Option<()> {
     let mut norms = [0.0f64; 6];
     for j in 0..m {
         norms[j] = a[j][..m].iter().map(|x| x * x).sum();
@@ -357,73 +349,6 @@ pub(crate) fn jacobi_svd(b: &Matrix6<f64>, m: usize) -> Option<([f64; 6], Matrix
     // rounding (a rank-deficient B would never converge).
     let floor = (f64::EPSILON * f64::EPSILON) * norms[..m].iter().sum::<f64>();
     let (pairs, count) = round_robin(m);
-    let mut converged = false;
-    for _ in 0..MAX_SWEEPS {
-        let mut rotated = false;
-        for &(p, q) in &pairs[..count] {
-            let (alpha, beta) = (norms[p], norms[q]);
-            let gamma: f64 = (0..m).map(|i| a[p][i] * a[q][i]).sum();
-            if gamma == 0.0 || alpha <= floor || beta <= floor || gamma * gamma <= tol_sq * (alpha * beta) {
-                continue;
-            }
-            rotated = true;
-            let (t, c, s) = rotation(alpha, beta, gamma);
-            for i in 0..m {
-                let (x, y) = (a[p][i], a[q][i]);
-                a[p][i] = c * x - s * y;
-                a[q][i] = s * x + c * y;
-                let (x, y) = (v[p][i], v[q][i]);
-                v[p][i] = c * x - s * y;
-                v[q][i] = s * x + c * y;
-            }
-            norms[p] = alpha - t * gamma;
-            norms[q] = beta + t * gamma;
-        }
-        if !norms[..m].iter().all(|x| x.is_finite()) {
-            return None;
-        }
-        if !rotated {
-            converged = true;
-            break;
-        }
-    }
-    if !converged {
-        return None;
-    }
-    let mut sigma = [0.0f64; 6];
-    let mut vm = Matrix6::zeros();
-    for j in 0..m {
-        // Recompute the norms: the running updates drift.
-        sigma[j] = a[j][..m].iter().map(|x| x * x).sum::<f64>().sqrt();
-        for i in 0..m {
-            vm[(i, j)] = v[j][i];
-        }
-    }
-    Some((sigma, vm))
-}
-
-/// Singular values and right singular vectors of the leading `m × m` block of `b`, by one-sided
-/// Jacobi on the columns of `bᵀ` (`bᵀ W = U Σ` makes `b = W Σ Uᵀ`: the right singular vectors are
-/// the normalized final columns, no rotation accumulated). On the triangular factor of a QR this
-/// converges in fewer sweeps than on `b` itself (Drmač & Veselić's preconditioning). Falls back to
-/// [`jacobi_svd`] when a singular value is zero to working precision (its column gives no
-/// direction). `None` as [`jacobi_svd`].
-pub(crate) fn right_singular(b: &Matrix6<f64>, m: usize) -> Option<([f64; 6], Matrix6<f64>)> {
-    let mut a = [[0.0f64; 6]; 6]; // columns of bᵀ = rows of b
-    for (j, col) in a.iter_mut().enumerate().take(m) {
-        for (i, x) in col.iter_mut().enumerate().take(m) {
-            *x = b[(j, i)];
-        }
-    }
-    let mut norms = [0.0f64; 6];
-    for j in 0..m {
-        norms[j] = a[j][..m].iter().map(|x| x * x).sum();
-    }
-    let tol = f64::EPSILON * m as f64;
-    let tol_sq = tol * tol;
-    let floor = (f64::EPSILON * f64::EPSILON) * norms[..m].iter().sum::<f64>();
-    let (pairs, count) = round_robin(m);
-    let mut converged = false;
     for _ in 0..MAX_SWEEPS {
         let mut rotated = false;
         for &(p, q) in &pairs[..count] {
@@ -434,11 +359,9 @@ pub(crate) fn right_singular(b: &Matrix6<f64>, m: usize) -> Option<([f64; 6], Ma
             }
             rotated = true;
             let (t, c, s) = rotation(alpha, beta, gamma);
-            let [cp, cq] = a.get_disjoint_mut([p, q]).ok()?;
-            for i in 0..m {
-                let (x, y) = (cp[i], cq[i]);
-                cp[i] = c * x - s * y;
-                cq[i] = s * x + c * y;
+            rotate(a, p, q, c, s, m)?;
+            if let Some(v) = v.as_deref_mut() {
+                rotate(v, p, q, c, s, m)?;
             }
             norms[p] = alpha - t * gamma;
             norms[q] = beta + t * gamma;
@@ -447,22 +370,76 @@ pub(crate) fn right_singular(b: &Matrix6<f64>, m: usize) -> Option<([f64; 6], Ma
             return None;
         }
         if !rotated {
-            converged = true;
-            break;
+            return Some(());
         }
     }
-    if !converged {
-        return None;
+    None
+}
+
+/// Columns `p ≠ q` of `x` ← `(c x_p − s x_q, s x_p + c x_q)`.
+#[inline]
+fn rotate(x: &mut Columns, p: usize, q: usize, c: f64, s: f64, m: usize) -> Option<()> {
+    let [cp, cq] = x.get_disjoint_mut([p, q]).ok()?;
+    for (x, y) in cp[..m].iter_mut().zip(&mut cq[..m]) {
+        (*x, *y) = (c * *x - s * *y, s * *x + c * *y);
     }
+    Some(())
+}
+
+/// Euclidean lengths of columns `0..m` (recomputed: the running updates drift).
+fn column_lengths(a: &Columns, m: usize) -> [f64; 6] {
     let mut sigma = [0.0f64; 6];
-    let mut w = Matrix6::zeros();
     for j in 0..m {
         sigma[j] = a[j][..m].iter().map(|x| x * x).sum::<f64>().sqrt();
     }
+    sigma
+}
+
+/// One-sided (Hestenes) Jacobi SVD of the leading `m × m` block of `b`: rotates its columns until
+/// they are orthogonal, `B V = U Σ`. Returns the singular values (unsorted, index `j` ↔ column `j`
+/// of `v`) and `V` (orthogonal), or `None` on non-finite input or no convergence. Each singular
+/// value has a small relative error (Demmel & Veselić), better than the Golub–Kahan SVD.
+pub(crate) fn jacobi_svd(b: &Matrix6<f64>, m: usize) -> Option<([f64; 6], Matrix6<f64>)> {
+    let mut a: Columns = [[0.0; 6]; 6];
+    for (j, col) in a.iter_mut().enumerate().take(m) {
+        for (i, x) in col.iter_mut().enumerate().take(m) {
+            *x = b[(i, j)];
+        }
+    }
+    let mut v: Columns = [[0.0; 6]; 6];
+    for (j, col) in v.iter_mut().enumerate().take(m) {
+        col[j] = 1.0;
+    }
+    orthogonalize(&mut a, m, Some(&mut v))?;
+    let mut vm = Matrix6::zeros();
+    for j in 0..m {
+        for i in 0..m {
+            vm[(i, j)] = v[j][i];
+        }
+    }
+    Some((column_lengths(&a, m), vm))
+}
+
+/// Singular values and right singular vectors of the leading `m × m` block of `b`, by one-sided
+/// Jacobi on the columns of `bᵀ` (`bᵀ W = U Σ` makes `b = W Σ Uᵀ`: the right singular vectors are
+/// the normalized final columns, no rotation accumulated). On the triangular factor of a QR this
+/// converges in fewer sweeps than on `b` itself (Drmač & Veselić's preconditioning). Falls back to
+/// [`jacobi_svd`] when a singular value is zero to working precision (its column gives no
+/// direction). `None` as [`jacobi_svd`].
+pub(crate) fn right_singular(b: &Matrix6<f64>, m: usize) -> Option<([f64; 6], Matrix6<f64>)> {
+    let mut a: Columns = [[0.0; 6]; 6]; // columns of bᵀ = rows of b
+    for (j, col) in a.iter_mut().enumerate().take(m) {
+        for (i, x) in col.iter_mut().enumerate().take(m) {
+            *x = b[(j, i)];
+        }
+    }
+    orthogonalize(&mut a, m, None)?;
+    let sigma = column_lengths(&a, m);
     let largest = sigma[..m].iter().copied().fold(0.0, f64::max);
     if sigma[..m].iter().any(|&s| s <= f64::EPSILON * largest) {
         return jacobi_svd(b, m);
     }
+    let mut w = Matrix6::zeros();
     for j in 0..m {
         let inv = 1.0 / sigma[j];
         for i in 0..m {
