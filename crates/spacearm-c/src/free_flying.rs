@@ -1,0 +1,96 @@
+//! Free-flying quantities of a floating-base model at rest in orbit: J*, H*, K
+//! ([`sa_free_flying`]) and the torque map Q* ([`sa_q_star`]). No allocation on success.
+
+use std::ffi::c_int;
+
+use nalgebra::Matrix6;
+use spacearm_dynamics::{free_flying, q_star_into};
+
+use crate::buffers::{fixed_input, fixed_output, input, output};
+use crate::handles::{frame_of, pair, sa_data, sa_model};
+use crate::status::guard;
+
+/// Free-flying quantities of hand `frame` at `q` (nq = n joints; base pose from the data),
+/// floating base only:
+/// - `j_star_out`: J* = J_m - J_b H_b^-1 H_bm, 6 x n column-major (`j_star_len` = 6 n);
+/// - `h_star_out`: H* = H_m - H_bm^T H_b^-1 H_bm, n x n column-major (`h_star_len` = n n);
+/// - `k_out`: K, the locked robot's spatial inertia about the hand point, 6 x 6 column-major (36).
+///
+/// Each output may be NULL to skip it (its length is then ignored).
+///
+/// # Safety
+/// Handles NULL or live; each array NULL or of its stated length; outputs not overlapping inputs.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sa_free_flying(
+    model: *const sa_model,
+    data: *mut sa_data,
+    q: *const f64,
+    q_len: usize,
+    frame: usize,
+    j_star_out: *mut f64,
+    j_star_len: usize,
+    h_star_out: *mut f64,
+    h_star_len: usize,
+    k_out: *mut f64,
+) -> c_int {
+    guard(|| {
+        // SAFETY: contract.
+        let (model, d) = unsafe { pair(model, data)? };
+        let frame = frame_of(model, frame)?;
+        let n = d.nq;
+        // SAFETY: contract.
+        let q = unsafe { input("q", q, q_len, n)? };
+        // SAFETY: contract (each output is NULL or of its stated length).
+        let j = if j_star_out.is_null() { None } else { Some(unsafe { output("j_star_out", j_star_out, j_star_len, 6 * n)? }) };
+        // SAFETY: as above.
+        let h = if h_star_out.is_null() { None } else { Some(unsafe { output("h_star_out", h_star_out, h_star_len, n * n)? }) };
+        // SAFETY: as above.
+        let k = if k_out.is_null() { None } else { Some(unsafe { fixed_output::<36>("k_out", k_out)? }) };
+        let ff = free_flying(model, &mut d.data, q, frame)?;
+        if let Some(j) = j {
+            j.copy_from_slice(ff.j_star.as_slice());
+        }
+        if let Some(h) = h {
+            h.copy_from_slice(ff.h_star.as_slice());
+        }
+        if let Some(k) = k {
+            k.copy_from_slice(ff.k.as_slice());
+        }
+        Ok(())
+    })
+}
+
+/// The torque map Q* (Eqs. 33-35) into `q_star_out`: n x 6 column-major (`q_star_len` = 6 n),
+/// so that tau = Q* F_h are the joint torques that make hand `frame` exert the wrench F_h
+/// (world axes at the hand point) on a payload of spatial inertia `w` from rest in orbit.
+/// `w`: 6 x 6 column-major (36), symmetric positive semidefinite, about the hand point in world
+/// axes (`sa_payload_spatial_inertia`). For a singular W (a point mass) Q* F_h is meaningful
+/// only for F_h in range(W). Floating base only; recomputes J*, H* (as `sa_free_flying`).
+///
+/// # Safety
+/// Handles NULL or live; each array NULL or of its stated length; outputs not overlapping inputs.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sa_q_star(
+    model: *const sa_model,
+    data: *mut sa_data,
+    q: *const f64,
+    q_len: usize,
+    frame: usize,
+    w: *const f64,
+    q_star_out: *mut f64,
+    q_star_len: usize,
+) -> c_int {
+    guard(|| {
+        // SAFETY: contract.
+        let (model, d) = unsafe { pair(model, data)? };
+        let frame = frame_of(model, frame)?;
+        let n = d.nq;
+        // SAFETY: contract.
+        let (q, w, out) = unsafe { (input("q", q, q_len, n)?, fixed_input::<36>("w", w)?, output("q_star_out", q_star_out, q_star_len, 6 * n)?) };
+        let w = Matrix6::from_column_slice(&w);
+        let ff = free_flying(model, &mut d.data, q, frame)?;
+        q_star_into(ff, &w, &mut d.q_star)?;
+        out.copy_from_slice(d.q_star.as_slice());
+        Ok(())
+    })
+}

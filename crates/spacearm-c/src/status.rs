@@ -1,0 +1,157 @@
+//! Status codes, the refused-call type [`Failure`], the panic [`guard`] around every entry point
+//! and the thread-local last-error message ([`sa_last_error_message`]).
+
+use std::cell::RefCell;
+use std::ffi::{c_char, c_int};
+use std::fmt::Display;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+use spacearm_capability::CapabilityError;
+use spacearm_dynamics::DynamicsError;
+use spacearm_model::ModelError;
+
+/// Success.
+pub const SA_OK: c_int = 0;
+/// A required pointer argument is NULL.
+pub const SA_ERR_NULL: c_int = -1;
+/// A bad argument: wrong array length, frame id out of range, a data made for another model,
+/// a fixed-base model given to a free-flying function, an invalid payload or base pose, a
+/// string that is not UTF-8, an unknown flag value.
+pub const SA_ERR_ARGUMENT: c_int = -2;
+/// An input array holds NaN or +-infinity.
+pub const SA_ERR_NON_FINITE: c_int = -3;
+/// The model could not be loaded or built (file, URDF, validation), an unknown frame name, or
+/// a joint without an effort limit when the model's limits were asked for.
+pub const SA_ERR_MODEL: c_int = -4;
+/// A singular posture or a matrix that is not positive definite (H_b, H*, J* H*^-1 J*^T, K + W),
+/// or a numerical failure.
+pub const SA_ERR_SINGULAR: c_int = -5;
+/// An internal panic was caught (a bug in spacearm: please report the message).
+pub const SA_ERR_PANIC: c_int = -6;
+
+/// A refused call: status code and message (allocated only on failure).
+pub(crate) struct Failure {
+    /// One of the `SA_ERR_*` codes.
+    pub(crate) code: c_int,
+    /// What [`sa_last_error_message`] will say.
+    pub(crate) message: String,
+}
+
+/// A failure with status `code` and `message`.
+pub(crate) fn fail(code: c_int, message: impl Display) -> Failure {
+    Failure { code, message: message.to_string() }
+}
+
+/// `SA_ERR_NULL` for the pointer argument `name`.
+pub(crate) fn null(name: &str) -> Failure {
+    fail(SA_ERR_NULL, format!("{name} is NULL"))
+}
+
+impl From<ModelError> for Failure {
+    fn from(e: ModelError) -> Self {
+        fail(SA_ERR_MODEL, e)
+    }
+}
+
+impl From<DynamicsError> for Failure {
+    fn from(e: DynamicsError) -> Self {
+        let code = match &e {
+            DynamicsError::NonFinite { .. } => SA_ERR_NON_FINITE,
+            DynamicsError::NotPositiveDefinite { .. } => SA_ERR_SINGULAR,
+            DynamicsError::Model(_) => SA_ERR_MODEL,
+            _ => SA_ERR_ARGUMENT,
+        };
+        fail(code, e)
+    }
+}
+
+impl From<CapabilityError> for Failure {
+    fn from(e: CapabilityError) -> Self {
+        match e {
+            CapabilityError::Dynamics(d) => d.into(),
+            CapabilityError::Model(m) => m.into(),
+            e => {
+                let code = match &e {
+                    CapabilityError::NonFinite { .. } => SA_ERR_NON_FINITE,
+                    CapabilityError::NotPositiveDefinite { .. } | CapabilityError::SingularJacobian { .. } | CapabilityError::Numerical { .. } => {
+                        SA_ERR_SINGULAR
+                    }
+                    CapabilityError::MissingEffortLimit { .. } => SA_ERR_MODEL,
+                    _ => SA_ERR_ARGUMENT,
+                };
+                fail(code, e)
+            }
+        }
+    }
+}
+
+thread_local! {
+    /// The message of the last failed call on this thread, NUL-terminated.
+    static LAST_ERROR: RefCell<Vec<u8>> = RefCell::new(vec![0]);
+}
+
+/// Replaces this thread's last-error message (NUL bytes become `?`).
+fn set_last_error(message: &str) {
+    let _ = LAST_ERROR.try_with(|cell| {
+        if let Ok(mut buf) = cell.try_borrow_mut() {
+            buf.clear();
+            buf.extend(message.bytes().map(|b| if b == 0 { b'?' } else { b }));
+            buf.push(0);
+        }
+    });
+}
+
+/// Runs `f`, turning its failure or panic into a status code and the last-error message.
+pub(crate) fn guard(f: impl FnOnce() -> Result<(), Failure>) -> c_int {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(Ok(())) => SA_OK,
+        Ok(Err(e)) => {
+            set_last_error(&e.message);
+            e.code
+        }
+        Err(payload) => {
+            let what = payload.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| payload.downcast_ref::<String>().cloned()).unwrap_or_default();
+            set_last_error(&format!("internal panic caught (a bug in spacearm, please report): {what}"));
+            SA_ERR_PANIC
+        }
+    }
+}
+
+/// The message of the last failed call on this thread (UTF-8, NUL-terminated; empty if no call
+/// failed yet). Never NULL. Successful calls leave it unchanged. Valid until the next failing
+/// call on the same thread; copy it to keep it.
+#[unsafe(no_mangle)]
+pub extern "C" fn sa_last_error_message() -> *const c_char {
+    static EMPTY: &[u8; 1] = b"\0";
+    // SAFETY: the buffer is never empty (it ends with NUL) and lives as long as the thread; only
+    // a failing call replaces its contents, which the contract allows to invalidate the pointer.
+    LAST_ERROR.try_with(|cell| unsafe { (*cell.as_ptr()).as_ptr().cast::<c_char>() }).unwrap_or(EMPTY.as_ptr().cast())
+}
+
+#[cfg(test)]
+mod tests {
+    use std::ffi::CStr;
+
+    use super::*;
+
+    #[test]
+    fn guard_turns_a_panic_into_a_status() {
+        let prev = std::panic::take_hook();
+        std::panic::set_hook(Box::new(|_| {}));
+        let code = guard(|| panic!("boom"));
+        std::panic::set_hook(prev);
+        assert_eq!(code, SA_ERR_PANIC);
+        // SAFETY: never NULL, NUL-terminated.
+        let msg = unsafe { CStr::from_ptr(sa_last_error_message()) }.to_str().unwrap();
+        assert!(msg.contains("internal panic") && msg.contains("boom"), "{msg}");
+    }
+
+    #[test]
+    fn message_is_empty_before_any_failure_and_never_null() {
+        let p = std::thread::spawn(|| {
+            // SAFETY: never NULL, NUL-terminated.
+            unsafe { CStr::from_ptr(sa_last_error_message()) }.to_bytes().len()
+        });
+        assert_eq!(p.join().unwrap(), 0);
+    }
+}
