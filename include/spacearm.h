@@ -5,6 +5,8 @@
  * Conventions
  * - Every function returns an int status: SA_OK (0) or one of the negative SA_ERR_* codes; on
  *   failure sa_last_error_message() describes it, and the output buffers hold unspecified values.
+ *   Each Rust error maps to one status by its kind (listed at each SA_ERR_* below); the message
+ *   is for people and may change: branch on the status, never on the message text.
  * - Matrices are column-major arrays of double: entry (i, j) of an r x c matrix is m[i + r*j].
  * - Every array argument is followed by its length in doubles (checked), except fixed-size ones
  *   (3, 4, 6, 9, 36 entries), whose size is in their documentation.
@@ -13,8 +15,9 @@
  *   q always holds the nq joint positions (the base pose is set with sa_data_set_base_pose).
  * - Memory: sa_model_from_urdf_* and sa_data_new allocate; the dynamics calls (sa_crba, sa_rnea,
  *   sa_aba, sa_frame_jacobian, sa_frame_placement, sa_center_of_mass, sa_free_flying, sa_q_star)
- *   do not allocate on success. sa_free_flying_ime allocates (temporary matrices, freed before
- *   it returns). Any failure may allocate its error message.
+ *   do not allocate on success. sa_free_flying_ime allocates its buffers (kept in the data) on
+ *   the first call for a task (frame, torque limits) and nothing on later calls with the same
+ *   task. Any failure may allocate its error message.
  * - Threads: a model is immutable and may be shared; a data is used by one thread at a time.
  */
 
@@ -28,23 +31,31 @@
 // Success.
 #define SA_OK 0
 
-// A required pointer argument is NULL.
+// A required pointer argument is NULL (checked by the C layer before any Rust call).
 #define SA_ERR_NULL -1
 
 // A bad argument: wrong array length, frame id out of range, a data made for another model,
 // a fixed-base model given to a free-flying function, an invalid payload or base pose, a
-// string that is not UTF-8, an unknown flag value.
+// string that is not UTF-8, an unknown flag value, a zero direction, a torque limit <= 0.
+// Rust: DynamicsError::{WrongLength, BadFrameId, DataMismatch, BadTaskRow, BadBasePose,
+// FixedBase, BadPayload}; CapabilityError::{UnknownTaskAxis, DuplicateTaskAxis, EmptyTask,
+// Shape, TorqueLimit, PayloadMass, NotSymmetric, ZeroDirection, FloatingBase}.
 #define SA_ERR_ARGUMENT -2
 
-// An input array holds NaN or +-infinity.
+// An input array holds NaN or +-infinity. Rust: DynamicsError::NonFinite,
+// CapabilityError::NonFinite (the C layer checks every input array first).
 #define SA_ERR_NON_FINITE -3
 
-// The model could not be loaded or built (file, URDF, validation), an unknown frame name, or
-// a joint without an effort limit when the model's limits were asked for.
+// The model could not be loaded or built (file, URDF, validation), an unknown frame or joint
+// name, or a joint without an effort limit when the model's limits were asked for.
+// Rust: every ModelError variant (also inside DynamicsError::Model and
+// CapabilityError::Model); CapabilityError::MissingEffortLimit.
 #define SA_ERR_MODEL -4
 
-// A singular posture or a matrix that is not positive definite (H_b, H*, J* H*^-1 J*^T, K + W),
-// or a numerical failure.
+// A singular posture, a matrix that is not positive definite (H_b, H*, J* H*^-1 J*^T, K + W,
+// W*S on the task axes: e.g. a point-mass payload on six task axes), or a numerical failure
+// (a finite input whose result overflows). Rust: DynamicsError::{NotPositiveDefinite,
+// NonFiniteResult}; CapabilityError::{NotPositiveDefinite, SingularJacobian, Numerical}.
 #define SA_ERR_SINGULAR -5
 
 // An internal panic was caught (a bug in spacearm: please report the message).

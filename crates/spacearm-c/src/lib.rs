@@ -11,6 +11,24 @@
 //! [`sa_free_flying_ime`] allocates its buffers on the first call for a task (frame, torque
 //! limits) and nothing after that. A failure may allocate its message.
 //!
+//! ## Status codes
+//!
+//! Every Rust error maps to one status by its variant alone (`status.rs`; the message only
+//! describes the failure and is not part of the contract): compare codes, never messages.
+//!
+//! | status | C-layer checks | Rust error variants |
+//! | --- | --- | --- |
+//! | `SA_ERR_NULL` | a required pointer is NULL | — |
+//! | `SA_ERR_ARGUMENT` | array length, frame id, data of another model, flag value, UTF-8 | `DynamicsError::{WrongLength, BadFrameId, DataMismatch, BadTaskRow, BadBasePose, FixedBase, BadPayload}`, `CapabilityError::{UnknownTaskAxis, DuplicateTaskAxis, EmptyTask, Shape, TorqueLimit, PayloadMass, NotSymmetric, ZeroDirection, FloatingBase}` |
+//! | `SA_ERR_NON_FINITE` | NaN or infinity in an input array or payload | `DynamicsError::NonFinite`, `CapabilityError::NonFinite` |
+//! | `SA_ERR_MODEL` | — | every `ModelError` (also inside `DynamicsError::Model`, `CapabilityError::Model`), `CapabilityError::MissingEffortLimit` |
+//! | `SA_ERR_SINGULAR` | — | `DynamicsError::{NotPositiveDefinite, NonFiniteResult}`, `CapabilityError::{NotPositiveDefinite, SingularJacobian, Numerical}` |
+//! | `SA_ERR_PANIC` | a caught panic (a bug) | — |
+//!
+//! `CapabilityError::{Dynamics, Model}` take the status of the error they wrap. A variant added
+//! in Rust later fails the test `every_rust_error_variant_has_its_own_arm` until it is given a
+//! status here.
+//!
 //! ## Layout
 //!
 //! One job per module, in the header's order:

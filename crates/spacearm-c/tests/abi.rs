@@ -221,6 +221,9 @@ fn dynamics_errors() {
         expect(sa_rnea(model, data, q.as_ptr(), 7, nan_v.as_ptr(), 7, v.as_ptr(), 7, out.as_mut_ptr(), 7), SA_ERR_NON_FINITE, "v[0]");
         expect(sa_rnea(model, data, q.as_ptr(), 7, v.as_ptr(), 7, ptr::null(), 7, out.as_mut_ptr(), 7), SA_ERR_NULL, "a");
         expect(sa_aba(model, data, q.as_ptr(), 7, v.as_ptr(), 7, v.as_ptr(), 13, out.as_mut_ptr(), 7), SA_ERR_ARGUMENT, "tau has length 13");
+        // Finite inputs whose result overflows: a numerical failure (DynamicsError::NonFiniteResult).
+        let huge = [1e200; 7];
+        expect(sa_rnea(model, data, q.as_ptr(), 7, huge.as_ptr(), 7, v.as_ptr(), 7, out.as_mut_ptr(), 7), SA_ERR_SINGULAR, "too large");
         let mut j = vec![0.0; 42];
         expect(sa_frame_jacobian(model, data, q.as_ptr(), 7, 999, j.as_mut_ptr(), 42), SA_ERR_ARGUMENT, "frame id 999");
         expect(sa_frame_jacobian(model, data, q.as_ptr(), 7, hand(model), j.as_mut_ptr(), 41), SA_ERR_ARGUMENT, "j_out");
