@@ -13,6 +13,10 @@
  * - Twists are [v; w], wrenches [f; n]; frame Jacobians and J* are world-aligned at the frame
  *   origin. A floating base has nv = nq + 6 with the base twist first, in the base frame;
  *   q always holds the nq joint positions (the base pose is set with sa_data_set_base_pose).
+ * - Payloads (sa_payload) are described in the frame that holds them, the hand frame: com from
+ *   the hand frame's origin and inertia about the CoM, both in hand axes. Every call that takes
+ *   a payload and a posture (sa_q_star, sa_free_flying_ime) turns it into world axes at that
+ *   posture itself (docs/theory.md §4.3).
  * - Memory: sa_model_from_urdf_* and sa_data_new allocate; the dynamics calls (sa_crba, sa_rnea,
  *   sa_aba, sa_frame_jacobian, sa_frame_placement, sa_center_of_mass, sa_free_flying, sa_q_star)
  *   do not allocate on success. sa_free_flying_ime allocates its buffers (kept in the data) on
@@ -76,14 +80,19 @@ typedef struct sa_data sa_data;
 // `sa_model_from_urdf_string`, released by `sa_model_free`. May be shared between threads.
 typedef struct sa_model sa_model;
 
-// A rigid payload held at a frame, as in the Rust `Payload`: `mass` (kg, > 0), `com` (m) the
-// vector from the frame origin to the payload's centre of mass and `inertia` (kg m^2, 3x3
-// column-major, symmetric positive semidefinite) about that centre of mass. The free-flying
-// functions take it in WORLD axes at the hand point; `sa_payload_in_world` converts one
-// described in the hand frame.
+// A rigid payload described in the frame that holds it, the **hand frame**
+// (docs/theory.md §4.3, "Payload convention"): fixed to the hand, it does not change as the arm
+// moves. Every function that takes a payload and a posture (`sa_q_star`, `sa_free_flying_ime`)
+// turns it into world axes at that posture itself: c = R com, I_c = R inertia R^T, with R the
+// hand frame's rotation in the world there (as `sa_frame_placement` returns it).
 typedef struct {
+  // Mass, kg, finite and > 0.
   double mass;
+  // Offset of the payload's centre of mass from the hand frame's origin, m, in hand axes.
   double com[3];
+  // Rotational inertia about the payload's centre of mass, kg m^2, in hand axes: 3 x 3
+  // column-major, symmetric positive semidefinite, principal moments obeying the triangle
+  // inequality.
   double inertia[9];
 } sa_payload;
 
@@ -288,50 +297,48 @@ int sa_free_flying(const sa_model *model,
 
 // The torque map Q* (Eqs. 33-35) into `q_star_out`: n x 6 column-major (`q_star_len` = 6 n),
 // so that tau = Q* F_h are the joint torques that make hand `frame` exert the wrench F_h
-// (world axes at the hand point) on a payload of spatial inertia `w` from rest in orbit.
-// `w`: 6 x 6 column-major (36), symmetric positive semidefinite, about the hand point in world
-// axes (`sa_payload_spatial_inertia`). For a singular W (a point mass) Q* F_h is meaningful
-// only for F_h in range(W). Floating base only; recomputes J*, H* (as `sa_free_flying`).
+// (world axes at the hand point) from rest in orbit on `payload`, which is described in the
+// hand frame (`sa_payload`) and turned into world axes at `q` here: W = X W_hand X^T,
+// X = diag(R, R), R the hand's rotation at `q` (docs/theory.md §4.3). For a singular W (a point
+// mass) Q* F_h is meaningful only for F_h in range(W) (docs/theory.md §4.5). Floating base
+// only; recomputes J*, H* (as `sa_free_flying`).
 //
 // # Safety
-// Handles NULL or live; each array NULL or of its stated length; outputs not overlapping inputs.
+// Handles NULL or live; `payload` NULL or readable; each array NULL or of its stated length;
+// outputs not overlapping inputs.
 int sa_q_star(const sa_model *model,
               sa_data *data,
               const double *q,
               size_t q_len,
               size_t frame,
-              const double *w,
+              const sa_payload *payload,
               double *q_star_out,
               size_t q_star_len);
 
-// The payload's spatial inertia W about the frame origin into `w_out` (6 x 6 column-major,
-// 36): W = [[m I, -m [c]x], [m [c]x, I_c - m [c]x [c]x]]. Validates the payload (mass > 0,
-// inertia symmetric positive semidefinite obeying the triangle inequality).
+// The payload's spatial inertia W into `w_out` (6 x 6 column-major, 36) in **hand axes about
+// the hand frame's origin** (docs/theory.md §4.3):
+// `W = [[m I, -m [c]x], [m [c]x, I_c - m [c]x [c]x]]` with c = `com` and I_c = `inertia` as
+// given. World-aligned at a posture where the hand's rotation is R, it is X W X^T with
+// X = diag(R, R) (what `sa_q_star` uses). Validates the payload (mass > 0, inertia symmetric
+// positive semidefinite obeying the triangle inequality).
 //
 // # Safety
 // `payload` NULL or readable; `w_out` NULL or 36 writable doubles.
 int sa_payload_spatial_inertia(const sa_payload *payload, double *w_out);
 
-// Converts a payload described in the hand frame (`in_hand`: com and inertia in hand axes)
-// into world axes at the hand point (`out`): c_w = R c, I_w = R I R^T, with `hand_rotation`
-// (9, column-major) the hand frame's rotation in the world, e.g. from `sa_frame_placement`.
-// `out` may equal `in_hand`.
-//
-// # Safety
-// `in_hand` NULL or readable; `hand_rotation` NULL or 9 doubles; `out` NULL or writable.
-int sa_payload_in_world(const sa_payload *in_hand, const double *hand_rotation, sa_payload *out);
-
 // The free-flying Impedance Matching Ellipsoid of hand `frame` at `q` (nq = n) carrying
-// `payload` (world axes at the hand point), six task axes: the wrenches F_h = [f; n] (N, N m)
-// the hand can exert from rest in orbit within the torque limits, {F : |L^-1 Q* F| <= 1}.
+// `payload`, six task axes (docs/theory.md §4.5): the wrenches F_h = [f; n] (N, N m; world axes
+// at the hand point) the hand can exert from rest in orbit within the torque limits,
+// {F : |L^-1 Q* F| <= 1}. `payload` is described in the hand frame (`sa_payload`); it is
+// turned into world axes at `q` (docs/theory.md §4.3).
 // - `torque_limits`: n limits (N m), or NULL (and `torque_limits_len` ignored) for the model's
 //   effort limits;
 // - `variant`: SA_IME_PAPER or SA_IME_TORQUE_OPTIMAL;
 // - `semi_axes_out` (6): semi-axis lengths, largest first (+infinity for an unbounded axis);
 // - `axes_out` (36): the unit principal directions as the columns of a 6 x 6 column-major
-//   matrix, column k matching semi_axes_out[k]; either output may be NULL;
+//   matrix, column k matching `semi_axes_out[k]`; either output may be NULL;
 // - `direction` (6) and `length_out` (1): if `direction` is not NULL, `*length_out` is the
-//   ellipsoid's length along it (normalized here; e.g. [1,0,0,0,0,0] = the largest pure force
+//   ellipsoid's length along it (normalized here; e.g. `[1,0,0,0,0,0]` = the largest pure force
 //   along world +x with zero moment, N); `length_out` must then not be NULL.
 //
 // The first call for a task (frame, torque limits) allocates the IME buffers in `data`; later

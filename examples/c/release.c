@@ -6,9 +6,10 @@
  *   release [URDF] [--json]      (URDF defaults to examples/models/sat7.urdf)
  *
  * Loads sat7 with a floating base, posture A, hand frame "hand", a 100 kg uniform cube of edge
- * 0.5 m held at one face (CoM 0.25 m along the hand's z axis). Computes J*, H*, Q* and the
- * joint torques tau = Q* W dV for the push dV = [0.1, 0, 0, 0, 0, 0] m/s^2 (world), their sum of
- * magnitudes, and the IME's length along world +x. Exits non-zero on any error.
+ * 0.5 m held at one face, described in the hand frame (CoM 0.25 m along the hand's z axis),
+ * which sa_q_star and sa_free_flying_ime take as it is (docs/theory.md §4.3). Computes J*, H*, Q*
+ * and the joint torques tau = Q* W dV for the push dV = [0.1, 0, 0, 0, 0, 0] m/s^2 (world),
+ * their sum of magnitudes, and the IME's length along world +x. Exits non-zero on any error.
  */
 #include <math.h>
 #include <stdio.h>
@@ -24,6 +25,23 @@ static int check(int rc, const char *what) {
         fprintf(stderr, "%s failed (%d): %s\n", what, rc, sa_last_error_message());
     }
     return rc;
+}
+
+/* out = X w X^T with X = diag(r, r): a 6 x 6 spatial inertia w about a point, in the axes of a
+ * frame whose rotation is r (3 x 3), re-expressed in world axes; all column-major. */
+static void rotate_spatial_inertia(const double r[9], const double w[36], double out[36]) {
+    double x[36] = {0}, xw[36] = {0};
+    for (int b = 0; b < 2; b++)
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++) x[(3 * b + i) + 6 * (3 * b + j)] = r[i + 3 * j];
+    for (int i = 0; i < 6; i++)
+        for (int j = 0; j < 6; j++)
+            for (int l = 0; l < 6; l++) xw[i + 6 * j] += x[i + 6 * l] * w[l + 6 * j];
+    for (int i = 0; i < 6; i++)
+        for (int j = 0; j < 6; j++) {
+            out[i + 6 * j] = 0.0;
+            for (int l = 0; l < 6; l++) out[i + 6 * j] += xw[i + 6 * l] * x[j + 6 * l];
+        }
 }
 
 static void print_vector(const char *name, const double *x, size_t n, int json) {
@@ -63,16 +81,20 @@ int main(int argc, char **argv) {
     double hand_position[3], hand_rotation[9];
     if (check(sa_frame_placement(model, data, q, N, hand, hand_position, hand_rotation), "sa_frame_placement")) goto done;
 
-    /* The payload in the hand frame, then in world axes at the hand point. */
+    /* The payload in the frame that holds it, the hand frame. */
     const double mass = 100.0, edge = 0.5, moment = mass * edge * edge / 6.0;
-    sa_payload payload = {mass, {0.0, 0.0, 0.5 * edge}, {moment, 0, 0, 0, moment, 0, 0, 0, moment}};
-    if (check(sa_payload_in_world(&payload, hand_rotation, &payload), "sa_payload_in_world")) goto done;
-    double w[36];
-    if (check(sa_payload_spatial_inertia(&payload, w), "sa_payload_spatial_inertia")) goto done;
+    const sa_payload payload = {mass, {0.0, 0.0, 0.5 * edge}, {moment, 0, 0, 0, moment, 0, 0, 0, moment}};
+    /* Its W in hand axes, and in world axes at this posture: X W_hand X^T, X = diag(R, R)
+     * (docs/theory.md §4.3), for F_h = W dV below. */
+    double w_hand[36], w[36], com_world[3] = {0};
+    if (check(sa_payload_spatial_inertia(&payload, w_hand), "sa_payload_spatial_inertia")) goto done;
+    rotate_spatial_inertia(hand_rotation, w_hand, w);
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) com_world[i] += hand_rotation[i + 3 * j] * payload.com[j];
 
     double j_star[6 * N], h_star[N * N], k[36], q_star[N * 6];
     if (check(sa_free_flying(model, data, q, N, hand, j_star, 6 * N, h_star, N * N, k), "sa_free_flying")) goto done;
-    if (check(sa_q_star(model, data, q, N, hand, w, q_star, 6 * N), "sa_q_star")) goto done;
+    if (check(sa_q_star(model, data, q, N, hand, &payload, q_star, 6 * N), "sa_q_star")) goto done;
 
     /* F_h = W dV (Eq. 29), tau = Q* F_h (Eq. 35); all column-major. */
     const double accel[6] = {0.1, 0, 0, 0, 0, 0};
@@ -106,7 +128,8 @@ int main(int argc, char **argv) {
         print_vector("hand at [m]", hand_position, 3, 0);
         printf("J* column 2 (joint 2) = [%.3f, %.3f, %.3f, %.3f, %.3f, %.3f]\n", j_star[6], j_star[7], j_star[8], j_star[9], j_star[10], j_star[11]);
         printf("H*(1,1) = %.3f kg m^2, K(0,0) = %.3f kg\n", h_star[0], k[0]);
-        printf("payload %.0f kg, CoM (world, from the hand) = [%.3f, %.3f, %.3f] m\n", payload.mass, payload.com[0], payload.com[1], payload.com[2]);
+        printf("payload %.0f kg, CoM from the hand = [%.3f, %.3f, %.3f] m (hand axes) = [%.3f, %.3f, %.3f] m (world axes)\n", payload.mass,
+               payload.com[0], payload.com[1], payload.com[2], com_world[0], com_world[1], com_world[2]);
         print_vector("tau = Q* W dV [N m]", tau, N, 0);
         printf("sum |tau| = %.3f N m\n", sum_abs_tau);
         print_vector("IME semi-axes [N | N m]", semi_axes, 6, 0);

@@ -15,16 +15,18 @@ pub const SA_IME_PAPER: c_int = 0;
 pub const SA_IME_TORQUE_OPTIMAL: c_int = 1;
 
 /// The free-flying Impedance Matching Ellipsoid of hand `frame` at `q` (nq = n) carrying
-/// `payload` (world axes at the hand point), six task axes: the wrenches F_h = [f; n] (N, N m)
-/// the hand can exert from rest in orbit within the torque limits, {F : |L^-1 Q* F| <= 1}.
+/// `payload`, six task axes (docs/theory.md §4.5): the wrenches F_h = [f; n] (N, N m; world axes
+/// at the hand point) the hand can exert from rest in orbit within the torque limits,
+/// {F : |L^-1 Q* F| <= 1}. `payload` is described in the hand frame (`sa_payload`); it is
+/// turned into world axes at `q` (docs/theory.md §4.3).
 /// - `torque_limits`: n limits (N m), or NULL (and `torque_limits_len` ignored) for the model's
 ///   effort limits;
 /// - `variant`: SA_IME_PAPER or SA_IME_TORQUE_OPTIMAL;
 /// - `semi_axes_out` (6): semi-axis lengths, largest first (+infinity for an unbounded axis);
 /// - `axes_out` (36): the unit principal directions as the columns of a 6 x 6 column-major
-///   matrix, column k matching semi_axes_out[k]; either output may be NULL;
+///   matrix, column k matching `semi_axes_out[k]`; either output may be NULL;
 /// - `direction` (6) and `length_out` (1): if `direction` is not NULL, `*length_out` is the
-///   ellipsoid's length along it (normalized here; e.g. [1,0,0,0,0,0] = the largest pure force
+///   ellipsoid's length along it (normalized here; e.g. `[1,0,0,0,0,0]` = the largest pure force
 ///   along world +x with zero moment, N); `length_out` must then not be NULL.
 ///
 /// The first call for a task (frame, torque limits) allocates the IME buffers in `data`; later
@@ -97,6 +99,10 @@ pub unsafe extern "C" fn sa_free_flying_ime(
             }
         };
         let ws = d.ime.insert(ws);
+        // The hand-frame payload as given: `ImeWorkspace::ime` turns it into world axes at q
+        // (docs/theory.md §4.3).
+        // MERGE: on branch `c` this Rust call still reads the payload in world axes; correct once
+        // the lead's hand-frame `ImeWorkspace::ime` is merged (nothing to change here).
         let e = ws.ime(model, &mut d.data, q, &p, variant)?;
         if let Some(s) = semi {
             s.copy_from_slice(e.semi_axes().as_slice());

@@ -1,14 +1,15 @@
 //! Free-flying quantities of a floating-base model at rest in orbit: J*, H*, K
-//! ([`sa_free_flying`]) and the torque map Q* ([`sa_q_star`]). No allocation on success.
+//! ([`sa_free_flying`]) and the torque map Q* of a hand-frame payload ([`sa_q_star`]). No
+//! allocation on success.
 
 use std::ffi::c_int;
 
-use nalgebra::Matrix6;
-use spacearm_dynamics::{free_flying, q_star_into};
+use spacearm_dynamics::{frame_placement, free_flying, q_star_into};
 
-use crate::buffers::{fixed_input, fixed_output, input, output};
+use crate::buffers::{fixed_output, input, output};
 use crate::handles::{frame_of, pair, sa_data, sa_model};
-use crate::status::guard;
+use crate::payload::{payload_of, sa_payload};
+use crate::status::{guard, null};
 
 /// Free-flying quantities of hand `frame` at `q` (nq = n joints; base pose from the data),
 /// floating base only:
@@ -62,13 +63,15 @@ pub unsafe extern "C" fn sa_free_flying(
 
 /// The torque map Q* (Eqs. 33-35) into `q_star_out`: n x 6 column-major (`q_star_len` = 6 n),
 /// so that tau = Q* F_h are the joint torques that make hand `frame` exert the wrench F_h
-/// (world axes at the hand point) on a payload of spatial inertia `w` from rest in orbit.
-/// `w`: 6 x 6 column-major (36), symmetric positive semidefinite, about the hand point in world
-/// axes (`sa_payload_spatial_inertia`). For a singular W (a point mass) Q* F_h is meaningful
-/// only for F_h in range(W). Floating base only; recomputes J*, H* (as `sa_free_flying`).
+/// (world axes at the hand point) from rest in orbit on `payload`, which is described in the
+/// hand frame (`sa_payload`) and turned into world axes at `q` here: W = X W_hand X^T,
+/// X = diag(R, R), R the hand's rotation at `q` (docs/theory.md §4.3). For a singular W (a point
+/// mass) Q* F_h is meaningful only for F_h in range(W) (docs/theory.md §4.5). Floating base
+/// only; recomputes J*, H* (as `sa_free_flying`).
 ///
 /// # Safety
-/// Handles NULL or live; each array NULL or of its stated length; outputs not overlapping inputs.
+/// Handles NULL or live; `payload` NULL or readable; each array NULL or of its stated length;
+/// outputs not overlapping inputs.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sa_q_star(
     model: *const sa_model,
@@ -76,7 +79,7 @@ pub unsafe extern "C" fn sa_q_star(
     q: *const f64,
     q_len: usize,
     frame: usize,
-    w: *const f64,
+    payload: *const sa_payload,
     q_star_out: *mut f64,
     q_star_len: usize,
 ) -> c_int {
@@ -86,8 +89,13 @@ pub unsafe extern "C" fn sa_q_star(
         let frame = frame_of(model, frame)?;
         let n = d.nq;
         // SAFETY: contract.
-        let (q, w, out) = unsafe { (input("q", q, q_len, n)?, fixed_input::<36>("w", w)?, output("q_star_out", q_star_out, q_star_len, 6 * n)?) };
-        let w = Matrix6::from_column_slice(&w);
+        let (q, out) = unsafe { (input("q", q, q_len, n)?, output("q_star_out", q_star_out, q_star_len, 6 * n)?) };
+        // SAFETY: contract.
+        let payload = payload_of(unsafe { payload.as_ref() }.ok_or_else(|| null("payload"))?)?;
+        // The hand-frame payload in world axes at q (docs/theory.md §4.3): c = R c_h, I_c = R I_h R^T.
+        // MERGE: replace this line with `let w = payload.spatial_inertia_world(&ff.hand_rotation);`
+        // after `free_flying` below (the lead's hand-frame Payload API).
+        let w = payload.in_world(&frame_placement(model, &mut d.data, q, frame)?.rot)?.spatial_inertia();
         let ff = free_flying(model, &mut d.data, q, frame)?;
         q_star_into(ff, &w, &mut d.q_star)?;
         out.copy_from_slice(d.q_star.as_slice());

@@ -11,6 +11,10 @@
 //! [`sa_free_flying_ime`] allocates its buffers on the first call for a task (frame, torque
 //! limits) and nothing after that. A failure may allocate its message.
 //!
+//! Payloads: an [`sa_payload`] is described in the hand frame, the frame that holds it
+//! (docs/theory.md §4.3); [`sa_q_star`] and [`sa_free_flying_ime`] turn it into world axes at
+//! their posture themselves, so a C caller never rotates a payload.
+//!
 //! ## Status codes
 //!
 //! Every Rust error maps to one status by its variant alone (`status.rs`; the message only
@@ -41,6 +45,7 @@
 //! - `capability`: the free-flying IME.
 
 #![allow(non_camel_case_types)]
+#![warn(missing_docs)]
 
 // cbindgen emits the items in the order it meets them, so these modules are declared in the
 // header's order; the blank lines keep rustfmt from sorting them.

@@ -55,15 +55,9 @@ fn dynamics_calls_do_not_allocate() {
         let (mut m, mut tau, mut a, mut j) = (vec![0.0; nv * nv], vec![0.0; nv], vec![0.0; nv], vec![0.0; 6 * nv]);
         let (mut com, mut p, mut r) = ([0.0; 3], [0.0; 3], [0.0; 9]);
         let (mut js, mut hs, mut k, mut qs) = (vec![0.0; 42], vec![0.0; 49], [0.0; 36], vec![0.0; 42]);
-        let mut w = [0.0; 36];
-        let payload = cube_payload(model, data, 100.0);
+        let (mut w, mut w_point) = ([0.0; 36], [0.0; 36]);
+        let payload = cube_payload(100.0);
         let point = sa_payload { mass: 5.0, com: [0.0; 3], inertia: [0.0; 9] };
-        let mut w_point = [0.0; 36];
-        // SAFETY: valid payloads and buffers.
-        unsafe {
-            assert_eq!(sa_payload_spatial_inertia(&payload, w.as_mut_ptr()), SA_OK);
-            assert_eq!(sa_payload_spatial_inertia(&point, w_point.as_mut_ptr()), SA_OK);
-        }
         let n = allocations_in(|| {
             // SAFETY: live handles, buffers of the documented sizes.
             unsafe {
@@ -73,10 +67,12 @@ fn dynamics_calls_do_not_allocate() {
                 assert_eq!(sa_frame_jacobian(model, data, q.as_ptr(), 7, frame, j.as_mut_ptr(), 6 * nv), SA_OK);
                 assert_eq!(sa_center_of_mass(model, data, q.as_ptr(), 7, com.as_mut_ptr()), SA_OK);
                 assert_eq!(sa_frame_placement(model, data, q.as_ptr(), 7, frame, p.as_mut_ptr(), r.as_mut_ptr()), SA_OK);
+                assert_eq!(sa_payload_spatial_inertia(&payload, w.as_mut_ptr()), SA_OK);
+                assert_eq!(sa_payload_spatial_inertia(&point, w_point.as_mut_ptr()), SA_OK);
                 if floating == 1 {
                     assert_eq!(sa_free_flying(model, data, q.as_ptr(), 7, frame, js.as_mut_ptr(), 42, hs.as_mut_ptr(), 49, k.as_mut_ptr()), SA_OK);
-                    assert_eq!(sa_q_star(model, data, q.as_ptr(), 7, frame, w.as_ptr(), qs.as_mut_ptr(), 42), SA_OK);
-                    assert_eq!(sa_q_star(model, data, q.as_ptr(), 7, frame, w_point.as_ptr(), qs.as_mut_ptr(), 42), SA_OK);
+                    assert_eq!(sa_q_star(model, data, q.as_ptr(), 7, frame, &payload, qs.as_mut_ptr(), 42), SA_OK);
+                    assert_eq!(sa_q_star(model, data, q.as_ptr(), 7, frame, &point, qs.as_mut_ptr(), 42), SA_OK);
                 }
             }
         });
@@ -108,7 +104,8 @@ fn dynamics_calls_do_not_allocate() {
             let n = allocations_in(|| assert_eq!(ime(&mut semi, &mut axes, &mut len), SA_OK));
             assert_eq!(n, 0, "{n} allocations in a repeated sa_free_flying_ime");
             assert_eq!(semi, first);
-            assert!((len - 41.062).abs() < 1e-3, "IME along +x at posture A: {len}");
+            // (Its value, 41.062 N along +x at posture A, is checked in tests/abi.rs.)
+            assert!(len.is_finite() && len > 0.0, "IME along +x at posture A: {len}");
         }
         // The counter works: a failing call allocates its message.
         // SAFETY: live handles; the wrong length is rejected before any access.

@@ -42,17 +42,17 @@ pub fn hand(model: *const sa_model) -> usize {
     id
 }
 
-/// The 100 kg cube of the release study in world axes at the hand in posture A (its CoM 0.25 m
-/// along the hand's z axis, which is world +x there).
-pub fn cube_payload(model: *const sa_model, data: *mut sa_data, mass: f64) -> sa_payload {
+/// The release study's uniform cube of edge 0.5 m held at the centre of one face, in the hand
+/// frame (docs/theory.md §4.6): CoM 0.25 m along the hand's z axis (world +x in posture A).
+pub fn cube_payload(mass: f64) -> sa_payload {
     let i = mass * 0.25 / 6.0;
-    let in_hand = sa_payload { mass, com: [0.0, 0.0, 0.25], inertia: [i, 0.0, 0.0, 0.0, i, 0.0, 0.0, 0.0, i] };
+    sa_payload { mass, com: [0.0, 0.0, 0.25], inertia: [i, 0.0, 0.0, 0.0, i, 0.0, 0.0, 0.0, i] }
+}
+
+/// The hand's world rotation (column-major 3 x 3) at `q`, from `sa_frame_placement`.
+pub fn hand_rotation(model: *const sa_model, data: *mut sa_data, q: &[f64; 7]) -> [f64; 9] {
     let (mut p, mut r) = ([0.0; 3], [0.0; 9]);
-    let mut out = in_hand;
     // SAFETY: live handles, buffers of the documented sizes.
-    unsafe {
-        assert_eq!(sa_frame_placement(model, data, POSTURE_A.as_ptr(), 7, hand(model), p.as_mut_ptr(), r.as_mut_ptr()), SA_OK);
-        assert_eq!(sa_payload_in_world(&in_hand, r.as_ptr(), &mut out), SA_OK);
-    }
-    out
+    assert_eq!(unsafe { sa_frame_placement(model, data, q.as_ptr(), 7, hand(model), p.as_mut_ptr(), r.as_mut_ptr()) }, SA_OK, "{}", last_error());
+    r
 }
