@@ -88,9 +88,9 @@ pub struct Leg {
 }
 
 impl Leg {
-    pub fn new(model: Model) -> Result<Self, CapabilityError> {
-        let mut data = model.data();
-        data.set_gravity(Vector3::zeros())?;
+    pub fn new(mut model: Model) -> Result<Self, CapabilityError> {
+        model.set_gravity(Vector3::zeros()).map_err(spacearm_dynamics::DynamicsError::from)?;
+        let data = model.data();
         let hip = model.frame_id("hip")?;
         let axes = TaskAxes::new(&[TaskAxis::Vx, TaskAxis::Vz])?;
         let task = Task::new(hip).axes(axes).torque_limits(TorqueLimits::Given(vec![TORQUE_LIMIT; 2]));

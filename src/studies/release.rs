@@ -137,13 +137,12 @@ pub fn run(model: &Model, frame: FrameId, postures: &[(&str, &[f64])], masses: &
 
         let j_star = free_flying(model, &mut data, q, frame)?.j_star.clone();
         let min_singular_value = nalgebra::DMatrix::from_column_slice(6, j_star.ncols(), j_star.as_slice()).singular_values().min();
-        let fig12 = payload_in_hand(FIG12_MASS)?.in_world(&hand_pose.rot)?;
-        let e = ime_at(model, &mut data, q, &task, &fig12, ImeVariant::Paper)?;
+        let e = ime_at(model, &mut data, q, &task, &payload_in_hand(FIG12_MASS)?, ImeVariant::Paper)?;
         let ime = describe(&e)?;
 
         let mut torques = Torques { tau: vec![], sum_abs_tau: vec![], force: vec![], efficiency: vec![], max_torque_ratio: vec![] };
         for &m in masses {
-            let w = payload_in_hand(m)?.in_world(&hand_pose.rot)?.spatial_inertia();
+            let w = payload_in_hand(m)?.spatial_inertia_world(&hand_pose.rot);
             let ff = free_flying(model, &mut data, q, frame)?;
             let f_h = w * accel; // Eq. 29
             let tau = q_star(ff, &w)? * DVector::from_column_slice(f_h.as_slice()); // Eq. 35
@@ -293,7 +292,7 @@ pub fn optimize(
         let payload = payload_in_hand(m)?;
         // Torques and efficiency of the optimized posture, as for A and B.
         let hand_pose = frame_placement(model, &mut data, &r.q, frame)?;
-        let w = payload.in_world(&hand_pose.rot)?.spatial_inertia();
+        let w = payload.spatial_inertia_world(&hand_pose.rot);
         let f_h = w * accel;
         let force = f_h.fixed_rows::<3>(0).norm();
         let sum: f64 = r.tau.iter().map(|t| t.abs()).sum();

@@ -526,22 +526,6 @@ pub unsafe extern "C" fn sa_data_set_base_pose(data: *mut sa_data, position: *co
     })
 }
 
-/// Sets gravity (3, world, m/s^2) for this data, e.g. zeros for an arm in orbit. The model's
-/// gravity when the data is made. The free-flying functions ignore gravity (at rest in orbit).
-///
-/// # Safety
-/// `data` NULL or live; `gravity` NULL or 3 doubles.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn sa_data_set_gravity(data: *mut sa_data, gravity: *const f64) -> c_int {
-    guard(|| {
-        // SAFETY: contract.
-        let d = unsafe { data.as_mut() }.ok_or_else(|| null("data"))?;
-        // SAFETY: contract.
-        let g = unsafe { fixed_input::<3>("gravity", gravity)? };
-        Ok(d.data.set_gravity(Vector3::from(g))?)
-    })
-}
-
 // ---------------------------------------------------------------------------------------------
 // Dynamics (no allocation on success).
 
@@ -794,30 +778,6 @@ pub unsafe extern "C" fn sa_payload_spatial_inertia(payload: *const sa_payload, 
         // SAFETY: contract.
         let out = unsafe { fixed_output::<36>("w_out", w_out)? };
         out.copy_from_slice(payload_of(p)?.spatial_inertia().as_slice());
-        Ok(())
-    })
-}
-
-/// Converts a payload described in the hand frame (`in_hand`: com and inertia in hand axes)
-/// into world axes at the hand point (`out`): c_w = R c, I_w = R I R^T, with `hand_rotation`
-/// (9, column-major) the hand frame's rotation in the world, e.g. from `sa_frame_placement`.
-/// `out` may equal `in_hand`.
-///
-/// # Safety
-/// `in_hand` NULL or readable; `hand_rotation` NULL or 9 doubles; `out` NULL or writable.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn sa_payload_in_world(in_hand: *const sa_payload, hand_rotation: *const f64, out: *mut sa_payload) -> c_int {
-    guard(|| {
-        // SAFETY: contract.
-        let p = *unsafe { in_hand.as_ref() }.ok_or_else(|| null("in_hand"))?;
-        // SAFETY: contract.
-        let r = unsafe { fixed_input::<9>("hand_rotation", hand_rotation)? };
-        if out.is_null() {
-            return Err(null("out"));
-        }
-        let world = payload_of(&p)?.in_world(&Matrix3::from_column_slice(&r))?;
-        // SAFETY: non-null and writable (contract).
-        unsafe { out.write(to_c_payload(&world)) };
         Ok(())
     })
 }

@@ -21,7 +21,7 @@ pub(crate) fn task_jacobian(model: &Model, data: &mut Data, q: &[f64], task: &Ta
 
 /// The [`ImeTerms`] of a fixed-base arm at `(q, q̇)` with the data's gravity: `bias = C + G`,
 /// `J̇q̇`, the payload's gravity `a_grav` on the linear task rows. At rest with zero gravity
-/// (`data.set_gravity(0)`, `qd = 0`) the bias vanishes and the IME is Eq. 18 exactly.
+/// (`model.set_gravity(0)`, `qd = 0`) the bias vanishes and the IME is Eq. 18 exactly.
 pub fn ime_terms(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], task: &Task) -> Result<ImeTerms> {
     if model.is_floating() {
         return Err(CapabilityError::FloatingBase);
@@ -31,7 +31,7 @@ pub fn ime_terms(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], task: &T
     let jdot = frame_jdot_qdot(model, data, q, qd, task.frame)?;
     let mass_matrix: DMatrix<f64> = crba(model, data, q)?.clone();
     let jacobian = task_jacobian(model, data, q, task)?;
-    let g = data.gravity();
+    let g = model.gravity();
     let gravity = task.axes.select(&Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0));
     Ok(ImeTerms { jacobian, mass_matrix, bias, jdot_qdot: task.axes.select(&jdot), gravity, torque_limits })
 }

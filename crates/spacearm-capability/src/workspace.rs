@@ -14,7 +14,7 @@
 
 use nalgebra::{DMatrix, DVector, Matrix6};
 use spacearm_dynamics::linalg::cholesky_in_place;
-use spacearm_dynamics::{Data, FreeFlying, Payload, effective_payload_of, free_flying_terms, jstar_hstar};
+use spacearm_dynamics::{Data, JStarHStar, Payload, effective_payload_of, free_flying_terms, jstar_hstar, rotate_spatial};
 use spacearm_model::Model;
 
 use crate::ellipsoid::Ellipsoid;
@@ -57,7 +57,8 @@ pub struct ImeWorkspace {
     a: DMatrix<f64>,
     scratch: DMatrix<f64>,
     out: Ellipsoid,
-    /// The last payload and its `W⁻¹` ([`Payload::spatial_inertia_inverse`]; posture independent).
+    /// The last payload and its `W_h⁻¹` in hand axes ([`Payload::spatial_inertia_inverse`];
+    /// posture independent, rotated into world axes at each posture).
     payload_inverse: Option<(Payload, Option<Matrix6<f64>>)>,
 }
 
@@ -102,7 +103,8 @@ impl ImeWorkspace {
     }
 
     /// The free-flying IME at `q` (as [`crate::free_flying::ime_at`]): `J*`, `H*`, `K` by
-    /// [`free_flying_terms`], `M_p` = `W·S` of `payload` on the task axes, then the kernel.
+    /// [`free_flying_terms`], `M_p` = `W·S` of `payload` (hand frame, turned into world axes at
+    /// the hand rotation of this posture, SPEC §4.3) on the task axes, then the kernel.
     pub fn ime(&mut self, model: &Model, data: &mut Data, q: &[f64], payload: &Payload, variant: ImeVariant) -> Result<&Ellipsoid> {
         let ff = free_flying_terms(model, data, q, self.task.frame)?;
         // (W·S)⁻¹ = W⁻¹ + K⁻¹ (Eq. 35) in closed form when both are safely invertible, so that
@@ -113,6 +115,8 @@ impl ImeWorkspace {
             Some((p, w_inv)) if p == payload => *w_inv,
             _ => self.payload_inverse.insert((*payload, payload.spatial_inertia_inverse())).1,
         };
+        // W⁻¹ in world axes: T W_h⁻¹ Tᵀ, T = diag(R, R) (the inverse of T W_h Tᵀ).
+        let w_inv = w_inv.map(|w| rotate_spatial(&ff.hand_rotation, &w));
         if let (Some(w_inv), Some(k_inv)) = (w_inv, ff.k_inverse())
             && let Some(mp_inv) = task_block(&(w_inv + k_inv), &self.t, self.m)
         {
@@ -143,11 +147,11 @@ impl ImeWorkspace {
     /// The kernel on precomputed terms: `J*` (its task rows), `H*` of `ff`, and `mp` the payload
     /// inertia on the task axes (leading M×M block; e.g. [`effective_payload_on_axes_into`] of
     /// `W·S`), or `None` for the DME (`A = L⁻¹ J*ᵀ Λ*`).
-    pub fn solve(&mut self, ff: &FreeFlying, mp: Option<&Matrix6<f64>>, variant: ImeVariant) -> Result<&Ellipsoid> {
+    pub fn solve(&mut self, ff: &JStarHStar, mp: Option<&Matrix6<f64>>, variant: ImeVariant) -> Result<&Ellipsoid> {
         self.solve_with(ff, mp.map_or(PayloadTerm::None, PayloadTerm::Inertia), variant)
     }
 
-    fn solve_with(&mut self, ff: &FreeFlying, mp: PayloadTerm<'_>, variant: ImeVariant) -> Result<&Ellipsoid> {
+    fn solve_with(&mut self, ff: &JStarHStar, mp: PayloadTerm<'_>, variant: ImeVariant) -> Result<&Ellipsoid> {
         let (n, m) = (self.n, self.m);
         if ff.j_star.ncols() != n || n == 0 {
             return Err(CapabilityError::Shape {

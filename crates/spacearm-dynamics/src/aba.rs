@@ -41,7 +41,7 @@ pub fn aba<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64], tau: &[f
     // Base: IA₀ a₀ = τ_b − pA₀ (floating, RBDA §9.3); a fixed base accelerates at −g. Gravity
     // enters as a fictitious upward acceleration of the base (RBDA §5.3): every `a` here is the
     // true acceleration minus gravity.
-    let a_grav = Motion::new(data.gravity, Vector3::zeros());
+    let a_grav = Motion::new(model.gravity(), Vector3::zeros());
     let a0 = if data.floating {
         let tau_b = base.act_force(&Force::from_vector(&Vector6::from_column_slice(&tau[..6])));
         let a0 = Motion::from_vector(&solve_spd6(ia0, tau_b.to_vector() - pa0).map_err(|(pivot, value)| DynamicsError::NotPositiveDefinite {

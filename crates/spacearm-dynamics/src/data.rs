@@ -1,7 +1,7 @@
 //! `Data`: every buffer the algorithms need, allocated once per model (DESIGN "Model / Data").
 
 use nalgebra::{DMatrix, DVector, Matrix6, Matrix6xX, UnitQuaternion, Vector3, Vector6};
-use spacearm_model::{FrameId, Model};
+use spacearm_model::{FrameId, Model, ModelId};
 
 use crate::error::DynamicsError;
 use crate::joint::JointModel;
@@ -11,6 +11,9 @@ use crate::spatial::{Force, Motion, Se3, SpatialInertia};
 /// that no algorithm of this crate allocates.
 #[derive(Debug, Clone)]
 pub struct Data {
+    /// The model this data was made for ([`Data::check`]), and its name for the error.
+    pub(crate) model: ModelId,
+    pub(crate) model_name: String,
     pub(crate) nq: usize,
     pub(crate) nv: usize,
     pub(crate) nb: usize,
@@ -23,7 +26,6 @@ pub struct Data {
     pub(crate) base_inertia: SpatialInertia,
     pub(crate) frame_body: Vec<Option<usize>>,
     pub(crate) frame_placement: Vec<Se3>,
-    pub(crate) gravity: Vector3<f64>,
     // Kinematics: `li_x`, `o_x` poses; `v`, `a`, `f` body-frame twists, accelerations, forces
     // (RNEA, `update_velocities_bias`); `o_s` world motion subspaces ⁰Sᵢ; `o_v`, `o_a` world
     // twists and accelerations (ABA); `ic[i]` the contributions to Iᶜᵢ (body coordinates) of the
@@ -84,6 +86,8 @@ impl Data {
         let nv = model.nv();
         let bodies = model.bodies();
         Data {
+            model: model.id(),
+            model_name: model.name().to_owned(),
             nq: n,
             nv,
             nb: model.base_dofs(),
@@ -95,7 +99,6 @@ impl Data {
             base_inertia: SpatialInertia::from_inertia(model.base_inertia()),
             frame_body: model.frames().iter().map(|f| f.body).collect(),
             frame_placement: model.frames().iter().map(|f| Se3::from_isometry(&f.placement)).collect(),
-            gravity: model.gravity(),
             li_x: vec![Se3::IDENTITY; n],
             o_x: vec![Se3::IDENTITY; n],
             v: vec![Motion::ZERO; n],
@@ -168,25 +171,24 @@ impl Data {
         &self.qdd
     }
 
-    pub(crate) fn check(&self, model: &Model) -> Result<(), DynamicsError> {
-        if self.nq != model.nq() || self.nv != model.nv() || self.frame_body.len() != model.frames().len() {
-            return Err(DynamicsError::DataMismatch { data_nq: self.nq, data_nv: self.nv, data_frames: self.frame_body.len() });
+    /// The identity of the model this data was made for.
+    pub fn model_id(&self) -> ModelId {
+        self.model
+    }
+
+    /// Errors unless this data was made for `model` (or a clone of it): the data holds that
+    /// model's inertias and joints, so any other pairing would compute the other model.
+    pub fn check(&self, model: &Model) -> Result<(), DynamicsError> {
+        if self.model != model.id() {
+            return Err(DynamicsError::DataMismatch {
+                data_model: format!("'{}' {}", self.model_name, self.model),
+                model: format!("'{}' {}", model.name(), model.id()),
+            });
         }
         Ok(())
     }
 
     pub(crate) fn check_frame(&self, frame: FrameId) -> Result<(), DynamicsError> {
         if frame.0 >= self.frame_body.len() { Err(DynamicsError::BadFrameId(frame.0)) } else { Ok(()) }
-    }
-
-    /// Gravity (world) the algorithms use; copied from the model when the data was made.
-    pub fn gravity(&self) -> Vector3<f64> {
-        self.gravity
-    }
-    /// Overrides gravity for this data (e.g. zero for a fixed-base arm in orbit), m/s².
-    pub fn set_gravity(&mut self, g: Vector3<f64>) -> Result<(), DynamicsError> {
-        crate::error::check_vector("gravity", g.as_slice(), 3)?;
-        self.gravity = g;
-        Ok(())
     }
 }

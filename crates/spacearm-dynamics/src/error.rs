@@ -12,8 +12,8 @@ pub enum DynamicsError {
     NonFinite { arg: &'static str, index: usize, value: f64 },
     #[error("frame id {0} is out of range for this model")]
     BadFrameId(usize),
-    #[error("this Data was made for another model (nq {data_nq}, nv {data_nv}, {data_frames} frames); make one with model.data()")]
-    DataMismatch { data_nq: usize, data_nv: usize, data_frames: usize },
+    #[error("this Data was made for model {data_model}, not for model {model}; make one with model.data()")]
+    DataMismatch { data_model: String, model: String },
     #[error("{what} is not positive definite (pivot {pivot} is {value:e}); {hint}")]
     NotPositiveDefinite { what: &'static str, pivot: usize, value: f64, hint: &'static str },
     #[error("task row {0} is out of range (rows are 0..6: vx vy vz wx wy wz)")]

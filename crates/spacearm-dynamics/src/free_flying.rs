@@ -15,20 +15,34 @@ use crate::crba::crba;
 use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::jacobian::fill_jacobian;
+use crate::kinematics::frame_pose_updated;
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, cholesky3, cholesky6, lower6_solve};
 use crate::locked_inertia::LockedInertia;
 use crate::payload::{Payload, SPATIAL_INERTIA_RANK_TOL, check_spatial_inertia};
 
-/// The free-flying quantities of one hand frame at one posture, filled by [`free_flying`] and
-/// held in [`Data`]. World axes; `n` is the number of joints.
+/// `J*` and `H*` of one hand frame at one posture ([`jstar_hstar`]). World axes; `n` joints.
 #[derive(Debug, Clone, PartialEq)]
-pub struct FreeFlying {
+pub struct JStarHStar {
     /// The hand frame these were computed for.
     pub frame: FrameId,
     /// `J* = J_m − J_b H_b⁻¹ H_bm` (6 × n): `V_h = J* φ̇` at zero total momentum (SPEC §4.3).
     pub j_star: Matrix6xX<f64>,
     /// `H* = H_m − H_bmᵀ H_b⁻¹ H_bm` (n × n, symmetric): `τ = H* φ̈ + J*ᵀ F_h` at rest (Eq. 32).
     pub h_star: DMatrix<f64>,
+    /// `r_h`, the hand point (frame origin) in the world, m.
+    pub hand_point: Vector3<f64>,
+    /// `R`, the hand frame's rotation in the world (world ← hand): a payload described in the
+    /// hand frame has `c = R c_h`, `I_c = R I_h Rᵀ` here (SPEC §4.3).
+    pub hand_rotation: Matrix3<f64>,
+    /// `H_b⁻¹ H_bm` (6 × n).
+    pub(crate) hb_inv_hbm: Matrix6xX<f64>,
+}
+
+/// [`JStarHStar`] and the locked robot seen at the hand ([`free_flying_terms`]): `R_h`, `K`,
+/// `M_c`, the CoM and the total mass. Reads `J*`, `H*` through `Deref`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FreeFlyingTerms {
+    pub(crate) jh: JStarHStar,
     /// `R_h = [[I₃, −r̃_gh], [0, I₃]]`, `r_gh = r_h − r_g` (Eqs. 24–27): `V_h = J* φ̇ + R_h V_g`.
     pub r_h: Matrix6<f64>,
     /// `K = R_h⁻ᵀ M_c R_h⁻¹`: the locked robot's spatial inertia about the hand point (§4.4).
@@ -39,55 +53,56 @@ pub struct FreeFlying {
     pub com: Vector3<f64>,
     /// `w`, kg.
     pub total_mass: f64,
-    /// `r_h`, the hand point (frame origin) in the world, m.
-    pub hand_point: Vector3<f64>,
-    /// `H_b⁻¹ H_bm` (6 × n).
-    pub(crate) hb_inv_hbm: Matrix6xX<f64>,
+}
+
+/// The free-flying quantities of one hand frame at one posture ([`free_flying`]): the
+/// [`FreeFlyingTerms`] and the factorization of `H*` with `Λ*⁻¹ = J* H*⁻¹ J*ᵀ`, which
+/// [`FreeFlying::lambda_star`] and [`q_star_into`] use. Reads the terms through `Deref`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FreeFlying {
+    pub(crate) terms: FreeFlyingTerms,
     /// Cholesky factor of `H*` (lower triangle) when `h_star_pivot` is `None`.
     pub(crate) h_star_chol: DMatrix<f64>,
     /// The failed pivot of the `H*` factorization, if it failed.
     pub(crate) h_star_pivot: Option<(usize, f64)>,
-    /// Whether the `H*` factor, `H*⁻¹J*ᵀ` and `Λ*⁻¹` are up to date ([`free_flying`]).
-    pub(crate) factored: bool,
     /// `H*⁻¹ J*ᵀ` (n × 6).
     pub(crate) h_star_inv_jt: DMatrix<f64>,
     /// `Λ*⁻¹ = J* H*⁻¹ J*ᵀ`.
     pub(crate) lambda_star_inv: Matrix6<f64>,
 }
 
+impl std::ops::Deref for FreeFlyingTerms {
+    type Target = JStarHStar;
+    fn deref(&self) -> &JStarHStar {
+        &self.jh
+    }
+}
+
+impl std::ops::Deref for FreeFlying {
+    type Target = FreeFlyingTerms;
+    fn deref(&self) -> &FreeFlyingTerms {
+        &self.terms
+    }
+}
+
 impl FreeFlying {
     /// Buffers for `n` joints (0 for a fixed base: never filled).
     pub(crate) fn new(n: usize) -> Self {
-        FreeFlying {
+        let jh = JStarHStar {
             frame: FrameId(0),
             j_star: Matrix6xX::zeros(n),
             h_star: DMatrix::zeros(n, n),
-            r_h: Matrix6::identity(),
-            k: Matrix6::zeros(),
-            m_c: Matrix6::zeros(),
-            com: Vector3::zeros(),
-            total_mass: 0.0,
             hand_point: Vector3::zeros(),
+            hand_rotation: Matrix3::identity(),
             hb_inv_hbm: Matrix6xX::zeros(n),
+        };
+        FreeFlying {
+            terms: FreeFlyingTerms { jh, r_h: Matrix6::identity(), k: Matrix6::zeros(), m_c: Matrix6::zeros(), com: Vector3::zeros(), total_mass: 0.0 },
             h_star_chol: DMatrix::zeros(n, n),
             h_star_pivot: None,
-            factored: false,
             h_star_inv_jt: DMatrix::zeros(n, 6),
             lambda_star_inv: Matrix6::zeros(),
         }
-    }
-
-    /// `H_b⁻¹ H_bm` (6 × n): the zero-momentum base twist (base frame) is `V_b = −H_b⁻¹ H_bm φ̇`.
-    pub fn hb_inv_hbm(&self) -> &Matrix6xX<f64> {
-        &self.hb_inv_hbm
-    }
-
-    /// `K⁻¹` in closed form ([`crate::payload::spatial_inertia_inverse`] of the locked robot:
-    /// mass `w`, CoM `r_g − r_h` from the hand point, `I_g`), `None` when `I_g` is too close to
-    /// singular for it. Reads the fields [`free_flying`] / [`free_flying_terms`] fill.
-    pub fn k_inverse(&self) -> Option<Matrix6<f64>> {
-        let i_g: Matrix3<f64> = self.m_c.fixed_view::<3, 3>(3, 3).into_owned();
-        crate::payload::spatial_inertia_inverse(self.total_mass, &(self.com - self.hand_point), &i_g)
     }
 
     /// `Λ* = (J* H*⁻¹ J*ᵀ)⁻¹`, the free-flying operational-space inertia at the hand.
@@ -98,14 +113,6 @@ impl FreeFlying {
     }
 
     fn check_h_star(&self) -> Result<(), DynamicsError> {
-        if !self.factored {
-            return Err(DynamicsError::NotPositiveDefinite {
-                what: "the generalized inertia H* (not factored)",
-                pivot: 0,
-                value: 0.0,
-                hint: "jstar_hstar and free_flying_terms skip the H* factorization: call free_flying",
-            });
-        }
         match self.h_star_pivot {
             None => Ok(()),
             Some((pivot, value)) => Err(DynamicsError::NotPositiveDefinite {
@@ -115,6 +122,23 @@ impl FreeFlying {
                 hint: "a moving body without mass or inertia about its joint axis makes H* singular",
             }),
         }
+    }
+}
+
+impl JStarHStar {
+    /// `H_b⁻¹ H_bm` (6 × n): the zero-momentum base twist (base frame) is `V_b = −H_b⁻¹ H_bm φ̇`.
+    pub fn hb_inv_hbm(&self) -> &Matrix6xX<f64> {
+        &self.hb_inv_hbm
+    }
+}
+
+impl FreeFlyingTerms {
+    /// `K⁻¹` in closed form ([`crate::payload::spatial_inertia_inverse`] of the locked robot:
+    /// mass `w`, CoM `r_g − r_h` from the hand point, `I_g`), `None` when `I_g` is too close to
+    /// singular for it.
+    pub fn k_inverse(&self) -> Option<Matrix6<f64>> {
+        let i_g: Matrix3<f64> = self.m_c.fixed_view::<3, 3>(3, 3).into_owned();
+        crate::payload::spatial_inertia_inverse(self.total_mass, &(self.com - self.hand_point), &i_g)
     }
 }
 
@@ -153,7 +177,7 @@ fn symmetrize<R: nalgebra::Dim, S: nalgebra::RawStorageMut<f64, R, R>>(a: &mut n
 
 /// `J*`, `H*`, `R_h`, `K`, `M_c` of hand `frame` for a floating-base model at joint positions
 /// `q` (base pose from `data`), and the `H*` factorization and `Λ*⁻¹` that [`q_star_into`] and
-/// [`FreeFlying::lambda_star`] use. Returns `data`'s [`FreeFlying`]; allocates nothing.
+/// [`FreeFlying::lambda_star`] use. Allocates nothing.
 ///
 /// Errors: fixed base ([`DynamicsError::FixedBase`]); `H_b` not positive definite (no mass, or a
 /// robot whose locked inertia is singular, e.g. point masses on a line); bad `q` or `frame`.
@@ -166,22 +190,19 @@ pub fn free_flying<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: Fram
     Ok(&data.free_flying)
 }
 
-/// [`free_flying`] without the `H*` factorization and `Λ*⁻¹`: `J*`, `H*`, `R_h`, `K`, `M_c`, the
-/// CoM and the total mass, what the capability sets need (the locked terms from `H_b`, equal to
-/// [`free_flying`]'s up to rounding). [`q_star_into`] and
-/// [`FreeFlying::lambda_star`] refuse the result (call [`free_flying`] for them).
-pub fn free_flying_terms<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: FrameId) -> Result<&'d FreeFlying, DynamicsError> {
+/// [`free_flying`] without the `H*` factorization: `J*`, `H*`, `R_h`, `K`, `M_c`, the CoM and
+/// the total mass, what the capability sets need (the locked terms from `H_b`, equal to
+/// [`free_flying`]'s up to rounding).
+pub fn free_flying_terms<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: FrameId) -> Result<&'d FreeFlyingTerms, DynamicsError> {
     fill_terms(model, data, q, frame, false)?;
-    Ok(&data.free_flying)
+    Ok(&data.free_flying.terms)
 }
 
-/// `J*` and `H*` alone (SPEC §4.3), with `H_b⁻¹ H_bm` and the hand point: one CRBA, the hand
-/// Jacobian and the Schur complement. Only `frame`, `j_star`, `h_star`, `hand_point` and
-/// [`FreeFlying::hb_inv_hbm`] of the result are updated; `K`, `R_h`, `M_c`, the CoM and the mass
-/// keep the values of an earlier call (use [`free_flying_terms`] for them). Allocates nothing.
-pub fn jstar_hstar<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: FrameId) -> Result<&'d FreeFlying, DynamicsError> {
+/// `J*` and `H*` alone (SPEC §4.3), with `H_b⁻¹ H_bm` and the hand pose: one CRBA, the hand
+/// Jacobian and the Schur complement. Allocates nothing.
+pub fn jstar_hstar<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: FrameId) -> Result<&'d JStarHStar, DynamicsError> {
     fill_jstar_hstar(model, data, q, frame)?;
-    Ok(&data.free_flying)
+    Ok(&data.free_flying.terms.jh)
 }
 
 /// `J*`, `H*` into `data.free_flying`.
@@ -200,11 +221,12 @@ fn fill_jstar_hstar(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -
         hint: "the robot needs mass and a locked inertia about its CoM that is not singular",
     })?;
     let hand = fill_jacobian(data, frame);
+    let hand_rotation = frame_pose_updated(data, frame).rot;
     let (js, hs) = (data.jacobian.as_slice(), data.mass_matrix.as_slice());
-    let ff = &mut data.free_flying;
+    let ff = &mut data.free_flying.terms.jh;
     ff.frame = frame;
     ff.hand_point = hand;
-    ff.factored = false;
+    ff.hand_rotation = hand_rotation;
     // SPEC §4.3: V_b = −H_b⁻¹ H_bm φ̇ at zero momentum (column c of H_bm: rows 0..6 of column 6 + c).
     let x = ff.hb_inv_hbm.as_mut_slice();
     for (c, xc) in x.chunks_exact_mut(6).enumerate() {
@@ -315,7 +337,7 @@ fn fill_terms(model: &Model, data: &mut Data, q: &[f64], frame: FrameId, from_bo
         let hb = data.mass_matrix.fixed_view::<6, 6>(0, 0).into_owned();
         LockedInertia::from_base_block(&hb, &data.base_pose.rot, &data.base_pose.trans)?
     };
-    let ff = &mut data.free_flying;
+    let ff = &mut data.free_flying.terms;
     ff.total_mass = locked.total_mass;
     ff.com = locked.com;
     ff.m_c = locked.m_c();
@@ -330,15 +352,14 @@ fn fill_terms(model: &Model, data: &mut Data, q: &[f64], frame: FrameId, from_bo
 /// The `H*` factor, `H*⁻¹J*ᵀ` and `Λ*⁻¹ = J* H*⁻¹ J*ᵀ` for `Q*` (Eq. 35).
 fn factor_h_star(ff: &mut FreeFlying) {
     let n = ff.j_star.ncols();
-    ff.factored = true;
-    ff.h_star_chol.copy_from(&ff.h_star);
+    ff.h_star_chol.copy_from(&ff.terms.h_star);
     ff.h_star_pivot = cholesky_in_place(&mut ff.h_star_chol, n).err();
     if ff.h_star_pivot.is_none() {
-        ff.h_star_inv_jt.tr_copy_from(&ff.j_star);
+        ff.h_star_inv_jt.tr_copy_from(&ff.terms.j_star);
         cholesky_solve_in_place(&ff.h_star_chol, n, &mut ff.h_star_inv_jt, 6);
         for r in 0..6 {
             for c in 0..6 {
-                ff.lambda_star_inv[(r, c)] = (0..n).map(|k| ff.j_star[(r, k)] * ff.h_star_inv_jt[(k, c)]).sum();
+                ff.lambda_star_inv[(r, c)] = (0..n).map(|k| ff.terms.j_star[(r, k)] * ff.h_star_inv_jt[(k, c)]).sum();
             }
         }
         symmetrize(&mut ff.lambda_star_inv);
@@ -348,7 +369,7 @@ fn factor_h_star(ff: &mut FreeFlying) {
 }
 
 /// `(K + W)` factored; errors name `K + W`.
-fn k_plus_w(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<Cholesky<f64, nalgebra::U6>, DynamicsError> {
+fn k_plus_w(ff: &FreeFlyingTerms, w: &Matrix6<f64>) -> Result<Cholesky<f64, nalgebra::U6>, DynamicsError> {
     check_spatial_inertia(w)?;
     Cholesky::new(ff.k + w).ok_or(DynamicsError::NotPositiveDefinite {
         what: "K + W",
@@ -360,22 +381,23 @@ fn k_plus_w(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<Cholesky<f64, nalgebra:
 
 /// The effective payload `W·S = W − W (K + W)⁻¹ W` (SPEC §4.4, Eqs. 31, 35): the payload as the
 /// joints feel it, `F_h = (W·S) J* φ̈`. `w` is the payload's spatial inertia about the hand point,
-/// world axes ([`crate::Payload::spatial_inertia`]). This form needs only `K + W` invertible, so
-/// a singular `W` (a point mass) is fine. Symmetric, `0 ≤ W·S ≤ W` and `≤ K`.
-pub fn effective_payload(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<Matrix6<f64>, DynamicsError> {
+/// world axes ([`crate::Payload::spatial_inertia_world`]). This form needs only `K + W`
+/// invertible, so a singular `W` (a point mass) is fine. Symmetric, `0 ≤ W·S ≤ W` and `≤ K`.
+pub fn effective_payload(ff: &FreeFlyingTerms, w: &Matrix6<f64>) -> Result<Matrix6<f64>, DynamicsError> {
     check_spatial_inertia(w)?;
     effective_inertia(ff, w)
 }
 
-/// [`effective_payload`] of a [`Payload`] (already validated, so the matrix checks of `W` are
-/// skipped): `W·S = W − W (K + W)⁻¹ W`. Allocates nothing.
-pub fn effective_payload_of(ff: &FreeFlying, payload: &Payload) -> Result<Matrix6<f64>, DynamicsError> {
-    effective_inertia(ff, &payload.spatial_inertia())
+/// [`effective_payload`] of a [`Payload`] described in the hand frame, turned into world axes
+/// with the hand rotation of `ff` (SPEC §4.3; already validated, so the matrix checks of `W`
+/// are skipped): `W·S = W − W (K + W)⁻¹ W`. Allocates nothing.
+pub fn effective_payload_of(ff: &FreeFlyingTerms, payload: &Payload) -> Result<Matrix6<f64>, DynamicsError> {
+    effective_inertia(ff, &payload.spatial_inertia_world(&ff.hand_rotation))
 }
 
 /// `W − W (K + W)⁻¹ W = W − YᵀY` with `Y = L⁻¹ W`, `K + W = L Lᵀ`, for a `w` known to be a
 /// spatial inertia (symmetric by construction).
-fn effective_inertia(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<Matrix6<f64>, DynamicsError> {
+fn effective_inertia(ff: &FreeFlyingTerms, w: &Matrix6<f64>) -> Result<Matrix6<f64>, DynamicsError> {
     let mut l = ff.k + w;
     let inv = cholesky6(&mut l).map_err(|(pivot, value)| DynamicsError::NotPositiveDefinite {
         what: "K + W",
@@ -396,17 +418,6 @@ fn effective_inertia(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<Matrix6<f64>, 
     Ok(ws)
 }
 
-/// `W·S` in the paper's form `(W⁻¹ + K⁻¹)⁻¹` (Eq. 35). Needs `W` positive definite (errors for a
-/// point mass); [`effective_payload`] is the form to use. Kept for cross-checking.
-pub fn effective_payload_inverse_form(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<Matrix6<f64>, DynamicsError> {
-    check_full_rank(w)?;
-    let w_inv = Cholesky::new(*w).ok_or(not_pd_w())?.inverse();
-    let k_inv = k_chol(ff)?.inverse();
-    let mut ws = Cholesky::new(w_inv + k_inv).ok_or(not_pd_w())?.inverse();
-    symmetrize(&mut ws);
-    Ok(ws)
-}
-
 /// Checks `w` and that its numerical rank is 6 (a Cholesky factorization alone accepts the
 /// ~1e-16 eigenvalues of a point mass and returns garbage).
 fn check_full_rank(w: &Matrix6<f64>) -> Result<(), DynamicsError> {
@@ -424,17 +435,17 @@ fn not_pd_w() -> DynamicsError {
     }
 }
 
-fn k_chol(ff: &FreeFlying) -> Result<Cholesky<f64, nalgebra::U6>, DynamicsError> {
+fn k_chol(ff: &FreeFlyingTerms) -> Result<Cholesky<f64, nalgebra::U6>, DynamicsError> {
     Cholesky::new(ff.k).ok_or(DynamicsError::NotPositiveDefinite {
         what: "K",
         pivot: 0,
         value: 0.0,
-        hint: "call free_flying first; K is positive definite whenever H_b is",
+        hint: "K is positive definite whenever H_b is: the locked robot's inertia is singular",
     })
 }
 
 /// `S = (K + W)⁻¹ K` (Eq. 30): the hand's acceleration at rest is `V̇_h = S J* φ̈`.
-pub fn s_matrix(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<Matrix6<f64>, DynamicsError> {
+pub fn s_matrix(ff: &FreeFlyingTerms, w: &Matrix6<f64>) -> Result<Matrix6<f64>, DynamicsError> {
     Ok(k_plus_w(ff, w)?.solve(&ff.k))
 }
 
@@ -455,6 +466,12 @@ pub fn s_matrix(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<Matrix6<f64>, Dynam
 pub fn q_star_into(ff: &FreeFlying, w: &Matrix6<f64>, out: &mut DMatrix<f64>) -> Result<(), DynamicsError> {
     let eig = check_spatial_inertia(w)?;
     if eig.eigenvalues.min() > SPATIAL_INERTIA_RANK_TOL * eig.eigenvalues.max() { q_star_eq35_into(ff, w, out) } else { q_star_range_into(ff, w, out) }
+}
+
+/// [`q_star_into`] for a [`Payload`] described in the hand frame: `W` at the hand rotation of
+/// `ff` (SPEC §4.3), then `Q*` (n × 6) into `out`.
+pub fn q_star_of_into(ff: &FreeFlying, payload: &Payload, out: &mut DMatrix<f64>) -> Result<(), DynamicsError> {
+    q_star_into(ff, &payload.spatial_inertia_world(&ff.hand_rotation), out)
 }
 
 /// [`q_star_into`], allocating the result.

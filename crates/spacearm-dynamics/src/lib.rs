@@ -43,14 +43,14 @@ pub use centroidal::{Centroidal, centroidal};
 pub use data::{Data, ModelData};
 pub use error::DynamicsError;
 pub use free_flying::{
-    FreeFlying, effective_payload, effective_payload_inverse_form, effective_payload_of, free_flying, free_flying_terms, jstar_hstar, q_star, q_star_eq35_into,
-    q_star_into, q_star_range_into, s_matrix,
+    FreeFlying, FreeFlyingTerms, JStarHStar, effective_payload, effective_payload_of, free_flying, free_flying_terms, jstar_hstar, q_star, q_star_eq35_into,
+    q_star_into, q_star_of_into, q_star_range_into, s_matrix,
 };
 pub use jacobian::{frame_jacobian, frame_jdot_qdot};
 pub use kinematics::{center_of_mass, forward_kinematics, frame_placement};
 pub use locked_inertia::LockedInertia;
 pub use opspace::operational_space_inertia;
-pub use payload::{Payload, spatial_inertia_inverse};
+pub use payload::{Payload, rotate_spatial, spatial_inertia_inverse};
 pub use rnea::{coriolis_torques, gravity_torques, nonlinear_effects, rnea};
 pub use simulate::{PayloadState, Sample, Simulator, State, Trajectory};
 pub use spatial::{Force, Motion, Se3, SpatialInertia};

@@ -1,10 +1,12 @@
 //! A rigid payload held at the hand and its spatial inertia `W` about the hand point (SPEC §4.3).
 //!
-//! Coordinates: everything is **world-aligned at the hand point**, like the frame Jacobians and
-//! `J*` it is combined with (SPEC §0): `com` is the vector from the hand frame's origin to the
-//! payload's CoM and `inertia` its rotational inertia about that CoM, both in world axes. A
-//! payload described in the hand frame (e.g. from a CAD file) is turned into this form with
-//! [`Payload::in_world`] and the hand frame's world rotation.
+//! A payload is described in **the frame that holds it** (the hand frame), because that
+//! description does not change when the arm moves: `com` is the offset of the payload's CoM
+//! from the hand frame's origin and `inertia` its rotational inertia about that CoM, both in
+//! hand axes. At a posture where the hand frame has world rotation `R` (world ← hand), the
+//! world-aligned quantities the Jacobians and `J*` are combined with (SPEC §0) are `c = R c_h`,
+//! `I_c = R I_h Rᵀ`: [`Payload::spatial_inertia_world`]. Every algorithm that takes a payload
+//! and a posture does this rotation itself.
 
 use nalgebra::{Matrix3, Matrix6, SymmetricEigen, Vector3};
 use spacearm_model::validate::INERTIA_REL_TOL;
@@ -13,7 +15,7 @@ use crate::error::DynamicsError;
 
 /// A validated rigid payload: mass > 0, CoM offset from the hand point, rotational inertia
 /// about the CoM (symmetric, positive semidefinite, principal moments obeying the triangle
-/// inequality within [`INERTIA_REL_TOL`]). World-aligned hand-point coordinates (module docs).
+/// inequality within [`INERTIA_REL_TOL`]). Hand-frame coordinates (module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Payload {
     mass: f64,
@@ -22,8 +24,9 @@ pub struct Payload {
 }
 
 impl Payload {
-    /// A payload of `mass` kg with CoM at `com` (m, from the hand point) and rotational inertia
-    /// `inertia` (kg·m², about the CoM), both in world axes. Errors name the field at fault.
+    /// A payload of `mass` kg with CoM at `com` (m, from the hand frame's origin) and rotational
+    /// inertia `inertia` (kg·m², about the CoM), both in hand-frame axes. Errors name the field
+    /// at fault.
     pub fn new(mass: f64, com: Vector3<f64>, inertia: Matrix3<f64>) -> Result<Self, DynamicsError> {
         let bad = |field, reason: String| Err(DynamicsError::BadPayload { field, reason });
         if !(mass.is_finite() && mass > 0.0) {
@@ -56,51 +59,71 @@ impl Payload {
         Self::new(mass, Vector3::zeros(), Matrix3::zeros())
     }
 
-    /// Reads `com` and `inertia` as given in the **hand frame** and returns the payload in
-    /// world axes: `c_w = R c`, `I_w = R I Rᵀ`, with `hand_rotation` the hand frame's rotation
-    /// in the world (e.g. `frame_placement(..).rot`). Errors if it is not a rotation.
-    pub fn in_world(&self, hand_rotation: &Matrix3<f64>) -> Result<Self, DynamicsError> {
-        let r = hand_rotation;
-        let orthonormal = (r.transpose() * r - Matrix3::identity()).abs().max() <= 1e-9;
-        if !(orthonormal && r.determinant() > 0.0) {
-            return Err(DynamicsError::BadPayload { field: "hand_rotation", reason: format!("not a rotation matrix: {r:?}") });
-        }
-        let inertia = r * self.inertia * r.transpose();
-        Ok(Payload { mass: self.mass, com: r * self.com, inertia: (inertia + inertia.transpose()) * 0.5 })
-    }
-
     pub fn mass(&self) -> f64 {
         self.mass
     }
-    /// CoM offset from the hand point, world axes, m.
+    /// CoM offset from the hand frame's origin, hand axes, m.
     pub fn com(&self) -> Vector3<f64> {
         self.com
     }
-    /// Rotational inertia about the CoM, world axes, kg·m².
+    /// Rotational inertia about the CoM, hand axes, kg·m².
     pub fn inertia(&self) -> Matrix3<f64> {
         self.inertia
     }
 
-    /// `W = [[m I₃, −m c̃], [m c̃, I_c − m c̃ c̃]]` (SPEC §4.3), the payload's spatial inertia about
-    /// the hand point: `F_h = W V̇_h` at rest (Eq. 29).
+    /// `W_h = [[m I₃, −m c̃], [m c̃, I_c − m c̃ c̃]]` (SPEC §4.3) in hand axes about the hand
+    /// frame's origin: the posture-independent description. The algorithms use
+    /// [`Payload::spatial_inertia_world`].
     pub fn spatial_inertia(&self) -> Matrix6<f64> {
-        let m = self.mass;
-        let cx = self.com.cross_matrix();
-        let mut w = Matrix6::zeros();
-        w.fixed_view_mut::<3, 3>(0, 0).fill_diagonal(m);
-        w.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-cx * m));
-        w.fixed_view_mut::<3, 3>(3, 0).copy_from(&(cx * m));
-        w.fixed_view_mut::<3, 3>(3, 3).copy_from(&(self.inertia - cx * cx * m));
-        w
+        spatial_inertia(self.mass, &self.com, &self.inertia)
     }
-}
 
-impl Payload {
-    /// `W⁻¹` in closed form ([`spatial_inertia_inverse`]), `None` when the rotational inertia is
-    /// too close to singular for it (a point mass, a thin rod): use `W` itself then.
+    /// `W` world-aligned at the hand point for a hand frame of world rotation `hand_rotation`
+    /// (world ← hand, e.g. `frame_placement(..).rot` or [`crate::FreeFlying::hand_rotation`]):
+    /// the `W` of `c = R c_h`, `I_c = R I_h Rᵀ` (SPEC §4.3), `= T W_h Tᵀ` with `T = diag(R, R)`;
+    /// `F_h = W V̇_h` at rest (Eq. 29).
+    pub fn spatial_inertia_world(&self, hand_rotation: &Matrix3<f64>) -> Matrix6<f64> {
+        let r = hand_rotation;
+        spatial_inertia(self.mass, &(r * self.com), &rotate_symmetric(r, &self.inertia))
+    }
+
+    /// `W_h⁻¹` in closed form ([`spatial_inertia_inverse`]), hand axes, `None` when the
+    /// rotational inertia is too close to singular for it (a point mass, a thin rod).
     pub fn spatial_inertia_inverse(&self) -> Option<Matrix6<f64>> {
         spatial_inertia_inverse(self.mass, &self.com, &self.inertia)
     }
+}
+
+/// `T X Tᵀ` for a symmetric 6×6 `x` and `T = diag(R, R)`: a spatial inertia (or its inverse)
+/// given in hand axes, expressed in world axes at the same point.
+pub fn rotate_spatial(r: &Matrix3<f64>, x: &Matrix6<f64>) -> Matrix6<f64> {
+    let mut out = Matrix6::zeros();
+    let tl = rotate_symmetric(r, &x.fixed_view::<3, 3>(0, 0).into_owned());
+    let br = rotate_symmetric(r, &x.fixed_view::<3, 3>(3, 3).into_owned());
+    let tr = r * x.fixed_view::<3, 3>(0, 3) * r.transpose();
+    out.fixed_view_mut::<3, 3>(0, 0).copy_from(&tl);
+    out.fixed_view_mut::<3, 3>(0, 3).copy_from(&tr);
+    out.fixed_view_mut::<3, 3>(3, 0).copy_from(&tr.transpose());
+    out.fixed_view_mut::<3, 3>(3, 3).copy_from(&br);
+    out
+}
+
+/// `R S Rᵀ`, symmetrized (rounding would otherwise leave ~1e-16 asymmetry).
+fn rotate_symmetric(r: &Matrix3<f64>, s: &Matrix3<f64>) -> Matrix3<f64> {
+    let x = r * s * r.transpose();
+    (x + x.transpose()) * 0.5
+}
+
+/// `[[m I₃, −m c̃], [m c̃, I_c − m c̃ c̃]]`: a body's spatial inertia about a point, `c` its CoM
+/// from that point and `I_c` its rotational inertia about the CoM, in one set of axes.
+fn spatial_inertia(m: f64, c: &Vector3<f64>, i_c: &Matrix3<f64>) -> Matrix6<f64> {
+    let cx = c.cross_matrix();
+    let mut w = Matrix6::zeros();
+    w.fixed_view_mut::<3, 3>(0, 0).fill_diagonal(m);
+    w.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-cx * m));
+    w.fixed_view_mut::<3, 3>(3, 0).copy_from(&(cx * m));
+    w.fixed_view_mut::<3, 3>(3, 3).copy_from(&(i_c - cx * cx * m));
+    w
 }
 
 /// `λ_min(I_c) > INVERSE_RTOL · tr(I_c)` admits [`spatial_inertia_inverse`] (checked through

@@ -17,7 +17,7 @@ pub fn rnea<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64], a: &[f6
     check_q(model, data, q)?;
     check_vector("v", v, data.nv)?;
     check_vector("a", a, data.nv)?;
-    let g = data.gravity;
+    let g = model.gravity();
     finite_torques(rnea_pass(data, q, v, a, g))
 }
 
@@ -93,14 +93,14 @@ fn rnea_pass<'d>(data: &'d mut Data, q: &[f64], v: impl Input, a: impl Input, gr
 pub fn nonlinear_effects<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64]) -> Result<&'d DVector<f64>, DynamicsError> {
     check_q(model, data, q)?;
     check_vector("v", v, data.nv)?;
-    let g = data.gravity;
+    let g = model.gravity();
     finite_torques(rnea_pass(data, q, v, Zero, g))
 }
 
 /// `G(q)`: RNEA at rest.
 pub fn gravity_torques<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DVector<f64>, DynamicsError> {
     check_q(model, data, q)?;
-    let g = data.gravity;
+    let g = model.gravity();
     finite_torques(rnea_pass(data, q, Zero, Zero, g))
 }
 

@@ -298,8 +298,7 @@ impl Simulator {
         // The hand's rotation at the initial state turns the payload into hand-frame axes.
         initial.set_base_pose_of(&mut sim.robot_data)?;
         update_poses(&mut sim.robot_data, initial.q.as_slice());
-        let r_hand = frame_pose_updated(&sim.robot_data, frame).rot;
-        let local = payload.in_world(&r_hand.transpose())?;
+        let local = *payload; // hand frame (SPEC §4.3)
         let (com, inertia) = (local.com(), local.inertia());
 
         // The frame's link (every frame is a link of the description) gets the payload as a

@@ -50,8 +50,10 @@ fn max_rel(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
 
 fn check(model: &Model, seed: u64, worst: &mut f64) {
     let mut rng = Rng(seed ^ 0x5eed);
+    let mut model = model.clone();
+    model.set_gravity(Vector3::zeros()).unwrap();
+    let model = &model;
     let mut data = model.data();
-    data.set_gravity(Vector3::zeros()).unwrap();
     if model.is_floating() {
         let p = [rng.uniform(-2., 2.), rng.uniform(-2., 2.), rng.uniform(-2., 2.)];
         let u = rng.unit() * (rng.uniform(0.0, 3.0) * 0.5).sin();

@@ -151,7 +151,7 @@ fn gravity_is_gradient_of_potential_and_coriolis_matches_lagrange() {
         let n = model.nq();
         let potential = |data: &mut Data, q: &[f64]| -> f64 {
             let c = center_of_mass(&model, data, q).unwrap();
-            -model.total_mass() * data.gravity().dot(&c)
+            -model.total_mass() * model.gravity().dot(&c)
         };
         let g = gravity_torques(&model, &mut data, &q).unwrap().clone();
         let h = 1e-6;

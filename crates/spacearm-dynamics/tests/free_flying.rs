@@ -454,13 +454,17 @@ fn payload_spatial_inertia_is_the_rigid_body_inertia_at_the_hand() {
     let vc = lin + w.cross(&i.com);
     let ke = 0.5 * (i.mass * vc.norm_squared() + w.dot(&(i.rotational * w)));
     assert!((0.5 * v.dot(&(pl.spatial_inertia() * v)) - ke).abs() < 1e-12 * ke);
-    // in_world rotates the CoM and the inertia: W_world = X* W_hand X⁻¹ for a pure rotation.
+    // spatial_inertia_world rotates the hand-frame CoM and inertia: W_world = X W_hand Xᵀ for a
+    // pure rotation, equal to W built from c = R c_h, I_c = R I_h Rᵀ by hand.
     let rot = Rotation3::new(rng.unit() * 1.3);
-    let world = pl.in_world(rot.matrix()).unwrap();
+    let world = pl.spatial_inertia_world(rot.matrix());
     let mut x = Matrix6::zeros();
     x.fixed_view_mut::<3, 3>(0, 0).copy_from(rot.matrix());
     x.fixed_view_mut::<3, 3>(3, 3).copy_from(rot.matrix());
-    assert_mat_close(&dm6(&world.spatial_inertia()), &dm6(&(x * pl.spatial_inertia() * x.transpose())), 1e-13, "in_world");
+    assert_mat_close(&dm6(&world), &dm6(&(x * pl.spatial_inertia() * x.transpose())), 1e-13, "spatial_inertia_world");
+    let by_hand = Payload::new(i.mass, rot * i.com, rot.matrix() * i.rotational * rot.matrix().transpose()).unwrap().spatial_inertia();
+    assert_mat_close(&dm6(&world), &dm6(&by_hand), 1e-13, "W from R c_h, R I_h Rᵀ");
+    assert_mat_close(&dm6(&spacearm_dynamics::rotate_spatial(rot.matrix(), &pl.spatial_inertia())), &dm6(&world), 1e-13, "rotate_spatial");
     assert_eq!(Payload::point_mass(3.0).unwrap().spatial_inertia().fixed_view::<3, 3>(3, 3).into_owned(), Matrix3::zeros());
 }
 
@@ -534,7 +538,7 @@ fn effective_payload_and_s_match_the_robot_holding_the_payload() {
     let rigid = random_payload_inertia(&mut rng);
     let point = Inertia::point(12.0, Vector3::new(0.2, -0.1, 0.3));
     for (name, inertia) in [("rigid", rigid), ("point mass", point)] {
-        let w = Payload::new(inertia.mass, inertia.com, inertia.rotational).unwrap().in_world(&rot).unwrap().spatial_inertia();
+        let w = Payload::new(inertia.mass, inertia.com, inertia.rotational).unwrap().spatial_inertia_world(&rot);
         let combined = attach(&model, "tool", Placement::identity(), inertia);
         assert_eq!(combined.joint_names(), model.joint_names());
         let mut cd = combined.data();
@@ -572,11 +576,11 @@ fn q_star_reproduces_the_torques_of_robot_and_payload_together() {
         let ff = free_flying(&model, &mut data, &q, tool).unwrap().clone();
         let rot = frame_placement(&model, &mut data, &q, tool).unwrap().rot;
         let inertia = random_payload_inertia(&mut rng);
-        let w = Payload::new(inertia.mass, inertia.com, inertia.rotational).unwrap().in_world(&rot).unwrap().spatial_inertia();
-        let combined = attach(&model, "tool", Placement::identity(), inertia);
+        let w = Payload::new(inertia.mass, inertia.com, inertia.rotational).unwrap().spatial_inertia_world(&rot);
+        let mut combined = attach(&model, "tool", Placement::identity(), inertia);
+        combined.set_gravity(Vector3::zeros()).unwrap();
         let mut cd = combined.data();
         set_pose(&mut cd, &p, &r);
-        cd.set_gravity(Vector3::zeros()).unwrap();
         // Commanded payload (hand) acceleration from rest; the least-inertia φ̈ that achieves it
         // in the combined model with zero momentum (7 joints, 6-D task: one redundant).
         let vd_h = DVector::from_vec(rng.vec(6, -1.0, 1.0));
@@ -621,7 +625,7 @@ fn q_star_for_a_point_mass_is_the_least_inertia_torque() {
         let ff = free_flying(&model, &mut data, &q, tool).unwrap().clone();
         let rot = frame_placement(&model, &mut data, &q, tool).unwrap().rot;
         let (m, c_local) = (25.0, Vector3::new(0.3, 0.1, -0.2));
-        let w = Payload::new(m, c_local, Matrix3::zeros()).unwrap().in_world(&rot).unwrap().spatial_inertia();
+        let w = Payload::new(m, c_local, Matrix3::zeros()).unwrap().spatial_inertia_world(&rot);
         let mut eq35 = DMatrix::zeros(model.nq(), 6);
         assert!(matches!(q_star_eq35_into(&ff, &w, &mut eq35), Err(DynamicsError::NotPositiveDefinite { .. })));
         let combined = attach(&model, "tool", Placement::translation([c_local.x, c_local.y, c_local.z]), Inertia::point(m, Vector3::zeros()));
@@ -750,8 +754,6 @@ fn bad_inputs_are_typed_errors() {
     assert_eq!(field(Payload::new(1.0, Vector3::zeros(), Matrix3::new(1.0, 0.5, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0))), "inertia");
     assert_eq!(field(Payload::new(1.0, Vector3::zeros(), Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -0.5)))), "inertia");
     assert_eq!(field(Payload::new(1.0, Vector3::zeros(), Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 3.0)))), "inertia");
-    assert_eq!(field(Payload::point_mass(1.0).unwrap().in_world(&(i3 * 2.0))), "hand_rotation");
-    assert_eq!(field(Payload::point_mass(1.0).unwrap().in_world(&(-i3))), "hand_rotation");
     // W given as a matrix.
     let ff = free_flying(&model, &mut data, &[0.1; 7], tool).unwrap().clone();
     let w_field = |w: Matrix6<f64>| match effective_payload(&ff, &w) {
@@ -837,4 +839,18 @@ fn spatial_inertia_inverses_invert_w_and_k() {
     assert!(rod.spatial_inertia_inverse().is_none());
     assert!(spatial_inertia_inverse(0.0, &Vector3::zeros(), &Matrix3::identity()).is_none());
     assert!(spatial_inertia_inverse(f64::NAN, &Vector3::zeros(), &Matrix3::identity()).is_none());
+}
+
+/// `W·S` in the paper's form `(W⁻¹ + K⁻¹)⁻¹` (Eq. 35): an oracle independent of the library's
+/// `W − W (K + W)⁻¹ W`. Needs `W` of numerical rank 6 (errors for a point mass).
+fn effective_payload_inverse_form(ff: &FreeFlyingTerms, w: &Matrix6<f64>) -> Result<Matrix6<f64>, DynamicsError> {
+    let eig = SymmetricEigen::new(*w).eigenvalues;
+    let not_pd = DynamicsError::NotPositiveDefinite { what: "W", pivot: 0, value: eig.min(), hint: "the inverse form needs W⁻¹" };
+    if !(eig.min() > 1e-9 * eig.max()) {
+        return Err(not_pd);
+    }
+    let w_inv = w.try_inverse().ok_or(not_pd.clone())?;
+    let k_inv = ff.k.try_inverse().ok_or(not_pd.clone())?;
+    let ws = (w_inv + k_inv).try_inverse().ok_or(not_pd)?;
+    Ok((ws + ws.transpose()) * 0.5)
 }

@@ -233,7 +233,7 @@ fn bad_payloads_base_poses_and_gravity_are_typed_errors() {
     assert!(matches!(not_pd, Err(DynamicsError::BadPayload { .. })));
     let mut w = Matrix6::identity();
     w[(2, 3)] = f64::NAN;
-    for f in [effective_payload, effective_payload_inverse_form, s_matrix] {
+    for f in [effective_payload, s_matrix] {
         assert!(run("W with NaN", || f(&ff, &w).map(|m| m.as_slice().to_vec())).is_error());
     }
     let negative = -Matrix6::<f64>::identity();
@@ -244,7 +244,8 @@ fn bad_payloads_base_poses_and_gravity_are_typed_errors() {
     assert!(data.set_base_pose([0.0, f64::NAN, 0.0], [0.0, 0.0, 0.0, 1.0]).is_err());
     assert!(data.set_base_pose([0.0; 3], [0.0, 0.0, 0.0, 2.0]).is_err());
     assert!(data.set_base_pose([0.0; 3], [0.0; 4]).is_err());
-    assert!(data.set_gravity(Vector3::new(0.0, f64::INFINITY, 0.0)).is_err());
+    let mut with_gravity = model.clone();
+    assert!(with_gravity.set_gravity(Vector3::new(0.0, f64::INFINITY, 0.0)).is_err());
 }
 
 impl Outcome {

@@ -8,7 +8,7 @@ use nalgebra::{Isometry3, Unit, Vector3};
 use crate::description::{JointLimits, JointSpecKind, ModelDescription};
 use crate::error::ModelError;
 use crate::inertia::Inertia;
-use crate::model::{Base, Body, Frame, Joint, JointType, Model};
+use crate::model::{Base, Body, Frame, Joint, JointType, Model, ModelId};
 use crate::validate;
 
 /// Parent joint of each link and children of each link, by index.
@@ -155,7 +155,7 @@ impl Model {
             Base::Fixed => Vector3::from(Model::EARTH_GRAVITY),
             Base::Floating => Vector3::zeros(),
         };
-        Ok(Model { base_link: d.links[topo.root].name.clone(), description, base, base_inertia, bodies, frames, gravity })
+        Ok(Model { id: ModelId::fresh(), base_link: d.links[topo.root].name.clone(), description, base, base_inertia, bodies, frames, gravity })
     }
 }
 

@@ -31,4 +31,4 @@ pub mod validate;
 pub use description::{InertialSpec, JointLimits, JointSpec, JointSpecKind, LinkSpec, ModelDescription, Placement};
 pub use error::ModelError;
 pub use inertia::Inertia;
-pub use model::{Base, Body, Frame, FrameId, Joint, JointType, Model};
+pub use model::{Base, Body, Frame, FrameId, Joint, JointType, Model, ModelId};

@@ -83,9 +83,33 @@ pub struct Frame {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct FrameId(pub usize);
 
-/// The validated multibody tree. Immutable but for gravity; see [`Model::from_description`].
-#[derive(Debug, Clone, PartialEq)]
+/// The identity of a built [`Model`]: each build or load (URDF, description, JSON) gets a new
+/// one, and a clone keeps it (it has the same content). A `Data` remembers the identity of the
+/// model it was made for, so pairing it with another model, even one of the same sizes, is an
+/// error rather than a silent use of the other model's inertias.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ModelId(u64);
+
+impl ModelId {
+    /// A fresh identity (process-wide counter).
+    pub(crate) fn fresh() -> Self {
+        static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+        ModelId(NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed))
+    }
+}
+
+impl std::fmt::Display for ModelId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "#{}", self.0)
+    }
+}
+
+/// The validated multibody tree, and the gravity it moves in (the one place gravity lives).
+/// Immutable but for gravity; see [`Model::from_description`]. Two models compare equal when
+/// their content is equal, whatever their [`ModelId`].
+#[derive(Debug, Clone)]
 pub struct Model {
+    pub(crate) id: ModelId,
     pub(crate) description: ModelDescription,
     pub(crate) base: Base,
     pub(crate) base_link: String,
@@ -95,7 +119,24 @@ pub struct Model {
     pub(crate) gravity: Vector3<f64>,
 }
 
+impl PartialEq for Model {
+    fn eq(&self, other: &Self) -> bool {
+        let Model { id: _, description, base, base_link, base_inertia, bodies, frames, gravity } = self;
+        *description == other.description
+            && *base == other.base
+            && *base_link == other.base_link
+            && *base_inertia == other.base_inertia
+            && *bodies == other.bodies
+            && *frames == other.frames
+            && *gravity == other.gravity
+    }
+}
+
 impl Model {
+    /// This model's identity (see [`ModelId`]).
+    pub fn id(&self) -> ModelId {
+        self.id
+    }
     /// Standard gravity for a fixed base, m/s²; a floating base defaults to zero (orbit).
     pub const EARTH_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
 
@@ -174,6 +215,8 @@ impl Model {
     pub fn gravity(&self) -> Vector3<f64> {
         self.gravity
     }
+    /// Sets the gravity every algorithm uses with this model, m/s², world frame (e.g. zero for a
+    /// fixed-base arm studied in orbit). Keeps the [`ModelId`]: data made for the model stay valid.
     pub fn set_gravity(&mut self, g: Vector3<f64>) -> Result<(), ModelError> {
         if !g.iter().all(|x| x.is_finite()) {
             return Err(ModelError::BadGravity([g.x, g.y, g.z]));

@@ -13,7 +13,7 @@
 use nalgebra::{DVector, Vector3, Vector6};
 use spacearm_capability::free_flying::ime_at;
 use spacearm_capability::{ImeVariant, Task, TorqueLimits};
-use spacearm_dynamics::{Data, effective_payload, frame_placement, free_flying};
+use spacearm_dynamics::{Data, effective_payload, free_flying};
 use spacearm_model::Model;
 
 use crate::error::Result;
@@ -137,10 +137,8 @@ impl PostureObjective {
                 Ok(d6.dot(&(ws * d6)))
             }
             PostureObjective::ImeLength(d) => {
-                let r = frame_placement(model, data, q, task.frame)?.rot;
-                let payload = task.payload.in_world(&r)?;
                 let t = Task::new(task.frame).torque_limits(TorqueLimits::Given(task.limits.clone()));
-                match ime_at(model, data, q, &t, &payload, ImeVariant::Paper) {
+                match ime_at(model, data, q, &t, &task.payload, ImeVariant::Paper) {
                     Ok(e) => Ok(-e.length_along(&DVector::from_vec(vec![d[0], d[1], d[2], 0.0, 0.0, 0.0]))?),
                     Err(_) => Ok(f64::INFINITY),
                 }

@@ -81,10 +81,11 @@ impl HandTask {
     }
 }
 
-/// The payload's spatial inertia `W` (world axes, about the hand point) at posture `q`.
+/// The payload's spatial inertia `W` (world axes, about the hand point) at posture `q`: the
+/// hand-frame payload rotated with the hand (SPEC §4.3).
 pub fn payload_inertia_at(model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<Matrix6<f64>> {
     let r = frame_placement(model, data, q, task.frame)?.rot;
-    Ok(task.payload.in_world(&r)?.spatial_inertia())
+    Ok(task.payload.spatial_inertia_world(&r))
 }
 
 fn dm(m: &nalgebra::Matrix6xX<f64>) -> DMatrix<f64> {
@@ -107,7 +108,7 @@ pub fn torque_problem(model: &Model, data: &mut Data, q: &[f64], task: &HandTask
             return Err(OptimizeError::BadParameter { argument: "base_accel_bound (a fixed base does not move)", value: f64::NAN });
         }
         // Eqs. 5–7 at rest: τ = M q̈ + G + Jᵀ W (V̇_h − a_grav), V̇_h = J q̈.
-        let g = data.gravity();
+        let g = model.gravity();
         let f = w * (task.accel - Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0));
         let h = crba(model, data, q)?.clone();
         let gq = DVector::from_column_slice(gravity_torques(model, data, q)?.as_slice());
@@ -115,20 +116,12 @@ pub fn torque_problem(model: &Model, data: &mut Data, q: &[f64], task: &HandTask
         let tau0 = gq + j.transpose() * DVector::from_column_slice(f.as_slice());
         return Ok(TorqueProblem { a: task.axes.select_rows(&j)?, b: task.axes.select(&task.accel), h, tau0, limits, base_accel: None });
     }
-    // `J*`, `H*` and `K` only: the `H*` factorization of `free_flying` is not needed here.
-    let (j_star, h_star, k) = {
+    // `J*`, `H*`, `K` and the hand rotation: the `H*` factorization of `free_flying` is not
+    // needed here. Then `W` at this posture and `F_h` (Eq. 29, at rest).
+    let (j_star, h_star, k, w) = {
         let ff = free_flying_terms(model, data, q, task.frame)?;
-        (ff.j_star.clone(), ff.h_star.clone(), ff.k)
+        (ff.j_star.clone(), ff.h_star.clone(), ff.k, task.payload.spatial_inertia_world(&ff.hand_rotation))
     };
-    // The hand's rotation from the body poses that pass left in `data` (what `frame_placement`
-    // computes, without a second kinematics pass), then `W` and `F_h` (Eq. 29, at rest).
-    let frame = &model.frames()[task.frame.0];
-    let parent = match frame.body {
-        Some(b) => data.body_pose(b).ok_or(DynamicsError::BadFrameId(task.frame.0))?.rot,
-        None => data.base_pose().rot,
-    };
-    let r = parent * frame.placement.rotation.to_rotation_matrix().matrix();
-    let w = task.payload.in_world(&r)?.spatial_inertia();
     let f_h = w * task.accel;
     let base_accel = match task.base_accel_bound {
         None => None,

@@ -70,6 +70,13 @@ impl FreeFlying {
         vec_out(py, self.inner.hand_point.as_slice())
     }
 
+    /// The hand frame's rotation in the world (3, 3; world ← hand): a hand-frame payload has
+    /// `c = R c_h`, `I_c = R I_h Rᵀ` at this posture.
+    #[getter]
+    fn hand_rotation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        na_out(py, &self.inner.hand_rotation)
+    }
+
     /// The hand frame's name.
     #[getter]
     fn frame(&self, py: Python<'_>) -> Py<PyString> {
@@ -81,19 +88,20 @@ impl FreeFlying {
         na_out(py, self.inner.hb_inv_hbm())
     }
 
-    /// The effective payload `W·S = W − W (K + W)⁻¹ W` (6, 6) for a payload `W` (a
-    /// `spacearm.Payload` or its (6, 6) spatial inertia about the hand point): the payload as the
-    /// joints feel it (SPEC §4.4, Eqs. 26–31).
+    /// The effective payload `W·S = W − W (K + W)⁻¹ W` (6, 6) for a payload `W`: a
+    /// `spacearm.Payload` (hand frame, rotated with the hand at this posture) or a (6, 6) spatial
+    /// inertia about the hand point in world axes. The payload as the joints feel it
+    /// (SPEC §4.4, Eqs. 26–31).
     #[allow(non_snake_case)]
     fn effective_payload<'py>(&self, py: Python<'py>, W: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let w = spatial_inertia_arg(W, "W")?;
+        let w = spatial_inertia_arg(W, "W", &self.inner.hand_rotation)?;
         na_out(py, &effective_payload(&self.inner, &w).map_err(dynamics_error)?)
     }
 
     /// `S = (K + W)⁻¹ K` (6, 6): the hand's acceleration at rest is `S J* φ̈` (Eq. 30).
     #[allow(non_snake_case)]
     fn s_matrix<'py>(&self, py: Python<'py>, W: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let w = spatial_inertia_arg(W, "W")?;
+        let w = spatial_inertia_arg(W, "W", &self.inner.hand_rotation)?;
         na_out(py, &s_matrix(&self.inner, &w).map_err(dynamics_error)?)
     }
 
@@ -101,7 +109,7 @@ impl FreeFlying {
     /// exert the wrench `F_h` on a payload `W` (Eqs. 33–35).
     #[allow(non_snake_case)]
     fn q_star<'py>(&self, py: Python<'py>, W: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let w = spatial_inertia_arg(W, "W")?;
+        let w = spatial_inertia_arg(W, "W", &self.inner.hand_rotation)?;
         let mut out = DMatrix::zeros(self.inner.j_star.ncols(), 6);
         q_star_into(&self.inner, &w, &mut out).map_err(dynamics_error)?;
         na_out(py, &out)

@@ -123,7 +123,7 @@ fn options(
     min_singular_value: Option<f64>,
     base_accel_bound: Option<f64>,
 ) -> PyResult<Options> {
-    let nq = robot.model.nq();
+    let nq = robot.model().nq();
     let limits = match torque_limits.filter(|o| !o.is_none()) {
         None => None,
         Some(o) => Some(vector(o, "torque_limits", nq, &format!("one limit per joint, N·m, nq = {nq}"))?),
@@ -216,7 +216,8 @@ pub fn optimize_release(
     if let Some(p) = grasp_position.filter(|o| !o.is_none()) {
         opts.constraints.hand_pose = Some(hand_pose(p, grasp_orientation, tolerance)?);
     }
-    let model = &robot.model;
+    let model_arc = robot.model();
+    let model = &*model_arc;
     let r = with_progress(py, progress, |cb| rust_release(model, frame_id, &payload, accel, cost, &opts, cb)).map_err(optimize_error)?;
     Ok(OptimizeResult { inner: r })
 }
@@ -273,7 +274,8 @@ pub fn optimize_capture(
     };
     let opts = options(robot, torque_limits, start, starts, seed, max_iterations, min_singular_value, base_accel_bound)?;
     let capture = Capture { frame: frame_id, target, grasp, approach, deceleration };
-    let model = &robot.model;
+    let model_arc = robot.model();
+    let model = &*model_arc;
     let r = with_progress(py, progress, |cb| rust_capture(model, &capture, objective, &opts, cb)).map_err(optimize_error)?;
     Ok(OptimizeResult { inner: r })
 }

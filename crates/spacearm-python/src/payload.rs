@@ -8,11 +8,12 @@ use spacearm::dynamics::{DynamicsError, Payload as RustPayload};
 use crate::convert::{array, float_array, matrix, na_out, scalar, vec_out};
 use crate::errors::value_error;
 
-/// A rigid payload held at the hand: `mass` (kg), `com` the offset of its centre of mass from the
-/// hand point (m) and `inertia` its rotational inertia about that centre of mass (kg·m², a 3×3
-/// matrix or its 3 principal moments; default zero: a point mass). `com` and `inertia` are in
-/// world axes, like the world-aligned Jacobians they are combined with; use `in_world(R)` for
-/// values given in the hand frame.
+/// A rigid payload held at the hand, described in the frame that holds it (the hand frame, so
+/// the description does not change when the arm moves): `mass` (kg), `com` the offset of its
+/// centre of mass from the hand frame's origin (m) and `inertia` its rotational inertia about
+/// that centre of mass (kg·m², a 3×3 matrix or its 3 principal moments; default zero: a point
+/// mass), both in hand axes. Every method that takes a payload and a posture rotates it into
+/// world axes at that posture itself (docs/theory.md §4.3).
 #[pyclass(frozen, module = "spacearm._spacearm", name = "Payload")]
 #[derive(Clone)]
 pub struct Payload {
@@ -49,35 +50,44 @@ impl Payload {
         self.inner.mass()
     }
 
-    /// Offset of the CoM from the hand point, world axes, m. Shape (3,).
+    /// Offset of the CoM from the hand frame's origin, hand axes, m. Shape (3,).
     #[getter]
     fn com<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         vec_out(py, self.inner.com().as_slice())
     }
 
-    /// Rotational inertia about the CoM, world axes, kg·m². Shape (3, 3).
+    /// Rotational inertia about the CoM, hand axes, kg·m². Shape (3, 3).
     #[getter]
     fn inertia<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         na_out(py, &self.inner.inertia())
     }
 
     /// `W = [[m I, -m c×], [m c×, I_c - m c× c×]]`, the spatial inertia about the hand point
-    /// (world axes; kg, kg·m, kg·m²). Shape (6, 6).
-    fn spatial_inertia<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        na_out(py, &self.inner.spatial_inertia())
-    }
-
-    /// The payload with `com` and `inertia` read as given in the hand frame, whose world
-    /// rotation is `rotation` (3, 3): `c_w = R c`, `I_w = R I Rᵀ`.
-    fn in_world(&self, rotation: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let r = Matrix3::from_row_slice(&matrix(rotation, "rotation", 3, 3, "a rotation matrix")?);
-        self.inner.in_world(&r).map(|inner| Payload { inner }).map_err(payload_error)
+    /// (kg, kg·m, kg·m²), shape (6, 6): in hand axes, or, given the hand frame's world rotation
+    /// `rotation` (3, 3; world ← hand), world-aligned at the hand point (`c = R c_h`,
+    /// `I_c = R I_h Rᵀ`), as the free-flying quantities use it.
+    #[pyo3(signature = (rotation = None))]
+    fn spatial_inertia<'py>(&self, py: Python<'py>, rotation: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        match rotation {
+            None => na_out(py, &self.inner.spatial_inertia()),
+            Some(r) => na_out(py, &self.inner.spatial_inertia_world(&rotation_arg(r)?)),
+        }
     }
 
     fn __repr__(&self) -> String {
         let c = self.inner.com();
         format!("Payload(mass={}, com=[{}, {}, {}])", self.inner.mass(), c.x, c.y, c.z)
     }
+}
+
+/// A rotation matrix (3, 3): orthonormal with determinant +1 within 1e-9.
+pub(crate) fn rotation_arg(obj: &Bound<'_, PyAny>) -> PyResult<Matrix3<f64>> {
+    let r = Matrix3::from_row_slice(&matrix(obj, "rotation", 3, 3, "a rotation matrix (world ← hand)")?);
+    let orthonormal = (r.transpose() * r - Matrix3::identity()).abs().max() <= 1e-9;
+    if !(orthonormal && r.determinant() > 0.0) {
+        return Err(value_error("rotation", format!("is not a rotation matrix (orthonormal, determinant +1): {r:?}")));
+    }
+    Ok(r)
 }
 
 /// A 3×3 inertia from a (3, 3) matrix or (3,) principal moments.
@@ -89,12 +99,14 @@ fn inertia_matrix(obj: &Bound<'_, PyAny>) -> PyResult<Matrix3<f64>> {
     }
 }
 
-/// `W` from a `Payload` or a (6, 6) array-like (argument `arg`).
-pub(crate) fn spatial_inertia_arg(obj: &Bound<'_, PyAny>, arg: &str) -> PyResult<Matrix6<f64>> {
+/// `W` world-aligned at the hand point from a `Payload` (hand frame, rotated by the hand frame's
+/// world rotation `hand_rotation`) or a (6, 6) array-like taken as already world-aligned
+/// (argument `arg`).
+pub(crate) fn spatial_inertia_arg(obj: &Bound<'_, PyAny>, arg: &str, hand_rotation: &Matrix3<f64>) -> PyResult<Matrix6<f64>> {
     if let Ok(p) = obj.cast::<Payload>() {
-        return Ok(p.get().inner.spatial_inertia());
+        return Ok(p.get().inner.spatial_inertia_world(hand_rotation));
     }
-    let m = matrix(obj, arg, 6, 6, "a spatial inertia about the hand point, or a spacearm.Payload")?;
+    let m = matrix(obj, arg, 6, 6, "a spacearm.Payload (hand frame), or a spatial inertia about the hand point in world axes")?;
     Ok(Matrix6::from_row_slice(&m))
 }
 

@@ -1,7 +1,7 @@
 //! `spacearm.Robot`: a model and its `Data`, with every algorithm as a method (DESIGN "Python").
 
 use std::path::PathBuf;
-use std::sync::{Mutex, MutexGuard, PoisonError};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError, RwLock};
 
 use nalgebra::{DVector, Vector3};
 use numpy::{PyArray1, PyArray2, PyArrayDyn};
@@ -33,7 +33,9 @@ use crate::task::{axes_arg, limits_arg, variant_arg};
 /// fixed base, zero for a floating one (`gravity` is settable).
 #[pyclass(frozen, module = "spacearm._spacearm", name = "Robot")]
 pub struct Robot {
-    pub(crate) model: Model,
+    /// The model, gravity included (its one home). Replaced whole, with the same `ModelId`, when
+    /// `gravity` is set, so a call holds one consistent model for its whole run.
+    model: RwLock<Arc<Model>>,
     state: Mutex<State>,
     /// The `str` object of the last frame name looked up and its frame: a call that names the
     /// frame with that same object (a string literal, a variable) skips the UTF-8 copy and the
@@ -146,10 +148,15 @@ fn write_ellipsoid(e: &RustEllipsoid, direction: Option<&DVector<f64>>, out: &mu
 }
 
 impl Robot {
+    /// The model (gravity included), shared: cheap to take, consistent for a whole call.
+    pub(crate) fn model(&self) -> Arc<Model> {
+        Arc::clone(&self.model.read().unwrap_or_else(PoisonError::into_inner))
+    }
+
     pub(crate) fn from_model(model: Model) -> Self {
         let data = model.data();
         let state = State { data, ws: None, base_position: [0.0; 3], base_quaternion: [0.0, 0.0, 0.0, 1.0] };
-        Robot { model, state: Mutex::new(state), last_frame: Mutex::new(None) }
+        Robot { model: RwLock::new(Arc::new(model)), state: Mutex::new(state), last_frame: Mutex::new(None) }
     }
 
     /// The robot's `Data`. Waiting for it detaches from the interpreter: another thread may hold
@@ -160,23 +167,23 @@ impl Robot {
     }
 
     pub(crate) fn q_arg(&self, q: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-        let nq = self.model.nq();
+        let nq = self.model().nq();
         vector_with(q, "q", nq, || format!("joint positions in rad or m, nq = {nq}"))
     }
 
     pub(crate) fn nv_arg(&self, x: &Bound<'_, PyAny>, arg: &str, what: &str) -> PyResult<Vec<f64>> {
-        let nv = self.model.nv();
-        let layout = if self.model.is_floating() { format!("{what}, base twist first, nv = 6 + nq = {nv}") } else { format!("{what}, nv = {nv}") };
+        let nv = self.model().nv();
+        let layout = if self.model().is_floating() { format!("{what}, base twist first, nv = 6 + nq = {nv}") } else { format!("{what}, nv = {nv}") };
         vector(x, arg, nv, &layout)
     }
 
     pub(crate) fn qs_arg(&self, qs: &Bound<'_, PyAny>) -> PyResult<(usize, Vec<f64>)> {
-        let nq = self.model.nq();
+        let nq = self.model().nq();
         stack(qs, "qs", nq, &format!("joint positions, nq = {nq}"))
     }
 
     pub(crate) fn frame_arg(&self, frame: &str) -> PyResult<FrameId> {
-        self.model.frame_id(frame).map_err(|e| value_error("frame", e))
+        self.model().frame_id(frame).map_err(|e| value_error("frame", e))
     }
 
     /// [`Robot::frame_arg`] of a Python `str`, by identity when it is the object of the last
@@ -208,10 +215,10 @@ impl Robot {
         qd: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<CapRequest> {
         let axes = axes_arg(axes)?;
-        let limits = limits_arg(&self.model, torque_limits)?;
+        let limits = limits_arg(&*self.model(), torque_limits)?;
         let variant = variant_arg(variant)?;
-        let nq = self.model.nq();
-        let floating = self.model.is_floating();
+        let nq = self.model().nq();
+        let floating = self.model().is_floating();
         let qd = match qd.filter(|o| !o.is_none()) {
             // Only a fixed base reads qd.
             None if floating => Vec::new(),
@@ -231,7 +238,7 @@ impl Robot {
         let q_vec = self.q_arg(q)?;
         let mut guard = self.lock(q.py());
         let s = &mut *guard;
-        let e = capability(&self.model, &mut s.data, &mut s.ws, &q_vec, &req, |e| Ok(e.clone()))?;
+        let e = capability(&*self.model(), &mut s.data, &mut s.ws, &q_vec, &req, |e| Ok(e.clone()))?;
         Ok(Ellipsoid::new(e, req.kind, req.task.axes))
     }
 
@@ -256,7 +263,8 @@ impl Robot {
                 Some(d)
             }
         };
-        let model = &self.model;
+        let model_arc = self.model();
+        let model = &*model_arc;
         let template = {
             let s = self.lock(py);
             // A task the workspace refuses fails in every row instead (as `on_error` says).
@@ -280,7 +288,7 @@ impl Robot {
     {
         let (k, qs) = self.qs_arg(qs)?;
         let template = self.lock(py).data.clone();
-        let nq = self.model.nq();
+        let nq = self.model().nq();
         py.detach(|| batch::run(&template, &qs, nq, k, widths, on_error, row)).map_err(|e| batch_error(py, e))
     }
 }
@@ -326,83 +334,85 @@ impl Robot {
 
     /// The model's name (URDF `<robot name>`).
     #[getter]
-    fn name(&self) -> &str {
-        self.model.name()
+    fn name(&self) -> String {
+        self.model().name().to_owned()
     }
 
     /// `"fixed"` or `"floating"`.
     #[getter]
     fn base(&self) -> &'static str {
-        base_name(self.model.base())
+        base_name(self.model().base())
     }
 
     /// The root link (the base body).
     #[getter]
-    fn base_link(&self) -> &str {
-        self.model.base_link()
+    fn base_link(&self) -> String {
+        self.model().base_link().to_owned()
     }
 
     /// Number of joint coordinates (the base pose is not part of `q`).
     #[getter]
     fn nq(&self) -> usize {
-        self.model.nq()
+        self.model().nq()
     }
 
     /// Number of generalized velocities: nq, plus 6 for a floating base (base twist first).
     #[getter]
     fn nv(&self) -> usize {
-        self.model.nv()
+        self.model().nv()
     }
 
     /// Joint names in the model's order (the order of `q`).
     #[getter]
     fn joint_names(&self) -> Vec<String> {
-        self.model.joint_names().into_iter().map(String::from).collect()
+        self.model().joint_names().into_iter().map(String::from).collect()
     }
 
     /// Frame names: every URDF link.
     #[getter]
     fn frame_names(&self) -> Vec<String> {
-        self.model.frame_names().into_iter().map(String::from).collect()
+        self.model().frame_names().into_iter().map(String::from).collect()
     }
 
     /// Mass of every link, base included, kg.
     #[getter]
     fn total_mass(&self) -> f64 {
-        self.model.total_mass()
+        self.model().total_mass()
     }
 
     /// Effort limits per joint (N·m or N); inf where the URDF gives none. Shape (nq,).
     #[getter]
     fn effort_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_out(py, &self.model.effort_limits())
+        vec_out(py, &*self.model().effort_limits())
     }
 
     /// Lower position limits per joint (rad or m; -inf when unlimited). Shape (nq,).
     #[getter]
     fn lower_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let v: Vec<f64> = self.model.bodies().iter().map(|b| b.joint.limits.lower).collect();
+        let v: Vec<f64> = self.model().bodies().iter().map(|b| b.joint.limits.lower).collect();
         vec_out(py, &v)
     }
 
     /// Upper position limits per joint (rad or m; inf when unlimited). Shape (nq,).
     #[getter]
     fn upper_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let v: Vec<f64> = self.model.bodies().iter().map(|b| b.joint.limits.upper).collect();
+        let v: Vec<f64> = self.model().bodies().iter().map(|b| b.joint.limits.upper).collect();
         vec_out(py, &v)
     }
 
     /// Gravity in the world, m/s² (3,). `[0, 0, -9.81]` for a fixed base, zero for a floating one.
     #[getter]
     fn get_gravity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let g = self.lock(py).data.gravity();
-        vec_out(py, g.as_slice())
+        vec_out(py, self.model().gravity().as_slice())
     }
 
     #[setter]
     fn set_gravity(&self, g: &Bound<'_, PyAny>) -> PyResult<()> {
         let g_arr = array::<3>(g, "gravity", "m/s² in the world")?;
-        self.lock(g.py()).data.set_gravity(Vector3::from(g_arr)).map_err(dynamics_error)
+        let mut model = Model::clone(&self.model());
+        model.set_gravity(Vector3::from(g_arr)).map_err(|e| value_error("gravity", e))?;
+        *self.model.write().unwrap_or_else(PoisonError::into_inner) = Arc::new(model);
+        Ok(())
     }
 
     /// The base pose: `(position (3,), quaternion (4,) [x, y, z, w])` of the root link in the world.
@@ -433,17 +443,17 @@ impl Robot {
 
     /// A neutral configuration (nq,): zero where allowed, else the middle of the limits.
     fn neutral<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_out(py, &self.model.neutral())
+        vec_out(py, &*self.model().neutral())
     }
 
     /// The joint-space mass matrix `M(q)` (nv, nv): kg·m², kg·m, kg. Floating base: the first 6
     /// rows/columns belong to the base twist in the base frame.
     fn mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = self.q_arg(q)?;
-        let nv = self.model.nv();
+        let nv = self.model().nv();
         // Made before the lock (allocating can run Python code), filled under it.
         let out = zeros2(py, nv, nv);
-        fill_out(&out, |s| crba(&self.model, &mut self.lock(py).data, &q).map(|m| write_row_major(m, s)))?.map_err(dynamics_error)?;
+        fill_out(&out, |s| crba(&*self.model(), &mut self.lock(py).data, &q).map(|m| write_row_major(m, s)))?.map_err(dynamics_error)?;
         Ok(out)
     }
 
@@ -453,7 +463,7 @@ impl Robot {
         let q = self.q_arg(q)?;
         let v = self.nv_arg(v, "v", "generalized velocities")?;
         let a = self.nv_arg(a, "a", "generalized accelerations")?;
-        let tau = rnea(&self.model, &mut self.lock(py).data, &q, &v, &a).map_err(dynamics_error)?.clone();
+        let tau = rnea(&*self.model(), &mut self.lock(py).data, &q, &v, &a).map_err(dynamics_error)?.clone();
         Ok(vec_out(py, tau.as_slice()))
     }
 
@@ -463,7 +473,7 @@ impl Robot {
         let q = self.q_arg(q)?;
         let v = self.nv_arg(v, "v", "generalized velocities")?;
         let tau = self.nv_arg(tau, "tau", "generalized forces")?;
-        let a = aba(&self.model, &mut self.lock(py).data, &q, &v, &tau).map_err(dynamics_error)?.clone();
+        let a = aba(&*self.model(), &mut self.lock(py).data, &q, &v, &tau).map_err(dynamics_error)?.clone();
         Ok(vec_out(py, a.as_slice()))
     }
 
@@ -471,14 +481,14 @@ impl Robot {
     fn nonlinear_effects<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let q = self.q_arg(q)?;
         let v = self.nv_arg(v, "v", "generalized velocities")?;
-        let tau = nonlinear_effects(&self.model, &mut self.lock(py).data, &q, &v).map_err(dynamics_error)?.clone();
+        let tau = nonlinear_effects(&*self.model(), &mut self.lock(py).data, &q, &v).map_err(dynamics_error)?.clone();
         Ok(vec_out(py, tau.as_slice()))
     }
 
     /// `G(q)` (nv,): the generalized gravity forces.
     fn gravity_torques<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let q = self.q_arg(q)?;
-        let tau = gravity_torques(&self.model, &mut self.lock(py).data, &q).map_err(dynamics_error)?.clone();
+        let tau = gravity_torques(&*self.model(), &mut self.lock(py).data, &q).map_err(dynamics_error)?.clone();
         Ok(vec_out(py, tau.as_slice()))
     }
 
@@ -487,8 +497,8 @@ impl Robot {
     fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &Bound<'py, PyString>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = self.q_arg(q)?;
         let f = self.frame_of(frame)?;
-        let out = zeros2(py, 6, self.model.nv());
-        fill_out(&out, |s| frame_jacobian(&self.model, &mut self.lock(py).data, &q, f).map(|j| write_row_major(j, s)))?.map_err(dynamics_error)?;
+        let out = zeros2(py, 6, self.model().nv());
+        fill_out(&out, |s| frame_jacobian(&*self.model(), &mut self.lock(py).data, &q, f).map(|j| write_row_major(j, s)))?.map_err(dynamics_error)?;
         Ok(out)
     }
 
@@ -496,7 +506,7 @@ impl Robot {
     fn frame_placement<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &Bound<'py, PyString>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = self.q_arg(q)?;
         let f = self.frame_of(frame)?;
-        let x = frame_placement(&self.model, &mut self.lock(py).data, &q, f).map_err(dynamics_error)?;
+        let x = frame_placement(&*self.model(), &mut self.lock(py).data, &q, f).map_err(dynamics_error)?;
         mat_out(py, 4, 4, |r, c| match (r, c) {
             (3, 3) => 1.0,
             (3, _) => 0.0,
@@ -508,7 +518,7 @@ impl Robot {
     /// The centre of mass of the whole robot (base included) in the world (3,), m.
     fn center_of_mass<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let q = self.q_arg(q)?;
-        let c = center_of_mass(&self.model, &mut self.lock(py).data, &q).map_err(dynamics_error)?;
+        let c = center_of_mass(&*self.model(), &mut self.lock(py).data, &q).map_err(dynamics_error)?;
         Ok(vec_out(py, c.as_slice()))
     }
 
@@ -519,7 +529,7 @@ impl Robot {
         let q = self.q_arg(q)?;
         let f = self.frame_of(frame)?;
         // Boxed: the Python object then holds a pointer, not a copy moved through every frame.
-        let ff = Box::new(free_flying(&self.model, &mut self.lock(py).data, &q, f).map_err(dynamics_error)?.clone());
+        let ff = Box::new(free_flying(&*self.model(), &mut self.lock(py).data, &q, f).map_err(dynamics_error)?.clone());
         // The name as an exact `str` (a subclass instance is copied, as extracting it did).
         let name = if frame.is_exact_instance_of::<PyString>() { frame.clone() } else { PyString::new(py, &frame.to_cow()?) };
         Ok(FreeFlying { inner: ff, frame: name.unbind() })
@@ -647,8 +657,9 @@ impl Robot {
     fn free_flying_batch<'py>(&self, py: Python<'py>, qs: &Bound<'py, PyAny>, frame: &str, on_error: &str) -> PyResult<FreeFlyingBatch> {
         let on_error = on_error_arg(on_error)?;
         let f = self.frame_arg(frame)?;
-        let n = self.model.nq();
-        let model = &self.model;
+        let n = self.model().nq();
+        let model_arc = self.model();
+        let model = &*model_arc;
         let mut rec = self.run_batch(py, qs, ff_widths(n), on_error, |data, q, out| {
             write_free_flying(free_flying(model, data, q, f)?, out);
             Ok(())
@@ -658,8 +669,9 @@ impl Robot {
 
     /// `mass_matrix` over a stack of postures: (k, nv, nv).
     fn mass_matrix_batch<'py>(&self, py: Python<'py>, qs: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let nv = self.model.nv();
-        let model = &self.model;
+        let nv = self.model().nv();
+        let model_arc = self.model();
+        let model = &*model_arc;
         let mut rec = self.run_batch(py, qs, [nv * nv], OnError::Raise, |data, q, out| {
             write_row_major(crba(model, data, q)?, out[0]);
             Ok(())
@@ -669,9 +681,10 @@ impl Robot {
 
     /// `jacobian` over a stack of postures: (k, 6, nv).
     fn jacobian_batch<'py>(&self, py: Python<'py>, qs: &Bound<'py, PyAny>, frame: &str) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let nv = self.model.nv();
+        let nv = self.model().nv();
         let f = self.frame_arg(frame)?;
-        let model = &self.model;
+        let model_arc = self.model();
+        let model = &*model_arc;
         let mut rec = self.run_batch(py, qs, [6 * nv], OnError::Raise, |data, q, out| {
             write_row_major(frame_jacobian(model, data, q, f)?, out[0]);
             Ok(())
@@ -681,7 +694,8 @@ impl Robot {
 
     /// `center_of_mass` over a stack of postures: (k, 3).
     fn center_of_mass_batch<'py>(&self, py: Python<'py>, qs: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let model = &self.model;
+        let model_arc = self.model();
+        let model = &*model_arc;
         let mut rec = self.run_batch(py, qs, [3], OnError::Raise, |data, q, out| {
             out[0].copy_from_slice(center_of_mass(model, data, q)?.as_slice());
             Ok(())
@@ -722,11 +736,11 @@ impl Robot {
 
     /// The model as a URDF document (geometry dropped).
     fn to_urdf(&self) -> String {
-        self.model.to_urdf_string()
+        self.model().to_urdf_string()
     }
 
     fn __repr__(&self) -> String {
-        format!("Robot(name='{}', base='{}', nq={}, nv={})", self.model.name(), base_name(self.model.base()), self.model.nq(), self.model.nv())
+        format!("Robot(name='{}', base='{}', nq={}, nv={})", self.model().name(), base_name(self.model().base()), self.model().nq(), self.model().nv())
     }
 }
 

@@ -132,7 +132,8 @@ pub(crate) fn simulate<'py>(
     release_time: Option<f64>,
     record_every: usize,
 ) -> PyResult<Trajectory> {
-    let model: &Model = &robot.model;
+    let model_arc = robot.model();
+    let model: &Model = &model_arc;
     if !model.is_floating() {
         return Err(value_error("robot", "the simulator is for a floating base (Robot.from_urdf(..., base=\"floating\"))"));
     }
@@ -171,13 +172,8 @@ pub(crate) fn simulate<'py>(
     if release_time.is_some() && attachment.is_none() {
         return Err(value_error("release_time", "there is no payload to release"));
     }
-    // The robot's gravity and base pose, as every other method uses them.
-    let (gravity, base) = {
-        let s = robot.lock(py);
-        (s.data.gravity(), s.data.base_pose())
-    };
-    let mut model = model.clone();
-    model.set_gravity(gravity).map_err(|e| value_error("gravity", e))?;
+    // The robot's base pose, as every other method uses it (gravity is the model's).
+    let base = robot.lock(py).data.base_pose();
     let quat = nalgebra::UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(base.rot));
     let initial = State {
         base_position: base.trans,
