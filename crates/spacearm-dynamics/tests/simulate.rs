@@ -9,7 +9,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use common::{Rng, random_tree};
-use nalgebra::{DVector, Matrix3, Rotation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{DVector, Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 use spacearm_dynamics::*;
 use spacearm_model::{Base, FrameId, InertialSpec, LinkSpec, Model, ModelDescription, Placement};
 
@@ -159,19 +159,45 @@ fn hand_twist(model: &Model, s: &State, frame: FrameId) -> Vector6<f64> {
     Vector6::from_fn(|r, _| (0..nu.len()).map(|c| j[(r, c)] * nu[c]).sum())
 }
 
-/// A 100 kg payload with a CoM offset and a full rotational inertia (world-aligned at the hand).
-fn payload_100kg(rng: &mut Rng) -> Payload {
+/// A rigid payload as `(m, c, I_c)`: mass (kg), CoM offset from the hand point (m) and
+/// rotational inertia about the CoM (kg·m²), in the axes the caller says.
+type Rigid = (f64, Vector3<f64>, Matrix3<f64>);
+
+/// A 100 kg payload with a CoM offset and a full rotational inertia, **world-aligned** at the
+/// hand point.
+fn payload_100kg_world(rng: &mut Rng) -> Rigid {
     let r = Rotation3::new(rng.unit() * 1.2);
     let inertia = r.matrix() * Matrix3::from_diagonal(&Vector3::new(8.0, 11.0, 15.0)) * r.matrix().transpose();
-    Payload::new(100.0, Vector3::new(0.35, -0.2, 0.25), inertia).unwrap()
+    (100.0, Vector3::new(0.35, -0.2, 0.25), inertia)
 }
 
-/// The payload's inertia in hand-frame axes, read as the simulator does at the initial state.
-fn payload_in_hand_axes(model: &Model, s: &State, frame: FrameId, payload: &Payload) -> Matrix3<f64> {
+/// The hand-frame [`Payload`] (what the simulator takes) of a payload that is `world`
+/// (world-aligned at the hand point) with `model` in state `s`: `c_h = Rᵀ c_w`, `I_h = Rᵀ I_w R`,
+/// `R` the hand's rotation in `s`.
+fn in_hand(model: &Model, s: &State, frame: FrameId, world: Rigid) -> Payload {
+    let (m, c, i) = world;
     let mut data = model.data();
     s.set_base_pose_of(&mut data).unwrap();
     let r = frame_placement(model, &mut data, s.q.as_slice(), frame).unwrap().rot;
-    r.transpose() * payload.inertia() * r
+    let i_h = r.transpose() * i * r;
+    Payload::new(m, r.transpose() * c, (i_h + i_h.transpose()) * 0.5).unwrap()
+}
+
+/// [`payload_100kg_world`] at the initial state `s`, in the hand frame: the same payload, at
+/// the same place, as the tests gave the simulator when it took world-aligned payloads.
+fn payload_100kg(rng: &mut Rng, model: &Model, s: &State, frame: FrameId) -> Payload {
+    in_hand(model, s, frame, payload_100kg_world(rng))
+}
+
+/// `W = [[m I, −m c̃], [m c̃, I_c − m c̃ c̃]]` (SPEC §4.3) of `(m, c, I_c)`, in its axes.
+fn spatial_inertia_of((m, c, i): Rigid) -> Matrix6<f64> {
+    let cx = c.cross_matrix();
+    let mut w = Matrix6::zeros();
+    w.fixed_view_mut::<3, 3>(0, 0).fill_diagonal(m);
+    w.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-cx * m));
+    w.fixed_view_mut::<3, 3>(3, 0).copy_from(&(cx * m));
+    w.fixed_view_mut::<3, 3>(3, 3).copy_from(&(i - cx * cx * m));
+    w
 }
 
 /// The robot's momentum plus the free payload's at sample `i` (after the release), computed
@@ -244,8 +270,8 @@ fn momentum_is_conserved_across_a_payload_release() {
     let hand = model.frame_id("hand").unwrap();
     let mut rng = Rng(11);
     let s0 = random_state(&mut rng, &model, 1.0, 0.3, 0.1);
-    let payload = payload_100kg(&mut rng);
-    let i_hand = payload_in_hand_axes(&model, &s0, hand, &payload);
+    let payload = payload_100kg(&mut rng, &model, &s0, hand);
+    let i_hand = payload.inertia();
     let torques = Torques::new(&mut rng, model.nq(), (10.0, 50.0), 5.0);
     let t_before = 0.4 * LONG;
     let release = t_before + 0.5 * DT;
@@ -310,7 +336,7 @@ fn a_released_payload_starts_with_the_hand_motion() {
     let hand = model.frame_id("hand").unwrap();
     let mut rng = Rng(12);
     let s0 = random_state(&mut rng, &model, 1.0, 0.3, 0.1);
-    let payload = payload_100kg(&mut rng);
+    let payload = payload_100kg(&mut rng, &model, &s0, hand);
     let torques = Torques::new(&mut rng, model.nq(), (10.0, 50.0), 5.0);
     let mut sim = Simulator::with_payload(&model, 1e-3, &s0, hand, &payload, Some(0.25)).unwrap();
     let traj = sim.run(250, every(50), |t, s, tau| torques.eval(t, s, tau)).unwrap();
@@ -326,12 +352,8 @@ fn a_released_payload_starts_with_the_hand_motion() {
     let x = frame_placement(&model, &mut data, state.q.as_slice(), hand).unwrap();
     assert!((free.position - x.trans).norm() <= 1e-12 * x.trans.norm());
     assert!((rotation(&free.orientation).matrix() - x.rot).abs().max() <= 1e-12);
-    // The CoM offset was read world-aligned at the initial hand pose and carried with the hand.
-    let mut d0 = model.data();
-    s0.set_base_pose_of(&mut d0).unwrap();
-    let r0 = frame_placement(&model, &mut d0, s0.q.as_slice(), hand).unwrap().rot;
-    let c_hand = r0.transpose() * payload.com();
-    assert!((free.com - (x.trans + x.rot * c_hand)).norm() <= 1e-12 * free.com.norm());
+    // The CoM is the hand-frame offset carried with the hand: p_c = p_h + R_h c_h.
+    assert!((free.com - (x.trans + x.rot * payload.com())).norm() <= 1e-12 * free.com.norm());
     // Release at t = 0: never attached.
     let sim0 = Simulator::with_payload(&model, 1e-3, &s0, hand, &payload, Some(0.0)).unwrap();
     assert!(!sim0.is_attached() && sim0.payload_state().is_some());
@@ -428,8 +450,9 @@ fn q_star_torques_give_the_commanded_release_acceleration() {
     let mut s0 = random_state(&mut rng, &model, 1.0, 0.0, 0.0);
     s0.qd.fill(0.0);
     s0.base_twist.fill(0.0);
-    let payload = payload_100kg(&mut rng);
-    let w = payload.spatial_inertia();
+    let world = payload_100kg_world(&mut rng);
+    let payload = in_hand(&model, &s0, hand, world);
+    let w = spatial_inertia_of(world);
     let mut data = model.data();
     s0.set_base_pose_of(&mut data).unwrap();
     let ff = free_flying(&model, &mut data, s0.q.as_slice(), hand).unwrap();
@@ -544,7 +567,7 @@ fn sat7_converges_at_fourth_order_through_a_release() {
     let hand = model.frame_id("hand").unwrap();
     let mut rng = Rng(41);
     let s0 = random_state(&mut rng, &model, 1.0, 0.5, 0.1);
-    let payload = payload_100kg(&mut rng);
+    let payload = payload_100kg(&mut rng, &model, &s0, hand);
     let torques = Torques::new(&mut rng, model.nq(), (10.0, 50.0), 0.5);
     // A multiple of every step below.
     let t_end = 0.48;
@@ -642,7 +665,7 @@ fn stepping_does_not_allocate() {
     let hand = model.frame_id("hand").unwrap();
     let mut rng = Rng(3);
     let s0 = random_state(&mut rng, &model, 1.0, 0.3, 0.1);
-    let payload = payload_100kg(&mut rng);
+    let payload = payload_100kg(&mut rng, &model, &s0, hand);
     let torques = Torques::new(&mut rng, model.nq(), (10.0, 50.0), 5.0);
     let mut sim = Simulator::with_payload(&model, 1e-3, &s0, hand, &payload, Some(0.0505)).unwrap();
     let mut f = |t: f64, s: &State, tau: &mut [f64]| torques.eval(t, s, tau);

@@ -1,0 +1,83 @@
+//! The record of a simulation: one [`Sample`] per recorded time, gathered in a [`Trajectory`].
+
+use nalgebra::{DVector, Vector3, Vector6};
+
+use super::state::{PayloadState, State};
+
+/// One recorded time of a [`Trajectory`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time, s.
+    pub time: f64,
+    /// Base origin in the world, m.
+    pub base_position: Vector3<f64>,
+    /// Base orientation, unit quaternion `[x, y, z, w]`.
+    pub base_orientation: [f64; 4],
+    /// Base twist in the base frame, m/s and rad/s.
+    pub base_twist: Vector6<f64>,
+    /// Total linear momentum of robot and payload, world axes, N·s.
+    pub linear_momentum: Vector3<f64>,
+    /// Total angular momentum of robot and payload about the world origin, world axes, N·m·s.
+    pub angular_momentum: Vector3<f64>,
+    /// Whether the payload is still welded to the robot (false with no payload).
+    pub attached: bool,
+    /// The free payload after its release (`None` before, or with no payload).
+    pub payload: Option<PayloadState>,
+}
+
+/// Samples of a simulation, with the joint positions and velocities of each.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Trajectory {
+    nq: usize,
+    samples: Vec<Sample>,
+    /// Joint positions and velocities of sample `i` at `i nq .. (i + 1) nq`.
+    q: Vec<f64>,
+    qd: Vec<f64>,
+}
+
+impl Trajectory {
+    /// An empty record for `nq` joints with room for `n` samples (the only allocation of a run).
+    pub(super) fn with_capacity(nq: usize, n: usize) -> Self {
+        Trajectory { nq, samples: Vec::with_capacity(n), q: Vec::with_capacity(n * nq), qd: Vec::with_capacity(n * nq) }
+    }
+
+    /// Appends a sample with its joint positions `q` and velocities `qd` (length `nq` each).
+    pub(super) fn push(&mut self, sample: Sample, q: &[f64], qd: &[f64]) {
+        debug_assert!(q.len() == self.nq && qd.len() == self.nq);
+        self.samples.push(sample);
+        self.q.extend_from_slice(q);
+        self.qd.extend_from_slice(qd);
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.samples.len()
+    }
+    /// Whether there is no sample.
+    pub fn is_empty(&self) -> bool {
+        self.samples.is_empty()
+    }
+    /// The samples, in time order.
+    pub fn samples(&self) -> &[Sample] {
+        &self.samples
+    }
+    /// Joint positions of sample `i`, rad (m). Panics if `i >= len()`, like slice indexing.
+    pub fn q(&self, i: usize) -> &[f64] {
+        &self.q[i * self.nq..(i + 1) * self.nq]
+    }
+    /// Joint velocities of sample `i`, rad/s (m/s). Panics if `i >= len()`.
+    pub fn qd(&self, i: usize) -> &[f64] {
+        &self.qd[i * self.nq..(i + 1) * self.nq]
+    }
+    /// The robot's [`State`] at sample `i` (allocates). Panics if `i >= len()`.
+    pub fn state(&self, i: usize) -> State {
+        let s = &self.samples[i];
+        State {
+            base_position: s.base_position,
+            base_orientation: s.base_orientation,
+            base_twist: s.base_twist,
+            q: DVector::from_column_slice(self.q(i)),
+            qd: DVector::from_column_slice(self.qd(i)),
+        }
+    }
+}
