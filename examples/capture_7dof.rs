@@ -14,7 +14,7 @@ use nalgebra::DVector;
 use serde_json::json;
 use spacearm::capability::free_flying::ime_at;
 use spacearm::capability::{ImeVariant, Task, TorqueLimits};
-use spacearm::dynamics::{ModelData, effective_payload, frame_placement, free_flying};
+use spacearm::dynamics::{ModelData, effective_payload_of, frame_placement, free_flying};
 use spacearm::model::{Base, Model};
 use spacearm::optimize::{Capture, CaptureObjective, Deceleration, HandPose, HandTask, MultiStart, Options, PostureResult, TorqueCost, solve, torque_problem};
 use spacearm::studies::release::{SAT7_POSTURE_A, SAT7_POSTURE_B, payload_in_hand};
@@ -38,11 +38,9 @@ fn scores(model: &Model, task: &HandTask, q: &[f64]) -> Result<Scores, Box<dyn s
     let p = torque_problem(model, &mut data, q, task)?;
     let s = solve(&p, TorqueCost::SumAbs)?;
     let tau = DVector::from_column_slice(&s.tau);
-    let r = frame_placement(model, &mut data, q, task.frame)?.rot;
-    let payload = task.payload.in_world(&r)?;
     let ff = free_flying(model, &mut data, q, task.frame)?;
-    let ws = effective_payload(ff, &payload.spatial_inertia())?;
-    let e = ime_at(model, &mut data, q, &Task::new(task.frame).torque_limits(TorqueLimits::Given(task.limits.clone())), &payload, ImeVariant::Paper)?;
+    let ws = effective_payload_of(ff, &task.payload)?; // the hand-frame payload at this posture
+    let e = ime_at(model, &mut data, q, &Task::new(task.frame).torque_limits(TorqueLimits::Given(task.limits.clone())), &task.payload, ImeVariant::Paper)?;
     Ok(Scores {
         sum_abs_tau: s.cost,
         effective_mass: ws[(0, 0)], // d = −x: dᵀ(W·S)d = (W·S)ₓₓ

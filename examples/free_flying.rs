@@ -19,7 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // J*, H*, R_h, K, M_c at q (SPEC §4.2–4.4); the payload in the hand frame, turned to world axes.
     let r_hand = frame_placement(&model, &mut data, &q, hand)?.rot;
     let payload = Payload::new(100.0, Vector3::new(0.0, 0.0, 0.25), Matrix3::from_diagonal_element(100.0 * 0.25 / 6.0))?;
-    let w = payload.in_world(&r_hand)?.spatial_inertia(); // W about the hand point
+    let w = payload.spatial_inertia_world(&r_hand); // W about the hand point, world axes
     let ff = free_flying(&model, &mut data, &q, hand)?;
     println!("w = {:.1} kg, r_g = {:.4?} m, J* is {}×{}", ff.total_mass, ff.com.as_slice(), ff.j_star.nrows(), ff.j_star.ncols());
     let ws = effective_payload(ff, &w)?; // W·S = W − W(K+W)⁻¹W
@@ -31,13 +31,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("τ = Q* W V̇_h = {:.3?} N·m", tau.as_slice());
 
     // The free-flying IME (six axes, limits from the URDF).
-    let e = ime_at(&model, &mut data, &q, &Task::new(hand).torque_limits(TorqueLimits::FromModel), &payload.in_world(&r_hand)?, ImeVariant::Paper)?;
+    let e = ime_at(&model, &mut data, &q, &Task::new(hand).torque_limits(TorqueLimits::FromModel), &payload, ImeVariant::Paper)?;
     println!("IME along +x: {:.3} N", e.length_along(&DVector::from_vec(vec![1.0, 0.0, 0.0, 0.0, 0.0, 0.0]))?);
 
     // Simulate: hold the payload, apply τ for 1 s, release it at 1 s, coast to 2 s (RK4, 1 ms).
     let mut start = State::new(&model);
     start.q = DVector::from_column_slice(&q);
-    let mut sim = Simulator::with_payload(&model, 1e-3, &start, hand, &payload.in_world(&r_hand)?, Some(1.0))?;
+    let mut sim = Simulator::with_payload(&model, 1e-3, &start, hand, &payload, Some(1.0))?;
     let traj =
         sim.run(2000, NonZeroUsize::new(500).unwrap(), |t, _s, out| out.iter_mut().zip(tau.iter()).for_each(|(o, t0)| *o = if t < 1.0 { *t0 } else { 0.0 }))?;
     let (first, last) = (&traj.samples()[0], traj.samples().last().unwrap());

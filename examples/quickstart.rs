@@ -29,7 +29,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     // The IME of the paper's Fig. 3: body 1 kg at the hip, 10 N·m limits, task [x, z],
     // at rest and without gravity in b.
-    data.set_gravity(Vector3::zeros())?;
+    let mut model = model;
+    model.set_gravity(Vector3::zeros())?;
     let task = Task::new(hip).axes(TaskAxes::new(&[TaskAxis::Vx, TaskAxis::Vz])?).torque_limits(TorqueLimits::Given(vec![10.0, 10.0]));
     let ime = ime_at(&model, &mut data, &q, &[0.0; 2], &task, &PayloadInertia::Mass(1.0), ImeVariant::Paper)?;
     let mfe = mfe_at(&model, &mut data, &q, &task)?;
