@@ -277,3 +277,31 @@ fn bad_inputs_are_typed_errors() {
     let tip = model.frame_id("tip").unwrap();
     assert!(matches!(operational_space_inertia(&model, &mut data, &[0.0, 0.0], tip, &[0, 2]), Err(DynamicsError::NotPositiveDefinite { .. })));
 }
+
+/// A `Data` is tied to the model it was made for, not to its sizes: the same planar arm with
+/// 40 kg links has the same nq, nv and frames, and its mass matrix differs; pairing data made
+/// for one with the other is an error naming both, and a clone of the model keeps the pairing.
+#[test]
+fn data_of_another_model_of_the_same_sizes_is_refused() {
+    let light = planar_2r(1.0, 1.0);
+    let heavy = planar_2r(40.0, 1.0);
+    assert_eq!((light.nq(), light.nv(), light.frames().len()), (heavy.nq(), heavy.nv(), heavy.frames().len()));
+    let q = [0.3, -0.7];
+    let m_heavy = crba(&heavy, &mut heavy.data(), &q).unwrap().clone();
+    let m_light = crba(&light, &mut light.data(), &q).unwrap().clone();
+    assert!((m_heavy[(0, 0)] - 40.0 * m_light[(0, 0)]).abs() < 1e-9 * m_heavy[(0, 0)], "the two models differ");
+    let mut light_data = light.data();
+    match crba(&heavy, &mut light_data, &q) {
+        Err(DynamicsError::DataMismatch { data_model, model }) => {
+            assert_ne!(data_model, model);
+            assert!(data_model.contains(light.name()) && model.contains(heavy.name()), "{data_model} / {model}");
+        }
+        other => panic!("expected DataMismatch, got {other:?}"),
+    }
+    assert!(matches!(rnea(&heavy, &mut light_data, &q, &[0.0; 2], &[0.0; 2]), Err(DynamicsError::DataMismatch { .. })));
+    assert!(matches!(frame_jacobian(&heavy, &mut light_data, &q, heavy.frame_id("tip").unwrap()), Err(DynamicsError::DataMismatch { .. })));
+    // A clone is the same model; so is one whose gravity changed.
+    let mut clone = heavy.clone();
+    clone.set_gravity(nalgebra::Vector3::zeros()).unwrap();
+    assert_eq!(crba(&clone, &mut heavy.data(), &q).unwrap(), &m_heavy);
+}
