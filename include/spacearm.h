@@ -73,7 +73,7 @@
 
 // Every work buffer of one model (opaque): the only allocation of the dynamics calls. Made by
 // `sa_data_new` for one model and used only with that model, by one thread at a time; holds
-// the base pose and gravity. Released by `sa_data_free`.
+// the base pose (gravity is the model's). Released by `sa_data_free`.
 typedef struct sa_data sa_data;
 
 // An immutable robot model (opaque). Made by `sa_model_from_urdf_file` or
@@ -165,7 +165,7 @@ int sa_model_frame_id(const sa_model *model, const char *name, size_t *out);
 // `model` NULL or live, `out` NULL or `out_len` writable doubles.
 int sa_model_effort_limits(const sa_model *model, double *out, size_t out_len);
 
-// Allocates every work buffer for `model` (base pose identity, gravity from the model). The
+// Allocates every work buffer for `model` (base pose identity). The
 // only allocation the dynamics calls need. On failure `*out` is set to NULL.
 //
 // # Safety
@@ -186,13 +186,6 @@ void sa_data_free(sa_data *data);
 // `data` NULL or live; `position` NULL or 3 doubles; `quaternion_xyzw` NULL or 4 doubles.
 int sa_data_set_base_pose(sa_data *data, const double *position, const double *quaternion_xyzw);
 
-// Sets gravity (3, world, m/s^2) for this data, e.g. zeros for an arm in orbit. The model's
-// gravity when the data is made. The free-flying functions ignore gravity (at rest in orbit).
-//
-// # Safety
-// `data` NULL or live; `gravity` NULL or 3 doubles.
-int sa_data_set_gravity(sa_data *data, const double *gravity);
-
 // Mass matrix M(q) (CRBA) into `m_out`: nv x nv, column-major, both triangles filled.
 // `q`: nq joint positions (rad or m).
 //
@@ -206,7 +199,7 @@ int sa_crba(const sa_model *model,
             size_t m_out_len);
 
 // Inverse dynamics (RNEA) into `tau_out` (nv): tau = M(q) a + C(q, v) v + G(q), with `q` (nq),
-// `v` (nv) and `a` (nv); gravity from the data. For a floating base the first 6 entries are
+// `v` (nv) and `a` (nv); gravity from the model. For a floating base the first 6 entries are
 // the base wrench (base frame).
 //
 // # Safety

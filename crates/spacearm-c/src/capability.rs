@@ -101,8 +101,6 @@ pub unsafe extern "C" fn sa_free_flying_ime(
         let ws = d.ime.insert(ws);
         // The hand-frame payload as given: `ImeWorkspace::ime` turns it into world axes at q
         // (docs/theory.md §4.3).
-        // MERGE: on branch `c` this Rust call still reads the payload in world axes; correct once
-        // the lead's hand-frame `ImeWorkspace::ime` is merged (nothing to change here).
         let e = ws.ime(model, &mut d.data, q, &p, variant)?;
         if let Some(s) = semi {
             s.copy_from_slice(e.semi_axes().as_slice());

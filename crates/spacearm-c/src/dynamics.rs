@@ -28,7 +28,7 @@ pub unsafe extern "C" fn sa_crba(model: *const sa_model, data: *mut sa_data, q: 
 }
 
 /// Inverse dynamics (RNEA) into `tau_out` (nv): tau = M(q) a + C(q, v) v + G(q), with `q` (nq),
-/// `v` (nv) and `a` (nv); gravity from the data. For a floating base the first 6 entries are
+/// `v` (nv) and `a` (nv); gravity from the model. For a floating base the first 6 entries are
 /// the base wrench (base frame).
 ///
 /// # Safety

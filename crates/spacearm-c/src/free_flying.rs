@@ -4,7 +4,7 @@
 
 use std::ffi::c_int;
 
-use spacearm_dynamics::{frame_placement, free_flying, q_star_into};
+use spacearm_dynamics::{free_flying, q_star_into};
 
 use crate::buffers::{fixed_output, input, output};
 use crate::handles::{frame_of, pair, sa_data, sa_model};
@@ -92,11 +92,9 @@ pub unsafe extern "C" fn sa_q_star(
         let (q, out) = unsafe { (input("q", q, q_len, n)?, output("q_star_out", q_star_out, q_star_len, 6 * n)?) };
         // SAFETY: contract.
         let payload = payload_of(unsafe { payload.as_ref() }.ok_or_else(|| null("payload"))?)?;
-        // The hand-frame payload in world axes at q (docs/theory.md §4.3): c = R c_h, I_c = R I_h R^T.
-        // MERGE: replace this line with `let w = payload.spatial_inertia_world(&ff.hand_rotation);`
-        // after `free_flying` below (the lead's hand-frame Payload API).
-        let w = payload.in_world(&frame_placement(model, &mut d.data, q, frame)?.rot)?.spatial_inertia();
         let ff = free_flying(model, &mut d.data, q, frame)?;
+        // The hand-frame payload in world axes at q (docs/theory.md §4.3): c = R c_h, I_c = R I_h R^T.
+        let w = payload.spatial_inertia_world(&ff.hand_rotation);
         q_star_into(ff, &w, &mut d.q_star)?;
         out.copy_from_slice(d.q_star.as_slice());
         Ok(())

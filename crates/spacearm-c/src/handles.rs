@@ -5,7 +5,7 @@
 use std::ffi::{c_char, c_int};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector};
 use spacearm_capability::ImeWorkspace;
 use spacearm_dynamics::Data;
 use spacearm_model::{Base, FrameId, Model};
@@ -22,9 +22,9 @@ pub struct sa_model {
 
 /// Every work buffer of one model (opaque): the only allocation of the dynamics calls. Made by
 /// `sa_data_new` for one model and used only with that model, by one thread at a time; holds
-/// the base pose and gravity. Released by `sa_data_free`.
+/// the base pose (gravity is the model's). Released by `sa_data_free`.
 pub struct sa_data {
-    /// The Rust work buffers (kinematics, dynamics, free-flying terms, base pose, gravity).
+    /// The Rust work buffers (kinematics, dynamics, free-flying terms, base pose).
     pub(crate) data: Data,
     /// The model's nq, nv and frame count, to check that a data is used with its model.
     pub(crate) nq: usize,
@@ -242,7 +242,7 @@ pub unsafe extern "C" fn sa_model_effort_limits(model: *const sa_model, out: *mu
 // ---------------------------------------------------------------------------------------------
 // Data.
 
-/// Allocates every work buffer for `model` (base pose identity, gravity from the model). The
+/// Allocates every work buffer for `model` (base pose identity). The
 /// only allocation the dynamics calls need. On failure `*out` is set to NULL.
 ///
 /// # Safety
@@ -295,21 +295,5 @@ pub unsafe extern "C" fn sa_data_set_base_pose(data: *mut sa_data, position: *co
         // SAFETY: contract.
         let (p, q) = unsafe { (fixed_input::<3>("position", position)?, fixed_input::<4>("quaternion_xyzw", quaternion_xyzw)?) };
         Ok(d.data.set_base_pose(p, q)?)
-    })
-}
-
-/// Sets gravity (3, world, m/s^2) for this data, e.g. zeros for an arm in orbit. The model's
-/// gravity when the data is made. The free-flying functions ignore gravity (at rest in orbit).
-///
-/// # Safety
-/// `data` NULL or live; `gravity` NULL or 3 doubles.
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn sa_data_set_gravity(data: *mut sa_data, gravity: *const f64) -> c_int {
-    guard(|| {
-        // SAFETY: contract.
-        let d = unsafe { data.as_mut() }.ok_or_else(|| null("data"))?;
-        // SAFETY: contract.
-        let g = unsafe { fixed_input::<3>("gravity", gravity)? };
-        Ok(d.data.set_gravity(Vector3::from(g))?)
     })
 }

@@ -261,7 +261,7 @@ mod tests {
             (DynamicsError::NotPositiveDefinite { what: "H_b", pivot: 0, value: 0.0, hint: "" }.into(), SA_ERR_SINGULAR),
             (CapabilityError::NotPositiveDefinite { argument: "payload" }.into(), SA_ERR_SINGULAR),
             (CapabilityError::Numerical { what: "svd" }.into(), SA_ERR_SINGULAR),
-            (DynamicsError::DataMismatch { data_nq: 1, data_nv: 1, data_frames: 1 }.into(), SA_ERR_ARGUMENT),
+            (DynamicsError::DataMismatch { data_model: "a".into(), model: "b".into() }.into(), SA_ERR_ARGUMENT),
             (CapabilityError::TorqueLimit { joint: 2, value: 0.0 }.into(), SA_ERR_ARGUMENT),
         ];
         for (failure, code) in cases {

@@ -73,7 +73,6 @@ fn queries_and_fixed_base_dynamics_match_the_rust_api() {
         assert_eq!(sa_frame_jacobian(model, data, q.as_ptr(), 7, hand(model), j.as_mut_ptr(), 42), SA_OK);
         assert_eq!(sa_center_of_mass(model, data, q.as_ptr(), 7, com.as_mut_ptr()), SA_OK);
         assert_eq!(sa_model_effort_limits(model, lim.as_mut_ptr(), 7), SA_OK);
-        assert_eq!(sa_data_set_gravity(data, [0.0; 3].as_ptr()), SA_OK);
     }
     assert!(j.iter().all(|x| x.is_finite()) && com.iter().all(|x| x.is_finite()));
     assert_eq!(lim, [100.0; 7]);
@@ -118,14 +117,13 @@ fn free_flying_and_ime_match_the_rust_api() {
     let p = Payload::new(payload.mass, payload.com.into(), nalgebra::Matrix3::from_column_slice(&payload.inertia)).unwrap();
     // sa_payload_spatial_inertia: W of the payload as given, hand axes about the hand origin.
     assert_eq!(Matrix6::from_column_slice(&w_hand), p.spatial_inertia());
-    let w_world = p.in_world(&nalgebra::Matrix3::from_column_slice(&r)).unwrap().spatial_inertia();
+    let w_world = p.spatial_inertia_world(&nalgebra::Matrix3::from_column_slice(&r));
     let ff = free_flying(&rust, &mut d, &q, rust.frame_id("hand").unwrap()).unwrap();
     assert_eq!(j.as_slice(), ff.j_star.as_slice());
     assert_eq!(h.as_slice(), ff.h_star.as_slice());
     assert_eq!(k.as_slice(), ff.k.as_slice());
     assert_close("Q*", &qs, q_star(ff, &w_world).unwrap().as_slice(), 1e-12);
-    // The C IME on the hand-frame payload is Rust's on the same payload (whatever frame Rust
-    // reads it in: on branch `c` world axes, after the lead's merge the hand frame).
+    // The C IME on the hand-frame payload is Rust's on the same payload.
     let e = ime_at(&rust, &mut d, &q, &Task::new(rust.frame_id("hand").unwrap()), &p, ImeVariant::Paper).unwrap();
     assert_eq!(semi.as_slice(), e.semi_axes().as_slice());
     assert_eq!(axes.as_slice(), e.axes().as_slice());
@@ -166,7 +164,6 @@ fn free_flying_and_ime_match_the_rust_api() {
 /// The release study's IME number (README, Fig. 12): the hand-frame 100 kg cube at posture A can
 /// be pushed with at most 41.062 N along world +x.
 #[test]
-#[ignore = "needs the hand-frame ImeWorkspace"]
 fn ime_of_the_hand_frame_cube_is_the_release_study() {
     let (model, data) = load(1);
     let (q, x, mut along) = (POSTURE_A, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0.0);
@@ -283,10 +280,9 @@ fn hand_frame_payload_is_rotated_at_each_posture() {
 }
 
 /// The IME of the hand-frame payload is the IME of the W built by hand at each posture (Rust's
-/// kernel on M_p = W S of that W, docs/theory.md §4.5). Holds once `ImeWorkspace::ime` reads
-/// payloads in the hand frame; on branch `c` it still reads them in world axes.
+/// kernel on M_p = W S of that W, docs/theory.md §4.5): fails if the payload is read in world
+/// axes.
 #[test]
-#[ignore = "needs the hand-frame ImeWorkspace"]
 fn hand_frame_payload_ime_is_the_ime_of_the_rotated_w() {
     let (model, data) = load(1);
     let rust = Model::from_urdf_file(SAT7, Base::Floating).unwrap();
@@ -385,14 +381,13 @@ fn dynamics_errors() {
         let (mut p, mut r) = ([0.0; 3], [0.0; 9]);
         expect(sa_frame_placement(model, data, q.as_ptr(), 7, 999, p.as_mut_ptr(), r.as_mut_ptr()), SA_ERR_ARGUMENT, "frame id");
         expect(sa_frame_placement(model, data, q.as_ptr(), 7, 0, p.as_mut_ptr(), ptr::null_mut()), SA_ERR_NULL, "rotation_out");
-        // Base pose and gravity.
+        // Base pose.
         expect(sa_data_set_base_pose(fdata, [0.0; 3].as_ptr(), [0.0, 0.0, 0.0, 2.0].as_ptr()), SA_ERR_ARGUMENT, "norm");
         expect(sa_data_set_base_pose(fdata, [NAN, 0.0, 0.0].as_ptr(), [0.0, 0.0, 0.0, 1.0].as_ptr()), SA_ERR_NON_FINITE, "position[0]");
         expect(sa_data_set_base_pose(fdata, ptr::null(), [0.0, 0.0, 0.0, 1.0].as_ptr()), SA_ERR_NULL, "position");
         expect(sa_data_set_base_pose(ptr::null_mut(), [0.0; 3].as_ptr(), [0.0, 0.0, 0.0, 1.0].as_ptr()), SA_ERR_NULL, "data");
         let s = std::f64::consts::FRAC_1_SQRT_2;
         assert_eq!(sa_data_set_base_pose(fdata, [1.0, 2.0, 3.0].as_ptr(), [0.0, 0.0, s, s].as_ptr()), SA_OK);
-        expect(sa_data_set_gravity(data, [0.0, NAN, 0.0].as_ptr()), SA_ERR_NON_FINITE, "gravity[1]");
     }
     // A failure leaves the message; a success does not clear it.
     let before = last_error();

@@ -104,8 +104,7 @@ fn dynamics_calls_do_not_allocate() {
             let n = allocations_in(|| assert_eq!(ime(&mut semi, &mut axes, &mut len), SA_OK));
             assert_eq!(n, 0, "{n} allocations in a repeated sa_free_flying_ime");
             assert_eq!(semi, first);
-            // (Its value, 41.062 N along +x at posture A, is checked in tests/abi.rs.)
-            assert!(len.is_finite() && len > 0.0, "IME along +x at posture A: {len}");
+            assert!((len - 41.062).abs() < 1e-3, "IME along +x at posture A: {len}");
         }
         // The counter works: a failing call allocates its message.
         // SAFETY: live handles; the wrong length is rejected before any access.
