@@ -33,7 +33,7 @@ fn generic(model: &Model, data: &mut Data, q: &[f64], task: &Task, limits: &[f64
         // M_p = ((W⁻¹ + K⁻¹)_tt)⁻¹ (W − W (K + W)⁻¹ W loses ε κ(W·S) along its weak directions).
         // A singular W (a point mass): the Schur complement of W·S.
         Kind::Ime(p) => {
-            let w = p.spatial_inertia();
+            let w = p.spatial_inertia_world(&ff.hand_rotation); // the hand-frame payload at this posture
             let mp = match (p.spatial_inertia_inverse(), w.cholesky(), ff.k.cholesky()) {
                 (Some(_), Some(w_chol), Some(k_chol)) => inverse_on_axes(&(w_chol.inverse() + k_chol.inverse()), &task.axes),
                 _ => effective_payload_on_axes(&effective_payload(&ff, &w)?, &task.axes)?,

@@ -26,8 +26,7 @@ fn satellite(n: usize, payload: Option<&Payload>) -> Model {
     }
     d = d.link(LinkSpec::new("hand")).joint(JointSpec::fixed("hand_joint", &parent, "hand").origin(Placement::translation([0.0, 0.0, 1.0])));
     if let Some(p) = payload {
-        // Payload values are world-aligned at the hand; the tests use the identity base pose
-        // and pass hand-frame values converted with `in_world`, so weld the hand-frame ones.
+        // The payload is described in the hand frame: weld it there as it is.
         d = d
             .link(LinkSpec::new("payload").with_inertial(InertialSpec::new(p.mass(), p.com(), p.inertia())))
             .joint(JointSpec::fixed("grip", "hand", "payload"));
@@ -65,15 +64,14 @@ fn six_joint_ime_boundary_matches_the_welded_robot() {
         let mass = [5.0, 50.0, 500.0][trial % 3];
         let (com, inertia) = random_payload(&mut rng, mass);
         let in_hand = Payload::new(mass, com, inertia).unwrap();
-        let payload = in_hand.in_world(&r_hand).unwrap();
         let task = Task::new(hand);
-        let e = ime_at(&bare, &mut data, &q, &task, &payload, ImeVariant::Paper).unwrap();
+        let e = ime_at(&bare, &mut data, &q, &task, &in_hand, ImeVariant::Paper).unwrap();
 
         let welded = satellite(6, Some(&in_hand));
         let mut wdata = welded.data();
         let ff = free_flying(&welded, &mut wdata, &q, welded.frame_id("hand").unwrap()).unwrap();
         let j = DMatrix::from_column_slice(6, 6, ff.j_star.as_slice());
-        let map = &ff.h_star * j.try_inverse().unwrap() * payload.spatial_inertia().try_inverse().unwrap();
+        let map = &ff.h_star * j.try_inverse().unwrap() * in_hand.spatial_inertia_world(&r_hand).try_inverse().unwrap();
         let limits = DVector::from_vec(bare.effort_limits());
         for _ in 0..20 {
             let d = unit(&mut rng, 6);
@@ -100,7 +98,7 @@ fn seven_joint_ime_is_the_torque_map_q_star() {
         let task = Task::new(hand).torque_limits(TorqueLimits::Given(limits.clone()));
         let e = ime_at(&model, &mut data, &q, &task, &payload, ImeVariant::Paper).unwrap();
         let ff = free_flying(&model, &mut data, &q, hand).unwrap();
-        let qs = q_star(ff, &payload.spatial_inertia()).unwrap();
+        let qs = q_star(ff, &payload.spatial_inertia_world(&ff.hand_rotation)).unwrap();
         let l = DVector::from_vec(limits);
         for _ in 0..20 {
             let d = unit(&mut rng, 6);
@@ -173,7 +171,7 @@ fn limits_in_the_payload_mass() {
     for _ in 0..20 {
         let d = unit(&mut rng, 6);
         // Along d the force in the IME is m a, with a·W for a rigid body: compare with W d̂.
-        let f = small.spatial_inertia() * &nalgebra::Vector6::from_column_slice(d.as_slice());
+        let f = small.spatial_inertia_world(&ff.hand_rotation) * &nalgebra::Vector6::from_column_slice(d.as_slice());
         let dir = DVector::from_column_slice(f.as_slice());
         let a_len = dme.length_along(&d).unwrap();
         let f_len = ime_small.length_along(&dir).unwrap();

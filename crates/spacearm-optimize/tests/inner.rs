@@ -133,7 +133,7 @@ fn sum_abs_never_exceeds_the_papers_q_star_torque() {
         let p = torque_problem(&model, &mut data, &A, &t).unwrap();
         let s = solve(&p, TorqueCost::SumAbs).unwrap();
         let r = frame_placement(&model, &mut data, &A, hand).unwrap().rot;
-        let wm = t.payload.in_world(&r).unwrap().spatial_inertia();
+        let wm = t.payload.spatial_inertia_world(&r);
         let ff = free_flying(&model, &mut data, &A, hand).unwrap();
         let tau_q = q_star(ff, &wm).unwrap() * DVector::from_column_slice((wm * t.accel).as_slice());
         let sum_q: f64 = tau_q.iter().map(|x| x.abs()).sum();
@@ -291,7 +291,7 @@ fn torque_problem_matches_the_reference_construction() {
             let q = if k == 0 { GENERIC.to_vec() } else { spacearm_optimize::random_start(11 + i as u64, k, &lb, &ub) };
             let p = torque_problem(&model, &mut data, &q, &t).unwrap();
             let r = frame_placement(&model, &mut data, &q, t.frame).unwrap().rot;
-            let w = t.payload.in_world(&r).unwrap().spatial_inertia();
+            let w = t.payload.spatial_inertia_world(&r);
             let ff = free_flying(&model, &mut data, &q, t.frame).unwrap();
             let s = spacearm_dynamics::s_matrix(ff, &w).unwrap();
             let j = DMatrix::from_column_slice(6, 7, ff.j_star.as_slice());
