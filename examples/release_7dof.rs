@@ -3,7 +3,9 @@
 //!
 //! ```text
 //! cargo run --release --example release_7dof -- [--out DIR] [--json] [--urdf PATH] [--frame NAME]
-//!                                                [--qa ANGLES] [--qb ANGLES] [--builtin] [--no-optimize] [--starts N]
+//!                                                [--qa ANGLES] [--qb ANGLES] [--builtin] [--no-optimize]
+//!                                                [--min-sigma S] [--starts N]
+//! cargo run --release --example release_7dof -- --help    # every option with its default
 //! ```
 //!
 //! Prints Fig. 12 (the free-flying IME of postures A and B) and the Fig. 13 table (payload
@@ -12,131 +14,62 @@
 //! and writes `fig12.svg`, `fig13.svg` under `--out DIR` (default
 //! `target/figures/release_7dof/`). The study itself is [`spacearm::studies::release::run`].
 
+#[path = "common/cli.rs"]
+mod cli;
 #[path = "common/svg.rs"]
 mod svg;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use clap::Parser;
+use clap::builder::NonEmptyStringValueParser;
+use cli::{fail, w};
 use serde_json::{Value, json};
 use spacearm::dynamics::ModelData;
 use spacearm::model::{Base, Model};
 use spacearm::studies::release::{self, ACCEL, FIG12_MASS, MASSES, Optimized, PAYLOAD_EDGE, Release, SAT7_POSTURE_A, SAT7_POSTURE_B};
 use svg::{LegendPos, Note, Panel, Shape};
 
-/// `writeln!` into a `String` (which cannot fail).
-macro_rules! w {
-    ($o:expr) => {
-        $o.push('\n')
-    };
-    ($o:expr, $($arg:tt)*) => {{
-        use std::fmt::Write as _;
-        let _ = writeln!($o, $($arg)*);
-    }};
-}
-
-const USAGE: &str = "\
-usage: release_7dof [--out DIR] [--json] [--urdf PATH] [--frame NAME] [--qa ANGLES] [--qb ANGLES] [--builtin]
-
-  --out DIR      directory for fig12.svg and fig13.svg (default target/figures/release_7dof/)
-  --json         print one JSON object on stdout instead of the tables
-  --urdf PATH    any robot (its root link becomes the free-flying base; default: the shipped
-                 examples/models/sat7.urdf)
-  --frame NAME   the hand frame holding the payload (default: hand, else the last frame)
-  --qa ANGLES    posture A, comma-separated joint angles in rad, model joint order
-  --qb ANGLES    posture B (defaults: the documented sat7 postures for sat7's joints;
-                 for another robot, generic folds of the first / second half of the arm)
-  --builtin      use the satellite built in code (spacearm::models::sat7) instead of the URDF
-  --no-optimize  skip the posture optimizer (SPEC §5)
-  --min-sigma S  keep σ_min(J*) ≥ S at the optimized posture, away from singular ones
-                 (default 0.1; posture A has 0.265, B 0.357; 0 = unconstrained)
-  --starts N     random starts of the optimizer per payload mass, besides A, B and the previous
-                 mass's optimum (default 4; seeded, reproducible)
-  -h, --help     this message";
-
 /// The shipped URDF of the built-in satellite.
 const SAT7_URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/models/sat7.urdf");
 
+/// Releasing a small satellite from a free-flying 7-DOF arm (Kurazume & Hasegawa §3.2, SPEC §4.6).
+///
+/// Prints Fig. 12 (the free-flying IME of postures A and B) and the Fig. 13 table (payload
+/// 10–1000 kg) beside the optimizer's posture for each mass, or with --json one JSON object,
+/// and writes fig12.svg and fig13.svg under --out.
+#[derive(Debug, Parser)]
+#[command(name = cli::PROG)]
 struct Args {
-    out: PathBuf,
-    json: bool,
+    #[command(flatten)]
+    figures: cli::Figures,
+    #[command(flatten)]
+    output: cli::Json,
+    /// Any robot; its root link becomes the free-flying base [default: the shipped examples/models/sat7.urdf]
+    #[arg(long, value_name = "PATH", conflicts_with = "builtin")]
     urdf: Option<PathBuf>,
+    /// The hand frame holding the payload [default: hand, else the last frame]
+    #[arg(long, value_name = "NAME", value_parser = NonEmptyStringValueParser::new())]
     frame: Option<String>,
-    qa: Option<Vec<f64>>,
-    qb: Option<Vec<f64>>,
+    /// Posture A: comma-separated joint angles in rad, model joint order [default: the documented posture A for sat7's joints, else a generic fold of the first half of the arm]
+    #[arg(long, value_name = "ANGLES", value_parser = cli::angles, allow_hyphen_values = true)]
+    qa: Option<cli::Angles>,
+    /// Posture B, as --qa [default: the documented posture B for sat7's joints, else a generic fold of the second half of the arm]
+    #[arg(long, value_name = "ANGLES", value_parser = cli::angles, allow_hyphen_values = true)]
+    qb: Option<cli::Angles>,
+    /// Use the satellite built in code (spacearm::models::sat7) instead of the URDF
+    #[arg(long)]
     builtin: bool,
-    optimize: bool,
+    /// Skip the posture optimizer (SPEC §5)
+    #[arg(long)]
+    no_optimize: bool,
+    /// Keep σ_min(J*) ≥ S at the optimized posture, away from singular ones (posture A has 0.265, B 0.357; 0 = unconstrained)
+    #[arg(long, value_name = "S", default_value_t = 0.1, value_parser = cli::non_negative, allow_negative_numbers = true)]
+    min_sigma: f64,
+    /// Random starts of the optimizer per payload mass, besides A, B and the previous mass's optimum (seeded, reproducible)
+    #[arg(long, value_name = "N", default_value_t = 8, allow_negative_numbers = true)]
     starts: usize,
-    min_sigma: Option<f64>,
-}
-
-enum Parsed {
-    Run(Args),
-    Help,
-}
-
-fn angles(flag: &str, s: &str) -> Result<Vec<f64>, String> {
-    s.split(',')
-        .map(|t| match t.trim().parse::<f64>() {
-            Ok(x) if x.is_finite() => Ok(x),
-            _ => Err(format!("{flag}: {t:?} is not a finite number (expected comma-separated angles in rad)")),
-        })
-        .collect()
-}
-
-fn parse_args(mut it: impl Iterator<Item = String>) -> Result<Parsed, String> {
-    let mut args = Args {
-        out: PathBuf::from("target/figures/release_7dof"),
-        json: false,
-        urdf: None,
-        frame: None,
-        qa: None,
-        qb: None,
-        builtin: false,
-        optimize: true,
-        starts: 8,
-        min_sigma: Some(0.1),
-    };
-    while let Some(a) = it.next() {
-        let (flag, inline) = match a.split_once('=') {
-            Some((f, v)) if f.starts_with("--") => (f.to_string(), Some(v.to_string())),
-            _ => (a.clone(), None),
-        };
-        let mut value = |name: &str| -> Result<String, String> {
-            match inline.clone().or_else(|| it.next()) {
-                Some(v) if !v.is_empty() => Ok(v),
-                _ => Err(format!("{name} needs a value")),
-            }
-        };
-        match flag.as_str() {
-            "--out" => args.out = PathBuf::from(value("--out")?),
-            "--urdf" => args.urdf = Some(PathBuf::from(value("--urdf")?)),
-            "--frame" => args.frame = Some(value("--frame")?),
-            "--qa" => args.qa = Some(angles("--qa", &value("--qa")?)?),
-            "--qb" => args.qb = Some(angles("--qb", &value("--qb")?)?),
-            "--json" if inline.is_none() => args.json = true,
-            "--builtin" if inline.is_none() => args.builtin = true,
-            "--no-optimize" if inline.is_none() => args.optimize = false,
-            "--min-sigma" => {
-                let v = value("--min-sigma")?;
-                args.min_sigma = match v.parse::<f64>() {
-                    Ok(x) if x == 0.0 => None,
-                    Ok(x) if x.is_finite() && x > 0.0 => Some(x),
-                    _ => return Err(format!("--min-sigma: {v:?} is not a number ≥ 0")),
-                };
-            }
-            "--starts" => {
-                let v = value("--starts")?;
-                args.starts = v.parse().map_err(|_| format!("--starts: {v:?} is not a count"))?;
-            }
-            "-h" | "--help" if inline.is_none() => return Ok(Parsed::Help),
-            _ => return Err(format!("unknown argument {a:?}")),
-        }
-    }
-    if args.builtin && args.urdf.is_some() {
-        return Err("--builtin and --urdf exclude each other".into());
-    }
-    Ok(Parsed::Run(args))
 }
 
 /// Whether `model` has sat7's joints, so that the documented postures apply.
@@ -164,20 +97,8 @@ fn generic_postures(model: &Model) -> (Vec<f64>, Vec<f64>) {
     (fold(true), fold(false))
 }
 
-fn fail(msg: impl std::fmt::Display, code: u8) -> ExitCode {
-    eprintln!("release_7dof: {msg}");
-    ExitCode::from(code)
-}
-
 fn main() -> ExitCode {
-    let args = match parse_args(std::env::args().skip(1)) {
-        Ok(Parsed::Run(a)) => a,
-        Ok(Parsed::Help) => {
-            println!("{USAGE}");
-            return ExitCode::SUCCESS;
-        }
-        Err(e) => return fail(format!("{e}\n{USAGE}"), 2),
-    };
+    let args: Args = cli::parse();
     let urdf: Option<PathBuf> = if args.builtin { None } else { Some(args.urdf.clone().unwrap_or_else(|| PathBuf::from(SAT7_URDF))) };
     let model = match &urdf {
         None => spacearm::models::sat7(Base::Floating),
@@ -196,8 +117,8 @@ fn main() -> ExitCode {
         Err(e) => return fail(e, 2),
     };
     let (default_a, default_b) = if is_sat7_like(&model) { (SAT7_POSTURE_A.to_vec(), SAT7_POSTURE_B.to_vec()) } else { generic_postures(&model) };
-    let qa = args.qa.clone().unwrap_or(default_a);
-    let qb = args.qb.clone().unwrap_or(default_b);
+    let qa = args.qa.map_or(default_a, |a| a.0);
+    let qb = args.qb.map_or(default_b, |a| a.0);
     for (name, q) in [("--qa", &qa), ("--qb", &qb)] {
         if q.len() != model.nq() {
             return fail(format!("{name} has {} angles, the model has {} joints ({})", q.len(), model.nq(), model.joint_names().join(", ")), 2);
@@ -221,27 +142,28 @@ fn main() -> ExitCode {
         }
     }
     let Some(study) = study else { return fail("no posture", 2) };
-    let optimized = if args.optimize {
-        match optimize(&model, frame, &qa, &qb, args.starts, args.min_sigma) {
+    // --min-sigma 0: no singularity margin.
+    let min_sigma = (args.min_sigma > 0.0).then_some(args.min_sigma);
+    let optimized = if !args.no_optimize {
+        match optimize(&model, frame, &qa, &qb, args.starts, min_sigma) {
             Ok(o) => Some(o),
             Err(e) => return fail(format!("optimizer: {e}"), 2),
         }
     } else {
         None
     };
-    let figures = match write_figures(&args.out, &study, optimized.as_ref()) {
+    let figures = match write_figures(&args.figures.out, &study, optimized.as_ref()) {
         Ok(f) => f,
-        Err(e) => return fail(format!("writing the figures under {} failed: {e}", args.out.display()), 1),
+        Err(e) => return fail(format!("writing the figures under {} failed: {e}", args.figures.out.display()), 1),
     };
-    if args.json {
+    if args.output.json {
         match serde_json::to_string_pretty(&to_json(&study, optimized.as_ref(), urdf.as_deref(), &figures)) {
-            Ok(s) => println!("{s}"),
-            Err(e) => return fail(e, 1),
+            Ok(s) => cli::emit(&format!("{s}\n")),
+            Err(e) => fail(e, 1),
         }
     } else {
-        print!("{}", tables(&study, optimized.as_ref(), urdf.as_deref(), &figures));
+        cli::emit(&tables(&study, optimized.as_ref(), urdf.as_deref(), &figures))
     }
-    ExitCode::SUCCESS
 }
 
 /// The optimizer for every mass, with a progress bar on stderr (hidden when it is not a terminal).
