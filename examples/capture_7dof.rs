@@ -6,10 +6,16 @@
 //!
 //! ```text
 //! cargo run --release --example capture_7dof -- [--json] [--starts N]
+//! cargo run --release --example capture_7dof -- --help    # every option with its default
 //! ```
+
+#[path = "common/cli.rs"]
+mod cli;
 
 use std::process::ExitCode;
 
+use clap::Parser;
+use cli::w;
 use nalgebra::DVector;
 use serde_json::json;
 use spacearm::capability::free_flying::ime_at;
@@ -51,40 +57,31 @@ fn scores(model: &Model, task: &HandTask, q: &[f64]) -> Result<Scores, Box<dyn s
     })
 }
 
+/// Capturing a drifting satellite with the free-flying 7-DOF arm (SPEC §5).
+///
+/// A 100 kg target approaches the hand at 0.05 m/s and is braked to rest in 0.5 s. The posture
+/// behind the grasp is optimized for least torque Σ|τᵢ|, least effective mass along the
+/// approach, and longest IME along the braking force; each optimum is scored by all three.
+#[derive(Debug, Parser)]
+#[command(name = cli::PROG)]
+struct Args {
+    #[command(flatten)]
+    output: cli::Json,
+    /// Random starts of the optimizer per objective, besides posture A (seeded, reproducible)
+    #[arg(long, value_name = "N", default_value_t = 16, value_parser = cli::count, allow_negative_numbers = true)]
+    starts: usize,
+}
+
 fn main() -> ExitCode {
-    let mut json_out = false;
-    let mut starts = 16usize;
-    let mut args = std::env::args().skip(1);
-    while let Some(a) = args.next() {
-        match a.as_str() {
-            "--json" => json_out = true,
-            "--starts" => match args.next().and_then(|v| v.parse().ok()) {
-                Some(n) => starts = n,
-                None => {
-                    eprintln!("capture_7dof: --starts needs a count");
-                    return ExitCode::from(2);
-                }
-            },
-            "-h" | "--help" => {
-                println!("usage: capture_7dof [--json] [--starts N]");
-                return ExitCode::SUCCESS;
-            }
-            other => {
-                eprintln!("capture_7dof: unknown argument {other:?}\nusage: capture_7dof [--json] [--starts N]");
-                return ExitCode::from(2);
-            }
-        }
-    }
-    match run(json_out, starts) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("capture_7dof: {e}");
-            ExitCode::from(1)
-        }
+    let args: Args = cli::parse();
+    match run(args.output.json, args.starts) {
+        Ok(text) => cli::emit(&text),
+        Err(e) => cli::fail(e, 1),
     }
 }
 
-fn run(json_out: bool, starts: usize) -> Result<(), Box<dyn std::error::Error>> {
+/// Runs the study and returns what to print: the tables, or with `json_out` one JSON object.
+fn run(json_out: bool, starts: usize) -> Result<String, Box<dyn std::error::Error>> {
     let model = spacearm::models::sat7(Base::Floating);
     let hand = model.frame_id("hand")?;
     let mut data = model.data();
@@ -137,25 +134,26 @@ fn run(json_out: bool, starts: usize) -> Result<(), Box<dyn std::error::Error>> 
             .map(|(n, q, s)| json!({"posture": n, "q": q, "sum_abs_tau": s.sum_abs_tau, "effective_mass": s.effective_mass, "ime_along_brake": s.ime_along_brake, "max_torque_ratio": s.max_torque_ratio}))
             .collect();
         let opt: Vec<_> = results.iter().map(|(n, r)| json!({"objective": n, "result": r})).collect();
-        println!(
-            "{}",
+        return Ok(format!(
+            "{}\n",
             serde_json::to_string_pretty(
                 &json!({"target_mass": TARGET_MASS, "approach": APPROACH, "approach_speed": APPROACH_SPEED, "stop_time": STOP_TIME, "deceleration": decel, "grasp": capture.grasp, "rows": v, "optimized": opt})
             )?
-        );
-        return Ok(());
+        ));
     }
-    println!("Capture (SPEC §5): {TARGET_MASS} kg target approaching along {APPROACH:?} at {APPROACH_SPEED} m/s, stopped in {STOP_TIME} s ({decel} m/s²),");
-    println!("grasped at ({:.3}, {:.3}, {:.3}) m with the hand pointing +x; sat7, torque limits 100 N·m", pose.trans.x, pose.trans.y, pose.trans.z);
-    println!();
-    println!("  optimized for / posture   Σ|τ| [N·m]   dᵀ(W·S)d [kg]   IME along +x [N]   max|τ|/τ^lim   q [rad]");
+    let mut o = String::new();
+    w!(o, "Capture (SPEC §5): {TARGET_MASS} kg target approaching along {APPROACH:?} at {APPROACH_SPEED} m/s, stopped in {STOP_TIME} s ({decel} m/s²),");
+    w!(o, "grasped at ({:.3}, {:.3}, {:.3}) m with the hand pointing +x; sat7, torque limits 100 N·m", pose.trans.x, pose.trans.y, pose.trans.z);
+    w!(o);
+    w!(o, "  optimized for / posture   Σ|τ| [N·m]   dᵀ(W·S)d [kg]   IME along +x [N]   max|τ|/τ^lim   q [rad]");
     for (name, q, s) in &rows {
         let ql: Vec<String> = q.iter().map(|x| format!("{x:.3}")).collect();
-        println!("  {:22} {:12.3} {:15.3} {:18.3} {:14.2}   [{}]", name, s.sum_abs_tau, s.effective_mass, s.ime_along_brake, s.max_torque_ratio, ql.join(", "));
+        w!(o, "  {:22} {:12.3} {:15.3} {:18.3} {:14.2}   [{}]", name, s.sum_abs_tau, s.effective_mass, s.ime_along_brake, s.max_torque_ratio, ql.join(", "));
     }
-    println!();
+    w!(o);
     for (name, r) in &results {
-        println!(
+        w!(
+            o,
             "  {name}: {:?}, {} starts, {} SQP iterations, {:.3} s; hand error {:.1e} m / {:.1e} rad; start (A) {:.3} → {:.3}",
             r.status,
             r.starts,
@@ -167,5 +165,5 @@ fn run(json_out: bool, starts: usize) -> Result<(), Box<dyn std::error::Error>> 
             r.cost
         );
     }
-    Ok(())
+    Ok(o)
 }

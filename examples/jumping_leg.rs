@@ -2,12 +2,15 @@
 //!
 //! ```text
 //! cargo run --release --example jumping_leg -- [--out DIR] [--json] [--urdf PATH]
+//! cargo run --release --example jumping_leg -- --help    # every option with its default
 //! ```
 //!
 //! Prints Figs. 3–7 as tables (or, with `--json`, one JSON object on stdout) and writes
 //! `fig3.svg` … `fig7.svg` under `--out DIR` (default `target/figures/jumping_leg/`). The study
 //! itself is [`spacearm::studies::jumping_leg::run`]; this program only prints and plots it.
 
+#[path = "common/cli.rs"]
+mod cli;
 #[path = "common/svg.rs"]
 mod svg;
 
@@ -15,128 +18,63 @@ use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use clap::Parser;
+use cli::{emit, fail, w};
 use serde_json::{Value, json};
 use spacearm::dynamics::{ModelData, forward_kinematics};
 use spacearm::model::{Base, Model};
 use spacearm::studies::jumping_leg::{self, BODY_MASS, Ellipse, JumpingLeg, Posture, TORQUE_LIMIT};
 use svg::{LegendPos, Note, Panel, Shape};
 
-/// `writeln!` into a `String` (which cannot fail).
-macro_rules! w {
-    ($o:expr) => {
-        $o.push('\n')
-    };
-    ($o:expr, $($arg:tt)*) => {{
-        use std::fmt::Write as _;
-        let _ = writeln!($o, $($arg)*);
-    }};
-}
-
-const USAGE: &str = "\
-usage: jumping_leg [--out DIR] [--json] [--urdf PATH]
-
-  --out DIR    directory for fig3.svg … fig7.svg (default target/figures/jumping_leg/)
-  --json       print one JSON object on stdout instead of the tables
-  --urdf PATH  run on this URDF (fixed base; needs 2 joints and a frame `hip`)
-               instead of the built-in leg
-  -h, --help   this message";
-
+/// The jumping leg (Kurazume & Hasegawa §3.1, SPEC §3).
+///
+/// Prints Figs. 3–7 as tables, or with --json one JSON object, and writes fig3.svg … fig7.svg
+/// under --out.
+#[derive(Debug, Parser)]
+#[command(name = cli::PROG)]
 struct Args {
-    out: PathBuf,
-    json: bool,
+    #[command(flatten)]
+    figures: cli::Figures,
+    #[command(flatten)]
+    output: cli::Json,
+    /// Run on this URDF (fixed base; needs 2 joints and a frame `hip`) [default: the built-in leg, spacearm::models::jumping_leg()]
+    #[arg(long, value_name = "PATH")]
     urdf: Option<PathBuf>,
 }
 
-enum Parsed {
-    Run(Args),
-    Help,
-}
-
-fn parse_args(mut it: impl Iterator<Item = String>) -> Result<Parsed, String> {
-    let mut args = Args { out: PathBuf::from("target/figures/jumping_leg"), json: false, urdf: None };
-    while let Some(a) = it.next() {
-        let (flag, inline) = match a.split_once('=') {
-            Some((f, v)) if f.starts_with("--") => (f.to_string(), Some(v.to_string())),
-            _ => (a.clone(), None),
-        };
-        let mut value = |name: &str| -> Result<String, String> {
-            match inline.clone().or_else(|| it.next()) {
-                Some(v) if !v.is_empty() => Ok(v),
-                _ => Err(format!("{name} needs a value")),
-            }
-        };
-        match flag.as_str() {
-            "--out" => args.out = PathBuf::from(value("--out")?),
-            "--urdf" => args.urdf = Some(PathBuf::from(value("--urdf")?)),
-            "--json" if inline.is_none() => args.json = true,
-            "-h" | "--help" if inline.is_none() => return Ok(Parsed::Help),
-            _ => return Err(format!("unknown argument {a:?}")),
-        }
-    }
-    Ok(Parsed::Run(args))
-}
-
 fn main() -> ExitCode {
-    let args = match parse_args(std::env::args().skip(1)) {
-        Ok(Parsed::Run(a)) => a,
-        Ok(Parsed::Help) => {
-            println!("{USAGE}");
-            return ExitCode::SUCCESS;
-        }
-        Err(e) => {
-            eprintln!("jumping_leg: {e}\n{USAGE}");
-            return ExitCode::from(2);
-        }
-    };
+    let args: Args = cli::parse();
     let model = match &args.urdf {
         None => spacearm::models::jumping_leg(),
         Some(p) => match Model::from_urdf_file(p, Base::Fixed) {
             Ok(m) => m,
-            Err(e) => {
-                eprintln!("jumping_leg: cannot load {}: {e}", p.display());
-                return ExitCode::from(2);
-            }
+            Err(e) => return fail(format!("cannot load {}: {e}", p.display()), 2),
         },
     };
     if model.nq() != 2 {
-        eprintln!("jumping_leg: the model has {} joints, the jumping leg needs 2 (ankle, knee)", model.nq());
-        return ExitCode::from(2);
+        return fail(format!("the model has {} joints, the jumping leg needs 2 (ankle, knee)", model.nq()), 2);
     }
     let setup = match Setup::of(&model) {
         Ok(s) => s,
-        Err(e) => {
-            eprintln!("jumping_leg: {e}");
-            return ExitCode::from(2);
-        }
+        Err(e) => return fail(e, 2),
     };
     let study = match jumping_leg::run(model.clone()) {
         Ok(s) => s,
-        Err(e) => {
-            eprintln!("jumping_leg: {e}");
-            return ExitCode::from(2);
-        }
+        Err(e) => return fail(e, 2),
     };
     let knees = match study.fig67.iter().map(|p| knee(&model, p)).collect::<Result<Vec<_>, _>>() {
         Ok(k) => k,
-        Err(e) => {
-            eprintln!("jumping_leg: {e}");
-            return ExitCode::from(2);
-        }
+        Err(e) => return fail(e, 2),
     };
-    let figures = match write_figures(&args.out, &study, &knees) {
+    let out = &args.figures.out;
+    let figures = match write_figures(out, &study, &knees) {
         Ok(f) => f,
-        Err(e) => {
-            eprintln!("jumping_leg: writing the figures under {} failed: {e}", args.out.display());
-            return ExitCode::from(1);
-        }
+        Err(e) => return fail(format!("writing the figures under {} failed: {e}", out.display()), 1),
     };
-    if args.json {
+    if args.output.json {
         let v = match to_json(&study, &setup, &knees, &figures, args.urdf.as_deref()) {
             Ok(v) => v,
-            Err(e) => {
-                eprintln!("jumping_leg: {e}");
-                return ExitCode::from(1);
-            }
+            Err(e) => return fail(e, 1),
         };
         for f in &figures {
             eprintln!("wrote {}", f.display());
@@ -150,20 +88,6 @@ fn main() -> ExitCode {
             w!(o, "wrote {}", f.display());
         }
         emit(&o)
-    }
-}
-
-/// Writes `text` to stdout; a closed pipe (`| head`) is not an error.
-fn emit(text: &str) -> ExitCode {
-    use std::io::Write;
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("jumping_leg: cannot write to stdout: {e}");
-            ExitCode::from(1)
-        }
     }
 }
 

@@ -68,7 +68,7 @@ struct Args {
     #[arg(long, value_name = "S", default_value_t = 0.1, value_parser = cli::non_negative, allow_negative_numbers = true)]
     min_sigma: f64,
     /// Random starts of the optimizer per payload mass, besides A, B and the previous mass's optimum (seeded, reproducible)
-    #[arg(long, value_name = "N", default_value_t = 8, allow_negative_numbers = true)]
+    #[arg(long, value_name = "N", default_value_t = 8, value_parser = cli::count, allow_negative_numbers = true)]
     starts: usize,
 }
 

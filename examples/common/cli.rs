@@ -1,5 +1,5 @@
 //! Command-line and output pieces shared by the examples: clap 4 (derive API) argument types
-//! (`--out DIR`, `--json`, comma-separated angle lists, numbers ≥ 0), one parse
+//! (`--out DIR`, `--json`, comma-separated angle lists, counts, numbers ≥ 0), one parse
 //! entry point, and the text-output helpers (`w!`, [`emit`], [`fail`]).
 //!
 //! Include it from an example with `#[path = "common/cli.rs"] mod cli;`. Parsing follows
@@ -54,6 +54,11 @@ pub fn non_negative(s: &str) -> Result<f64, String> {
         Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
         _ => Err(format!("{s:?} is not a number ≥ 0")),
     }
+}
+
+/// Value parser of a count (a whole number ≥ 0), e.g. `--starts N`.
+pub fn count(s: &str) -> Result<usize, String> {
+    s.trim().parse::<usize>().map_err(|_| format!("{s:?} is not a count (a whole number ≥ 0)"))
 }
 
 /// Parses the command line into `T`: prints the help and exits 0 for `-h`/`--help`, reports a
