@@ -29,7 +29,7 @@ use serde_json::{Value, json};
 use spacearm::dynamics::ModelData;
 use spacearm::model::{Base, Model};
 use spacearm::studies::release::{self, ACCEL, FIG12_MASS, MASSES, Optimized, PAYLOAD_EDGE, Release, SAT7_POSTURE_A, SAT7_POSTURE_B};
-use svg::{LegendPos, Note, Panel, Shape};
+use svg::{Key, LegendPos, Note, Panel, Shape};
 
 /// The shipped URDF of the built-in satellite.
 const SAT7_URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/models/sat7.urdf");
@@ -401,20 +401,47 @@ fn fig12_panels(s: &Release) -> Vec<Panel> {
 }
 
 fn fig13_panels(s: &Release, opt: Option<&Optimized>) -> Vec<Panel> {
-    let mut eff = Panel::new("efficiency ‖f_h‖ / Σ|τᵢ| [N per N·m]", "log10 payload mass [kg]", "efficiency");
+    let mut eff = Panel::new("efficiency ‖f_h‖ / Σ|τᵢ| [N per N·m]", "payload mass [kg]", "efficiency");
     eff.legend = Some(LegendPos::LowerRight);
-    let mut sum = Panel::new("Σ|τᵢ| [N·m]", "log10 payload mass [kg]", "Σ|τᵢ| [N·m]");
+    let mut sum = Panel::new("Σ|τᵢ| [N·m]", "payload mass [kg]", "Σ|τᵢ| [N·m]");
     sum.legend = Some(LegendPos::UpperLeft);
-    let x: Vec<f64> = s.masses.iter().map(|m| m.log10()).collect();
+    for panel in [&mut eff, &mut sum] {
+        panel.log_x = true;
+    }
+    // One curve per posture over the masses `keep` selects; those at which a joint would exceed
+    // its torque limit (max|τ|/τ^lim > 1, the `!` of the table) get hollow markers: not admissible.
+    let curve = |y: &[f64], ratio: &[f64], keep: &dyn Fn(usize) -> bool, color: svg::RGBColor, label: String| {
+        let ks: Vec<usize> = (0..s.masses.len()).filter(|&k| keep(k)).collect();
+        let over = ks.iter().enumerate().filter(|(_, k)| ratio[**k] > 1.0).map(|(i, _)| i);
+        Shape::line(ks.iter().map(|&k| (s.masses[k], y[k])).collect(), color).width(3).dots(3).hollow(over).label(label)
+    };
+    let mut any_over = false;
     for (p, &c) in s.postures.iter().zip(&COLORS) {
         let t = &p.torques;
-        eff.shapes.push(Shape::line(x.iter().copied().zip(t.efficiency.iter().copied()).collect(), c).width(3).dots(3).label(format!("posture {}", p.name)));
-        sum.shapes.push(Shape::line(x.iter().copied().zip(t.sum_abs_tau.iter().copied()).collect(), c).width(3).dots(3).label(format!("posture {}", p.name)));
+        any_over |= t.max_torque_ratio.iter().any(|r| *r > 1.0);
+        eff.shapes.push(curve(&t.efficiency, &t.max_torque_ratio, &|_| true, c, format!("posture {}", p.name)));
+        sum.shapes.push(curve(&t.sum_abs_tau, &t.max_torque_ratio, &|_| true, c, format!("posture {}", p.name)));
     }
     if let Some(p) = opt {
+        // Where the optimizer found no admissible posture there is nothing to draw.
         let t = &p.torques;
-        eff.shapes.push(Shape::line(x.iter().copied().zip(t.efficiency.iter().copied()).collect(), svg::GREEN_).width(3).dots(3).label("optimized"));
-        sum.shapes.push(Shape::line(x.iter().copied().zip(t.sum_abs_tau.iter().copied()).collect(), svg::GREEN_).width(3).dots(3).label("optimized"));
+        let found = |k: usize| p.status[k] != "Infeasible";
+        let none: Vec<String> = (0..s.masses.len()).filter(|&k| !found(k)).map(|k| format!("{}", s.masses[k])).collect();
+        any_over |= (0..s.masses.len()).any(|k| found(k) && t.max_torque_ratio[k] > 1.0);
+        if none.len() == s.masses.len() {
+            for panel in [&mut eff, &mut sum] {
+                panel.shapes.push(Shape::legend_only("optimized: no admissible posture found", svg::GREEN_, Key::Line));
+            }
+        } else {
+            let label = if none.is_empty() { "optimized".to_string() } else { format!("optimized (none admissible at {} kg)", none.join(", ")) };
+            eff.shapes.push(curve(&t.efficiency, &t.max_torque_ratio, &found, svg::GREEN_, label.clone()));
+            sum.shapes.push(curve(&t.sum_abs_tau, &t.max_torque_ratio, &found, svg::GREEN_, label));
+        }
+    }
+    if any_over {
+        for panel in [&mut eff, &mut sum] {
+            panel.shapes.push(Shape::legend_only("exceeds a torque limit", svg::GREY_, Key::Ring));
+        }
     }
     vec![eff, sum]
 }

@@ -54,11 +54,30 @@ pub struct Shape {
     pub dashed: bool,
     /// Dot radius (px) at every vertex, 0 for none (e.g. joints of a link chain).
     pub dots: u32,
+    /// Vertices (indices into `points`) whose dot is drawn hollow, a ring instead of a filled
+    /// dot (e.g. samples that are not admissible).
+    pub hollow: Vec<usize>,
+    /// The legend symbol: a line sample or a hollow ring.
+    pub key: Key,
+    /// Only a legend entry: `points` are not drawn.
+    pub legend_only: bool,
+}
+
+/// A shape's legend symbol.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Key {
+    Line,
+    Ring,
 }
 
 impl Shape {
     pub fn line(points: Vec<(f64, f64)>, color: RGBColor) -> Self {
-        Shape { points, label: None, color, width: 2, dashed: false, dots: 0 }
+        Shape { points, label: None, color, width: 2, dashed: false, dots: 0, hollow: Vec::new(), key: Key::Line, legend_only: false }
+    }
+    /// Only a legend entry: `key` drawn in `color` (a ring as [`Shape::hollow`] draws those of
+    /// 3 px dots, or a line sample of width 3).
+    pub fn legend_only(label: impl Into<String>, color: RGBColor, key: Key) -> Self {
+        Shape { label: Some(label.into()), width: 3, dots: 3, key, legend_only: true, ..Shape::line(Vec::new(), color) }
     }
     pub fn label(mut self, label: impl Into<String>) -> Self {
         self.label = Some(label.into());
@@ -74,6 +93,11 @@ impl Shape {
     }
     pub fn dots(mut self, radius: u32) -> Self {
         self.dots = radius;
+        self
+    }
+    /// Draws the dots of these vertices hollow (needs [`Shape::dots`]).
+    pub fn hollow(mut self, vertices: impl IntoIterator<Item = usize>) -> Self {
+        self.hollow = vertices.into_iter().collect();
         self
     }
 }
@@ -121,6 +145,9 @@ pub struct Panel {
     pub zero_lines: bool,
     /// Horizontal lines (e.g. the ground) across the whole plotting width, at these y.
     pub hlines: Vec<f64>,
+    /// Logarithmic x axis (ticks at the powers of 10; x must be > 0). The default range is
+    /// then padded by 8 % of the span of log10 x; `equal_aspect` does not apply.
+    pub log_x: bool,
 }
 
 impl Panel {
@@ -136,6 +163,7 @@ impl Panel {
             legend: None,
             zero_lines: false,
             hlines: Vec::new(),
+            log_x: false,
         }
     }
 }
@@ -254,31 +282,56 @@ where
     let area =
         if panel.title.is_empty() { cell.clone() } else { cell.margin(px(4), 0, 0, 0).titled(&panel.title, (FONT, font(15)).into_font().color(&BLACK))? };
     let (margin, x_lab, y_lab) = (px(12), px(45), px(62));
-    let data = bbox(&panel.shapes, &panel.notes);
-    let mut r = match (panel.range, data) {
+    let builder = || {
+        let mut b = ChartBuilder::on(&area);
+        b.margin(margin).margin_right(margin + px(14)).x_label_area_size(x_lab).y_label_area_size(y_lab);
+        b
+    };
+    if panel.log_x {
+        let r = panel.range.or_else(|| log_x_bbox(&panel.shapes, &panel.notes)).unwrap_or(((1.0, 10.0), (0.0, 1.0)));
+        let ((x0, x1), (y0, y1)) = r;
+        let chart = builder().build_cartesian_2d((x0..x1).log_scale(), y0..y1)?;
+        return draw_chart(chart, panel, r, &|v: &f64| log_tick(*v));
+    }
+    let mut r = match (panel.range, bbox(&panel.shapes, &panel.notes)) {
         (Some(r), _) => r,
         (None, Some(b)) => pad(b, 0.08),
         (None, None) => ((0.0, 1.0), (0.0, 1.0)),
     };
     if panel.equal_aspect {
         // Measure the plotting area first (building a chart without a caption draws nothing).
-        let probe = ChartBuilder::on(&area)
-            .margin(margin)
-            .margin_right(margin + px(14))
-            .x_label_area_size(x_lab)
-            .y_label_area_size(y_lab)
-            .build_cartesian_2d(0f64..1f64, 0f64..1f64)?;
+        let probe = builder().build_cartesian_2d(0f64..1f64, 0f64..1f64)?;
         r = equal_aspect(r, probe.plotting_area().dim_in_pixel());
     }
     let ((x0, x1), (y0, y1)) = r;
-    let fx = |v: &f64| tick(*v, x1 - x0);
+    let chart = builder().build_cartesian_2d(x0..x1, y0..y1)?;
+    draw_chart(chart, panel, r, &|v: &f64| tick(*v, x1 - x0))
+}
+
+/// The default range of a panel with a log x axis: the bounding box of the points with x > 0,
+/// padded by 8 % of its extent in log10 x and in y.
+fn log_x_bbox(shapes: &[Shape], notes: &[Note]) -> Option<Range2> {
+    let log = |(x, y): (f64, f64)| (x.log10(), y);
+    let shapes: Vec<Shape> = shapes.iter().map(|s| Shape { points: s.points.iter().copied().filter(|p| p.0 > 0.0).map(log).collect(), ..s.clone() }).collect();
+    let notes: Vec<Note> = notes.iter().filter(|n| n.at.0 > 0.0).map(|n| Note { at: log(n.at), ..n.clone() }).collect();
+    let ((lx0, lx1), y) = pad(bbox(&shapes, &notes)?, 0.08);
+    Some(((10f64.powf(lx0), 10f64.powf(lx1)), y))
+}
+
+/// Draws the mesh, the shapes, the notes and the legend of `panel` on `chart` (linear or log x).
+fn draw_chart<'a, DB, X>(
+    mut chart: ChartContext<'a, DB, Cartesian2d<X, plotters::coord::types::RangedCoordf64>>,
+    panel: &Panel,
+    r: Range2,
+    fx: &dyn Fn(&f64) -> String,
+) -> Result<(), Error>
+where
+    DB: DrawingBackend + 'a,
+    DB::ErrorType: 'static,
+    X: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
+{
+    let ((x0, x1), (y0, y1)) = r;
     let fy = |v: &f64| tick(*v, y1 - y0);
-    let mut chart = ChartBuilder::on(&area)
-        .margin(margin)
-        .margin_right(margin + px(14))
-        .x_label_area_size(x_lab)
-        .y_label_area_size(y_lab)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
     chart
         .configure_mesh()
         .x_desc(panel.x_label.as_str())
@@ -289,7 +342,7 @@ where
         .bold_line_style(RGBColor(215, 215, 215).stroke_width(px(1)))
         .axis_style(GREY_.stroke_width(px(1)))
         .set_all_tick_mark_size(px(4))
-        .x_label_formatter(&fx)
+        .x_label_formatter(fx)
         .y_label_formatter(&fy)
         .x_labels(8)
         .y_labels(8)
@@ -311,6 +364,20 @@ where
     }
     let mut any_label = false;
     for s in &panel.shapes {
+        if s.legend_only {
+            if let Some(l) = &s.label {
+                any_label = true;
+                let (r, c, style) = (hollow_radius(s.dots), s.color, s.color.stroke_width(px(s.width)));
+                let entry = chart.draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?.label(l.as_str());
+                match s.key {
+                    Key::Ring => entry.legend(move |(x, y)| {
+                        EmptyElement::at((x + pxi(11), y)) + Circle::new((0, 0), r, WHITE.filled()) + Circle::new((0, 0), r, c.stroke_width(px(2)))
+                    }),
+                    Key::Line => entry.legend(move |(x, y)| PathElement::new(vec![(x, y), (x + pxi(22), y)], style)),
+                };
+            }
+            continue;
+        }
         if s.points.is_empty() {
             continue;
         }
@@ -327,7 +394,12 @@ where
         if s.dots > 0 {
             let r = px(s.dots);
             let c = s.color;
-            chart.draw_series(s.points.iter().map(|&p| Circle::new(p, r, c.filled())))?;
+            let filled = s.points.iter().enumerate().filter(|(i, _)| !s.hollow.contains(i));
+            chart.draw_series(filled.map(|(_, &p)| Circle::new(p, r, c.filled())))?;
+            // Hollow: a white disc under a ring, so the line does not show through.
+            let r = hollow_radius(s.dots);
+            let hollow = s.hollow.iter().filter_map(|&i| s.points.get(i).copied());
+            chart.draw_series(hollow.map(|p| EmptyElement::at(p) + Circle::new((0, 0), r, WHITE.filled()) + Circle::new((0, 0), r, c.stroke_width(px(2)))))?;
         }
     }
     for n in &panel.notes {
@@ -349,6 +421,17 @@ where
             .draw()?;
     }
     Ok(())
+}
+
+/// Radius (px, supersampled) of the ring that replaces a dot of radius `dots` (nominal px).
+fn hollow_radius(dots: u32) -> u32 {
+    px(dots + 1)
+}
+
+/// Tick label of a log axis: the value without trailing zeros (10, 100, 1000; 0.5).
+fn log_tick(v: f64) -> String {
+    let t = format!("{v:.6}");
+    t.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// Tick label: the fewest decimals (at least one) that show `v` exactly at the scale of the
