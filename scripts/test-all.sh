@@ -40,6 +40,8 @@ PY
 for f in fig12 fig13; do
   test -s "$out/release_7dof/$f.svg" || { echo "missing $out/release_7dof/$f.svg" >&2; exit 1; }
 done
+# Fig. 13 marks the postures that exceed a torque limit (sat7's A and B above ~600 kg).
+grep -q "exceeds a torque limit" "$out/release_7dof/fig13.svg" || { echo "fig13.svg: no torque-limit markers" >&2; exit 1; }
 # --urdf/--frame on another robot: the two-arm satellite, left hand.
 cargo run --release --quiet --example release_7dof -- --urdf crates/spacearm-model/tests/data/two_arm.urdf --frame left_tool --out "$out/release_two_arm" > "$out/release_two_arm.txt"
 cargo run --release --quiet --example free_flying > "$out/free_flying.txt"
@@ -60,6 +62,54 @@ assert rows["IME length"]["ime_along_brake"] >= a["ime_along_brake"] - 1e-9
 print("capture_7dof.json: each objective no worse than posture A, grasp pose held")
 PY
 echo "examples: 4 passed, 0 failed"
+
+# The examples' command lines (clap): --help exits 0 and lists every option with its default;
+# an unknown option or a value the parser rejects exits 2 naming it.
+cli_checks=0
+# expect_exit CODE NAME ARGS...: runs example NAME with ARGS (stdout and stderr to
+# $out/cli.log) and fails unless it exits with CODE.
+expect_exit() {
+  local want=$1 name=$2 got=0
+  shift 2
+  cargo run --release --quiet --example "$name" -- "$@" > "$out/cli.log" 2>&1 || got=$?
+  if [ "$got" -ne "$want" ]; then
+    echo "$name $*: exit status $got, expected $want" >&2
+    cat "$out/cli.log" >&2
+    exit 1
+  fi
+  cli_checks=$((cli_checks + 1))
+}
+# expect_output TEXT...: every TEXT is in $out/cli.log (the last expect_exit's output).
+expect_output() {
+  local t
+  for t in "$@"; do
+    grep -qF -- "$t" "$out/cli.log" || { echo "missing in the output: $t" >&2; cat "$out/cli.log" >&2; exit 1; }
+  done
+}
+expect_exit 0 release_7dof --help
+expect_output "Usage: release_7dof" "--out <DIR>" "[default: target/figures/release_7dof]" "--json" "--urdf <PATH>" \
+  "--frame <NAME>" "--qa <ANGLES>" "--qb <ANGLES>" "--builtin" "--no-optimize" \
+  "--min-sigma <S>" "[default: 0.1]" "--starts <N>" "[default: 8]"
+expect_exit 2 release_7dof --bogus
+expect_output "'--bogus'"
+expect_exit 2 release_7dof --starts abc
+expect_output "'abc'" "--starts"
+expect_exit 2 release_7dof --qa 1,x
+expect_output "'1,x'" "--qa"
+expect_exit 2 release_7dof --min-sigma -1
+expect_output "'-1'" "--min-sigma"
+expect_exit 2 release_7dof --builtin --urdf examples/models/sat7.urdf
+expect_exit 0 jumping_leg --help
+expect_output "Usage: jumping_leg" "--out <DIR>" "[default: target/figures/jumping_leg]" "--json" "--urdf <PATH>"
+expect_exit 2 jumping_leg --bogus
+expect_output "'--bogus'"
+expect_exit 0 capture_7dof --help
+expect_output "Usage: capture_7dof" "--json" "--starts <N>" "[default: 16]"
+expect_exit 2 capture_7dof --bogus
+expect_output "'--bogus'"
+expect_exit 2 capture_7dof --starts abc
+expect_output "'abc'" "--starts"
+echo "example command lines: $cli_checks passed, 0 failed"
 
 echo "== Python wheel: build with maturin into target/venv, pytest against Pinocchio =="
 bash scripts/test-python.sh
