@@ -162,7 +162,7 @@ fn limits_in_the_payload_mass() {
     let mfe = mfe_at(&model, &mut data, &q, &task, ImeVariant::Paper).unwrap();
     let (com, inertia) = random_payload(&mut rng, 1.0);
     let small = Payload::new(1e-6, com, inertia * 1e-6).unwrap();
-    let big = Payload::new(1e9, com, inertia * 1e9).unwrap();
+    let big = Payload::new(1e12, com, inertia * 1e12).unwrap();
     let ime_small = ime_at(&model, &mut data, &q, &task, &small, ImeVariant::Paper).unwrap();
     let ime_big = ime_at(&model, &mut data, &q, &task, &big, ImeVariant::Paper).unwrap();
     let ff = free_flying(&model, &mut data, &q, hand).unwrap();
@@ -177,7 +177,7 @@ fn limits_in_the_payload_mass() {
         let f_len = ime_small.length_along(&dir).unwrap();
         assert!((f_len - a_len * f.norm()).abs() <= 1e-5 * f_len, "{f_len} vs {}", a_len * f.norm());
         let m = mfe.length_along(&d).unwrap();
-        assert!((ime_big.length_along(&d).unwrap() - m).abs() <= 1e-6 * m);
+        assert!((ime_big.length_along(&d).unwrap() - m).abs() <= 1e-6 * m, "{} vs {m}", ime_big.length_along(&d).unwrap());
         let fixed = 1.0 / (&jt * &d).component_div(&l).norm();
         assert!(m < fixed, "orbit MFE {m} must be below the fixed-base formula {fixed}");
     }
