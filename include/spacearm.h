@@ -165,6 +165,15 @@ int sa_model_frame_id(const sa_model *model, const char *name, size_t *out);
 // `model` NULL or live, `out` NULL or `out_len` writable doubles.
 int sa_model_effort_limits(const sa_model *model, double *out, size_t out_len);
 
+// Sets the gravity (3 doubles, m/s^2, world frame) every algorithm uses with `model`, e.g.
+// zero for a fixed-base arm studied in orbit. Defaults: [0, 0, -9.81] for a fixed base, zero
+// for a floating one. Data objects made for the model stay valid. Not thread-safe with calls
+// that use the model at the same time.
+//
+// # Safety
+// `model` NULL or live and not used by another thread now; `gravity` NULL or 3 doubles.
+int sa_model_set_gravity(sa_model *model, const double *gravity);
+
 // Allocates every work buffer for `model` (base pose identity). The
 // only allocation the dynamics calls need. On failure `*out` is set to NULL.
 //

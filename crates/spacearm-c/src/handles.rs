@@ -10,7 +10,7 @@ use spacearm_capability::ImeWorkspace;
 use spacearm_dynamics::Data;
 use spacearm_model::{Base, FrameId, Model};
 
-use crate::buffers::{c_str, fixed_input, output};
+use crate::buffers::{c_str, check_finite, fixed_input, output};
 use crate::status::{Failure, SA_ERR_ARGUMENT, fail, guard, null};
 
 /// An immutable robot model (opaque). Made by `sa_model_from_urdf_file` or
@@ -26,12 +26,10 @@ pub struct sa_model {
 pub struct sa_data {
     /// The Rust work buffers (kinematics, dynamics, free-flying terms, base pose).
     pub(crate) data: Data,
-    /// The model's nq, nv and frame count, to check that a data is used with its model.
+    /// The model's nq and nv (buffer sizes of the calls; the pairing is checked by model id).
     pub(crate) nq: usize,
     /// See `nq`.
     pub(crate) nv: usize,
-    /// See `nq`.
-    pub(crate) nframes: usize,
     /// Q* (n x 6) of the last `sa_q_star`, copied out to the caller.
     pub(crate) q_star: DMatrix<f64>,
     /// The IME buffers of the last `sa_free_flying_ime` task (frame, limits), made on its first
@@ -59,20 +57,9 @@ pub(crate) unsafe fn pair<'a>(m: *const sa_model, d: *mut sa_data) -> Result<(&'
     let model = unsafe { model_ref(m)? };
     // SAFETY: a non-null `d` is a live `sa_data` used by this thread only (caller's contract).
     let data = unsafe { d.as_mut() }.ok_or_else(|| null("data"))?;
-    if data.nq != model.nq() || data.nv != model.nv() || data.nframes != model.frames().len() {
-        return Err(fail(
-            SA_ERR_ARGUMENT,
-            format!(
-                "data was made for another model (nq {}, nv {}, {} frames; this model: nq {}, nv {}, {} frames)",
-                data.nq,
-                data.nv,
-                data.nframes,
-                model.nq(),
-                model.nv(),
-                model.frames().len()
-            ),
-        ));
-    }
+    // The data is tied to the model it was made for (its ModelId), not to its sizes: a model of
+    // the same sizes but other inertias is refused (DynamicsError::DataMismatch → SA_ERR_ARGUMENT).
+    data.data.check(model)?;
     Ok((model, data))
 }
 
@@ -239,6 +226,26 @@ pub unsafe extern "C" fn sa_model_effort_limits(model: *const sa_model, out: *mu
     })
 }
 
+/// Sets the gravity (3 doubles, m/s^2, world frame) every algorithm uses with `model`, e.g.
+/// zero for a fixed-base arm studied in orbit. Defaults: [0, 0, -9.81] for a fixed base, zero
+/// for a floating one. Data objects made for the model stay valid. Not thread-safe with calls
+/// that use the model at the same time.
+///
+/// # Safety
+/// `model` NULL or live and not used by another thread now; `gravity` NULL or 3 doubles.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sa_model_set_gravity(model: *mut sa_model, gravity: *const f64) -> c_int {
+    guard(|| {
+        // SAFETY: contract.
+        let m = unsafe { model.as_mut() }.ok_or_else(|| null("model"))?;
+        // SAFETY: contract.
+        let g = unsafe { fixed_input::<3>("gravity", gravity)? };
+        check_finite("gravity", &g)?;
+        m.model.set_gravity(nalgebra::Vector3::from(g))?;
+        Ok(())
+    })
+}
+
 // ---------------------------------------------------------------------------------------------
 // Data.
 
@@ -255,15 +262,8 @@ pub unsafe extern "C" fn sa_data_new(model: *const sa_model, out: *mut *mut sa_d
         *out = std::ptr::null_mut();
         // SAFETY: contract.
         let model = unsafe { model_ref(model)? };
-        let d = sa_data {
-            data: Data::new(model),
-            nq: model.nq(),
-            nv: model.nv(),
-            nframes: model.frames().len(),
-            q_star: DMatrix::zeros(model.nq(), 6),
-            ime: None,
-            direction: DVector::zeros(6),
-        };
+        let d =
+            sa_data { data: Data::new(model), nq: model.nq(), nv: model.nv(), q_star: DMatrix::zeros(model.nq(), 6), ime: None, direction: DVector::zeros(6) };
         *out = Box::into_raw(Box::new(d));
         Ok(())
     })

@@ -484,3 +484,55 @@ fn free_flying_errors() {
     free(model, data);
     free(fm, fd);
 }
+
+/// A data object is tied to the model it was made for, not to its sizes: sat7's data with a
+/// model of the same sizes but 40 kg links is refused (it used to return sat7's M[6][6] and IME),
+/// with the same model it works, and `sa_model_set_gravity` keeps the pairing.
+#[test]
+fn data_of_a_same_size_model_is_refused() {
+    let (model, data) = load(1);
+    let heavy_xml = std::fs::read_to_string(SAT7).unwrap().replace("<mass value=\"10.0\"", "<mass value=\"40.0\"");
+    let xml = CString::new(heavy_xml).unwrap();
+    let mut heavy = ptr::null_mut();
+    let q = POSTURE_A;
+    let mut m = vec![0.0; 169];
+    // SAFETY: live handles, buffers of the stated lengths.
+    unsafe {
+        assert_eq!(sa_model_from_urdf_string(xml.as_ptr(), 1, &mut heavy), SA_OK, "{}", last_error());
+        let mut heavy_data = ptr::null_mut();
+        assert_eq!(sa_data_new(heavy, &mut heavy_data), SA_OK);
+        expect(sa_crba(heavy, data, q.as_ptr(), 7, m.as_mut_ptr(), 169), SA_ERR_ARGUMENT, "was made for another model");
+        let mut light_m = vec![0.0; 169];
+        assert_eq!(sa_crba(model, data, q.as_ptr(), 7, light_m.as_mut_ptr(), 169), SA_OK);
+        assert_eq!(sa_crba(heavy, heavy_data, q.as_ptr(), 7, m.as_mut_ptr(), 169), SA_OK);
+        assert!(m[6 * 13 + 6] > 3.0 * light_m[6 * 13 + 6], "the heavy arm's M[6][6] {} vs {}", m[6 * 13 + 6], light_m[6 * 13 + 6]);
+        let payload = cube_payload(100.0);
+        let mut semi = [0.0; 6];
+        let code = sa_free_flying_ime(
+            heavy,
+            data,
+            q.as_ptr(),
+            7,
+            hand(heavy),
+            &payload,
+            ptr::null(),
+            0,
+            SA_IME_PAPER,
+            semi.as_mut_ptr(),
+            ptr::null_mut(),
+            ptr::null(),
+            ptr::null_mut(),
+        );
+        expect(code, SA_ERR_ARGUMENT, "was made for another model");
+        // Gravity: set on the model, the data stays paired; a NaN is refused as non-finite.
+        let g = [0.0, 0.0, -1.62];
+        assert_eq!(sa_model_set_gravity(heavy, g.as_ptr()), SA_OK);
+        assert_eq!(sa_crba(heavy, heavy_data, q.as_ptr(), 7, m.as_mut_ptr(), 169), SA_OK);
+        let bad = [0.0, f64::NAN, 0.0];
+        expect(sa_model_set_gravity(heavy, bad.as_ptr()), SA_ERR_NON_FINITE, "gravity");
+        expect(sa_model_set_gravity(heavy, ptr::null()), SA_ERR_NULL, "gravity");
+        sa_data_free(heavy_data);
+        sa_model_free(heavy);
+    }
+    free(model, data);
+}

@@ -12,7 +12,7 @@ pub enum DynamicsError {
     NonFinite { arg: &'static str, index: usize, value: f64 },
     #[error("frame id {0} is out of range for this model")]
     BadFrameId(usize),
-    #[error("this Data was made for model {data_model}, not for model {model}; make one with model.data()")]
+    #[error("this Data was made for another model ({data_model}), not for model {model}; make one with model.data()")]
     DataMismatch { data_model: String, model: String },
     #[error("{what} is not positive definite (pivot {pivot} is {value:e}); {hint}")]
     NotPositiveDefinite { what: &'static str, pivot: usize, value: f64, hint: &'static str },
