@@ -67,15 +67,17 @@ def main() -> None:
         hand = robot.frame_placement(q, frame)
         rot = hand[:3, :3]
         ff = robot.free_flying(q, frame)
-        # Fig. 12: the 6-D IME with the 100 kg payload, its x-z force section.
-        ime = robot.ime(q, frame, payload_in_hand(FIG12_MASS).in_world(rot))
+        # Fig. 12: the 6-D IME with the 100 kg payload (hand frame: ime turns it with the hand),
+        # its x-z force section.
+        ime = robot.ime(q, frame, payload_in_hand(FIG12_MASS))
         xz = ime.section(["vx", "vz"])
         # Fig. 13: τ = Q* W V̇_h for each mass.
         taus, eff, ratio = [], [], []
         for m in masses:
-            w = payload_in_hand(m).in_world(rot).spatial_inertia()
+            payload = payload_in_hand(m)
+            w = payload.spatial_inertia(rot)  # world-aligned at the hand point (docs/theory.md §4.3)
             f_h = w @ ACCEL  # Eq. 29
-            tau = ff.q_star(w) @ f_h  # Eq. 35
+            tau = ff.q_star(payload) @ f_h  # Eq. 35
             taus.append(tau)
             eff.append(np.linalg.norm(f_h[:3]) / np.abs(tau).sum())
             ratio.append(np.max(np.abs(tau) / robot.effort_limits))
@@ -96,9 +98,9 @@ def main() -> None:
     # The release: hold τ for 1 s with the 100 kg payload, release, fly on for 1 s.
     sims = {}
     for name, p in per_posture.items():
-        rot = robot.frame_placement(p["q"], frame)[:3, :3]
-        payload = payload_in_hand(FIG12_MASS).in_world(rot)
-        tau = robot.free_flying(p["q"], frame).q_star(payload) @ (payload.spatial_inertia() @ ACCEL)
+        ff = robot.free_flying(p["q"], frame)
+        payload = payload_in_hand(FIG12_MASS)  # the simulator, too, takes it in the hand frame
+        tau = ff.q_star(payload) @ (payload.spatial_inertia(ff.hand_rotation) @ ACCEL)
         tr = robot.simulate(2.0, 1e-3, q=p["q"], torque=tau, payload=payload, frame=frame, release_time=1.0, record_every=10)
         sims[name] = tr
         v_release = tr.payload_twist[~tr.attached][0, :3]

@@ -1,6 +1,6 @@
 """Type stubs of the Rust extension ``spacearm._spacearm`` (crates/spacearm-python).
 
-Conventions (SPEC §0): SI units and radians; twists ``[v; w]`` and wrenches ``[f; n]``, linear
+Conventions (docs/theory.md §0): SI units and radians; twists ``[v; w]`` and wrenches ``[f; n]``, linear
 first; frame Jacobians world-aligned at the frame origin. A floating base has ``nv = 6 + nq``,
 the base twist (base frame) first; ``q`` always holds the ``nq`` joint positions only.
 Array arguments accept any float64 array-like (integer arrays are cast); wrong shapes,
@@ -32,11 +32,17 @@ class SingularError(ValueError):
     """The quantity does not exist at this posture (singular Jacobian, matrix not positive definite)."""
 
 class Payload:
-    """A rigid payload held at the hand.
+    """A rigid payload held at the hand, described in the frame that holds it (the hand frame).
 
-    ``mass`` in kg (> 0); ``com`` the offset of its centre of mass from the hand point in m
-    (default 0); ``inertia`` its rotational inertia about the CoM in kg·m², a (3, 3) matrix or
-    (3,) principal moments (default 0: a point mass). World axes (see ``in_world``).
+    ``mass`` in kg (> 0); ``com`` the offset of its centre of mass from the hand frame's origin
+    in m (default 0); ``inertia`` its rotational inertia about the CoM in kg·m², a (3, 3) matrix
+    or (3,) principal moments (default 0: a point mass); both in HAND axes, so the description
+    does not change as the arm moves. Every call that takes a payload and a posture (``ime``,
+    ``ime_batch``, ``simulate``, ``optimize_release``/``optimize_capture``, the ``FreeFlying``
+    methods) rotates it into world axes at that posture itself: ``c = R c_h``,
+    ``I_c = R I_h Rᵀ``, R the hand frame's world rotation (docs/theory.md §4.3). A world-axes
+    description ``c_w``, ``I_w`` at a posture is the payload ``com = Rᵀ c_w``,
+    ``inertia = Rᵀ I_w R``.
     """
 
     def __init__(self, mass: float, com: Optional[ArrayLike] = None, inertia: Optional[ArrayLike] = None) -> None: ...
@@ -45,14 +51,17 @@ class Payload:
         """Mass, kg."""
     @property
     def com(self) -> F64:
-        """CoM offset from the hand point (3,), world axes, m."""
+        """CoM offset from the hand frame's origin (3,), hand axes, m."""
     @property
     def inertia(self) -> F64:
-        """Rotational inertia about the CoM (3, 3), world axes, kg·m²."""
-    def spatial_inertia(self) -> F64:
-        """``W`` (6, 6), the spatial inertia about the hand point (kg, kg·m, kg·m²)."""
-    def in_world(self, rotation: ArrayLike) -> "Payload":
-        """The payload with ``com``/``inertia`` read in the hand frame of world rotation ``rotation`` (3, 3)."""
+        """Rotational inertia about the CoM (3, 3), hand axes, kg·m²."""
+    def spatial_inertia(self, rotation: Optional[ArrayLike] = None) -> F64:
+        """``W = [[m I, −m c×], [m c×, I_c − m c× c×]]`` (6, 6), the spatial inertia about the
+        hand point (kg, kg·m, kg·m²): in hand axes, or, given the hand frame's world rotation
+        ``rotation`` (3, 3; world ← hand, e.g. ``FreeFlying.hand_rotation`` or
+        ``frame_placement(q, frame)[:3, :3]``), world-aligned at the hand point with
+        ``c = R c_h``, ``I_c = R I_h Rᵀ``, as the free-flying quantities use it. ``ValueError``
+        if ``rotation`` is not a rotation matrix."""
 
 class Ellipsoid:
     """A capability set ``{x : |A x + c| <= 1}`` at one posture: IME/MFE in wrench space (N, N·m),
@@ -128,7 +137,8 @@ class EllipsoidBatch:
     def __len__(self) -> int: ...
 
 class FreeFlying:
-    """Free-flying quantities of one hand frame at one posture (SPEC §4), world axes."""
+    """Free-flying quantities of one hand frame at one posture (docs/theory.md §4), world axes at
+    the hand point."""
 
     @property
     def J_star(self) -> F64:
@@ -155,15 +165,23 @@ class FreeFlying:
     def hand_point(self) -> F64:
         """The hand frame's origin (3,), m."""
     @property
+    def hand_rotation(self) -> F64:
+        """The hand frame's rotation in the world (3, 3; world ← hand) at this posture: a
+        hand-frame payload has ``c = R c_h``, ``I_c = R I_h Rᵀ`` here."""
+    @property
     def frame(self) -> str: ...
     def hb_inv_hbm(self) -> F64:
         """``H_b⁻¹ H_bm`` (6, nq)."""
     def effective_payload(self, W: Union[Payload, ArrayLike]) -> F64:
-        """``W·S = W − W (K + W)⁻¹ W`` (6, 6)."""
+        """``W·S = W − W (K + W)⁻¹ W`` (6, 6). ``W``: a ``Payload`` (hand frame, rotated by
+        ``hand_rotation``: ``W = payload.spatial_inertia(hand_rotation)``) or a (6, 6) spatial
+        inertia taken as already world-aligned at the hand point."""
     def s_matrix(self, W: Union[Payload, ArrayLike]) -> F64:
-        """``S = (K + W)⁻¹ K`` (6, 6)."""
+        """``S = (K + W)⁻¹ K`` (6, 6): the hand accelerates by ``S J* φ̈`` at rest. ``W`` as in
+        ``effective_payload``."""
     def q_star(self, W: Union[Payload, ArrayLike]) -> F64:
-        """``Q*`` (nq, 6): ``τ = Q* F_h`` at rest in orbit."""
+        """``Q*`` (nq, 6): ``τ = Q* F_h`` at rest in orbit, ``F_h = W V̇_h`` the wrench on the
+        payload. ``W`` as in ``effective_payload``."""
     def lambda_star(self) -> F64:
         """``Λ* = (J* H*⁻¹ J*ᵀ)⁻¹`` (6, 6)."""
 
@@ -215,11 +233,11 @@ class Trajectory:
     payload_position: F64
     """(n, 3) released payload frame origin, m"""
     payload_orientation: F64
-    """(n, 4)"""
+    """(n, 4) [x, y, z, w], world ← payload frame (the hand frame's at the release)"""
     payload_twist: F64
     """(n, 6) world-aligned at the payload frame origin"""
     payload_com: F64
-    """(n, 3) m"""
+    """(n, 3) its CoM in the world, m"""
     release_time: Optional[float]
     def __len__(self) -> int: ...
 
@@ -305,7 +323,9 @@ class Robot:
         variant: Variant = "paper",
         qd: Optional[ArrayLike] = None,
     ) -> Ellipsoid:
-        """Impedance Matching Ellipsoid in wrench space (N, N·m). Floating base: at rest in orbit with ``J*``, ``H*``, ``W·S``."""
+        """Impedance Matching Ellipsoid in wrench space (N, N·m). ``payload``: a hand-frame
+        ``Payload`` (rotated into world axes at ``q``) or a mass in kg (a point mass at the hand
+        point). Floating base: at rest in orbit with ``J*``, ``H*``, ``W·S``."""
     def dme(
         self, q: ArrayLike, frame: str, torque_limits: TorqueLimits = None, axes: Axes = None, variant: Variant = "paper", qd: Optional[ArrayLike] = None
     ) -> Ellipsoid:
@@ -323,7 +343,8 @@ class Robot:
         direction: Optional[ArrayLike] = None,
         on_error: OnError = "raise",
     ) -> EllipsoidBatch:
-        """``ime`` over (k, nq) postures in parallel, GIL released; equal to a loop of ``ime``."""
+        """``ime`` over (k, nq) postures in parallel, GIL released; equal to a loop of ``ime``
+        (the hand-frame ``payload`` is rotated with the hand at each posture)."""
     def dme_batch(
         self,
         qs: ArrayLike,
@@ -369,13 +390,14 @@ class Robot:
     ) -> Trajectory:
         """Free-floating RK4 simulation (floating base) for ``duration`` s at steps ``dt``;
         ``torque`` is None, (nq,), (steps, nq) or ``torque(t, q, qd)``; a ``payload`` held at
-        ``frame`` is released at ``release_time`` s."""
+        ``frame`` (a hand-frame ``Payload``, welded to that frame as it moves, or a mass in kg)
+        is released at ``release_time`` s."""
     def to_urdf(self) -> str:
         """The model as URDF (no geometry)."""
 
 
 class OptimizeResult:
-    """The answer of ``optimize_release`` / ``optimize_capture`` (SPEC §5)."""
+    """The answer of ``optimize_release`` / ``optimize_capture`` (docs/theory.md §5)."""
 
     @property
     def status(self) -> str:
@@ -455,6 +477,7 @@ def optimize_capture(
     base_accel_bound: float | None = None,
     progress: Callable[[int, int], object] | None = None,
 ) -> OptimizeResult:
-    """Best posture for catching ``target`` at the grasp pose while braking it along
+    """Best posture for catching ``target`` (a hand-frame ``Payload`` or a mass in kg, as held
+    once grasped) at the grasp pose while braking it along
     ``-approach`` (``deceleration`` m/s², or ``relative_velocity`` m/s within ``stop_time`` s).
     ``objective``: "torque", "effective_mass" (dᵀ(W·S)d along the approach) or "ime_length"."""

@@ -151,6 +151,26 @@ def twins():
     return get
 
 
+# --- payloads: hand frame <-> world axes ------------------------------------------------------
+
+
+def hand_rotation(robot, q, frame: str) -> np.ndarray:
+    """R (3, 3; world <- hand): the rotation of `frame` in the world at `q`, by forward kinematics."""
+    return np.asarray(robot.frame_placement(q, frame))[:3, :3]
+
+
+def payload_in_hand(robot, q, frame: str, mass: float, com_world, inertia_world) -> spacearm.Payload:
+    """The hand-frame `Payload` whose world-axes description at posture `q` is `com_world`
+    (offset from the hand point, m) and `inertia_world` (about the CoM, (3, 3) or principal
+    moments along the world axes): c_h = Rᵀ c_w, I_h = Rᵀ I_w R (docs/theory.md §4.3)."""
+    r = hand_rotation(robot, q, frame)
+    i_w = np.asarray(inertia_world, dtype=float)
+    if i_w.shape == (3,):
+        i_w = np.diag(i_w)
+    i_h = r.T @ i_w @ r
+    return spacearm.Payload(mass, com=r.T @ np.asarray(com_world, dtype=float), inertia=0.5 * (i_h + i_h.T))
+
+
 # --- agreement recorder ---------------------------------------------------------------------
 
 _AGREEMENT: dict = defaultdict(float)

@@ -94,12 +94,26 @@ def test_payload():
     w = p.spatial_inertia()
     np.testing.assert_array_equal(w, np.diag([2.0, 2, 2, 0, 0, 0]))
     p2 = spacearm.Payload(2.0, com=(0.0, 0.0, 0.5), inertia=np.diag([1.0, 1.0, 1.5]))
-    rot = np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]])
-    pw = p2.in_world(np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]))
-    np.testing.assert_allclose(pw.com, [0, -0.5, 0], atol=1e-15)
+    # spatial_inertia(R): world-aligned at the hand point, c = R c_h, I_c = R I_h Rᵀ
+    # (docs/theory.md §4.3), against W built by hand: c = (0, -0.5, 0), I_c = diag(1, 1.5, 1).
+    rot = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])
+    cx = np.array([[0.0, 0, -0.5], [0, 0, 0], [0.5, 0, 0]])  # (0, -0.5, 0)×
+    w_world = np.zeros((6, 6))
+    w_world[:3, :3] = 2.0 * np.eye(3)
+    w_world[:3, 3:] = -2.0 * cx
+    w_world[3:, :3] = 2.0 * cx
+    w_world[3:, 3:] = np.diag([1.0, 1.5, 1.0]) - 2.0 * cx @ cx
+    np.testing.assert_allclose(p2.spatial_inertia(rot), w_world, rtol=0, atol=1e-15)
+    # Without a rotation, hand axes: c_h = (0, 0, 0.5), I_h = diag(1, 1, 1.5).
+    ch = np.array([[0.0, -0.5, 0], [0.5, 0, 0], [0, 0, 0]])
+    w_hand = np.block([[2.0 * np.eye(3), -2.0 * ch], [2.0 * ch, np.diag([1.0, 1.0, 1.5]) - 2.0 * ch @ ch]])
+    np.testing.assert_allclose(p2.spatial_inertia(), w_hand, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(p2.spatial_inertia(np.eye(3)), w_hand, rtol=0, atol=1e-15)
+    # The payload itself keeps its hand-frame description.
+    assert p2.com.tolist() == [0, 0, 0.5]
+    assert not hasattr(p2, "in_world")
     assert spacearm.Payload(1.0, inertia=[1, 2, 2]).inertia.tolist() == [[1, 0, 0], [0, 2, 0], [0, 0, 2]]
     assert "Payload(mass=2" in repr(p2)
-    del rot
 
 
 def test_ellipsoid_queries():

@@ -158,8 +158,9 @@ def test_bad_payloads():
         with pytest.raises(ValueError, match=match):
             spacearm.Payload(**kwargs)
     p = spacearm.Payload(1.0)
-    with pytest.raises(ValueError, match="rotation"):
-        p.in_world(np.eye(3) * 2)
+    for bad in (np.eye(3) * 2, np.diag([1.0, 1.0, -1.0]), np.eye(2), np.full((3, 3), np.nan)):
+        with pytest.raises(ValueError, match="rotation"):
+            p.spatial_inertia(bad)
 
 
 def test_bad_payload_arguments(sat):

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import spacearm
-from conftest import SAT7
-from test_ime import effective_on_axes, np_ellipsoid, np_torque_map, torque_optimal
+from conftest import SAT7, payload_in_hand
+from test_ime import effective_on_axes, np_ellipsoid, np_torque_map, spatial_inertia, torque_optimal
 
 AX3 = ["vx", "vy", "vz"]
 
@@ -20,8 +20,9 @@ def sat():
     return spacearm.Robot.from_urdf(SAT7, base="floating")
 
 
-def reference(r, q, frame, payload, axes, limits, variant, kind="ime"):
-    """radii, axes, index of the set from numpy on r.free_flying(q, frame)."""
+def reference(r, q, frame, w, axes, limits, variant, kind="ime"):
+    """radii, axes, index of the set from numpy on r.free_flying(q, frame); `w` the payload's
+    spatial inertia about the hand point in world axes (6, 6)."""
     ff = r.free_flying(q, frame)
     idx = list(range(6)) if axes is None else [spacearm.AXES.index(a) for a in axes]
     js, hs, k = ff.J_star[idx], ff.H_star, ff.K
@@ -31,7 +32,6 @@ def reference(r, q, frame, payload, axes, limits, variant, kind="ime"):
         a = q_mat / limits[:, None]
     else:
         if kind == "ime":
-            w = payload.spatial_inertia()
             mp = effective_on_axes(w - w @ np.linalg.solve(k + w, w), idx)
         else:
             mp = effective_on_axes(k, idx)
@@ -50,13 +50,16 @@ def close(x, y, tol=1e-9):
 @pytest.mark.parametrize("variant", ["paper", "torque_optimal"])
 def test_fast_ime_equals_numpy_on_the_robots_own_terms(sat, axes, variant):
     rng = np.random.default_rng(5)
-    rigid = spacearm.Payload(100.0, com=[0.1, -0.2, 0.25], inertia=[9.0, 10.0, 11.0])
+    # World axes at each posture (the Payload is its hand-frame description there).
+    com_w, inertia_w = np.array([0.1, -0.2, 0.25]), np.diag([9.0, 10.0, 11.0])
+    w = spatial_inertia(100.0, com_w, inertia_w)
     limits = sat.effort_limits
     for _ in range(4):
         q = rng.uniform(-2.5, 2.5, sat.nq)
+        rigid = payload_in_hand(sat, q, "hand", 100.0, com_w, inertia_w)
         for kind in ("ime", "mfe", "dme"):
             e = getattr(sat, kind)(q, "hand", rigid, axes=axes, variant=variant) if kind == "ime" else getattr(sat, kind)(q, "hand", axes=axes, variant=variant)
-            radii, ax, index = reference(sat, q, "hand", rigid, axes, limits, variant, kind)
+            radii, ax, index = reference(sat, q, "hand", w, axes, limits, variant, kind)
             close(e.radii, radii)
             close(e.axes, ax, 1e-7)
             close(e.index, index)
@@ -69,7 +72,7 @@ def test_point_mass_payload_on_force_axes_and_moment_axes(sat):
     for _ in range(3):
         q = rng.uniform(-2.5, 2.5, sat.nq)
         e = sat.ime(q, "hand", point, axes=AX3)
-        radii, ax, index = reference(sat, q, "hand", point, AX3, sat.effort_limits, "paper")
+        radii, ax, index = reference(sat, q, "hand", point.spatial_inertia(), AX3, sat.effort_limits, "paper")
         close(e.radii, radii)
         close(e.index, index)
         # A bare mass means a point mass too.

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import spacearm
+from conftest import payload_in_hand
 
 LEG_Q = np.radians([45.0, 90.0])  # paper Fig. 3
 
@@ -258,11 +259,14 @@ def test_sat7_free_flying_ime(twins, agree, axes, variant):
     r = t.robot
     idx = list(range(6)) if axes is None else [spacearm.AXES.index(a) for a in axes]
     rng = np.random.default_rng(11)
-    payload = spacearm.Payload(100.0, com=[0.3, 0.1, -0.2], inertia=[8.0, 10.0, 12.0])
-    w = spatial_inertia(100.0, payload.com, payload.inertia)
+    # World axes at each posture: CoM offset (0.3, 0.1, -0.2) m, principal moments 8, 10, 12 kg·m²
+    # along the world axes; the Payload is its hand-frame description there (docs/theory.md §4.3).
+    com_w, inertia_w = np.array([0.3, 0.1, -0.2]), np.diag([8.0, 10.0, 12.0])
+    w = spatial_inertia(100.0, com_w, inertia_w)
     limits = r.effort_limits
     for _ in range(3):
         q = t.random_q(rng)
+        payload = payload_in_hand(r, q, "hand", 100.0, com_w, inertia_w)
         ref = free_flying_reference(t, q, "hand")
         js, hs, k = ref["J_star"][idx], ref["H_star"], ref["K"]
         ws = w - w @ np.linalg.solve(k + w, w)  # W·S (Eq. 31)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import spacearm
+from test_ime import spatial_inertia
 
 A = np.array([0.0, -2.3, 0.0, 2.3, 0.0, 0.0, 0.0])
 PUSH = np.array([0.1, 0, 0, 0, 0, 0.0])
@@ -22,8 +23,10 @@ def cube(mass):
 
 
 def world_inertia(robot, q, payload):
+    """W world-aligned at the hand point at posture q, built in numpy from the hand-frame payload:
+    c = R c_h, I_c = R I_h Rᵀ (docs/theory.md §4.3)."""
     r = robot.frame_placement(q, "hand")[:3, :3]
-    return payload.in_world(r).spatial_inertia()
+    return spatial_inertia(payload.mass, r @ payload.com, r @ payload.inertia @ r.T)
 
 
 def test_release_torques_satisfy_the_free_flying_equations(sat7):

@@ -46,20 +46,28 @@ pub(crate) fn dynamics_error(e: DynamicsError) -> PyErr {
     }
 }
 
-/// An error of a capability computation.
+/// The `argument` field with which `spacearm-capability` reports the payload's inertia on the
+/// task axes (`CapabilityError::NotPositiveDefinite { argument }`): a `&'static str` identifier
+/// of the error value, matched as a constant pattern of the variant, never the message text.
+const PAYLOAD_ARGUMENT: &str = "payload";
+
+/// An error of a capability computation, mapped by its variant (and, for
+/// `NotPositiveDefinite`, by which argument it names): the payload's inertia is the caller's
+/// input (`ValueError` naming `payload`); a computed matrix that is not positive definite, a
+/// singular Jacobian or a numerical failure means the set does not exist at this posture
+/// (`SingularError`); anything else is a bad argument (`ValueError`).
 pub(crate) fn capability_error(e: CapabilityError) -> PyErr {
-    let msg = e.to_string();
     match e {
-        CapabilityError::NotPositiveDefinite { argument: "payload" } => value_error(
+        CapabilityError::NotPositiveDefinite { argument: PAYLOAD_ARGUMENT } => value_error(
             "payload",
             "its inertia on the task axes is not positive definite (a point mass has no rotational inertia: give the Payload an \
              inertia, or ask force axes only, e.g. axes=[\"vx\", \"vy\", \"vz\"])",
         ),
-        CapabilityError::SingularJacobian { .. } | CapabilityError::NotPositiveDefinite { .. } | CapabilityError::Numerical { .. } => {
-            SingularError::new_err(msg)
+        e @ (CapabilityError::SingularJacobian { .. } | CapabilityError::NotPositiveDefinite { .. } | CapabilityError::Numerical { .. }) => {
+            SingularError::new_err(e.to_string())
         }
         CapabilityError::Dynamics(d) => dynamics_error(d),
-        _ => PyValueError::new_err(msg),
+        other => PyValueError::new_err(other.to_string()),
     }
 }
 

@@ -1,5 +1,5 @@
 //! `spacearm.FreeFlying`: the free-flying quantities of one hand frame at one posture
-//! (SPEC §4.1–4.4).
+//! (docs/theory.md §4.1–4.4).
 
 use nalgebra::DMatrix;
 use numpy::{PyArray1, PyArray2};
@@ -91,14 +91,16 @@ impl FreeFlying {
     /// The effective payload `W·S = W − W (K + W)⁻¹ W` (6, 6) for a payload `W`: a
     /// `spacearm.Payload` (hand frame, rotated with the hand at this posture) or a (6, 6) spatial
     /// inertia about the hand point in world axes. The payload as the joints feel it
-    /// (SPEC §4.4, Eqs. 26–31).
+    /// (docs/theory.md §4.4, Eqs. 26–31).
     #[allow(non_snake_case)]
     fn effective_payload<'py>(&self, py: Python<'py>, W: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let w = spatial_inertia_arg(W, "W", &self.inner.hand_rotation)?;
         na_out(py, &effective_payload(&self.inner, &w).map_err(dynamics_error)?)
     }
 
-    /// `S = (K + W)⁻¹ K` (6, 6): the hand's acceleration at rest is `S J* φ̈` (Eq. 30).
+    /// `S = (K + W)⁻¹ K` (6, 6): the hand's acceleration at rest is `S J* φ̈` (Eq. 30). `W` as
+    /// in `effective_payload`: a hand-frame `Payload` (rotated with the hand at this posture) or a
+    /// (6, 6) world-aligned spatial inertia about the hand point.
     #[allow(non_snake_case)]
     fn s_matrix<'py>(&self, py: Python<'py>, W: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let w = spatial_inertia_arg(W, "W", &self.inner.hand_rotation)?;
@@ -106,7 +108,9 @@ impl FreeFlying {
     }
 
     /// `Q*` (nq, 6): `τ = Q* F_h` at rest in orbit, the joint torques (N·m) that make the hand
-    /// exert the wrench `F_h` on a payload `W` (Eqs. 33–35).
+    /// exert the wrench `F_h` on a payload `W` (Eqs. 33–35; docs/theory.md §4.4). `W` as in
+    /// `effective_payload`: a hand-frame `Payload` (rotated with the hand at this posture) or a
+    /// (6, 6) world-aligned spatial inertia about the hand point.
     #[allow(non_snake_case)]
     fn q_star<'py>(&self, py: Python<'py>, W: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let w = spatial_inertia_arg(W, "W", &self.inner.hand_rotation)?;

@@ -1,4 +1,4 @@
-//! `spacearm.optimize_release` / `spacearm.optimize_capture` (SPEC §5): the posture optimizer of
+//! `spacearm.optimize_release` / `spacearm.optimize_capture` (docs/theory.md §5): the posture optimizer of
 //! `spacearm-optimize`, with the GIL released while it runs (the progress callback re-acquires it).
 
 use nalgebra::Matrix3;
@@ -175,10 +175,11 @@ fn with_progress<T: Send>(py: Python<'_>, progress: Option<Py<PyAny>>, f: impl F
 }
 
 /// Least-torque posture for pushing `payload` held at `frame` with hand acceleration `accel`
-/// (world, [ax, ay, az, αx, αy, αz], m/s² and rad/s²) from rest (SPEC §5).
+/// (world, [ax, ay, az, αx, αy, αz], m/s² and rad/s²) from rest (docs/theory.md §5).
 ///
 /// `payload`: a `spacearm.Payload` whose `com` and `inertia` are given in the HAND frame (they turn
-/// with the hand as the posture changes), or a mass in kg. `cost`: "sum_abs" | "max_ratio" |
+/// with the hand as the posture changes: at each candidate posture `W` is built with `c = R c_h`,
+/// `I_c = R I_h Rᵀ`, docs/theory.md §4.3), or a mass in kg (a point mass at the hand point). `cost`: "sum_abs" | "max_ratio" |
 /// "weighted_squares". `torque_limits`: None (the model's effort limits) or (nq,). `start`: a
 /// posture to start from and compare with. `starts` seeded random starts (reproducible for the
 /// same `seed`, whatever the thread count). Optional `grasp_position` (3,) / `grasp_orientation`
@@ -222,7 +223,8 @@ pub fn optimize_release(
     Ok(OptimizeResult { inner: r })
 }
 
-/// Best posture for catching `target` (hand-frame `Payload`, or a mass) at the grasp pose
+/// Best posture for catching `target` (a `Payload` in the hand frame as it will be held, rotated
+/// with the hand at each candidate posture; or a mass) at the grasp pose
 /// (`grasp_position` (3,), optional `grasp_orientation` (3, 3), world) while braking it: the target
 /// moves along the unit world direction `approach` relative to the hand, and is decelerated by
 /// `deceleration` m/s², or stopped from `relative_velocity` m/s within `stop_time` s.

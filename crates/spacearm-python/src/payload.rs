@@ -1,4 +1,4 @@
-//! `spacearm.Payload`: a rigid payload held at the hand (SPEC §4.3).
+//! `spacearm.Payload`: a rigid payload held at the hand, in the hand frame (docs/theory.md §4.3).
 
 use nalgebra::{Matrix3, Matrix6, Vector3};
 use numpy::{PyArray1, PyArray2};
@@ -35,7 +35,7 @@ impl Payload {
         let mass = scalar(mass, "mass", "kg, > 0")?;
         let com = match com {
             None => Vector3::zeros(),
-            Some(c) => Vector3::from(array::<3>(c, "com", "offset of the payload's CoM from the hand point, m")?),
+            Some(c) => Vector3::from(array::<3>(c, "com", "offset of the payload's CoM from the hand frame's origin, hand axes, m")?),
         };
         let inertia = match inertia {
             None => Matrix3::zeros(),
@@ -94,8 +94,8 @@ pub(crate) fn rotation_arg(obj: &Bound<'_, PyAny>) -> PyResult<Matrix3<f64>> {
 fn inertia_matrix(obj: &Bound<'_, PyAny>) -> PyResult<Matrix3<f64>> {
     let a = float_array(obj, "inertia")?;
     match a.shape.as_slice() {
-        [3] => Ok(Matrix3::from_diagonal(&Vector3::from(array::<3>(obj, "inertia", "principal moments, kg·m²")?))),
-        _ => Ok(Matrix3::from_row_slice(&matrix(obj, "inertia", 3, 3, "rotational inertia about the CoM, kg·m²")?)),
+        [3] => Ok(Matrix3::from_diagonal(&Vector3::from(array::<3>(obj, "inertia", "principal moments along the hand axes, kg·m²")?))),
+        _ => Ok(Matrix3::from_row_slice(&matrix(obj, "inertia", 3, 3, "rotational inertia about the CoM, hand axes, kg·m²")?)),
     }
 }
 

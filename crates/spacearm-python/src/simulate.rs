@@ -1,5 +1,7 @@
 //! `robot.simulate(...)`: the free-floating RK4 simulation with an optional payload release
-//! (`spacearm::dynamics::Simulator`), recorded into numpy arrays.
+//! (`spacearm::dynamics::Simulator`), recorded into numpy arrays. The payload is given in the
+//! frame that holds it (hand axes, docs/theory.md §4.3) and welded to that frame as it moves;
+//! after the release it is a free rigid body whose frame starts as the hand frame.
 
 use std::num::NonZeroUsize;
 
@@ -116,7 +118,9 @@ fn torque_arg(obj: Option<&Bound<'_, PyAny>>, nq: usize, steps: usize) -> PyResu
     ))
 }
 
-/// Simulation entry point, called from `Robot.simulate`.
+/// Simulation entry point, called from `Robot.simulate`. `payload`: a hand-frame `Payload`
+/// (`com` from the origin of `frame`, `inertia` about the CoM, both in the axes of `frame`) or a
+/// mass in kg (a point mass at the frame's origin), passed to `Simulator::with_payload` as is.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate<'py>(
     robot: &Robot,
@@ -274,13 +278,13 @@ pub struct Trajectory {
     /// (n, 3) the released payload's frame origin, m.
     #[pyo3(get)]
     payload_position: Py<PyArrayDyn<f64>>,
-    /// (n, 4) its orientation [x, y, z, w].
+    /// (n, 4) its orientation [x, y, z, w] (world ← payload frame; the hand frame's at the release).
     #[pyo3(get)]
     payload_orientation: Py<PyArrayDyn<f64>>,
     /// (n, 6) its twist [v; w], world-aligned at its frame origin.
     #[pyo3(get)]
     payload_twist: Py<PyArrayDyn<f64>>,
-    /// (n, 3) its centre of mass, m.
+    /// (n, 3) its centre of mass in the world, m (`payload_position + R com`, `com` in hand axes).
     #[pyo3(get)]
     payload_com: Py<PyArrayDyn<f64>>,
     /// The release time asked for (s), or None.
