@@ -249,6 +249,23 @@ def test_release_optimizer_torques_move_the_hand_frame_payload(sat7):
     assert np.abs(hand_acceleration(ff, w_world_read(), res.tau) - PUSH).max() > 0.1 * np.abs(PUSH).max()
 
 
+def test_capture_effective_mass_is_that_of_the_payload_turned_with_the_hand(sat7):
+    """objective="effective_mass": the cost is dᵀ (W·S) d along the unit approach direction d
+    with W the hand-frame target rotated by the hand at the returned posture."""
+    pose = sat7.frame_placement(A, "hand")
+    approach = np.array([-1.0, 0.5, 0.0])
+    res = spacearm.optimize_capture(
+        sat7, "hand", payload(), pose[:3, 3], approach=approach, grasp_orientation=pose[:3, :3],
+        relative_velocity=0.05, stop_time=0.5, objective="effective_mass", start=A, starts=3,
+    )
+    assert res.status in ("Optimal", "MaxIterations")
+    ff = sat7.free_flying(res.q, "hand")
+    d = np.r_[approach / np.linalg.norm(approach), np.zeros(3)]
+    ws = effective(w_world(hand_rotation(sat7, res.q, "hand")), ff.K)
+    assert res.cost == pytest.approx(d @ ws @ d, rel=1e-9)
+    assert d @ effective(w_world_read(), ff.K) @ d != pytest.approx(res.cost, rel=1e-3)
+
+
 # --- the fixed-base IME (rotation moves into Rust with the capability front door) ---------------
 
 
