@@ -97,8 +97,19 @@ def main():
         d = m.createData()
         qp = np.concatenate([[0, 0, 0, 0, 0, 0, 1], q])
         fid = m.getFrameId(frame, pin.BODY)
-        w = payload.spatial_inertia()
         lim = r.effort_limits
+
+        def world_inertia(rot):
+            # The hand-frame payload world-aligned at the hand point: c = R c_h, I_c = R I_h Rᵀ
+            # (docs/theory.md §4.3), as robot.ime builds it at each posture.
+            c = rot @ payload.com
+            cx = skew(c)
+            w = np.zeros((6, 6))
+            w[:3, :3] = payload.mass * np.eye(3)
+            w[:3, 3:] = -payload.mass * cx
+            w[3:, :3] = payload.mass * cx
+            w[3:, 3:] = rot @ payload.inertia @ rot.T - payload.mass * cx @ cx
+            return w
         zero_v = np.zeros(m.nv)
 
         def pin_free_flying():
@@ -112,10 +123,11 @@ def main():
             r_h_inv = np.eye(6)
             r_h_inv[:3, 3:] = skew(d.oMf[fid].translation - d.com[0])
             k = r_h_inv.T @ d.Ig.matrix() @ r_h_inv
-            return j_star, h_star, k
+            return j_star, h_star, k, d.oMf[fid].rotation
 
         def pin_ime():
-            j_star, h_star, k = pin_free_flying()
+            j_star, h_star, k, rot = pin_free_flying()
+            w = world_inertia(rot)
             ws = w - w @ np.linalg.solve(k + w, w)
             t = [0, 1, 2]
             # M_p on the force axes: Schur complement of W·S (no moment on the payload).

@@ -5,6 +5,7 @@ of a name argument, TypeError."""
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -168,6 +169,27 @@ def test_bad_payload_arguments(sat):
     for bad in (-1.0, 0.0, "x", None, [1.0, 2.0]):
         with pytest.raises((ValueError, TypeError), match="payload"):
             sat.ime(q, "hand", bad, axes=["vx"])
+
+
+def test_not_positive_definite_is_mapped_by_the_matrix_it_names(sat):
+    """The capability error `NotPositiveDefinite` is mapped by the argument it names, not by its
+    message: the payload's inertia (the caller's input) is a plain ValueError naming `payload`
+    with the way out; a computed mass matrix is a SingularError."""
+    q = np.full(sat.nq, 0.3)
+    for call in (lambda: sat.ime(q, "hand", 10.0), lambda: sat.ime_batch(np.tile(q, (2, 1)), "hand", 10.0)):
+        with pytest.raises(ValueError, match=r"payload: .*point mass has no rotational inertia.*axes=") as info:
+            call()
+        assert not isinstance(info.value, spacearm.SingularError)
+    # link7 a rod along joint7's axis (izz = 0): joint 7 moves no inertia, H* (M) is singular.
+    xml = SAT7.read_text()
+    i = xml.index('<link name="link7">')
+    j = xml.index("</link>", i)
+    xml = xml[:i] + re.sub(r'izz="[^"]*"', 'izz="0.0"', xml[i:j]) + xml[j:]
+    rod = spacearm.Robot.from_urdf_string(xml, base=sat.base)
+    with pytest.raises(spacearm.SingularError, match="mass_matrix"):
+        rod.ime(q, "hand", spacearm.Payload(10.0, inertia=[1.0, 1.0, 1.0]))
+    with pytest.raises(spacearm.SingularError, match="mass_matrix"):
+        rod.dme(q, "hand")
 
 
 def test_bad_free_flying_payload_matrices():
