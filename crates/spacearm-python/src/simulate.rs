@@ -187,8 +187,8 @@ pub(crate) fn simulate<'py>(
         qd: DVector::from_vec(qd0),
     };
     let mut sim = match &attachment {
-        None => Simulator::new(&model, dt, &initial),
-        Some((f, p)) => Simulator::with_payload(&model, dt, &initial, *f, p, release_time),
+        None => Simulator::new(model, dt, &initial),
+        Some((f, p)) => Simulator::with_payload(model, dt, &initial, *f, p, release_time),
     }
     .map_err(sim_error)?;
 
