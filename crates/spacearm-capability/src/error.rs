@@ -139,3 +139,27 @@ pub enum CapabilityError {
     #[error(transparent)]
     Model(#[from] spacearm_model::ModelError),
 }
+
+impl CapabilityError {
+    /// The [`spacearm_model::ErrorKind`] of this error (every variant classified here).
+    pub fn kind(&self) -> spacearm_model::ErrorKind {
+        use CapabilityError as E;
+        use spacearm_model::ErrorKind as K;
+        match self {
+            E::UnknownTaskAxis { .. }
+            | E::DuplicateTaskAxis { .. }
+            | E::EmptyTask
+            | E::Shape { .. }
+            | E::TorqueLimit { .. }
+            | E::PayloadMass { .. }
+            | E::NotSymmetric { .. }
+            | E::ZeroDirection { .. }
+            | E::MissingEffortLimit { .. }
+            | E::FloatingBase => K::InvalidInput,
+            E::NonFinite { .. } => K::NonFinite,
+            E::NotPositiveDefinite { .. } | E::SingularJacobian { .. } | E::Numerical { .. } => K::Singular,
+            E::Dynamics(e) => e.kind(),
+            E::Model(e) => e.kind(),
+        }
+    }
+}

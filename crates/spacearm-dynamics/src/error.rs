@@ -1,6 +1,6 @@
 //! Errors of the dynamics algorithms: every one names the argument or element at fault.
 
-use spacearm_model::ModelError;
+use spacearm_model::{ErrorKind, ModelError};
 use thiserror::Error;
 
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -10,6 +10,8 @@ pub enum DynamicsError {
     WrongLength { arg: &'static str, expected: usize, got: usize },
     #[error("{arg}[{index}] is not finite ({value})")]
     NonFinite { arg: &'static str, index: usize, value: f64 },
+    #[error("{argument} is {value}; it must be {expected}")]
+    OutOfDomain { argument: &'static str, value: f64, expected: &'static str },
     #[error("frame id {0} is out of range for this model")]
     BadFrameId(usize),
     #[error("this Data was made for another model ({data_model}), not for model {model}; make one with model.data()")]
@@ -28,6 +30,26 @@ pub enum DynamicsError {
     NonFiniteResult { what: &'static str, index: usize, value: f64 },
     #[error(transparent)]
     Model(#[from] ModelError),
+}
+
+impl DynamicsError {
+    /// The [`ErrorKind`] of this error (every variant classified here, at compile time).
+    pub fn kind(&self) -> ErrorKind {
+        use DynamicsError as E;
+        match self {
+            E::WrongLength { .. }
+            | E::OutOfDomain { .. }
+            | E::BadFrameId(_)
+            | E::DataMismatch { .. }
+            | E::BadTaskRow(_)
+            | E::BadBasePose(_)
+            | E::FixedBase { .. }
+            | E::BadPayload { .. } => ErrorKind::InvalidInput,
+            E::NonFinite { .. } => ErrorKind::NonFinite,
+            E::NotPositiveDefinite { .. } | E::NonFiniteResult { .. } => ErrorKind::Singular,
+            E::Model(e) => e.kind(),
+        }
+    }
 }
 
 /// Checks that `x` has `expected` entries, all finite.

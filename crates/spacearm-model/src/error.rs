@@ -55,3 +55,36 @@ pub enum ModelError {
     #[error("gravity {0:?} is not finite")]
     BadGravity([f64; 3]),
 }
+
+/// The kind of a failure, for every error type of the spacearm crates (`ModelError::kind`,
+/// `DynamicsError::kind`, `CapabilityError::kind`, `OptimizeError::kind`): the one taxonomy
+/// that the C status codes and the Python exception classes are mapped from, one to one.
+/// Reaching an iteration limit or an infeasible problem is not an error but a status of the
+/// result (`spacearm_optimize::Status`, `InnerStatus`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ErrorKind {
+    /// An argument outside its domain: a wrong length or shape, an unknown name or id, a value
+    /// out of range (`dt ≤ 0`, a negative torque limit), a `Data` made for another model.
+    /// C `SA_ERR_ARGUMENT`, Python `ValueError`.
+    InvalidInput,
+    /// An argument with a NaN or infinite entry. C `SA_ERR_NON_FINITE`, Python `ValueError`
+    /// (`spacearm.NonFiniteError`).
+    NonFinite,
+    /// A model that cannot be built: a URDF that does not parse, a broken tree, a non-physical
+    /// inertia, an unknown frame or joint name. C `SA_ERR_MODEL`, Python `spacearm.ModelError`.
+    Model,
+    /// The quantity asked for does not exist at this state: a matrix that must be positive
+    /// definite is not, a singular Jacobian, a result too large for double precision.
+    /// C `SA_ERR_SINGULAR`, Python `spacearm.SingularError`.
+    Singular,
+    /// A numerical solver failed to run (not: found the problem infeasible).
+    /// Python `RuntimeError` (`spacearm.SolverError`); the C ABI has no solver.
+    Solver,
+}
+
+impl ModelError {
+    /// The [`ErrorKind`] of this error: every variant is a model error.
+    pub fn kind(&self) -> ErrorKind {
+        ErrorKind::Model
+    }
+}

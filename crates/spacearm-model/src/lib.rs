@@ -29,6 +29,6 @@ pub mod urdf;
 pub mod validate;
 
 pub use description::{InertialSpec, JointLimits, JointSpec, JointSpecKind, LinkSpec, ModelDescription, Placement};
-pub use error::ModelError;
+pub use error::{ErrorKind, ModelError};
 pub use inertia::Inertia;
 pub use model::{Base, Body, Frame, FrameId, Joint, JointType, Model, ModelId};

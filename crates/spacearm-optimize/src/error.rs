@@ -22,6 +22,8 @@ pub enum OptimizeError {
     BadParameter { argument: &'static str, value: f64 },
 
     /// The interior-point solver rejected the problem data (should not happen after validation).
+    #[error("{argument} does not apply here: {reason}")]
+    NotApplicable { argument: &'static str, reason: &'static str },
     #[error("clarabel rejected the problem: {0}")]
     Solver(String),
 
@@ -45,5 +47,22 @@ pub(crate) fn check_finite(argument: &'static str, v: &[f64]) -> Result<()> {
     match v.iter().position(|x| !x.is_finite()) {
         Some(index) => Err(OptimizeError::NonFinite { argument, index, value: v[index] }),
         None => Ok(()),
+    }
+}
+
+impl OptimizeError {
+    /// The [`spacearm_model::ErrorKind`] of this error (every variant classified here).
+    pub fn kind(&self) -> spacearm_model::ErrorKind {
+        use spacearm_model::ErrorKind as K;
+        match self {
+            OptimizeError::Shape { .. } | OptimizeError::TorqueLimit { .. } | OptimizeError::BadParameter { .. } | OptimizeError::NotApplicable { .. } => {
+                K::InvalidInput
+            }
+            OptimizeError::NonFinite { .. } => K::NonFinite,
+            OptimizeError::Solver(_) => K::Solver,
+            OptimizeError::Capability(e) => e.kind(),
+            OptimizeError::Dynamics(e) => e.kind(),
+            OptimizeError::Model(e) => e.kind(),
+        }
     }
 }

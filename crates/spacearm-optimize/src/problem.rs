@@ -105,7 +105,7 @@ pub fn torque_problem(model: &Model, data: &mut Data, q: &[f64], task: &HandTask
     if !model.is_floating() {
         let w = payload_inertia_at(model, data, q, task)?;
         if task.base_accel_bound.is_some() {
-            return Err(OptimizeError::BadParameter { argument: "base_accel_bound (a fixed base does not move)", value: f64::NAN });
+            return Err(OptimizeError::NotApplicable { argument: "base_accel_bound", reason: "a fixed base does not move" });
         }
         // Eqs. 5–7 at rest: τ = M q̈ + G + Jᵀ W (V̇_h − a_grav), V̇_h = J q̈.
         let g = model.gravity();
@@ -152,7 +152,12 @@ fn base_angular_accel(model: &Model, data: &mut Data, q: &[f64], task: &HandTask
     let h = crba(model, data, q)?.clone();
     let j = dm(frame_jacobian(model, data, q, task.frame)?);
     let hb = h.view((0, 0), (6, 6)).into_owned();
-    let chol = hb.cholesky().ok_or(OptimizeError::Solver("the base block H_b is not positive definite".into()))?;
+    let chol = hb.cholesky().ok_or(DynamicsError::NotPositiveDefinite {
+        what: "the base block H_b of the mass matrix",
+        pivot: 0,
+        value: 0.0,
+        hint: "the robot needs mass and a locked inertia about its CoM that is not singular",
+    })?;
     let hbm = h.view((0, 6), (6, n)).into_owned();
     let jb_f = j.view((0, 0), (6, 6)).transpose() * DVector::from_column_slice(f_h.as_slice());
     let x = chol.solve(&hbm);

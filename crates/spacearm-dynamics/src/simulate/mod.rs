@@ -89,7 +89,7 @@ impl Simulator {
             return Err(DynamicsError::FixedBase { what: "the free-floating simulator" });
         }
         if !(dt.is_finite() && dt > 0.0) {
-            return Err(DynamicsError::NotPositiveDefinite { what: "the time step dt", pivot: 0, value: dt, hint: "dt must be finite and > 0 (s)" });
+            return Err(DynamicsError::OutOfDomain { argument: "the time step dt", value: dt, expected: "finite and > 0 (s)" });
         }
         let mut robot_data = model.data();
         initial.check(&mut robot_data)?;
