@@ -1,14 +1,26 @@
 //! The capability sets of a fixed-base [`Model`] at one state: gathers `J`, `M`, `C + G` and
 //! `J̇q̇` from spacearm-dynamics into [`ImeTerms`] (SPEC §2), then calls [`ime`], [`dme`], [`mfe`].
+//!
+//! The payload is a [`Payload`] in the hand frame (docs/theory.md §4.3). At a posture with hand
+//! rotation `R` (world ← hand) its world-aligned spatial inertia about the hand point is `W`,
+//! built from `c = R c_h` and `I_c = R I_h Rᵀ`, and the task-space `M_p` is `W` seen on the task
+//! axes with no wrench on the others, `W_tt − W_tn W_nn⁺ W_nt` ([`payload_inertia`]): the same
+//! rule as the free-flying `W·S`. So `M_p` depends on the posture.
+//!
+//! [`ime_at`], [`dme_at`] and [`mfe_at`] are one-call forms of [`crate::CapabilityWorkspace`];
+//! [`ime_terms`] and [`payload_inertia`] expose the two halves of the generic path.
 
-use nalgebra::{DMatrix, DVector, Vector6};
-use spacearm_dynamics::{Data, crba, frame_jacobian, frame_jdot_qdot, gravity_torques, nonlinear_effects};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector6};
+use spacearm_dynamics::{Data, Payload, crba, frame_jacobian, frame_jdot_qdot, frame_placement, gravity_torques, nonlinear_effects};
 use spacearm_model::Model;
 
 use crate::ellipsoid::Ellipsoid;
 use crate::error::{CapabilityError, Result};
+use crate::free_flying::effective_payload_on_axes;
 use crate::model_task::torque_limits;
 pub use crate::model_task::{Task, TorqueLimits};
+use crate::request::CapabilitySet;
+use crate::task::TaskAxes;
 use crate::terms::{ImeTerms, PayloadInertia};
 use crate::variant::ImeVariant;
 use crate::{dme, ime, mfe};
@@ -36,19 +48,77 @@ pub fn ime_terms(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], task: &T
     Ok(ImeTerms { jacobian, mass_matrix, bias, jdot_qdot: task.axes.select(&jdot), gravity, torque_limits })
 }
 
-/// The IME (SPEC §2.1) of a fixed-base arm at `(q, q̇)` carrying `payload` at `task.frame`.
-pub fn ime_at(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], task: &Task, payload: &PayloadInertia, variant: ImeVariant) -> Result<Ellipsoid> {
-    ime(&ime_terms(model, data, q, qd, task)?, payload, variant)
+/// `W` of the hand-frame `payload` in world axes at hand rotation `hand_rotation` (world ←
+/// hand): `c = R c_h`, `I_c = R I_h Rᵀ` (docs/theory.md §4.3). The one place the fixed base
+/// rotates a payload.
+fn world_spatial_inertia(payload: &Payload, hand_rotation: &Matrix3<f64>) -> Result<Matrix6<f64>> {
+    Ok(payload.in_world(hand_rotation)?.spatial_inertia())
+}
+
+/// `M_p` on `axes` of the hand-frame `payload` at hand rotation `hand_rotation` (world ← hand,
+/// e.g. `frame_placement(..).rot`): the world-aligned `W` (docs/theory.md §4.3) seen on the task
+/// axes with no wrench on the others, `W_tt − W_tn W_nn⁺ W_nt`
+/// ([`effective_payload_on_axes`]). Exactly `m·I` comes back as [`PayloadInertia::Mass`] (a
+/// point mass on force axes), anything else as [`PayloadInertia::Matrix`]; a point mass on a
+/// moment axis gives a singular `M_p`, which [`ime`] refuses (`NotPositiveDefinite` naming
+/// `payload`).
+pub fn payload_inertia(payload: &Payload, hand_rotation: &Matrix3<f64>, axes: &TaskAxes) -> Result<PayloadInertia> {
+    let mp = effective_payload_on_axes(&world_spatial_inertia(payload, hand_rotation)?, axes)?;
+    let m = payload.mass();
+    let is_mass = (0..mp.nrows()).all(|r| (0..mp.ncols()).all(|c| mp[(r, c)] == if r == c { m } else { 0.0 }));
+    Ok(if is_mass { PayloadInertia::Mass(m) } else { PayloadInertia::Matrix(mp) })
+}
+
+/// [`payload_inertia`] at joint positions `q`: the hand rotation of `task.frame` there.
+pub fn payload_inertia_at(model: &Model, data: &mut Data, q: &[f64], task: &Task, payload: &Payload) -> Result<PayloadInertia> {
+    let rotation = frame_placement(model, data, q, task.frame)?.rot;
+    payload_inertia(payload, &rotation, &task.axes)
+}
+
+/// The set `set` of a fixed-base arm at `(q, q̇)` by the generic path: what
+/// [`crate::CapabilityWorkspace`] runs for a fixed base.
+pub(crate) fn evaluate(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], task: &Task, set: &CapabilitySet, variant: ImeVariant) -> Result<Ellipsoid> {
+    match set {
+        CapabilitySet::Ime(payload) => {
+            let terms = ime_terms(model, data, q, qd, task)?;
+            ime(&terms, &payload_inertia_at(model, data, q, task, payload)?, variant)
+        }
+        CapabilitySet::Dme => dme(&ime_terms(model, data, q, qd, task)?, variant),
+        CapabilitySet::Mfe => mfe_static(model, data, q, task, variant),
+    }
+}
+
+/// The IME (SPEC §2.1) of a fixed-base arm at `(q, q̇)` carrying `payload` (hand frame,
+/// docs/theory.md §4.3) at `task.frame`, with the data's gravity. Wrenches in N, N·m.
+///
+/// One call of [`crate::CapabilityWorkspace`]: keep one of those for repeated calls.
+pub fn ime_at(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], task: &Task, payload: &Payload, variant: ImeVariant) -> Result<Ellipsoid> {
+    evaluate(model, data, q, qd, task, &CapabilitySet::Ime(*payload), variant)
 }
 
 /// The DME (Eq. 20) at `(q, q̇)`, accelerations in m/s² and rad/s².
 pub fn dme_at(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], task: &Task, variant: ImeVariant) -> Result<Ellipsoid> {
-    dme(&ime_terms(model, data, q, qd, task)?, variant)
+    evaluate(model, data, q, qd, task, &CapabilitySet::Dme, variant)
 }
 
-/// The MFE (Eq. 21) at `q`, holding the arm against the data's gravity (`bias = G(q)`; zero
-/// gravity gives Eq. 21 exactly).
-pub fn mfe_at(model: &Model, data: &mut Data, q: &[f64], task: &Task) -> Result<Ellipsoid> {
+/// The MFE (Eq. 21) at `q`, holding the arm static against the data's gravity (`bias = G(q)`;
+/// zero gravity gives Eq. 21 exactly).
+///
+/// Both variants give this set. The MFE is a static hold, `q̈ = 0`, and the torque-optimal
+/// variant (docs/theory.md §2.3) only chooses null-space joint accelerations, of which a static
+/// hold has none. (Letting the arm accelerate in its null space while the hand stays put would
+/// give `{F : ‖P L⁻¹(Jᵀ F + G)‖ ≤ 1}`, the `M_p → ∞` limit of the torque-optimal IME: for `N > M`
+/// a strictly larger set even without bias, since `P L⁻¹ Jᵀ ≠ L⁻¹ Jᵀ` unless `N = M`. It is not
+/// Yoshikawa's MFE, so it is not offered under that name.)
+pub fn mfe_at(model: &Model, data: &mut Data, q: &[f64], task: &Task, variant: ImeVariant) -> Result<Ellipsoid> {
+    mfe_static(model, data, q, task, variant)
+}
+
+fn mfe_static(model: &Model, data: &mut Data, q: &[f64], task: &Task, variant: ImeVariant) -> Result<Ellipsoid> {
+    // Exhaustive on purpose: a new variant must decide what the static MFE is for it.
+    match variant {
+        ImeVariant::Paper | ImeVariant::TorqueOptimal => {}
+    }
     if model.is_floating() {
         return Err(CapabilityError::FloatingBase);
     }

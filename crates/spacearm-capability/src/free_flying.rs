@@ -70,14 +70,15 @@ pub fn effective_payload_on_axes(ws: &Matrix6<f64>, axes: &TaskAxes) -> Result<D
 
 /// The free-flying IME (SPEC §4.5): wrenches `F_h` the hand can exert on `payload` from rest in
 /// orbit, `{F : ‖L⁻¹ Q* F‖ ≤ 1}`, `Q* = J*ᵀ (I + Λ* (W·S)⁻¹)` on the task axes (Eq. 35). N, N·m.
-/// `payload` is world-aligned at the hand point ([`Payload::in_world`] converts hand-frame
-/// values).
+/// `payload` is in the hand frame (docs/theory.md §4.3): the kernel rotates it with the hand
+/// rotation at `q`.
 ///
 /// Errors: fixed base, bad `q`/frame, missing effort limits, `H*` or the task block of `J*` rank
 /// deficient ([`CapabilityError::SingularJacobian`]), or a payload with no inertia on a task axis
 /// (a point mass on a moment axis: [`CapabilityError::NotPositiveDefinite`] naming `payload`).
 ///
-/// Makes an [`ImeWorkspace`] per call: keep one ([`ImeWorkspace::ime`]) for repeated calls, which
+/// Makes an [`ImeWorkspace`] per call: keep one ([`ImeWorkspace::ime`], or a
+/// [`crate::CapabilityWorkspace`] for fixed and floating bases alike) for repeated calls, which
 /// then allocate nothing.
 pub fn ime_at(model: &Model, data: &mut Data, q: &[f64], task: &Task, payload: &Payload, variant: ImeVariant) -> Result<Ellipsoid> {
     Ok(ImeWorkspace::new(model, task)?.ime(model, data, q, payload, variant)?.clone())

@@ -43,8 +43,23 @@
 //! [`Ellipsoid::length_along`] (from the center), [`Ellipsoid::reach_along`] (from zero),
 //! [`Ellipsoid::contains`] and [`Ellipsoid::volume`].
 //!
+//! # The front door
+//!
+//! One request, one workspace, for fixed and floating bases alike: a [`CapabilityRequest`]
+//! (which [`CapabilitySet`] — the IME with its hand-frame payload, the DME or the MFE — the
+//! [`Task`], the [`ImeVariant`] and, for a fixed base, `q̇`) evaluated by a
+//! [`CapabilityWorkspace`] at any posture, or at a whole stack of them on every core
+//! ([`CapabilityWorkspace::evaluate_batch`], [`CapabilityWorkspace::evaluate_batch_into`]).
+//! A floating base runs the allocation-free [`ImeWorkspace`]; a fixed base the generic path
+//! ([`fixed_base::ime_terms`], [`fixed_base::payload_inertia`], then [`ime()`], [`dme()`],
+//! [`mfe()`]). See [`mod@capability`] and docs/theory.md §2, §4.5.
+//!
 //! # Modules
 //!
+//! - [`request`] — [`CapabilityRequest`], [`CapabilitySet`].
+//! - [`mod@capability`] — [`CapabilityWorkspace`], the front door.
+//! - [`batch`] — parallel batches over postures: [`EllipsoidBatch`], [`OnError`], [`BatchError`],
+//!   and the row runner [`batch::run`].
 //! - [`task`] — [`TaskAxes`], selecting task rows from 6-D quantities.
 //! - [`ellipsoid`] — [`Ellipsoid`] from `(A, c)`, and its queries.
 //! - [`terms`] — the inputs [`ImeTerms`] and [`PayloadInertia`].
@@ -74,6 +89,8 @@
 //! # Ok::<(), spacearm_capability::CapabilityError>(())
 //! ```
 
+pub mod batch;
+pub mod capability;
 pub mod dme;
 pub mod ellipsoid;
 pub mod error;
@@ -84,6 +101,7 @@ pub mod mfe;
 pub mod model_task;
 mod operational_space;
 mod payload_axes;
+pub mod request;
 mod small_linalg;
 pub mod task;
 pub mod terms;
@@ -91,6 +109,8 @@ mod validate;
 pub mod variant;
 pub mod workspace;
 
+pub use batch::{BatchError, BatchOptions, EllipsoidBatch, OnError};
+pub use capability::CapabilityWorkspace;
 pub use dme::dme;
 pub use ellipsoid::{Ellipsoid, Reach, UNBOUNDED_RTOL};
 pub use error::{CapabilityError, Result};
@@ -99,6 +119,7 @@ pub use mfe::mfe;
 pub use model_task::{Task, TorqueLimits};
 pub use operational_space::SINGULAR_JACOBIAN_RTOL;
 pub use payload_axes::effective_payload_on_axes_into;
+pub use request::{CapabilityRequest, CapabilitySet};
 pub use task::{TaskAxes, TaskAxis};
 pub use terms::{ImeTerms, PayloadInertia};
 pub use variant::ImeVariant;
