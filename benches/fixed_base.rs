@@ -5,7 +5,7 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use spacearm::capability::fixed_base::{Task, TorqueLimits, ime_at};
-use spacearm::capability::{ImeVariant, PayloadInertia, TaskAxes};
+use spacearm::capability::{ImeVariant, TaskAxes};
 use spacearm::dynamics::{crba, forward_kinematics, frame_jacobian, frame_jdot_qdot, rnea};
 use spacearm::prelude::*;
 
@@ -25,7 +25,8 @@ fn bench(c: &mut Criterion) {
 
     // The whole IME: J, M, C + G, J̇q̇ from the model, then Q, the ellipsoid and its SVD.
     let task = Task::new(hand).torque_limits(TorqueLimits::FromModel);
-    let payload = PayloadInertia::Mass(100.0);
+    // W = 100·I₆ at the hand (M_p = 100·I on any axes, as the old `PayloadInertia::Mass(100.0)`).
+    let payload = spacearm::dynamics::Payload::new(100.0, nalgebra::Vector3::zeros(), nalgebra::Matrix3::identity() * 100.0).unwrap();
     let rest = [0.0; 7];
     c.bench_function("ime/arm7_fixed_6d", |b| {
         b.iter(|| ime_at(&model, &mut data, black_box(&q), &rest, &task, &payload, ImeVariant::Paper).unwrap().semi_axes()[0])

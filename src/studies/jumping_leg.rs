@@ -7,8 +7,8 @@
 use nalgebra::{DVector, Vector3};
 use serde::Serialize;
 use spacearm_capability::fixed_base::{Task, TorqueLimits, dme_at, ime_at, mfe_at};
-use spacearm_capability::{CapabilityError, Ellipsoid, ImeVariant, PayloadInertia, TaskAxes, TaskAxis};
-use spacearm_dynamics::{Data, ModelData};
+use spacearm_capability::{CapabilityError, Ellipsoid, ImeVariant, TaskAxes, TaskAxis};
+use spacearm_dynamics::{Data, ModelData, Payload};
 use spacearm_model::Model;
 
 /// Body (payload) mass, kg.
@@ -100,10 +100,10 @@ impl Leg {
     pub fn posture(&mut self, phi1: f64, phi2: f64) -> Result<Posture, CapabilityError> {
         let q = [phi1, phi2];
         let rest = [0.0; 2];
-        let payload = PayloadInertia::Mass(BODY_MASS);
+        let payload = Payload::point_mass(BODY_MASS)?;
         let ime = ime_at(&self.model, &mut self.data, &q, &rest, &self.task, &payload, ImeVariant::Paper)?;
         let dme = dme_at(&self.model, &mut self.data, &q, &rest, &self.task, ImeVariant::Paper)?;
-        let mfe = mfe_at(&self.model, &mut self.data, &q, &self.task)?;
+        let mfe = mfe_at(&self.model, &mut self.data, &q, &self.task, ImeVariant::Paper)?;
         let hip = spacearm_dynamics::frame_placement(&self.model, &mut self.data, &q, self.task.frame)?.trans;
         Ok(Posture { phi1, phi2, hip: [hip.x, hip.z], ime: Ellipse::from(&ime)?, dme: Ellipse::from(&dme)?, mfe: Ellipse::from(&mfe)? })
     }
@@ -111,7 +111,7 @@ impl Leg {
     /// IME length along +z with the foot under the hip.
     pub fn ime_z(&mut self, phi1: f64) -> Result<f64, CapabilityError> {
         let q = [phi1, std::f64::consts::PI - 2.0 * phi1];
-        let e = ime_at(&self.model, &mut self.data, &q, &[0.0; 2], &self.task, &PayloadInertia::Mass(BODY_MASS), ImeVariant::Paper)?;
+        let e = ime_at(&self.model, &mut self.data, &q, &[0.0; 2], &self.task, &Payload::point_mass(BODY_MASS)?, ImeVariant::Paper)?;
         e.length_along(&DVector::from_vec(vec![0.0, 1.0]))
     }
 

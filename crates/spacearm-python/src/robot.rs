@@ -8,20 +8,18 @@ use numpy::{PyArray1, PyArray2, PyArrayDyn};
 use pyo3::prelude::*;
 use pyo3::sync::MutexExt;
 use pyo3::types::{PyString, PyTuple};
-use spacearm::capability::free_flying::effective_payload_on_axes;
-use spacearm::capability::{Ellipsoid as RustEllipsoid, ImeVariant, ImeWorkspace, PayloadInertia, Task, TaskAxes, fixed_base};
-use spacearm::dynamics::{
-    Data, ModelData, Payload as RustPayload, aba, center_of_mass, crba, frame_jacobian, frame_placement, free_flying, gravity_torques, nonlinear_effects, rnea,
-};
+use spacearm::capability::{BatchOptions, CapabilityRequest, CapabilitySet, CapabilityWorkspace, EllipsoidBatch as RustEllipsoidBatch, Task, TaskAxes};
+use spacearm::dynamics::{Data, ModelData, aba, center_of_mass, crba, frame_jacobian, frame_placement, free_flying, gravity_torques, nonlinear_effects, rnea};
 use spacearm::model::{Base, FrameId, Model};
 
-use crate::batch::{self, OnError, Records, batch_error, on_error_arg};
+use crate::batch::{self, Records, batch_error, failure, on_error_arg, signals};
 use crate::convert::{array, fill_out, mat_out, stack, vec_out, vector, vector_with, write_row_major, zeros2};
 use crate::ellipsoid::{Ellipsoid, Kind};
 use crate::errors::{Error, dynamics_error, model_error, value_error};
 use crate::free_flying::FreeFlying;
 use crate::payload::payload_arg;
 use crate::task::{axes_arg, limits_arg, variant_arg};
+use spacearm::capability::OnError;
 
 /// A robot model (fixed or floating base) with its work buffers.
 ///
@@ -43,8 +41,9 @@ pub struct Robot {
 
 pub(crate) struct State {
     pub(crate) data: Data,
-    /// The free-flying capability workspace of the last task asked (floating base).
-    ws: Option<ImeWorkspace>,
+    /// The capability workspace of the last request (its kernel buffers are kept while the
+    /// task stays the same).
+    ws: Option<CapabilityWorkspace>,
     base_position: [f64; 3],
     base_quaternion: [f64; 4],
 }
@@ -64,85 +63,21 @@ fn base_name(base: Base) -> &'static str {
     }
 }
 
-/// What a capability call asks: which set, task, payload, variant, joint velocities.
-pub(crate) struct CapRequest {
-    kind: Kind,
-    task: Task,
-    /// Free-flying IME: the payload itself (its `W·S` depends on the posture).
-    payload: Option<RustPayload>,
-    /// Fixed-base IME: the payload's inertia on the task axes (posture independent).
-    fixed_payload: Option<PayloadInertia>,
-    variant: ImeVariant,
-    /// Fixed base: joint velocities (zero by default).
-    qd: Vec<f64>,
+/// The set a capability call asks for, as given: the IME's payload argument, or the DME, MFE.
+#[derive(Clone, Copy)]
+enum Asked<'a, 'py> {
+    Ime(&'a Bound<'py, PyAny>),
+    Dme,
+    Mfe,
 }
 
-/// `f` of the ellipsoid of `req` at `q`: the one function single and batch calls share. A
-/// floating base goes through the allocation-free [`ImeWorkspace`] in `ws` (made, or remade, for
-/// `req.task` when it holds another task's).
-pub(crate) fn capability<R>(
-    model: &Model,
-    data: &mut Data,
-    ws: &mut Option<ImeWorkspace>,
-    q: &[f64],
-    req: &CapRequest,
-    f: impl FnOnce(&RustEllipsoid) -> Result<R, Error>,
-) -> Result<R, Error> {
-    if model.is_floating() {
-        let w = match ws {
-            Some(w) if w.task() == &req.task => w,
-            _ => ws.insert(ImeWorkspace::new(model, &req.task)?),
-        };
-        let e = match req.kind {
-            Kind::Ime => {
-                let p = req.payload.as_ref().ok_or(Error::Internal("free-flying IME without a payload"))?;
-                w.ime(model, data, q, p, req.variant)?
-            }
-            Kind::Dme => w.dme(model, data, q, req.variant)?,
-            Kind::Mfe => w.mfe(model, data, q, req.variant)?,
-        };
-        return f(e);
+/// The label of a request's set.
+fn kind_of(set: &CapabilitySet) -> Kind {
+    match set {
+        CapabilitySet::Ime(_) => Kind::Ime,
+        CapabilitySet::Dme => Kind::Dme,
+        CapabilitySet::Mfe => Kind::Mfe,
     }
-    let e = match req.kind {
-        Kind::Ime => {
-            let mp = req.fixed_payload.as_ref().ok_or(Error::Internal("fixed-base IME without a payload"))?;
-            fixed_base::ime_at(model, data, q, &req.qd, &req.task, mp, req.variant)?
-        }
-        Kind::Dme => fixed_base::dme_at(model, data, q, &req.qd, &req.task, req.variant)?,
-        Kind::Mfe => fixed_base::mfe_at(model, data, q, &req.task)?,
-    };
-    f(&e)
-}
-
-/// `M_p` on the task axes of a fixed-base arm for `payload`: the payload's `W` seen on the task
-/// axes with no wrench on the others (the convention of the free-flying IME); exactly `m·I`
-/// (passed as a scalar mass) for a point mass on force axes.
-fn fixed_payload_inertia(payload: &RustPayload, axes: &TaskAxes) -> Result<PayloadInertia, Error> {
-    let mp = effective_payload_on_axes(&payload.spatial_inertia(), axes)?;
-    let m = payload.mass();
-    let is_mass = (0..mp.nrows()).all(|r| (0..mp.ncols()).all(|c| mp[(r, c)] == if r == c { m } else { 0.0 }));
-    Ok(if is_mass { PayloadInertia::Mass(m) } else { PayloadInertia::Matrix(mp) })
-}
-
-/// Output fields of an ellipsoid batch (M task axes): center, radii, axes, index, r², empty,
-/// length along the direction.
-fn ellipsoid_widths(m: usize) -> [usize; 7] {
-    [m, m, m * m, 1, 1, 1, 1]
-}
-
-fn write_ellipsoid(e: &RustEllipsoid, direction: Option<&DVector<f64>>, out: &mut [&mut [f64]; 7]) -> Result<(), Error> {
-    let [center, radii, axes, index, residual, empty, length] = out;
-    center.copy_from_slice(e.center().as_slice());
-    radii.copy_from_slice(e.semi_axes().as_slice());
-    write_row_major(e.axes(), axes);
-    index[0] = e.index().unwrap_or(f64::NAN);
-    residual[0] = e.residual_sq();
-    empty[0] = if e.is_empty() { 1.0 } else { 0.0 };
-    length[0] = match direction {
-        Some(d) => e.length_along(d)?,
-        None => f64::NAN,
-    };
-    Ok(())
 }
 
 impl Robot {
@@ -196,50 +131,55 @@ impl Robot {
         Ok(id)
     }
 
-    #[allow(clippy::too_many_arguments)]
+    /// The Rust request of a capability call: the arguments parsed, nothing decided here (the
+    /// payload policy, `qd`'s applicability and every other rule live in
+    /// `spacearm::capability`).
     fn cap_request(
         &self,
-        kind: Kind,
+        asked: Asked<'_, '_>,
         frame: FrameId,
-        payload: Option<&Bound<'_, PyAny>>,
         torque_limits: Option<&Bound<'_, PyAny>>,
         axes: Option<&Bound<'_, PyAny>>,
         variant: &str,
         qd: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<CapRequest> {
+    ) -> PyResult<CapabilityRequest> {
         let axes = axes_arg(axes)?;
         let limits = limits_arg(&self.model, torque_limits)?;
         let variant = variant_arg(variant)?;
-        let nq = self.model.nq();
-        let floating = self.model.is_floating();
-        let qd = match qd.filter(|o| !o.is_none()) {
-            // Only a fixed base reads qd.
-            None if floating => Vec::new(),
-            None => vec![0.0; nq],
-            Some(_) if floating => return Err(value_error("qd", "the free-flying sets are at rest in orbit; leave qd out")),
-            Some(o) => vector(o, "qd", nq, &format!("joint velocities in rad/s or m/s, nq = {nq}"))?,
+        let set = match asked {
+            Asked::Ime(p) => CapabilitySet::Ime(payload_arg(p, "payload")?),
+            Asked::Dme => CapabilitySet::Dme,
+            Asked::Mfe => CapabilitySet::Mfe,
         };
-        let payload = payload.map(|p| payload_arg(p, "payload")).transpose()?;
-        let fixed_payload = match (&payload, floating) {
-            (Some(p), false) => Some(fixed_payload_inertia(p, &axes).map_err(PyErr::from)?),
-            _ => None,
-        };
-        Ok(CapRequest { kind, task: Task::new(frame).axes(axes).torque_limits(limits), payload, fixed_payload, variant, qd })
+        let mut req = CapabilityRequest::new(set, Task::new(frame).axes(axes).torque_limits(limits)).variant(variant);
+        if let Some(o) = qd.filter(|o| !o.is_none()) {
+            let nq = self.model.nq();
+            req = req.qd(vector(o, "qd", nq, &format!("joint velocities in rad/s or m/s, nq = {nq}"))?);
+        }
+        Ok(req)
     }
 
-    fn single(&self, q: &Bound<'_, PyAny>, req: CapRequest) -> PyResult<Ellipsoid> {
+    fn single(&self, q: &Bound<'_, PyAny>, req: CapabilityRequest) -> PyResult<Ellipsoid> {
         let q_vec = self.q_arg(q)?;
+        let (kind, axes) = (kind_of(&req.set), req.task.axes);
         let mut guard = self.lock(q.py());
         let s = &mut *guard;
-        let e = capability(&self.model, &mut s.data, &mut s.ws, &q_vec, &req, |e| Ok(e.clone()))?;
-        Ok(Ellipsoid::new(e, req.kind, req.task.axes))
+        let ws = match &mut s.ws {
+            Some(ws) => {
+                ws.set_request(&self.model, req).map_err(Error::from)?;
+                ws
+            }
+            None => s.ws.insert(CapabilityWorkspace::new(&self.model, &req).map_err(Error::from)?),
+        };
+        let e = ws.evaluate(&self.model, &mut s.data, &q_vec).map_err(Error::from)?.clone();
+        Ok(Ellipsoid::new(e, kind, axes))
     }
 
     fn cap_batch<'py>(
         &self,
         py: Python<'py>,
         qs: &Bound<'py, PyAny>,
-        req: CapRequest,
+        req: CapabilityRequest,
         direction: Option<&Bound<'py, PyAny>>,
         on_error: &str,
     ) -> PyResult<EllipsoidBatch> {
@@ -256,22 +196,19 @@ impl Robot {
                 Some(d)
             }
         };
+        let ws = CapabilityWorkspace::new(&self.model, &req).map_err(Error::from)?;
+        let data = self.lock(py).data.clone();
         let model = &self.model;
-        let template = {
-            let s = self.lock(py);
-            // A task the workspace refuses fails in every row instead (as `on_error` says).
-            let ws = if model.is_floating() { ImeWorkspace::new(model, &req.task).ok() } else { None };
-            (s.data.clone(), ws)
-        };
-        let nq = model.nq();
-        let mut rec = py
-            .detach(|| {
-                batch::run(&template, &qs, nq, k, ellipsoid_widths(m), on_error, |(data, ws), q, out| {
-                    capability(model, data, ws, q, &req, |e| write_ellipsoid(e, direction.as_ref(), out))
-                })
-            })
-            .map_err(|e| batch_error(py, e))?;
-        EllipsoidBatch::from_records(py, &mut rec, m, req.kind, req.task.axes, direction.is_some())
+        let mut out = RustEllipsoidBatch::default();
+        py.detach(|| {
+            let mut signal = None;
+            let options = BatchOptions { on_error, direction: direction.as_ref() };
+            let result = ws.evaluate_batch_into(model, &data, &qs, &mut out, options, signals(&mut signal));
+            failure(result, signal)
+        })
+        .map_err(|e| batch_error(py, *e))?;
+        debug_assert_eq!(out.postures(), k);
+        EllipsoidBatch::from_rust(py, out, kind_of(&req.set), req.task.axes)
     }
 
     fn run_batch<'py, const N: usize, F>(&self, py: Python<'py>, qs: &Bound<'py, PyAny>, widths: [usize; N], on_error: OnError, row: F) -> PyResult<Records<N>>
@@ -281,7 +218,7 @@ impl Robot {
         let (k, qs) = self.qs_arg(qs)?;
         let template = self.lock(py).data.clone();
         let nq = self.model.nq();
-        py.detach(|| batch::run(&template, &qs, nq, k, widths, on_error, row)).map_err(|e| batch_error(py, e))
+        py.detach(|| batch::run(&template, &qs, nq, k, widths, on_error, row)).map_err(|e| batch_error(py, *e))
     }
 }
 
@@ -526,14 +463,16 @@ impl Robot {
     }
 
     /// The Impedance Matching Ellipsoid: the wrenches (N, N·m) the hand at `frame` can apply to
-    /// `payload` (a `spacearm.Payload`, or a mass in kg for a point mass at the hand point) within
-    /// the torque limits (`None`: the model's effort limits; a float for every joint; or (nq,)).
+    /// `payload` (a `spacearm.Payload` described in the hand frame `frame`, or a mass in kg for a
+    /// point mass at the hand point) within the torque limits (`None`: the model's effort limits;
+    /// a float for every joint; or (nq,)).
     ///
     /// `axes`: task components from `["vx","vy","vz","wx","wy","wz"]` (default all six).
-    /// `variant`: `"paper"` (Eq. 11's inverse) or `"torque_optimal"` (SPEC §2.3).
+    /// `variant`: `"paper"` (Eq. 11's inverse) or `"torque_optimal"` (docs/theory.md §2.3).
+    /// The payload is rotated to world axes with the hand rotation at `q` (docs/theory.md §4.3).
     /// Fixed base: `τ = Q F + b` with `b` from gravity and `qd` (default 0); the payload's
     /// inertia on the task axes is `W` seen with no wrench on the other axes. Floating base: at
-    /// rest in orbit, `J → J*`, `M → H*`, `M_p → W·S` (SPEC §4.5).
+    /// rest in orbit, `J → J*`, `M → H*`, `M_p → W·S` (docs/theory.md §4.5).
     #[pyo3(signature = (q, frame, payload, torque_limits = None, axes = None, variant = "paper", qd = None))]
     #[allow(clippy::too_many_arguments)]
     fn ime(
@@ -546,7 +485,7 @@ impl Robot {
         variant: &str,
         qd: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Ellipsoid> {
-        let req = self.cap_request(Kind::Ime, self.frame_of(frame)?, Some(payload), torque_limits, axes, variant, qd)?;
+        let req = self.cap_request(Asked::Ime(payload), self.frame_of(frame)?, torque_limits, axes, variant, qd)?;
         self.single(q, req)
     }
 
@@ -562,12 +501,13 @@ impl Robot {
         variant: &str,
         qd: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Ellipsoid> {
-        let req = self.cap_request(Kind::Dme, self.frame_of(frame)?, None, torque_limits, axes, variant, qd)?;
+        let req = self.cap_request(Asked::Dme, self.frame_of(frame)?, torque_limits, axes, variant, qd)?;
         self.single(q, req)
     }
 
     /// The Manipulating-Force Ellipsoid: wrenches (N, N·m) on an immovable payload. Fixed base:
-    /// `{F : ‖L⁻¹(Jᵀ F + G)‖ ≤ 1}` (Eq. 21 at zero gravity; `variant` does not apply). Floating
+    /// `{F : ‖L⁻¹(Jᵀ F + G)‖ ≤ 1}` (Eq. 21 at zero gravity; a static hold, the same for both
+    /// variants). Floating
     /// base: the IME's `W → ∞` limit, `M_p = K` (the robot must also accelerate itself).
     #[pyo3(signature = (q, frame, torque_limits = None, axes = None, variant = "paper"))]
     fn mfe(
@@ -578,7 +518,7 @@ impl Robot {
         axes: Option<&Bound<'_, PyAny>>,
         variant: &str,
     ) -> PyResult<Ellipsoid> {
-        let req = self.cap_request(Kind::Mfe, self.frame_of(frame)?, None, torque_limits, axes, variant, None)?;
+        let req = self.cap_request(Asked::Mfe, self.frame_of(frame)?, torque_limits, axes, variant, None)?;
         self.single(q, req)
     }
 
@@ -600,7 +540,7 @@ impl Robot {
         direction: Option<&Bound<'py, PyAny>>,
         on_error: &str,
     ) -> PyResult<EllipsoidBatch> {
-        let req = self.cap_request(Kind::Ime, self.frame_arg(frame)?, Some(payload), torque_limits, axes, variant, None)?;
+        let req = self.cap_request(Asked::Ime(payload), self.frame_arg(frame)?, torque_limits, axes, variant, None)?;
         self.cap_batch(py, qs, req, direction, on_error)
     }
 
@@ -618,7 +558,7 @@ impl Robot {
         direction: Option<&Bound<'py, PyAny>>,
         on_error: &str,
     ) -> PyResult<EllipsoidBatch> {
-        let req = self.cap_request(Kind::Dme, self.frame_arg(frame)?, None, torque_limits, axes, variant, None)?;
+        let req = self.cap_request(Asked::Dme, self.frame_arg(frame)?, torque_limits, axes, variant, None)?;
         self.cap_batch(py, qs, req, direction, on_error)
     }
 
@@ -636,7 +576,7 @@ impl Robot {
         direction: Option<&Bound<'py, PyAny>>,
         on_error: &str,
     ) -> PyResult<EllipsoidBatch> {
-        let req = self.cap_request(Kind::Mfe, self.frame_arg(frame)?, None, torque_limits, axes, variant, None)?;
+        let req = self.cap_request(Asked::Mfe, self.frame_arg(frame)?, torque_limits, axes, variant, None)?;
         self.cap_batch(py, qs, req, direction, on_error)
     }
 
@@ -660,7 +600,7 @@ impl Robot {
     fn mass_matrix_batch<'py>(&self, py: Python<'py>, qs: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let nv = self.model.nv();
         let model = &self.model;
-        let mut rec = self.run_batch(py, qs, [nv * nv], OnError::Raise, |data, q, out| {
+        let mut rec = self.run_batch(py, qs, [nv * nv], OnError::Stop, |data, q, out| {
             write_row_major(crba(model, data, q)?, out[0]);
             Ok(())
         })?;
@@ -672,7 +612,7 @@ impl Robot {
         let nv = self.model.nv();
         let f = self.frame_arg(frame)?;
         let model = &self.model;
-        let mut rec = self.run_batch(py, qs, [6 * nv], OnError::Raise, |data, q, out| {
+        let mut rec = self.run_batch(py, qs, [6 * nv], OnError::Stop, |data, q, out| {
             write_row_major(frame_jacobian(model, data, q, f)?, out[0]);
             Ok(())
         })?;
@@ -682,7 +622,7 @@ impl Robot {
     /// `center_of_mass` over a stack of postures: (k, 3).
     fn center_of_mass_batch<'py>(&self, py: Python<'py>, qs: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let model = &self.model;
-        let mut rec = self.run_batch(py, qs, [3], OnError::Raise, |data, q, out| {
+        let mut rec = self.run_batch(py, qs, [3], OnError::Stop, |data, q, out| {
             out[0].copy_from_slice(center_of_mass(model, data, q)?.as_slice());
             Ok(())
         })?;
@@ -783,17 +723,18 @@ pub struct EllipsoidBatch {
 }
 
 impl EllipsoidBatch {
-    fn from_records(py: Python<'_>, rec: &mut Records<7>, m: usize, kind: Kind, axes: TaskAxes, with_length: bool) -> PyResult<Self> {
-        let empty: Vec<bool> = rec.fields[5].iter().map(|x| *x == 1.0).collect();
+    /// The stacked Rust results as numpy arrays (the float arrays without copying).
+    fn from_rust(py: Python<'_>, out: RustEllipsoidBatch, kind: Kind, axes: TaskAxes) -> PyResult<Self> {
+        let (k, m) = (out.postures(), out.dim);
         Ok(EllipsoidBatch {
-            center: rec.take(py, 0, &[m])?.unbind(),
-            radii: rec.take(py, 1, &[m])?.unbind(),
-            axes: rec.take(py, 2, &[m, m])?.unbind(),
-            index: rec.take(py, 3, &[])?.unbind(),
-            residual_sq: rec.take(py, 4, &[])?.unbind(),
-            empty: PyArray1::from_slice(py, &empty).unbind(),
-            length: if with_length { Some(rec.take(py, 6, &[])?.unbind()) } else { None },
-            valid: rec.valid_array(py).unbind(),
+            center: batch::take(py, k, &[m], out.center)?.unbind(),
+            radii: batch::take(py, k, &[m], out.semi_axes)?.unbind(),
+            axes: batch::take(py, k, &[m, m], out.axes)?.unbind(),
+            index: batch::take(py, k, &[], out.index)?.unbind(),
+            residual_sq: batch::take(py, k, &[], out.residual_sq)?.unbind(),
+            empty: PyArray1::from_slice(py, &out.empty).unbind(),
+            length: out.length.map(|l| batch::take(py, k, &[], l).map(Bound::unbind)).transpose()?,
+            valid: PyArray1::from_slice(py, &out.valid).unbind(),
             kind: kind.name(),
             task_axes: axes.axes().iter().map(|a| a.name()).collect(),
         })
