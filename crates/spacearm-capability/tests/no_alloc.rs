@@ -1,7 +1,8 @@
 //! After setup (`model.data()`, `ImeWorkspace::new`), the free-flying capability path allocates
 //! nothing: `free_flying`, `free_flying_terms`, `jstar_hstar`, `W·S` (`effective_payload`,
 //! `effective_payload_of`), `M_p` on the task axes, `q_star_into`, and the IME / MFE / DME of
-//! `ImeWorkspace` for every task subset and variant.
+//! `ImeWorkspace` and of the front door `CapabilityWorkspace::evaluate` for every task subset and
+//! variant.
 #[path = "../../spacearm-dynamics/tests/common/mod.rs"]
 mod dyn_common;
 
@@ -10,7 +11,9 @@ use std::cell::Cell;
 
 use dyn_common::{Rng, random_tree};
 use nalgebra::{DMatrix, Matrix3, Vector3};
-use spacearm_capability::{ImeVariant, ImeWorkspace, Task, TaskAxes, TorqueLimits, effective_payload_on_axes_into};
+use spacearm_capability::{
+    CapabilityRequest, CapabilitySet, CapabilityWorkspace, ImeVariant, ImeWorkspace, Task, TaskAxes, TorqueLimits, effective_payload_on_axes_into,
+};
 use spacearm_dynamics::{ModelData, Payload, effective_payload, effective_payload_of, free_flying, free_flying_terms, jstar_hstar, q_star_into};
 use spacearm_model::{Base, FrameId, Model};
 
@@ -79,6 +82,13 @@ fn check(model: &Model, frame: FrameId, q: &[f64], label: &str) {
                 ];
                 for (what, allocs) in calls {
                     assert_eq!(allocs, 0, "{label}: {what} on {axes}, {variant:?}, allocated {allocs} times");
+                }
+                // The front door on the same task: every set, after `CapabilityWorkspace::new`.
+                for set in [CapabilitySet::Ime(rigid), CapabilitySet::Ime(point), CapabilitySet::Dme, CapabilitySet::Mfe] {
+                    let mut front = CapabilityWorkspace::new(model, &CapabilityRequest::new(set, task.clone()).variant(variant)).unwrap();
+                    let _ = front.evaluate(model, &mut data, q); // warm up
+                    let allocs = count(|| ignore(front.evaluate(model, &mut data, q)));
+                    assert_eq!(allocs, 0, "{label}: CapabilityWorkspace::evaluate ({}) on {axes}, {variant:?}, allocated {allocs} times", set.name());
                 }
             }
         }
