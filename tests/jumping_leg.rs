@@ -1,8 +1,9 @@
 //! The jumping-leg study (SPEC §3) through the whole stack: model → dynamics → capability.
 
 use nalgebra::DVector;
+use spacearm::capability::ImeVariant;
 use spacearm::capability::fixed_base::{ime_at, mfe_at};
-use spacearm::capability::{ImeVariant, PayloadInertia};
+use spacearm::dynamics::Payload;
 use spacearm::model::{Base, Model};
 use spacearm::studies::jumping_leg::{BODY_MASS, Leg, run};
 
@@ -31,8 +32,8 @@ fn ime_peak_near_095_and_dme_strictly_decreasing() {
 fn fig3_ime_inside_mfe_in_every_direction() {
     let mut leg = Leg::new(spacearm::models::jumping_leg()).unwrap();
     let q = [45f64.to_radians(), 90f64.to_radians()];
-    let ime = ime_at(&leg.model, &mut leg.data, &q, &[0.0; 2], &leg.task, &PayloadInertia::Mass(BODY_MASS), ImeVariant::Paper).unwrap();
-    let mfe = mfe_at(&leg.model, &mut leg.data, &q, &leg.task).unwrap();
+    let ime = ime_at(&leg.model, &mut leg.data, &q, &[0.0; 2], &leg.task, &Payload::point_mass(BODY_MASS).unwrap(), ImeVariant::Paper).unwrap();
+    let mfe = mfe_at(&leg.model, &mut leg.data, &q, &leg.task, ImeVariant::Paper).unwrap();
     let mut worst: f64 = 0.0;
     for k in 0..720 {
         let t = k as f64 * std::f64::consts::PI / 360.0;
