@@ -99,12 +99,20 @@ impl CapabilityWorkspace {
     }
 
     /// Replaces the request (validated as in [`CapabilityWorkspace::new`]; on error the
-    /// workspace keeps the old one). A request with the same task on a floating base keeps the
-    /// kernel's buffers: changing only the set, the payload or the variant allocates nothing.
+    /// workspace keeps the old one). `model` must be the model the workspace was made for. A
+    /// request with the same task keeps the kernel and its buffers (the task was validated
+    /// already; only `qd` is checked): on a floating base, changing only the set, the payload or
+    /// the variant allocates nothing.
     pub fn set_request(&mut self, model: &Model, request: CapabilityRequest) -> Result<()> {
-        match &self.kernel {
-            Kernel::FreeFlying(ws) if model.is_floating() && ws.task() == &request.task => {
-                request.validate(model)?;
+        let same_task = request.task == self.request.task;
+        match &mut self.kernel {
+            Kernel::FreeFlying(ws) if model.is_floating() && ws.task() == &request.task => request.check_qd(model)?,
+            Kernel::Fixed { qd, .. } if !model.is_floating() && same_task && qd.len() == model.nq() => {
+                request.check_qd(model)?;
+                match &request.qd {
+                    Some(v) => qd.copy_from_slice(v),
+                    None => qd.fill(0.0),
+                }
             }
             _ => self.kernel = Self::kernel_for(model, &request)?,
         }

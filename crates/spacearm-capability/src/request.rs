@@ -127,9 +127,15 @@ impl CapabilityRequest {
         if model.frame(frame).is_none() {
             return Err(CapabilityError::Dynamics(DynamicsError::BadFrameId(frame.0)));
         }
-        let n = model.nq();
         let limits = torque_limits(model, &self.task.torque_limits)?;
-        validate::torque_limits(&limits, n)?;
+        validate::torque_limits(&limits, model.nq())?;
+        self.check_qd(model)?;
+        Ok(limits)
+    }
+
+    /// The checks of `qd` alone (length, finite, and only where it applies).
+    pub(crate) fn check_qd(&self, model: &Model) -> Result<()> {
+        let n = model.nq();
         if let Some(qd) = &self.qd {
             let not_here =
                 |why: &str| CapabilityError::Shape { argument: "qd", found: format!("of length {}", qd.len()), expected: format!("left out (None): {why}") };
@@ -150,6 +156,6 @@ impl CapabilityRequest {
                 return Err(CapabilityError::NonFinite { argument: "qd", position: format!("index {i}"), value: qd[i] });
             }
         }
-        Ok(limits)
+        Ok(())
     }
 }

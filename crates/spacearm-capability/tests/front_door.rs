@@ -595,6 +595,24 @@ fn set_request_switches_sets_and_tasks() {
         assert_eq!(switched, fresh, "{}", r.set.name());
         assert_eq!(ws.ellipsoid().dim(), r.task.axes.dim());
     }
+    // Fixed base: q̇ comes and goes with the request, the task stays.
+    let (model, hand) = sat7(Base::Fixed);
+    let mut data = model.data();
+    let task = Task::new(hand).axes(TaskAxes::LINEAR).torque_limits(TorqueLimits::Given(vec![3000.0; 7]));
+    let requests = [
+        CapabilityRequest::ime(task.clone(), p).qd(vec![0.3; 7]),
+        CapabilityRequest::dme(task.clone()),
+        CapabilityRequest::dme(task.clone()).qd(vec![-0.2; 7]),
+        CapabilityRequest::mfe(task.clone()).variant(ImeVariant::TorqueOptimal),
+        CapabilityRequest::ime(task.axes(TaskAxes::ALL), p),
+    ];
+    let mut ws = CapabilityWorkspace::new(&model, &requests[0]).unwrap();
+    for r in &requests {
+        ws.set_request(&model, r.clone()).unwrap();
+        let switched = bits(ws.evaluate(&model, &mut data, &q).unwrap());
+        let fresh = bits(CapabilityWorkspace::new(&model, r).unwrap().evaluate(&model, &mut data, &q).unwrap());
+        assert_eq!(switched, fresh, "fixed {} {:?}", r.set.name(), r.qd);
+    }
 }
 
 #[test]
