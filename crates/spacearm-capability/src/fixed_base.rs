@@ -1,5 +1,5 @@
 //! The capability sets of a fixed-base [`Model`] at one state: gathers `J`, `M`, `C + G` and
-//! `J̇q̇` from spacearm-dynamics into [`ImeTerms`] (SPEC §2), then calls [`ime`], [`dme`], [`mfe`].
+//! `J̇q̇` from spacearm-dynamics into [`ImeTerms`] (SPEC §2), then calls [`ime()`], [`dme()`], [`mfe()`].
 //!
 //! The payload is a [`Payload`] in the hand frame (docs/theory.md §4.3). At a posture with hand
 //! rotation `R` (world ← hand) its world-aligned spatial inertia about the hand point is `W`,
@@ -60,7 +60,7 @@ fn world_spatial_inertia(payload: &Payload, hand_rotation: &Matrix3<f64>) -> Res
 /// axes with no wrench on the others, `W_tt − W_tn W_nn⁺ W_nt`
 /// ([`effective_payload_on_axes`]). Exactly `m·I` comes back as [`PayloadInertia::Mass`] (a
 /// point mass on force axes), anything else as [`PayloadInertia::Matrix`]; a point mass on a
-/// moment axis gives a singular `M_p`, which [`ime`] refuses (`NotPositiveDefinite` naming
+/// moment axis gives a singular `M_p`, which [`ime()`] refuses (`NotPositiveDefinite` naming
 /// `payload`).
 pub fn payload_inertia(payload: &Payload, hand_rotation: &Matrix3<f64>, axes: &TaskAxes) -> Result<PayloadInertia> {
     let mp = effective_payload_on_axes(&world_spatial_inertia(payload, hand_rotation)?, axes)?;

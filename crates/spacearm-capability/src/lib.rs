@@ -3,8 +3,9 @@
 //! Ellipsoid (DME) and the Manipulating-Force Ellipsoid (MFE). Equation numbers (Eq. n) are the
 //! paper's; section numbers (§n) are `SPEC.md`'s.
 //!
-//! This crate is the linear-algebra core: it takes matrices (`nalgebra` `DMatrix`/`DVector`)
-//! already evaluated at one state, and knows nothing about models.
+//! Its core is linear algebra on matrices (`nalgebra` `DMatrix`/`DVector`) already evaluated at
+//! one state ([`ImeTerms`]); the model-level layers ([`fixed_base`], [`free_flying`] and the
+//! front door [`CapabilityWorkspace`]) gather those from spacearm-dynamics at a posture.
 //!
 //! # The problem solved
 //!
