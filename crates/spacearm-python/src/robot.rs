@@ -8,7 +8,9 @@ use numpy::{PyArray1, PyArray2, PyArrayDyn};
 use pyo3::prelude::*;
 use pyo3::sync::MutexExt;
 use pyo3::types::{PyString, PyTuple};
-use spacearm::capability::{BatchOptions, CapabilityRequest, CapabilitySet, CapabilityWorkspace, EllipsoidBatch as RustEllipsoidBatch, Task, TaskAxes};
+use spacearm::capability::{
+    BatchOptions, CapabilityRequest, CapabilitySet, CapabilityWorkspace, EllipsoidBatch as RustEllipsoidBatch, OnError, Task, TaskAxes,
+};
 use spacearm::dynamics::{Data, ModelData, aba, center_of_mass, crba, frame_jacobian, frame_placement, free_flying, gravity_torques, nonlinear_effects, rnea};
 use spacearm::model::{Base, FrameId, Model};
 
@@ -19,7 +21,6 @@ use crate::errors::{Error, dynamics_error, model_error, value_error};
 use crate::free_flying::FreeFlying;
 use crate::payload::payload_arg;
 use crate::task::{axes_arg, limits_arg, variant_arg};
-use spacearm::capability::OnError;
 
 /// A robot model (fixed or floating base) with its work buffers.
 ///
