@@ -3,8 +3,8 @@
 
 use nalgebra::{DVector, Vector3};
 use spacearm::capability::fixed_base::{Task, TorqueLimits, ime_at, mfe_at};
-use spacearm::capability::{ImeVariant, PayloadInertia, TaskAxes, TaskAxis};
-use spacearm::dynamics::{crba, frame_jacobian, gravity_torques};
+use spacearm::capability::{ImeVariant, TaskAxes, TaskAxis};
+use spacearm::dynamics::{Payload, crba, frame_jacobian, gravity_torques};
 use spacearm::prelude::*;
 
 /// `[a, b, …]` with 4 decimals.
@@ -32,8 +32,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut model = model;
     model.set_gravity(Vector3::zeros())?;
     let task = Task::new(hip).axes(TaskAxes::new(&[TaskAxis::Vx, TaskAxis::Vz])?).torque_limits(TorqueLimits::Given(vec![10.0, 10.0]));
-    let ime = ime_at(&model, &mut data, &q, &[0.0; 2], &task, &PayloadInertia::Mass(1.0), ImeVariant::Paper)?;
-    let mfe = mfe_at(&model, &mut data, &q, &task)?;
+    let ime = ime_at(&model, &mut data, &q, &[0.0; 2], &task, &Payload::point_mass(1.0)?, ImeVariant::Paper)?;
+    let mfe = mfe_at(&model, &mut data, &q, &task, ImeVariant::Paper)?;
     let up = DVector::from_vec(vec![0.0, 1.0]);
     println!("IME semi-axes {} N, index w = σ₁σ₂(Q) = {:.4}", row(ime.semi_axes().iter().copied()), ime.index().unwrap_or(f64::NAN));
     println!("force along +z: IME {:.4} N, MFE {:.4} N", ime.length_along(&up)?, mfe.length_along(&up)?);

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import spacearm
-from conftest import payload_in_hand
+from conftest import hand_rotation, payload_in_hand
 
 LEG_Q = np.radians([45.0, 90.0])  # paper Fig. 3
 
@@ -204,10 +204,12 @@ def test_panda_ime_with_gravity(twins, agree):
     check_ellipsoid(agree, "panda/fix", dme, *np_ellipsoid(j.T @ lam / limits[:, None], g / limits))
     mfe = r.mfe(q, frame, torque_limits=limits, axes=["vx", "vy", "vz"])
     check_ellipsoid(agree, "panda/fix", mfe, *np_ellipsoid(j.T / limits[:, None], g / limits))
-    # Six axes with a rigid payload: M_p = W (its CoM off the hand point).
-    payload = spacearm.Payload(mass, com=[0.0, 0.02, 0.08], inertia=[0.01, 0.012, 0.008])
-    w = spatial_inertia(mass, payload.com, payload.inertia)
-    np.testing.assert_allclose(payload.spatial_inertia(), w, rtol=0, atol=1e-15)
+    # Six axes with a rigid payload: M_p = W (its CoM off the hand point), W built from the
+    # world-axes description at this posture; the Payload is that description in the hand frame.
+    com_w, inertia_w = [0.0, 0.02, 0.08], [0.01, 0.012, 0.008]
+    payload = payload_in_hand(r, q, frame, mass, com_w, inertia_w)
+    w = spatial_inertia(mass, np.array(com_w), np.diag(inertia_w))
+    np.testing.assert_allclose(payload.spatial_inertia(hand_rotation(r, q, frame)), w, rtol=0, atol=1e-14)
     a6, q6, lam6 = np_torque_map(j6, m, w, limits)
     b6 = g + j6.T @ lam6 @ np.r_[a_grav, 0, 0, 0]
     e6 = r.ime(q, frame, payload, torque_limits=limits)

@@ -269,7 +269,6 @@ def test_capture_effective_mass_is_that_of_the_payload_turned_with_the_hand(sat7
 # --- the fixed-base IME (rotation moves into Rust with the capability front door) ---------------
 
 
-@pytest.mark.xfail(reason="fixed-base payload rotation lands with the capability front door", strict=False)
 def test_fixed_base_ime_of_a_hand_frame_payload():
     r = spacearm.Robot.builtin("arm_7dof")
     r.gravity = [0.0, 0.0, 0.0]
