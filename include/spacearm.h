@@ -41,29 +41,29 @@
 // A bad argument: wrong array length, frame id out of range, a data made for another model,
 // a fixed-base model given to a free-flying function, an invalid payload or base pose, a
 // string that is not UTF-8, an unknown flag value, a zero direction, a torque limit <= 0.
-// Rust: DynamicsError::{WrongLength, BadFrameId, DataMismatch, BadTaskRow, BadBasePose,
-// FixedBase, BadPayload}; CapabilityError::{UnknownTaskAxis, DuplicateTaskAxis, EmptyTask,
-// Shape, TorqueLimit, PayloadMass, NotSymmetric, ZeroDirection, FloatingBase}.
+// Rust: ErrorKind::InvalidInput.
 #define SA_ERR_ARGUMENT -2
 
-// An input array holds NaN or +-infinity. Rust: DynamicsError::NonFinite,
-// CapabilityError::NonFinite (the C layer checks every input array first).
+// An input array holds NaN or +-infinity (the C layer checks every input array first).
+// Rust: ErrorKind::NonFinite.
 #define SA_ERR_NON_FINITE -3
 
 // The model could not be loaded or built (file, URDF, validation), an unknown frame or joint
 // name, or a joint without an effort limit when the model's limits were asked for.
-// Rust: every ModelError variant (also inside DynamicsError::Model and
-// CapabilityError::Model); CapabilityError::MissingEffortLimit.
+// Rust: ErrorKind::Model.
 #define SA_ERR_MODEL -4
 
 // A singular posture, a matrix that is not positive definite (H_b, H*, J* H*^-1 J*^T, K + W,
 // W*S on the task axes: e.g. a point-mass payload on six task axes), or a numerical failure
-// (a finite input whose result overflows). Rust: DynamicsError::{NotPositiveDefinite,
-// NonFiniteResult}; CapabilityError::{NotPositiveDefinite, SingularJacobian, Numerical}.
+// (a finite input whose result overflows). Rust: ErrorKind::Singular.
 #define SA_ERR_SINGULAR -5
 
 // An internal panic was caught (a bug in spacearm: please report the message).
 #define SA_ERR_PANIC -6
+
+// A numerical solver failed to run (ErrorKind::Solver; the posture optimizer's conic solver).
+// No entry point of this version runs a solver, so none returns it yet.
+#define SA_ERR_SOLVER -7
 
 // IME variant of `sa_free_flying_ime`: the paper's inertia-weighted inverse (Eq. 11).
 #define SA_IME_PAPER 0

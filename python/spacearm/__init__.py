@@ -17,11 +17,14 @@ frame Jacobians world-aligned at the frame origin (Pinocchio's LOCAL_WORLD_ALIGN
 base has ``nv = 6 + nq`` with the base twist in the base frame first, ``q`` holds the joint
 positions only and the base pose is set with ``robot.set_base_pose`` (identity by default).
 
-Errors: wrong shapes, non-float or non-finite input, unknown frames -> ``ValueError``;
-a URDF that cannot be loaded -> ``spacearm.ModelError``; a posture where the quantity does not
-exist (singular Jacobian, ...) -> ``spacearm.SingularError`` (a ``ValueError``).
+Errors, one class per kind of failure: a bad argument (wrong shape, unknown frame, a value out
+of range) -> ``ValueError``; NaN or infinity in an argument -> ``spacearm.NonFiniteError`` (a
+``ValueError``); a model that cannot be built, an unknown frame or joint name, a missing effort
+limit -> ``spacearm.ModelError``; a posture where the quantity does not exist (singular
+Jacobian, matrix not positive definite) -> ``spacearm.SingularError`` (a ``ValueError``); the
+optimizer's solver failing to run -> ``spacearm.SolverError`` (a ``RuntimeError``).
 
-Posture optimization (SPEC §5): ``spacearm.optimize_release`` and ``spacearm.optimize_capture``.
+Posture optimization (docs/theory.md §5): ``spacearm.optimize_release`` and ``spacearm.optimize_capture``.
 
 Plots: ``spacearm.plot`` (matplotlib, imported on use).
 """
@@ -32,10 +35,12 @@ from ._spacearm import (
     FreeFlying,
     FreeFlyingBatch,
     ModelError,
+    NonFiniteError,
     OptimizeResult,
     Payload,
     Robot,
     SingularError,
+    SolverError,
     Trajectory,
     __version__,
     optimize_capture,
@@ -52,10 +57,12 @@ __all__ = [
     "FreeFlying",
     "FreeFlyingBatch",
     "ModelError",
+    "NonFiniteError",
     "OptimizeResult",
     "Payload",
     "Robot",
     "SingularError",
+    "SolverError",
     "Trajectory",
     "__version__",
     "optimize_capture",

@@ -31,6 +31,12 @@ class ModelError(Exception):
 class SingularError(ValueError):
     """The quantity does not exist at this posture (singular Jacobian, matrix not positive definite)."""
 
+class NonFiniteError(ValueError):
+    """An argument holds NaN or an infinity; the message names it and the entry."""
+
+class SolverError(RuntimeError):
+    """The optimizer's conic solver failed to run (an infeasible problem is a status, not an error)."""
+
 class Payload:
     """A rigid payload held at the hand, described in the frame that holds it (the hand frame).
 

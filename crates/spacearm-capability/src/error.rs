@@ -154,8 +154,9 @@ impl CapabilityError {
             | E::PayloadMass { .. }
             | E::NotSymmetric { .. }
             | E::ZeroDirection { .. }
-            | E::MissingEffortLimit { .. }
             | E::FloatingBase => K::InvalidInput,
+            // The model lacks what the call asked of it (pass the limits explicitly).
+            E::MissingEffortLimit { .. } => K::Model,
             E::NonFinite { .. } => K::NonFinite,
             E::NotPositiveDefinite { .. } | E::SingularJacobian { .. } | E::Numerical { .. } => K::Singular,
             E::Dynamics(e) => e.kind(),

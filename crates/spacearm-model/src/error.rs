@@ -67,18 +67,19 @@ pub enum ErrorKind {
     /// out of range (`dt ≤ 0`, a negative torque limit), a `Data` made for another model.
     /// C `SA_ERR_ARGUMENT`, Python `ValueError`.
     InvalidInput,
-    /// An argument with a NaN or infinite entry. C `SA_ERR_NON_FINITE`, Python `ValueError`
-    /// (`spacearm.NonFiniteError`).
+    /// An argument with a NaN or infinite entry. C `SA_ERR_NON_FINITE`, Python
+    /// `spacearm.NonFiniteError` (a `ValueError`).
     NonFinite,
     /// A model that cannot be built: a URDF that does not parse, a broken tree, a non-physical
-    /// inertia, an unknown frame or joint name. C `SA_ERR_MODEL`, Python `spacearm.ModelError`.
+    /// inertia, an unknown frame or joint name, a joint without the effort limit a call takes
+    /// from the model. C `SA_ERR_MODEL`, Python `spacearm.ModelError`.
     Model,
     /// The quantity asked for does not exist at this state: a matrix that must be positive
     /// definite is not, a singular Jacobian, a result too large for double precision.
     /// C `SA_ERR_SINGULAR`, Python `spacearm.SingularError`.
     Singular,
     /// A numerical solver failed to run (not: found the problem infeasible).
-    /// Python `RuntimeError` (`spacearm.SolverError`); the C ABI has no solver.
+    /// C `SA_ERR_SOLVER`, Python `spacearm.SolverError` (a `RuntimeError`).
     Solver,
 }
 

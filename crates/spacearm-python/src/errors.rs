@@ -7,7 +7,7 @@ use pyo3::exceptions::{PyException, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use spacearm::capability::CapabilityError;
 use spacearm::dynamics::DynamicsError;
-use spacearm::model::ModelError as RustModelError;
+use spacearm::model::{ErrorKind, ModelError as RustModelError};
 
 pyo3::create_exception!(
     spacearm,
@@ -25,6 +25,34 @@ pyo3::create_exception!(
      invertible), a mass matrix or generalized inertia that is not positive definite (a massless \
      moving body), ... A subclass of ValueError."
 );
+
+pyo3::create_exception!(
+    spacearm,
+    NonFiniteError,
+    PyValueError,
+    "An argument holds NaN or an infinity; the message names it and the entry. A subclass of \
+     ValueError."
+);
+
+pyo3::create_exception!(
+    spacearm,
+    SolverError,
+    PyRuntimeError,
+    "A numerical solver (the optimizer's conic solver) failed to run. An infeasible problem is \
+     not an error but a status of the result. A subclass of RuntimeError."
+);
+
+/// The Python exception of an [`ErrorKind`], one to one (the classification of every Rust
+/// variant is the crates' own `kind()`, never the message text).
+pub(crate) fn kind_error(kind: ErrorKind, msg: String) -> PyErr {
+    match kind {
+        ErrorKind::InvalidInput => PyValueError::new_err(msg),
+        ErrorKind::NonFinite => NonFiniteError::new_err(msg),
+        ErrorKind::Model => ModelError::new_err(msg),
+        ErrorKind::Singular => SingularError::new_err(msg),
+        ErrorKind::Solver => SolverError::new_err(msg),
+    }
+}
 
 /// `ValueError("{arg}: {msg}")`.
 pub(crate) fn value_error(arg: &str, msg: impl std::fmt::Display) -> PyErr {
@@ -63,11 +91,7 @@ pub(crate) fn capability_error(e: CapabilityError) -> PyErr {
             "its inertia on the task axes is not positive definite (a point mass has no rotational inertia: give the Payload an \
              inertia, or ask force axes only, e.g. axes=[\"vx\", \"vy\", \"vz\"])",
         ),
-        e @ (CapabilityError::SingularJacobian { .. } | CapabilityError::NotPositiveDefinite { .. } | CapabilityError::Numerical { .. }) => {
-            SingularError::new_err(e.to_string())
-        }
-        CapabilityError::Dynamics(d) => dynamics_error(d),
-        other => PyValueError::new_err(other.to_string()),
+        other => kind_error(other.kind(), other.to_string()),
     }
 }
 

@@ -34,6 +34,8 @@ fn _spacearm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(optimize::optimize_capture, m)?)?;
     m.add("ModelError", py.get_type::<errors::ModelError>())?;
     m.add("SingularError", py.get_type::<errors::SingularError>())?;
+    m.add("NonFiniteError", py.get_type::<errors::NonFiniteError>())?;
+    m.add("SolverError", py.get_type::<errors::SolverError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -3,7 +3,6 @@
 
 use nalgebra::Matrix3;
 use numpy::PyArray1;
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use spacearm::optimize::{
@@ -12,16 +11,14 @@ use spacearm::optimize::{
 };
 
 use crate::convert::{array, matrix, vec_out, vector};
-use crate::errors::{capability_error, dynamics_error, model_error, value_error};
+use crate::errors::{capability_error, kind_error, value_error};
 use crate::payload::payload_arg;
 use crate::robot::Robot;
 
 fn optimize_error(e: OptimizeError) -> PyErr {
     match e {
         OptimizeError::Capability(c) => capability_error(c),
-        OptimizeError::Dynamics(d) => dynamics_error(d),
-        OptimizeError::Model(m) => model_error(m),
-        other => PyValueError::new_err(other.to_string()),
+        other => kind_error(other.kind(), other.to_string()),
     }
 }
 
