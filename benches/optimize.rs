@@ -1,4 +1,4 @@
-//! The posture optimizer on the satellite (SPEC §5): `cargo bench --bench optimize`.
+//! The posture optimizer on the satellite (docs/theory.md §5): `cargo bench --bench optimize`.
 //! `inner/sat7_*` one inner solve (a 1-D null space: the exact solver; `inner_clarabel/*` the
 //! same problems by clarabel, for comparison), `local/sat7` one local SQP from a generic posture,
 //! `multistart32/sat7` 32 starts (screened, the default), `multistart32_unscreened/sat7` without

@@ -1,4 +1,4 @@
-//! The satellite of SPEC §4.6 (`examples/models/sat7.urdf`: 1000 kg base, 7-DOF arm), free-flying
+//! The satellite of docs/theory.md §4.6 (`examples/models/sat7.urdf`: 1000 kg base, 7-DOF arm), free-flying
 //! and with the same arm on a fixed base: `cargo bench --bench sat7`. Names as in the README's
 //! table and issue 6 (`rnea/sat7_fixed`, …, `jstar_hstar/sat7`, `ime/sat7`).
 

@@ -1,4 +1,4 @@
-//! Capturing a drifting satellite with the free-flying 7-DOF arm (SPEC §5): a 100 kg target
+//! Capturing a drifting satellite with the free-flying 7-DOF arm (docs/theory.md §5): a 100 kg target
 //! approaches the hand at 0.05 m/s; the hand grasps it at a given pose and brakes it to rest in
 //! 0.5 s (0.1 m/s²). The posture behind the grasp is chosen three ways — least torque `Σ|τᵢ|`,
 //! least effective mass along the approach `dᵀ(W·S)d` (the impact the arm feels), longest IME
@@ -55,7 +55,7 @@ fn scores(model: &Model, task: &HandTask, q: &[f64]) -> Result<Scores, Box<dyn s
     })
 }
 
-/// Capturing a drifting satellite with the free-flying 7-DOF arm (SPEC §5).
+/// Capturing a drifting satellite with the free-flying 7-DOF arm (docs/theory.md §5).
 ///
 /// A 100 kg target approaches the hand at 0.05 m/s and is braked to rest in 0.5 s. The posture
 /// behind the grasp is optimized for least torque Σ|τᵢ|, least effective mass along the
@@ -140,7 +140,10 @@ fn run(json_out: bool, starts: usize) -> Result<String, Box<dyn std::error::Erro
         ));
     }
     let mut o = String::new();
-    w!(o, "Capture (SPEC §5): {TARGET_MASS} kg target approaching along {APPROACH:?} at {APPROACH_SPEED} m/s, stopped in {STOP_TIME} s ({decel} m/s²),");
+    w!(
+        o,
+        "Capture (docs/theory.md §5): {TARGET_MASS} kg target approaching along {APPROACH:?} at {APPROACH_SPEED} m/s, stopped in {STOP_TIME} s ({decel} m/s²),"
+    );
     w!(o, "grasped at ({:.3}, {:.3}, {:.3}) m with the hand pointing +x; sat7, torque limits 100 N·m", pose.trans.x, pose.trans.y, pose.trans.z);
     w!(o);
     w!(o, "  optimized for / posture   Σ|τ| [N·m]   dᵀ(W·S)d [kg]   IME along +x [N]   max|τ|/τ^lim   q [rad]");

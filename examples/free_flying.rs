@@ -16,7 +16,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let hand = model.frame_id("hand")?;
     let q = [0.0, -2.3, 0.0, 2.3, 0.0, 0.0, 0.0]; // posture A
 
-    // J*, H*, R_h, K, M_c at q (SPEC §4.2–4.4); the payload in the hand frame, turned to world axes.
+    // J*, H*, R_h, K, M_c at q (docs/theory.md §4.2–4.4); the payload in the hand frame, turned to world axes.
     let r_hand = frame_placement(&model, &mut data, &q, hand)?.rot;
     let payload = Payload::new(100.0, Vector3::new(0.0, 0.0, 0.25), Matrix3::from_diagonal_element(100.0 * 0.25 / 6.0))?;
     let w = payload.spatial_inertia_world(&r_hand); // W about the hand point, world axes
@@ -48,7 +48,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (last.linear_momentum - first.linear_momentum).norm()
     );
 
-    // The posture needing the least Σ|τ| for the same push (SPEC §5), 8 seeded random starts + A.
+    // The posture needing the least Σ|τ| for the same push (docs/theory.md §5), 8 seeded random starts + A.
     let opts = Options { start: Some(q.to_vec()), ..Default::default() };
     let best = optimize_release(&model, hand, &payload, [0.1, 0.0, 0.0, 0.0, 0.0, 0.0], TorqueCost::SumAbs, &opts, None)?;
     println!(

@@ -1,4 +1,4 @@
-//! Worked example 1 of the paper (Kurazume & Hasegawa §3.1, SPEC §3): the jumping leg.
+//! Worked example 1 of the paper (Kurazume & Hasegawa §3.1, docs/theory.md §3): the jumping leg.
 //!
 //! ```text
 //! cargo run --release --example jumping_leg -- [--out DIR] [--json] [--urdf PATH]
@@ -26,7 +26,7 @@ use spacearm::model::{Base, Model};
 use spacearm::studies::jumping_leg::{self, BODY_MASS, Ellipse, JumpingLeg, Posture, TORQUE_LIMIT};
 use svg::{LegendPos, Note, Panel, Shape};
 
-/// The jumping leg (Kurazume & Hasegawa §3.1, SPEC §3).
+/// The jumping leg (Kurazume & Hasegawa §3.1, docs/theory.md §3).
 ///
 /// Prints Figs. 3–7 as tables, or with --json one JSON object, and writes fig3.svg … fig7.svg
 /// under --out.
@@ -209,7 +209,7 @@ fn report(o: &mut String, s: &JumpingLeg, setup: &Setup, knees: &[[f64; 2]], urd
         Some(p) => format!("URDF {}", p.display()),
         None => "built-in spacearm::models::jumping_leg()".to_string(),
     };
-    w!(o, "Jumping leg: Kurazume & Hasegawa §3.1 (SPEC §3), model: {model}");
+    w!(o, "Jumping leg: Kurazume & Hasegawa §3.1 (docs/theory.md §3), model: {model}");
     w!(o);
     w!(o, "Setup");
     w!(

@@ -1,4 +1,4 @@
-//! Worked example 2 of the paper (Kurazume & Hasegawa §3.2, SPEC §4.6): a 7-DOF arm on a
+//! Worked example 2 of the paper (Kurazume & Hasegawa §3.2, docs/theory.md §4.6): a 7-DOF arm on a
 //! 1000 kg satellite releases a small satellite. The main job of spacearm.
 //!
 //! ```text
@@ -10,7 +10,7 @@
 //!
 //! Prints Fig. 12 (the free-flying IME of postures A and B) and the Fig. 13 table (payload
 //! 10–1000 kg: `Σ|τᵢ|`, `‖f_h‖`, efficiency `‖f_h‖/Σ|τᵢ|`) beside the optimizer's posture for
-//! each mass (least `Σ|τᵢ|`, SPEC §5), or with `--json` one JSON object,
+//! each mass (least `Σ|τᵢ|`, docs/theory.md §5), or with `--json` one JSON object,
 //! and writes `fig12.svg`, `fig13.svg` under `--out DIR` (default
 //! `target/figures/release_7dof/`). The study itself is [`spacearm::studies::release::run`].
 
@@ -34,7 +34,7 @@ use svg::{Key, LegendPos, Note, Panel, Shape};
 /// The shipped URDF of the built-in satellite.
 const SAT7_URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/models/sat7.urdf");
 
-/// Releasing a small satellite from a free-flying 7-DOF arm (Kurazume & Hasegawa §3.2, SPEC §4.6).
+/// Releasing a small satellite from a free-flying 7-DOF arm (Kurazume & Hasegawa §3.2, docs/theory.md §4.6).
 ///
 /// Prints Fig. 12 (the free-flying IME of postures A and B) and the Fig. 13 table (payload
 /// 10–1000 kg) beside the optimizer's posture for each mass, or with --json one JSON object,
@@ -61,7 +61,7 @@ struct Args {
     /// Use the satellite built in code (spacearm::models::sat7) instead of the URDF
     #[arg(long)]
     builtin: bool,
-    /// Skip the posture optimizer (SPEC §5)
+    /// Skip the posture optimizer (docs/theory.md §5)
     #[arg(long)]
     no_optimize: bool,
     /// Keep σ_min(J*) ≥ S at the optimized posture, away from singular ones (posture A has 0.265, B 0.357; 0 = unconstrained)
@@ -219,7 +219,7 @@ fn winner(s: &Release, k: usize) -> &str {
 fn tables(s: &Release, opt: Option<&Optimized>, urdf: Option<&Path>, figures: &[PathBuf]) -> String {
     let mut o = String::new();
     let src = urdf.map_or("the built-in spacearm::models::sat7".to_string(), |p| p.display().to_string());
-    w!(o, "Releasing a payload from a free-flying robot (SPEC §4.6): {src}");
+    w!(o, "Releasing a payload from a free-flying robot (docs/theory.md §4.6): {src}");
     w!(o, "robot {:.1} kg, hand frame '{}', V̇_h = {:?} m/s² (world), payload a {PAYLOAD_EDGE} m uniform cube held at one face", s.total_mass, s.frame, ACCEL);
     for p in &s.postures {
         w!(
@@ -272,7 +272,7 @@ fn tables(s: &Release, opt: Option<&Optimized>, urdf: Option<&Path>, figures: &[
     w!(o, "  (! = a joint would exceed its effort limit: the push is not achievable at 0.1 m/s² in that posture)");
     w!(o);
     if let Some(p) = opt {
-        w!(o, "Optimized posture (SPEC §5): least Σ|τ| for the same push within the effort limits, the hand held at A's (= B's) pose,");
+        w!(o, "Optimized posture (docs/theory.md §5): least Σ|τ| for the same push within the effort limits, the hand held at A's (= B's) pose,");
         w!(o, "  σ_min(J*) ≥ {} (--min-sigma);", p.min_singular_value_bound.map_or("none".to_string(), |b| b.to_string()));
         w!(o, "  starts A, B, the previous mass's optimum and seeded random postures");
         w!(o, "  mass [kg]   Σ|τ| opt [N·m]   vs A     vs B     eff. opt   max|τ|/τ^lim   σ_min(J*)   status          q [rad]");

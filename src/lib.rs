@@ -1,12 +1,12 @@
 //! # spacearm
 //!
 //! Floating-base dynamics and the Impedance Matching Ellipsoid (IME) for robot arms, fixed
-//! or free-flying (Kurazume & Hasegawa; see `SPEC.md`). This facade re-exports the crates:
+//! or free-flying (Kurazume & Hasegawa; see `docs/theory.md`). This facade re-exports the crates:
 //!
 //! - [`model`]: the multibody tree, URDF / builder / JSON, validation;
 //! - [`dynamics`]: kinematics, Jacobians, RNEA, CRBA, operational-space inertia;
 //! - [`capability`]: IME, DME, MFE ellipsoids and the impedance-matching index;
-//! - [`optimize`]: the posture optimizer for release and capture (SPEC §5);
+//! - [`optimize`]: the posture optimizer for release and capture (docs/theory.md §5);
 //! - [`models`]: the worked examples' robots, built in code.
 //!
 //! ```

@@ -4,7 +4,7 @@
 use nalgebra::Vector3;
 use spacearm_model::{Base, Inertia, JointLimits, JointSpec, LinkSpec, Model, ModelDescription, Placement};
 
-/// The jumping leg of SPEC §3 (paper Fig. 2): a planar 2-DOF leg in the x–z plane, the foot
+/// The jumping leg of docs/theory.md §3 (paper Fig. 2): a planar 2-DOF leg in the x–z plane, the foot
 /// pinned at the origin (the fixed base), links 1 kg, 1 m uniform rods, joint axes −y so that
 /// `φ₁` lifts link 1 from the ground (+x) toward +z and `φ₂` is the knee's relative angle;
 /// `τ^lim = 10 N·m`. Frame `hip` is the end of link 2, where the 1 kg body (the payload) sits.
@@ -50,7 +50,7 @@ pub fn arm_7dof(base: Base) -> Model {
         .expect("the built-in 7-DOF arm is valid")
 }
 
-/// The satellite of SPEC §4.6 (paper Fig. 10), floating by default: a 2 m cube base of 1000 kg
+/// The satellite of docs/theory.md §4.6 (paper Fig. 10), floating by default: a 2 m cube base of 1000 kg
 /// (uniform), a 7-DOF arm mounted at the centre of its +x face, links 1 m and 10 kg each.
 ///
 /// Joint 1 sits at `(1, 0, 0)` in the base frame with its frame turned so that the links run

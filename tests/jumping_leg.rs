@@ -1,4 +1,4 @@
-//! The jumping-leg study (SPEC §3) through the whole stack: model → dynamics → capability.
+//! The jumping-leg study (docs/theory.md §3) through the whole stack: model → dynamics → capability.
 
 use nalgebra::DVector;
 use spacearm::capability::ImeVariant;

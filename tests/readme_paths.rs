@@ -69,3 +69,48 @@ fn the_path_parser_finds_spans_and_links() {
     let text = "see `crates/a/src/lib.rs`, `cargo run`, [theory](docs/theory.md#x) and [web](https://x.io/a.md)";
     assert_eq!(mentioned_paths(text), vec!["crates/a/src/lib.rs".to_owned(), "docs/theory.md".to_owned()]);
 }
+
+/// The `docs/theory.md §n` citations of the code, in the files under `dir` (recursively).
+fn citations_in(dir: &Path, out: &mut Vec<(String, String)>) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if path.is_dir() {
+            if !matches!(name, "target" | ".git" | "venv" | "__pycache__") {
+                citations_in(&path, out);
+            }
+            continue;
+        }
+        if !matches!(path.extension().and_then(|e| e.to_str()), Some("rs" | "py" | "pyi" | "h" | "c" | "md" | "sh" | "urdf")) {
+            continue;
+        }
+        let Ok(text) = std::fs::read_to_string(&path) else { continue };
+        for (i, _) in text.match_indices("docs/theory.md §") {
+            let rest = &text[i + "docs/theory.md §".len()..];
+            let section: String = rest.chars().take_while(|c| c.is_ascii_digit() || *c == '.').collect();
+            let section = section.trim_end_matches('.').to_owned();
+            if !section.is_empty() {
+                out.push((path.display().to_string(), section));
+            }
+        }
+    }
+}
+
+#[test]
+fn every_theory_citation_names_a_section_that_exists() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let theory = std::fs::read_to_string(root.join("docs/theory.md")).expect("docs/theory.md");
+    let headings: Vec<&str> = theory.lines().filter(|l| l.starts_with('#')).collect();
+    let mut cited = Vec::new();
+    for dir in ["crates", "src", "examples", "python", "tests", "benches", "include", "scripts", "docs"] {
+        citations_in(&root.join(dir), &mut cited);
+    }
+    assert!(cited.len() > 50, "found only {} citations: is the scan broken?", cited.len());
+    let missing: Vec<String> = cited
+        .iter()
+        .filter(|(_, s)| !headings.iter().any(|h| h.split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '§')).any(|w| w == format!("§{s}"))))
+        .map(|(f, s)| format!("{f}: §{s}"))
+        .collect();
+    assert!(missing.is_empty(), "citations of sections docs/theory.md does not have:\n{}", missing.join("\n"));
+}

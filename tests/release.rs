@@ -1,4 +1,4 @@
-//! The release study (SPEC §4.6, Figs. 12–13): built-in and shipped URDF agree, the torques
+//! The release study (docs/theory.md §4.6, Figs. 12–13): built-in and shipped URDF agree, the torques
 //! really produce the commanded payload acceleration on the robot with the payload welded on,
 //! and the example's JSON has every documented key.
 

@@ -129,7 +129,7 @@ namespace
     M.triangularView<Eigen::StrictlyLower>() = M.transpose().triangularView<Eigen::StrictlyLower>();
   }
 
-  // J* and H* (SPEC §4.3) the way a Pinocchio user writes them: one crba, one frame Jacobian
+  // J* and H* (docs/theory.md §4.3) the way a Pinocchio user writes them: one crba, one frame Jacobian
   // (LOCAL_WORLD_ALIGNED at the hand), a fixed-size 6×6 LLT of H_b.
   struct JStarHStar
   {

@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- The jumping leg of the IME paper (Kurazume & Hasegawa, Fig. 2; SPEC.md §3).
+<!-- The jumping leg of the IME paper (Kurazume & Hasegawa, Fig. 2; docs/theory.md §3).
      Planar 2-DOF leg in the x-z plane, foot pinned at the origin (fixed base).
      Links: 1 kg, 1 m uniform slender rods along local x (CoM at 0.5 m, I = m l^2 / 12).
      Joint axes -y: phi1 lifts the shank from the ground (+x) toward +z; phi2 is the knee's

@@ -10,12 +10,12 @@ Python inputs and return numpy arrays:
   mass_matrix   robot.mass_matrix(q)                 pin.crba (upper triangle only)
   jacobian      robot.jacobian(q, frame)             pin.computeFrameJacobian(..., LOCAL_WORLD_ALIGNED)
   free_flying   robot.free_flying(q, frame)          crba + frame Jacobian + ccrba in Pinocchio, then
-                  + reading J_star, H_star, K          J*, H*, K in numpy (SPEC §4.3-4.4)
+                  + reading J_star, H_star, K          J*, H*, K in numpy (docs/theory.md §4.3-4.4)
   ime           robot.ime(q, frame, payload, axes)   the same terms as free_flying, then W·S, Λ*, Q*
-                                                       and the SVD of L⁻¹Q* in numpy (SPEC §4.5)
+                                                       and the SVD of L⁻¹Q* in numpy (docs/theory.md §4.5)
 
 On a floating base `robot.ime` is itself the free-flying computation plus the IME in one call
-(J*, H*, K by CRBA, then W·S, Λ*, Q* and the SVD; SPEC §4.3-4.5): the "free_flying + ime, one
+(J*, H*, K by CRBA, then W·S, Λ*, Q* and the SVD; docs/theory.md §4.3-4.5): the "free_flying + ime, one
 call" row is that call alone (the issue's < 5 µs target); "free_flying, then ime" is two calls.
 Pinocchio has no IME, so its column is Pinocchio + numpy. Times are the median of repeated
 timeit runs, in µs per call; batch calls are timed once per repeat over 100 000 postures.

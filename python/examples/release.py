@@ -1,4 +1,4 @@
-"""Releasing a small satellite (SPEC §4.6, paper Figs. 10-13) from Python.
+"""Releasing a small satellite (docs/theory.md §4.6, paper Figs. 10-13) from Python.
 
     python python/examples/release.py [--out DIR] [--json]
 

@@ -1,4 +1,4 @@
-"""The Python surface of DESIGN.md: names, shapes, dtypes, defaults, and the built-in models."""
+"""The Python surface (docs/python.md): names, shapes, dtypes, defaults, and the built-in models."""
 
 from __future__ import annotations
 

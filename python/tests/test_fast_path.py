@@ -1,5 +1,5 @@
 """The free-flying IME / DME / MFE go through the allocation-free workspace kernel (cached per
-robot and task). Its numbers equal the formulas of SPEC §4.5 evaluated in numpy on the robot's own
+robot and task). Its numbers equal the formulas of docs/theory.md §4.5 evaluated in numpy on the robot's own
 J*, H*, K (`robot.free_flying`), for rigid and point-mass payloads on 6-D and 3-D tasks, and the
 cache never leaks one task's limits, axes or frame into another call."""
 

@@ -1,5 +1,5 @@
 """The IME, DME and MFE through Python against an independent numpy evaluation of the formulas
-(SPEC §2, §4.5), with the dynamics terms from closed forms (the jumping leg) or from Pinocchio
+(docs/theory.md §2, §4.5), with the dynamics terms from closed forms (the jumping leg) or from Pinocchio
 (Panda with gravity, the sat7 satellite in orbit), and the paper's jumping-leg figures."""
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ def sign_normalize(axes):
 
 
 def np_ellipsoid(a, c=None):
-    """center, radii (descending), axes, r² of {F : |A F + c| <= 1} (SPEC §2.1)."""
+    """center, radii (descending), axes, r² of {F : |A F + c| <= 1} (docs/theory.md §2.1)."""
     n, m = a.shape
     c = np.zeros(n) if c is None else c
     center = -np.linalg.pinv(a) @ c
@@ -44,7 +44,7 @@ def np_torque_map(j, m, mp, limits):
 
 
 def torque_optimal(a, c, j, m, limits):
-    """SPEC §2.3: (Yᵀ A, Yᵀ c), Y an orthonormal basis of range(L M⁻¹ Jᵀ)."""
+    """docs/theory.md §2.3: (Yᵀ A, Yᵀ c), Y an orthonormal basis of range(L M⁻¹ Jᵀ)."""
     y, _ = np.linalg.qr(limits[:, None] * np.linalg.solve(m, j.T))
     return y.T @ a, y.T @ c
 
@@ -83,7 +83,7 @@ def check_ellipsoid(agree, label, e, center, radii, axes, r2=0.0, index=None, to
         agree(label, f"{e.kind}{tag}.index", e.index, index, tol)
 
 
-# --- the jumping leg (SPEC §3): closed-form M and J ------------------------------------------
+# --- the jumping leg (docs/theory.md §3): closed-form M and J ------------------------------------------
 
 
 def leg_terms(phi1, phi2):
@@ -163,7 +163,7 @@ def test_leg_fig4_fig5_sweep(leg, agree):
 
 
 def test_leg_mass_limits(leg):
-    """IME -> m * DME as the payload mass -> 0 and -> MFE as it -> inf (SPEC §2.2)."""
+    """IME -> m * DME as the payload mass -> 0 and -> MFE as it -> inf (docs/theory.md §2.2)."""
     axes = ["vx", "vz"]
     dme = leg.dme(LEG_Q, "hip", axes=axes)
     mfe = leg.mfe(LEG_Q, "hip", axes=axes)
@@ -218,7 +218,7 @@ def test_panda_ime_with_gravity(twins, agree):
 
 def test_panda_ime_with_joint_velocities(twins, agree):
     """b = C + G − JᵀΛ(J̇q̇ − a_grav) with C from Pinocchio's nonLinearEffects and J̇q̇ its
-    classical frame acceleration at zero joint acceleration (SPEC §2)."""
+    classical frame acceleration at zero joint acceleration (docs/theory.md §2)."""
     t = twins("panda", "fixed")
     pin, model, data, r = t.pin, t.model, t.data, t.robot
     q = np.array([0.1, -0.5, 0.2, -2.0, 0.1, 1.6, 0.7, 0.01, 0.01])
@@ -249,7 +249,7 @@ def test_point_mass_on_moment_axes_is_a_value_error(twins):
         r.ime(r.neutral(), "panda_hand", 1.0, torque_limits=100.0)
 
 
-# --- the free-flying IME (SPEC §4.5): sat7 in orbit, terms from Pinocchio ---------------------
+# --- the free-flying IME (docs/theory.md §4.5): sat7 in orbit, terms from Pinocchio ---------------------
 
 
 @pytest.mark.parametrize("axes", [None, ["vx", "vy", "vz"], ["vx", "vz"]])

@@ -1,4 +1,4 @@
-"""spacearm.optimize_release / optimize_capture (SPEC §5), checked from the outside: the torques
+"""spacearm.optimize_release / optimize_capture (docs/theory.md §5), checked from the outside: the torques
 are re-derived from the free-flying terms at the returned posture, the grasp pose by forward
 kinematics, runs are reproducible, bad input is a ValueError."""
 

@@ -119,7 +119,7 @@ def test_frame_jacobians_placements_com(twins, name, base, agree):
 
 def free_flying_reference(t, q, frame, position=(0, 0, 0), quaternion=(0, 0, 0, 1)):
     """J*, H*, M_c, CoM, K, R_h, hand point from Pinocchio's CRBA blocks, frame Jacobian and
-    centroidal inertia (SPEC §4.1–4.4)."""
+    centroidal inertia (docs/theory.md §4.1–4.4)."""
     pin, model, data = t.pin, t.model, t.data
     qp = t.pin_q(q, position, quaternion)
     h = t.ours_m(full_mass_matrix(pin, model, data, qp))

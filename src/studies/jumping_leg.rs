@@ -1,4 +1,4 @@
-//! Worked example 1 (SPEC §3, paper Figs. 3–7): the jumping leg.
+//! Worked example 1 (docs/theory.md §3, paper Figs. 3–7): the jumping leg.
 //!
 //! The 2-DOF leg of [`crate::models::jumping_leg`] with its foot pinned, the 1 kg body carried
 //! at the hip as a point-mass payload, `τ^lim = 10 N·m`, task `[vx, vz]`, at rest and without

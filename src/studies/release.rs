@@ -1,4 +1,4 @@
-//! Worked example 2 (SPEC §4.6, paper Figs. 10–13): releasing a small satellite.
+//! Worked example 2 (docs/theory.md §4.6, paper Figs. 10–13): releasing a small satellite.
 //!
 //! A free-flying robot (by default [`crate::models::sat7`]) holds a payload at its hand and
 //! pushes it from rest, in orbit, with `V̇_h = [0.1, 0, 0, 0, 0, 0]` (m/s², world x, no
@@ -14,7 +14,7 @@ use spacearm_capability::{CapabilityError, Ellipsoid, ImeVariant, Task, TorqueLi
 use spacearm_dynamics::{ModelData, Payload, frame_placement, free_flying, q_star};
 use spacearm_model::{FrameId, Model};
 
-/// The commanded payload acceleration, m/s² (SPEC §4.6): 0.1 along world +x.
+/// The commanded payload acceleration, m/s² (docs/theory.md §4.6): 0.1 along world +x.
 pub const ACCEL: [f64; 6] = [0.1, 0.0, 0.0, 0.0, 0.0, 0.0];
 /// The payload of Fig. 12, kg.
 pub const FIG12_MASS: f64 = 100.0;
@@ -178,7 +178,7 @@ fn describe(e: &Ellipsoid) -> Result<Ime, CapabilityError> {
     })
 }
 
-/// The optimizer's posture for each payload mass (SPEC §4.6, §5): least `Σ|τᵢ|` for the same
+/// The optimizer's posture for each payload mass (docs/theory.md §4.6, §5): least `Σ|τᵢ|` for the same
 /// push, torque limits from the model, started from every given posture plus random ones.
 #[derive(Debug, Clone, Serialize)]
 pub struct Optimized {

@@ -27,7 +27,7 @@ fn bench(c: &mut Criterion) {
         c.bench_function(&format!("ime_workspace/{name}"), |b| {
             b.iter(|| ws.ime(&model, &mut data, black_box(&q), &payload, ImeVariant::Paper).unwrap().semi_axes()[0])
         });
-        // The kernel alone (SPEC §4.5 after J*, H*, W·S): Λ*, Q*, the index and the SVD of A.
+        // The kernel alone (docs/theory.md §4.5 after J*, H*, W·S): Λ*, Q*, the index and the SVD of A.
         let mp = effective_payload_on_axes_into(&effective_payload_of(&ff, &payload).unwrap(), &axes).unwrap();
         c.bench_function(&format!("ime_kernel/{name}"), |b| b.iter(|| ws.solve(black_box(&ff), Some(&mp), ImeVariant::Paper).unwrap().semi_axes()[0]));
         c.bench_function(&format!("ime_workspace_torque_optimal/{name}"), |b| {

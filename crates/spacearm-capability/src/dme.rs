@@ -1,5 +1,5 @@
 //! The Dynamic Manipulability Ellipsoid (Yoshikawa), the `M_p → 0` limit of the IME
-//! (SPEC §2.2, Eqs. 19–20).
+//! (docs/theory.md §2.2, Eqs. 19–20).
 //!
 //! With a massless payload, `τ = M J† (ẍ − J̇q̇) + C + G` (Eq. 19), so the hand accelerations
 //! reachable within the torque limits are
@@ -21,7 +21,7 @@ use crate::variant::{self, ImeVariant};
 /// `ẍ_bias` of Eq. 19.
 ///
 /// [`ImeVariant::TorqueOptimal`] applies the same null-space projection `P` as the IME
-/// (SPEC §2.3): Yoshikawa's DME for redundant arms. `terms.gravity` (payload gravity) does not
+/// (docs/theory.md §2.3): Yoshikawa's DME for redundant arms. `terms.gravity` (payload gravity) does not
 /// enter: there is no payload. The result's [`Ellipsoid::index`] is `σ₁⋯σ_M` of `M J† = JᵀΛ`,
 /// the limit of `w(Q)·m^M` as the payload mass `m → 0`.
 pub fn dme(terms: &ImeTerms, variant: ImeVariant) -> Result<Ellipsoid> {

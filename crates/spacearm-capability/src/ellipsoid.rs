@@ -1,4 +1,4 @@
-//! The ellipsoid `{F : ‖A F + c‖² ≤ 1}` of SPEC §2.1, its principal axes, and directional queries.
+//! The ellipsoid `{F : ‖A F + c‖² ≤ 1}` of docs/theory.md §2.1, its principal axes, and directional queries.
 //!
 //! Every capability set of this crate has this form: `A` (N×M) maps a task-space quantity `F`
 //! (a wrench in N / N·m, or an acceleration in m/s² / rad/s²) to normalized joint torques, and `c`
@@ -77,7 +77,7 @@ impl Ellipsoid {
     /// The set `{F : ‖A F + c‖² ≤ 1}` for `a` (N×M, N, M ≥ 1) and `c` (N), both finite.
     ///
     /// Center `F₀ = −(AᵀA)⁺Aᵀc` (minimum-norm least squares), residual `r² = ‖c + A F₀‖²`,
-    /// empty if `r² ≥ 1` (SPEC §2.1). Principal axes are the eigenvectors of `AᵀA`, computed as
+    /// empty if `r² ≥ 1` (docs/theory.md §2.1). Principal axes are the eigenvectors of `AᵀA`, computed as
     /// the right singular vectors of `A` (eigenvalues `λᵢ = σᵢ²`, without squaring the condition
     /// number); semi-axes are `sqrt((1 − r²)/λᵢ)`, infinite when `σᵢ ≤ UNBOUNDED_RTOL · σ_max`
     /// (see [`UNBOUNDED_RTOL`]). N < M is allowed: `A` then has a null space, hence infinite axes.
@@ -252,7 +252,7 @@ impl Ellipsoid {
     }
 
     /// Distance from the center to the boundary along direction `d` (normalized here; any
-    /// non-zero finite M-vector): `sqrt(1 − r²)/‖A d̂‖` (SPEC §2.1).
+    /// non-zero finite M-vector): `sqrt(1 − r²)/‖A d̂‖` (docs/theory.md §2.1).
     ///
     /// `+∞` when `‖A d̂‖ ≤ UNBOUNDED_RTOL · σ_max` (an unbounded direction). `0` when the set is
     /// empty: no task quantity at all is achievable, so no length is, in any direction.

@@ -1,5 +1,5 @@
 //! The capability sets of a fixed-base [`Model`] at one state: gathers `J`, `M`, `C + G` and
-//! `J̇q̇` from spacearm-dynamics into [`ImeTerms`] (SPEC §2), then calls [`ime()`], [`dme()`], [`mfe()`].
+//! `J̇q̇` from spacearm-dynamics into [`ImeTerms`] (docs/theory.md §2), then calls [`ime()`], [`dme()`], [`mfe()`].
 //!
 //! The payload is a [`Payload`] in the hand frame (docs/theory.md §4.3). At a posture with hand
 //! rotation `R` (world ← hand) its world-aligned spatial inertia about the hand point is `W`,
@@ -88,7 +88,7 @@ pub(crate) fn evaluate(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], ta
     }
 }
 
-/// The IME (SPEC §2.1) of a fixed-base arm at `(q, q̇)` carrying `payload` (hand frame,
+/// The IME (docs/theory.md §2.1) of a fixed-base arm at `(q, q̇)` carrying `payload` (hand frame,
 /// docs/theory.md §4.3) at `task.frame`, with the data's gravity. Wrenches in N, N·m.
 ///
 /// One call of [`crate::CapabilityWorkspace`]: keep one of those for repeated calls.

@@ -1,4 +1,4 @@
-//! The capability sets of a free-flying [`Model`] at rest in orbit (SPEC §4.5, Eqs. 32–35):
+//! The capability sets of a free-flying [`Model`] at rest in orbit (docs/theory.md §4.5, Eqs. 32–35):
 //! the IME, DME and MFE of [`crate::fixed_base`] with `J → J*`, `M → H*`, `M_p → W·S` and no
 //! bias (`b = 0`: at rest, no gravity).
 //!
@@ -25,7 +25,7 @@ use crate::workspace::ImeWorkspace;
 pub const PAYLOAD_RANK_RTOL: f64 = 1e-12;
 
 /// The [`ImeTerms`] of a free-flying arm at rest at joint positions `q` (base pose from `data`):
-/// the task rows of `J*`, `H*`, the torque limits, zero bias, `J̇q̇` and gravity (SPEC §4.5).
+/// the task rows of `J*`, `H*`, the torque limits, zero bias, `J̇q̇` and gravity (docs/theory.md §4.5).
 pub fn ime_terms(model: &Model, data: &mut Data, q: &[f64], task: &Task) -> Result<ImeTerms> {
     let limits = torque_limits(model, &task.torque_limits)?;
     let ff = free_flying(model, data, q, task.frame)?;
@@ -68,7 +68,7 @@ pub fn effective_payload_on_axes(ws: &Matrix6<f64>, axes: &TaskAxes) -> Result<D
     if schur.iter().all(|x| x.is_finite()) { Ok(schur) } else { Err(CapabilityError::Numerical { what: "the effective payload on the task axes" }) }
 }
 
-/// The free-flying IME (SPEC §4.5): wrenches `F_h` the hand can exert on `payload` from rest in
+/// The free-flying IME (docs/theory.md §4.5): wrenches `F_h` the hand can exert on `payload` from rest in
 /// orbit, `{F : ‖L⁻¹ Q* F‖ ≤ 1}`, `Q* = J*ᵀ (I + Λ* (W·S)⁻¹)` on the task axes (Eq. 35). N, N·m.
 /// `payload` is in the hand frame (docs/theory.md §4.3): the kernel rotates it with the hand
 /// rotation at `q`.

@@ -1,4 +1,4 @@
-//! The Impedance Matching Ellipsoid (IME) and index of Kurazume & Hasegawa (SPEC §2, §2.1, §2.3).
+//! The Impedance Matching Ellipsoid (IME) and index of Kurazume & Hasegawa (docs/theory.md §2, §2.1, §2.3).
 //!
 //! Eliminating `q̈` and `ẍ` from Eqs. 5–7 with the Eq. 11 inverse gives the torque needed to apply
 //! the payload wrench `F` (N, N·m):
@@ -19,7 +19,7 @@ use crate::terms::{CheckedTerms, ImeTerms, PayloadInertia};
 use crate::validate;
 use crate::variant::{self, ImeVariant};
 
-/// `(Q, b)` of Eq. 10 and SPEC §2: `τ = Q F_e + b` for the payload wrench `F_e` (M; N, N·m).
+/// `(Q, b)` of Eq. 10 and docs/theory.md §2: `τ = Q F_e + b` for the payload wrench `F_e` (M; N, N·m).
 ///
 /// `Q = Jᵀ + M J† M_p⁻¹ = Jᵀ (I + Λ M_p⁻¹)` (N×M) and
 /// `b = C + G − M J† (J̇q̇ − a_grav)` (N; N·m), with `M J† = Jᵀ Λ`, `Λ = (J M⁻¹ Jᵀ)⁻¹` (Eq. 11).
@@ -53,8 +53,8 @@ fn q_and_b(checked: &CheckedTerms<'_>, ops: &OperationalSpace, jt_lambda_mp_inv:
 
 /// The Impedance Matching Ellipsoid `{F : ‖A F + c‖ ≤ 1}` in wrench space (M; N, N·m).
 ///
-/// - [`ImeVariant::Paper`]: `A = L⁻¹Q`, `c = L⁻¹b` (SPEC §2.1; Eq. 18 when `b = 0`).
-/// - [`ImeVariant::TorqueOptimal`]: `A = P L⁻¹Q`, `c = P L⁻¹b` (SPEC §2.3), a superset.
+/// - [`ImeVariant::Paper`]: `A = L⁻¹Q`, `c = L⁻¹b` (docs/theory.md §2.1; Eq. 18 when `b = 0`).
+/// - [`ImeVariant::TorqueOptimal`]: `A = P L⁻¹Q`, `c = P L⁻¹b` (docs/theory.md §2.3), a superset.
 ///
 /// The result carries [`impedance_index`]`(Q)` as its [`Ellipsoid::index`] (the same `Q` for both
 /// variants). It is never NaN, but the paper variant may be empty: for `N > M` the part of

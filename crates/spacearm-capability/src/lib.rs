@@ -1,7 +1,7 @@
 //! Torque-limited capability sets of a manipulator carrying a payload: the Impedance Matching
 //! Ellipsoid (IME) of Kurazume & Hasegawa, and its two limits, the Dynamic Manipulability
 //! Ellipsoid (DME) and the Manipulating-Force Ellipsoid (MFE). Equation numbers (Eq. n) are the
-//! paper's; section numbers (§n) are `SPEC.md`'s.
+//! paper's; section numbers (§n) are those of `docs/theory.md` in the repository.
 //!
 //! Its core is linear algebra on matrices (`nalgebra` `DMatrix`/`DVector`) already evaluated at
 //! one state ([`ImeTerms`]); the model-level layers ([`fixed_base`], [`free_flying`] and the
@@ -68,7 +68,7 @@
 //! - [`mod@dme`], [`mod@mfe`] — the two limits.
 //! - [`variant`] — [`ImeVariant`].
 //! - [`model_task`] — [`Task`] (frame, axes, [`TorqueLimits`]) for the model-level functions of
-//!   [`fixed_base`] (`J`, `M`, SPEC §2) and [`free_flying`] (`J*`, `H*`, `W·S`, SPEC §4.5).
+//!   [`fixed_base`] (`J`, `M`, docs/theory.md §2) and [`free_flying`] (`J*`, `H*`, `W·S`, docs/theory.md §4.5).
 //! - [`workspace`] — [`ImeWorkspace`]: the free-flying IME, DME and MFE on buffers allocated once
 //!   (nothing allocated per call; what [`free_flying::ime_at`] and friends run).
 //! - [`error`] — [`CapabilityError`]. Every public function validates its input and returns

@@ -1,5 +1,5 @@
 //! The Manipulating-Force Ellipsoid (Yoshikawa), the `M_p → ∞` limit of the IME
-//! (SPEC §2.2, Eq. 21).
+//! (docs/theory.md §2.2, Eq. 21).
 //!
 //! A static arm (`q̈ = 0`) applying the wrench `F` needs `τ = Jᵀ F + τ_bias`, so the wrenches
 //! within the torque limits are `{F : ‖L⁻¹(Jᵀ F + τ_bias)‖ ≤ 1}`. With `τ_bias = 0` (at rest,

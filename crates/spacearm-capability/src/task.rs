@@ -1,9 +1,9 @@
 //! Task-space selection: which components of the hand twist `[vx vy vz wx wy wz]` an index is
-//! asked about (SPEC §0).
+//! asked about (docs/theory.md §0).
 //!
 //! A planar leg in the x–z plane uses `[vx, vz]`, a translation-only task `[vx, vy, vz]`
 //! ([`TaskAxes::LINEAR`]). Selecting rows of a 6×N Jacobian (world-aligned, linear rows first)
-//! gives the `M×N` task Jacobian `J` of SPEC §2; selecting the same rows and columns of a 6×6
+//! gives the `M×N` task Jacobian `J` of docs/theory.md §2; selecting the same rows and columns of a 6×6
 //! spatial inertia gives the task-space payload inertia `M_p`.
 
 use std::fmt;
@@ -13,7 +13,7 @@ use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
 
 use crate::error::{CapabilityError, Result};
 
-/// One component of a twist (or, dually, of a wrench), linear first as in SPEC §0.
+/// One component of a twist (or, dually, of a wrench), linear first as in docs/theory.md §0.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TaskAxis {
@@ -75,7 +75,7 @@ impl FromStr for TaskAxis {
 /// A non-empty set of twist components, always iterated in canonical order
 /// `vx, vy, vz, wx, wy, wz` whatever order it was built from.
 ///
-/// `M = dim()` is the task dimension of SPEC §2.
+/// `M = dim()` is the task dimension of docs/theory.md §2.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[serde(try_from = "Vec<TaskAxis>", into = "Vec<TaskAxis>")]
 pub struct TaskAxes {

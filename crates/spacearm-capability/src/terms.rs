@@ -1,4 +1,4 @@
-//! Inputs of the IME and DME: the arm's dynamics terms at one state (SPEC §2, Eqs. 5–7), and the
+//! Inputs of the IME and DME: the arm's dynamics terms at one state (docs/theory.md §2, Eqs. 5–7), and the
 //! payload inertia `M_p` (Eq. 6).
 
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
@@ -10,7 +10,7 @@ use crate::validate;
 /// [`crate::TaskAxes::select_rows`]). `M` task axes, `N` joints.
 ///
 /// The dynamics is `τ = M(q) q̈ + C(q, q̇) + G(q) + Jᵀ F_e` (Eq. 5) with hand acceleration
-/// `ẍ = J q̈ + J̇ q̇` (Eq. 7). For a free-flying arm pass `J*` and `H*` (SPEC §4.5).
+/// `ẍ = J q̈ + J̇ q̇` (Eq. 7). For a free-flying arm pass `J*` and `H*` (docs/theory.md §4.5).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ImeTerms {
     /// Task Jacobian `J` (M×N), world-aligned at the hand point, linear rows first; full row rank.
@@ -90,7 +90,7 @@ pub enum PayloadInertia {
     /// means `m` kg·m² about them too; use [`PayloadInertia::Matrix`] for a rigid body.
     Mass(f64),
     /// A full symmetric positive definite `M_p` (M×M), e.g. the task block of the 6×6 spatial
-    /// inertia about the hand point (SPEC §4.3; [`crate::TaskAxes::select_block`]).
+    /// inertia about the hand point (docs/theory.md §4.3; [`crate::TaskAxes::select_block`]).
     Matrix(DMatrix<f64>),
 }
 

@@ -45,7 +45,7 @@ pub(crate) fn finite_vector(argument: &'static str, v: &DVector<f64>) -> Result<
     }
 }
 
-/// Checks `τ^lim` (length `n`, each finite and > 0; SPEC §2.1, Eq. 14).
+/// Checks `τ^lim` (length `n`, each finite and > 0; docs/theory.md §2.1, Eq. 14).
 pub(crate) fn torque_limits(limits: &DVector<f64>, n: usize) -> Result<()> {
     vector_len("torque_limits", limits, n, "one per joint")?;
     match limits.iter().position(|&t| !(t.is_finite() && t > 0.0)) {

@@ -1,5 +1,5 @@
 //! Which joint accelerations the IME and DME allow: the paper's fixed inverse (Eq. 11), or the
-//! torque-optimal choice over the null space of `J` (SPEC §2.3).
+//! torque-optimal choice over the null space of `J` (docs/theory.md §2.3).
 
 use nalgebra::{DMatrix, DVector, QR};
 
@@ -15,7 +15,7 @@ pub enum ImeVariant {
     #[default]
     Paper,
     /// `q̈ = J†(ẍ − J̇q̇) + Z z` with the null-space part `z` chosen to minimize `‖L⁻¹τ‖`
-    /// (SPEC §2.3). With `B = L⁻¹ M Z` and `P = I − B(BᵀB)⁻¹Bᵀ`: `A = P L⁻¹Q`, `c = P L⁻¹b`.
+    /// (docs/theory.md §2.3). With `B = L⁻¹ M Z` and `P = I − B(BᵀB)⁻¹Bᵀ`: `A = P L⁻¹Q`, `c = P L⁻¹b`.
     /// Contains the [`ImeVariant::Paper`] set and equals it when `N = M`; its `M_p → 0` limit is
     /// Yoshikawa's DME for redundant arms.
     TorqueOptimal,

@@ -1,4 +1,4 @@
-//! The free-flying IME, DME and MFE (SPEC §4.5) on buffers allocated once: [`ImeWorkspace`].
+//! The free-flying IME, DME and MFE (docs/theory.md §4.5) on buffers allocated once: [`ImeWorkspace`].
 //!
 //! Same sets, indices and errors as [`crate::ime()`] / [`crate::dme()`] on the [`crate::ImeTerms`]
 //! of `J*`, `H*` and `M_p` = `W·S` (or `K`) on the task axes, by a shorter route for `M ≤ 6`:
@@ -104,7 +104,7 @@ impl ImeWorkspace {
 
     /// The free-flying IME at `q` (as [`crate::free_flying::ime_at`]): `J*`, `H*`, `K` by
     /// [`free_flying_terms`], `M_p` = `W·S` of `payload` (hand frame, turned into world axes at
-    /// the hand rotation of this posture, SPEC §4.3) on the task axes, then the kernel.
+    /// the hand rotation of this posture, docs/theory.md §4.3) on the task axes, then the kernel.
     pub fn ime(&mut self, model: &Model, data: &mut Data, q: &[f64], payload: &Payload, variant: ImeVariant) -> Result<&Ellipsoid> {
         let ff = free_flying_terms(model, data, q, self.task.frame)?;
         // (W·S)⁻¹ = W⁻¹ + K⁻¹ (Eq. 35) in closed form when both are safely invertible, so that
@@ -359,7 +359,7 @@ impl ImeWorkspace {
         gram_accurate(hi / lo, n, m).then_some((sigma, w))
     }
 
-    /// SPEC §2.3: `Yᵀ A` (M×M) with `Y` an orthonormal basis of `range(L H*⁻¹ J*ᵀ)` (QR).
+    /// docs/theory.md §2.3: `Yᵀ A` (M×M) with `Y` an orthonormal basis of `range(L H*⁻¹ J*ᵀ)` (QR).
     fn torque_optimal(&mut self, n: usize, m: usize) -> Result<Matrix6<f64>> {
         // H*⁻¹ J*ᵀ = L_H⁻ᵀ G.
         let d = self.scratch.as_mut_slice();

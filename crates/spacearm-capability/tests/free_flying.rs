@@ -1,4 +1,4 @@
-//! The free-flying IME / DME / MFE (SPEC §4.5) against independent computations: the robot with
+//! The free-flying IME / DME / MFE (docs/theory.md §4.5) against independent computations: the robot with
 //! the payload welded on (its own `J*`, `H*`), the dynamics layer's `Q*`, and limits in `W`.
 
 mod common;

@@ -105,7 +105,7 @@ fn impedance_index_is_the_square_root_of_det_qtq() {
 
 #[test]
 fn ime_volume_is_inversely_proportional_to_the_index() {
-    // SPEC says "proportional"; with equal limits τ, volume = V_M (1 − r²)^{M/2} τ^M / w.
+    // The paper says "proportional" (docs/theory.md lists it among its typos); with equal limits τ, volume = V_M (1 − r²)^{M/2} τ^M / w.
     let mut rng = Rng::new(15);
     let mut t = rng.arm_at_rest(2, 2);
     t.torque_limits = DVector::from_element(2, 7.0);

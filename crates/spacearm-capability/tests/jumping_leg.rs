@@ -1,4 +1,4 @@
-//! SPEC §3, the planar jumping leg (Figs. 3–5) with the closed-form 2R Jacobian and mass matrix:
+//! docs/theory.md §3, the planar jumping leg (Figs. 3–5) with the closed-form 2R Jacobian and mass matrix:
 //! links 1 kg, 1 m uniform rods, 1 kg body at the hip, τ^lim = 10 N·m, task [vx, vz].
 
 mod common;

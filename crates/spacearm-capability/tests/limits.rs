@@ -1,4 +1,4 @@
-//! SPEC §2.2: the IME tends to the DME as the payload mass → 0 and to the MFE as it → ∞; the DME
+//! docs/theory.md §2.2: the IME tends to the DME as the payload mass → 0 and to the MFE as it → ∞; the DME
 //! and MFE against their closed forms.
 
 mod common;

@@ -1,4 +1,4 @@
-//! SPEC §2.3: the torque-optimal IME/DME against an explicit null-space construction
+//! docs/theory.md §2.3: the torque-optimal IME/DME against an explicit null-space construction
 //! (`Z`, `B = L⁻¹MZ`, `P = I − B(BᵀB)⁻¹Bᵀ`), containment of the paper's sets, and equality
 //! when `N = M`.
 
@@ -28,7 +28,7 @@ fn null_space_basis(j: &DMatrix<f64>) -> DMatrix<f64> {
     DMatrix::from_columns(&basis)
 }
 
-/// The SPEC §2.3 map (P L⁻¹ X, P L⁻¹ y) with P built from an explicit null-space basis.
+/// The docs/theory.md §2.3 map (P L⁻¹ X, P L⁻¹ y) with P built from an explicit null-space basis.
 fn projected(t: &ImeTerms, x: &DMatrix<f64>, y: &DVector<f64>) -> (DMatrix<f64>, DVector<f64>) {
     let n = t.jacobian.ncols();
     let z = null_space_basis(&t.jacobian);

@@ -1,4 +1,4 @@
-//! Centroidal quantities of a free-flying robot (SPEC §4.1, Eqs. 22–23): total mass `w`, centre
+//! Centroidal quantities of a free-flying robot (docs/theory.md §4.1, Eqs. 22–23): total mass `w`, centre
 //! of mass `r_g`, locked inertia `I_g` about it, `M_c = diag(w I₃, I_g)` and the centroidal
 //! momentum matrix `A_g`.
 
@@ -18,7 +18,7 @@ pub struct Centroidal {
     pub total_mass: f64,
     /// `r_g = Σ mᵢ rᵢ / w` in the world (Eq. 22), m.
     pub com: Vector3<f64>,
-    /// `I_g = Σ (Iᵢ + mᵢ r̃_giᵀ r̃_gi)` (Eq. 23, sign as in SPEC §4.1): the locked rotational
+    /// `I_g = Σ (Iᵢ + mᵢ r̃_giᵀ r̃_gi)` (Eq. 23, sign as in docs/theory.md §4.1): the locked rotational
     /// inertia about the CoM, world axes, kg·m².
     pub inertia: Matrix3<f64>,
     /// `M_c = diag(w I₃, I_g)` (the paper's `M` of Eq. 26): `[P_g; L_g] = M_c V_g`.

@@ -52,7 +52,7 @@ pub struct Data {
     pub(crate) chol: DMatrix<f64>,
     pub(crate) minv_jt: DMatrix<f64>,
     pub(crate) lambda: Matrix6<f64>,
-    // Free-flying buffers (crate::centroidal, crate::free_flying; SPEC §4): the centroidal
+    // Free-flying buffers (crate::centroidal, crate::free_flying; docs/theory.md §4): the centroidal
     // result (A_g is 6 × nv) and the free-flying one (J*, H*, H_b⁻¹H_bm, the H* factor, H*⁻¹J*ᵀ).
     // Sized 0 for a fixed base, which those algorithms reject.
     pub(crate) centroidal: crate::centroidal::Centroidal,

@@ -1,4 +1,4 @@
-//! Free-flying manipulator quantities (SPEC §4.2–4.5, Eqs. 24–35): the generalized Jacobian
+//! Free-flying manipulator quantities (docs/theory.md §4.2–4.5, Eqs. 24–35): the generalized Jacobian
 //! `J*`, the generalized inertia `H*`, the hand map `R_h`, the locked robot's inertia at the hand
 //! `K`, the effective payload `W·S` and the torque map `Q*`.
 //!
@@ -25,14 +25,14 @@ use crate::payload::{Payload, SPATIAL_INERTIA_RANK_TOL, check_spatial_inertia};
 pub struct JStarHStar {
     /// The hand frame these were computed for.
     pub frame: FrameId,
-    /// `J* = J_m − J_b H_b⁻¹ H_bm` (6 × n): `V_h = J* φ̇` at zero total momentum (SPEC §4.3).
+    /// `J* = J_m − J_b H_b⁻¹ H_bm` (6 × n): `V_h = J* φ̇` at zero total momentum (docs/theory.md §4.3).
     pub j_star: Matrix6xX<f64>,
     /// `H* = H_m − H_bmᵀ H_b⁻¹ H_bm` (n × n, symmetric): `τ = H* φ̈ + J*ᵀ F_h` at rest (Eq. 32).
     pub h_star: DMatrix<f64>,
     /// `r_h`, the hand point (frame origin) in the world, m.
     pub hand_point: Vector3<f64>,
     /// `R`, the hand frame's rotation in the world (world ← hand): a payload described in the
-    /// hand frame has `c = R c_h`, `I_c = R I_h Rᵀ` here (SPEC §4.3).
+    /// hand frame has `c = R c_h`, `I_c = R I_h Rᵀ` here (docs/theory.md §4.3).
     pub hand_rotation: Matrix3<f64>,
     /// `H_b⁻¹ H_bm` (6 × n).
     pub(crate) hb_inv_hbm: Matrix6xX<f64>,
@@ -198,7 +198,7 @@ pub fn free_flying_terms<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame
     Ok(&data.free_flying.terms)
 }
 
-/// `J*` and `H*` alone (SPEC §4.3), with `H_b⁻¹ H_bm` and the hand pose: one CRBA, the hand
+/// `J*` and `H*` alone (docs/theory.md §4.3), with `H_b⁻¹ H_bm` and the hand pose: one CRBA, the hand
 /// Jacobian and the Schur complement. Allocates nothing.
 pub fn jstar_hstar<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: FrameId) -> Result<&'d JStarHStar, DynamicsError> {
     fill_jstar_hstar(model, data, q, frame)?;
@@ -227,7 +227,7 @@ fn fill_jstar_hstar(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -
     ff.frame = frame;
     ff.hand_point = hand;
     ff.hand_rotation = hand_rotation;
-    // SPEC §4.3: V_b = −H_b⁻¹ H_bm φ̇ at zero momentum (column c of H_bm: rows 0..6 of column 6 + c).
+    // docs/theory.md §4.3: V_b = −H_b⁻¹ H_bm φ̇ at zero momentum (column c of H_bm: rows 0..6 of column 6 + c).
     let x = ff.hb_inv_hbm.as_mut_slice();
     for (c, xc) in x.chunks_exact_mut(6).enumerate() {
         xc.copy_from_slice(&hs[nv * (6 + c)..nv * (6 + c) + 6]);
@@ -379,7 +379,7 @@ fn k_plus_w(ff: &FreeFlyingTerms, w: &Matrix6<f64>) -> Result<Cholesky<f64, nalg
     })
 }
 
-/// The effective payload `W·S = W − W (K + W)⁻¹ W` (SPEC §4.4, Eqs. 31, 35): the payload as the
+/// The effective payload `W·S = W − W (K + W)⁻¹ W` (docs/theory.md §4.4, Eqs. 31, 35): the payload as the
 /// joints feel it, `F_h = (W·S) J* φ̈`. `w` is the payload's spatial inertia about the hand point,
 /// world axes ([`crate::Payload::spatial_inertia_world`]). This form needs only `K + W`
 /// invertible, so a singular `W` (a point mass) is fine. Symmetric, `0 ≤ W·S ≤ W` and `≤ K`.
@@ -389,7 +389,7 @@ pub fn effective_payload(ff: &FreeFlyingTerms, w: &Matrix6<f64>) -> Result<Matri
 }
 
 /// [`effective_payload`] of a [`Payload`] described in the hand frame, turned into world axes
-/// with the hand rotation of `ff` (SPEC §4.3; already validated, so the matrix checks of `W`
+/// with the hand rotation of `ff` (docs/theory.md §4.3; already validated, so the matrix checks of `W`
 /// are skipped): `W·S = W − W (K + W)⁻¹ W`. Allocates nothing.
 pub fn effective_payload_of(ff: &FreeFlyingTerms, payload: &Payload) -> Result<Matrix6<f64>, DynamicsError> {
     effective_inertia(ff, &payload.spatial_inertia_world(&ff.hand_rotation))
@@ -469,7 +469,7 @@ pub fn q_star_into(ff: &FreeFlying, w: &Matrix6<f64>, out: &mut DMatrix<f64>) ->
 }
 
 /// [`q_star_into`] for a [`Payload`] described in the hand frame: `W` at the hand rotation of
-/// `ff` (SPEC §4.3), then `Q*` (n × 6) into `out`.
+/// `ff` (docs/theory.md §4.3), then `Q*` (n × 6) into `out`.
 pub fn q_star_of_into(ff: &FreeFlying, payload: &Payload, out: &mut DMatrix<f64>) -> Result<(), DynamicsError> {
     q_star_into(ff, &payload.spatial_inertia_world(&ff.hand_rotation), out)
 }

@@ -1,4 +1,4 @@
-//! Frame Jacobians, world-aligned at the frame origin (SPEC §0), and the bias `J̇ν`.
+//! Frame Jacobians, world-aligned at the frame origin (docs/theory.md §0), and the bias `J̇ν`.
 
 use nalgebra::{Matrix3, Matrix6xX, Vector6};
 use spacearm_model::{FrameId, Model};

@@ -4,7 +4,7 @@
 //! Model/Data style: `algorithm(&model, &mut data, inputs…)`, where [`Data`] (from
 //! `model.data()`) holds every buffer so that no call allocates.
 //!
-//! Conventions (SPEC §0): twists `[v; ω]`, wrenches `[f; n]`; frame Jacobians world-aligned at
+//! Conventions (docs/theory.md §0): twists `[v; ω]`, wrenches `[f; n]`; frame Jacobians world-aligned at
 //! the frame origin; floating base `ν = [V_b; φ̇]` with the base twist in the base frame.
 //!
 //! | function | computes |
@@ -15,10 +15,10 @@
 //! | [`crba`] | `M(q)` |
 //! | [`aba`](fn@aba) | `ν̇ = M⁻¹(τ − Cν − G)` (forward dynamics, O(n)) |
 //! | [`operational_space_inertia`] | `Λ = (J M⁻¹ Jᵀ)⁻¹` (Eq. 11) |
-//! | [`centroidal`](fn@centroidal) | `w`, `r_g`, `I_g`, `M_c`, `A_g` (SPEC §4.1, Eqs. 22–23) |
-//! | [`Payload`] | payload `W` about the hand point (SPEC §4.3) |
-//! | [`free_flying`](fn@free_flying), [`effective_payload`], [`s_matrix`], [`q_star_into`] | `J*`, `H*`, `R_h`, `K`; `W·S`, `S`, `Q*` (SPEC §4.2–4.5, Eqs. 24–35) |
-//! | [`Simulator`], [`State`], [`Trajectory`] | free-floating RK4 simulation with momentum record and payload release (SPEC §4) |
+//! | [`centroidal`](fn@centroidal) | `w`, `r_g`, `I_g`, `M_c`, `A_g` (docs/theory.md §4.1, Eqs. 22–23) |
+//! | [`Payload`] | payload `W` about the hand point (docs/theory.md §4.3) |
+//! | [`free_flying`](fn@free_flying), [`effective_payload`], [`s_matrix`], [`q_star_into`] | `J*`, `H*`, `R_h`, `K`; `W·S`, `S`, `Q*` (docs/theory.md §4.2–4.5, Eqs. 24–35) |
+//! | [`Simulator`], [`State`], [`Trajectory`] | free-floating RK4 simulation with momentum record and payload release (docs/theory.md §4) |
 
 pub mod aba;
 pub mod centroidal;

@@ -1,7 +1,7 @@
-//! The locked robot as one rigid body (SPEC §4.1, Eqs. 22–23), read off the base block `H_b` of
+//! The locked robot as one rigid body (docs/theory.md §4.1, Eqs. 22–23), read off the base block `H_b` of
 //! the floating-base mass matrix: `H_b` is the composite spatial inertia of the whole robot at
 //! the base origin, base axes, `[[w I₃, −w c̃], [w c̃, I_c − w c̃ c̃]]` with `c` the CoM in the base
-//! frame (the form of `W`, SPEC §4.3). No pass over the bodies.
+//! frame (the form of `W`, docs/theory.md §4.3). No pass over the bodies.
 
 use nalgebra::{Matrix3, Matrix6, Vector3};
 

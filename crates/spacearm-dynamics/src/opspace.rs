@@ -1,4 +1,4 @@
-//! Operational-space inertia `Λ = (J M⁻¹ Jᵀ)⁻¹` of a frame (SPEC §2, Eq. 11).
+//! Operational-space inertia `Λ = (J M⁻¹ Jᵀ)⁻¹` of a frame (docs/theory.md §2, Eq. 11).
 
 use nalgebra::{Dyn, Matrix6, MatrixView, U1, U6};
 

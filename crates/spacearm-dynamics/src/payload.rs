@@ -1,10 +1,10 @@
-//! A rigid payload held at the hand and its spatial inertia `W` about the hand point (SPEC §4.3).
+//! A rigid payload held at the hand and its spatial inertia `W` about the hand point (docs/theory.md §4.3).
 //!
 //! A payload is described in **the frame that holds it** (the hand frame), because that
 //! description does not change when the arm moves: `com` is the offset of the payload's CoM
 //! from the hand frame's origin and `inertia` its rotational inertia about that CoM, both in
 //! hand axes. At a posture where the hand frame has world rotation `R` (world ← hand), the
-//! world-aligned quantities the Jacobians and `J*` are combined with (SPEC §0) are `c = R c_h`,
+//! world-aligned quantities the Jacobians and `J*` are combined with (docs/theory.md §0) are `c = R c_h`,
 //! `I_c = R I_h Rᵀ`: [`Payload::spatial_inertia_world`]. Every algorithm that takes a payload
 //! and a posture does this rotation itself.
 
@@ -71,7 +71,7 @@ impl Payload {
         self.inertia
     }
 
-    /// `W_h = [[m I₃, −m c̃], [m c̃, I_c − m c̃ c̃]]` (SPEC §4.3) in hand axes about the hand
+    /// `W_h = [[m I₃, −m c̃], [m c̃, I_c − m c̃ c̃]]` (docs/theory.md §4.3) in hand axes about the hand
     /// frame's origin: the posture-independent description. The algorithms use
     /// [`Payload::spatial_inertia_world`].
     pub fn spatial_inertia(&self) -> Matrix6<f64> {
@@ -80,7 +80,7 @@ impl Payload {
 
     /// `W` world-aligned at the hand point for a hand frame of world rotation `hand_rotation`
     /// (world ← hand, e.g. `frame_placement(..).rot` or [`crate::FreeFlying::hand_rotation`]):
-    /// the `W` of `c = R c_h`, `I_c = R I_h Rᵀ` (SPEC §4.3), `= T W_h Tᵀ` with `T = diag(R, R)`;
+    /// the `W` of `c = R c_h`, `I_c = R I_h Rᵀ` (docs/theory.md §4.3), `= T W_h Tᵀ` with `T = diag(R, R)`;
     /// `F_h = W V̇_h` at rest (Eq. 29).
     pub fn spatial_inertia_world(&self, hand_rotation: &Matrix3<f64>) -> Matrix6<f64> {
         let r = hand_rotation;

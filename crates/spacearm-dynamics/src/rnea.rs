@@ -11,7 +11,7 @@ use crate::spatial::{Force, Motion};
 /// Inverse dynamics `τ = M(q)ν̇ + C(q, ν)ν + G(q)` with the data's gravity.
 ///
 /// `v`, `a` have length `nv`; for a floating base they start with the base twist and its
-/// derivative in the base frame (SPEC §0) and `τ[0..6]` is the base wrench (zero for free
+/// derivative in the base frame (docs/theory.md §0) and `τ[0..6]` is the base wrench (zero for free
 /// flight). Returns `data.tau`.
 pub fn rnea<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64], a: &[f64]) -> Result<&'d DVector<f64>, DynamicsError> {
     check_q(model, data, q)?;

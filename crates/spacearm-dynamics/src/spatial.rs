@@ -1,4 +1,4 @@
-//! Spatial algebra, linear part first (SPEC §0): motions `[v; ω]`, forces `[f; n]`, rigid
+//! Spatial algebra, linear part first (docs/theory.md §0): motions `[v; ω]`, forces `[f; n]`, rigid
 //! transforms and rigid-body inertias in the compact forms of Featherstone, RBDA ch. 2.
 
 use core::ops::{Add, AddAssign, Neg, Sub};
@@ -235,7 +235,7 @@ impl SpatialInertia {
         self.h += o.h;
         self.i += o.i;
     }
-    /// The 6×6 matrix `[[m I, −h̃], [h̃, I]]` (SPEC §4.3's `W` form).
+    /// The 6×6 matrix `[[m I, −h̃], [h̃, I]]` (docs/theory.md §4.3's `W` form).
     pub fn matrix(&self) -> Matrix6<f64> {
         let mut out = Matrix6::zeros();
         let hx = self.h.cross_matrix();

@@ -1,4 +1,4 @@
-//! Issue 6 item 1: the memory a `Data` holds for the satellite of SPEC §4.6 (`sat7.urdf`, 1000 kg
+//! Issue 6 item 1: the memory a `Data` holds for the satellite of docs/theory.md §4.6 (`sat7.urdf`, 1000 kg
 //! base + 7-DOF arm): `size_of::<Data>()` plus the heap bytes live after `model.data()`, counted
 //! by a global allocator. Target ≤ 32 KiB. `cargo test -p spacearm-dynamics --test data_size -- --nocapture`
 //! prints the numbers.

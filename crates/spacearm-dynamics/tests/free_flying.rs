@@ -1,4 +1,4 @@
-//! Free-flying quantities (SPEC §4): centroidal terms, J*, H*, R_h, K, W·S, Q*, each checked
+//! Free-flying quantities (docs/theory.md §4): centroidal terms, J*, H*, R_h, K, W·S, Q*, each checked
 //! against an independent computation (dense formulas, finite differences of a simulated
 //! zero-momentum motion, body-by-body sums, the full dynamics of robot + payload).
 mod common;
@@ -107,7 +107,7 @@ fn dense(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -> (DMatrix<
     let j = dm(frame_jacobian(model, data, q, frame).unwrap());
     (h, j)
 }
-/// `(J*, H*, H_b⁻¹H_bm)` by the SPEC §4.3 formulas with a dense LU inverse.
+/// `(J*, H*, H_b⁻¹H_bm)` by the docs/theory.md §4.3 formulas with a dense LU inverse.
 fn dense_star(h: &DMatrix<f64>, j: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
     let n = h.nrows() - 6;
     let hbm = h.view((0, 6), (6, n)).into_owned();

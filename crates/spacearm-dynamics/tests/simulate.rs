@@ -1,6 +1,6 @@
 //! The free-floating simulator (`spacearm_dynamics::simulate`): momentum conservation with and
-//! without a payload release, the zero-momentum hand motion against `J* φ̇` (SPEC §4.3), the
-//! release acceleration commanded through `Q*` (SPEC §4.5), the base orientation against the
+//! without a payload release, the zero-momentum hand motion against `J* φ̇` (docs/theory.md §4.3), the
+//! release acceleration commanded through `Q*` (docs/theory.md §4.5), the base orientation against the
 //! closed-form torque-free rotation and 4th-order convergence, typed errors, no allocation.
 mod common;
 
@@ -45,7 +45,7 @@ fn allocations(f: impl FnOnce()) -> usize {
 // ---------------------------------------------------------------------------------------------
 // Helpers.
 
-/// The SPEC §4.6 satellite: 1000 kg, 2 m cube; seven 1 m, 10 kg links; frame `hand`.
+/// The docs/theory.md §4.6 satellite: 1000 kg, 2 m cube; seven 1 m, 10 kg links; frame `hand`.
 fn sat7() -> Model {
     Model::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/models/sat7.urdf"), Base::Floating).unwrap()
 }
@@ -189,7 +189,7 @@ fn payload_100kg(rng: &mut Rng, model: &Model, s: &State, frame: FrameId) -> Pay
     in_hand(model, s, frame, payload_100kg_world(rng))
 }
 
-/// `W = [[m I, −m c̃], [m c̃, I_c − m c̃ c̃]]` (SPEC §4.3) of `(m, c, I_c)`, in its axes.
+/// `W = [[m I, −m c̃], [m c̃, I_c − m c̃ c̃]]` (docs/theory.md §4.3) of `(m, c, I_c)`, in its axes.
 fn spatial_inertia_of((m, c, i): Rigid) -> Matrix6<f64> {
     let cx = c.cross_matrix();
     let mut w = Matrix6::zeros();
@@ -375,7 +375,7 @@ fn a_released_payload_starts_with_the_hand_motion() {
 // 2. Zero momentum: the hand moves by J* φ̇.
 
 /// From rest (zero momentum), under joint torques, the simulated hand twist `J ν` equals
-/// `J* φ̇` (SPEC §4.3) at every sample, and the momentum stays at zero relative to the momentum
+/// `J* φ̇` (docs/theory.md §4.3) at every sample, and the momentum stays at zero relative to the momentum
 /// the bodies exchange (the largest `Σ mᵢ |v_ci|` over the samples, N·s, the scale used since
 /// the initial one is zero).
 #[test]

@@ -21,7 +21,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Rotation3, UnitQuaternion, Ve
 use spacearm_dynamics::*;
 use spacearm_model::{Base, InertialSpec, JointSpec, LinkSpec, Model, Placement};
 
-/// The SPEC §4.6 satellite: 1000 kg, 2 m cube; seven 1 m, 10 kg links; frame `hand`.
+/// The docs/theory.md §4.6 satellite: 1000 kg, 2 m cube; seven 1 m, 10 kg links; frame `hand`.
 fn sat7() -> Model {
     Model::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/models/sat7.urdf"), Base::Floating).unwrap()
 }

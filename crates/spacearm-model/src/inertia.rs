@@ -69,7 +69,7 @@ impl Inertia {
         self.rotational + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * self.mass
     }
 
-    /// The 6×6 spatial inertia about the frame origin, `[v; ω]` ordering (SPEC §4.3):
+    /// The 6×6 spatial inertia about the frame origin, `[v; ω]` ordering (docs/theory.md §4.3):
     /// `[[m I, −m c̃], [m c̃, I_c − m c̃ c̃]]`.
     pub fn spatial_matrix(&self) -> Matrix6<f64> {
         let m = self.mass;

@@ -1,4 +1,4 @@
-//! The compiled multibody tree used by every algorithm (SPEC §0, DESIGN "Model / Data").
+//! The compiled multibody tree used by every algorithm (docs/theory.md §0, DESIGN "Model / Data").
 
 use nalgebra::{Isometry3, Unit, Vector3};
 use serde::{Deserialize, Serialize};
@@ -13,7 +13,7 @@ use crate::inertia::Inertia;
 pub enum Base {
     /// The root link is the world: it never moves.
     Fixed,
-    /// The root link is a free-flying body with a 6-DOF twist (SPEC §4).
+    /// The root link is a free-flying body with a 6-DOF twist (docs/theory.md §4).
     Floating,
 }
 

@@ -1,4 +1,4 @@
-//! Optional constraints of the outer problem (SPEC §5): the hand at a pose (capture), distance
+//! Optional constraints of the outer problem (docs/theory.md §5): the hand at a pose (capture), distance
 //! from singularity `σ_min(J*) ≥ ε`. (The base angular-acceleration bound lives in the inner
 //! problem, [`crate::HandTask::base_accel_bound`], where it is linear in `φ̈`.)
 

@@ -1,4 +1,4 @@
-//! The inner problem of SPEC §5: at one posture, the joint accelerations `φ̈` that achieve the
+//! The inner problem of docs/theory.md §5: at one posture, the joint accelerations `φ̈` that achieve the
 //! task with the least torque cost (convex; clarabel).
 //!
 //! ```text
@@ -34,7 +34,7 @@ pub const TASK_RANK_RTOL: f64 = 1e-10;
 /// A task residual `‖b − A A⁺ b‖` above this fraction of `‖b‖` (plus 1e-12) is unreachable.
 pub const TASK_RESIDUAL_RTOL: f64 = 1e-8;
 
-/// The torque cost of the inner problem (SPEC §5).
+/// The torque cost of the inner problem (docs/theory.md §5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub enum TorqueCost {
     /// `Σ|τᵢ|` (N·m): the Fig. 13 metric. An LP.

@@ -1,7 +1,7 @@
 //! # spacearm-optimize
 //!
 //! Posture optimization for releasing and capturing payloads with a free-flying (or fixed-base)
-//! arm (SPEC §5): the convex inner problem — the least-torque joint accelerations for a task at
+//! arm (docs/theory.md §5): the convex inner problem — the least-torque joint accelerations for a task at
 //! one posture ([`inner`]) — and, over the joint angles, a multi-start SQP (later modules).
 
 pub(crate) mod boxqp;

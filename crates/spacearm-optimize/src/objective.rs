@@ -1,12 +1,12 @@
 //! What the outer problem minimizes over the joint angles `φ`, and its gradient.
 //!
-//! - [`PostureObjective::Torque`]: the inner optimum `c*(φ)` of SPEC §5. Its gradient is exact
+//! - [`PostureObjective::Torque`]: the inner optimum `c*(φ)` of docs/theory.md §5. Its gradient is exact
 //!   by the envelope theorem: `∂c*/∂φₖ = gᵀ(∂ₖH φ̈* + ∂ₖτ₀) − pᵀ ∂ₖA φ̈* + p_dᵀ(∂ₖC φ̈* + ∂ₖd)`
 //!   with `g = ∂c*/∂τ₀`, `p = ∂c*/∂b`, `p_d = ∂c*/∂d` from the inner solution's multipliers,
 //!   and `∂ₖ` of the problem DATA (`A = S J*`, `H*`, `τ₀ = J*ᵀ W V̇_h`, `C`, `d`) by forward
 //!   differences of the dynamics — no inner re-solve per joint.
 //! - [`PostureObjective::EffectiveMass`]: `dᵀ (W·S) d` along a unit world direction (the impact
-//!   the arm feels when catching along `d`, SPEC §5), central differences.
+//!   the arm feels when catching along `d`, docs/theory.md §5), central differences.
 //! - [`PostureObjective::ImeLength`]: minus the free-flying IME's length along the pure force
 //!   `d` (N), central differences.
 

@@ -1,4 +1,4 @@
-//! The outer problem of SPEC §5: minimize an objective over the joint angles within their
+//! The outer problem of docs/theory.md §5: minimize an objective over the joint angles within their
 //! limits, subject to optional constraints — a local SQP.
 //!
 //! Sℓ₁QP with a trust region (Fletcher): each iteration solves the QP (with clarabel; without

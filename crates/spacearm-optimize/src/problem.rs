@@ -1,4 +1,4 @@
-//! Inner problems built from a model at a posture (SPEC §5): release/capture of a payload held
+//! Inner problems built from a model at a posture (docs/theory.md §5): release/capture of a payload held
 //! rigidly at a hand frame, from rest, free-flying (`A = S J*`, `H = H*`, `τ₀ = J*ᵀ W V̇_h`,
 //! Eqs. 30–32) or fixed-base (`A = J`, `H = M`, `τ₀ = G + Jᵀ W (V̇_h − a_grav)`, Eqs. 5–7).
 
@@ -82,7 +82,7 @@ impl HandTask {
 }
 
 /// The payload's spatial inertia `W` (world axes, about the hand point) at posture `q`: the
-/// hand-frame payload rotated with the hand (SPEC §4.3).
+/// hand-frame payload rotated with the hand (docs/theory.md §4.3).
 pub fn payload_inertia_at(model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<Matrix6<f64>> {
     let r = frame_placement(model, data, q, task.frame)?.rot;
     Ok(task.payload.spatial_inertia_world(&r))

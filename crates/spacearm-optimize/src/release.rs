@@ -1,4 +1,4 @@
-//! The two front ends of SPEC §5: [`optimize_release`] and [`optimize_capture`].
+//! The two front ends of docs/theory.md §5: [`optimize_release`] and [`optimize_capture`].
 
 use nalgebra::{DVector, Matrix3, Vector3};
 use serde::Serialize;

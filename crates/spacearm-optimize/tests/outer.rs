@@ -1,4 +1,4 @@
-//! The posture optimizer (SPEC §5) against brute force: a grid over a planar two-joint arm
+//! The posture optimizer (docs/theory.md §5) against brute force: a grid over a planar two-joint arm
 //! (fixed and free-flying), 2000 random postures of the satellite, the paper's postures A and B;
 //! constraints re-checked independently; infeasibility reported; runs reproducible.
 

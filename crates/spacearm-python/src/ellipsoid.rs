@@ -1,4 +1,4 @@
-//! `spacearm.Ellipsoid`: an IME, DME or MFE at one posture (SPEC §2.1).
+//! `spacearm.Ellipsoid`: an IME, DME or MFE at one posture (docs/theory.md §2.1).
 
 use nalgebra::DVector;
 use numpy::{PyArray1, PyArray2};

@@ -24,7 +24,7 @@ use crate::task::{axes_arg, limits_arg, variant_arg};
 
 /// A robot model (fixed or floating base) with its work buffers.
 ///
-/// Conventions (SPEC §0): SI units, radians; twists `[v; ω]` and wrenches `[f; n]`; frame
+/// Conventions (docs/theory.md §0): SI units, radians; twists `[v; ω]` and wrenches `[f; n]`; frame
 /// Jacobians world-aligned at the frame origin. Floating base: `ν = [V_b; φ̇]` (nv = 6 + nq) with
 /// the base twist `V_b` in the base frame (Pinocchio's free-flyer), `q` holds the joint positions
 /// only (nq) and the base pose is set separately (`set_base_pose`, identity by default). Joint
@@ -253,8 +253,8 @@ impl Robot {
         Ok(Robot::from_model(model))
     }
 
-    /// A robot of the worked examples, built in code: `"jumping_leg"` (SPEC §3, fixed base only),
-    /// `"arm_7dof"` (the benchmark arm, default fixed) or `"sat7"` (the satellite of SPEC §4.6,
+    /// A robot of the worked examples, built in code: `"jumping_leg"` (docs/theory.md §3, fixed base only),
+    /// `"arm_7dof"` (the benchmark arm, default fixed) or `"sat7"` (the satellite of docs/theory.md §4.6,
     /// default floating; also shipped as examples/models/sat7.urdf).
     #[staticmethod]
     #[pyo3(signature = (name, base = None))]
@@ -461,7 +461,7 @@ impl Robot {
     }
 
     /// The free-flying quantities of hand `frame` at joint positions `q` (floating base only):
-    /// `J*`, `H*`, `R_h`, `K`, `M_c`, CoM, total mass (SPEC §4).
+    /// `J*`, `H*`, `R_h`, `K`, `M_c`, CoM, total mass (docs/theory.md §4).
     fn free_flying(&self, q: &Bound<'_, PyAny>, frame: &Bound<'_, PyString>) -> PyResult<FreeFlying> {
         let py = q.py();
         let q = self.q_arg(q)?;

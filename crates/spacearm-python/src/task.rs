@@ -101,7 +101,7 @@ pub(crate) fn limits_arg(model: &Model, obj: Option<&Bound<'_, PyAny>>) -> PyRes
     Ok(TorqueLimits::Given(v))
 }
 
-/// `variant`: `"paper"` (Eq. 11's inverse) or `"torque_optimal"` (SPEC §2.3).
+/// `variant`: `"paper"` (Eq. 11's inverse) or `"torque_optimal"` (docs/theory.md §2.3).
 pub(crate) fn variant_arg(s: &str) -> PyResult<ImeVariant> {
     match s {
         "paper" => Ok(ImeVariant::Paper),

@@ -1,5 +1,5 @@
 //! Shared test utilities: a deterministic PRNG, random arms, brute-force ellipsoid queries and
-//! the planar 2R leg of SPEC §3 in closed form.
+//! the planar 2R leg of docs/theory.md §3 in closed form.
 #![allow(dead_code)]
 
 use nalgebra::{DMatrix, DVector};
@@ -153,7 +153,7 @@ pub fn rel_diff(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
     (a - b).norm() / b.norm()
 }
 
-/// The planar 2R leg of SPEC §3: uniform rods of 1 kg, 1 m (CoM at mid-length, I = ml²/12).
+/// The planar 2R leg of docs/theory.md §3: uniform rods of 1 kg, 1 m (CoM at mid-length, I = ml²/12).
 pub mod leg {
     use nalgebra::{DMatrix, DVector};
 

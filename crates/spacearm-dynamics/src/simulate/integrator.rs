@@ -1,5 +1,5 @@
 //! Classical RK4 on the robot's state with its base on SE(3): the state vector
-//! `x = [p_b (3), Q_b xyzw (4), q (n), V_b (6), q̇ (n)]`, its time derivative (SPEC §4: ABA plus the
+//! `x = [p_b (3), Q_b xyzw (4), q (n), V_b (6), q̇ (n)]`, its time derivative (docs/theory.md §4: ABA plus the
 //! base kinematics `ṗ_b = R_b v`, `Q̇_b = ½ Q_b ⊗ (0, ω)`) and the step, which renormalizes `Q_b`.
 
 use nalgebra::{DVector, Matrix3, Quaternion, UnitQuaternion, Vector3};

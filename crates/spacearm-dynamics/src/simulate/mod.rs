@@ -1,8 +1,8 @@
-//! Free-floating simulation (SPEC §4): the robot in orbit under joint torques, its base free, the
+//! Free-floating simulation (docs/theory.md §4): the robot in orbit under joint torques, its base free, the
 //! total momentum conserved, optionally carrying a payload it releases at a given time.
 //!
 //! - **Equations of motion.** `ν̇ = ABA(q, ν, [0; τ])` ([`aba`](fn@crate::aba)), with
-//!   `ν = [V_b; q̇]`, `V_b = [v; ω]` in the base frame at the base origin (SPEC §0), plus the base
+//!   `ν = [V_b; q̇]`, `V_b = [v; ω]` in the base frame at the base origin (docs/theory.md §0), plus the base
 //!   kinematics `ṗ_b = R_b v` and `Q̇_b = ½ Q_b ⊗ (0, ω)` (unit quaternion `Q_b`, world from base).
 //!   ABA's base acceleration is that of the base-frame twist components, so it is `V̇_b` as is.
 //! - **Integrator.** Classical 4th-order Runge–Kutta on the state `(p_b, Q_b, q, V_b, q̇)` with the

@@ -15,7 +15,7 @@ pub struct State {
     /// 1e-9, as [`Data::set_base_pose`]).
     pub base_orientation: [f64; 4],
     /// Base twist `V_b = [v; ω]` (m/s, rad/s) in the base frame at the base origin: the first
-    /// 6 entries of `ν` (SPEC §0).
+    /// 6 entries of `ν` (docs/theory.md §0).
     pub base_twist: Vector6<f64>,
     /// Joint positions, rad (m for prismatic joints), in the model's joint order.
     pub q: DVector<f64>,
@@ -70,7 +70,7 @@ pub struct PayloadState {
     /// quaternion `[x, y, z, w]`.
     pub orientation: [f64; 4],
     /// Twist `[v; ω]` world-aligned at the payload frame's origin (like a frame Jacobian's
-    /// output, SPEC §0), m/s and rad/s: continuous with the hand's twist at the release.
+    /// output, docs/theory.md §0), m/s and rad/s: continuous with the hand's twist at the release.
     pub twist: Vector6<f64>,
     /// The payload's CoM in the world, m: `position + R com` with `R` the payload frame's
     /// rotation and `com` the [`Payload`](crate::Payload)'s hand-frame offset.
