@@ -36,7 +36,7 @@ impl Centroidal {
 }
 
 /// Centroidal quantities of a floating-base model at joint positions `q` (base pose from
-/// `data`). Runs [`crba`] (so `data.mass_matrix()` is up to date afterwards). Errors for a fixed
+/// `data`). Runs [`crba`](fn@crate::crba) (so `data.mass_matrix()` is up to date afterwards). Errors for a fixed
 /// base and for a model without mass.
 pub fn centroidal<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d Centroidal, DynamicsError> {
     if !data.floating {

@@ -154,11 +154,11 @@ impl Data {
     pub fn body_pose(&self, i: usize) -> Option<Se3> {
         self.o_x.get(i).copied()
     }
-    /// Torques of the last [`crate::rnea`] call.
+    /// Torques of the last [`rnea`](fn@crate::rnea) call.
     pub fn tau(&self) -> &DVector<f64> {
         &self.tau
     }
-    /// Mass matrix of the last [`crate::crba`] call (both triangles filled).
+    /// Mass matrix of the last [`crba`](fn@crate::crba) call (both triangles filled).
     pub fn mass_matrix(&self) -> &DMatrix<f64> {
         &self.mass_matrix
     }

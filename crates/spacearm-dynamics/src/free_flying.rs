@@ -3,7 +3,7 @@
 //! `K`, the effective payload `W·S` and the torque map `Q*`.
 //!
 //! All at rest, in orbit (no gravity), for a floating-base model: `ν = [V_b; φ̇]` with `V_b` in
-//! the base frame, `H = [H_b H_bm; H_bmᵀ H_m]` from [`crba`], the hand Jacobian
+//! the base frame, `H = [H_b H_bm; H_bmᵀ H_m]` from [`crba`](fn@crba), the hand Jacobian
 //! `J = [J_b J_m]` world-aligned at the hand point. Every result is independent of how the base
 //! twist is parameterized.
 

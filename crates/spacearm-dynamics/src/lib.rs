@@ -11,8 +11,8 @@
 //! |---|---|
 //! | [`forward_kinematics`], [`frame_placement`], [`center_of_mass`] | body and frame poses, CoM |
 //! | [`frame_jacobian`], [`frame_jdot_qdot`] | `J`, `J̇ν` (Eq. 7) |
-//! | [`rnea`], [`nonlinear_effects`], [`gravity_torques`], [`coriolis_torques`] | `τ = Mν̇ + Cν + G` (Eq. 5) |
-//! | [`crba`] | `M(q)` |
+//! | [`rnea`](fn@rnea), [`nonlinear_effects`], [`gravity_torques`], [`coriolis_torques`] | `τ = Mν̇ + Cν + G` (Eq. 5) |
+//! | [`crba`](fn@crba) | `M(q)` |
 //! | [`aba`](fn@aba) | `ν̇ = M⁻¹(τ − Cν − G)` (forward dynamics, O(n)) |
 //! | [`operational_space_inertia`] | `Λ = (J M⁻¹ Jᵀ)⁻¹` (Eq. 11) |
 //! | [`centroidal`](fn@centroidal) | `w`, `r_g`, `I_g`, `M_c`, `A_g` (docs/theory.md §4.1, Eqs. 22–23) |

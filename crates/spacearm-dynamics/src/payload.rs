@@ -79,7 +79,7 @@ impl Payload {
     }
 
     /// `W` world-aligned at the hand point for a hand frame of world rotation `hand_rotation`
-    /// (world ← hand, e.g. `frame_placement(..).rot` or [`crate::FreeFlying::hand_rotation`]):
+    /// (world ← hand, e.g. `frame_placement(..).rot` or [`crate::JStarHStar::hand_rotation`]):
     /// the `W` of `c = R c_h`, `I_c = R I_h Rᵀ` (docs/theory.md §4.3), `= T W_h Tᵀ` with `T = diag(R, R)`;
     /// `F_h = W V̇_h` at rest (Eq. 29).
     pub fn spatial_inertia_world(&self, hand_rotation: &Matrix3<f64>) -> Matrix6<f64> {
