@@ -18,6 +18,8 @@
 //! assert_eq!(m.nrows(), 7);
 //! ```
 
+#![warn(missing_docs)]
+
 pub use spacearm_capability as capability;
 pub use spacearm_dynamics as dynamics;
 pub use spacearm_model as model;

@@ -23,10 +23,13 @@ pub struct Ellipse {
     pub semi_axes: [f64; 2],
     /// Unit principal directions `[x, z]`, matching `semi_axes`.
     pub axes: [[f64; 2]; 2],
+    /// Centre `[x, z]`, in the units of `semi_axes` (zero here: `b = 0`, docs/theory.md §2.1).
     pub center: [f64; 2],
-    /// Length from the center along +x and along +z.
+    /// Length from the centre along +x, in the units of `semi_axes`.
     pub along_x: f64,
+    /// Length from the centre along +z, in the units of `semi_axes`.
     pub along_z: f64,
+    /// Whether the set is empty (the bias torque alone exceeds the limits, docs/theory.md §2.1).
     pub empty: bool,
 }
 
@@ -49,32 +52,41 @@ impl Ellipse {
 /// The three sets at one posture.
 #[derive(Debug, Clone, Serialize)]
 pub struct Posture {
+    /// `φ₁`, the foot joint's angle from the ground, rad.
     pub phi1: f64,
+    /// `φ₂`, the knee's angle relative to link 1, rad.
     pub phi2: f64,
     /// Hip position `[x, z]`, m.
     pub hip: [f64; 2],
+    /// The IME with the 1 kg body as payload, N (docs/theory.md §2.1).
     pub ime: Ellipse,
+    /// The DME, m/s² (docs/theory.md §2.2).
     pub dme: Ellipse,
+    /// The MFE, N (docs/theory.md §2.2).
     pub mfe: Ellipse,
 }
 
 /// The Fig. 4/5 sweep with the foot under the hip, `φ₂ = π − 2φ₁`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Sweep {
+    /// The `φ₁` samples, rad: 0.05 to 1.50 in steps of 0.005.
     pub phi1: Vec<f64>,
     /// IME length along +z, N (Fig. 4).
     pub ime_z: Vec<f64>,
     /// DME length along +z, m/s² (Fig. 5).
     pub dme_z: Vec<f64>,
-    /// `φ₁` of the IME peak (golden-section refined), rad, and the peak length, N.
+    /// `φ₁` of the IME peak (golden-section refined), rad.
     pub peak_phi1: f64,
+    /// The IME length along +z at `peak_phi1`, N.
     pub peak_ime_z: f64,
 }
 
 /// Everything the example prints.
 #[derive(Debug, Clone, Serialize)]
 pub struct JumpingLeg {
+    /// Fig. 3: the three sets at `φ₁ = 45°, φ₂ = 90°`.
     pub fig3: Posture,
+    /// Figs. 4–5: the sweep with the foot under the hip.
     pub fig4: Sweep,
     /// Figs. 6–7: four postures on the sweep.
     pub fig67: Vec<Posture>,
@@ -82,12 +94,17 @@ pub struct JumpingLeg {
 
 /// The leg, its data with gravity off (the paper's figures), and the task.
 pub struct Leg {
+    /// The leg, with gravity set to zero.
     pub model: Model,
+    /// The workspace of `model`.
     pub data: Data,
+    /// Frame `hip`, task axes `[vx, vz]`, `τ^lim = 10 N·m` on both joints.
     pub task: Task,
 }
 
 impl Leg {
+    /// Sets up the study on `model` (the built-in leg or the shipped URDF): gravity off, the task
+    /// at frame `hip`. Fails if `model` has no frame `hip`.
     pub fn new(mut model: Model) -> Result<Self, CapabilityError> {
         model.set_gravity(Vector3::zeros()).map_err(spacearm_dynamics::DynamicsError::from)?;
         let data = model.data();
@@ -97,6 +114,7 @@ impl Leg {
         Ok(Leg { model, data, task })
     }
 
+    /// IME, DME and MFE at `(φ₁, φ₂)`, rad, at rest, and the hip position there.
     pub fn posture(&mut self, phi1: f64, phi2: f64) -> Result<Posture, CapabilityError> {
         let q = [phi1, phi2];
         let rest = [0.0; 2];

@@ -58,6 +58,7 @@ pub struct Ime {
 /// One payload of Fig. 13.
 #[derive(Debug, Clone, Serialize)]
 pub struct PayloadCase {
+    /// Payload mass, kg.
     pub mass: f64,
     /// CoM offset from the hand point in the hand frame, m.
     pub com: [f64; 3],
@@ -85,6 +86,7 @@ pub struct Torques {
 /// One posture: its angles, hand pose, link chain (for drawing), IME and torques.
 #[derive(Debug, Clone, Serialize)]
 pub struct Posture {
+    /// The posture's label, e.g. `"A"`.
     pub name: String,
     /// Joint angles, rad, model order.
     pub q: Vec<f64>,
@@ -94,17 +96,24 @@ pub struct Posture {
     pub chain: Vec<[f64; 3]>,
     /// `σ_min(J*)`, the distance from a singular posture (m/s per rad/s, mixed with rad/s).
     pub min_singular_value: f64,
+    /// The Fig. 12 IME at this posture.
     pub ime: Ime,
+    /// The Fig. 13 torques at this posture, one entry per payload mass.
     pub torques: Torques,
 }
 
 /// Everything the example prints.
 #[derive(Debug, Clone, Serialize)]
 pub struct Release {
+    /// Name of the hand frame.
     pub frame: String,
+    /// Mass of the robot, base included, payload excluded, kg.
     pub total_mass: f64,
+    /// The payload masses, kg.
     pub masses: Vec<f64>,
+    /// The payloads, one per mass, in the hand frame.
     pub payloads: Vec<PayloadCase>,
+    /// The postures studied, in the order given.
     pub postures: Vec<Posture>,
 }
 
@@ -184,6 +193,7 @@ fn describe(e: &Ellipsoid) -> Result<Ime, CapabilityError> {
 pub struct Optimized {
     /// One posture per mass, rad.
     pub q: Vec<Vec<f64>>,
+    /// Torques and efficiency at each optimized posture, as for A and B.
     pub torques: Torques,
     /// Optimizer status per mass (`Optimal`, `MaxIterations`, `Infeasible`).
     pub status: Vec<String>,
@@ -191,8 +201,9 @@ pub struct Optimized {
     pub start_sum_abs_tau: Vec<Option<f64>>,
     /// Wall time of each multi-start run, s.
     pub wall_time_s: Vec<f64>,
-    /// `σ_min(J*)` at each optimized posture (distance from singularity), and its bound.
+    /// `σ_min(J*)` at each optimized posture (distance from singularity).
     pub min_singular_value: Vec<f64>,
+    /// The bound on `σ_min(J*)` the optimizer was given; `None`: unconstrained.
     pub min_singular_value_bound: Option<f64>,
 }
 

@@ -6,52 +6,169 @@ use thiserror::Error;
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum ModelError {
+    /// The URDF text is not well-formed XML or not a URDF document, or is nested deeper than
+    /// [`crate::urdf::MAX_XML_DEPTH`]; holds the parser's message.
     #[error("URDF could not be parsed: {0}")]
     UrdfParse(String),
+    /// [`crate::Model::from_urdf_file`] could not read the file.
     #[error("could not read URDF file '{path}': {message}")]
-    Io { path: String, message: String },
+    Io {
+        /// The path as given.
+        path: String,
+        /// The operating system's message.
+        message: String,
+    },
+    /// [`crate::Model::from_json`] got text that is not JSON or not the model's JSON form;
+    /// holds serde_json's message.
     #[error("JSON model could not be parsed: {0}")]
     Json(String),
+    /// The description has no links.
     #[error("the model has no links")]
     Empty,
+    /// The robot, a link or a joint has an empty name.
     #[error("{element} has an empty name")]
-    EmptyName { element: &'static str },
+    EmptyName {
+        /// Which one: `"the robot"`, `"a link"` or `"a joint"`.
+        element: &'static str,
+    },
+    /// Two links have this name.
     #[error("duplicate link name '{0}'")]
     DuplicateLink(String),
+    /// Two joints have this name.
     #[error("duplicate joint name '{0}'")]
     DuplicateJoint(String),
+    /// A joint names a parent or child link that is not in the description.
     #[error("joint '{joint}' names {role} link '{link}', which does not exist")]
-    MissingLink { joint: String, role: &'static str, link: String },
+    MissingLink {
+        /// The joint.
+        joint: String,
+        /// `"parent"` or `"child"`.
+        role: &'static str,
+        /// The link name that was not found.
+        link: String,
+    },
+    /// A link is the child of two joints: the description is not a tree.
     #[error("link '{link}' is the child of more than one joint: {joints:?}")]
-    MultipleParents { link: String, joints: Vec<String> },
+    MultipleParents {
+        /// The link.
+        link: String,
+        /// The first two joints that name it as their child.
+        joints: Vec<String>,
+    },
+    /// More than one link has no parent joint; holds those root links.
     #[error("the model has more than one root link (links with no parent joint): {0:?}; connect them into one tree")]
     MultipleRoots(Vec<String>),
+    /// The joints form a closed loop (a joint whose parent is its child included); holds the
+    /// links on the loop.
     #[error("the joints form a cycle through links {0:?}; a kinematic tree is required")]
     Cycle(Vec<String>),
+    /// A number of a link or joint is NaN or infinite (infinite limits are accepted where they
+    /// mean "none": `−∞` below, `+∞` above).
     #[error("{element} '{name}': {field} is not finite ({value})")]
-    NonFinite { element: &'static str, name: String, field: &'static str, value: f64 },
+    NonFinite {
+        /// `"link"` or `"joint"`.
+        element: &'static str,
+        /// The link or joint name.
+        name: String,
+        /// The field, e.g. `"mass"`, `"ixy"`, `"origin roll"`, `"axis x"`, `"lower limit"`.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A link's mass is negative.
     #[error("link '{link}': mass {mass} kg is negative")]
-    NegativeMass { link: String, mass: f64 },
+    NegativeMass {
+        /// The link.
+        link: String,
+        /// Its mass, kg.
+        mass: f64,
+    },
+    /// A link of zero mass has a non-zero rotational inertia.
     #[error("link '{link}': mass is 0 kg but its rotational inertia is not zero")]
-    InertiaWithoutMass { link: String },
+    InertiaWithoutMass {
+        /// The link.
+        link: String,
+    },
+    /// A link's rotational inertia has a negative principal moment beyond
+    /// [`crate::validate::INERTIA_REL_TOL`] of their sum.
     #[error("link '{link}': rotational inertia is not positive semidefinite (principal moments {moments:?} kg·m²)")]
-    InertiaNotPositive { link: String, moments: [f64; 3] },
+    InertiaNotPositive {
+        /// The link.
+        link: String,
+        /// Principal moments about the CoM, ascending, kg·m².
+        moments: [f64; 3],
+    },
+    /// A link's largest principal moment exceeds the sum of the other two (beyond
+    /// [`crate::validate::INERTIA_REL_TOL`]): no rigid body has such an inertia.
     #[error("link '{link}': principal moments {moments:?} kg·m² violate the triangle inequality (each must be ≤ the sum of the other two)")]
-    InertiaTriangle { link: String, moments: [f64; 3] },
+    InertiaTriangle {
+        /// The link.
+        link: String,
+        /// Principal moments about the CoM, ascending, kg·m².
+        moments: [f64; 3],
+    },
+    /// A moving joint's axis has a norm below 1e-12.
     #[error("joint '{joint}': axis is zero")]
-    ZeroAxis { joint: String },
+    ZeroAxis {
+        /// The joint.
+        joint: String,
+    },
+    /// A moving joint's axis is not of unit norm within [`crate::validate::AXIS_NORM_TOL`].
     #[error("joint '{joint}': axis {axis:?} has norm {norm}, not 1 (within 1e-9); give a unit axis (spacearm does not rescale axes silently)")]
-    NonUnitAxis { joint: String, axis: [f64; 3], norm: f64 },
+    NonUnitAxis {
+        /// The joint.
+        joint: String,
+        /// The axis as given, joint frame.
+        axis: [f64; 3],
+        /// Its norm.
+        norm: f64,
+    },
+    /// A floating, planar or spherical joint: only revolute, continuous, prismatic and fixed
+    /// joints are supported.
     #[error("joint '{joint}': type '{kind}' is not supported (use revolute, continuous, prismatic or fixed; a floating base is chosen with Base::Floating)")]
-    UnsupportedJoint { joint: String, kind: String },
+    UnsupportedJoint {
+        /// The joint.
+        joint: String,
+        /// Its type as URDF writes it, e.g. `"floating"`.
+        kind: String,
+    },
+    /// A revolute or prismatic joint's lower position limit is above its upper one.
     #[error("joint '{joint}': lower limit {lower} is above upper limit {upper}")]
-    LimitOrder { joint: String, lower: f64, upper: f64 },
+    LimitOrder {
+        /// The joint.
+        joint: String,
+        /// Lower limit, rad or m.
+        lower: f64,
+        /// Upper limit, rad or m.
+        upper: f64,
+    },
+    /// A velocity or effort limit is negative.
     #[error("joint '{joint}': {field} limit {value} is negative")]
-    NegativeLimit { joint: String, field: &'static str, value: f64 },
+    NegativeLimit {
+        /// The joint.
+        joint: String,
+        /// `"velocity"` or `"effort"`.
+        field: &'static str,
+        /// The limit, rad/s or m/s (velocity), N·m or N (effort).
+        value: f64,
+    },
+    /// [`crate::Model::frame_id`] found no frame of this name.
     #[error("unknown frame '{name}'; known frames: {known}")]
-    UnknownFrame { name: String, known: String },
+    UnknownFrame {
+        /// The name asked for.
+        name: String,
+        /// The model's frame names, comma-separated (the first 12, then `…`).
+        known: String,
+    },
+    /// [`crate::Model::joint_index`] found no moving joint of this name (fixed joints are merged
+    /// away).
     #[error("unknown joint '{name}'")]
-    UnknownJoint { name: String },
+    UnknownJoint {
+        /// The name asked for.
+        name: String,
+    },
+    /// [`crate::Model::set_gravity`] (or a JSON model) got a gravity vector with a NaN or
+    /// infinite component; holds it, m/s².
     #[error("gravity {0:?} is not finite")]
     BadGravity([f64; 3]),
 }

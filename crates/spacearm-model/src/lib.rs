@@ -19,6 +19,8 @@
 //! assert!(model.frame_id("rod").is_ok());
 //! ```
 
+#![warn(missing_docs)]
+
 mod compile;
 pub mod description;
 mod error;

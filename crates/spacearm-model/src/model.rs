@@ -1,4 +1,5 @@
-//! The compiled multibody tree used by every algorithm (docs/theory.md §0, DESIGN "Model / Data").
+//! The compiled multibody tree used by every algorithm (docs/theory.md §0; docs/rust.md,
+//! "Model / Data").
 
 use nalgebra::{Isometry3, Unit, Vector3};
 use serde::{Deserialize, Serialize};
@@ -32,12 +33,15 @@ pub enum JointType {
 /// The joint that moves a body relative to its parent body.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Joint {
+    /// Joint name, from the description.
     pub name: String,
+    /// Joint type.
     pub kind: JointType,
     /// Unit axis in the joint (= child body) frame.
     pub axis: Unit<Vector3<f64>>,
     /// The joint frame at `q = 0`, in the parent body's frame.
     pub placement: Isometry3<f64>,
+    /// Position, velocity and effort limits (position limits infinite for a continuous joint).
     pub limits: JointLimits,
 }
 
@@ -52,6 +56,7 @@ impl Joint {
             JointType::Prismatic => Isometry3::translation(self.axis.x * q, self.axis.y * q, self.axis.z * q),
         }
     }
+    /// Whether `q` is a translation (m, effort in N) rather than an angle (rad, N·m).
     pub fn is_prismatic(&self) -> bool {
         self.kind == JointType::Prismatic
     }
@@ -64,6 +69,7 @@ pub struct Body {
     pub name: String,
     /// Parent body index, `None` for the base. Invariant: `parent < self` (topological order).
     pub parent: Option<usize>,
+    /// The joint that moves this body relative to its parent body (or the base).
     pub joint: Joint,
     /// Inertia in the body frame, including merged fixed-joint links.
     pub inertia: Inertia,
@@ -72,6 +78,7 @@ pub struct Body {
 /// A named frame rigidly attached to a body (or to the base).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frame {
+    /// Frame name: the name of the description's link.
     pub name: String,
     /// The body carrying it, `None` for the base.
     pub body: Option<usize>,
@@ -140,12 +147,15 @@ impl Model {
     /// Standard gravity for a fixed base, m/s²; a floating base defaults to zero (orbit).
     pub const EARTH_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
 
+    /// The robot's name.
     pub fn name(&self) -> &str {
         &self.description.name
     }
+    /// How the root link is attached to the world.
     pub fn base(&self) -> Base {
         self.base
     }
+    /// Whether the base is floating (a free-flying robot, docs/theory.md §4).
     pub fn is_floating(&self) -> bool {
         self.base == Base::Floating
     }
@@ -161,6 +171,8 @@ impl Model {
     pub fn bodies(&self) -> &[Body] {
         &self.bodies
     }
+    /// Every frame, one per link of the description, the root link first (depth-first order);
+    /// indexed by [`FrameId`].
     pub fn frames(&self) -> &[Frame] {
         &self.frames
     }
@@ -173,7 +185,7 @@ impl Model {
     pub fn description(&self) -> &ModelDescription {
         &self.description
     }
-    /// Number of joint coordinates (the base pose is given separately; DESIGN "Conventions").
+    /// Number of joint coordinates (the base pose is given separately; docs/theory.md §0).
     pub fn nq(&self) -> usize {
         self.bodies.len()
     }
@@ -188,9 +200,11 @@ impl Model {
             Base::Floating => 6,
         }
     }
+    /// Names of the moving joints in coordinate order: entry `i` is the joint of `q[i]`.
     pub fn joint_names(&self) -> Vec<&str> {
         self.bodies.iter().map(|b| b.joint.name.as_str()).collect()
     }
+    /// Frame names in [`Model::frames`] order.
     pub fn frame_names(&self) -> Vec<&str> {
         self.frames.iter().map(|f| f.name.as_str()).collect()
     }

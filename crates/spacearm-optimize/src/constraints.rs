@@ -23,8 +23,11 @@ pub struct HandPose {
 /// The outer problem's constraints.
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
 pub struct Constraints {
+    /// The pose the hand frame must reach (an equality constraint; a capture sets it to the
+    /// grasp pose); `None`: free.
     pub hand_pose: Option<HandPose>,
-    /// `σ_min(J*) ≥ ε` (free-flying) or `σ_min(J) ≥ ε` (fixed base), in m/rad·s⁻¹ per rad/s.
+    /// Distance from singularity, `σ_min(J*) ≥ ε` (free-flying) or `σ_min(J) ≥ ε` (fixed base),
+    /// `ε > 0`; the Jacobian's rows mix m/s and rad/s per rad/s, and so does `ε`.
     pub min_singular_value: Option<f64>,
 }
 

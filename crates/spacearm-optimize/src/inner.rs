@@ -48,24 +48,29 @@ pub enum TorqueCost {
 /// The optional base angular-acceleration bound `‖C φ̈ + d‖ ≤ β` (rad/s²).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BaseAccelBound {
+    /// `C` (3 × n): the base's angular acceleration (world axes) per unit of `φ̈`.
     pub c: Matrix3xX<f64>,
+    /// `d`: the base's angular acceleration at `φ̈ = 0` (the payload's reaction), world, rad/s².
     pub d: Vector3<f64>,
+    /// `β`, rad/s²; finite and > 0.
     pub bound: f64,
 }
 
 /// One inner problem (see the module docs). `n` joints, `m ≤ 6` task rows.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TorqueProblem {
-    /// `A` (m × n).
+    /// `A` (m × n): the task rows, `S J*` (free-flying, Eq. 30) or `J` (fixed base).
     pub a: DMatrix<f64>,
-    /// `b` (m).
+    /// `b` (m): the commanded hand acceleration on the task axes, m/s² and rad/s².
     pub b: DVector<f64>,
-    /// `H` (n × n, symmetric positive definite).
+    /// `H` (n × n, symmetric positive definite): `H*` (free-flying) or `M` (fixed base).
     pub h: DMatrix<f64>,
-    /// `τ₀` (n), N·m.
+    /// `τ₀` (n), N·m: the torque at `φ̈ = 0`, `J*ᵀ W V̇_h` (free-flying, Eq. 32) or
+    /// `G + Jᵀ W (V̇_h − a_grav)` (fixed base).
     pub tau0: DVector<f64>,
     /// `τ^lim` (n), N·m; each finite and > 0.
     pub limits: DVector<f64>,
+    /// The optional base angular-acceleration bound (free-flying only).
     pub base_accel: Option<BaseAccelBound>,
 }
 
@@ -77,16 +82,29 @@ pub enum InnerStatus {
     /// The task is achievable, but not within the limits: even the least `max |τᵢ|/τᵢ^lim`
     /// (`required_ratio` > 1) exceeds them, at joint `joint` (0-based). `joint` is `None` when
     /// the torque limits can be met and the base-acceleration bound is what fails.
-    Infeasible { joint: Option<usize>, required_ratio: f64 },
-    /// No `φ̈` gives `A φ̈ = b` (a singular posture for this task): `residual = ‖b − A A⁺ b‖`.
-    TaskUnreachable { residual: f64 },
+    Infeasible {
+        /// The bottleneck joint, 0-based; `None` when the base bound is what fails.
+        joint: Option<usize>,
+        /// The least `max |τᵢ|/τᵢ^lim` the task needs without limits; NaN if not computed.
+        required_ratio: f64,
+    },
+    /// No `φ̈` gives `A φ̈ = b` (a singular posture for this task).
+    TaskUnreachable {
+        /// `‖b − A A⁺ b‖`, m/s² and rad/s²; NaN when the outer problem could not even build
+        /// the inner problem at the posture (e.g. `K + W` not positive definite).
+        residual: f64,
+    },
     /// clarabel stopped without a solution (iteration limit, numerical trouble).
-    SolverFailed { status: String },
+    SolverFailed {
+        /// clarabel's status, e.g. `"MaxIterations"`.
+        status: String,
+    },
 }
 
 /// The solution of one inner problem.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TorqueSolution {
+    /// Solved, or why not.
     pub status: InnerStatus,
     /// Optimal cost (units of the cost); `+∞` unless solved.
     pub cost: f64,
@@ -122,6 +140,7 @@ impl TorqueSolution {
         }
     }
 
+    /// Whether `status` is [`InnerStatus::Solved`].
     pub fn is_solved(&self) -> bool {
         self.status == InnerStatus::Solved
     }

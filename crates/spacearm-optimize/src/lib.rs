@@ -4,6 +4,8 @@
 //! arm (docs/theory.md §5): the convex inner problem — the least-torque joint accelerations for a task at
 //! one posture ([`inner`]) — and, over the joint angles, a multi-start SQP (later modules).
 
+#![warn(missing_docs)]
+
 pub(crate) mod boxqp;
 pub mod constraints;
 pub mod error;

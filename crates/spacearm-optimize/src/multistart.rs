@@ -23,7 +23,9 @@ use crate::outer::{LocalResult, LocalSettings, LocalStatus, OuterProblem, joint_
 pub struct MultiStart {
     /// Number of random starts (besides the caller's posture).
     pub starts: usize,
+    /// Seed of the random starts: the same seed gives the same starts and the same result.
     pub seed: u64,
+    /// Settings of each local SQP solve.
     pub local: LocalSettings,
 }
 
@@ -36,20 +38,27 @@ impl Default for MultiStart {
 /// Progress of a multi-start run, passed to the callback after each finished start.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Progress {
+    /// Starts finished so far.
     pub finished: usize,
+    /// Starts in all, the caller's posture included.
     pub total: usize,
 }
 
 /// Every local result, in start order, and the index of the best.
 #[derive(Debug, Clone, Serialize)]
 pub struct MultiStartResult {
+    /// Index of the best result: feasible first, then least objective, then lowest start index.
     pub best: usize,
+    /// One local result per start, in start order.
     pub results: Vec<LocalResult>,
+    /// The starting postures, rad: the caller's first (if given), then the random ones.
     pub starts: Vec<Vec<f64>>,
+    /// Wall-clock time of the whole run, s.
     pub wall_time_s: f64,
 }
 
 impl MultiStartResult {
+    /// The best local result, `results[best]`.
     pub fn best(&self) -> &LocalResult {
         &self.results[self.best]
     }

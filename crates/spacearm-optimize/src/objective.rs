@@ -39,6 +39,7 @@ pub enum PostureObjective {
 pub struct Evaluation {
     /// The objective; `+∞` where it is undefined (inner infeasible, singular posture).
     pub value: f64,
+    /// `∂value/∂φ` (n), per rad; zero where the value is not finite.
     pub gradient: DVector<f64>,
     /// The inner solution (for every objective: torques are always reported).
     pub inner: TorqueSolution,

@@ -33,6 +33,7 @@ use crate::problem::HandTask;
 /// Settings of one local solve.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LocalSettings {
+    /// SQP iterations at most.
     pub max_iterations: usize,
     /// Initial trust-region radius, rad.
     pub initial_radius: f64,
@@ -65,14 +66,22 @@ pub enum LocalStatus {
 /// Result of one local solve.
 #[derive(Debug, Clone, Serialize)]
 pub struct LocalResult {
+    /// How the solve ended.
     pub status: LocalStatus,
+    /// The final posture, rad, model order (within the joint bounds).
     pub q: Vec<f64>,
+    /// The objective at `q` (units of the [`PostureObjective`]); `+∞` where undefined.
     pub value: f64,
+    /// The inner solution at `q`: torques, accelerations, status.
     pub inner: TorqueSolution,
+    /// SQP iterations done.
     pub iterations: usize,
+    /// Objective values computed, trial points included (finite differences not counted).
     pub evaluations: usize,
-    /// Largest equality residual (m / rad) and largest inequality violation at `q`.
+    /// Largest equality residual at `q`: a hand position error component (m) or rotation-vector
+    /// component (rad); 0 without a pose constraint.
     pub equality_residual: f64,
+    /// Largest inequality violation at `q` (how far `σ_min` is below its bound); 0 if none.
     pub inequality_violation: f64,
 }
 
@@ -103,9 +112,13 @@ struct Point {
 
 /// The objective of an outer problem with its constraints.
 pub struct OuterProblem<'a> {
+    /// The robot.
     pub model: &'a Model,
+    /// The hand frame, payload, commanded acceleration and torque limits.
     pub task: &'a HandTask,
+    /// What is minimized over the joint angles.
     pub objective: PostureObjective,
+    /// The optional hand pose and singularity constraints.
     pub constraints: &'a Constraints,
 }
 

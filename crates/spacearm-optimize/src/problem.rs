@@ -65,16 +65,21 @@ impl HandTask {
         Ok(())
     }
 
+    /// Replaces the torque limits `τ^lim` (N·m or N, one per joint in model order); checked when
+    /// the inner problem is built and solved.
     pub fn with_limits(mut self, limits: Vec<f64>) -> Self {
         self.limits = limits;
         self
     }
 
+    /// Commands only these components of `accel` (see [`HandTask::axes`]).
     pub fn with_axes(mut self, axes: TaskAxes) -> Self {
         self.axes = axes;
         self
     }
 
+    /// Bounds the base's angular acceleration by `bound`, rad/s² (free-flying only: with a
+    /// fixed base [`torque_problem`] fails with [`OptimizeError::NotApplicable`]).
     pub fn with_base_accel_bound(mut self, bound: f64) -> Self {
         self.base_accel_bound = Some(bound);
         self

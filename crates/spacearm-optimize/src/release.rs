@@ -21,6 +21,7 @@ pub struct Options {
     pub limits: Option<Vec<f64>>,
     /// The caller's posture: start 0 of the multi-start, and the reference for `start_cost`.
     pub start: Option<Vec<f64>>,
+    /// Number of random starts, seed and local SQP settings.
     pub multistart: MultiStart,
     /// Extra constraints (capture adds the grasp pose itself).
     pub constraints: Constraints,
@@ -48,8 +49,9 @@ pub struct Residuals {
     pub hand_position: f64,
     /// Hand orientation error angle, rad (0 without an orientation constraint).
     pub hand_orientation: f64,
-    /// `σ_min(J*)` (or `σ_min(J)`), and the bound asked for (`None`: unconstrained).
+    /// `σ_min(J*)` (free-flying) or `σ_min(J)` (fixed base) at `q`; 0 where `J*` is undefined.
     pub min_singular_value: f64,
+    /// The bound `ε` on it that was asked for; `None`: unconstrained.
     pub min_singular_value_bound: Option<f64>,
     /// Inner status at the returned posture.
     pub inner: InnerStatus,
@@ -58,6 +60,7 @@ pub struct Residuals {
 /// The answer of [`optimize_release`] / [`optimize_capture`].
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PostureResult {
+    /// How the optimization ended.
     pub status: Status,
     /// Joint angles, rad, model order.
     pub q: Vec<f64>,
@@ -69,11 +72,15 @@ pub struct PostureResult {
     pub cost: f64,
     /// The objective at `options.start` (or `None` if no start was given or it is infeasible).
     pub start_cost: Option<f64>,
+    /// Constraint residuals, re-evaluated at `q`.
     pub residuals: Residuals,
-    /// SQP iterations and objective evaluations over all starts.
+    /// SQP iterations over all starts.
     pub iterations: usize,
+    /// Objective evaluations over all starts.
     pub evaluations: usize,
+    /// Local solves run: the caller's posture (if given) and the random starts.
     pub starts: usize,
+    /// Wall-clock time of the multi-start, s.
     pub wall_time_s: f64,
 }
 
@@ -126,7 +133,12 @@ pub enum Deceleration {
     /// A deceleration, m/s².
     Accel(f64),
     /// Stop a relative velocity (m/s) within a time (s): `a = v / t`.
-    StopWithin { relative_velocity: f64, time: f64 },
+    StopWithin {
+        /// The approach speed to remove, m/s.
+        relative_velocity: f64,
+        /// The time to remove it in, s (> 0).
+        time: f64,
+    },
 }
 
 impl Deceleration {
@@ -161,11 +173,15 @@ pub enum CaptureObjective {
 /// A capture: the target (hand frame), where the hand grasps it, and how it approaches.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Capture {
+    /// The hand frame that grasps the target.
     pub frame: FrameId,
+    /// The target's mass properties once grasped, in the hand frame (docs/theory.md §4.3).
     pub target: Payload,
+    /// The pose the hand frame must be at to grasp (world; a hard constraint).
     pub grasp: HandPose,
     /// Unit direction (world) of the target's velocity relative to the hand.
     pub approach: [f64; 3],
+    /// How hard the target is braked.
     pub deceleration: Deceleration,
 }
 
