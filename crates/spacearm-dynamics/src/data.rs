@@ -1,4 +1,4 @@
-//! `Data`: every buffer the algorithms need, allocated once per model (DESIGN "Model / Data").
+//! `Data`: every buffer the algorithms need, allocated once per model (docs/rust.md, "Model / Data").
 
 use nalgebra::{DMatrix, DVector, Matrix6, Matrix6xX, UnitQuaternion, Vector3, Vector6};
 use spacearm_model::{FrameId, Model, ModelId};

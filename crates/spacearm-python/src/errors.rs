@@ -1,4 +1,4 @@
-//! Rust errors as Python exceptions (DESIGN "Python"): bad arguments are `ValueError`, a model
+//! Rust errors as Python exceptions (docs/python.md): bad arguments are `ValueError`, a model
 //! that cannot be built is `spacearm.ModelError`, a posture where a quantity does not exist
 //! (singular Jacobian, a mass matrix that is not positive definite) is `spacearm.SingularError`,
 //! a subclass of `ValueError`.

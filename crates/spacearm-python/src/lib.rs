@@ -1,6 +1,6 @@
 //! # spacearm-python
 //!
-//! The `spacearm._spacearm` extension module of the `spacearm` Python package (DESIGN "Python"):
+//! The `spacearm._spacearm` extension module of the `spacearm` Python package (docs/python.md):
 //! numpy in and out, errors as `ValueError` / `spacearm.ModelError` / `spacearm.SingularError`,
 //! batch calls over many postures on every core with the GIL released. Built by maturin from
 //! `python/pyproject.toml`; the pure-Python parts (plots, type stubs) live in `python/spacearm`.

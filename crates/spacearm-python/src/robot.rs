@@ -1,4 +1,4 @@
-//! `spacearm.Robot`: a model and its `Data`, with every algorithm as a method (DESIGN "Python").
+//! `spacearm.Robot`: a model and its `Data`, with every algorithm as a method (docs/python.md).
 
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError, RwLock};
