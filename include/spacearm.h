@@ -65,11 +65,55 @@
 // No entry point of this version runs a solver, so none returns it yet.
 #define SA_ERR_SOLVER -7
 
-// IME variant of `sa_free_flying_ime`: the paper's inertia-weighted inverse (Eq. 11).
+// `sa_request.set`: the Impedance Matching Ellipsoid (docs/theory.md §2.1, §4.5): the wrenches
+// [f; n] (N, N m) the hand can exert on the request's payload within the torque limits.
+#define SA_SET_IME 0
+
+// `sa_request.set`: the Dynamic Manipulability Ellipsoid (docs/theory.md §2.2): the hand
+// accelerations [a; alpha] (m/s^2, rad/s^2) with no payload (the IME's M_p -> 0 limit).
+#define SA_SET_DME 1
+
+// `sa_request.set`: the Manipulating-Force Ellipsoid (docs/theory.md §2.2, §4.5): the wrenches
+// (N, N m) on an immovable payload. Fixed base: Eq. 21 with the arm held static against
+// gravity; floating base: the IME's W -> infinity limit (M_p = K).
+#define SA_SET_MFE 2
+
+// Task axis bit of `sa_request.axes`: linear velocity / acceleration / force along world x.
+#define SA_AXIS_VX 1
+
+// Task axis bit: along world y.
+#define SA_AXIS_VY 2
+
+// Task axis bit: along world z.
+#define SA_AXIS_VZ 4
+
+// Task axis bit: angular velocity / acceleration, or moment, about world x.
+#define SA_AXIS_WX 8
+
+// Task axis bit: about world y.
+#define SA_AXIS_WY 16
+
+// Task axis bit: about world z.
+#define SA_AXIS_WZ 32
+
+// All six task axes (M = 6): `SA_AXIS_VX | ... | SA_AXIS_WZ`.
+#define SA_AXES_ALL 63
+
+// IME variant (`sa_request.variant`, `sa_free_flying_ime`): the paper's inertia-weighted
+// inverse (Eq. 11).
 #define SA_IME_PAPER 0
 
-// IME variant of `sa_free_flying_ime`: null-space accelerations chosen to minimize the torque.
+// IME variant: null-space accelerations chosen to minimize the torque (docs/theory.md §2.3);
+// contains the paper's set. The fixed-base MFE (a static hold) is the same for both variants.
 #define SA_IME_TORQUE_OPTIMAL 1
+
+// `sa_capability_batch`'s `on_error`: stop at the first failing posture (by index) and return
+// its status; the postures before it are computed (`valid` 1), those after it may be skipped.
+#define SA_ON_ERROR_STOP 0
+
+// `sa_capability_batch`'s `on_error`: fill a failing posture's rows with NaN (its `empty` 0,
+// `valid` 0), go on, and return SA_OK.
+#define SA_ON_ERROR_NAN 1
 
 // Every work buffer of one model (opaque): the only allocation of the dynamics calls. Made by
 // `sa_data_new` for one model and used only with that model, by one thread at a time; holds
@@ -95,6 +139,119 @@ typedef struct {
   // inequality.
   double inertia[9];
 } sa_payload;
+
+// One capability question, filled by the caller and read during the call only (the library
+// copies what it keeps). The same request serves fixed and floating bases; zero-initialize it
+// and set what you need:
+//
+// ```c
+// sa_request req = {0};
+// req.set = SA_SET_DME; req.frame = hand; req.axes = SA_AXIS_VX | SA_AXIS_VZ;
+// req.variant = SA_IME_PAPER;   /* torque_limits NULL: the model's; qd NULL: at rest */
+// ```
+//
+// The task dimension M (the length of every result) is the number of bits set in `axes`.
+// Results live in the task axes, in the order vx vy vz wx wy wz whatever the order of the
+// bits, world-aligned at the origin of `frame`.
+typedef struct {
+  // SA_SET_IME, SA_SET_DME or SA_SET_MFE.
+  int set;
+  // The hand frame id (`sa_model_frame_id`).
+  size_t frame;
+  // Task axes: a non-zero OR of SA_AXIS_* bits (SA_AXES_ALL for all six); 0 or bits above
+  // SA_AXES_ALL are SA_ERR_ARGUMENT.
+  unsigned int axes;
+  // The payload (hand frame, `sa_payload`) for SA_SET_IME, required there; must be NULL for
+  // the DME and the MFE.
+  const sa_payload *payload;
+  // nq torque limits (N m, or N for a prismatic joint), finite and > 0; NULL (and
+  // `torque_limits_len` ignored) for the model's effort limits.
+  const double *torque_limits;
+  // Length of `torque_limits` (nq).
+  size_t torque_limits_len;
+  // SA_IME_PAPER or SA_IME_TORQUE_OPTIMAL (for every set).
+  int variant;
+  // Joint velocities (nq, rad/s or m/s) of a fixed-base IME or DME; NULL (and `qd_len`
+  // ignored) for rest. A non-NULL `qd` is SA_ERR_ARGUMENT for the MFE (a static hold) and on
+  // a floating base (at rest in orbit).
+  const double *qd;
+  // Length of `qd` (nq).
+  size_t qd_len;
+} sa_request;
+
+// Where `sa_capability` writes the ellipsoid {x : |A x + c| <= 1} of its request
+// (docs/theory.md §2.1): caller-owned buffers sized for the task dimension M (the number of
+// bits in `sa_request.axes`). Every pointer may be NULL to skip that output (except `length`
+// when `direction` is given). x is a wrench [f; n] (N, N m) for the IME and the MFE, an
+// acceleration [a; alpha] (m/s^2, rad/s^2) for the DME, on the task axes in the order
+// vx vy vz wx wy wz, world-aligned at the hand frame's origin.
+//
+// - Empty set (the bias torques alone, e.g. holding the arm and payload against gravity on a
+//   fixed base, exceed the limits): `*empty` = 1, `*residual_sq` >= 1, every semi-axis 0,
+//   `*length` 0; `center` is then the least-squares point closest to feasible.
+// - Unbounded set (the torques do not limit some direction): those semi-axes are +INFINITY,
+//   as is `*length` along such a direction. A floating base's set is centered at 0 and never
+//   empty (at rest in orbit).
+typedef struct {
+  // M, the length the buffers below were sized for: must equal the number of task axes of
+  // the request (checked, SA_ERR_ARGUMENT).
+  size_t dim;
+  // M semi-axis lengths, largest first (+INFINITY for an unbounded axis, 0 when empty).
+  double *semi_axes;
+  // The unit principal directions as the columns of an M x M column-major matrix (M*M),
+  // column k matching `semi_axes[k]`, each column's largest entry positive.
+  double *axes;
+  // The center F0 = -A^+ c (M): the bias-balancing wrench or acceleration (0 at rest with no
+  // gravity and on a floating base).
+  double *center;
+  // The capability index (1): the product of the singular values of the set's torque map
+  // (IME: the impedance-matching index w of Eq. 13; DME: of J^T Lambda; MFE: of J^T).
+  double *index;
+  // The residual r^2 = |c + A F0|^2 (1), dimensionless; the set is empty when r^2 >= 1.
+  double *residual_sq;
+  // 1 if the set is empty, else 0 (1 int).
+  int *empty;
+  // Input, optional: a direction (M, finite, not all zero; normalized here) along which
+  // `*length` is measured from the center, e.g. {1, 0, 0} on SA_AXIS_VX | SA_AXIS_VY |
+  // SA_AXIS_VZ for the largest force along world +x.
+  const double *direction;
+  // The length along `direction` (1): N, N m, m/s^2 or rad/s^2 as the set; required when
+  // `direction` is not NULL.
+  double *length;
+} sa_ellipsoid_out;
+
+// Where `sa_capability_batch` writes the ellipsoids of k postures: caller-owned arrays with
+// one row per posture, posture i first at row i (row-major stacks). Each field is what
+// `sa_ellipsoid_out` holds for one posture (same units, same empty and unbounded reports), k
+// times. Every pointer but `valid` may be NULL to skip that output (`length` is required when
+// `direction` is given).
+typedef struct {
+  // k, the number of postures (rows of `qs`); may be 0.
+  size_t postures;
+  // M, the task dimension the buffers were sized for: must equal the number of task axes of
+  // the request (checked).
+  size_t dim;
+  // k * M: `semi_axes[i*M + j]` is semi-axis j of posture i, largest first.
+  double *semi_axes;
+  // k * M * M: posture i's M x M principal directions, column-major, at `axes + i*M*M`
+  // (entry (r, c) at `axes[i*M*M + r + M*c]`, column c matching semi-axis c).
+  double *axes;
+  // k * M: `center[i*M + j]`.
+  double *center;
+  // k: the capability index of each posture (see `sa_ellipsoid_out.index`).
+  double *index;
+  // k: the residual r^2 of each posture.
+  double *residual_sq;
+  // k ints: 1 if posture i's set is empty, else 0.
+  int *empty;
+  // Input, optional: one direction (M, finite, not all zero) for every posture.
+  const double *direction;
+  // k: the length along `direction` at each posture; required when `direction` is not NULL.
+  double *length;
+  // k ints, required: 1 if posture i was computed, 0 if it failed (SA_ON_ERROR_NAN) or was
+  // skipped after the failing one (SA_ON_ERROR_STOP).
+  int *valid;
+} sa_batch_out;
 
 #ifdef __cplusplus
 extern "C" {
@@ -328,11 +485,43 @@ int sa_q_star(const sa_model *model,
 // `payload` NULL or readable; `w_out` NULL or 36 writable doubles.
 int sa_payload_spatial_inertia(const sa_payload *payload, double *w_out);
 
+// The capability set of `request` at joint positions `q` (nq), for a fixed or a floating
+// base (docs/theory.md §2, §4.5), written to the caller's buffers in `out` (M = the number of
+// task axes). Fixed base: with the model's gravity and the request's q̇ (a bias torque that
+// moves the center and may empty the set); floating base: at rest in orbit, with the data's
+// base pose. The payload (IME) is in the hand frame (`sa_payload`) and is turned into world
+// axes at `q` here.
+//
+// The data keeps one workspace for the last request: the first call for a request makes it;
+// a call with a different set, payload, variant or q̇ but the same task (frame, axes, torque
+// limits) keeps its buffers; a new task remakes it. Repeated calls with the same request
+// allocate nothing on a floating base; on a fixed base the generic Rust path allocates its
+// temporaries on every call.
+//
+// Errors: SA_ERR_NULL (`request`, `out`, `q`, the IME's `request.payload`, `out.length` with a
+// direction), SA_ERR_ARGUMENT (a flag, `request.axes` 0 or above SA_AXES_ALL, a payload for the
+// DME or MFE, a frame out of range, a length, `out.dim` not M, a torque limit <= 0, `qd` on a
+// floating base or for the MFE, a zero direction, a data of another model), SA_ERR_NON_FINITE
+// (NaN or infinity in `q`, the payload, the limits, `qd`, the direction), SA_ERR_MODEL (a joint
+// without an effort limit when `torque_limits` is NULL), SA_ERR_SINGULAR (a singular posture,
+// or a payload with no inertia on a task axis: e.g. a point mass on a moment axis).
+//
+// # Safety
+// Handles NULL or live; `request` and `out` NULL or readable, their pointers NULL or of their
+// stated lengths; `q` NULL or `q_len` doubles; outputs not overlapping inputs.
+int sa_capability(const sa_model *model,
+                  sa_data *data,
+                  const sa_request *request,
+                  const double *q,
+                  size_t q_len,
+                  const sa_ellipsoid_out *out);
+
 // The free-flying Impedance Matching Ellipsoid of hand `frame` at `q` (nq = n) carrying
 // `payload`, six task axes (docs/theory.md §4.5): the wrenches F_h = [f; n] (N, N m; world axes
 // at the hand point) the hand can exert from rest in orbit within the torque limits,
 // {F : |L^-1 Q* F| <= 1}. `payload` is described in the hand frame (`sa_payload`); it is
-// turned into world axes at `q` (docs/theory.md §4.3).
+// turned into world axes at `q` (docs/theory.md §4.3). The same numbers as `sa_capability`
+// with SA_SET_IME and SA_AXES_ALL (it is that call, with its workspace in `data`).
 // - `torque_limits`: n limits (N m), or NULL (and `torque_limits_len` ignored) for the model's
 //   effort limits;
 // - `variant`: SA_IME_PAPER or SA_IME_TORQUE_OPTIMAL;
@@ -361,6 +550,42 @@ int sa_free_flying_ime(const sa_model *model,
                        double *axes_out,
                        const double *direction,
                        double *length_out);
+
+// The capability set of `request` at each of the k postures of `qs` (row-major k x nq:
+// `qs[i*nq + j]` is joint j of posture i; `qs_len` = k nq with k = `out->postures`), in
+// parallel, written to the k-row arrays of `out`. Each posture is what `sa_capability` gives
+// for it, bit for bit (fixed or floating base, same request rules and units). The data is
+// only read (each parallel job works on its own copy of it and of the workspace); the
+// request becomes the data's workspace request as in `sa_capability`.
+//
+// - `on_error`: SA_ON_ERROR_STOP (return the first failing posture's status and message,
+//   "posture i: ...") or SA_ON_ERROR_NAN (mark it invalid, NaN rows, and return SA_OK).
+// - `failed_index_out` (1, may be NULL): the index of the first posture that failed, or k when
+//   none did (also when the call is refused before any posture is computed).
+// - `valid` and the rows of the computed postures are written with both modes, also when
+//   SA_ON_ERROR_STOP returns a posture's error.
+//
+// `qs` is checked whole first: a NaN or infinity in it refuses the batch (SA_ERR_NON_FINITE
+// naming the entry and its posture) in both modes.
+//
+// Threads and memory: runs on rayon's global thread pool (its default size: the
+// RAYON_NUM_THREADS environment variable, else one thread per logical CPU; the threads are
+// started by the first batch and live until the process exits). Unlike `sa_capability`, a
+// batch allocates on every call (per-job copies of the data and workspace, the stacked
+// results); use a loop of `sa_capability` calls where no allocation is allowed.
+//
+// # Safety
+// Handles NULL or live; `request` and `out` NULL or readable, their pointers NULL or of their
+// stated lengths; `qs` NULL or `qs_len` doubles; `failed_index_out` NULL or writable; outputs
+// not overlapping inputs.
+int sa_capability_batch(const sa_model *model,
+                        sa_data *data,
+                        const sa_request *request,
+                        const double *qs,
+                        size_t qs_len,
+                        const sa_batch_out *out,
+                        int on_error,
+                        size_t *failed_index_out);
 
 #ifdef __cplusplus
 }  // extern "C"

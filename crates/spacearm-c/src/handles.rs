@@ -6,7 +6,7 @@ use std::ffi::{c_char, c_int};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use nalgebra::{DMatrix, DVector};
-use spacearm_capability::ImeWorkspace;
+use spacearm_capability::CapabilityWorkspace;
 use spacearm_dynamics::Data;
 use spacearm_model::{Base, FrameId, Model};
 
@@ -32,10 +32,13 @@ pub struct sa_data {
     pub(crate) nv: usize,
     /// Q* (n x 6) of the last `sa_q_star`, copied out to the caller.
     pub(crate) q_star: DMatrix<f64>,
-    /// The IME buffers of the last `sa_free_flying_ime` task (frame, limits), made on its first
-    /// call and reused while the task stays the same, so repeated calls allocate nothing.
-    pub(crate) ime: Option<ImeWorkspace>,
-    /// The caller's direction of `sa_free_flying_ime`, copied here so that no call allocates.
+    /// The Rust front door of the last `sa_capability`, `sa_capability_batch` or
+    /// `sa_free_flying_ime` request: made on the first call, kept while the request stays the
+    /// same (repeated calls allocate nothing on a floating base), updated by `set_request` when
+    /// it changes (its buffers are kept when only the set, payload, variant or q̇ change).
+    pub(crate) capability: Option<CapabilityWorkspace>,
+    /// The caller's direction (M entries of the last request), copied here so that no call
+    /// allocates; resized only when the task dimension M changes.
     pub(crate) direction: DVector<f64>,
 }
 
@@ -262,8 +265,14 @@ pub unsafe extern "C" fn sa_data_new(model: *const sa_model, out: *mut *mut sa_d
         *out = std::ptr::null_mut();
         // SAFETY: contract.
         let model = unsafe { model_ref(model)? };
-        let d =
-            sa_data { data: Data::new(model), nq: model.nq(), nv: model.nv(), q_star: DMatrix::zeros(model.nq(), 6), ime: None, direction: DVector::zeros(6) };
+        let d = sa_data {
+            data: Data::new(model),
+            nq: model.nq(),
+            nv: model.nv(),
+            q_star: DMatrix::zeros(model.nq(), 6),
+            capability: None,
+            direction: DVector::zeros(6),
+        };
         *out = Box::into_raw(Box::new(d));
         Ok(())
     })

@@ -61,11 +61,17 @@ mod free_flying; // sa_free_flying, sa_q_star
 
 mod payload; // sa_payload, sa_payload_spatial_inertia
 
-mod capability; // SA_IME_*, sa_free_flying_ime
+mod request; // SA_SET_*, SA_AXIS_*, SA_IME_*, sa_request
 
+mod capability; // sa_ellipsoid_out, sa_capability, sa_free_flying_ime
+
+mod batch; // SA_ON_ERROR_*, sa_batch_out, sa_capability_batch
+
+pub use batch::*;
 pub use capability::*;
 pub use dynamics::*;
 pub use free_flying::*;
 pub use handles::*;
 pub use payload::*;
+pub use request::*;
 pub use status::*;
