@@ -297,7 +297,7 @@ mod tests {
     fn a_zero_direction_is_refused_by_name() {
         let d = [0.0; 3];
         // SAFETY: 3 readable doubles.
-        let e = unsafe { direction_in("out.direction", d.as_ptr(), 3) }.err().expect("refused");
+        let e = unsafe { direction_in("out.direction", d.as_ptr(), 3) }.expect_err("refused");
         assert_eq!(e.code, SA_ERR_ARGUMENT);
         assert!(e.message.contains("out.direction is the zero vector"), "{}", e.message);
     }

@@ -7,7 +7,7 @@ use std::ffi::CString;
 use std::ptr;
 
 use common::*;
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Rotation3, Unit, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6};
 use spacearm_c::*;
 use spacearm_capability::free_flying::ime_at;
 use spacearm_capability::{ImeVariant, ImeWorkspace, Task};
@@ -190,34 +190,6 @@ fn ime_of_the_hand_frame_cube_is_the_release_study() {
     assert!((along - 41.062).abs() < 1e-3, "{along}");
     free(model, data);
 }
-
-/// A payload with an off-axis CoM and anisotropic inertia, in the hand frame.
-fn lopsided_payload() -> sa_payload {
-    // Principal moments 1, 2, 2.5 kg m^2 about axes turned 0.7 rad about (1, 2, 3).
-    let turn = Rotation3::from_axis_angle(&Unit::new_normalize(Vector3::new(1.0, 2.0, 3.0)), 0.7).into_inner();
-    let inertia = turn * Matrix3::from_diagonal(&Vector3::new(1.0, 2.0, 2.5)) * turn.transpose();
-    let mut i = [0.0; 9];
-    i.copy_from_slice((inertia + inertia.transpose()).scale(0.5).as_slice());
-    sa_payload { mass: 50.0, com: [0.1, -0.2, 0.3], inertia: i }
-}
-
-/// W about the hand point in world axes, built by hand from the hand-frame description and the
-/// hand rotation R (docs/theory.md §4.3): c = R c_h, I_c = R I_h R^T,
-/// W = [[m I, -m [c]x], [m [c]x, I_c - m [c]x [c]x]].
-fn world_w(p: &sa_payload, r: &Matrix3<f64>) -> Matrix6<f64> {
-    let c = r * Vector3::from(p.com);
-    let i_c = r * Matrix3::from_column_slice(&p.inertia) * r.transpose();
-    let (m, cx) = (p.mass, c.cross_matrix());
-    let mut w = Matrix6::zeros();
-    w.fixed_view_mut::<3, 3>(0, 0).copy_from(&(Matrix3::identity() * m));
-    w.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-cx * m));
-    w.fixed_view_mut::<3, 3>(3, 0).copy_from(&(cx * m));
-    w.fixed_view_mut::<3, 3>(3, 3).copy_from(&(i_c - cx * cx * m));
-    w
-}
-
-/// Two postures of sat7 whose hand rotations differ: A and an arbitrary non-singular one.
-const HAND_FRAME_POSTURES: [[f64; 7]; 2] = [POSTURE_A, [0.4, -1.9, 0.6, 2.0, -0.5, 0.7, 0.3]];
 
 /// The C IME of `payload` at `q` (paper variant, model limits): semi-axes.
 fn c_semi_axes(model: *const sa_model, data: *mut sa_data, q: &[f64; 7], payload: &sa_payload) -> [f64; 6] {

@@ -113,3 +113,105 @@ fn dynamics_calls_do_not_allocate() {
         free(model, data);
     }
 }
+
+/// `sa_capability` on a floating base: the first call for a request may allocate (the
+/// workspace in the data); repeating it allocates nothing, for every set, both variants, several
+/// task-axis masks, given or model torque limits. Changing only the set, the payload or the
+/// variant keeps the workspace (same task): nothing allocated either. `sa_free_flying_ime` is the
+/// same request as the six-axis IME: alternating the two allocates nothing.
+#[test]
+fn capability_calls_do_not_allocate_on_a_floating_base() {
+    let (model, data) = load(1);
+    let frame = hand(model);
+    let q = POSTURE_A;
+    let payload = lopsided_payload();
+    let limits = [80.0, 90.0, 100.0, 110.0, 120.0, 130.0, 140.0];
+    let (mut semi, mut axes, mut center, mut index, mut r2, mut empty, mut len) = ([0.0; 6], [0.0; 36], [0.0; 6], 0.0, 0.0, 0, 0.0);
+    let dir = [1.0, 0.5, -0.3, 0.2, 0.1, 0.4];
+    let mut eval = |req: &sa_request| {
+        let m = req.axes.count_ones() as usize;
+        let out = sa_ellipsoid_out {
+            dim: m,
+            semi_axes: semi.as_mut_ptr(),
+            axes: axes.as_mut_ptr(),
+            center: center.as_mut_ptr(),
+            index: &mut index,
+            residual_sq: &mut r2,
+            empty: &mut empty,
+            direction: dir.as_ptr(),
+            length: &mut len,
+        };
+        // SAFETY: live handles; buffers of at least the documented sizes for M (<= 6).
+        let rc = unsafe { sa_capability(model, data, req, q.as_ptr(), 7, &out) };
+        assert_eq!(rc, SA_OK, "{req:?}: {}", last_error());
+        (semi, len)
+    };
+    let lin = SA_AXIS_VX | SA_AXIS_VY | SA_AXIS_VZ;
+    let mut checked = 0;
+    for axes in [SA_AXES_ALL, lin, SA_AXIS_VX | SA_AXIS_VZ, SA_AXIS_WY] {
+        for set in [SA_SET_IME, SA_SET_DME, SA_SET_MFE] {
+            for variant in [SA_IME_PAPER, SA_IME_TORQUE_OPTIMAL] {
+                for given in [false, true] {
+                    let mut req = request(set, frame, axes, (set == SA_SET_IME).then_some(&payload));
+                    req.variant = variant;
+                    if given {
+                        (req.torque_limits, req.torque_limits_len) = (limits.as_ptr(), 7);
+                    }
+                    let first = eval(&req);
+                    let mut again = first;
+                    let n = allocations_in(|| again = eval(&req));
+                    assert_eq!(n, 0, "{n} allocations in a repeated sa_capability: {req:?}");
+                    assert_eq!(again, first);
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(checked, 48);
+    // Same task (frame, axes, model limits), other set, payload or variant: the workspace stays.
+    let ime = request(SA_SET_IME, frame, SA_AXES_ALL, Some(&payload));
+    eval(&ime);
+    let other = cube_payload(100.0);
+    let mut torque_optimal = ime;
+    torque_optimal.variant = SA_IME_TORQUE_OPTIMAL;
+    let sequence = [
+        request(SA_SET_DME, frame, SA_AXES_ALL, None),
+        request(SA_SET_MFE, frame, SA_AXES_ALL, None),
+        request(SA_SET_IME, frame, SA_AXES_ALL, Some(&other)),
+        torque_optimal,
+        ime,
+    ];
+    for req in &sequence {
+        let n = allocations_in(|| {
+            eval(req);
+        });
+        assert_eq!(n, 0, "{n} allocations switching to {req:?}");
+    }
+    // sa_free_flying_ime is the six-axis IME request: no new workspace either way.
+    let (mut s6, mut l6) = ([0.0; 6], 0.0);
+    let n = allocations_in(|| {
+        // SAFETY: live handles, buffers of the documented sizes.
+        let rc = unsafe {
+            sa_free_flying_ime(
+                model,
+                data,
+                q.as_ptr(),
+                7,
+                frame,
+                &payload,
+                ptr::null(),
+                0,
+                SA_IME_PAPER,
+                s6.as_mut_ptr(),
+                ptr::null_mut(),
+                dir.as_ptr(),
+                &mut l6,
+            )
+        };
+        assert_eq!(rc, SA_OK, "{}", last_error());
+        let (semi, len) = eval(&ime);
+        assert_eq!((semi, len), (s6, l6));
+    });
+    assert_eq!(n, 0, "{n} allocations alternating sa_free_flying_ime and sa_capability");
+    free(model, data);
+}
