@@ -15,14 +15,23 @@
  *   q always holds the nq joint positions (the base pose is set with sa_data_set_base_pose).
  * - Payloads (sa_payload) are described in the frame that holds them, the hand frame: com from
  *   the hand frame's origin and inertia about the CoM, both in hand axes. Every call that takes
- *   a payload and a posture (sa_q_star, sa_free_flying_ime) turns it into world axes at that
- *   posture itself (docs/theory.md §4.3).
+ *   a payload and a posture (sa_q_star, sa_capability, sa_capability_batch, sa_free_flying_ime)
+ *   turns it into world axes at that posture itself (docs/theory.md §4.3).
+ * - Capability sets (sa_capability, sa_capability_batch): an sa_request names the set
+ *   (SA_SET_IME / DME / MFE), the frame, the task axes (an SA_AXIS_* mask; M = its bit count),
+ *   the payload, torque limits, variant and, on a fixed base, q̇; results are M-dimensional.
+ *   IME and MFE wrenches in N and N m, DME accelerations in m/s^2 and rad/s^2. An empty set is
+ *   reported by its empty flag, an unbounded axis by a +INFINITY semi-axis.
  * - Memory: sa_model_from_urdf_* and sa_data_new allocate; the dynamics calls (sa_crba, sa_rnea,
  *   sa_aba, sa_frame_jacobian, sa_frame_placement, sa_center_of_mass, sa_free_flying, sa_q_star)
- *   do not allocate on success. sa_free_flying_ime allocates its buffers (kept in the data) on
- *   the first call for a task (frame, torque limits) and nothing on later calls with the same
- *   task. Any failure may allocate its error message.
+ *   do not allocate on success. sa_capability and sa_free_flying_ime keep one workspace in the
+ *   data: made on the first call for a request, reused (nothing allocated) by later calls with
+ *   the same request on a floating base, and kept with its buffers when only the set, payload,
+ *   variant or q̇ change; on a fixed base they allocate temporaries on every call.
+ *   sa_capability_batch allocates on every call. Any failure may allocate its error message.
  * - Threads: a model is immutable and may be shared; a data is used by one thread at a time.
+ *   sa_capability_batch runs on rayon's global thread pool (RAYON_NUM_THREADS, else one thread
+ *   per logical CPU).
  */
 
 #ifndef SPACEARM_H
@@ -554,9 +563,9 @@ int sa_free_flying_ime(const sa_model *model,
 // The capability set of `request` at each of the k postures of `qs` (row-major k x nq:
 // `qs[i*nq + j]` is joint j of posture i; `qs_len` = k nq with k = `out->postures`), in
 // parallel, written to the k-row arrays of `out`. Each posture is what `sa_capability` gives
-// for it, bit for bit (fixed or floating base, same request rules and units). The data is
-// only read (each parallel job works on its own copy of it and of the workspace); the
-// request becomes the data's workspace request as in `sa_capability`.
+// for it, bit for bit (fixed or floating base, same request rules and units). The request
+// becomes the data's workspace request, as in `sa_capability`; the postures are evaluated on
+// per-job copies of the data (base pose included) and of that workspace.
 //
 // - `on_error`: SA_ON_ERROR_STOP (return the first failing posture's status and message,
 //   "posture i: ...") or SA_ON_ERROR_NAN (mark it invalid, NaN rows, and return SA_OK).

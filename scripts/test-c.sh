@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Builds the C ABI (crates/spacearm-c), compiles examples/c/release.c against include/spacearm.h
-# and the static library with the system C compiler, checks its numbers against the Rust example
-# release_7dof (1e-9 relative) and runs it under valgrind (no errors, no leaks).
+# Builds the C ABI (crates/spacearm-c), compiles examples/c/release.c and examples/c/capability.c
+# against include/spacearm.h and the static library with the system C compiler, checks the
+# release example's numbers against the Rust example release_7dof (1e-9 relative), runs the
+# capability example (its own bit-for-bit checks: sa_free_flying_ime = sa_capability, batch =
+# loop of single calls, refusals) and runs both under valgrind (no errors, no leaks).
 # Needs cargo, cc, python3 and valgrind.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -12,7 +14,9 @@ out="$target_dir/c"
 mkdir -p "$out"
 
 # Static link: no rpath or LD_LIBRARY_PATH needed. Rust's std needs pthread, dl and m.
-cc -std=c99 -O2 -g -Wall -Wextra -Werror -pedantic -Iinclude examples/c/release.c "$target_dir/release/libspacearm_c.a" -lpthread -ldl -lm -o "$out/release"
+for example in release capability; do
+    cc -std=c99 -O2 -g -Wall -Wextra -Werror -pedantic -Iinclude "examples/c/$example.c" "$target_dir/release/libspacearm_c.a" -lpthread -ldl -lm -o "$out/$example"
+done
 # The header must also compile as C++ (cbindgen cpp_compat) when a C++ compiler is there.
 if command -v c++ >/dev/null; then
     echo '#include "spacearm.h"
@@ -21,6 +25,7 @@ int main() { return sa_last_error_message() == nullptr; }' >"$out/header_check.c
 fi
 
 "$out/release"
+"$out/capability"
 "$out/release" --json >"$out/release.json"
 cargo run --release --quiet --example release_7dof -- --json --no-optimize >"$out/release_7dof.json"
 
@@ -52,4 +57,5 @@ if ! command -v valgrind >/dev/null; then
     (apt-get install -y -q valgrind || sudo apt-get install -y -q valgrind) >/dev/null
 fi
 valgrind --quiet --error-exitcode=1 --leak-check=full "$out/release" >/dev/null
-echo "test-c: OK (the C example matches the Rust example to 1e-9; valgrind clean)"
+valgrind --quiet --error-exitcode=1 --leak-check=full "$out/capability" >/dev/null
+echo "test-c: OK (the C release example matches the Rust example to 1e-9; the capability example's checks pass; valgrind clean)"

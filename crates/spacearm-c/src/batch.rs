@@ -115,9 +115,9 @@ impl<'a> BatchBuffers<'a> {
 /// The capability set of `request` at each of the k postures of `qs` (row-major k x nq:
 /// `qs[i*nq + j]` is joint j of posture i; `qs_len` = k nq with k = `out->postures`), in
 /// parallel, written to the k-row arrays of `out`. Each posture is what `sa_capability` gives
-/// for it, bit for bit (fixed or floating base, same request rules and units). The data is
-/// only read (each parallel job works on its own copy of it and of the workspace); the
-/// request becomes the data's workspace request as in `sa_capability`.
+/// for it, bit for bit (fixed or floating base, same request rules and units). The request
+/// becomes the data's workspace request, as in `sa_capability`; the postures are evaluated on
+/// per-job copies of the data (base pose included) and of that workspace.
 ///
 /// - `on_error`: SA_ON_ERROR_STOP (return the first failing posture's status and message,
 ///   "posture i: ...") or SA_ON_ERROR_NAN (mark it invalid, NaN rows, and return SA_OK).

@@ -6,32 +6,43 @@
 //! `SA_ERR_*`) and a thread-local [`sa_last_error_message`]. Every entry point checks its
 //! pointers and lengths and runs inside `catch_unwind`, so no Rust panic crosses the boundary.
 //!
+//! Capability sets: [`sa_capability`] evaluates an [`sa_request`] (the IME, DME or MFE on an
+//! `SA_AXIS_*` mask of task axes, fixed or floating base) at one posture into an
+//! [`sa_ellipsoid_out`]; [`sa_capability_batch`] evaluates it at `k` postures in parallel into
+//! an [`sa_batch_out`]. Both are thin adapters over the Rust front door
+//! (`spacearm_capability::CapabilityWorkspace`, its `set_request` and `evaluate_batch_into`):
+//! the C layer checks pointers, lengths, flags and finiteness and copies results; every rule of
+//! the request (payload only for the IME, `qd` only where it applies, torque limits) is Rust's.
+//! [`sa_free_flying_ime`] is the six-axis free-flying IME request on the same path.
+//!
 //! Allocation: [`sa_model_from_urdf_file`], [`sa_model_from_urdf_string`] and [`sa_data_new`]
-//! allocate; the dynamics calls do not on success (`tests/no_alloc.rs` checks it);
-//! [`sa_free_flying_ime`] allocates its buffers on the first call for a task (frame, torque
-//! limits) and nothing after that. A failure may allocate its message.
+//! allocate; the dynamics calls do not on success (`tests/no_alloc.rs` checks it).
+//! [`sa_capability`] and [`sa_free_flying_ime`] keep one workspace in the data, made on the first
+//! call for a request: on a floating base later calls with the same request, or with only the
+//! set, payload or variant changed, allocate nothing; on a fixed base the generic Rust path
+//! allocates temporaries on every call. [`sa_capability_batch`] allocates on every call. A
+//! failure may allocate its message.
 //!
 //! Payloads: an [`sa_payload`] is described in the hand frame, the frame that holds it
-//! (docs/theory.md §4.3); [`sa_q_star`] and [`sa_free_flying_ime`] turn it into world axes at
-//! their posture themselves, so a C caller never rotates a payload.
+//! (docs/theory.md §4.3); [`sa_q_star`], [`sa_capability`], [`sa_capability_batch`] and
+//! [`sa_free_flying_ime`] turn it into world axes at their posture themselves, so a C caller
+//! never rotates a payload.
 //!
 //! ## Status codes
 //!
-//! Every Rust error maps to one status by its variant alone (`status.rs`; the message only
-//! describes the failure and is not part of the contract): compare codes, never messages.
+//! Every Rust error maps to one status by its kind alone (`status_of(e.kind())` in `status.rs`;
+//! each crate classifies its variants in an exhaustive `kind()` the compiler checks; the message
+//! only describes the failure and is not part of the contract): compare codes, never messages.
 //!
-//! | status | C-layer checks | Rust error variants |
+//! | status | C-layer checks | Rust `ErrorKind` |
 //! | --- | --- | --- |
 //! | `SA_ERR_NULL` | a required pointer is NULL | — |
-//! | `SA_ERR_ARGUMENT` | array length, frame id, data of another model, flag value, UTF-8 | `DynamicsError::{WrongLength, BadFrameId, DataMismatch, BadTaskRow, BadBasePose, FixedBase, BadPayload}`, `CapabilityError::{UnknownTaskAxis, DuplicateTaskAxis, EmptyTask, Shape, TorqueLimit, PayloadMass, NotSymmetric, ZeroDirection, FloatingBase}` |
-//! | `SA_ERR_NON_FINITE` | NaN or infinity in an input array or payload | `DynamicsError::NonFinite`, `CapabilityError::NonFinite` |
-//! | `SA_ERR_MODEL` | — | every `ModelError` (also inside `DynamicsError::Model`, `CapabilityError::Model`), `CapabilityError::MissingEffortLimit` |
-//! | `SA_ERR_SINGULAR` | — | `DynamicsError::{NotPositiveDefinite, NonFiniteResult}`, `CapabilityError::{NotPositiveDefinite, SingularJacobian, Numerical}` |
+//! | `SA_ERR_ARGUMENT` | array length, frame id, data of another model, flag value, axis mask, a payload where none is taken, `out.dim`, zero direction, UTF-8 | `InvalidInput` |
+//! | `SA_ERR_NON_FINITE` | NaN or infinity in an input array or payload | `NonFinite` |
+//! | `SA_ERR_MODEL` | — | `Model` |
+//! | `SA_ERR_SINGULAR` | — | `Singular` |
+//! | `SA_ERR_SOLVER` | — | `Solver` |
 //! | `SA_ERR_PANIC` | a caught panic (a bug) | — |
-//!
-//! `CapabilityError::{Dynamics, Model}` take the status of the error they wrap. A variant added
-//! in Rust later fails the test `every_rust_error_variant_has_its_own_arm` until it is given a
-//! status here.
 //!
 //! ## Layout
 //!
@@ -42,7 +53,10 @@
 //! - `dynamics`: CRBA, RNEA, ABA, frame Jacobian and placement, centre of mass;
 //! - `free_flying`: J*, H*, K and Q* of a floating-base model;
 //! - `payload`: [`sa_payload`] and its spatial inertia;
-//! - `capability`: the free-flying IME.
+//! - `request`: [`sa_request`] and its flags (`SA_SET_*`, `SA_AXIS_*`, `SA_IME_*`), checked and
+//!   compared with the data's workspace request without allocating;
+//! - `capability`: [`sa_ellipsoid_out`], [`sa_capability`] and [`sa_free_flying_ime`];
+//! - `batch`: `SA_ON_ERROR_*`, [`sa_batch_out`] and [`sa_capability_batch`].
 
 #![allow(non_camel_case_types)]
 #![warn(missing_docs)]
