@@ -56,6 +56,23 @@ if ! command -v valgrind >/dev/null; then
     echo "valgrind not found: installing it (Debian package)" >&2
     (apt-get install -y -q valgrind || sudo apt-get install -y -q valgrind) >/dev/null
 fi
+# sa_capability_batch runs on rayon's global thread pool, whose worker threads are started by
+# the first batch and live until the process exits (by design: rayon never joins them). At exit
+# valgrind sees those running threads' thread-local storage (glibc's dtv, allocated by
+# pthread_create) as "possibly lost": exactly that record, and nothing else, is suppressed.
+cat >"$out/rayon.supp" <<'SUPP'
+{
+   rayon_global_pool_threads_live_until_exit
+   Memcheck:Leak
+   match-leak-kinds: possible
+   ...
+   fun:_dl_allocate_tls
+   ...
+   fun:pthread_create*
+   ...
+   fun:*rayon_core*registry*Registry*new*
+}
+SUPP
 valgrind --quiet --error-exitcode=1 --leak-check=full "$out/release" >/dev/null
-valgrind --quiet --error-exitcode=1 --leak-check=full "$out/capability" >/dev/null
+valgrind --quiet --error-exitcode=1 --leak-check=full --suppressions="$out/rayon.supp" "$out/capability" >/dev/null
 echo "test-c: OK (the C release example matches the Rust example to 1e-9; the capability example's checks pass; valgrind clean)"
