@@ -127,12 +127,16 @@ fn axes_of(mask: c_uint) -> Result<TaskAxes, Failure> {
     Ok(TaskAxes::new(&chosen[..m])?)
 }
 
-/// Length of a torque-limit or velocity array: nq, or 0 for NULL.
-fn optional<'a>(name: &str, p: *const f64, len: usize, nq: usize) -> Result<Option<&'a [f64]>, Failure> {
+/// The optional array `name` (torque limits, `qd`): `None` for NULL (its length ignored), else
+/// `len` = nq finite doubles.
+///
+/// # Safety
+/// `p` NULL or `len` readable doubles.
+unsafe fn optional<'a>(name: &str, p: *const f64, len: usize, nq: usize) -> Result<Option<&'a [f64]>, Failure> {
     if p.is_null() {
         return Ok(None);
     }
-    // SAFETY: a non-NULL `p` points to `len` readable doubles (the caller's contract, forwarded).
+    // SAFETY: forwarded to the caller.
     Ok(Some(unsafe { input(name, p, len, nq)? }))
 }
 
@@ -161,9 +165,11 @@ impl<'a> Asked<'a> {
             SA_SET_MFE => CapabilitySet::Mfe,
             x => return Err(fail(SA_ERR_ARGUMENT, format!("request.set must be SA_SET_IME (0), SA_SET_DME (1) or SA_SET_MFE (2), got {x}"))),
         };
-        let limits = optional("request.torque_limits", r.torque_limits, r.torque_limits_len, nq)?;
+        // SAFETY: the request's arrays are NULL or of their stated lengths (contract).
+        let limits = unsafe { optional("request.torque_limits", r.torque_limits, r.torque_limits_len, nq)? };
         let variant = variant_of("request.variant", r.variant)?;
-        let qd = optional("request.qd", r.qd, r.qd_len, nq)?;
+        // SAFETY: as above.
+        let qd = unsafe { optional("request.qd", r.qd, r.qd_len, nq)? };
         Ok(Asked { set, frame, axes, limits, variant, qd })
     }
 
