@@ -19,7 +19,8 @@
 //! allocate; the dynamics calls do not on success (`tests/no_alloc.rs` checks it).
 //! [`sa_capability`] and [`sa_free_flying_ime`] keep one workspace in the data, made on the first
 //! call for a request: on a floating base later calls with the same request, or with only the
-//! set, payload or variant changed, allocate nothing; on a fixed base the generic Rust path
+//! set, payload or variant changed and the model's torque limits (given limits are copied into
+//! the new request: one small allocation), allocate nothing; on a fixed base the generic Rust path
 //! allocates temporaries on every call. [`sa_capability_batch`] allocates on every call. A
 //! failure may allocate its message.
 //!
