@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Builds the C ABI (crates/spacearm-c), compiles examples/c/release.c against include/spacearm.h
-# and the static library with the system C compiler, checks its numbers against the Rust example
-# release_7dof (1e-9 relative) and runs it under valgrind (no errors, no leaks).
+# Builds the C ABI (crates/spacearm-c), compiles examples/c/release.c and examples/c/capability.c
+# against include/spacearm.h and the static library with the system C compiler, checks the
+# release example's numbers against the Rust example release_7dof (1e-9 relative), runs the
+# capability example (its own bit-for-bit checks: sa_free_flying_ime = sa_capability, batch =
+# loop of single calls, refusals) and runs both under valgrind (no errors, no leaks).
 # Needs cargo, cc, python3 and valgrind.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -12,7 +14,9 @@ out="$target_dir/c"
 mkdir -p "$out"
 
 # Static link: no rpath or LD_LIBRARY_PATH needed. Rust's std needs pthread, dl and m.
-cc -std=c99 -O2 -g -Wall -Wextra -Werror -pedantic -Iinclude examples/c/release.c "$target_dir/release/libspacearm_c.a" -lpthread -ldl -lm -o "$out/release"
+for example in release capability; do
+    cc -std=c99 -O2 -g -Wall -Wextra -Werror -pedantic -Iinclude "examples/c/$example.c" "$target_dir/release/libspacearm_c.a" -lpthread -ldl -lm -o "$out/$example"
+done
 # The header must also compile as C++ (cbindgen cpp_compat) when a C++ compiler is there.
 if command -v c++ >/dev/null; then
     echo '#include "spacearm.h"
@@ -21,6 +25,7 @@ int main() { return sa_last_error_message() == nullptr; }' >"$out/header_check.c
 fi
 
 "$out/release"
+"$out/capability"
 "$out/release" --json >"$out/release.json"
 cargo run --release --quiet --example release_7dof -- --json --no-optimize >"$out/release_7dof.json"
 
@@ -51,5 +56,23 @@ if ! command -v valgrind >/dev/null; then
     echo "valgrind not found: installing it (Debian package)" >&2
     (apt-get install -y -q valgrind || sudo apt-get install -y -q valgrind) >/dev/null
 fi
+# sa_capability_batch runs on rayon's global thread pool, whose worker threads are started by
+# the first batch and live until the process exits (by design: rayon never joins them). At exit
+# valgrind sees those running threads' thread-local storage (glibc's dtv, allocated by
+# pthread_create) as "possibly lost": exactly that record, and nothing else, is suppressed.
+cat >"$out/rayon.supp" <<'SUPP'
+{
+   rayon_global_pool_threads_live_until_exit
+   Memcheck:Leak
+   match-leak-kinds: possible
+   ...
+   fun:_dl_allocate_tls
+   ...
+   fun:pthread_create*
+   ...
+   fun:*rayon_core*registry*Registry*new*
+}
+SUPP
 valgrind --quiet --error-exitcode=1 --leak-check=full "$out/release" >/dev/null
-echo "test-c: OK (the C example matches the Rust example to 1e-9; valgrind clean)"
+valgrind --quiet --error-exitcode=1 --leak-check=full --suppressions="$out/rayon.supp" "$out/capability" >/dev/null
+echo "test-c: OK (the C release example matches the Rust example to 1e-9; the capability example's checks pass; valgrind clean)"
