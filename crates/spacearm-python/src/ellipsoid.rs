@@ -5,9 +5,9 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use spacearm::capability::{Ellipsoid as RustEllipsoid, Reach, TaskAxes};
 
+use crate::capability_args::axes_arg;
 use crate::convert::{na_out, vec_out, vector};
 use crate::errors::{capability_error, value_error};
-use crate::task::axes_arg;
 
 /// Which set an ellipsoid is, for labels and units.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -8,6 +8,8 @@
 use pyo3::prelude::*;
 
 mod batch;
+mod batch_results;
+mod capability_args;
 mod convert;
 mod ellipsoid;
 mod errors;
@@ -15,8 +17,9 @@ mod free_flying;
 mod optimize;
 mod payload;
 mod robot;
+mod robot_capability;
+mod robot_dynamics;
 mod simulate;
-mod task;
 
 /// Floating-base dynamics and the Impedance Matching Ellipsoid (the Rust core of `spacearm`).
 #[pymodule]
@@ -26,8 +29,8 @@ fn _spacearm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<payload::Payload>()?;
     m.add_class::<ellipsoid::Ellipsoid>()?;
     m.add_class::<free_flying::FreeFlying>()?;
-    m.add_class::<robot::EllipsoidBatch>()?;
-    m.add_class::<robot::FreeFlyingBatch>()?;
+    m.add_class::<batch_results::EllipsoidBatch>()?;
+    m.add_class::<batch_results::FreeFlyingBatch>()?;
     m.add_class::<simulate::Trajectory>()?;
     m.add_class::<optimize::OptimizeResult>()?;
     m.add_function(wrap_pyfunction!(optimize::optimize_release, m)?)?;

@@ -118,11 +118,45 @@ fn torque_arg(obj: Option<&Bound<'_, PyAny>>, nq: usize, steps: usize) -> PyResu
     ))
 }
 
+#[pymethods]
+impl Robot {
+    /// Simulates the free-floating robot (floating base only) for `duration` s with fixed RK4
+    /// steps `dt` (s), from joint positions `q` (default `neutral()`), joint velocities `qd` and
+    /// base twist `base_twist` (base frame; default at rest) at the robot's base pose, under the
+    /// robot's gravity (zero by default: orbit).
+    ///
+    /// `torque`: None (zero), an (nq,) constant, an (steps, nq) array with one row per step
+    /// (held during the step; steps = round(duration / dt)), or a callable
+    /// `torque(t, q, qd) -> (nq,)` called at every RK4 stage (N·m or N).
+    /// `payload` (a `spacearm.Payload`, in the hand frame (docs/theory.md §4.3), or a
+    /// mass) is welded to `frame` and released at `release_time` s (None: never); from then on
+    /// it flies free (torque-free rigid body) and the robot continues alone.
+    /// Records the start, every `record_every`-th step and the end into a `Trajectory`.
+    #[pyo3(signature = (duration, dt = 0.001, q = None, qd = None, base_twist = None, torque = None, payload = None, frame = None, release_time = None, record_every = 1))]
+    #[allow(clippy::too_many_arguments)]
+    fn simulate<'py>(
+        &self,
+        py: Python<'py>,
+        duration: f64,
+        dt: f64,
+        q: Option<&Bound<'py, PyAny>>,
+        qd: Option<&Bound<'py, PyAny>>,
+        base_twist: Option<&Bound<'py, PyAny>>,
+        torque: Option<&Bound<'py, PyAny>>,
+        payload: Option<&Bound<'py, PyAny>>,
+        frame: Option<&str>,
+        release_time: Option<f64>,
+        record_every: usize,
+    ) -> PyResult<Trajectory> {
+        run(self, py, duration, dt, q, qd, base_twist, torque, payload, frame, release_time, record_every)
+    }
+}
+
 /// Simulation entry point, called from `Robot.simulate`. `payload`: a hand-frame `Payload`
 /// (`com` from the origin of `frame`, `inertia` about the CoM, both in the axes of `frame`) or a
 /// mass in kg (a point mass at the frame's origin), passed to `Simulator::with_payload` as is.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn simulate<'py>(
+fn run<'py>(
     robot: &Robot,
     py: Python<'py>,
     duration: f64,

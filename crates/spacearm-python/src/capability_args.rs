@@ -1,13 +1,67 @@
-//! The arguments that say what a capability is asked about: task axes, torque limits, variant.
+//! Python arguments into a Rust [`CapabilityRequest`]: the set asked for (the IME's payload, the
+//! DME, the MFE), the frame, task axes, torque limits, variant and `qd` — parsed and converted,
+//! nothing decided here: every rule on them (limits finite and > 0, where `qd` applies, the
+//! payload policy) is `spacearm::capability`'s, checked when the request is validated; its
+//! refusal comes back as a Python exception naming the Python argument ([`request_error`]).
 
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyList, PyString, PyTuple};
-use spacearm::capability::{ImeVariant, TaskAxes, TaskAxis, TorqueLimits};
-use spacearm::model::Model;
+use spacearm::capability::{CapabilityError, CapabilityRequest, CapabilitySet, ImeVariant, Task, TaskAxes, TaskAxis, TorqueLimits};
+use spacearm::model::{FrameId, Model};
 
 use crate::convert::{float_array, vector};
-use crate::errors::value_error;
+use crate::errors::{capability_error, value_error};
+use crate::payload::payload_arg;
+
+/// The set a capability call asks for, as given: the IME's payload argument, or the DME, MFE.
+#[derive(Clone, Copy)]
+pub(crate) enum Asked<'a, 'py> {
+    Ime(&'a Bound<'py, PyAny>),
+    Dme,
+    Mfe,
+}
+
+/// The Rust request of a capability call on `model`: the arguments parsed, nothing decided here
+/// (the payload policy, `qd`'s applicability, the torque limits' validity and every other rule
+/// live in `spacearm::capability` and are checked when the request is validated).
+pub(crate) fn request(
+    model: &Model,
+    asked: Asked<'_, '_>,
+    frame: FrameId,
+    torque_limits: Option<&Bound<'_, PyAny>>,
+    axes: Option<&Bound<'_, PyAny>>,
+    variant: &str,
+    qd: Option<&Bound<'_, PyAny>>,
+) -> PyResult<CapabilityRequest> {
+    let axes = axes_arg(axes)?;
+    let limits = limits_arg(model, torque_limits)?;
+    let variant = variant_arg(variant)?;
+    let set = match asked {
+        Asked::Ime(p) => CapabilitySet::Ime(payload_arg(p, "payload")?),
+        Asked::Dme => CapabilitySet::Dme,
+        Asked::Mfe => CapabilitySet::Mfe,
+    };
+    let mut req = CapabilityRequest::new(set, Task::new(frame).axes(axes).torque_limits(limits)).variant(variant);
+    if let Some(o) = qd.filter(|o| !o.is_none()) {
+        let nq = model.nq();
+        req = req.qd(vector(o, "qd", nq, &format!("joint velocities in rad/s or m/s, nq = {nq}"))?);
+    }
+    Ok(req)
+}
+
+/// The exception of a request `model` refused (`CapabilityWorkspace::new` / `set_request`): a
+/// torque limit the Rust check rejects is reported as the `torque_limits` argument, its entry
+/// and its joint by name; any other error as every capability error is.
+pub(crate) fn request_error(model: &Model, e: CapabilityError) -> PyErr {
+    match e {
+        CapabilityError::TorqueLimit { joint, value } => {
+            let name = model.joint_names().get(joint).copied().unwrap_or("?");
+            value_error("torque_limits", format!("entry [{joint}] (joint '{name}') is {value}; limits must be finite and > 0"))
+        }
+        other => capability_error(other),
+    }
+}
 
 /// `axes`: `None` (all six), a list of names from vx vy vz wx wy wz, or one name.
 pub(crate) fn axes_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<TaskAxes> {
@@ -86,8 +140,8 @@ fn interned_axes(obj: &Bound<'_, PyAny>) -> Option<AxisList> {
     Some(list)
 }
 
-/// `torque_limits`: `None` (the model's effort limits), one positive float for every joint, or an
-/// (nq,) array of positive limits (N·m or N).
+/// `torque_limits`: `None` (the model's effort limits), one float for every joint, or an (nq,)
+/// array of limits (N·m or N; that they are finite and > 0 is checked with the request).
 pub(crate) fn limits_arg(model: &Model, obj: Option<&Bound<'_, PyAny>>) -> PyResult<TorqueLimits> {
     let Some(obj) = obj.filter(|o| !o.is_none()) else {
         return Ok(TorqueLimits::FromModel);
@@ -95,9 +149,6 @@ pub(crate) fn limits_arg(model: &Model, obj: Option<&Bound<'_, PyAny>>) -> PyRes
     let nq = model.nq();
     let a = float_array(obj, "torque_limits")?;
     let v = if a.shape.is_empty() { vec![a.data[0]; nq] } else { vector(obj, "torque_limits", nq, &format!("one limit per joint, N·m or N, nq = {nq}"))? };
-    if let Some(i) = v.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
-        return Err(value_error("torque_limits", format!("entry [{i}] (joint '{}') is {}; limits must be finite and > 0", model.joint_names()[i], v[i])));
-    }
     Ok(TorqueLimits::Given(v))
 }
 
