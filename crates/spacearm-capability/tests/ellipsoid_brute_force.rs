@@ -3,13 +3,14 @@
 
 mod common;
 
-use common::{Rng, bisect_boundary, normal_equations_center, torque_norm_sq};
+use common::{bisect_boundary, normal_equations_center, torque_norm_sq};
 use nalgebra::{DMatrix, DVector};
 use spacearm_capability::{Ellipsoid, Reach};
+use spacearm_testutil::Rng;
 
 /// A random full-column-rank (A, c) with ‖c‖ = `c_norm`.
 fn random_map(rng: &mut Rng, n: usize, m: usize, c_norm: f64) -> (DMatrix<f64>, DVector<f64>) {
-    let a = rng.matrix(n, m);
+    let a = rng.normal_matrix(n, m);
     let c = rng.unit_vector(n) * c_norm;
     (a, c)
 }
@@ -132,7 +133,7 @@ fn contains_agrees_with_the_definition() {
         let e = Ellipsoid::from_torque_map(&a, &c).unwrap();
         let scale = e.semi_axes()[0];
         for _ in 0..200 {
-            let f = e.center() + rng.vector(m) * (0.6 * scale);
+            let f = e.center() + rng.normal_vector(m) * (0.6 * scale);
             let value = torque_norm_sq(&a, &c, &f);
             if (value - 1.0).abs() > 1e-9 {
                 assert_eq!(e.contains(&f).unwrap(), value <= 1.0, "n={n} m={m} value={value}");
@@ -179,8 +180,8 @@ fn rank_deficient_map_is_unbounded_along_its_null_space() {
     for (n, m) in [(4, 3), (2, 3), (5, 4), (1, 2)] {
         // A = X Yᵀ with Y (m×(m−1)): null space of A is the orthogonal complement of range(Y).
         let k = (m - 1).min(n);
-        let x = rng.matrix(n, k);
-        let y = rng.matrix(m, k);
+        let x = rng.normal_matrix(n, k);
+        let y = rng.normal_matrix(m, k);
         let a = &x * y.transpose();
         let c = rng.unit_vector(n) * 0.5;
         let e = Ellipsoid::from_torque_map(&a, &c).unwrap();
@@ -193,7 +194,7 @@ fn rank_deficient_map_is_unbounded_along_its_null_space() {
 
         // A null direction, by projecting a random vector off range(Y) (Gram–Schmidt via QR of Y
         // computed with normal equations).
-        let w = rng.vector(m);
+        let w = rng.normal_vector(m);
         let yty = y.transpose() * &y;
         let null = &w - &y * yty.lu().solve(&(y.transpose() * &w)).unwrap();
         assert!((&a * &null).norm() < 1e-10 * null.norm());

@@ -3,9 +3,10 @@
 
 mod common;
 
-use common::Rng;
+use common::RandomArm;
 use nalgebra::{DMatrix, DVector};
 use spacearm_capability::{CapabilityError, Ellipsoid, ImeTerms, ImeVariant, PayloadInertia, dme, ime, impedance_index, mfe, q_matrix};
+use spacearm_testutil::Rng;
 
 fn good() -> ImeTerms {
     let mut rng = Rng::new(40);
@@ -195,7 +196,7 @@ fn extreme_magnitudes_never_panic_or_return_nan() {
         t.mass_matrix *= scale;
         t.bias *= scale;
         let _ = ime(&t, &PayloadInertia::Mass(scale), ImeVariant::TorqueOptimal);
-        let big = rng.matrix(3, 2) * scale;
+        let big = rng.normal_matrix(3, 2) * scale;
         if let Ok(e) = Ellipsoid::from_torque_map(&big, &DVector::from_element(3, 0.1)) {
             assert!(e.semi_axes().iter().all(|x| !x.is_nan()));
             let r = e.reach_along(&DVector::from_vec(vec![1.0, 1.0])).unwrap();

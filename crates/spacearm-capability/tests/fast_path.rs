@@ -2,10 +2,7 @@
 //! `mfe_at`) against the generic path: [`ime`] / [`dme`] on the [`ImeTerms`] of `J*`, `H*` with
 //! `M_p` = `W·S` (or `K`) on the task axes by [`effective_payload_on_axes`] — semi-axes, axes (up
 //! to sign), shape and index to 1e-10 relative, and the same errors.
-#[path = "../../spacearm-dynamics/tests/common/mod.rs"]
-mod dyn_common;
 
-use dyn_common::{Rng, random_tree};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3};
 use spacearm_capability::free_flying::{dme_at, effective_payload_on_axes, ime_at, mfe_at};
 use spacearm_capability::{
@@ -13,6 +10,7 @@ use spacearm_capability::{
 };
 use spacearm_dynamics::{Data, ModelData, Payload, effective_payload, free_flying, free_flying_terms};
 use spacearm_model::{Base, FrameId, Model};
+use spacearm_testutil::{Rng, random_tree, sat7_with_hand};
 
 const TOL: f64 = 1e-10;
 
@@ -104,8 +102,8 @@ fn axes_sets() -> [(TaskAxes, &'static str); 4] {
 }
 
 fn rigid_payload(rng: &mut Rng, mass: f64) -> Payload {
-    let com = Vector3::new(rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3));
-    let s = Vector3::new(rng.uniform(0.1, 0.5), rng.uniform(0.1, 0.5), rng.uniform(0.1, 0.5));
+    let com = Vector3::new(rng.range(-0.3, 0.3), rng.range(-0.3, 0.3), rng.range(-0.3, 0.3));
+    let s = Vector3::new(rng.range(0.1, 0.5), rng.range(0.1, 0.5), rng.range(0.1, 0.5));
     let inertia = Matrix3::from_diagonal(&Vector3::new(s.y * s.y + s.z * s.z, s.x * s.x + s.z * s.z, s.x * s.x + s.y * s.y)) * (mass / 12.0);
     Payload::new(mass, com, inertia).unwrap()
 }
@@ -150,8 +148,8 @@ fn fast_kernel_equals_the_generic_path_on_random_floating_trees() {
         let model = random_tree(100 + seed, n, Base::Floating);
         let mut rng = Rng(900 + seed);
         let frame = FrameId(model.frames().len() - 1);
-        let limits: Vec<f64> = (0..n).map(|_| rng.uniform(5.0, 50.0)).collect();
-        let payloads = [Payload::point_mass(rng.uniform(0.5, 20.0)).unwrap(), rigid_payload(&mut rng, 5.0), rigid_payload(&mut rng, 200.0)];
+        let limits: Vec<f64> = (0..n).map(|_| rng.range(5.0, 50.0)).collect();
+        let payloads = [Payload::point_mass(rng.range(0.5, 20.0)).unwrap(), rigid_payload(&mut rng, 5.0), rigid_payload(&mut rng, 200.0)];
         for _ in 0..2 {
             let q = rng.vec(n, -2.0, 2.0);
             compared += compare(&model, &q, frame, &limits, &payloads, &format!("seed {seed}"));
@@ -160,15 +158,9 @@ fn fast_kernel_equals_the_generic_path_on_random_floating_trees() {
     assert!(compared > 500, "only {compared} successful comparisons");
 }
 
-fn sat7() -> (Model, FrameId) {
-    let model = Model::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/models/sat7.urdf"), Base::Floating).unwrap();
-    let hand = model.frame_id("hand").unwrap();
-    (model, hand)
-}
-
 #[test]
 fn fast_kernel_equals_the_generic_path_on_sat7() {
-    let (model, hand) = sat7();
+    let (model, hand) = sat7_with_hand(Base::Floating);
     let limits: Vec<f64> = model.bodies().iter().map(|b| b.joint.limits.effort).collect();
     let mut rng = Rng(7);
     let payloads = [
@@ -223,7 +215,7 @@ fn fast_kernel_reports_the_generic_errors() {
 
 #[test]
 fn workspace_reuse_gives_the_single_call_results() {
-    let (model, hand) = sat7();
+    let (model, hand) = sat7_with_hand(Base::Floating);
     let mut data = model.data();
     let p = rigid_payload(&mut Rng(3), 100.0);
     for axes in [TaskAxes::ALL, TaskAxes::LINEAR] {
@@ -241,7 +233,7 @@ fn workspace_reuse_gives_the_single_call_results() {
 
 #[test]
 fn fixed_size_payload_on_axes_equals_the_generic_one() {
-    let (model, hand) = sat7();
+    let (model, hand) = sat7_with_hand(Base::Floating);
     let mut data = model.data();
     let ff = free_flying(&model, &mut data, &[0.1, -0.9, 0.7, 1.1, -0.3, 0.5, 0.2], hand).unwrap().clone();
     let mut rng = Rng(5);

@@ -3,12 +3,12 @@
 
 mod common;
 
-use common::Rng;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use spacearm_capability::free_flying::{dme_at, effective_payload_on_axes, ime_at, mfe_at};
 use spacearm_capability::{CapabilityError, ImeVariant, Task, TaskAxes, TorqueLimits};
 use spacearm_dynamics::{ModelData, Payload, effective_payload, free_flying, q_star};
 use spacearm_model::{Base, FrameId, Inertia, InertialSpec, JointLimits, JointSpec, LinkSpec, Model, ModelDescription, Placement};
+use spacearm_testutil::Rng;
 
 /// A satellite (500 kg, 1.5 m cube) with an n-joint arm of 1 m, 8 kg bars, generic axes, frame
 /// `hand` at the tip; `payload` optionally welded 0.3 m beyond the hand.

@@ -3,10 +3,7 @@
 //! the payload's `W` assembled by hand from `c = R c_h`, `I_c = R I_h Rᵀ` (docs/theory.md §4.3) —
 //! on seeded random fixed and floating trees and on sat7, every set, both variants, task subsets;
 //! batches against loops of single calls, bit for bit; the request's validation.
-#[path = "../../spacearm-dynamics/tests/common/mod.rs"]
-mod dyn_common;
 
-use dyn_common::{Rng, random_tree};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Rotation3, Vector3};
 use spacearm_capability::batch::{self, BatchOutputs};
 use spacearm_capability::fixed_base::{self, ime_terms};
@@ -17,6 +14,7 @@ use spacearm_capability::{
 };
 use spacearm_dynamics::{Data, DynamicsError, ModelData, Payload, effective_payload, frame_jacobian, frame_placement, free_flying_terms, gravity_torques};
 use spacearm_model::{Base, FrameId, Model};
+use spacearm_testutil::{Rng, random_tree, sat7_with_hand};
 
 /// A generic-path oracle: the set at `q` for a task, set and variant.
 type Generic<'a> = &'a dyn Fn(&Model, &mut Data, &[f64], &Task, &CapabilitySet, ImeVariant) -> Result<Ellipsoid, CapabilityError>;
@@ -34,10 +32,10 @@ fn axes_sets() -> [(TaskAxes, &'static str); 4] {
 
 /// A box of random size, off-axis CoM, turned by a random rotation: anisotropic, valid moments.
 fn rigid_payload(rng: &mut Rng, mass: f64) -> Payload {
-    let com = Vector3::new(rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3));
-    let s = Vector3::new(rng.uniform(0.1, 0.6), rng.uniform(0.1, 0.6), rng.uniform(0.1, 0.6));
+    let com = Vector3::new(rng.range(-0.3, 0.3), rng.range(-0.3, 0.3), rng.range(-0.3, 0.3));
+    let s = Vector3::new(rng.range(0.1, 0.6), rng.range(0.1, 0.6), rng.range(0.1, 0.6));
     let principal = Matrix3::from_diagonal(&Vector3::new(s.y * s.y + s.z * s.z, s.x * s.x + s.z * s.z, s.x * s.x + s.y * s.y)) * (mass / 12.0);
-    let r = Rotation3::new(rng.unit() * rng.uniform(0.0, 3.0));
+    let r = Rotation3::new(rng.unit_vector3() * rng.range(0.0, 3.0));
     let inertia = r.matrix() * principal * r.matrix().transpose();
     Payload::new(mass, com, (inertia + inertia.transpose()) * 0.5).unwrap()
 }
@@ -219,12 +217,6 @@ fn compare(
     compared
 }
 
-fn sat7(base: Base) -> (Model, FrameId) {
-    let model = Model::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/models/sat7.urdf"), base).unwrap();
-    let hand = model.frame_id("hand").unwrap();
-    (model, hand)
-}
-
 #[test]
 fn front_door_equals_the_generic_path_on_random_fixed_trees() {
     let mut compared = 0;
@@ -234,8 +226,8 @@ fn front_door_equals_the_generic_path_on_random_fixed_trees() {
         let frame = FrameId(model.frames().len() - 1);
         let mut data = model.data();
         let mut rng = Rng(700 + seed);
-        let limits: Vec<f64> = (0..n).map(|_| rng.uniform(300.0, 900.0)).collect();
-        let payloads = [Payload::point_mass(rng.uniform(0.5, 5.0)).unwrap(), rigid_payload(&mut rng, 5.0), rigid_payload(&mut rng, 40.0)];
+        let limits: Vec<f64> = (0..n).map(|_| rng.range(300.0, 900.0)).collect();
+        let payloads = [Payload::point_mass(rng.range(0.5, 5.0)).unwrap(), rigid_payload(&mut rng, 5.0), rigid_payload(&mut rng, 40.0)];
         for trial in 0..3 {
             let q = rng.vec(n, -2.0, 2.0);
             let qd = (trial > 0).then(|| rng.vec(n, -0.5, 0.5));
@@ -259,12 +251,12 @@ fn front_door_equals_the_generic_path_on_random_floating_trees_and_sat7() {
         let frame = FrameId(model.frames().len() - 1);
         let mut data = model.data();
         let mut rng = Rng(800 + seed);
-        let limits: Vec<f64> = (0..n).map(|_| rng.uniform(5.0, 50.0)).collect();
-        let payloads = [Payload::point_mass(rng.uniform(0.5, 20.0)).unwrap(), rigid_payload(&mut rng, 5.0), rigid_payload(&mut rng, 200.0)];
+        let limits: Vec<f64> = (0..n).map(|_| rng.range(5.0, 50.0)).collect();
+        let payloads = [Payload::point_mass(rng.range(0.5, 20.0)).unwrap(), rigid_payload(&mut rng, 5.0), rigid_payload(&mut rng, 200.0)];
         let q = rng.vec(n, -2.0, 2.0);
         compared += compare(&model, &mut data, &q, None, frame, &limits, &payloads, 1e-9, &format!("floating seed {seed}"), &floating_generic);
     }
-    let (model, hand) = sat7(Base::Floating);
+    let (model, hand) = sat7_with_hand(Base::Floating);
     let mut data = model.data();
     data.set_base_pose([1.0, -2.0, 0.5], [0.1, 0.2, 0.3, 0.927_361_849_549_570_4]).unwrap();
     let limits = model.effort_limits();
@@ -352,7 +344,7 @@ fn check_batch(model: &Model, data: &mut Data, request: &CapabilityRequest, qs: 
 #[test]
 fn batches_equal_loops_of_single_calls_bit_for_bit() {
     // Floating: 600 postures (three blocks), singular ones among them, a base pose in the data.
-    let (model, hand) = sat7(Base::Floating);
+    let (model, hand) = sat7_with_hand(Base::Floating);
     let mut data = model.data();
     data.set_base_pose([0.5, 0.0, -1.0], [0.0, 0.0, 0.6, 0.8]).unwrap();
     let qs = postures(7, 600, 21, &[5, 257, 599]);
@@ -367,7 +359,7 @@ fn batches_equal_loops_of_single_calls_bit_for_bit() {
         }
     }
     // Fixed, with gravity (r² > 0, centers off zero) and joint velocities.
-    let (mut model, hand) = sat7(Base::Fixed);
+    let (mut model, hand) = sat7_with_hand(Base::Fixed);
     model.set_gravity(Vector3::new(0.0, 0.0, -1.62)).unwrap();
     let mut data = model.data();
     let qs = postures(7, 300, 22, &[0, 299]);
@@ -456,14 +448,14 @@ fn ime_terms_of(model: &Model, data: &mut Data, q: &[f64], task: &Task) -> ImeTe
 
 #[test]
 fn fixed_base_payloads_are_in_the_hand_frame() {
-    let (model, hand) = sat7(Base::Fixed);
+    let (model, hand) = sat7_with_hand(Base::Fixed);
     let generic = |m: &Model, d: &mut Data, q: &[f64], t: &Task, s: &CapabilitySet, v: ImeVariant| fixed_generic(m, d, q, &[0.0; 7], t, s, v);
     hand_frame_payload(&model, hand, vec![4000.0; 7], &generic, true);
 }
 
 #[test]
 fn floating_base_payloads_are_in_the_hand_frame() {
-    let (model, hand) = sat7(Base::Floating);
+    let (model, hand) = sat7_with_hand(Base::Floating);
     hand_frame_payload(&model, hand, model.effort_limits(), &floating_generic, true);
 }
 
@@ -471,7 +463,7 @@ fn floating_base_payloads_are_in_the_hand_frame() {
 fn a_point_mass_on_force_axes_is_m_times_identity_at_any_rotation() {
     let p = Payload::point_mass(3.5).unwrap();
     for seed in 0..5 {
-        let r = *Rotation3::new(Rng(seed).unit() * 2.0).matrix();
+        let r = *Rotation3::new(Rng(seed).unit_vector3() * 2.0).matrix();
         assert_eq!(fixed_base::payload_inertia(&p, &r, &TaskAxes::LINEAR).unwrap(), PayloadInertia::Mass(3.5));
         assert_eq!(fixed_base::payload_inertia(&p, &r, &TaskAxes::from_names(&["vx", "vz"]).unwrap()).unwrap(), PayloadInertia::Mass(3.5));
     }
@@ -491,7 +483,7 @@ fn a_point_mass_on_force_axes_is_m_times_identity_at_any_rotation() {
 fn the_fixed_base_mfe_is_the_static_hold_for_both_variants() {
     // Redundant: 7 joints, 3 task axes. The torque-optimal variant has no null-space
     // acceleration to choose in a static hold, so both variants give Eq. 21 with G(q).
-    let (model, hand) = sat7(Base::Fixed);
+    let (model, hand) = sat7_with_hand(Base::Fixed);
     let mut data = model.data();
     let q = [0.1, -0.9, 0.7, 1.1, -0.3, 0.5, 0.2];
     let task = Task::new(hand).axes(TaskAxes::LINEAR).torque_limits(TorqueLimits::Given(vec![900.0; 7]));
@@ -521,8 +513,8 @@ fn the_fixed_base_mfe_is_the_static_hold_for_both_variants() {
 
 #[test]
 fn requests_are_validated_naming_the_field() {
-    let (fixed, hand) = sat7(Base::Fixed);
-    let (floating, _) = sat7(Base::Floating);
+    let (fixed, hand) = sat7_with_hand(Base::Fixed);
+    let (floating, _) = sat7_with_hand(Base::Floating);
     let p = Payload::point_mass(1.0).unwrap();
     let task = Task::new(hand).axes(TaskAxes::LINEAR);
     let argument = |r: Result<CapabilityWorkspace, CapabilityError>| match r {
@@ -574,7 +566,7 @@ fn requests_are_validated_naming_the_field() {
 
 #[test]
 fn set_request_switches_sets_and_tasks() {
-    let (model, hand) = sat7(Base::Floating);
+    let (model, hand) = sat7_with_hand(Base::Floating);
     let mut data = model.data();
     let q = [0.1, -0.9, 0.7, 1.1, -0.3, 0.5, 0.2];
     let p = rigid_payload(&mut Rng(2), 50.0);
@@ -593,7 +585,7 @@ fn set_request_switches_sets_and_tasks() {
         assert_eq!(ws.ellipsoid().dim(), r.task.axes.dim());
     }
     // Fixed base: q̇ comes and goes with the request, the task stays.
-    let (model, hand) = sat7(Base::Fixed);
+    let (model, hand) = sat7_with_hand(Base::Fixed);
     let mut data = model.data();
     let task = Task::new(hand).axes(TaskAxes::LINEAR).torque_limits(TorqueLimits::Given(vec![3000.0; 7]));
     let requests = [

@@ -3,9 +3,10 @@
 
 mod common;
 
-use common::{Rng, explicit_q_b, normalize, rel_diff};
+use common::{RandomArm, explicit_q_b, normalize, rel_diff};
 use nalgebra::{DMatrix, DVector};
 use spacearm_capability::{ImeVariant, PayloadInertia, ime, impedance_index, q_matrix};
+use spacearm_testutil::Rng;
 
 fn payload_matrix(rng: &mut Rng, m: usize) -> DMatrix<f64> {
     rng.spd(m) * 2.0
@@ -41,7 +42,7 @@ fn torque_q_f_plus_b_produces_the_wrench_f_in_forward_dynamics() {
         let (q, b) = q_matrix(&t, &PayloadInertia::Matrix(mp.clone())).unwrap();
         let j = &t.jacobian;
         for _ in 0..5 {
-            let f = rng.vector(m) * 3.0;
+            let f = rng.normal_vector(m) * 3.0;
             let tau = &q * &f + &b;
             let lhs = &t.mass_matrix + j.transpose() * &mp * j;
             let rhs = &tau - &t.bias - j.transpose() * &mp * (&t.jdot_qdot - &t.gravity);
@@ -100,7 +101,7 @@ fn impedance_index_is_the_square_root_of_det_qtq() {
         assert!((e.index().unwrap() - expected).abs() <= 1e-9 * expected);
     }
     // Fewer rows than columns: σ_{N+1..M} = 0.
-    assert_eq!(impedance_index(&rng.matrix(2, 3)).unwrap(), 0.0);
+    assert_eq!(impedance_index(&rng.normal_matrix(2, 3)).unwrap(), 0.0);
 }
 
 #[test]

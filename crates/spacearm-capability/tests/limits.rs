@@ -3,9 +3,10 @@
 
 mod common;
 
-use common::{Rng, explicit_m_jdagger, normalize, rel_diff};
+use common::{RandomArm, explicit_m_jdagger, normalize, rel_diff};
 use nalgebra::{DMatrix, DVector};
 use spacearm_capability::{Ellipsoid, ImeTerms, ImeVariant, PayloadInertia, dme, ime, mfe};
+use spacearm_testutil::Rng;
 
 /// max over directions of |len_a(d)·scale − len_b(d)| / len_b(d).
 fn max_length_error(a: &Ellipsoid, scale: f64, b: &Ellipsoid, dirs: &[DVector<f64>]) -> f64 {

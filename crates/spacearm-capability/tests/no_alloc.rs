@@ -3,39 +3,17 @@
 //! `effective_payload_of`), `M_p` on the task axes, `q_star_into`, and the IME / MFE / DME of
 //! `ImeWorkspace` and of the front door `CapabilityWorkspace::evaluate` for every task subset and
 //! variant.
-#[path = "../../spacearm-dynamics/tests/common/mod.rs"]
-mod dyn_common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
-use dyn_common::{Rng, random_tree};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 use spacearm_capability::{
     CapabilityRequest, CapabilitySet, CapabilityWorkspace, ImeVariant, ImeWorkspace, Task, TaskAxes, TorqueLimits, effective_payload_on_axes_into,
 };
 use spacearm_dynamics::{ModelData, Payload, effective_payload, effective_payload_of, free_flying, free_flying_terms, jstar_hstar, q_star_into};
 use spacearm_model::{Base, FrameId, Model};
+use spacearm_testutil::{CountingAllocator, Rng, count, random_tree};
 
-struct CountingAlloc;
-thread_local! { static ALLOCS: Cell<usize> = const { Cell::new(0) }; }
-unsafe impl GlobalAlloc for CountingAlloc {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
 #[global_allocator]
-static GLOBAL: CountingAlloc = CountingAlloc;
-
-fn count(f: impl FnOnce()) -> usize {
-    let before = ALLOCS.with(|c| c.get());
-    f();
-    ALLOCS.with(|c| c.get()) - before
-}
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 /// Evaluates and discards (a `&T` result too).
 fn ignore<T>(_: T) {}
@@ -100,6 +78,6 @@ fn free_flying_capability_path_does_not_allocate() {
     let model = random_tree(31, 7, Base::Floating);
     let q = Rng(31).vec(7, -1.0, 1.0);
     check(&model, FrameId(model.frames().len() - 1), &q, "random tree");
-    let sat7 = Model::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/models/sat7.urdf"), Base::Floating).unwrap();
+    let sat7 = spacearm_testutil::sat7(Base::Floating);
     check(&sat7, sat7.frame_id("hand").unwrap(), &[0.1, -0.9, 0.7, 1.1, -0.3, 0.5, 0.2], "sat7");
 }

@@ -4,9 +4,10 @@
 
 mod common;
 
-use common::{Rng, explicit_q_b, min_eigenvalue, normal_equations_center, normalize, rel_diff};
+use common::{RandomArm, explicit_q_b, min_eigenvalue, normal_equations_center, normalize, rel_diff};
 use nalgebra::{DMatrix, DVector};
 use spacearm_capability::{ImeTerms, ImeVariant, PayloadInertia, dme, ime};
+use spacearm_testutil::Rng;
 
 /// An orthonormal null-space basis of J (N×(N−M)) by modified Gram–Schmidt on the columns of
 /// the projector I − Jᵀ(JJᵀ)⁻¹J, independent of the crate's QR/SVD route.

@@ -1,29 +1,14 @@
 //! Forward dynamics (ABA) against RNEA, the CRBA solve, momentum conservation in free flight,
 //! typed errors for massless subtrees, and no allocation.
-mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
-use common::{Rng, random_tree};
 use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3, Vector6};
 use spacearm_dynamics::*;
 use spacearm_model::{Base, Inertia, JointSpec, LinkSpec, Model, ModelDescription, Placement};
+use spacearm_testutil::{CountingAllocator, Rng, allocations, random_tree};
 
 /// Counts this thread's allocations, so the no-allocation test ignores the other tests' threads.
-struct CountingAlloc;
-thread_local! { static ALLOCS: Cell<usize> = const { Cell::new(0) }; }
-unsafe impl GlobalAlloc for CountingAlloc {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
 #[global_allocator]
-static GLOBAL: CountingAlloc = CountingAlloc;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 fn max_abs(x: &DVector<f64>) -> f64 {
     x.amax()
@@ -31,7 +16,7 @@ fn max_abs(x: &DVector<f64>) -> f64 {
 
 /// A random unit quaternion `[x, y, z, w]`.
 fn random_quaternion(rng: &mut Rng) -> [f64; 4] {
-    let q = UnitQuaternion::from_scaled_axis(rng.unit() * rng.uniform(0.3, 3.0));
+    let q = UnitQuaternion::from_scaled_axis(rng.unit_vector3() * rng.range(0.3, 3.0));
     [q.i, q.j, q.k, q.w]
 }
 
@@ -45,7 +30,7 @@ fn aba_inverts_rnea_and_equals_crba_solve() {
         let mut data = model.data();
         let mut rng = Rng(seed + 1000);
         // A tilted base so gravity has components along every base axis (fixed bases too).
-        data.set_base_pose([rng.uniform(-1., 1.), rng.uniform(-1., 1.), rng.uniform(-1., 1.)], random_quaternion(&mut rng)).unwrap();
+        data.set_base_pose([rng.range(-1., 1.), rng.range(-1., 1.), rng.range(-1., 1.)], random_quaternion(&mut rng)).unwrap();
         prismatic += model.bodies().iter().filter(|b| b.joint.is_prismatic()).count();
         revolute += model.bodies().iter().filter(|b| !b.joint.is_prismatic()).count();
         let (nq, nv, nb) = (model.nq(), model.nv(), model.base_dofs());
@@ -173,7 +158,7 @@ fn free_floating_momentum_is_conserved() {
         // Zero torques, then constant joint torques: both are internal, neither moves momentum.
         let mut tau = vec![0.0; model.nv()];
         for (run, tau_joints) in [0.0, 3.0].into_iter().enumerate() {
-            tau[6..].iter_mut().for_each(|t| *t = tau_joints * rng.uniform(-1.0, 1.0));
+            tau[6..].iter_mut().for_each(|t| *t = tau_joints * rng.range(-1.0, 1.0));
             let mut s = start.clone();
             set_pose(&mut data, &s.p, &s.r);
             let h0 = world_momentum(&model, &mut data, &s.q, &s.nu);
@@ -272,9 +257,9 @@ fn aba_does_not_allocate() {
         let mut data = model.data();
         let mut rng = Rng(51);
         let (q, v, tau) = (rng.vec(model.nq(), -1.0, 1.0), rng.vec(model.nv(), -1.0, 1.0), rng.vec(model.nv(), -1.0, 1.0));
-        let before = ALLOCS.with(|c| c.get());
+        let before = allocations();
         let x = aba(&model, &mut data, &q, &v, &tau).unwrap()[0];
-        let after = ALLOCS.with(|c| c.get());
+        let after = allocations();
         assert!(x.is_finite());
         assert_eq!(after - before, 0, "{base:?}: aba allocated");
     }

@@ -1,14 +1,13 @@
 //! CRBA cross-checks: `M eₖ = rnea(q, 0, eₖ)` with zero gravity (the RNEA is an independent
 //! recursion), on random trees with general and canonical axes, prismatic, branching and fixed
 //! joints, fixed and floating bases (random base poses), and on sat7.
-mod common;
 
-use common::{Rng, random_tree};
 use nalgebra::{DMatrix, Vector3};
 use spacearm_dynamics::*;
 use spacearm_model::{Base, JointLimits, JointSpec, LinkSpec, Model, ModelDescription, Placement};
+use spacearm_testutil::{Rng, random_tree, sat7};
 
-/// As `common::random_tree`, but half the axes are `±eₖ` and half the placements have no rotation.
+/// As `spacearm_testutil::random_tree`, but half the axes are `±eₖ` and half the placements have no rotation.
 fn canonical_tree(seed: u64, n: usize, base: Base) -> Model {
     let mut rng = Rng(seed);
     let mut d = ModelDescription::new(format!("canon{seed}")).link(LinkSpec::new("l0").with_inertia(rng.inertia()));
@@ -18,10 +17,10 @@ fn canonical_tree(seed: u64, n: usize, base: Base) -> Model {
         k += 1;
         let parent = names[rng.below(names.len())].clone();
         let child = format!("l{k}");
-        let xyz = [rng.uniform(-1., 1.), rng.uniform(-1., 1.), rng.uniform(-1., 1.)];
-        let rpy = if rng.below(2) == 0 { [0.0; 3] } else { [rng.uniform(-3., 3.), rng.uniform(-1.5, 1.5), rng.uniform(-3., 3.)] };
+        let xyz = [rng.range(-1., 1.), rng.range(-1., 1.), rng.range(-1., 1.)];
+        let rpy = if rng.below(2) == 0 { [0.0; 3] } else { [rng.range(-3., 3.), rng.range(-1.5, 1.5), rng.range(-3., 3.)] };
         let axis = if rng.below(4) == 0 {
-            let a = rng.unit();
+            let a = rng.unit_vector3();
             [a.x, a.y, a.z]
         } else {
             let mut a = [0.0; 3];
@@ -55,8 +54,8 @@ fn check(model: &Model, seed: u64, worst: &mut f64) {
     let model = &model;
     let mut data = model.data();
     if model.is_floating() {
-        let p = [rng.uniform(-2., 2.), rng.uniform(-2., 2.), rng.uniform(-2., 2.)];
-        let u = rng.unit() * (rng.uniform(0.0, 3.0) * 0.5).sin();
+        let p = [rng.range(-2., 2.), rng.range(-2., 2.), rng.range(-2., 2.)];
+        let u = rng.unit_vector3() * (rng.range(0.0, 3.0) * 0.5).sin();
         let w = (1.0 - u.norm_squared()).sqrt();
         data.set_base_pose(p, [u.x, u.y, u.z, w]).unwrap();
     }
@@ -86,9 +85,8 @@ fn crba_columns_match_rnea() {
             check(&canonical_tree(seed, n, base), seed, &mut worst);
         }
     }
-    let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/models/sat7.urdf");
     for base in [Base::Fixed, Base::Floating] {
-        check(&Model::from_urdf_file(urdf, base).unwrap(), 7, &mut worst);
+        check(&sat7(base), 7, &mut worst);
     }
     eprintln!("worst |M − M_rnea| / |M| = {worst:e}");
 }

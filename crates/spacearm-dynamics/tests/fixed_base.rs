@@ -1,10 +1,9 @@
 //! Fixed-base dynamics against closed forms, finite differences and each other.
-mod common;
 
-use common::{Rng, planar_2r, random_tree};
 use nalgebra::{DMatrix, DVector, Matrix6xX, Rotation3, Vector3};
 use spacearm_dynamics::*;
 use spacearm_model::{Base, Model};
+use spacearm_testutil::{Rng, planar_2r, random_tree};
 
 /// Rotation vector of a small rotation: vee((R − Rᵀ)/2) (acos-based logs lose precision here).
 fn small_log(r: &nalgebra::Matrix3<f64>) -> Vector3<f64> {

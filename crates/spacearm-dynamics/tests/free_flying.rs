@@ -1,49 +1,17 @@
 //! Free-flying quantities (SPEC §4): centroidal terms, J*, H*, R_h, K, W·S, Q*, each checked
 //! against an independent computation (dense formulas, finite differences of a simulated
 //! zero-momentum motion, body-by-body sums, the full dynamics of robot + payload).
-mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
-use common::{Rng, random_tree};
 use nalgebra::{DMatrix, DVector, Dim, Matrix, Matrix3, Matrix6, RawStorage, Rotation3, SymmetricEigen, UnitQuaternion, Vector3, Vector6};
 use spacearm_dynamics::*;
 use spacearm_model::{Base, FrameId, Inertia, JointLimits, JointSpec, LinkSpec, Model, ModelDescription, Placement};
+use spacearm_testutil::{CountingAllocator, Rng, allocations, random_tree};
 
 // ---------------------------------------------------------------------------------------------
 // Counting allocator (per thread, so parallel tests do not disturb each other).
 
-struct Counting;
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-fn count() {
-    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-}
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc_zeroed(l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, new_size: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(p, l, new_size) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-}
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(|c| c.get())
-}
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 // ---------------------------------------------------------------------------------------------
 // Helpers.
@@ -82,8 +50,8 @@ fn set_pose(data: &mut Data, p: &Vector3<f64>, r: &Rotation3<f64>) {
     data.set_base_pose([p.x, p.y, p.z], [q.i, q.j, q.k, q.w]).unwrap();
 }
 fn random_base_pose(rng: &mut Rng, data: &mut Data) -> (Vector3<f64>, Rotation3<f64>) {
-    let p = Vector3::new(rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0));
-    let r = Rotation3::new(rng.unit() * rng.uniform(0.2, 3.0));
+    let p = Vector3::new(rng.range(-2.0, 2.0), rng.range(-2.0, 2.0), rng.range(-2.0, 2.0));
+    let r = Rotation3::new(rng.unit_vector3() * rng.range(0.2, 3.0));
     set_pose(data, &p, &r);
     (p, r)
 }
@@ -186,10 +154,10 @@ fn serial_arm(seed: u64, n: usize) -> Model {
     let mut parent = "base".to_string();
     for i in 1..=n {
         let link = format!("link{i}");
-        let a = rng.unit();
+        let a = rng.unit_vector3();
         let origin = Placement::new(
-            [rng.uniform(-0.4, 0.4), rng.uniform(-0.4, 0.4), rng.uniform(0.3, 1.0)],
-            [rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)],
+            [rng.range(-0.4, 0.4), rng.range(-0.4, 0.4), rng.range(0.3, 1.0)],
+            [rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)],
         );
         let joint = JointSpec::revolute(&format!("j{i}"), &parent, &link, [a.x, a.y, a.z]).origin(origin).limits(JointLimits::new(-3.0, 3.0, 2.0, 100.0));
         d = d.link(LinkSpec::new(link.clone()).with_inertia(rng.inertia())).joint(joint);
@@ -344,7 +312,7 @@ fn j_star_and_h_star_do_not_depend_on_the_base_velocity_coordinates() {
     let nv = model.nv();
     // T maps the base-frame twist to new base coordinates: ν_new = blockdiag(T, I) ν.
     let at_com = Se3 { rot: *r.matrix(), trans: p - ff.com }.motion_matrix();
-    let random = DMatrix::from_fn(6, 6, |_, _| rng.uniform(-1.0, 1.0)) + DMatrix::identity(6, 6) * 3.0;
+    let random = DMatrix::from_fn(6, 6, |_, _| rng.range(-1.0, 1.0)) + DMatrix::identity(6, 6) * 3.0;
     for (name, t) in [("world axes at the CoM", dm6(&at_com)), ("random", random)] {
         let mut p_inv = DMatrix::identity(nv, nv);
         p_inv.view_mut((0, 0), (6, 6)).copy_from(&t.clone().try_inverse().unwrap());
@@ -456,7 +424,7 @@ fn payload_spatial_inertia_is_the_rigid_body_inertia_at_the_hand() {
     assert!((0.5 * v.dot(&(pl.spatial_inertia() * v)) - ke).abs() < 1e-12 * ke);
     // spatial_inertia_world rotates the hand-frame CoM and inertia: W_world = X W_hand Xᵀ for a
     // pure rotation, equal to W built from c = R c_h, I_c = R I_h Rᵀ by hand.
-    let rot = Rotation3::new(rng.unit() * 1.3);
+    let rot = Rotation3::new(rng.unit_vector3() * 1.3);
     let world = pl.spatial_inertia_world(rot.matrix());
     let mut x = Matrix6::zeros();
     x.fixed_view_mut::<3, 3>(0, 0).copy_from(rot.matrix());
@@ -634,7 +602,7 @@ fn q_star_for_a_point_mass_is_the_least_inertia_torque() {
         let pf = combined.frame_id("payload").unwrap();
         let (hc, jc) = dense(&combined, &mut cd, &q, pf);
         let (jsc, hsc, _) = dense_star(&hc, &jc);
-        let acc = Vector3::new(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0));
+        let acc = Vector3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
         let phidd = min_inertia_solution(&jsc.rows(0, 3).into_owned(), &hsc, &DVector::from_column_slice(acc.as_slice()));
         let nud = zero_momentum(&hc, &phidd);
         let zeros = vec![0.0; combined.nv()];

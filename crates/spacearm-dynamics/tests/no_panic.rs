@@ -1,14 +1,13 @@
 //! Issue 6 item 2: every public algorithm, driven with NaN, ±Inf, wrong lengths, huge values, a
 //! bad frame id, data from another model and singular postures, returns a typed error or a
 //! finite result — never a panic, never a non-finite number reported as success.
-mod common;
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use common::{Rng, random_tree};
 use nalgebra::{Matrix6, Vector3};
 use spacearm_dynamics::*;
 use spacearm_model::{Base, FrameId, Inertia, JointSpec, LinkSpec, Model, ModelDescription};
+use spacearm_testutil::{Rng, random_tree};
 
 /// What one call did.
 enum Outcome {
@@ -212,7 +211,7 @@ fn singular_models_and_postures_are_typed_errors() {
     let ff = free_flying(&arm, &mut data, &[0.2, -0.4], FrameId(arm.frames().len() - 1)).unwrap();
     assert!(ff.lambda_star().is_err());
     // Fixed base, straight 2R arm: the 2-D operational-space inertia is singular.
-    let planar = common::planar_2r(1.0, 1.0);
+    let planar = spacearm_testutil::planar_2r(1.0, 1.0);
     let mut data = planar.data();
     let tip = planar.frame_id("tip").unwrap();
     let e = operational_space_inertia(&planar, &mut data, &[0.0, 0.0], tip, &[0, 2]).unwrap_err();

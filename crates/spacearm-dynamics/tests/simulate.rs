@@ -2,53 +2,20 @@
 //! without a payload release, the zero-momentum hand motion against `J* φ̇` (SPEC §4.3), the
 //! release acceleration commanded through `Q*` (SPEC §4.5), the base orientation against the
 //! closed-form torque-free rotation and 4th-order convergence, typed errors, no allocation.
-mod common;
 
 use core::num::NonZeroUsize;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 
-use common::{Rng, random_tree};
 use nalgebra::{DVector, Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 use spacearm_dynamics::*;
 use spacearm_model::{Base, FrameId, InertialSpec, LinkSpec, Model, ModelDescription, Placement};
+use spacearm_testutil::{CountingAllocator, Rng, count, random_tree, sat7};
 
 /// Counts this thread's allocations, so the no-allocation test ignores the other tests' threads.
-struct CountingAlloc;
-thread_local! { static ALLOCS: Cell<usize> = const { Cell::new(0) }; }
-unsafe impl GlobalAlloc for CountingAlloc {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
 #[global_allocator]
-static GLOBAL: CountingAlloc = CountingAlloc;
-
-fn allocations(f: impl FnOnce()) -> usize {
-    let before = ALLOCS.with(|c| c.get());
-    f();
-    ALLOCS.with(|c| c.get()) - before
-}
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 // ---------------------------------------------------------------------------------------------
 // Helpers.
-
-/// The SPEC §4.6 satellite: 1000 kg, 2 m cube; seven 1 m, 10 kg links; frame `hand`.
-fn sat7() -> Model {
-    Model::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/models/sat7.urdf"), Base::Floating).unwrap()
-}
 
 /// Simulated time of the long runs, s. 10 s at 1 ms is 40 000 ABA calls per run: ~0.2 s with
 /// the workspace's dev profile (opt-level 1, dependencies at 3) or `--release`; unoptimized
@@ -81,12 +48,12 @@ impl Torques {
     fn new(rng: &mut Rng, n: usize, amplitude: (f64, f64), damping: f64) -> Self {
         let mut t = Torques { a: Vec::new(), w: Vec::new(), phase: Vec::new(), damping };
         for _ in 0..n {
-            let total = rng.uniform(amplitude.0, amplitude.1);
-            let split = [rng.uniform(0.2, 1.0), rng.uniform(0.2, 1.0), rng.uniform(0.2, 1.0)];
+            let total = rng.range(amplitude.0, amplitude.1);
+            let split = [rng.range(0.2, 1.0), rng.range(0.2, 1.0), rng.range(0.2, 1.0)];
             let sum: f64 = split.iter().sum();
             t.a.push(split.map(|x| total * x / sum));
-            t.w.push([rng.uniform(0.5, 3.0), rng.uniform(0.5, 3.0), rng.uniform(0.5, 3.0)]);
-            t.phase.push([rng.uniform(0.0, 6.3), rng.uniform(0.0, 6.3), rng.uniform(0.0, 6.3)]);
+            t.w.push([rng.range(0.5, 3.0), rng.range(0.5, 3.0), rng.range(0.5, 3.0)]);
+            t.phase.push([rng.range(0.0, 6.3), rng.range(0.0, 6.3), rng.range(0.0, 6.3)]);
         }
         t
     }
@@ -100,9 +67,9 @@ impl Torques {
 /// A state with random joint positions, joint velocities and base twist (base pose random too).
 fn random_state(rng: &mut Rng, model: &Model, q: f64, qd: f64, twist: f64) -> State {
     let n = model.nq();
-    let r = UnitQuaternion::from_scaled_axis(rng.unit() * rng.uniform(0.3, 3.0));
+    let r = UnitQuaternion::from_scaled_axis(rng.unit_vector3() * rng.range(0.3, 3.0));
     State {
-        base_position: Vector3::new(rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0)),
+        base_position: Vector3::new(rng.range(-2.0, 2.0), rng.range(-2.0, 2.0), rng.range(-2.0, 2.0)),
         base_orientation: [r.i, r.j, r.k, r.w],
         base_twist: Vector6::from_vec(rng.vec(6, -twist, twist)),
         q: DVector::from_vec(rng.vec(n, -q, q)),
@@ -166,7 +133,7 @@ type Rigid = (f64, Vector3<f64>, Matrix3<f64>);
 /// A 100 kg payload with a CoM offset and a full rotational inertia, **world-aligned** at the
 /// hand point.
 fn payload_100kg_world(rng: &mut Rng) -> Rigid {
-    let r = Rotation3::new(rng.unit() * 1.2);
+    let r = Rotation3::new(rng.unit_vector3() * 1.2);
     let inertia = r.matrix() * Matrix3::from_diagonal(&Vector3::new(8.0, 11.0, 15.0)) * r.matrix().transpose();
     (100.0, Vector3::new(0.35, -0.2, 0.25), inertia)
 }
@@ -223,7 +190,7 @@ fn welded_of(sim: &Simulator) -> &Model {
 /// start relative to its initial norm, and agrees with the centroidal momentum at every sample.
 #[test]
 fn momentum_is_conserved_under_joint_torques() {
-    let sat = sat7();
+    let sat = sat7(Base::Floating);
     let cases: [(&str, Model, (f64, f64)); 3] = [
         ("sat7", sat, (10.0, 50.0)),
         // Random trees: links of 0.5–5 kg (revolute and prismatic joints, fixed-joint links).
@@ -266,7 +233,7 @@ fn momentum_is_conserved_under_joint_torques() {
 /// payload starts with the hand's pose and twist.
 #[test]
 fn momentum_is_conserved_across_a_payload_release() {
-    let model = sat7();
+    let model = sat7(Base::Floating);
     let hand = model.frame_id("hand").unwrap();
     let mut rng = Rng(11);
     let s0 = random_state(&mut rng, &model, 1.0, 0.3, 0.1);
@@ -332,7 +299,7 @@ fn momentum_is_conserved_across_a_payload_release() {
 /// A release exactly on a grid time: the payload leaves with the hand's pose and twist.
 #[test]
 fn a_released_payload_starts_with_the_hand_motion() {
-    let model = sat7();
+    let model = sat7(Base::Floating);
     let hand = model.frame_id("hand").unwrap();
     let mut rng = Rng(12);
     let s0 = random_state(&mut rng, &model, 1.0, 0.3, 0.1);
@@ -380,7 +347,7 @@ fn a_released_payload_starts_with_the_hand_motion() {
 /// the initial one is zero).
 #[test]
 fn from_rest_the_hand_moves_by_j_star_phidot() {
-    let sat = sat7();
+    let sat = sat7(Base::Floating);
     let tree = random_tree(33, 7, Base::Floating);
     let tree_frame = FrameId(tree.frames().len() - 1);
     for (name, model, frame, amplitude) in [("sat7", &sat, sat.frame_id("hand").unwrap(), (10.0, 50.0)), ("random 33", &tree, tree_frame, (2.0, 10.0))] {
@@ -444,7 +411,7 @@ fn exchanged_momentum(model: &Model, s: &State) -> f64 {
 
 #[test]
 fn q_star_torques_give_the_commanded_release_acceleration() {
-    let model = sat7();
+    let model = sat7(Base::Floating);
     let hand = model.frame_id("hand").unwrap();
     let mut rng = Rng(21);
     let mut s0 = random_state(&mut rng, &model, 1.0, 0.0, 0.0);
@@ -563,7 +530,7 @@ fn a_tumbling_rigid_body_follows_the_closed_form() {
 /// 5 N·m·s is a 3 ms time constant) leaves the asymptotic range at these steps.
 #[test]
 fn sat7_converges_at_fourth_order_through_a_release() {
-    let model = sat7();
+    let model = sat7(Base::Floating);
     let hand = model.frame_id("hand").unwrap();
     let mut rng = Rng(41);
     let s0 = random_state(&mut rng, &model, 1.0, 0.5, 0.1);
@@ -603,13 +570,13 @@ fn sat7_converges_at_fourth_order_through_a_release() {
 
 #[test]
 fn bad_inputs_are_typed_errors() {
-    let model = sat7();
+    let model = sat7(Base::Floating);
     let hand = model.frame_id("hand").unwrap();
     let s0 = State::new(&model);
     for dt in [0.0, -1e-3, f64::NAN, f64::INFINITY] {
         assert!(matches!(Simulator::new(&model, dt, &s0), Err(DynamicsError::NotPositiveDefinite { .. })), "dt = {dt}");
     }
-    let fixed = Model::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/models/sat7.urdf"), Base::Fixed).unwrap();
+    let fixed = sat7(Base::Fixed);
     assert!(matches!(Simulator::new(&fixed, 1e-3, &s0), Err(DynamicsError::FixedBase { .. })));
 
     let mut short = s0.clone();
@@ -661,7 +628,7 @@ fn bad_inputs_are_typed_errors() {
 
 #[test]
 fn stepping_does_not_allocate() {
-    let model = sat7();
+    let model = sat7(Base::Floating);
     let hand = model.frame_id("hand").unwrap();
     let mut rng = Rng(3);
     let s0 = random_state(&mut rng, &model, 1.0, 0.3, 0.1);
@@ -670,7 +637,7 @@ fn stepping_does_not_allocate() {
     let mut sim = Simulator::with_payload(&model, 1e-3, &s0, hand, &payload, Some(0.0505)).unwrap();
     let mut f = |t: f64, s: &State, tau: &mut [f64]| torques.eval(t, s, tau);
     // 100 steps through the split release step, and the momentum.
-    let n = allocations(|| {
+    let n = count(|| {
         for _ in 0..100 {
             sim.step(&mut f).unwrap();
         }
@@ -679,10 +646,10 @@ fn stepping_does_not_allocate() {
     assert!(!sim.is_attached());
     assert_eq!(n, 0, "{n} allocations in 100 steps");
     // A run allocates its trajectory once, whatever its length.
-    let short = allocations(|| {
+    let short = count(|| {
         sim.run(10, every(1), &mut f).unwrap();
     });
-    let long = allocations(|| {
+    let long = count(|| {
         sim.run(200, every(1), &mut f).unwrap();
     });
     assert_eq!(short, long, "run allocations: {short} for 10 steps, {long} for 200");

@@ -20,11 +20,7 @@ use core::num::NonZeroUsize;
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 use spacearm_dynamics::*;
 use spacearm_model::{Base, InertialSpec, JointSpec, LinkSpec, Model, Placement};
-
-/// The SPEC §4.6 satellite: 1000 kg, 2 m cube; seven 1 m, 10 kg links; frame `hand`.
-fn sat7() -> Model {
-    Model::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/models/sat7.urdf"), Base::Floating).unwrap()
-}
+use spacearm_testutil::sat7;
 
 /// The payload, hand frame: 80 kg, CoM at `COM` (m), principal moments `MOMENTS` (kg·m²) about
 /// principal axes at roll-pitch-yaw `RPY` in hand axes.
@@ -161,7 +157,7 @@ fn rotation(q: &[f64; 4]) -> Rotation3<f64> {
 /// rotation matters: otherwise the checks below could not tell the frames apart.
 #[test]
 fn the_posture_and_payload_tell_the_frames_apart() {
-    let model = sat7();
+    let model = sat7(Base::Floating);
     let r = hand_pose(&model, &posture(&model, true)).rot;
     let angle = Rotation3::from_matrix_unchecked(r).angle();
     let (c, i) = payload_in_hand();
@@ -177,7 +173,7 @@ fn the_posture_and_payload_tell_the_frames_apart() {
 ///    momentum equal the independently welded model's.
 #[test]
 fn initial_accelerations_and_momentum_match_a_welded_model() {
-    let robot = sat7();
+    let robot = sat7(Base::Floating);
     let hand = robot.frame_id("hand").unwrap();
     let reference = welded(&robot);
     let s = posture(&robot, false);
@@ -209,7 +205,7 @@ fn initial_accelerations_and_momentum_match_a_welded_model() {
 ///    obeys `τ = H* φ̈ + J*ᵀ F_h` — with `W` of the payload rotated into world axes.
 #[test]
 fn at_rest_the_hand_obeys_the_free_flying_relation_with_the_rotated_payload() {
-    let robot = sat7();
+    let robot = sat7(Base::Floating);
     let hand = robot.frame_id("hand").unwrap();
     let s = posture(&robot, true);
     let tau = torques();
@@ -248,7 +244,7 @@ fn at_rest_the_hand_obeys_the_free_flying_relation_with_the_rotated_payload() {
 ///    model's momentum (the free payload's `L` uses `R I_h Rᵀ`).
 #[test]
 fn the_released_payload_is_the_hand_frame_times_its_offset() {
-    let robot = sat7();
+    let robot = sat7(Base::Floating);
     let hand = robot.frame_id("hand").unwrap();
     let (c_h, _) = payload_in_hand();
     let s0 = posture(&robot, false);

@@ -7,9 +7,10 @@ mod common;
 
 use std::f64::consts::FRAC_PI_2;
 
-use common::{Pose, assert_mat_close, assert_pose_close, assert_vec_close, parallel_axis, rpy_matrix};
+use common::{Pose, assert_mat_close, assert_pose_close, assert_vec_close, parallel_axis};
 use nalgebra::{Matrix3, Vector3};
 use spacearm_model::{Base, InertialSpec, JointLimits, JointSpec, LinkSpec, Model, ModelDescription, Placement};
+use spacearm_testutil::{rot_x, rot_y, rot_z, rpy_matrix};
 
 fn inertial(mass: f64, xyz: [f64; 3], rpy: [f64; 3], inertia: [f64; 6]) -> InertialSpec {
     InertialSpec { origin: Placement::new(xyz, rpy), mass, inertia }
@@ -175,7 +176,7 @@ fn rpy_convention_is_urdf() {
     let want = rpy_matrix([r, pi, y]);
     let got = m.frame(m.frame_id("hand").unwrap()).unwrap().placement.rotation.to_rotation_matrix();
     assert_mat_close(got.matrix(), &want, 1e-15, "hand rotation");
-    let wrong_order = common::rot_x(r) * common::rot_y(pi) * common::rot_z(y);
+    let wrong_order = rot_x(r) * rot_y(pi) * rot_z(y);
     assert!((got.matrix() - wrong_order).norm() > 0.1);
 }
 

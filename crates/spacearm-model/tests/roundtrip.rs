@@ -3,8 +3,9 @@
 
 mod common;
 
-use common::{data, random_tree};
+use common::data;
 use spacearm_model::{Base, JointLimits, JointSpec, JointSpecKind, LinkSpec, Model, ModelDescription};
+use spacearm_testutil::random_tree_description;
 
 fn through_urdf(m: &Model) -> Model {
     let xml = m.to_urdf_string();
@@ -19,7 +20,7 @@ fn through_json(m: &Model) -> Model {
 #[test]
 fn random_trees_round_trip() {
     for seed in 0..150u64 {
-        let (d, _) = random_tree(seed, 1 + (seed as usize * 11) % 35);
+        let (d, _) = random_tree_description(seed, 1 + (seed as usize * 11) % 35);
         let base = if seed % 3 == 0 { Base::Fixed } else { Base::Floating };
         let m = d.build(base).unwrap();
         let u = through_urdf(&m);

@@ -7,9 +7,10 @@ mod common;
 
 use std::collections::HashMap;
 
-use common::{Pose, assert_mat_close, assert_pose_close, assert_vec_close, parallel_axis, random_tree, rpy_matrix};
+use common::{Pose, assert_mat_close, assert_pose_close, assert_vec_close, parallel_axis};
 use nalgebra::{Matrix3, Vector3};
 use spacearm_model::{Base, JointSpecKind, ModelDescription};
+use spacearm_testutil::{random_tree_description, rpy_matrix};
 
 /// Reference compilation: a recursive walk over the description, children in joint order.
 struct Reference {
@@ -50,7 +51,7 @@ fn random_trees_compile_in_topological_order() {
     let mut seen_massless_body = 0;
     for seed in 0..200u64 {
         let n = 1 + (seed as usize * 7) % 40;
-        let (d, _) = random_tree(seed, n);
+        let (d, _) = random_tree_description(seed, n);
         let base = if seed % 2 == 0 { Base::Fixed } else { Base::Floating };
         let m = d.clone().build(base).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
         let r = reference(&d);
@@ -135,7 +136,7 @@ fn random_trees_compile_in_topological_order() {
 #[test]
 fn compiled_joints_carry_the_description() {
     for seed in 0..50u64 {
-        let (d, _) = random_tree(seed, 25);
+        let (d, _) = random_tree_description(seed, 25);
         let m = d.clone().build(Base::Floating).unwrap();
         for b in m.bodies() {
             let spec = d.joints.iter().find(|j| j.name == b.joint.name).unwrap();
@@ -166,7 +167,7 @@ fn compiled_joints_carry_the_description() {
 fn link_order_in_the_description_does_not_matter() {
     // The same tree with links listed in two different orders compiles to the same bodies.
     for seed in 0..30u64 {
-        let (d, _) = random_tree(seed, 20);
+        let (d, _) = random_tree_description(seed, 20);
         let mut d2 = d.clone();
         d2.links.reverse();
         let (a, b) = (d.build(Base::Fixed).unwrap(), d2.build(Base::Fixed).unwrap());

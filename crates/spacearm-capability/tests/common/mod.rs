@@ -1,83 +1,33 @@
-//! Shared test utilities: a deterministic PRNG, random arms, brute-force ellipsoid queries and
-//! the planar 2R leg of SPEC §3 in closed form.
+//! Shared test utilities: random arms (from `spacearm_testutil::Rng`), brute-force ellipsoid
+//! queries and the planar 2R leg of SPEC §3 in closed form.
 #![allow(dead_code)]
 
 use nalgebra::{DMatrix, DVector};
 use spacearm_capability::ImeTerms;
+use spacearm_testutil::Rng;
 
-/// SplitMix64: tiny, deterministic, good enough for test data.
-pub struct Rng(u64);
-
-impl Rng {
-    pub fn new(seed: u64) -> Self {
-        Rng(seed)
-    }
-
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Uniform in [lo, hi).
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-
-    /// Standard normal (Box–Muller).
-    pub fn normal(&mut self) -> f64 {
-        let u1 = 1.0 - self.uniform(); // (0, 1]
-        let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-    }
-
-    pub fn matrix(&mut self, rows: usize, cols: usize) -> DMatrix<f64> {
-        DMatrix::from_fn(rows, cols, |_, _| self.normal())
-    }
-
-    pub fn vector(&mut self, len: usize) -> DVector<f64> {
-        DVector::from_fn(len, |_, _| self.normal())
-    }
-
-    /// A uniformly distributed unit vector.
-    pub fn unit_vector(&mut self, len: usize) -> DVector<f64> {
-        loop {
-            let v = self.vector(len);
-            let n = v.norm();
-            if n > 1e-3 {
-                return v / n;
-            }
-        }
-    }
-
-    /// A random SPD matrix with eigenvalues roughly in [0.1, 10].
-    pub fn spd(&mut self, n: usize) -> DMatrix<f64> {
-        let b = self.matrix(n, n);
-        let m = &b * b.transpose() / n as f64 + DMatrix::identity(n, n) * 0.1;
-        (&m + m.transpose()) * 0.5
-    }
-
+/// Random arms for the capability functions, drawn from a [`Rng`] (an extension of the shared
+/// generator: the terms are this crate's).
+pub trait RandomArm {
     /// A random, at-rest arm: J (m×n), SPD M, limits in [5, 20].
-    pub fn arm_at_rest(&mut self, m: usize, n: usize) -> ImeTerms {
-        let j = self.matrix(m, n);
+    fn arm_at_rest(&mut self, m: usize, n: usize) -> ImeTerms;
+    /// A random arm with every bias term non-zero but moderate (`scale` ~ fraction of limits).
+    fn arm_moving(&mut self, m: usize, n: usize, scale: f64) -> ImeTerms;
+}
+
+impl RandomArm for Rng {
+    fn arm_at_rest(&mut self, m: usize, n: usize) -> ImeTerms {
+        let j = self.normal_matrix(m, n);
         let mass = self.spd(n);
         let limits = DVector::from_fn(n, |_, _| self.range(5.0, 20.0));
         ImeTerms::at_rest(j, mass, limits)
     }
 
-    /// A random arm with every bias term non-zero but moderate (`scale` ~ fraction of limits).
-    pub fn arm_moving(&mut self, m: usize, n: usize, scale: f64) -> ImeTerms {
+    fn arm_moving(&mut self, m: usize, n: usize, scale: f64) -> ImeTerms {
         let mut t = self.arm_at_rest(m, n);
         t.bias = DVector::from_fn(n, |i, _| scale * t.torque_limits[i] * self.range(-1.0, 1.0));
-        t.jdot_qdot = self.vector(m) * scale;
-        t.gravity = self.vector(m) * scale;
+        t.jdot_qdot = self.normal_vector(m) * scale;
+        t.gravity = self.normal_vector(m) * scale;
         t
     }
 }
