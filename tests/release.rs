@@ -6,8 +6,7 @@ use nalgebra::{DVector, Vector6};
 use spacearm::dynamics::{ModelData, aba, frame_jacobian, frame_placement};
 use spacearm::model::{Base, InertialSpec, JointSpec, LinkSpec, Model};
 use spacearm::studies::release::{self, ACCEL, MASSES, SAT7_POSTURE_A, SAT7_POSTURE_B, payload_in_hand};
-
-const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/models/sat7.urdf");
+use spacearm_testutil::sat7;
 
 fn study(model: &Model) -> release::Release {
     let hand = model.frame_id("hand").unwrap();
@@ -17,7 +16,7 @@ fn study(model: &Model) -> release::Release {
 #[test]
 fn built_in_and_shipped_urdf_give_the_same_numbers() {
     let a = study(&spacearm::models::sat7(Base::Floating));
-    let b = study(&Model::from_urdf_file(URDF, Base::Floating).unwrap());
+    let b = study(&sat7(Base::Floating));
     let (ja, jb) = (serde_json::to_value(&a).unwrap(), serde_json::to_value(&b).unwrap());
     fn close(x: &serde_json::Value, y: &serde_json::Value, path: &str) {
         match (x, y) {

@@ -12,7 +12,8 @@ use spacearm_c::*;
 use spacearm_capability::free_flying::ime_at;
 use spacearm_capability::{ImeVariant, ImeWorkspace, Task};
 use spacearm_dynamics::{ModelData, Payload, crba, effective_payload, free_flying, q_star, q_star_into};
-use spacearm_model::{Base, Model};
+use spacearm_model::Base;
+use spacearm_testutil::{SAT7_URDF, sat7};
 
 const NAN: f64 = f64::NAN;
 
@@ -44,7 +45,7 @@ fn queries_and_fixed_base_dynamics_match_the_rust_api() {
         assert_eq!(sa_model_frame_count(model, &mut frames), SA_OK);
     }
     assert_eq!((nq, nv, floating), (7, 7, 0));
-    let rust = Model::from_urdf_file(SAT7, Base::Fixed).unwrap();
+    let rust = sat7(Base::Fixed);
     assert_eq!(frames, rust.frames().len());
     assert_eq!(hand(model), rust.frame_id("hand").unwrap().0);
 
@@ -112,7 +113,7 @@ fn free_flying_and_ime_match_the_rust_api() {
         );
         assert_eq!(rc, SA_OK, "{}", last_error());
     }
-    let rust = Model::from_urdf_file(SAT7, Base::Floating).unwrap();
+    let rust = sat7(Base::Floating);
     let mut d = rust.data();
     let p = Payload::new(payload.mass, payload.com.into(), nalgebra::Matrix3::from_column_slice(&payload.inertia)).unwrap();
     // sa_payload_spatial_inertia: W of the payload as given, hand axes about the hand origin.
@@ -249,7 +250,7 @@ fn c_semi_axes(model: *const sa_model, data: *mut sa_data, q: &[f64; 7], payload
 #[test]
 fn hand_frame_payload_is_rotated_at_each_posture() {
     let (model, data) = load(1);
-    let rust = Model::from_urdf_file(SAT7, Base::Floating).unwrap();
+    let rust = sat7(Base::Floating);
     let frame = rust.frame_id("hand").unwrap();
     let mut d = rust.data();
     let mut ws = ImeWorkspace::new(&rust, &Task::new(frame)).unwrap();
@@ -285,7 +286,7 @@ fn hand_frame_payload_is_rotated_at_each_posture() {
 #[test]
 fn hand_frame_payload_ime_is_the_ime_of_the_rotated_w() {
     let (model, data) = load(1);
-    let rust = Model::from_urdf_file(SAT7, Base::Floating).unwrap();
+    let rust = sat7(Base::Floating);
     let frame = rust.frame_id("hand").unwrap();
     let mut d = rust.data();
     let mut ws = ImeWorkspace::new(&rust, &Task::new(frame)).unwrap();
@@ -304,7 +305,7 @@ fn hand_frame_payload_ime_is_the_ime_of_the_rotated_w() {
 #[test]
 fn loading_errors() {
     let mut model: *mut sa_model = ptr::NonNull::dangling().as_ptr();
-    let path = CString::new(SAT7).unwrap();
+    let path = CString::new(SAT7_URDF).unwrap();
     let missing = CString::new("/nonexistent/robot.urdf").unwrap();
     let junk = CString::new("<robot name='x'><link name=").unwrap();
     // SAFETY: every pointer NULL or valid.
@@ -328,7 +329,7 @@ fn loading_errors() {
         sa_data_free(ptr::null_mut());
     }
     // A URDF string loads like the file.
-    let xml = CString::new(std::fs::read_to_string(SAT7).unwrap()).unwrap();
+    let xml = CString::new(std::fs::read_to_string(SAT7_URDF).unwrap()).unwrap();
     // SAFETY: valid string and out pointer.
     unsafe {
         assert_eq!(sa_model_from_urdf_string(xml.as_ptr(), 1, &mut model), SA_OK);
@@ -491,7 +492,7 @@ fn free_flying_errors() {
 #[test]
 fn data_of_a_same_size_model_is_refused() {
     let (model, data) = load(1);
-    let heavy_xml = std::fs::read_to_string(SAT7).unwrap().replace("<mass value=\"10.0\"", "<mass value=\"40.0\"");
+    let heavy_xml = std::fs::read_to_string(SAT7_URDF).unwrap().replace("<mass value=\"10.0\"", "<mass value=\"40.0\"");
     let xml = CString::new(heavy_xml).unwrap();
     let mut heavy = ptr::null_mut();
     let q = POSTURE_A;

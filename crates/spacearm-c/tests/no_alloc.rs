@@ -3,45 +3,14 @@
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::ptr;
 
 use common::*;
 use spacearm_c::*;
-
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-// SAFETY: forwards to the system allocator; the counter has no destructor and never allocates.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        // SAFETY: forwarded.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        // SAFETY: forwarded.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use spacearm_testutil::{CountingAllocator, count};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations_in(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.with(Cell::get);
-    f();
-    ALLOCATIONS.with(Cell::get) - before
-}
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn dynamics_calls_do_not_allocate() {
@@ -58,7 +27,7 @@ fn dynamics_calls_do_not_allocate() {
         let (mut w, mut w_point) = ([0.0; 36], [0.0; 36]);
         let payload = cube_payload(100.0);
         let point = sa_payload { mass: 5.0, com: [0.0; 3], inertia: [0.0; 9] };
-        let n = allocations_in(|| {
+        let n = count(|| {
             // SAFETY: live handles, buffers of the documented sizes.
             unsafe {
                 assert_eq!(sa_crba(model, data, q.as_ptr(), 7, m.as_mut_ptr(), nv * nv), SA_OK);
@@ -101,14 +70,14 @@ fn dynamics_calls_do_not_allocate() {
             };
             assert_eq!(ime(&mut semi, &mut axes, &mut len), SA_OK);
             let first = semi;
-            let n = allocations_in(|| assert_eq!(ime(&mut semi, &mut axes, &mut len), SA_OK));
+            let n = count(|| assert_eq!(ime(&mut semi, &mut axes, &mut len), SA_OK));
             assert_eq!(n, 0, "{n} allocations in a repeated sa_free_flying_ime");
             assert_eq!(semi, first);
             assert!((len - 41.062).abs() < 1e-3, "IME along +x at posture A: {len}");
         }
         // The counter works: a failing call allocates its message.
         // SAFETY: live handles; the wrong length is rejected before any access.
-        let failing = allocations_in(|| assert_eq!(unsafe { sa_crba(model, data, q.as_ptr(), 6, m.as_mut_ptr(), nv * nv) }, SA_ERR_ARGUMENT));
+        let failing = count(|| assert_eq!(unsafe { sa_crba(model, data, q.as_ptr(), 6, m.as_mut_ptr(), nv * nv) }, SA_ERR_ARGUMENT));
         assert!(failing > 0);
         free(model, data);
     }

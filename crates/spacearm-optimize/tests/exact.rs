@@ -5,36 +5,20 @@
 
 use nalgebra::{DMatrix, DVector};
 use spacearm_optimize::{InnerStatus, TorqueCost, TorqueProblem, TorqueSolution, solve, solve_clarabel};
+use spacearm_testutil::Rng;
 
 const COSTS: [TorqueCost; 3] = [TorqueCost::SumAbs, TorqueCost::MaxRatio, TorqueCost::WeightedSquares];
 
-/// SplitMix64 in [−1, 1).
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        2.0 * (((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64) - 1.0
-    }
-
-    fn matrix(&mut self, r: usize, c: usize) -> DMatrix<f64> {
-        DMatrix::from_fn(r, c, |_, _| self.next())
-    }
-}
-
 /// A random problem: `H = MᵀM + I/2`, limits scaled by `tightness` around the torque scale.
 fn random_problem(rng: &mut Rng, tightness: f64) -> TorqueProblem {
-    let mh = rng.matrix(7, 7);
+    let mh = rng.signed_matrix(7, 7);
     let h = mh.transpose() * &mh + DMatrix::identity(7, 7) * 0.5;
-    let limits = DVector::from_fn(7, |_, _| tightness * (1.5 + rng.next()));
+    let limits = DVector::from_fn(7, |_, _| tightness * (1.5 + rng.signed()));
     TorqueProblem {
-        a: rng.matrix(6, 7),
-        b: DVector::from_fn(6, |_, _| rng.next()),
+        a: rng.signed_matrix(6, 7),
+        b: DVector::from_fn(6, |_, _| rng.signed()),
         h,
-        tau0: DVector::from_fn(7, |_, _| 2.0 * rng.next()),
+        tau0: DVector::from_fn(7, |_, _| 2.0 * rng.signed()),
         limits,
         base_accel: None,
     }
@@ -47,8 +31,8 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 /// `c*(τ₀ + δ) ≥ c*(τ₀) + wᵀδ` for random `δ` (and both sides finite where `c*` is).
 fn check_subgradient(p: &TorqueProblem, cost: TorqueCost, s: &TorqueSolution, rng: &mut Rng) {
     for _ in 0..20 {
-        let scale = 1e-3 * (1.0 + p.tau0.amax()) * (1.0 + 10.0 * rng.next().abs());
-        let delta = DVector::from_fn(7, |_, _| scale * rng.next());
+        let scale = 1e-3 * (1.0 + p.tau0.amax()) * (1.0 + 10.0 * rng.signed().abs());
+        let delta = DVector::from_fn(7, |_, _| scale * rng.signed());
         let moved = TorqueProblem { tau0: &p.tau0 + &delta, ..p.clone() };
         let c = solve(&moved, cost).unwrap().cost;
         let lin = s.cost + DVector::from_column_slice(&s.d_cost_d_tau0).dot(&delta);

@@ -6,14 +6,10 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
 use spacearm_dynamics::{ModelData, Payload, aba, crba, frame_jacobian, frame_placement, free_flying, q_star, rnea};
 use spacearm_model::{Base, InertialSpec, JointSpec, LinkSpec, Model};
 use spacearm_optimize::{HandTask, InnerStatus, OptimizeError, TorqueCost, TorqueProblem, solve, torque_problem};
+use spacearm_testutil::sat7;
 
-const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/models/sat7.urdf");
 const A: [f64; 7] = [0.0, -2.3, 0.0, 2.3, 0.0, 0.0, 0.0];
 const GENERIC: [f64; 7] = [0.2, -1.1, 0.4, 1.3, -0.5, 0.7, 0.3];
-
-fn sat7(base: Base) -> Model {
-    Model::from_urdf_file(URDF, base).unwrap()
-}
 
 fn payload(mass: f64) -> Payload {
     Payload::new(mass, Vector3::new(0.0, 0.0, 0.25), Matrix3::from_diagonal_element(mass * 0.25 / 6.0)).unwrap()

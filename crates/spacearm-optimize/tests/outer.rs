@@ -10,8 +10,8 @@ use spacearm_optimize::{
     Capture, CaptureObjective, Constraints, Deceleration, HandPose, HandTask, MultiStart, Options, Status, TorqueCost, optimize_capture, optimize_release,
     random_start, solve, torque_problem,
 };
+use spacearm_testutil::sat7;
 
-const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/models/sat7.urdf");
 const A: [f64; 7] = [0.0, -2.3, 0.0, 2.3, 0.0, 0.0, 0.0];
 const B: [f64; 7] = [0.0, 0.0, 0.0, -2.3, 0.0, 2.3, 0.0];
 
@@ -87,10 +87,6 @@ fn optimize_release_axes(
     spacearm_optimize::release::optimize_release_on_axes(model, frame, payload, accel, axes, cost, opts, None).unwrap()
 }
 
-fn sat7() -> Model {
-    Model::from_urdf_file(URDF, Base::Floating).unwrap()
-}
-
 fn cube(mass: f64) -> Payload {
     Payload::new(mass, Vector3::new(0.0, 0.0, 0.25), Matrix3::from_diagonal_element(mass * 0.25 / 6.0)).unwrap()
 }
@@ -99,7 +95,7 @@ const PUSH: [f64; 6] = [0.1, 0.0, 0.0, 0.0, 0.0, 0.0];
 
 #[test]
 fn satellite_beats_random_postures_and_the_papers_postures() {
-    let model = sat7();
+    let model = sat7(Base::Floating);
     let hand = model.frame_id("hand").unwrap();
     let mut data = model.data();
     let (lb, ub) = spacearm_optimize::joint_bounds(&model);
@@ -129,7 +125,7 @@ fn satellite_beats_random_postures_and_the_papers_postures() {
 
 #[test]
 fn runs_are_reproducible_whatever_the_thread_count() {
-    let model = sat7();
+    let model = sat7(Base::Floating);
     let hand = model.frame_id("hand").unwrap();
     let opts = Options { multistart: MultiStart { starts: 6, seed: 42, ..Default::default() }, ..Default::default() };
     let run = |threads: usize| {
@@ -145,7 +141,7 @@ fn runs_are_reproducible_whatever_the_thread_count() {
 
 #[test]
 fn infeasible_release_is_reported_not_returned_as_optimal() {
-    let model = sat7();
+    let model = sat7(Base::Floating);
     let hand = model.frame_id("hand").unwrap();
     // 1000 kg at 5 m/s² needs 5 kN at the hand: far beyond 100 N·m joints anywhere.
     let opts = Options { multistart: MultiStart { starts: 3, seed: 1, ..Default::default() }, ..Default::default() };
@@ -156,7 +152,7 @@ fn infeasible_release_is_reported_not_returned_as_optimal() {
 
 #[test]
 fn capture_reaches_the_grasp_pose_and_every_objective_is_honest() {
-    let model = sat7();
+    let model = sat7(Base::Floating);
     let hand = model.frame_id("hand").unwrap();
     let mut data = model.data();
     // The grasp pose: where posture A puts the hand, pointing +x; the target comes in along −x.
@@ -191,7 +187,7 @@ fn capture_reaches_the_grasp_pose_and_every_objective_is_honest() {
 
 #[test]
 fn bad_input_is_an_error() {
-    let model = sat7();
+    let model = sat7(Base::Floating);
     let hand = model.frame_id("hand").unwrap();
     let o = Options::default();
     assert!(optimize_release(&model, hand, &cube(1.0), [f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0], TorqueCost::SumAbs, &o, None).is_err());

@@ -11,7 +11,11 @@
 //! #[global_allocator]
 //! static GLOBAL: CountingAllocator = CountingAllocator;
 //!
-//! assert_eq!(count(|| { let _ = 1 + 1; }), 0);
+//! #[test]
+//! fn the_hot_path_does_not_allocate() {
+//!     let mut out = [0.0; 3];
+//!     assert_eq!(count(|| out.fill(1.0)), 0);
+//! }
 //! ```
 //!
 //! Without it the counters stay at zero.

@@ -16,6 +16,8 @@
 //! differently they are kept side by side under distinct names ([`Rng::unit_vec3`] and
 //! [`Rng::unit_vector3`]; [`random_tree`] and [`random_tree_description`]).
 
+#![warn(missing_docs)]
+
 pub mod alloc;
 pub mod models;
 pub mod rng;

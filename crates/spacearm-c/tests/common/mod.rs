@@ -5,8 +5,8 @@ use std::ffi::{CStr, CString};
 use std::ptr;
 
 use spacearm_c::*;
+use spacearm_testutil::SAT7_URDF;
 
-pub const SAT7: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/models/sat7.urdf");
 pub const POSTURE_A: [f64; 7] = [0.0, -2.3, 0.0, 2.3, 0.0, 0.0, 0.0];
 
 pub fn last_error() -> String {
@@ -16,7 +16,7 @@ pub fn last_error() -> String {
 
 /// sat7 loaded through the C ABI, floating (1) or fixed (0), and a data for it.
 pub fn load(floating: i32) -> (*mut sa_model, *mut sa_data) {
-    let path = CString::new(SAT7).unwrap();
+    let path = CString::new(SAT7_URDF).unwrap();
     let mut model = ptr::null_mut();
     // SAFETY: valid string and out pointer.
     assert_eq!(unsafe { sa_model_from_urdf_file(path.as_ptr(), floating, &mut model) }, SA_OK, "{}", last_error());
