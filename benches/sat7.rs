@@ -8,7 +8,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use spacearm::capability::{ImeVariant, Task, TorqueLimits};
 use spacearm::dynamics::{Payload, aba, crba, frame_jacobian, rnea};
 use spacearm::prelude::*;
-use spacearm::studies::release::{SAT7_POSTURE_A, payload_in_hand};
+use spacearm::studies::release::payload_in_hand;
 
 const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/models/sat7.urdf");
 
@@ -35,9 +35,9 @@ fn bench(c: &mut Criterion) {
     let hand = model.frame_id("hand").unwrap();
     // J*, H* (and R_h, K, M_c with them): one CRBA plus the Schur complement.
     c.bench_function("jstar_hstar/sat7", |b| b.iter(|| spacearm::dynamics::jstar_hstar(&model, &mut data, black_box(&q), hand).unwrap().j_star[(0, 0)]));
-    // The whole free-flying IME with the 100 kg payload: J*, H*, W·S, Q*, the ellipsoid and its SVD.
-    let r = spacearm::dynamics::frame_placement(&model, &mut data, &SAT7_POSTURE_A, hand).unwrap().rot;
-    let payload: Payload = payload_in_hand(100.0).unwrap().in_world(&r).unwrap();
+    // The whole free-flying IME with the 100 kg payload (hand frame, SPEC §4.3): J*, H*, W·S, Q*,
+    // the ellipsoid and its SVD.
+    let payload: Payload = payload_in_hand(100.0).unwrap();
     let task = Task::new(hand).torque_limits(TorqueLimits::FromModel);
     let mut ws = spacearm::capability::ImeWorkspace::new(&model, &task).unwrap();
     c.bench_function("ime/sat7", |b| b.iter(|| ws.ime(&model, &mut data, black_box(&q), &payload, ImeVariant::Paper).unwrap().semi_axes()[0]));
