@@ -13,7 +13,9 @@ use spacearm_dynamics::{Data, FreeFlying, Payload, free_flying};
 use spacearm_model::Model;
 
 use crate::ellipsoid::Ellipsoid;
-use crate::error::{CapabilityError, Result};
+#[cfg(doc)]
+use crate::error::CapabilityError;
+use crate::error::Result;
 use crate::model_task::{Task, torque_limits};
 use crate::task::TaskAxes;
 use crate::terms::ImeTerms;
@@ -43,29 +45,10 @@ fn terms_from(ff: &FreeFlying, task: &Task, limits: DVector<f64>) -> Result<ImeT
 /// give `ws` itself. The pseudo-inverse drops eigenvalues of `ws_nn` below
 /// [`PAYLOAD_RANK_RTOL`] × the largest of `ws` (a point mass on a force task: `ws_nn = 0`).
 pub fn effective_payload_on_axes(ws: &Matrix6<f64>, axes: &TaskAxes) -> Result<DMatrix<f64>> {
-    let t = axes.indices();
-    let n: Vec<usize> = (0..6).filter(|i| !t.contains(i)).collect();
-    let full = DMatrix::from_column_slice(6, 6, ws.as_slice());
-    let block = |r: &[usize], c: &[usize]| DMatrix::from_fn(r.len(), c.len(), |i, j| full[(r[i], c[j])]);
-    let tt = block(&t, &t);
-    if n.is_empty() {
-        return Ok(tt);
-    }
-    let scale = ws.symmetric_eigenvalues().amax();
-    let eig = block(&n, &n).symmetric_eigen();
-    let mut nn_pinv = DMatrix::zeros(n.len(), n.len());
-    for k in 0..n.len() {
-        let l = eig.eigenvalues[k];
-        if l > PAYLOAD_RANK_RTOL * scale {
-            let v = eig.eigenvectors.column(k);
-            nn_pinv += v * v.transpose() / l;
-        }
-    }
-    let tn = block(&t, &n);
-    let mut schur = &tt - &tn * nn_pinv * tn.transpose();
-    let sym = 0.5 * (&schur + schur.transpose());
-    schur.copy_from(&sym);
-    if schur.iter().all(|x| x.is_finite()) { Ok(schur) } else { Err(CapabilityError::Numerical { what: "the effective payload on the task axes" }) }
+    // The fixed-size kernel; its leading M × M block is the result.
+    let (_, m) = crate::payload_axes::axes_of(axes, true);
+    let mp = crate::payload_axes::effective_payload_on_axes_into(ws, axes)?;
+    Ok(DMatrix::from_fn(m, m, |i, j| mp[(i, j)]))
 }
 
 /// The free-flying IME (SPEC §4.5): wrenches `F_h` the hand can exert on `payload` from rest in

@@ -84,7 +84,6 @@ pub mod mfe;
 pub mod model_task;
 mod operational_space;
 mod payload_axes;
-mod small_linalg;
 pub mod task;
 pub mod terms;
 mod validate;

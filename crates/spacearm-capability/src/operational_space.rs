@@ -1,11 +1,13 @@
 //! `M J† = Jᵀ Λ` with the inertia-weighted right inverse of Eq. 11, `Λ = (J M⁻¹ Jᵀ)⁻¹` the
-//! operational-space inertia (Khatib), without forming `M⁻¹`, `Λ⁻¹` or `Λ`.
+//! operational-space inertia (Khatib), without forming `M⁻¹` or `Λ⁻¹`.
 //!
-//! With `M = L_M L_Mᵀ` (Cholesky) and `G = L_M⁻¹ Jᵀ = U Σ Vᵀ` (thin SVD, N×M), `Λ⁻¹ = GᵀG`, so
-//! `Λ = V Σ⁻² Vᵀ` and `Jᵀ Λ = L_M G Λ = L_M U Σ⁻¹ Vᵀ`. Working on `G` keeps the condition number
-//! at `κ(J)·κ(M)^½` instead of squaring it, and its singular values give the rank test.
+//! With `M = L_M L_Mᵀ` (Cholesky) and `G = L_M⁻¹ Jᵀ` (N×M), `Λ⁻¹ = GᵀG`: `Λ` comes from the one
+//! kernel [`spacearm_dynamics::opspace::lambda_from_g`] that the fast path
+//! ([`crate::ImeWorkspace`]) and `spacearm_dynamics::operational_space_inertia` use too, whose
+//! rank test is on the singular values of `G` (condition number `κ(J)·κ(M)^½`, not squared).
 
 use nalgebra::DMatrix;
+use spacearm_dynamics::opspace::{LambdaError, SINGULAR_TASK_RTOL, lambda_from_g};
 
 use crate::error::{CapabilityError, Result};
 use crate::terms::CheckedTerms;
@@ -14,8 +16,8 @@ use crate::validate;
 /// Relative tolerance of the full-row-rank test on `J`: the Jacobian counts as singular when
 /// `σ_min(L_M⁻¹Jᵀ) ≤ SINGULAR_JACOBIAN_RTOL · σ_max(L_M⁻¹Jᵀ)` (`M = L_M L_Mᵀ`), i.e. when
 /// `J M⁻¹ Jᵀ` has a condition number above 10²⁰. The test is scale-dependent when the task mixes
-/// linear and angular rows (m vs rad).
-pub const SINGULAR_JACOBIAN_RTOL: f64 = 1e-10;
+/// linear and angular rows (m vs rad). The dynamics crate's [`SINGULAR_TASK_RTOL`].
+pub const SINGULAR_JACOBIAN_RTOL: f64 = SINGULAR_TASK_RTOL;
 
 /// Operational-space quantities of the arm at one posture.
 pub(crate) struct OperationalSpace {
@@ -26,28 +28,30 @@ pub(crate) struct OperationalSpace {
 }
 
 impl OperationalSpace {
-    /// Errors with [`CapabilityError::SingularJacobian`] unless `J` has full row rank.
+    /// Errors with [`CapabilityError::SingularJacobian`] unless `J` has full row rank, and with
+    /// [`CapabilityError::Shape`] for more than 6 task axes.
     pub fn new(checked: &CheckedTerms<'_>) -> Result<Self> {
         let j = &checked.terms.jacobian;
-        let task_dim = j.nrows();
+        let (task_dim, n) = j.shape();
+        if task_dim > 6 {
+            return Err(CapabilityError::Shape {
+                argument: "jacobian",
+                found: format!("{task_dim}×{n}"),
+                expected: "M×N with at most M = 6 task axes (rows of [vx vy vz wx wy wz])".to_owned(),
+            });
+        }
         let l_m = checked.mass_chol.l();
         let jt = j.transpose();
         let g = l_m.solve_lower_triangular(&jt).ok_or(CapabilityError::NotPositiveDefinite { argument: "mass_matrix" })?;
-        let svd = validate::svd("the SVD of L_M⁻¹Jᵀ", g, true, true)?;
-        let sigma = &svd.singular_values; // descending, length min(N, M)
-        let tol = SINGULAR_JACOBIAN_RTOL * sigma[0];
-        let rank = sigma.iter().filter(|&&s| s > tol).count();
-        if rank < task_dim {
-            return Err(CapabilityError::SingularJacobian { rank, task_dim });
-        }
-        let (Some(u), Some(v_t)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
-            return Err(CapabilityError::Numerical { what: "the SVD of L_M⁻¹Jᵀ" });
-        };
-        let mut u_sigma_inv = u.clone();
-        for (i, mut col) in u_sigma_inv.column_iter_mut().enumerate() {
-            col /= sigma[i];
-        }
-        let jt_lambda = l_m * u_sigma_inv * v_t;
+        validate::finite_result("L_M⁻¹Jᵀ", g.iter())?;
+        let mut scratch = DMatrix::zeros(n, task_dim);
+        let lambda = lambda_from_g(g.as_slice(), n, task_dim, scratch.as_mut_slice(), SINGULAR_JACOBIAN_RTOL).map_err(|e| match e {
+            LambdaError::Rank { rank, .. } => CapabilityError::SingularJacobian { rank, task_dim },
+            LambdaError::Numerical(what) => CapabilityError::Numerical { what },
+            LambdaError::Shape => CapabilityError::Numerical { what: "Λ" },
+        })?;
+        let lambda = DMatrix::from_fn(task_dim, task_dim, |r, c| lambda[(r, c)]);
+        let jt_lambda = &jt * lambda;
         let minv_jt = checked.mass_chol.solve(&jt);
         validate::finite_result("Jᵀ Λ", jt_lambda.iter())?;
         validate::finite_result("M⁻¹ Jᵀ", minv_jt.iter())?;

@@ -1,15 +1,15 @@
-//! The payload on a subset of the task axes, fixed size: the Schur complement of
-//! [`crate::free_flying::effective_payload_on_axes`] without allocating.
+//! The payload on a subset of the task axes, fixed size: the Schur complement that
+//! [`crate::free_flying::effective_payload_on_axes`] returns as a `DMatrix`, without allocating.
 
 use nalgebra::Matrix6;
-use spacearm_dynamics::linalg::cholesky_in_place;
+use spacearm_dynamics::linalg::{all_finite, cholesky_in_place, lower_inverse};
 
 use crate::error::{CapabilityError, Result};
 use crate::free_flying::PAYLOAD_RANK_RTOL;
 use crate::task::TaskAxes;
 
-/// `M_p = ws_tt − ws_tn ws_nn⁺ ws_nt` on `axes` (the leading `M × M` block of the result), as
-/// [`crate::free_flying::effective_payload_on_axes`]: `((W·S)⁻¹)_tt⁻¹` when `ws_nn` is well
+/// `M_p = ws_tt − ws_tn ws_nn⁺ ws_nt` on `axes` (the leading `M × M` block of the result; SPEC
+/// §4.5), what [`crate::free_flying::effective_payload_on_axes`] returns: `((W·S)⁻¹)_tt⁻¹` when `ws_nn` is well
 /// inside [`PAYLOAD_RANK_RTOL`] of being singular (one Cholesky: `ws_tt − YᵀY`,
 /// `Y = L⁻¹ ws_nt`), else through its eigenvalues.
 pub fn effective_payload_on_axes_into(ws: &Matrix6<f64>, axes: &TaskAxes) -> Result<Matrix6<f64>> {
@@ -71,7 +71,7 @@ pub fn effective_payload_on_axes_into(ws: &Matrix6<f64>, axes: &TaskAxes) -> Res
             }
         }
     }
-    if out.iter().all(|x| x.is_finite()) { Ok(out) } else { Err(CapabilityError::Numerical { what: "the effective payload on the task axes" }) }
+    if all_finite(out.as_slice()) { Ok(out) } else { Err(CapabilityError::Numerical { what: "the effective payload on the task axes" }) }
 }
 
 /// Selected (or, `selected = false`, the other) axes of `axes`, ascending, and their count.
@@ -93,14 +93,7 @@ pub(crate) fn axes_of(axes: &TaskAxes, selected: bool) -> ([usize; 6], usize) {
 fn well_conditioned_factor(nn: &Matrix6<f64>, k: usize, ws: &Matrix6<f64>) -> Option<Matrix6<f64>> {
     let mut l = *nn;
     cholesky_in_place(&mut l, k).ok()?;
-    let mut inv = Matrix6::zeros();
-    for c in 0..k {
-        inv[(c, c)] = 1.0 / l[(c, c)];
-        for i in c + 1..k {
-            let s: f64 = (c..i).map(|j| l[(i, j)] * inv[(j, c)]).sum();
-            inv[(i, c)] = -s / l[(i, i)];
-        }
-    }
+    let inv = lower_inverse(&l, k);
     let norm_sq: f64 = (0..k).map(|c| (c..k).map(|i| inv[(i, c)] * inv[(i, c)]).sum::<f64>()).sum();
     let trace = ws.trace();
     (norm_sq.is_finite() && 1.0 / norm_sq > 2.0 * PAYLOAD_RANK_RTOL * trace).then_some(inv)

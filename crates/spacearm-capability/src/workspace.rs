@@ -13,7 +13,11 @@
 //! At rest in orbit the bias is zero, so the center is 0 and the set is never empty.
 
 use nalgebra::{DMatrix, DVector, Matrix6};
-use spacearm_dynamics::linalg::cholesky_in_place;
+use spacearm_dynamics::linalg::{
+    Pivot, all_finite, apply_qt, cholesky, cholesky_in_place, cholesky_solve, descending, frobenius, gram, gram_accurate, gram_factor, householder_qr,
+    householder_qr_pivoted, lower_solve, pivoted_cholesky, right_singular, upper_inverse, upper_solve,
+};
+use spacearm_dynamics::opspace::{LambdaError, lambda_from_g};
 use spacearm_dynamics::{Data, JStarHStar, Payload, effective_payload_of, free_flying_terms, jstar_hstar, rotate_spatial};
 use spacearm_model::Model;
 
@@ -22,10 +26,6 @@ use crate::error::{CapabilityError, Result};
 use crate::model_task::{Task, torque_limits};
 use crate::operational_space::SINGULAR_JACOBIAN_RTOL;
 use crate::payload_axes::{axes_of, effective_payload_on_axes_into};
-use crate::small_linalg::{
-    all_finite, apply_qt, cholesky_lower, descending, frobenius, gram, gram_accurate, householder_qr, householder_qr_pivoted, jacobi_svd, lower_solve,
-    pivoted_cholesky, right_singular, upper_inverse, upper_solve,
-};
 use crate::validate;
 use crate::variant::ImeVariant;
 
@@ -181,7 +181,8 @@ impl ImeWorkspace {
         h_chol.copy_from_slice(hs);
         let scale = hs.iter().fold(0.0f64, |a, x| a.max(x.abs()));
         let not_pd = CapabilityError::NotPositiveDefinite { argument: "mass_matrix" };
-        cholesky_lower(h_chol, n, &mut self.h_inv).map_err(|_| not_pd.clone())?;
+        let h_inv = &mut self.h_inv;
+        cholesky(h_chol, n, n, 0.0, |j, r| h_inv[j] = r).map_err(|_| not_pd.clone())?;
         let h_chol = self.h_chol.as_slice();
         if !min_pivot_ok((0..n).map(|i| h_chol[i * n + i]), scale) {
             return Err(not_pd);
@@ -200,8 +201,12 @@ impl ImeWorkspace {
         };
         // G = L_H⁻¹ J*ᵀ; Λ*⁻¹ = GᵀG = R_Gᵀ R_G.
         self.g.as_mut_slice().copy_from_slice(self.jt.as_slice());
-        lower_solve(self.h_chol.as_slice(), &self.h_inv, n, self.g.as_mut_slice());
-        let lambda = self.lambda(n, m)?;
+        lower_solve(self.h_chol.as_slice(), n, &self.h_inv, n, self.g.as_mut_slice(), n);
+        let lambda = lambda_from_g(self.g.as_slice(), n, m, self.scratch.as_mut_slice(), SINGULAR_JACOBIAN_RTOL).map_err(|e| match e {
+            LambdaError::Rank { rank, .. } => CapabilityError::SingularJacobian { rank, task_dim: m },
+            LambdaError::Numerical(what) => CapabilityError::Numerical { what },
+            LambdaError::Shape => CapabilityError::Numerical { what: "Λ" },
+        })?;
         // Eq. 35: Q* = J*ᵀ (I + Λ* M_p⁻¹) (row i of Λ* M_p⁻¹ = M_p⁻¹ Λ*[:, i], both symmetric); the
         // DME takes Q = J*ᵀ Λ*.
         let mut c = lambda;
@@ -216,7 +221,7 @@ impl ImeWorkspace {
                     for (k, xk) in x.iter_mut().enumerate().take(m) {
                         *xk = lambda[(k, i)];
                     }
-                    chol_solve6(l, &inv, m, &mut x);
+                    cholesky_solve(l.as_slice(), 6, &inv[..m], m, &mut x[..m], m);
                     for k in 0..m {
                         c[(i, k)] = x[k] + if i == k { 1.0 } else { 0.0 };
                     }
@@ -290,43 +295,6 @@ impl ImeWorkspace {
         Ok(&self.out)
     }
 
-    /// `Λ* = (GᵀG)⁻¹ = R_G⁻¹ R_G⁻ᵀ` (leading M×M) after the full-row-rank test of
-    /// [`crate::SINGULAR_JACOBIAN_RTOL`] on `σ(G) = σ(R_G)`: decided by the bound
-    /// `κ(R_G) ≤ ‖R_G‖_F ‖R_G⁻¹‖_F` when that is small, else by the singular values.
-    fn lambda(&mut self, n: usize, m: usize) -> Result<Matrix6<f64>> {
-        // GᵀG = RᵀR by Cholesky when that keeps the accuracy (then κ(G) ≤ a few hundred: full rank).
-        if let Some(r) = gram_factor(self.g.as_slice(), n, m) {
-            let r_inv = upper_inverse(&r, m);
-            if gram_accurate(frobenius(&r, m) * frobenius(&r_inv, m), n, m) {
-                return lambda_of(&r_inv, m);
-            }
-        }
-        let r = if n >= m {
-            self.scratch.as_mut_slice().copy_from_slice(self.g.as_slice());
-            let mut tau = [0.0; 6];
-            householder_qr(self.scratch.as_mut_slice(), n, m, &mut tau)
-        } else {
-            let mut r = Matrix6::zeros(); // G padded with zero rows: σ(G) and zeros
-            for i in 0..n {
-                for j in 0..m {
-                    r[(i, j)] = self.g[(i, j)];
-                }
-            }
-            r
-        };
-        let r_inv = upper_inverse(&r, m);
-        let bound = frobenius(&r, m) * frobenius(&r_inv, m);
-        if n < m || !(bound.is_finite() && bound * SINGULAR_JACOBIAN_RTOL < 1.0) {
-            let (sigma, _) = jacobi_svd(&r, m).ok_or(CapabilityError::Numerical { what: "the SVD of L_M⁻¹Jᵀ" })?;
-            let tol = SINGULAR_JACOBIAN_RTOL * sigma[..m].iter().copied().fold(0.0, f64::max);
-            let rank = sigma[..m].iter().filter(|&&s| s > tol).count();
-            if rank < m {
-                return Err(CapabilityError::SingularJacobian { rank, task_dim: m });
-            }
-        }
-        lambda_of(&r_inv, m)
-    }
-
     /// Eq. 13: `w = ∏ σᵢ(Q) = |det R_Q|` (n ≥ m here: the rank test passed), `R_Q` by Cholesky
     /// of `QᵀQ` when `κ(Q)` allows (at most `kappa_q`, else bounded from `R_Q`), else by
     /// Householder QR.
@@ -353,7 +321,7 @@ impl ImeWorkspace {
         if n < m {
             return None;
         }
-        let r = pivoted_cholesky(&gram(self.a.as_slice(), n, m), m, perm)?;
+        let r = pivoted_cholesky(&gram(self.a.as_slice(), n, m), m, perm).ok()?;
         let (sigma, w) = right_singular(&r, m)?;
         let (lo, hi) = sigma[..m].iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
         gram_accurate(hi / lo, n, m).then_some((sigma, w))
@@ -364,7 +332,7 @@ impl ImeWorkspace {
         // H*⁻¹ J*ᵀ = L_H⁻ᵀ G.
         let d = self.scratch.as_mut_slice();
         d.copy_from_slice(self.g.as_slice());
-        upper_solve(self.h_chol.as_slice(), &self.h_inv, n, d);
+        upper_solve(self.h_chol.as_slice(), n, &self.h_inv, n, d, n);
         for col in d.chunks_exact_mut(n) {
             for (x, l) in col.iter_mut().zip(self.limits.iter()) {
                 *x *= l;
@@ -405,36 +373,6 @@ fn task_block(x: &Matrix6<f64>, t: &[usize; 6], m: usize) -> Option<Matrix6<f64>
     all_finite(out.as_slice()).then_some(out)
 }
 
-/// `Λ = R⁻¹ R⁻ᵀ` (leading `m × m`) from `R⁻¹`.
-fn lambda_of(r_inv: &Matrix6<f64>, m: usize) -> Result<Matrix6<f64>> {
-    let mut lambda = Matrix6::zeros();
-    for i in 0..m {
-        for j in i..m {
-            let x: f64 = (j..m).map(|k| r_inv[(i, k)] * r_inv[(j, k)]).sum();
-            lambda[(i, j)] = x;
-            lambda[(j, i)] = x;
-        }
-    }
-    if all_finite(lambda.as_slice()) { Ok(lambda) } else { Err(CapabilityError::Numerical { what: "Λ" }) }
-}
-
-/// `R` (upper, leading `m × m`) with `AᵀA = RᵀR` for the `n × m` column-major `a` (`n ≥ m`), or
-/// `None` when the Cholesky fails.
-fn gram_factor(a: &[f64], n: usize, m: usize) -> Option<Matrix6<f64>> {
-    if n < m {
-        return None;
-    }
-    let mut l = gram(a, n, m);
-    cholesky_in_place(&mut l, m).ok()?;
-    let mut r = Matrix6::zeros();
-    for j in 0..m {
-        for i in 0..=j {
-            r[(i, j)] = l[(j, i)];
-        }
-    }
-    Some(r)
-}
-
 /// Errors on the first non-finite entry (`transposed`: `x` holds `Jᵀ`, report `J`'s position).
 fn finite(argument: &'static str, x: &DMatrix<f64>, transposed: bool) -> Result<()> {
     for c in 0..x.ncols() {
@@ -450,13 +388,13 @@ fn finite(argument: &'static str, x: &DMatrix<f64>, transposed: bool) -> Result<
 }
 
 /// Cholesky in place with the acceptance test of `validate::spd`: every pivot² > ε · `scale`.
-fn spd_factor<R: nalgebra::Dim, C: nalgebra::Dim, S: nalgebra::RawStorageMut<f64, R, C>>(
+fn spd_factor<R: nalgebra::Dim, C: nalgebra::Dim, S: nalgebra::RawStorageMut<f64, R, C> + nalgebra::IsContiguous>(
     a: &mut nalgebra::Matrix<f64, R, C, S>,
     n: usize,
     scale: f64,
     argument: &'static str,
 ) -> Result<()> {
-    cholesky_in_place(a, n).map_err(|_| CapabilityError::NotPositiveDefinite { argument })?;
+    cholesky_in_place(a, n).map_err(|_: Pivot| CapabilityError::NotPositiveDefinite { argument })?;
     if min_pivot_ok((0..n).map(|i| a[(i, i)]), scale) { Ok(()) } else { Err(CapabilityError::NotPositiveDefinite { argument }) }
 }
 
@@ -464,22 +402,4 @@ fn spd_factor<R: nalgebra::Dim, C: nalgebra::Dim, S: nalgebra::RawStorageMut<f64
 fn min_pivot_ok(pivots: impl Iterator<Item = f64>, scale: f64) -> bool {
     let min_pivot = pivots.fold(f64::INFINITY, f64::min);
     min_pivot > 0.0 && min_pivot * min_pivot > f64::EPSILON * scale
-}
-
-/// `x ← (L Lᵀ)⁻¹ x` for the leading `m × m` factor `l`, `inv` the reciprocals of its pivots.
-fn chol_solve6(l: &Matrix6<f64>, inv: &[f64; 6], m: usize, x: &mut [f64; 6]) {
-    for i in 0..m {
-        let mut s = x[i];
-        for k in 0..i {
-            s -= l[(i, k)] * x[k];
-        }
-        x[i] = s * inv[i];
-    }
-    for i in (0..m).rev() {
-        let mut s = x[i];
-        for k in i + 1..m {
-            s -= l[(k, i)] * x[k];
-        }
-        x[i] = s * inv[i];
-    }
 }

@@ -9,6 +9,7 @@ use spacearm_model::Model;
 use crate::data::Data;
 use crate::error::{DynamicsError, check_vector};
 use crate::kinematics::{check_q, update_poses, update_world_subspaces};
+use crate::linalg::solve_spd6;
 use crate::spatial::{Force, Motion};
 
 /// A pivot at or below this fraction of the largest diagonal entry of its inertia counts as
@@ -44,10 +45,10 @@ pub fn aba<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64], tau: &[f
     let a_grav = Motion::new(model.gravity(), Vector3::zeros());
     let a0 = if data.floating {
         let tau_b = base.act_force(&Force::from_vector(&Vector6::from_column_slice(&tau[..6])));
-        let a0 = Motion::from_vector(&solve_spd6(ia0, tau_b.to_vector() - pa0).map_err(|(pivot, value)| DynamicsError::NotPositiveDefinite {
+        let a0 = Motion::from_vector(&solve_spd6(ia0, tau_b.to_vector() - pa0, PIVOT_REL_TOL).map_err(|p| DynamicsError::NotPositiveDefinite {
             what: "the base articulated inertia IA₀ (6×6)",
-            pivot,
-            value,
+            pivot: p.index,
+            value: p.value,
             hint: "the robot as a whole has no mass or no rotational inertia about some axis (a massless base and subtree?)",
         })?);
         // The base-frame twist's derivative: base coordinates of the world spatial acceleration.
@@ -133,28 +134,4 @@ fn outward_accelerations(data: &mut Data, a0: &Motion) {
         data.qdd[nb + i] = qdd;
         data.o_a[i] = a_pre + data.o_s[i].scale(qdd);
     }
-}
-
-/// Solves `A x = b` for a symmetric positive definite 6×6 `A` by Cholesky. On failure returns
-/// the first pivot that is not positive (relative to the largest diagonal entry) and its value.
-fn solve_spd6(mut a: Matrix6<f64>, mut b: Vector6<f64>) -> Result<Vector6<f64>, (usize, f64)> {
-    let tol = PIVOT_REL_TOL * a.diagonal().amax();
-    for j in 0..6 {
-        let d = a[(j, j)] - (0..j).map(|k| a[(j, k)] * a[(j, k)]).sum::<f64>();
-        if !d.is_finite() || d <= tol {
-            return Err((j, d));
-        }
-        let l = d.sqrt();
-        a[(j, j)] = l;
-        for i in j + 1..6 {
-            a[(i, j)] = (a[(i, j)] - (0..j).map(|k| a[(i, k)] * a[(j, k)]).sum::<f64>()) / l;
-        }
-    }
-    for i in 0..6 {
-        b[i] = (b[i] - (0..i).map(|k| a[(i, k)] * b[k]).sum::<f64>()) / a[(i, i)];
-    }
-    for i in (0..6).rev() {
-        b[i] = (b[i] - (i + 1..6).map(|k| a[(k, i)] * b[k]).sum::<f64>()) / a[(i, i)];
-    }
-    Ok(b)
 }

@@ -8,6 +8,7 @@ use spacearm_model::Model;
 use crate::crba::crba;
 use crate::data::Data;
 use crate::error::DynamicsError;
+use crate::locked_inertia::LockedInertia;
 use crate::spatial::{Force, Se3};
 
 /// The whole robot (base and every link, links on fixed joints included) at one posture.
@@ -43,47 +44,23 @@ pub fn centroidal<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'
         return Err(DynamicsError::FixedBase { what: "centroidal quantities" });
     }
     crba(model, data, q)?;
-    fill_locked(model, data)?;
+    fill_locked(data)?;
     fill_momentum_matrix(data);
     Ok(&data.centroidal)
 }
 
-/// `w`, `r_g`, `I_g`, `M_c` into `data.centroidal` from up-to-date poses (Eqs. 22–23).
-pub(crate) fn fill_locked(model: &Model, data: &mut Data) -> Result<(), DynamicsError> {
-    let base = &data.base_pose;
-    let body = |i: usize| (&data.o_x[i], &model.bodies()[i].inertia);
-    // Eq. 22: w and r_g.
-    let b = model.base_inertia();
-    let mut w = b.mass;
-    let mut moment = base.transform_point(&b.com) * b.mass;
-    for i in 0..data.nq {
-        let (x, inertia) = body(i);
-        w += inertia.mass;
-        moment += x.transform_point(&inertia.com) * inertia.mass;
-    }
-    if !(w > 0.0 && w.is_finite()) {
-        return Err(DynamicsError::NotPositiveDefinite { what: "the total mass w", pivot: 0, value: w, hint: "the model has no mass" });
-    }
-    let r_g = moment / w;
-    // Eq. 23: I_g = Σ (R Iᵢ Rᵀ + mᵢ r̃_giᵀ r̃_gi), r_gi = rᵢ − r_g.
-    let term = |x: &Se3, inertia: &spacearm_model::Inertia| {
-        let r_gi = (x.transform_point(&inertia.com) - r_g).cross_matrix();
-        x.rot * inertia.rotational * x.rot.transpose() + r_gi.transpose() * r_gi * inertia.mass
-    };
-    let mut i_g = term(base, b);
-    for i in 0..data.nq {
-        let (x, inertia) = body(i);
-        i_g += term(x, inertia);
-    }
-    let i_g = (i_g + i_g.transpose()) * 0.5;
+/// `w`, `r_g`, `I_g`, `M_c` into `data.centroidal` from an up-to-date mass matrix (Eqs. 22–23):
+/// the locked robot read off the base block `H_b` ([`LockedInertia::from_base_block`], the one
+/// the free-flying fast path uses; no pass over the bodies).
+pub(crate) fn fill_locked(data: &mut Data) -> Result<LockedInertia, DynamicsError> {
+    let hb = data.mass_matrix.fixed_view::<6, 6>(0, 0).into_owned();
+    let locked = LockedInertia::from_base_block(&hb, &data.base_pose.rot, &data.base_pose.trans)?;
     let c = &mut data.centroidal;
-    c.total_mass = w;
-    c.com = r_g;
-    c.inertia = i_g;
-    c.m_c.fill(0.0);
-    c.m_c.fixed_view_mut::<3, 3>(0, 0).fill_diagonal(w);
-    c.m_c.fixed_view_mut::<3, 3>(3, 3).copy_from(&i_g);
-    Ok(())
+    c.total_mass = locked.total_mass;
+    c.com = locked.com;
+    c.inertia = locked.inertia;
+    c.m_c = locked.m_c();
+    Ok(locked)
 }
 
 /// `A_g` into `data.centroidal.a_g` from `data.mass_matrix` and `data.centroidal.com`.

@@ -53,12 +53,5 @@ pub(crate) fn check_result<'a>(what: &'static str, x: impl IntoIterator<Item = &
 /// [`check_result`] of a slice: a branch-free scan first (the compiler vectorizes it), the
 /// position only on failure.
 pub(crate) fn check_result_slice(what: &'static str, x: &[f64]) -> Result<(), DynamicsError> {
-    if all_finite(x) { Ok(()) } else { check_result(what, x) }
-}
-
-/// No infinity or NaN in `x` (a branch-free reduction the compiler vectorizes).
-#[inline]
-pub(crate) fn all_finite(x: &[f64]) -> bool {
-    const EXP: u64 = 0x7ff0_0000_0000_0000;
-    !x.iter().fold(false, |bad, v| bad | (v.to_bits() & EXP == EXP))
+    if crate::linalg::all_finite(x) { Ok(()) } else { check_result(what, x) }
 }

@@ -16,7 +16,7 @@ use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::jacobian::fill_jacobian;
 use crate::kinematics::frame_pose_updated;
-use crate::linalg::{cholesky_in_place, cholesky_solve_in_place, cholesky3, cholesky6, lower6_solve};
+use crate::linalg::{Pivot, cholesky_in_place, cholesky_solve, cholesky_solve_in_place, cholesky3, cholesky6, lower_solve};
 use crate::locked_inertia::LockedInertia;
 use crate::payload::{Payload, SPATIAL_INERTIA_RANK_TOL, check_spatial_inertia};
 
@@ -191,8 +191,8 @@ pub fn free_flying<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: Fram
 }
 
 /// [`free_flying`] without the `H*` factorization: `J*`, `H*`, `R_h`, `K`, `M_c`, the CoM and
-/// the total mass, what the capability sets need (the locked terms from `H_b`, equal to
-/// [`free_flying`]'s up to rounding).
+/// the total mass, what the capability sets need (the locked terms from `H_b`, as in
+/// [`free_flying`]).
 pub fn free_flying_terms<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: FrameId) -> Result<&'d FreeFlyingTerms, DynamicsError> {
     fill_terms(model, data, q, frame, false)?;
     Ok(&data.free_flying.terms)
@@ -214,10 +214,10 @@ fn fill_jstar_hstar(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -
     crba(model, data, q)?;
     let n = data.nq;
     let nv = n + 6;
-    let hb = BaseBlock::new(&data.mass_matrix.as_slice()[..6 * nv], nv).map_err(|(pivot, value)| DynamicsError::NotPositiveDefinite {
+    let hb = BaseBlock::new(&data.mass_matrix.as_slice()[..6 * nv], nv).map_err(|p| DynamicsError::NotPositiveDefinite {
         what: "the base block H_b of the mass matrix (the composite inertia of the whole robot)",
-        pivot,
-        value,
+        pivot: p.index,
+        value: p.value,
         hint: "the robot needs mass and a locked inertia about its CoM that is not singular",
     })?;
     let hand = fill_jacobian(data, frame);
@@ -281,11 +281,11 @@ struct BaseBlock {
 impl BaseBlock {
     /// From the first 6 rows of the mass matrix's first 6 columns (`h`, leading dimension `ld`).
     /// Errors as a 6×6 Cholesky would: the failed pivot (0 for the mass, 3 + k for `I_c`).
-    fn new(h: &[f64], ld: usize) -> Result<Self, (usize, f64)> {
+    fn new(h: &[f64], ld: usize) -> Result<Self, Pivot> {
         let at = |r: usize, c: usize| h[ld * c + r];
         let w = at(0, 0);
         if !(w > 0.0 && w.is_finite()) {
-            return Err((0, w));
+            return Err(Pivot { index: 0, value: w });
         }
         // w c̃ is the lower-left block.
         let c = Vector3::new(at(5, 1), at(3, 2), at(4, 0)) / w;
@@ -298,7 +298,7 @@ impl BaseBlock {
             }
         }
         let mut l = i_c;
-        let inv = cholesky3(&mut l).map_err(|(j, d)| (3 + j, d))?;
+        let inv = cholesky3(&mut l, 0.0).map_err(|p| Pivot { index: 3 + p.index, ..p })?;
         Ok(BaseBlock { w, c, l, inv })
     }
 
@@ -306,13 +306,7 @@ impl BaseBlock {
     fn solve_in_place(&self, x: &mut [f64]) {
         let (f, n) = (Vector3::new(x[0], x[1], x[2]), Vector3::new(x[3], x[4], x[5]));
         let mut y = n - self.c.cross(&f);
-        let (l, inv) = (&self.l, &self.inv);
-        y[0] *= inv[0];
-        y[1] = (y[1] - l[(1, 0)] * y[0]) * inv[1];
-        y[2] = (y[2] - l[(2, 0)] * y[0] - l[(2, 1)] * y[1]) * inv[2];
-        y[2] *= inv[2];
-        y[1] = (y[1] - l[(2, 1)] * y[2]) * inv[1];
-        y[0] = (y[0] - l[(1, 0)] * y[1] - l[(2, 0)] * y[2]) * inv[0];
+        cholesky_solve(self.l.as_slice(), 3, &self.inv, 3, y.as_mut_slice(), 3);
         let v = f / self.w + self.c.cross(&y);
         x.copy_from_slice(&[v.x, v.y, v.z, y.x, y.y, y.z]);
     }
@@ -324,15 +318,13 @@ fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
     (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
 }
 
-/// [`fill_jstar_hstar`], then `R_h`, `K`, `M_c`, `r_g`, `w`: from the bodies (as
-/// [`crate::centroidal()`], bit for bit) when `from_bodies`, else from the base block `H_b`
-/// ([`LockedInertia`], no pass over the bodies; equal up to rounding).
-fn fill_terms(model: &Model, data: &mut Data, q: &[f64], frame: FrameId, from_bodies: bool) -> Result<(), DynamicsError> {
+/// [`fill_jstar_hstar`], then `R_h`, `K`, `M_c`, `r_g`, `w` from the base block `H_b`
+/// ([`LockedInertia`], no pass over the bodies). `with_centroidal` also fills `data.centroidal`
+/// (as [`crate::centroidal()`], bit for bit).
+fn fill_terms(model: &Model, data: &mut Data, q: &[f64], frame: FrameId, with_centroidal: bool) -> Result<(), DynamicsError> {
     fill_jstar_hstar(model, data, q, frame)?;
-    let locked = if from_bodies {
-        fill_locked(model, data)?;
-        let c = &data.centroidal;
-        LockedInertia { total_mass: c.total_mass, com: c.com, inertia: c.inertia }
+    let locked = if with_centroidal {
+        fill_locked(data)?
     } else {
         let hb = data.mass_matrix.fixed_view::<6, 6>(0, 0).into_owned();
         LockedInertia::from_base_block(&hb, &data.base_pose.rot, &data.base_pose.trans)?
@@ -353,7 +345,7 @@ fn fill_terms(model: &Model, data: &mut Data, q: &[f64], frame: FrameId, from_bo
 fn factor_h_star(ff: &mut FreeFlying) {
     let n = ff.j_star.ncols();
     ff.h_star_chol.copy_from(&ff.terms.h_star);
-    ff.h_star_pivot = cholesky_in_place(&mut ff.h_star_chol, n).err();
+    ff.h_star_pivot = cholesky_in_place(&mut ff.h_star_chol, n).err().map(|p| (p.index, p.value));
     if ff.h_star_pivot.is_none() {
         ff.h_star_inv_jt.tr_copy_from(&ff.terms.j_star);
         cholesky_solve_in_place(&ff.h_star_chol, n, &mut ff.h_star_inv_jt, 6);
@@ -399,14 +391,14 @@ pub fn effective_payload_of(ff: &FreeFlyingTerms, payload: &Payload) -> Result<M
 /// spatial inertia (symmetric by construction).
 fn effective_inertia(ff: &FreeFlyingTerms, w: &Matrix6<f64>) -> Result<Matrix6<f64>, DynamicsError> {
     let mut l = ff.k + w;
-    let inv = cholesky6(&mut l).map_err(|(pivot, value)| DynamicsError::NotPositiveDefinite {
+    let inv = cholesky6(&mut l, 0.0).map_err(|p| DynamicsError::NotPositiveDefinite {
         what: "K + W",
-        pivot,
-        value,
+        pivot: p.index,
+        value: p.value,
         hint: "K (the locked robot at the hand) must be positive definite and W positive semidefinite",
     })?;
     let mut y = *w;
-    lower6_solve(&l, &inv, y.as_mut_slice());
+    lower_solve(l.as_slice(), 6, &inv, 6, y.as_mut_slice(), 6);
     let mut ws = Matrix6::zeros();
     for c in 0..6 {
         for r in c..6 {

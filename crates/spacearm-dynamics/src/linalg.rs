@@ -1,97 +1,59 @@
-//! Small dense kernels that work in place, so the hot path allocates nothing.
+//! Dense linear algebra on caller-owned buffers, written once for the dynamics and the capability
+//! sets (`spacearm-capability` uses this module), so that the hot paths allocate nothing.
 //!
-//! Pivots are inverted once and multiplied (a division costs several multiplications and
-//! serializes the substitutions); the multi-column solves run row by row across the columns, so
-//! the independent columns overlap instead of each waiting on its own chain.
+//! Storage is column-major: a slice with a leading dimension `ld` (the distance between columns),
+//! or a contiguous nalgebra matrix (`DMatrix`, `Matrix6` holding a smaller leading block).
+//! Failures are reported, never returned as NaN: a factorization that meets a pivot that is not
+//! positive returns it ([`Pivot`]); the iterative SVD returns `None`.
+//!
+//! | kernel | computes | used by |
+//! |---|---|---|
+//! | [`cholesky`], [`cholesky_in_place`], [`cholesky6`], [`cholesky3`] | `A = L Lᵀ` in place, any size; 6×6 / 3×3 instances of the same loop | `M` (Eq. 11), `H*` (SPEC §4.3), `H_b`, `K + W` (Eq. 31), `IA₀` ([`crate::aba()`]) |
+//! | [`lower_solve`], [`upper_solve`], [`cholesky_solve`], [`lower_solve_in_place`], [`cholesky_solve_in_place`], [`solve_spd6`] | `L⁻¹B`, `L⁻ᵀB`, `A⁻¹B` | the same |
+//! | [`pivoted_cholesky`] | `Pᵀ S P = RᵀR` | the IME's `AᵀA` (Eq. 18) |
+//! | [`householder_qr`], [`householder_qr_pivoted`], [`apply_qt`] | `A (P) = Q R`, `Qᵀ B` | `Λ*`, the index (Eq. 13), SPEC §2.3 |
+//! | [`gram`], [`gram_factor`], [`gram_accurate`] | `AᵀA = RᵀR` when `κ(A)` allows | the same, faster |
+//! | [`jacobi_svd`], [`right_singular`], [`descending`] | one-sided Jacobi `B V = U Σ` | the ellipsoid's axes (Eq. 18) |
+//! | [`upper_inverse`], [`lower_inverse`], [`frobenius`] | `R⁻¹`, `L⁻¹`, `‖·‖_F` | `Λ = R⁻¹R⁻ᵀ` (Eq. 11) |
+//! | [`all_finite`] | no NaN or ±∞ | every result check |
+//!
+//! nalgebra's own fixed-size decompositions (`Cholesky<f64, U6>`, `SVD`) are used directly where
+//! they do not allocate and are as fast (`K`, `Λ*` and `W⁻¹` in [`mod@crate::free_flying`]); the
+//! kernels here are the ones the `linalg` criterion bench of `spacearm-capability` shows faster,
+//! or that need what nalgebra does not give: a pivot tolerance and the failed pivot, a leading
+//! block of a larger buffer, a dynamic size without allocating, column pivoting, the relative
+//! accuracy of a Jacobi SVD.
 
-use nalgebra::{Dim, Matrix, Matrix3, Matrix6, RawStorage, RawStorageMut};
+mod cholesky;
+mod qr;
+mod svd;
+mod triangular;
 
-/// In-place Cholesky factorization `A = L Lᵀ` of the leading `n × n` block of `a` (lower
-/// triangle read and overwritten with `L`). On failure returns the pivot that was not positive.
-pub fn cholesky_in_place<R: Dim, C: Dim, S: RawStorageMut<f64, R, C>>(a: &mut Matrix<f64, R, C, S>, n: usize) -> Result<(), (usize, f64)> {
-    factor(a, n, |_, _| ())
+pub use cholesky::{
+    cholesky, cholesky_in_place, cholesky_solve, cholesky_solve_in_place, cholesky3, cholesky6, lower_solve, lower_solve_in_place, pivoted_cholesky,
+    solve_spd6, upper_solve,
+};
+pub use qr::{
+    GRAM_RTOL, apply_qt, gram, gram_accurate, gram_factor, householder_qr, householder_qr_in_place, householder_qr_pivoted, householder_qr_pivoted_in_place,
+    upper6,
+};
+pub use svd::{descending, jacobi_svd, right_singular};
+pub use triangular::{frobenius, lower_inverse, upper_inverse};
+
+/// A pivot at which a Cholesky factorization stopped: its index (the column of `L`, or the step
+/// of [`pivoted_cholesky`]) and the value `L_jj²` that was not positive (or not finite, or not
+/// above the caller's tolerance).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pivot {
+    /// The column (step) at which the factorization stopped.
+    pub index: usize,
+    /// The rejected `L_jj²`.
+    pub value: f64,
 }
 
-/// The column-by-column Cholesky of [`cholesky_in_place`]; `pivot(j, 1 / L_jj)` per column.
-#[inline(always)]
-fn factor<R: Dim, C: Dim, S: RawStorageMut<f64, R, C>>(a: &mut Matrix<f64, R, C, S>, n: usize, mut pivot: impl FnMut(usize, f64)) -> Result<(), (usize, f64)> {
-    for j in 0..n {
-        let mut d = a[(j, j)];
-        for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
-        }
-        if d.is_nan() || d <= 0.0 || d.is_infinite() {
-            return Err((j, d));
-        }
-        let d = d.sqrt();
-        a[(j, j)] = d;
-        let inv = 1.0 / d;
-        pivot(j, inv);
-        for i in j + 1..n {
-            let mut s = a[(i, j)];
-            for k in 0..j {
-                s -= a[(i, k)] * a[(j, k)];
-            }
-            a[(i, j)] = s * inv;
-        }
-    }
-    Ok(())
-}
-
-/// Solves `L Lᵀ X = B` in place for the leading `n` rows of the first `m` columns of `b`.
-pub fn cholesky_solve_in_place<RL: Dim, CL: Dim, SL: RawStorage<f64, RL, CL>, R: Dim, C: Dim, S: RawStorageMut<f64, R, C>>(
-    l: &Matrix<f64, RL, CL, SL>,
-    n: usize,
-    b: &mut Matrix<f64, R, C, S>,
-    m: usize,
-) {
-    for i in 0..n {
-        let inv = 1.0 / l[(i, i)];
-        for c in 0..m {
-            let mut s = b[(i, c)];
-            for k in 0..i {
-                s -= l[(i, k)] * b[(k, c)];
-            }
-            b[(i, c)] = s * inv;
-        }
-    }
-    for i in (0..n).rev() {
-        let inv = 1.0 / l[(i, i)];
-        for c in 0..m {
-            let mut s = b[(i, c)];
-            for k in i + 1..n {
-                s -= l[(k, i)] * b[(k, c)];
-            }
-            b[(i, c)] = s * inv;
-        }
-    }
-}
-
-/// [`cholesky_in_place`] of a whole 6×6 matrix (fixed size: unrolled, no bounds checks);
-/// returns the reciprocals of the pivots for [`lower6_solve`].
-pub fn cholesky6(a: &mut Matrix6<f64>) -> Result<[f64; 6], (usize, f64)> {
-    let mut inv = [0.0; 6];
-    factor(a, 6, |j, r| inv[j] = r)?;
-    Ok(inv)
-}
-
-/// [`cholesky6`] for a 3×3 matrix.
-pub fn cholesky3(a: &mut Matrix3<f64>) -> Result<[f64; 3], (usize, f64)> {
-    let mut inv = [0.0; 3];
-    factor(a, 3, |j, r| inv[j] = r)?;
-    Ok(inv)
-}
-
-/// `B ← L⁻¹ B` for `b` a column-major stack of 6-vectors (`b.len()` a multiple of 6), `L` and
-/// `inv` from [`cholesky6`].
-pub fn lower6_solve(l: &Matrix6<f64>, inv: &[f64; 6], b: &mut [f64]) {
-    for col in b.chunks_exact_mut(6) {
-        for i in 0..6 {
-            let mut s = col[i];
-            for k in 0..i {
-                s -= l[(i, k)] * col[k];
-            }
-            col[i] = s * inv[i];
-        }
-    }
+/// No infinity or NaN in `x` (a branch-free reduction the compiler vectorizes).
+#[inline]
+pub fn all_finite(x: &[f64]) -> bool {
+    const EXP: u64 = 0x7ff0_0000_0000_0000;
+    !x.iter().fold(false, |bad, v| bad | (v.to_bits() & EXP == EXP))
 }

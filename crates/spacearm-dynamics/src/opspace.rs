@@ -1,4 +1,7 @@
-//! Operational-space inertia `Λ = (J M⁻¹ Jᵀ)⁻¹` of a frame (SPEC §2, Eq. 11).
+//! Operational-space inertia `Λ = (J M⁻¹ Jᵀ)⁻¹` of a frame (SPEC §2, Eq. 11), and the kernel
+//! [`lambda_from_g`] that forms it from `G = L_M⁻¹ Jᵀ` (`M = L_M L_Mᵀ`) for every caller: this
+//! module's [`operational_space_inertia`], and the capability sets' fixed-base (`J`, `M`) and
+//! free-flying (`J*`, `H*`, SPEC §4.5) paths.
 
 use nalgebra::{Dyn, Matrix6, MatrixView, U1, U6};
 
@@ -10,11 +13,90 @@ use crate::crba::crba;
 use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::jacobian::fill_jacobian;
-use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use crate::linalg::{all_finite, cholesky_in_place, frobenius, gram_accurate, gram_factor, householder_qr, jacobi_svd, lower_solve_in_place, upper_inverse};
+
+/// Relative tolerance of the full-row-rank test on the task Jacobian in [`lambda_from_g`]: `J`
+/// counts as singular when `σ_min(G) ≤ SINGULAR_TASK_RTOL · σ_max(G)`, `G = L_M⁻¹ Jᵀ`, i.e.
+/// when `J M⁻¹ Jᵀ` has a condition number above 10²⁰. Scale-dependent when the task mixes
+/// linear and angular rows (m vs rad).
+pub const SINGULAR_TASK_RTOL: f64 = 1e-10;
+
+/// Why [`lambda_from_g`] formed no `Λ`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LambdaError {
+    /// `G` (so `J`) has numerical rank `rank < m`; `smallest` is `σ_min(G)²`, the smallest
+    /// eigenvalue of `J M⁻¹ Jᵀ`.
+    Rank { rank: usize, smallest: f64 },
+    /// `m` is 0 or above 6, or a buffer is shorter than `n × m`.
+    Shape,
+    /// A non-finite intermediate (overflow); names it.
+    Numerical(&'static str),
+}
+
+/// `Λ = (GᵀG)⁻¹` (leading `m × m`, `1 ≤ m ≤ 6`) for the `n × m` column-major `G = L_M⁻¹ Jᵀ`,
+/// so that `Λ = (J M⁻¹ Jᵀ)⁻¹` (Eq. 11; `J*`, `H*` give `Λ*`, SPEC §4.5), after the full-row-rank
+/// test of [`SINGULAR_TASK_RTOL`]-like `rank_rtol` on `σ(G)`. With `GᵀG = RᵀR`:
+/// `Λ = R⁻¹ R⁻ᵀ`, `R` by Cholesky of `GᵀG` when that keeps the accuracy ([`gram_accurate`]:
+/// then `κ(G)` is at most a few hundred and `J` has full rank), else by Householder QR of `G`
+/// (in `scratch`, `n × m`), the rank decided by the bound `κ(R) ≤ ‖R‖_F ‖R⁻¹‖_F` when that is
+/// small, else by the singular values of `R` ([`jacobi_svd`]). Working on `G` keeps the
+/// condition number at `κ(J) κ(M)^½` instead of squaring it. Allocates nothing.
+pub fn lambda_from_g(g: &[f64], n: usize, m: usize, scratch: &mut [f64], rank_rtol: f64) -> Result<Matrix6<f64>, LambdaError> {
+    if m == 0 || m > 6 || g.len() < n * m {
+        return Err(LambdaError::Shape);
+    }
+    let g = &g[..n * m];
+    if let Some(r) = gram_factor(g, n, m) {
+        let r_inv = upper_inverse(&r, m);
+        if gram_accurate(frobenius(&r, m) * frobenius(&r_inv, m), n, m) {
+            return lambda_of(&r_inv, m);
+        }
+    }
+    let r = if n >= m {
+        let s = scratch.get_mut(..n * m).ok_or(LambdaError::Shape)?;
+        s.copy_from_slice(g);
+        let mut tau = [0.0; 6];
+        householder_qr(s, n, m, &mut tau)
+    } else {
+        let mut r = Matrix6::zeros(); // G padded with zero rows: σ(G) and zeros
+        for (j, col) in g.chunks_exact(n).enumerate() {
+            for (i, x) in col.iter().enumerate() {
+                r[(i, j)] = *x;
+            }
+        }
+        r
+    };
+    let r_inv = upper_inverse(&r, m);
+    let bound = frobenius(&r, m) * frobenius(&r_inv, m);
+    if n < m || !(bound.is_finite() && bound * rank_rtol < 1.0) {
+        let (sigma, _) = jacobi_svd(&r, m).ok_or(LambdaError::Numerical("the SVD of L_M⁻¹Jᵀ"))?;
+        let (lo, hi) = sigma[..m].iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &s| (lo.min(s), hi.max(s)));
+        let rank = sigma[..m].iter().filter(|&&s| s > rank_rtol * hi).count();
+        if rank < m {
+            return Err(LambdaError::Rank { rank, smallest: lo * lo });
+        }
+    }
+    lambda_of(&r_inv, m)
+}
+
+/// `Λ = R⁻¹ R⁻ᵀ` (leading `m × m`) from `R⁻¹`.
+fn lambda_of(r_inv: &Matrix6<f64>, m: usize) -> Result<Matrix6<f64>, LambdaError> {
+    let mut lambda = Matrix6::zeros();
+    for i in 0..m {
+        for j in i..m {
+            let x: f64 = (j..m).map(|k| r_inv[(i, k)] * r_inv[(j, k)]).sum();
+            lambda[(i, j)] = x;
+            lambda[(j, i)] = x;
+        }
+    }
+    if all_finite(lambda.as_slice()) { Ok(lambda) } else { Err(LambdaError::Numerical("Λ")) }
+}
 
 /// `Λ` for the task rows `rows` (indices into `[vx vy vz wx wy wz]`, each once) of `frame`'s
 /// world-aligned Jacobian: the inertia the hand presents along those directions (kg, kg·m).
-/// Errors when `M` or `J M⁻¹ Jᵀ` is not positive definite (a singular posture for the task).
+/// Errors when `M` is not positive definite, or `J` loses rank along the task rows (a singular
+/// posture for the task: [`SINGULAR_TASK_RTOL`]; `pivot` is the rank found, `value` the smallest
+/// eigenvalue of `J M⁻¹ Jᵀ`).
 pub fn operational_space_inertia<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -36,34 +118,28 @@ pub fn operational_space_inertia<'d>(
     fill_jacobian(data, frame);
     let nv = data.nv;
     data.chol.copy_from(&data.mass_matrix);
-    cholesky_in_place(&mut data.chol, nv).map_err(|(pivot, value)| DynamicsError::NotPositiveDefinite {
+    cholesky_in_place(&mut data.chol, nv).map_err(|p| DynamicsError::NotPositiveDefinite {
         what: "the mass matrix",
-        pivot,
-        value,
+        pivot: p.index,
+        value: p.value,
         hint: "a body with no mass or inertia on a moving joint makes M singular",
     })?;
+    // G = L_M⁻¹ Jᵀ in the first m columns of `minv_jt`; `chol` is the QR scratch once G is formed.
     for (c, &r) in rows.iter().enumerate() {
         for k in 0..nv {
             data.minv_jt[(k, c)] = data.jacobian[(r, k)];
         }
     }
-    cholesky_solve_in_place(&data.chol, nv, &mut data.minv_jt, m);
-    // J M⁻¹ Jᵀ into the leading m×m block, then invert it by Cholesky.
-    let mut a = Matrix6::<f64>::zeros();
-    for (i, &r) in rows.iter().enumerate() {
-        for j in 0..m {
-            a[(i, j)] = (0..nv).map(|k| data.jacobian[(r, k)] * data.minv_jt[(k, j)]).sum();
-        }
-    }
-    for i in m..6 {
-        a[(i, i)] = 1.0; // pad the unused block with the identity
-    }
-    let chol = nalgebra::Cholesky::new(a).ok_or(DynamicsError::NotPositiveDefinite {
-        what: "J M⁻¹ Jᵀ",
-        pivot: 0,
-        value: 0.0,
-        hint: "the Jacobian loses rank along the task axes (singular posture)",
+    lower_solve_in_place(&data.chol, nv, &mut data.minv_jt, m);
+    let g = &data.minv_jt.as_slice()[..nv * m];
+    data.lambda = lambda_from_g(g, nv, m, data.chol.as_mut_slice(), SINGULAR_TASK_RTOL).map_err(|e| match e {
+        LambdaError::Rank { rank, smallest } => DynamicsError::NotPositiveDefinite {
+            what: "J M⁻¹ Jᵀ",
+            pivot: rank,
+            value: smallest,
+            hint: "the Jacobian loses rank along the task axes (singular posture)",
+        },
+        LambdaError::Shape | LambdaError::Numerical(_) => DynamicsError::NonFiniteResult { what: "Λ", index: 0, value: f64::NAN },
     })?;
-    data.lambda = chol.inverse();
     Ok(data.lambda.view((0, 0), (m, m)))
 }

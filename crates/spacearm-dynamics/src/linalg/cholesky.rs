@@ -1,0 +1,222 @@
+//! Cholesky `A = L Lᵀ` (plain and diagonally pivoted) and the triangular solves with `L`.
+//!
+//! One loop ([`cholesky`]) for every size: the fixed-size entry points ([`cholesky6`],
+//! [`cholesky3`]) call it with constant dimensions, which the compiler unrolls.
+
+use nalgebra::{Dim, IsContiguous, Matrix, Matrix3, Matrix6, RawStorage, RawStorageMut};
+
+use super::Pivot;
+
+/// Cholesky `A = L Lᵀ` of the leading `n × n` block of the column-major `a` (leading dimension
+/// `ld ≥ n`) in place: the lower triangle is read and overwritten with `L`, the strict upper
+/// triangle is left alone. Left-looking on contiguous columns; `pivot(j, 1 / L_jj)` is called
+/// for each column (the solves multiply by these reciprocals: a division costs several
+/// multiplications and would serialize the substitutions).
+///
+/// A pivot `L_jj²` that is NaN, infinite or `≤ min_pivot` stops the factorization and is
+/// returned ([`Pivot`]); `min_pivot = 0` is the textbook test, a relative tolerance
+/// (`tol · max A_ii`) also rejects the ~ε-sized pivots rounding leaves in a singular matrix.
+///
+/// Panics when `a` is shorter than `ld · (n − 1) + n` or `ld < n` (a caller's shape bug, not a
+/// numerical condition).
+#[inline(always)]
+pub fn cholesky(a: &mut [f64], ld: usize, n: usize, min_pivot: f64, mut pivot: impl FnMut(usize, f64)) -> Result<(), Pivot> {
+    assert!(ld >= n && (n == 0 || a.len() >= ld * (n - 1) + n), "cholesky: {n}×{n} does not fit a slice of {} with leading dimension {ld}", a.len());
+    for j in 0..n {
+        let (left, right) = a.split_at_mut(j * ld);
+        let col = &mut right[j..n];
+        for lk in left.chunks_exact(ld) {
+            let f = lk[j];
+            for (x, l) in col.iter_mut().zip(&lk[j..n]) {
+                *x -= f * l;
+            }
+        }
+        let d = col[0];
+        if d.is_nan() || d <= min_pivot || d.is_infinite() {
+            return Err(Pivot { index: j, value: d });
+        }
+        let d = d.sqrt();
+        let r = 1.0 / d;
+        pivot(j, r);
+        col[0] = d;
+        for x in col[1..].iter_mut() {
+            *x *= r;
+        }
+    }
+    Ok(())
+}
+
+/// [`cholesky`] of the leading `n × n` block of a contiguous (column-major) nalgebra matrix,
+/// e.g. a `DMatrix` or a `Matrix6` holding a smaller task block. Errors with the first pivot
+/// that is not positive.
+pub fn cholesky_in_place<R: Dim, C: Dim, S: RawStorageMut<f64, R, C> + IsContiguous>(a: &mut Matrix<f64, R, C, S>, n: usize) -> Result<(), Pivot> {
+    let ld = a.nrows();
+    cholesky(a.as_mut_slice(), ld, n, 0.0, |_, _| ())
+}
+
+/// [`cholesky`] of a whole 6×6 matrix with pivots `L_jj² > min_pivot`; returns the
+/// reciprocals of the pivots for [`lower_solve`] / [`upper_solve`].
+#[inline]
+pub fn cholesky6(a: &mut Matrix6<f64>, min_pivot: f64) -> Result<[f64; 6], Pivot> {
+    let mut inv = [0.0; 6];
+    cholesky(a.as_mut_slice(), 6, 6, min_pivot, |j, r| inv[j] = r)?;
+    Ok(inv)
+}
+
+/// [`cholesky6`] for a 3×3 matrix.
+#[inline]
+pub fn cholesky3(a: &mut Matrix3<f64>, min_pivot: f64) -> Result<[f64; 3], Pivot> {
+    let mut inv = [0.0; 3];
+    cholesky(a.as_mut_slice(), 3, 3, min_pivot, |j, r| inv[j] = r)?;
+    Ok(inv)
+}
+
+/// `B ← L⁻¹ B` for the `n`-row columns of `b` (column-major, leading dimension `ldb`, every
+/// column of the slice: `b.len()` a multiple of `ldb`), `L` the lower triangle of the column-major
+/// `l` (leading dimension `ld`) and `inv[k] = 1 / L_kk` ([`cholesky`]). Column-oriented: each step
+/// reads one contiguous column of `L`.
+#[inline]
+pub fn lower_solve(l: &[f64], ld: usize, inv: &[f64], n: usize, b: &mut [f64], ldb: usize) {
+    lower_solve_by(l, ld, |k| inv[k], n, b, ldb);
+}
+
+/// `B ← L⁻ᵀ B` (arguments as [`lower_solve`]): dot products with the contiguous columns of `L`.
+#[inline]
+pub fn upper_solve(l: &[f64], ld: usize, inv: &[f64], n: usize, b: &mut [f64], ldb: usize) {
+    upper_solve_by(l, ld, |k| inv[k], n, b, ldb);
+}
+
+/// `B ← (L Lᵀ)⁻¹ B` ([`lower_solve`] then [`upper_solve`]).
+#[inline]
+pub fn cholesky_solve(l: &[f64], ld: usize, inv: &[f64], n: usize, b: &mut [f64], ldb: usize) {
+    lower_solve(l, ld, inv, n, b, ldb);
+    upper_solve(l, ld, inv, n, b, ldb);
+}
+
+/// [`lower_solve`] with the reciprocal of pivot `k` given by `recip(k)`.
+#[inline(always)]
+fn lower_solve_by(l: &[f64], ld: usize, recip: impl Fn(usize) -> f64, n: usize, b: &mut [f64], ldb: usize) {
+    for col in b.chunks_exact_mut(ldb) {
+        let col = &mut col[..n];
+        for (k, lk) in l.chunks(ld).take(n).enumerate() {
+            let x = col[k] * recip(k);
+            col[k] = x;
+            for (bi, li) in col[k + 1..].iter_mut().zip(&lk[k + 1..n]) {
+                *bi -= li * x;
+            }
+        }
+    }
+}
+
+/// [`upper_solve`] with the reciprocal of pivot `k` given by `recip(k)`.
+#[inline(always)]
+fn upper_solve_by(l: &[f64], ld: usize, recip: impl Fn(usize) -> f64, n: usize, b: &mut [f64], ldb: usize) {
+    for col in b.chunks_exact_mut(ldb) {
+        let col = &mut col[..n];
+        for i in (0..n).rev() {
+            let li = &l[i * ld + i + 1..i * ld + n];
+            let s: f64 = li.iter().zip(&col[i + 1..]).map(|(l, x)| l * x).sum();
+            col[i] = (col[i] - s) * recip(i);
+        }
+    }
+}
+
+/// Solves `L Lᵀ X = B` in place for the leading `n` rows of the first `m` columns of `b`, `L` the
+/// lower triangle of the leading `n × n` block of `l` ([`cholesky_in_place`]).
+pub fn cholesky_solve_in_place<RL: Dim, CL: Dim, SL: RawStorage<f64, RL, CL> + IsContiguous, R: Dim, C: Dim, S: RawStorageMut<f64, R, C> + IsContiguous>(
+    l: &Matrix<f64, RL, CL, SL>,
+    n: usize,
+    b: &mut Matrix<f64, R, C, S>,
+    m: usize,
+) {
+    let (ld, ldb) = (l.nrows(), b.nrows());
+    let l = l.as_slice();
+    let b = &mut b.as_mut_slice()[..ldb * m];
+    let recip = |k: usize| 1.0 / l[k * ld + k];
+    lower_solve_by(l, ld, recip, n, b, ldb);
+    upper_solve_by(l, ld, recip, n, b, ldb);
+}
+
+/// `B ← L⁻¹ B` for the leading `n` rows of the first `m` columns of `b`, `L` the lower triangle
+/// of the leading `n × n` block of `l` ([`cholesky_in_place`]).
+pub fn lower_solve_in_place<RL: Dim, CL: Dim, SL: RawStorage<f64, RL, CL> + IsContiguous, R: Dim, C: Dim, S: RawStorageMut<f64, R, C> + IsContiguous>(
+    l: &Matrix<f64, RL, CL, SL>,
+    n: usize,
+    b: &mut Matrix<f64, R, C, S>,
+    m: usize,
+) {
+    let (ld, ldb) = (l.nrows(), b.nrows());
+    let l = l.as_slice();
+    lower_solve_by(l, ld, |k| 1.0 / l[k * ld + k], n, &mut b.as_mut_slice()[..ldb * m], ldb);
+}
+
+/// Solves `A x = b` for a symmetric positive definite 6×6 `A` (its lower triangle is read) by
+/// [`cholesky6`] with pivots `L_jj² > rtol · max A_ii`. Errors with the first pivot that is not.
+pub fn solve_spd6(mut a: Matrix6<f64>, mut b: nalgebra::Vector6<f64>, rtol: f64) -> Result<nalgebra::Vector6<f64>, Pivot> {
+    let tol = rtol * a.diagonal().amax();
+    let inv = cholesky6(&mut a, tol)?;
+    cholesky_solve(a.as_slice(), 6, &inv, 6, b.as_mut_slice(), 6);
+    Ok(b)
+}
+
+/// Cholesky of the leading `m × m` (`m ≤ 6`) of the symmetric `s` with diagonal pivoting (the
+/// largest remaining pivot first): `Pᵀ S P = Rᵀ R`, `R` upper triangular with a non-increasing
+/// positive diagonal, `P` given by `perm` (column `k` of `S P` is column `perm[k]` of `S`). For
+/// `S = AᵀA` this is the `R` of `A`'s column-pivoted QR ([`super::householder_qr_pivoted`]) up to
+/// the signs of its rows. Errors with the step and the pivot when a pivot is not positive and
+/// finite (a rank-deficient `S`: the remaining Schur complement is zero to rounding).
+pub fn pivoted_cholesky(s: &Matrix6<f64>, m: usize, perm: &mut [usize; 6]) -> Result<Matrix6<f64>, Pivot> {
+    *perm = [0, 1, 2, 3, 4, 5];
+    let m = m.min(6);
+    // The Schur complement stays in the original indexing; row k of R is kept by original
+    // column (`rows[k][i]`) until the order of the later pivots is known.
+    let mut w = [[0.0f64; 6]; 6];
+    for (i, wi) in w.iter_mut().enumerate().take(m) {
+        for (j, x) in wi.iter_mut().enumerate().take(m) {
+            *x = s[(i, j)];
+        }
+    }
+    let mut rows = [[0.0f64; 6]; 6];
+    let mut done = [false; 6];
+    for k in 0..m {
+        let mut best = usize::MAX;
+        for j in 0..m {
+            if !done[j] && (best == usize::MAX || w[j][j] > w[best][best]) {
+                best = j;
+            }
+        }
+        // Some j is not done while k < m, so `best < m`.
+        let d = w[best][best];
+        if !(d > 0.0 && d.is_finite()) {
+            return Err(Pivot { index: k, value: d });
+        }
+        done[best] = true;
+        perm[k] = best;
+        let d = d.sqrt();
+        let inv = 1.0 / d;
+        let mut row = [0.0f64; 6];
+        row[best] = d;
+        for j in 0..m {
+            if !done[j] {
+                row[j] = w[best][j] * inv;
+            }
+        }
+        for i in 0..m {
+            if !done[i] {
+                for j in 0..m {
+                    if !done[j] {
+                        w[i][j] -= row[i] * row[j];
+                    }
+                }
+            }
+        }
+        rows[k] = row;
+    }
+    let mut r = Matrix6::zeros();
+    for (k, row) in rows.iter().enumerate().take(m) {
+        for l in k..m {
+            r[(k, l)] = row[perm[l]];
+        }
+    }
+    Ok(r)
+}

@@ -1,0 +1,249 @@
+//! One-sided (Hestenes) Jacobi SVD of a square block of at most 6 columns: singular values with a
+//! small relative error each, the right singular vectors, and the order of the values.
+
+use nalgebra::Matrix6;
+
+/// Sweeps after which [`jacobi_svd`] gives up (it converges quadratically, in 5–8 for `M = 6`).
+const MAX_SWEEPS: usize = 40;
+
+/// The `m(m−1)/2` index pairs of a Jacobi sweep in round-robin (tournament) order (Brent & Luk):
+/// consecutive pairs within a round are disjoint, so their rotations do not wait on each other.
+fn round_robin(m: usize) -> ([(usize, usize); 15], usize) {
+    let mut pairs = [(0, 0); 15];
+    let mut count = 0;
+    let players = m + m % 2; // an odd m sits one out each round
+    let mut pos = [0, 1, 2, 3, 4, 5];
+    for _ in 0..players.saturating_sub(1) {
+        for i in 0..players / 2 {
+            let (a, b) = (pos[i], pos[players - 1 - i]);
+            if a < m && b < m && count < pairs.len() {
+                pairs[count] = (a.min(b), a.max(b));
+                count += 1;
+            }
+        }
+        // Keep player 0, rotate the others by one.
+        pos[1..players].rotate_right(1);
+    }
+    (pairs, count)
+}
+
+/// The Jacobi rotation that makes two columns of squared norms `alpha`, `beta` and inner product
+/// `gamma ≠ 0` orthogonal: `t = tan θ` (|θ| ≤ π/4), `c = cos θ`, `s = sin θ`. With `d = β − α`,
+/// `h = √(d² + 4γ²)`: `t = sign(d)·2γ / (|d| + h)` and `c = √((|d| + h) / 2h)`, Rutishauser's
+/// rotation with one division and two square roots on the dependency chain (the textbook
+/// `ζ = d/2γ` form has three divisions); that form only when `d² + 4γ²` overflows, and
+/// `t = s = γ/d`, `c = 1` once `|2γ| ≤ 10⁻⁸ |d|` (exact to rounding).
+#[inline]
+fn rotation(alpha: f64, beta: f64, gamma: f64) -> (f64, f64, f64) {
+    let d = beta - alpha;
+    let g = 2.0 * gamma;
+    if g.abs() <= 1e-8 * d.abs() {
+        // (g/d)² ≤ 1e-16 < ε/2: h = |d| and c = 1 to working precision (the last sweeps).
+        let t = g / (2.0 * d);
+        return (t, 1.0, t);
+    }
+    let h = (d * d + g * g).sqrt();
+    if h.is_finite() {
+        let u = d.abs() + h;
+        let t = if d < 0.0 { -g } else { g } / u;
+        let c = (u / (2.0 * h)).sqrt();
+        (t, c, c * t)
+    } else {
+        let zeta = d / g;
+        let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+        let c = 1.0 / (1.0 + t * t).sqrt();
+        (t, c, c * t)
+    }
+}
+
+/// Columns `0..m` of `a` (each of length `m`), stored as rows of the array.
+type Columns = [[f64; 6]; 6];
+
+/// One-sided (Hestenes) Jacobi sweeps: rotates the columns of `a` until they are pairwise
+/// orthogonal, applying the same rotations to the columns of `v` when given. `None` on
+/// non-finite values or no convergence in [`MAX_SWEEPS`].
+fn orthogonalize(a: &mut Columns, m: usize, mut v: Option<&mut Columns>) -> Option<()> {
+    let mut norms = [0.0f64; 6];
+    for j in 0..m {
+        norms[j] = a[j][..m].iter().map(|x| x * x).sum();
+    }
+    let tol = f64::EPSILON * m as f64;
+    let tol_sq = tol * tol;
+    // Columns this small against ‖B‖_F are zero to working precision: rotating them only chases
+    // rounding (a rank-deficient B would never converge).
+    let floor = (f64::EPSILON * f64::EPSILON) * norms[..m].iter().sum::<f64>();
+    let (pairs, count) = round_robin(m);
+    for _ in 0..MAX_SWEEPS {
+        let mut rotated = false;
+        for &(p, q) in &pairs[..count] {
+            let (alpha, beta) = (norms[p], norms[q]);
+            let gamma: f64 = a[p][..m].iter().zip(&a[q][..m]).map(|(x, y)| x * y).sum();
+            if gamma == 0.0 || alpha <= floor || beta <= floor || gamma * gamma <= tol_sq * (alpha * beta) {
+                continue;
+            }
+            rotated = true;
+            let (t, c, s) = rotation(alpha, beta, gamma);
+            rotate(a, p, q, c, s, m)?;
+            if let Some(v) = v.as_deref_mut() {
+                rotate(v, p, q, c, s, m)?;
+            }
+            norms[p] = alpha - t * gamma;
+            norms[q] = beta + t * gamma;
+        }
+        if !norms[..m].iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        if !rotated {
+            return Some(());
+        }
+        // The running updates `α − tγ` cancel for a column that a rotation made small (by up to
+        // ε‖B‖² absolute, so a small column's norm can even turn negative and be skipped as
+        // zero): the next sweep starts from norms recomputed from the columns.
+        for j in 0..m {
+            norms[j] = a[j][..m].iter().map(|x| x * x).sum();
+        }
+    }
+    None
+}
+
+/// Columns `p ≠ q` of `x` ← `(c x_p − s x_q, s x_p + c x_q)`.
+#[inline]
+fn rotate(x: &mut Columns, p: usize, q: usize, c: f64, s: f64, m: usize) -> Option<()> {
+    let [cp, cq] = x.get_disjoint_mut([p, q]).ok()?;
+    for (x, y) in cp[..m].iter_mut().zip(&mut cq[..m]) {
+        (*x, *y) = (c * *x - s * *y, s * *x + c * *y);
+    }
+    Some(())
+}
+
+/// Euclidean lengths of columns `0..m` (recomputed: the running updates drift).
+fn column_lengths(a: &Columns, m: usize) -> [f64; 6] {
+    let mut sigma = [0.0f64; 6];
+    for j in 0..m {
+        sigma[j] = a[j][..m].iter().map(|x| x * x).sum::<f64>().sqrt();
+    }
+    sigma
+}
+
+/// One-sided (Hestenes) Jacobi SVD of the leading `m × m` block of `b`: rotates its columns until
+/// they are orthogonal, `B V = U Σ`. Returns the singular values (unsorted, index `j` ↔ column `j`
+/// of `v`) and `V` (orthogonal), or `None` on non-finite input, no convergence or `m > 6`. Each singular
+/// value has a small relative error (Demmel & Veselić), better than the Golub–Kahan SVD.
+pub fn jacobi_svd(b: &Matrix6<f64>, m: usize) -> Option<([f64; 6], Matrix6<f64>)> {
+    if m > 6 {
+        return None;
+    }
+    let mut a: Columns = [[0.0; 6]; 6];
+    for (j, col) in a.iter_mut().enumerate().take(m) {
+        for (i, x) in col.iter_mut().enumerate().take(m) {
+            *x = b[(i, j)];
+        }
+    }
+    let mut v: Columns = [[0.0; 6]; 6];
+    for (j, col) in v.iter_mut().enumerate().take(m) {
+        col[j] = 1.0;
+    }
+    orthogonalize(&mut a, m, Some(&mut v))?;
+    let mut vm = Matrix6::zeros();
+    for j in 0..m {
+        for i in 0..m {
+            vm[(i, j)] = v[j][i];
+        }
+    }
+    Some((column_lengths(&a, m), vm))
+}
+
+/// Singular values and right singular vectors of the leading `m × m` block of `b`, by one-sided
+/// Jacobi on the columns of `bᵀ` (`bᵀ W = U Σ` makes `b = W Σ Uᵀ`: the right singular vectors are
+/// the normalized final columns, no rotation accumulated). On the triangular factor of a QR this
+/// converges in fewer sweeps than on `b` itself (Drmač & Veselić's preconditioning). Falls back to
+/// [`jacobi_svd`] when a singular value is zero to working precision (at most `2ε‖B‖_F`: its
+/// column gives no direction). `None` as [`jacobi_svd`].
+pub fn right_singular(b: &Matrix6<f64>, m: usize) -> Option<([f64; 6], Matrix6<f64>)> {
+    if m > 6 {
+        return None;
+    }
+    let mut a: Columns = [[0.0; 6]; 6]; // columns of bᵀ = rows of b
+    for (j, col) in a.iter_mut().enumerate().take(m) {
+        for (i, x) in col.iter_mut().enumerate().take(m) {
+            *x = b[(j, i)];
+        }
+    }
+    orthogonalize(&mut a, m, None)?;
+    let sigma = column_lengths(&a, m);
+    // `orthogonalize` leaves alone the columns at or below ε‖B‖_F (its floor); any column within
+    // twice that may not be orthogonal to the others, and its direction is noise.
+    let frobenius = sigma[..m].iter().map(|s| s * s).sum::<f64>().sqrt();
+    if sigma[..m].iter().any(|&s| s <= 2.0 * f64::EPSILON * frobenius) {
+        return jacobi_svd(b, m);
+    }
+    let mut w = Matrix6::zeros();
+    for j in 0..m {
+        let inv = 1.0 / sigma[j];
+        for i in 0..m {
+            w[(i, j)] = a[j][i] * inv;
+        }
+    }
+    Some((sigma, w))
+}
+
+/// Indices `0..m` sorted by `sigma` descending (stable: ties keep index order).
+pub fn descending(sigma: &[f64; 6], m: usize) -> [usize; 6] {
+    let mut idx = [0, 1, 2, 3, 4, 5];
+    for k in 1..m.min(6) {
+        let mut j = k;
+        while j > 0 && sigma[idx[j - 1]] < sigma[idx[j]] {
+            idx.swap(j - 1, j);
+            j -= 1;
+        }
+    }
+    idx
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_robin_visits_every_pair_once_with_disjoint_neighbours() {
+        for m in 1..=6 {
+            let (pairs, count) = round_robin(m);
+            assert_eq!(count, m * (m - 1) / 2, "m = {m}");
+            let mut seen = std::collections::BTreeSet::new();
+            for &(p, q) in &pairs[..count] {
+                assert!(p < q && q < m, "m = {m}: ({p}, {q})");
+                assert!(seen.insert((p, q)), "m = {m}: ({p}, {q}) twice");
+            }
+            if m == 6 {
+                // Rounds of three disjoint pairs.
+                for round in pairs[..count].chunks(3) {
+                    let mut used = [false; 6];
+                    for &(p, q) in round {
+                        assert!(!used[p] && !used[q], "{round:?}");
+                        used[p] = true;
+                        used[q] = true;
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rotation_orthogonalizes_two_columns() {
+        // Columns x, y with ‖x‖² = α, ‖y‖² = β, x·y = γ; after the rotation x·y = 0.
+        for &(x, y) in &[
+            ([1.0, 2.0, 0.5], [0.3, -1.0, 2.0]),
+            ([1.0, 0.0, 0.0], [1.0, 1e-9, 0.0]),
+            ([1e-3, 2.0, 0.0], [2.0, 1e-3, 1.0]),
+            ([1.0, 0.0, 0.0], [1e-10, 2.0, 0.0]),
+            ([1.0, 1e-9, 0.0], [-1e-9, 1.0, 3.0]),
+        ] {
+            let dot = |a: &[f64; 3], b: &[f64; 3]| a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>();
+            let (t, c, s) = rotation(dot(&x, &x), dot(&y, &y), dot(&x, &y));
+            assert!((c * c + s * s - 1.0).abs() < 1e-15 && (s / c - t).abs() < 1e-15 * t.abs().max(1.0) && t.abs() <= 1.0);
+            let xr: [f64; 3] = std::array::from_fn(|i| c * x[i] - s * y[i]);
+            let yr: [f64; 3] = std::array::from_fn(|i| s * x[i] + c * y[i]);
+            assert!(dot(&xr, &yr).abs() < 1e-14 * dot(&x, &x).max(dot(&y, &y)), "{x:?} {y:?}");
+        }
+    }
+}
