@@ -1,7 +1,8 @@
 //! Cholesky `A = L Lᵀ` (plain and diagonally pivoted) and the triangular solves with `L`.
 //!
 //! One loop ([`cholesky`]) for every size: the fixed-size entry points ([`cholesky6`],
-//! [`cholesky3`]) call it with constant dimensions, which the compiler unrolls.
+//! [`cholesky3`]) call it with constant dimensions, which the compiler unrolls (as fast as
+//! nalgebra's `Cholesky<f64, U6>` there, `linalg/chol6_factor/*`).
 
 use nalgebra::{Dim, IsContiguous, Matrix, Matrix3, Matrix6, RawStorage, RawStorageMut};
 
@@ -9,9 +10,13 @@ use super::Pivot;
 
 /// Cholesky `A = L Lᵀ` of the leading `n × n` block of the column-major `a` (leading dimension
 /// `ld ≥ n`) in place: the lower triangle is read and overwritten with `L`, the strict upper
-/// triangle is left alone. Left-looking on contiguous columns; `pivot(j, 1 / L_jj)` is called
-/// for each column (the solves multiply by these reciprocals: a division costs several
-/// multiplications and would serialize the substitutions).
+/// triangle is left alone. Column by column, each entry a dot product of two rows of `L`
+/// (`L_ij = (A_ij − Σ_k L_ik L_jk) / L_jj`); `pivot(j, 1 / L_jj)` is called for each column (the
+/// solves multiply by these reciprocals: a division costs several multiplications and would
+/// serialize the substitutions).
+///
+/// This form against the left-looking one (column updates `A_{j:n,j} −= L_jk L_{j:n,k}`) in the
+/// capability crate's `linalg` bench: the same at 6×6, 1.5× faster at 7×7 and 13×13.
 ///
 /// A pivot `L_jj²` that is NaN, infinite or `≤ min_pivot` stops the factorization and is
 /// returned ([`Pivot`]); `min_pivot = 0` is the textbook test, a relative tolerance
@@ -23,24 +28,23 @@ use super::Pivot;
 pub fn cholesky(a: &mut [f64], ld: usize, n: usize, min_pivot: f64, mut pivot: impl FnMut(usize, f64)) -> Result<(), Pivot> {
     assert!(ld >= n && (n == 0 || a.len() >= ld * (n - 1) + n), "cholesky: {n}×{n} does not fit a slice of {} with leading dimension {ld}", a.len());
     for j in 0..n {
-        let (left, right) = a.split_at_mut(j * ld);
-        let col = &mut right[j..n];
-        for lk in left.chunks_exact(ld) {
-            let f = lk[j];
-            for (x, l) in col.iter_mut().zip(&lk[j..n]) {
-                *x -= f * l;
-            }
+        let mut d = a[j * ld + j];
+        for k in 0..j {
+            d -= a[k * ld + j] * a[k * ld + j];
         }
-        let d = col[0];
         if d.is_nan() || d <= min_pivot || d.is_infinite() {
             return Err(Pivot { index: j, value: d });
         }
         let d = d.sqrt();
+        a[j * ld + j] = d;
         let r = 1.0 / d;
         pivot(j, r);
-        col[0] = d;
-        for x in col[1..].iter_mut() {
-            *x *= r;
+        for i in j + 1..n {
+            let mut s = a[j * ld + i];
+            for k in 0..j {
+                s -= a[k * ld + i] * a[k * ld + j];
+            }
+            a[j * ld + i] = s * r;
         }
     }
     Ok(())
@@ -73,14 +77,17 @@ pub fn cholesky3(a: &mut Matrix3<f64>, min_pivot: f64) -> Result<[f64; 3], Pivot
 
 /// `B ← L⁻¹ B` for the `n`-row columns of `b` (column-major, leading dimension `ldb`, every
 /// column of the slice: `b.len()` a multiple of `ldb`), `L` the lower triangle of the column-major
-/// `l` (leading dimension `ld`) and `inv[k] = 1 / L_kk` ([`cholesky`]). Column-oriented: each step
-/// reads one contiguous column of `L`.
+/// `l` (leading dimension `ld`) and `inv[k] = 1 / L_kk` ([`cholesky`]).
+///
+/// Row by row across the columns: the columns' substitution chains are independent and overlap
+/// (the `linalg` bench of `spacearm-capability`: 2.9× faster than column after column on 7×7
+/// with 6 columns).
 #[inline]
 pub fn lower_solve(l: &[f64], ld: usize, inv: &[f64], n: usize, b: &mut [f64], ldb: usize) {
     lower_solve_by(l, ld, |k| inv[k], n, b, ldb);
 }
 
-/// `B ← L⁻ᵀ B` (arguments as [`lower_solve`]): dot products with the contiguous columns of `L`.
+/// `B ← L⁻ᵀ B` (arguments as [`lower_solve`]).
 #[inline]
 pub fn upper_solve(l: &[f64], ld: usize, inv: &[f64], n: usize, b: &mut [f64], ldb: usize) {
     upper_solve_by(l, ld, |k| inv[k], n, b, ldb);
@@ -93,30 +100,36 @@ pub fn cholesky_solve(l: &[f64], ld: usize, inv: &[f64], n: usize, b: &mut [f64]
     upper_solve(l, ld, inv, n, b, ldb);
 }
 
-/// [`lower_solve`] with the reciprocal of pivot `k` given by `recip(k)`.
+/// [`lower_solve`] with the reciprocal of pivot `k` given by `recip(k)` (called once per row).
 #[inline(always)]
 fn lower_solve_by(l: &[f64], ld: usize, recip: impl Fn(usize) -> f64, n: usize, b: &mut [f64], ldb: usize) {
-    for col in b.chunks_exact_mut(ldb) {
-        let col = &mut col[..n];
-        for (k, lk) in l.chunks(ld).take(n).enumerate() {
-            let x = col[k] * recip(k);
-            col[k] = x;
-            for (bi, li) in col[k + 1..].iter_mut().zip(&lk[k + 1..n]) {
-                *bi -= li * x;
+    let cols = b.len() / ldb.max(1);
+    for i in 0..n {
+        let r = recip(i);
+        for c in 0..cols {
+            let col = &mut b[c * ldb..c * ldb + n];
+            let mut s = col[i];
+            for k in 0..i {
+                s -= l[k * ld + i] * col[k];
             }
+            col[i] = s * r;
         }
     }
 }
 
-/// [`upper_solve`] with the reciprocal of pivot `k` given by `recip(k)`.
+/// [`upper_solve`] with the reciprocal of pivot `k` given by `recip(k)` (called once per row):
+/// row `i` of `Lᵀ` is the contiguous column `i` of `L`.
 #[inline(always)]
 fn upper_solve_by(l: &[f64], ld: usize, recip: impl Fn(usize) -> f64, n: usize, b: &mut [f64], ldb: usize) {
-    for col in b.chunks_exact_mut(ldb) {
-        let col = &mut col[..n];
-        for i in (0..n).rev() {
-            let li = &l[i * ld + i + 1..i * ld + n];
-            let s: f64 = li.iter().zip(&col[i + 1..]).map(|(l, x)| l * x).sum();
-            col[i] = (col[i] - s) * recip(i);
+    let cols = b.len() / ldb.max(1);
+    for i in (0..n).rev() {
+        let r = recip(i);
+        let li = &l[i * ld + i + 1..i * ld + n];
+        for c in 0..cols {
+            let col = &mut b[c * ldb..c * ldb + n];
+            let (head, tail) = col.split_at_mut(i + 1);
+            let s: f64 = li.iter().zip(tail.iter()).map(|(l, x)| l * x).sum();
+            head[i] = (head[i] - s) * r;
         }
     }
 }
