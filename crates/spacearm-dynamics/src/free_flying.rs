@@ -16,7 +16,7 @@ use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::jacobian::fill_jacobian;
 use crate::kinematics::frame_pose_updated;
-use crate::linalg::{Pivot, cholesky_in_place, cholesky_solve_in_place, cholesky3, cholesky6, lower_solve};
+use crate::linalg::{Pivot, cholesky_in_place, cholesky_solve, cholesky_solve_in_place, cholesky3, cholesky6, lower_solve};
 use crate::locked_inertia::LockedInertia;
 use crate::payload::{Payload, SPATIAL_INERTIA_RANK_TOL, check_spatial_inertia};
 
@@ -306,16 +306,9 @@ impl BaseBlock {
     fn solve_in_place(&self, x: &mut [f64]) {
         let (f, n) = (Vector3::new(x[0], x[1], x[2]), Vector3::new(x[3], x[4], x[5]));
         let mut y = n - self.c.cross(&f);
-        // I_c⁻¹ by substitution, unrolled: for the 7 solves of sat7 this takes 60 ns against
-        // 99 ns for the generic `linalg::cholesky_solve` and 79 ns for nalgebra's
-        // `Cholesky<f64, U3>` (`linalg/spd3_solve7/*` of the capability crate's `linalg` bench).
-        let (l, inv) = (&self.l, &self.inv);
-        y[0] *= inv[0];
-        y[1] = (y[1] - l[(1, 0)] * y[0]) * inv[1];
-        y[2] = (y[2] - l[(2, 0)] * y[0] - l[(2, 1)] * y[1]) * inv[2];
-        y[2] *= inv[2];
-        y[1] = (y[1] - l[(2, 1)] * y[2]) * inv[1];
-        y[0] = (y[0] - l[(1, 0)] * y[1] - l[(2, 0)] * y[2]) * inv[0];
+        // I_c⁻¹ by the shared substitution: as fast as the unrolled one it replaced (47.5 vs 45–49 ns
+        // for the 7 solves of sat7, nalgebra's Cholesky<f64, U3> 61 ns: `linalg/spd3_solve7/*`).
+        cholesky_solve(self.l.as_slice(), 3, &self.inv, 3, y.as_mut_slice(), 3);
         let v = f / self.w + self.c.cross(&y);
         x.copy_from_slice(&[v.x, v.y, v.z, y.x, y.y, y.z]);
     }
