@@ -35,8 +35,8 @@ fn bench(c: &mut Criterion) {
     let hand = model.frame_id("hand").unwrap();
     // J*, H* (and R_h, K, M_c with them): one CRBA plus the Schur complement.
     c.bench_function("jstar_hstar/sat7", |b| b.iter(|| spacearm::dynamics::jstar_hstar(&model, &mut data, black_box(&q), hand).unwrap().j_star[(0, 0)]));
-    // The whole free-flying IME with the 100 kg payload: J*, H*, W·S, Q*, the ellipsoid and its SVD.
-    // The payload in the hand frame (the kernel rotates it with the hand at each posture).
+    // The whole free-flying IME with the 100 kg payload (hand frame, docs/theory.md §4.3): J*, H*, W·S, Q*,
+    // the ellipsoid and its SVD.
     let payload: Payload = payload_in_hand(100.0).unwrap();
     let task = Task::new(hand).torque_limits(TorqueLimits::FromModel);
     let mut ws = spacearm::capability::ImeWorkspace::new(&model, &task).unwrap();

@@ -103,7 +103,6 @@ pub mod model_task;
 mod operational_space;
 mod payload_axes;
 pub mod request;
-mod small_linalg;
 pub mod task;
 pub mod terms;
 mod validate;
