@@ -2,9 +2,9 @@
 //! matrices of sizes 1..=8 (rectangular `n × m` with `n < m` too), ill-conditioned ones (`κ` up to
 //! 1e12), rank-deficient ones and zero columns; errors scaled by `ε·κ`. Failures must be reported
 //! (the pivot's index and value, or `None`), never returned as NaN.
-use spacearm_testutil::Rng;
 use nalgebra::{Cholesky, ColPivQR, DMatrix, DVector, Matrix3, Matrix6, QR, SVD, Vector6};
 use spacearm_dynamics::linalg::{self, Pivot};
+use spacearm_testutil::Rng;
 
 const EPS: f64 = f64::EPSILON;
 
