@@ -74,6 +74,10 @@
 // No entry point of this version runs a solver, so none returns it yet.
 #define SA_ERR_SOLVER -7
 
+// An allocation whose size comes from the arguments is larger than the memory available
+// (refused before anything is computed). Rust: ErrorKind::OutOfMemory.
+#define SA_ERR_OUT_OF_MEMORY -8
+
 // `sa_request.set`: the Impedance Matching Ellipsoid (docs/theory.md §2.1, §4.5): the wrenches
 // [f; n] (N, N m) the hand can exert on the request's payload within the torque limits.
 #define SA_SET_IME 0

@@ -22,7 +22,9 @@ of range) -> ``ValueError``; NaN or infinity in an argument -> ``spacearm.NonFin
 ``ValueError``); a model that cannot be built, an unknown frame or joint name, a missing effort
 limit -> ``spacearm.ModelError``; a posture where the quantity does not exist (singular
 Jacobian, matrix not positive definite) -> ``spacearm.SingularError`` (a ``ValueError``); the
-optimizer's solver failing to run -> ``spacearm.SolverError`` (a ``RuntimeError``).
+optimizer's solver failing to run -> ``spacearm.SolverError`` (a ``RuntimeError``); an output
+or a number of starts too large for the memory available -> ``MemoryError`` (refused before any
+work, never an abort).
 
 Posture optimization (docs/theory.md §5): ``spacearm.optimize_release`` and ``spacearm.optimize_capture``.
 

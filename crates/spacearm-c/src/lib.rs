@@ -43,6 +43,7 @@
 //! | `SA_ERR_MODEL` | — | `Model` |
 //! | `SA_ERR_SINGULAR` | — | `Singular` |
 //! | `SA_ERR_SOLVER` | — | `Solver` |
+//! | `SA_ERR_OUT_OF_MEMORY` | — | `OutOfMemory` |
 //! | `SA_ERR_PANIC` | a caught panic (a bug) | — |
 //!
 //! ## Layout

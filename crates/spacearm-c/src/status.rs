@@ -35,6 +35,9 @@ pub const SA_ERR_PANIC: c_int = -6;
 /// A numerical solver failed to run (ErrorKind::Solver; the posture optimizer's conic solver).
 /// No entry point of this version runs a solver, so none returns it yet.
 pub const SA_ERR_SOLVER: c_int = -7;
+/// An allocation whose size comes from the arguments is larger than the memory available
+/// (refused before anything is computed). Rust: ErrorKind::OutOfMemory.
+pub const SA_ERR_OUT_OF_MEMORY: c_int = -8;
 
 /// A refused call: status code and message (allocated only on failure).
 pub(crate) struct Failure {
@@ -65,6 +68,7 @@ pub(crate) fn status_of(kind: ErrorKind) -> c_int {
         ErrorKind::Model => SA_ERR_MODEL,
         ErrorKind::Singular => SA_ERR_SINGULAR,
         ErrorKind::Solver => SA_ERR_SOLVER,
+        ErrorKind::OutOfMemory => SA_ERR_OUT_OF_MEMORY,
     }
 }
 
@@ -149,7 +153,7 @@ mod tests {
 
     #[test]
     fn every_kind_has_its_own_status() {
-        let kinds = [ErrorKind::InvalidInput, ErrorKind::NonFinite, ErrorKind::Model, ErrorKind::Singular, ErrorKind::Solver];
+        let kinds = [ErrorKind::InvalidInput, ErrorKind::NonFinite, ErrorKind::Model, ErrorKind::Singular, ErrorKind::Solver, ErrorKind::OutOfMemory];
         let mut codes: Vec<c_int> = kinds.iter().map(|&k| status_of(k)).collect();
         assert!(codes.iter().all(|&c| c < 0 && c != SA_ERR_NULL && c != SA_ERR_PANIC));
         codes.sort_unstable();

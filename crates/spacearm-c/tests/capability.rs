@@ -24,6 +24,7 @@ fn status(kind: ErrorKind) -> i32 {
         ErrorKind::Model => SA_ERR_MODEL,
         ErrorKind::Singular => SA_ERR_SINGULAR,
         ErrorKind::Solver => SA_ERR_SOLVER,
+        ErrorKind::OutOfMemory => SA_ERR_OUT_OF_MEMORY,
     }
 }
 

@@ -198,6 +198,11 @@ pub enum ErrorKind {
     /// A numerical solver failed to run (not: found the problem infeasible).
     /// C `SA_ERR_SOLVER`, Python `spacearm.SolverError` (a `RuntimeError`).
     Solver,
+    /// An allocation whose size comes from the input (a batch, a number of starts, a recorded
+    /// trajectory) is larger than the memory available or than `isize::MAX` bytes: refused
+    /// before anything is computed, never an abort. C `SA_ERR_OUT_OF_MEMORY`, Python
+    /// `MemoryError`.
+    OutOfMemory,
 }
 
 impl ModelError {

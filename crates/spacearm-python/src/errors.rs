@@ -51,6 +51,7 @@ pub(crate) fn kind_error(kind: ErrorKind, msg: String) -> PyErr {
         ErrorKind::Model => ModelError::new_err(msg),
         ErrorKind::Singular => SingularError::new_err(msg),
         ErrorKind::Solver => SolverError::new_err(msg),
+        ErrorKind::OutOfMemory => pyo3::exceptions::PyMemoryError::new_err(msg),
     }
 }
 
