@@ -81,6 +81,8 @@ impl ModelData for Model {
 }
 
 impl Data {
+    /// The workspace for `model` (the same as `model.data()`): every buffer its algorithms use,
+    /// sized once, tied to this model by its [`ModelId`](spacearm_model::ModelId).
     pub fn new(model: &Model) -> Self {
         let n = model.nq();
         let nv = model.nv();

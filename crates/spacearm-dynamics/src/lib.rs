@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! # spacearm-dynamics
 //!
 //! Rigid-body dynamics of a [`spacearm_model::Model`], fixed or floating base, in the

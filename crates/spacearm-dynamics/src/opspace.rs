@@ -26,7 +26,12 @@ pub const SINGULAR_TASK_RTOL: f64 = 1e-10;
 pub enum LambdaError {
     /// `G` (so `J`) has numerical rank `rank < m`; `smallest` is `σ_min(G)²`, the smallest
     /// eigenvalue of `J M⁻¹ Jᵀ`.
-    Rank { rank: usize, smallest: f64 },
+    Rank {
+        /// The numerical rank found.
+        rank: usize,
+        /// `σ_min(G)²`.
+        smallest: f64,
+    },
     /// `m` is 0 or above 6, or a buffer is shorter than `n × m`.
     Shape,
     /// A non-finite intermediate (overflow); names it.

@@ -59,6 +59,7 @@ impl Payload {
         Self::new(mass, Vector3::zeros(), Matrix3::zeros())
     }
 
+    /// Mass (kg).
     pub fn mass(&self) -> f64 {
         self.mass
     }

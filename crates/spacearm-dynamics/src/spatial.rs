@@ -9,31 +9,40 @@ use spacearm_model::Inertia;
 /// A spatial motion vector (twist or spatial acceleration): linear part `v`, angular part `w`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Motion {
+    /// Linear part (m/s, or m/s² for an acceleration), of the point at the frame origin.
     pub v: Vector3<f64>,
+    /// Angular part (rad/s, or rad/s²).
     pub w: Vector3<f64>,
 }
 
 /// A spatial force vector (wrench): force `f`, moment `n`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Force {
+    /// Force (N).
     pub f: Vector3<f64>,
+    /// Moment about the frame origin (N·m).
     pub n: Vector3<f64>,
 }
 
 impl Motion {
+    /// The zero motion.
     pub const ZERO: Motion = Motion { v: Vector3::new(0.0, 0.0, 0.0), w: Vector3::new(0.0, 0.0, 0.0) };
+    /// `[v; w]`.
     #[inline]
     pub fn new(v: Vector3<f64>, w: Vector3<f64>) -> Self {
         Self { v, w }
     }
+    /// From a 6-vector `[v; w]`, linear part first.
     #[inline]
     pub fn from_vector(x: &Vector6<f64>) -> Self {
         Self { v: x.fixed_rows::<3>(0).into(), w: x.fixed_rows::<3>(3).into() }
     }
+    /// The 6-vector `[v; w]`, linear part first.
     #[inline]
     pub fn to_vector(&self) -> Vector6<f64> {
         Vector6::new(self.v.x, self.v.y, self.v.z, self.w.x, self.w.y, self.w.z)
     }
+    /// `s · self`.
     #[inline]
     pub fn scale(&self, s: f64) -> Self {
         Self { v: self.v * s, w: self.w * s }
@@ -56,11 +65,14 @@ impl Motion {
 }
 
 impl Force {
+    /// The zero force.
     pub const ZERO: Force = Force { f: Vector3::new(0.0, 0.0, 0.0), n: Vector3::new(0.0, 0.0, 0.0) };
+    /// The 6-vector `[f; n]`, force first.
     #[inline]
     pub fn to_vector(&self) -> Vector6<f64> {
         Vector6::new(self.f.x, self.f.y, self.f.z, self.n.x, self.n.y, self.n.z)
     }
+    /// From a 6-vector `[f; n]`, force first.
     #[inline]
     pub fn from_vector(x: &Vector6<f64>) -> Self {
         Self { f: x.fixed_rows::<3>(0).into(), n: x.fixed_rows::<3>(3).into() }
@@ -105,7 +117,9 @@ vector_ops!(Force, f, n);
 /// A rigid transform: the pose of a child frame in a parent frame, `x_parent = rot · x_child + trans`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Se3 {
+    /// Rotation: the child's axes in parent coordinates.
     pub rot: Matrix3<f64>,
+    /// Translation: the child's origin in parent coordinates (m).
     pub trans: Vector3<f64>,
 }
 
@@ -116,10 +130,13 @@ impl Default for Se3 {
 }
 
 impl Se3 {
+    /// The identity transform.
     pub const IDENTITY: Se3 = Se3 { rot: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0), trans: Vector3::new(0.0, 0.0, 0.0) };
+    /// From an nalgebra isometry (unit quaternion + translation).
     pub fn from_isometry(iso: &Isometry3<f64>) -> Self {
         Self { rot: *iso.rotation.to_rotation_matrix().matrix(), trans: iso.translation.vector }
     }
+    /// As an nalgebra isometry (the rotation matrix turned into a unit quaternion).
     pub fn to_isometry(&self) -> Isometry3<f64> {
         let r = nalgebra::Rotation3::from_matrix_unchecked(self.rot);
         Isometry3::from_parts(self.trans.into(), nalgebra::UnitQuaternion::from_rotation_matrix(&r))
@@ -129,11 +146,13 @@ impl Se3 {
     pub fn compose(&self, o: &Se3) -> Se3 {
         Se3 { rot: self.rot * o.rot, trans: self.rot * o.trans + self.trans }
     }
+    /// The inverse transform (parent pose in the child frame).
     #[inline]
     pub fn inverse(&self) -> Se3 {
         let rt = self.rot.transpose();
         Se3 { rot: rt, trans: -(rt * self.trans) }
     }
+    /// A point given in the child frame, in parent coordinates.
     #[inline]
     pub fn transform_point(&self, p: &Vector3<f64>) -> Vector3<f64> {
         self.rot * p + self.trans
@@ -176,14 +195,20 @@ impl Se3 {
 /// `h = m c`, rotational inertia `i` about the origin (RBDA §2.13).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SpatialInertia {
+    /// Mass (kg).
     pub m: f64,
+    /// First moment `m c` about the frame origin (kg·m).
     pub h: Vector3<f64>,
+    /// Rotational inertia about the frame origin (kg·m²).
     pub i: Matrix3<f64>,
 }
 
 impl SpatialInertia {
+    /// No mass, no inertia.
     pub const ZERO: SpatialInertia = SpatialInertia { m: 0.0, h: Vector3::new(0.0, 0.0, 0.0), i: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0) };
 
+    /// From a model body inertia (mass, CoM, rotational inertia about the CoM), about the body
+    /// frame's origin.
     pub fn from_inertia(b: &Inertia) -> Self {
         Self { m: b.mass, h: b.com * b.mass, i: b.rotational_about_origin() }
     }
@@ -229,6 +254,7 @@ impl SpatialInertia {
         }
         SpatialInertia { m: self.m, h: self.h + p * self.m, i }
     }
+    /// `self += o` (both about the same origin, in the same axes): the composite body.
     #[inline]
     pub fn add_assign(&mut self, o: &SpatialInertia) {
         self.m += o.m;
