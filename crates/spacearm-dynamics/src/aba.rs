@@ -1,6 +1,8 @@
 //! Articulated-body algorithm for forward dynamics (RBDA Table 7.1), fixed or floating base, in
-//! world coordinates as in Pinocchio v3: a child's articulated inertia adds to its parent's
-//! without a 6×6 congruence transform. A floating base is the root of the articulated body: its 6×6 articulated inertia is solved
+//! one fixed frame as Pinocchio v3 does in world coordinates, but in the base frame at this
+//! instant (see [`Data`]: the same numbers whatever the base pose, so exact in orbit
+//! coordinates): a child's articulated inertia adds to its parent's without a 6×6 congruence
+//! transform. A floating base is the root of the articulated body: its 6×6 articulated inertia is solved
 //! for the base acceleration before the outward pass (RBDA §9.3).
 
 use nalgebra::{DVector, Matrix6, Vector3, Vector6};
@@ -31,10 +33,10 @@ pub fn aba<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64], tau: &[f
     check_vector("tau", tau, data.nv)?;
     update_poses(data, q);
     update_world_subspaces(data);
-    let base = data.base_pose;
-    let v0 = if data.floating { base.act_motion(&Motion::new(Vector3::new(v[0], v[1], v[2]), Vector3::new(v[3], v[4], v[5]))) } else { Motion::ZERO };
+    // Everything in the base frame (`⁰`): the base twist and wrench as given.
+    let v0 = if data.floating { Motion::new(Vector3::new(v[0], v[1], v[2]), Vector3::new(v[3], v[4], v[5])) } else { Motion::ZERO };
     outward_velocities(data, v, &v0);
-    let ib = data.base_inertia.transformed(&base);
+    let ib = data.base_inertia;
     let mut ia0 = ib.matrix();
     let mut pa0 = v0.cross_force(&ib.mul_motion(&v0)).to_vector();
     inward_articulated(data, tau, &mut ia0, &mut pa0)?;
@@ -42,17 +44,17 @@ pub fn aba<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64], tau: &[f
     // Base: IA₀ a₀ = τ_b − pA₀ (floating, RBDA §9.3); a fixed base accelerates at −g. Gravity
     // enters as a fictitious upward acceleration of the base (RBDA §5.3): every `a` here is the
     // true acceleration minus gravity.
-    let a_grav = Motion::new(model.gravity(), Vector3::zeros());
+    let a_grav = Motion::new(data.base_pose.rot.transpose() * model.gravity(), Vector3::zeros());
     let a0 = if data.floating {
-        let tau_b = base.act_force(&Force::from_vector(&Vector6::from_column_slice(&tau[..6])));
+        let tau_b = Force::from_vector(&Vector6::from_column_slice(&tau[..6]));
         let a0 = Motion::from_vector(&solve_spd6(ia0, tau_b.to_vector() - pa0, PIVOT_REL_TOL).map_err(|p| DynamicsError::NotPositiveDefinite {
             what: "the base articulated inertia IA₀ (6×6)",
             pivot: p.index,
             value: p.value,
             hint: "the robot as a whole has no mass or no rotational inertia about some axis (a massless base and subtree?)",
         })?);
-        // The base-frame twist's derivative: base coordinates of the world spatial acceleration.
-        data.qdd.fixed_rows_mut::<6>(0).copy_from(&base.inv_act_motion(&(a0 + a_grav)).to_vector());
+        // The base-frame twist's derivative: the spatial acceleration in base coordinates.
+        data.qdd.fixed_rows_mut::<6>(0).copy_from(&(a0 + a_grav).to_vector());
         a0
     } else {
         -a_grav
@@ -62,7 +64,7 @@ pub fn aba<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64], tau: &[f
     Ok(&data.qdd)
 }
 
-/// Outward: ⁰vᵢ = ⁰vλ + ⁰Sᵢq̇ᵢ, cᵢ = ⁰vᵢ × ⁰Sᵢq̇ᵢ (= d⁰Sᵢ/dt q̇ᵢ), IAᵢ = ⁰Iᵢ, pAᵢ = ⁰vᵢ ×* ⁰Iᵢ⁰vᵢ.
+/// Outward (`⁰` = the base frame): ⁰vᵢ = ⁰vλ + ⁰Sᵢq̇ᵢ, cᵢ = ⁰vᵢ × ⁰Sᵢq̇ᵢ (= d⁰Sᵢ/dt q̇ᵢ), IAᵢ = ⁰Iᵢ, pAᵢ = ⁰vᵢ ×* ⁰Iᵢ⁰vᵢ.
 fn outward_velocities(data: &mut Data, v: &[f64], v0: &Motion) {
     let nb = data.nb;
     for i in 0..data.nq {

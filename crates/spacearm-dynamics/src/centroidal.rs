@@ -44,32 +44,40 @@ pub fn centroidal<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'
         return Err(DynamicsError::FixedBase { what: "centroidal quantities" });
     }
     crba(model, data, q)?;
-    fill_locked(data)?;
-    fill_momentum_matrix(data);
+    let locked = fill_locked(data)?;
+    fill_momentum_matrix(data, &locked.com);
     Ok(&data.centroidal)
 }
 
 /// `w`, `r_g`, `I_g`, `M_c` into `data.centroidal` from an up-to-date mass matrix (Eqs. 22–23):
 /// the locked robot read off the base block `H_b` ([`LockedInertia::from_base_block`], the one
-/// the free-flying fast path uses; no pass over the bodies).
+/// the free-flying fast path uses; no pass over the bodies). Returns it with its CoM relative to
+/// the base origin (world axes, as [`Data`]'s poses); `data.centroidal.com` is the absolute one.
 pub(crate) fn fill_locked(data: &mut Data) -> Result<LockedInertia, DynamicsError> {
-    let hb = data.mass_matrix.fixed_view::<6, 6>(0, 0).into_owned();
-    let locked = LockedInertia::from_base_block(&hb, &data.base_pose.rot, &data.base_pose.trans)?;
+    let locked = locked_relative(data)?;
+    let com = data.from_base_origin(&locked.com);
     let c = &mut data.centroidal;
     c.total_mass = locked.total_mass;
-    c.com = locked.com;
+    c.com = com;
     c.inertia = locked.inertia;
     c.m_c = locked.m_c();
     Ok(locked)
 }
 
-/// `A_g` into `data.centroidal.a_g` from `data.mass_matrix` and `data.centroidal.com`.
+/// The locked robot from `H_b` with its CoM relative to the base origin (world axes).
+pub(crate) fn locked_relative(data: &Data) -> Result<LockedInertia, DynamicsError> {
+    let hb = data.mass_matrix.fixed_view::<6, 6>(0, 0).into_owned();
+    LockedInertia::from_base_block(&hb, &data.base_pose.rot, &Vector3::zeros())
+}
+
+/// `A_g` into `data.centroidal.a_g` from `data.mass_matrix` and the CoM `com_rel` relative to
+/// the base origin.
 ///
 /// The first 6 rows of `H ν` are the whole robot's spatial momentum at the base origin in base
 /// axes; `A_g` moves them to the CoM in world axes (the force transform of the base pose
 /// relative to `r_g`).
-pub(crate) fn fill_momentum_matrix(data: &mut Data) {
-    let to_com = Se3 { rot: data.base_pose.rot, trans: data.base_pose.trans - data.centroidal.com };
+pub(crate) fn fill_momentum_matrix(data: &mut Data, com_rel: &Vector3<f64>) {
+    let to_com = Se3 { rot: data.base_pose.rot, trans: -com_rel };
     for c in 0..data.nv {
         let col = data.mass_matrix.fixed_view::<6, 1>(0, c);
         let h = to_com.act_force(&Force::from_vector(&col.clone_owned()));

@@ -3,8 +3,8 @@
 //! `Iᶜλ += λXᵢ* Iᶜᵢ iXλ` (compact form; for the usual canonical revolute axis `λXᵢ` is a rotation
 //! about a coordinate axis plus a translation, much cheaper than a general transform), so
 //! `Fᵢ = Iᶜᵢ Sᵢ` is one column of the inertia, `M(i, i) = Sᵢᵀ Fᵢ` one component of it. The
-//! ancestors' entries `M(λ, i) = ⁰Sλᵀ ⁰Fᵢ` are independent 6-term products in world coordinates
-//! (carrying `Fᵢ` up body by body instead is one long dependency chain per column). World
+//! ancestors' entries `M(λ, i) = ⁰Sλᵀ ⁰Fᵢ` are independent 6-term products in base coordinates
+//! (carrying `Fᵢ` up body by body instead is one long dependency chain per column). Those
 //! poses are needed anyway: callers read them after `crba` (Jacobians, frame poses).
 
 use nalgebra::DMatrix;
@@ -55,8 +55,8 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DMat
             j = p;
         }
         if data.floating {
-            // M_bi: Fᵢ in base coordinates.
-            let f = data.base_pose.inv_act_force(&of);
+            // M_bi: Fᵢ in base coordinates (`⁰` is the base frame, see `Data`).
+            let f = of;
             let fb = [f.f.x, f.f.y, f.f.z, f.n.x, f.n.y, f.n.z];
             m[ci..ci + 6].copy_from_slice(&fb);
             for (k, x) in fb.into_iter().enumerate() {

@@ -18,7 +18,10 @@ pub struct Data {
     pub(crate) nv: usize,
     pub(crate) nb: usize,
     pub(crate) floating: bool,
+    /// The base pose as the user set it (absolute, world), and its quaternion `[x, y, z, w]`
+    /// exactly as given (reported back unchanged, sign included).
     pub(crate) base_pose: Se3,
+    pub(crate) base_quaternion: [f64; 4],
     // Model constants in the form the loops want.
     pub(crate) parent: Vec<Option<usize>>,
     pub(crate) joints: Vec<JointModel>,
@@ -30,6 +33,15 @@ pub struct Data {
     // (RNEA, `update_velocities_bias`); `o_s` world motion subspaces ⁰Sᵢ; `o_v`, `o_a` world
     // twists and accelerations (ABA); `ic[i]` the contributions to Iᶜᵢ (body coordinates) of the
     // children of body i other than i + 1 (CRBA).
+    //
+    // The `o_` quantities (`⁰` in the comments) are in the BASE FRAME (origin and axes), not in
+    // the world: every spatial quantity is referred to the base origin, so moments `r × f` never
+    // involve the base's distance from the world origin (7e6 m in orbit would cancel
+    // catastrophically), and the algorithms compute the same numbers, bit for bit, whatever
+    // the base pose. World axes and positions appear only in outputs: the base rotation is
+    // applied to what an API reports in world axes (Jacobians, `A_g`, `J*`, `K`, ...), and the
+    // base translation is added only where it reports an absolute world position
+    // (`Data::body_pose`, `frame_placement`, `center_of_mass`, the CoM and hand point of §4).
     pub(crate) li_x: Vec<Se3>,
     pub(crate) o_x: Vec<Se3>,
     pub(crate) v: Vec<Motion>,
@@ -93,6 +105,7 @@ impl Data {
             nb: model.base_dofs(),
             floating: model.is_floating(),
             base_pose: Se3::IDENTITY,
+            base_quaternion: [0.0, 0.0, 0.0, 1.0],
             parent: bodies.iter().map(|b| b.parent).collect(),
             joints: bodies.iter().map(|b| JointModel::new(&b.joint)).collect(),
             inertia: bodies.iter().map(|b| SpatialInertia::from_inertia(&b.inertia)).collect(),
@@ -143,16 +156,44 @@ impl Data {
         }
         let r = UnitQuaternion::new_unchecked(q).to_rotation_matrix();
         self.base_pose = Se3 { rot: *r.matrix(), trans: Vector3::from(position) };
+        self.base_quaternion = quaternion_xyzw;
         Ok(())
+    }
+
+    /// Sets the base pose from a checked rotation and its unit quaternion (the simulator's state).
+    pub(crate) fn set_base_pose_checked(&mut self, pose: Se3, quaternion_xyzw: [f64; 4]) {
+        self.base_pose = pose;
+        self.base_quaternion = quaternion_xyzw;
     }
 
     /// The base pose (root link in the world).
     pub fn base_pose(&self) -> Se3 {
         self.base_pose
     }
+    /// The base orientation exactly as given to [`Data::set_base_pose`] (`[x, y, z, w]`; `q` and
+    /// `−q` are the same rotation, and the sign given is the one reported).
+    pub fn base_quaternion(&self) -> [f64; 4] {
+        self.base_quaternion
+    }
+    /// An absolute world position from a point `p` given in world axes relative to the base
+    /// origin (the base translation added once, at the output).
+    #[inline]
+    pub(crate) fn from_base_origin(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        p + self.base_pose.trans
+    }
+    /// A base-frame pose (`o_x`) as a world pose.
+    #[inline]
+    pub(crate) fn world_pose(&self, x: &Se3) -> Se3 {
+        Se3 { rot: self.base_pose.rot * x.rot, trans: self.from_base_origin(&(self.base_pose.rot * x.trans)) }
+    }
+    /// A base-frame pose (`o_x`) in world axes, still relative to the base origin.
+    #[inline]
+    pub(crate) fn world_axes(&self, x: &Se3) -> Se3 {
+        Se3 { rot: self.base_pose.rot * x.rot, trans: self.base_pose.rot * x.trans }
+    }
     /// World pose of body `i` after the last kinematics pass.
     pub fn body_pose(&self, i: usize) -> Option<Se3> {
-        self.o_x.get(i).copied()
+        self.o_x.get(i).map(|x| self.world_pose(x))
     }
     /// Torques of the last [`rnea`](fn@crate::rnea) call.
     pub fn tau(&self) -> &DVector<f64> {

@@ -10,14 +10,13 @@
 use nalgebra::{Cholesky, DMatrix, Matrix3, Matrix6, Matrix6xX, Vector3};
 use spacearm_model::{FrameId, Model};
 
-use crate::centroidal::fill_locked;
+use crate::centroidal::{fill_locked, locked_relative};
 use crate::crba::crba;
 use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::jacobian::fill_jacobian;
 use crate::kinematics::frame_pose_updated;
 use crate::linalg::{Pivot, cholesky_in_place, cholesky_solve, cholesky_solve_in_place, cholesky3, cholesky6, lower_solve};
-use crate::locked_inertia::LockedInertia;
 use crate::payload::{Payload, SPATIAL_INERTIA_RANK_TOL, check_spatial_inertia};
 
 /// `J*` and `H*` of one hand frame at one posture ([`jstar_hstar`]). World axes; `n` joints.
@@ -53,6 +52,9 @@ pub struct FreeFlyingTerms {
     pub com: Vector3<f64>,
     /// `w`, kg.
     pub total_mass: f64,
+    /// `r_g − r_h` from the positions relative to the base origin (exact in orbit coordinates,
+    /// unlike `com − hand_point`).
+    pub(crate) hand_to_com: Vector3<f64>,
 }
 
 /// The free-flying quantities of one hand frame at one posture ([`free_flying`]): the
@@ -97,7 +99,15 @@ impl FreeFlying {
             hb_inv_hbm: Matrix6xX::zeros(n),
         };
         FreeFlying {
-            terms: FreeFlyingTerms { jh, r_h: Matrix6::identity(), k: Matrix6::zeros(), m_c: Matrix6::zeros(), com: Vector3::zeros(), total_mass: 0.0 },
+            terms: FreeFlyingTerms {
+                jh,
+                r_h: Matrix6::identity(),
+                k: Matrix6::zeros(),
+                m_c: Matrix6::zeros(),
+                com: Vector3::zeros(),
+                total_mass: 0.0,
+                hand_to_com: Vector3::zeros(),
+            },
             h_star_chol: DMatrix::zeros(n, n),
             h_star_pivot: None,
             h_star_inv_jt: DMatrix::zeros(n, 6),
@@ -138,7 +148,7 @@ impl FreeFlyingTerms {
     /// singular for it.
     pub fn k_inverse(&self) -> Option<Matrix6<f64>> {
         let i_g: Matrix3<f64> = self.m_c.fixed_view::<3, 3>(3, 3).into_owned();
-        crate::payload::spatial_inertia_inverse(self.total_mass, &(self.com - self.hand_point), &i_g)
+        crate::payload::spatial_inertia_inverse(self.total_mass, &self.hand_to_com, &i_g)
     }
 }
 
@@ -220,8 +230,9 @@ fn fill_jstar_hstar(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -
         value: p.value,
         hint: "the robot needs mass and a locked inertia about its CoM that is not singular",
     })?;
-    let hand = fill_jacobian(data, frame);
-    let hand_rotation = frame_pose_updated(data, frame).rot;
+    fill_jacobian(data, frame);
+    let hand_pose = data.world_pose(&frame_pose_updated(data, frame));
+    let (hand, hand_rotation) = (hand_pose.trans, hand_pose.rot);
     let (js, hs) = (data.jacobian.as_slice(), data.mass_matrix.as_slice());
     let ff = &mut data.free_flying.terms.jh;
     ff.frame = frame;
@@ -325,21 +336,21 @@ fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
 /// (as [`crate::centroidal()`], bit for bit).
 fn fill_terms(model: &Model, data: &mut Data, q: &[f64], frame: FrameId, with_centroidal: bool) -> Result<(), DynamicsError> {
     fill_jstar_hstar(model, data, q, frame)?;
-    let locked = if with_centroidal {
-        fill_locked(data)?
-    } else {
-        let hb = data.mass_matrix.fixed_view::<6, 6>(0, 0).into_owned();
-        LockedInertia::from_base_block(&hb, &data.base_pose.rot, &data.base_pose.trans)?
-    };
+    // CoM and hand point relative to the base origin (world axes): K and R_h depend only on
+    // their difference, which must not carry the base's distance from the world origin.
+    let locked = if with_centroidal { fill_locked(data)? } else { locked_relative(data)? };
+    let hand_rel = data.world_axes(&frame_pose_updated(data, frame)).trans;
+    let com = data.from_base_origin(&locked.com);
     let ff = &mut data.free_flying.terms;
     ff.total_mass = locked.total_mass;
-    ff.com = locked.com;
+    ff.com = com;
     ff.m_c = locked.m_c();
+    ff.hand_to_com = locked.com - hand_rel;
     // Eqs. 24–27: R_h, and K = R_h⁻ᵀ M_c R_h⁻¹ in closed form.
-    let r_gh = (ff.hand_point - locked.com).cross_matrix();
+    let r_gh = (-ff.hand_to_com).cross_matrix();
     ff.r_h = Matrix6::identity();
     ff.r_h.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-r_gh));
-    ff.k = locked.at_point(&ff.hand_point);
+    ff.k = locked.at_point(&hand_rel);
     Ok(())
 }
 

@@ -18,7 +18,8 @@ pub fn frame_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: F
     Ok(&data.jacobian)
 }
 
-/// Fills `data.jacobian` from up-to-date poses; returns the frame origin.
+/// Fills `data.jacobian` (world axes) from up-to-date poses; returns the frame origin in the
+/// base frame (as `o_x`). The columns are formed in the base frame, then rotated to the world.
 pub(crate) fn fill_jacobian(data: &mut Data, frame: FrameId) -> nalgebra::Vector3<f64> {
     let p_f = frame_pose_updated(data, frame).trans;
     let nb = data.nb;
@@ -38,13 +39,18 @@ pub(crate) fn fill_jacobian(data: &mut Data, frame: FrameId) -> nalgebra::Vector
         body = data.parent[j];
     }
     if data.floating {
-        // ṗ_f = R_b v_b + (R_b ω_b) × (p_f − p_b), ω = R_b ω_b.
-        let b = data.base_pose;
-        let r: Matrix3<f64> = b.rot;
-        let lever = -(p_f - b.trans).cross_matrix() * r;
-        data.jacobian.fixed_view_mut::<3, 3>(0, 0).copy_from(&r);
-        data.jacobian.fixed_view_mut::<3, 3>(0, 3).copy_from(&lever);
-        data.jacobian.fixed_view_mut::<3, 3>(3, 3).copy_from(&r);
+        // Base frame: ṗ_f = v_b + ω_b × p_f, ω = ω_b.
+        data.jacobian.fixed_view_mut::<3, 3>(0, 0).fill_with_identity();
+        data.jacobian.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-p_f.cross_matrix()));
+        data.jacobian.fixed_view_mut::<3, 3>(3, 3).fill_with_identity();
+    }
+    // To world axes: J = diag(R_b, R_b) ᵇJ.
+    let r: Matrix3<f64> = data.base_pose.rot;
+    for mut col in data.jacobian.column_iter_mut() {
+        let lin = r * col.fixed_rows::<3>(0);
+        let ang = r * col.fixed_rows::<3>(3);
+        col.fixed_rows_mut::<3>(0).copy_from(&lin);
+        col.fixed_rows_mut::<3>(3).copy_from(&ang);
     }
     p_f
 }
@@ -68,7 +74,7 @@ pub fn frame_jdot_qdot(model: &Model, data: &mut Data, q: &[f64], v: &[f64], fra
     };
     let vf = local.inv_act_motion(&vb);
     let af = local.inv_act_motion(&ab);
-    let r = frame_pose_updated(data, frame).rot;
+    let r = data.base_pose.rot * frame_pose_updated(data, frame).rot;
     // Classical acceleration of a body-fixed point: a + ω × v (RBDA §2.11).
     let lin = r * (af.v + vf.w.cross(&vf.v));
     let ang = r * af.w;

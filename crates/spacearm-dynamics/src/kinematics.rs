@@ -7,18 +7,20 @@ use crate::data::Data;
 use crate::error::{DynamicsError, check_vector};
 use crate::spatial::{Motion, Se3};
 
-/// Fills `li_x` and `o_x` for joint positions `q` (input already checked).
+/// Fills `li_x` and `o_x` for joint positions `q` (input already checked). `o_x` is in the base
+/// frame (see [`Data`]): the base pose enters no kinematic pass, only the outputs.
 pub(crate) fn update_poses(data: &mut Data, q: &[f64]) {
+    let root = Se3::IDENTITY;
     for (i, &qi) in q.iter().enumerate().take(data.nq) {
         let o_parent = match data.parent[i] {
             Some(p) => data.o_x[p],
-            None => data.base_pose,
+            None => root,
         };
         (data.li_x[i], data.o_x[i]) = data.joints[i].poses(qi, &o_parent);
     }
 }
 
-/// Fills `o_s` (⁰Sᵢ, world motion subspaces) from up-to-date poses.
+/// Fills `o_s` (⁰Sᵢ, motion subspaces in the base frame) from up-to-date poses.
 pub(crate) fn update_world_subspaces(data: &mut Data) {
     for ((s, joint), x) in data.o_s.iter_mut().zip(&data.joints).zip(&data.o_x) {
         *s = joint.world_subspace(x);
@@ -38,12 +40,12 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(
     Ok(())
 }
 
-/// World pose of a frame once poses are up to date.
+/// Pose of a frame in the base frame (as `o_x`) once poses are up to date.
 pub(crate) fn frame_pose_updated(data: &Data, frame: FrameId) -> Se3 {
     let local = &data.frame_placement[frame.0];
     match data.frame_body[frame.0] {
         Some(b) => data.o_x[b].compose(local),
-        None => data.base_pose.compose(local),
+        None => *local,
     }
 }
 
@@ -51,7 +53,7 @@ pub(crate) fn frame_pose_updated(data: &Data, frame: FrameId) -> Se3 {
 pub fn frame_placement(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -> Result<Se3, DynamicsError> {
     data.check_frame(frame)?;
     forward_kinematics(model, data, q)?;
-    Ok(frame_pose_updated(data, frame))
+    Ok(data.world_pose(&frame_pose_updated(data, frame)))
 }
 
 /// Centre of mass of the whole robot (base included) in the world, m.
@@ -59,7 +61,8 @@ pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Result<Vecto
     forward_kinematics(model, data, q)?;
     let b = &data.base_inertia;
     let mut mass = b.m;
-    let mut moment = data.base_pose.rot * b.h + data.base_pose.trans * b.m;
+    // First moments about the base origin in the base frame; the base pose is applied at the end.
+    let mut moment = b.h;
     for i in 0..data.nq {
         let x = &data.o_x[i];
         let bi = &data.inertia[i];
@@ -69,7 +72,7 @@ pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Result<Vecto
     if mass <= 0.0 {
         return Err(DynamicsError::NotPositiveDefinite { what: "total mass", pivot: 0, value: mass, hint: "the model has no mass" });
     }
-    Ok(moment / mass)
+    Ok(data.base_pose.transform_point(&(moment / mass)))
 }
 
 /// Body velocities and velocity-product accelerations `v × Sq̇` with zero `ν̇` and no gravity

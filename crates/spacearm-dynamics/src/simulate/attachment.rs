@@ -11,7 +11,7 @@
 use nalgebra::{DVector, Matrix3, Quaternion, Rotation3, SVector, SymmetricEigen, UnitQuaternion, Vector3, Vector6};
 use spacearm_model::{Base, FrameId, InertialSpec, JointSpec, LinkSpec, Model};
 
-use super::integrator::{JOINTS, joints, quaternion_rate, set_pose, velocity};
+use super::integrator::{JOINTS, P, joints, quaternion_rate, set_pose, velocity};
 use super::state::PayloadState;
 use crate::data::{Data, ModelData};
 use crate::error::DynamicsError;
@@ -87,9 +87,9 @@ impl Attachment {
     /// Releases an attached payload with the hand's motion in the robot state `x` (`n` joints),
     /// using `robot_data` (of the robot without payload) for the hand's pose and twist; else
     /// does nothing.
-    pub(super) fn release(&mut self, robot_data: &mut Data, x: &DVector<f64>, n: usize) {
+    pub(super) fn release(&mut self, robot_data: &mut Data, x: &DVector<f64>, n: usize, origin: &Vector3<f64>) {
         let free = match self {
-            Attachment::Attached(w) => w.launch(robot_data, x, n),
+            Attachment::Attached(w) => w.launch(robot_data, x, n, origin),
             _ => return,
         };
         *self = Attachment::Released(free);
@@ -160,12 +160,14 @@ impl Welded {
         Ok(Welded { frame, model, data, body: Body::new(payload), release_time })
     }
 
-    /// The free payload leaving with the hand's pose and twist at the robot state `x`.
-    fn launch(&self, robot_data: &mut Data, x: &DVector<f64>, n: usize) -> FreePayload {
-        set_pose(robot_data, x);
+    /// The free payload leaving with the hand's pose and twist at the robot state `x` (base
+    /// position relative to `origin`, and so the payload's).
+    fn launch(&self, robot_data: &mut Data, x: &DVector<f64>, n: usize, origin: &Vector3<f64>) -> FreePayload {
+        set_pose(robot_data, x, origin);
         update_poses(robot_data, joints(x, n));
         update_velocities_bias(robot_data, velocity(x, n));
-        let hand = frame_pose_updated(robot_data, self.frame);
+        // World axes, relative to the base origin.
+        let hand = robot_data.world_axes(&frame_pose_updated(robot_data, self.frame));
         let body = match robot_data.frame_body[self.frame.0] {
             Some(b) => robot_data.v[b],
             None => Motion::from_vector(&x.fixed_rows::<6>(JOINTS + n).into_owned()),
@@ -178,7 +180,9 @@ impl Welded {
         let omega = r * v.w;
         let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
         let mut y = SVector::<f64, 13>::zeros();
-        y.fixed_rows_mut::<3>(0).copy_from(&(hand.trans + c));
+        // `hand.trans` is relative to the base origin: p_c − o = (p_b − o) + (p_h − p_b) + R c.
+        let d: Vector3<f64> = x.fixed_rows::<3>(P).into_owned();
+        y.fixed_rows_mut::<3>(0).copy_from(&(d + hand.trans + c));
         y.fixed_rows_mut::<3>(3).copy_from(&(r * v.v + omega.cross(&c)));
         y.fixed_rows_mut::<4>(6).copy_from(&q.coords);
         y.fixed_rows_mut::<3>(10).copy_from(&v.w);
@@ -186,8 +190,8 @@ impl Welded {
     }
 }
 
-/// The released payload: `y = [p_c (3), v_c (3), Q xyzw (4), ω (3, payload axes)]`, `Q` world
-/// from payload.
+/// The released payload: `y = [p_c − o (3), v_c (3), Q xyzw (4), ω (3, payload axes)]`, `Q`
+/// world from payload, `o` the simulator's origin (its CoM relative to it, as the robot's base).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct FreePayload {
     body: Body,
@@ -201,7 +205,7 @@ impl FreePayload {
         UnitQuaternion::new_normalize(Quaternion::new(y[9], y[6], y[7], y[8]))
     }
 
-    /// `P = m v_c`, `L_O = p_c × P + R I ω`.
+    /// `P = m v_c`, `L_o = (p_c − o) × P + R I ω` about the simulator's origin `o`.
     pub(super) fn momentum(&self) -> (Vector3<f64>, Vector3<f64>) {
         let y = &self.y;
         let (pc, vc, w) = (y.fixed_rows::<3>(0), y.fixed_rows::<3>(3), y.fixed_rows::<3>(10));
@@ -209,10 +213,10 @@ impl FreePayload {
         (p, pc.cross(&p) + self.rotation() * (self.body.inertia * w))
     }
 
-    /// Pose and twist of the payload frame, and the CoM.
-    pub(super) fn state(&self) -> PayloadState {
+    /// Pose and twist of the payload frame, and the CoM (world, `origin` added).
+    pub(super) fn state(&self, origin: &Vector3<f64>) -> PayloadState {
         let y = &self.y;
-        let pc: Vector3<f64> = y.fixed_rows::<3>(0).into_owned();
+        let pc: Vector3<f64> = origin + y.fixed_rows::<3>(0);
         let vc: Vector3<f64> = y.fixed_rows::<3>(3).into_owned();
         let r = self.rotation();
         let c = r * self.body.com;

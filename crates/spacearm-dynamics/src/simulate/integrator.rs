@@ -1,5 +1,8 @@
 //! Classical RK4 on the robot's state with its base on SE(3): the state vector
-//! `x = [p_b (3), Q_b xyzw (4), q (n), V_b (6), q̇ (n)]`, its time derivative (docs/theory.md §4: ABA plus the
+//! `x = [p_b − o (3), Q_b xyzw (4), q (n), V_b (6), q̇ (n)]`, where `o` is the base position at
+//! the start of the simulation (the `origin` of these functions): the integrator adds
+//! displacements of millimetres to a vector of metres, not to one of 7e6 m in orbit, so the base
+//! position carries no rounding of the orbit radius from step to step, its time derivative (docs/theory.md §4: ABA plus the
 //! base kinematics `ṗ_b = R_b v`, `Q̇_b = ½ Q_b ⊗ (0, ω)`) and the step, which renormalizes `Q_b`.
 
 use nalgebra::{DVector, Matrix3, Quaternion, UnitQuaternion, Vector3};
@@ -16,10 +19,11 @@ pub(super) const P: usize = 0;
 pub(super) const QUAT: usize = 3;
 pub(super) const JOINTS: usize = 7;
 
-/// `x` of `s` for `n` joints (allocates; once, in [`Simulator::new`](super::Simulator::new)).
-pub(super) fn pack(s: &State, n: usize) -> DVector<f64> {
+/// `x` of `s` for `n` joints, relative to `origin` (allocates; once, in
+/// [`Simulator::new`](super::Simulator::new)).
+pub(super) fn pack(s: &State, n: usize, origin: &Vector3<f64>) -> DVector<f64> {
     let mut x = DVector::zeros(JOINTS + 2 * n + 6);
-    x.fixed_rows_mut::<3>(P).copy_from(&s.base_position);
+    x.fixed_rows_mut::<3>(P).copy_from(&(s.base_position - origin));
     x.fixed_rows_mut::<4>(QUAT).copy_from_slice(&s.base_orientation);
     x.rows_mut(JOINTS, n).copy_from(&s.q);
     x.fixed_rows_mut::<6>(JOINTS + n).copy_from(&s.base_twist);
@@ -27,9 +31,9 @@ pub(super) fn pack(s: &State, n: usize) -> DVector<f64> {
     x
 }
 
-/// Copies `x` into `s` with the quaternion divided by `norm`.
-pub(super) fn unpack(s: &mut State, x: &DVector<f64>, n: usize, norm: f64) {
-    s.base_position.copy_from(&x.fixed_rows::<3>(P));
+/// Copies `x` (relative to `origin`) into `s` with the quaternion divided by `norm`.
+pub(super) fn unpack(s: &mut State, x: &DVector<f64>, n: usize, norm: f64, origin: &Vector3<f64>) {
+    s.base_position = base_position(x, origin);
     for k in 0..4 {
         s.base_orientation[k] = x[QUAT + k] / norm;
     }
@@ -52,10 +56,17 @@ fn base_rotation(x: &DVector<f64>) -> (Quaternion<f64>, Matrix3<f64>) {
     (raw, *unit.to_rotation_matrix().matrix())
 }
 
-/// Sets `data`'s base pose to `x`'s (normalized quaternion).
-pub(super) fn set_pose(data: &mut Data, x: &DVector<f64>) {
-    let (_, rot) = base_rotation(x);
-    data.base_pose = Se3 { rot, trans: x.fixed_rows::<3>(P).into_owned() };
+/// The absolute base position of `x` (relative to `origin`).
+pub(super) fn base_position(x: &DVector<f64>, origin: &Vector3<f64>) -> Vector3<f64> {
+    origin + x.fixed_rows::<3>(P)
+}
+
+/// Sets `data`'s base pose to `x`'s (normalized quaternion; `x` relative to `origin`). The
+/// dynamics do not depend on the translation (see [`Data`]); it only places reported positions.
+pub(super) fn set_pose(data: &mut Data, x: &DVector<f64>, origin: &Vector3<f64>) {
+    let (raw, rot) = base_rotation(x);
+    let q = raw / raw.norm();
+    data.set_base_pose_checked(Se3 { rot, trans: base_position(x, origin) }, [q.i, q.j, q.k, q.w]);
 }
 
 /// The robot's joint positions `q` in `x`.
@@ -125,15 +136,16 @@ pub(super) fn derivative<F: FnMut(f64, &State, &mut [f64])>(
     x: &DVector<f64>,
     dx: &mut DVector<f64>,
     n: usize,
+    origin: &Vector3<f64>,
 ) -> Result<(), DynamicsError> {
     let (raw, rot) = base_rotation(x);
-    unpack(stage, x, n, raw.norm());
+    unpack(stage, x, n, raw.norm(), origin);
     tau.fill(0.0);
     torque(t, stage, &mut tau.as_mut_slice()[6..]);
     if let Some(j) = tau.iter().skip(6).position(|v| !v.is_finite()) {
         return Err(DynamicsError::NonFinite { arg: "the torque callback's output (index = joint)", index: j, value: tau[6 + j] });
     }
-    data.base_pose = Se3 { rot, trans: x.fixed_rows::<3>(P).into_owned() };
+    data.set_base_pose_checked(Se3 { rot, trans: stage.base_position }, stage.base_orientation);
     let nu = x.rows(JOINTS + n, 6 + n);
     let acc = aba(model, data, joints(x, n), nu.as_slice(), tau.as_slice())?;
     let (v, w) = (nu.fixed_rows::<3>(0), nu.fixed_rows::<3>(3));

@@ -52,7 +52,7 @@ use crate::payload::Payload;
 use crate::spatial::Motion;
 
 use attachment::{Attachment, Welded};
-use integrator::{JOINTS, P, QUAT, Rk4, derivative, joints, pack, set_pose, unpack, velocity};
+use integrator::{JOINTS, P, QUAT, Rk4, base_position, derivative, joints, pack, set_pose, unpack, velocity};
 pub use state::{PayloadState, State};
 pub use trajectory::{Sample, Trajectory};
 
@@ -71,6 +71,8 @@ pub struct Simulator {
     /// Completed steps and the time reached (the two differ only after an error inside a split step).
     steps: u64,
     t: f64,
+    /// The base position at the start: `x` holds the base position relative to it (`integrator.rs`).
+    origin: Vector3<f64>,
     /// The robot's state in the integrator's layout (`integrator.rs`).
     x: DVector<f64>,
     rk: Rk4,
@@ -94,8 +96,10 @@ impl Simulator {
         let mut robot_data = model.data();
         initial.check(&mut robot_data)?;
         let n = model.nq();
-        let x = pack(initial, n);
+        let origin = initial.base_position;
+        let x = pack(initial, n, &origin);
         Ok(Simulator {
+            origin,
             robot: model.clone(),
             robot_data,
             attachment: Attachment::None,
@@ -154,13 +158,13 @@ impl Simulator {
     /// The current robot state (allocates).
     pub fn state(&self) -> State {
         let mut s = self.stage.clone();
-        unpack(&mut s, &self.x, self.robot.nq(), 1.0);
+        unpack(&mut s, &self.x, self.robot.nq(), 1.0, &self.origin);
         s
     }
 
     /// The released payload, `None` before the release or with no payload.
     pub fn payload_state(&self) -> Option<PayloadState> {
-        self.attachment.free().map(|p| p.state())
+        self.attachment.free().map(|p| p.state(&self.origin))
     }
 
     /// Total linear momentum (N·s) and angular momentum about the world origin (N·m·s), world
@@ -168,13 +172,15 @@ impl Simulator {
     pub fn momentum(&mut self) -> (Vector3<f64>, Vector3<f64>) {
         let n = self.robot.nq();
         let (_, data) = self.attachment.dynamics(&self.robot, &mut self.robot_data);
-        let (mut p, mut l) = robot_momentum(data, &self.x, n);
+        // About the start position o first (exact), then moved to the world origin:
+        // L_O = L_o + o × P.
+        let (mut p, mut l) = robot_momentum(data, &self.x, n, &self.origin);
         if let Some(free) = self.attachment.free() {
             let (pp, lp) = free.momentum();
             p += pp;
             l += lp;
         }
-        (p, l)
+        (p, l + self.origin.cross(&p))
     }
 
     /// `ν̇` of the current model at the current state for joint torques `tau` (length `nq`,
@@ -186,7 +192,7 @@ impl Simulator {
         self.tau.fill(0.0);
         self.tau.rows_mut(6, n).copy_from_slice(tau);
         let (model, data) = self.attachment.dynamics(&self.robot, &mut self.robot_data);
-        set_pose(data, &self.x);
+        set_pose(data, &self.x, &self.origin);
         aba(model, data, joints(&self.x, n), velocity(&self.x, n), self.tau.as_slice())
     }
 
@@ -242,7 +248,7 @@ impl Simulator {
         let x = &self.x;
         let sample = Sample {
             time: self.t,
-            base_position: x.fixed_rows::<3>(P).into_owned(),
+            base_position: base_position(x, &self.origin),
             base_orientation: [x[QUAT], x[QUAT + 1], x[QUAT + 2], x[QUAT + 3]],
             base_twist: x.fixed_rows::<6>(JOINTS + n).into_owned(),
             linear_momentum,
@@ -258,8 +264,8 @@ impl Simulator {
     fn advance<F: FnMut(f64, &State, &mut [f64])>(&mut self, h: f64, torque: &mut F) -> Result<(), DynamicsError> {
         let n = self.robot.nq();
         let (model, data) = self.attachment.dynamics(&self.robot, &mut self.robot_data);
-        let (stage, tau) = (&mut self.stage, &mut self.tau);
-        self.rk.step(&mut self.x, self.t, h, |t, x, dx| derivative(model, data, stage, tau, torque, t, x, dx, n))?;
+        let (stage, tau, origin) = (&mut self.stage, &mut self.tau, &self.origin);
+        self.rk.step(&mut self.x, self.t, h, |t, x, dx| derivative(model, data, stage, tau, torque, t, x, dx, n, origin))?;
         if let Some(free) = self.attachment.free_mut() {
             free.advance(self.robot.gravity(), h);
         }
@@ -269,20 +275,26 @@ impl Simulator {
     /// Switches to the robot alone and launches the payload with the hand's motion (no-op
     /// unless attached).
     fn release(&mut self) {
-        self.attachment.release(&mut self.robot_data, &self.x, self.robot.nq());
+        self.attachment.release(&mut self.robot_data, &self.x, self.robot.nq(), &self.origin);
     }
 }
 
-/// `[P; L_O]` of the model of `data` at `x`: `Σᵢ ⁰Xᵢ* Iᵢ vᵢ` over the base and every body.
-fn robot_momentum(data: &mut Data, x: &DVector<f64>, n: usize) -> (Vector3<f64>, Vector3<f64>) {
-    set_pose(data, x);
+/// `[P; L_o]` of the model of `data` at `x`: `Σᵢ ⁰Xᵢ* Iᵢ vᵢ` over the base and every body, about
+/// the point `origin` (where `x`'s base position is measured from), world axes.
+fn robot_momentum(data: &mut Data, x: &DVector<f64>, n: usize, origin: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    set_pose(data, x, origin);
     update_poses(data, joints(x, n));
     let nu = x.rows(JOINTS + n, 6 + n);
     update_velocities_bias(data, nu.as_slice());
     let v0 = Motion::new(nu.fixed_rows::<3>(0).into_owned(), nu.fixed_rows::<3>(3).into_owned());
-    let mut h = data.base_pose.act_force(&data.base_inertia.mul_motion(&v0));
+    // About the base origin in the base frame (the poses `o_x`), to world axes, then about
+    // `origin`: + (p_b − o) × P.
+    let mut h = data.base_inertia.mul_motion(&v0);
     for i in 0..n {
         h += data.o_x[i].act_force(&data.inertia[i].mul_motion(&data.v[i]));
     }
-    (h.f, h.n)
+    let r = data.base_pose.rot;
+    let (p, l) = (r * h.f, r * h.n);
+    let d: Vector3<f64> = x.fixed_rows::<3>(P).into_owned();
+    (p, l + d.cross(&p))
 }
