@@ -91,7 +91,11 @@ fn inward_articulated(data: &mut Data, tau: &[f64], ia0: &mut Matrix6<f64>, pa0:
         let ia = &data.aba_ia[i];
         let u_big = ia * s;
         let d = s.dot(&u_big);
-        if !d.is_finite() || d <= PIVOT_REL_TOL * ia.diagonal().amax() {
+        if !d.is_finite() {
+            // Not a massless body: the poses themselves overflowed.
+            return Err(DynamicsError::NonFiniteResult { what: "the articulated inertia along a joint axis (index in ν)", index: nb + i, value: d });
+        }
+        if d <= PIVOT_REL_TOL * ia.diagonal().amax() {
             return Err(DynamicsError::NotPositiveDefinite {
                 what: "the articulated inertia along a joint axis (D = SᵀIᴬS; pivot = index in ν)",
                 pivot: nb + i,

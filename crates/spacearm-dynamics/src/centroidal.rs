@@ -55,7 +55,7 @@ pub fn centroidal<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'
 /// the base origin (world axes, as [`Data`]'s poses); `data.centroidal.com` is the absolute one.
 pub(crate) fn fill_locked(data: &mut Data) -> Result<LockedInertia, DynamicsError> {
     let locked = locked_relative(data)?;
-    let com = data.from_base_origin(&locked.com);
+    let com = data.world_point_of(&locked.com);
     let c = &mut data.centroidal;
     c.total_mass = locked.total_mass;
     c.com = com;

@@ -178,13 +178,13 @@ impl Data {
     /// An absolute world position from a point `p` given in world axes relative to the base
     /// origin (the base translation added once, at the output).
     #[inline]
-    pub(crate) fn from_base_origin(&self, p: &Vector3<f64>) -> Vector3<f64> {
+    pub(crate) fn world_point_of(&self, p: &Vector3<f64>) -> Vector3<f64> {
         p + self.base_pose.trans
     }
     /// A base-frame pose (`o_x`) as a world pose.
     #[inline]
     pub(crate) fn world_pose(&self, x: &Se3) -> Se3 {
-        Se3 { rot: self.base_pose.rot * x.rot, trans: self.from_base_origin(&(self.base_pose.rot * x.trans)) }
+        Se3 { rot: self.base_pose.rot * x.rot, trans: self.world_point_of(&(self.base_pose.rot * x.trans)) }
     }
     /// A base-frame pose (`o_x`) in world axes, still relative to the base origin.
     #[inline]

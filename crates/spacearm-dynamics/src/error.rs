@@ -28,6 +28,13 @@ pub enum DynamicsError {
     BadPayload { field: &'static str, reason: String },
     #[error("{what} is not finite (entry {index} is {value}): the inputs are too large for double precision")]
     NonFiniteResult { what: &'static str, index: usize, value: f64 },
+    /// The simulated state stopped being finite (torques too large for the step, an unstable
+    /// torque law): `time` is when it was met (an RK4 stage time inside the step that failed).
+    #[error("the simulation diverged at t = {time} s ({what} is not finite: entry {index} is {value}); reduce dt or the torques")]
+    Diverged { time: f64, what: &'static str, index: usize, value: f64 },
+    /// An allocation sized by the arguments was refused (`bytes` requested for `what`).
+    #[error("{what} needs {bytes} bytes, which could not be allocated")]
+    OutOfMemory { what: String, bytes: u128 },
     #[error(transparent)]
     Model(#[from] ModelError),
 }
@@ -45,7 +52,8 @@ impl DynamicsError {
             | E::BadBasePose(_)
             | E::FixedBase { .. }
             | E::BadPayload { .. } => ErrorKind::InvalidInput,
-            E::NonFinite { .. } => ErrorKind::NonFinite,
+            E::NonFinite { .. } | E::Diverged { .. } => ErrorKind::NonFinite,
+            E::OutOfMemory { .. } => ErrorKind::OutOfMemory,
             E::NotPositiveDefinite { .. } | E::NonFiniteResult { .. } => ErrorKind::Singular,
             E::Model(e) => e.kind(),
         }

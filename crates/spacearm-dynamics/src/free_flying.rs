@@ -7,6 +7,8 @@
 //! `J = [J_b J_m]` world-aligned at the hand point. Every result is independent of how the base
 //! twist is parameterized.
 
+use std::sync::{Mutex, OnceLock};
+
 use nalgebra::{Cholesky, DMatrix, Matrix3, Matrix6, Matrix6xX, Vector3};
 use spacearm_model::{FrameId, Model};
 
@@ -58,19 +60,41 @@ pub struct FreeFlyingTerms {
 }
 
 /// The free-flying quantities of one hand frame at one posture ([`free_flying`]): the
-/// [`FreeFlyingTerms`] and the factorization of `H*` with `Λ*⁻¹ = J* H*⁻¹ J*ᵀ`, which
-/// [`FreeFlying::lambda_star`] and [`q_star_into`] use. Reads the terms through `Deref`.
-#[derive(Debug, Clone, PartialEq)]
+/// [`FreeFlyingTerms`] and, computed on first use, the factorization of `H*` with
+/// `Λ*⁻¹ = J* H*⁻¹ J*ᵀ`, which [`FreeFlying::lambda_star`] and [`q_star_into`] use. Reads the
+/// terms through `Deref`.
+///
+/// The factorization (O(n³)) belongs to the terms it was computed from: [`free_flying`] resets
+/// it, so it is never stale, and a caller that needs only `J*`, `H*`, `K` never pays for it.
+#[derive(Debug)]
 pub struct FreeFlying {
     pub(crate) terms: FreeFlyingTerms,
-    /// Cholesky factor of `H*` (lower triangle) when `h_star_pivot` is `None`.
-    pub(crate) h_star_chol: DMatrix<f64>,
-    /// The failed pivot of the `H*` factorization, if it failed.
-    pub(crate) h_star_pivot: Option<(usize, f64)>,
-    /// `H*⁻¹ J*ᵀ` (n × 6).
-    pub(crate) h_star_inv_jt: DMatrix<f64>,
-    /// `Λ*⁻¹ = J* H*⁻¹ J*ᵀ`.
-    pub(crate) lambda_star_inv: Matrix6<f64>,
+    /// `Λ*⁻¹`, or the failed pivot of the `H*` factorization, once asked for.
+    lambda_star_inv: OnceLock<Result<Matrix6<f64>, (usize, f64)>>,
+    /// The factorization's buffers, allocated with the data (`Mutex`: filled through `&self`,
+    /// and `FreeFlying` stays `Sync`).
+    scratch: Mutex<HStarScratch>,
+}
+
+/// Buffers of the `H*` factorization: its Cholesky factor (lower) and `H*⁻¹ J*ᵀ` (n × 6).
+#[derive(Debug, Clone)]
+struct HStarScratch {
+    chol: DMatrix<f64>,
+    inv_jt: DMatrix<f64>,
+}
+
+impl Clone for FreeFlying {
+    fn clone(&self) -> Self {
+        let scratch = self.scratch.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        FreeFlying { terms: self.terms.clone(), lambda_star_inv: self.lambda_star_inv.clone(), scratch: Mutex::new(scratch) }
+    }
+}
+
+impl PartialEq for FreeFlying {
+    /// Equal terms (the factorization is a function of them).
+    fn eq(&self, other: &Self) -> bool {
+        self.terms == other.terms
+    }
 }
 
 impl std::ops::Deref for FreeFlyingTerms {
@@ -108,30 +132,32 @@ impl FreeFlying {
                 total_mass: 0.0,
                 hand_to_com: Vector3::zeros(),
             },
-            h_star_chol: DMatrix::zeros(n, n),
-            h_star_pivot: None,
-            h_star_inv_jt: DMatrix::zeros(n, 6),
-            lambda_star_inv: Matrix6::zeros(),
+            lambda_star_inv: OnceLock::new(),
+            scratch: Mutex::new(HStarScratch { chol: DMatrix::zeros(n, n), inv_jt: DMatrix::zeros(n, 6) }),
+        }
+    }
+
+    /// `Λ*⁻¹ = J* H*⁻¹ J*ᵀ`, factoring `H*` on the first call after [`free_flying`].
+    fn lambda_star_inv(&self) -> Result<&Matrix6<f64>, DynamicsError> {
+        let r = self.lambda_star_inv.get_or_init(|| {
+            let mut s = self.scratch.lock().unwrap_or_else(|e| e.into_inner());
+            factor_h_star(&self.terms, &mut s)
+        });
+        match r {
+            Ok(m) => Ok(m),
+            Err((pivot, value)) => Err(DynamicsError::NotPositiveDefinite {
+                what: "the generalized inertia H*",
+                pivot: *pivot,
+                value: *value,
+                hint: "a moving body without mass or inertia about its joint axis makes H* singular",
+            }),
         }
     }
 
     /// `Λ* = (J* H*⁻¹ J*ᵀ)⁻¹`, the free-flying operational-space inertia at the hand.
     /// Errors when `H*` is not positive definite or `J*` has rank < 6 (singular posture).
     pub fn lambda_star(&self) -> Result<Matrix6<f64>, DynamicsError> {
-        self.check_h_star()?;
-        Ok(lambda_chol(&self.lambda_star_inv)?.inverse())
-    }
-
-    fn check_h_star(&self) -> Result<(), DynamicsError> {
-        match self.h_star_pivot {
-            None => Ok(()),
-            Some((pivot, value)) => Err(DynamicsError::NotPositiveDefinite {
-                what: "the generalized inertia H*",
-                pivot,
-                value,
-                hint: "a moving body without mass or inertia about its joint axis makes H* singular",
-            }),
-        }
+        Ok(lambda_chol(self.lambda_star_inv()?)?.inverse())
     }
 }
 
@@ -186,8 +212,9 @@ fn symmetrize<R: nalgebra::Dim, S: nalgebra::RawStorageMut<f64, R, R>>(a: &mut n
 }
 
 /// `J*`, `H*`, `R_h`, `K`, `M_c` of hand `frame` for a floating-base model at joint positions
-/// `q` (base pose from `data`), and the `H*` factorization and `Λ*⁻¹` that [`q_star_into`] and
-/// [`FreeFlying::lambda_star`] use. Allocates nothing.
+/// `q` (base pose from `data`). The `H*` factorization and `Λ*⁻¹` that [`q_star_into`] and
+/// [`FreeFlying::lambda_star`] use are computed on their first use (O(n³)), once per call of
+/// this function. Allocates nothing.
 ///
 /// Errors: fixed base ([`DynamicsError::FixedBase`]); `H_b` not positive definite (no mass, or a
 /// robot whose locked inertia is singular, e.g. point masses on a line); bad `q` or `frame`.
@@ -196,7 +223,6 @@ fn symmetrize<R: nalgebra::Dim, S: nalgebra::RawStorageMut<f64, R, R>>(a: &mut n
 /// report it.
 pub fn free_flying<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: FrameId) -> Result<&'d FreeFlying, DynamicsError> {
     fill_terms(model, data, q, frame, true)?;
-    factor_h_star(&mut data.free_flying);
     Ok(&data.free_flying)
 }
 
@@ -221,6 +247,8 @@ fn fill_jstar_hstar(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -
     if !data.floating {
         return Err(DynamicsError::FixedBase { what: "the free-flying quantities (J*, H*, K)" });
     }
+    // The factorization of the previous terms is gone before they change (never stale).
+    data.free_flying.lambda_star_inv.take();
     crba(model, data, q)?;
     let n = data.nq;
     let nv = n + 6;
@@ -340,7 +368,7 @@ fn fill_terms(model: &Model, data: &mut Data, q: &[f64], frame: FrameId, with_ce
     // their difference, which must not carry the base's distance from the world origin.
     let locked = if with_centroidal { fill_locked(data)? } else { locked_relative(data)? };
     let hand_rel = data.world_axes(&frame_pose_updated(data, frame)).trans;
-    let com = data.from_base_origin(&locked.com);
+    let com = data.world_point_of(&locked.com);
     let ff = &mut data.free_flying.terms;
     ff.total_mass = locked.total_mass;
     ff.com = com;
@@ -354,23 +382,22 @@ fn fill_terms(model: &Model, data: &mut Data, q: &[f64], frame: FrameId, with_ce
     Ok(())
 }
 
-/// The `H*` factor, `H*⁻¹J*ᵀ` and `Λ*⁻¹ = J* H*⁻¹ J*ᵀ` for `Q*` (Eq. 35).
-fn factor_h_star(ff: &mut FreeFlying) {
+/// The `H*` factor, `H*⁻¹J*ᵀ` (in `s`) and `Λ*⁻¹ = J* H*⁻¹ J*ᵀ` for `Q*` (Eq. 35), or the
+/// failed pivot of `H*`.
+fn factor_h_star(ff: &FreeFlyingTerms, s: &mut HStarScratch) -> Result<Matrix6<f64>, (usize, f64)> {
     let n = ff.j_star.ncols();
-    ff.h_star_chol.copy_from(&ff.terms.h_star);
-    ff.h_star_pivot = cholesky_in_place(&mut ff.h_star_chol, n).err().map(|p| (p.index, p.value));
-    if ff.h_star_pivot.is_none() {
-        ff.h_star_inv_jt.tr_copy_from(&ff.terms.j_star);
-        cholesky_solve_in_place(&ff.h_star_chol, n, &mut ff.h_star_inv_jt, 6);
-        for r in 0..6 {
-            for c in 0..6 {
-                ff.lambda_star_inv[(r, c)] = (0..n).map(|k| ff.terms.j_star[(r, k)] * ff.h_star_inv_jt[(k, c)]).sum();
-            }
+    s.chol.copy_from(&ff.h_star);
+    cholesky_in_place(&mut s.chol, n).map_err(|p| (p.index, p.value))?;
+    s.inv_jt.tr_copy_from(&ff.j_star);
+    cholesky_solve_in_place(&s.chol, n, &mut s.inv_jt, 6);
+    let mut l = Matrix6::zeros();
+    for r in 0..6 {
+        for c in 0..6 {
+            l[(r, c)] = (0..n).map(|k| ff.j_star[(r, k)] * s.inv_jt[(k, c)]).sum();
         }
-        symmetrize(&mut ff.lambda_star_inv);
-    } else {
-        ff.lambda_star_inv.fill(0.0);
     }
+    symmetrize(&mut l);
+    Ok(l)
 }
 
 /// `(K + W)` factored; errors name `K + W`.
@@ -491,8 +518,7 @@ pub fn q_star(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<DMatrix<f64>, Dynamic
 pub fn q_star_eq35_into(ff: &FreeFlying, w: &Matrix6<f64>, out: &mut DMatrix<f64>) -> Result<(), DynamicsError> {
     check_out(ff, out)?;
     check_full_rank(w)?;
-    ff.check_h_star()?;
-    let lambda = lambda_chol(&ff.lambda_star_inv)?.inverse();
+    let lambda = lambda_chol(ff.lambda_star_inv()?)?.inverse();
     let w_inv = Cholesky::new(*w).ok_or(not_pd_w())?.inverse();
     let k_inv = k_chol(ff)?.inverse();
     apply(ff, &(lambda * (w_inv + k_inv)), out);
@@ -506,7 +532,7 @@ pub fn q_star_eq35_into(ff: &FreeFlying, w: &Matrix6<f64>, out: &mut DMatrix<f64
 pub fn q_star_range_into(ff: &FreeFlying, w: &Matrix6<f64>, out: &mut DMatrix<f64>) -> Result<(), DynamicsError> {
     check_out(ff, out)?;
     let eig = check_spatial_inertia(w)?;
-    ff.check_h_star()?;
+    let lambda_star_inv = *ff.lambda_star_inv()?;
     let ws = effective_payload(ff, w)?;
     let tol = SPATIAL_INERTIA_RANK_TOL * eig.eigenvalues.max();
     let mut u = Matrix6::<f64>::zeros();
@@ -526,7 +552,7 @@ pub fn q_star_range_into(ff: &FreeFlying, w: &Matrix6<f64>, out: &mut DMatrix<f6
         }
         m
     };
-    let a_inv = lambda_chol(&pad(u.transpose() * ff.lambda_star_inv * u))?.inverse();
+    let a_inv = lambda_chol(&pad(u.transpose() * lambda_star_inv * u))?.inverse();
     let m_inv = Cholesky::new(pad(u.transpose() * ws * u))
         .ok_or(DynamicsError::NotPositiveDefinite {
             what: "W·S on range(W)", pivot: 0, value: 0.0, hint: "W·S must have the rank of W (K positive definite)"

@@ -822,3 +822,32 @@ fn effective_payload_inverse_form(ff: &FreeFlyingTerms, w: &Matrix6<f64>) -> Res
     let ws = (w_inv + k_inv).try_inverse().ok_or(not_pd)?;
     Ok((ws + ws.transpose()) * 0.5)
 }
+
+/// Issue 13 item 4: the `H*` factorization is computed on first use, per `free_flying` call:
+/// after a call at another posture (or another frame), `Λ*` and `Q*` are those of the new terms,
+/// equal to a fresh `Data`'s, never the previous factor's.
+#[test]
+fn lazy_h_star_factor_is_never_stale() {
+    let (model, hand) = spacearm_testutil::sat7_with_hand(spacearm_model::Base::Floating);
+    let mut data = model.data();
+    let q1 = [0.3, -0.5, 0.8, 1.1, -0.4, 0.6, 0.2];
+    let q2 = [-0.7, 0.4, -0.2, 0.9, 1.3, -0.8, 0.5];
+    let w = spacearm_dynamics::Payload::new(20.0, nalgebra::Vector3::new(0.1, 0.0, 0.2), nalgebra::Matrix3::from_diagonal_element(0.5)).unwrap();
+    let l1 = free_flying(&model, &mut data, &q1, hand).unwrap().lambda_star().unwrap();
+    // Second call: read Q* first, then Λ* (either may be the first use).
+    let ff2 = free_flying(&model, &mut data, &q2, hand).unwrap();
+    let mut qs2 = nalgebra::DMatrix::zeros(7, 6);
+    q_star_of_into(ff2, &w, &mut qs2).unwrap();
+    let l2 = ff2.lambda_star().unwrap();
+    let clone = ff2.clone();
+    let mut fresh = model.data();
+    let f = free_flying(&model, &mut fresh, &q2, hand).unwrap();
+    assert_eq!(l2, f.lambda_star().unwrap());
+    assert_ne!(l1, l2);
+    let mut qs = nalgebra::DMatrix::zeros(7, 6);
+    q_star_of_into(f, &w, &mut qs).unwrap();
+    assert_eq!(qs2, qs);
+    // A clone keeps its own terms and factor: computing another posture does not change it.
+    free_flying(&model, &mut data, &q1, hand).unwrap();
+    assert_eq!(clone.lambda_star().unwrap(), l2);
+}

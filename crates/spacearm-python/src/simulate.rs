@@ -17,7 +17,8 @@ use crate::payload::payload_arg;
 use crate::robot::Robot;
 
 /// More steps than this in one call is refused (a typo in `duration` or `dt`, not a simulation).
-const MAX_STEPS: usize = 100_000_000;
+/// The record's memory is bounded separately (`Record::try_new`, `record_every`).
+const MAX_STEPS: usize = 10_000_000_000;
 /// Steps between two checks for Ctrl-C while the GIL is released.
 const CHUNK: usize = 20_000;
 
@@ -51,6 +52,48 @@ struct Record {
 }
 
 impl Record {
+    /// Bytes of one sample for `nq` joints: time, q, qd, base (3 + 4 + 6), momentum (3 + 3),
+    /// attached, payload (3 + 4 + 6 + 3).
+    fn sample_bytes(nq: usize) -> u128 {
+        8 * (1 + 2 * nq as u128 + 13 + 6 + 16) + 1
+    }
+
+    /// An empty record with room for `samples` samples, reserved up front; `MemoryError` naming
+    /// the size and the arguments when that cannot be allocated (never an abort).
+    fn try_new(samples: usize, nq: usize, args: &str) -> PyResult<Self> {
+        let bytes = samples as u128 * Self::sample_bytes(nq);
+        let refuse = || {
+            crate::errors::kind_error(
+                spacearm::model::ErrorKind::OutOfMemory,
+                format!(
+                    "the trajectory record of {samples} samples ({args}) needs {bytes} bytes ({:.1} GB), which could not be allocated; record fewer samples with record_every=k or a shorter duration",
+                    bytes as f64 / 1e9
+                ),
+            )
+        };
+        // One probe of the whole size first: with overcommit the parts could each succeed and
+        // together exceed the memory, failing later, page by page.
+        let mut whole = Vec::<u8>::new();
+        whole.try_reserve_exact(usize::try_from(bytes).map_err(|_| refuse())?).map_err(|_| refuse())?;
+        drop(std::hint::black_box(whole));
+        let mut r = Record::default();
+        let k = |n: usize| samples.checked_mul(n).ok_or_else(refuse);
+        r.time.try_reserve_exact(samples).map_err(|_| refuse())?;
+        r.q.try_reserve_exact(k(nq)?).map_err(|_| refuse())?;
+        r.qd.try_reserve_exact(k(nq)?).map_err(|_| refuse())?;
+        r.base_position.try_reserve_exact(k(3)?).map_err(|_| refuse())?;
+        r.base_orientation.try_reserve_exact(k(4)?).map_err(|_| refuse())?;
+        r.base_twist.try_reserve_exact(k(6)?).map_err(|_| refuse())?;
+        r.linear_momentum.try_reserve_exact(k(3)?).map_err(|_| refuse())?;
+        r.angular_momentum.try_reserve_exact(k(3)?).map_err(|_| refuse())?;
+        r.attached.try_reserve_exact(samples).map_err(|_| refuse())?;
+        r.payload_position.try_reserve_exact(k(3)?).map_err(|_| refuse())?;
+        r.payload_orientation.try_reserve_exact(k(4)?).map_err(|_| refuse())?;
+        r.payload_twist.try_reserve_exact(k(6)?).map_err(|_| refuse())?;
+        r.payload_com.try_reserve_exact(k(3)?).map_err(|_| refuse())?;
+        Ok(r)
+    }
+
     fn push(&mut self, sim: &mut Simulator) {
         let s = sim.state();
         let (p, l) = sim.momentum();
@@ -186,7 +229,8 @@ fn run<'py>(
         return Err(value_error("duration", format!("{duration} s at dt = {dt} s is {steps_f} steps, more than {MAX_STEPS}")));
     }
     let steps = steps_f as usize;
-    let every = NonZeroUsize::new(record_every).ok_or_else(|| value_error("record_every", "must be >= 1"))?.get();
+    let every_nz = NonZeroUsize::new(record_every).ok_or_else(|| value_error("record_every", "must be >= 1"))?;
+    let every = every_nz.get();
     let nq = model.nq();
     let q0 = match q.filter(|o| !o.is_none()) {
         None => model.neutral(),
@@ -211,11 +255,15 @@ fn run<'py>(
         return Err(value_error("release_time", "there is no payload to release"));
     }
     // The robot's base pose, as every other method uses it (gravity is the model's).
-    let base = robot.lock(py).data.base_pose();
-    let quat = nalgebra::UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(base.rot));
+    // The quaternion exactly as given to set_base_pose (its sign too): the sample at t = 0
+    // reports what the user gave.
+    let (base, quat) = {
+        let s = robot.lock(py);
+        (s.data.base_pose(), s.data.base_quaternion())
+    };
     let initial = State {
         base_position: base.trans,
-        base_orientation: [quat.i, quat.j, quat.k, quat.w],
+        base_orientation: quat,
         base_twist: Vector6::from_column_slice(&twist),
         q: DVector::from_vec(q0),
         qd: DVector::from_vec(qd0),
@@ -226,7 +274,8 @@ fn run<'py>(
     }
     .map_err(sim_error)?;
 
-    let mut rec = Record::default();
+    let samples = Simulator::recorded_samples(steps, every_nz);
+    let mut rec = Record::try_new(samples, nq, &format!("duration = {duration} s, dt = {dt} s, record_every = {every}"))?;
     rec.push(&mut sim);
     match torque {
         Torque::Callable(f) => {
@@ -274,6 +323,8 @@ fn sim_error(e: DynamicsError) -> PyErr {
     match e {
         DynamicsError::BadPayload { field, reason } => value_error(field, reason),
         DynamicsError::NonFinite { arg, index, value } => value_error("torque", format!("{arg}[{index}] is not finite ({value}) during the simulation")),
+        // NonFiniteError (a ValueError) and MemoryError, by kind.
+        e @ (DynamicsError::Diverged { .. } | DynamicsError::OutOfMemory { .. }) => crate::errors::kind_error(e.kind(), e.to_string()),
         other => dynamics_error(other),
     }
 }

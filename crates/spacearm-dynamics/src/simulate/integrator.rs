@@ -112,13 +112,23 @@ impl Rk4 {
         xs.copy_from(x0);
         xs.axpy(h, &k[2], 1.0);
         f(t + h, xs, &mut k[3])?;
-        for i in 0..x.len() {
-            x[i] = x0[i] + h / 6.0 * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]);
+        for i in 0..xs.len() {
+            xs[i] = x0[i] + h / 6.0 * (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]);
         }
+        check_finite_state(xs, t)?;
+        x.copy_from(xs);
         let mut quat = x.fixed_rows_mut::<4>(QUAT);
         let norm = quat.norm();
         quat /= norm;
         Ok(())
+    }
+}
+
+/// Errors with [`DynamicsError::Diverged`] at time `t` unless every entry of `x` is finite.
+pub(super) fn check_finite_state(x: &DVector<f64>, t: f64) -> Result<(), DynamicsError> {
+    match x.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(DynamicsError::Diverged { time: t, what: "the state [p_b, Q_b, q, V_b, q̇]", index, value: x[index] }),
     }
 }
 
@@ -138,6 +148,7 @@ pub(super) fn derivative<F: FnMut(f64, &State, &mut [f64])>(
     n: usize,
     origin: &Vector3<f64>,
 ) -> Result<(), DynamicsError> {
+    check_finite_state(x, t)?;
     let (raw, rot) = base_rotation(x);
     unpack(stage, x, n, raw.norm(), origin);
     tau.fill(0.0);
@@ -147,7 +158,11 @@ pub(super) fn derivative<F: FnMut(f64, &State, &mut [f64])>(
     }
     data.set_base_pose_checked(Se3 { rot, trans: stage.base_position }, stage.base_orientation);
     let nu = x.rows(JOINTS + n, 6 + n);
-    let acc = aba(model, data, joints(x, n), nu.as_slice(), tau.as_slice())?;
+    let acc = aba(model, data, joints(x, n), nu.as_slice(), tau.as_slice()).map_err(|e| match e {
+        // Finite state and torques whose accelerations overflow: the run is diverging.
+        DynamicsError::NonFiniteResult { index, value, .. } => DynamicsError::Diverged { time: t, what: "the accelerations ν̇", index, value },
+        e => e,
+    })?;
     let (v, w) = (nu.fixed_rows::<3>(0), nu.fixed_rows::<3>(3));
     dx.fixed_rows_mut::<3>(P).copy_from(&(rot * v));
     dx.fixed_rows_mut::<4>(QUAT).copy_from(&quaternion_rate(&raw, w.into_owned()).coords);

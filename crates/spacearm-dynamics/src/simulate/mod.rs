@@ -202,7 +202,9 @@ impl Simulator {
     /// each call) at time `t` for the robot `state`; it is called at every RK4 stage, with the
     /// stage's time and state. Errors: a torque that is not finite
     /// ([`DynamicsError::NonFinite`], `index` = the joint; the failing stage lies in the step
-    /// starting at [`time`](Simulator::time)), or what [`aba`](fn@crate::aba) reports. On error
+    /// starting at [`time`](Simulator::time)), [`DynamicsError::Diverged`] (kind `NonFinite`)
+    /// when the state or its accelerations stop being finite, or what [`aba`](fn@crate::aba)
+    /// reports. On error
     /// the state is that of the last completed (sub-)step.
     pub fn step<F: FnMut(f64, &State, &mut [f64])>(&mut self, torque: &mut F) -> Result<(), DynamicsError> {
         let t1 = (self.steps + 1) as f64 * self.dt;
@@ -225,12 +227,18 @@ impl Simulator {
         Ok(())
     }
 
-    /// Runs `steps` steps and records the start, every `record_every`-th step and the last one.
-    /// For a duration `T`, `steps = (T / dt).round()`. See [`step`](Simulator::step) for
-    /// `torque` and the errors.
+    /// Runs `steps` steps and records the start, every `record_every`-th step and the last one
+    /// ([`Simulator::recorded_samples`] of them, reserved up front). For a duration `T`,
+    /// `steps = (T / dt).round()`. See [`step`](Simulator::step) for `torque` and the errors;
+    /// a record too large to allocate is refused before any step with
+    /// [`DynamicsError::OutOfMemory`] (kind `OutOfMemory`) naming its size.
     pub fn run<F: FnMut(f64, &State, &mut [f64])>(&mut self, steps: usize, record_every: NonZeroUsize, mut torque: F) -> Result<Trajectory, DynamicsError> {
         let every = record_every.get();
-        let mut traj = Trajectory::with_capacity(self.robot.nq(), steps / every + 2);
+        let samples = Self::recorded_samples(steps, record_every);
+        let mut traj = Trajectory::try_with_capacity(self.robot.nq(), samples).map_err(|bytes| DynamicsError::OutOfMemory {
+            what: format!("the trajectory of {samples} samples (steps = {steps}, record_every = {every})"),
+            bytes,
+        })?;
         self.record(&mut traj);
         for k in 1..=steps {
             self.step(&mut torque)?;
@@ -239,6 +247,13 @@ impl Simulator {
             }
         }
         Ok(traj)
+    }
+
+    /// The number of samples [`run`](Simulator::run) records: the start, every
+    /// `record_every`-th step and the last one.
+    pub fn recorded_samples(steps: usize, record_every: NonZeroUsize) -> usize {
+        let every = record_every.get();
+        1 + steps / every + usize::from(!steps.is_multiple_of(every))
     }
 
     /// Appends the current state to `traj`.

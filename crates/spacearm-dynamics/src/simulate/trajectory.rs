@@ -36,9 +36,27 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
-    /// An empty record for `nq` joints with room for `n` samples (the only allocation of a run).
-    pub(super) fn with_capacity(nq: usize, n: usize) -> Self {
-        Trajectory { nq, samples: Vec::with_capacity(n), q: Vec::with_capacity(n * nq), qd: Vec::with_capacity(n * nq) }
+    /// An empty record for `nq` joints with room for `n` samples (the only allocation of a run),
+    /// or the bytes it needs when they cannot be allocated (never an abort).
+    pub(super) fn try_with_capacity(nq: usize, n: usize) -> Result<Self, u128> {
+        let bytes = Self::bytes(nq, n);
+        let mut t = Trajectory { nq, ..Default::default() };
+        let joints = n.checked_mul(nq).ok_or(bytes)?;
+        // One probe of the whole size first: with overcommit, parts that each fit could
+        // together exceed the memory and fail later, page by page, in the kernel.
+        let probe = usize::try_from(bytes).map_err(|_| bytes)?;
+        let mut whole = Vec::<u8>::new();
+        whole.try_reserve_exact(probe).map_err(|_| bytes)?;
+        drop(std::hint::black_box(whole));
+        t.samples.try_reserve_exact(n).map_err(|_| bytes)?;
+        t.q.try_reserve_exact(joints).map_err(|_| bytes)?;
+        t.qd.try_reserve_exact(joints).map_err(|_| bytes)?;
+        Ok(t)
+    }
+
+    /// Bytes of a record of `n` samples for `nq` joints.
+    pub(super) fn bytes(nq: usize, n: usize) -> u128 {
+        n as u128 * (std::mem::size_of::<Sample>() as u128 + 16 * nq as u128)
     }
 
     /// Appends a sample with its joint positions `q` and velocities `qd` (length `nq` each).
