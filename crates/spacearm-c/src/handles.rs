@@ -265,8 +265,11 @@ pub unsafe extern "C" fn sa_data_new(model: *const sa_model, out: *mut *mut sa_d
         *out = std::ptr::null_mut();
         // SAFETY: contract.
         let model = unsafe { model_ref(model)? };
+        // The dense buffers too (Data allocates them lazily otherwise): none after this call.
+        let mut data = Data::new(model);
+        data.reserve_dense()?;
         let d = sa_data {
-            data: Data::new(model),
+            data,
             nq: model.nq(),
             nv: model.nv(),
             q_star: DMatrix::zeros(model.nq(), 6),

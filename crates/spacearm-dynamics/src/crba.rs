@@ -24,6 +24,7 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DMat
     update_poses(data, q);
     update_world_subspaces(data);
     let (nb, nv, n) = (data.nb, data.nv, data.nq);
+    crate::data::dense(&mut data.mass_matrix, nv, nv, "the mass matrix")?;
     let mut ic0 = data.base_inertia; // the whole robot in base coordinates (floating base)
     // Column-major storage written with computed offsets: column `nb + i` (the upper triangle:
     // ancestors have smaller indices) and its mirror in row `nb + i`. Entries of bodies on

@@ -7,8 +7,14 @@ use crate::error::DynamicsError;
 use crate::joint::JointModel;
 use crate::spatial::{Force, Motion, Se3, SpatialInertia};
 
-/// Work space and results for one model, one thread. Create with [`ModelData::data`]; after
-/// that no algorithm of this crate allocates.
+/// Work space and results for one model, one thread. Create with [`ModelData::data`].
+///
+/// The dense `nv × nv` buffers (the mass matrix and its factor, `H*` and its factor) are
+/// allocated by the first algorithm that needs them, so a `Data` costs O(n) until then
+/// (a 12,000-link chain would otherwise hold ~4.6 GB from the start); an allocation refused
+/// there is [`DynamicsError::OutOfMemory`]. After that first call (or after
+/// [`Data::reserve_dense`], which allocates them all at once) no algorithm of this crate
+/// allocates.
 #[derive(Debug, Clone)]
 pub struct Data {
     /// The model this data was made for ([`Data::check`]), and its name for the error.
@@ -124,9 +130,10 @@ impl Data {
             ic_first: (0..n).map(|i| bodies[i].parent.is_some_and(|p| p + 1 != i && !(i + 1..n).any(|j| bodies[j].parent == Some(p)))).collect(),
             ic_from_memory: (0..n).map(|i| (i + 2..n).any(|j| bodies[j].parent == Some(i))).collect(),
             tau: DVector::zeros(nv),
-            mass_matrix: DMatrix::zeros(nv, nv),
+            // Dense nv × nv buffers: allocated on first use (`dense`).
+            mass_matrix: DMatrix::zeros(0, 0),
             jacobian: Matrix6xX::zeros(nv),
-            chol: DMatrix::zeros(nv, nv),
+            chol: DMatrix::zeros(0, 0),
             minv_jt: DMatrix::zeros(nv, 6),
             lambda: Matrix6::zeros(),
             // Free-flying buffers
@@ -199,7 +206,8 @@ impl Data {
     pub fn tau(&self) -> &DVector<f64> {
         &self.tau
     }
-    /// Mass matrix of the last [`crba`](fn@crate::crba) call (both triangles filled).
+    /// Mass matrix of the last [`crba`](fn@crate::crba) call (both triangles filled); 0 × 0
+    /// before the first one.
     pub fn mass_matrix(&self) -> &DMatrix<f64> {
         &self.mass_matrix
     }
@@ -210,6 +218,18 @@ impl Data {
     /// Accelerations `ν̇` of the last [`aba`](fn@crate::aba) call.
     pub fn qdd(&self) -> &DVector<f64> {
         &self.qdd
+    }
+
+    /// Allocates now every dense buffer the algorithms would allocate on first use (for callers
+    /// that promise no allocation after setup, e.g. the C API's `sa_data_new`).
+    pub fn reserve_dense(&mut self) -> Result<(), DynamicsError> {
+        let nv = self.nv;
+        dense(&mut self.mass_matrix, nv, nv, "the mass matrix")?;
+        dense(&mut self.chol, nv, nv, "the mass matrix factor")?;
+        if self.floating {
+            self.free_flying.reserve(self.nq)?;
+        }
+        Ok(())
     }
 
     /// The identity of the model this data was made for.
@@ -232,4 +252,20 @@ impl Data {
     pub(crate) fn check_frame(&self, frame: FrameId) -> Result<(), DynamicsError> {
         if frame.0 >= self.frame_body.len() { Err(DynamicsError::BadFrameId(frame.0)) } else { Ok(()) }
     }
+}
+
+/// Sizes `m` to `rows × cols` (zeros) unless it has that shape already: the lazy dense buffers
+/// of [`Data`]. A refused allocation is [`DynamicsError::OutOfMemory`], never an abort.
+pub(crate) fn dense(m: &mut DMatrix<f64>, rows: usize, cols: usize, what: &'static str) -> Result<(), DynamicsError> {
+    if m.shape() == (rows, cols) {
+        return Ok(());
+    }
+    let bytes = rows as u128 * cols as u128 * 8;
+    let refused = || DynamicsError::OutOfMemory { what: format!("{what} ({rows} × {cols})"), bytes };
+    let len = rows.checked_mul(cols).ok_or_else(refused)?;
+    let mut v = Vec::new();
+    v.try_reserve_exact(len).map_err(|_| refused())?;
+    v.resize(len, 0.0);
+    *m = DMatrix::from_vec(rows, cols, v);
+    Ok(())
 }

@@ -117,7 +117,8 @@ impl FreeFlying {
         let jh = JStarHStar {
             frame: FrameId(0),
             j_star: Matrix6xX::zeros(n),
-            h_star: DMatrix::zeros(n, n),
+            // n × n: allocated on first use (`FreeFlying::reserve`).
+            h_star: DMatrix::zeros(0, 0),
             hand_point: Vector3::zeros(),
             hand_rotation: Matrix3::identity(),
             hb_inv_hbm: Matrix6xX::zeros(n),
@@ -133,8 +134,16 @@ impl FreeFlying {
                 hand_to_com: Vector3::zeros(),
             },
             lambda_star_inv: OnceLock::new(),
-            scratch: Mutex::new(HStarScratch { chol: DMatrix::zeros(n, n), inv_jt: DMatrix::zeros(n, 6) }),
+            scratch: Mutex::new(HStarScratch { chol: DMatrix::zeros(0, 0), inv_jt: DMatrix::zeros(n, 6) }),
         }
+    }
+
+    /// Allocates the `n × n` buffers (`H*` and its factor) unless done already: by the first
+    /// fill of the terms, so that the factorization later needs none.
+    pub(crate) fn reserve(&mut self, n: usize) -> Result<(), DynamicsError> {
+        crate::data::dense(&mut self.terms.jh.h_star, n, n, "H*")?;
+        let s = self.scratch.get_mut().unwrap_or_else(|e| e.into_inner());
+        crate::data::dense(&mut s.chol, n, n, "the H* factor")
     }
 
     /// `Λ*⁻¹ = J* H*⁻¹ J*ᵀ`, factoring `H*` on the first call after [`free_flying`].
@@ -249,6 +258,7 @@ fn fill_jstar_hstar(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -
     }
     // The factorization of the previous terms is gone before they change (never stale).
     data.free_flying.lambda_star_inv.take();
+    data.free_flying.reserve(data.nq)?;
     crba(model, data, q)?;
     let n = data.nq;
     let nv = n + 6;

@@ -117,6 +117,7 @@ pub fn operational_space_inertia<'d>(
     crba(model, data, q)?;
     fill_jacobian(data, frame);
     let nv = data.nv;
+    crate::data::dense(&mut data.chol, nv, nv, "the mass matrix factor")?;
     data.chol.copy_from(&data.mass_matrix);
     cholesky_in_place(&mut data.chol, nv).map_err(|p| DynamicsError::NotPositiveDefinite {
         what: "the mass matrix",

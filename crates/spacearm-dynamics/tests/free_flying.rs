@@ -757,6 +757,7 @@ fn bad_inputs_are_typed_errors() {
 fn free_flying_calls_do_not_allocate() {
     let model = serial_arm(151, 7);
     let mut data = model.data();
+    data.reserve_dense().unwrap(); // the dense buffers, else allocated by the first calls
     let tool = model.frame_id("tool").unwrap();
     let q = Rng(151).vec(7, -1.0, 1.0);
     let mut out = DMatrix::zeros(7, 6);

@@ -1,4 +1,5 @@
-//! After `model.data()`, the fixed- and floating-base hot paths allocate nothing.
+//! After their first call (which allocates the lazy dense buffers of `Data`), the fixed- and
+//! floating-base hot paths allocate nothing; after `Data::reserve_dense` not even the first.
 
 use spacearm_dynamics::*;
 use spacearm_model::{Base, FrameId};
@@ -17,6 +18,13 @@ fn dynamics_hot_paths_do_not_allocate() {
         let v = rng.vec(model.nv(), -1.0, 1.0);
         let a = rng.vec(model.nv(), -1.0, 1.0);
         let frame = FrameId(model.frames().len() - 1);
+        // Warm up: the first calls allocate the dense buffers (crba, opspace, free_flying).
+        let fresh = model.data();
+        crba(&model, &mut data, &q).unwrap();
+        let _ = operational_space_inertia(&model, &mut data, &q, frame, &[0, 1, 2]);
+        if base == Base::Floating {
+            let _ = free_flying(&model, &mut data, &q, frame).map(|ff| ff.lambda_star().is_ok());
+        }
         let mut checks: Vec<(&str, usize)> = vec![
             ("forward_kinematics", count(|| forward_kinematics(&model, &mut data, &q).unwrap())),
             (
@@ -75,6 +83,15 @@ fn dynamics_hot_paths_do_not_allocate() {
         if base == Base::Floating {
             checks.push(("centroidal", count(|| drop(centroidal(&model, &mut data, &q)))));
             checks.push(("free_flying", count(|| drop(free_flying(&model, &mut data, &q, frame)))));
+        }
+        // With reserve_dense, even the first calls do not allocate.
+        let mut data = fresh;
+        data.reserve_dense().unwrap();
+        checks.push(("crba (first call after reserve_dense)", count(|| drop(crba(&model, &mut data, &q)))));
+        checks.push(("operational_space_inertia (first call)", count(|| drop(operational_space_inertia(&model, &mut data, &q, frame, &[0, 1, 2])))));
+        if base == Base::Floating {
+            checks
+                .push(("free_flying + lambda_star (first call)", count(|| drop(free_flying(&model, &mut data, &q, frame).map(|ff| ff.lambda_star().is_ok())))));
         }
         for (name, n) in checks {
             assert_eq!(n, 0, "{base:?}: {name} allocated {n} times");
