@@ -7,8 +7,14 @@ use crate::error::DynamicsError;
 use crate::joint::JointModel;
 use crate::spatial::{Force, Motion, Se3, SpatialInertia};
 
-/// Work space and results for one model, one thread. Create with [`ModelData::data`]; after
-/// that no algorithm of this crate allocates.
+/// Work space and results for one model, one thread. Create with [`ModelData::data`].
+///
+/// The dense `nv × nv` buffers (the mass matrix and its factor, `H*` and its factor) are
+/// allocated by the first algorithm that needs them, so a `Data` costs O(n) until then
+/// (a 12,000-link chain would otherwise hold ~4.6 GB from the start); an allocation refused
+/// there is [`DynamicsError::OutOfMemory`]. After that first call (or after
+/// [`Data::reserve_dense`], which allocates them all at once) no algorithm of this crate
+/// allocates.
 #[derive(Debug, Clone)]
 pub struct Data {
     /// The model this data was made for ([`Data::check`]), and its name for the error.
@@ -18,7 +24,10 @@ pub struct Data {
     pub(crate) nv: usize,
     pub(crate) nb: usize,
     pub(crate) floating: bool,
+    /// The base pose as the user set it (absolute, world), and its quaternion `[x, y, z, w]`
+    /// exactly as given (reported back unchanged, sign included).
     pub(crate) base_pose: Se3,
+    pub(crate) base_quaternion: [f64; 4],
     // Model constants in the form the loops want.
     pub(crate) parent: Vec<Option<usize>>,
     pub(crate) joints: Vec<JointModel>,
@@ -30,6 +39,15 @@ pub struct Data {
     // (RNEA, `update_velocities_bias`); `o_s` world motion subspaces ⁰Sᵢ; `o_v`, `o_a` world
     // twists and accelerations (ABA); `ic[i]` the contributions to Iᶜᵢ (body coordinates) of the
     // children of body i other than i + 1 (CRBA).
+    //
+    // The `o_` quantities (`⁰` in the comments) are in the BASE FRAME (origin and axes), not in
+    // the world: every spatial quantity is referred to the base origin, so moments `r × f` never
+    // involve the base's distance from the world origin (7e6 m in orbit would cancel
+    // catastrophically), and the algorithms compute the same numbers, bit for bit, whatever
+    // the base pose. World axes and positions appear only in outputs: the base rotation is
+    // applied to what an API reports in world axes (Jacobians, `A_g`, `J*`, `K`, ...), and the
+    // base translation is added only where it reports an absolute world position
+    // (`Data::body_pose`, `frame_placement`, `center_of_mass`, the CoM and hand point of §4).
     pub(crate) li_x: Vec<Se3>,
     pub(crate) o_x: Vec<Se3>,
     pub(crate) v: Vec<Motion>,
@@ -95,6 +113,7 @@ impl Data {
             nb: model.base_dofs(),
             floating: model.is_floating(),
             base_pose: Se3::IDENTITY,
+            base_quaternion: [0.0, 0.0, 0.0, 1.0],
             parent: bodies.iter().map(|b| b.parent).collect(),
             joints: bodies.iter().map(|b| JointModel::new(&b.joint)).collect(),
             inertia: bodies.iter().map(|b| SpatialInertia::from_inertia(&b.inertia)).collect(),
@@ -113,9 +132,10 @@ impl Data {
             ic_first: (0..n).map(|i| bodies[i].parent.is_some_and(|p| p + 1 != i && !(i + 1..n).any(|j| bodies[j].parent == Some(p)))).collect(),
             ic_from_memory: (0..n).map(|i| (i + 2..n).any(|j| bodies[j].parent == Some(i))).collect(),
             tau: DVector::zeros(nv),
-            mass_matrix: DMatrix::zeros(nv, nv),
+            // Dense nv × nv buffers: allocated on first use (`dense`).
+            mass_matrix: DMatrix::zeros(0, 0),
             jacobian: Matrix6xX::zeros(nv),
-            chol: DMatrix::zeros(nv, nv),
+            chol: DMatrix::zeros(0, 0),
             minv_jt: DMatrix::zeros(nv, 6),
             lambda: Matrix6::zeros(),
             // Free-flying buffers
@@ -145,22 +165,51 @@ impl Data {
         }
         let r = UnitQuaternion::new_unchecked(q).to_rotation_matrix();
         self.base_pose = Se3 { rot: *r.matrix(), trans: Vector3::from(position) };
+        self.base_quaternion = quaternion_xyzw;
         Ok(())
+    }
+
+    /// Sets the base pose from a checked rotation and its unit quaternion (the simulator's state).
+    pub(crate) fn set_base_pose_checked(&mut self, pose: Se3, quaternion_xyzw: [f64; 4]) {
+        self.base_pose = pose;
+        self.base_quaternion = quaternion_xyzw;
     }
 
     /// The base pose (root link in the world).
     pub fn base_pose(&self) -> Se3 {
         self.base_pose
     }
+    /// The base orientation exactly as given to [`Data::set_base_pose`] (`[x, y, z, w]`; `q` and
+    /// `−q` are the same rotation, and the sign given is the one reported).
+    pub fn base_quaternion(&self) -> [f64; 4] {
+        self.base_quaternion
+    }
+    /// An absolute world position from a point `p` given in world axes relative to the base
+    /// origin (the base translation added once, at the output).
+    #[inline]
+    pub(crate) fn world_point_of(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        p + self.base_pose.trans
+    }
+    /// A base-frame pose (`o_x`) as a world pose.
+    #[inline]
+    pub(crate) fn world_pose(&self, x: &Se3) -> Se3 {
+        Se3 { rot: self.base_pose.rot * x.rot, trans: self.world_point_of(&(self.base_pose.rot * x.trans)) }
+    }
+    /// A base-frame pose (`o_x`) in world axes, still relative to the base origin.
+    #[inline]
+    pub(crate) fn world_axes(&self, x: &Se3) -> Se3 {
+        Se3 { rot: self.base_pose.rot * x.rot, trans: self.base_pose.rot * x.trans }
+    }
     /// World pose of body `i` after the last kinematics pass.
     pub fn body_pose(&self, i: usize) -> Option<Se3> {
-        self.o_x.get(i).copied()
+        self.o_x.get(i).map(|x| self.world_pose(x))
     }
     /// Torques of the last [`rnea`](fn@crate::rnea) call.
     pub fn tau(&self) -> &DVector<f64> {
         &self.tau
     }
-    /// Mass matrix of the last [`crba`](fn@crate::crba) call (both triangles filled).
+    /// Mass matrix of the last [`crba`](fn@crate::crba) call (both triangles filled); 0 × 0
+    /// before the first one.
     pub fn mass_matrix(&self) -> &DMatrix<f64> {
         &self.mass_matrix
     }
@@ -171,6 +220,18 @@ impl Data {
     /// Accelerations `ν̇` of the last [`aba`](fn@crate::aba) call.
     pub fn qdd(&self) -> &DVector<f64> {
         &self.qdd
+    }
+
+    /// Allocates now every dense buffer the algorithms would allocate on first use (for callers
+    /// that promise no allocation after setup, e.g. the C API's `sa_data_new`).
+    pub fn reserve_dense(&mut self) -> Result<(), DynamicsError> {
+        let nv = self.nv;
+        dense(&mut self.mass_matrix, nv, nv, "the mass matrix")?;
+        dense(&mut self.chol, nv, nv, "the mass matrix factor")?;
+        if self.floating {
+            self.free_flying.reserve(self.nq)?;
+        }
+        Ok(())
     }
 
     /// The identity of the model this data was made for.
@@ -193,4 +254,20 @@ impl Data {
     pub(crate) fn check_frame(&self, frame: FrameId) -> Result<(), DynamicsError> {
         if frame.0 >= self.frame_body.len() { Err(DynamicsError::BadFrameId(frame.0)) } else { Ok(()) }
     }
+}
+
+/// Sizes `m` to `rows × cols` (zeros) unless it has that shape already: the lazy dense buffers
+/// of [`Data`]. A refused allocation is [`DynamicsError::OutOfMemory`], never an abort.
+pub(crate) fn dense(m: &mut DMatrix<f64>, rows: usize, cols: usize, what: &'static str) -> Result<(), DynamicsError> {
+    if m.shape() == (rows, cols) {
+        return Ok(());
+    }
+    let bytes = rows as u128 * cols as u128 * 8;
+    let refused = || DynamicsError::OutOfMemory { what: format!("{what} ({rows} × {cols})"), bytes };
+    let len = rows.checked_mul(cols).ok_or_else(refused)?;
+    let mut v = Vec::new();
+    v.try_reserve_exact(len).map_err(|_| refused())?;
+    v.resize(len, 0.0);
+    *m = DMatrix::from_vec(rows, cols, v);
+    Ok(())
 }

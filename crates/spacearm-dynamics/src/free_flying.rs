@@ -7,17 +7,18 @@
 //! `J = [J_b J_m]` world-aligned at the hand point. Every result is independent of how the base
 //! twist is parameterized.
 
+use std::sync::{Mutex, OnceLock};
+
 use nalgebra::{Cholesky, DMatrix, Matrix3, Matrix6, Matrix6xX, Vector3};
 use spacearm_model::{FrameId, Model};
 
-use crate::centroidal::fill_locked;
+use crate::centroidal::{fill_locked, locked_relative};
 use crate::crba::crba;
 use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::jacobian::fill_jacobian;
 use crate::kinematics::frame_pose_updated;
 use crate::linalg::{Pivot, cholesky_in_place, cholesky_solve, cholesky_solve_in_place, cholesky3, cholesky6, lower_solve};
-use crate::locked_inertia::LockedInertia;
 use crate::payload::{Payload, SPATIAL_INERTIA_RANK_TOL, check_spatial_inertia};
 
 /// `J*` and `H*` of one hand frame at one posture ([`jstar_hstar`]). World axes; `n` joints.
@@ -53,22 +54,47 @@ pub struct FreeFlyingTerms {
     pub com: Vector3<f64>,
     /// `w`, kg.
     pub total_mass: f64,
+    /// `r_g − r_h` from the positions relative to the base origin (exact in orbit coordinates,
+    /// unlike `com − hand_point`).
+    pub(crate) hand_to_com: Vector3<f64>,
 }
 
 /// The free-flying quantities of one hand frame at one posture ([`free_flying`]): the
-/// [`FreeFlyingTerms`] and the factorization of `H*` with `Λ*⁻¹ = J* H*⁻¹ J*ᵀ`, which
-/// [`FreeFlying::lambda_star`] and [`q_star_into`] use. Reads the terms through `Deref`.
-#[derive(Debug, Clone, PartialEq)]
+/// [`FreeFlyingTerms`] and, computed on first use, the factorization of `H*` with
+/// `Λ*⁻¹ = J* H*⁻¹ J*ᵀ`, which [`FreeFlying::lambda_star`] and [`q_star_into`] use. Reads the
+/// terms through `Deref`.
+///
+/// The factorization (O(n³)) belongs to the terms it was computed from: [`free_flying`] resets
+/// it, so it is never stale, and a caller that needs only `J*`, `H*`, `K` never pays for it.
+#[derive(Debug)]
 pub struct FreeFlying {
     pub(crate) terms: FreeFlyingTerms,
-    /// Cholesky factor of `H*` (lower triangle) when `h_star_pivot` is `None`.
-    pub(crate) h_star_chol: DMatrix<f64>,
-    /// The failed pivot of the `H*` factorization, if it failed.
-    pub(crate) h_star_pivot: Option<(usize, f64)>,
-    /// `H*⁻¹ J*ᵀ` (n × 6).
-    pub(crate) h_star_inv_jt: DMatrix<f64>,
-    /// `Λ*⁻¹ = J* H*⁻¹ J*ᵀ`.
-    pub(crate) lambda_star_inv: Matrix6<f64>,
+    /// `Λ*⁻¹`, or the failed pivot of the `H*` factorization, once asked for.
+    lambda_star_inv: OnceLock<Result<Matrix6<f64>, (usize, f64)>>,
+    /// The factorization's buffers, allocated with the data (`Mutex`: filled through `&self`,
+    /// and `FreeFlying` stays `Sync`).
+    scratch: Mutex<HStarScratch>,
+}
+
+/// Buffers of the `H*` factorization: its Cholesky factor (lower) and `H*⁻¹ J*ᵀ` (n × 6).
+#[derive(Debug, Clone)]
+struct HStarScratch {
+    chol: DMatrix<f64>,
+    inv_jt: DMatrix<f64>,
+}
+
+impl Clone for FreeFlying {
+    fn clone(&self) -> Self {
+        let scratch = self.scratch.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        FreeFlying { terms: self.terms.clone(), lambda_star_inv: self.lambda_star_inv.clone(), scratch: Mutex::new(scratch) }
+    }
+}
+
+impl PartialEq for FreeFlying {
+    /// Equal terms (the factorization is a function of them).
+    fn eq(&self, other: &Self) -> bool {
+        self.terms == other.terms
+    }
 }
 
 impl std::ops::Deref for FreeFlyingTerms {
@@ -91,37 +117,56 @@ impl FreeFlying {
         let jh = JStarHStar {
             frame: FrameId(0),
             j_star: Matrix6xX::zeros(n),
-            h_star: DMatrix::zeros(n, n),
+            // n × n: allocated on first use (`FreeFlying::reserve`).
+            h_star: DMatrix::zeros(0, 0),
             hand_point: Vector3::zeros(),
             hand_rotation: Matrix3::identity(),
             hb_inv_hbm: Matrix6xX::zeros(n),
         };
         FreeFlying {
-            terms: FreeFlyingTerms { jh, r_h: Matrix6::identity(), k: Matrix6::zeros(), m_c: Matrix6::zeros(), com: Vector3::zeros(), total_mass: 0.0 },
-            h_star_chol: DMatrix::zeros(n, n),
-            h_star_pivot: None,
-            h_star_inv_jt: DMatrix::zeros(n, 6),
-            lambda_star_inv: Matrix6::zeros(),
+            terms: FreeFlyingTerms {
+                jh,
+                r_h: Matrix6::identity(),
+                k: Matrix6::zeros(),
+                m_c: Matrix6::zeros(),
+                com: Vector3::zeros(),
+                total_mass: 0.0,
+                hand_to_com: Vector3::zeros(),
+            },
+            lambda_star_inv: OnceLock::new(),
+            scratch: Mutex::new(HStarScratch { chol: DMatrix::zeros(0, 0), inv_jt: DMatrix::zeros(n, 6) }),
+        }
+    }
+
+    /// Allocates the `n × n` buffers (`H*` and its factor) unless done already: by the first
+    /// fill of the terms, so that the factorization later needs none.
+    pub(crate) fn reserve(&mut self, n: usize) -> Result<(), DynamicsError> {
+        crate::data::dense(&mut self.terms.jh.h_star, n, n, "H*")?;
+        let s = self.scratch.get_mut().unwrap_or_else(|e| e.into_inner());
+        crate::data::dense(&mut s.chol, n, n, "the H* factor")
+    }
+
+    /// `Λ*⁻¹ = J* H*⁻¹ J*ᵀ`, factoring `H*` on the first call after [`free_flying`].
+    fn lambda_star_inv(&self) -> Result<&Matrix6<f64>, DynamicsError> {
+        let r = self.lambda_star_inv.get_or_init(|| {
+            let mut s = self.scratch.lock().unwrap_or_else(|e| e.into_inner());
+            factor_h_star(&self.terms, &mut s)
+        });
+        match r {
+            Ok(m) => Ok(m),
+            Err((pivot, value)) => Err(DynamicsError::NotPositiveDefinite {
+                what: "the generalized inertia H*",
+                pivot: *pivot,
+                value: *value,
+                hint: "a moving body without mass or inertia about its joint axis makes H* singular",
+            }),
         }
     }
 
     /// `Λ* = (J* H*⁻¹ J*ᵀ)⁻¹`, the free-flying operational-space inertia at the hand.
     /// Errors when `H*` is not positive definite or `J*` has rank < 6 (singular posture).
     pub fn lambda_star(&self) -> Result<Matrix6<f64>, DynamicsError> {
-        self.check_h_star()?;
-        Ok(lambda_chol(&self.lambda_star_inv)?.inverse())
-    }
-
-    fn check_h_star(&self) -> Result<(), DynamicsError> {
-        match self.h_star_pivot {
-            None => Ok(()),
-            Some((pivot, value)) => Err(DynamicsError::NotPositiveDefinite {
-                what: "the generalized inertia H*",
-                pivot,
-                value,
-                hint: "a moving body without mass or inertia about its joint axis makes H* singular",
-            }),
-        }
+        Ok(lambda_chol(self.lambda_star_inv()?)?.inverse())
     }
 }
 
@@ -138,7 +183,7 @@ impl FreeFlyingTerms {
     /// singular for it.
     pub fn k_inverse(&self) -> Option<Matrix6<f64>> {
         let i_g: Matrix3<f64> = self.m_c.fixed_view::<3, 3>(3, 3).into_owned();
-        crate::payload::spatial_inertia_inverse(self.total_mass, &(self.com - self.hand_point), &i_g)
+        crate::payload::spatial_inertia_inverse(self.total_mass, &self.hand_to_com, &i_g)
     }
 }
 
@@ -176,8 +221,9 @@ fn symmetrize<R: nalgebra::Dim, S: nalgebra::RawStorageMut<f64, R, R>>(a: &mut n
 }
 
 /// `J*`, `H*`, `R_h`, `K`, `M_c` of hand `frame` for a floating-base model at joint positions
-/// `q` (base pose from `data`), and the `H*` factorization and `Λ*⁻¹` that [`q_star_into`] and
-/// [`FreeFlying::lambda_star`] use. Allocates nothing.
+/// `q` (base pose from `data`). The `H*` factorization and `Λ*⁻¹` that [`q_star_into`] and
+/// [`FreeFlying::lambda_star`] use are computed on their first use (O(n³)), once per call of
+/// this function. Allocates nothing.
 ///
 /// Errors: fixed base ([`DynamicsError::FixedBase`]); `H_b` not positive definite (no mass, or a
 /// robot whose locked inertia is singular, e.g. point masses on a line); bad `q` or `frame`.
@@ -186,7 +232,6 @@ fn symmetrize<R: nalgebra::Dim, S: nalgebra::RawStorageMut<f64, R, R>>(a: &mut n
 /// report it.
 pub fn free_flying<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: FrameId) -> Result<&'d FreeFlying, DynamicsError> {
     fill_terms(model, data, q, frame, true)?;
-    factor_h_star(&mut data.free_flying);
     Ok(&data.free_flying)
 }
 
@@ -211,6 +256,9 @@ fn fill_jstar_hstar(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -
     if !data.floating {
         return Err(DynamicsError::FixedBase { what: "the free-flying quantities (J*, H*, K)" });
     }
+    // The factorization of the previous terms is gone before they change (never stale).
+    data.free_flying.lambda_star_inv.take();
+    data.free_flying.reserve(data.nq)?;
     crba(model, data, q)?;
     let n = data.nq;
     let nv = n + 6;
@@ -220,8 +268,9 @@ fn fill_jstar_hstar(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -
         value: p.value,
         hint: "the robot needs mass and a locked inertia about its CoM that is not singular",
     })?;
-    let hand = fill_jacobian(data, frame);
-    let hand_rotation = frame_pose_updated(data, frame).rot;
+    fill_jacobian(data, frame);
+    let hand_pose = data.world_pose(&frame_pose_updated(data, frame));
+    let (hand, hand_rotation) = (hand_pose.trans, hand_pose.rot);
     let (js, hs) = (data.jacobian.as_slice(), data.mass_matrix.as_slice());
     let ff = &mut data.free_flying.terms.jh;
     ff.frame = frame;
@@ -325,41 +374,40 @@ fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
 /// (as [`crate::centroidal()`], bit for bit).
 fn fill_terms(model: &Model, data: &mut Data, q: &[f64], frame: FrameId, with_centroidal: bool) -> Result<(), DynamicsError> {
     fill_jstar_hstar(model, data, q, frame)?;
-    let locked = if with_centroidal {
-        fill_locked(data)?
-    } else {
-        let hb = data.mass_matrix.fixed_view::<6, 6>(0, 0).into_owned();
-        LockedInertia::from_base_block(&hb, &data.base_pose.rot, &data.base_pose.trans)?
-    };
+    // CoM and hand point relative to the base origin (world axes): K and R_h depend only on
+    // their difference, which must not carry the base's distance from the world origin.
+    let locked = if with_centroidal { fill_locked(data)? } else { locked_relative(data)? };
+    let hand_rel = data.world_axes(&frame_pose_updated(data, frame)).trans;
+    let com = data.world_point_of(&locked.com);
     let ff = &mut data.free_flying.terms;
     ff.total_mass = locked.total_mass;
-    ff.com = locked.com;
+    ff.com = com;
     ff.m_c = locked.m_c();
+    ff.hand_to_com = locked.com - hand_rel;
     // Eqs. 24–27: R_h, and K = R_h⁻ᵀ M_c R_h⁻¹ in closed form.
-    let r_gh = (ff.hand_point - locked.com).cross_matrix();
+    let r_gh = (-ff.hand_to_com).cross_matrix();
     ff.r_h = Matrix6::identity();
     ff.r_h.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-r_gh));
-    ff.k = locked.at_point(&ff.hand_point);
+    ff.k = locked.at_point(&hand_rel);
     Ok(())
 }
 
-/// The `H*` factor, `H*⁻¹J*ᵀ` and `Λ*⁻¹ = J* H*⁻¹ J*ᵀ` for `Q*` (Eq. 35).
-fn factor_h_star(ff: &mut FreeFlying) {
+/// The `H*` factor, `H*⁻¹J*ᵀ` (in `s`) and `Λ*⁻¹ = J* H*⁻¹ J*ᵀ` for `Q*` (Eq. 35), or the
+/// failed pivot of `H*`.
+fn factor_h_star(ff: &FreeFlyingTerms, s: &mut HStarScratch) -> Result<Matrix6<f64>, (usize, f64)> {
     let n = ff.j_star.ncols();
-    ff.h_star_chol.copy_from(&ff.terms.h_star);
-    ff.h_star_pivot = cholesky_in_place(&mut ff.h_star_chol, n).err().map(|p| (p.index, p.value));
-    if ff.h_star_pivot.is_none() {
-        ff.h_star_inv_jt.tr_copy_from(&ff.terms.j_star);
-        cholesky_solve_in_place(&ff.h_star_chol, n, &mut ff.h_star_inv_jt, 6);
-        for r in 0..6 {
-            for c in 0..6 {
-                ff.lambda_star_inv[(r, c)] = (0..n).map(|k| ff.terms.j_star[(r, k)] * ff.h_star_inv_jt[(k, c)]).sum();
-            }
+    s.chol.copy_from(&ff.h_star);
+    cholesky_in_place(&mut s.chol, n).map_err(|p| (p.index, p.value))?;
+    s.inv_jt.tr_copy_from(&ff.j_star);
+    cholesky_solve_in_place(&s.chol, n, &mut s.inv_jt, 6);
+    let mut l = Matrix6::zeros();
+    for r in 0..6 {
+        for c in 0..6 {
+            l[(r, c)] = (0..n).map(|k| ff.j_star[(r, k)] * s.inv_jt[(k, c)]).sum();
         }
-        symmetrize(&mut ff.lambda_star_inv);
-    } else {
-        ff.lambda_star_inv.fill(0.0);
     }
+    symmetrize(&mut l);
+    Ok(l)
 }
 
 /// `(K + W)` factored; errors name `K + W`.
@@ -480,8 +528,7 @@ pub fn q_star(ff: &FreeFlying, w: &Matrix6<f64>) -> Result<DMatrix<f64>, Dynamic
 pub fn q_star_eq35_into(ff: &FreeFlying, w: &Matrix6<f64>, out: &mut DMatrix<f64>) -> Result<(), DynamicsError> {
     check_out(ff, out)?;
     check_full_rank(w)?;
-    ff.check_h_star()?;
-    let lambda = lambda_chol(&ff.lambda_star_inv)?.inverse();
+    let lambda = lambda_chol(ff.lambda_star_inv()?)?.inverse();
     let w_inv = Cholesky::new(*w).ok_or(not_pd_w())?.inverse();
     let k_inv = k_chol(ff)?.inverse();
     apply(ff, &(lambda * (w_inv + k_inv)), out);
@@ -495,7 +542,7 @@ pub fn q_star_eq35_into(ff: &FreeFlying, w: &Matrix6<f64>, out: &mut DMatrix<f64
 pub fn q_star_range_into(ff: &FreeFlying, w: &Matrix6<f64>, out: &mut DMatrix<f64>) -> Result<(), DynamicsError> {
     check_out(ff, out)?;
     let eig = check_spatial_inertia(w)?;
-    ff.check_h_star()?;
+    let lambda_star_inv = *ff.lambda_star_inv()?;
     let ws = effective_payload(ff, w)?;
     let tol = SPATIAL_INERTIA_RANK_TOL * eig.eigenvalues.max();
     let mut u = Matrix6::<f64>::zeros();
@@ -515,7 +562,7 @@ pub fn q_star_range_into(ff: &FreeFlying, w: &Matrix6<f64>, out: &mut DMatrix<f6
         }
         m
     };
-    let a_inv = lambda_chol(&pad(u.transpose() * ff.lambda_star_inv * u))?.inverse();
+    let a_inv = lambda_chol(&pad(u.transpose() * lambda_star_inv * u))?.inverse();
     let m_inv = Cholesky::new(pad(u.transpose() * ws * u))
         .ok_or(DynamicsError::NotPositiveDefinite {
             what: "W·S on range(W)", pivot: 0, value: 0.0, hint: "W·S must have the rank of W (K positive definite)"

@@ -52,7 +52,7 @@ use crate::payload::Payload;
 use crate::spatial::Motion;
 
 use attachment::{Attachment, Welded};
-use integrator::{JOINTS, P, QUAT, Rk4, derivative, joints, pack, set_pose, unpack, velocity};
+use integrator::{JOINTS, P, QUAT, Rk4, base_position, derivative, joints, pack, set_pose, unpack, velocity};
 pub use state::{PayloadState, State};
 pub use trajectory::{Sample, Trajectory};
 
@@ -71,6 +71,8 @@ pub struct Simulator {
     /// Completed steps and the time reached (the two differ only after an error inside a split step).
     steps: u64,
     t: f64,
+    /// The base position at the start: `x` holds the base position relative to it (`integrator.rs`).
+    origin: Vector3<f64>,
     /// The robot's state in the integrator's layout (`integrator.rs`).
     x: DVector<f64>,
     rk: Rk4,
@@ -94,8 +96,10 @@ impl Simulator {
         let mut robot_data = model.data();
         initial.check(&mut robot_data)?;
         let n = model.nq();
-        let x = pack(initial, n);
+        let origin = initial.base_position;
+        let x = pack(initial, n, &origin);
         Ok(Simulator {
+            origin,
             robot: model.clone(),
             robot_data,
             attachment: Attachment::None,
@@ -154,13 +158,13 @@ impl Simulator {
     /// The current robot state (allocates).
     pub fn state(&self) -> State {
         let mut s = self.stage.clone();
-        unpack(&mut s, &self.x, self.robot.nq(), 1.0);
+        unpack(&mut s, &self.x, self.robot.nq(), 1.0, &self.origin);
         s
     }
 
     /// The released payload, `None` before the release or with no payload.
     pub fn payload_state(&self) -> Option<PayloadState> {
-        self.attachment.free().map(|p| p.state())
+        self.attachment.free().map(|p| p.state(&self.origin))
     }
 
     /// Total linear momentum (N·s) and angular momentum about the world origin (N·m·s), world
@@ -168,13 +172,15 @@ impl Simulator {
     pub fn momentum(&mut self) -> (Vector3<f64>, Vector3<f64>) {
         let n = self.robot.nq();
         let (_, data) = self.attachment.dynamics(&self.robot, &mut self.robot_data);
-        let (mut p, mut l) = robot_momentum(data, &self.x, n);
+        // About the start position o first (exact), then moved to the world origin:
+        // L_O = L_o + o × P.
+        let (mut p, mut l) = robot_momentum(data, &self.x, n, &self.origin);
         if let Some(free) = self.attachment.free() {
             let (pp, lp) = free.momentum();
             p += pp;
             l += lp;
         }
-        (p, l)
+        (p, l + self.origin.cross(&p))
     }
 
     /// `ν̇` of the current model at the current state for joint torques `tau` (length `nq`,
@@ -186,7 +192,7 @@ impl Simulator {
         self.tau.fill(0.0);
         self.tau.rows_mut(6, n).copy_from_slice(tau);
         let (model, data) = self.attachment.dynamics(&self.robot, &mut self.robot_data);
-        set_pose(data, &self.x);
+        set_pose(data, &self.x, &self.origin);
         aba(model, data, joints(&self.x, n), velocity(&self.x, n), self.tau.as_slice())
     }
 
@@ -196,7 +202,9 @@ impl Simulator {
     /// each call) at time `t` for the robot `state`; it is called at every RK4 stage, with the
     /// stage's time and state. Errors: a torque that is not finite
     /// ([`DynamicsError::NonFinite`], `index` = the joint; the failing stage lies in the step
-    /// starting at [`time`](Simulator::time)), or what [`aba`](fn@crate::aba) reports. On error
+    /// starting at [`time`](Simulator::time)), [`DynamicsError::Diverged`] (kind `NonFinite`)
+    /// when the state or its accelerations stop being finite, or what [`aba`](fn@crate::aba)
+    /// reports. On error
     /// the state is that of the last completed (sub-)step.
     pub fn step<F: FnMut(f64, &State, &mut [f64])>(&mut self, torque: &mut F) -> Result<(), DynamicsError> {
         let t1 = (self.steps + 1) as f64 * self.dt;
@@ -219,12 +227,18 @@ impl Simulator {
         Ok(())
     }
 
-    /// Runs `steps` steps and records the start, every `record_every`-th step and the last one.
-    /// For a duration `T`, `steps = (T / dt).round()`. See [`step`](Simulator::step) for
-    /// `torque` and the errors.
+    /// Runs `steps` steps and records the start, every `record_every`-th step and the last one
+    /// ([`Simulator::recorded_samples`] of them, reserved up front). For a duration `T`,
+    /// `steps = (T / dt).round()`. See [`step`](Simulator::step) for `torque` and the errors;
+    /// a record too large to allocate is refused before any step with
+    /// [`DynamicsError::OutOfMemory`] (kind `OutOfMemory`) naming its size.
     pub fn run<F: FnMut(f64, &State, &mut [f64])>(&mut self, steps: usize, record_every: NonZeroUsize, mut torque: F) -> Result<Trajectory, DynamicsError> {
         let every = record_every.get();
-        let mut traj = Trajectory::with_capacity(self.robot.nq(), steps / every + 2);
+        let samples = Self::recorded_samples(steps, record_every);
+        let mut traj = Trajectory::try_with_capacity(self.robot.nq(), samples).map_err(|bytes| DynamicsError::OutOfMemory {
+            what: format!("the trajectory of {samples} samples (steps = {steps}, record_every = {every})"),
+            bytes,
+        })?;
         self.record(&mut traj);
         for k in 1..=steps {
             self.step(&mut torque)?;
@@ -235,6 +249,13 @@ impl Simulator {
         Ok(traj)
     }
 
+    /// The number of samples [`run`](Simulator::run) records: the start, every
+    /// `record_every`-th step and the last one.
+    pub fn recorded_samples(steps: usize, record_every: NonZeroUsize) -> usize {
+        let every = record_every.get();
+        1 + steps / every + usize::from(!steps.is_multiple_of(every))
+    }
+
     /// Appends the current state to `traj`.
     fn record(&mut self, traj: &mut Trajectory) {
         let n = self.robot.nq();
@@ -242,7 +263,7 @@ impl Simulator {
         let x = &self.x;
         let sample = Sample {
             time: self.t,
-            base_position: x.fixed_rows::<3>(P).into_owned(),
+            base_position: base_position(x, &self.origin),
             base_orientation: [x[QUAT], x[QUAT + 1], x[QUAT + 2], x[QUAT + 3]],
             base_twist: x.fixed_rows::<6>(JOINTS + n).into_owned(),
             linear_momentum,
@@ -258,8 +279,8 @@ impl Simulator {
     fn advance<F: FnMut(f64, &State, &mut [f64])>(&mut self, h: f64, torque: &mut F) -> Result<(), DynamicsError> {
         let n = self.robot.nq();
         let (model, data) = self.attachment.dynamics(&self.robot, &mut self.robot_data);
-        let (stage, tau) = (&mut self.stage, &mut self.tau);
-        self.rk.step(&mut self.x, self.t, h, |t, x, dx| derivative(model, data, stage, tau, torque, t, x, dx, n))?;
+        let (stage, tau, origin) = (&mut self.stage, &mut self.tau, &self.origin);
+        self.rk.step(&mut self.x, self.t, h, |t, x, dx| derivative(model, data, stage, tau, torque, t, x, dx, n, origin))?;
         if let Some(free) = self.attachment.free_mut() {
             free.advance(self.robot.gravity(), h);
         }
@@ -269,20 +290,26 @@ impl Simulator {
     /// Switches to the robot alone and launches the payload with the hand's motion (no-op
     /// unless attached).
     fn release(&mut self) {
-        self.attachment.release(&mut self.robot_data, &self.x, self.robot.nq());
+        self.attachment.release(&mut self.robot_data, &self.x, self.robot.nq(), &self.origin);
     }
 }
 
-/// `[P; L_O]` of the model of `data` at `x`: `Σᵢ ⁰Xᵢ* Iᵢ vᵢ` over the base and every body.
-fn robot_momentum(data: &mut Data, x: &DVector<f64>, n: usize) -> (Vector3<f64>, Vector3<f64>) {
-    set_pose(data, x);
+/// `[P; L_o]` of the model of `data` at `x`: `Σᵢ ⁰Xᵢ* Iᵢ vᵢ` over the base and every body, about
+/// the point `origin` (where `x`'s base position is measured from), world axes.
+fn robot_momentum(data: &mut Data, x: &DVector<f64>, n: usize, origin: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    set_pose(data, x, origin);
     update_poses(data, joints(x, n));
     let nu = x.rows(JOINTS + n, 6 + n);
     update_velocities_bias(data, nu.as_slice());
     let v0 = Motion::new(nu.fixed_rows::<3>(0).into_owned(), nu.fixed_rows::<3>(3).into_owned());
-    let mut h = data.base_pose.act_force(&data.base_inertia.mul_motion(&v0));
+    // About the base origin in the base frame (the poses `o_x`), to world axes, then about
+    // `origin`: + (p_b − o) × P.
+    let mut h = data.base_inertia.mul_motion(&v0);
     for i in 0..n {
         h += data.o_x[i].act_force(&data.inertia[i].mul_motion(&data.v[i]));
     }
-    (h.f, h.n)
+    let r = data.base_pose.rot;
+    let (p, l) = (r * h.f, r * h.n);
+    let d: Vector3<f64> = x.fixed_rows::<3>(P).into_owned();
+    (p, l + d.cross(&p))
 }
