@@ -10,6 +10,38 @@ pub enum ModelError {
     /// [`crate::urdf::MAX_XML_DEPTH`]; holds the parser's message.
     #[error("URDF could not be parsed: {0}")]
     UrdfParse(String),
+    /// A URDF element is missing, repeated, or not supported (`<mimic>`, a revolute joint without
+    /// `<limit>`, a `<mass>` without `value`, ...). `at` names it, e.g. `"joint 'j1'"`, `"link
+    /// 'arm' <inertial>"`.
+    #[error("URDF {at} {message}")]
+    UrdfElement {
+        /// The element: the link or joint by name, then the child elements down to it.
+        at: String,
+        /// What is wrong, e.g. `"has <mimic> (coupled joints are not supported)"`.
+        message: String,
+    },
+    /// A URDF attribute that does not read completely as what it must hold (e.g. `xyz="0.3 0,5
+    /// 0.2"` is not 3 numbers): nothing is dropped or guessed.
+    #[error("URDF {at}: {attribute}=\"{text}\" is not {expected}")]
+    UrdfValue {
+        /// The element, e.g. `"joint 'j1' <origin>"`.
+        at: String,
+        /// The attribute, e.g. `"xyz"`.
+        attribute: String,
+        /// The text given (cut after 80 bytes).
+        text: String,
+        /// What it must be, e.g. `"3 numbers (x y z, m)"`.
+        expected: &'static str,
+    },
+    /// Input larger than spacearm accepts (a URDF above [`crate::urdf::MAX_URDF_BYTES`]): refused
+    /// before the memory for it is taken. Its kind is [`ErrorKind::OutOfMemory`].
+    #[error("{what}: {bytes} bytes is more than spacearm accepts")]
+    OutOfMemory {
+        /// What was refused, with the limit that applies.
+        what: &'static str,
+        /// Its size, bytes.
+        bytes: u128,
+    },
     /// [`crate::Model::from_urdf_file`] could not read the file.
     #[error("could not read URDF file '{path}': {message}")]
     Io {
@@ -206,8 +238,12 @@ pub enum ErrorKind {
 }
 
 impl ModelError {
-    /// The [`ErrorKind`] of this error: every variant is a model error.
+    /// The [`ErrorKind`] of this error: [`ErrorKind::OutOfMemory`] for
+    /// [`ModelError::OutOfMemory`], [`ErrorKind::Model`] for every other variant.
     pub fn kind(&self) -> ErrorKind {
-        ErrorKind::Model
+        match self {
+            ModelError::OutOfMemory { .. } => ErrorKind::OutOfMemory,
+            _ => ErrorKind::Model,
+        }
     }
 }

@@ -28,6 +28,7 @@ pub mod inertia;
 pub mod model;
 mod serde_model;
 pub mod urdf;
+mod urdf_read;
 pub mod validate;
 
 pub use description::{InertialSpec, JointLimits, JointSpec, JointSpecKind, LinkSpec, ModelDescription, Placement};

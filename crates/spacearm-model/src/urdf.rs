@@ -1,28 +1,46 @@
-//! URDF import and export (urdf-rs for the XML; every number is validated by
-//! [`Model::from_description`] — urdf-rs itself accepts negative masses, cycles and more).
-//! Geometry is ignored: mesh `package://` paths are never expanded or opened.
+//! URDF import and export. Import is strict (`urdf_read`): every number spacearm reads must
+//! parse completely, required elements must be there, `<mimic>` is refused, and every value is
+//! then validated by [`Model::from_description`]. Geometry is ignored: mesh `package://` paths
+//! are never expanded or opened, and no file other than the one passed to
+//! [`Model::from_urdf_file`] is ever read.
+//!
+//! Limits on untrusted text: [`MAX_URDF_BYTES`], [`MAX_XML_NODES`], [`MAX_XML_DEPTH`]; DTDs (and
+//! with them every entity but the five predefined ones) are refused.
 
 use std::path::Path;
 
-use crate::description::{InertialSpec, JointLimits, JointSpec, JointSpecKind, LinkSpec, ModelDescription, Placement};
+use crate::description::{JointLimits, JointSpecKind, ModelDescription, Placement};
 use crate::error::ModelError;
 use crate::model::{Base, Model};
 
-fn kind(k: &urdf_rs::JointType) -> JointSpecKind {
-    match k {
-        urdf_rs::JointType::Revolute => JointSpecKind::Revolute,
-        urdf_rs::JointType::Continuous => JointSpecKind::Continuous,
-        urdf_rs::JointType::Prismatic => JointSpecKind::Prismatic,
-        urdf_rs::JointType::Fixed => JointSpecKind::Fixed,
-        urdf_rs::JointType::Floating => JointSpecKind::Floating,
-        urdf_rs::JointType::Planar => JointSpecKind::Planar,
-        urdf_rs::JointType::Spherical => JointSpecKind::Spherical,
+/// Options of the URDF reader ([`description_from_urdf_str_with`], [`Model::from_urdf_str_with`],
+/// [`Model::from_urdf_file_with`]). The default is the strict reading of the URDF specification.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub struct UrdfOptions {
+    /// Read a revolute or prismatic joint without `<limit>`, and a `<limit>` without `effort` or
+    /// `velocity` before URDF 1.2, as "no limit" (infinite) instead of failing.
+    pub allow_missing_limits: bool,
+}
+
+impl UrdfOptions {
+    /// The strict default.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Sets [`UrdfOptions::allow_missing_limits`] (builder style).
+    pub fn allow_missing_limits(mut self, allow: bool) -> Self {
+        self.allow_missing_limits = allow;
+        self
     }
 }
 
-fn placement(p: &urdf_rs::Pose) -> Placement {
-    Placement { xyz: p.xyz.0, rpy: p.rpy.0 }
-}
+/// Largest URDF text accepted, bytes (64 MiB: a 16,000-joint arm is about 8 MB). Larger text is
+/// refused with [`ModelError::OutOfMemory`] before anything is allocated for it.
+pub const MAX_URDF_BYTES: usize = 64 << 20;
+
+/// Most XML nodes (elements, text, comments) accepted in one document.
+pub const MAX_XML_NODES: u32 = 4_000_000;
 
 /// Deepest element nesting accepted. A URDF needs about five levels; the XML layers below
 /// urdf-rs recurse once per level, so a hostile document could otherwise overflow the stack
@@ -31,7 +49,7 @@ pub const MAX_XML_DEPTH: usize = 64;
 
 /// Rejects documents nested deeper than [`MAX_XML_DEPTH`] with one linear scan. Anything it
 /// cannot make sense of is left for the real parser to report.
-fn check_nesting(xml: &str) -> Result<(), ModelError> {
+pub(crate) fn check_nesting(xml: &str) -> Result<(), ModelError> {
     let b = xml.as_bytes();
     let skip_past = |from: usize, end: &[u8]| b[from..].windows(end.len()).position(|w| w == end).map_or(b.len(), |k| from + k + end.len());
     let (mut i, mut depth) = (0, 0usize);
@@ -75,92 +93,62 @@ fn check_nesting(xml: &str) -> Result<(), ModelError> {
     Ok(())
 }
 
-/// The description held by a URDF document.
+/// The description held by a URDF document, read strictly ([`UrdfOptions::default`]).
 ///
-/// Limits: URDF cannot tell "no `<limit>`" from "all limits zero", so an all-zero `<limit>` on
-/// a fixed or continuous joint reads as no limits at all (as a code-built [`JointSpec::fixed`]
-/// or [`JointSpec::continuous`] has); before URDF 1.2 a zero effort or velocity on a continuous
-/// joint also means "none given". Revolute and prismatic limits are taken as written.
+/// Strictness: every number read (origin `xyz`/`rpy`/`quat_xyzw`, axis `xyz`, mass `value`,
+/// `ixx`..`izz`, limit `lower`/`upper`/`effort`/`velocity`, dynamics, calibration and safety
+/// controller numbers) must be exactly the right count of numbers, or the load fails naming the
+/// element, the attribute and the text ([`ModelError::UrdfValue`]); `<inertial>` needs `<mass>`
+/// and all six `<inertia>` moments; repeated `<origin>`, `<axis>`, `<limit>`, ... are errors;
+/// `<mimic>` is refused ([`ModelError::UrdfElement`]).
+///
+/// Limits: a revolute or prismatic joint needs a `<limit>` (see
+/// [`UrdfOptions::allow_missing_limits`]). Before URDF 1.2 `effort` and `velocity` are required
+/// in it and `lower`, `upper` default to 0 (the specification); from URDF 1.2 on an omitted one
+/// means "no limit" (infinite). Position limits of a continuous joint are ignored (infinite).
+/// Fixed and continuous joints without `<limit>` have none.
 pub fn description_from_urdf_str(xml: &str) -> Result<ModelDescription, ModelError> {
-    check_nesting(xml)?;
-    // urdf-rs and its XML layer are not ours: keep a panic in them from crossing our API.
-    let parsed = std::panic::catch_unwind(|| urdf_rs::read_from_string(xml))
-        .map_err(|_| ModelError::UrdfParse("the URDF parser failed on this input".into()))?
-        .map_err(|e| ModelError::UrdfParse(e.to_string()))?;
-    // URDF 1.2 changed the meaning of omitted limits (urdf-rs fills them with infinities).
-    let v1_2 = parsed
-        .version
-        .as_deref()
-        .and_then(|v| v.trim().split_once('.'))
-        .and_then(|(major, minor)| Some((major.parse::<u32>().ok()?, minor.parse::<u32>().ok()?)))
-        .is_some_and(|v| v >= (1, 2));
-    let links = parsed
-        .links
-        .iter()
-        .map(|l| {
-            let i = &l.inertial;
-            let it = &i.inertia;
-            let inertia = [it.ixx, it.ixy, it.ixz, it.iyy, it.iyz, it.izz];
-            // urdf-rs fills a missing <inertial> with zeros; a massless link is kept as "none".
-            let none = i.mass.value == 0.0 && inertia.iter().all(|x| *x == 0.0) && placement(&i.origin) == Placement::identity();
-            LinkSpec { name: l.name.clone(), inertial: (!none).then(|| InertialSpec { origin: placement(&i.origin), mass: i.mass.value, inertia }) }
-        })
-        .collect();
-    let joints = parsed
-        .joints
-        .iter()
-        .map(|j| {
-            let k = kind(&j.joint_type);
-            let l = &j.limit;
-            let given = JointLimits { lower: l.lower, upper: l.upper, velocity: l.velocity, effort: l.effort };
-            // urdf-rs reads a missing <limit> as all zeros (any version); URDF < 1.2 also reads
-            // a missing effort as 0. Neither means "zero": both mean "no limit given".
-            let absent = given == JointLimits::new(0.0, 0.0, 0.0, 0.0);
-            let limits = match k {
-                JointSpecKind::Fixed if absent => JointLimits::unlimited(),
-                // Continuous joints have no position limits.
-                JointSpecKind::Continuous if absent => JointLimits::unlimited(),
-                JointSpecKind::Continuous if !v1_2 => JointLimits {
-                    lower: f64::NEG_INFINITY,
-                    upper: f64::INFINITY,
-                    velocity: if l.velocity == 0.0 { f64::INFINITY } else { l.velocity },
-                    effort: if l.effort == 0.0 { f64::INFINITY } else { l.effort },
-                },
-                JointSpecKind::Continuous => JointLimits { lower: f64::NEG_INFINITY, upper: f64::INFINITY, ..given },
-                _ => given,
-            };
-            JointSpec {
-                name: j.name.clone(),
-                kind: k,
-                parent: j.parent.link.clone(),
-                child: j.child.link.clone(),
-                origin: placement(&j.origin),
-                axis: j.axis.xyz.0,
-                limits,
-            }
-        })
-        .collect();
-    Ok(ModelDescription { name: parsed.name.clone(), links, joints })
+    description_from_urdf_str_with(xml, &UrdfOptions::default())
+}
+
+/// [`description_from_urdf_str`] with options.
+pub fn description_from_urdf_str_with(xml: &str, options: &UrdfOptions) -> Result<ModelDescription, ModelError> {
+    crate::urdf_read::read(xml, options)
 }
 
 impl Model {
-    /// A model from URDF text.
+    /// A model from URDF text, read strictly (see [`description_from_urdf_str`]).
     pub fn from_urdf_str(xml: &str, base: Base) -> Result<Model, ModelError> {
-        Model::from_description(description_from_urdf_str(xml)?, base)
+        Model::from_urdf_str_with(xml, base, &UrdfOptions::default())
     }
 
-    /// A model from a URDF file.
+    /// [`Model::from_urdf_str`] with options.
+    pub fn from_urdf_str_with(xml: &str, base: Base, options: &UrdfOptions) -> Result<Model, ModelError> {
+        Model::from_description(description_from_urdf_str_with(xml, options)?, base)
+    }
+
+    /// A model from a URDF file, read strictly (see [`description_from_urdf_str`]).
     pub fn from_urdf_file(path: impl AsRef<Path>, base: Base) -> Result<Model, ModelError> {
+        Model::from_urdf_file_with(path, base, &UrdfOptions::default())
+    }
+
+    /// [`Model::from_urdf_file`] with options. A file larger than [`MAX_URDF_BYTES`] is refused
+    /// before it is read.
+    pub fn from_urdf_file_with(path: impl AsRef<Path>, base: Base, options: &UrdfOptions) -> Result<Model, ModelError> {
         let path = path.as_ref();
-        let xml = std::fs::read_to_string(path).map_err(|e| ModelError::Io { path: path.display().to_string(), message: e.to_string() })?;
-        Model::from_urdf_str(&xml, base)
+        let io = |e: std::io::Error| ModelError::Io { path: path.display().to_string(), message: e.to_string() };
+        let len = std::fs::metadata(path).map_err(io)?.len();
+        if len > MAX_URDF_BYTES as u64 {
+            return Err(ModelError::OutOfMemory { what: "URDF file (limit spacearm_model::urdf::MAX_URDF_BYTES)", bytes: len.into() });
+        }
+        let xml = std::fs::read_to_string(path).map_err(io)?;
+        Model::from_urdf_str_with(&xml, base, options)
     }
 
     /// The model's description as URDF 1.2 (links, inertials, joints, axes and limits; no
     /// geometry). `Model::from_urdf_str(&m.to_urdf_string(), m.base())` gives back the same
-    /// model, description included, except for what URDF cannot say: an inertial block that is
-    /// all zeros comes back as no inertial, a fixed joint with all limits zero as unlimited, and
-    /// position limits given to a continuous joint are dropped.
+    /// model, description included, except for what URDF cannot say: position limits given to
+    /// a continuous joint are dropped.
     pub fn to_urdf_string(&self) -> String {
         description_to_urdf(&self.description)
     }
@@ -177,7 +165,8 @@ fn origin_tag(p: &Placement) -> String {
 }
 
 fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('"', "&quot;").replace('<', "&lt;").replace('>', "&gt;")
+    // Tabs and line breaks too: XML attribute-value normalization would turn them into spaces.
+    s.replace('&', "&amp;").replace('"', "&quot;").replace('<', "&lt;").replace('>', "&gt;").replace('\t', "&#9;").replace('\n', "&#10;").replace('\r', "&#13;")
 }
 
 /// URDF text of a description (no geometry).

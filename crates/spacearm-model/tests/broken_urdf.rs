@@ -135,8 +135,12 @@ fn unsupported_joint_types() {
     {
         expect(file, |e| matches!(e, ModelError::UnsupportedJoint { joint: j, kind: k } if j == joint && k == kind), &[joint, kind]);
     }
-    // Not a URDF joint type at all: the parser rejects it.
-    expect("unknown_joint_type.urdf", |e| matches!(e, ModelError::UrdfParse(_)), &["banana"]);
+    // Not a URDF joint type at all: the reader rejects it, naming the joint and the text.
+    expect(
+        "unknown_joint_type.urdf",
+        |e| matches!(e, ModelError::UrdfValue { attribute, text, .. } if attribute == "type" && text == "banana"),
+        &["j_banana", "banana"],
+    );
 }
 
 #[test]
@@ -161,9 +165,13 @@ fn bad_limits() {
         |e| matches!(e, ModelError::NegativeLimit { joint, field, .. } if joint == "j_negative_velocity" && *field == "velocity"),
         &["j_negative_velocity", "velocity"],
     );
-    // URDF 1.2 documents: urdf-rs itself rejects these; the message still names the joint.
-    expect("limit_order_v1_2.urdf", |e| matches!(e, ModelError::UrdfParse(_)), &["j_limit_order"]);
-    expect("negative_effort_v1_2.urdf", |e| matches!(e, ModelError::UrdfParse(_)), &["j_negative_effort", "effort"]);
+    // URDF 1.2 documents: the same checks, the same variants.
+    expect("limit_order_v1_2.urdf", |e| matches!(e, ModelError::LimitOrder { joint, .. } if joint == "j_limit_order"), &["j_limit_order"]);
+    expect(
+        "negative_effort_v1_2.urdf",
+        |e| matches!(e, ModelError::NegativeLimit { joint, field, .. } if joint == "j_negative_effort" && *field == "effort"),
+        &["j_negative_effort", "effort"],
+    );
 }
 
 #[test]
