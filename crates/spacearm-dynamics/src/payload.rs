@@ -9,13 +9,14 @@
 //! and a posture does this rotation itself.
 
 use nalgebra::{Matrix3, Matrix6, SymmetricEigen, Vector3};
-use spacearm_model::validate::INERTIA_REL_TOL;
+use spacearm_model::validate::{InertiaDefect, MAX_INERTIA_MAGNITUDE, check_rotational_inertia};
 
 use crate::error::DynamicsError;
 
 /// A validated rigid payload: mass > 0, CoM offset from the hand point, rotational inertia
 /// about the CoM (symmetric, positive semidefinite, principal moments obeying the triangle
-/// inequality within [`INERTIA_REL_TOL`]). Hand-frame coordinates (module docs).
+/// inequality within [`spacearm_model::validate::INERTIA_REL_TOL`]; mass and entries at most
+/// [`MAX_INERTIA_MAGNITUDE`]). Hand-frame coordinates (module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Payload {
     mass: f64,
@@ -32,24 +33,32 @@ impl Payload {
         if !(mass.is_finite() && mass > 0.0) {
             return bad("mass", format!("{mass} kg; it must be finite and > 0"));
         }
+        if mass > MAX_INERTIA_MAGNITUDE {
+            return bad("mass", format!("{mass:e} kg is above {MAX_INERTIA_MAGNITUDE:e} kg, the largest spacearm accepts"));
+        }
         if let Some(k) = com.iter().position(|x| !x.is_finite()) {
             return bad("com", format!("component {k} is {}", com[k]));
         }
         if let Some(k) = inertia.iter().position(|x| !x.is_finite()) {
             return bad("inertia", format!("entry {} is {}", k, inertia[k]));
         }
-        let scale = inertia.abs().max().max(f64::MIN_POSITIVE);
-        if (inertia - inertia.transpose()).abs().max() > 1e-9 * scale {
+        // Bounded first, so that neither the symmetry test nor the eigenvalues can overflow.
+        let scale = inertia.amax();
+        if scale > MAX_INERTIA_MAGNITUDE {
+            return bad("inertia", format!("entry of magnitude {scale:e} kg·m² is above {MAX_INERTIA_MAGNITUDE:e}, the largest spacearm accepts"));
+        }
+        if (inertia - inertia.transpose()).amax() > 1e-9 * scale {
             return bad("inertia", format!("not symmetric: {inertia:?}"));
         }
-        let mut moments: [f64; 3] = SymmetricEigen::new(inertia).eigenvalues.into();
-        moments.sort_by(f64::total_cmp);
-        let tol = INERTIA_REL_TOL * moments.iter().map(|x| x.abs()).sum::<f64>();
-        if moments[0] < -tol {
-            return bad("inertia", format!("not positive semidefinite (principal moments {moments:?} kg·m²)"));
+        match check_rotational_inertia(&inertia) {
+            Ok(_) => {}
+            Err(InertiaDefect::NotPositive { moments }) => return bad("inertia", format!("not positive semidefinite (principal moments {moments:?} kg·m²)")),
+            Err(InertiaDefect::Triangle { moments }) => return bad("inertia", format!("principal moments {moments:?} kg·m² violate the triangle inequality")),
+            Err(e) => return bad("inertia", format!("{e:?}")),
         }
-        if moments[2] > moments[0] + moments[1] + tol {
-            return bad("inertia", format!("principal moments {moments:?} kg·m² violate the triangle inequality"));
+        // A far CoM can still overflow m·|c|² in W (docs/theory.md §4.3).
+        if let Some(v) = spatial_inertia(mass, &com, &inertia).iter().find(|x| !x.is_finite()) {
+            return bad("com", format!("{:?} m is so far that the spatial inertia overflows ({v})", com.as_slice()));
         }
         Ok(Payload { mass, com, inertia })
     }
@@ -172,17 +181,84 @@ pub(crate) fn check_spatial_inertia(w: &Matrix6<f64>) -> Result<SymmetricEigen<f
     if let Some(k) = w.iter().position(|x| !x.is_finite()) {
         return bad(format!("entry ({}, {}) is {}", k % 6, k / 6, w[k]));
     }
-    let scale = w.abs().max();
+    let scale = w.amax();
     if scale == 0.0 {
         return bad("is zero".into());
     }
-    if (w - w.transpose()).abs().max() > 1e-9 * scale {
+    if scale > MAX_INERTIA_MAGNITUDE {
+        return bad(format!("has an entry of magnitude {scale:e}, above {MAX_INERTIA_MAGNITUDE:e}, the largest spacearm accepts"));
+    }
+    if (w - w.transpose()).amax() > 1e-9 * scale {
         return bad("is not symmetric".into());
     }
-    let eig = SymmetricEigen::new((w + w.transpose()) * 0.5);
+    // Eigenvalues of W / max|W_ij| (entries at most 1: nothing can overflow), scaled back.
+    let mut eig = SymmetricEigen::new((w + w.transpose()) * (0.5 / scale));
     let (lo, hi) = (eig.eigenvalues.min(), eig.eigenvalues.max());
-    if lo < -SPATIAL_INERTIA_RANK_TOL * hi {
-        return bad(format!("is not positive semidefinite (smallest eigenvalue {lo:e}, largest {hi:e})"));
+    if lo.is_nan() || hi.is_nan() || lo < -SPATIAL_INERTIA_RANK_TOL * hi {
+        return bad(format!("is not positive semidefinite (smallest eigenvalue {:e}, largest {:e})", lo * scale, hi * scale));
     }
+    eig.eigenvalues *= scale;
     Ok(eig)
+}
+
+/// Overflow-proof payload inertia checks (issue 13 item 2): the same verdicts at every scale.
+#[cfg(test)]
+mod overflow_tests {
+    use nalgebra::{Matrix3, Matrix6, Rotation3, Vector3};
+
+    use super::{Payload, check_spatial_inertia};
+
+    /// `R diag(moments) Rᵀ` for a fixed, generic rotation.
+    fn rotated(moments: [f64; 3]) -> Matrix3<f64> {
+        let r = Rotation3::from_euler_angles(0.3, -0.7, 1.1);
+        let m = r.matrix() * Matrix3::from_diagonal(&Vector3::from(moments)) * r.matrix().transpose();
+        (m + m.transpose()) * 0.5
+    }
+
+    #[test]
+    fn overflowing_inertias_are_refused() {
+        // Before: the tolerance 1e-6·Σ|λ| overflowed to inf and every test passed.
+        for moments in [[1e308, 1e308, -1e308], [1e308, 1e308, 1e308], [f64::MAX, 1.0, 1.0], [1e300, 1e300, -1e300]] {
+            let r = Payload::new(1.0, Vector3::zeros(), Matrix3::from_diagonal(&Vector3::from(moments)));
+            assert!(r.is_err(), "{moments:?} accepted");
+        }
+        // Off-diagonal overflow: eigenvalues of [[a, a], [a, a]] are 0 and 2a = inf.
+        let a = 1e308;
+        assert!(Payload::new(1.0, Vector3::zeros(), Matrix3::new(a, a, 0.0, a, a, 0.0, 0.0, 0.0, a)).is_err());
+        assert!(Payload::new(1e300, Vector3::zeros(), Matrix3::identity()).is_err(), "mass above the bound");
+        assert!(Payload::new(1.0, Vector3::new(1e200, 0.0, 0.0), Matrix3::identity()).is_err(), "m |c|² overflows");
+    }
+
+    #[test]
+    fn verdicts_do_not_depend_on_scale() {
+        for s in [1e-9, 1e-3, 1.0, 1e3, 1e9, 1e19] {
+            let ok = |m: [f64; 3]| Payload::new(1.0, Vector3::new(0.1, 0.0, 0.0), rotated(m.map(|x| x * s))).is_ok();
+            assert!(ok([1.0, 2.0, 3.0]), "scale {s}");
+            assert!(ok([1.0, 1.0, 2.0]), "on the triangle boundary, scale {s}");
+            assert!(ok([0.0, 1.0, 1.0]), "a thin rod, scale {s}");
+            assert!(ok([-1e-8, 1.0, 1.0]), "rounding below zero, scale {s}");
+            assert!(!ok([1.0, 1.0, 2.0001]), "triangle violated, scale {s}");
+            assert!(!ok([-1e-4, 1.0, 1.0]), "negative moment, scale {s}");
+        }
+        for mass in [1e-6, 1.0, 1e9] {
+            assert!(Payload::new(mass, Vector3::zeros(), rotated([1.0, 1.0, 1.5])).is_ok(), "mass {mass}");
+        }
+    }
+
+    #[test]
+    fn spatial_inertia_check_is_scale_free() {
+        for s in [1e-9, 1.0, 1e9] {
+            let w = Payload::new(2.0 * s, Vector3::new(0.1, 0.2, -0.3), rotated([1.0, 2.0, 2.5].map(|x| x * s))).unwrap().spatial_inertia();
+            let eig = check_spatial_inertia(&w).unwrap();
+            // The eigenvalues are W's own (scaled back): their sum is the trace.
+            assert!((eig.eigenvalues.sum() - w.trace()).abs() <= 1e-12 * w.trace(), "scale {s}");
+        }
+        let mut w = Matrix6::identity() * 1e308;
+        w[(0, 1)] = 1e308;
+        w[(1, 0)] = 1e308;
+        assert!(check_spatial_inertia(&w).is_err(), "entries beyond the bound");
+        let mut w = Matrix6::identity();
+        w[(5, 5)] = -1e-3;
+        assert!(check_spatial_inertia(&w).is_err());
+    }
 }

@@ -150,6 +150,14 @@ impl Model {
                 stack.push((child, Some(bodies.len() - 1), Isometry3::identity()));
             }
         }
+        // Inputs are bounded (validate::MAX_INERTIA_MAGNITUDE), offsets are not: a merged child
+        // far away can still overflow `m |c|²` (docs/theory.md §4.3).
+        let overflow = |name: &str, i: &Inertia| match i.spatial_matrix().iter().find(|x| !x.is_finite()) {
+            Some(&value) => Err(ModelError::InertiaTooLarge { link: name.into(), field: "merged spatial inertia", value }),
+            None => Ok(()),
+        };
+        overflow(&d.links[topo.root].name, &base_inertia)?;
+        bodies.iter().try_for_each(|b| overflow(&b.name, &b.inertia))?;
         let (bodies, frames) = renumber_depth_first(bodies, frames);
         let gravity = match base {
             Base::Fixed => Vector3::from(Model::EARTH_GRAVITY),

@@ -139,6 +139,18 @@ pub enum ModelError {
         /// Principal moments about the CoM, ascending, kg·m².
         moments: [f64; 3],
     },
+    /// A link's mass or rotational inertia is beyond
+    /// [`crate::validate::MAX_INERTIA_MAGNITUDE`] in magnitude, or a body's merged spatial
+    /// inertia (fixed-joint children shifted by the parallel-axis theorem) overflows.
+    #[error("link '{link}': {field} {value:e} is beyond {max:e}, the largest magnitude spacearm accepts (later arithmetic would overflow)", max = crate::validate::MAX_INERTIA_MAGNITUDE)]
+    InertiaTooLarge {
+        /// The link (for a merged body, the link whose frame is the body frame).
+        link: String,
+        /// `"mass"`, `"rotational inertia"` (its largest entry) or `"merged spatial inertia"`.
+        field: &'static str,
+        /// The value at fault (kg, kg·m²).
+        value: f64,
+    },
     /// A moving joint's axis has a norm below 1e-12.
     #[error("joint '{joint}': axis is zero")]
     ZeroAxis {

@@ -1,6 +1,6 @@
 //! Physical validation of each link and joint of a description, before topology is looked at.
 
-use nalgebra::SymmetricEigen;
+use nalgebra::{Matrix3, SymmetricEigen};
 
 use crate::description::{InertialSpec, JointSpec, JointSpecKind, LinkSpec};
 use crate::error::ModelError;
@@ -8,6 +8,11 @@ use crate::error::ModelError;
 /// Relative tolerance on principal moments for the positivity and triangle checks
 /// (CAD exports round inertias; a violation below `1e-6·trace` is taken as rounding).
 pub const INERTIA_REL_TOL: f64 = 1e-6;
+/// Largest magnitude accepted for a mass (kg) and for an entry of a rotational inertia (kg·m²).
+/// Real bodies are far below it (a 1e9 kg, 1 km asteroid has about 1e14 kg·m²); above it the
+/// products the algorithms form (parallel-axis shifts `m |c|²`, composite inertias, `Jᵀ M J`)
+/// could overflow double precision.
+pub const MAX_INERTIA_MAGNITUDE: f64 = 1e20;
 /// Axes whose norm is within this of 1 are normalized; others are rejected.
 pub const AXIS_NORM_TOL: f64 = 1e-9;
 
@@ -37,22 +42,85 @@ fn inertial(link: &str, i: &InertialSpec) -> Result<(), ModelError> {
     if i.mass < 0.0 {
         return Err(ModelError::NegativeMass { link: link.into(), mass: i.mass });
     }
+    if i.mass > MAX_INERTIA_MAGNITUDE {
+        return Err(ModelError::InertiaTooLarge { link: link.into(), field: "mass", value: i.mass });
+    }
     let m = i.matrix();
     if i.mass == 0.0 {
         return if m.iter().all(|x| *x == 0.0) { Ok(()) } else { Err(ModelError::InertiaWithoutMass { link: link.into() }) };
     }
-    let eig = SymmetricEigen::new(m).eigenvalues;
-    let mut moments = [eig[0], eig[1], eig[2]];
-    moments.sort_by(f64::total_cmp);
-    let tol = INERTIA_REL_TOL * moments.iter().map(|x| x.abs()).sum::<f64>();
-    if moments[0] < -tol {
-        return Err(ModelError::InertiaNotPositive { link: link.into(), moments });
+    match check_rotational_inertia(&m) {
+        Ok(_) => Ok(()),
+        // Entries are finite (checked above).
+        Err(InertiaDefect::NonFinite { value, .. } | InertiaDefect::TooLarge { value }) => {
+            Err(ModelError::InertiaTooLarge { link: link.into(), field: "rotational inertia", value })
+        }
+        Err(InertiaDefect::NotPositive { moments }) => Err(ModelError::InertiaNotPositive { link: link.into(), moments }),
+        Err(InertiaDefect::Triangle { moments }) => Err(ModelError::InertiaTriangle { link: link.into(), moments }),
+    }
+}
+
+/// Why a rotational inertia cannot be a rigid body's ([`check_rotational_inertia`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum InertiaDefect {
+    /// The entry at (`row`, `col`) is NaN or infinite.
+    NonFinite {
+        /// Row of the entry.
+        row: usize,
+        /// Column of the entry.
+        col: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// The largest entry magnitude, kg·m², is above [`MAX_INERTIA_MAGNITUDE`].
+    TooLarge {
+        /// That magnitude.
+        value: f64,
+    },
+    /// A principal moment is negative beyond [`INERTIA_REL_TOL`] of their sum.
+    NotPositive {
+        /// Principal moments, ascending, kg·m².
+        moments: [f64; 3],
+    },
+    /// The largest principal moment exceeds the sum of the other two beyond
+    /// [`INERTIA_REL_TOL`] of their sum.
+    Triangle {
+        /// Principal moments, ascending, kg·m².
+        moments: [f64; 3],
+    },
+}
+
+/// The principal moments (ascending, kg·m²) of the symmetric rotational inertia `i` about a
+/// centre of mass, or why no rigid body has it: an entry not finite or above
+/// [`MAX_INERTIA_MAGNITUDE`], a negative moment, or a violated triangle inequality (both beyond
+/// [`INERTIA_REL_TOL`] of the moments' sum). The test runs on `i / max|i_jk|`, whose entries are
+/// at most 1, so neither it nor its tolerance can overflow or underflow, whatever the units: the
+/// same verdict at 1e-9 and at 1e9 kg·m².
+pub fn check_rotational_inertia(i: &Matrix3<f64>) -> Result<[f64; 3], InertiaDefect> {
+    if let Some(k) = i.iter().position(|x| !x.is_finite()) {
+        return Err(InertiaDefect::NonFinite { row: k % 3, col: k / 3, value: i[k] });
+    }
+    let scale = i.amax();
+    if scale > MAX_INERTIA_MAGNITUDE {
+        return Err(InertiaDefect::TooLarge { value: scale });
+    }
+    if scale == 0.0 {
+        return Ok([0.0; 3]);
+    }
+    let eig = SymmetricEigen::new(i / scale).eigenvalues;
+    let mut l = [eig[0], eig[1], eig[2]];
+    l.sort_by(f64::total_cmp);
+    let tol = INERTIA_REL_TOL * l.iter().map(|x| x.abs()).sum::<f64>();
+    let moments = l.map(|x| x * scale);
+    // A NaN eigenvalue (which finite input cannot give) fails too.
+    if l[0].is_nan() || l[0] < -tol {
+        return Err(InertiaDefect::NotPositive { moments });
     }
     // With sorted moments only the largest can exceed the sum of the other two.
-    if moments[2] > moments[0] + moments[1] + tol {
-        return Err(ModelError::InertiaTriangle { link: link.into(), moments });
+    if l[2].is_nan() || l[2] > l[0] + l[1] + tol {
+        return Err(InertiaDefect::Triangle { moments });
     }
-    Ok(())
+    Ok(moments)
 }
 
 pub(crate) fn joint(j: &JointSpec) -> Result<(), ModelError> {
