@@ -55,13 +55,17 @@ fn topology(d: &ModelDescription) -> Result<Topology, ModelError> {
     }
     let roots: Vec<usize> = (0..d.links.len()).filter(|&i| parent_joint[i].is_none()).collect();
     let cycle_from = |start: usize| {
-        // Every link here has a parent: walking up must revisit one; report that loop.
+        // Every link here has a parent: walking up must revisit one; report that loop. The step
+        // at which each link was reached finds the loop's start in O(1) (a linear walk).
+        let mut step_of: HashMap<usize, usize> = HashMap::new();
         let mut path = vec![start];
+        step_of.insert(start, 0);
         let mut at = start;
         while let Some(p) = parent_link[at] {
-            if let Some(k) = path.iter().position(|&x| x == p) {
+            if let Some(&k) = step_of.get(&p) {
                 return ModelError::Cycle(path[k..].iter().rev().map(|&i| d.links[i].name.clone()).collect());
             }
+            step_of.insert(p, path.len());
             path.push(p);
             at = p;
         }
