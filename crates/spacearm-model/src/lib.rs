@@ -35,3 +35,4 @@ pub use description::{InertialSpec, JointLimits, JointSpec, JointSpecKind, LinkS
 pub use error::{ErrorKind, ModelError};
 pub use inertia::Inertia;
 pub use model::{Base, Body, Frame, FrameId, Joint, JointType, Model, ModelId};
+pub use urdf::UrdfOptions;

@@ -49,8 +49,14 @@ impl At<'_> {
     }
 }
 
+/// Whether `c` is a URDF element: in no namespace or in the `<robot>`'s (default) one, so that
+/// `<xacro:...>` or vendor-prefixed elements are never taken for URDF ones.
+fn is_urdf_element(c: &Node<'_, '_>) -> bool {
+    c.is_element() && c.tag_name().namespace() == c.document().root_element().tag_name().namespace()
+}
+
 fn elements<'a, 'i>(node: Node<'a, 'i>, tag: &'static str) -> impl Iterator<Item = Node<'a, 'i>> {
-    node.children().filter(move |c| c.is_element() && c.tag_name().name() == tag && c.tag_name().namespace().is_none())
+    node.children().filter(move |c| is_urdf_element(c) && c.tag_name().name() == tag)
 }
 
 /// The one `<tag>` child of `node`, if any; two are an error (which one would count?).
@@ -253,7 +259,7 @@ pub(crate) fn read(xml: &str, opts: &UrdfOptions) -> Result<ModelDescription, Mo
     let robot_name = robot.attribute("name").ok_or_else(|| top.element("has no name attribute"))?;
     let version = version(robot, &top)?;
     let mut d = ModelDescription::new(robot_name);
-    for c in robot.children().filter(|c| c.is_element() && c.tag_name().namespace().is_none()) {
+    for c in robot.children().filter(is_urdf_element) {
         match c.tag_name().name() {
             "link" => d.links.push(link(c, version, &doc)?),
             "joint" => d.joints.push(joint(c, version, opts, &doc)?),

@@ -235,3 +235,14 @@ fn shipped_models_still_load() {
         assert!(m.nq() > 0);
     }
 }
+
+#[test]
+fn namespaced_elements_are_not_urdf_elements() {
+    // A xacro leftover is not a joint; a default namespace on <robot> is fine.
+    let body = format!("<axis xyz=\"0 0 1\"/>{LIMIT}");
+    let xml = joint(&body)
+        .replace("<robot name=\"r\">", "<robot name=\"r\" xmlns:xacro=\"http://www.ros.org/wiki/xacro\"><xacro:joint name=\"ghost\" type=\"banana\"/>");
+    assert_eq!(Model::from_urdf_str(&xml, Base::Fixed).unwrap().nq(), 1);
+    let xml = joint(&body).replace("<robot name=\"r\">", "<robot name=\"r\" xmlns=\"http://example.invalid/urdf\">");
+    assert_eq!(Model::from_urdf_str(&xml, Base::Fixed).unwrap().nq(), 1);
+}
