@@ -246,3 +246,24 @@ fn namespaced_elements_are_not_urdf_elements() {
     let xml = joint(&body).replace("<robot name=\"r\">", "<robot name=\"r\" xmlns=\"http://example.invalid/urdf\">");
     assert_eq!(Model::from_urdf_str(&xml, Base::Fixed).unwrap().nq(), 1);
 }
+
+#[test]
+fn too_many_nodes_is_an_error() {
+    let n = spacearm_model::urdf::MAX_XML_NODES as usize;
+    let xml = format!("<robot name=\"r\"><link name=\"a\"/>{}</robot>", "<x/>".repeat(n));
+    let err = Model::from_urdf_str(&xml, Base::Fixed).unwrap_err();
+    assert!(matches!(&err, ModelError::UrdfParse(m) if m.contains("XML nodes")), "{err:?}");
+}
+
+#[test]
+fn an_oversized_file_is_refused_before_it_is_read() {
+    // A sparse file: no disk space, no read.
+    let path = std::env::temp_dir().join(format!("spacearm_oversized_{}.urdf", std::process::id()));
+    let f = std::fs::File::create(&path).unwrap();
+    f.set_len(spacearm_model::urdf::MAX_URDF_BYTES as u64 + 1).unwrap();
+    drop(f);
+    let err = Model::from_urdf_file(&path, Base::Fixed).unwrap_err();
+    std::fs::remove_file(&path).unwrap();
+    assert!(matches!(err, ModelError::OutOfMemory { bytes, .. } if bytes == spacearm_model::urdf::MAX_URDF_BYTES as u128 + 1), "{err:?}");
+    assert_eq!(err.kind(), ErrorKind::OutOfMemory);
+}
