@@ -92,11 +92,15 @@ class Twin:
         self.name = name
         self.base = base
         path = robot_path(name)
-        self.robot = spacearm.Robot.from_urdf(path, base=base)
+        # spacearm refuses <mimic> (coupled joints are not supported); Pinocchio's default reads
+        # mimic joints as independent ones. Both get the same text with the tags removed (the
+        # panda's and baxter's finger joints), so they model the same independent joints.
+        xml = re.sub(r"<mimic\b[^>]*/>", "", path.read_text())
+        self.robot = spacearm.Robot.from_urdf_string(xml, base=base)
         if base == "floating":
-            self.model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
+            self.model = pin.buildModelFromXML(xml, pin.JointModelFreeFlyer())
         else:
-            self.model = pin.buildModelFromUrdf(str(path))
+            self.model = pin.buildModelFromXML(xml)
         self.data = self.model.createData()
         nb = 6 if base == "floating" else 0
         self.qmap = []

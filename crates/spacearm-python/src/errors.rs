@@ -60,9 +60,10 @@ pub(crate) fn value_error(arg: &str, msg: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(format!("{arg}: {msg}"))
 }
 
-/// A model-loading error.
+/// A model-loading error: `spacearm.ModelError`, or `MemoryError` for input refused as too
+/// large (`ErrorKind::OutOfMemory`, e.g. a URDF above `MAX_URDF_BYTES`).
 pub(crate) fn model_error(e: RustModelError) -> PyErr {
-    ModelError::new_err(e.to_string())
+    kind_error(e.kind(), e.to_string())
 }
 
 /// An error of a dynamics algorithm (inputs are checked before the call, so these are rare).
