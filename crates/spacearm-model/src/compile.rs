@@ -55,13 +55,17 @@ fn topology(d: &ModelDescription) -> Result<Topology, ModelError> {
     }
     let roots: Vec<usize> = (0..d.links.len()).filter(|&i| parent_joint[i].is_none()).collect();
     let cycle_from = |start: usize| {
-        // Every link here has a parent: walking up must revisit one; report that loop.
+        // Every link here has a parent: walking up must revisit one; report that loop. The step
+        // at which each link was reached finds the loop's start in O(1) (a linear walk).
+        let mut step_of: HashMap<usize, usize> = HashMap::new();
         let mut path = vec![start];
+        step_of.insert(start, 0);
         let mut at = start;
         while let Some(p) = parent_link[at] {
-            if let Some(k) = path.iter().position(|&x| x == p) {
+            if let Some(&k) = step_of.get(&p) {
                 return ModelError::Cycle(path[k..].iter().rev().map(|&i| d.links[i].name.clone()).collect());
             }
+            step_of.insert(p, path.len());
             path.push(p);
             at = p;
         }
@@ -150,6 +154,14 @@ impl Model {
                 stack.push((child, Some(bodies.len() - 1), Isometry3::identity()));
             }
         }
+        // Inputs are bounded (validate::MAX_INERTIA_MAGNITUDE), offsets are not: a merged child
+        // far away can still overflow `m |c|²` (docs/theory.md §4.3).
+        let overflow = |name: &str, i: &Inertia| match i.spatial_matrix().iter().find(|x| !x.is_finite()) {
+            Some(&value) => Err(ModelError::InertiaTooLarge { link: name.into(), field: "merged spatial inertia", value }),
+            None => Ok(()),
+        };
+        overflow(&d.links[topo.root].name, &base_inertia)?;
+        bodies.iter().try_for_each(|b| overflow(&b.name, &b.inertia))?;
         let (bodies, frames) = renumber_depth_first(bodies, frames);
         let gravity = match base {
             Base::Fixed => Vector3::from(Model::EARTH_GRAVITY),

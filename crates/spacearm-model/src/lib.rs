@@ -28,9 +28,11 @@ pub mod inertia;
 pub mod model;
 mod serde_model;
 pub mod urdf;
+mod urdf_read;
 pub mod validate;
 
 pub use description::{InertialSpec, JointLimits, JointSpec, JointSpecKind, LinkSpec, ModelDescription, Placement};
 pub use error::{ErrorKind, ModelError};
 pub use inertia::Inertia;
 pub use model::{Base, Body, Frame, FrameId, Joint, JointType, Model, ModelId};
+pub use urdf::UrdfOptions;
