@@ -182,7 +182,8 @@ pub unsafe extern "C" fn sa_capability_batch(
         // SAFETY: contract (checked length; the slice is empty when k = 0).
         let qs = if expected == 0 { &[][..] } else { unsafe { std::slice::from_raw_parts(qs.as_ref().ok_or_else(|| null("qs"))?, expected) } };
         if let Some(i) = qs.iter().position(|x| !x.is_finite()) {
-            return Err(fail(SA_ERR_NON_FINITE, format!("qs[{i}] (posture {}, joint {}) is not finite ({})", i / nq, i % nq, qs[i])));
+            let joint = &model.bodies()[i % nq].joint.name;
+            return Err(fail(SA_ERR_NON_FINITE, format!("qs[{i}] (posture {}, joint '{joint}') is not finite ({})", i / nq, qs[i])));
         }
         let m = asked.dim();
         // SAFETY: contract (the output struct's pointers).

@@ -174,7 +174,7 @@ mod tests {
             (CapabilityError::Dynamics(nonfinite).into(), SA_ERR_NON_FINITE),
             (DynamicsError::NonFiniteResult { what: "tau", index: 0, value: f64::INFINITY }.into(), SA_ERR_SINGULAR),
             (DynamicsError::NotPositiveDefinite { what: "H_b", pivot: 0, value: 0.0, hint: "" }.into(), SA_ERR_SINGULAR),
-            (CapabilityError::NotPositiveDefinite { argument: "payload" }.into(), SA_ERR_SINGULAR),
+            (CapabilityError::PayloadNotInvertibleOnAxes { axes: None }.into(), SA_ERR_SINGULAR),
             (CapabilityError::Numerical { what: "svd" }.into(), SA_ERR_SINGULAR),
             (DynamicsError::DataMismatch { data_model: "a".into(), model: "b".into() }.into(), SA_ERR_ARGUMENT),
             (CapabilityError::TorqueLimit { joint: 2, value: 0.0 }.into(), SA_ERR_ARGUMENT),

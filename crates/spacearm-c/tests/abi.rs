@@ -432,7 +432,11 @@ fn free_flying_errors() {
         expect(ime(&payload, ptr::null(), 0, SA_IME_PAPER, [0.0; 6].as_ptr(), &mut len, semi.as_mut_ptr()), SA_ERR_ARGUMENT, "zero vector");
         expect(ime(&payload, ptr::null(), 0, SA_IME_PAPER, [NAN; 6].as_ptr(), &mut len, semi.as_mut_ptr()), SA_ERR_NON_FINITE, "direction[0]");
         let lim = [100.0, 100.0, 0.0, 100.0, 100.0, 100.0, 100.0];
-        expect(ime(&payload, lim.as_ptr(), 7, SA_IME_PAPER, x.as_ptr(), &mut len, semi.as_mut_ptr()), SA_ERR_ARGUMENT, "torque limit of joint 2");
+        expect(
+            ime(&payload, lim.as_ptr(), 7, SA_IME_PAPER, x.as_ptr(), &mut len, semi.as_mut_ptr()),
+            SA_ERR_ARGUMENT,
+            "torque_limits[2] (joint 'joint3') is 0",
+        );
         expect(ime(&payload, lim.as_ptr(), 6, SA_IME_PAPER, x.as_ptr(), &mut len, semi.as_mut_ptr()), SA_ERR_ARGUMENT, "torque_limits has length 6");
         expect(
             sa_free_flying_ime(

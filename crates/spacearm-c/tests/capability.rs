@@ -593,7 +593,11 @@ fn bad_requests_are_refused_by_name() {
     expect(run(fm, fd, &with(&|c| (c.set, c.payload) = (SA_SET_IME, Some(bad))), &q), SA_ERR_NON_FINITE, "request.payload.com[1]");
     // A point mass on a moment axis has no inertia there.
     let point = sa_payload { mass: 5.0, com: [0.0; 3], inertia: [0.0; 9] };
-    expect(run(fm, fd, &with(&|c| (c.set, c.payload, c.axes) = (SA_SET_IME, Some(point), SA_AXES_ALL)), &q), SA_ERR_SINGULAR, "payload");
+    expect(
+        run(fm, fd, &with(&|c| (c.set, c.payload, c.axes) = (SA_SET_IME, Some(point), SA_AXES_ALL)), &q),
+        SA_ERR_SINGULAR,
+        "payload: its inertia on the task axes [vx, vy, vz, wx, wy, wz] is not positive definite",
+    );
     // Torque limits.
     expect(run(fm, fd, &with(&|c| c.limits = Some(vec![100.0; 6])), &q), SA_ERR_ARGUMENT, "request.torque_limits has length 6, expected 7");
     expect(
@@ -601,7 +605,11 @@ fn bad_requests_are_refused_by_name() {
         SA_ERR_NON_FINITE,
         "request.torque_limits[2]",
     );
-    expect(run(fm, fd, &with(&|c| c.limits = Some(vec![100.0, 100.0, 0.0, 100.0, 100.0, 100.0, 100.0])), &q), SA_ERR_ARGUMENT, "torque limit of joint 2");
+    expect(
+        run(fm, fd, &with(&|c| c.limits = Some(vec![100.0, 100.0, 0.0, 100.0, 100.0, 100.0, 100.0])), &q),
+        SA_ERR_ARGUMENT,
+        "torque_limits[2] (joint 'joint3') is 0",
+    );
     // qd: only on a fixed base, not for the MFE, nq finite entries.
     let qd = vec![0.1; 7];
     expect(run(fm, fd, &with(&|c| c.qd = Some(qd.clone())), &q), SA_ERR_ARGUMENT, "qd");
@@ -674,7 +682,11 @@ fn bad_requests_are_refused_by_name() {
         expect(sa_capability_batch(fm, fd, &request, qs.as_ptr(), 20, &o, SA_ON_ERROR_STOP, &mut failed), SA_ERR_ARGUMENT, "qs has length 20, expected 21");
         let mut nan_qs = qs.clone();
         nan_qs[9] = f64::NAN;
-        expect(sa_capability_batch(fm, fd, &request, nan_qs.as_ptr(), 21, &o, SA_ON_ERROR_NAN, &mut failed), SA_ERR_NON_FINITE, "qs[9] (posture 1, joint 2)");
+        expect(
+            sa_capability_batch(fm, fd, &request, nan_qs.as_ptr(), 21, &o, SA_ON_ERROR_NAN, &mut failed),
+            SA_ERR_NON_FINITE,
+            "qs[9] (posture 1, joint 'joint3')",
+        );
         expect(sa_capability_batch(fm, fd, &request, ptr::null(), 21, &o, SA_ON_ERROR_NAN, &mut failed), SA_ERR_NULL, "qs");
         let no_valid = batch_out(3, 3, ptr::null_mut(), ptr::null(), ptr::null_mut());
         expect(sa_capability_batch(fm, fd, &request, qs.as_ptr(), 21, &no_valid, SA_ON_ERROR_STOP, &mut failed), SA_ERR_NULL, "out.valid");
@@ -753,4 +765,47 @@ fn each_change_of_the_request_is_seen() {
         }
         free(model, data);
     }
+}
+
+/// Issue 12: a 1e200 kg payload is not "a point mass without rotational inertia": its IME is
+/// computed (in orbit it tends to the MFE, M_p = K), while a point mass on a moment axis is
+/// SA_ERR_SINGULAR with the message naming the payload and the task axes.
+#[test]
+fn a_huge_payload_tends_to_the_mfe_and_a_point_mass_is_named() {
+    let (model, data) = load(1);
+    let frame = hand(model);
+    let q = POSTURE_A;
+    let eval = |req: &sa_request| {
+        let (mut semi, mut len) = ([0.0; 6], 0.0);
+        let dir = [1.0, 0.5, -0.3, 0.2, 0.1, 0.4];
+        let out = sa_ellipsoid_out {
+            dim: 6,
+            semi_axes: semi.as_mut_ptr(),
+            axes: ptr::null_mut(),
+            center: ptr::null_mut(),
+            index: ptr::null_mut(),
+            residual_sq: ptr::null_mut(),
+            empty: ptr::null_mut(),
+            direction: dir.as_ptr(),
+            length: &mut len,
+        };
+        // SAFETY: live handles, buffers of the documented sizes.
+        let rc = unsafe { sa_capability(model, data, req, q.as_ptr(), 7, &out) };
+        (rc, semi, len)
+    };
+    let huge = cube_payload(1e200);
+    let (rc, semi, len) = eval(&request(SA_SET_IME, frame, SA_AXES_ALL, Some(&huge)));
+    assert_eq!(rc, SA_OK, "{}", last_error());
+    let (rc, mfe_semi, mfe_len) = eval(&request(SA_SET_MFE, frame, SA_AXES_ALL, None));
+    assert_eq!(rc, SA_OK, "{}", last_error());
+    assert!((len - mfe_len).abs() <= 1e-9 * mfe_len, "{len} vs the MFE's {mfe_len}");
+    for (s, m) in semi.iter().zip(&mfe_semi) {
+        assert!(s.is_finite() && (s - m).abs() <= 1e-9 * m, "{semi:?} vs {mfe_semi:?}");
+    }
+    let point = sa_payload { mass: 1e200, com: [0.0; 3], inertia: [0.0; 9] };
+    let (rc, _, _) = eval(&request(SA_SET_IME, frame, SA_AXES_ALL, Some(&point)));
+    assert_eq!(rc, SA_ERR_SINGULAR);
+    let msg = last_error();
+    assert!(msg.starts_with("payload: its inertia on the task axes [vx, vy, vz, wx, wy, wz] is not positive definite"), "{msg}");
+    free(model, data);
 }

@@ -74,6 +74,36 @@ fn dynamics_calls_do_not_allocate() {
             assert_eq!(n, 0, "{n} allocations in a repeated sa_free_flying_ime");
             assert_eq!(semi, first);
             assert!((len - 41.062).abs() < 1e-3, "IME along +x at posture A: {len}");
+            // Given torque limits (the header: "later calls with the same task allocate nothing"):
+            // compared in place with the workspace's copy, so a repeat allocates nothing either.
+            let limits = [80.0, 90.0, 100.0, 110.0, 120.0, 130.0, 140.0];
+            // SAFETY: live handles, buffers of the documented sizes.
+            let ime_given = |semi: &mut [f64; 6], len: &mut f64| unsafe {
+                sa_free_flying_ime(
+                    model,
+                    data,
+                    q.as_ptr(),
+                    7,
+                    frame,
+                    &payload,
+                    limits.as_ptr(),
+                    7,
+                    SA_IME_PAPER,
+                    semi.as_mut_ptr(),
+                    ptr::null_mut(),
+                    dir.as_ptr(),
+                    len,
+                )
+            };
+            assert_eq!(ime_given(&mut semi, &mut len), SA_OK, "{}", last_error());
+            let first = (semi, len);
+            let n = count(|| {
+                for _ in 0..3 {
+                    assert_eq!(ime_given(&mut semi, &mut len), SA_OK);
+                }
+            });
+            assert_eq!(n, 0, "{n} allocations in repeated sa_free_flying_ime calls with given torque limits");
+            assert_eq!((semi, len), first);
         }
         // The counter works: a failing call allocates its message.
         // SAFETY: live handles; the wrong length is rejected before any access.

@@ -4,7 +4,7 @@
 //! returning NaN. Messages name the offending argument (by its Rust name), the joint or entry, and
 //! what was expected.
 
-use crate::task::TaskAxis;
+use crate::task::{TaskAxes, TaskAxis};
 
 /// Shorthand for `Result<T, CapabilityError>`.
 pub type Result<T, E = CapabilityError> = std::result::Result<T, E>;
@@ -62,6 +62,18 @@ pub enum CapabilityError {
         value: f64,
     },
 
+    /// A torque limit given for a model's joint (the argument `torque_limits`,
+    /// [`crate::TorqueLimits::Given`]) is zero, negative or not finite.
+    #[error("torque_limits[{index}] (joint '{joint}') is {value}: each torque limit must be finite and > 0 (N·m, or N for a prismatic joint)")]
+    GivenTorqueLimit {
+        /// 0-based index in `torque_limits` (the model's joint order).
+        index: usize,
+        /// The joint's name in the model.
+        joint: String,
+        /// The offending value.
+        value: f64,
+    },
+
     /// A payload mass (kg) is zero, negative or not finite.
     #[error("payload mass must be > 0 and finite, got {value}")]
     PayloadMass {
@@ -88,6 +100,30 @@ pub enum CapabilityError {
     NotPositiveDefinite {
         /// The argument's name.
         argument: &'static str,
+    },
+
+    /// The payload's inertia on the task axes, `M_p` (Eq. 6; for a model, the payload's spatial
+    /// inertia seen on the task axes, docs/theory.md §4.3, §4.5), is not positive definite: the
+    /// payload resists no acceleration along some task direction, so `M_p⁻¹` in
+    /// `Q = Jᵀ (I + Λ M_p⁻¹)` (Eq. 10) does not exist. Typically a point mass (no rotational
+    /// inertia) on a moment axis: give the payload a rotational inertia, or ask force axes only.
+    #[error(
+        "payload: its inertia on the task axes{} is not positive definite (a point mass has no rotational inertia: give the \
+         payload an inertia, or ask force axes only, e.g. [vx, vy, vz])",
+        on_axes(axes)
+    )]
+    PayloadNotInvertibleOnAxes {
+        /// The task axes, when known (`None` for a bare [`crate::PayloadInertia::Matrix`] of
+        /// [`crate::ime()`], whose rows are the caller's).
+        axes: Option<TaskAxes>,
+    },
+
+    /// The payload is so heavy that its spatial inertia overflows `f64` (entries above about
+    /// 1.8e308; no smaller finite mass is refused: a very heavy payload tends to the MFE).
+    #[error("payload: mass {mass:e} kg is too large: its spatial inertia overflows (entries beyond 1.8e308)")]
+    PayloadTooLarge {
+        /// The payload's mass (kg).
+        mass: f64,
     },
 
     /// The Jacobian does not have full row rank (a singular posture, or fewer joints than task
@@ -151,6 +187,7 @@ impl CapabilityError {
             | E::EmptyTask
             | E::Shape { .. }
             | E::TorqueLimit { .. }
+            | E::GivenTorqueLimit { .. }
             | E::PayloadMass { .. }
             | E::NotSymmetric { .. }
             | E::ZeroDirection { .. }
@@ -159,8 +196,18 @@ impl CapabilityError {
             E::MissingEffortLimit { .. } => K::Model,
             E::NonFinite { .. } => K::NonFinite,
             E::NotPositiveDefinite { .. } | E::SingularJacobian { .. } | E::Numerical { .. } => K::Singular,
+            // The payload the caller gave has no inverse on the task axes (as a singular Jacobian: the set does not exist).
+            E::PayloadNotInvertibleOnAxes { .. } => K::Singular,
+            // The payload is too heavy for a meaningful result.
+            E::PayloadTooLarge { .. } => K::InvalidInput,
             E::Dynamics(e) => e.kind(),
             E::Model(e) => e.kind(),
         }
     }
+}
+
+/// `" [vx, wz]"` for known axes, `""` otherwise (the message of
+/// [`CapabilityError::PayloadNotInvertibleOnAxes`]).
+fn on_axes(axes: &Option<TaskAxes>) -> String {
+    axes.map(|a| format!(" {a}")).unwrap_or_default()
 }

@@ -81,7 +81,11 @@ pub(crate) fn evaluate(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], ta
     match set {
         CapabilitySet::Ime(payload) => {
             let terms = ime_terms(model, data, q, qd, task)?;
-            ime(&terms, &payload_inertia_at(model, data, q, task, payload)?, variant)
+            ime(&terms, &payload_inertia_at(model, data, q, task, payload)?, variant).map_err(|e| match e {
+                // The rows of M_p are the task's axes: name them.
+                CapabilityError::PayloadNotInvertibleOnAxes { axes: None } => CapabilityError::PayloadNotInvertibleOnAxes { axes: Some(task.axes) },
+                other => other,
+            })
         }
         CapabilitySet::Dme => dme(&ime_terms(model, data, q, qd, task)?, variant),
         CapabilitySet::Mfe => mfe_static(model, data, q, task, variant),

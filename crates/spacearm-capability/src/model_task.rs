@@ -40,10 +40,26 @@ impl Task {
     }
 }
 
-/// `τ^lim` (one per joint, model order) from `given`.
+/// `τ^lim` (one per joint, model order) from `given`, checked: one limit per joint, each finite
+/// and > 0 (docs/theory.md §2.1, Eq. 14); errors name the argument `torque_limits`, the entry and
+/// its joint, or the joint without an effort limit in the model.
 pub(crate) fn torque_limits(model: &Model, given: &TorqueLimits) -> Result<DVector<f64>> {
     match given {
-        TorqueLimits::Given(v) => Ok(DVector::from_column_slice(v)),
+        TorqueLimits::Given(v) => {
+            let n = model.nq();
+            if v.len() != n {
+                return Err(CapabilityError::Shape {
+                    argument: "torque_limits",
+                    found: format!("of length {}", v.len()),
+                    expected: format!("of length {n} (one per joint)"),
+                });
+            }
+            if let Some(index) = v.iter().position(|&t| !(t.is_finite() && t > 0.0)) {
+                let joint = model.bodies()[index].joint.name.clone();
+                return Err(CapabilityError::GivenTorqueLimit { index, joint, value: v[index] });
+            }
+            Ok(DVector::from_column_slice(v))
+        }
         TorqueLimits::FromModel => {
             for b in model.bodies() {
                 let e = b.joint.limits.effort;

@@ -107,7 +107,11 @@ impl PayloadInertia {
             PayloadInertia::Matrix(mp) => {
                 let why = format!("M×M, M = {m} task axes");
                 validate::matrix_shape("payload", mp, m, m, &why)?;
-                Ok(PayloadFactor::Cholesky(validate::spd("payload", mp)?))
+                let chol = validate::spd("payload", mp).map_err(|e| match e {
+                    CapabilityError::NotPositiveDefinite { .. } => CapabilityError::PayloadNotInvertibleOnAxes { axes: None },
+                    other => other,
+                })?;
+                Ok(PayloadFactor::Cholesky(chol))
             }
         }
     }

@@ -18,11 +18,12 @@ use spacearm_dynamics::linalg::{
     householder_qr_pivoted, lower_solve, pivoted_cholesky, right_singular, upper_inverse, upper_solve,
 };
 use spacearm_dynamics::opspace::{LambdaError, lambda_from_g};
-use spacearm_dynamics::{Data, JStarHStar, Payload, effective_payload_of, free_flying_terms, jstar_hstar, rotate_spatial};
+use spacearm_dynamics::{Data, FreeFlyingTerms, JStarHStar, Payload, effective_payload_of, free_flying_terms, jstar_hstar, rotate_spatial};
 use spacearm_model::Model;
 
 use crate::ellipsoid::Ellipsoid;
 use crate::error::{CapabilityError, Result};
+use crate::free_flying::PAYLOAD_RANK_RTOL;
 use crate::model_task::{Task, torque_limits};
 use crate::operational_space::SINGULAR_JACOBIAN_RTOL;
 use crate::payload_axes::{axes_of, effective_payload_on_axes_into};
@@ -45,8 +46,6 @@ pub struct ImeWorkspace {
     limits_inv: Vec<f64>,
     /// `κ(L) = max τ^lim / min τ^lim`.
     limits_kappa: f64,
-    /// The check of `limits`, reported where [`crate::ime()`] reports it.
-    limits_check: Result<()>,
     /// `1 / (L_H)_ii`.
     h_inv: Vec<f64>,
     /// `L_H` (N×N); `J*ᵀ` on the task rows, `G`, `Q*`, `A` and a scratch copy (N×M).
@@ -63,13 +62,13 @@ pub struct ImeWorkspace {
 }
 
 impl ImeWorkspace {
-    /// Buffers for `model` and `task` (the torque limits are resolved here: errors for a joint
-    /// without an effort limit when `task` takes them from the model).
+    /// Buffers for `model` and `task`. The torque limits are resolved and checked here: errors
+    /// name a given limit that is not finite and > 0 ([`CapabilityError::GivenTorqueLimit`]) or
+    /// a joint without an effort limit when `task` takes them from the model.
     pub fn new(model: &Model, task: &Task) -> Result<Self> {
         let limits = torque_limits(model, &task.torque_limits)?;
         let n = model.nq();
         let (t, m) = axes_of(&task.axes, true);
-        let limits_check = validate::torque_limits(&limits, n);
         let buf = || DMatrix::zeros(n, m);
         Ok(ImeWorkspace {
             task: task.clone(),
@@ -79,7 +78,6 @@ impl ImeWorkspace {
             limits_inv: limits.iter().map(|l| 1.0 / l).collect(),
             limits_kappa: limits.max() / limits.min(),
             limits,
-            limits_check,
             h_inv: vec![0.0; n],
             h_chol: DMatrix::zeros(n, n),
             jt: buf(),
@@ -122,7 +120,7 @@ impl ImeWorkspace {
         {
             return self.solve_with(ff, PayloadTerm::Inverse(&mp_inv), variant);
         }
-        let ws = effective_payload_of(ff, payload)?;
+        let ws = effective_payload_any_mass(ff, payload)?;
         let mp = effective_payload_on_axes_into(&ws, &self.task.axes)?;
         self.solve(ff, Some(&mp), variant)
     }
@@ -175,7 +173,6 @@ impl ImeWorkspace {
         if !all_finite(hs) {
             finite("mass_matrix", &ff.h_star, false)?;
         }
-        self.limits_check.clone()?;
         // H* = L_H L_Hᵀ (the checks of validate::spd).
         let h_chol = self.h_chol.as_mut_slice();
         h_chol.copy_from_slice(hs);
@@ -190,11 +187,11 @@ impl ImeWorkspace {
         let mp_chol = match mp {
             PayloadTerm::Inertia(mp) => {
                 let mut l = *mp;
-                if !all_finite(mp.as_slice()) {
-                    return Err(CapabilityError::NotPositiveDefinite { argument: "payload" });
+                if let Some(k) = mp.iter().position(|x| !x.is_finite()) {
+                    return Err(CapabilityError::NonFinite { argument: "payload", position: format!("row {}, column {}", k % 6, k / 6), value: mp[k] });
                 }
                 let scale = mp.as_slice().chunks_exact(6).take(m).flat_map(|c| &c[..m]).fold(0.0f64, |a, x| a.max(x.abs()));
-                spd_factor(&mut l, m, scale, "payload")?;
+                spd_factor(&mut l, m, scale, "payload").map_err(|_| CapabilityError::PayloadNotInvertibleOnAxes { axes: Some(self.task.axes) })?;
                 Some(l)
             }
             PayloadTerm::Inverse(_) | PayloadTerm::None => None,
@@ -350,6 +347,47 @@ impl ImeWorkspace {
         }
         Ok(b)
     }
+}
+
+/// `W·S = W (K + W)⁻¹ K` (Eq. 35) of the hand-frame `payload` (in world axes at this posture,
+/// docs/theory.md §4.3) for any finite mass: the same matrix is `W − W (K + W)⁻¹ W`
+/// ([`effective_payload_of`]), which rounds to `ε‖W‖`, and `K − K (K + W)⁻¹ K` (since
+/// `K (K + W)⁻¹ (K + W) = K`), which rounds to `ε‖K‖`; the one with the smaller of `W` and `K`
+/// (by trace) keeps full precision, so a payload of 1e200 kg gives `W·S ≈ K`, the MFE's
+/// inertia, instead of the noise of `1e200 − 1e200`. Errors when `W` itself overflows.
+fn effective_payload_any_mass(ff: &FreeFlyingTerms, payload: &Payload) -> Result<Matrix6<f64>> {
+    let w = payload.spatial_inertia_world(&ff.hand_rotation);
+    if !all_finite(w.as_slice()) {
+        return Err(CapabilityError::PayloadTooLarge { mass: payload.mass() });
+    }
+    if w.trace() <= ff.k.trace() {
+        return Ok(effective_payload_of(ff, payload)?);
+    }
+    // K + W = L Lᵀ, Y = L⁻¹ K: W·S = K − YᵀY.
+    let too_large = || CapabilityError::PayloadTooLarge { mass: payload.mass() };
+    let chol = nalgebra::Cholesky::new(ff.k + w).ok_or(CapabilityError::Dynamics(spacearm_dynamics::DynamicsError::NotPositiveDefinite {
+        what: "K + W",
+        pivot: 0,
+        value: 0.0,
+        hint: "K (the locked robot at the hand) must be positive definite and W positive semidefinite",
+    }))?;
+    let y = chol.l().solve_lower_triangular(&ff.k).ok_or_else(too_large)?;
+    let yty = y.transpose() * y;
+    let ws = Matrix6::from_fn(|r, c| 0.5 * (ff.k[(r, c)] + ff.k[(c, r)]) - 0.5 * (yty[(r, c)] + yty[(c, r)]));
+    // W·S = W (K + W)⁻¹ K = K (K + W)⁻¹ W lives in range(W): project the rounding of K − YᵀY
+    // (ε‖K‖) off W's null space (a point mass's rotations), which the W form keeps exactly zero.
+    let eig = w.symmetric_eigen();
+    let cutoff = PAYLOAD_RANK_RTOL * eig.eigenvalues.amax();
+    let mut p = Matrix6::identity();
+    for i in 0..6 {
+        if eig.eigenvalues[i] <= cutoff {
+            let v = eig.eigenvectors.column(i);
+            p -= v * v.transpose();
+        }
+    }
+    let ws = p * ws * p;
+    let ws = (ws + ws.transpose()) * 0.5;
+    if all_finite(ws.as_slice()) { Ok(ws) } else { Err(too_large()) }
 }
 
 /// What the kernel knows of the payload on the task axes.

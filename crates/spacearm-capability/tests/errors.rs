@@ -143,7 +143,7 @@ fn payload_must_be_physical() {
     assert_eq!(err.to_string(), "payload mass must be > 0 and finite, got -1");
 
     let indefinite = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]);
-    assert_eq!(ime(&good(), &PayloadInertia::Matrix(indefinite), ImeVariant::Paper).unwrap_err(), CapabilityError::NotPositiveDefinite { argument: "payload" });
+    assert_eq!(ime(&good(), &PayloadInertia::Matrix(indefinite), ImeVariant::Paper).unwrap_err(), CapabilityError::PayloadNotInvertibleOnAxes { axes: None });
 }
 
 #[test]

@@ -26,7 +26,12 @@ fn generic(model: &Model, data: &mut Data, q: &[f64], task: &Task, limits: &[f64
     let ff = free_flying_terms(model, data, q, task.frame)?.clone();
     let j6 = DMatrix::from_column_slice(6, ff.j_star.ncols(), ff.j_star.as_slice());
     let terms = ImeTerms::at_rest(task.axes.select_rows(&j6)?, ff.h_star.clone(), DVector::from_column_slice(limits));
-    match kind {
+    // The model-level paths name the task axes of a payload without inertia on them.
+    let name_axes = |e| match e {
+        CapabilityError::PayloadNotInvertibleOnAxes { axes: None } => CapabilityError::PayloadNotInvertibleOnAxes { axes: Some(task.axes) },
+        other => other,
+    };
+    let result = match kind {
         // W invertible: Eq. 35's (W·S)⁻¹ = W⁻¹ + K⁻¹ by generic Cholesky inverses, so that
         // M_p = ((W⁻¹ + K⁻¹)_tt)⁻¹ (W − W (K + W)⁻¹ W loses ε κ(W·S) along its weak directions).
         // A singular W (a point mass): the Schur complement of W·S.
@@ -46,7 +51,8 @@ fn generic(model: &Model, data: &mut Data, q: &[f64], task: &Task, limits: &[f64
             ime(&terms, &PayloadInertia::Matrix(mp), variant)
         }
         Kind::Dme => dme(&terms, variant),
-    }
+    };
+    result.map_err(name_axes)
 }
 
 /// `(x_tt)⁻¹` on `axes` for a 6×6 `x` (the task rows and columns, then a generic inverse).
@@ -192,7 +198,7 @@ fn fast_kernel_reports_the_generic_errors() {
     let task = Task::new(frame).torque_limits(TorqueLimits::Given(limits.clone()));
     let p = Payload::point_mass(3.0).unwrap();
     let g = generic(&model, &mut data, &q, &task, &limits, Kind::Ime(&p), ImeVariant::Paper).unwrap_err();
-    assert!(matches!(g, CapabilityError::NotPositiveDefinite { argument: "payload" }), "{g:?}"); // checked before the rank
+    assert!(matches!(g, CapabilityError::PayloadNotInvertibleOnAxes { axes: Some(TaskAxes::ALL) }), "{g:?}"); // checked before the rank
     let r = rigid_payload(&mut Rng(1), 3.0);
     let g = generic(&model, &mut data, &q, &task, &limits, Kind::Ime(&r), ImeVariant::Paper).unwrap_err();
     assert_eq!(g, CapabilityError::SingularJacobian { rank: 5, task_dim: 6 });
@@ -203,12 +209,16 @@ fn fast_kernel_reports_the_generic_errors() {
     let mut data = model.data();
     let q = vec![0.2; 7];
     let task = Task::new(frame).torque_limits(TorqueLimits::Given(vec![10.0; 7]));
-    assert_eq!(ime_at(&model, &mut data, &q, &task, &p, ImeVariant::Paper).unwrap_err(), CapabilityError::NotPositiveDefinite { argument: "payload" });
+    assert_eq!(
+        ime_at(&model, &mut data, &q, &task, &p, ImeVariant::Paper).unwrap_err(),
+        CapabilityError::PayloadNotInvertibleOnAxes { axes: Some(TaskAxes::ALL) }
+    );
     assert!(ime_at(&model, &mut data, &q, &task.clone().axes(TaskAxes::LINEAR), &p, ImeVariant::Paper).is_ok());
     // Bad q, bad limits, fixed base: typed errors.
     assert!(matches!(ime_at(&model, &mut data, &[f64::NAN; 7], &task, &r, ImeVariant::Paper), Err(CapabilityError::Dynamics(_))));
     let bad = task.clone().torque_limits(TorqueLimits::Given(vec![10.0, 0.0, 10.0, 10.0, 10.0, 10.0, 10.0]));
-    assert_eq!(ime_at(&model, &mut data, &q, &bad, &r, ImeVariant::Paper).unwrap_err(), CapabilityError::TorqueLimit { joint: 1, value: 0.0 });
+    let joint = model.bodies()[1].joint.name.clone();
+    assert_eq!(ime_at(&model, &mut data, &q, &bad, &r, ImeVariant::Paper).unwrap_err(), CapabilityError::GivenTorqueLimit { index: 1, joint, value: 0.0 });
     let fixed = random_tree(6, 7, Base::Fixed);
     assert!(matches!(ImeWorkspace::new(&fixed, &task).unwrap().ime(&fixed, &mut fixed.data(), &q, &r, ImeVariant::Paper), Err(CapabilityError::Dynamics(_))));
 }

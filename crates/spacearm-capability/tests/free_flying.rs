@@ -142,7 +142,8 @@ fn schur_payload_on_axes() {
     assert!((got - ws_point.fixed_view::<3, 3>(0, 0)).norm() <= 1e-12 * ws_point.norm());
     let task = Task::new(hand).axes(TaskAxes::from_names(&["vx", "wz"]).unwrap());
     let err = ime_at(&model, &mut data, &q, &task, &Payload::point_mass(40.0).unwrap(), ImeVariant::Paper).unwrap_err();
-    assert!(matches!(err, CapabilityError::NotPositiveDefinite { argument: "payload" }), "{err}");
+    assert_eq!(err, CapabilityError::PayloadNotInvertibleOnAxes { axes: Some(TaskAxes::from_names(&["vx", "wz"]).unwrap()) });
+    assert!(err.to_string().starts_with("payload: its inertia on the task axes [vx, wz] is not positive definite"), "{err}");
     let task = Task::new(hand).axes(force);
     let e = ime_at(&model, &mut data, &q, &task, &Payload::point_mass(40.0).unwrap(), ImeVariant::Paper).unwrap();
     assert!(e.semi_axes().iter().all(|s| s.is_finite() && *s > 0.0));
@@ -242,11 +243,13 @@ fn fixed_base_and_bad_input_are_typed_errors() {
     assert!(ime_at(&model, &mut data, &[f64::NAN; 7], &task, &p, ImeVariant::Paper).is_err());
     assert!(ime_at(&model, &mut data, &[0.1; 7], &Task::new(FrameId(999)), &p, ImeVariant::Paper).is_err());
     let zero = Task::new(model.frame_id("hand").unwrap()).torque_limits(TorqueLimits::Given(vec![1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0]));
-    assert!(matches!(ime_at(&model, &mut data, &[0.1; 7], &zero, &p, ImeVariant::Paper), Err(CapabilityError::TorqueLimit { joint: 2, .. })));
+    let err = ime_at(&model, &mut data, &[0.1; 7], &zero, &p, ImeVariant::Paper).unwrap_err();
+    assert_eq!(err, CapabilityError::GivenTorqueLimit { index: 2, joint: "j2".into(), value: 0.0 });
+    assert_eq!(err.to_string(), "torque_limits[2] (joint 'j2') is 0: each torque limit must be finite and > 0 (N·m, or N for a prismatic joint)");
     // A singular posture (arm straight along its roll axes) is reported, not returned as NaN.
     let straight = [0.0; 7];
     match ime_at(&model, &mut data, &straight, &task, &p, ImeVariant::Paper) {
         Ok(e) => assert!(e.semi_axes().iter().all(|s| !s.is_nan())),
-        Err(err) => assert!(matches!(err, CapabilityError::SingularJacobian { .. } | CapabilityError::NotPositiveDefinite { .. }), "{err}"),
+        Err(err) => assert!(matches!(err, CapabilityError::SingularJacobian { .. } | CapabilityError::PayloadNotInvertibleOnAxes { .. }), "{err}"),
     }
 }

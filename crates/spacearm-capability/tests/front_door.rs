@@ -203,7 +203,12 @@ fn compare(
                 }
                 let what = format!("{what} {axes_name} {variant:?} {}", label(&set));
                 let front = CapabilityWorkspace::new(model, &request).and_then(|mut ws| ws.evaluate(model, data, q).cloned());
-                match (generic(model, data, q, &task, &set, variant), front) {
+                // The model-level paths name the task axes of a payload without inertia on them.
+                let generic = generic(model, data, q, &task, &set, variant).map_err(|e| match e {
+                    CapabilityError::PayloadNotInvertibleOnAxes { axes: None } => CapabilityError::PayloadNotInvertibleOnAxes { axes: Some(axes) },
+                    other => other,
+                });
+                match (generic, front) {
                     (Ok(g), Ok(f)) => {
                         assert_close(&g, &f, tol, &what);
                         compared += 1;
@@ -529,7 +534,8 @@ fn requests_are_validated_naming_the_field() {
     let limits = |l: Vec<f64>| task.clone().torque_limits(TorqueLimits::Given(l));
     assert_eq!(argument(CapabilityWorkspace::new(&fixed, &CapabilityRequest::dme(limits(vec![10.0; 6])))), "torque_limits");
     let zero = CapabilityRequest::dme(limits(vec![10.0, 10.0, 0.0, 10.0, 10.0, 10.0, 10.0]));
-    assert_eq!(zero.validate(&fixed).unwrap_err(), CapabilityError::TorqueLimit { joint: 2, value: 0.0 });
+    let joint = fixed.bodies()[2].joint.name.clone();
+    assert_eq!(zero.validate(&fixed).unwrap_err(), CapabilityError::GivenTorqueLimit { index: 2, joint, value: 0.0 });
     assert_eq!(
         CapabilityWorkspace::new(&floating, &CapabilityRequest::dme(Task::new(FrameId(999)))).unwrap_err(),
         CapabilityError::Dynamics(DynamicsError::BadFrameId(999))

@@ -75,23 +75,24 @@ pub(crate) fn dynamics_error(e: DynamicsError) -> PyErr {
     }
 }
 
-/// The `argument` field with which `spacearm-capability` reports the payload's inertia on the
-/// task axes (`CapabilityError::NotPositiveDefinite { argument }`): a `&'static str` identifier
-/// of the error value, matched as a constant pattern of the variant, never the message text.
-const PAYLOAD_ARGUMENT: &str = "payload";
-
-/// An error of a capability computation, mapped by its variant (and, for
-/// `NotPositiveDefinite`, by which argument it names): the payload's inertia is the caller's
-/// input (`ValueError` naming `payload`); a computed matrix that is not positive definite, a
-/// singular Jacobian or a numerical failure means the set does not exist at this posture
-/// (`SingularError`); anything else is a bad argument (`ValueError`).
+/// An error of a capability computation, mapped by its variant: the payload's inertia on the
+/// task axes (`CapabilityError::PayloadNotInvertibleOnAxes`, the caller's input) is a
+/// `ValueError` naming `payload` with the way out; a computed matrix that is not positive
+/// definite, a singular Jacobian or a numerical failure means the set does not exist at this
+/// posture (`SingularError`); anything else by its kind (a bad argument is a `ValueError`).
 pub(crate) fn capability_error(e: CapabilityError) -> PyErr {
     match e {
-        CapabilityError::NotPositiveDefinite { argument: PAYLOAD_ARGUMENT } => value_error(
+        CapabilityError::PayloadNotInvertibleOnAxes { axes } => value_error(
             "payload",
-            "its inertia on the task axes is not positive definite (a point mass has no rotational inertia: give the Payload an \
-             inertia, or ask force axes only, e.g. axes=[\"vx\", \"vy\", \"vz\"])",
+            format!(
+                "its inertia on the task axes{} is not positive definite (a point mass has no rotational inertia: give the \
+                 Payload an inertia, or ask force axes only, e.g. axes=[\"vx\", \"vy\", \"vz\"])",
+                axes.map(|a| format!(" {a}")).unwrap_or_default()
+            ),
         ),
+        CapabilityError::GivenTorqueLimit { index, joint, value } => {
+            value_error("torque_limits", format!("entry [{index}] (joint '{joint}') is {value}; limits must be finite and > 0"))
+        }
         other => kind_error(other.kind(), other.to_string()),
     }
 }
