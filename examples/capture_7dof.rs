@@ -115,7 +115,12 @@ fn run(json_out: bool, starts: usize) -> Result<String, Box<dyn std::error::Erro
         bar.set_message(name.to_string());
         let opts = Options { start: Some(SAT7_POSTURE_A.to_vec()), multistart: MultiStart { starts, seed: 11, ..Default::default() }, ..Default::default() };
         let per = starts + 1;
-        let progress = |p: spacearm::optimize::Progress| bar.set_position((k * per + p.finished) as u64);
+        let progress = |p: spacearm::optimize::Progress| {
+            if p.stage == spacearm::optimize::multistart::Stage::Solving {
+                bar.set_position((k * per + p.finished) as u64);
+            }
+            std::ops::ControlFlow::Continue(())
+        };
         results.push((name, spacearm::optimize::optimize_capture(&model, &capture, *objective, &opts, Some(&progress))?));
     }
     bar.finish_and_clear();

@@ -107,6 +107,10 @@ fn main() -> ExitCode {
             Err(e) => return fail(format!("cannot load {}: {e}", p.display()), 2),
         },
     };
+    if model.nq() == 0 {
+        let what = urdf.as_ref().map_or_else(|| "the built-in robot".to_string(), |p| p.display().to_string());
+        return fail(format!("{what} has no joints: the release study needs an arm with at least one joint to hold the payload"), 2);
+    }
     let frame_name = match &args.frame {
         Some(f) => f.clone(),
         None if model.frame_id("hand").is_ok() => "hand".into(),
@@ -182,8 +186,10 @@ fn optimize(
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let progress = |k: usize, p: spacearm::optimize::Progress| {
-        bar.set_position((k * per_mass + p.finished) as u64);
-        bar.set_message(format!("{} kg", MASSES[k]));
+        if p.stage == spacearm::optimize::multistart::Stage::Solving {
+            bar.set_position((k * per_mass + p.finished) as u64);
+            bar.set_message(format!("{} kg", MASSES[k]));
+        }
     };
     let ms = spacearm::optimize::MultiStart { starts, seed: 2026, ..Default::default() };
     // The hand stays where posture A holds it (A and B of sat7 share that pose): the optimizer

@@ -145,7 +145,9 @@ pub fn run(model: &Model, frame: FrameId, postures: &[(&str, &[f64])], masses: &
         chain.push([h.x, h.y, h.z]);
 
         let j_star = free_flying(model, &mut data, q, frame)?.j_star.clone();
-        let min_singular_value = nalgebra::DMatrix::from_column_slice(6, j_star.ncols(), j_star.as_slice()).singular_values().min();
+        // 0 without joints (the hand cannot move; nalgebra's SVD panics on an empty matrix).
+        let min_singular_value =
+            if j_star.ncols() == 0 { 0.0 } else { nalgebra::DMatrix::from_column_slice(6, j_star.ncols(), j_star.as_slice()).singular_values().min() };
         let e = ime_at(model, &mut data, q, &task, &payload_in_hand(FIG12_MASS)?, ImeVariant::Paper)?;
         let ime = describe(&e)?;
 
@@ -253,16 +255,13 @@ pub fn optimize(
             // The random starts run once, with the first candidate.
             let ms = if i == 0 { multistart.clone() } else { spacearm_optimize::MultiStart { starts: 0, ..multistart.clone() } };
             let opts = Options { start: Some(s.clone()), multistart: ms, constraints: constraints.clone(), ..Default::default() };
-            let cb = progress.map(|f| move |p: spacearm_optimize::Progress| f(k, p));
-            let r = optimize_release(
-                model,
-                frame,
-                &payload,
-                ACCEL,
-                TorqueCost::SumAbs,
-                &opts,
-                cb.as_ref().map(|c| c as &(dyn Fn(spacearm_optimize::Progress) + Sync)),
-            )?;
+            let cb = progress.map(|f| {
+                move |p: spacearm_optimize::Progress| {
+                    f(k, p);
+                    std::ops::ControlFlow::Continue(())
+                }
+            });
+            let r = optimize_release(model, frame, &payload, ACCEL, TorqueCost::SumAbs, &opts, cb.as_ref().map(|c| c as spacearm_optimize::Observer<'_>))?;
             time += r.wall_time_s;
             if i < starts.len()
                 && let Some(c) = r.start_cost

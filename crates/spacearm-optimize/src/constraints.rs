@@ -39,8 +39,10 @@ impl Constraints {
                 let flat: Vec<f64> = r.iter().flatten().copied().collect();
                 check_finite("hand_pose.orientation", &flat)?;
                 let m = Matrix3::from_row_slice(&flat);
-                if (m.transpose() * m - Matrix3::identity()).abs().max() > 1e-9 || m.determinant() <= 0.0 {
-                    return Err(OptimizeError::BadParameter { argument: "hand_pose.orientation (not a rotation matrix)", value: m.determinant() });
+                let orthonormality_error = (m.transpose() * m - Matrix3::identity()).abs().max();
+                let determinant = m.determinant();
+                if !(orthonormality_error <= 1e-9 && determinant > 0.0) {
+                    return Err(OptimizeError::NotRotation { argument: "hand_pose.orientation", orthonormality_error, determinant });
                 }
             }
             if !(h.tolerance.is_finite() && h.tolerance > 0.0) {
@@ -76,7 +78,8 @@ impl Constraints {
     }
 }
 
-/// `σ_min` of `J*` (floating) or `J` (fixed) at the hand; 0 where undefined.
+/// `σ_min` of `J*` (floating) or `J` (fixed) at the hand; 0 where undefined (a singular `H*`,
+/// no joints).
 pub fn sigma_min(model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<f64> {
     let j = if model.is_floating() {
         match free_flying(model, data, q, task.frame) {
@@ -87,5 +90,9 @@ pub fn sigma_min(model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> 
         let j = spacearm_dynamics::frame_jacobian(model, data, q, task.frame)?;
         nalgebra::DMatrix::from_column_slice(6, j.ncols(), j.as_slice())
     };
+    // No joints: the hand cannot be moved at all (and nalgebra's SVD panics on an empty matrix).
+    if j.ncols() == 0 {
+        return Ok(0.0);
+    }
     Ok(j.singular_values().min())
 }

@@ -20,7 +20,7 @@ pub mod release;
 pub use constraints::{Constraints, HandPose};
 pub use error::{OptimizeError, Result};
 pub use inner::{BaseAccelBound, InnerStatus, TorqueCost, TorqueProblem, TorqueSolution, solve, solve_clarabel};
-pub use multistart::{MultiStart, MultiStartResult, Progress, Screening, multi_start, multi_start_with, random_start};
+pub use multistart::{MultiStart, MultiStartResult, Observer, Progress, Screening, Stage, cancel_on, multi_start, multi_start_with, random_start};
 pub use objective::PostureObjective;
 pub use outer::{LocalResult, LocalSettings, LocalStatus, OuterProblem, joint_bounds};
 pub use problem::{HandTask, torque_problem};

@@ -8,15 +8,16 @@
 //! the best few (and the caller's posture) are continued to convergence ([`Screening`]); most
 //! random starts fall into poor basins that a short run already reveals.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::Serialize;
 use spacearm_dynamics::ModelData;
 
-use crate::error::Result;
-use crate::outer::{LocalResult, LocalSettings, LocalStatus, OuterProblem, joint_bounds};
+use crate::error::{OptimizeError, Result, check_available, try_reserve};
+use crate::outer::{LocalResult, LocalRun, LocalSettings, LocalStatus, OuterProblem, joint_bounds};
 
 /// Multi-start settings.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -35,13 +36,38 @@ impl Default for MultiStart {
     }
 }
 
-/// Progress of a multi-start run, passed to the callback after each finished start.
+/// Which phase of the multi-start a [`Progress`] report comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// A start finished its screening iterations ([`Screening`]).
+    Screening,
+    /// A start's local solve ended (its result is final).
+    Solving,
+}
+
+/// Progress of a multi-start run, passed to the observer after each start's screening and
+/// after each finished local solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct Progress {
-    /// Starts finished so far.
+    /// The phase this report belongs to.
+    pub stage: Stage,
+    /// Starts through this stage so far (screened, or finished).
     pub finished: usize,
     /// Starts in all, the caller's posture included.
     pub total: usize,
+}
+
+/// The observer of a multi-start: called with each [`Progress`] (from the worker threads);
+/// [`ControlFlow::Break`] cancels the run — every start not yet begun is skipped, those
+/// running end after their current local solve, and the run returns
+/// [`OptimizeError::Cancelled`].
+pub type Observer<'a> = &'a (dyn Fn(Progress) -> ControlFlow<()> + Sync);
+
+/// A cancellation flag as an [`Observer`]-compatible check: `Break` once `flag` is set (e.g. by
+/// a signal handler or another thread).
+pub fn cancel_on(flag: &AtomicBool) -> impl Fn(Progress) -> ControlFlow<()> + Sync + '_ {
+    move |_| if flag.load(Ordering::Relaxed) { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
 }
 
 /// Every local result, in start order, and the index of the best.
@@ -107,44 +133,102 @@ impl Screening {
 
 /// Runs the local solve from `q0` (if given) and `settings.starts` random postures, with the
 /// default [`Screening`].
-pub fn multi_start(
-    problem: &OuterProblem<'_>,
-    q0: Option<&[f64]>,
-    settings: &MultiStart,
-    progress: Option<&(dyn Fn(Progress) + Sync)>,
-) -> Result<MultiStartResult> {
+pub fn multi_start(problem: &OuterProblem<'_>, q0: Option<&[f64]>, settings: &MultiStart, progress: Option<Observer<'_>>) -> Result<MultiStartResult> {
     multi_start_with(problem, q0, settings, &Screening::default(), progress)
+}
+
+/// Bytes one start can hold at once during a run of `n` joints (its posture, its local run's
+/// state and inner problem, its result), with a margin: the bound checked before a run.
+fn bytes_per_start(n: usize) -> u128 {
+    let n = n as u128;
+    // The start, two slots each for the runs and the results (collected, then unwrapped).
+    let fixed = (std::mem::size_of::<Vec<f64>>() + 2 * std::mem::size_of::<Result<LocalRun>>() + 2 * std::mem::size_of::<Result<LocalResult>>()) as u128;
+    fixed + 8 * (4 * n * n + 48 * n + 128)
+}
+
+/// Checks `q0` against the search box (joint limits, `[−π, π]` for joints without limits),
+/// naming the joint.
+pub(crate) fn check_posture(problem: &OuterProblem<'_>, argument: &'static str, q0: &[f64]) -> Result<()> {
+    let model = problem.model;
+    if q0.len() != model.nq() {
+        return Err(OptimizeError::Shape { argument, found: format!("of length {}", q0.len()), expected: format!("of length {} (joints)", model.nq()) });
+    }
+    let (lb, ub) = joint_bounds(model);
+    for (i, b) in model.bodies().iter().enumerate() {
+        let x = q0[i];
+        if !x.is_finite() {
+            return Err(OptimizeError::NonFiniteJoint { argument, joint: b.joint.name.clone(), value: x });
+        }
+        if x < lb[i] || x > ub[i] {
+            let l = &b.joint.limits;
+            let note = if l.lower.is_finite() && l.upper.is_finite() { "" } else { " (the joint has no limits: the optimizer searches [−π, π])" };
+            return Err(OptimizeError::OutOfLimits { argument, joint: b.joint.name.clone(), value: x, lower: lb[i], upper: ub[i], note });
+        }
+    }
+    Ok(())
 }
 
 /// [`multi_start`] with an explicit screening schedule. Deterministic: each run depends only on
 /// its start, and the runs kept are chosen by `(admissible, objective, index)`.
+///
+/// Errors: [`OptimizeError::NoStarts`] without any start, [`OptimizeError::OutOfLimits`] /
+/// [`OptimizeError::NonFiniteJoint`] for a `q0` outside the search box (naming the joint),
+/// [`OptimizeError::OutOfMemory`] when the starts cannot be held in memory (checked before
+/// anything runs), [`OptimizeError::Cancelled`] when `progress` returned `Break`.
 pub fn multi_start_with(
     problem: &OuterProblem<'_>,
     q0: Option<&[f64]>,
     settings: &MultiStart,
     screening: &Screening,
-    progress: Option<&(dyn Fn(Progress) + Sync)>,
+    progress: Option<Observer<'_>>,
 ) -> Result<MultiStartResult> {
     let clock = Instant::now();
+    if let Some(q) = q0 {
+        check_posture(problem, "q0", q)?;
+    }
+    let n = problem.model.nq();
+    let what = || format!("the starts (multistart.starts = {}, {} joints)", settings.starts, n);
+    let total = settings.starts.checked_add(usize::from(q0.is_some())).ok_or_else(|| OptimizeError::OutOfMemory { what: what(), bytes: u128::MAX })?;
+    if total == 0 {
+        return Err(OptimizeError::NoStarts);
+    }
+    check_available(total as u128 * bytes_per_start(n), what)?;
     let (lb, ub) = joint_bounds(problem.model);
-    let mut starts: Vec<Vec<f64>> = q0.map(|q| q.to_vec()).into_iter().collect();
+    let mut starts: Vec<Vec<f64>> = Vec::new();
+    try_reserve(&mut starts, total, what)?;
+    starts.extend(q0.map(|q| q.to_vec()));
     starts.extend((0..settings.starts).map(|i| random_start(settings.seed, i, &lb, &ub)));
-    let total = starts.len();
     let done = AtomicUsize::new(0);
+    let screened = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    // The observer's verdict after a start: `Err(Cancelled)` once it (or another job) said stop.
+    let observe = |stage: Stage, counter: &AtomicUsize| -> Result<()> {
+        let finished = counter.fetch_add(1, Ordering::Relaxed) + 1;
+        if let Some(cb) = progress
+            && !stop.load(Ordering::Relaxed)
+            && cb(Progress { stage, finished, total }).is_break()
+        {
+            stop.store(true, Ordering::Relaxed);
+        }
+        cancelled(&stop, &done, total)
+    };
     let local = &settings.local;
     let screen = if screening.iterations == 0 { local.max_iterations } else { screening.iterations };
     // Phase 1: every start for `screen` iterations.
-    let runs = starts
+    let mut runs = Vec::new();
+    starts
         .par_iter()
         .map_init(
             || problem.model.data(),
             |data, q| {
+                cancelled(&stop, &done, total)?;
                 let mut run = problem.begin(data, q, local)?;
                 problem.iterate(data, &mut run, local, screen)?;
+                observe(Stage::Screening, &screened)?;
                 Ok(run)
             },
         )
-        .collect::<Result<Vec<_>>>()?;
+        .collect_into_vec_result(&mut runs, &what)?;
     // The runs to continue: the caller's posture and the `keep` best.
     let mut order: Vec<usize> = (0..runs.len()).collect();
     let keys: Vec<(bool, f64)> = runs.iter().map(|r| r.rank(problem)).collect();
@@ -157,24 +241,22 @@ pub fn multi_start_with(
         keep[0] = true;
     }
     // Phase 2: continue the kept runs; end every run.
-    let results = runs
-        .into_par_iter()
+    let mut results = Vec::new();
+    runs.into_par_iter()
         .zip(keep)
         .map_init(
             || problem.model.data(),
             |data, (mut run, keep)| {
+                cancelled(&stop, &done, total)?;
                 if keep {
                     problem.iterate(data, &mut run, local, local.max_iterations)?;
                 }
-                let r = problem.end(data, run, local);
-                let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
-                if let Some(cb) = progress {
-                    cb(Progress { finished, total });
-                }
-                r
+                let r = problem.end(data, run, local)?;
+                observe(Stage::Solving, &done)?;
+                Ok(r)
             },
         )
-        .collect::<Result<Vec<_>>>()?;
+        .collect_into_vec_result(&mut results, &what)?;
     let rank = |r: &LocalResult| (r.status == LocalStatus::Infeasible, r.value);
     let best = (0..results.len())
         .min_by(|&a, &b| {
@@ -182,6 +264,36 @@ pub fn multi_start_with(
             let (fb, vb) = rank(&results[b]);
             fa.cmp(&fb).then(va.total_cmp(&vb)).then(a.cmp(&b))
         })
-        .unwrap_or(0);
+        .ok_or(OptimizeError::NoStarts)?;
     Ok(MultiStartResult { best, results, starts, wall_time_s: clock.elapsed().as_secs_f64() })
+}
+
+fn cancelled(stop: &AtomicBool, done: &AtomicUsize, total: usize) -> Result<()> {
+    if stop.load(Ordering::Relaxed) { Err(OptimizeError::Cancelled { finished: done.load(Ordering::Relaxed), total }) } else { Ok(()) }
+}
+
+/// `collect::<Result<Vec<_>>>()` into a vector reserved beforehand (no allocation sized by the
+/// number of starts after the memory check).
+trait CollectResult<T> {
+    fn collect_into_vec_result(self, out: &mut Vec<T>, what: &dyn Fn() -> String) -> Result<()>;
+}
+
+impl<T: Send, I: IndexedParallelIterator<Item = Result<T>>> CollectResult<T> for I {
+    fn collect_into_vec_result(self, out: &mut Vec<T>, what: &dyn Fn() -> String) -> Result<()> {
+        let mut slots: Vec<Result<T>> = Vec::new();
+        try_reserve(&mut slots, self.len(), what)?;
+        try_reserve(out, self.len(), what)?;
+        // Reuses the reserved capacity.
+        self.collect_into_vec(&mut slots);
+        // The first error by start index (deterministic); a cancellation only where no start failed.
+        let mut cancel = None;
+        for r in slots {
+            match r {
+                Ok(v) => out.push(v),
+                Err(e @ OptimizeError::Cancelled { .. }) => cancel = cancel.or(Some(e)),
+                Err(e) => return Err(e),
+            }
+        }
+        cancel.map_or(Ok(()), Err)
+    }
 }

@@ -208,27 +208,21 @@ impl OuterProblem<'_> {
         self.constraints.hand_pose.as_ref().map_or(1e-6, |h| h.tolerance)
     }
 
-    /// One local solve from `q0` (clamped into the joint bounds).
+    /// One local solve from `q0`, which must lie within the joint bounds ([`joint_bounds`]);
+    /// errors naming the joint otherwise ([`OptimizeError::OutOfLimits`]).
     pub fn local_solve(&self, data: &mut Data, q0: &[f64], settings: &LocalSettings) -> Result<LocalResult> {
         let mut run = self.begin(data, q0, settings)?;
         self.iterate(data, &mut run, settings, settings.max_iterations)?;
         self.end(data, run, settings)
     }
 
-    /// Starts a local solve at `q0`: clamps, restores the equality constraints, evaluates, and
+    /// Starts a local solve at `q0` (within the bounds): restores the equality constraints, evaluates, and
     /// enters phase 1 where the limits cannot be met.
     pub(crate) fn begin(&self, data: &mut Data, q0: &[f64], settings: &LocalSettings) -> Result<LocalRun> {
         self.constraints.check()?;
-        if q0.len() != self.model.nq() {
-            return Err(OptimizeError::Shape {
-                argument: "q0",
-                found: format!("of length {}", q0.len()),
-                expected: format!("of length {} (joints)", self.model.nq()),
-            });
-        }
-        crate::error::check_finite("q0", q0)?;
+        crate::multistart::check_posture(self, "q0", q0)?;
         let (lb, ub) = joint_bounds(self.model);
-        let q: Vec<f64> = q0.iter().zip(lb.iter().zip(&ub)).map(|(x, (l, u))| x.clamp(*l, *u)).collect();
+        let q = q0.to_vec();
         // Start on the constraint manifold (e.g. the hand at the grasp pose).
         let q = self.restore(data, &q, &lb, &ub)?;
         let mut evals = 0;
@@ -246,19 +240,7 @@ impl OuterProblem<'_> {
         let rho = 10.0 * (1.0 + cur.eval.value.abs().min(1e6));
         let n = q.len();
         let b = DMatrix::<f64>::identity(n, n) * (1.0 + cur.eval.gradient.norm());
-        Ok(LocalRun {
-            cur,
-            phase1,
-            radius: settings.initial_radius,
-            rho,
-            b,
-            history: Vec::with_capacity(settings.max_iterations),
-            iterations: 0,
-            evals,
-            stopped: false,
-            lb,
-            ub,
-        })
+        Ok(LocalRun { cur, phase1, radius: settings.initial_radius, rho, b, history: Merits::default(), iterations: 0, evals, stopped: false, lb, ub })
     }
 
     /// Runs SQP iterations until `run` stops (converged, stagnated, no finite objective) or has
@@ -277,10 +259,11 @@ impl OuterProblem<'_> {
             }
             *iterations += 1;
             let m_now = cur.eval.value + *rho * self.violation(cur);
-            history.push(m_now);
             // Merit after each iteration: stagnation over 8 iterations ends the solve (at a kink
             // of Σ|τ| the last digits come only slowly).
-            if history.len() > 8 && history[history.len() - 9] - m_now <= settings.stagnation_tolerance * (1.0 + m_now.abs()) {
+            if let Some(m_then) = history.push(m_now)
+                && m_then - m_now <= settings.stagnation_tolerance * (1.0 + m_now.abs())
+            {
                 *stopped = true;
                 break;
             }
@@ -381,13 +364,31 @@ pub(crate) struct LocalRun {
     rho: f64,
     /// The damped-BFGS Hessian approximation.
     b: DMatrix<f64>,
-    history: Vec<f64>,
+    history: Merits,
     iterations: usize,
     evals: usize,
     /// A stopping criterion (not the iteration budget) ended the run.
     stopped: bool,
     lb: Vec<f64>,
     ub: Vec<f64>,
+}
+
+/// The merits of the last 9 iterations (a ring: the stagnation test looks 8 back), so a run
+/// holds no memory sized by `max_iterations`.
+#[derive(Default)]
+pub(crate) struct Merits {
+    last: [f64; 9],
+    count: usize,
+}
+
+impl Merits {
+    /// Records `m`; returns the merit 8 iterations before it, once there is one.
+    fn push(&mut self, m: f64) -> Option<f64> {
+        let n = self.last.len();
+        self.last[self.count % n] = m;
+        self.count += 1;
+        (self.count >= n).then(|| self.last[(self.count - n) % n])
+    }
 }
 
 impl LocalRun {

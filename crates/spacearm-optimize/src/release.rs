@@ -9,7 +9,7 @@ use spacearm_model::{FrameId, Model};
 use crate::constraints::{Constraints, HandPose, sigma_min};
 use crate::error::{OptimizeError, Result, check_finite};
 use crate::inner::{InnerStatus, TorqueCost, solve};
-use crate::multistart::{MultiStart, Progress, multi_start};
+use crate::multistart::{MultiStart, Observer, multi_start};
 use crate::objective::PostureObjective;
 use crate::outer::{LocalStatus, OuterProblem};
 use crate::problem::{HandTask, torque_problem};
@@ -105,7 +105,7 @@ pub fn optimize_release(
     accel: [f64; 6],
     cost: TorqueCost,
     options: &Options,
-    progress: Option<&(dyn Fn(Progress) + Sync)>,
+    progress: Option<Observer<'_>>,
 ) -> Result<PostureResult> {
     optimize_release_on_axes(model, frame, payload, accel, &TaskAxes::ALL, cost, options, progress)
 }
@@ -121,7 +121,7 @@ pub fn optimize_release_on_axes(
     axes: &TaskAxes,
     cost: TorqueCost,
     options: &Options,
-    progress: Option<&(dyn Fn(Progress) + Sync)>,
+    progress: Option<Observer<'_>>,
 ) -> Result<PostureResult> {
     let task = task_for(model, frame, payload, accel, options)?.with_axes(*axes);
     run(model, &task, PostureObjective::Torque(cost), &options.constraints, options, progress)
@@ -192,12 +192,12 @@ pub fn optimize_capture(
     capture: &Capture,
     objective: CaptureObjective,
     options: &Options,
-    progress: Option<&(dyn Fn(Progress) + Sync)>,
+    progress: Option<Observer<'_>>,
 ) -> Result<PostureResult> {
     check_finite("approach", &capture.approach)?;
     let d = Vector3::from(capture.approach);
     if d.norm() < 1e-12 {
-        return Err(OptimizeError::BadParameter { argument: "approach (zero vector)", value: 0.0 });
+        return Err(OptimizeError::BadParameter { argument: "approach (the norm of the direction)", value: d.norm() });
     }
     let d = d.normalize();
     let a = capture.deceleration.value()?;
@@ -219,7 +219,7 @@ fn run(
     objective: PostureObjective,
     constraints: &Constraints,
     options: &Options,
-    progress: Option<&(dyn Fn(Progress) + Sync)>,
+    progress: Option<Observer<'_>>,
 ) -> Result<PostureResult> {
     constraints.check()?;
     let outer = OuterProblem { model, task, objective, constraints };
@@ -227,6 +227,7 @@ fn run(
     let start_cost = match &options.start {
         None => None,
         Some(q) => {
+            crate::multistart::check_posture(&outer, "start", q)?;
             let e = objective.value_at(model, &mut data, q, task)?;
             e.is_finite().then_some(e)
         }

@@ -8,6 +8,7 @@ use numpy::{PyArray1, PyArrayDyn};
 use pyo3::prelude::*;
 use spacearm::capability::batch::{self as rust_batch, BatchError, BatchOutputs, OnError};
 
+use crate::alloc;
 use crate::convert::owned_out;
 use crate::errors::{Error, value_error};
 
@@ -20,10 +21,17 @@ pub(crate) fn on_error_arg(s: &str) -> PyResult<OnError> {
 }
 
 /// Why a batch stopped, carried out of `py.detach`: the Rust batch error, and the `PyErr` of the
-/// signal check when that interrupted it.
+/// signal check when that interrupted it (or of an allocation refused before it ran).
 pub(crate) struct Failure<E> {
     error: BatchError<E>,
     signal: Option<PyErr>,
+}
+
+impl<E> Failure<E> {
+    /// An output that could not be allocated (`MemoryError`); nothing ran.
+    fn memory(e: PyErr) -> Box<Self> {
+        Box::new(Failure { error: BatchError::Interrupted, signal: Some(e) })
+    }
 }
 
 /// The interrupt hook of a Rust batch: Ctrl-C between groups. The GIL is released, so attach
@@ -67,8 +75,13 @@ where
     S: Clone + Send + Sync,
     F: Fn(&mut S, &[f64], &mut [&mut [f64]; N]) -> Result<(), Error> + Sync,
 {
-    let mut fields: [Vec<f64>; N] = widths.map(|w| vec![0.0; k * w]);
-    let mut valid = vec![false; k];
+    let mut fields: [Vec<f64>; N] = std::array::from_fn(|_| Vec::new());
+    for (field, &w) in fields.iter_mut().zip(&widths) {
+        let what = format!("the output of {k} postures × {w} numbers");
+        let n = alloc::entries::<f64>(k, w, "qs", &what).map_err(Failure::memory)?;
+        *field = alloc::filled(n, 0.0, "qs", &what).map_err(Failure::memory)?;
+    }
+    let mut valid = alloc::filled(k, false, "qs", &format!("the valid flags of {k} postures")).map_err(Failure::memory)?;
     let mut signal = None;
     let out = BatchOutputs { fields: fields.each_mut().map(|v| v.as_mut_slice()), widths, valid: &mut valid };
     let result = rust_batch::run(template, qs, nq, out, on_error, signals(&mut signal), row);
@@ -82,8 +95,9 @@ impl<const N: usize> Records<N> {
         take(py, self.k, shape, std::mem::take(&mut self.fields[f]))
     }
 
-    pub(crate) fn valid_array<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
-        PyArray1::from_slice(py, &self.valid)
+    /// The valid flags as a numpy array, without copying.
+    pub(crate) fn valid_array<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        PyArray1::from_vec(py, std::mem::take(&mut self.valid))
     }
 }
 

@@ -74,9 +74,9 @@ impl EllipsoidBatch {
             axes: batch::take(py, k, &[m, m], out.axes)?.unbind(),
             index: batch::take(py, k, &[], out.index)?.unbind(),
             residual_sq: batch::take(py, k, &[], out.residual_sq)?.unbind(),
-            empty: PyArray1::from_slice(py, &out.empty).unbind(),
+            empty: PyArray1::from_vec(py, out.empty).unbind(),
             length: out.length.map(|l| batch::take(py, k, &[], l).map(Bound::unbind)).transpose()?,
-            valid: PyArray1::from_slice(py, &out.valid).unbind(),
+            valid: PyArray1::from_vec(py, out.valid).unbind(),
             kind: kind.name(),
             task_axes: axes.axes().iter().map(|a| a.name()).collect(),
         })

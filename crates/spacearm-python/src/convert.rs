@@ -29,14 +29,14 @@ fn shape_str(shape: &[usize]) -> String {
 pub(crate) fn float_array(obj: &Bound<'_, PyAny>, arg: &str) -> PyResult<FloatArray> {
     // Fast path: a contiguous float64 ndarray.
     if let Ok(a) = obj.cast::<PyArrayDyn<f64>>()
-        && let Ok(data) = a.to_vec()
+        && let Some(data) = copy_out(a, arg)?
     {
         return Ok(FloatArray { shape: a.shape().to_vec(), data });
     }
     let py = obj.py();
     static ASARRAY: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
     let asarray = ASARRAY.import(py, "numpy", "asarray")?;
-    let arr = asarray.call1((obj,)).map_err(|e| value_error(arg, format!("expected a float array, got {} ({e})", type_name(obj))))?;
+    let arr = asarray.call1((obj,)).map_err(|e| not_memory(py, e, || value_error(arg, format!("expected a float array, got {}", type_name(obj)))))?;
     let untyped = arr.cast::<PyUntypedArray>().map_err(|_| value_error(arg, format!("expected a float array, got {}", type_name(obj))))?;
     let kind = untyped.dtype().kind();
     if !matches!(kind, b'f' | b'i' | b'u') {
@@ -45,10 +45,30 @@ pub(crate) fn float_array(obj: &Bound<'_, PyAny>, arg: &str) -> PyResult<FloatAr
     }
     // np.asarray(arr, float64, "C"); (np.ascontiguousarray would turn a scalar into shape (1,)).
     let f64_dtype = numpy::dtype::<f64>(py);
-    let arr = asarray.call1((arr, f64_dtype, "C")).map_err(|e| value_error(arg, format!("cannot convert to float64: {e}")))?;
+    let arr = asarray.call1((arr, f64_dtype, "C")).map_err(|e| not_memory(py, e, || value_error(arg, "cannot convert to float64")))?;
     let a = arr.cast::<PyArrayDyn<f64>>().map_err(|_| PyRuntimeError::new_err(format!("{arg}: numpy.asarray did not return float64")))?;
-    let data = a.to_vec().map_err(|e| PyRuntimeError::new_err(format!("{arg}: {e}")))?;
+    let data = copy_out(a, arg)?.ok_or_else(|| PyRuntimeError::new_err(format!("{arg}: numpy.asarray did not return a contiguous array")))?;
     Ok(FloatArray { shape: a.shape().to_vec(), data })
+}
+
+/// numpy's own `MemoryError` (converting a huge list) as it is; any other error as
+/// `other()` with numpy's message appended.
+fn not_memory(py: Python<'_>, e: PyErr, other: impl FnOnce() -> PyErr) -> PyErr {
+    if e.is_instance_of::<pyo3::exceptions::PyMemoryError>(py) {
+        return e;
+    }
+    let other = other();
+    let msg = format!("{} ({e})", other.value(py));
+    PyErr::from_type(other.get_type(py), msg)
+}
+
+/// The entries of a C-contiguous float64 array, copied fallibly (a `MemoryError` naming `arg`);
+/// `None` when the array is not contiguous.
+fn copy_out(a: &Bound<'_, PyArrayDyn<f64>>, arg: &str) -> PyResult<Option<Vec<f64>>> {
+    // SAFETY: as numpy's `to_vec`: the entries are read under the GIL, here, by nothing that
+    // runs Python code, so nothing writes them meanwhile.
+    let Ok(s) = (unsafe { a.as_slice() }) else { return Ok(None) };
+    crate::alloc::copied(s, arg, "a copy of the array").map(Some)
 }
 
 fn type_name(obj: &Bound<'_, PyAny>) -> String {

@@ -7,6 +7,7 @@
 
 use pyo3::prelude::*;
 
+mod alloc;
 mod batch;
 mod batch_results;
 mod capability_args;

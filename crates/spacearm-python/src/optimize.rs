@@ -1,13 +1,20 @@
 //! `spacearm.optimize_release` / `spacearm.optimize_capture` (docs/theory.md §5): the posture optimizer of
-//! `spacearm-optimize`, with the GIL released while it runs (the progress callback re-acquires it).
+//! `spacearm-optimize`, run on a helper thread with the GIL released while the calling thread
+//! watches for Ctrl-C; the progress callback re-acquires the GIL, and its exceptions stop the run.
+
+use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Mutex, PoisonError};
+use std::time::Duration;
 
 use nalgebra::Matrix3;
 use numpy::PyArray1;
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use spacearm::optimize::{
-    Capture, CaptureObjective, Constraints, Deceleration, HandPose, LocalSettings, MultiStart, OptimizeError, Options, PostureResult, Progress, TorqueCost,
-    optimize_capture as rust_capture, optimize_release as rust_release,
+    Capture, CaptureObjective, Constraints, Deceleration, HandPose, LocalSettings, MultiStart, Observer, OptimizeError, Options, PostureResult, Progress,
+    Stage, TorqueCost, optimize_capture as rust_capture, optimize_release as rust_release,
 };
 
 use crate::convert::{array, matrix, vec_out, vector};
@@ -147,28 +154,90 @@ fn hand_pose(position: &Bound<'_, PyAny>, orientation: Option<&Bound<'_, PyAny>>
         None => None,
         Some(o) => {
             let m = Matrix3::from_row_slice(&matrix(o, "grasp_orientation", 3, 3, "hand rotation matrix in the world")?);
+            let (orthonormality_error, determinant) = ((m.transpose() * m - Matrix3::identity()).abs().max(), m.determinant());
+            if !(orthonormality_error <= 1e-9 && determinant > 0.0) {
+                return Err(value_error(
+                    "grasp_orientation",
+                    format!("not a rotation matrix: max |RᵀR − I| = {orthonormality_error:e} (must be below 1e-9) and det R = {determinant} (must be +1)"),
+                ));
+            }
             Some([[m[(0, 0)], m[(0, 1)], m[(0, 2)]], [m[(1, 0)], m[(1, 1)], m[(1, 2)]], [m[(2, 0)], m[(2, 1)], m[(2, 2)]]])
         }
     };
+    if !(tolerance.is_finite() && tolerance > 0.0) {
+        return Err(value_error("tolerance", format!("{tolerance} (the accepted hand pose error, m and rad: must be finite and > 0)")));
+    }
     Ok(HandPose { position, orientation, tolerance })
 }
 
-/// Calls `progress(finished, total)` under the GIL; a failing callback is reported once and
-/// then ignored (the optimization itself cannot be interrupted from it).
-fn with_progress<T: Send>(py: Python<'_>, progress: Option<Py<PyAny>>, f: impl FnOnce(Option<&(dyn Fn(Progress) + Sync)>) -> T + Send) -> T {
+/// A `progress` argument: None or a callable (anything else is a `TypeError` at the call).
+fn progress_arg(progress: Option<Py<PyAny>>, py: Python<'_>) -> PyResult<Option<Py<PyAny>>> {
     match progress {
-        None => py.detach(|| f(None)),
-        Some(cb) => {
-            let call = move |p: Progress| {
-                Python::attach(|py| {
-                    if let Err(e) = cb.call1(py, (p.finished, p.total)) {
-                        e.print(py);
-                    }
-                });
-            };
-            py.detach(|| f(Some(&call)))
+        Some(p) if p.is_none(py) => Ok(None),
+        Some(p) if !p.bind(py).is_callable() => {
+            let ty = p.bind(py).get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into());
+            Err(PyTypeError::new_err(format!("progress: expected a callable progress(finished, total) or None, got {ty}")))
         }
+        p => Ok(p),
     }
+}
+
+/// How often the calling thread looks for Ctrl-C while the optimizer runs.
+const SIGNAL_POLL: Duration = Duration::from_millis(20);
+
+/// Runs the optimizer `f` on a helper thread with the GIL released, while this (the calling,
+/// usually main) thread polls `Python::check_signals` every [`SIGNAL_POLL`]: a signal
+/// (Ctrl-C's `KeyboardInterrupt`) or an exception from `progress(finished, total)` — called
+/// under the GIL after each finished local solve — cancels the run through its observer
+/// (`ControlFlow::Break`: the workers stop after their current local solve), and that exception
+/// object is raised, unchanged (`SystemExit`, `KeyboardInterrupt` included). The callback is
+/// not called again once one call raised.
+fn run_cancellable<T: Send>(py: Python<'_>, progress: Option<Py<PyAny>>, f: impl FnOnce(Observer<'_>) -> Result<T, OptimizeError> + Send) -> PyResult<T> {
+    let raised: Mutex<Option<PyErr>> = Mutex::new(None);
+    let cancel = AtomicBool::new(false);
+    let stop_with = |e: PyErr| {
+        let mut slot = raised.lock().unwrap_or_else(PoisonError::into_inner);
+        slot.get_or_insert(e);
+        cancel.store(true, Ordering::SeqCst);
+    };
+    let observer = |p: Progress| -> ControlFlow<()> {
+        if cancel.load(Ordering::SeqCst) {
+            return ControlFlow::Break(());
+        }
+        if let (Some(cb), Stage::Solving) = (&progress, p.stage)
+            && let Err(e) = Python::attach(|py| cb.call1(py, (p.finished, p.total)).map(drop))
+        {
+            stop_with(e);
+            return ControlFlow::Break(());
+        }
+        ControlFlow::Continue(())
+    };
+    let caller = std::thread::current();
+    let result = std::thread::scope(|s| {
+        let worker = s.spawn(|| {
+            let r = f(&observer);
+            caller.unpark();
+            r
+        });
+        while !worker.is_finished() {
+            py.detach(|| std::thread::park_timeout(SIGNAL_POLL));
+            if !worker.is_finished()
+                && let Err(e) = py.check_signals()
+            {
+                stop_with(e);
+            }
+        }
+        worker.join()
+    });
+    let result = match result {
+        Ok(r) => r,
+        Err(panic) => std::panic::resume_unwind(panic),
+    };
+    // An exception (the callback's, or a signal's) wins over what the run returned.
+    if let Some(e) = raised.into_inner().unwrap_or_else(PoisonError::into_inner) {
+        return Err(e);
+    }
+    result.map_err(optimize_error)
 }
 
 /// Least-torque posture for pushing `payload` held at `frame` with hand acceleration `accel`
@@ -206,6 +275,7 @@ pub fn optimize_release(
     base_accel_bound: Option<f64>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<OptimizeResult> {
+    let progress = progress_arg(progress, py)?;
     let frame_id = robot.frame_arg(frame)?;
     let payload = payload_arg(payload, "payload")?;
     let accel = array::<6>(accel, "accel", "hand acceleration [ax, ay, az, αx, αy, αz], world, m/s² and rad/s²")?;
@@ -216,7 +286,7 @@ pub fn optimize_release(
     }
     let model_arc = robot.model();
     let model = &*model_arc;
-    let r = with_progress(py, progress, |cb| rust_release(model, frame_id, &payload, accel, cost, &opts, cb)).map_err(optimize_error)?;
+    let r = run_cancellable(py, progress, |cb| rust_release(model, frame_id, &payload, accel, cost, &opts, Some(cb)))?;
     Ok(OptimizeResult { inner: r })
 }
 
@@ -256,6 +326,7 @@ pub fn optimize_capture(
     base_accel_bound: Option<f64>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<OptimizeResult> {
+    let progress = progress_arg(progress, py)?;
     let frame_id = robot.frame_arg(frame)?;
     let target = payload_arg(target, "target")?;
     let grasp = hand_pose(grasp_position, grasp_orientation, tolerance)?;
@@ -275,6 +346,6 @@ pub fn optimize_capture(
     let capture = Capture { frame: frame_id, target, grasp, approach, deceleration };
     let model_arc = robot.model();
     let model = &*model_arc;
-    let r = with_progress(py, progress, |cb| rust_capture(model, &capture, objective, &opts, cb)).map_err(optimize_error)?;
+    let r = run_cancellable(py, progress, |cb| rust_capture(model, &capture, objective, &opts, Some(cb)))?;
     Ok(OptimizeResult { inner: r })
 }

@@ -11,6 +11,7 @@ use pyo3::types::PyString;
 use spacearm::capability::{BatchOptions, CapabilityRequest, CapabilitySet, CapabilityWorkspace, EllipsoidBatch as RustEllipsoidBatch};
 use spacearm::model::Model;
 
+use crate::alloc;
 use crate::batch::{batch_error, failure, on_error_arg, signals};
 use crate::batch_results::EllipsoidBatch;
 use crate::capability_args::{Asked, request, request_error};
@@ -66,7 +67,7 @@ impl Robot {
         };
         let ws = CapabilityWorkspace::new(model, &req).map_err(|e| request_error(model, e))?;
         let data = self.lock(py).data.clone();
-        let mut out = RustEllipsoidBatch::default();
+        let mut out = reserved_batch(k, m, direction.is_some())?;
         py.detach(|| {
             let mut signal = None;
             let options = BatchOptions { on_error, direction: direction.as_ref() };
@@ -77,6 +78,37 @@ impl Robot {
         debug_assert_eq!(out.postures(), k);
         EllipsoidBatch::from_rust(py, out, kind_of(&req.set), req.task.axes)
     }
+}
+
+/// An empty Rust batch result with room for `k` postures of dimension `m` (its buffers are
+/// filled by `evaluate_batch_into` without growing), after a probe for the scratch memory the
+/// batch takes itself (one number and flag per posture): a `MemoryError` naming `qs` if the
+/// outputs cannot be allocated.
+fn reserved_batch(k: usize, m: usize, with_length: bool) -> PyResult<RustEllipsoidBatch> {
+    let what = |field: &str| format!("the output {field} of {k} postures (task dimension {m})");
+    let mut out = RustEllipsoidBatch::default();
+    let per_row = [("axes", m * m), ("center", m), ("radii", m)];
+    for (field, w) in per_row {
+        let n = alloc::entries::<f64>(k, w, "qs", &what(field))?;
+        let v = match field {
+            "axes" => &mut out.axes,
+            "center" => &mut out.center,
+            _ => &mut out.semi_axes,
+        };
+        alloc::reserve(v, n, "qs", &what(field))?;
+    }
+    alloc::reserve(&mut out.index, k, "qs", &what("index"))?;
+    alloc::reserve(&mut out.residual_sq, k, "qs", &what("residual_sq"))?;
+    alloc::reserve(&mut out.valid, k, "qs", &what("valid"))?;
+    alloc::reserve(&mut out.empty, k, "qs", &what("empty"))?;
+    if with_length {
+        let mut l = Vec::new();
+        alloc::reserve(&mut l, k, "qs", &what("length"))?;
+        out.length = Some(l);
+    }
+    // The batch's own scratch: an f64 per posture, and its jobs (one per 256 postures).
+    alloc::probe(k as u128 * 9 + 4096, "qs", &what("scratch"))?;
+    Ok(out)
 }
 
 #[pymethods]

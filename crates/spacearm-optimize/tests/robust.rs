@@ -1,0 +1,176 @@
+//! Bad input to the optimizer's front ends is an error naming what is wrong, never a panic
+//! (issue 13): no starts at all, a start outside the joint limits (named by the model's joint
+//! name), a grasp orientation that is not a rotation, more starts than memory holds, an
+//! observer that cancels, an iteration budget of `usize::MAX`, a robot without joints.
+
+use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use spacearm_dynamics::Payload;
+use spacearm_model::{Base, ErrorKind, FrameId, Model};
+use spacearm_optimize::{
+    Constraints, HandPose, LocalSettings, MultiStart, OptimizeError, Options, Progress, Stage, TorqueCost, optimize_release, random_start,
+};
+use spacearm_testutil::{random_tree, sat7_with_hand};
+
+const PUSH: [f64; 6] = [0.1, 0.0, 0.0, 0.0, 0.0, 0.0];
+
+fn release(model: &Model, frame: FrameId, options: &Options) -> Result<spacearm_optimize::PostureResult, OptimizeError> {
+    optimize_release(model, frame, &Payload::point_mass(10.0).unwrap(), PUSH, TorqueCost::SumAbs, options, None)
+}
+
+fn options(starts: usize, start: Option<Vec<f64>>) -> Options {
+    Options {
+        start,
+        multistart: MultiStart { starts, local: LocalSettings { max_iterations: 5, ..Default::default() }, ..Default::default() },
+        ..Default::default()
+    }
+}
+
+#[test]
+fn no_starts_is_an_error_naming_starts() {
+    let (model, hand) = sat7_with_hand(Base::Floating);
+    let e = release(&model, hand, &options(0, None)).unwrap_err();
+    assert!(matches!(e, OptimizeError::NoStarts), "{e:?}");
+    assert_eq!(e.kind(), ErrorKind::InvalidInput);
+    assert!(e.to_string().contains("starts"), "{e}");
+    // With the caller's posture, zero random starts is one local solve.
+    let r = release(&model, hand, &options(0, Some(vec![0.0; 7]))).unwrap();
+    assert_eq!(r.starts, 1);
+}
+
+#[test]
+fn a_start_outside_the_limits_names_the_joint_its_value_and_limits() {
+    let (model, hand) = sat7_with_hand(Base::Floating);
+    let mut q = vec![0.0; 7];
+    let j = &model.bodies()[3].joint;
+    let upper = j.limits.upper;
+    assert!(upper.is_finite());
+    q[3] = upper + 0.5;
+    let e = release(&model, hand, &options(1, Some(q))).unwrap_err();
+    assert_eq!(e.kind(), ErrorKind::InvalidInput);
+    let msg = e.to_string();
+    assert!(msg.contains(&format!("{:?}", j.name)) && msg.contains(&format!("{}", upper + 0.5)) && msg.contains(&format!("{upper}")), "{msg}");
+    assert!(msg.starts_with("start"), "{msg}");
+    // The same start inside the limits is accepted (the check is not spurious).
+    let mut q = vec![0.0; 7];
+    q[3] = upper;
+    release(&model, hand, &options(0, Some(q))).unwrap();
+}
+
+#[test]
+fn a_non_finite_start_names_the_joint() {
+    let (model, hand) = sat7_with_hand(Base::Floating);
+    let mut q = vec![0.0; 7];
+    q[5] = f64::NAN;
+    let e = release(&model, hand, &options(1, Some(q))).unwrap_err();
+    assert_eq!(e.kind(), ErrorKind::NonFinite);
+    assert!(e.to_string().contains(&format!("{:?}", model.bodies()[5].joint.name)), "{e}");
+}
+
+#[test]
+fn a_non_rotation_orientation_says_it_is_not_a_rotation() {
+    let (model, hand) = sat7_with_hand(Base::Floating);
+    let cases = [
+        // 3·I: orthonormality error 8, det 27 (the old message said "27 (must be finite and > 0)").
+        [[3.0, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 3.0]],
+        // A reflection: orthonormal, det −1.
+        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]],
+    ];
+    for (m, det) in cases.into_iter().zip([27.0, -1.0]) {
+        let mut o = options(1, None);
+        o.constraints =
+            Constraints { hand_pose: Some(HandPose { position: [4.0, 0.0, 1.5], orientation: Some(m), tolerance: 1e-6 }), min_singular_value: None };
+        let e = release(&model, hand, &o).unwrap_err();
+        assert!(matches!(e, OptimizeError::NotRotation { determinant, .. } if determinant == det), "{e:?}");
+        let msg = e.to_string();
+        assert!(msg.contains("not a rotation matrix") && msg.contains(&format!("det R = {det}")), "{msg}");
+        assert!(!msg.contains("must be finite and > 0"), "{msg}");
+    }
+}
+
+#[test]
+fn more_starts_than_memory_is_out_of_memory() {
+    let (model, hand) = sat7_with_hand(Base::Floating);
+    for starts in [usize::MAX, 1 << 40] {
+        let e = release(&model, hand, &options(starts, Some(vec![0.0; 7]))).unwrap_err();
+        assert_eq!(e.kind(), ErrorKind::OutOfMemory, "{e}");
+        assert!(e.to_string().contains(&format!("starts = {starts}")), "{e}");
+    }
+}
+
+#[test]
+fn a_huge_iteration_budget_allocates_nothing_by_it() {
+    let (model, hand) = sat7_with_hand(Base::Floating);
+    let mut o = options(1, None);
+    o.multistart.local.max_iterations = usize::MAX;
+    // Converges (or stagnates) long before; the budget is not a capacity.
+    let r = release(&model, hand, &o).unwrap();
+    assert!(r.iterations < 10_000);
+}
+
+#[test]
+fn an_observer_that_breaks_cancels_within_one_local_solve() {
+    let (model, hand) = sat7_with_hand(Base::Floating);
+    let o = options(64, None);
+    let calls = AtomicUsize::new(0);
+    let stop_after = |p: Progress| {
+        assert_eq!(p.total, 64);
+        let n = calls.fetch_add(1, Ordering::SeqCst) + 1;
+        if n >= 3 { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+    };
+    let e = optimize_release(&model, hand, &Payload::point_mass(10.0).unwrap(), PUSH, TorqueCost::SumAbs, &o, Some(&stop_after)).unwrap_err();
+    assert!(matches!(e, OptimizeError::Cancelled { total: 64, .. }), "{e:?}");
+    // After the Break the observer is not called again; at most the other worker's running
+    // start reports (one per thread).
+    let n = calls.load(Ordering::SeqCst);
+    assert!(n >= 3 && n < 3 + rayon::current_num_threads().max(2), "{n} calls");
+}
+
+#[test]
+fn the_observer_sees_both_stages() {
+    let (model, hand) = sat7_with_hand(Base::Floating);
+    let o = options(4, None);
+    let seen = std::sync::Mutex::new(Vec::new());
+    let record = |p: Progress| {
+        seen.lock().unwrap().push((p.stage, p.finished));
+        ControlFlow::Continue(())
+    };
+    optimize_release(&model, hand, &Payload::point_mass(10.0).unwrap(), PUSH, TorqueCost::SumAbs, &o, Some(&record)).unwrap();
+    let seen = seen.into_inner().unwrap();
+    let of = |s: Stage| {
+        let mut v: Vec<usize> = seen.iter().filter(|(t, _)| *t == s).map(|(_, f)| *f).collect();
+        v.sort();
+        v
+    };
+    assert_eq!(of(Stage::Screening), vec![1, 2, 3, 4]);
+    assert_eq!(of(Stage::Solving), vec![1, 2, 3, 4]);
+}
+
+#[test]
+fn a_robot_without_joints_is_an_error_not_a_panic() {
+    let model = random_tree(5, 0, Base::Floating);
+    assert_eq!(model.nq(), 0);
+    let frame = FrameId(model.frames().len() - 1);
+    // Any outcome but a panic; an error must say something.
+    match release(&model, frame, &options(2, None)) {
+        Ok(r) => assert!(r.q.is_empty()),
+        Err(e) => assert!(!e.to_string().is_empty()),
+    }
+    let mut o = options(2, None);
+    o.constraints.min_singular_value = Some(0.1);
+    match release(&model, frame, &o) {
+        Ok(r) => assert_eq!(r.residuals.min_singular_value, 0.0),
+        Err(e) => assert!(!e.to_string().is_empty()),
+    }
+}
+
+#[test]
+fn random_starts_lie_within_the_bounds() {
+    let (model, _) = sat7_with_hand(Base::Floating);
+    let (lb, ub) = spacearm_optimize::joint_bounds(&model);
+    for i in 0..100 {
+        let q = random_start(7, i, &lb, &ub);
+        assert!(q.iter().zip(lb.iter().zip(&ub)).all(|(x, (l, u))| l <= x && x <= u));
+    }
+}
