@@ -3,38 +3,121 @@
 use spacearm_model::{ErrorKind, ModelError};
 use thiserror::Error;
 
+/// Why a dynamics call failed. Every variant names the argument (by its API name) or the
+/// quantity at fault; [`DynamicsError::kind`] sorts them into the [`ErrorKind`]s that Python
+/// and C map to exception classes and status codes.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum DynamicsError {
+    /// A slice argument has the wrong number of entries (`q` needs `nq`, `qd`/`tau` need `nv`).
     #[error("{arg} has length {got}, expected {expected}")]
-    WrongLength { arg: &'static str, expected: usize, got: usize },
+    WrongLength {
+        /// The argument's API name (`"q"`, `"qd"`, `"tau"`, ...).
+        arg: &'static str,
+        /// The length the model requires.
+        expected: usize,
+        /// The length given.
+        got: usize,
+    },
+    /// An input entry is NaN or infinite.
     #[error("{arg}[{index}] is not finite ({value})")]
-    NonFinite { arg: &'static str, index: usize, value: f64 },
+    NonFinite {
+        /// The argument's API name.
+        arg: &'static str,
+        /// The first non-finite entry.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// A scalar argument is outside its domain (a step `dt ≤ 0`, a negative duration, ...).
     #[error("{argument} is {value}; it must be {expected}")]
-    OutOfDomain { argument: &'static str, value: f64, expected: &'static str },
+    OutOfDomain {
+        /// The argument's API name (`"dt"`, `"duration"`, `"record_every"`, ...).
+        argument: &'static str,
+        /// The value given.
+        value: f64,
+        /// The domain, in words (`"finite and > 0"`).
+        expected: &'static str,
+    },
+    /// A [`FrameId`](spacearm_model::FrameId) past the model's last frame.
     #[error("frame id {0} is out of range for this model")]
     BadFrameId(usize),
+    /// The [`Data`](crate::Data) was made for another model (compared by
+    /// [`ModelId`](spacearm_model::ModelId), not by sizes).
     #[error("this Data was made for another model ({data_model}), not for model {model}; make one with model.data()")]
-    DataMismatch { data_model: String, model: String },
+    DataMismatch {
+        /// The identity of the model the data was made for.
+        data_model: String,
+        /// The identity of the model passed.
+        model: String,
+    },
+    /// A matrix that must be symmetric positive definite is not, to working precision (the
+    /// articulated inertia, `H_b`, `H*`, the task-space inertia `Λ⁻¹`, a total mass of zero).
     #[error("{what} is not positive definite (pivot {pivot} is {value:e}); {hint}")]
-    NotPositiveDefinite { what: &'static str, pivot: usize, value: f64, hint: &'static str },
+    NotPositiveDefinite {
+        /// The matrix, in the terms of `docs/theory.md` (`"H*"`, `"the articulated inertia of joint 'j3'"`).
+        what: &'static str,
+        /// The Cholesky pivot that failed (0-based).
+        pivot: usize,
+        /// That pivot's value (or the smallest singular value, for a rank test).
+        value: f64,
+        /// The likely cause and what to do.
+        hint: &'static str,
+    },
+    /// A task row index past 5 (rows are `vx vy vz wx wy wz`).
     #[error("task row {0} is out of range (rows are 0..6: vx vy vz wx wy wz)")]
     BadTaskRow(usize),
+    /// A base pose with a non-finite entry or a quaternion that is not unit (within 1e-9).
     #[error("base pose is not valid: {0}")]
     BadBasePose(String),
+    /// A free-flying quantity (`J*`, `H*`, the base twist) was asked of a fixed-base model.
     #[error("{what} needs a floating base (Base::Floating); this model's base is fixed")]
-    FixedBase { what: &'static str },
+    FixedBase {
+        /// The quantity asked for.
+        what: &'static str,
+    },
+    /// A payload field is not physical (negative or non-finite mass, an inertia that is not
+    /// positive semidefinite, a CoM that is not finite).
     #[error("payload {field}: {reason}")]
-    BadPayload { field: &'static str, reason: String },
+    BadPayload {
+        /// The field (`"mass"`, `"com"`, `"inertia"`).
+        field: &'static str,
+        /// What is wrong with it, values included.
+        reason: String,
+    },
+    /// Finite inputs gave a non-finite result: they are too large for double precision (e.g.
+    /// rates of 1e155 rad/s square to infinity in the Coriolis terms).
     #[error("{what} is not finite (entry {index} is {value}): the inputs are too large for double precision")]
-    NonFiniteResult { what: &'static str, index: usize, value: f64 },
+    NonFiniteResult {
+        /// The output quantity.
+        what: &'static str,
+        /// Its first non-finite entry.
+        index: usize,
+        /// That entry's value.
+        value: f64,
+    },
     /// The simulated state stopped being finite (torques too large for the step, an unstable
     /// torque law): `time` is when it was met (an RK4 stage time inside the step that failed).
     #[error("the simulation diverged at t = {time} s ({what} is not finite: entry {index} is {value}); reduce dt or the torques")]
-    Diverged { time: f64, what: &'static str, index: usize, value: f64 },
+    Diverged {
+        /// The time (s) at which the state stopped being finite.
+        time: f64,
+        /// The state part (`"the state [p_b, Q_b, q, V_b, q̇]"` or `"the accelerations ν̇"`).
+        what: &'static str,
+        /// Its first non-finite entry.
+        index: usize,
+        /// That entry's value.
+        value: f64,
+    },
     /// An allocation sized by the arguments was refused (`bytes` requested for `what`).
     #[error("{what} needs {bytes} bytes, which could not be allocated")]
-    OutOfMemory { what: String, bytes: u128 },
+    OutOfMemory {
+        /// What the memory was for (`"the trajectory of 10⁹ samples (...)"`).
+        what: String,
+        /// The size requested, in bytes.
+        bytes: u128,
+    },
+    /// The model was refused (building it from a description, a URDF or JSON).
     #[error(transparent)]
     Model(#[from] ModelError),
 }
