@@ -100,7 +100,7 @@ impl ModelData for Model {
 
 impl Data {
     /// The workspace for `model` (the same as `model.data()`): every buffer its algorithms use,
-    /// sized once, tied to this model by its [`ModelId`](spacearm_model::ModelId).
+    /// sized once, tied to this model by its [`ModelId`].
     pub fn new(model: &Model) -> Self {
         let n = model.nq();
         let nv = model.nv();
