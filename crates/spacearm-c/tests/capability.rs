@@ -767,8 +767,9 @@ fn each_change_of_the_request_is_seen() {
     }
 }
 
-/// Issue 12: a 1e200 kg payload is not "a point mass without rotational inertia": its IME is
-/// computed (in orbit it tends to the MFE, M_p = K), while a point mass on a moment axis is
+/// Issues 12, 13 item 8: a huge payload is not "a point mass without rotational inertia". At
+/// 1e20 kg (the largest mass spacearm accepts) its IME is computed and is the MFE (M_p = K);
+/// 1e200 kg is refused as an argument naming the bound; a point mass on a moment axis is
 /// SA_ERR_SINGULAR with the message naming the payload and the task axes.
 #[test]
 fn a_huge_payload_tends_to_the_mfe_and_a_point_mass_is_named() {
@@ -793,7 +794,7 @@ fn a_huge_payload_tends_to_the_mfe_and_a_point_mass_is_named() {
         let rc = unsafe { sa_capability(model, data, req, q.as_ptr(), 7, &out) };
         (rc, semi, len)
     };
-    let huge = cube_payload(1e200);
+    let huge = cube_payload(1e20);
     let (rc, semi, len) = eval(&request(SA_SET_IME, frame, SA_AXES_ALL, Some(&huge)));
     assert_eq!(rc, SA_OK, "{}", last_error());
     let (rc, mfe_semi, mfe_len) = eval(&request(SA_SET_MFE, frame, SA_AXES_ALL, None));
@@ -802,7 +803,11 @@ fn a_huge_payload_tends_to_the_mfe_and_a_point_mass_is_named() {
     for (s, m) in semi.iter().zip(&mfe_semi) {
         assert!(s.is_finite() && (s - m).abs() <= 1e-9 * m, "{semi:?} vs {mfe_semi:?}");
     }
-    let point = sa_payload { mass: 1e200, com: [0.0; 3], inertia: [0.0; 9] };
+    let (rc, _, _) = eval(&request(SA_SET_IME, frame, SA_AXES_ALL, Some(&cube_payload(1e200))));
+    assert_eq!(rc, SA_ERR_ARGUMENT);
+    let msg = last_error();
+    assert!(msg.contains("mass") && msg.contains("1e20"), "{msg}");
+    let point = sa_payload { mass: 1e20, com: [0.0; 3], inertia: [0.0; 9] };
     let (rc, _, _) = eval(&request(SA_SET_IME, frame, SA_AXES_ALL, Some(&point)));
     assert_eq!(rc, SA_ERR_SINGULAR);
     let msg = last_error();

@@ -1,5 +1,5 @@
 //! Payload masses over the whole finite range (issue 12): the free-flying IME's `W·S` (Eq. 35)
-//! keeps full precision from 1e-6 kg to 1e300 kg, checked against the generic path with `M_p`
+//! keeps full precision from 1e-6 kg to 1e20 kg (the largest mass accepted), checked against the generic path with `M_p`
 //! from the closed form `(W⁻¹ + K⁻¹)⁻¹` on the task axes (docs/theory.md §4.5), and tends to
 //! the MFE (`M_p = K`) as the mass grows; a payload with no inertia on a task axis gets its own
 //! error whatever its mass.
@@ -11,7 +11,8 @@ use spacearm_model::{Base, ErrorKind};
 use spacearm_testutil::sat7_with_hand;
 
 const Q: [f64; 7] = [0.0, -2.3, 0.0, 2.3, 0.0, 0.0, 0.0];
-const MASSES: [f64; 11] = [1e-6, 1e-3, 1.0, 40.0, 1e3, 1e6, 1e9, 1e12, 1e15, 1e200, 1e300];
+/// From a milligram to `MAX_INERTIA_MAGNITUDE` (1e20 kg), the largest mass spacearm accepts.
+const MASSES: [f64; 11] = [1e-6, 1e-3, 1.0, 40.0, 1e3, 1e6, 1e9, 1e12, 1e15, 1e18, 1e20];
 
 /// Largest relative difference of the lengths of `a` and `b` along a fixed set of directions.
 fn length_error(a: &Ellipsoid, b: &Ellipsoid) -> f64 {
@@ -42,7 +43,7 @@ fn reference(task: &Task, w_inv: &Matrix6<f64>) -> Ellipsoid {
 }
 
 #[test]
-fn point_masses_from_a_milligram_to_1e300_kg_keep_full_precision() {
+fn point_masses_from_a_milligram_to_1e20_kg_keep_full_precision() {
     let (model, hand) = sat7_with_hand(Base::Floating);
     let mut data = model.data();
     let task = Task::new(hand).axes(TaskAxes::LINEAR).torque_limits(TorqueLimits::Given(vec![100.0; 7]));
@@ -56,7 +57,7 @@ fn point_masses_from_a_milligram_to_1e300_kg_keep_full_precision() {
 }
 
 #[test]
-fn rigid_payloads_from_a_milligram_to_1e300_kg_keep_full_precision() {
+fn rigid_payloads_from_a_milligram_to_1e20_kg_keep_full_precision() {
     let (model, hand) = sat7_with_hand(Base::Floating);
     let mut data = model.data();
     let task = Task::new(hand).torque_limits(TorqueLimits::Given(vec![100.0; 7]));
@@ -88,7 +89,7 @@ fn a_payload_without_inertia_on_a_task_axis_is_named_whatever_its_mass() {
     let mut data = model.data();
     let axes = TaskAxes::from_names(&["vx", "wy"]).unwrap();
     let task = Task::new(hand).axes(axes).torque_limits(TorqueLimits::Given(vec![100.0; 7]));
-    for mass in [1e-6, 1.0, 1e9, 1e200] {
+    for mass in [1e-6, 1.0, 1e9, 1e20] {
         let err = free_flying::ime_at(&model, &mut data, &Q, &task, &Payload::point_mass(mass).unwrap(), ImeVariant::Paper).unwrap_err();
         assert_eq!(err, CapabilityError::PayloadNotInvertibleOnAxes { axes: Some(axes) }, "{mass:e} kg");
         assert_eq!(err.kind(), ErrorKind::Singular);
@@ -102,9 +103,20 @@ fn a_payload_without_inertia_on_a_task_axis_is_named_whatever_its_mass() {
         &Q,
         &[0.0; 7],
         &task.clone().torque_limits(TorqueLimits::Given(vec![100.0; 7])),
-        &Payload::point_mass(1e200).unwrap(),
+        &Payload::point_mass(1e20).unwrap(),
         ImeVariant::Paper,
     );
     let _ = hand;
     assert_eq!(err.unwrap_err(), CapabilityError::PayloadNotInvertibleOnAxes { axes: Some(axes) });
+}
+
+#[test]
+fn a_payload_above_the_largest_mass_is_refused_naming_the_bound() {
+    for mass in [1.000001e20, 1e200, f64::MAX] {
+        for err in [Payload::point_mass(mass).unwrap_err(), Payload::new(mass, Vector3::zeros(), Matrix3::identity()).unwrap_err()] {
+            assert_eq!(err.kind(), ErrorKind::InvalidInput, "{mass:e}: {err}");
+            let msg = err.to_string();
+            assert!(msg.contains("mass") && msg.contains("1e20") && !msg.contains("point mass"), "{mass:e}: {msg}");
+        }
+    }
 }
