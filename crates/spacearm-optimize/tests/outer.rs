@@ -62,7 +62,12 @@ fn planar_arm_matches_a_grid_search() {
             let task = HandTask::new(&model, hand, payload, accel).unwrap().with_axes(axes);
             let (grid, at) = grid_min(&model, &task, cost, 240);
             let mut opts = Options { multistart: MultiStart { starts: 12, seed: 3, ..Default::default() }, ..Default::default() };
-            opts.start = Some(vec![at[0] + 0.05, at[1] - 0.05]);
+            // Start near the grid's optimum, inside the joint limits (a start outside them is refused).
+            let inside = |i: usize, x: f64| {
+                let l = &model.bodies()[i].joint.limits;
+                x.clamp(l.lower, l.upper)
+            };
+            opts.start = Some(vec![inside(0, at[0] + 0.05), inside(1, at[1] - 0.05)]);
             let r = optimize_release_axes(&model, hand, &payload, accel, cost, &opts, &axes);
             assert!(matches!(r.status, Status::Optimal | Status::MaxIterations), "{base:?} {cost:?}: {:?}", r.status);
             assert!(r.cost <= grid * 1.01, "{base:?} {cost:?}: optimizer {} vs grid {grid} at {at:?}", r.cost);
