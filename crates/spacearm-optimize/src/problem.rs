@@ -34,7 +34,7 @@ impl HandTask {
     /// A task with the model's effort limits; errors naming a joint without one.
     pub fn new(model: &Model, frame: FrameId, payload: Payload, accel: [f64; 6]) -> Result<Self> {
         let task = Self::new_unchecked(model, frame, payload, accel)?;
-        task.check_limits(model)?;
+        task.check_limits(model, false)?;
         Ok(task)
     }
 
@@ -48,8 +48,9 @@ impl HandTask {
         Ok(HandTask { frame, payload, accel: Vector6::from_column_slice(&accel), limits, base_accel_bound: None, axes: TaskAxes::ALL })
     }
 
-    /// Every limit finite and > 0, one per joint; errors name the joint.
-    pub(crate) fn check_limits(&self, model: &Model) -> Result<()> {
+    /// Every limit finite and > 0, one per joint; errors name the joint, and (`given`: the
+    /// caller's limits, not the model's) the entry of `torque_limits`.
+    pub(crate) fn check_limits(&self, model: &Model, given: bool) -> Result<()> {
         if self.limits.len() != model.nq() {
             return Err(OptimizeError::Shape {
                 argument: "limits",
@@ -57,9 +58,15 @@ impl HandTask {
                 expected: format!("of length {} (joints)", model.nq()),
             });
         }
-        for (b, &e) in model.bodies().iter().zip(&self.limits) {
+        for (index, (b, &e)) in model.bodies().iter().zip(&self.limits).enumerate() {
             if !(e.is_finite() && e > 0.0) {
-                return Err(spacearm_capability::CapabilityError::MissingEffortLimit { joint: b.joint.name.clone(), value: e }.into());
+                let joint = b.joint.name.clone();
+                return Err(if given {
+                    spacearm_capability::CapabilityError::GivenTorqueLimit { index, joint, value: e }
+                } else {
+                    spacearm_capability::CapabilityError::MissingEffortLimit { joint, value: e }
+                }
+                .into());
             }
         }
         Ok(())

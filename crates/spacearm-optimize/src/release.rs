@@ -89,7 +89,7 @@ fn task_for(model: &Model, frame: FrameId, payload: &Payload, accel: [f64; 6], o
     if let Some(l) = &options.limits {
         task = task.with_limits(l.clone());
     }
-    task.check_limits(model)?;
+    task.check_limits(model, options.limits.is_some())?;
     if let Some(b) = options.base_accel_bound {
         task = task.with_base_accel_bound(b);
     }

@@ -25,6 +25,8 @@ use crate::robot::Robot;
 fn optimize_error(e: OptimizeError) -> PyErr {
     match e {
         OptimizeError::Capability(c) => capability_error(c),
+        // The Rust field `multistart.starts` is the argument `starts` here.
+        OptimizeError::OutOfMemory { what, bytes } => crate::alloc::out_of_memory("starts", &what.replace("multistart.starts", "starts"), bytes),
         other => kind_error(other.kind(), other.to_string()),
     }
 }
@@ -204,11 +206,19 @@ fn run_cancellable<T: Send>(py: Python<'_>, progress: Option<Py<PyAny>>, f: impl
         if cancel.load(Ordering::SeqCst) {
             return ControlFlow::Break(());
         }
-        if let (Some(cb), Stage::Solving) = (&progress, p.stage)
-            && let Err(e) = Python::attach(|py| cb.call1(py, (p.finished, p.total)).map(drop))
-        {
-            stop_with(e);
-            return ControlFlow::Break(());
+        if let (Some(cb), Stage::Solving) = (&progress, p.stage) {
+            // Under the GIL: look at `cancel` again (another worker's call may have raised while
+            // this one waited for the GIL) and record an exception before the GIL is released,
+            // so that no call starts after one raised.
+            let stopped = Python::attach(|py| {
+                if cancel.load(Ordering::SeqCst) {
+                    return true;
+                }
+                cb.call1(py, (p.finished, p.total)).map_err(stop_with).is_err()
+            });
+            if stopped {
+                return ControlFlow::Break(());
+            }
         }
         ControlFlow::Continue(())
     };
