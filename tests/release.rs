@@ -93,3 +93,20 @@ fn posture_a_beats_b_at_every_mass_as_in_the_paper() {
         assert!(p.ime.along_x <= p.ime.xz_semi_axes[0] * (1.0 + 1e-12));
     }
 }
+
+#[test]
+fn a_robot_without_joints_is_an_error_never_a_panic() {
+    // Issue 13 item 5: `release_7dof --urdf` of a one-link robot panicked in this study
+    // ("Cannot compute the SVD of an empty matrix", σ_min of the 6×0 J*). The example now
+    // refuses such a robot up front; the library functions it calls must not panic either.
+    let xml = r#"<robot name="lone"><link name="body"><inertial><mass value="10"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link></robot>"#;
+    let model = Model::from_urdf_str(xml, Base::Floating).unwrap();
+    assert_eq!(model.nq(), 0);
+    let frame = model.frame_id(model.frame_names().last().unwrap()).unwrap();
+    // σ_min of the 6×0 J* is 0 now; the IME after it refuses a Jacobian without columns.
+    let e = release::run(&model, frame, &[("A", &[])], &MASSES).unwrap_err();
+    assert!(e.to_string().contains("6×0") && e.to_string().contains("joints"), "{e}");
+    let ms = spacearm::optimize::MultiStart { starts: 2, ..Default::default() };
+    let e = release::optimize(&model, frame, &MASSES[..1], &[&[]], &ms, &Default::default(), None).unwrap_err();
+    assert!(e.to_string().contains("6×0") && e.to_string().contains("joints"), "{e}");
+}

@@ -174,3 +174,19 @@ fn random_starts_lie_within_the_bounds() {
         assert!(q.iter().zip(lb.iter().zip(&ub)).all(|(x, (l, u))| l <= x && x <= u));
     }
 }
+
+#[test]
+fn a_bad_given_torque_limit_names_torque_limits_not_the_model() {
+    // Options::limits are the caller's (Python's `torque_limits`): a 0 there is no "effort
+    // limit in the model" (issue 13 item 8).
+    let (model, hand) = sat7_with_hand(Base::Floating);
+    for bad in [0.0, -1.0, f64::NAN] {
+        let mut limits = vec![100.0; 7];
+        limits[1] = bad;
+        let opts = Options { limits: Some(limits), ..options(1, None) };
+        let e = release(&model, hand, &opts).unwrap_err();
+        let msg = e.to_string();
+        assert!(matches!(e, OptimizeError::Capability(spacearm_capability::CapabilityError::GivenTorqueLimit { index: 1, .. })), "{e:?}");
+        assert!(msg.contains("torque_limits[1]") && msg.contains(&model.bodies()[1].joint.name) && !msg.contains("in the model"), "{msg}");
+    }
+}
