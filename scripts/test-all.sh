@@ -99,6 +99,11 @@ expect_output "'1,x'" "--qa"
 expect_exit 2 release_7dof --min-sigma -1
 expect_output "'-1'" "--min-sigma"
 expect_exit 2 release_7dof --builtin --urdf examples/models/sat7.urdf
+# A robot without joints is refused with a message (it panicked in the SVD before issue 13).
+printf '<robot name="one"><link name="base"><inertial><mass value="10"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link></robot>\n' > "$out/one_link.urdf"
+expect_exit 2 release_7dof --urdf "$out/one_link.urdf"
+expect_output "has no joints"
+if grep -q "panicked" "$out/cli.log"; then echo "release_7dof panicked on a one-link robot" >&2; cat "$out/cli.log" >&2; exit 1; fi
 expect_exit 0 jumping_leg --help
 expect_output "Usage: jumping_leg" "--out <DIR>" "[default: target/figures/jumping_leg]" "--json" "--urdf <PATH>"
 expect_exit 2 jumping_leg --bogus
