@@ -45,10 +45,15 @@ pub enum LambdaError {
 /// then `κ(G)` is at most a few hundred and `J` has full rank), else by Householder QR of `G`
 /// (in `scratch`, `n × m`), the rank decided by the bound `κ(R) ≤ ‖R‖_F ‖R⁻¹‖_F` when that is
 /// small, else by the singular values of `R` ([`jacobi_svd`]). Working on `G` keeps the
-/// condition number at `κ(J) κ(M)^½` instead of squaring it. Allocates nothing.
+/// condition number at `κ(J) κ(M)^½` instead of squaring it. `n = 0` (no joints) is rank 0.
+/// Allocates nothing.
 pub fn lambda_from_g(g: &[f64], n: usize, m: usize, scratch: &mut [f64], rank_rtol: f64) -> Result<Matrix6<f64>, LambdaError> {
     if m == 0 || m > 6 || g.len() < n * m {
         return Err(LambdaError::Shape);
+    }
+    if n == 0 {
+        // No joints: `J` (m × 0) has rank 0, and `G` has no columns to read.
+        return Err(LambdaError::Rank { rank: 0, smallest: 0.0 });
     }
     let g = &g[..n * m];
     if let Some(r) = gram_factor(g, n, m) {
