@@ -145,6 +145,13 @@ pub(crate) fn joint(j: &JointSpec) -> Result<(), ModelError> {
             return Err(ModelError::NonFinite { element: "joint", name: j.name.clone(), field, value: v });
         }
     }
+    // On every joint, fixed ones included: a negative bound means nothing (and −∞ would not
+    // survive JSON, where an absent bound is +∞).
+    for (field, v) in [("velocity", l.velocity), ("effort", l.effort)] {
+        if v < 0.0 {
+            return Err(ModelError::NegativeLimit { joint: j.name.clone(), field, value: v });
+        }
+    }
     match j.kind {
         JointSpecKind::Fixed => return Ok(()),
         JointSpecKind::Floating | JointSpecKind::Planar | JointSpecKind::Spherical => {
@@ -161,11 +168,6 @@ pub(crate) fn joint(j: &JointSpec) -> Result<(), ModelError> {
     }
     if j.kind != JointSpecKind::Continuous && l.lower > l.upper {
         return Err(ModelError::LimitOrder { joint: j.name.clone(), lower: l.lower, upper: l.upper });
-    }
-    for (field, v) in [("velocity", l.velocity), ("effort", l.effort)] {
-        if v < 0.0 {
-            return Err(ModelError::NegativeLimit { joint: j.name.clone(), field, value: v });
-        }
     }
     Ok(())
 }

@@ -208,3 +208,19 @@ proptest! {
         build(d, floating);
     }
 }
+
+/// Found by `one_hostile_field_never_panics`: a fixed joint with a velocity limit of −∞ was
+/// accepted (the sign checks ran for moving joints only), and its JSON round trip changed the
+/// model (an absent bound is written `null` and read back as +∞). Negative velocity and effort
+/// limits are now refused on every joint.
+#[test]
+fn a_negative_limit_on_a_fixed_joint_is_refused() {
+    for (velocity, effort) in [(f64::NEG_INFINITY, 1.0), (1.0, -2.0)] {
+        let d = ModelDescription::new("r")
+            .link(LinkSpec::new("a").with_inertia(spacearm_model::Inertia::point(1.0, nalgebra::Vector3::zeros())))
+            .link(LinkSpec::new("b"))
+            .joint(JointSpec::fixed("weld", "a", "b").limits(JointLimits::new(-1.0, 1.0, velocity, effort)));
+        let e = d.build(Base::Floating).unwrap_err();
+        assert!(matches!(&e, ModelError::NegativeLimit { joint, .. } if joint == "weld"), "{e}");
+    }
+}
