@@ -49,7 +49,8 @@
 
 // A bad argument: wrong array length, frame id out of range, a data made for another model,
 // a fixed-base model given to a free-flying function, an invalid payload or base pose, a
-// string that is not UTF-8, an unknown flag value, a zero direction, a torque limit <= 0.
+// string that is not UTF-8, an unknown flag value, a zero direction, a torque limit <= 0 or
+// below 1e-6 times the largest given (TORQUE_LIMIT_RTOL).
 // Rust: ErrorKind::InvalidInput.
 #define SA_ERR_ARGUMENT -2
 
@@ -58,7 +59,8 @@
 #define SA_ERR_NON_FINITE -3
 
 // The model could not be loaded or built (file, URDF, validation), an unknown frame or joint
-// name, or a joint without an effort limit when the model's limits were asked for.
+// name, or a joint without an effort limit (or with one below 1e-6 times the largest) when the
+// model's limits were asked for.
 // Rust: ErrorKind::Model.
 #define SA_ERR_MODEL -4
 
@@ -177,7 +179,8 @@ typedef struct {
   // The payload (hand frame, `sa_payload`) for SA_SET_IME, required there; must be NULL for
   // the DME and the MFE.
   const sa_payload *payload;
-  // nq torque limits (N m, or N for a prismatic joint), finite and > 0; NULL (and
+  // nq torque limits (N m, or N for a prismatic joint), finite, > 0 and each at least 1e-6
+  // times the largest (else SA_ERR_ARGUMENT, whatever the set); NULL (and
   // `torque_limits_len` ignored) for the model's effort limits.
   const double *torque_limits;
   // Length of `torque_limits` (nq).
@@ -514,10 +517,12 @@ int sa_payload_spatial_inertia(const sa_payload *payload, double *w_out);
 //
 // Errors: SA_ERR_NULL (`request`, `out`, `q`, the IME's `request.payload`, `out.length` with a
 // direction), SA_ERR_ARGUMENT (a flag, `request.axes` 0 or above SA_AXES_ALL, a payload for the
-// DME or MFE, a frame out of range, a length, `out.dim` not M, a torque limit <= 0, `qd` on a
+// DME or MFE, a frame out of range, a length, `out.dim` not M, a torque limit <= 0 or below 1e-6
+// times the largest (the same rule for every set), `qd` on a
 // floating base or for the MFE, a zero direction, a data of another model), SA_ERR_NON_FINITE
 // (NaN or infinity in `q`, the payload, the limits, `qd`, the direction), SA_ERR_MODEL (a joint
-// without an effort limit when `torque_limits` is NULL), SA_ERR_SINGULAR (a singular posture,
+// without an effort limit, or one below 1e-6 times the largest, when `torque_limits` is NULL),
+// SA_ERR_SINGULAR (a singular posture,
 // or a payload with no inertia on a task axis: e.g. a point mass on a moment axis).
 //
 // # Safety

@@ -143,6 +143,29 @@ def test_bad_torque_limits(sat):
             sat.dme(q, "hand", torque_limits=bad, axes=["vx"])
 
 
+@pytest.mark.parametrize("base", ["fixed", "floating"])
+@pytest.mark.parametrize("tiny", [1e-10, 1e-12])
+def test_a_tiny_torque_limit_is_refused_by_every_set(base, tiny):
+    """One rule (issue 13 item 7): a limit below 1e-6 times the largest is a ValueError naming
+    torque_limits[1] and its joint, for the IME, the DME and the MFE alike (before: +inf radii
+    of a bounded IME, a SingularError of the DME)."""
+    robot = spacearm.Robot.from_urdf(SAT7, base=base)
+    q = np.linspace(0.3, 1.5, robot.nq)
+    limits = np.full(robot.nq, 100.0)
+    limits[1] = tiny
+    calls = [
+        lambda: robot.ime(q, "hand", spacearm.Payload(50.0, inertia=[5.0, 5.0, 5.0]), torque_limits=limits),
+        lambda: robot.dme(q, "hand", torque_limits=limits),
+        lambda: robot.mfe(q, "hand", torque_limits=limits),
+        lambda: robot.dme(q, "hand", torque_limits=limits, axes=["vx", "vy", "vz"], variant="torque_optimal"),
+    ]
+    for call in calls:
+        with pytest.raises(ValueError, match=r"torque_limits\[1\] \(joint 'joint2'\) is .*below 1e-6 times"):
+            call()
+    limits[1] = 1e-4  # at the threshold: accepted
+    assert np.all(np.isfinite(robot.ime(q, "hand", 50.0, torque_limits=limits, axes=["vx", "vy", "vz"]).radii))
+
+
 def test_bad_payloads():
     for kwargs, match in [
         (dict(mass=-1.0), "mass"),

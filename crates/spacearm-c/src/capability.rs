@@ -182,10 +182,12 @@ fn evaluate(model: &Model, d: &mut sa_data, asked: &Asked<'_>, q: &[f64], out: O
 ///
 /// Errors: SA_ERR_NULL (`request`, `out`, `q`, the IME's `request.payload`, `out.length` with a
 /// direction), SA_ERR_ARGUMENT (a flag, `request.axes` 0 or above SA_AXES_ALL, a payload for the
-/// DME or MFE, a frame out of range, a length, `out.dim` not M, a torque limit <= 0, `qd` on a
+/// DME or MFE, a frame out of range, a length, `out.dim` not M, a torque limit <= 0 or below 1e-6
+/// times the largest (the same rule for every set), `qd` on a
 /// floating base or for the MFE, a zero direction, a data of another model), SA_ERR_NON_FINITE
 /// (NaN or infinity in `q`, the payload, the limits, `qd`, the direction), SA_ERR_MODEL (a joint
-/// without an effort limit when `torque_limits` is NULL), SA_ERR_SINGULAR (a singular posture,
+/// without an effort limit, or one below 1e-6 times the largest, when `torque_limits` is NULL),
+/// SA_ERR_SINGULAR (a singular posture,
 /// or a payload with no inertia on a task axis: e.g. a point mass on a moment axis).
 ///
 /// # Safety

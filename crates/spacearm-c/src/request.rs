@@ -73,7 +73,8 @@ pub struct sa_request {
     /// The payload (hand frame, `sa_payload`) for SA_SET_IME, required there; must be NULL for
     /// the DME and the MFE.
     pub payload: *const sa_payload,
-    /// nq torque limits (N m, or N for a prismatic joint), finite and > 0; NULL (and
+    /// nq torque limits (N m, or N for a prismatic joint), finite, > 0 and each at least 1e-6
+    /// times the largest (else SA_ERR_ARGUMENT, whatever the set); NULL (and
     /// `torque_limits_len` ignored) for the model's effort limits.
     pub torque_limits: *const f64,
     /// Length of `torque_limits` (nq).

@@ -16,14 +16,16 @@ pub const SA_OK: c_int = 0;
 pub const SA_ERR_NULL: c_int = -1;
 /// A bad argument: wrong array length, frame id out of range, a data made for another model,
 /// a fixed-base model given to a free-flying function, an invalid payload or base pose, a
-/// string that is not UTF-8, an unknown flag value, a zero direction, a torque limit <= 0.
+/// string that is not UTF-8, an unknown flag value, a zero direction, a torque limit <= 0 or
+/// below 1e-6 times the largest given (TORQUE_LIMIT_RTOL).
 /// Rust: ErrorKind::InvalidInput.
 pub const SA_ERR_ARGUMENT: c_int = -2;
 /// An input array holds NaN or +-infinity (the C layer checks every input array first).
 /// Rust: ErrorKind::NonFinite.
 pub const SA_ERR_NON_FINITE: c_int = -3;
 /// The model could not be loaded or built (file, URDF, validation), an unknown frame or joint
-/// name, or a joint without an effort limit when the model's limits were asked for.
+/// name, or a joint without an effort limit (or with one below 1e-6 times the largest) when the
+/// model's limits were asked for.
 /// Rust: ErrorKind::Model.
 pub const SA_ERR_MODEL: c_int = -4;
 /// A singular posture, a matrix that is not positive definite (H_b, H*, J* H*^-1 J*^T, K + W,

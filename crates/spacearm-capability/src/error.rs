@@ -74,6 +74,29 @@ pub enum CapabilityError {
         value: f64,
     },
 
+    /// A torque limit (N·m or N) is positive but below [`crate::TORQUE_LIMIT_RTOL`] (1e-6) times
+    /// the largest torque limit of the call. Every set (IME, DME, MFE; fixed and floating base)
+    /// refuses it the same way: such a joint can exert practically no torque, the rows of the
+    /// normalized map `L⁻¹Q` (docs/theory.md §2.1) then span more decades than the rank test of
+    /// [`crate::UNBOUNDED_RTOL`] can resolve, and the answer would be an artefact (`+∞` radii of a
+    /// bounded set, or a spurious singularity). Raised for given limits (`torque_limits[index]`,
+    /// kind `InvalidInput`), for the model's effort limits (`from_model`, kind `Model`, like
+    /// [`CapabilityError::MissingEffortLimit`]) and for the bare `ImeTerms::torque_limits` of
+    /// [`crate::ime()`], [`crate::dme()`], [`crate::mfe()`] (no joint name).
+    #[error("{}", tiny_limit_message(*index, joint.as_deref(), *value, *largest, *from_model))]
+    TorqueLimitTooSmall {
+        /// 0-based index in the torque limits (the model's joint order).
+        index: usize,
+        /// The joint's name in the model, when known.
+        joint: Option<String>,
+        /// The offending limit.
+        value: f64,
+        /// The largest torque limit of the same call.
+        largest: f64,
+        /// The limit is the joint's effort limit in the model (`TorqueLimits::FromModel`).
+        from_model: bool,
+    },
+
     /// A payload mass (kg) is zero, negative or not finite.
     #[error("payload mass must be > 0 and finite, got {value}")]
     PayloadMass {
@@ -188,12 +211,13 @@ impl CapabilityError {
             | E::Shape { .. }
             | E::TorqueLimit { .. }
             | E::GivenTorqueLimit { .. }
+            | E::TorqueLimitTooSmall { from_model: false, .. }
             | E::PayloadMass { .. }
             | E::NotSymmetric { .. }
             | E::ZeroDirection { .. }
             | E::FloatingBase => K::InvalidInput,
             // The model lacks what the call asked of it (pass the limits explicitly).
-            E::MissingEffortLimit { .. } => K::Model,
+            E::MissingEffortLimit { .. } | E::TorqueLimitTooSmall { from_model: true, .. } => K::Model,
             E::NonFinite { .. } => K::NonFinite,
             E::NotPositiveDefinite { .. } | E::SingularJacobian { .. } | E::Numerical { .. } => K::Singular,
             // The payload the caller gave has no inverse on the task axes (as a singular Jacobian: the set does not exist).
@@ -210,4 +234,29 @@ impl CapabilityError {
 /// [`CapabilityError::PayloadNotInvertibleOnAxes`]).
 fn on_axes(axes: &Option<TaskAxes>) -> String {
     axes.map(|a| format!(" {a}")).unwrap_or_default()
+}
+
+/// The message of [`CapabilityError::TorqueLimitTooSmall`]: the limit by its argument and entry
+/// (or the joint's effort limit in the model), the value, and the smallest value accepted.
+fn tiny_limit_message(index: usize, joint: Option<&str>, value: f64, largest: f64, from_model: bool) -> String {
+    let rtol = crate::TORQUE_LIMIT_RTOL;
+    // The smallest limit accepted, to 7 digits without trailing zeros (1e-6 · 100 prints 1e-4).
+    let floor = format!("{:.6e}", rtol * largest);
+    let floor = match floor.split_once('e') {
+        Some((mantissa, exp)) if mantissa.contains('.') => format!("{}e{exp}", mantissa.trim_end_matches('0').trim_end_matches('.')),
+        _ => floor,
+    };
+    if from_model {
+        let joint = joint.unwrap_or("?");
+        format!(
+            "joint '{joint}' has effort limit {value:e} in the model, below {rtol:e} times the largest effort limit ({largest:e}): \
+             so small a limit makes every capability set degenerate; pass torque_limits explicitly (each at least {floor})"
+        )
+    } else {
+        let joint = joint.map(|j| format!(" (joint '{j}')")).unwrap_or_default();
+        format!(
+            "torque_limits[{index}]{joint} is {value:e}, below {rtol:e} times the largest torque limit ({largest:e}): so small a \
+             limit makes every capability set degenerate (the joint can exert practically no torque); each limit must be at least {floor}"
+        )
+    }
 }

@@ -116,7 +116,7 @@ pub use ellipsoid::{Ellipsoid, Reach, UNBOUNDED_RTOL};
 pub use error::{CapabilityError, Result};
 pub use ime::{ime, impedance_index, q_matrix};
 pub use mfe::mfe;
-pub use model_task::{Task, TorqueLimits};
+pub use model_task::{TORQUE_LIMIT_RTOL, Task, TorqueLimits};
 pub use operational_space::SINGULAR_JACOBIAN_RTOL;
 pub use payload_axes::effective_payload_on_axes_into;
 pub use request::{CapabilityRequest, CapabilitySet};

@@ -14,7 +14,8 @@ use crate::validate;
 
 /// The MFE in wrench space (M; N, N·m): `A = L⁻¹Jᵀ`, `c = L⁻¹ bias`.
 ///
-/// `jacobian` is `J` (M×N), `torque_limits` `τ^lim` (N, each finite > 0) and `bias` the static
+/// `jacobian` is `J` (M×N), `torque_limits` `τ^lim` (N, each finite > 0 and at least
+/// [`crate::TORQUE_LIMIT_RTOL`] times the largest) and `bias` the static
 /// torque the joints must supply besides `JᵀF` (N; N·m): usually `G(q)`, or zero for Eq. 21.
 /// A rank-deficient `J` (singular posture, or N < M) is allowed: the ellipsoid is then unbounded
 /// along the null space of `Jᵀ`. The result's [`Ellipsoid::index`] is `σ₁⋯σ_M` of `Jᵀ`, the

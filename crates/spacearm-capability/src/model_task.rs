@@ -11,9 +11,11 @@ use crate::task::TaskAxes;
 #[derive(Debug, Clone, PartialEq)]
 pub enum TorqueLimits {
     /// The effort limits of the model's joints (URDF `<limit effort>`); a joint without a
-    /// finite, positive one is an error naming it.
+    /// finite, positive one, or with one below [`TORQUE_LIMIT_RTOL`] times the largest, is an
+    /// error naming it.
     FromModel,
-    /// One limit per joint (N·m or N), in the model's joint order.
+    /// One limit per joint (N·m or N), in the model's joint order: each finite, > 0 and at
+    /// least [`TORQUE_LIMIT_RTOL`] times the largest.
     Given(Vec<f64>),
 }
 
@@ -40,9 +42,32 @@ impl Task {
     }
 }
 
+/// The smallest torque limit accepted, relative to the largest of the same call: a limit
+/// `τᵢ^lim < TORQUE_LIMIT_RTOL · maxⱼ τⱼ^lim` is refused with
+/// [`CapabilityError::TorqueLimitTooSmall`] by every capability set (IME, DME, MFE, both
+/// variants, fixed and floating base, Rust, Python and C alike).
+///
+/// Why one rule, and why here: `A = L⁻¹Q` (docs/theory.md §2.1) has its rows scaled by `1/τᵢ^lim`,
+/// so a ratio `r` between the limits adds up to `1/r` to the spread of its singular values, on
+/// top of the posture's own conditioning (often 10³–10⁶ for six mixed force/moment axes). The
+/// ellipsoid decides "unbounded" at [`crate::UNBOUNDED_RTOL`] = 1e-12 of `σ_max`; left to itself
+/// a limit of 1e-10 next to 100 N·m gave `+∞` radii to a bounded IME, and nearby values a DME
+/// that was singular or not depending on the posture. Limits within a ratio of 10⁶ leave six
+/// decades for the posture. The rule is relative (unit-free): scaling every limit by the same
+/// factor scales the wrench sets by it and is always accepted.
+pub const TORQUE_LIMIT_RTOL: f64 = 1e-6;
+
+/// The first limit below [`TORQUE_LIMIT_RTOL`] times the largest, as `(index, value, largest)`.
+/// `limits` are finite and > 0.
+pub(crate) fn tiny_limit(limits: &[f64]) -> Option<(usize, f64, f64)> {
+    let largest = limits.iter().copied().fold(0.0, f64::max);
+    limits.iter().position(|&t| t < TORQUE_LIMIT_RTOL * largest).map(|i| (i, limits[i], largest))
+}
+
 /// `τ^lim` (one per joint, model order) from `given`, checked: one limit per joint, each finite
-/// and > 0 (docs/theory.md §2.1, Eq. 14); errors name the argument `torque_limits`, the entry and
-/// its joint, or the joint without an effort limit in the model.
+/// and > 0 (docs/theory.md §2.1, Eq. 14) and at least [`TORQUE_LIMIT_RTOL`] times the largest;
+/// errors name the argument `torque_limits`, the entry and its joint, or the joint of the model
+/// whose effort limit is missing or too small.
 pub(crate) fn torque_limits(model: &Model, given: &TorqueLimits) -> Result<DVector<f64>> {
     match given {
         TorqueLimits::Given(v) => {
@@ -58,6 +83,10 @@ pub(crate) fn torque_limits(model: &Model, given: &TorqueLimits) -> Result<DVect
                 let joint = model.bodies()[index].joint.name.clone();
                 return Err(CapabilityError::GivenTorqueLimit { index, joint, value: v[index] });
             }
+            if let Some((index, value, largest)) = tiny_limit(v) {
+                let joint = Some(model.bodies()[index].joint.name.clone());
+                return Err(CapabilityError::TorqueLimitTooSmall { index, joint, value, largest, from_model: false });
+            }
             Ok(DVector::from_column_slice(v))
         }
         TorqueLimits::FromModel => {
@@ -67,7 +96,12 @@ pub(crate) fn torque_limits(model: &Model, given: &TorqueLimits) -> Result<DVect
                     return Err(CapabilityError::MissingEffortLimit { joint: b.joint.name.clone(), value: e });
                 }
             }
-            Ok(DVector::from_iterator(model.nq(), model.bodies().iter().map(|b| b.joint.limits.effort)))
+            let limits = DVector::from_iterator(model.nq(), model.bodies().iter().map(|b| b.joint.limits.effort));
+            if let Some((index, value, largest)) = tiny_limit(limits.as_slice()) {
+                let joint = Some(model.bodies()[index].joint.name.clone());
+                return Err(CapabilityError::TorqueLimitTooSmall { index, joint, value, largest, from_model: true });
+            }
+            Ok(limits)
         }
     }
 }

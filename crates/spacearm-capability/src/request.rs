@@ -114,7 +114,8 @@ impl CapabilityRequest {
     }
 
     /// Checks the request against `model`: the frame exists, the torque limits (one finite,
-    /// positive limit per joint, or effort limits in the model), and `qd` (one finite entry per
+    /// positive limit per joint, or effort limits in the model, each at least
+    /// [`crate::TORQUE_LIMIT_RTOL`] times the largest), and `qd` (one finite entry per
     /// joint, and only where it applies). Errors name the field: `torque_limits`, `qd`, or the
     /// joint without an effort limit.
     pub fn validate(&self, model: &Model) -> Result<()> {

@@ -25,7 +25,8 @@ pub struct ImeTerms {
     /// rows of `[0, 0, −9.81, 0, 0, 0]`. Acts on the payload only (the arm's own weight is in
     /// `bias`). The paper's `g` is `−a_grav`.
     pub gravity: DVector<f64>,
-    /// Symmetric torque limits `τᵢ^lim` (N; each finite and > 0), `|τᵢ| ≤ τᵢ^lim` (Eq. 14).
+    /// Symmetric torque limits `τᵢ^lim` (N·m or N; each finite, > 0 and at least
+    /// [`crate::TORQUE_LIMIT_RTOL`] times the largest), `|τᵢ| ≤ τᵢ^lim` (Eq. 14).
     pub torque_limits: DVector<f64>,
 }
 

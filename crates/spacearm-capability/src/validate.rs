@@ -45,11 +45,15 @@ pub(crate) fn finite_vector(argument: &'static str, v: &DVector<f64>) -> Result<
     }
 }
 
-/// Checks `τ^lim` (length `n`, each finite and > 0; docs/theory.md §2.1, Eq. 14).
+/// Checks `τ^lim` (length `n`, each finite and > 0; docs/theory.md §2.1, Eq. 14), and each at
+/// least [`crate::TORQUE_LIMIT_RTOL`] times the largest.
 pub(crate) fn torque_limits(limits: &DVector<f64>, n: usize) -> Result<()> {
     vector_len("torque_limits", limits, n, "one per joint")?;
-    match limits.iter().position(|&t| !(t.is_finite() && t > 0.0)) {
-        Some(joint) => Err(CapabilityError::TorqueLimit { joint, value: limits[joint] }),
+    if let Some(joint) = limits.iter().position(|&t| !(t.is_finite() && t > 0.0)) {
+        return Err(CapabilityError::TorqueLimit { joint, value: limits[joint] });
+    }
+    match crate::model_task::tiny_limit(limits.as_slice()) {
+        Some((index, value, largest)) => Err(CapabilityError::TorqueLimitTooSmall { index, joint: None, value, largest, from_model: false }),
         None => Ok(()),
     }
 }

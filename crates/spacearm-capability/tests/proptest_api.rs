@@ -210,7 +210,7 @@ proptest! {
         };
         let data = model.data();
         // Up to 3 postures (12 / nq of them), sometimes one entry too many.
-        let k = if nq == 0 { 0 } else { (12 / nq).min(3) };
+        let k = 12usize.checked_div(nq).unwrap_or(0).min(3);
         let qs: Vec<f64> = qs[..k * nq + extra.min(qs.len() - k * nq)].to_vec();
         match ws.evaluate_batch(&model, &data, &qs) {
             Ok(results) => {
@@ -284,8 +284,7 @@ fn every_set_variant_and_axis_subset() {
                 }
                 if floating && lengths.len() == 2 {
                     compared += 1;
-                    for k in 0..m {
-                        let (paper, optimal) = (lengths[0][k], lengths[1][k]);
+                    for (k, (&paper, &optimal)) in lengths[0].iter().zip(&lengths[1]).enumerate() {
                         assert!(optimal >= paper * (1.0 - 1e-9), "{} mask {mask:#b} axis {k}: torque-optimal {optimal} < paper {paper}", set.name());
                     }
                 }

@@ -94,6 +94,10 @@ pub(crate) fn capability_error(e: CapabilityError) -> PyErr {
         CapabilityError::GivenTorqueLimit { index, joint, value } => {
             value_error("torque_limits", format!("entry [{index}] (joint '{joint}') is {value}; limits must be finite and > 0"))
         }
+        // A positive limit below TORQUE_LIMIT_RTOL times the largest: the Rust message names
+        // `torque_limits[i]` and the joint (ValueError), or the joint's effort limit in the model
+        // (`from_model`: spacearm.ModelError, pass torque_limits); the same for ime, dme, mfe.
+        e @ CapabilityError::TorqueLimitTooSmall { .. } => kind_error(e.kind(), e.to_string()),
         other => kind_error(other.kind(), other.to_string()),
     }
 }
