@@ -610,6 +610,16 @@ fn bad_requests_are_refused_by_name() {
         SA_ERR_ARGUMENT,
         "torque_limits[2] (joint 'joint3') is 0",
     );
+    // One rule for tiny limits (issue 13 item 7): below 1e-6 times the largest, every set and base.
+    for (m, d) in [(fm, fd), (xm, xd)] {
+        for set in [SA_SET_IME, SA_SET_DME, SA_SET_MFE] {
+            for tiny in [1e-10, 1e-12] {
+                let payload = (set == SA_SET_IME).then_some(payload);
+                let case = Case { limits: Some(vec![100.0, 100.0, tiny, 100.0, 100.0, 100.0, 100.0]), ..Case::new(set, frame, lin, payload) };
+                expect(run(m, d, &case, &q), SA_ERR_ARGUMENT, &format!("torque_limits[2] (joint 'joint3') is {tiny:e}, below 1e-6 times"));
+            }
+        }
+    }
     // qd: only on a fixed base, not for the MFE, nq finite entries.
     let qd = vec![0.1; 7];
     expect(run(fm, fd, &with(&|c| c.qd = Some(qd.clone())), &q), SA_ERR_ARGUMENT, "qd");
