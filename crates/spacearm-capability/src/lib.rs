@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! Torque-limited capability sets of a manipulator carrying a payload: the Impedance Matching
 //! Ellipsoid (IME) of Kurazume & Hasegawa, and its two limits, the Dynamic Manipulability
 //! Ellipsoid (DME) and the Manipulating-Force Ellipsoid (MFE). Equation numbers (Eq. n) are the

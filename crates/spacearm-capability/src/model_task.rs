@@ -22,8 +22,14 @@ pub enum TorqueLimits {
 /// What the capability is asked about: a frame of the model, task axes, torque limits.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Task {
+    /// The hand frame: its origin is the point where the wrench (N, N·m) or the acceleration
+    /// (m/s², rad/s²) is taken, in world axes (docs/theory.md §0). An id past the model's
+    /// frames is refused ([`CapabilityError::Dynamics`] with `BadFrameId`).
     pub frame: FrameId,
+    /// The task rows `M ≤ 6` of `[vx vy vz wx wy wz]`: the dimension and the order of every
+    /// ellipsoid's coordinates.
     pub axes: TaskAxes,
+    /// `τ^lim`, from the model or given (see [`TorqueLimits`] and [`TORQUE_LIMIT_RTOL`]).
     pub torque_limits: TorqueLimits,
 }
 
@@ -32,10 +38,13 @@ impl Task {
     pub fn new(frame: FrameId) -> Self {
         Task { frame, axes: TaskAxes::ALL, torque_limits: TorqueLimits::FromModel }
     }
+    /// Sets the task axes (builder style).
     pub fn axes(mut self, axes: TaskAxes) -> Self {
         self.axes = axes;
         self
     }
+    /// Sets where the torque limits come from (builder style); checked when the task is used
+    /// ([`crate::CapabilityRequest::validate`]).
     pub fn torque_limits(mut self, limits: TorqueLimits) -> Self {
         self.torque_limits = limits;
         self
