@@ -59,7 +59,13 @@ enum Draw {
 }
 
 fn draw() -> impl Strategy<Value = Draw> {
-    prop_oneof![12 => floats(6).prop_map(Draw::Fit), 1 => Just(Draw::Empty), 1 => floats(6).prop_map(Draw::Long)]
+    // Sometimes every entry scaled up: finite inputs whose products overflow.
+    let scale = prop_oneof![12 => Just(1.0), 1 => Just(1e10), 1 => Just(1e155)];
+    prop_oneof![
+        12 => (floats(6), scale).prop_map(|(v, s)| Draw::Fit(v.into_iter().map(|x| x * s).collect())),
+        1 => Just(Draw::Empty),
+        1 => floats(6).prop_map(Draw::Long),
+    ]
 }
 
 fn fit(d: &Draw, n: usize) -> Vec<f64> {

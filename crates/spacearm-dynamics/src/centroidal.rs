@@ -46,6 +46,7 @@ pub fn centroidal<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'
     crba(model, data, q)?;
     let locked = fill_locked(data)?;
     fill_momentum_matrix(data, &locked.com);
+    crate::error::check_result_slice("A_g", data.centroidal.a_g.as_slice())?;
     Ok(&data.centroidal)
 }
 

@@ -389,7 +389,7 @@ fn fill_terms(model: &Model, data: &mut Data, q: &[f64], frame: FrameId, with_ce
     ff.r_h = Matrix6::identity();
     ff.r_h.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-r_gh));
     ff.k = locked.at_point(&hand_rel);
-    Ok(())
+    crate::error::check_result("K", ff.k.iter())
 }
 
 /// The `H*` factor, `H*⁻¹J*ᵀ` (in `s`) and `Λ*⁻¹ = J* H*⁻¹ J*ᵀ` for `Q*` (Eq. 35), or the

@@ -20,6 +20,8 @@ pub struct LockedInertia {
 
 impl LockedInertia {
     /// From `H_b` (base frame at the base origin) and the base pose (`rot`, `trans` in the world).
+    /// Errors when the robot has no mass, or when the CoM or `I_g` overflow (a body ~1e154 m
+    /// from the base: [`DynamicsError::NonFiniteResult`]).
     pub fn from_base_block(hb: &Matrix6<f64>, rot: &Matrix3<f64>, trans: &Vector3<f64>) -> Result<Self, DynamicsError> {
         let w = (hb[(0, 0)] + hb[(1, 1)] + hb[(2, 2)]) / 3.0;
         if !(w > 0.0 && w.is_finite()) {
@@ -32,7 +34,10 @@ impl LockedInertia {
         let i_o = hb.fixed_view::<3, 3>(3, 3);
         let i_c = i_o + cx * cx * w;
         let i_g = rot * i_c * rot.transpose();
-        Ok(LockedInertia { total_mass: w, com: trans + rot * c, inertia: (i_g + i_g.transpose()) * 0.5 })
+        let locked = LockedInertia { total_mass: w, com: trans + rot * c, inertia: (i_g + i_g.transpose()) * 0.5 };
+        crate::error::check_result("the locked robot's CoM", locked.com.iter())?;
+        crate::error::check_result("the locked robot's inertia I_g", locked.inertia.iter())?;
+        Ok(locked)
     }
 
     /// `M_c = diag(w I₃, I_g)` (§4.1).

@@ -55,7 +55,13 @@ enum Draw {
 }
 
 fn draw() -> impl Strategy<Value = Draw> {
-    prop_oneof![12 => floats(6).prop_map(Draw::Fit), 1 => Just(Draw::Empty), 1 => floats(6).prop_map(Draw::Long)]
+    // Sometimes every entry scaled up: finite inputs whose products overflow.
+    let scale = prop_oneof![12 => Just(1.0), 1 => Just(1e10), 1 => Just(1e155)];
+    prop_oneof![
+        12 => (floats(6), scale).prop_map(|(v, s)| Draw::Fit(v.into_iter().map(|x| x * s).collect())),
+        1 => Just(Draw::Empty),
+        1 => floats(6).prop_map(Draw::Long),
+    ]
 }
 
 /// `d` as a slice for `n` entries: `n` of them, none, or `n + 1`.
@@ -310,4 +316,31 @@ fn operational_space_inertia_without_joints_is_a_rank_error() {
     assert!(matches!(e, DynamicsError::NotPositiveDefinite { what: "J M⁻¹ Jᵀ", pivot: 0, .. }), "{e}");
     let mut scratch = [0.0; 6];
     assert_eq!(opspace::lambda_from_g(&[], 0, 3, &mut scratch, 1e-10), Err(opspace::LambdaError::Rank { rank: 0, smallest: 0.0 }));
+}
+
+/// Found by `inverse_and_forward_dynamics_never_panic` and `free_flying_never_panics`: a
+/// prismatic joint at 1e154 m (finite) made the locked inertia `I_g = Σ mᵢ r̃ᵢᵀ r̃ᵢ` overflow, and
+/// `centroidal` returned it as `Ok` with `+∞` entries, `free_flying_terms` a `K` of `+∞` and
+/// `s_matrix` NaN. The overflow is now a `NonFiniteResult` error at its source (the locked
+/// inertia, `K`, `A_g`).
+#[test]
+fn an_overflowing_locked_inertia_is_an_error_not_infinity() {
+    // The minimal failing draws: a one-joint tree and a four-joint tree.
+    for (seed, n, q) in [(816, 1, -1.3965105632269113e154), (983, 4, 8.949323022252229e154)] {
+        let model = model_of(seed, n, true);
+        let mut data = model.data();
+        let mut qs = vec![0.0; n];
+        qs[0] = q;
+        match centroidal(&model, &mut data, &qs) {
+            Ok(c) => assert_finite("centroidal", c.m_c.iter().chain(c.a_g.iter())),
+            Err(e) => assert!(matches!(e, DynamicsError::NonFiniteResult { .. }), "{e}"),
+        }
+        match free_flying_terms(&model, &mut data, &qs, FrameId(0)) {
+            Ok(t) => assert_finite("K", t.k.iter()),
+            Err(e) => assert!(matches!(e, DynamicsError::NonFiniteResult { .. }), "{e}"),
+        }
+        // At an ordinary posture both are fine.
+        assert!(centroidal(&model, &mut data, &vec![0.5; n]).is_ok());
+        assert!(free_flying_terms(&model, &mut data, &vec![0.5; n], FrameId(0)).is_ok());
+    }
 }
