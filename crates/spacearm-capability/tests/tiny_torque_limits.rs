@@ -7,8 +7,8 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use spacearm_capability::{
-    CapabilityError, CapabilityRequest, CapabilitySet, CapabilityWorkspace, Ellipsoid, ImeTerms, ImeVariant, PayloadInertia, Task, TaskAxes, TorqueLimits,
-    TORQUE_LIMIT_RTOL, dme, ime, mfe,
+    CapabilityError, CapabilityRequest, CapabilitySet, CapabilityWorkspace, Ellipsoid, ImeTerms, ImeVariant, PayloadInertia, TORQUE_LIMIT_RTOL, Task, TaskAxes,
+    TorqueLimits, dme, ime, mfe,
 };
 use spacearm_dynamics::{ModelData, Payload};
 use spacearm_model::{Base, ErrorKind, FrameId, Model};

@@ -67,8 +67,8 @@ fn kind() -> impl Strategy<Value = JointSpecKind> {
 }
 
 fn inertial() -> impl Strategy<Value = Option<InertialSpec>> {
-    let spec = (arr3(), arr3(), mostly(), [mostly(), mostly(), mostly(), mostly(), mostly(), mostly()], prop_oneof![12 => Just(true), 1 => Just(false)]).prop_map(
-        |(xyz, rpy, mass, i, physical)| {
+    let spec = (arr3(), arr3(), mostly(), [mostly(), mostly(), mostly(), mostly(), mostly(), mostly()], prop_oneof![12 => Just(true), 1 => Just(false)])
+        .prop_map(|(xyz, rpy, mass, i, physical)| {
             // Half of them physical (diagonal, triangle inequality), so that builds succeed often.
             let inertia = if physical {
                 let (a, b) = (i[0].abs() + 0.1, i[3].abs() + 0.1);
@@ -77,8 +77,7 @@ fn inertial() -> impl Strategy<Value = Option<InertialSpec>> {
                 i
             };
             InertialSpec { origin: Placement::new(xyz, rpy), mass: if physical { mass.abs() * 5.0 } else { mass }, inertia }
-        },
-    );
+        });
     prop_oneof![1 => Just(None), 4 => spec.prop_map(Some)]
 }
 
