@@ -185,8 +185,20 @@ proptest! {
             let _ = data.set_base_pose([p[0], p[1], p[2]], [quat[0], quat[1], quat[2], quat[3]]);
         }
         let m = axes.dim();
-        match ws.evaluate(&model, &mut data, &fit(&q, nq)) {
+        let q = fit(&q, nq);
+        match ws.evaluate(&model, &mut data, &q) {
             Ok(e) => check_ellipsoid(e, m),
+            Err(e) => check_error(&e),
+        }
+        // Switching the request (same task, another set and variant) gives what a new workspace gives.
+        let other = CapabilityRequest { set: [CapabilitySet::Dme, CapabilitySet::Mfe, request.set][usize::from(payload_kind % 3)], qd: None, ..request.clone() }
+            .variant(if torque_optimal { ImeVariant::Paper } else { ImeVariant::TorqueOptimal });
+        match ws.set_request(&model, other.clone()) {
+            Ok(()) => {
+                let switched = ws.evaluate(&model, &mut data, &q).cloned();
+                let fresh = CapabilityWorkspace::new(&model, &other).and_then(|mut w| w.evaluate(&model, &mut data.clone(), &q).cloned());
+                prop_assert_eq!(format!("{switched:?}"), format!("{fresh:?}"));
+            }
             Err(e) => check_error(&e),
         }
     }
