@@ -117,6 +117,22 @@ fn check_ellipsoid(e: &Ellipsoid, m: usize) {
         d[k] = 1.0;
         let l = e.length_along(&d).expect("a unit direction");
         assert!(!l.is_nan() && l >= 0.0, "length along axis {k}: {l}");
+        let reach = e.reach_along(&d).expect("a unit direction").value();
+        assert!(!reach.is_nan() && reach >= 0.0, "reach along axis {k}: {reach}");
+        assert!(e.contains(&(d * 1e-300)).is_ok());
+    }
+    let v = e.volume();
+    assert!(!v.is_nan() && v >= 0.0, "volume {v}");
+    // Hostile queries are errors, not panics or NaN.
+    for bad in [DVector::zeros(m), DVector::from_element(m, f64::NAN), DVector::zeros(m + 1)] {
+        assert!(e.length_along(&bad).is_err() && e.reach_along(&bad).is_err());
+    }
+    assert!(e.contains(&DVector::from_element(m, f64::INFINITY)).is_err());
+    for coords in [vec![0], (0..m).collect(), vec![m], vec![0, 0]] {
+        match e.section(&coords) {
+            Ok(sec) => assert!(sec.semi_axes().iter().all(|x| !x.is_nan() && *x >= 0.0), "section {coords:?}: {:?}", sec.semi_axes()),
+            Err(err) => check_error(&err),
+        }
     }
 }
 

@@ -182,7 +182,8 @@ proptest! {
     }
 
     /// `rnea(q, v, aba(q, v, τ)) = τ` on ordinary draws (every link of a random tree has mass,
-    /// so `M` is positive definite and moderately conditioned).
+    /// so `M` is positive definite and moderately conditioned), and `aba` unchanged by a
+    /// translation of a floating base to orbit coordinates.
     #[test]
     fn aba_inverts_rnea(
         seed in 0u64..1000, n in 0usize..6, floating in any::<bool>(),
@@ -199,6 +200,15 @@ proptest! {
         let scale = 1.0 + m_scale * qdd.amax();
         for k in 0..nv {
             prop_assert!((back[k] - tau[k]).abs() <= 1e-9 * scale, "entry {}: rnea(aba(τ)) = {} vs τ = {}", k, back[k], tau[k]);
+        }
+        // The same system translated to the GEO radius (a floating base; the base frame's
+        // quantities do not depend on where it is).
+        if floating {
+            data.set_base_pose([4.2164e7, -1.0e6, 3.0e5], [0.0, 0.0, 0.0, 1.0]).unwrap();
+            let far = aba(&model, &mut data, q, v, tau).expect("aba in orbit coordinates");
+            for k in 0..nv {
+                prop_assert!((far[k] - qdd[k]).abs() <= 1e-9 * (1.0 + qdd.amax()), "entry {}: {} in orbit vs {}", k, far[k], qdd[k]);
+            }
         }
     }
 
@@ -273,7 +283,7 @@ proptest! {
     fn a_short_simulation_never_panics(
         seed in 0u64..1000, n in 0usize..4, floating in any::<bool>(), dt in prop_oneof![4 => Just(0.01), 1 => hostile()],
         q in draw(), qd in draw(), twist in floats(6), p in floats(3), tau in floats(4), steps in 0usize..4, every in 1usize..3,
-        with_payload in any::<bool>(), pick in 0usize..16, release in proptest::option::of(hostile()),
+        with_payload in any::<bool>(), pick in 0usize..16, release in proptest::option::of(hostile()), orbit in any::<bool>(),
     ) {
         let model = model_of(seed, n, floating);
         let nq = model.nq();
@@ -281,7 +291,8 @@ proptest! {
         state.q = fit(&q, nq).into();
         state.qd = fit(&qd, nq).into();
         state.base_twist = Vector6::from_column_slice(&twist);
-        state.base_position = Vector3::from_column_slice(&p);
+        // Sometimes in orbit coordinates (LEO radius, m).
+        state.base_position = Vector3::from_column_slice(&p) * if orbit { 7.0e6 } else { 1.0 };
         let sim = if with_payload {
             let frame = frame_of(&model, pick);
             Simulator::with_payload(&model, dt, &state, frame, &Payload::point_mass(1.0).unwrap(), release)
