@@ -141,6 +141,9 @@ impl PostureObjective {
                 let t = Task::new(task.frame).torque_limits(TorqueLimits::Given(task.limits.clone()));
                 match ime_at(model, data, q, &t, &task.payload, ImeVariant::Paper) {
                     Ok(e) => Ok(-e.length_along(&DVector::from_vec(vec![d[0], d[1], d[2], 0.0, 0.0, 0.0]))?),
+                    // Torque limits the IME refuses at every posture (below TORQUE_LIMIT_RTOL
+                    // times the largest): the caller's input, not an undefined posture.
+                    Err(e @ spacearm_capability::CapabilityError::TorqueLimitTooSmall { .. }) => Err(e.into()),
                     Err(_) => Ok(f64::INFINITY),
                 }
             }

@@ -174,3 +174,25 @@ fn random_starts_lie_within_the_bounds() {
         assert!(q.iter().zip(lb.iter().zip(&ub)).all(|(x, (l, u))| l <= x && x <= u));
     }
 }
+
+/// Issue 13 item 7: the IME-length objective applies the capability sets' rule for tiny torque
+/// limits (below `TORQUE_LIMIT_RTOL` = 1e-6 times the largest) — an error naming
+/// `torque_limits[i]` and the joint, not a posture where the objective is undefined (`+∞`).
+#[test]
+fn the_ime_length_objective_refuses_a_tiny_torque_limit() {
+    use spacearm_optimize::{Capture, CaptureObjective, Deceleration, optimize_capture};
+    let (model, hand) = sat7_with_hand(Base::Floating);
+    let mut limits = vec![100.0; 7];
+    limits[1] = 1e-10;
+    let capture = Capture {
+        frame: hand,
+        target: Payload::point_mass(5.0).unwrap(),
+        grasp: HandPose { position: [1.0, 0.2, 0.3], orientation: None, tolerance: 1e-3 },
+        approach: [1.0, 0.0, 0.0],
+        deceleration: Deceleration::Accel(0.5),
+    };
+    let opts = Options { limits: Some(limits), ..options(1, None) };
+    let e = optimize_capture(&model, &capture, CaptureObjective::ImeLength, &opts, None).unwrap_err();
+    assert!(e.to_string().contains("torque_limits[1] (joint 'joint2') is 1e-10"), "{e}");
+    assert_eq!(e.kind(), ErrorKind::InvalidInput);
+}
