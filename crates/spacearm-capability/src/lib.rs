@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! Torque-limited capability sets of a manipulator carrying a payload: the Impedance Matching
 //! Ellipsoid (IME) of Kurazume & Hasegawa, and its two limits, the Dynamic Manipulability
 //! Ellipsoid (DME) and the Manipulating-Force Ellipsoid (MFE). Equation numbers (Eq. n) are the
@@ -116,7 +117,7 @@ pub use ellipsoid::{Ellipsoid, Reach, UNBOUNDED_RTOL};
 pub use error::{CapabilityError, Result};
 pub use ime::{ime, impedance_index, q_matrix};
 pub use mfe::mfe;
-pub use model_task::{Task, TorqueLimits};
+pub use model_task::{TORQUE_LIMIT_RTOL, Task, TorqueLimits};
 pub use operational_space::SINGULAR_JACOBIAN_RTOL;
 pub use payload_axes::effective_payload_on_axes_into;
 pub use request::{CapabilityRequest, CapabilitySet};
