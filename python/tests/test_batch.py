@@ -174,7 +174,9 @@ def test_ctrl_c_interrupts_a_long_batch():
     import sys
 
     code = (
-        "import numpy as np, spacearm, sys\n"
+        "import numpy as np, signal, spacearm, sys\n"
+        # Inherited from a background job, SIGINT may be ignored: Python's handler, explicitly.
+        "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
         "r = spacearm.Robot.builtin('sat7')\n"
         "qs = np.random.default_rng(0).uniform(-2, 2, (3_000_000, 7))\n"
         "print('ready', flush=True)\n"

@@ -53,9 +53,9 @@ def snapshot(robot, q, v, a, tau, p, quat):
         "hand rotation": rt @ x[:3, :3],
         "hand position": rt @ (x[:3, 3] - p),
         "center_of_mass": rt @ (robot.center_of_mass(q) - p),
-        "J*": block2(rt) @ ff.j_star,
-        "H*": ff.h_star,
-        "K": block2(rt) @ ff.k @ block2(rt).T,
+        "J*": block2(rt) @ ff.J_star,
+        "H*": ff.H_star,
+        "K": block2(rt) @ ff.K @ block2(rt).T,
     }
 
 

@@ -152,7 +152,10 @@ def capture_call(robot, **kw):
 
 # The same two calls, as source for a child process (sat7 as `r`, the callback as `cb`).
 CHILD_PRELUDE = """\
-import sys, time
+import signal, sys, time
+# A child started from a shell's background job inherits SIGINT ignored, and Python then keeps
+# it ignored: install Python's own handler so Ctrl-C means KeyboardInterrupt here.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 import numpy as np
 import spacearm
 r = spacearm.Robot.builtin('sat7')
