@@ -3,6 +3,13 @@
 //! same problems by clarabel, for comparison), `local/sat7` one local SQP from a generic posture,
 //! `multistart32/sat7` 32 starts (screened, the default), `multistart32_unscreened/sat7` without
 //! screening.
+//!
+//! The per-posture benches (`inner/*`, `inner_clarabel/*`, `problem/sat7`) cycle through the
+//! `spacearm_testutil::States::bench` set (1024 seeded random postures within the joint limits),
+//! one per iteration: the torque problem of every posture is built before timing, and the postures
+//! where building it or the timed solve fails (singular `J*`, infeasible torque limits) are counted
+//! (printed) and removed first, per bench. `local/*` and `multistart*` are whole optimizations, not
+//! per-posture calls: they keep their fixed start and seed.
 
 use std::hint::black_box;
 
@@ -13,6 +20,7 @@ use spacearm::optimize::{
 };
 use spacearm::prelude::*;
 use spacearm::studies::release::{ACCEL, payload_in_hand};
+use spacearm_testutil::States;
 
 const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/models/sat7.urdf");
 
@@ -22,12 +30,30 @@ fn bench(c: &mut Criterion) {
     let hand = model.frame_id("hand").unwrap();
     let task = HandTask::new(&model, hand, payload_in_hand(100.0).unwrap(), ACCEL).unwrap();
     let q = [0.3, -1.0, 0.2, 1.0, 0.1, 0.5, 0.0];
-    let p = torque_problem(&model, &mut data, &q, &task).unwrap();
-    c.bench_function("inner/sat7_sum_abs", |b| b.iter(|| solve(black_box(&p), TorqueCost::SumAbs).unwrap().cost));
-    c.bench_function("inner/sat7_max_ratio", |b| b.iter(|| solve(black_box(&p), TorqueCost::MaxRatio).unwrap().cost));
-    c.bench_function("inner/sat7_weighted_squares", |b| b.iter(|| solve(black_box(&p), TorqueCost::WeightedSquares).unwrap().cost));
-    c.bench_function("inner_clarabel/sat7_sum_abs", |b| b.iter(|| solve_clarabel(black_box(&p), TorqueCost::SumAbs).unwrap().cost));
-    c.bench_function("problem/sat7", |b| b.iter(|| torque_problem(&model, &mut data, black_box(&q), &task).unwrap().tau0[0]));
+    let mut states = States::bench(&model);
+    let dropped = states.retain(|q, _, _| torque_problem(&model, &mut data, q, &task).is_ok());
+    eprintln!("problem/sat7: {} states, {dropped} failing excluded", states.len());
+    let problems: Vec<_> = (0..states.len()).map(|i| torque_problem(&model, &mut data, states.q(i), &task).unwrap()).collect();
+    for (id, cost, clarabel) in [
+        ("inner/sat7_sum_abs", TorqueCost::SumAbs, false),
+        ("inner/sat7_max_ratio", TorqueCost::MaxRatio, false),
+        ("inner/sat7_weighted_squares", TorqueCost::WeightedSquares, false),
+        ("inner_clarabel/sat7_sum_abs", TorqueCost::SumAbs, true),
+    ] {
+        let run = |p| if clarabel { solve_clarabel(p, cost) } else { solve(p, cost) };
+        let ok: Vec<_> = problems.iter().filter(|p| run(p).is_ok()).collect();
+        eprintln!("{id}: {} states, {} failing excluded", ok.len(), problems.len() - ok.len());
+        let mut j = 0;
+        c.bench_function(id, |b| {
+            b.iter(|| {
+                let p = ok[j];
+                j = if j + 1 == ok.len() { 0 } else { j + 1 };
+                run(black_box(p)).unwrap().cost
+            })
+        });
+    }
+    let mut k = states.cycle();
+    c.bench_function("problem/sat7", |b| b.iter(|| torque_problem(&model, &mut data, black_box(states.q(k.next())), &task).unwrap().tau0[0]));
 
     let constraints = Constraints::default();
     let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };

@@ -3,8 +3,13 @@
 //! for the fixed-base path), plus the parallel batch:
 //! `cargo bench -p spacearm-capability --bench front_door`.
 //!
-//! `front_door/kernel/*` is the `ime_workspace` bench of `free_flying_ime.rs` (same posture,
+//! `front_door/kernel/*` is the `ime_workspace` bench of `free_flying_ime.rs` (same states,
 //! payload and task) under another name, so the two rows of one run compare directly.
+//!
+//! Every single-posture bench cycles through the `spacearm_testutil::States::bench` set (1024
+//! seeded random postures within the joint limits), one per iteration; the postures where a call
+//! fails (a singular `J*` or Jacobian) are counted (printed) and removed before timing, per bench.
+//! The batch takes 4096 random postures of another seed.
 
 use std::hint::black_box;
 
@@ -13,18 +18,29 @@ use nalgebra::{Matrix3, Vector3};
 use spacearm_capability::{BatchOptions, CapabilityRequest, CapabilityWorkspace, EllipsoidBatch, ImeVariant, ImeWorkspace, Task, TaskAxes, TorqueLimits};
 use spacearm_dynamics::{ModelData, Payload};
 use spacearm_model::{Base, Model};
+use spacearm_testutil::States;
+
+/// The states of `s` where `ok(q)` holds, the others counted and reported.
+fn passing(name: &str, s: &States, mut ok: impl FnMut(&[f64]) -> bool) -> States {
+    let mut kept = s.clone();
+    let dropped = kept.retain(|q, _, _| ok(q));
+    eprintln!("{name}: {} states, {dropped} failing (singular) excluded", kept.len());
+    kept
+}
 
 fn bench(c: &mut Criterion) {
     let model = Model::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/models/sat7.urdf"), Base::Floating).unwrap();
     let hand = model.frame_id("hand").unwrap();
     let mut data = model.data();
-    let q = [0.1, -0.9, 0.7, 1.1, -0.3, 0.5, 0.2];
+    let s = States::bench(&model);
     let payload = Payload::new(100.0, Vector3::new(0.0, 0.0, 0.25), Matrix3::identity() * 10.4).unwrap();
     for (axes, name) in [(TaskAxes::ALL, "6d"), (TaskAxes::LINEAR, "3d")] {
         let task = Task::new(hand).axes(axes);
         let mut kernel = ImeWorkspace::new(&model, &task).unwrap();
+        let ok = passing(&format!("front_door/kernel/ime_{name}"), &s, |q| kernel.ime(&model, &mut data, q, &payload, ImeVariant::Paper).is_ok());
+        let mut k = ok.cycle();
         c.bench_function(&format!("front_door/kernel/ime_{name}"), |b| {
-            b.iter(|| kernel.ime(&model, &mut data, black_box(&q), &payload, ImeVariant::Paper).unwrap().semi_axes()[0])
+            b.iter(|| kernel.ime(&model, &mut data, black_box(ok.q(k.next())), &payload, ImeVariant::Paper).unwrap().semi_axes()[0])
         });
         for (request, set) in [
             (CapabilityRequest::ime(task.clone(), payload), "ime"),
@@ -32,15 +48,17 @@ fn bench(c: &mut Criterion) {
             (CapabilityRequest::dme(task.clone()), "dme"),
         ] {
             let mut ws = CapabilityWorkspace::new(&model, &request).unwrap();
-            c.bench_function(&format!("front_door/free_flying/{set}_{name}"), |b| {
-                b.iter(|| ws.evaluate(&model, &mut data, black_box(&q)).unwrap().semi_axes()[0])
-            });
+            let id = format!("front_door/free_flying/{set}_{name}");
+            let ok = passing(&id, &s, |q| ws.evaluate(&model, &mut data, q).is_ok());
+            let mut k = ok.cycle();
+            c.bench_function(&id, |b| b.iter(|| ws.evaluate(&model, &mut data, black_box(ok.q(k.next()))).unwrap().semi_axes()[0]));
         }
     }
 
     // The batch: 4096 postures, every core.
     let k = 4096;
-    let qs: Vec<f64> = (0..k * 7).map(|i| ((i as f64) * 0.618_033_988_75).sin() * 2.5).collect();
+    let batch = States::random(&model, k, 4096);
+    let qs: Vec<f64> = (0..k).flat_map(|i| batch.q(i).iter().copied()).collect();
     let ws = CapabilityWorkspace::new(&model, &CapabilityRequest::ime(Task::new(hand), payload)).unwrap();
     let mut out = EllipsoidBatch::default();
     let mut group = c.benchmark_group("front_door/batch");
@@ -59,7 +77,9 @@ fn bench(c: &mut Criterion) {
     let mut arm_data = arm.data();
     let task = Task::new(arm_hand).axes(TaskAxes::LINEAR).torque_limits(TorqueLimits::FromModel);
     let mut ws = CapabilityWorkspace::new(&arm, &CapabilityRequest::ime(task, payload)).unwrap();
-    c.bench_function("front_door/fixed/ime_3d", |b| b.iter(|| ws.evaluate(&arm, &mut arm_data, black_box(&q)).unwrap().semi_axes()[0]));
+    let ok = passing("front_door/fixed/ime_3d", &States::bench(&arm), |q| ws.evaluate(&arm, &mut arm_data, q).is_ok());
+    let mut k = ok.cycle();
+    c.bench_function("front_door/fixed/ime_3d", |b| b.iter(|| ws.evaluate(&arm, &mut arm_data, black_box(ok.q(k.next()))).unwrap().semi_axes()[0]));
 }
 
 criterion_group!(benches, bench);

@@ -3,7 +3,8 @@
 //! The helpers the tests of the spacearm crates share, in one copy: a seeded SplitMix64 [`Rng`],
 //! the seeded random-tree generators ([`random_tree`], [`random_tree_description`]), small
 //! hand-built and shipped models ([`planar_2r`], [`sat7`]), hand-written rotations
-//! ([`rpy_matrix`]) and a [`CountingAllocator`] with [`count`].
+//! ([`rpy_matrix`]), a [`CountingAllocator`] with [`count`], and the seeded random robot
+//! [`States`] every benchmark cycles through.
 //!
 //! A dev-dependency only (`publish = false`): it depends on `spacearm-model` and nothing else of
 //! the workspace, and none of the crates depends on it outside `[dev-dependencies]`. Nothing
@@ -22,10 +23,12 @@ pub mod alloc;
 pub mod models;
 pub mod rng;
 pub mod rotations;
+pub mod states;
 pub mod trees;
 
 pub use alloc::{CountingAllocator, allocations, count, heap_bytes_of};
 pub use models::{SAT7_URDF, planar_2r, sat7, sat7_with_hand};
 pub use rng::Rng;
 pub use rotations::{rot_x, rot_y, rot_z, rpy_matrix};
+pub use states::{BENCH_STATES, Cycle, States};
 pub use trees::{random_inertial, random_tree, random_tree_description};
