@@ -48,9 +48,11 @@ fn bench(c: &mut Criterion) {
     let payload = spacearm::dynamics::Payload::new(100.0, nalgebra::Vector3::zeros(), nalgebra::Matrix3::identity() * 100.0).unwrap();
     let rest = [0.0; 7];
     let task3 = task.clone().axes(TaskAxes::LINEAR);
-    for (id, task, variant) in
-        [("ime/arm7_fixed_6d", &task, ImeVariant::Paper), ("ime/arm7_fixed_3d", &task3, ImeVariant::Paper), ("ime_torque_optimal/arm7_fixed_3d", &task3, ImeVariant::TorqueOptimal)]
-    {
+    for (id, task, variant) in [
+        ("ime/arm7_fixed_6d", &task, ImeVariant::Paper),
+        ("ime/arm7_fixed_3d", &task3, ImeVariant::Paper),
+        ("ime_torque_optimal/arm7_fixed_3d", &task3, ImeVariant::TorqueOptimal),
+    ] {
         // Postures where the IME fails (singular Jacobian or mass matrix) are counted and removed
         // before timing: the bench times successful calls only.
         let mut ok = s.clone();

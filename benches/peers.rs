@@ -174,7 +174,11 @@ impl Ctx {
 
     /// spacearm's result of `row` on state `i`, flattened column-major, in spacearm's layout.
     fn spacearm(&mut self, floating: bool, row: Row, i: usize) -> Vec<f64> {
-        let (m, d, h, s) = if floating { (&self.float, &mut self.float_data, self.float_hand, &self.sb) } else { (&self.fixed, &mut self.fixed_data, self.fixed_hand, &self.sf) };
+        let (m, d, h, s) = if floating {
+            (&self.float, &mut self.float_data, self.float_hand, &self.sb)
+        } else {
+            (&self.fixed, &mut self.fixed_data, self.fixed_hand, &self.sf)
+        };
         match row {
             Row::Rnea => rnea(m, d, s.q(i), s.v(i), s.a(i)).unwrap().as_slice().to_vec(),
             Row::Crba => crba(m, d, s.q(i)).unwrap().as_slice().to_vec(),
@@ -287,7 +291,11 @@ impl Ctx {
                 }
             }
         } else {
-            let (m, d, h, s) = if floating { (&self.float, &mut self.float_data, self.float_hand, &self.sb) } else { (&self.fixed, &mut self.fixed_data, self.fixed_hand, &self.sf) };
+            let (m, d, h, s) = if floating {
+                (&self.float, &mut self.float_data, self.float_hand, &self.sb)
+            } else {
+                (&self.fixed, &mut self.fixed_data, self.fixed_hand, &self.sf)
+            };
             match row {
                 Row::Rnea => run!(|i| rnea(m, d, s.q(i), s.v(i), s.a(i)).unwrap()[0]),
                 Row::Crba => run!(|i| crba(m, d, s.q(i)).unwrap()[(0, 0)]),
@@ -335,7 +343,12 @@ fn main() {
             let _ = black_box(ctx.spacearm(floating, row, 1));
             let _ = black_box(ctx.dynibo(floating, row, 1));
         }
-        println!("peers: {} rows cross-checked on {CHECKED} states (worst relative difference {:.1e}) in {:.3} s; `cargo bench --bench peers` times them", ROWS.len(), worst.iter().fold(0.0f64, |m, &x| m.max(x)), t0.elapsed().as_secs_f64());
+        println!(
+            "peers: {} rows cross-checked on {CHECKED} states (worst relative difference {:.1e}) in {:.3} s; `cargo bench --bench peers` times them",
+            ROWS.len(),
+            worst.iter().fold(0.0f64, |m, &x| m.max(x)),
+            t0.elapsed().as_secs_f64()
+        );
         return;
     }
     // Calibration: passes per batch for each row and library (one warm-up pass first).
@@ -360,7 +373,11 @@ fn main() {
             }
         }
     }
-    println!("sat7 (`examples/models/sat7.urdf`), {} random states per pass, {ROUNDS} rounds × {BATCHES} interleaved batches of ≈ {:.0} ms per library and row;", ctx.sf.len(), BATCH_S * 1e3);
+    println!(
+        "sat7 (`examples/models/sat7.urdf`), {} random states per pass, {ROUNDS} rounds × {BATCHES} interleaved batches of ≈ {:.0} ms per library and row;",
+        ctx.sf.len(),
+        BATCH_S * 1e3
+    );
     println!("median ns per call over the batches; ratio = spacearm / dynibo (< 1: spacearm faster).\n");
     println!("| row | spacearm | dynibo | ratio |");
     println!("|---|---|---|---|");

@@ -69,10 +69,14 @@ fn bench(c: &mut Criterion) {
         });
         let ok = passing(&format!("mfe_workspace/{name}"), &s, |q| ws.mfe(&model, &mut data, q, ImeVariant::Paper).is_ok());
         let mut k = ok.cycle();
-        c.bench_function(&format!("mfe_workspace/{name}"), |b| b.iter(|| ws.mfe(&model, &mut data, black_box(ok.q(k.next())), ImeVariant::Paper).unwrap().semi_axes()[0]));
+        c.bench_function(&format!("mfe_workspace/{name}"), |b| {
+            b.iter(|| ws.mfe(&model, &mut data, black_box(ok.q(k.next())), ImeVariant::Paper).unwrap().semi_axes()[0])
+        });
         let ok = passing(&format!("dme_workspace/{name}"), &s, |q| ws.dme(&model, &mut data, q, ImeVariant::Paper).is_ok());
         let mut k = ok.cycle();
-        c.bench_function(&format!("dme_workspace/{name}"), |b| b.iter(|| ws.dme(&model, &mut data, black_box(ok.q(k.next())), ImeVariant::Paper).unwrap().semi_axes()[0]));
+        c.bench_function(&format!("dme_workspace/{name}"), |b| {
+            b.iter(|| ws.dme(&model, &mut data, black_box(ok.q(k.next())), ImeVariant::Paper).unwrap().semi_axes()[0])
+        });
         let ok = passing(&format!("ime_at/{name}"), &s, |q| ime_at(&model, &mut data, q, &task, &payload, ImeVariant::Paper).is_ok());
         let mut k = ok.cycle();
         c.bench_function(&format!("ime_at/{name}"), |b| {

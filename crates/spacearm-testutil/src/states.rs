@@ -59,11 +59,22 @@ impl States {
         let nv = nq + nb;
         let limits: Vec<_> = model.bodies().iter().map(|b| b.joint.limits).collect();
         let mut rng = Rng::new(seed);
-        let mut s = States { nq, nv, q: Vec::with_capacity(count * nq), v: Vec::with_capacity(count * nv), a: Vec::with_capacity(count * nv), tau: Vec::with_capacity(count * nv) };
+        let mut s = States {
+            nq,
+            nv,
+            q: Vec::with_capacity(count * nq),
+            v: Vec::with_capacity(count * nv),
+            a: Vec::with_capacity(count * nv),
+            tau: Vec::with_capacity(count * nv),
+        };
         let sym = |rng: &mut Rng, h: f64| h * rng.signed();
         for _ in 0..count {
             for l in &limits {
-                let (lo, hi) = if l.lower.is_finite() && l.upper.is_finite() && l.lower < l.upper { (l.lower, l.upper) } else { (-std::f64::consts::PI, std::f64::consts::PI) };
+                let (lo, hi) = if l.lower.is_finite() && l.upper.is_finite() && l.lower < l.upper {
+                    (l.lower, l.upper)
+                } else {
+                    (-std::f64::consts::PI, std::f64::consts::PI)
+                };
                 s.q.push(rng.range(lo, hi));
             }
             for _ in 0..nb {
