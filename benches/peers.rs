@@ -4,6 +4,7 @@
 //!
 //! ```sh
 //! cargo bench --bench peers          # the timed comparison: prints the markdown table
+//! taskset -c 1 cargo bench --bench peers   # the same pinned to one core (Linux), as issue 14 measured
 //! cargo test --bench peers           # test mode (also `cargo test --benches`): the cross-check only
 //! ```
 //!
@@ -15,7 +16,7 @@
 //! **Why no criterion.** The comparison has to be interleaved: criterion runs one bench to the
 //! end before the next, so on a shared machine a load change between two benches shows up as a
 //! speed difference between the libraries. Here every measurement is a *batch* (passes over the
-//! whole state set, about 2 ms), and for every row each of [`ROUNDS`] rounds times
+//! whole state set, about 5 ms), and for every row each of [`ROUNDS`] rounds times
 //! [`BATCHES`] batches of spacearm and of dynibo alternately (the order flips from batch to
 //! batch). The number shown is the median over the `ROUNDS × BATCHES` batches of the mean ns per
 //! call, so both columns sample the same stretch of time. The harness is `harness = false`
@@ -70,7 +71,7 @@ const ROUNDS: usize = 5;
 /// Batches of each library per row and round.
 const BATCHES: usize = 5;
 /// Target duration of one batch, seconds.
-const BATCH_S: f64 = 2e-3;
+const BATCH_S: f64 = 5e-3;
 /// States cross-checked before timing.
 const CHECKED: usize = 16;
 /// Relative tolerance of the cross-check (relative to the largest entry of the reference).
