@@ -38,6 +38,7 @@ pub const JOINT_TORQUE: f64 = 10.0;
 /// A fixed set of random states of one model, stored flat (state `i` at `i·nq..`, `i·nv..`).
 #[derive(Debug, Clone)]
 pub struct States {
+    n: usize,
     nq: usize,
     nv: usize,
     q: Vec<f64>,
@@ -60,6 +61,7 @@ impl States {
         let limits: Vec<_> = model.bodies().iter().map(|b| b.joint.limits).collect();
         let mut rng = Rng::new(seed);
         let mut s = States {
+            n: count,
             nq,
             nv,
             q: Vec::with_capacity(count * nq),
@@ -101,7 +103,7 @@ impl States {
 
     /// The number of states.
     pub fn len(&self) -> usize {
-        if self.nq == 0 { self.v.len() / self.nv.max(1) } else { self.q.len() / self.nq }
+        self.n
     }
     /// Whether the set is empty.
     pub fn is_empty(&self) -> bool {
@@ -146,6 +148,7 @@ impl States {
         self.v.truncate(out * nv);
         self.a.truncate(out * nv);
         self.tau.truncate(out * nv);
+        self.n = out;
         n - out
     }
 
