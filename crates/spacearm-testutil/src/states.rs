@@ -171,6 +171,15 @@ pub struct Cycle {
 }
 
 impl Cycle {
+    /// `0, 1, …, n − 1, 0, …` (for benches cycling through their own inputs).
+    ///
+    /// # Panics
+    ///
+    /// If `n` is zero.
+    pub fn new(n: usize) -> Self {
+        assert!(n > 0, "no states to cycle through");
+        Cycle { i: 0, n }
+    }
     /// The current index, then advances (wrapping).
     #[inline]
     #[allow(clippy::should_implement_trait)]
