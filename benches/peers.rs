@@ -8,8 +8,9 @@
 //! cargo test --bench peers           # test mode (also `cargo test --benches`): the cross-check only
 //! ```
 //!
-//! Rows: RNEA, CRBA (mass matrix), ABA (forward dynamics) and the hand's frame Jacobian, fixed and
-//! floating base: the algorithms both libraries offer with the same meaning. (dynibo's
+//! Rows: RNEA, CRBA (mass matrix), ABA (forward dynamics), the hand's frame Jacobian and the
+//! gravity torques `G(q)`, fixed and floating base, and the velocity-product torques `C(q, q̇)q̇`
+//! fixed base only: the algorithms both libraries offer with the same meaning. (dynibo's
 //! `jacobian_derivative` is the whole `J̇`, spacearm's `frame_jdot_qdot` only `J̇q̇`; neither has
 //! the other's free-flying terms `J*`, `H*` or the ellipsoids, so those are not rows.)
 //!
@@ -59,7 +60,7 @@ use std::time::Instant;
 
 use dynibo::{BaseState, FloatingRobot, Frame, LinkId, Robot, Twist};
 use nalgebra::{DMatrix, Vector3};
-use spacearm::dynamics::{aba, crba, frame_jacobian, rnea};
+use spacearm::dynamics::{aba, coriolis_torques, crba, frame_jacobian, gravity_torques, rnea};
 use spacearm::prelude::*;
 use spacearm_testutil::States;
 
@@ -83,16 +84,24 @@ enum Row {
     Crba,
     Aba,
     Jacobian,
+    /// `G(q)`.
+    Gravity,
+    /// `C(q, q̇)q̇`, fixed base only: with a floating base "zero acceleration" means `v̇ = 0` for
+    /// spacearm and `p̈ = 0` for dynibo, two different terms.
+    Coriolis,
 }
-const ROWS: [(bool, Row, &str); 8] = [
+const ROWS: [(bool, Row, &str); 11] = [
     (false, Row::Rnea, "fixed RNEA"),
     (false, Row::Crba, "fixed CRBA"),
     (false, Row::Aba, "fixed ABA"),
     (false, Row::Jacobian, "fixed Jacobian"),
+    (false, Row::Gravity, "fixed gravity G(q)"),
+    (false, Row::Coriolis, "fixed C(q,q̇)q̇"),
     (true, Row::Rnea, "floating RNEA"),
     (true, Row::Crba, "floating CRBA"),
     (true, Row::Aba, "floating ABA"),
     (true, Row::Jacobian, "floating Jacobian"),
+    (true, Row::Gravity, "floating gravity G(q)"),
 ];
 
 /// Both libraries, both bases, the states and the outputs.
@@ -185,6 +194,8 @@ impl Ctx {
             Row::Crba => crba(m, d, s.q(i)).unwrap().as_slice().to_vec(),
             Row::Aba => aba(m, d, s.q(i), s.v(i), s.tau(i)).unwrap().as_slice().to_vec(),
             Row::Jacobian => frame_jacobian(m, d, s.q(i), h).unwrap().as_slice().to_vec(),
+            Row::Gravity => gravity_torques(m, d, s.q(i)).unwrap().as_slice().to_vec(),
+            Row::Coriolis => coriolis_torques(m, d, s.q(i), s.v(i)).unwrap().as_slice().to_vec(),
         }
     }
 
@@ -202,6 +213,8 @@ impl Ctx {
                 Row::Crba => r.mass_matrix(base, q, &mut out[..nv * nv]).unwrap(),
                 Row::Aba => r.forward_dynamics(base, q, qd, s.tau(i), &[], &mut out[..nv]).unwrap(),
                 Row::Jacobian => r.jacobian(base, q, self.d_float_hand, &mut out[..6 * nv]).unwrap(),
+                Row::Gravity => r.gravity(base, q, &[], &mut out[..nv]).unwrap(),
+                Row::Coriolis => unreachable!("no floating-base C(q, ν)ν row"),
             }
         } else {
             let (s, r) = (&self.sf, &mut self.d_fixed);
@@ -212,11 +225,13 @@ impl Ctx {
                 Row::Crba => r.mass_matrix(q, &mut out[..nv * nv]).unwrap(),
                 Row::Aba => r.forward_dynamics(q, qd, s.tau(i), &[], &mut out[..nv]).unwrap(),
                 Row::Jacobian => r.jacobian(q, self.d_fixed_hand, &mut out[..6 * nv]).unwrap(),
+                Row::Gravity => r.gravity(q, &[], &mut out[..nv]).unwrap(),
+                Row::Coriolis => r.velocity_product_forces(q, qd, &mut out[..nv]).unwrap(),
             }
         }
         let o = &self.out;
         match row {
-            Row::Rnea => (0..nv).map(|r| o[p(r)]).collect(),
+            Row::Rnea | Row::Gravity | Row::Coriolis => (0..nv).map(|r| o[p(r)]).collect(),
             Row::Aba => {
                 let mut x: Vec<f64> = (0..nv).map(|r| o[p(r)]).collect();
                 if floating {
@@ -269,6 +284,11 @@ impl Ctx {
                         r.jacobian(&b[i], s.q(i), h, &mut out[..78]).unwrap();
                         out[0]
                     }),
+                    Row::Gravity => run!(|i| {
+                        r.gravity(&b[i], s.q(i), &[], &mut out[..13]).unwrap();
+                        out[0]
+                    }),
+                    Row::Coriolis => unreachable!("no floating-base C(q, ν)ν row"),
                 }
             } else {
                 let (s, r, h) = (&self.sf, &mut self.d_fixed, self.d_fixed_hand);
@@ -289,6 +309,14 @@ impl Ctx {
                         r.jacobian(s.q(i), h, &mut out[..42]).unwrap();
                         out[0]
                     }),
+                    Row::Gravity => run!(|i| {
+                        r.gravity(s.q(i), &[], &mut out[..7]).unwrap();
+                        out[0]
+                    }),
+                    Row::Coriolis => run!(|i| {
+                        r.velocity_product_forces(s.q(i), s.v(i), &mut out[..7]).unwrap();
+                        out[0]
+                    }),
                 }
             }
         } else {
@@ -302,6 +330,8 @@ impl Ctx {
                 Row::Crba => run!(|i| crba(m, d, s.q(i)).unwrap()[(0, 0)]),
                 Row::Aba => run!(|i| aba(m, d, s.q(i), s.v(i), s.tau(i)).unwrap()[0]),
                 Row::Jacobian => run!(|i| frame_jacobian(m, d, s.q(i), h).unwrap()[(0, 0)]),
+                Row::Gravity => run!(|i| gravity_torques(m, d, s.q(i)).unwrap()[0]),
+                Row::Coriolis => run!(|i| coriolis_torques(m, d, s.q(i), s.v(i)).unwrap()[0]),
             }
         }
         black_box(acc);
