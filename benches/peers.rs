@@ -32,9 +32,9 @@
 //! cycling; the inputs are converted to each library's convention before timing.
 //!
 //! **Conventions, and the cross-check.** Before timing, every row is computed by both libraries
-//! on the first [`CHECKED`] states and compared entry by entry (relative to the largest entry,
-//! tolerance [`TOL`]); a disagreement panics, so no table is printed for calls that do not
-//! compute the same thing. Conversions:
+//! on every state (the first [`CHECKED`] in test mode) and compared entry by entry (relative to
+//! the largest entry, tolerance [`TOL`]); a disagreement panics, so no table is printed for calls
+//! that do not compute the same thing. Conversions:
 //! - gravity: dynibo's is fixed at `−9.80665 ẑ` for both bases; spacearm's models are given the
 //!   same ([`Model::set_gravity`]; spacearm's defaults are `−9.81 ẑ` fixed and zero floating). The
 //!   work per call is the same either way (gravity is the base's fictitious acceleration).
@@ -73,7 +73,7 @@ const ROUNDS: usize = 5;
 const BATCHES: usize = 5;
 /// Target duration of one batch, seconds.
 const BATCH_S: f64 = 5e-3;
-/// States cross-checked before timing.
+/// States cross-checked in test mode (`cargo bench` checks every state before timing).
 const CHECKED: usize = 16;
 /// Relative tolerance of the cross-check (relative to the largest entry of the reference).
 const TOL: f64 = 1e-9;
@@ -359,9 +359,10 @@ fn main() {
     let t0 = Instant::now();
     let mut ctx = Ctx::new();
     let mut worst = Vec::new();
+    let checked = if timing { ctx.sf.len().min(ctx.sb.len()) } else { CHECKED };
     for &(floating, row, name) in &ROWS {
         let mut w = 0.0f64;
-        for i in 0..CHECKED {
+        for i in 0..checked {
             let want = ctx.spacearm(floating, row, i);
             let got = ctx.dynibo(floating, row, i);
             w = w.max(check(name, i, &got, &want));
@@ -375,7 +376,7 @@ fn main() {
             let _ = black_box(ctx.dynibo(floating, row, 1));
         }
         println!(
-            "peers: {} rows cross-checked on {CHECKED} states (worst relative difference {:.1e}) in {:.3} s; `cargo bench --bench peers` times them",
+            "peers: {} rows cross-checked on {checked} states (worst relative difference {:.1e}) in {:.3} s; `cargo bench --bench peers` times them",
             ROWS.len(),
             worst.iter().fold(0.0f64, |m, &x| m.max(x)),
             t0.elapsed().as_secs_f64()
@@ -424,7 +425,7 @@ fn main() {
     for (name, (s0, s1), (d0, d1)) in spread {
         println!("    {name}: spacearm {s0:.0}–{s1:.0}, dynibo {d0:.0}–{d1:.0}");
     }
-    println!("\nCross-check before timing ({CHECKED} states, relative to the largest entry):");
+    println!("\nCross-check before timing (all {checked} states, largest difference relative to the largest entry):");
     for (&(_, _, name), w) in ROWS.iter().zip(&worst) {
         println!("    {name}: {w:.1e}");
     }
