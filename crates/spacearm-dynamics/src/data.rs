@@ -75,6 +75,8 @@ pub struct Data {
     // Sized 0 for a fixed base, which those algorithms reject.
     pub(crate) centroidal: crate::centroidal::Centroidal,
     pub(crate) free_flying: crate::free_flying::FreeFlying,
+    // ∂J*/∂q, ∂H*/∂q (crate::derivatives): empty until the first call, which sizes them (O(n³)).
+    pub(crate) ff_derivatives: crate::derivatives::FreeFlyingDerivatives,
     // ABA buffers (crate::aba, RBDA Table 7.1 in world coordinates): per body IAᵢ, pAᵢ,
     // cᵢ = vᵢ × vJ, Uᵢ = IAᵢSᵢ, Dᵢ = SᵢᵀUᵢ, uᵢ = τᵢ − SᵢᵀpAᵢ; and the result ν̇.
     pub(crate) aba_ia: Vec<Matrix6<f64>>,
@@ -141,6 +143,7 @@ impl Data {
             // Free-flying buffers
             centroidal: crate::centroidal::Centroidal::new(if model.is_floating() { nv } else { 0 }),
             free_flying: crate::free_flying::FreeFlying::new(if model.is_floating() { n } else { 0 }),
+            ff_derivatives: crate::derivatives::FreeFlyingDerivatives::default(),
             // ABA buffers
             aba_ia: vec![Matrix6::zeros(); n],
             aba_pa: vec![Vector6::zeros(); n],

@@ -251,7 +251,7 @@ pub fn jstar_hstar<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: Fram
 }
 
 /// `J*`, `H*` into `data.free_flying`.
-fn fill_jstar_hstar(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -> Result<(), DynamicsError> {
+pub(crate) fn fill_jstar_hstar(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -> Result<(), DynamicsError> {
     data.check_frame(frame)?;
     if !data.floating {
         return Err(DynamicsError::FixedBase { what: "the free-flying quantities (J*, H*, K)" });
@@ -319,7 +319,7 @@ fn fill_jstar_hstar(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -
 /// `H_b = Tᵀ diag(w I₃, I_c) T`, `T = [[I₃, −c̃], [0, I₃]]`, `I_c = I_o + w c̃ c̃` (the Schur
 /// complement a 6×6 Cholesky would form): `H_b⁻¹ [f; n] = [f/w + c × x_ω; x_ω]` with
 /// `x_ω = I_c⁻¹ (n − c × f)`.
-struct BaseBlock {
+pub(crate) struct BaseBlock {
     w: f64,
     c: Vector3<f64>,
     /// Cholesky factor of `I_c` (lower) and the reciprocals of its pivots.
@@ -330,7 +330,7 @@ struct BaseBlock {
 impl BaseBlock {
     /// From the first 6 rows of the mass matrix's first 6 columns (`h`, leading dimension `ld`).
     /// Errors as a 6×6 Cholesky would: the failed pivot (0 for the mass, 3 + k for `I_c`).
-    fn new(h: &[f64], ld: usize) -> Result<Self, Pivot> {
+    pub(crate) fn new(h: &[f64], ld: usize) -> Result<Self, Pivot> {
         let at = |r: usize, c: usize| h[ld * c + r];
         let w = at(0, 0);
         if !(w > 0.0 && w.is_finite()) {
@@ -352,7 +352,7 @@ impl BaseBlock {
     }
 
     /// `x ← H_b⁻¹ x` for a 6-vector `[f; n]`.
-    fn solve_in_place(&self, x: &mut [f64]) {
+    pub(crate) fn solve_in_place(&self, x: &mut [f64]) {
         let (f, n) = (Vector3::new(x[0], x[1], x[2]), Vector3::new(x[3], x[4], x[5]));
         let mut y = n - self.c.cross(&f);
         // I_c⁻¹ by the shared substitution: as fast as the unrolled one it replaced (47.5 vs 45–49 ns

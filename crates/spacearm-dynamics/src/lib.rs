@@ -19,12 +19,14 @@
 //! | [`centroidal`](fn@centroidal) | `w`, `r_g`, `I_g`, `M_c`, `A_g` (docs/theory.md §4.1, Eqs. 22–23) |
 //! | [`Payload`] | payload `W` about the hand point (docs/theory.md §4.3) |
 //! | [`free_flying`](fn@free_flying), [`effective_payload`], [`s_matrix`], [`q_star_into`] | `J*`, `H*`, `R_h`, `K`; `W·S`, `S`, `Q*` (docs/theory.md §4.2–4.5, Eqs. 24–35) |
+//! | [`free_flying_derivatives`] | exact `∂J*/∂q_k`, `∂H*/∂q_k` (docs/theory.md §4.3) |
 //! | [`Simulator`], [`State`], [`Trajectory`] | free-floating RK4 simulation with momentum record and payload release (docs/theory.md §4) |
 
 pub mod aba;
 pub mod centroidal;
 pub mod crba;
 pub mod data;
+pub mod derivatives;
 pub mod error;
 pub mod free_flying;
 pub mod jacobian;
@@ -42,6 +44,7 @@ pub use crate::crba::crba;
 pub use aba::aba;
 pub use centroidal::{Centroidal, centroidal};
 pub use data::{Data, ModelData};
+pub use derivatives::{FreeFlyingDerivatives, free_flying_derivatives};
 pub use error::DynamicsError;
 pub use free_flying::{
     FreeFlying, FreeFlyingTerms, JStarHStar, effective_payload, effective_payload_of, free_flying, free_flying_terms, jstar_hstar, q_star, q_star_eq35_into,

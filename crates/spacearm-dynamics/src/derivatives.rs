@@ -1,0 +1,306 @@
+//! Exact derivatives of the generalized Jacobian and inertia with respect to the joint positions,
+//! `∂J*/∂q_k` and `∂H*/∂q_k` (docs/theory.md §4.3, "Derivatives of J* and H*"), analytic, not
+//! finite differences.
+//!
+//! Everything is formed in base coordinates (`⁰`, see [`Data`]), where the base frame does not
+//! move when a joint does: moving `q_k` by `dq` moves the subtree of joint `k` rigidly with the
+//! twist `⁰S_k dq` and leaves every other body in place. A motion vector `m`, a force `f` and an
+//! inertia `I` attached to the subtree therefore change at the rates (RBDA §2.9, §2.13;
+//! Carpentier & Mansard 2018, "Analytical derivatives of rigid body dynamics algorithms")
+//!
+//! ```text
+//! ∂m = S_k ×ₘ m,    ∂f = S_k ×* f,    ∂I = S_k ×* I − I S_k ×ₘ
+//! ```
+//!
+//! which, with the CRBA's `M_ij = ⁰Sᵢᵀ ⁰Iᶜⱼ ⁰Sⱼ` (i ⪯ j), the hand Jacobian's columns `⁰Sᵢ`
+//! moved to the hand point, and the product rule on `J* = J_m − J_b X`, `H* = H_m − H_bmᵀ X`,
+//! `X = H_b⁻¹ H_bm`, give every term.
+
+use nalgebra::{DMatrix, Matrix6, Matrix6xX, Vector3, Vector6};
+use spacearm_model::{FrameId, Model};
+
+use crate::data::Data;
+use crate::error::DynamicsError;
+use crate::free_flying::{BaseBlock, fill_jstar_hstar};
+use crate::kinematics::frame_pose_updated;
+use crate::spatial::{Force, Motion, SpatialInertia};
+
+/// `∂J*/∂q_k` and `∂H*/∂q_k`, `k = 0..n`, of one hand frame at one posture
+/// ([`free_flying_derivatives`]).
+///
+/// Units: a column of `J*` maps a joint rate to the hand twist (`[v; ω]`, world axes at the hand
+/// point), and `∂J*/∂q_k` is its change per rad of a revolute `q_k` (per m of a prismatic one);
+/// `∂H*/∂q_k` is in kg·m² per rad for revolute rows and columns (kg·m, kg for prismatic ones),
+/// again per rad or m of `q_k`. Each `∂H*/∂q_k` is exactly symmetric.
+#[derive(Debug, Clone)]
+pub struct FreeFlyingDerivatives {
+    frame: FrameId,
+    /// `∂J*/∂q_k` (6 × n each, world axes).
+    dj_star: Vec<Matrix6xX<f64>>,
+    /// `∂H*/∂q_k` (n × n each).
+    dh_star: Vec<DMatrix<f64>>,
+    scratch: Scratch,
+}
+
+/// Per-call buffers, sized on the first call.
+#[derive(Debug, Clone)]
+struct Scratch {
+    /// `⁰Iᶜⱼ`: the composite inertia of the subtree of joint j, base coordinates.
+    ic: Vec<SpatialInertia>,
+    /// `⁰Fⱼ = ⁰Iᶜⱼ ⁰Sⱼ` (the column `H_bj` of the mass matrix).
+    f: Vec<Force>,
+    /// Joint i is in the subtree of the current `k` (`k ⪯ i`).
+    sub: Vec<bool>,
+    /// The strict ancestors of the current `k`, nearest first.
+    anc: Vec<usize>,
+    /// Joint i moves the hand body (`i ⪯ hand`).
+    on_hand: Vec<bool>,
+    /// `∂H_bm/∂q_k` (6 × n).
+    dhbm: Matrix6xX<f64>,
+    /// `∂H_b X`, then `∂H_bm − ∂H_b X`, then `∂X = H_b⁻¹ (∂H_bm − ∂H_b X)` (6 × n).
+    d: Matrix6xX<f64>,
+}
+
+impl Default for FreeFlyingDerivatives {
+    /// Empty (sized by the first [`free_flying_derivatives`] call); allocates nothing.
+    fn default() -> Self {
+        FreeFlyingDerivatives {
+            frame: FrameId(0),
+            dj_star: Vec::new(),
+            dh_star: Vec::new(),
+            scratch: Scratch {
+                ic: Vec::new(),
+                f: Vec::new(),
+                sub: Vec::new(),
+                anc: Vec::new(),
+                on_hand: Vec::new(),
+                dhbm: Matrix6xX::zeros(0),
+                d: Matrix6xX::zeros(0),
+            },
+        }
+    }
+}
+
+impl FreeFlyingDerivatives {
+    /// The hand frame these were computed for.
+    pub fn frame(&self) -> FrameId {
+        self.frame
+    }
+    /// The number of joints `n`.
+    pub fn n(&self) -> usize {
+        self.dh_star.len()
+    }
+    /// `∂J*/∂q_k` for `k = 0..n` (each 6 × n, world axes at the hand point; per rad of a
+    /// revolute `q_k`, per m of a prismatic one).
+    pub fn dj_star(&self) -> &[Matrix6xX<f64>] {
+        &self.dj_star
+    }
+    /// `∂H*/∂q_k` for `k = 0..n` (each n × n and symmetric; kg·m² per rad between revolute
+    /// joints, per rad or m of `q_k`).
+    pub fn dh_star(&self) -> &[DMatrix<f64>] {
+        &self.dh_star
+    }
+
+    /// Sizes the buffers for `n` joints unless done already (`n` 6 × n and `n` n × n matrices:
+    /// an allocation refused is [`DynamicsError::OutOfMemory`]).
+    fn reserve(&mut self, n: usize) -> Result<(), DynamicsError> {
+        if self.dh_star.len() == n && self.scratch.ic.len() == n {
+            return Ok(());
+        }
+        let bytes = (n as u128) * (n as u128) * (n as u128 + 6) * 8;
+        let refused = || DynamicsError::OutOfMemory { what: format!("the derivatives of J* and H* ({n} joints)"), bytes };
+        let zeros = |len: usize| -> Result<Vec<f64>, DynamicsError> {
+            let mut v = Vec::new();
+            v.try_reserve_exact(len).map_err(|_| refused())?;
+            v.resize(len, 0.0);
+            Ok(v)
+        };
+        let nn = n.checked_mul(n).ok_or_else(refused)?;
+        let mut dj = Vec::new();
+        dj.try_reserve_exact(n).map_err(|_| refused())?;
+        let mut dh = Vec::new();
+        dh.try_reserve_exact(n).map_err(|_| refused())?;
+        for _ in 0..n {
+            dj.push(Matrix6xX::from_vec(zeros(6 * n)?));
+            dh.push(DMatrix::from_vec(n, n, zeros(nn)?));
+        }
+        self.dj_star = dj;
+        self.dh_star = dh;
+        self.scratch = Scratch {
+            ic: vec![SpatialInertia::ZERO; n],
+            f: vec![Force::ZERO; n],
+            sub: vec![false; n],
+            anc: Vec::with_capacity(n),
+            on_hand: vec![false; n],
+            dhbm: Matrix6xX::zeros(n),
+            d: Matrix6xX::zeros(n),
+        };
+        Ok(())
+    }
+
+    /// Fills the derivatives from `data` just after [`fill_jstar_hstar`] (poses, `⁰Sᵢ`, the mass
+    /// matrix and `X = H_b⁻¹ H_bm` up to date).
+    fn fill(&mut self, data: &Data, frame: FrameId) -> Result<(), DynamicsError> {
+        let n = data.nq;
+        let nv = n + 6;
+        self.reserve(n)?;
+        self.frame = frame;
+        let s = &mut self.scratch;
+        let (o_s, parent) = (&data.o_s, &data.parent);
+        // ⁰Iᶜⱼ: body inertias in base coordinates summed up the tree (parents have smaller indices).
+        for ((ic, inertia), x) in s.ic.iter_mut().zip(&data.inertia).zip(&data.o_x) {
+            *ic = inertia.transformed(x);
+        }
+        for i in (0..n).rev() {
+            if let Some(p) = parent[i] {
+                let c = s.ic[i];
+                s.ic[p].add_assign(&c);
+            }
+        }
+        for ((f, ic), si) in s.f.iter_mut().zip(&s.ic).zip(o_s) {
+            *f = ic.mul_motion(si);
+        }
+        // The hand point (base frame) and the joints that move it.
+        let p_h: Vector3<f64> = frame_pose_updated(data, frame).trans;
+        s.on_hand.fill(false);
+        let mut b = data.frame_body[frame.0];
+        while let Some(j) = b {
+            s.on_hand[j] = true;
+            b = parent[j];
+        }
+        let hb = BaseBlock::new(&data.mass_matrix.as_slice()[..6 * nv], nv).map_err(|p| DynamicsError::NotPositiveDefinite {
+            what: "the base block H_b of the mass matrix (the composite inertia of the whole robot)",
+            pivot: p.index,
+            value: p.value,
+            hint: "the robot needs mass and a locked inertia about its CoM that is not singular",
+        })?;
+        let x = &data.free_flying.terms.jh.hb_inv_hbm;
+        let rot = data.base_pose.rot;
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(u, v)| u * v).sum::<f64>();
+        for k in 0..n {
+            let sk = o_s[k];
+            for i in 0..n {
+                s.sub[i] = i == k || (i > k && parent[i].is_some_and(|p| s.sub[p]));
+            }
+            s.anc.clear();
+            let mut b = parent[k];
+            while let Some(a) = b {
+                s.anc.push(a);
+                b = parent[a];
+            }
+            // ∂Iᶜⱼ/∂q_k = S_k ×* Iᶜ_k − Iᶜ_k S_k ×ₘ for j a strict ancestor of k (and the base),
+            // applied to a motion.
+            let ick = s.ic[k];
+            let ad = |m: &Motion| sk.cross_force(&ick.mul_motion(m)) - ick.mul_motion(&sk.cross_motion(m));
+            // ∂H_b: the whole robot's composite inertia (the base's subspace is the identity).
+            let mut dhb = Matrix6::zeros();
+            for c in 0..6 {
+                let mut e = Vector6::zeros();
+                e[c] = 1.0;
+                dhb.set_column(c, &ad(&Motion::from_vector(&e)).to_vector());
+            }
+            // ∂H_bm and ∂H_m from M_ij = Sᵢᵀ Iᶜⱼ Sⱼ (i ⪯ j), in three cases:
+            //  k ⪯ i ⪯ j: the three factors move together, ∂M_ij = 0;
+            //  i ≺ k ⪯ j: Sᵢ fixed, Iᶜⱼ Sⱼ = Fⱼ moves, ∂M_ij = Sᵢᵀ (S_k ×* Fⱼ);
+            //  i ⪯ j ≺ k: Sᵢ, Sⱼ fixed, ∂M_ij = Sᵢᵀ (S_k ×* Iᶜ_k − Iᶜ_k S_k ×ₘ) Sⱼ;
+            // zero when k is on another branch than j. The base's rows are the case i ≺ k.
+            let dh = &mut self.dh_star[k];
+            dh.fill(0.0);
+            s.dhbm.fill(0.0);
+            for j in 0..n {
+                if s.sub[j] {
+                    let g = sk.cross_force(&s.f[j]);
+                    s.dhbm.set_column(j, &g.to_vector());
+                    for &i in &s.anc {
+                        let v = o_s[i].dot(&g);
+                        dh[(i, j)] = v;
+                        dh[(j, i)] = v;
+                    }
+                }
+            }
+            for (m, &j) in s.anc.iter().enumerate() {
+                let g = ad(&o_s[j]);
+                s.dhbm.set_column(j, &g.to_vector());
+                for &i in &s.anc[m..] {
+                    let v = o_s[i].dot(&g);
+                    dh[(i, j)] = v;
+                    dh[(j, i)] = v;
+                }
+            }
+            // Y = ∂H_b X.
+            for (yc, xc) in s.d.column_iter_mut().zip(x.column_iter()) {
+                let mut yc = yc;
+                yc.copy_from(&(dhb * xc));
+            }
+            // ∂H* = ∂H_m − ∂H_bmᵀ X − Xᵀ ∂H_bm + Xᵀ ∂H_b X (the product rule on H_bmᵀ H_b⁻¹ H_bm
+            // with ∂H_b⁻¹ = −H_b⁻¹ ∂H_b H_b⁻¹), lower triangle then mirrored: exactly symmetric.
+            let (xs, ds, ys) = (x.as_slice(), s.dhbm.as_slice(), s.d.as_slice());
+            for c in 0..n {
+                let (xc, dc, yc) = (&xs[6 * c..6 * c + 6], &ds[6 * c..6 * c + 6], &ys[6 * c..6 * c + 6]);
+                for r in c..n {
+                    let (xr, dr) = (&xs[6 * r..6 * r + 6], &ds[6 * r..6 * r + 6]);
+                    let v = dh[(r, c)] - dot(dr, xc) - dot(xr, dc) + dot(xr, yc);
+                    dh[(r, c)] = v;
+                    dh[(c, r)] = v;
+                }
+            }
+            // ∂X = H_b⁻¹ (∂H_bm − ∂H_b X).
+            for (yc, dc) in s.d.as_mut_slice().chunks_exact_mut(6).zip(s.dhbm.as_slice().chunks_exact(6)) {
+                for (y, d) in yc.iter_mut().zip(dc) {
+                    *y = d - *y;
+                }
+                hb.solve_in_place(yc);
+            }
+            // ∂J* = ∂J_m − ∂J_b X − J_b ∂X, base frame. J's column i (i ⪯ hand) is Sᵢ moved to
+            // the hand point, P(p_h) Sᵢ with P(p) m = [v + ω × p; ω]; J_b = P(p_h). When q_k
+            // moves the hand (k ⪯ hand) the hand point moves at dp = v_k + ω_k × p_h, and
+            // ∂(P(p_h) Sᵢ) = [k ⪯ i] P(p_h) (S_k ×ₘ Sᵢ) + [ωᵢ × dp; 0].
+            let dp = if s.on_hand[k] { sk.v + sk.w.cross(&p_h) } else { Vector3::zeros() };
+            let dj = &mut self.dj_star[k];
+            for (c, ((mut out, xc), dxc)) in dj.column_iter_mut().zip(x.column_iter()).zip(s.d.column_iter()).enumerate() {
+                let (mut lin, mut ang) = (Vector3::zeros(), Vector3::zeros());
+                if s.on_hand[c] {
+                    let sc = &o_s[c];
+                    if s.sub[c] {
+                        let m = sk.cross_motion(sc);
+                        lin += m.v + m.w.cross(&p_h);
+                        ang += m.w;
+                    }
+                    lin += sc.w.cross(&dp);
+                }
+                let xw = Vector3::new(xc[3], xc[4], xc[5]);
+                let (dxv, dxw) = (Vector3::new(dxc[0], dxc[1], dxc[2]), Vector3::new(dxc[3], dxc[4], dxc[5]));
+                lin -= xw.cross(&dp) + dxv + dxw.cross(&p_h);
+                ang -= dxw;
+                // World axes: ∂J = diag(R_b, R_b) ∂ᵇJ (R_b constant).
+                out.fixed_rows_mut::<3>(0).copy_from(&(rot * lin));
+                out.fixed_rows_mut::<3>(3).copy_from(&(rot * ang));
+            }
+            crate::error::check_result_slice("∂J*/∂q", dj.as_slice())?;
+            crate::error::check_result_slice("∂H*/∂q", self.dh_star[k].as_slice())?;
+        }
+        Ok(())
+    }
+}
+
+/// `∂J*/∂q_k` and `∂H*/∂q_k`, `k = 0..n`, of hand `frame` for a floating-base model at joint
+/// positions `q` (base pose from `data`), computed analytically (docs/theory.md §4.3,
+/// "Derivatives of J* and H*"). `J*` and `H*` themselves are recomputed on the way (as
+/// [`crate::jstar_hstar`], whose results this call overwrites).
+///
+/// O(n³) time and memory (the result holds `n³ + 6n²` numbers). The first call allocates the
+/// result's buffers (never [`Data::new`] or [`Data::reserve_dense`], since `n³` can be large);
+/// later calls with the same `data` allocate nothing.
+///
+/// Errors as [`crate::jstar_hstar`]: fixed base ([`DynamicsError::FixedBase`]), a data made for
+/// another model, wrong length or non-finite `q`, a bad `frame`, `H_b` not positive definite;
+/// [`DynamicsError::OutOfMemory`] if the result's buffers cannot be allocated, and
+/// [`DynamicsError::NonFiniteResult`] if finite inputs overflow.
+pub fn free_flying_derivatives<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: FrameId) -> Result<&'d FreeFlyingDerivatives, DynamicsError> {
+    fill_jstar_hstar(model, data, q, frame)?;
+    let mut out = std::mem::take(&mut data.ff_derivatives);
+    let r = out.fill(data, frame);
+    data.ff_derivatives = out;
+    r?;
+    Ok(&data.ff_derivatives)
+}
