@@ -179,8 +179,9 @@ impl FreeFlyingDerivatives {
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(u, v)| u * v).sum::<f64>();
         for k in 0..n {
             let sk = o_s[k];
-            for i in 0..n {
-                s.sub[i] = i == k || (i > k && parent[i].is_some_and(|p| s.sub[p]));
+            for (i, pi) in parent.iter().enumerate() {
+                let below = i == k || (i > k && pi.is_some_and(|p| s.sub[p]));
+                s.sub[i] = below;
             }
             s.anc.clear();
             let mut b = parent[k];

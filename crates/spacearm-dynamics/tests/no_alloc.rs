@@ -24,6 +24,8 @@ fn dynamics_hot_paths_do_not_allocate() {
         let _ = operational_space_inertia(&model, &mut data, &q, frame, &[0, 1, 2]);
         if base == Base::Floating {
             let _ = free_flying(&model, &mut data, &q, frame).map(|ff| ff.lambda_star().is_ok());
+            // Its first call sizes the O(n³) result (not part of reserve_dense).
+            let _ = free_flying_derivatives(&model, &mut data, &q, frame);
         }
         let mut checks: Vec<(&str, usize)> = vec![
             ("forward_kinematics", count(|| forward_kinematics(&model, &mut data, &q).unwrap())),
@@ -83,6 +85,7 @@ fn dynamics_hot_paths_do_not_allocate() {
         if base == Base::Floating {
             checks.push(("centroidal", count(|| drop(centroidal(&model, &mut data, &q)))));
             checks.push(("free_flying", count(|| drop(free_flying(&model, &mut data, &q, frame)))));
+            checks.push(("free_flying_derivatives", count(|| drop(free_flying_derivatives(&model, &mut data, &q, frame)))));
         }
         // With reserve_dense, even the first calls do not allocate.
         let mut data = fresh;
