@@ -319,6 +319,9 @@ class Robot:
         """(3,) m."""
     def free_flying(self, q: ArrayLike, frame: str) -> FreeFlying:
         """``J*``, ``H*``, ``R_h``, ``K``, ``M_c``, CoM (floating base only)."""
+    def free_flying_derivatives(self, q: ArrayLike, frame: str) -> Tuple[F64, F64]:
+        """Exact ``(dJ, dH)``: ``dJ[k] = ∂J*/∂q_k`` (nq, 6, nq), ``dH[k] = ∂H*/∂q_k`` (nq, nq, nq),
+        per rad (per m for a prismatic joint); floating base only."""
     def ime(
         self,
         q: ArrayLike,

@@ -8,11 +8,13 @@ use numpy::{PyArray1, PyArray2, PyArrayDyn};
 use pyo3::prelude::*;
 use pyo3::types::PyString;
 use spacearm::capability::OnError;
-use spacearm::dynamics::{Data, aba, center_of_mass, crba, frame_jacobian, frame_placement, free_flying, gravity_torques, nonlinear_effects, rnea};
+use spacearm::dynamics::{
+    Data, aba, center_of_mass, crba, frame_jacobian, frame_placement, free_flying, free_flying_derivatives, gravity_torques, nonlinear_effects, rnea,
+};
 
 use crate::batch::{self, Records, batch_error, on_error_arg};
 use crate::batch_results::{FreeFlyingBatch, ff_widths, write_free_flying};
-use crate::convert::{fill_out, mat_out, vec_out, write_row_major, zeros2};
+use crate::convert::{fill_out, mat_out, owned_out, vec_out, write_row_major, zeros2};
 use crate::errors::{Error, dynamics_error};
 use crate::free_flying::FreeFlying;
 use crate::robot::Robot;
@@ -120,6 +122,36 @@ impl Robot {
         // The name as an exact `str` (a subclass instance is copied, as extracting it did).
         let name = if frame.is_exact_instance_of::<PyString>() { frame.clone() } else { PyString::new(py, &frame.to_cow()?) };
         Ok(FreeFlying { inner: ff, frame: name.unbind() })
+    }
+
+    /// Exact (analytic) derivatives of `J*` and `H*` of hand `frame` with respect to the joint
+    /// positions at `q` (floating base only; docs/theory.md §4.3, "Derivatives of J* and H*"):
+    /// `(dJ, dH)` with `dJ[k] = ∂J*/∂q_k` (nq, 6, nq; world axes at the hand point) and
+    /// `dH[k] = ∂H*/∂q_k` (nq, nq, nq; each symmetric, kg·m² between revolute joints), per rad of
+    /// a revolute `q_k`, per m of a prismatic one.
+    #[allow(clippy::type_complexity)]
+    fn free_flying_derivatives<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        frame: &Bound<'py, PyString>,
+    ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+        let q = self.q_arg(q)?;
+        let f = self.frame_of(frame)?;
+        let n = q.len();
+        let what = "the derivatives of J* and H*";
+        let nn = crate::alloc::entries::<f64>(n, n, "q", what)?;
+        let mut dj = crate::alloc::filled(crate::alloc::entries::<f64>(6 * n, n, "q", what)?, 0.0, "q", what)?;
+        let mut dh = crate::alloc::filled(crate::alloc::entries::<f64>(nn, n, "q", what)?, 0.0, "q", what)?;
+        {
+            let mut state = self.lock(py);
+            let d = free_flying_derivatives(&self.model(), &mut state.data, &q, f).map_err(dynamics_error)?;
+            for (k, (a, b)) in d.dj_star().iter().zip(d.dh_star()).enumerate() {
+                write_row_major(a, &mut dj[6 * n * k..6 * n * (k + 1)]);
+                write_row_major(b, &mut dh[nn * k..nn * (k + 1)]);
+            }
+        }
+        Ok((owned_out(py, &[n, 6, n], dj)?, owned_out(py, &[n, n, n], dh)?))
     }
 
     /// `free_flying` over a stack of postures `qs` (k, nq), in parallel with the GIL released.
