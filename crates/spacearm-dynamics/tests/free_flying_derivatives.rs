@@ -205,3 +205,27 @@ fn no_allocation_after_the_first_call() {
     // Nor on an error path.
     assert_eq!(count(|| drop(free_flying_derivatives(&model, &mut data, &q2[..2], hand))), 0);
 }
+
+/// Time per call on sat7 (printed; the dev profile is optimized): the derivatives against
+/// `jstar_hstar` alone.
+#[test]
+fn timing_report() {
+    let (model, hand) = sat7_with_hand(Base::Floating);
+    let mut data = model.data();
+    let mut rng = Rng(5);
+    let qs: Vec<Vec<f64>> = (0..1000).map(|_| rng.vec(model.nq(), -3.0, 3.0)).collect();
+    let time = |f: &mut dyn FnMut(&[f64])| {
+        let mut best = f64::INFINITY;
+        for _ in 0..3 {
+            let t = std::time::Instant::now();
+            for q in &qs {
+                f(q);
+            }
+            best = best.min(t.elapsed().as_secs_f64() / qs.len() as f64);
+        }
+        best
+    };
+    let d = time(&mut |q| drop(std::hint::black_box(free_flying_derivatives(&model, &mut data, q, hand).unwrap())));
+    let j = time(&mut |q| drop(std::hint::black_box(jstar_hstar(&model, &mut data, q, hand).unwrap())));
+    eprintln!("sat7: free_flying_derivatives {:.2} µs, jstar_hstar {:.2} µs", d * 1e6, j * 1e6);
+}
