@@ -57,7 +57,7 @@ struct Scratch {
     on_hand: Vec<bool>,
     /// `∂H_bm/∂q_k` (6 × n).
     dhbm: Matrix6xX<f64>,
-    /// `∂H_b X`, then `∂H_bm − ∂H_b X`, then `∂X = H_b⁻¹ (∂H_bm − ∂H_b X)` (6 × n).
+    /// `D = ∂H_bm − ∂H_b X`, then `∂X = H_b⁻¹ D` (6 × n).
     d: Matrix6xX<f64>,
 }
 
@@ -176,7 +176,6 @@ impl FreeFlyingDerivatives {
         })?;
         let x = &data.free_flying.terms.jh.hb_inv_hbm;
         let rot = data.base_pose.rot;
-        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(u, v)| u * v).sum::<f64>();
         for k in 0..n {
             let sk = o_s[k];
             for (i, pi) in parent.iter().enumerate() {
@@ -228,29 +227,31 @@ impl FreeFlyingDerivatives {
                     dh[(j, i)] = v;
                 }
             }
-            // Y = ∂H_b X.
-            for (yc, xc) in s.d.column_iter_mut().zip(x.column_iter()) {
-                let mut yc = yc;
-                yc.copy_from(&(dhb * xc));
+            // D = ∂H_bm − ∂H_b X.
+            for ((dc, xc), hc) in s.d.as_mut_slice().chunks_exact_mut(6).zip(x.as_slice().chunks_exact(6)).zip(s.dhbm.as_slice().chunks_exact(6)) {
+                let y = dhb * Vector6::from_column_slice(xc);
+                for ((d, h), y) in dc.iter_mut().zip(hc).zip(y.iter()) {
+                    *d = h - y;
+                }
             }
-            // ∂H* = ∂H_m − ∂H_bmᵀ X − Xᵀ ∂H_bm + Xᵀ ∂H_b X (the product rule on H_bmᵀ H_b⁻¹ H_bm
-            // with ∂H_b⁻¹ = −H_b⁻¹ ∂H_b H_b⁻¹), lower triangle then mirrored: exactly symmetric.
-            let (xs, ds, ys) = (x.as_slice(), s.dhbm.as_slice(), s.d.as_slice());
+            // ∂H* = ∂H_m − ∂H_bmᵀ X − Xᵀ ∂H_bm + Xᵀ ∂H_b X = ∂H_m − ∂H_bmᵀ X − Xᵀ D (the product
+            // rule on H_bmᵀ H_b⁻¹ H_bm with ∂H_b⁻¹ = −H_b⁻¹ ∂H_b H_b⁻¹); symmetric, so the lower
+            // triangle is formed and mirrored: exactly symmetric.
+            let (xs, hs, ds) = (x.as_slice(), s.dhbm.as_slice(), s.d.as_slice());
+            let dhs = dh.as_mut_slice();
+            let col6 = |a: &[f64], c: usize| a.get(6 * c..6 * c + 6).and_then(|a| a.first_chunk::<6>()).copied().unwrap_or([0.0; 6]);
             for c in 0..n {
-                let (xc, dc, yc) = (&xs[6 * c..6 * c + 6], &ds[6 * c..6 * c + 6], &ys[6 * c..6 * c + 6]);
+                let (xc, dc) = (col6(xs, c), col6(ds, c));
                 for r in c..n {
-                    let (xr, dr) = (&xs[6 * r..6 * r + 6], &ds[6 * r..6 * r + 6]);
-                    let v = dh[(r, c)] - dot(dr, xc) - dot(xr, dc) + dot(xr, yc);
-                    dh[(r, c)] = v;
-                    dh[(c, r)] = v;
+                    let (xr, hr) = (col6(xs, r), col6(hs, r));
+                    let v = dhs[n * c + r] - (dot6(&hr, &xc) + dot6(&xr, &dc));
+                    dhs[n * c + r] = v;
+                    dhs[n * r + c] = v;
                 }
             }
-            // ∂X = H_b⁻¹ (∂H_bm − ∂H_b X).
-            for (yc, dc) in s.d.as_mut_slice().chunks_exact_mut(6).zip(s.dhbm.as_slice().chunks_exact(6)) {
-                for (y, d) in yc.iter_mut().zip(dc) {
-                    *y = d - *y;
-                }
-                hb.solve_in_place(yc);
+            // ∂X = H_b⁻¹ D.
+            for dc in s.d.as_mut_slice().chunks_exact_mut(6) {
+                hb.solve_in_place(dc);
             }
             // ∂J* = ∂J_m − ∂J_b X − J_b ∂X, base frame. J's column i (i ⪯ hand) is Sᵢ moved to
             // the hand point, P(p_h) Sᵢ with P(p) m = [v + ω × p; ω]; J_b = P(p_h). When q_k
@@ -282,6 +283,12 @@ impl FreeFlyingDerivatives {
         }
         Ok(())
     }
+}
+
+/// `a · b` of two 6-vectors (pairwise, so the compiler can use vector lanes).
+#[inline]
+fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
+    (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
 }
 
 /// `∂J*/∂q_k` and `∂H*/∂q_k`, `k = 0..n`, of hand `frame` for a floating-base model at joint
