@@ -105,6 +105,7 @@ fn random_trees_match_central_differences() {
     let mut worst: f64 = 0.0;
     let mut prismatic = 0;
     let mut branching = 0;
+    let mut kinds = std::collections::BTreeMap::new();
     for seed in 0..40u64 {
         let n = 1 + (seed as usize % 12);
         let model = random_tree(1000 + seed, n, Base::Floating);
@@ -117,6 +118,9 @@ fn random_trees_match_central_differences() {
         let mut rng = Rng(seed);
         let frames = interesting_frames(&model);
         assert!(frames.iter().any(|f| f.1 == "leaf"));
+        for f in &frames {
+            *kinds.entry(f.1).or_insert(0) += 1;
+        }
         for _ in 0..3 {
             let q = rng.vec(n, -1.0, 1.0);
             for &(frame, kind) in &frames {
@@ -125,6 +129,8 @@ fn random_trees_match_central_differences() {
         }
     }
     assert!(prismatic > 10 && branching > 10, "the trees cover prismatic joints ({prismatic}) and branching ({branching})");
+    assert!(kinds.get("inner").is_some_and(|&c| c > 10) && kinds.get("base").is_some_and(|&c| c > 10), "frames tested: {kinds:?}");
+    eprintln!("random trees: {prismatic} prismatic joints, {branching} branching trees, frames {kinds:?}");
     eprintln!("random trees: worst relative error {worst:e}");
 }
 
@@ -195,6 +201,15 @@ fn errors_not_panics() {
 }
 
 #[test]
+fn a_robot_without_joints_has_empty_derivatives() {
+    let model = random_tree(5, 0, Base::Floating);
+    assert_eq!(model.nq(), 0);
+    let mut data = model.data();
+    let d = free_flying_derivatives(&model, &mut data, &[], FrameId(0)).unwrap();
+    assert_eq!((d.n(), d.dj_star().len(), d.dh_star().len()), (0, 0, 0));
+}
+
+#[test]
 fn no_allocation_after_the_first_call() {
     let (model, hand) = sat7_with_hand(Base::Floating);
     let mut data = model.data();
@@ -225,7 +240,11 @@ fn timing_report() {
         }
         best
     };
-    let d = time(&mut |q| drop(std::hint::black_box(free_flying_derivatives(&model, &mut data, q, hand).unwrap())));
-    let j = time(&mut |q| drop(std::hint::black_box(jstar_hstar(&model, &mut data, q, hand).unwrap())));
+    let d = time(&mut |q| {
+        std::hint::black_box(free_flying_derivatives(&model, &mut data, q, hand).unwrap());
+    });
+    let j = time(&mut |q| {
+        std::hint::black_box(jstar_hstar(&model, &mut data, q, hand).unwrap());
+    });
     eprintln!("sat7: free_flying_derivatives {:.2} µs, jstar_hstar {:.2} µs", d * 1e6, j * 1e6);
 }
