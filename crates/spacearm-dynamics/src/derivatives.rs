@@ -1,6 +1,6 @@
 //! Exact derivatives of the generalized Jacobian and inertia with respect to the joint positions,
-//! `∂J*/∂q_k` and `∂H*/∂q_k` (docs/theory.md §4.3, "Derivatives of J* and H*"), analytic, not
-//! finite differences.
+//! `∂J*/∂q_k` and `∂H*/∂q_k`, and of the locked inertia at the hand `∂K/∂q_k` (docs/theory.md
+//! §4.3, "Derivatives of J* and H*"), analytic, not finite differences.
 //!
 //! Everything is formed in base coordinates (`⁰`, see [`Data`]), where the base frame does not
 //! move when a joint does: moving `q_k` by `dq` moves the subtree of joint `k` rigidly with the
@@ -25,7 +25,7 @@ use crate::free_flying::{BaseBlock, fill_jstar_hstar};
 use crate::kinematics::frame_pose_updated;
 use crate::spatial::{Force, Motion, SpatialInertia};
 
-/// `∂J*/∂q_k` and `∂H*/∂q_k`, `k = 0..n`, of one hand frame at one posture
+/// `∂J*/∂q_k`, `∂H*/∂q_k` and `∂K/∂q_k`, `k = 0..n`, of one hand frame at one posture
 /// ([`free_flying_derivatives`]).
 ///
 /// Units: a column of `J*` maps a joint rate to the hand twist (`[v; ω]`, world axes at the hand
@@ -39,6 +39,8 @@ pub struct FreeFlyingDerivatives {
     dj_star: Vec<Matrix6xX<f64>>,
     /// `∂H*/∂q_k` (n × n each).
     dh_star: Vec<DMatrix<f64>>,
+    /// `∂K/∂q_k` (6 × 6 each, world axes at the hand point).
+    dk: Vec<Matrix6<f64>>,
     scratch: Scratch,
 }
 
@@ -68,6 +70,7 @@ impl Default for FreeFlyingDerivatives {
             frame: FrameId(0),
             dj_star: Vec::new(),
             dh_star: Vec::new(),
+            dk: Vec::new(),
             scratch: Scratch {
                 ic: Vec::new(),
                 f: Vec::new(),
@@ -100,6 +103,12 @@ impl FreeFlyingDerivatives {
     pub fn dh_star(&self) -> &[DMatrix<f64>] {
         &self.dh_star
     }
+    /// `∂K/∂q_k` for `k = 0..n`: the change of `K`, the locked robot's spatial inertia about the
+    /// hand point in world axes ([`crate::FreeFlyingTerms::k`], docs/theory.md §4.4), each 6 × 6
+    /// and symmetric (blocks in kg, kg·m, kg·m², per rad or m of `q_k`).
+    pub fn dk(&self) -> &[Matrix6<f64>] {
+        &self.dk
+    }
 
     /// Sizes the buffers for `n` joints unless done already (`n` 6 × n and `n` n × n matrices:
     /// an allocation refused is [`DynamicsError::OutOfMemory`]).
@@ -107,7 +116,7 @@ impl FreeFlyingDerivatives {
         if self.dh_star.len() == n && self.scratch.ic.len() == n {
             return Ok(());
         }
-        let bytes = (n as u128) * (n as u128) * (n as u128 + 6) * 8;
+        let bytes = (n as u128) * ((n as u128) * (n as u128 + 6) + 36) * 8;
         let refused = || DynamicsError::OutOfMemory { what: format!("the derivatives of J* and H* ({n} joints)"), bytes };
         let zeros = |len: usize| -> Result<Vec<f64>, DynamicsError> {
             let mut v = Vec::new();
@@ -126,6 +135,10 @@ impl FreeFlyingDerivatives {
         }
         self.dj_star = dj;
         self.dh_star = dh;
+        let mut dk = Vec::new();
+        dk.try_reserve_exact(n).map_err(|_| refused())?;
+        dk.resize(n, Matrix6::zeros());
+        self.dk = dk;
         self.scratch = Scratch {
             ic: vec![SpatialInertia::ZERO; n],
             f: vec![Force::ZERO; n],
@@ -176,6 +189,14 @@ impl FreeFlyingDerivatives {
         })?;
         let x = &data.free_flying.terms.jh.hb_inv_hbm;
         let rot = data.base_pose.rot;
+        // K = P⁻ᵀ H_b P⁻¹ in base axes, P = P(p_h) = J_b, P⁻¹ = [[I, p̃_h], [0, I]]
+        // (½ V_bᵀ H_b V_b = ½ V_hᵀ K V_h for the locked robot, V_h = P V_b).
+        let hb_m: Matrix6<f64> = data.mass_matrix.fixed_view::<6, 6>(0, 0).into_owned();
+        let mut p_inv = Matrix6::identity();
+        p_inv.fixed_view_mut::<3, 3>(0, 3).copy_from(&p_h.cross_matrix());
+        let mut rd = Matrix6::zeros();
+        rd.fixed_view_mut::<3, 3>(0, 0).copy_from(&rot);
+        rd.fixed_view_mut::<3, 3>(3, 3).copy_from(&rot);
         for k in 0..n {
             let sk = o_s[k];
             for (i, pi) in parent.iter().enumerate() {
@@ -198,6 +219,24 @@ impl FreeFlyingDerivatives {
                 let mut e = Vector6::zeros();
                 e[c] = 1.0;
                 dhb.set_column(c, &ad(&Motion::from_vector(&e)).to_vector());
+            }
+            // ∂K = P⁻ᵀ ∂H_b P⁻¹ + Eᵀ H_b P⁻¹ + P⁻ᵀ H_b E, E = ∂P⁻¹ = [[0, d̃p], [0, 0]] with dp the
+            // hand point's rate (below), then to world axes: diag(R, R) ∂K diag(R, R)ᵀ.
+            {
+                let dp = if s.on_hand[k] { sk.v + sk.w.cross(&p_h) } else { Vector3::zeros() };
+                let mut e = Matrix6::zeros();
+                e.fixed_view_mut::<3, 3>(0, 3).copy_from(&dp.cross_matrix());
+                let a = e.transpose() * hb_m * p_inv;
+                let dkb = p_inv.transpose() * dhb * p_inv + a + a.transpose();
+                let mut dk = rd * dkb * rd.transpose();
+                for r in 0..6 {
+                    for c in r + 1..6 {
+                        let v = 0.5 * (dk[(r, c)] + dk[(c, r)]);
+                        dk[(r, c)] = v;
+                        dk[(c, r)] = v;
+                    }
+                }
+                self.dk[k] = dk;
             }
             // ∂H_bm and ∂H_m from M_ij = Sᵢᵀ Iᶜⱼ Sⱼ (i ⪯ j), in three cases:
             //  k ⪯ i ⪯ j: the three factors move together, ∂M_ij = 0;
@@ -280,6 +319,7 @@ impl FreeFlyingDerivatives {
             }
             crate::error::check_result_slice("∂J*/∂q", dj.as_slice())?;
             crate::error::check_result_slice("∂H*/∂q", self.dh_star[k].as_slice())?;
+            crate::error::check_result_slice("∂K/∂q", self.dk[k].as_slice())?;
         }
         Ok(())
     }
@@ -291,12 +331,12 @@ fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
     (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
 }
 
-/// `∂J*/∂q_k` and `∂H*/∂q_k`, `k = 0..n`, of hand `frame` for a floating-base model at joint
-/// positions `q` (base pose from `data`), computed analytically (docs/theory.md §4.3,
+/// `∂J*/∂q_k`, `∂H*/∂q_k` and `∂K/∂q_k`, `k = 0..n`, of hand `frame` for a floating-base model
+/// at joint positions `q` (base pose from `data`), computed analytically (docs/theory.md §4.3,
 /// "Derivatives of J* and H*"). `J*` and `H*` themselves are recomputed on the way (as
 /// [`crate::jstar_hstar`], whose results this call overwrites).
 ///
-/// O(n³) time and memory (the result holds `n³ + 6n²` numbers). The first call allocates the
+/// O(n³) time and memory (the result holds `n³ + 6n² + 36n` numbers). The first call allocates the
 /// result's buffers (never [`Data::new`] or [`Data::reserve_dense`], since `n³` can be large);
 /// later calls with the same `data` allocate nothing.
 ///

@@ -3,7 +3,7 @@
 //! trees (prismatic joints included), at a far base pose, plus symmetry, errors and no
 //! allocation after the first call.
 
-use nalgebra::{DMatrix, Matrix3, Rotation3, UnitQuaternion};
+use nalgebra::{DMatrix, Matrix3, Matrix6, Rotation3, UnitQuaternion};
 use spacearm_dynamics::*;
 use spacearm_model::{Base, FrameId, Model};
 use spacearm_testutil::{CountingAllocator, Rng, count, random_tree, sat7_with_hand};
@@ -36,12 +36,28 @@ fn central(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -> (Vec<DM
     (dj, dh)
 }
 
+/// `∂K/∂q_k` for every k by central differences of `free_flying_terms`.
+fn central_k(model: &Model, data: &mut Data, q: &[f64], frame: FrameId) -> Vec<Matrix6<f64>> {
+    (0..q.len())
+        .map(|k| {
+            let mut qp = q.to_vec();
+            qp[k] += STEP;
+            let p = free_flying_terms(model, data, &qp, frame).unwrap().k;
+            qp[k] = q[k] - STEP;
+            let m = free_flying_terms(model, data, &qp, frame).unwrap().k;
+            (p - m) / (2.0 * STEP)
+        })
+        .collect()
+}
+
 /// Checks the analytic derivatives at `q` against central differences; returns the worst relative
 /// error (∂J* against |J*|, ∂H* against |H*|, Frobenius norms).
 fn check(model: &Model, data: &mut Data, q: &[f64], frame: FrameId, what: &str) -> f64 {
     let jh = jstar_hstar(model, data, q, frame).unwrap().clone();
     let (jn, hn) = (jh.j_star.norm().max(1e-300), jh.h_star.norm().max(1e-300));
     let (fj, fh) = central(model, data, q, frame);
+    let fk = central_k(model, data, q, frame);
+    let kn = free_flying_terms(model, data, q, frame).unwrap().k.norm();
     let d = free_flying_derivatives(model, data, q, frame).unwrap();
     let n = q.len();
     assert_eq!(d.n(), n);
@@ -56,7 +72,11 @@ fn check(model: &Model, data: &mut Data, q: &[f64], frame: FrameId, what: &str) 
         let eh = (ah - &fh[k]).norm() / hn;
         assert!(ej <= TOL, "{what}: ∂J*/∂q_{k} relative error {ej:e}\nanalytic {aj:.6}\ncentral {:.6}", fj[k]);
         assert!(eh <= TOL, "{what}: ∂H*/∂q_{k} relative error {eh:e}\nanalytic {ah:.6}\ncentral {:.6}", fh[k]);
-        worst = worst.max(ej).max(eh);
+        let dk = &d.dk()[k];
+        assert_eq!(dk, &dk.transpose(), "{what}: ∂K/∂q_{k} not exactly symmetric");
+        let ek = (dk - fk[k]).norm() / kn;
+        assert!(ek <= TOL, "{what}: ∂K/∂q_{k} relative error {ek:e}\nanalytic {dk:.6}\ncentral {:.6}", fk[k]);
+        worst = worst.max(ej).max(eh).max(ek);
     }
     // J*, H* in data are those of q (recomputed on the way).
     let again = jstar_hstar(model, data, q, frame).unwrap();
@@ -156,6 +176,11 @@ fn far_base_pose_rotates_the_derivatives() {
             for k in 0..model.nq() {
                 // ∂H* does not depend on the base pose at all; ∂J* is rotated by diag(R, R).
                 assert_eq!(far.dh_star()[k], near.dh_star()[k]);
+                let mut rd = Matrix6::zeros();
+                rd.fixed_view_mut::<3, 3>(0, 0).copy_from(&rm);
+                rd.fixed_view_mut::<3, 3>(3, 3).copy_from(&rm);
+                let want_k = rd * near.dk()[k] * rd.transpose();
+                assert!((far.dk()[k] - want_k).norm() <= 1e-12 * (1.0 + want_k.norm()), "∂K/∂q_{k} rotated");
                 let (a, b) = (&far.dj_star()[k], &near.dj_star()[k]);
                 for c in 0..model.nq() {
                     for (off, scale) in [(0, 1.0), (3, 1.0)] {
