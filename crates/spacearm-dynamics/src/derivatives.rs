@@ -31,7 +31,8 @@ use crate::spatial::{Force, Motion, SpatialInertia};
 /// Units: a column of `J*` maps a joint rate to the hand twist (`[v; ω]`, world axes at the hand
 /// point), and `∂J*/∂q_k` is its change per rad of a revolute `q_k` (per m of a prismatic one);
 /// `∂H*/∂q_k` is in kg·m² per rad for revolute rows and columns (kg·m, kg for prismatic ones),
-/// again per rad or m of `q_k`. Each `∂H*/∂q_k` is exactly symmetric.
+/// again per rad or m of `q_k`; `∂K/∂q_k` has `K`'s blocks (kg, kg·m, kg·m²) per rad or m.
+/// Each `∂H*/∂q_k` and `∂K/∂q_k` is exactly symmetric.
 #[derive(Debug, Clone)]
 pub struct FreeFlyingDerivatives {
     frame: FrameId,
