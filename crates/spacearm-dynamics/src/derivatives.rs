@@ -16,7 +16,7 @@
 //! moved to the hand point, and the product rule on `J* = J_m − J_b X`, `H* = H_m − H_bmᵀ X`,
 //! `X = H_b⁻¹ H_bm`, give every term.
 
-use nalgebra::{DMatrix, Matrix6, Matrix6xX, Vector3, Vector6};
+use nalgebra::{DMatrix, Matrix3, Matrix6, Matrix6xX, Vector3, Vector6};
 use spacearm_model::{FrameId, Model};
 
 use crate::data::Data;
@@ -190,14 +190,15 @@ impl FreeFlyingDerivatives {
         })?;
         let x = &data.free_flying.terms.jh.hb_inv_hbm;
         let rot = data.base_pose.rot;
-        // K = P⁻ᵀ H_b P⁻¹ in base axes, P = P(p_h) = J_b, P⁻¹ = [[I, p̃_h], [0, I]]
-        // (½ V_bᵀ H_b V_b = ½ V_hᵀ K V_h for the locked robot, V_h = P V_b).
-        let hb_m: Matrix6<f64> = data.mass_matrix.fixed_view::<6, 6>(0, 0).into_owned();
-        let mut p_inv = Matrix6::identity();
-        p_inv.fixed_view_mut::<3, 3>(0, 3).copy_from(&p_h.cross_matrix());
-        let mut rd = Matrix6::zeros();
-        rd.fixed_view_mut::<3, 3>(0, 0).copy_from(&rot);
-        rd.fixed_view_mut::<3, 3>(3, 3).copy_from(&rot);
+        // The whole robot's composite inertia about the base origin (H_b, compact form), for K
+        // (the locked robot's inertia at the hand point: ½ V_bᵀ H_b V_b = ½ V_hᵀ K V_h, V_h = J_b V_b).
+        let mut total = data.base_inertia;
+        for (ic, p) in s.ic.iter().zip(parent) {
+            if p.is_none() {
+                total.add_assign(ic);
+            }
+        }
+        let u = total.h - p_h * (0.5 * total.m);
         for k in 0..n {
             let sk = o_s[k];
             for (i, pi) in parent.iter().enumerate() {
@@ -214,30 +215,35 @@ impl FreeFlyingDerivatives {
             // applied to a motion.
             let ick = s.ic[k];
             let ad = |m: &Motion| sk.cross_force(&ick.mul_motion(m)) - ick.mul_motion(&sk.cross_motion(m));
-            // ∂H_b: the whole robot's composite inertia (the base's subspace is the identity).
-            let mut dhb = Matrix6::zeros();
-            for c in 0..6 {
-                let mut e = Vector6::zeros();
-                e[c] = 1.0;
-                dhb.set_column(c, &ad(&Motion::from_vector(&e)).to_vector());
-            }
-            // ∂K = P⁻ᵀ ∂H_b P⁻¹ + Eᵀ H_b P⁻¹ + P⁻ᵀ H_b E, E = ∂P⁻¹ = [[0, d̃p], [0, 0]] with dp the
-            // hand point's rate (below), then to world axes: diag(R, R) ∂K diag(R, R)ᵀ.
+            // ∂H_b: the whole robot's composite inertia (the base's subspace is the identity), of
+            // which only Iᶜ_k moves. A rigid inertia (m, h, I) carried by the twist (v, ω) keeps its
+            // mass and changes at dh = m v + ω × h, dI = ω̃ I − I ω̃ − (ṽ h̃ + h̃ ṽ) (each point mass at
+            // r moves at v + ω × r), i.e. the compact form of S_k ×* Iᶜ_k − Iᶜ_k S_k ×ₘ.
+            let (v, w) = (sk.v, sk.w);
+            let dh_b = v * ick.m + w.cross(&ick.h);
+            let (wx, vh) = (w.cross_matrix(), v.dot(&ick.h));
+            let di_b = wx * ick.i - ick.i * wx - (ick.h * v.transpose() + v * ick.h.transpose()) + Matrix3::from_diagonal_element(2.0 * vh);
+            let dhb = SpatialInertia { m: 0.0, h: dh_b, i: di_b }.matrix();
+            // ∂K: K is the whole robot's inertia (m, h, I) moved to the hand point p
+            // ([`SpatialInertia::translated`] by −p): h_K = h − m p and, with u = h − m p / 2,
+            // I_K = I + (p uᵀ + u pᵀ) − 2 (p·u) 1. Differentiated with the hand point's rate dp
+            // (below) and du = dh − m dp / 2; then to world axes, (0, R dh_K, R dI_K Rᵀ).
             {
                 let dp = if s.on_hand[k] { sk.v + sk.w.cross(&p_h) } else { Vector3::zeros() };
-                let mut e = Matrix6::zeros();
-                e.fixed_view_mut::<3, 3>(0, 3).copy_from(&dp.cross_matrix());
-                let a = e.transpose() * hb_m * p_inv;
-                let dkb = p_inv.transpose() * dhb * p_inv + a + a.transpose();
-                let mut dk = rd * dkb * rd.transpose();
-                for r in 0..6 {
-                    for c in r + 1..6 {
-                        let v = 0.5 * (dk[(r, c)] + dk[(c, r)]);
-                        dk[(r, c)] = v;
-                        dk[(c, r)] = v;
+                let m = total.m;
+                let dh_k = dh_b - dp * m;
+                let du = dh_b - dp * (0.5 * m);
+                let di_k = di_b + (dp * u.transpose() + u * dp.transpose()) + (p_h * du.transpose() + du * p_h.transpose())
+                    - Matrix3::from_diagonal_element(2.0 * (dp.dot(&u) + p_h.dot(&du)));
+                let mut di_w = rot * di_k * rot.transpose();
+                for r in 0..3 {
+                    for c in r + 1..3 {
+                        let e = 0.5 * (di_w[(r, c)] + di_w[(c, r)]);
+                        di_w[(r, c)] = e;
+                        di_w[(c, r)] = e;
                     }
                 }
-                self.dk[k] = dk;
+                self.dk[k] = SpatialInertia { m: 0.0, h: rot * dh_k, i: di_w }.matrix();
             }
             // ∂H_bm and ∂H_m from M_ij = Sᵢᵀ Iᶜⱼ Sⱼ (i ⪯ j), in three cases:
             //  k ⪯ i ⪯ j: the three factors move together, ∂M_ij = 0;
