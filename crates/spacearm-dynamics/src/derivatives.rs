@@ -23,7 +23,7 @@ use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::free_flying::{BaseBlock, fill_jstar_hstar};
 use crate::kinematics::frame_pose_updated;
-use crate::spatial::{Force, Motion, SpatialInertia};
+use crate::spatial::{Force, SpatialInertia};
 
 /// `∂J*/∂q_k`, `∂H*/∂q_k` and `∂K/∂q_k`, `k = 0..n`, of one hand frame at one posture
 /// ([`free_flying_derivatives`]).
@@ -211,12 +211,9 @@ impl FreeFlyingDerivatives {
                 s.anc.push(a);
                 b = parent[a];
             }
-            // ∂Iᶜⱼ/∂q_k = S_k ×* Iᶜ_k − Iᶜ_k S_k ×ₘ for j a strict ancestor of k (and the base),
-            // applied to a motion.
             let ick = s.ic[k];
-            let ad = |m: &Motion| sk.cross_force(&ick.mul_motion(m)) - ick.mul_motion(&sk.cross_motion(m));
             // ∂H_b: the whole robot's composite inertia (the base's subspace is the identity), of
-            // which only Iᶜ_k moves. A rigid inertia (m, h, I) carried by the twist (v, ω) keeps its
+            // which only Iᶜ_k moves; also ∂Iᶜⱼ for every strict ancestor j of k. A rigid inertia (m, h, I) carried by the twist (v, ω) keeps its
             // mass and changes at dh = m v + ω × h, dI = ω̃ I − I ω̃ − (ṽ h̃ + h̃ ṽ) (each point mass at
             // r moves at v + ω × r), i.e. the compact form of S_k ×* Iᶜ_k − Iᶜ_k S_k ×ₘ.
             let (v, w) = (sk.v, sk.w);
@@ -265,8 +262,9 @@ impl FreeFlyingDerivatives {
                 }
             }
             for (m, &j) in s.anc.iter().enumerate() {
-                let g = ad(&o_s[j]);
-                s.dhbm.set_column(j, &g.to_vector());
+                let gv = dhb * o_s[j].to_vector();
+                s.dhbm.set_column(j, &gv);
+                let g = Force::from_vector(&gv);
                 for &i in &s.anc[m..] {
                     let v = o_s[i].dot(&g);
                     dh[(i, j)] = v;
