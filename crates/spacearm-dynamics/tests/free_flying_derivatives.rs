@@ -155,6 +155,20 @@ fn random_trees_match_central_differences() {
 }
 
 #[test]
+fn larger_trees_match_central_differences() {
+    let mut worst: f64 = 0.0;
+    for (seed, n) in [(501u64, 25usize), (502, 40)] {
+        let model = random_tree(seed, n, Base::Floating);
+        let mut data = model.data();
+        let q = Rng(seed).vec(n, -1.0, 1.0);
+        for (frame, kind) in interesting_frames(&model) {
+            worst = worst.max(check(&model, &mut data, &q, frame, &format!("tree seed {seed} n {n} {kind} frame")));
+        }
+    }
+    eprintln!("larger trees: worst relative error {worst:e}");
+}
+
+#[test]
 fn far_base_pose_rotates_the_derivatives() {
     let mut rng = Rng(7);
     let models: Vec<(Model, FrameId)> = vec![sat7_with_hand(Base::Floating), {
