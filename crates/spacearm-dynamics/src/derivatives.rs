@@ -16,13 +16,14 @@
 //! moved to the hand point, and the product rule on `J* = J_m − J_b X`, `H* = H_m − H_bmᵀ X`,
 //! `X = H_b⁻¹ H_bm`, give every term.
 
-use nalgebra::{DMatrix, Matrix3, Matrix6, Matrix6xX, Vector3, Vector6};
+use nalgebra::{Cholesky, DMatrix, Matrix3, Matrix6, Matrix6xX, Vector3, Vector6};
 use spacearm_model::{FrameId, Model};
 
 use crate::data::Data;
 use crate::error::DynamicsError;
 use crate::free_flying::{BaseBlock, fill_jstar_hstar};
 use crate::kinematics::frame_pose_updated;
+use crate::payload::Payload;
 use crate::spatial::{Force, SpatialInertia};
 
 /// `∂J*/∂q_k`, `∂H*/∂q_k` and `∂K/∂q_k`, `k = 0..n`, of one hand frame at one posture
@@ -42,6 +43,11 @@ pub struct FreeFlyingDerivatives {
     dh_star: Vec<DMatrix<f64>>,
     /// `∂K/∂q_k` (6 × 6 each, world axes at the hand point).
     dk: Vec<Matrix6<f64>>,
+    /// `K` and the hand rotation (world ← hand) at this posture, for [`Self::effective_payload_derivatives_into`].
+    k: Matrix6<f64>,
+    hand_rotation: Matrix3<f64>,
+    /// The hand's angular rate per unit `q_k` at a fixed base (world axes; zero unless `k ⪯ hand`).
+    hand_omega: Vec<Vector3<f64>>,
     scratch: Scratch,
 }
 
@@ -72,6 +78,9 @@ impl Default for FreeFlyingDerivatives {
             dj_star: Vec::new(),
             dh_star: Vec::new(),
             dk: Vec::new(),
+            k: Matrix6::zeros(),
+            hand_rotation: Matrix3::identity(),
+            hand_omega: Vec::new(),
             scratch: Scratch {
                 ic: Vec::new(),
                 f: Vec::new(),
@@ -111,6 +120,48 @@ impl FreeFlyingDerivatives {
         &self.dk
     }
 
+    /// `∂(W·S)/∂q_k` for `k = 0..n` into `out` (length n): the change of the effective payload
+    /// `W·S = W − W (K + W)⁻¹ W` ([`crate::effective_payload_of`], docs/theory.md §4.4) of a
+    /// `payload` described in the hand frame, per rad (or m) of `q_k` at this posture. Both `K`
+    /// and the world-axes `W = X W_h Xᵀ` (`X = diag(R, R)`, `R` the hand rotation) move: with
+    /// `ω_k` the hand's angular rate per unit `q_k`, `∂W = Ω W − W Ω`, `Ω = diag(ω̃_k, ω̃_k)`, and
+    /// with `A = K + W`, `B = A⁻¹ W`:
+    /// `∂(W·S) = ∂W − ∂W B − Bᵀ ∂W + Bᵀ (∂K + ∂W) B` (symmetric; made exactly so).
+    ///
+    /// Errors: `out` of the wrong length, `K + W` not positive definite. Allocates nothing.
+    pub fn effective_payload_derivatives_into(&self, payload: &Payload, out: &mut [Matrix6<f64>]) -> Result<(), DynamicsError> {
+        let n = self.n();
+        if out.len() != n {
+            return Err(DynamicsError::WrongLength { arg: "∂(W·S)/∂q output", expected: n, got: out.len() });
+        }
+        let w = payload.spatial_inertia_world(&self.hand_rotation);
+        let a = Cholesky::new(self.k + w).ok_or(DynamicsError::NotPositiveDefinite {
+            what: "K + W",
+            pivot: 0,
+            value: 0.0,
+            hint: "K (the locked robot at the hand) must be positive definite and W positive semidefinite",
+        })?;
+        let b = a.solve(&w);
+        for ((o, dk), omega) in out.iter_mut().zip(&self.dk).zip(&self.hand_omega) {
+            let mut om = Matrix6::zeros();
+            let ox = omega.cross_matrix();
+            om.fixed_view_mut::<3, 3>(0, 0).copy_from(&ox);
+            om.fixed_view_mut::<3, 3>(3, 3).copy_from(&ox);
+            let dw = om * w - w * om;
+            let dw_b = dw * b;
+            let mut d = dw - dw_b - dw_b.transpose() + b.transpose() * (dk + dw) * b;
+            for r in 0..6 {
+                for c in r + 1..6 {
+                    let e = 0.5 * (d[(r, c)] + d[(c, r)]);
+                    d[(r, c)] = e;
+                    d[(c, r)] = e;
+                }
+            }
+            *o = d;
+        }
+        crate::error::check_result("∂(W·S)/∂q", out.iter().flat_map(|m| m.iter()))
+    }
+
     /// Sizes the buffers for `n` joints unless done already (`n` 6 × n and `n` n × n matrices:
     /// an allocation refused is [`DynamicsError::OutOfMemory`]).
     fn reserve(&mut self, n: usize) -> Result<(), DynamicsError> {
@@ -140,6 +191,10 @@ impl FreeFlyingDerivatives {
         dk.try_reserve_exact(n).map_err(|_| refused())?;
         dk.resize(n, Matrix6::zeros());
         self.dk = dk;
+        let mut hand_omega = Vec::new();
+        hand_omega.try_reserve_exact(n).map_err(|_| refused())?;
+        hand_omega.resize(n, Vector3::zeros());
+        self.hand_omega = hand_omega;
         self.scratch = Scratch {
             ic: vec![SpatialInertia::ZERO; n],
             f: vec![Force::ZERO; n],
@@ -199,6 +254,20 @@ impl FreeFlyingDerivatives {
             }
         }
         let u = total.h - p_h * (0.5 * total.m);
+        // K itself, world axes: (m, R (h − m p), R I_K Rᵀ).
+        {
+            let i_k = total.i + (p_h * u.transpose() + u * p_h.transpose()) - Matrix3::from_diagonal_element(2.0 * p_h.dot(&u));
+            let mut i_w = rot * i_k * rot.transpose();
+            for r in 0..3 {
+                for c in r + 1..3 {
+                    let e = 0.5 * (i_w[(r, c)] + i_w[(c, r)]);
+                    i_w[(r, c)] = e;
+                    i_w[(c, r)] = e;
+                }
+            }
+            self.k = SpatialInertia { m: total.m, h: rot * (total.h - p_h * total.m), i: i_w }.matrix();
+            self.hand_rotation = rot * frame_pose_updated(data, frame).rot;
+        }
         for k in 0..n {
             let sk = o_s[k];
             for (i, pi) in parent.iter().enumerate() {
@@ -241,6 +310,7 @@ impl FreeFlyingDerivatives {
                     }
                 }
                 self.dk[k] = SpatialInertia { m: 0.0, h: rot * dh_k, i: di_w }.matrix();
+                self.hand_omega[k] = if s.on_hand[k] { rot * sk.w } else { Vector3::zeros() };
             }
             // ∂H_bm and ∂H_m from M_ij = Sᵢᵀ Iᶜⱼ Sⱼ (i ⪯ j), in three cases:
             //  k ⪯ i ⪯ j: the three factors move together, ∂M_ij = 0;

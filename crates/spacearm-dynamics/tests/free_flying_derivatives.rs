@@ -154,6 +154,68 @@ fn random_trees_match_central_differences() {
     eprintln!("random trees: worst relative error {worst:e}");
 }
 
+/// `∂(W·S)/∂q_k` against central differences of `effective_payload_of`, for a payload with an
+/// offset CoM and a point mass.
+fn check_payload(model: &Model, data: &mut Data, q: &[f64], frame: FrameId, payload: &Payload, what: &str) -> f64 {
+    let n = q.len();
+    let ws = effective_payload_of(free_flying_terms(model, data, q, frame).unwrap(), payload).unwrap();
+    let central: Vec<Matrix6<f64>> = (0..n)
+        .map(|k| {
+            let mut qp = q.to_vec();
+            qp[k] += STEP;
+            let p = effective_payload_of(free_flying_terms(model, data, &qp, frame).unwrap(), payload).unwrap();
+            qp[k] = q[k] - STEP;
+            let m = effective_payload_of(free_flying_terms(model, data, &qp, frame).unwrap(), payload).unwrap();
+            (p - m) / (2.0 * STEP)
+        })
+        .collect();
+    let d = free_flying_derivatives(model, data, q, frame).unwrap();
+    let mut out = vec![Matrix6::zeros(); n];
+    d.effective_payload_derivatives_into(payload, &mut out).unwrap();
+    let mut worst: f64 = 0.0;
+    for k in 0..n {
+        assert_eq!(out[k], out[k].transpose(), "{what}: ∂(W·S)/∂q_{k} not exactly symmetric");
+        let e = (out[k] - central[k]).norm() / ws.norm();
+        assert!(e <= TOL, "{what}: ∂(W·S)/∂q_{k} relative error {e:e}\nanalytic {:.6}\ncentral {:.6}", out[k], central[k]);
+        worst = worst.max(e);
+    }
+    // Errors, no allocation.
+    let mut short = vec![Matrix6::zeros(); n.saturating_sub(1)];
+    assert!(matches!(d.effective_payload_derivatives_into(payload, &mut short), Err(DynamicsError::WrongLength { .. })));
+    assert_eq!(count(|| drop(d.effective_payload_derivatives_into(payload, &mut out))), 0);
+    worst
+}
+
+#[test]
+fn effective_payload_derivatives_match_central_differences() {
+    let (sat, hand) = sat7_with_hand(Base::Floating);
+    let payloads = [
+        Payload::new(100.0, nalgebra::Vector3::new(0.3, -0.2, 0.5), Matrix3::new(8.0, 0.5, -0.3, 0.5, 6.0, 0.2, -0.3, 0.2, 5.0)).unwrap(),
+        Payload::point_mass(40.0).unwrap(),
+    ];
+    let mut rng = Rng(99);
+    let mut data = sat.data();
+    let mut worst: f64 = 0.0;
+    for t in 0..10 {
+        let q = rng.vec(sat.nq(), -3.0, 3.0);
+        for p in &payloads {
+            worst = worst.max(check_payload(&sat, &mut data, &q, hand, p, &format!("sat7 posture {t}")));
+        }
+    }
+    for seed in 0..12u64 {
+        let n = 1 + seed as usize;
+        let model = random_tree(2000 + seed, n, Base::Floating);
+        let mut data = model.data();
+        let q = Rng(seed).vec(n, -1.0, 1.0);
+        for (frame, kind) in interesting_frames(&model) {
+            for p in &payloads {
+                worst = worst.max(check_payload(&model, &mut data, &q, frame, p, &format!("tree seed {seed} {kind} frame")));
+            }
+        }
+    }
+    eprintln!("W·S: worst relative error {worst:e}");
+}
+
 #[test]
 fn larger_trees_match_central_differences() {
     let mut worst: f64 = 0.0;
