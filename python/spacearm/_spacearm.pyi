@@ -322,6 +322,9 @@ class Robot:
     def free_flying_derivatives(self, q: ArrayLike, frame: str) -> Tuple[F64, F64]:
         """Exact ``(dJ, dH)``: ``dJ[k] = ∂J*/∂q_k`` (nq, 6, nq), ``dH[k] = ∂H*/∂q_k`` (nq, nq, nq),
         per rad (per m for a prismatic joint); floating base only."""
+    def free_flying_payload_derivatives(self, q: ArrayLike, frame: str, payload: PayloadLike) -> Tuple[F64, F64]:
+        """Exact ``(dK, dWS)``: ``dK[k] = ∂K/∂q_k``, ``dWS[k] = ∂(W·S)/∂q_k`` (nq, 6, 6) for a
+        hand-frame ``Payload`` or a point mass in kg; floating base only."""
     def ime(
         self,
         q: ArrayLike,

@@ -74,3 +74,29 @@ def test_errors():
     fixed = spacearm.Robot.builtin("sat7", base="fixed")
     with pytest.raises(ValueError, match="needs a floating base"):
         fixed.free_flying_derivatives(np.zeros(fixed.nq), "hand")
+
+
+def test_payload_derivatives_match_central_differences():
+    robot = spacearm.Robot.builtin("sat7")
+    rng = np.random.default_rng(5)
+    payloads = [spacearm.Payload(100.0, [0.3, -0.2, 0.5], np.diag([8.0, 6.0, 5.0])), spacearm.Payload(40.0)]
+    for payload in payloads:
+        q = rng.uniform(-3, 3, robot.nq)
+        dk, dws = robot.free_flying_payload_derivatives(q, "hand", payload)
+        n = robot.nq
+        assert dk.shape == (n, 6, 6) and dws.shape == (n, 6, 6)
+        ff = robot.free_flying(q, "hand")
+        ws = ff.effective_payload(payload)
+        for k in range(n):
+            qp, qm = q.copy(), q.copy()
+            qp[k] += STEP
+            qm[k] -= STEP
+            p, m = robot.free_flying(qp, "hand"), robot.free_flying(qm, "hand")
+            ck = (p.K - m.K) / (2 * STEP)
+            cws = (p.effective_payload(payload) - m.effective_payload(payload)) / (2 * STEP)
+            assert np.linalg.norm(dk[k] - ck) <= 1e-7 * np.linalg.norm(ff.K)
+            assert np.linalg.norm(dws[k] - cws) <= 1e-7 * np.linalg.norm(ws)
+    q = rng.uniform(-3, 3, robot.nq)
+    a = robot.free_flying_payload_derivatives(q, "hand", 40.0)
+    b = robot.free_flying_payload_derivatives(q, "hand", spacearm.Payload(40.0))
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])

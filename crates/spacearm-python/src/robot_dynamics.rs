@@ -154,6 +154,39 @@ impl Robot {
         Ok((owned_out(py, &[n, 6, n], dj)?, owned_out(py, &[n, n, n], dh)?))
     }
 
+    /// Exact derivatives with respect to the joint positions at `q` of `K` (the locked robot's
+    /// spatial inertia about the hand point) and of the effective payload `W·S` of `payload`
+    /// (a hand-frame `Payload`, or a mass in kg for a point mass at the hand point), floating
+    /// base only (docs/theory.md §4.3–4.4): `(dK, dWS)`, each (nq, 6, 6) with `dK[k] = ∂K/∂q_k`,
+    /// `dWS[k] = ∂(W·S)/∂q_k` (world axes at the hand point, symmetric), per rad or m of `q_k`.
+    #[allow(clippy::type_complexity)]
+    fn free_flying_payload_derivatives<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        frame: &Bound<'py, PyString>,
+        payload: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+        let q = self.q_arg(q)?;
+        let f = self.frame_of(frame)?;
+        let payload = crate::payload::payload_arg(payload, "payload")?;
+        let n = q.len();
+        let what = "the derivatives of K and W·S";
+        let mut dk = crate::alloc::filled(crate::alloc::entries::<f64>(36, n, "q", what)?, 0.0, "q", what)?;
+        let mut dws = crate::alloc::filled(crate::alloc::entries::<f64>(36, n, "q", what)?, 0.0, "q", what)?;
+        let mut tmp = crate::alloc::filled(n, nalgebra::Matrix6::zeros(), "q", what)?;
+        {
+            let mut state = self.lock(py);
+            let d = free_flying_derivatives(&self.model(), &mut state.data, &q, f).map_err(dynamics_error)?;
+            d.effective_payload_derivatives_into(&payload, &mut tmp).map_err(dynamics_error)?;
+            for (k, (a, b)) in d.dk().iter().zip(&tmp).enumerate() {
+                write_row_major(a, &mut dk[36 * k..36 * (k + 1)]);
+                write_row_major(b, &mut dws[36 * k..36 * (k + 1)]);
+            }
+        }
+        Ok((owned_out(py, &[n, 6, 6], dk)?, owned_out(py, &[n, 6, 6], dws)?))
+    }
+
     /// `free_flying` over a stack of postures `qs` (k, nq), in parallel with the GIL released.
     /// Returns a `FreeFlyingBatch` of stacked arrays: `J_star` (k, 6, nq), `H_star` (k, nq, nq),
     /// `R_h`, `K`, `M_c` (k, 6, 6), `com`, `hand_point` (k, 3), `total_mass` (k,), `valid` (k,).
