@@ -101,6 +101,22 @@ fn calls(model: &Model, frame: FrameId) -> Vec<(&'static str, bool, bool, Call<'
     if model.is_floating() {
         calls.push(("centroidal", false, false, Box::new(move |d, q, _, _| centroidal(m, d, q).map(|c| c.m_c.as_slice().to_vec()))));
         calls.push(("free_flying", false, false, Box::new(move |d, q, _, _| free_flying(m, d, q, frame).map(free_flying_outputs))));
+        calls.push((
+            "free_flying_derivatives",
+            false,
+            false,
+            Box::new(move |d, q, _, _| {
+                free_flying_derivatives(m, d, q, frame).map(|x| {
+                    x.dj_star()
+                        .iter()
+                        .flat_map(|j| j.iter())
+                        .chain(x.dh_star().iter().flat_map(|h| h.iter()))
+                        .chain(x.dk().iter().flat_map(|k| k.iter()))
+                        .copied()
+                        .collect()
+                })
+            }),
+        ));
     }
     calls
 }
@@ -156,7 +172,7 @@ fn bad_frame_ids_and_foreign_data_are_errors() {
     for (name, _, _, call) in calls(&model, bad) {
         let mut data = model.data();
         let outcome = run(name, || call(&mut data, &q, &v, &a));
-        let needs_frame = ["frame_placement", "frame_jacobian", "frame_jdot_qdot", "operational_space_inertia", "free_flying"];
+        let needs_frame = ["frame_placement", "frame_jacobian", "frame_jdot_qdot", "operational_space_inertia", "free_flying", "free_flying_derivatives"];
         if needs_frame.contains(&name) {
             check_expected(name, outcome, &Some(DynamicsError::BadFrameId(bad.0)));
         }
