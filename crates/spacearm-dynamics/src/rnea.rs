@@ -97,11 +97,43 @@ pub fn nonlinear_effects<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[
     finite_torques(rnea_pass(data, q, v, Zero, g))
 }
 
-/// `G(q)`: RNEA at rest.
+/// `G(q)`: the RNEA at rest, by its own pass (below).
 pub fn gravity_torques<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d DVector<f64>, DynamicsError> {
     check_q(model, data, q)?;
     let g = model.gravity();
-    finite_torques(rnea_pass(data, q, Zero, Zero, g))
+    finite_torques(gravity_pass(data, q, g))
+}
+
+/// `G(q)` without the velocity pass. At rest the RNEA's body forces are the weights alone:
+/// with every body's acceleration the fictitious `−g` (RBDA §5.3), body `j` needs the wrench
+/// `⁰fⱼ = ⁰Iⱼ [−g; 0] = [−mⱼ g; −⁰hⱼ × g]` (`⁰hⱼ = mⱼ ⁰cⱼ`, its first moment), written at the
+/// base origin in base axes, where the wrenches of a subtree add without a transform. The
+/// inward pass is then `τᵢ = ⁰Sᵢᵀ Σ_{j ∈ subtree(i)} ⁰fⱼ` and, on a floating base, `τ[0..6]` is
+/// the total, the base's own weight included (base-frame coordinates, like [`rnea`]).
+fn gravity_pass<'d>(data: &'d mut Data, q: &[f64], gravity: Vector3<f64>) -> &'d DVector<f64> {
+    update_poses(data, q);
+    let nb = data.nb;
+    let g = data.base_pose.rot.transpose() * gravity;
+    let weight = |m: f64, h: Vector3<f64>| Force { f: g * -m, n: g.cross(&h) };
+    for i in 0..data.nq {
+        let (x, inertia) = (&data.o_x[i], &data.inertia[i]);
+        // ⁰hᵢ = mᵢ ⁰pᵢ + ⁰Rᵢ hᵢ: the first moment moved to the base origin.
+        data.f[i] = weight(inertia.m, x.trans * inertia.m + x.rot * inertia.h);
+    }
+    let b = &data.base_inertia;
+    let mut f0 = weight(b.m, b.h);
+    for i in (0..data.nq).rev() {
+        let fi = data.f[i];
+        data.tau[nb + i] = data.joints[i].world_subspace(&data.o_x[i]).dot(&fi);
+        match data.parent[i] {
+            Some(p) => data.f[p] += fi,
+            None => f0 += fi,
+        }
+    }
+    if data.floating {
+        data.tau.fixed_rows_mut::<6>(0).copy_from(&f0.to_vector());
+    }
+    &data.tau
 }
 
 /// `C(q, ν)ν`: the velocity-product terms alone (nonlinear effects at zero gravity).

@@ -304,3 +304,31 @@ fn data_of_another_model_of_the_same_sizes_is_refused() {
     clone.set_gravity(nalgebra::Vector3::zeros()).unwrap();
     assert_eq!(crba(&clone, &mut heavy.data(), &q).unwrap(), &m_heavy);
 }
+
+/// `gravity_torques` has its own pass (weights summed over subtrees at the base origin); it
+/// must equal the RNEA at rest, `rnea(q, 0, 0)`, on fixed and floating random trees, with
+/// gravity along a random direction and the base turned and moved.
+#[test]
+fn gravity_pass_equals_the_rnea_at_rest() {
+    let mut rng = Rng::new(41);
+    let mut worst = 0.0f64;
+    for seed in 0..60 {
+        for base in [Base::Fixed, Base::Floating] {
+            let n = 1 + (seed as usize % 12);
+            let mut model = random_tree(seed, n, base);
+            model.set_gravity(rng.unit_vector3() * 9.81).unwrap();
+            let mut data = model.data();
+            let axis = rng.unit_vector3();
+            let q4 = nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(axis), 3.0 * rng.signed());
+            data.set_base_pose(rng.vec3(-5.0, 5.0), [q4.i, q4.j, q4.k, q4.w]).unwrap();
+            let q = rng.vec(model.nq(), -3.0, 3.0);
+            let zero = vec![0.0; model.nv()];
+            let want = rnea(&model, &mut data, &q, &zero, &zero).unwrap().clone();
+            let got = gravity_torques(&model, &mut data, &q).unwrap().clone();
+            let err = (&got - &want).norm() / (1.0 + want.norm());
+            worst = worst.max(err);
+            assert!(err < 1e-13, "seed {seed} {base:?}: G {got} vs RNEA at rest {want}");
+        }
+    }
+    println!("gravity pass vs RNEA at rest: worst relative difference {worst:e}");
+}
