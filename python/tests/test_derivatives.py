@@ -100,3 +100,44 @@ def test_payload_derivatives_match_central_differences():
     a = robot.free_flying_payload_derivatives(q, "hand", 40.0)
     b = robot.free_flying_payload_derivatives(q, "hand", spacearm.Payload(40.0))
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+
+
+def _h_star_derivative_from_pinocchio(t, q):
+    """``∂H*/∂q_k`` from Pinocchio alone: ``∂M/∂q_k`` column by column from its analytic RNEA
+    derivatives (``∂(M a)/∂q`` at ``v = 0``, zero gravity, ``a`` a unit vector), then the product
+    rule on ``H* = H_m − H_bmᵀ H_b⁻¹ H_bm`` in our coordinates."""
+    pin, model, data = t.pin, t.model, t.data
+    qp = t.pin_q(q)
+    nv = model.nv
+    zero = np.zeros(nv)
+    dm = np.empty((nv, nv, nv))  # dm[k] = ∂M/∂q_k, Pinocchio's velocity order
+    for j in range(nv):
+        a = np.zeros(nv)
+        a[j] = 1.0
+        dtau_dq, _, _ = pin.computeRNEADerivatives(model, data, qp, zero, a)
+        dm[:, :, j] = np.asarray(dtau_dq).T
+    m = t.ours_m(pin.crba(model, data, qp))
+    m = np.triu(m) + np.triu(m, 1).T
+    hb, hbm = m[:6, :6], m[:6, 6:]
+    x = np.linalg.solve(hb, hbm)
+    out = []
+    for i in range(t.robot.nq):
+        d = t.ours_m(dm[t.vidx[6 + i]])
+        dhb, dhbm, dhm = d[:6, :6], d[:6, 6:], d[6:, 6:]
+        out.append(dhm - dhbm.T @ x - x.T @ dhbm + x.T @ dhb @ x)
+    return np.array(out), m[6:, 6:] - hbm.T @ x
+
+
+@pytest.mark.parametrize("name", ["sat7", "two_arm"])
+def test_h_star_derivative_matches_pinocchios_rnea_derivatives(twins, agree, name):
+    t = twins(name, "floating")
+    robot = t.robot
+    t.model.gravity.linear = np.zeros(3)
+    rng = np.random.default_rng(27)
+    frame = robot.frame_names[-1]
+    for _ in range(5):
+        q = t.random_q(rng)
+        _, dh = robot.free_flying_derivatives(q, frame)
+        ref, h_star = _h_star_derivative_from_pinocchio(t, q)
+        np.testing.assert_allclose(robot.free_flying(q, frame).H_star, h_star, rtol=0, atol=1e-10 * np.linalg.norm(h_star))
+        agree(name, "∂H*/∂q (free_flying_derivatives)", dh, ref, tol=1e-9)
