@@ -62,10 +62,9 @@ fn elements<'a, 'i>(node: Node<'a, 'i>, tag: &'static str) -> impl Iterator<Item
 /// The one `<tag>` child of `node`, if any; two are an error (which one would count?).
 fn at_most_one<'a, 'i>(node: Node<'a, 'i>, tag: &'static str, at: &At<'_>) -> Result<Option<Node<'a, 'i>>, ModelError> {
     let mut it = elements(node, tag);
-    let first = it.next();
-    match it.next() {
-        Some(second) => Err(at.element(format!("has more than one <{tag}> (line {} and line {})", at.line(first.unwrap()), at.line(second)))),
-        None => Ok(first),
+    match (it.next(), it.next()) {
+        (Some(first), Some(second)) => Err(at.element(format!("has more than one <{tag}> (line {} and line {})", at.line(first), at.line(second)))),
+        (first, _) => Ok(first),
     }
 }
 
