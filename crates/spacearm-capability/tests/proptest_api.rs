@@ -16,65 +16,14 @@
 
 use nalgebra::{DVector, Matrix3, Vector3};
 use proptest::prelude::*;
-use proptest::test_runner::Config;
 use spacearm_capability::{
     BatchError, BatchOptions, CapabilityError, CapabilityRequest, CapabilitySet, CapabilityWorkspace, Ellipsoid, EllipsoidBatch, ImeVariant, OnError, Task,
     TaskAxes, TaskAxis, TorqueLimits,
 };
 use spacearm_dynamics::{ModelData, Payload};
 use spacearm_model::{Base, FrameId, Model};
+use spacearm_testutil::prop::{config, draw, fit, floats, hostile};
 use spacearm_testutil::random_tree;
-
-fn config() -> Config {
-    let cases = std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(128);
-    Config { cases, failure_persistence: None, ..Config::default() }
-}
-
-/// A float that is usually ordinary and sometimes hostile.
-fn hostile() -> impl Strategy<Value = f64> {
-    prop_oneof![
-        120 => -1.0..1.0f64,
-        1 => Just(f64::NAN),
-        1 => Just(f64::INFINITY),
-        1 => Just(f64::NEG_INFINITY),
-        1 => Just(1e300),
-        1 => Just(-1e300),
-        1 => Just(0.0),
-        1 => Just(-0.0),
-        1 => Just(1e-300),
-    ]
-}
-
-fn floats(k: usize) -> impl Strategy<Value = Vec<f64>> {
-    proptest::collection::vec(hostile(), k)
-}
-
-/// A vector meant to have `n` entries (drawn as 6, cut or cycled to `n` by [`fit`]), sometimes
-/// empty or one too long.
-#[derive(Debug, Clone)]
-enum Draw {
-    Fit(Vec<f64>),
-    Empty,
-    Long(Vec<f64>),
-}
-
-fn draw() -> impl Strategy<Value = Draw> {
-    // Sometimes every entry scaled up: finite inputs whose products overflow.
-    let scale = prop_oneof![12 => Just(1.0), 1 => Just(1e10), 1 => Just(1e155)];
-    prop_oneof![
-        12 => (floats(6), scale).prop_map(|(v, s)| Draw::Fit(v.into_iter().map(|x| x * s).collect())),
-        1 => Just(Draw::Empty),
-        1 => floats(6).prop_map(Draw::Long),
-    ]
-}
-
-fn fit(d: &Draw, n: usize) -> Vec<f64> {
-    match d {
-        Draw::Fit(v) => v.iter().cycle().take(n).copied().collect(),
-        Draw::Empty => vec![],
-        Draw::Long(v) => v.iter().cycle().take(n + 1).copied().collect(),
-    }
-}
 
 fn model_of(seed: u64, n: usize, floating: bool) -> Model {
     random_tree(seed, n, if floating { Base::Floating } else { Base::Fixed })
@@ -147,14 +96,14 @@ fn payload_of(kind: u8, mass: f64, com: &[f64], moments: &[f64]) -> Result<Paylo
 }
 
 proptest! {
-    #![proptest_config(config())]
+    #![proptest_config(config(128))]
 
     #[test]
     fn the_front_door_never_panics(
         seed in 0u64..1000, n in 0usize..6, floating in any::<bool>(), pick in 0usize..16, mask in 0u8..64,
-        set in 0u8..3, torque_optimal in any::<bool>(), given in proptest::option::of(draw()), limit_scale in prop_oneof![Just(100.0), Just(1.0), Just(1e-6)],
-        payload_kind in any::<u8>(), mass in hostile(), com in floats(3), moments in floats(3),
-        qd in prop_oneof![6 => Just(None), 1 => draw().prop_map(Some)], q in draw(), p in floats(3), quat in floats(4),
+        set in 0u8..3, torque_optimal in any::<bool>(), given in proptest::option::of(draw(120)), limit_scale in prop_oneof![Just(100.0), Just(1.0), Just(1e-6)],
+        payload_kind in any::<u8>(), mass in hostile(120), com in floats(3, 120), moments in floats(3, 120),
+        qd in prop_oneof![6 => Just(None), 1 => draw(120).prop_map(Some)], q in draw(120), p in floats(3, 120), quat in floats(4, 120),
     ) {
         let model = model_of(seed, n, floating);
         let nq = model.nq();
@@ -222,7 +171,7 @@ proptest! {
     #[test]
     fn batches_never_panic_and_equal_single_calls(
         seed in 0u64..1000, n in 0usize..5, floating in any::<bool>(), mask in 1u8..64, set in 0u8..3, torque_optimal in any::<bool>(),
-        qs in floats(12), extra in 0usize..2, on_error_nan in any::<bool>(), direction in proptest::option::of(floats(6)),
+        qs in floats(12, 120), extra in 0usize..2, on_error_nan in any::<bool>(), direction in proptest::option::of(floats(6, 120)),
     ) {
         let model = model_of(seed, n, floating);
         let nq = model.nq();

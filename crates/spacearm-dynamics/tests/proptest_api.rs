@@ -15,63 +15,10 @@ use std::num::NonZeroUsize;
 
 use nalgebra::{Matrix3, Vector3, Vector6};
 use proptest::prelude::*;
-use proptest::test_runner::Config;
 use spacearm_dynamics::*;
 use spacearm_model::{Base, FrameId, Model};
+use spacearm_testutil::prop::{config, draw, fit, floats, hostile};
 use spacearm_testutil::random_tree;
-
-fn config() -> Config {
-    let cases = std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(256);
-    Config { cases, failure_persistence: None, ..Config::default() }
-}
-
-/// A float that is usually ordinary and sometimes hostile.
-fn hostile() -> impl Strategy<Value = f64> {
-    prop_oneof![
-        120 => -1.0..1.0f64,
-        1 => Just(f64::NAN),
-        1 => Just(f64::INFINITY),
-        1 => Just(f64::NEG_INFINITY),
-        1 => Just(1e300),
-        1 => Just(-1e300),
-        1 => Just(0.0),
-        1 => Just(-0.0),
-        1 => Just(1e-300),
-    ]
-}
-
-/// `k` floats, each [`hostile`].
-fn floats(k: usize) -> impl Strategy<Value = Vec<f64>> {
-    proptest::collection::vec(hostile(), k)
-}
-
-/// A vector meant to have `n` entries (drawn as 6 and cut or cycled to `n` by [`fit`]), sometimes
-/// empty or one too long.
-#[derive(Debug, Clone)]
-enum Draw {
-    Fit(Vec<f64>),
-    Empty,
-    Long(Vec<f64>),
-}
-
-fn draw() -> impl Strategy<Value = Draw> {
-    // Sometimes every entry scaled up: finite inputs whose products overflow.
-    let scale = prop_oneof![12 => Just(1.0), 1 => Just(1e10), 1 => Just(1e155)];
-    prop_oneof![
-        12 => (floats(6), scale).prop_map(|(v, s)| Draw::Fit(v.into_iter().map(|x| x * s).collect())),
-        1 => Just(Draw::Empty),
-        1 => floats(6).prop_map(Draw::Long),
-    ]
-}
-
-/// `d` as a slice for `n` entries: `n` of them, none, or `n + 1`.
-fn fit(d: &Draw, n: usize) -> Vec<f64> {
-    match d {
-        Draw::Fit(v) => v.iter().cycle().take(n).copied().collect(),
-        Draw::Empty => vec![],
-        Draw::Long(v) => v.iter().cycle().take(n + 1).copied().collect(),
-    }
-}
 
 fn model_of(seed: u64, n: usize, floating: bool) -> Model {
     random_tree(seed, n, if floating { Base::Floating } else { Base::Fixed })
@@ -116,12 +63,12 @@ fn base_pose(p: &[f64], quat: &[f64], normalize: bool) -> ([f64; 3], [f64; 4]) {
 }
 
 proptest! {
-    #![proptest_config(config())]
+    #![proptest_config(config(256))]
 
     #[test]
     fn kinematics_never_panic(
         seed in 0u64..1000, n in 0usize..6, floating in any::<bool>(), pick in 0usize..16,
-        q in draw(), v in draw(), p in floats(3), quat in floats(4), normalize in any::<bool>(),
+        q in draw(120), v in draw(120), p in floats(3, 120), quat in floats(4, 120), normalize in any::<bool>(),
     ) {
         let model = model_of(seed, n, floating);
         let (nq, nv) = (model.nq(), model.nv());
@@ -150,7 +97,7 @@ proptest! {
 
     #[test]
     fn inverse_and_forward_dynamics_never_panic(
-        seed in 0u64..1000, n in 0usize..6, floating in any::<bool>(), q in draw(), v in draw(), a in draw(),
+        seed in 0u64..1000, n in 0usize..6, floating in any::<bool>(), q in draw(120), v in draw(120), a in draw(120),
     ) {
         let model = model_of(seed, n, floating);
         let (nq, nv) = (model.nq(), model.nv());
@@ -214,8 +161,8 @@ proptest! {
 
     #[test]
     fn free_flying_never_panics(
-        seed in 0u64..1000, n in 0usize..6, floating in any::<bool>(), pick in 0usize..16, q in draw(),
-        p in floats(3), quat in floats(4), normalize in any::<bool>(), which in 0u8..3,
+        seed in 0u64..1000, n in 0usize..6, floating in any::<bool>(), pick in 0usize..16, q in draw(120),
+        p in floats(3, 120), quat in floats(4, 120), normalize in any::<bool>(), which in 0u8..3,
     ) {
         let model = model_of(seed, n, floating);
         let nq = model.nq();
@@ -256,7 +203,7 @@ proptest! {
     }
 
     #[test]
-    fn payload_constructors_never_panic(mass in hostile(), com in floats(3), inertia in floats(9), scale in prop_oneof![Just(1.0), Just(1e150), Just(1e300)], symmetric in any::<bool>()) {
+    fn payload_constructors_never_panic(mass in hostile(120), com in floats(3, 120), inertia in floats(9, 120), scale in prop_oneof![Just(1.0), Just(1e150), Just(1e300)], symmetric in any::<bool>()) {
         let com = Vector3::from_column_slice(&com);
         let mut i = Matrix3::from_column_slice(&inertia) * scale;
         if symmetric {
@@ -281,9 +228,9 @@ proptest! {
 
     #[test]
     fn a_short_simulation_never_panics(
-        seed in 0u64..1000, n in 0usize..4, floating in any::<bool>(), dt in prop_oneof![4 => Just(0.01), 1 => hostile()],
-        q in draw(), qd in draw(), twist in floats(6), p in floats(3), tau in floats(4), steps in 0usize..4, every in 1usize..3,
-        with_payload in any::<bool>(), pick in 0usize..16, release in proptest::option::of(hostile()), orbit in any::<bool>(),
+        seed in 0u64..1000, n in 0usize..4, floating in any::<bool>(), dt in prop_oneof![4 => Just(0.01), 1 => hostile(120)],
+        q in draw(120), qd in draw(120), twist in floats(6, 120), p in floats(3, 120), tau in floats(4, 120), steps in 0usize..4, every in 1usize..3,
+        with_payload in any::<bool>(), pick in 0usize..16, release in proptest::option::of(hostile(120)), orbit in any::<bool>(),
     ) {
         let model = model_of(seed, n, floating);
         let nq = model.nq();

@@ -15,34 +15,14 @@
 
 use nalgebra::SymmetricEigen;
 use proptest::prelude::*;
-use proptest::test_runner::Config;
 use spacearm_model::{Base, InertialSpec, JointLimits, JointSpec, JointSpecKind, LinkSpec, Model, ModelDescription, ModelError, Placement};
+use spacearm_testutil::prop::{config, hostile};
 use spacearm_testutil::random_tree_description;
-
-fn config() -> Config {
-    let cases = std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(256);
-    Config { cases, failure_persistence: None, ..Config::default() }
-}
-
-/// A float that is usually ordinary and sometimes hostile.
-fn hostile() -> impl Strategy<Value = f64> {
-    prop_oneof![
-        60 => -1.0..1.0f64,
-        1 => Just(f64::NAN),
-        1 => Just(f64::INFINITY),
-        1 => Just(f64::NEG_INFINITY),
-        1 => Just(1e300),
-        1 => Just(-1e300),
-        1 => Just(0.0),
-        1 => Just(-0.0),
-        1 => Just(1e-300),
-    ]
-}
 
 /// A float that is rarely hostile (a description holds dozens of them: most builds should not
 /// fail on the first one).
 fn mostly() -> impl Strategy<Value = f64> {
-    prop_oneof![40 => -1.0..1.0f64, 1 => hostile()]
+    prop_oneof![40 => -1.0..1.0f64, 1 => hostile(60)]
 }
 
 fn arr3() -> impl Strategy<Value = [f64; 3]> {
@@ -168,7 +148,7 @@ fn build(d: ModelDescription, floating: bool) {
 }
 
 proptest! {
-    #![proptest_config(config())]
+    #![proptest_config(config(256))]
 
     #[test]
     fn hostile_descriptions_never_panic(d in description(), floating in any::<bool>()) {
@@ -177,7 +157,7 @@ proptest! {
 
     /// A valid random description with one number replaced by a hostile one.
     #[test]
-    fn one_hostile_field_never_panics(seed in 0u64..1000, n in 1usize..7, floating in any::<bool>(), pick in any::<usize>(), field in 0u8..12, x in hostile()) {
+    fn one_hostile_field_never_panics(seed in 0u64..1000, n in 1usize..7, floating in any::<bool>(), pick in any::<usize>(), field in 0u8..12, x in hostile(60)) {
         let (mut d, _) = random_tree_description(seed, n);
         let joints = d.joints.len();
         let links = d.links.len();

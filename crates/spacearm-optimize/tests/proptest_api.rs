@@ -9,38 +9,18 @@ use std::ops::ControlFlow;
 
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
-use proptest::test_runner::Config;
 use spacearm_dynamics::{ModelData, Payload};
 use spacearm_model::{Base, FrameId, Model};
 use spacearm_optimize::{
     Capture, CaptureObjective, Constraints, Deceleration, HandPose, HandTask, LocalSettings, MultiStart, OptimizeError, Options, OuterProblem,
     PostureObjective, Progress, Screening, TorqueCost, TorqueProblem, multi_start_with, optimize_capture, optimize_release, solve, torque_problem,
 };
+use spacearm_testutil::prop::{config, hostile};
 use spacearm_testutil::random_tree;
-
-fn config() -> Config {
-    let cases = std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(24);
-    Config { cases, failure_persistence: None, ..Config::default() }
-}
-
-/// A float that is usually ordinary and sometimes hostile.
-fn hostile() -> impl Strategy<Value = f64> {
-    prop_oneof![
-        150 => -1.0..1.0f64,
-        1 => Just(f64::NAN),
-        1 => Just(f64::INFINITY),
-        1 => Just(f64::NEG_INFINITY),
-        1 => Just(1e300),
-        1 => Just(-1e300),
-        1 => Just(0.0),
-        1 => Just(-0.0),
-        1 => Just(1e-300),
-    ]
-}
 
 /// A vector of `n` entries, sometimes of a wrong length (empty or one too many).
 fn vector(n: usize) -> impl Strategy<Value = Vec<f64>> {
-    prop_oneof![8 => proptest::collection::vec(hostile(), n), 1 => Just(vec![]), 1 => proptest::collection::vec(hostile(), n + 1)]
+    prop_oneof![8 => proptest::collection::vec(hostile(150), n), 1 => Just(vec![]), 1 => proptest::collection::vec(hostile(150), n + 1)]
 }
 
 fn model_of(seed: u64, n: usize, floating: bool) -> Model {
@@ -74,14 +54,14 @@ fn small_options(starts: usize, start: Option<Vec<f64>>, limits: Option<Vec<f64>
 }
 
 proptest! {
-    #![proptest_config(config())]
+    #![proptest_config(config(24))]
 
     #[test]
     fn optimize_release_never_panics(
         seed in 0u64..1000, n in 0usize..5, floating in any::<bool>(), pick in 0usize..16, cost in any::<u8>(),
-        mass in hostile(), accel in proptest::collection::vec(hostile(), 6), starts in 0usize..3,
+        mass in hostile(150), accel in proptest::collection::vec(hostile(150), 6), starts in 0usize..3,
         start in proptest::option::of(vector(4)), limits in proptest::option::of(vector(4)),
-        bound in proptest::option::of(hostile()), sigma in proptest::option::of(hostile()),
+        bound in proptest::option::of(hostile(150)), sigma in proptest::option::of(hostile(150)),
     ) {
         let model = model_of(seed, n, floating);
         let frame = frame_of(&model, pick);
@@ -99,8 +79,8 @@ proptest! {
     #[test]
     fn optimize_capture_never_panics(
         seed in 0u64..1000, n in 0usize..4, floating in any::<bool>(), pick in 0usize..16, objective in 0u8..4,
-        position in proptest::collection::vec(hostile(), 3), orientation in proptest::option::of(proptest::collection::vec(hostile(), 9)),
-        tolerance in hostile(), approach in proptest::collection::vec(hostile(), 3), decel in hostile(), time in proptest::option::of(hostile()),
+        position in proptest::collection::vec(hostile(150), 3), orientation in proptest::option::of(proptest::collection::vec(hostile(150), 9)),
+        tolerance in hostile(150), approach in proptest::collection::vec(hostile(150), 3), decel in hostile(150), time in proptest::option::of(hostile(150)),
         starts in 0usize..3,
     ) {
         let model = model_of(seed, n, floating);
@@ -154,7 +134,7 @@ proptest! {
     #[test]
     fn the_inner_problem_never_panics(
         seed in 0u64..1000, n in 0usize..5, floating in any::<bool>(), pick in 0usize..16, q in vector(4),
-        limits in vector(4), accel in proptest::collection::vec(hostile(), 6), cost in any::<u8>(),
+        limits in vector(4), accel in proptest::collection::vec(hostile(150), 6), cost in any::<u8>(),
     ) {
         let model = model_of(seed, n, floating);
         let frame = frame_of(&model, pick);
@@ -180,7 +160,7 @@ proptest! {
 
     #[test]
     fn solve_never_panics_on_raw_problems(
-        rows in 0usize..4, n in 0usize..4, entries in proptest::collection::vec(hostile(), 40), cost in any::<u8>(), shape_off in 0usize..3,
+        rows in 0usize..4, n in 0usize..4, entries in proptest::collection::vec(hostile(150), 40), cost in any::<u8>(), shape_off in 0usize..3,
     ) {
         // Matrices filled from `entries`, sometimes with mismatched sizes.
         let take = |k: usize, off: usize| -> Vec<f64> { entries.iter().cycle().skip(off).take(k).copied().collect() };

@@ -21,6 +21,7 @@
 
 pub mod alloc;
 pub mod models;
+pub mod prop;
 pub mod rng;
 pub mod rotations;
 pub mod states;
