@@ -50,6 +50,9 @@ pub struct Data {
     // (`Data::body_pose`, `frame_placement`, `center_of_mass`, the CoM and hand point of §4).
     pub(crate) li_x: Vec<Se3>,
     pub(crate) o_x: Vec<Se3>,
+    /// `o_x` belongs to the same `q` as `li_x`. The RNEA needs `λXᵢ` only and leaves `o_x`
+    /// stale (clearing this); [`Data::body_pose`] then composes the poses from `li_x`.
+    pub(crate) poses_current: bool,
     pub(crate) v: Vec<Motion>,
     pub(crate) a: Vec<Motion>,
     pub(crate) f: Vec<Force>,
@@ -124,6 +127,7 @@ impl Data {
             frame_placement: model.frames().iter().map(|f| Se3::from_isometry(&f.placement)).collect(),
             li_x: vec![Se3::IDENTITY; n],
             o_x: vec![Se3::IDENTITY; n],
+            poses_current: true,
             v: vec![Motion::ZERO; n],
             a: vec![Motion::ZERO; n],
             f: vec![Force::ZERO; n],
@@ -203,9 +207,20 @@ impl Data {
     pub(crate) fn world_axes(&self, x: &Se3) -> Se3 {
         Se3 { rot: self.base_pose.rot * x.rot, trans: self.base_pose.rot * x.trans }
     }
-    /// World pose of body `i` after the last kinematics pass.
+    /// World pose of body `i` at the joint positions of the last algorithm run on this data
+    /// (`None` past the last body).
     pub fn body_pose(&self, i: usize) -> Option<Se3> {
-        self.o_x.get(i).map(|x| self.world_pose(x))
+        if self.poses_current {
+            return self.o_x.get(i).map(|x| self.world_pose(x));
+        }
+        // ⁰Xᵢ = ⁰X_root ⋯ λXᵢ from the joint transforms the last pass left.
+        let mut x = *self.li_x.get(i)?;
+        let mut body = self.parent[i];
+        while let Some(p) = body {
+            x = self.li_x[p].compose(&x);
+            body = self.parent[p];
+        }
+        Some(self.world_pose(&x))
     }
     /// Torques of the last [`rnea`](fn@crate::rnea) call.
     pub fn tau(&self) -> &DVector<f64> {

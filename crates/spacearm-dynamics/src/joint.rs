@@ -5,6 +5,7 @@
 use nalgebra::{Matrix3, Vector3};
 use spacearm_model::Joint;
 
+use crate::sincos::sin_cos;
 use crate::spatial::{Force, Motion, Se3, SpatialInertia, axis_angle};
 
 /// Where the unit axis points, classified exactly.
@@ -45,6 +46,16 @@ impl JointModel {
         let placement = Se3::from_isometry(&joint.placement);
         let placement_rot_identity = placement.rot == Matrix3::identity();
         Self { placement, axis: Axis::classify(&joint.axis), prismatic: joint.is_prismatic(), placement_rot_identity }
+    }
+
+    /// `Some((k, σ))` for a revolute joint about `σ eₖ` with an unrotated placement: then
+    /// `λRᵢ = rot_k(σq)` and every transform by it mixes two coordinates (see `crate::rnea`).
+    #[inline(always)]
+    pub fn unrotated_canonical_revolute(&self) -> Option<(usize, f64)> {
+        match self.axis {
+            Axis::Canonical { k, sign } if !self.prismatic && self.placement_rot_identity => Some((k, sign)),
+            _ => None,
+        }
     }
 
     /// The unit axis in the body frame.
@@ -147,7 +158,7 @@ impl JointModel {
             return Se3 { rot: p.rot, trans: p.trans + self.rotate_axis(&p.rot) * q };
         }
         match self.axis {
-            Axis::Canonical { k, sign } => Se3 { rot: rotate_columns(&p.rot, k, (sign * q).sin_cos()), trans: p.trans },
+            Axis::Canonical { k, sign } => Se3 { rot: rotate_columns(&p.rot, k, sin_cos(sign * q)), trans: p.trans },
             Axis::General(a) => Se3 { rot: p.rot * axis_angle(&a, q), trans: p.trans },
         }
     }
@@ -158,7 +169,7 @@ impl JointModel {
         match self.axis {
             Axis::Canonical { k, sign } if !self.prismatic && self.placement_rot_identity => {
                 // ⁰Rᵢ = ⁰Rλ rot_k(σq): two columns instead of a 3×3 product.
-                let sc = (sign * q).sin_cos();
+                let sc = sin_cos(sign * q);
                 let li = Se3 { rot: rotate_columns(&self.placement.rot, k, sc), trans: self.placement.trans };
                 let o = Se3 { rot: rotate_columns(&o_parent.rot, k, sc), trans: o_parent.transform_point(&li.trans) };
                 (li, o)
@@ -216,10 +227,59 @@ fn column(r: &Matrix3<f64>, k: usize) -> Vector3<f64> {
 /// `R x` for `R` a rotation in the `(A, B)` plane with `R[A][A] = R[B][B] = c`, `R[B][A] = s`,
 /// `R[A][B] = −s` (the other entries exactly 0 and 1).
 #[inline(always)]
-fn rot_plane<const A: usize, const B: usize>(c: f64, s: f64, x: &Vector3<f64>) -> Vector3<f64> {
+pub(crate) fn rot_plane<const A: usize, const B: usize>(c: f64, s: f64, x: &Vector3<f64>) -> Vector3<f64> {
     let mut out = *x;
     out[A] = c * x[A] - s * x[B];
     out[B] = s * x[A] + c * x[B];
+    out
+}
+
+/// `λXᵢ` of an unrotated canonical revolute joint about `e_K`, `K` the axis normal to the
+/// `(A, B)` plane (`(A, B, K)` cyclic): the rotation as `(cos σq, sin σq)` and the placement's
+/// translation. Applying it mixes two coordinates per vector (8 flops instead of 15 for a 3×3
+/// product), and the joint motion `Sᵢq̇ᵢ = [0; σq̇ᵢ e_K]` touches one.
+#[derive(Clone, Copy)]
+pub(crate) struct PlaneTransform<const A: usize, const B: usize> {
+    pub c: f64,
+    pub s: f64,
+    pub trans: Vector3<f64>,
+}
+
+impl<const A: usize, const B: usize> PlaneTransform<A, B> {
+    /// The joint transform read back from a stored `λXᵢ` of this structure.
+    #[inline(always)]
+    pub fn of(li: &Se3) -> Self {
+        PlaneTransform { c: li.rot[(A, A)], s: li.rot[(B, A)], trans: li.trans }
+    }
+    #[inline(always)]
+    pub fn se3(&self) -> Se3 {
+        let mut rot = Matrix3::identity();
+        rot[(A, A)] = self.c;
+        rot[(B, B)] = self.c;
+        rot[(B, A)] = self.s;
+        rot[(A, B)] = -self.s;
+        Se3 { rot, trans: self.trans }
+    }
+    /// As [`Se3::inv_act_motion`]: `[Rᵀ(v − p × ω); Rᵀω]`.
+    #[inline(always)]
+    pub fn inv_act_motion(&self, m: &Motion) -> Motion {
+        let v = m.v - self.trans.cross(&m.w);
+        Motion { v: rot_plane::<A, B>(self.c, -self.s, &v), w: rot_plane::<A, B>(self.c, -self.s, &m.w) }
+    }
+    /// As [`Se3::act_force`]: `[R f; R n + p × R f]`.
+    #[inline(always)]
+    pub fn act_force(&self, f: &Force) -> Force {
+        let ff = rot_plane::<A, B>(self.c, self.s, &f.f);
+        Force { f: ff, n: rot_plane::<A, B>(self.c, self.s, &f.n) + self.trans.cross(&ff) }
+    }
+}
+
+/// `x × w e_K` for `(A, B, K)` cyclic: `[w x_B, −w x_A, 0]` in the `(A, B, K)` slots.
+#[inline(always)]
+pub(crate) fn cross_axis<const A: usize, const B: usize>(x: &Vector3<f64>, w: f64) -> Vector3<f64> {
+    let mut out = Vector3::zeros();
+    out[A] = w * x[B];
+    out[B] = -w * x[A];
     out
 }
 

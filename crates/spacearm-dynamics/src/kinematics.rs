@@ -18,6 +18,7 @@ pub(crate) fn update_poses(data: &mut Data, q: &[f64]) {
         };
         (data.li_x[i], data.o_x[i]) = data.joints[i].poses(qi, &o_parent);
     }
+    data.poses_current = true;
 }
 
 /// Fills `o_s` (⁰Sᵢ, motion subspaces in the base frame) from up-to-date poses.

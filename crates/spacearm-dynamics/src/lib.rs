@@ -38,6 +38,7 @@ pub mod opspace;
 pub mod payload;
 pub mod rnea;
 pub mod simulate;
+pub mod sincos;
 pub mod spatial;
 
 pub use crate::crba::crba;

@@ -5,8 +5,10 @@ use spacearm_model::Model;
 
 use crate::data::Data;
 use crate::error::{DynamicsError, check_result, check_vector};
+use crate::joint::{PlaneTransform, cross_axis};
 use crate::kinematics::{check_q, update_poses};
-use crate::spatial::{Force, Motion};
+use crate::sincos::sin_cos;
+use crate::spatial::{Force, Motion, Se3};
 
 /// Inverse dynamics `τ = M(q)ν̇ + C(q, ν)ν + G(q)` with the data's gravity.
 ///
@@ -45,28 +47,41 @@ impl Input for Zero {
 }
 
 /// The RNEA passes on checked inputs; `gravity` is in the world.
+///
+/// Only the joint transforms `λXᵢ` are computed (the base-frame poses `⁰Xᵢ` are not needed;
+/// [`Data::body_pose`] composes them on demand). Unrotated canonical revolute joints (the usual
+/// URDF arm) take [`PlaneTransform`] steps: every transform mixes two coordinates.
 fn rnea_pass<'d>(data: &'d mut Data, q: &[f64], v: impl Input, a: impl Input, gravity: Vector3<f64>) -> &'d DVector<f64> {
-    update_poses(data, q);
     let nb = data.nb;
     // Gravity enters as a fictitious upward acceleration of the base (RBDA §5.3).
     let g_base = Motion::new(data.base_pose.rot.transpose() * gravity, Vector3::zeros());
     let (v0, a0) = if data.floating { (v.motion6(), a.motion6() - g_base) } else { (Motion::ZERO, -g_base) };
     // Outward: vᵢ = iXλ vλ + Sᵢq̇ᵢ, aᵢ = iXλ aλ + Sᵢq̈ᵢ + vᵢ × Sᵢq̇ᵢ, fᵢ = Iᵢaᵢ + vᵢ ×* Iᵢvᵢ.
-    for i in 0..data.nq {
+    for (i, &qi) in q.iter().enumerate().take(data.nq) {
         let joint = &data.joints[i];
-        let vj = joint.motion(v.at(nb + i));
         let (vp, ap) = match data.parent[i] {
             Some(p) => (data.v[p], data.a[p]),
             None => (v0, a0),
         };
-        let x = &data.li_x[i];
-        let vi = x.inv_act_motion(&vp) + vj;
-        let ai = x.inv_act_motion(&ap) + joint.motion(a.at(nb + i)) + vi.cross_motion(&vj);
+        let (qd, qdd) = (v.at(nb + i), a.at(nb + i));
+        let (li, vi, ai) = match joint.unrotated_canonical_revolute() {
+            Some((0, sign)) => outward_plane::<1, 2, 0>(sign, qi, qd, qdd, &joint.placement.trans, &vp, &ap),
+            Some((1, sign)) => outward_plane::<2, 0, 1>(sign, qi, qd, qdd, &joint.placement.trans, &vp, &ap),
+            Some((_, sign)) => outward_plane::<0, 1, 2>(sign, qi, qd, qdd, &joint.placement.trans, &vp, &ap),
+            None => {
+                let (x, vj) = (joint.transform(qi), joint.motion(qd));
+                let vi = x.inv_act_motion(&vp) + vj;
+                let ai = x.inv_act_motion(&ap) + joint.motion(qdd) + vi.cross_motion(&vj);
+                (x, vi, ai)
+            }
+        };
         let inertia = &data.inertia[i];
         data.f[i] = inertia.mul_motion(&ai) + vi.cross_force(&inertia.mul_motion(&vi));
+        data.li_x[i] = li;
         data.v[i] = vi;
         data.a[i] = ai;
     }
+    data.poses_current = false;
     let mut f0 = if data.floating {
         let b = &data.base_inertia;
         b.mul_motion(&a0) + v0.cross_force(&b.mul_motion(&v0))
@@ -76,8 +91,15 @@ fn rnea_pass<'d>(data: &'d mut Data, q: &[f64], v: impl Input, a: impl Input, gr
     // Inward: τᵢ = Sᵢᵀfᵢ, fλ += λXᵢ* fᵢ.
     for i in (0..data.nq).rev() {
         let fi = data.f[i];
-        data.tau[nb + i] = data.joints[i].dot_force(&fi);
-        let fp = data.li_x[i].act_force(&fi);
+        let joint = &data.joints[i];
+        data.tau[nb + i] = joint.dot_force(&fi);
+        let li = &data.li_x[i];
+        let fp = match joint.unrotated_canonical_revolute() {
+            Some((0, _)) => PlaneTransform::<1, 2>::of(li).act_force(&fi),
+            Some((1, _)) => PlaneTransform::<2, 0>::of(li).act_force(&fi),
+            Some((_, _)) => PlaneTransform::<0, 1>::of(li).act_force(&fi),
+            None => li.act_force(&fi),
+        };
         match data.parent[i] {
             Some(p) => data.f[p] += fp,
             None => f0 += fp,
@@ -87,6 +109,32 @@ fn rnea_pass<'d>(data: &'d mut Data, q: &[f64], v: impl Input, a: impl Input, gr
         data.tau.fixed_rows_mut::<6>(0).copy_from(&f0.to_vector());
     }
     &data.tau
+}
+
+/// One outward RNEA step through a revolute joint about `σ e_K` with an unrotated placement
+/// (`(A, B, K)` cyclic): `λXᵢ`, `vᵢ`, `aᵢ` as in [`rnea_pass`], with `Sᵢq̇ᵢ = [0; σq̇ᵢ e_K]` and
+/// `vᵢ × Sᵢq̇ᵢ = σq̇ᵢ [vᵢ × e_K; ωᵢ × e_K]`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn outward_plane<const A: usize, const B: usize, const K: usize>(
+    sign: f64,
+    q: f64,
+    qd: f64,
+    qdd: f64,
+    trans: &Vector3<f64>,
+    vp: &Motion,
+    ap: &Motion,
+) -> (Se3, Motion, Motion) {
+    let (s, c) = sin_cos(sign * q);
+    let x = PlaneTransform::<A, B> { c, s, trans: *trans };
+    let (w, wd) = (sign * qd, sign * qdd);
+    let mut vi = x.inv_act_motion(vp);
+    vi.w[K] += w;
+    let mut ai = x.inv_act_motion(ap);
+    ai.w[K] += wd;
+    ai.v += cross_axis::<A, B>(&vi.v, w);
+    ai.w += cross_axis::<A, B>(&vi.w, w);
+    (x.se3(), vi, ai)
 }
 
 /// `C(q, ν)ν + G(q)`: RNEA with zero acceleration.

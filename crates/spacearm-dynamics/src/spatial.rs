@@ -6,6 +6,8 @@ use core::ops::{Add, AddAssign, Neg, Sub};
 use nalgebra::{Isometry3, Matrix3, Matrix6, Vector3, Vector6};
 use spacearm_model::Inertia;
 
+use crate::sincos::sin_cos;
+
 /// A spatial motion vector (twist or spatial acceleration): linear part `v`, angular part `w`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Motion {
@@ -276,7 +278,8 @@ impl SpatialInertia {
 /// Rotation by `angle` about the unit `axis` (Rodrigues).
 #[inline]
 pub fn axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
-    let (s, c) = angle.sin_cos();
+    let (s, c) = sin_cos(angle);
     let k = axis.cross_matrix();
     Matrix3::identity() + k * s + k * k * (1.0 - c)
 }
+
