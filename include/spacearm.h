@@ -501,6 +501,38 @@ int sa_q_star(const sa_model *model,
 // `payload` NULL or readable; `w_out` NULL or 36 writable doubles.
 int sa_payload_spatial_inertia(const sa_payload *payload, double *w_out);
 
+// Derivatives of the free-flying terms of hand `frame` at `q` (nq = n joints; base pose from
+// the data), floating base only, computed analytically (not by finite differences). Block `k`
+// of each output is the derivative with respect to `q[k]` (per rad of a revolute joint, per m
+// of a prismatic one), blocks in joint order, each block column-major:
+// - `dj_star_out`: ∂J*/∂q_k, n blocks of 6 x n (`dj_star_len` = 6 n n; world axes at the hand point);
+// - `dh_star_out`: ∂H*/∂q_k, n blocks of n x n (`dh_star_len` = n n n; each symmetric);
+// - `dk_out`: ∂K/∂q_k, n blocks of 6 x 6 (`dk_len` = 36 n);
+// - `d_effective_payload_out`: ∂(W·S)/∂q_k, n blocks of 6 x 6 (`d_effective_payload_len` = 36 n),
+//   of `payload` described in the hand frame (as `sa_q_star`); requires `payload`.
+//
+// Each output may be NULL to skip it (its length is then ignored); `payload` may be NULL when
+// `d_effective_payload_out` is. Errors as `sa_free_flying`, plus `SA_ERR_SINGULAR` when K + W is
+// not positive definite and `SA_ERR_OUT_OF_MEMORY` if the first call cannot allocate.
+//
+// # Safety
+// Handles NULL or live; `payload` NULL or readable; each array NULL or of its stated length;
+// outputs not overlapping inputs.
+int sa_free_flying_derivatives(const sa_model *model,
+                               sa_data *data,
+                               const double *q,
+                               size_t q_len,
+                               size_t frame,
+                               const sa_payload *payload,
+                               double *dj_star_out,
+                               size_t dj_star_len,
+                               double *dh_star_out,
+                               size_t dh_star_len,
+                               double *dk_out,
+                               size_t dk_len,
+                               double *d_effective_payload_out,
+                               size_t d_effective_payload_len);
+
 // The capability set of `request` at joint positions `q` (nq), for a fixed or a floating
 // base (docs/theory.md §2, §4.5), written to the caller's buffers in `out` (M = the number of
 // task axes). Fixed base: with the model's gravity and the request's q̇ (a bias torque that

@@ -5,7 +5,7 @@
 use std::ffi::{c_char, c_int};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Matrix6};
 use spacearm_capability::CapabilityWorkspace;
 use spacearm_dynamics::Data;
 use spacearm_model::{Base, FrameId, Model};
@@ -32,6 +32,9 @@ pub struct sa_data {
     pub(crate) nv: usize,
     /// Q* (n x 6) of the last `sa_q_star`, copied out to the caller.
     pub(crate) q_star: DMatrix<f64>,
+    /// ∂(W·S)/∂q_k (n of them) of the last `sa_free_flying_derivatives` with a payload, copied
+    /// out to the caller; sized on the first such call.
+    pub(crate) d_effective_payload: Vec<Matrix6<f64>>,
     /// The Rust front door of the last `sa_capability`, `sa_capability_batch` or
     /// `sa_free_flying_ime` request: made on the first call, kept while the request stays the
     /// same (repeated calls allocate nothing on a floating base), updated by `set_request` when
@@ -268,7 +271,7 @@ pub unsafe extern "C" fn sa_data_new(model: *const sa_model, out: *mut *mut sa_d
         // The dense buffers too (Data allocates them lazily otherwise): none after this call.
         let mut data = Data::new(model);
         data.reserve_dense()?;
-        let d = sa_data { data, nq: model.nq(), nv: model.nv(), q_star: DMatrix::zeros(model.nq(), 6), capability: None, direction: DVector::zeros(6) };
+        let d = sa_data { data, nq: model.nq(), nv: model.nv(), q_star: DMatrix::zeros(model.nq(), 6), d_effective_payload: Vec::new(), capability: None, direction: DVector::zeros(6) };
         *out = Box::into_raw(Box::new(d));
         Ok(())
     })

@@ -55,6 +55,7 @@
 //! - `dynamics`: CRBA, RNEA, ABA, frame Jacobian and placement, centre of mass;
 //! - `free_flying`: J*, H*, K and Q* of a floating-base model;
 //! - `payload`: [`sa_payload`] and its spatial inertia;
+//! - `derivatives`: ∂J*/∂q, ∂H*/∂q, ∂K/∂q and ∂(W·S)/∂q of a floating-base model;
 //! - `request`: [`sa_request`] and its flags (`SA_SET_*`, `SA_AXIS_*`, `SA_IME_*`), checked and
 //!   compared with the data's workspace request without allocating;
 //! - `capability`: [`sa_ellipsoid_out`], [`sa_capability`] and [`sa_free_flying_ime`];
@@ -77,6 +78,8 @@ mod free_flying; // sa_free_flying, sa_q_star
 
 mod payload; // sa_payload, sa_payload_spatial_inertia
 
+mod derivatives; // sa_free_flying_derivatives
+
 mod request; // SA_SET_*, SA_AXIS_*, SA_IME_*, sa_request
 
 mod capability; // sa_ellipsoid_out, sa_capability, sa_free_flying_ime
@@ -85,6 +88,7 @@ mod batch; // SA_ON_ERROR_*, sa_batch_out, sa_capability_batch
 
 pub use batch::*;
 pub use capability::*;
+pub use derivatives::*;
 pub use dynamics::*;
 pub use free_flying::*;
 pub use handles::*;
