@@ -1,6 +1,7 @@
 //! The satellite of docs/theory.md §4.6 (`examples/models/sat7.urdf`: 1000 kg base, 7-DOF arm), free-flying
 //! and with the same arm on a fixed base: `cargo bench --bench sat7`. Names as in the README's
-//! table and issue 6 (`rnea/sat7_fixed`, …, `jstar_hstar/sat7`, `ime/sat7`).
+//! table and issue 6 (`rnea/sat7_fixed`, …, `jstar_hstar/sat7`, `free_flying_derivatives/sat7`,
+//! `effective_payload_derivatives/sat7`, `ime/sat7`).
 //!
 //! Every bench cycles through the same [`States::bench`] set (1024 seeded random states: joints
 //! uniform within their ±3 rad limits, joint rates within their 1 rad/s limits, base twist and
@@ -52,10 +53,22 @@ fn bench(c: &mut Criterion) {
     c.bench_function("jstar_hstar/sat7", |b| {
         b.iter(|| spacearm::dynamics::jstar_hstar(&model, &mut data, black_box(s.q(k.next())), hand).unwrap().j_star[(0, 0)])
     });
+    // Exact ∂J*/∂q, ∂H*/∂q, ∂K/∂q (docs/theory.md §4.3), and ∂(W·S)/∂q of the 100 kg payload from them.
+    c.bench_function("free_flying_derivatives/sat7", |b| {
+        b.iter(|| spacearm::dynamics::free_flying_derivatives(&model, &mut data, black_box(s.q(k.next())), hand).unwrap().dh_star()[0][(0, 0)])
+    });
+    let payload: Payload = payload_in_hand(100.0).unwrap();
+    let mut dws = vec![nalgebra::Matrix6::zeros(); model.nq()];
+    c.bench_function("effective_payload_derivatives/sat7", |b| {
+        b.iter(|| {
+            let d = spacearm::dynamics::free_flying_derivatives(&model, &mut data, black_box(s.q(k.next())), hand).unwrap();
+            d.effective_payload_derivatives_into(&payload, &mut dws).unwrap();
+            dws[0][(0, 0)]
+        })
+    });
     // The whole free-flying IME with the 100 kg payload (hand frame, docs/theory.md §4.3): J*, H*, W·S, Q*,
     // the ellipsoid and its SVD. States where the IME fails (a singular J*) are counted and removed
     // before timing, so the bench times successful calls only.
-    let payload: Payload = payload_in_hand(100.0).unwrap();
     let task = Task::new(hand).torque_limits(TorqueLimits::FromModel);
     let mut ws = spacearm::capability::ImeWorkspace::new(&model, &task).unwrap();
     let mut ok = s.clone();

@@ -61,6 +61,7 @@ fn rust_payload(p: &sa_payload) -> Payload {
 }
 
 #[test]
+#[allow(clippy::needless_range_loop)]
 fn equals_the_rust_api_bit_for_bit() {
     let (model, data) = load(1);
     let payload = lopsided_payload();
