@@ -4,7 +4,7 @@ use nalgebra::{DVector, Vector3};
 use spacearm_model::Model;
 
 use crate::data::Data;
-use crate::error::{DynamicsError, check_result, check_vector};
+use crate::error::{DynamicsError, check_result_slice, check_vector};
 use crate::joint::{PlaneTransform, cross_axis};
 use crate::kinematics::{check_q, update_poses};
 use crate::sincos::sin_cos;
@@ -193,6 +193,6 @@ pub fn coriolis_torques<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f
 
 /// Finite inputs can still overflow (`|ν| ~ 1e155` squares to infinity): never report that as τ.
 fn finite_torques(tau: &DVector<f64>) -> Result<&DVector<f64>, DynamicsError> {
-    check_result("the joint torques τ", tau.iter())?;
+    check_result_slice("the joint torques τ", tau.as_slice())?;
     Ok(tau)
 }
