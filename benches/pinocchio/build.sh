@@ -126,7 +126,7 @@ defs=(
   -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_FUSION_INVOKE_MAX_ARITY=12
   -DPINOCCHIO_WITH_URDFDOM -DPINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=3
   -DPINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=0 -DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0
-  "-DSAT7_URDF=\"$root/examples/models/sat7.urdf\""
+  "-DSAT7_URDF=\"$root/examples/models/sat7.urdf\"" "-DSTATES_DIR=\"$out\""
 )
 incs=(-isystem "$inc" -isystem "$inc/pinocchio/deprecated" -isystem "$eigen" -isystem "$urdfh")
 # libpinocchio_parsers: urdf::details::parseRootTree (the URDF reader); libpinocchio_default: the

@@ -1,13 +1,21 @@
 #!/usr/bin/env bash
-# spacearm vs Pinocchio on sat7: builds the C++ bench (build.sh), runs `cargo bench --bench sat7`
-# (criterion) and the C++ bench, and prints a markdown table of the medians.
+# spacearm vs Pinocchio vs dynibo on sat7, on the same 1024 random states: builds the C++ bench
+# (build.sh), writes the states with spacearm's results (the bench_states example of
+# spacearm-dynamics), runs `cargo bench --bench peers` (spacearm and dynibo, interleaved) and the
+# C++ bench (which cross-checks Pinocchio against spacearm's results before timing), both pinned to
+# one core, and prints a markdown table of the medians (ns per call).
 #
-#   benches/pinocchio/compare.sh [--no-cargo] [--no-build] [--lib] [--venv DIR] [--json FILE]
+#   benches/pinocchio/compare.sh [--no-cargo] [--no-build] [--peers FILE] [--sat7] [--lib]
+#                                [--cpu N] [--venv DIR] [--json FILE]
 #
-#   --no-cargo   reuse the criterion results already under $CARGO_TARGET_DIR/criterion
-#                (else target/criterion) instead of running cargo bench
+#   --no-cargo   run no cargo at all: reuse the state files and the peers output of an earlier
+#                run (target/pinocchio-bench/{states_fixed,states_floating,peers}.txt)
 #   --no-build   reuse target/pinocchio-bench/bench as built
+#   --peers FILE read the output of `cargo bench --bench peers` from FILE instead of running it
+#   --sat7       also run `cargo bench --bench sat7 -- jstar_hstar` (criterion) for the spacearm
+#                number of the jstar_hstar row (else taken from earlier criterion results, if any)
 #   --lib        also build and run bench-lib (the wheel's precompiled algorithms) as an extra column
+#   --cpu N      the core every timed run is pinned to with taskset (default 1; `none`: no pinning)
 #   --venv DIR   the venv with `pin` (passed to build.sh; or $PIN_BENCH_VENV)
 #   --json FILE  also write the Pinocchio results (bench --json) to FILE
 set -euo pipefail
@@ -18,20 +26,34 @@ log() { echo "compare.sh: $*" >&2; }
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
 out="$root/target/pinocchio-bench"
-run_cargo=1 build=1 lib=0 json_out=""
+run_cargo=1 build=1 lib=0 sat7=0 json_out="" peers_in="" cpu=1
 build_args=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --no-cargo) run_cargo=0; shift ;;
     --no-build) build=0; shift ;;
+    --peers) [[ $# -ge 2 ]] || die "--peers needs a file"; peers_in="$2"; shift 2 ;;
+    --sat7) sat7=1; shift ;;
     --lib) lib=1; shift ;;
+    --cpu) [[ $# -ge 2 ]] || die "--cpu needs a core number or 'none'"; cpu="$2"; shift 2 ;;
     --venv) [[ $# -ge 2 ]] || die "--venv needs a directory"; build_args+=(--venv "$2"); shift 2 ;;
     --json) [[ $# -ge 2 ]] || die "--json needs a file"; json_out="$2"; shift 2 ;;
-    -h|--help) sed -n '2,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,22p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown argument '$1' (see --help)" ;;
   esac
 done
+[[ $run_cargo == 1 || $sat7 == 0 ]] || die "--sat7 runs cargo: not with --no-cargo"
 command -v python3 >/dev/null || die "python3 is needed"
+
+pin=()
+if [[ "$cpu" != none ]]; then
+  if command -v taskset >/dev/null; then
+    pin=(taskset -c "$cpu")
+  else
+    log "warning: no taskset: the benches run unpinned"
+  fi
+fi
+export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"
 
 if [[ $build == 1 ]]; then
   variant=header; [[ $lib == 1 ]] && variant=both
@@ -39,6 +61,30 @@ if [[ $build == 1 ]]; then
 fi
 [[ -x "$out/bench" ]] || die "no $out/bench (run build.sh, or drop --no-build)"
 [[ $lib == 0 || -x "$out/bench-lib" ]] || die "no $out/bench-lib (run build.sh --variant lib)"
+mkdir -p "$out"
+
+fixed="$out/states_fixed.txt" floating="$out/states_floating.txt" peers_txt="$out/peers.txt"
+if [[ $run_cargo == 1 ]]; then
+  command -v cargo >/dev/null || die "cargo not found (or pass --no-cargo)"
+  log "writing the states: cargo run -q -p spacearm-dynamics --example bench_states"
+  for b in fixed floating; do
+    (cd "$root" && cargo run -q -p spacearm-dynamics --example bench_states -- --base "$b" "$out/states_$b.txt") \
+      || die "writing the $b states failed"
+  done
+fi
+[[ -f "$fixed" && -f "$floating" ]] || die "no $fixed / $floating (run without --no-cargo)"
+
+if [[ -n "$peers_in" ]]; then
+  [[ -f "$peers_in" ]] || die "no peers output $peers_in"
+  peers_txt="$peers_in"
+elif [[ $run_cargo == 1 ]]; then
+  log "${pin[*]:-} cargo bench --bench peers (output saved to $peers_txt)"
+  (cd "$root" && cargo bench --bench peers --no-run) >&2 || die "building the peers bench failed"
+  (cd "$root" && ${pin[@]+"${pin[@]}"} cargo bench -q --bench peers) >"$peers_txt.tmp" \
+    || die "cargo bench --bench peers failed"
+  mv "$peers_txt.tmp" "$peers_txt"
+fi
+[[ -f "$peers_txt" ]] || die "no peers output $peers_txt (run without --no-cargo, or pass --peers FILE)"
 
 if [[ -n "${CARGO_TARGET_DIR:-}" ]]; then
   criterion="$CARGO_TARGET_DIR/criterion"
@@ -46,103 +92,131 @@ if [[ -n "${CARGO_TARGET_DIR:-}" ]]; then
 else
   criterion="$root/target/criterion"
 fi
-if [[ $run_cargo == 1 ]]; then
-  command -v cargo >/dev/null || die "cargo not found (or pass --no-cargo)"
-  log "cargo bench --bench sat7 (criterion results in $criterion)"
-  (cd "$root" && cargo bench --bench sat7) >&2 || die "cargo bench --bench sat7 failed"
+if [[ $sat7 == 1 ]]; then
+  log "${pin[*]:-} cargo bench --bench sat7 -- jstar_hstar (criterion results in $criterion)"
+  (cd "$root" && cargo bench --bench sat7 --no-run) >&2 || die "building the sat7 bench failed"
+  (cd "$root" && ${pin[@]+"${pin[@]}"} cargo bench --bench sat7 -- jstar_hstar) >&2 \
+    || die "cargo bench --bench sat7 failed"
 fi
-[[ -d "$criterion" ]] || die "no criterion results in $criterion (run without --no-cargo, or set CARGO_TARGET_DIR)"
 
-pin_txt="$(mktemp)"; lib_txt="$(mktemp)"
-trap 'rm -f "$pin_txt" "$lib_txt"' EXIT
-log "running $out/bench"
-"$out/bench" >"$pin_txt" || die "$out/bench failed"
+pin_txt="$out/pinocchio.txt" lib_txt="$out/pinocchio-lib.txt"
+rm -f "$lib_txt"
+log "${pin[*]:-} $out/bench --fixed $fixed --floating $floating"
+${pin[@]+"${pin[@]}"} "$out/bench" --fixed "$fixed" --floating "$floating" >"$pin_txt" \
+  || die "$out/bench failed (exit 3: Pinocchio and spacearm disagree on the states, see above)"
 if [[ $lib == 1 ]]; then
-  log "running $out/bench-lib"
-  "$out/bench-lib" >"$lib_txt" || die "$out/bench-lib failed"
+  log "${pin[*]:-} $out/bench-lib"
+  ${pin[@]+"${pin[@]}"} "$out/bench-lib" --fixed "$fixed" --floating "$floating" >"$lib_txt" \
+    || die "$out/bench-lib failed"
 fi
 if [[ -n "$json_out" ]]; then
-  "$out/bench" --json >"$json_out" || die "$out/bench --json failed"
+  ${pin[@]+"${pin[@]}"} "$out/bench" --fixed "$fixed" --floating "$floating" --json >"$json_out" \
+    || die "$out/bench --json failed"
 fi
 
-python3 - "$criterion" "$pin_txt" "$lib" "$lib_txt" <<'EOF'
-import json, os, sys
+python3 - "$peers_txt" "$pin_txt" "$lib" "$lib_txt" "$criterion" <<'EOF'
+import json, os, re, sys
 
-criterion, pin_txt, lib, lib_txt = sys.argv[1], sys.argv[2], sys.argv[3] == "1", sys.argv[4]
-NAMES = [f"{alg}/sat7_{b}" for b in ("fixed", "floating") for alg in ("rnea", "crba", "aba", "jacobian")]
-NAMES.append("jstar_hstar/sat7")
-# Pinocchio-only variants: shown against the spacearm bench of the same algorithm.
-EXTRA = {"crba_world": "crba", "crba_symmetric": "crba", "aba_world": "aba"}
+peers_txt, pin_txt, lib, lib_txt, criterion = sys.argv[1], sys.argv[2], sys.argv[3] == "1", sys.argv[4], sys.argv[5]
+
+# (row as in benches/peers.rs, Pinocchio bench name)
+ROWS = []
+for base in ("fixed", "floating"):
+    for row, name in (("RNEA", "rnea"), ("CRBA", "crba"), ("ABA", "aba"), ("Jacobian", "jacobian"),
+                      ("gravity G(q)", "gravity"), ("C(q,q̇)q̇", "coriolis")):
+        ROWS.append((f"{base} {row}", f"{name}/sat7_{base}"))
+ROWS.append(("jstar_hstar", "jstar_hstar/sat7"))
+# Pinocchio-only variants, shown under the row of the same algorithm (spacearm in parentheses).
+EXTRA = {"crba": ("crba_world", "crba_symmetric"), "aba": ("aba_world",)}
+
+def read_peers(path):
+    rows, text = {}, open(path).read()
+    for m in re.finditer(r"^\| ([^|]+?) \| ([0-9.]+) \| ([0-9.]+) \| ([0-9.]+) \|$", text, re.M):
+        rows[m.group(1)] = (float(m.group(2)), float(m.group(3)))
+    head = [l for l in text.splitlines() if l.startswith("sat7 ")]
+    return rows, head[0] if head else None
 
 def read_bench(path):
-    res, sanity = {}, []
-    with open(path) as f:
-        for line in f:
-            line = line.strip()
-            if line.startswith("# sanity "):
-                sanity.append(line[len("# sanity "):])
-            elif line and not line.startswith("#"):
-                name, ns = line.split()
-                res[name] = float(ns)
-    return res, sanity
+    res, notes = {}, []
+    if not os.path.exists(path):
+        return res, notes
+    for line in open(path):
+        line = line.strip()
+        if line.startswith("# "):
+            notes.append(line[2:])
+        elif line:
+            name, ns = line.split()
+            res[name] = float(ns)
+    return res, notes
 
-def criterion_results(root):
-    # criterion writes <target>/criterion/<dir>/new/{benchmark,estimates}.json, <dir> being the
-    # bench id with '/' turned into '_' (criterion 0.5+) or nested folders (older): map the
-    # full_id of benchmark.json to the median point estimate (ns) of estimates.json.
-    out = {}
-    for dirpath, dirnames, filenames in os.walk(root):
+def criterion_median(root, full_id):
+    # <target>/criterion/<dir>/new/{benchmark,estimates}.json: the median point estimate (ns).
+    for dirpath, _, filenames in os.walk(root):
         if os.path.basename(dirpath) != "new" or "benchmark.json" not in filenames:
             continue
         try:
             with open(os.path.join(dirpath, "benchmark.json")) as f:
-                full_id = json.load(f)["full_id"]
+                if json.load(f)["full_id"] != full_id:
+                    continue
             with open(os.path.join(dirpath, "estimates.json")) as f:
-                out[full_id] = json.load(f)["median"]["point_estimate"]
+                return json.load(f)["median"]["point_estimate"]
         except (OSError, KeyError, ValueError):
             continue
-    return out
+    return None
 
-rust = criterion_results(criterion)
-criterion_median = rust.get
-
-pin, sanity = read_bench(pin_txt)
+peers, peers_head = read_peers(peers_txt)
+if not peers:
+    sys.exit(f"compare.sh: no table in the peers output {peers_txt}")
+pin, notes = read_bench(pin_txt)
 pin_lib = read_bench(lib_txt)[0] if lib else {}
-rows = []
-for name in NAMES:
-    rows.append((name, name))
-    group, rest = name.split("/")
-    for extra, base in EXTRA.items():
-        if base == group and f"{extra}/{rest}" in pin:
-            rows.append((f"{extra}/{rest}", name))
 
-us = lambda ns: "—" if ns is None else f"{ns / 1000:.3f}"
-ratio = lambda a, b: "—" if a is None or b is None else f"{a / b:.2f}"
-head = "| name | spacearm (µs) | Pinocchio (µs) | ratio |"
-sep = "| --- | ---: | ---: | ---: |"
+ns = lambda x: "—" if x is None else f"{x:.0f}"
+def best(sa, cands):
+    cands = [(v, k) for k, v in cands if v is not None]
+    if sa is None or not cands:
+        return "—"
+    v, k = min(cands)
+    return f"{sa / v:.2f} ({k})"
+
+head = "| row | spacearm | Pinocchio | dynibo | best peer ratio |"
+sep = "|---|---|---|---|---|"
 if lib:
-    head += " Pinocchio, wheel .so (µs) | ratio |"
-    sep += " ---: | ---: |"
+    head += " Pinocchio, wheel .so |"
+    sep += "---|"
 print(head)
 print(sep)
-missing = []
-for shown, rust_name in rows:
-    rs = criterion_median(rust_name)
-    if rs is None:
-        missing.append(rust_name)
-    p = pin.get(shown)
-    line = f"| {shown} | {us(rs) if shown == rust_name else '(' + us(rs) + ')'} | {us(p)} | {ratio(rs, p)} |"
+notes_out = []
+for row, name in ROWS:
+    sa, dy = peers.get(row, (None, None))
+    if row == "jstar_hstar" and os.path.isdir(criterion):
+        sa = criterion_median(criterion, name)
+        if sa is not None:
+            notes_out.append("jstar_hstar: spacearm from criterion (`cargo bench --bench sat7`), not from peers")
+    p = pin.get(name)
+    if p is None and sa is None and dy is None:
+        continue
+    line = f"| {row} | {ns(sa)} | {ns(p)} | {ns(dy)} | {best(sa, [('Pinocchio', p), ('dynibo', dy)])} |"
     if lib:
-        pl = pin_lib.get(shown)
-        line += f" {us(pl)} | {ratio(rs, pl)} |"
+        line += f" {ns(pin_lib.get(name))} |"
     print(line)
+    alg, rest = name.split("/")
+    for extra in EXTRA.get(alg, ()):
+        p2 = pin.get(f"{extra}/{rest}")
+        if p2 is None:
+            continue
+        line = f"| {row}, Pinocchio `{extra}` | ({ns(sa)}) | {ns(p2)} | | {best(sa, [('Pinocchio', p2)])} |"
+        if lib:
+            line += f" {ns(pin_lib.get(f'{extra}/{rest}'))} |"
+        print(line)
 print()
-print("ratio = spacearm / Pinocchio (> 1: Pinocchio faster). Medians: criterion's median point")
-print("estimate; Pinocchio: median of 30 batches. Rows in parentheses: a Pinocchio variant against")
-print("the spacearm bench of the same algorithm.")
-if missing:
-    print(f"\nno criterion result for: {', '.join(sorted(set(missing)))} (looked in {criterion})")
-print("\nSanity (Pinocchio, not timed):")
-for s in sanity:
-    print(f"    {s}")
+if peers_head:
+    print(f"spacearm, dynibo: {peers_head.rstrip(';')} (benches/peers.rs, {peers_txt}).")
+print("Pinocchio: the same states, one state per call; median over 30 batches of whole passes (≈ 5 ms)")
+print("of the mean ns per call, in its own process after the peers run. best peer ratio = spacearm /")
+print("the faster peer (< 1: spacearm faster). Floating C(q,q̇)q̇ and jstar_hstar have no peers row.")
+for n in dict.fromkeys(notes_out):
+    print(n + ".")
+print("\nPinocchio cross-check against spacearm's results in the state files, and sanity numbers:")
+for n in notes:
+    print(f"    {n}")
 EOF
