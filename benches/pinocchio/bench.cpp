@@ -383,138 +383,148 @@ int main(int argc, char ** argv)
     return 1;
   }
 
-  for (int floating = 0; floating < 2; ++floating)
-  {
-    const pin::Model & model = models[floating];
-    const StateSet & set = sets[floating];
-    const std::vector<State> & S = set.states;
-    const int n = int(S.size());
-    const std::string id = floating ? "sat7_floating" : "sat7_fixed";
-    if (!model.existFrame("hand"))
+  // First both bases are cross-checked on every state (timing = 0), then timed (timing = 1).
+  for (int timing = 0; timing < 2; ++timing)
+    for (int floating = 0; floating < 2; ++floating)
     {
-      std::fprintf(stderr, "error: no frame \"hand\" in %s\n", urdf.c_str());
-      return 1;
-    }
-    if (model.nq != int(S[0].q.size()) || model.nv != set.nv)
-    {
-      std::fprintf(stderr, "error: %s has nq %d, nv %d; Pinocchio's %s model nq %d, nv %d\n",
-                   set.path.c_str(), int(S[0].q.size()), set.nv, id.c_str(), model.nq, model.nv);
-      return 1;
-    }
-    const pin::FrameIndex hand = model.getFrameId("hand");
-    pin::Data data(model);
-    // C(q, v)v: nonLinearEffects (RNEA at a = 0) on a copy of the model with zero gravity.
-    pin::Model model0 = model;
-    model0.gravity.setZero();
-    pin::Data data0(model0);
-    Eigen::Matrix<double, 6, Eigen::Dynamic> J(6, model.nv);
-    J.setZero();
-
-    add_sanity("nq/" + id, model.nq);
-    add_sanity("nv/" + id, model.nv);
-    add_sanity("states/" + id, n);
-    add_sanity("gravity_z/" + id, model.gravity.linear()[2]);
-
-    // Cross-check every row on every state against spacearm's results (not timed).
-    Check c_rnea{"rnea/" + id}, c_crba{"crba/" + id}, c_aba{"aba/" + id}, c_jac{"jacobian/" + id},
-      c_grav{"gravity/" + id}, c_cor{"coriolis/" + id}, c_world{"crba_world,aba_world/" + id};
-    double roundtrip = 0;
-    for (int i = 0; i < n; ++i)
-    {
-      const State & s = S[i];
-      check(c_rnea, i, pin::rnea(model, data, s.q, s.v, s.a), s.rnea);
-      Eigen::MatrixXd M = pin::crba(model, data, s.q);
-      check(c_crba, i, upper_rows(M), s.mupper);
-      check(c_crba, i, M.diagonal(), s.mdiag);
-      check(c_world, i, upper_rows(pin::crba(model, data, s.q, pin::Convention::WORLD)), s.mupper);
-      const Eigen::VectorXd ddq = pin::aba(model, data, s.q, s.v, s.tau);
-      check(c_aba, i, ddq, s.aba);
-      check(c_world, i, pin::aba(model, data, s.q, s.v, s.tau, pin::Convention::WORLD), s.aba);
-      roundtrip = std::max(
-        roundtrip, (pin::rnea(model, data, s.q, s.v, ddq) - s.tau).cwiseAbs().maxCoeff());
-      J.setZero();
-      pin::computeFrameJacobian(model, data, s.q, hand, pin::LOCAL_WORLD_ALIGNED, J);
-      check(c_jac, i, rows_of(J), s.jacobian);
-      check(c_grav, i, pin::computeGeneralizedGravity(model, data, s.q), s.gravity);
-      check(c_cor, i, pin::nonLinearEffects(model0, data0, s.q, s.v), s.coriolis);
-    }
-    for (Check * c : {&c_rnea, &c_crba, &c_world, &c_aba, &c_jac, &c_grav, &c_cor})
-    {
-      c->states = n;
-      checks.push_back(*c);
-    }
-    add_sanity("aba_roundtrip_err/" + id, roundtrip);
-    for (const Check & c : checks)
-      if (!(c.worst <= TOL))
+      const pin::Model & model = models[floating];
+      const StateSet & set = sets[floating];
+      const std::vector<State> & S = set.states;
+      const int n = int(S.size());
+      const std::string id = floating ? "sat7_floating" : "sat7_fixed";
+      if (!model.existFrame("hand"))
       {
-        const State & s = sets[c.name.find("floating") != std::string::npos].states[c.worst_state];
-        std::fprintf(stderr,
-                     "error: Pinocchio and spacearm disagree on %s: relative difference %.3e > %g "
-                     "at state %d (q = ",
-                     c.name.c_str(), c.worst, TOL, c.worst_state);
-        for (Eigen::Index k = 0; k < s.q.size(); ++k)
-          std::fprintf(stderr, "%s%.17g", k ? " " : "", s.q[k]);
-        std::fprintf(stderr, "); nothing timed\n");
-        return 3;
+        std::fprintf(stderr, "error: no frame \"hand\" in %s\n", urdf.c_str());
+        return 1;
+      }
+      if (model.nq != int(S[0].q.size()) || model.nv != set.nv)
+      {
+        std::fprintf(stderr, "error: %s has nq %d, nv %d; Pinocchio's %s model nq %d, nv %d\n",
+                     set.path.c_str(), int(S[0].q.size()), set.nv, id.c_str(), model.nq, model.nv);
+        return 1;
+      }
+      const pin::FrameIndex hand = model.getFrameId("hand");
+      pin::Data data(model);
+      // C(q, v)v: nonLinearEffects (RNEA at a = 0) on a copy of the model with zero gravity.
+      pin::Model model0 = model;
+      model0.gravity.setZero();
+      pin::Data data0(model0);
+      Eigen::Matrix<double, 6, Eigen::Dynamic> J(6, model.nv);
+      J.setZero();
+
+      if (!timing)
+      {
+        add_sanity("nq/" + id, model.nq);
+        add_sanity("nv/" + id, model.nv);
+        add_sanity("states/" + id, n);
+        add_sanity("gravity_z/" + id, model.gravity.linear()[2]);
+
+        // Cross-check every row on every state against spacearm's results (not timed).
+        Check c_rnea{"rnea/" + id}, c_crba{"crba/" + id}, c_aba{"aba/" + id}, c_jac{"jacobian/" + id},
+          c_grav{"gravity/" + id}, c_cor{"coriolis/" + id}, c_world{"crba_world,aba_world/" + id};
+        double roundtrip = 0;
+        for (int i = 0; i < n; ++i)
+        {
+          const State & s = S[i];
+          check(c_rnea, i, pin::rnea(model, data, s.q, s.v, s.a), s.rnea);
+          Eigen::MatrixXd M = pin::crba(model, data, s.q);
+          check(c_crba, i, upper_rows(M), s.mupper);
+          check(c_crba, i, M.diagonal(), s.mdiag);
+          check(c_world, i, upper_rows(pin::crba(model, data, s.q, pin::Convention::WORLD)), s.mupper);
+          const Eigen::VectorXd ddq = pin::aba(model, data, s.q, s.v, s.tau);
+          check(c_aba, i, ddq, s.aba);
+          check(c_world, i, pin::aba(model, data, s.q, s.v, s.tau, pin::Convention::WORLD), s.aba);
+          roundtrip = std::max(
+            roundtrip, (pin::rnea(model, data, s.q, s.v, ddq) - s.tau).cwiseAbs().maxCoeff());
+          J.setZero();
+          pin::computeFrameJacobian(model, data, s.q, hand, pin::LOCAL_WORLD_ALIGNED, J);
+          check(c_jac, i, rows_of(J), s.jacobian);
+          check(c_grav, i, pin::computeGeneralizedGravity(model, data, s.q), s.gravity);
+          check(c_cor, i, pin::nonLinearEffects(model0, data0, s.q, s.v), s.coriolis);
+        }
+        for (Check * c : {&c_rnea, &c_crba, &c_world, &c_aba, &c_jac, &c_grav, &c_cor})
+        {
+          c->states = n;
+          checks.push_back(*c);
+        }
+        add_sanity("aba_roundtrip_err/" + id, roundtrip);
+        if (!floating)
+          continue;
+        // Both bases checked: abort on a disagreement before anything is timed.
+        for (const Check & c : checks)
+          if (!(c.worst <= TOL))
+          {
+            const bool fl = c.name.find("floating") != std::string::npos;
+            const State & s = sets[fl].states[c.worst_state];
+            std::fprintf(stderr,
+                         "error: Pinocchio and spacearm disagree on %s: relative difference %.3e > %g "
+                         "at state %d of %s (q = ",
+                         c.name.c_str(), c.worst, TOL, c.worst_state, sets[fl].path.c_str());
+            for (Eigen::Index k = 0; k < s.q.size(); ++k)
+              std::fprintf(stderr, "%s%.17g", k ? " " : "", s.q[k]);
+            std::fprintf(stderr, "); nothing timed\n");
+            return 3;
+          }
+        continue;
       }
 
-    results.push_back(time_it("rnea/" + id, n, [&](int i) {
-      const State & s = S[i];
-      escape(s.q.data());
-      pin::rnea(model, data, s.q, s.v, s.a);
-      escape(data.tau.data());
-    }));
-    results.push_back(time_it("crba/" + id, n, [&](int i) {
-      const State & s = S[i];
-      escape(s.q.data());
-      pin::crba(model, data, s.q); // the C++ default: Convention::LOCAL, upper triangle only
-      escape(data.M.data());
-    }));
-    results.push_back(time_it("crba_world/" + id, n, [&](int i) {
-      const State & s = S[i];
-      escape(s.q.data());
-      pin::crba(model, data, s.q, pin::Convention::WORLD); // upper triangle only
-      escape(data.M.data());
-    }));
-    results.push_back(time_it("crba_symmetric/" + id, n, [&](int i) {
-      const State & s = S[i];
-      escape(s.q.data());
-      pin::crba(model, data, s.q);
-      data.M.triangularView<Eigen::StrictlyLower>() =
-        data.M.transpose().triangularView<Eigen::StrictlyLower>();
-      escape(data.M.data());
-    }));
-    results.push_back(time_it("aba/" + id, n, [&](int i) {
-      const State & s = S[i];
-      escape(s.q.data());
-      pin::aba(model, data, s.q, s.v, s.tau); // the C++ default: Convention::LOCAL
-      escape(data.ddq.data());
-    }));
-    results.push_back(time_it("aba_world/" + id, n, [&](int i) {
-      const State & s = S[i];
-      escape(s.q.data());
-      pin::aba(model, data, s.q, s.v, s.tau, pin::Convention::WORLD);
-      escape(data.ddq.data());
-    }));
-    results.push_back(time_it("jacobian/" + id, n, [&](int i) {
-      const State & s = S[i];
-      escape(s.q.data());
-      pin::computeFrameJacobian(model, data, s.q, hand, pin::LOCAL_WORLD_ALIGNED, J);
-      escape(J.data());
-    }));
-    results.push_back(time_it("gravity/" + id, n, [&](int i) {
-      const State & s = S[i];
-      escape(s.q.data());
-      pin::computeGeneralizedGravity(model, data, s.q);
-      escape(data.g.data());
-    }));
-    results.push_back(time_it("coriolis/" + id, n, [&](int i) {
-      const State & s = S[i];
-      escape(s.q.data());
-      pin::nonLinearEffects(model0, data0, s.q, s.v); // zero-gravity model: C(q, v)v
-      escape(data0.nle.data());
-    }));
-  }
+      results.push_back(time_it("rnea/" + id, n, [&](int i) {
+        const State & s = S[i];
+        escape(s.q.data());
+        pin::rnea(model, data, s.q, s.v, s.a);
+        escape(data.tau.data());
+      }));
+      results.push_back(time_it("crba/" + id, n, [&](int i) {
+        const State & s = S[i];
+        escape(s.q.data());
+        pin::crba(model, data, s.q); // the C++ default: Convention::LOCAL, upper triangle only
+        escape(data.M.data());
+      }));
+      results.push_back(time_it("crba_world/" + id, n, [&](int i) {
+        const State & s = S[i];
+        escape(s.q.data());
+        pin::crba(model, data, s.q, pin::Convention::WORLD); // upper triangle only
+        escape(data.M.data());
+      }));
+      results.push_back(time_it("crba_symmetric/" + id, n, [&](int i) {
+        const State & s = S[i];
+        escape(s.q.data());
+        pin::crba(model, data, s.q);
+        data.M.triangularView<Eigen::StrictlyLower>() =
+          data.M.transpose().triangularView<Eigen::StrictlyLower>();
+        escape(data.M.data());
+      }));
+      results.push_back(time_it("aba/" + id, n, [&](int i) {
+        const State & s = S[i];
+        escape(s.q.data());
+        pin::aba(model, data, s.q, s.v, s.tau); // the C++ default: Convention::LOCAL
+        escape(data.ddq.data());
+      }));
+      results.push_back(time_it("aba_world/" + id, n, [&](int i) {
+        const State & s = S[i];
+        escape(s.q.data());
+        pin::aba(model, data, s.q, s.v, s.tau, pin::Convention::WORLD);
+        escape(data.ddq.data());
+      }));
+      results.push_back(time_it("jacobian/" + id, n, [&](int i) {
+        const State & s = S[i];
+        escape(s.q.data());
+        pin::computeFrameJacobian(model, data, s.q, hand, pin::LOCAL_WORLD_ALIGNED, J);
+        escape(J.data());
+      }));
+      results.push_back(time_it("gravity/" + id, n, [&](int i) {
+        const State & s = S[i];
+        escape(s.q.data());
+        pin::computeGeneralizedGravity(model, data, s.q);
+        escape(data.g.data());
+      }));
+      results.push_back(time_it("coriolis/" + id, n, [&](int i) {
+        const State & s = S[i];
+        escape(s.q.data());
+        pin::nonLinearEffects(model0, data0, s.q, s.v); // zero-gravity model: C(q, v)v
+        escape(data0.nle.data());
+      }));
+    }
 
   {
     const pin::Model & model = models[1];
