@@ -68,6 +68,7 @@ namespace
     std::string name;
     double median_ns;
     long calls_per_batch;
+    double min_ns, max_ns; // the fastest and slowest batch: a measure of the machine's noise
   };
 
   int g_batches = 30;
@@ -99,7 +100,7 @@ namespace
     std::sort(per_call.begin(), per_call.end());
     const double med = g_batches % 2 ? per_call[g_batches / 2]
                                      : 0.5 * (per_call[g_batches / 2 - 1] + per_call[g_batches / 2]);
-    return {name, med, passes * n};
+    return {name, med, passes * n, per_call.front(), per_call.back()};
   }
 
   // One state of the file, in Pinocchio's layout (floating: q prefixed by the identity base pose
@@ -117,6 +118,27 @@ namespace
     int nq = 0, nv = 0; // spacearm's (joints only in q)
     Eigen::Vector3d gravity = Eigen::Vector3d::Zero();
     std::vector<State> states;
+    // The timed inputs: a copy of each field of the states allocated in one run after reading
+    // (compact in memory, as spacearm's flat `States` are; the reference results stay apart).
+    std::vector<Eigen::VectorXd> q, v, a, tau;
+    void compact()
+    {
+      q.reserve(states.size()), v.reserve(states.size()), a.reserve(states.size()),
+        tau.reserve(states.size());
+      for (const State & s : states)
+        q.push_back(s.q);
+      for (const State & s : states)
+        v.push_back(s.v);
+      for (const State & s : states)
+        a.push_back(s.a);
+      for (const State & s : states)
+        tau.push_back(s.tau);
+    }
+  };
+  // One timed call's inputs.
+  struct In
+  {
+    const Eigen::VectorXd &q, &v, &a, &tau;
   };
 
   [[noreturn]] void fail(const std::string & msg)
@@ -365,6 +387,8 @@ int main(int argc, char ** argv)
   {
     sets[0] = read_states(fixed_file);
     sets[1] = read_states(floating_file);
+    sets[0].compact();
+    sets[1].compact();
     if (sets[0].base != "fixed" || sets[1].base != "floating")
       fail("the fixed/floating state files are swapped (" + fixed_file + ", " + floating_file + ")");
     pin::urdf::buildModel(urdf, models[0]);
@@ -469,25 +493,25 @@ int main(int argc, char ** argv)
       }
 
       results.push_back(time_it("rnea/" + id, n, [&](int i) {
-        const State & s = S[i];
+        const In s{set.q[i], set.v[i], set.a[i], set.tau[i]};
         escape(s.q.data());
         pin::rnea(model, data, s.q, s.v, s.a);
         escape(data.tau.data());
       }));
       results.push_back(time_it("crba/" + id, n, [&](int i) {
-        const State & s = S[i];
+        const In s{set.q[i], set.v[i], set.a[i], set.tau[i]};
         escape(s.q.data());
         pin::crba(model, data, s.q); // the C++ default: Convention::LOCAL, upper triangle only
         escape(data.M.data());
       }));
       results.push_back(time_it("crba_world/" + id, n, [&](int i) {
-        const State & s = S[i];
+        const In s{set.q[i], set.v[i], set.a[i], set.tau[i]};
         escape(s.q.data());
         pin::crba(model, data, s.q, pin::Convention::WORLD); // upper triangle only
         escape(data.M.data());
       }));
       results.push_back(time_it("crba_symmetric/" + id, n, [&](int i) {
-        const State & s = S[i];
+        const In s{set.q[i], set.v[i], set.a[i], set.tau[i]};
         escape(s.q.data());
         pin::crba(model, data, s.q);
         data.M.triangularView<Eigen::StrictlyLower>() =
@@ -495,31 +519,31 @@ int main(int argc, char ** argv)
         escape(data.M.data());
       }));
       results.push_back(time_it("aba/" + id, n, [&](int i) {
-        const State & s = S[i];
+        const In s{set.q[i], set.v[i], set.a[i], set.tau[i]};
         escape(s.q.data());
         pin::aba(model, data, s.q, s.v, s.tau); // the C++ default: Convention::LOCAL
         escape(data.ddq.data());
       }));
       results.push_back(time_it("aba_world/" + id, n, [&](int i) {
-        const State & s = S[i];
+        const In s{set.q[i], set.v[i], set.a[i], set.tau[i]};
         escape(s.q.data());
         pin::aba(model, data, s.q, s.v, s.tau, pin::Convention::WORLD);
         escape(data.ddq.data());
       }));
       results.push_back(time_it("jacobian/" + id, n, [&](int i) {
-        const State & s = S[i];
+        const In s{set.q[i], set.v[i], set.a[i], set.tau[i]};
         escape(s.q.data());
         pin::computeFrameJacobian(model, data, s.q, hand, pin::LOCAL_WORLD_ALIGNED, J);
         escape(J.data());
       }));
       results.push_back(time_it("gravity/" + id, n, [&](int i) {
-        const State & s = S[i];
+        const In s{set.q[i], set.v[i], set.a[i], set.tau[i]};
         escape(s.q.data());
         pin::computeGeneralizedGravity(model, data, s.q);
         escape(data.g.data());
       }));
       results.push_back(time_it("coriolis/" + id, n, [&](int i) {
-        const State & s = S[i];
+        const In s{set.q[i], set.v[i], set.a[i], set.tau[i]};
         escape(s.q.data());
         pin::nonLinearEffects(model0, data0, s.q, s.v); // zero-gravity model: C(q, v)v
         escape(data0.nle.data());
@@ -536,14 +560,15 @@ int main(int argc, char ** argv)
     double asym = 0;
     for (int i = 0; i < n; ++i)
     {
-      js(model, data, S[i].q, hand);
+      js(model, data, sets[1].q[i], hand);
       asym = std::max(asym, (js.Hstar - js.Hstar.transpose()).cwiseAbs().maxCoeff());
     }
     add_sanity("hstar_asymmetry/sat7", asym);
+    const std::vector<Eigen::VectorXd> & Q = sets[1].q;
     results.push_back(time_it("jstar_hstar/sat7", n, [&](int i) {
-      const State & s = S[i];
-      escape(s.q.data());
-      js(model, data, s.q, hand);
+      const Eigen::VectorXd & q = Q[i];
+      escape(q.data());
+      js(model, data, q, hand);
       escape(js.Jstar.data());
       escape(js.Hstar.data());
       clobber();
@@ -563,9 +588,10 @@ int main(int argc, char ** argv)
     std::printf("  \"batches\": %d,\n  \"states\": [\"%s\", \"%s\"],\n  \"results\": {\n", g_batches,
                 json_escape(fixed_file).c_str(), json_escape(floating_file).c_str());
     for (size_t i = 0; i < results.size(); ++i)
-      std::printf("    \"%s\": {\"median_ns\": %.3f, \"calls_per_batch\": %ld}%s\n",
-                  json_escape(results[i].name).c_str(), results[i].median_ns,
-                  results[i].calls_per_batch, i + 1 < results.size() ? "," : "");
+      std::printf("    \"%s\": {\"median_ns\": %.3f, \"min_ns\": %.3f, \"max_ns\": %.3f, "
+                  "\"calls_per_batch\": %ld}%s\n",
+                  json_escape(results[i].name).c_str(), results[i].median_ns, results[i].min_ns,
+                  results[i].max_ns, results[i].calls_per_batch, i + 1 < results.size() ? "," : "");
     std::printf("  },\n  \"checks\": {\n");
     for (size_t i = 0; i < checks.size(); ++i)
       std::printf("    \"%s\": {\"states\": %d, \"worst_relative_difference\": %.3e}%s\n",
@@ -584,6 +610,9 @@ int main(int argc, char ** argv)
   {
     for (const auto & r : results)
       std::printf("%s %.1f\n", r.name.c_str(), r.median_ns);
+    for (const auto & r : results)
+      std::printf("# range %s %.1f-%.1f (batch min-max ns per call)\n", r.name.c_str(), r.min_ns,
+                  r.max_ns);
     for (const auto & c : checks)
       std::printf("# check %s states %d worst_relative_difference %.3e\n", c.name.c_str(), c.states,
                   c.worst);

@@ -216,7 +216,8 @@ print("of the mean ns per call, in its own process after the peers run. best pee
 print("the faster peer (< 1: spacearm faster). Floating C(q,q̇)q̇ and jstar_hstar have no peers row.")
 for n in dict.fromkeys(notes_out):
     print(n + ".")
-print("\nPinocchio cross-check against spacearm's results in the state files, and sanity numbers:")
+print("\nPinocchio: batch ranges (min–max ns per call), the cross-check against spacearm's results in")
+print("the state files (worst relative difference per row, abort above 1e-9), sanity numbers:")
 for n in notes:
     print(f"    {n}")
 EOF
