@@ -46,14 +46,11 @@
 //!   when comparing ABA outputs. Base wrenches `[f; n]` against `[n; f]`, mass-matrix rows and
 //!   columns, and the Jacobian's rows (`[ṗ; ω]` against `[ω; ṗ]`) and base columns are permuted.
 //!
-//! **Pinocchio column.** Pinocchio is not built here: `benches/pinocchio/` (its README,
-//! `build.sh`, `compare.sh`) builds `target/pinocchio-bench/bench`, which times one posture (the
-//! old one of `benches/sat7.rs`) in its own process. To add a column on these states, give
-//! `bench.cpp` the same set (the SplitMix64 of `spacearm_testutil::rng` with
-//! `spacearm_testutil::states::BENCH_SEED`, in the documented draw order, or a file of the states
-//! written by this harness) and run it between rounds; until then `compare.sh` compares
-//! Pinocchio's one posture with criterion's `benches/sat7.rs`, which now cycles through these
-//! states (so that table mixes a one-posture and a random-state statistic).
+//! **Pinocchio column.** Pinocchio is not built here: `benches/pinocchio/compare.sh` writes these
+//! same states with spacearm's results (`cargo run -p spacearm-dynamics --example bench_states`),
+//! runs this bench, then the C++ bench (`benches/pinocchio/bench.cpp`), which cross-checks every
+//! row on every state against spacearm's results and times the states one per call in the same
+//! order, and prints the three columns with the best peer's ratio (see its README).
 
 use std::hint::black_box;
 use std::time::Instant;
