@@ -4,18 +4,23 @@
 //! of `J*`, `H*` and `M_p` = `W·S` (or `K`) on the task axes, by a shorter route for `M ≤ 6`:
 //!
 //! ```text
-//! H* = L_H L_Hᵀ,  G = L_H⁻¹ J*ᵀ = Q_G R_G,  Λ* = R_G⁻¹ R_G⁻ᵀ      (Eq. 11 with H*; rank of R_G)
-//! Q* = J*ᵀ + J*ᵀ Λ* M_p⁻¹                                         (Eq. 35)
-//! w  = ∏ σᵢ(Q*) = |det R_Q|,  Q* = Q_Q R_Q                          (Eq. 13)
-//! A  = L⁻¹ Q* = Q_A R_A,  R_A V = U Σ (one-sided Jacobi)            (Eq. 18: semi-axes 1/σᵢ, axes V)
+//! H* = L_H L_Hᵀ,  G = L_H⁻¹ J*ᵀ = Q_G R_G                          (Eq. 11 with H*; rank of R_G)
+//! Q* = J*ᵀ (I + Λ* M_p⁻¹) = L_H Q_G (R_G + R_G⁻ᵀ M_p⁻¹)            (Eq. 35; module torque_map)
+//! A  = L⁻¹ Q*,  A P = Q_A R_A,  R_A V = U Σ (one-sided Jacobi)      (Eq. 18: semi-axes 1/σᵢ, axes P V)
+//! w  = ∏ σᵢ(Q*) = ∏ σᵢ(A) · ∏ σᵢ(L Q_A)                             (Eq. 13)
 //! ```
+//!
+//! One orthogonal route for every posture: two Householder QRs (of `G` and of `A`, N×M) and one
+//! Jacobi SVD of an M×M triangle, no Gram matrix of a posture-dependent matrix, `Λ*` never
+//! formed. The work is `O(N² M)` for `L_H` and the products with it (as `H*` itself), `O(N M²)`
+//! for the rest.
 //!
 //! At rest in orbit the bias is zero, so the center is 0 and the set is never empty.
 
 use nalgebra::{DMatrix, DVector, Matrix6};
 use spacearm_dynamics::linalg::{
-    Pivot, all_finite, apply_qt, cholesky, cholesky_in_place, cholesky_solve, descending, frobenius, gram, gram_accurate, gram_factor, householder_qr,
-    householder_qr_pivoted, lower_solve, pivoted_cholesky, right_singular, upper_inverse, upper_solve,
+    Pivot, all_finite, apply_q, apply_qt, cholesky, cholesky_in_place, descending, frobenius, gram_accurate, gram_factor, householder_qr, householder_qr_pivoted,
+    lower_solve, right_singular, upper_inverse, upper_solve,
 };
 use spacearm_dynamics::opspace::{LambdaError, lambda_from_g};
 use spacearm_dynamics::{Data, FreeFlyingTerms, JStarHStar, Payload, effective_payload_of, free_flying_terms, jstar_hstar, rotate_spatial};
@@ -27,6 +32,7 @@ use crate::free_flying::PAYLOAD_RANK_RTOL;
 use crate::model_task::{Task, torque_limits};
 use crate::operational_space::SINGULAR_JACOBIAN_RTOL;
 use crate::payload_axes::{axes_of, effective_payload_on_axes_into};
+use crate::torque_map::{self, PayloadSolve};
 use crate::validate;
 use crate::variant::ImeVariant;
 
@@ -52,6 +58,8 @@ pub struct ImeWorkspace {
     h_chol: DMatrix<f64>,
     jt: DMatrix<f64>,
     g: DMatrix<f64>,
+    /// `G = Q_G R_G` in place (reflectors below the diagonal).
+    qr_g: DMatrix<f64>,
     q: DMatrix<f64>,
     a: DMatrix<f64>,
     scratch: DMatrix<f64>,
@@ -82,6 +90,7 @@ impl ImeWorkspace {
             h_chol: DMatrix::zeros(n, n),
             jt: buf(),
             g: buf(),
+            qr_g: buf(),
             q: buf(),
             a: buf(),
             scratch: buf(),
@@ -196,91 +205,55 @@ impl ImeWorkspace {
             }
             PayloadTerm::Inverse(_) | PayloadTerm::None => None,
         };
-        // G = L_H⁻¹ J*ᵀ; Λ*⁻¹ = GᵀG = R_Gᵀ R_G.
+        // G = L_H⁻¹ J*ᵀ = Q_G R_G (the copy in `qr_g`; the torque-optimal variant reads G).
         self.g.as_mut_slice().copy_from_slice(self.jt.as_slice());
         lower_solve(self.h_chol.as_slice(), n, &self.h_inv, n, self.g.as_mut_slice(), n);
-        let lambda = lambda_from_g(self.g.as_slice(), n, m, self.scratch.as_mut_slice(), SINGULAR_JACOBIAN_RTOL).map_err(|e| match e {
+        let rank_error = |e| match e {
             LambdaError::Rank { rank, .. } => CapabilityError::SingularJacobian { rank, task_dim: m },
             LambdaError::Numerical(what) => CapabilityError::Numerical { what },
             LambdaError::Shape => CapabilityError::Numerical { what: "Λ" },
-        })?;
-        // Eq. 35: Q* = J*ᵀ (I + Λ* M_p⁻¹) (row i of Λ* M_p⁻¹ = M_p⁻¹ Λ*[:, i], both symmetric); the
-        // DME takes Q = J*ᵀ Λ*.
-        let mut c = lambda;
-        match (&mp, &mp_chol) {
+        };
+        if n < m {
+            // Rank at most N < M: the generic rank test names the rank found.
+            lambda_from_g(self.g.as_slice(), n, m, self.scratch.as_mut_slice(), SINGULAR_JACOBIAN_RTOL).map_err(rank_error)?;
+            return Err(CapabilityError::SingularJacobian { rank: n, task_dim: m });
+        }
+        self.qr_g.as_mut_slice().copy_from_slice(self.g.as_slice());
+        let mut tau_g = [0.0; 6];
+        let (r_g, r_g_inv) = torque_map::factor_g(self.qr_g.as_mut_slice(), n, m, &mut tau_g, SINGULAR_JACOBIAN_RTOL).map_err(rank_error)?;
+        // Eq. 35: Q* = L_H Q_G B, A = L⁻¹ Q* (module `torque_map`).
+        let mut mp_inv_diag = [0.0; 6];
+        let payload = match (&mp, &mp_chol) {
             (_, Some(l)) => {
-                let mut inv = [0.0; 6];
-                for (k, x) in inv.iter_mut().enumerate().take(m) {
+                for (k, x) in mp_inv_diag.iter_mut().enumerate().take(m) {
                     *x = 1.0 / l[(k, k)];
                 }
-                for i in 0..m {
-                    let mut x = [0.0; 6];
-                    for (k, xk) in x.iter_mut().enumerate().take(m) {
-                        *xk = lambda[(k, i)];
-                    }
-                    cholesky_solve(l.as_slice(), 6, &inv[..m], m, &mut x[..m], m);
-                    for k in 0..m {
-                        c[(i, k)] = x[k] + if i == k { 1.0 } else { 0.0 };
-                    }
-                }
+                PayloadSolve::Cholesky { l, inv: &mp_inv_diag }
             }
-            (PayloadTerm::Inverse(mp_inv), None) => {
-                for i in 0..m {
-                    for k in 0..m {
-                        let x: f64 = (0..m).map(|j| lambda[(i, j)] * mp_inv[(j, k)]).sum();
-                        c[(i, k)] = x + if i == k { 1.0 } else { 0.0 };
-                    }
-                }
-            }
-            _ => {}
-        }
-        {
-            // Column j of Q = Σ_k column k of J*ᵀ · C[k, j] (contiguous columns).
-            let jt = self.jt.as_slice();
-            for (j, qj) in self.q.as_mut_slice().chunks_exact_mut(n).enumerate() {
-                qj.fill(0.0);
-                for (k, jk) in jt.chunks_exact(n).enumerate() {
-                    let ckj = c[(k, j)];
-                    for (o, x) in qj.iter_mut().zip(jk) {
-                        *o += x * ckj;
-                    }
-                }
-            }
-        }
+            (PayloadTerm::Inverse(mp_inv), None) => PayloadSolve::Inverse(mp_inv),
+            _ => PayloadSolve::None,
+        };
+        let b = torque_map::core(&r_g, &r_g_inv, m, payload);
+        torque_map::torque_map(self.h_chol.as_slice(), self.qr_g.as_slice(), &tau_g, &b, &self.limits_inv, n, m, self.q.as_mut_slice(), self.a.as_mut_slice());
         if !all_finite(self.q.as_slice()) {
             return Err(CapabilityError::Numerical { what: if matches!(mp, PayloadTerm::None) { "Jᵀ Λ" } else { "Q" } });
         }
-        // A = L⁻¹ Q (Eqs. 15–17).
-        let mut tau = [0.0; 6];
-        for (a, q) in self.a.as_mut_slice().chunks_exact_mut(n).zip(self.q.as_slice().chunks_exact(n)) {
-            for ((a, q), r) in a.iter_mut().zip(q).zip(&self.limits_inv) {
-                *a = q * r;
-            }
-        }
         let mut perm = [0, 1, 2, 3, 4, 5];
-        let (sigma, w) = match variant {
-            // A P = Q R: R from the pivoted Cholesky of AᵀA when κ(A) allows, else from the QR.
-            ImeVariant::Paper => match self.svd_by_gram(n, m, &mut perm) {
-                Some(x) => x,
-                None => {
-                    let b = householder_qr_pivoted(self.a.as_mut_slice(), n, m, &mut tau, &mut perm);
-                    right_singular(&b, m).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?
-                }
-            },
+        let (sigma, w, index) = match variant {
+            // A P = Q_A R_A (column pivoting grades R_A), then one-sided Jacobi on R_A.
+            ImeVariant::Paper => {
+                let mut tau = [0.0; 6];
+                let r = householder_qr_pivoted(self.a.as_mut_slice(), n, m, &mut tau, &mut perm);
+                let (sigma, w) = right_singular(&r, m).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?;
+                let index = self.index_from_qr(n, m, &sigma, &tau)?;
+                (sigma, w, index)
+            }
             ImeVariant::TorqueOptimal => {
                 let b = self.torque_optimal(n, m)?;
-                right_singular(&b, m).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?
+                let (sigma, w) = right_singular(&b, m).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?;
+                (sigma, w, self.index(n, m)?)
             }
         };
-        // κ(Q) ≤ κ(L) κ(A) bounds the Gram route of the index (the paper's A only).
-        let kappa_q = match variant {
-            ImeVariant::Paper => {
-                let (lo, hi) = sigma[..m].iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
-                Some(self.limits_kappa * hi / lo)
-            }
-            ImeVariant::TorqueOptimal => None,
-        };
-        let index = self.index(n, m, kappa_q)?;
         // A P = Q R: the right singular vectors of A are P w.
         let mut v = Matrix6::zeros();
         for j in 0..m {
@@ -292,14 +265,42 @@ impl ImeWorkspace {
         Ok(&self.out)
     }
 
-    /// Eq. 13: `w = ∏ σᵢ(Q) = |det R_Q|` (n ≥ m here: the rank test passed), `R_Q` by Cholesky
-    /// of `QᵀQ` when `κ(Q)` allows (at most `kappa_q`, else bounded from `R_Q`), else by
-    /// Householder QR.
-    fn index(&mut self, n: usize, m: usize, kappa_q: Option<f64>) -> Result<f64> {
-        let fast = gram_factor(self.q.as_slice(), n, m).filter(|r| {
-            let kappa = kappa_q.unwrap_or_else(|| frobenius(r, m) * frobenius(&upper_inverse(r, m), m));
-            gram_accurate(kappa, n, m)
-        });
+    /// Eq. 13 from the QR `A P = Q_A R_A` in `a` (`tau`) and the singular values of `A`:
+    /// `Q* = L A`, so `w = ∏ σᵢ(Q*) = ∏ σᵢ(A) · ∏ σᵢ(L Q_A)`; the second factor is `(τ^lim)^M` for
+    /// equal limits, else `|det R|` of `L Q_A` (N×M, `κ ≤ κ(L)`) by Cholesky of its Gram matrix
+    /// when `κ(L)` allows ([`gram_accurate`], decided once per workspace), else by its QR.
+    fn index_from_qr(&mut self, n: usize, m: usize, sigma: &[f64; 6], tau: &[f64; 6]) -> Result<f64> {
+        let mut index: f64 = sigma[..m].iter().product();
+        if self.limits_kappa == 1.0 {
+            index *= self.limits[0].powi(m as i32);
+        } else {
+            let lq = self.scratch.as_mut_slice();
+            for (j, col) in lq.chunks_exact_mut(n).enumerate() {
+                col.fill(0.0);
+                col[j] = 1.0;
+            }
+            apply_q(self.a.as_slice(), tau, n, m, lq);
+            for col in lq.chunks_exact_mut(n) {
+                for (x, l) in col.iter_mut().zip(self.limits.iter()) {
+                    *x *= l;
+                }
+            }
+            let r = match gram_factor(lq, n, m).filter(|_| gram_accurate(self.limits_kappa, n, m)) {
+                Some(r) => r,
+                None => {
+                    let mut tau = [0.0; 6];
+                    householder_qr(lq, n, m, &mut tau)
+                }
+            };
+            index *= (0..m).map(|i| r[(i, i)].abs()).product::<f64>();
+        }
+        if index.is_finite() { Ok(index) } else { Err(CapabilityError::Numerical { what: "the impedance index" }) }
+    }
+
+    /// Eq. 13 on `Q*` itself (`q`, n ≥ m): `w = |det R_Q|`, `R_Q` by Cholesky of `QᵀQ` when
+    /// `κ(Q)` (bounded from `R_Q`) allows, else by Householder QR.
+    fn index(&mut self, n: usize, m: usize) -> Result<f64> {
+        let fast = gram_factor(self.q.as_slice(), n, m).filter(|r| gram_accurate(frobenius(r, m) * frobenius(&upper_inverse(r, m), m), n, m));
         let r = match fast {
             Some(r) => r,
             None => {
@@ -310,18 +311,6 @@ impl ImeWorkspace {
         };
         let index: f64 = (0..m).map(|i| r[(i, i)].abs()).product();
         if index.is_finite() { Ok(index) } else { Err(CapabilityError::Numerical { what: "the impedance index" }) }
-    }
-
-    /// Singular values and right singular vectors of `A P` (`perm`) from the pivoted Cholesky
-    /// factor of `AᵀA`, or `None` when `κ(A)` is too large for the Gram matrix ([`gram_accurate`]).
-    fn svd_by_gram(&self, n: usize, m: usize, perm: &mut [usize; 6]) -> Option<([f64; 6], Matrix6<f64>)> {
-        if n < m {
-            return None;
-        }
-        let r = pivoted_cholesky(&gram(self.a.as_slice(), n, m), m, perm).ok()?;
-        let (sigma, w) = right_singular(&r, m)?;
-        let (lo, hi) = sigma[..m].iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
-        gram_accurate(hi / lo, n, m).then_some((sigma, w))
     }
 
     /// docs/theory.md §2.3: `Yᵀ A` (M×M) with `Y` an orthonormal basis of `range(L H*⁻¹ J*ᵀ)` (QR).

@@ -11,7 +11,7 @@
 //! | [`cholesky`], [`cholesky_in_place`], [`cholesky6`], [`cholesky3`] | `A = L Lᵀ` in place, any size; 6×6 / 3×3 instances of the same loop | `M` (Eq. 11), `H*` (docs/theory.md §4.3), `H_b`, `K + W` (Eq. 31), `IA₀` ([`crate::aba()`]) |
 //! | [`lower_solve`], [`upper_solve`], [`cholesky_solve`], [`lower_solve_in_place`], [`cholesky_solve_in_place`], [`solve_spd6`] | `L⁻¹B`, `L⁻ᵀB`, `A⁻¹B` | the same |
 //! | [`pivoted_cholesky`] | `Pᵀ S P = RᵀR` | the IME's `AᵀA` (Eq. 18) |
-//! | [`householder_qr`], [`householder_qr_pivoted`], [`apply_qt`] | `A (P) = Q R`, `Qᵀ B` | `Λ*`, the index (Eq. 13), docs/theory.md §2.3 |
+//! | [`householder_qr`], [`householder_qr_pivoted`], [`apply_qt`], [`apply_q`] | `A (P) = Q R`, `Qᵀ B`, `Q B` | `Λ*`, the index (Eq. 13), docs/theory.md §2.3 |
 //! | [`gram`], [`gram_factor`], [`gram_accurate`] | `AᵀA = RᵀR` when `κ(A)` allows | the same, faster |
 //! | [`jacobi_svd`], [`right_singular`], [`descending`] | one-sided Jacobi `B V = U Σ` | the ellipsoid's axes (Eq. 18) |
 //! | [`upper_inverse`], [`lower_inverse`], [`frobenius`] | `R⁻¹`, `L⁻¹`, `‖·‖_F` | `Λ = R⁻¹R⁻ᵀ` (Eq. 11) |
@@ -34,7 +34,7 @@ pub use cholesky::{
     solve_spd6, upper_solve,
 };
 pub use qr::{
-    GRAM_RTOL, apply_qt, gram, gram_accurate, gram_factor, householder_qr, householder_qr_in_place, householder_qr_pivoted, householder_qr_pivoted_in_place,
+    GRAM_RTOL, apply_q, apply_qt, gram, gram_accurate, gram_factor, householder_qr, householder_qr_in_place, householder_qr_pivoted, householder_qr_pivoted_in_place,
     upper6,
 };
 pub use svd::{descending, jacobi_svd, right_singular};

@@ -125,6 +125,22 @@ pub fn apply_qt(qr: &[f64], tau: &[f64], n: usize, m: usize, b: &mut [f64]) {
     }
 }
 
+/// `B ← Q B` for every `n`-row column of the column-major `b`, the inverse of [`apply_qt`]: the
+/// reflectors of `qr` (from [`householder_qr_in_place`], or its pivoted form) in reverse order.
+/// On `B = [X; 0]` this forms `Q₁ X` (the thin factor times `X`) without forming `Q₁`.
+pub fn apply_q(qr: &[f64], tau: &[f64], n: usize, m: usize, b: &mut [f64]) {
+    for (k, v) in qr.chunks_exact(n).take(n.min(m)).enumerate().rev() {
+        let t = tau[k];
+        if t == 0.0 {
+            continue;
+        }
+        let v = &v[k + 1..];
+        for bj in b.chunks_exact_mut(n) {
+            reflect(&mut bj[k..], v, t);
+        }
+    }
+}
+
 /// `AᵀA` (leading `m × m`, `m ≤ 6`, both triangles) of the `n × m` column-major `a`.
 pub fn gram(a: &[f64], n: usize, m: usize) -> Matrix6<f64> {
     let mut s = Matrix6::zeros();

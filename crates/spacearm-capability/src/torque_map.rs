@@ -1,0 +1,111 @@
+//! The free-flying torque map `A = L⁻¹ Q*` (docs/theory.md §4.5, Eq. 35) by one Householder QR
+//! of `G = L_H⁻¹ J*ᵀ`, without forming `Λ*`.
+//!
+//! With `H* = L_H L_Hᵀ` and `G = Q_G R_G` (thin QR, `Q_G` N×M): `Λ*⁻¹ = GᵀG = R_Gᵀ R_G` and
+//! `J*ᵀ = L_H G`, so
+//!
+//! ```text
+//! J*ᵀ Λ* = L_H Q_G R_G⁻ᵀ                                    (Eq. 11 with J*, H*)
+//! Q*     = J*ᵀ (I + Λ* M_p⁻¹) = L_H Q_G B,   B = R_G + R_G⁻ᵀ M_p⁻¹   (Eq. 35)
+//! A      = L⁻¹ Q*                                         (Eqs. 15–17)
+//! ```
+//!
+//! (the DME's `B = R_G⁻ᵀ`, §2.2). Near a singular posture `Λ*` grows as `1/σ_min(G)²` while
+//! `J*ᵀ Λ*` grows as `1/σ_min(G)` only: forming `Λ*` and multiplying by `J*ᵀ` leaves rounding of
+//! `ε/σ_min(G)²` on every direction of `Q*`, including the well-conditioned ones that set the
+//! long semi-axes. Here the one large factor `R_G⁻ᵀ` is applied once, and the rest are
+//! orthogonal (`Q_G`) or fixed by `H*` (`L_H`): the error stays relative to each factor.
+//! `M ≤ 6`; every M×M piece lives on the stack.
+
+use nalgebra::Matrix6;
+use spacearm_dynamics::linalg::{apply_q, cholesky_solve, frobenius, householder_qr, jacobi_svd, upper_inverse};
+use spacearm_dynamics::opspace::LambdaError;
+
+/// `R_G` and `R_G⁻¹` (leading M×M) of `G = Q_G R_G`, factored in place in `g` (N×M, N ≥ M,
+/// reflectors below the diagonal and in `tau`), after the full-row-rank test on `J*` of
+/// [`spacearm_dynamics::opspace::lambda_from_g`]: `σ_min(G) > rank_rtol · σ_max(G)`, decided by
+/// `κ(R_G) ≤ ‖R_G‖_F ‖R_G⁻¹‖_F` when that bound is small, else by the singular values of `R_G`.
+pub(crate) fn factor_g(g: &mut [f64], n: usize, m: usize, tau: &mut [f64; 6], rank_rtol: f64) -> Result<(Matrix6<f64>, Matrix6<f64>), LambdaError> {
+    let r = householder_qr(g, n, m, tau);
+    let r_inv = upper_inverse(&r, m);
+    let bound = frobenius(&r, m) * frobenius(&r_inv, m);
+    if !(bound.is_finite() && bound * rank_rtol < 1.0) {
+        let (sigma, _) = jacobi_svd(&r, m).ok_or(LambdaError::Numerical("the SVD of L_M⁻¹Jᵀ"))?;
+        let (lo, hi) = sigma[..m].iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &s| (lo.min(s), hi.max(s)));
+        let rank = sigma[..m].iter().filter(|&&s| s > rank_rtol * hi).count();
+        if rank < m {
+            return Err(LambdaError::Rank { rank, smallest: lo * lo });
+        }
+    }
+    Ok((r, r_inv))
+}
+
+/// What multiplies `R_G⁻ᵀ` in `B` (leading M×M of 6×6 buffers).
+pub(crate) enum PayloadSolve<'a> {
+    /// The DME: `B = R_G⁻ᵀ`.
+    None,
+    /// `M_p = L_p L_pᵀ` (lower triangle of `l`, `inv[k] = 1 / (L_p)_kk`).
+    Cholesky { l: &'a Matrix6<f64>, inv: &'a [f64; 6] },
+    /// `M_p⁻¹` itself.
+    Inverse(&'a Matrix6<f64>),
+}
+
+/// `B = R_G + R_G⁻ᵀ M_p⁻¹` (M×M; `R_G⁻ᵀ` alone for the DME), so that `Q* = L_H Q_G B`.
+pub(crate) fn core(r: &Matrix6<f64>, r_inv: &Matrix6<f64>, m: usize, payload: PayloadSolve<'_>) -> Matrix6<f64> {
+    let mut b = Matrix6::zeros();
+    match payload {
+        PayloadSolve::None => {
+            for i in 0..m {
+                for j in 0..=i {
+                    b[(i, j)] = r_inv[(j, i)];
+                }
+            }
+        }
+        PayloadSolve::Cholesky { l, inv } => {
+            // R_G⁻ᵀ M_p⁻¹ = (M_p⁻¹ R_G⁻¹)ᵀ, M_p symmetric.
+            let mut y = *r_inv;
+            cholesky_solve(l.as_slice(), 6, &inv[..m], m, &mut y.as_mut_slice()[..6 * m], 6);
+            for i in 0..m {
+                for j in 0..m {
+                    b[(i, j)] = r[(i, j)] + y[(j, i)];
+                }
+            }
+        }
+        PayloadSolve::Inverse(mp_inv) => {
+            for j in 0..m {
+                for i in 0..m {
+                    let x: f64 = (0..=i).map(|k| r_inv[(k, i)] * mp_inv[(k, j)]).sum();
+                    b[(i, j)] = r[(i, j)] + x;
+                }
+            }
+        }
+    }
+    b
+}
+
+/// `Q* = L_H Q_G B` into `q` and `A = L⁻¹ Q*` into `a` (both N×M, column-major): `[B; 0]`, the
+/// reflectors of `Q_G` (`qr_g`, `tau` from [`factor_g`]), then the lower triangle of `l_h`
+/// (N×N) column by column, then the rows scaled by `limits_inv = 1/τ^lim`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn torque_map(l_h: &[f64], qr_g: &[f64], tau: &[f64; 6], b: &Matrix6<f64>, limits_inv: &[f64], n: usize, m: usize, q: &mut [f64], a: &mut [f64]) {
+    for (j, col) in q.chunks_exact_mut(n).enumerate().take(m) {
+        col.fill(0.0);
+        for i in 0..m {
+            col[i] = b[(i, j)];
+        }
+    }
+    apply_q(qr_g, tau, n, m, q);
+    for (col, a_col) in q.chunks_exact_mut(n).zip(a.chunks_exact_mut(n)).take(m) {
+        // y ← L_H y, last column of L_H first (each step reads the still unchanged y_k).
+        for (k, l_col) in l_h.chunks_exact(n).enumerate().rev() {
+            let yk = col[k];
+            col[k] = l_col[k] * yk;
+            for (y, l) in col[k + 1..].iter_mut().zip(&l_col[k + 1..]) {
+                *y += l * yk;
+            }
+        }
+        for ((x, y), r) in a_col.iter_mut().zip(col.iter()).zip(limits_inv) {
+            *x = y * r;
+        }
+    }
+}
