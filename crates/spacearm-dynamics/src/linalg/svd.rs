@@ -56,41 +56,42 @@ fn rotation(alpha: f64, beta: f64, gamma: f64) -> (f64, f64, f64) {
     }
 }
 
-/// Columns `0..m` of `a` (each of length `m`), stored as rows of the array.
-type Columns = [[f64; 6]; 6];
+/// Columns `0..M` of an `M × M` block (each of length `M`), stored as rows of the array.
+type Columns<const M: usize> = [[f64; M]; M];
 
 /// One-sided (Hestenes) Jacobi sweeps: rotates the columns of `a` until they are pairwise
 /// orthogonal, applying the same rotations to the columns of `v` when given. `None` on
-/// non-finite values or no convergence in [`MAX_SWEEPS`].
-fn orthogonalize(a: &mut Columns, m: usize, mut v: Option<&mut Columns>) -> Option<()> {
-    let mut norms = [0.0f64; 6];
-    for j in 0..m {
-        norms[j] = a[j][..m].iter().map(|x| x * x).sum();
+/// non-finite values or no convergence in [`MAX_SWEEPS`]. `M` is a constant so that the
+/// column loops unroll (the kernel runs at `M` = 6 and 3 in the capability sets).
+fn orthogonalize<const M: usize>(a: &mut Columns<M>, mut v: Option<&mut Columns<M>>) -> Option<()> {
+    let mut norms = [0.0f64; M];
+    for j in 0..M {
+        norms[j] = a[j].iter().map(|x| x * x).sum();
     }
-    let tol = f64::EPSILON * m as f64;
+    let tol = f64::EPSILON * M as f64;
     let tol_sq = tol * tol;
     // Columns this small against ‖B‖_F are zero to working precision: rotating them only chases
     // rounding (a rank-deficient B would never converge).
-    let floor = (f64::EPSILON * f64::EPSILON) * norms[..m].iter().sum::<f64>();
-    let (pairs, count) = round_robin(m);
+    let floor = (f64::EPSILON * f64::EPSILON) * norms.iter().sum::<f64>();
+    let (pairs, count) = round_robin(M);
     for _ in 0..MAX_SWEEPS {
         let mut rotated = false;
         for &(p, q) in &pairs[..count] {
             let (alpha, beta) = (norms[p], norms[q]);
-            let gamma: f64 = a[p][..m].iter().zip(&a[q][..m]).map(|(x, y)| x * y).sum();
+            let gamma: f64 = a[p].iter().zip(&a[q]).map(|(x, y)| x * y).sum();
             if gamma == 0.0 || alpha <= floor || beta <= floor || gamma * gamma <= tol_sq * (alpha * beta) {
                 continue;
             }
             rotated = true;
             let (t, c, s) = rotation(alpha, beta, gamma);
-            rotate(a, p, q, c, s, m)?;
+            rotate(a, p, q, c, s)?;
             if let Some(v) = v.as_deref_mut() {
-                rotate(v, p, q, c, s, m)?;
+                rotate(v, p, q, c, s)?;
             }
             norms[p] = alpha - t * gamma;
             norms[q] = beta + t * gamma;
         }
-        if !norms[..m].iter().all(|x| x.is_finite()) {
+        if !norms.iter().all(|x| x.is_finite()) {
             return None;
         }
         if !rotated {
@@ -99,8 +100,8 @@ fn orthogonalize(a: &mut Columns, m: usize, mut v: Option<&mut Columns>) -> Opti
         // The running updates `α − tγ` cancel for a column that a rotation made small (by up to
         // ε‖B‖² absolute, so a small column's norm can even turn negative and be skipped as
         // zero): the next sweep starts from norms recomputed from the columns.
-        for j in 0..m {
-            norms[j] = a[j][..m].iter().map(|x| x * x).sum();
+        for j in 0..M {
+            norms[j] = a[j].iter().map(|x| x * x).sum();
         }
     }
     None
@@ -108,49 +109,65 @@ fn orthogonalize(a: &mut Columns, m: usize, mut v: Option<&mut Columns>) -> Opti
 
 /// Columns `p ≠ q` of `x` ← `(c x_p − s x_q, s x_p + c x_q)`.
 #[inline]
-fn rotate(x: &mut Columns, p: usize, q: usize, c: f64, s: f64, m: usize) -> Option<()> {
+fn rotate<const M: usize>(x: &mut Columns<M>, p: usize, q: usize, c: f64, s: f64) -> Option<()> {
     let [cp, cq] = x.get_disjoint_mut([p, q]).ok()?;
-    for (x, y) in cp[..m].iter_mut().zip(&mut cq[..m]) {
+    for (x, y) in cp.iter_mut().zip(cq.iter_mut()) {
         (*x, *y) = (c * *x - s * *y, s * *x + c * *y);
     }
     Some(())
 }
 
-/// Euclidean lengths of columns `0..m` (recomputed: the running updates drift).
-fn column_lengths(a: &Columns, m: usize) -> [f64; 6] {
+/// Euclidean lengths of the columns (recomputed: the running updates drift), in a 6-array.
+fn column_lengths<const M: usize>(a: &Columns<M>) -> [f64; 6] {
     let mut sigma = [0.0f64; 6];
-    for j in 0..m {
-        sigma[j] = a[j][..m].iter().map(|x| x * x).sum::<f64>().sqrt();
+    for j in 0..M {
+        sigma[j] = a[j].iter().map(|x| x * x).sum::<f64>().sqrt();
     }
     sigma
 }
 
+/// Calls `$f::<M>($args)` for the runtime `m` in 1..=6 (`None` otherwise).
+macro_rules! with_const_m {
+    ($m:expr, $f:ident($($arg:expr),*)) => {
+        match $m {
+            1 => $f::<1>($($arg),*),
+            2 => $f::<2>($($arg),*),
+            3 => $f::<3>($($arg),*),
+            4 => $f::<4>($($arg),*),
+            5 => $f::<5>($($arg),*),
+            6 => $f::<6>($($arg),*),
+            _ => None,
+        }
+    };
+}
+
 /// One-sided (Hestenes) Jacobi SVD of the leading `m × m` block of `b`: rotates its columns until
 /// they are orthogonal, `B V = U Σ`. Returns the singular values (unsorted, index `j` ↔ column `j`
-/// of `v`) and `V` (orthogonal), or `None` on non-finite input, no convergence or `m > 6`. Each singular
+/// of `v`) and `V` (orthogonal), or `None` on non-finite input, no convergence or `m` outside 1..=6. Each singular
 /// value has a small relative error (Demmel & Veselić), better than the Golub–Kahan SVD.
 pub fn jacobi_svd(b: &Matrix6<f64>, m: usize) -> Option<([f64; 6], Matrix6<f64>)> {
-    if m > 6 {
-        return None;
-    }
-    let mut a: Columns = [[0.0; 6]; 6];
-    for (j, col) in a.iter_mut().enumerate().take(m) {
-        for (i, x) in col.iter_mut().enumerate().take(m) {
+    with_const_m!(m, jacobi_svd_m(b))
+}
+
+fn jacobi_svd_m<const M: usize>(b: &Matrix6<f64>) -> Option<([f64; 6], Matrix6<f64>)> {
+    let mut a: Columns<M> = [[0.0; M]; M];
+    for (j, col) in a.iter_mut().enumerate() {
+        for (i, x) in col.iter_mut().enumerate() {
             *x = b[(i, j)];
         }
     }
-    let mut v: Columns = [[0.0; 6]; 6];
-    for (j, col) in v.iter_mut().enumerate().take(m) {
+    let mut v: Columns<M> = [[0.0; M]; M];
+    for (j, col) in v.iter_mut().enumerate() {
         col[j] = 1.0;
     }
-    orthogonalize(&mut a, m, Some(&mut v))?;
+    orthogonalize(&mut a, Some(&mut v))?;
     let mut vm = Matrix6::zeros();
-    for j in 0..m {
-        for i in 0..m {
+    for j in 0..M {
+        for i in 0..M {
             vm[(i, j)] = v[j][i];
         }
     }
-    Some((column_lengths(&a, m), vm))
+    Some((column_lengths(&a), vm))
 }
 
 /// Singular values and right singular vectors of the leading `m × m` block of `b`, by one-sided
@@ -160,27 +177,28 @@ pub fn jacobi_svd(b: &Matrix6<f64>, m: usize) -> Option<([f64; 6], Matrix6<f64>)
 /// [`jacobi_svd`] when a singular value is zero to working precision (at most `2ε‖B‖_F`: its
 /// column gives no direction). `None` as [`jacobi_svd`].
 pub fn right_singular(b: &Matrix6<f64>, m: usize) -> Option<([f64; 6], Matrix6<f64>)> {
-    if m > 6 {
-        return None;
-    }
-    let mut a: Columns = [[0.0; 6]; 6]; // columns of bᵀ = rows of b
-    for (j, col) in a.iter_mut().enumerate().take(m) {
-        for (i, x) in col.iter_mut().enumerate().take(m) {
+    with_const_m!(m, right_singular_m(b))
+}
+
+fn right_singular_m<const M: usize>(b: &Matrix6<f64>) -> Option<([f64; 6], Matrix6<f64>)> {
+    let mut a: Columns<M> = [[0.0; M]; M]; // columns of bᵀ = rows of b
+    for (j, col) in a.iter_mut().enumerate() {
+        for (i, x) in col.iter_mut().enumerate() {
             *x = b[(j, i)];
         }
     }
-    orthogonalize(&mut a, m, None)?;
-    let sigma = column_lengths(&a, m);
+    orthogonalize(&mut a, None)?;
+    let sigma = column_lengths(&a);
     // `orthogonalize` leaves alone the columns at or below ε‖B‖_F (its floor); any column within
     // twice that may not be orthogonal to the others, and its direction is noise.
-    let frobenius = sigma[..m].iter().map(|s| s * s).sum::<f64>().sqrt();
-    if sigma[..m].iter().any(|&s| s <= 2.0 * f64::EPSILON * frobenius) {
-        return jacobi_svd(b, m);
+    let frobenius = sigma[..M].iter().map(|s| s * s).sum::<f64>().sqrt();
+    if sigma[..M].iter().any(|&s| s <= 2.0 * f64::EPSILON * frobenius) {
+        return jacobi_svd_m::<M>(b);
     }
     let mut w = Matrix6::zeros();
-    for j in 0..m {
+    for j in 0..M {
         let inv = 1.0 / sigma[j];
-        for i in 0..m {
+        for i in 0..M {
             w[(i, j)] = a[j][i] * inv;
         }
     }
