@@ -103,6 +103,7 @@ pub mod mfe;
 pub mod model_task;
 mod operational_space;
 mod payload_axes;
+mod rows;
 mod torque_map;
 pub mod request;
 pub mod task;

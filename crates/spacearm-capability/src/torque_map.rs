@@ -26,7 +26,11 @@ use spacearm_dynamics::opspace::LambdaError;
 /// [`spacearm_dynamics::opspace::lambda_from_g`]: `σ_min(G) > rank_rtol · σ_max(G)`, decided by
 /// `κ(R_G) ≤ ‖R_G‖_F ‖R_G⁻¹‖_F` when that bound is small, else by the singular values of `R_G`.
 pub(crate) fn factor_g(g: &mut [f64], n: usize, m: usize, tau: &mut [f64; 6], rank_rtol: f64) -> Result<(Matrix6<f64>, Matrix6<f64>), LambdaError> {
-    let r = householder_qr(g, n, m, tau);
+    rank_checked(householder_qr(g, n, m, tau), m, rank_rtol)
+}
+
+/// `(R_G, R_G⁻¹)` after the rank test of [`factor_g`] on `R_G` (leading M×M, upper).
+pub(crate) fn rank_checked(r: Matrix6<f64>, m: usize, rank_rtol: f64) -> Result<(Matrix6<f64>, Matrix6<f64>), LambdaError> {
     let r_inv = upper_inverse(&r, m);
     let bound = frobenius(&r, m) * frobenius(&r_inv, m);
     if !(bound.is_finite() && bound * rank_rtol < 1.0) {

@@ -19,7 +19,7 @@
 
 use nalgebra::{DMatrix, DVector, Matrix6};
 use spacearm_dynamics::linalg::{
-    Pivot, all_finite, apply_q, apply_qt, cholesky, cholesky_in_place, descending, frobenius, gram_accurate, gram_factor, householder_qr, householder_qr_pivoted,
+    Pivot, all_finite, apply_qt, cholesky, cholesky_in_place, descending, frobenius, gram_accurate, gram_factor, householder_qr,
     lower_solve, right_singular, upper_inverse, upper_solve,
 };
 use spacearm_dynamics::opspace::{LambdaError, lambda_from_g};
@@ -32,6 +32,7 @@ use crate::free_flying::PAYLOAD_RANK_RTOL;
 use crate::model_task::{Task, torque_limits};
 use crate::operational_space::SINGULAR_JACOBIAN_RTOL;
 use crate::payload_axes::{axes_of, effective_payload_on_axes_into};
+use crate::rows;
 use crate::torque_map::{self, PayloadSolve};
 use crate::validate;
 use crate::variant::ImeVariant;
@@ -60,6 +61,11 @@ pub struct ImeWorkspace {
     g: DMatrix<f64>,
     /// `G = Q_G R_G` in place (reflectors below the diagonal).
     qr_g: DMatrix<f64>,
+    /// By rows (N × M, [`crate::rows`]): `G` and its QR, `Q*`, `A` and its QR, `L Q_A`.
+    rows_g: Vec<f64>,
+    rows_q: Vec<f64>,
+    rows_a: Vec<f64>,
+    rows_lq: Vec<f64>,
     q: DMatrix<f64>,
     a: DMatrix<f64>,
     scratch: DMatrix<f64>,
@@ -91,6 +97,10 @@ impl ImeWorkspace {
             jt: buf(),
             g: buf(),
             qr_g: buf(),
+            rows_g: vec![0.0; n * m],
+            rows_q: vec![0.0; n * m],
+            rows_a: vec![0.0; n * m],
+            rows_lq: vec![0.0; n * m],
             q: buf(),
             a: buf(),
             scratch: buf(),
@@ -205,6 +215,29 @@ impl ImeWorkspace {
             }
             PayloadTerm::Inverse(_) | PayloadTerm::None => None,
         };
+        let mut mp_inv_diag = [0.0; 6];
+        let payload = match (&mp, &mp_chol) {
+            (_, Some(l)) => {
+                for (k, x) in mp_inv_diag.iter_mut().enumerate().take(m) {
+                    *x = 1.0 / l[(k, k)];
+                }
+                PayloadSolve::Cholesky { l, inv: &mp_inv_diag }
+            }
+            (PayloadTerm::Inverse(mp_inv), None) => PayloadSolve::Inverse(mp_inv),
+            _ => PayloadSolve::None,
+        };
+        if matches!(variant, ImeVariant::Paper) && n >= m {
+            let dme = matches!(mp, PayloadTerm::None);
+            return match m {
+                1 => self.paper::<1>(payload, dme),
+                2 => self.paper::<2>(payload, dme),
+                3 => self.paper::<3>(payload, dme),
+                4 => self.paper::<4>(payload, dme),
+                5 => self.paper::<5>(payload, dme),
+                _ => self.paper::<6>(payload, dme),
+            };
+        }
+        // The torque-optimal variant (and the rank error when N < M), by columns.
         // G = L_H⁻¹ J*ᵀ = Q_G R_G (the copy in `qr_g`; the torque-optimal variant reads G).
         self.g.as_mut_slice().copy_from_slice(self.jt.as_slice());
         lower_solve(self.h_chol.as_slice(), n, &self.h_inv, n, self.g.as_mut_slice(), n);
@@ -222,38 +255,15 @@ impl ImeWorkspace {
         let mut tau_g = [0.0; 6];
         let (r_g, r_g_inv) = torque_map::factor_g(self.qr_g.as_mut_slice(), n, m, &mut tau_g, SINGULAR_JACOBIAN_RTOL).map_err(rank_error)?;
         // Eq. 35: Q* = L_H Q_G B, A = L⁻¹ Q* (module `torque_map`).
-        let mut mp_inv_diag = [0.0; 6];
-        let payload = match (&mp, &mp_chol) {
-            (_, Some(l)) => {
-                for (k, x) in mp_inv_diag.iter_mut().enumerate().take(m) {
-                    *x = 1.0 / l[(k, k)];
-                }
-                PayloadSolve::Cholesky { l, inv: &mp_inv_diag }
-            }
-            (PayloadTerm::Inverse(mp_inv), None) => PayloadSolve::Inverse(mp_inv),
-            _ => PayloadSolve::None,
-        };
         let b = torque_map::core(&r_g, &r_g_inv, m, payload);
         torque_map::torque_map(self.h_chol.as_slice(), self.qr_g.as_slice(), &tau_g, &b, &self.limits_inv, n, m, self.q.as_mut_slice(), self.a.as_mut_slice());
         if !all_finite(self.q.as_slice()) {
             return Err(CapabilityError::Numerical { what: if matches!(mp, PayloadTerm::None) { "Jᵀ Λ" } else { "Q" } });
         }
-        let mut perm = [0, 1, 2, 3, 4, 5];
-        let (sigma, w, index) = match variant {
-            // A P = Q_A R_A (column pivoting grades R_A), then one-sided Jacobi on R_A.
-            ImeVariant::Paper => {
-                let mut tau = [0.0; 6];
-                let r = householder_qr_pivoted(self.a.as_mut_slice(), n, m, &mut tau, &mut perm);
-                let (sigma, w) = right_singular(&r, m).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?;
-                let index = self.index_from_qr(n, m, &sigma, &tau)?;
-                (sigma, w, index)
-            }
-            ImeVariant::TorqueOptimal => {
-                let b = self.torque_optimal(n, m)?;
-                let (sigma, w) = right_singular(&b, m).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?;
-                (sigma, w, self.index(n, m)?)
-            }
-        };
+        let b = self.torque_optimal(n, m)?;
+        let (sigma, w) = right_singular(&b, m).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?;
+        let index = self.index(n, m)?;
+        let perm = [0, 1, 2, 3, 4, 5];
         // A P = Q R: the right singular vectors of A are P w.
         let mut v = Matrix6::zeros();
         for j in 0..m {
@@ -265,36 +275,86 @@ impl ImeWorkspace {
         Ok(&self.out)
     }
 
-    /// Eq. 13 from the QR `A P = Q_A R_A` in `a` (`tau`) and the singular values of `A`:
-    /// `Q* = L A`, so `w = ∏ σᵢ(Q*) = ∏ σᵢ(A) · ∏ σᵢ(L Q_A)`; the second factor is `(τ^lim)^M` for
-    /// equal limits, else `|det R|` of `L Q_A` (N×M, `κ ≤ κ(L)`) by Cholesky of its Gram matrix
-    /// when `κ(L)` allows ([`gram_accurate`], decided once per workspace), else by its QR.
-    fn index_from_qr(&mut self, n: usize, m: usize, sigma: &[f64; 6], tau: &[f64; 6]) -> Result<f64> {
-        let mut index: f64 = sigma[..m].iter().product();
-        if self.limits_kappa == 1.0 {
-            index *= self.limits[0].powi(m as i32);
-        } else {
-            let lq = self.scratch.as_mut_slice();
-            for (j, col) in lq.chunks_exact_mut(n).enumerate() {
-                col.fill(0.0);
-                col[j] = 1.0;
+    /// The paper's IME (and the DME, MFE) by rows ([`crate::rows`], `M` task axes, `N ≥ M`), the
+    /// route of the module documentation; `jt` and `h_chol`, `h_inv` are filled.
+    fn paper<const M: usize>(&mut self, payload: PayloadSolve<'_>, dme: bool) -> Result<&Ellipsoid> {
+        let n = self.n;
+        let rank_error = |e| match e {
+            LambdaError::Rank { rank, .. } => CapabilityError::SingularJacobian { rank, task_dim: M },
+            LambdaError::Numerical(what) => CapabilityError::Numerical { what },
+            LambdaError::Shape => CapabilityError::Numerical { what: "Λ" },
+        };
+        let l_h = self.h_chol.as_slice();
+        // G = L_H⁻¹ J*ᵀ = Q_G R_G.
+        let (g, _) = self.rows_g[..n * M].as_chunks_mut::<M>();
+        for (i, row) in g.iter_mut().enumerate() {
+            for (k, x) in row.iter_mut().enumerate() {
+                *x = self.jt[(i, k)];
             }
-            apply_q(self.a.as_slice(), tau, n, m, lq);
-            for col in lq.chunks_exact_mut(n) {
-                for (x, l) in col.iter_mut().zip(self.limits.iter()) {
+        }
+        rows::lower_solve(l_h, &self.h_inv, g);
+        let mut tau_g = [0.0; 6];
+        let r_g = rows::householder_qr(g, &mut tau_g, None);
+        let (r_g, r_g_inv) = torque_map::rank_checked(r_g, M, SINGULAR_JACOBIAN_RTOL).map_err(rank_error)?;
+        // Q* = L_H Q_G B (Eq. 35), A = L⁻¹ Q*.
+        let b = torque_map::core(&r_g, &r_g_inv, M, payload);
+        let (q, _) = self.rows_q[..n * M].as_chunks_mut::<M>();
+        q.fill([0.0; M]);
+        for (i, row) in q.iter_mut().enumerate().take(M) {
+            for (j, x) in row.iter_mut().enumerate() {
+                *x = b[(i, j)];
+            }
+        }
+        rows::apply_q(g, &tau_g, q);
+        rows::lower_multiply(l_h, q);
+        if !all_finite(q.as_flattened()) {
+            return Err(CapabilityError::Numerical { what: if dme { "Jᵀ Λ" } else { "Q" } });
+        }
+        let (a, _) = self.rows_a[..n * M].as_chunks_mut::<M>();
+        for ((a, q), r) in a.iter_mut().zip(q.iter()).zip(&self.limits_inv) {
+            for (x, y) in a.iter_mut().zip(q) {
+                *x = y * r;
+            }
+        }
+        // A P = Q_A R_A (column pivoting grades R_A), then one-sided Jacobi on R_A.
+        let (mut tau, mut perm) = ([0.0; 6], [0; 6]);
+        let r = rows::householder_qr(a, &mut tau, Some(&mut perm));
+        let (sigma, w) = right_singular(&r, M).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?;
+        // Eq. 13 with Q* = L A = L Q_A R_A: w = ∏ σᵢ(A) · ∏ σᵢ(L Q_A), the second factor (τ^lim)^M
+        // for equal limits, else |det R| of L Q_A (κ ≤ κ(L)) by Cholesky of its Gram matrix when
+        // κ(L) allows (`gram_accurate`, the same for every posture), else by its QR.
+        let mut index: f64 = sigma[..M].iter().product();
+        if self.limits_kappa == 1.0 {
+            index *= self.limits[0].powi(M as i32);
+        } else {
+            let (lq, _) = self.rows_lq[..n * M].as_chunks_mut::<M>();
+            lq.fill([0.0; M]);
+            for (j, row) in lq.iter_mut().enumerate().take(M) {
+                row[j] = 1.0;
+            }
+            rows::apply_q(a, &tau, lq);
+            for (row, l) in lq.iter_mut().zip(self.limits.iter()) {
+                for x in row {
                     *x *= l;
                 }
             }
-            let r = match gram_factor(lq, n, m).filter(|_| gram_accurate(self.limits_kappa, n, m)) {
-                Some(r) => r,
-                None => {
-                    let mut tau = [0.0; 6];
-                    householder_qr(lq, n, m, &mut tau)
-                }
-            };
-            index *= (0..m).map(|i| r[(i, i)].abs()).product::<f64>();
+            let mut s = rows::gram(lq);
+            let by_gram = gram_accurate(self.limits_kappa, n, M) && cholesky(s.as_mut_slice(), 6, M, 0.0, |_, _| ()).is_ok();
+            let r = if by_gram { s } else { rows::householder_qr(lq, &mut [0.0; 6], None) };
+            index *= (0..M).map(|i| r[(i, i)].abs()).product::<f64>();
         }
-        if index.is_finite() { Ok(index) } else { Err(CapabilityError::Numerical { what: "the impedance index" }) }
+        if !index.is_finite() {
+            return Err(CapabilityError::Numerical { what: "the impedance index" });
+        }
+        // A P = Q R: the right singular vectors of A are P w.
+        let mut v = Matrix6::zeros();
+        for j in 0..M {
+            for k in 0..M {
+                v[(perm[k], j)] = w[(k, j)];
+            }
+        }
+        self.out.set_centered(&sigma, &v, &descending(&sigma, M), index);
+        Ok(&self.out)
     }
 
     /// Eq. 13 on `Q*` itself (`q`, n ≥ m): `w = |det R_Q|`, `R_Q` by Cholesky of `QᵀQ` when
