@@ -19,7 +19,7 @@
 
 use nalgebra::{DMatrix, DVector, Matrix6};
 use spacearm_dynamics::linalg::{
-    Pivot, all_finite, apply_qt, cholesky, cholesky_in_place, descending, frobenius, gram_accurate, gram_factor, householder_qr,
+    Pivot, all_finite, apply_qt, cholesky, cholesky_by_columns, cholesky_in_place, descending, frobenius, gram_accurate, gram_factor, householder_qr,
     lower_solve, right_singular, upper_inverse, upper_solve,
 };
 use spacearm_dynamics::opspace::{LambdaError, lambda_from_g};
@@ -198,7 +198,14 @@ impl ImeWorkspace {
         let scale = hs.iter().fold(0.0f64, |a, x| a.max(x.abs()));
         let not_pd = CapabilityError::NotPositiveDefinite { argument: "mass_matrix" };
         let h_inv = &mut self.h_inv;
-        cholesky(h_chol, n, n, 0.0, |j, r| h_inv[j] = r).map_err(|_| not_pd.clone())?;
+        // The dot-product form at the sizes of one arm, the column form (contiguous updates) for
+        // long chains, where it is several times faster (`chain/*` benches of free_flying_ime).
+        if n < CHOLESKY_BY_COLUMNS_FROM {
+            cholesky(h_chol, n, n, 0.0, |j, r| h_inv[j] = r)
+        } else {
+            cholesky_by_columns(h_chol, n, n, 0.0, |j, r| h_inv[j] = r)
+        }
+        .map_err(|_| not_pd.clone())?;
         let h_chol = self.h_chol.as_slice();
         if !min_pivot_ok((0..n).map(|i| h_chol[i * n + i]), scale) {
             return Err(not_pd);
@@ -438,6 +445,9 @@ fn effective_payload_any_mass(ff: &FreeFlyingTerms, payload: &Payload) -> Result
     let ws = (ws + ws.transpose()) * 0.5;
     if all_finite(ws.as_slice()) { Ok(ws) } else { Err(too_large()) }
 }
+
+/// The number of joints from which `H*` is factored by [`cholesky_by_columns`].
+const CHOLESKY_BY_COLUMNS_FROM: usize = 16;
 
 /// What the kernel knows of the payload on the task axes.
 enum PayloadTerm<'a> {

@@ -8,7 +8,7 @@
 //!
 //! | kernel | computes | used by |
 //! |---|---|---|
-//! | [`cholesky`], [`cholesky_in_place`], [`cholesky6`], [`cholesky3`] | `A = L Lᵀ` in place, any size; 6×6 / 3×3 instances of the same loop | `M` (Eq. 11), `H*` (docs/theory.md §4.3), `H_b`, `K + W` (Eq. 31), `IA₀` ([`crate::aba()`]) |
+//! | [`cholesky`], [`cholesky_by_columns`], [`cholesky_in_place`], [`cholesky6`], [`cholesky3`] | `A = L Lᵀ` in place, any size; 6×6 / 3×3 instances of the same loop | `M` (Eq. 11), `H*` (docs/theory.md §4.3), `H_b`, `K + W` (Eq. 31), `IA₀` ([`crate::aba()`]) |
 //! | [`lower_solve`], [`upper_solve`], [`cholesky_solve`], [`lower_solve_in_place`], [`cholesky_solve_in_place`], [`solve_spd6`] | `L⁻¹B`, `L⁻ᵀB`, `A⁻¹B` | the same |
 //! | [`pivoted_cholesky`] | `Pᵀ S P = RᵀR` | the IME's `AᵀA` (Eq. 18) |
 //! | [`householder_qr`], [`householder_qr_pivoted`], [`apply_qt`], [`apply_q`] | `A (P) = Q R`, `Qᵀ B`, `Q B` | `Λ*`, the index (Eq. 13), docs/theory.md §2.3 |
@@ -30,7 +30,7 @@ mod svd;
 mod triangular;
 
 pub use cholesky::{
-    cholesky, cholesky_in_place, cholesky_solve, cholesky_solve_in_place, cholesky3, cholesky6, lower_solve, lower_solve_in_place, pivoted_cholesky,
+    cholesky, cholesky_by_columns, cholesky_in_place, cholesky_solve, cholesky_solve_in_place, cholesky3, cholesky6, lower_solve, lower_solve_in_place, pivoted_cholesky,
     solve_spd6, upper_solve,
 };
 pub use qr::{

@@ -28,7 +28,7 @@ pub mod states;
 pub mod trees;
 
 pub use alloc::{CountingAllocator, allocations, count, heap_bytes_of};
-pub use models::{SAT7_URDF, planar_2r, sat7, sat7_with_hand};
+pub use models::{SAT7_URDF, planar_2r, sat7, sat7_with_hand, satellite_chain};
 pub use rng::Rng;
 pub use rotations::{rot_x, rot_y, rot_z, rpy_matrix};
 pub use states::{BENCH_STATES, Cycle, States};

@@ -50,6 +50,37 @@ pub fn cholesky(a: &mut [f64], ld: usize, n: usize, min_pivot: f64, mut pivot: i
     Ok(())
 }
 
+/// [`cholesky`] in its left-looking column form: `L_{j:n,j} = A_{j:n,j} − Σ_{k<j} L_jk L_{j:n,k}`,
+/// each term a contiguous column update that vectorizes, then the scaling by `1 / L_jj`. The same
+/// result, pivots, callbacks and errors. Slower than [`cholesky`] at the sizes of one arm (its
+/// updates are short), much faster for long chains: at `n = 112` the dot products of [`cholesky`]
+/// walk rows of a column-major matrix, a stride of `ld` per term.
+pub fn cholesky_by_columns(a: &mut [f64], ld: usize, n: usize, min_pivot: f64, mut pivot: impl FnMut(usize, f64)) -> Result<(), Pivot> {
+    assert!(ld >= n && (n == 0 || a.len() >= ld * (n - 1) + n), "cholesky_by_columns: {n}×{n} does not fit a slice of {} with leading dimension {ld}", a.len());
+    for j in 0..n {
+        let (left, right) = a.split_at_mut(j * ld);
+        let col = &mut right[j..n];
+        for lk in left.chunks_exact(ld) {
+            let ljk = lk[j];
+            for (x, l) in col.iter_mut().zip(&lk[j..n]) {
+                *x -= ljk * l;
+            }
+        }
+        let d = col[0];
+        if d.is_nan() || d <= min_pivot || d.is_infinite() {
+            return Err(Pivot { index: j, value: d });
+        }
+        let d = d.sqrt();
+        col[0] = d;
+        let r = 1.0 / d;
+        pivot(j, r);
+        for x in &mut col[1..] {
+            *x *= r;
+        }
+    }
+    Ok(())
+}
+
 /// [`cholesky`] of the leading `n × n` block of a contiguous (column-major) nalgebra matrix,
 /// e.g. a `DMatrix` or a `Matrix6` holding a smaller task block. Errors with the first pivot
 /// that is not positive.
