@@ -85,5 +85,35 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench);
+/// Growth with the number of joints: `J*`, `H*` and the IME kernel (6-D, on the `J*`, `H*`,
+/// `W·S` of each state) on `spacearm_testutil::satellite_chain(n)`, 64 random states each.
+fn chains(c: &mut Criterion) {
+    let payload = Payload::new(100.0, Vector3::new(0.0, 0.0, 0.25), Matrix3::identity() * 10.4).unwrap();
+    for n in [7, 14, 28, 56, 112] {
+        let (model, hand) = spacearm_testutil::satellite_chain(n, Base::Floating);
+        let mut data = model.data();
+        let s = States::random(&model, 64, n as u64);
+        let mut k = s.cycle();
+        c.bench_function(&format!("chain/jstar_hstar/{n}"), |b| b.iter(|| jstar_hstar(&model, &mut data, black_box(s.q(k.next())), hand).unwrap().j_star[(0, 0)]));
+        let mut ws = ImeWorkspace::new(&model, &Task::new(hand)).unwrap();
+        let kernel_in: Vec<_> = (0..s.len())
+            .map(|i| free_flying_terms(&model, &mut data, s.q(i), hand).unwrap().clone())
+            .map(|ff| {
+                let mp = effective_payload_on_axes_into(&effective_payload_of(&ff, &payload).unwrap(), &TaskAxes::ALL).unwrap();
+                (ff, mp)
+            })
+            .filter(|(ff, mp)| ws.solve(ff, Some(mp), ImeVariant::Paper).is_ok())
+            .collect();
+        let mut j = 0;
+        c.bench_function(&format!("chain/ime_kernel/{n}"), |b| {
+            b.iter(|| {
+                let (ff, mp) = &kernel_in[j];
+                j = if j + 1 == kernel_in.len() { 0 } else { j + 1 };
+                ws.solve(black_box(ff), Some(mp), ImeVariant::Paper).unwrap().semi_axes()[0]
+            })
+        });
+    }
+}
+
+criterion_group!(benches, bench, chains);
 criterion_main!(benches);

@@ -17,7 +17,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3};
 use spacearm_capability::{Ellipsoid, ImeTerms, ImeVariant, ImeWorkspace, PayloadInertia, Task, TaskAxes, TorqueLimits, effective_payload_on_axes_into, ime, q_matrix};
 use spacearm_dynamics::{JStarHStar, ModelData, Payload, effective_payload_of, free_flying_terms};
 use spacearm_model::Base;
-use spacearm_testutil::{Rng, States, sat7_with_hand};
+use spacearm_testutil::{Rng, States, sat7_with_hand, satellite_chain};
 
 const TOL: f64 = 1e-10;
 
@@ -254,4 +254,28 @@ fn kernel_equals_the_independent_route_approaching_a_singular_posture() {
         }
     }
     assert!(reached >= 2, "only {reached} singular postures reached");
+}
+
+#[test]
+fn kernel_equals_the_generic_q_star_on_long_chains() {
+    // 20 and 40 joints: H* factored by columns (the long-chain form), G and A much taller.
+    for n in [20, 40] {
+        let (model, hand) = satellite_chain(n, Base::Floating);
+        let mut data = model.data();
+        let states = States::random(&model, 30, n as u64);
+        let limits: Vec<f64> = (0..n).map(|i| 50.0 + 5.0 * (i % 7) as f64).collect();
+        for axes in [TaskAxes::ALL, TaskAxes::LINEAR] {
+            let mut ws = ImeWorkspace::new(&model, &Task::new(hand).axes(axes).torque_limits(TorqueLimits::Given(limits.clone()))).unwrap();
+            for i in 0..states.len() {
+                let ff = free_flying_terms(&model, &mut data, states.q(i), hand).unwrap().clone();
+                let mp = effective_payload_on_axes_into(&effective_payload_of(&ff, &payload()).unwrap(), &axes).unwrap();
+                let (j, mp_dm) = task_terms(&ff, &axes, &mp);
+                let terms = ImeTerms::at_rest(j, ff.h_star.clone(), DVector::from_column_slice(&limits));
+                let (q, _) = q_matrix(&terms, &PayloadInertia::Matrix(mp_dm)).unwrap();
+                let (semi, axes_ref, index) = ellipsoid_of(&q, &limits);
+                let d = disagreement(&semi, &axes_ref, index, ws.solve(&ff, Some(&mp), ImeVariant::Paper).unwrap());
+                assert!(d < TOL, "{n} joints, {axes}, state {i}: {d:e}");
+            }
+        }
+    }
 }
