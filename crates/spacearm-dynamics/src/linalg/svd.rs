@@ -8,21 +8,33 @@ const MAX_SWEEPS: usize = 40;
 
 /// The `m(m−1)/2` index pairs of a Jacobi sweep in round-robin (tournament) order (Brent & Luk):
 /// consecutive pairs within a round are disjoint, so their rotations do not wait on each other.
-fn round_robin(m: usize) -> ([(usize, usize); 15], usize) {
+const fn round_robin(m: usize) -> ([(usize, usize); 15], usize) {
     let mut pairs = [(0, 0); 15];
     let mut count = 0;
     let players = m + m % 2; // an odd m sits one out each round
     let mut pos = [0, 1, 2, 3, 4, 5];
-    for _ in 0..players.saturating_sub(1) {
-        for i in 0..players / 2 {
+    let mut round = 0;
+    while round + 1 < players {
+        let mut i = 0;
+        while i < players / 2 {
             let (a, b) = (pos[i], pos[players - 1 - i]);
             if a < m && b < m && count < pairs.len() {
-                pairs[count] = (a.min(b), a.max(b));
+                pairs[count] = if a < b { (a, b) } else { (b, a) };
                 count += 1;
             }
+            i += 1;
         }
         // Keep player 0, rotate the others by one.
-        pos[1..players].rotate_right(1);
+        let last = pos[players - 1];
+        let mut k = players - 1;
+        while k > 1 {
+            pos[k] = pos[k - 1];
+            k -= 1;
+        }
+        if players > 1 {
+            pos[1] = last;
+        }
+        round += 1;
     }
     (pairs, count)
 }
@@ -73,7 +85,7 @@ fn orthogonalize<const M: usize>(a: &mut Columns<M>, mut v: Option<&mut Columns<
     // Columns this small against ‖B‖_F are zero to working precision: rotating them only chases
     // rounding (a rank-deficient B would never converge).
     let floor = (f64::EPSILON * f64::EPSILON) * norms.iter().sum::<f64>();
-    let (pairs, count) = round_robin(M);
+    let (pairs, count) = const { round_robin(M) };
     for _ in 0..MAX_SWEEPS {
         let mut rotated = false;
         for &(p, q) in &pairs[..count] {
@@ -110,7 +122,8 @@ fn orthogonalize<const M: usize>(a: &mut Columns<M>, mut v: Option<&mut Columns<
 /// Columns `p ≠ q` of `x` ← `(c x_p − s x_q, s x_p + c x_q)`.
 #[inline]
 fn rotate<const M: usize>(x: &mut Columns<M>, p: usize, q: usize, c: f64, s: f64) -> Option<()> {
-    let [cp, cq] = x.get_disjoint_mut([p, q]).ok()?;
+    let (head, tail) = x.split_at_mut(q.max(p));
+    let (cp, cq) = if p < q { (&mut head[p], &mut tail[0]) } else { (&mut tail[0], &mut head[q]) };
     for (x, y) in cp.iter_mut().zip(cq.iter_mut()) {
         (*x, *y) = (c * *x - s * *y, s * *x + c * *y);
     }
