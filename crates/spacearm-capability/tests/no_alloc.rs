@@ -80,4 +80,7 @@ fn free_flying_capability_path_does_not_allocate() {
     check(&model, FrameId(model.frames().len() - 1), &q, "random tree");
     let sat7 = spacearm_testutil::sat7(Base::Floating);
     check(&sat7, sat7.frame_id("hand").unwrap(), &[0.1, -0.9, 0.7, 1.1, -0.3, 0.5, 0.2], "sat7");
+    // 20 joints: H* factored by columns (the long-chain form of the kernel).
+    let (chain, hand) = spacearm_testutil::satellite_chain(20, Base::Floating);
+    check(&chain, hand, &Rng(20).vec(20, -1.0, 1.0), "20-joint chain");
 }
