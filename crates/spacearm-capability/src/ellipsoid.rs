@@ -12,6 +12,7 @@
 //! It is empty when `r² ≥ 1`, and unbounded along the null space of `A`.
 
 use nalgebra::{DMatrix, DVector};
+use spacearm_dynamics::linalg::{apply_qt, descending, householder_qr, jacobi_svd};
 
 use crate::error::{CapabilityError, Result};
 use crate::validate;
@@ -50,6 +51,49 @@ pub struct Ellipsoid {
     /// Scalar capability index attached by the function that built the ellipsoid (e.g. the
     /// impedance-matching index `w` of Eq. 13), `None` for a bare [`Ellipsoid::from_torque_map`].
     index: Option<f64>,
+}
+
+/// The SVD `A = U Σ Vᵀ` of the padded `a` (rows ≥ `m`) as the ellipsoid needs it: `σ`
+/// descending (M), `Vᵀ` (M×M) and `Uᵀc` (M). For `m ≤ 6`, Householder QR `A = Q R` and one-sided
+/// Jacobi on `R` (`R V = U_R Σ`, so `uᵢᵀc = (R vᵢ)ᵀ (Qᵀc) / σᵢ`): each `σᵢ` to a small relative
+/// error. nalgebra's Golub–Kahan SVD, kept for `m > 6`, can return singular values off by 1e-3
+/// when it also computes `V` (dimforge/nalgebra#1211; seen on 7×6 free-flying torque maps).
+fn singular_parts(a: DMatrix<f64>, c: &DVector<f64>, m: usize) -> Result<(DVector<f64>, DMatrix<f64>, DVector<f64>)> {
+    if m > 6 {
+        let svd = validate::svd("the SVD of a", a, true, true)?;
+        let (Some(u), Some(v_t)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
+            return Err(CapabilityError::Numerical { what: "the SVD of a" });
+        };
+        let utc = DVector::from_fn(m, |i, _| u.column(i).dot(c));
+        return Ok((svd.singular_values.clone(), v_t.clone(), utc));
+    }
+    let rows = a.nrows();
+    let scale = a.amax();
+    let mut qr = if scale > 0.0 { a / scale } else { a };
+    let mut tau = [0.0; 6];
+    let r = householder_qr(qr.as_mut_slice(), rows, m, &mut tau);
+    let mut qtc = c.clone();
+    apply_qt(qr.as_slice(), &tau, rows, m, qtc.as_mut_slice());
+    let (sigma, v) = jacobi_svd(&r, m).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?;
+    let order = descending(&sigma, m);
+    let mut sorted = DVector::zeros(m);
+    let mut v_t = DMatrix::zeros(m, m);
+    let mut utc = DVector::zeros(m);
+    for (k, &i) in order[..m].iter().enumerate() {
+        sorted[k] = sigma[i] * scale;
+        for j in 0..m {
+            v_t[(k, j)] = v[(j, i)];
+        }
+        if sigma[i] > 0.0 {
+            // (R vᵢ)ᵀ (Qᵀc) / σᵢ, R upper triangular.
+            let rv_qtc: f64 = (0..m).map(|row| (row..m).map(|col| r[(row, col)] * v[(col, i)]).sum::<f64>() * qtc[row]).sum();
+            utc[k] = rv_qtc / sigma[i];
+        }
+    }
+    if !(sorted.iter().all(|x| x.is_finite()) && utc.iter().all(|x| x.is_finite())) {
+        return Err(CapabilityError::Numerical { what: "the SVD of a" });
+    }
+    Ok((sorted, v_t, utc))
 }
 
 /// The answer of [`Ellipsoid::reach_along`].
@@ -98,11 +142,7 @@ impl Ellipsoid {
         a_pad.rows_mut(0, n).copy_from(a);
         let mut c_pad = DVector::zeros(rows);
         c_pad.rows_mut(0, n).copy_from(c);
-        let svd = validate::svd("the SVD of a", a_pad, true, true)?;
-        let (Some(u), Some(v_t)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
-            return Err(CapabilityError::Numerical { what: "the SVD of a" });
-        };
-        let sigma = &svd.singular_values; // descending, length M
+        let (sigma, v_t, utc) = singular_parts(a_pad, &c_pad, m)?;
         let unbounded_below = UNBOUNDED_RTOL * sigma[0];
         let bounded = |i: usize| sigma[i] > unbounded_below;
 
@@ -110,7 +150,7 @@ impl Ellipsoid {
         let mut center = DVector::zeros(m);
         let mut factor = DMatrix::zeros(m, m);
         for i in (0..m).filter(|&i| bounded(i)) {
-            let coeff = u.column(i).dot(&c_pad) / sigma[i];
+            let coeff = utc[i] / sigma[i];
             center -= v_t.row(i).transpose() * coeff;
             factor.row_mut(i).copy_from(&(v_t.row(i) * sigma[i]));
         }

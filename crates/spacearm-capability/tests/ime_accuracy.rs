@@ -5,7 +5,8 @@
 //! dimforge/nalgebra#1211, so it cannot be the yardstick):
 //!
 //! - the generic path's `Q*` ([`q_matrix`] on the [`ImeTerms`] of `J*`, `H*`; 1024 random sat7
-//!   states), then `A = L⁻¹ Q*`;
+//!   states), then `A = L⁻¹ Q*`; the generic [`ime`] itself agrees too (it used nalgebra's SVD
+//!   until it was off on 3 of these states);
 //! - an independent route: `J*ᵀ Λ* = L_H U_G Σ_G⁻¹ V_Gᵀ` from the SVD of `G = L_H⁻¹ J*ᵀ`
 //!   (docs/theory.md §4.5), `Q* = J*ᵀ + J*ᵀ Λ* M_p⁻¹`. It stays accurate where `Λ*` itself grows
 //!   as `1/σ_min(G)²`, so it is the reference near singular postures.
@@ -123,7 +124,7 @@ fn kernel_equals_the_generic_q_star_on_1024_random_sat7_states() {
     for (axes, name) in [(TaskAxes::ALL, "6-D"), (TaskAxes::LINEAR, "3-D")] {
         for lim in [&limits, &unequal] {
             let mut ws = ImeWorkspace::new(&model, &Task::new(hand).axes(axes).torque_limits(TorqueLimits::Given(lim.clone()))).unwrap();
-            let (mut worst, mut worst_generic, mut generic_off) = (0.0f64, 0.0f64, 0);
+            let (mut worst, mut worst_generic) = (0.0f64, 0.0f64);
             for i in 0..states.len() {
                 let ff = free_flying_terms(&model, &mut data, states.q(i), hand).unwrap().clone();
                 let mp = effective_payload_on_axes_into(&effective_payload_of(&ff, &payload()).unwrap(), &axes).unwrap();
@@ -138,10 +139,10 @@ fn kernel_equals_the_generic_q_star_on_1024_random_sat7_states() {
                 let g = ime(&terms, &PayloadInertia::Matrix(mp_dm), ImeVariant::Paper).unwrap();
                 let dg = disagreement(&semi, &axes_ref, index, &g);
                 worst_generic = worst_generic.max(dg);
-                generic_off += usize::from(dg >= TOL);
+                assert!(dg < TOL, "{name} generic ime(), state {i}: {dg:e}\n{semi:?} {index}\n{g:?}");
             }
             eprintln!(
-                "{name}, limits {:?}…: kernel vs the generic Q* {worst:e}; generic ime() (nalgebra's SVD) vs the same {worst_generic:e}, off by ≥ 1e-10 on {generic_off} states",
+                "{name}, limits {:?}…: kernel vs the generic Q* {worst:e}; the generic ime() vs the same {worst_generic:e}",
                 &lim[..2]
             );
         }
