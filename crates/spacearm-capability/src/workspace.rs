@@ -4,18 +4,23 @@
 //! of `J*`, `H*` and `M_p` = `W·S` (or `K`) on the task axes, by a shorter route for `M ≤ 6`:
 //!
 //! ```text
-//! H* = L_H L_Hᵀ,  G = L_H⁻¹ J*ᵀ = Q_G R_G,  Λ* = R_G⁻¹ R_G⁻ᵀ      (Eq. 11 with H*; rank of R_G)
-//! Q* = J*ᵀ + J*ᵀ Λ* M_p⁻¹                                         (Eq. 35)
-//! w  = ∏ σᵢ(Q*) = |det R_Q|,  Q* = Q_Q R_Q                          (Eq. 13)
-//! A  = L⁻¹ Q* = Q_A R_A,  R_A V = U Σ (one-sided Jacobi)            (Eq. 18: semi-axes 1/σᵢ, axes V)
+//! H* = L_H L_Hᵀ,  G = L_H⁻¹ J*ᵀ = Q_G R_G                          (Eq. 11 with H*; rank of R_G)
+//! Q* = J*ᵀ (I + Λ* M_p⁻¹) = L_H Q_G (R_G + R_G⁻ᵀ M_p⁻¹)            (Eq. 35; module torque_map)
+//! A  = L⁻¹ Q*,  A P = Q_A R_A,  R_A V = U Σ (one-sided Jacobi)      (Eq. 18: semi-axes 1/σᵢ, axes P V)
+//! w  = ∏ σᵢ(Q*) = ∏ σᵢ(A) · ∏ σᵢ(L Q_A)                             (Eq. 13)
 //! ```
+//!
+//! One orthogonal route for every posture: two Householder QRs (of `G` and of `A`, N×M) and one
+//! Jacobi SVD of an M×M triangle, no Gram matrix of a posture-dependent matrix, `Λ*` never
+//! formed. The work is `O(N² M)` for `L_H` and the products with it (as `H*` itself), `O(N M²)`
+//! for the rest.
 //!
 //! At rest in orbit the bias is zero, so the center is 0 and the set is never empty.
 
 use nalgebra::{DMatrix, DVector, Matrix6};
 use spacearm_dynamics::linalg::{
-    Pivot, all_finite, apply_qt, cholesky, cholesky_in_place, cholesky_solve, descending, frobenius, gram, gram_accurate, gram_factor, householder_qr,
-    householder_qr_pivoted, lower_solve, pivoted_cholesky, right_singular, upper_inverse, upper_solve,
+    Pivot, all_finite, apply_qt, cholesky, cholesky_by_columns, cholesky_in_place, descending, frobenius, gram_accurate, gram_factor, householder_qr,
+    lower_solve, right_singular, upper_inverse, upper_solve,
 };
 use spacearm_dynamics::opspace::{LambdaError, lambda_from_g};
 use spacearm_dynamics::{Data, FreeFlyingTerms, JStarHStar, Payload, effective_payload_of, free_flying_terms, jstar_hstar, rotate_spatial};
@@ -27,6 +32,8 @@ use crate::free_flying::PAYLOAD_RANK_RTOL;
 use crate::model_task::{Task, torque_limits};
 use crate::operational_space::SINGULAR_JACOBIAN_RTOL;
 use crate::payload_axes::{axes_of, effective_payload_on_axes_into};
+use crate::rows;
+use crate::torque_map::{self, PayloadSolve};
 use crate::validate;
 use crate::variant::ImeVariant;
 
@@ -52,6 +59,13 @@ pub struct ImeWorkspace {
     h_chol: DMatrix<f64>,
     jt: DMatrix<f64>,
     g: DMatrix<f64>,
+    /// `G = Q_G R_G` in place (reflectors below the diagonal).
+    qr_g: DMatrix<f64>,
+    /// By rows (N × M, [`crate::rows`]): `G` and its QR, `Q*`, `A` and its QR, `L Q_A`.
+    rows_g: Vec<f64>,
+    rows_q: Vec<f64>,
+    rows_a: Vec<f64>,
+    rows_lq: Vec<f64>,
     q: DMatrix<f64>,
     a: DMatrix<f64>,
     scratch: DMatrix<f64>,
@@ -82,6 +96,11 @@ impl ImeWorkspace {
             h_chol: DMatrix::zeros(n, n),
             jt: buf(),
             g: buf(),
+            qr_g: buf(),
+            rows_g: vec![0.0; n * m],
+            rows_q: vec![0.0; n * m],
+            rows_a: vec![0.0; n * m],
+            rows_lq: vec![0.0; n * m],
             q: buf(),
             a: buf(),
             scratch: buf(),
@@ -179,7 +198,14 @@ impl ImeWorkspace {
         let scale = hs.iter().fold(0.0f64, |a, x| a.max(x.abs()));
         let not_pd = CapabilityError::NotPositiveDefinite { argument: "mass_matrix" };
         let h_inv = &mut self.h_inv;
-        cholesky(h_chol, n, n, 0.0, |j, r| h_inv[j] = r).map_err(|_| not_pd.clone())?;
+        // The dot-product form at the sizes of one arm, the column form (contiguous updates) for
+        // long chains, where it is several times faster (`chain/*` benches of free_flying_ime).
+        if n < CHOLESKY_BY_COLUMNS_FROM {
+            cholesky(h_chol, n, n, 0.0, |j, r| h_inv[j] = r)
+        } else {
+            cholesky_by_columns(h_chol, n, n, 0.0, |j, r| h_inv[j] = r)
+        }
+        .map_err(|_| not_pd.clone())?;
         let h_chol = self.h_chol.as_slice();
         if !min_pivot_ok((0..n).map(|i| h_chol[i * n + i]), scale) {
             return Err(not_pd);
@@ -196,91 +222,55 @@ impl ImeWorkspace {
             }
             PayloadTerm::Inverse(_) | PayloadTerm::None => None,
         };
-        // G = L_H⁻¹ J*ᵀ; Λ*⁻¹ = GᵀG = R_Gᵀ R_G.
+        let mut mp_inv_diag = [0.0; 6];
+        let payload = match (&mp, &mp_chol) {
+            (_, Some(l)) => {
+                for (k, x) in mp_inv_diag.iter_mut().enumerate().take(m) {
+                    *x = 1.0 / l[(k, k)];
+                }
+                PayloadSolve::Cholesky { l, inv: &mp_inv_diag }
+            }
+            (PayloadTerm::Inverse(mp_inv), None) => PayloadSolve::Inverse(mp_inv),
+            _ => PayloadSolve::None,
+        };
+        if matches!(variant, ImeVariant::Paper) && n >= m {
+            let dme = matches!(mp, PayloadTerm::None);
+            return match m {
+                1 => self.paper::<1>(payload, dme),
+                2 => self.paper::<2>(payload, dme),
+                3 => self.paper::<3>(payload, dme),
+                4 => self.paper::<4>(payload, dme),
+                5 => self.paper::<5>(payload, dme),
+                _ => self.paper::<6>(payload, dme),
+            };
+        }
+        // The torque-optimal variant (and the rank error when N < M), by columns.
+        // G = L_H⁻¹ J*ᵀ = Q_G R_G (the copy in `qr_g`; the torque-optimal variant reads G).
         self.g.as_mut_slice().copy_from_slice(self.jt.as_slice());
         lower_solve(self.h_chol.as_slice(), n, &self.h_inv, n, self.g.as_mut_slice(), n);
-        let lambda = lambda_from_g(self.g.as_slice(), n, m, self.scratch.as_mut_slice(), SINGULAR_JACOBIAN_RTOL).map_err(|e| match e {
+        let rank_error = |e| match e {
             LambdaError::Rank { rank, .. } => CapabilityError::SingularJacobian { rank, task_dim: m },
             LambdaError::Numerical(what) => CapabilityError::Numerical { what },
             LambdaError::Shape => CapabilityError::Numerical { what: "Λ" },
-        })?;
-        // Eq. 35: Q* = J*ᵀ (I + Λ* M_p⁻¹) (row i of Λ* M_p⁻¹ = M_p⁻¹ Λ*[:, i], both symmetric); the
-        // DME takes Q = J*ᵀ Λ*.
-        let mut c = lambda;
-        match (&mp, &mp_chol) {
-            (_, Some(l)) => {
-                let mut inv = [0.0; 6];
-                for (k, x) in inv.iter_mut().enumerate().take(m) {
-                    *x = 1.0 / l[(k, k)];
-                }
-                for i in 0..m {
-                    let mut x = [0.0; 6];
-                    for (k, xk) in x.iter_mut().enumerate().take(m) {
-                        *xk = lambda[(k, i)];
-                    }
-                    cholesky_solve(l.as_slice(), 6, &inv[..m], m, &mut x[..m], m);
-                    for k in 0..m {
-                        c[(i, k)] = x[k] + if i == k { 1.0 } else { 0.0 };
-                    }
-                }
-            }
-            (PayloadTerm::Inverse(mp_inv), None) => {
-                for i in 0..m {
-                    for k in 0..m {
-                        let x: f64 = (0..m).map(|j| lambda[(i, j)] * mp_inv[(j, k)]).sum();
-                        c[(i, k)] = x + if i == k { 1.0 } else { 0.0 };
-                    }
-                }
-            }
-            _ => {}
+        };
+        if n < m {
+            // Rank at most N < M: the generic rank test names the rank found.
+            lambda_from_g(self.g.as_slice(), n, m, self.scratch.as_mut_slice(), SINGULAR_JACOBIAN_RTOL).map_err(rank_error)?;
+            return Err(CapabilityError::SingularJacobian { rank: n, task_dim: m });
         }
-        {
-            // Column j of Q = Σ_k column k of J*ᵀ · C[k, j] (contiguous columns).
-            let jt = self.jt.as_slice();
-            for (j, qj) in self.q.as_mut_slice().chunks_exact_mut(n).enumerate() {
-                qj.fill(0.0);
-                for (k, jk) in jt.chunks_exact(n).enumerate() {
-                    let ckj = c[(k, j)];
-                    for (o, x) in qj.iter_mut().zip(jk) {
-                        *o += x * ckj;
-                    }
-                }
-            }
-        }
+        self.qr_g.as_mut_slice().copy_from_slice(self.g.as_slice());
+        let mut tau_g = [0.0; 6];
+        let (r_g, r_g_inv) = torque_map::factor_g(self.qr_g.as_mut_slice(), n, m, &mut tau_g, SINGULAR_JACOBIAN_RTOL).map_err(rank_error)?;
+        // Eq. 35: Q* = L_H Q_G B, A = L⁻¹ Q* (module `torque_map`).
+        let b = torque_map::core(&r_g, &r_g_inv, m, payload);
+        torque_map::torque_map(self.h_chol.as_slice(), self.qr_g.as_slice(), &tau_g, &b, &self.limits_inv, n, m, self.q.as_mut_slice(), self.a.as_mut_slice());
         if !all_finite(self.q.as_slice()) {
             return Err(CapabilityError::Numerical { what: if matches!(mp, PayloadTerm::None) { "Jᵀ Λ" } else { "Q" } });
         }
-        // A = L⁻¹ Q (Eqs. 15–17).
-        let mut tau = [0.0; 6];
-        for (a, q) in self.a.as_mut_slice().chunks_exact_mut(n).zip(self.q.as_slice().chunks_exact(n)) {
-            for ((a, q), r) in a.iter_mut().zip(q).zip(&self.limits_inv) {
-                *a = q * r;
-            }
-        }
-        let mut perm = [0, 1, 2, 3, 4, 5];
-        let (sigma, w) = match variant {
-            // A P = Q R: R from the pivoted Cholesky of AᵀA when κ(A) allows, else from the QR.
-            ImeVariant::Paper => match self.svd_by_gram(n, m, &mut perm) {
-                Some(x) => x,
-                None => {
-                    let b = householder_qr_pivoted(self.a.as_mut_slice(), n, m, &mut tau, &mut perm);
-                    right_singular(&b, m).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?
-                }
-            },
-            ImeVariant::TorqueOptimal => {
-                let b = self.torque_optimal(n, m)?;
-                right_singular(&b, m).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?
-            }
-        };
-        // κ(Q) ≤ κ(L) κ(A) bounds the Gram route of the index (the paper's A only).
-        let kappa_q = match variant {
-            ImeVariant::Paper => {
-                let (lo, hi) = sigma[..m].iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
-                Some(self.limits_kappa * hi / lo)
-            }
-            ImeVariant::TorqueOptimal => None,
-        };
-        let index = self.index(n, m, kappa_q)?;
+        let b = self.torque_optimal(n, m)?;
+        let (sigma, w) = right_singular(&b, m).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?;
+        let index = self.index(n, m)?;
+        let perm = [0, 1, 2, 3, 4, 5];
         // A P = Q R: the right singular vectors of A are P w.
         let mut v = Matrix6::zeros();
         for j in 0..m {
@@ -292,14 +282,92 @@ impl ImeWorkspace {
         Ok(&self.out)
     }
 
-    /// Eq. 13: `w = ∏ σᵢ(Q) = |det R_Q|` (n ≥ m here: the rank test passed), `R_Q` by Cholesky
-    /// of `QᵀQ` when `κ(Q)` allows (at most `kappa_q`, else bounded from `R_Q`), else by
-    /// Householder QR.
-    fn index(&mut self, n: usize, m: usize, kappa_q: Option<f64>) -> Result<f64> {
-        let fast = gram_factor(self.q.as_slice(), n, m).filter(|r| {
-            let kappa = kappa_q.unwrap_or_else(|| frobenius(r, m) * frobenius(&upper_inverse(r, m), m));
-            gram_accurate(kappa, n, m)
-        });
+    /// The paper's IME (and the DME, MFE) by rows ([`crate::rows`], `M` task axes, `N ≥ M`), the
+    /// route of the module documentation; `jt` and `h_chol`, `h_inv` are filled.
+    fn paper<const M: usize>(&mut self, payload: PayloadSolve<'_>, dme: bool) -> Result<&Ellipsoid> {
+        let n = self.n;
+        let rank_error = |e| match e {
+            LambdaError::Rank { rank, .. } => CapabilityError::SingularJacobian { rank, task_dim: M },
+            LambdaError::Numerical(what) => CapabilityError::Numerical { what },
+            LambdaError::Shape => CapabilityError::Numerical { what: "Λ" },
+        };
+        let l_h = self.h_chol.as_slice();
+        // G = L_H⁻¹ J*ᵀ = Q_G R_G.
+        let (g, _) = self.rows_g[..n * M].as_chunks_mut::<M>();
+        for (i, row) in g.iter_mut().enumerate() {
+            for (k, x) in row.iter_mut().enumerate() {
+                *x = self.jt[(i, k)];
+            }
+        }
+        rows::lower_solve(l_h, &self.h_inv, g);
+        let mut tau_g = [0.0; 6];
+        let r_g = rows::householder_qr(g, &mut tau_g, None);
+        let (r_g, r_g_inv) = torque_map::rank_checked(r_g, M, SINGULAR_JACOBIAN_RTOL).map_err(rank_error)?;
+        // Q* = L_H Q_G B (Eq. 35), A = L⁻¹ Q*.
+        let b = torque_map::core(&r_g, &r_g_inv, M, payload);
+        let (q, _) = self.rows_q[..n * M].as_chunks_mut::<M>();
+        q.fill([0.0; M]);
+        for (i, row) in q.iter_mut().enumerate().take(M) {
+            for (j, x) in row.iter_mut().enumerate() {
+                *x = b[(i, j)];
+            }
+        }
+        rows::apply_q(g, &tau_g, q);
+        rows::lower_multiply(l_h, q);
+        if !all_finite(q.as_flattened()) {
+            return Err(CapabilityError::Numerical { what: if dme { "Jᵀ Λ" } else { "Q" } });
+        }
+        let (a, _) = self.rows_a[..n * M].as_chunks_mut::<M>();
+        for ((a, q), r) in a.iter_mut().zip(q.iter()).zip(&self.limits_inv) {
+            for (x, y) in a.iter_mut().zip(q) {
+                *x = y * r;
+            }
+        }
+        // A P = Q_A R_A (column pivoting grades R_A), then one-sided Jacobi on R_A.
+        let (mut tau, mut perm) = ([0.0; 6], [0; 6]);
+        let r = rows::householder_qr(a, &mut tau, Some(&mut perm));
+        let (sigma, w) = right_singular(&r, M).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?;
+        // Eq. 13 with Q* = L A = L Q_A R_A: w = ∏ σᵢ(A) · ∏ σᵢ(L Q_A), the second factor (τ^lim)^M
+        // for equal limits, else |det R| of L Q_A (κ ≤ κ(L)) by Cholesky of its Gram matrix when
+        // κ(L) allows (`gram_accurate`, the same for every posture), else by its QR.
+        let mut index: f64 = sigma[..M].iter().product();
+        if self.limits_kappa == 1.0 {
+            index *= self.limits[0].powi(M as i32);
+        } else {
+            let (lq, _) = self.rows_lq[..n * M].as_chunks_mut::<M>();
+            lq.fill([0.0; M]);
+            for (j, row) in lq.iter_mut().enumerate().take(M) {
+                row[j] = 1.0;
+            }
+            rows::apply_q(a, &tau, lq);
+            for (row, l) in lq.iter_mut().zip(self.limits.iter()) {
+                for x in row {
+                    *x *= l;
+                }
+            }
+            let mut s = rows::gram(lq);
+            let by_gram = gram_accurate(self.limits_kappa, n, M) && cholesky(s.as_mut_slice(), 6, M, 0.0, |_, _| ()).is_ok();
+            let r = if by_gram { s } else { rows::householder_qr(lq, &mut [0.0; 6], None) };
+            index *= (0..M).map(|i| r[(i, i)].abs()).product::<f64>();
+        }
+        if !index.is_finite() {
+            return Err(CapabilityError::Numerical { what: "the impedance index" });
+        }
+        // A P = Q R: the right singular vectors of A are P w.
+        let mut v = Matrix6::zeros();
+        for j in 0..M {
+            for k in 0..M {
+                v[(perm[k], j)] = w[(k, j)];
+            }
+        }
+        self.out.set_centered(&sigma, &v, &descending(&sigma, M), index);
+        Ok(&self.out)
+    }
+
+    /// Eq. 13 on `Q*` itself (`q`, n ≥ m): `w = |det R_Q|`, `R_Q` by Cholesky of `QᵀQ` when
+    /// `κ(Q)` (bounded from `R_Q`) allows, else by Householder QR.
+    fn index(&mut self, n: usize, m: usize) -> Result<f64> {
+        let fast = gram_factor(self.q.as_slice(), n, m).filter(|r| gram_accurate(frobenius(r, m) * frobenius(&upper_inverse(r, m), m), n, m));
         let r = match fast {
             Some(r) => r,
             None => {
@@ -310,18 +378,6 @@ impl ImeWorkspace {
         };
         let index: f64 = (0..m).map(|i| r[(i, i)].abs()).product();
         if index.is_finite() { Ok(index) } else { Err(CapabilityError::Numerical { what: "the impedance index" }) }
-    }
-
-    /// Singular values and right singular vectors of `A P` (`perm`) from the pivoted Cholesky
-    /// factor of `AᵀA`, or `None` when `κ(A)` is too large for the Gram matrix ([`gram_accurate`]).
-    fn svd_by_gram(&self, n: usize, m: usize, perm: &mut [usize; 6]) -> Option<([f64; 6], Matrix6<f64>)> {
-        if n < m {
-            return None;
-        }
-        let r = pivoted_cholesky(&gram(self.a.as_slice(), n, m), m, perm).ok()?;
-        let (sigma, w) = right_singular(&r, m)?;
-        let (lo, hi) = sigma[..m].iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
-        gram_accurate(hi / lo, n, m).then_some((sigma, w))
     }
 
     /// docs/theory.md §2.3: `Yᵀ A` (M×M) with `Y` an orthonormal basis of `range(L H*⁻¹ J*ᵀ)` (QR).
@@ -389,6 +445,9 @@ fn effective_payload_any_mass(ff: &FreeFlyingTerms, payload: &Payload) -> Result
     let ws = (ws + ws.transpose()) * 0.5;
     if all_finite(ws.as_slice()) { Ok(ws) } else { Err(too_large()) }
 }
+
+/// The number of joints from which `H*` is factored by [`cholesky_by_columns`].
+const CHOLESKY_BY_COLUMNS_FROM: usize = 16;
 
 /// What the kernel knows of the payload on the task axes.
 enum PayloadTerm<'a> {
