@@ -427,3 +427,13 @@ pub fn free_flying_derivatives<'d>(model: &Model, data: &'d mut Data, q: &[f64],
     r?;
     Ok(&data.ff_derivatives)
 }
+
+impl FreeFlyingDerivatives {
+    /// `ω_k`, `k = 0..n`: the hand frame's angular rate (world axes) per unit `q_k` with the base
+    /// held still — the joint's world axis for a revolute joint that moves the hand, zero
+    /// otherwise — so that the hand rotation changes as `∂R/∂q_k = ω̃_k R` (the rate that turns a
+    /// hand-frame payload, [`Self::effective_payload_derivatives_into`]).
+    pub fn hand_angular_rates(&self) -> &[Vector3<f64>] {
+        &self.hand_omega
+    }
+}

@@ -2,7 +2,7 @@
 //! from singularity `σ_min(J*) ≥ ε`. (The base angular-acceleration bound lives in the inner
 //! problem, [`crate::HandTask::base_accel_bound`], where it is linear in `φ̈`.)
 
-use nalgebra::{DVector, Matrix3, Rotation3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Vector3};
 use spacearm_dynamics::{Data, frame_placement, free_flying};
 use spacearm_model::Model;
 
@@ -71,11 +71,54 @@ impl Constraints {
         Ok(DVector::from_vec(c))
     }
 
+    /// `∂c/∂φ` of [`Constraints::equalities`] (rows as there, n columns), exact: the hand's
+    /// geometric Jacobian with the base held still (the pose is kinematic, base pose from `data`);
+    /// the position rows are its linear rows, and the rotation vector `θ` of `R Rₜᵀ` moves as
+    /// `∂θ = J_l⁻¹(θ) ω` (`∂R = ω̃ R`, `J_l` the left Jacobian of SO(3)).
+    pub(crate) fn equality_jacobian(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask, c: &DVector<f64>) -> Result<DMatrix<f64>> {
+        let n = q.len();
+        let Some(h) = &self.hand_pose else { return Ok(DMatrix::zeros(0, n)) };
+        let j = spacearm_dynamics::frame_jacobian(model, data, q, task.frame)?;
+        let off = j.ncols() - n;
+        let rows = if h.orientation.is_some() { 6 } else { 3 };
+        let mut out = DMatrix::zeros(rows, n);
+        for k in 0..n {
+            for r in 0..3 {
+                out[(r, k)] = j[(r, off + k)];
+            }
+        }
+        if rows == 6 {
+            let theta = Vector3::new(c[3], c[4], c[5]);
+            let jl_inv = left_jacobian_inverse(&theta);
+            for k in 0..n {
+                let w = jl_inv * Vector3::new(j[(3, off + k)], j[(4, off + k)], j[(5, off + k)]);
+                out.view_mut((3, k), (3, 1)).copy_from(&w);
+            }
+        }
+        Ok(out)
+    }
+
+    /// `∂g/∂φ` of [`Constraints::inequalities`] at a free-flying posture from its exact
+    /// derivatives (`σ_min`: [`crate::gradient`]); `None` where not available (the caller then
+    /// uses central differences).
+    pub(crate) fn inequality_jacobian(&self, local: &crate::gradient::Local<'_>) -> Option<DMatrix<f64>> {
+        self.min_singular_value?;
+        local.sigma_min_gradient()
+    }
+
     /// Inequality residuals `g(φ) ≥ 0`.
     pub(crate) fn inequalities(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<DVector<f64>> {
         let Some(eps) = self.min_singular_value else { return Ok(DVector::zeros(0)) };
         Ok(DVector::from_vec(vec![sigma_min(model, data, q, task)? - eps]))
     }
+}
+
+/// `J_l⁻¹(θ) = I − ½θ̃ + (1/θ² − (1 + cos θ)/(2θ sin θ)) θ̃²` (the series `1/12` near 0).
+fn left_jacobian_inverse(theta: &Vector3<f64>) -> Matrix3<f64> {
+    let t = theta.norm();
+    let x = theta.cross_matrix();
+    let c = if t < 1e-4 { 1.0 / 12.0 + t * t / 720.0 } else { 1.0 / (t * t) - (1.0 + t.cos()) / (2.0 * t * t.sin()) };
+    Matrix3::identity() - 0.5 * x + c * x * x
 }
 
 /// `σ_min` of `J*` (floating) or `J` (fixed) at the hand; 0 where undefined (a singular `H*`,

@@ -9,6 +9,7 @@
 pub(crate) mod boxqp;
 pub mod constraints;
 pub mod error;
+pub(crate) mod gradient;
 pub mod inner;
 pub mod multistart;
 pub(crate) mod null1d;
@@ -21,7 +22,7 @@ pub use constraints::{Constraints, HandPose};
 pub use error::{OptimizeError, Result};
 pub use inner::{BaseAccelBound, InnerStatus, TorqueCost, TorqueProblem, TorqueSolution, solve, solve_clarabel};
 pub use multistart::{MultiStart, MultiStartResult, Observer, Progress, Screening, Stage, cancel_on, multi_start, multi_start_with, random_start};
-pub use objective::PostureObjective;
+pub use objective::{Evaluation, PostureObjective};
 pub use outer::{LocalResult, LocalSettings, LocalStatus, OuterProblem, joint_bounds};
 pub use problem::{HandTask, torque_problem};
 pub use release::{Capture, CaptureObjective, Deceleration, Options, PostureResult, Residuals, Status, optimize_capture, optimize_release};

@@ -3,8 +3,11 @@
 //! - [`PostureObjective::Torque`]: the inner optimum `c*(φ)` of docs/theory.md §5. Its gradient is exact
 //!   by the envelope theorem: `∂c*/∂φₖ = gᵀ(∂ₖH φ̈* + ∂ₖτ₀) − pᵀ ∂ₖA φ̈* + p_dᵀ(∂ₖC φ̈* + ∂ₖd)`
 //!   with `g = ∂c*/∂τ₀`, `p = ∂c*/∂b`, `p_d = ∂c*/∂d` from the inner solution's multipliers,
-//!   and `∂ₖ` of the problem DATA (`A = S J*`, `H*`, `τ₀ = J*ᵀ W V̇_h`, `C`, `d`) by forward
-//!   differences of the dynamics — no inner re-solve per joint.
+//!   and `∂ₖ` of the problem DATA (`A = S J*`, `H*`, `τ₀ = J*ᵀ W V̇_h`, `C`, `d`) — analytic for a
+//!   free-flying problem without a base bound ([`crate::gradient`]), otherwise by forward
+//!   differences of the dynamics; no inner re-solve per joint either way. (`c*` is piecewise
+//!   smooth — `Σ|τ|` and `max|τᵢ|` are LP values — and at a kink this is one of its one-sided
+//!   gradients, an element of the Clarke subdifferential.)
 //! - [`PostureObjective::EffectiveMass`]: `dᵀ (W·S) d` along a unit world direction (the impact
 //!   the arm feels when catching along `d`, docs/theory.md §5), central differences.
 //! - [`PostureObjective::ImeLength`]: minus the free-flying IME's length along the pure force
@@ -17,6 +20,7 @@ use spacearm_dynamics::{Data, effective_payload, free_flying};
 use spacearm_model::Model;
 
 use crate::error::Result;
+use crate::gradient::Local;
 use crate::inner::{InnerStatus, TorqueCost, TorqueProblem, TorqueSolution, solve};
 use crate::problem::{HandTask, payload_inertia_at, torque_problem};
 
@@ -108,6 +112,44 @@ impl PostureObjective {
             }
         };
         Ok(())
+    }
+
+    /// Whether [`PostureObjective::exact_gradient`] applies to the inner problem `p`: the inner
+    /// optimum of a free-flying problem without a base bound.
+    pub(crate) fn has_exact_gradient(&self, model: &Model, p: Option<&TorqueProblem>) -> bool {
+        matches!(self, PostureObjective::Torque(_)) && model.is_floating() && p.is_some_and(|p| p.base_accel.is_none())
+    }
+
+    /// Fills in `e.gradient` from the exact derivatives `local` at the same posture
+    /// ([`crate::gradient`]) where [`PostureObjective::has_exact_gradient`]; zero where the value
+    /// is not finite.
+    pub(crate) fn exact_gradient(&self, local: &Local<'_>, task: &HandTask, phase1: bool, e: &mut Evaluation) -> Result<()> {
+        if e.value.is_finite() {
+            let gradient = local.torque_gradient(task, &e.inner)?;
+            e.gradient = if phase1 { gradient * RELAX } else { gradient };
+        }
+        Ok(())
+    }
+
+    /// The value and the gradient at `q` (exact where [`crate::gradient`] covers the problem,
+    /// else by differences as in the module docs); `+∞` and a zero gradient where undefined.
+    pub fn evaluate(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<Evaluation> {
+        let (mut e, p) = self.value(model, data, q, task, false)?;
+        if e.value.is_finite() && self.has_exact_gradient(model, p.as_ref()) {
+            let local = crate::gradient::local(model, data, q, task)?;
+            self.exact_gradient(&local, task, false, &mut e)?;
+        } else {
+            self.gradient(model, data, q, task, false, p.as_ref(), &mut e)?;
+        }
+        Ok(e)
+    }
+
+    /// The gradient at `q` by the forward-difference envelope formula of the module docs (the
+    /// path the base bound and the fixed base take), for cross-checks.
+    pub fn difference_gradient(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<Evaluation> {
+        let (mut e, p) = self.value(model, data, q, task, false)?;
+        self.gradient(model, data, q, task, false, p.as_ref(), &mut e)?;
+        Ok(e)
     }
 
     /// The objective's value at `q` (no gradient): the inner optimum or the closed form.

@@ -143,9 +143,29 @@ impl OuterProblem<'_> {
     /// The objective's gradient and the constraint Jacobians at a trial point.
     fn complete(&self, data: &mut Data, p: &mut Point) -> Result<()> {
         let problem = p.problem.take();
-        self.objective.gradient(self.model, data, &p.q, self.task, p.phase1, problem.as_ref(), &mut p.eval)?;
-        p.jc = self.jacobian(data, &p.q, p.c.len(), |s, d, x| s.constraints.equalities(s.model, d, x, s.task))?;
-        p.jg = self.jacobian(data, &p.q, p.g.len(), |s, d, x| s.constraints.inequalities(s.model, d, x, s.task))?;
+        // One pass of exact derivatives serves the objective and σ_min (crate::gradient).
+        let exact_f = p.eval.value.is_finite() && self.objective.has_exact_gradient(self.model, problem.as_ref());
+        let mut jg = None;
+        if self.model.is_floating() && (exact_f || !p.g.is_empty()) {
+            match crate::gradient::local(self.model, data, &p.q, self.task) {
+                Ok(local) => {
+                    if exact_f {
+                        self.objective.exact_gradient(&local, self.task, p.phase1, &mut p.eval)?;
+                    }
+                    jg = self.constraints.inequality_jacobian(&local);
+                }
+                Err(e) if exact_f => return Err(e),
+                Err(_) => {}
+            }
+        }
+        if !exact_f {
+            self.objective.gradient(self.model, data, &p.q, self.task, p.phase1, problem.as_ref(), &mut p.eval)?;
+        }
+        p.jc = self.constraints.equality_jacobian(self.model, data, &p.q, self.task, &p.c)?;
+        p.jg = match jg {
+            Some(jg) => jg,
+            None => self.jacobian(data, &p.q, p.g.len(), |s, d, x| s.constraints.inequalities(s.model, d, x, s.task))?,
+        };
         Ok(())
     }
 
@@ -181,7 +201,7 @@ impl OuterProblem<'_> {
             if c.amax() <= 0.1 * self.tolerance() {
                 break;
             }
-            let jc = self.jacobian(data, &q, c.len(), |p, d, x| p.constraints.equalities(p.model, d, x, p.task))?;
+            let jc = self.constraints.equality_jacobian(self.model, data, &q, self.task, &c)?;
             let jjt = &jc * jc.transpose() + DMatrix::identity(c.len(), c.len()) * mu;
             let Some(step) = jjt.cholesky().map(|ch| jc.transpose() * ch.solve(&c)) else { break };
             let trial: Vec<f64> = q.iter().zip(step.iter()).zip(lb.iter().zip(ub)).map(|((x, d), (l, u))| (x - d).clamp(*l, *u)).collect();

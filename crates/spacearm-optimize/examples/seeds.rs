@@ -1,0 +1,118 @@
+//! Issue 14 item 5's measurement: the default `optimize_release` of the 100 kg cube on sat7
+//! (`min_singular_value = 0.1`, 32 starts) for seeds 1–10 — best cost, status, every local
+//! solve's status and KKT residual, wall time; `--random N`: the best of N random postures
+//! solved by the inner problem (σ_min ≥ 0.1), for comparison.
+//!
+//! ```text
+//! RAYON_NUM_THREADS=1 cargo run --release -p spacearm-optimize --example seeds [-- --random 10000] [-- --pose]
+//! ```
+
+use std::time::Instant;
+
+use nalgebra::{Matrix3, Vector3};
+use spacearm_dynamics::{ModelData, Payload};
+use spacearm_model::{Base, Model};
+use spacearm_optimize::constraints::sigma_min;
+use spacearm_optimize::{LocalSettings, OuterProblem, PostureObjective, Screening, multi_start_with, Constraints, HandPose, HandTask, MultiStart, Options, TorqueCost, joint_bounds, optimize_release, random_start, solve, torque_problem};
+
+const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/models/sat7.urdf");
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let model = Model::from_urdf_file(URDF, Base::Floating).unwrap();
+    let hand = model.frame_id("hand").unwrap();
+    let i = 100.0 * 0.25 / 6.0;
+    let payload = Payload::new(100.0, Vector3::new(0.0, 0.0, 0.25), Matrix3::from_diagonal_element(i)).unwrap();
+    let accel = [0.1, 0.0, 0.0, 0.0, 0.0, 0.0];
+    if let Some(k) = args.iter().position(|a| a == "--random") {
+        let count: usize = args[k + 1].parse().unwrap();
+        let task = HandTask::new(&model, hand, payload, accel).unwrap();
+        let mut data = model.data();
+        let (lb, ub) = joint_bounds(&model);
+        let mut best = f64::INFINITY;
+        for j in 0..count {
+            let q = random_start(12345, j, &lb, &ub);
+            if sigma_min(&model, &mut data, &q, &task).unwrap() < 0.1 {
+                continue;
+            }
+            let Ok(p) = torque_problem(&model, &mut data, &q, &task) else { continue };
+            let s = solve(&p, TorqueCost::SumAbs).unwrap();
+            if s.is_solved() {
+                best = best.min(s.cost);
+            }
+        }
+        println!("best of {count} random postures (σ_min ≥ 0.1): {best:.4} N·m");
+        return;
+    }
+    if let Some(k) = args.iter().position(|a| a == "--landscape") {
+        let iters: usize = args[k + 1].parse().unwrap();
+        let task = HandTask::new(&model, hand, payload, accel).unwrap();
+        let constraints = Constraints { min_singular_value: Some(0.1), ..Constraints::default() };
+        let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
+        let ms = MultiStart { starts: 64, seed: 1, local: LocalSettings { max_iterations: iters, stagnation_tolerance: args[k + 2].parse().unwrap(), step_tolerance: 1e-10, decrease_tolerance: 1e-14, ..LocalSettings::default() } };
+        let t = Instant::now();
+        let r = multi_start_with(&outer, None, &ms, &Screening::NONE, None).unwrap();
+        let mut v: Vec<_> = r.results.iter().map(|x| (x.value, format!("{:?}", x.status), x.iterations)).collect();
+        v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for x in &v {
+            println!("{:.4} {} {}", x.0, x.1, x.2);
+        }
+        println!("{:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+        return;
+    }
+    if args.iter().any(|a| a == "--parts") {
+        parts(&model, &HandTask::new(&model, hand, payload, accel).unwrap());
+        return;
+    }
+    let pose = args.iter().any(|a| a == "--pose");
+    for seed in 1..=10 {
+        let mut options = Options { multistart: MultiStart { seed, ..MultiStart::default() }, ..Options::default() };
+        options.constraints = Constraints { min_singular_value: Some(0.1), ..Constraints::default() };
+        if pose {
+            options.constraints.hand_pose = Some(HandPose { position: [3.5, 0.5, 1.0], orientation: None, tolerance: 1e-6 });
+        }
+        let t = Instant::now();
+        let r = optimize_release(&model, hand, &payload, accel, TorqueCost::SumAbs, &options, None).unwrap();
+        let dt = t.elapsed().as_secs_f64();
+        println!("seed {seed:2}: cost {:.4} N·m  {:?}  {:.1} ms  iterations {}  evaluations {}", r.cost, r.status, dt * 1e3, r.iterations, r.evaluations);
+    }
+}
+
+/// Per-call times of the pieces of one SQP iteration, µs (`--parts`).
+#[allow(dead_code)]
+pub fn parts(model: &Model, task: &HandTask) {
+    let mut data = model.data();
+    let (lb, ub) = joint_bounds(model);
+    let qs: Vec<Vec<f64>> = (0..200).map(|i| random_start(5, i, &lb, &ub)).collect();
+    let time = |name: &str, f: &mut dyn FnMut(&[f64])| {
+        let t = Instant::now();
+        for _ in 0..5 {
+            for q in &qs {
+                f(q);
+            }
+        }
+        println!("{name}: {:.1} µs", t.elapsed().as_secs_f64() * 1e6 / (5.0 * qs.len() as f64));
+    };
+    let obj = PostureObjective::Torque(TorqueCost::SumAbs);
+    time("torque_problem", &mut |q| {
+        let _ = torque_problem(model, &mut data, q, task);
+    });
+    let probs: Vec<_> = qs.iter().map(|q| torque_problem(model, &mut model.data(), q, task).unwrap()).collect();
+    let mut j = 0;
+    time("solve", &mut |_| {
+        let _ = solve(&probs[j % probs.len()], TorqueCost::SumAbs);
+        j += 1;
+    });
+    time("sigma_min", &mut |q| {
+        let _ = sigma_min(model, &mut data, q, task);
+    });
+    time("free_flying_derivatives", &mut |q| {
+        let _ = spacearm_dynamics::free_flying_derivatives(model, &mut data, q, task.frame);
+    });
+    time("evaluate (exact gradient)", &mut |q| {
+        let _ = obj.evaluate(model, &mut data, q, task);
+    });
+    time("difference_gradient", &mut |q| {
+        let _ = obj.difference_gradient(model, &mut data, q, task);
+    });
+}
