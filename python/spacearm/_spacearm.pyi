@@ -413,7 +413,8 @@ class OptimizeResult:
 
     @property
     def status(self) -> str:
-        """"Optimal", "MaxIterations" (best feasible point at the iteration limit) or "Infeasible"."""
+        """"Optimal", "MaxIterations" (best feasible point at the iteration limit), "Stalled"
+        (stopped without the KKT residual reaching its tolerance) or "Infeasible"."""
     @property
     def q(self) -> F64:
         """Joint angles, rad, shape (nq,)."""
@@ -433,6 +434,10 @@ class OptimizeResult:
     def residuals(self) -> dict[str, object]:
         """Re-evaluated at ``q``: max_torque_ratio, hand_position (m), hand_orientation (rad),
         min_singular_value, min_singular_value_bound, inner (the inner problem's status)."""
+    @property
+    def kkt_residual(self) -> float:
+        """The local solver's first-order criticality (KKT) measure at ``q``, objective units
+        per rad (0 exactly at a stationary point; inf where undefined)."""
     @property
     def iterations(self) -> int: ...
     @property

@@ -49,15 +49,36 @@ fn main() {
         let task = HandTask::new(&model, hand, payload, accel).unwrap();
         let constraints = Constraints { min_singular_value: Some(0.1), ..Constraints::default() };
         let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
-        let ms = MultiStart { starts: 64, seed: 1, local: LocalSettings { max_iterations: iters, stagnation_tolerance: args[k + 2].parse().unwrap(), step_tolerance: 1e-10, decrease_tolerance: 1e-14, ..LocalSettings::default() } };
+        let ms = MultiStart { starts: std::env::var("STARTS").map_or(64, |s| s.parse().unwrap()), seed: 1, local: LocalSettings { max_iterations: iters, stagnation_tolerance: args[k + 2].parse().unwrap(), step_tolerance: 1e-10, decrease_tolerance: 1e-14, ..LocalSettings::default() } };
         let t = Instant::now();
         let r = multi_start_with(&outer, None, &ms, &Screening::NONE, None).unwrap();
-        let mut v: Vec<_> = r.results.iter().map(|x| (x.value, format!("{:?}", x.status), x.iterations)).collect();
+        let mut v: Vec<_> = r.results.iter().map(|x| (x.value, format!("{:?} kkt {:.1e} viol {:.1e}", x.status, x.kkt_residual, x.inequality_violation), x.iterations)).collect();
         v.sort_by(|a, b| a.0.total_cmp(&b.0));
         for x in &v {
             println!("{:.4} {} {}", x.0, x.1, x.2);
         }
         println!("{:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+        return;
+    }
+    if let Some(k) = args.iter().position(|a| a == "--ms") {
+        let v: Vec<usize> = args[k + 1..k + 4].iter().map(|a| a.parse().unwrap()).collect();
+        let task = HandTask::new(&model, hand, payload, accel).unwrap();
+        let constraints = Constraints { min_singular_value: Some(0.1), ..Constraints::default() };
+        let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
+        for seed in 1..=10 {
+            let ms = MultiStart { starts: v[0], seed, local: LocalSettings::default() };
+            let t = Instant::now();
+            let r = multi_start_with(&outer, None, &ms, &Screening { iterations: v[1], keep: v[2] }, None).unwrap();
+            let b = r.best();
+            let kept: Vec<String> = r.results.iter().filter(|x| x.iterations > v[1]).map(|x| format!("{:.3}/{:?}", x.value, x.status)).collect();
+            println!("seed {seed:2}: {:.4} {:?} kkt {:.1e} {:.0} ms  kept {}", b.value, b.status, b.kkt_residual, t.elapsed().as_secs_f64() * 1e3, kept.join(" "));
+            if std::env::var_os("SHOW_SV").is_some() {
+                let mut data = model.data();
+                let ff = spacearm_dynamics::free_flying(&model, &mut data, &b.q, hand).unwrap();
+                let j = nalgebra::DMatrix::from_column_slice(6, 7, ff.j_star.as_slice());
+                println!("  σ = {:?}  q = {:?} tau = {:?}", j.singular_values().as_slice(), b.q, b.inner.tau);
+            }
+        }
         return;
     }
     if args.iter().any(|a| a == "--parts") {

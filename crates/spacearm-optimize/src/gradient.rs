@@ -49,8 +49,19 @@ fn omega6(w: &Vector3<f64>, v: &Vector6<f64>) -> Vector6<f64> {
 }
 
 impl Local<'_> {
-    /// `∂c*/∂φ` of the inner solution `s` (module docs; no base bound).
+    /// `∂c*/∂φ` of the inner solution `s` (module docs; no base bound): `G_τᵀ g − G_Aᵀ p` with
+    /// the data Jacobians of [`Local::data_jacobians`] at `φ̈*`.
     pub(crate) fn torque_gradient(&self, task: &HandTask, s: &TorqueSolution) -> Result<DVector<f64>> {
+        let x = DVector::from_column_slice(&s.accel);
+        let (gt, ga) = self.data_jacobians(task, &x)?;
+        let g = DVector::from_column_slice(&s.d_cost_d_tau0);
+        let p = DVector::from_column_slice(&s.d_cost_d_b);
+        Ok(gt.transpose() * g - ga.transpose() * p)
+    }
+
+    /// The data Jacobians at a fixed `φ̈ = x`: `G_τ = ∂(H* x + τ₀)/∂φ` (n × n, column k
+    /// `∂ₖH* x + ∂ₖτ₀`) and `G_A = ∂(A x)/∂φ` (task rows × n, column k `∂ₖA x`), module docs.
+    pub(crate) fn data_jacobians(&self, task: &HandTask, x: &DVector<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
         let n = self.j_star.ncols();
         let kw = Cholesky::new(self.k + self.w).ok_or(DynamicsError::NotPositiveDefinite {
             what: "K + W",
@@ -59,33 +70,29 @@ impl Local<'_> {
             hint: "K (the locked robot at the hand) must be positive definite and W positive semidefinite",
         })?;
         let s_mat = kw.solve(&self.k);
-        let x = DVector::from_column_slice(&s.accel);
-        let g = DVector::from_column_slice(&s.d_cost_d_tau0);
-        // `p` on all six rows (zero on the free axes).
-        let mut p6 = Vector6::zeros();
-        for (&i, &v) in task.axes.indices().iter().zip(&s.d_cost_d_b) {
-            p6[i] = v;
-        }
         let a = task.accel;
         let f_h = self.w * a;
-        let jx: Vector6<f64> = &self.j_star * &x;
-        let jg: Vector6<f64> = &self.j_star * &g;
+        let jx: Vector6<f64> = &self.j_star * x;
         let sjx = s_mat * jx;
-        let u = kw.solve(&p6);
-        let sp = s_mat.transpose() * p6;
-        let mut grad = DVector::zeros(n);
+        let rows = task.axes.indices();
+        let mut gt = DMatrix::zeros(n, n);
+        let mut ga = DMatrix::zeros(rows.len(), n);
         for k in 0..n {
             let (dj, dh, dk, om) = (&self.d.dj_star()[k], &self.d.dh_star()[k], &self.d.dk()[k], &self.d.hand_angular_rates()[k]);
-            let djx: Vector6<f64> = dj * &x;
-            let djg: Vector6<f64> = dj * &g;
             // ∂W v = Ω W v − W Ω v.
             let dw = |v: &Vector6<f64>| omega6(om, &(self.w * v)) - self.w * omega6(om, v);
-            let dtau = djg.dot(&f_h) + jg.dot(&dw(&a));
-            let dhx = g.dot(&(dh * &x));
-            let da = u.dot(&(dk * jx - dk * sjx - dw(&sjx))) + sp.dot(&djx);
-            grad[k] = dhx + dtau - da;
+            // ∂ₖτ₀ = ∂ₖJ*ᵀ f_h + J*ᵀ ∂ₖW V̇_h.
+            let dtau0 = dj.transpose() * f_h + self.j_star.transpose() * dw(&a);
+            let col = dh * x + dtau0;
+            gt.set_column(k, &col);
+            // ∂ₖA x = ∂ₖS J* x + S ∂ₖJ* x, ∂ₖS J* x = (K + W)⁻¹(∂ₖK J* x − (∂ₖK + ∂ₖW) S J* x).
+            let djx: Vector6<f64> = dj * x;
+            let dax = kw.solve(&(dk * jx - dk * sjx - dw(&sjx))) + s_mat * djx;
+            for (r, &i) in rows.iter().enumerate() {
+                ga[(r, k)] = dax[i];
+            }
         }
-        Ok(grad)
+        Ok((gt, ga))
     }
 
     /// `∂σ_min(J*)/∂φ` (1 × n), or `None` where the two smallest singular values are too close

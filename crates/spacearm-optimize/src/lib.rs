@@ -7,6 +7,7 @@
 #![warn(missing_docs)]
 
 pub(crate) mod boxqp;
+pub(crate) mod composite;
 pub mod constraints;
 pub mod error;
 pub(crate) mod gradient;
@@ -23,6 +24,6 @@ pub use error::{OptimizeError, Result};
 pub use inner::{BaseAccelBound, InnerStatus, TorqueCost, TorqueProblem, TorqueSolution, solve, solve_clarabel};
 pub use multistart::{MultiStart, MultiStartResult, Observer, Progress, Screening, Stage, cancel_on, multi_start, multi_start_with, random_start};
 pub use objective::{Evaluation, PostureObjective};
-pub use outer::{LocalResult, LocalSettings, LocalStatus, OuterProblem, joint_bounds};
+pub use outer::{CRITICALITY_RADIUS, LocalResult, LocalSettings, LocalStatus, OuterProblem, joint_bounds};
 pub use problem::{HandTask, torque_problem};
 pub use release::{Capture, CaptureObjective, Deceleration, Options, PostureResult, Residuals, Status, optimize_capture, optimize_release};

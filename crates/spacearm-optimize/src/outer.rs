@@ -26,7 +26,7 @@ use spacearm_model::Model;
 
 use crate::constraints::Constraints;
 use crate::error::{OptimizeError, Result};
-use crate::inner::{TorqueSolution, csc};
+use crate::inner::{TorqueCost, TorqueSolution, csc};
 use crate::objective::{Evaluation, FD_STEP, PostureObjective};
 use crate::problem::HandTask;
 
@@ -43,22 +43,31 @@ pub struct LocalSettings {
     pub decrease_tolerance: f64,
     /// Stop when 8 iterations decreased the merit by less than this fraction of `1 + |f|`.
     pub stagnation_tolerance: f64,
+    /// A stopped solve is [`LocalStatus::Converged`] only if its
+    /// [`LocalResult::kkt_residual`] is at most this fraction of `1 + |f|` (else
+    /// [`LocalStatus::Stalled`]).
+    pub kkt_tolerance: f64,
 }
 
 impl Default for LocalSettings {
     fn default() -> Self {
-        LocalSettings { max_iterations: 60, initial_radius: 0.4, step_tolerance: 1e-7, decrease_tolerance: 1e-10, stagnation_tolerance: 1e-5 }
+        LocalSettings { max_iterations: 60, initial_radius: 0.4, step_tolerance: 1e-7, decrease_tolerance: 1e-10, stagnation_tolerance: 1e-5, kkt_tolerance: 1e-5 }
     }
 }
 
 /// How a local solve ended.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub enum LocalStatus {
-    /// Converged (step or predicted decrease below tolerance) at a point satisfying every
-    /// constraint within its tolerance.
+    /// Converged: a stopping test ended the solve at a point satisfying every constraint within
+    /// its tolerance whose criticality measure [`LocalResult::kkt_residual`] is at most
+    /// [`LocalSettings::kkt_tolerance`] (first-order stationary, kinks of `Σ|τ|` included).
     Converged,
     /// Iteration limit reached; the point is feasible.
     MaxIterations,
+    /// A stopping test (step, predicted decrease, stagnation) ended the solve at a feasible
+    /// point whose criticality measure [`LocalResult::kkt_residual`] is still above
+    /// [`LocalSettings::kkt_tolerance`]: not shown to be a local optimum.
+    Stalled,
     /// Stopped at a point violating a constraint (or where no torque within the limits exists).
     Infeasible,
 }
@@ -83,7 +92,23 @@ pub struct LocalResult {
     pub equality_residual: f64,
     /// Largest inequality violation at `q` (how far `σ_min` is below its bound); 0 if none.
     pub inequality_violation: f64,
+    /// The first-order criticality measure at `q` (objective units per rad): the decrease of
+    /// the exact penalty's linear model within a box of [`CRITICALITY_RADIUS`] around `q`
+    /// (inside the joint bounds), divided by that radius ([`crate::composite`]). Zero exactly at
+    /// a KKT point, a kink of `Σ|τ|` included; for a smooth objective without constraints it is
+    /// the ℓ₁ norm of the gradient projected on the bounds. `+∞` where it could not be computed.
+    pub kkt_residual: f64,
 }
+
+/// The largest accepted violation of an inequality (`σ_min` below its bound, in its units).
+const INEQUALITY_TOLERANCE: f64 = 1e-8;
+
+/// Restarts of the curvature model per local solve when a stopping test fires above the KKT
+/// tolerance.
+const MAX_RESTARTS: usize = 3;
+
+/// The box radius of the criticality measure [`LocalResult::kkt_residual`], rad.
+pub const CRITICALITY_RADIUS: f64 = 0.1;
 
 /// Joint bounds `[lb, ub]` from the model's limits (±π for unlimited joints).
 pub fn joint_bounds(model: &Model) -> (Vec<f64>, Vec<f64>) {
@@ -108,6 +133,9 @@ struct Point {
     g: DVector<f64>,
     jc: DMatrix<f64>,
     jg: DMatrix<f64>,
+    /// The torques' linearization for the composite subproblem ([`crate::composite`]; `Σ|τ|`
+    /// of a free-flying problem without a base bound, outside phase 1).
+    lin: Option<crate::composite::Linearized>,
 }
 
 /// The objective of an outer problem with its constraints.
@@ -137,7 +165,7 @@ impl OuterProblem<'_> {
         let c = self.constraints.equalities(self.model, data, q, self.task)?;
         let g = self.constraints.inequalities(self.model, data, q, self.task)?;
         let (jc, jg) = (DMatrix::zeros(0, 0), DMatrix::zeros(0, 0));
-        Ok(Point { q: q.to_vec(), eval, problem, phase1, c, g, jc, jg })
+        Ok(Point { q: q.to_vec(), eval, problem, phase1, c, g, jc, jg, lin: None })
     }
 
     /// The objective's gradient and the constraint Jacobians at a trial point.
@@ -151,6 +179,11 @@ impl OuterProblem<'_> {
                 Ok(local) => {
                     if exact_f {
                         self.objective.exact_gradient(&local, self.task, p.phase1, &mut p.eval)?;
+                        if let (false, PostureObjective::Torque(TorqueCost::SumAbs), Some(problem)) = (p.phase1, self.objective, problem.as_ref()) {
+                            let x = DVector::from_column_slice(&p.eval.inner.accel);
+                            let (gt, ga) = local.data_jacobians(self.task, &x)?;
+                            p.lin = Some(crate::composite::Linearized::new(problem, &p.eval.inner.tau, &gt, &ga)?);
+                        }
                     }
                     jg = self.constraints.inequality_jacobian(&local);
                 }
@@ -220,6 +253,23 @@ impl OuterProblem<'_> {
         Ok(q)
     }
 
+    /// [`LocalResult::kkt_residual`] at `p` (its derivatives computed) with penalty `rho`.
+    fn criticality(&self, p: &Point, rho: f64, lb: &[f64], ub: &[f64]) -> Result<f64> {
+        let r = CRITICALITY_RADIUS;
+        let n = p.q.len();
+        let merit0 = self.violation(p);
+        let decrease = if let Some(lin) = &p.lin {
+            let (lo, hi) = trust_box(&p.q, r, lb, ub);
+            let rows = crate::composite::Rows { c: &p.c, jc: &p.jc, g: &p.g, jg: &p.jg };
+            crate::composite::step(lin, &rows, None, rho, &lo, &hi)?.map(|(_, _, model_f, viol)| -model_f + rho * (merit0 - viol))
+        } else {
+            // A negligible curvature: the linear model's minimum over the box.
+            let b = DMatrix::<f64>::identity(n, n) * 1e-12;
+            qp_step(p, &b, rho, r, lb, ub)?.map(|(_, _, model)| rho * merit0 - model(rho))
+        };
+        Ok(decrease.map_or(f64::INFINITY, |d| d.max(0.0) / r))
+    }
+
     fn violation(&self, p: &Point) -> f64 {
         p.c.iter().map(|x| x.abs()).sum::<f64>() + p.g.iter().map(|x| (-x).max(0.0)).sum::<f64>()
     }
@@ -260,21 +310,42 @@ impl OuterProblem<'_> {
         let rho = 10.0 * (1.0 + cur.eval.value.abs().min(1e6));
         let n = q.len();
         let b = DMatrix::<f64>::identity(n, n) * (1.0 + cur.eval.gradient.norm());
-        Ok(LocalRun { cur, phase1, radius: settings.initial_radius, rho, b, history: Merits::default(), iterations: 0, evals, stopped: false, lb, ub })
+        Ok(LocalRun { cur, phase1, radius: settings.initial_radius, rho, b, history: Merits::default(), iterations: 0, evals, stopped: false, restarts: 0, lb, ub })
     }
 
     /// Runs SQP iterations until `run` stops (converged, stagnated, no finite objective) or has
     /// done `max_iterations` in all (so a run can be resumed with a larger budget).
     pub(crate) fn iterate(&self, data: &mut Data, run: &mut LocalRun, settings: &LocalSettings, max_iterations: usize) -> Result<()> {
+        loop {
+            self.iterate_until_stop(data, run, settings, max_iterations)?;
+            // Stopped short of the KKT tolerance: the damped-BFGS model has gone stale (its
+            // updates mix curvature from either side of kinks) — restart it, a few times.
+            if !run.stopped || run.restarts >= MAX_RESTARTS || !run.cur.eval.value.is_finite() || run.iterations >= max_iterations.min(settings.max_iterations) {
+                return Ok(());
+            }
+            let kkt = self.criticality(&run.cur, run.rho, &run.lb, &run.ub)?;
+            if kkt <= settings.kkt_tolerance * (1.0 + run.cur.eval.value.abs()) {
+                return Ok(());
+            }
+            let n = run.cur.q.len();
+            run.restarts += 1;
+            run.stopped = false;
+            run.history = Merits::default();
+            run.radius = 0.25 * settings.initial_radius;
+            run.b = DMatrix::identity(n, n) * (1.0 + run.cur.eval.gradient.norm());
+        }
+    }
+
+    fn iterate_until_stop(&self, data: &mut Data, run: &mut LocalRun, settings: &LocalSettings, max_iterations: usize) -> Result<()> {
         let max_iterations = max_iterations.min(settings.max_iterations);
         let n = run.cur.q.len();
-        let LocalRun { cur, phase1, radius, rho, b, history, iterations, evals, stopped, lb, ub } = run;
+        let LocalRun { cur, phase1, radius, rho, b, history, iterations, evals, stopped, lb, ub, .. } = run;
         if *stopped {
             return Ok(());
         }
         while *iterations < max_iterations {
             if !cur.eval.value.is_finite() {
-                *stopped = true;
+                *stopped = true; if std::env::var_os("SPACEARM_DEBUG_STOP").is_some() { eprintln!("stop nonfinite f {} it {}", cur.eval.value, iterations); }
                 break;
             }
             *iterations += 1;
@@ -284,24 +355,48 @@ impl OuterProblem<'_> {
             if let Some(m_then) = history.push(m_now)
                 && m_then - m_now <= settings.stagnation_tolerance * (1.0 + m_now.abs())
             {
-                *stopped = true;
+                *stopped = true; if std::env::var_os("SPACEARM_DEBUG_STOP").is_some() { eprintln!("stop stagnation f {} it {}", cur.eval.value, iterations); }
                 break;
             }
             let Some((d, lambda, pred_model)) = qp_step(cur, b, *rho, *radius, lb, ub)? else {
-                *stopped = true;
+                *stopped = true; if std::env::var_os("SPACEARM_DEBUG_STOP").is_some() { eprintln!("stop qpfail f {} it {}", cur.eval.value, iterations); }
                 break;
             };
-            *rho = rho.max(2.0 * lambda.amax());
+            let constraint_multipliers = cur.c.len() + cur.g.len();
+            *rho = rho.max(2.0 * lambda.iter().take(constraint_multipliers).fold(0.0, |m: f64, x| m.max(x.abs())));
             let merit = cur.eval.value + *rho * self.violation(cur);
             let pred = merit - (cur.eval.value + pred_model(*rho));
             if pred <= settings.decrease_tolerance * (1.0 + cur.eval.value.abs()) {
-                *stopped = true;
+                *stopped = true; if std::env::var_os("SPACEARM_DEBUG_STOP").is_some() { eprintln!("stop pred f {} it {}", cur.eval.value, iterations); }
                 break;
             }
-            let qn: Vec<f64> = cur.q.iter().zip(d.iter()).zip(lb.iter().zip(ub.iter())).map(|((x, s), (l, u))| (x + s).clamp(*l, *u)).collect();
+            let step_to = |d: &DVector<f64>| -> Vec<f64> { cur.q.iter().zip(d.iter()).zip(lb.iter().zip(ub.iter())).map(|((x, s), (l, u))| (x + s).clamp(*l, *u)).collect() };
+            let mut qn = step_to(&d);
             let mut next = self.trial(data, &qn, *phase1, evals)?;
-            let actual = merit - (next.eval.value + *rho * self.violation(&next));
-            let ratio = if next.eval.value.is_finite() { actual / pred } else { -1.0 };
+            let ratio_of = |next: &Point, rho: f64| {
+                let actual = merit - (next.eval.value + rho * self.violation(next));
+                if next.eval.value.is_finite() { actual / pred } else { -1.0 }
+            };
+            let mut ratio = ratio_of(&next, *rho);
+            // Second-order correction (Fletcher; the Maratos effect of curved constraints such as
+            // σ_min = ε): re-solve with the constraints' values at the trial point,
+            // `c(φ + d) − ∇c d`, and try the corrected step once.
+            if ratio < 0.25 && !(cur.c.is_empty() && cur.g.is_empty()) {
+                let c_soc = &next.c - &cur.jc * &d;
+                let g_soc = &next.g - &cur.jg * &d;
+                let (c0, g0) = (std::mem::replace(&mut cur.c, c_soc), std::mem::replace(&mut cur.g, g_soc));
+                let soc = qp_step(cur, b, *rho, *radius, lb, ub);
+                cur.c = c0;
+                cur.g = g0;
+                if let Some((d2, _, _)) = soc? {
+                    let q2 = step_to(&d2);
+                    let next2 = self.trial(data, &q2, *phase1, evals)?;
+                    let ratio2 = ratio_of(&next2, *rho);
+                    if ratio2 > ratio {
+                        (qn, next, ratio) = (q2, next2, ratio2);
+                    }
+                }
+            }
             let dnorm = d.amax();
             // Σ|τ| has kinks where a torque changes sign: shrink gently on failure and regrow
             // fast after a good step, so one kink does not leave the radius collapsed.
@@ -314,7 +409,17 @@ impl OuterProblem<'_> {
                 self.complete(data, &mut next)?;
                 // Damped BFGS on the Lagrangian gradient ∇f + ∇cᵀλ_c − ∇gᵀλ_g.
                 let s = DVector::from_iterator(n, qn.iter().zip(&cur.q).map(|(a, b)| a - b));
-                let lag = |p: &Point| &p.eval.gradient + p.jc.transpose() * lambda.rows(0, p.c.len()) - p.jg.transpose() * lambda.rows(p.c.len(), p.g.len());
+                // For the composite subproblem the objective's part is `Mᵀ λ_τ` at both points with
+                // the step's multipliers (not the envelope gradients, which jump across kinks).
+                let (ne, ni) = (cur.c.len(), cur.g.len());
+                let composite = lambda.len() == ne + ni + n && cur.lin.is_some() && next.lin.is_some();
+                let lag = |p: &Point| {
+                    let f = match (&p.lin, composite) {
+                        (Some(lin), true) => lin.lagrangian_gradient(&lambda.rows(ne + ni, n).into_owned()),
+                        _ => p.eval.gradient.clone(),
+                    };
+                    f + p.jc.transpose() * lambda.rows(0, ne) - p.jg.transpose() * lambda.rows(ne, ni)
+                };
                 let y = lag(&next) - lag(cur);
                 bfgs_update(b, &s, &y);
                 *cur = next;
@@ -330,12 +435,12 @@ impl OuterProblem<'_> {
                     }
                 }
                 if dnorm < settings.step_tolerance {
-                    *stopped = true;
+                    *stopped = true; if std::env::var_os("SPACEARM_DEBUG_STOP").is_some() { eprintln!("stop step f {} it {}", cur.eval.value, iterations); }
                     break;
                 }
             }
             if *radius < settings.step_tolerance {
-                *stopped = true;
+                *stopped = true; if std::env::var_os("SPACEARM_DEBUG_STOP").is_some() { eprintln!("stop radius f {} it {}", cur.eval.value, iterations); }
                 break;
             }
         }
@@ -344,8 +449,8 @@ impl OuterProblem<'_> {
 
     /// Ends a run: its status (stopped by a criterion: converged; by the iteration budget:
     /// max iterations; either at an infeasible point: infeasible) and result.
-    pub(crate) fn end(&self, data: &mut Data, run: LocalRun, _settings: &LocalSettings) -> Result<LocalResult> {
-        let LocalRun { mut cur, phase1, iterations, mut evals, stopped, .. } = run;
+    pub(crate) fn end(&self, data: &mut Data, run: LocalRun, settings: &LocalSettings) -> Result<LocalResult> {
+        let LocalRun { mut cur, phase1, iterations, mut evals, stopped, rho, lb, ub, .. } = run;
         if phase1 {
             // Never reached a posture where the limits can be met: report it with the real
             // (infinite) objective and the inner problem's diagnosis.
@@ -353,13 +458,16 @@ impl OuterProblem<'_> {
         }
         let equality_residual = cur.c.amax();
         let inequality_violation = cur.g.iter().map(|x| (-x).max(0.0)).fold(0.0, f64::max);
-        let feasible = cur.eval.value.is_finite() && cur.eval.inner.is_solved() && equality_residual <= self.tolerance() && inequality_violation <= 1e-9;
+        let feasible = cur.eval.value.is_finite() && cur.eval.inner.is_solved() && equality_residual <= self.tolerance() && inequality_violation <= INEQUALITY_TOLERANCE;
+        let kkt_residual = if cur.eval.value.is_finite() { self.criticality(&cur, rho, &lb, &ub)? } else { f64::INFINITY };
         let status = if !feasible {
             LocalStatus::Infeasible
         } else if !stopped {
             LocalStatus::MaxIterations
-        } else {
+        } else if kkt_residual <= settings.kkt_tolerance * (1.0 + cur.eval.value.abs()) {
             LocalStatus::Converged
+        } else {
+            LocalStatus::Stalled
         };
         Ok(LocalResult {
             status,
@@ -370,6 +478,7 @@ impl OuterProblem<'_> {
             evaluations: evals,
             equality_residual,
             inequality_violation,
+            kkt_residual,
         })
     }
 }
@@ -389,6 +498,8 @@ pub(crate) struct LocalRun {
     evals: usize,
     /// A stopping criterion (not the iteration budget) ended the run.
     stopped: bool,
+    /// Restarts of the curvature model so far ([`OuterProblem::iterate`]).
+    restarts: usize,
     lb: Vec<f64>,
     ub: Vec<f64>,
 }
@@ -432,6 +543,14 @@ fn qp_step(
 ) -> Result<Option<(DVector<f64>, DVector<f64>, Box<dyn Fn(f64) -> f64>)>> {
     let n = p.q.len();
     let (ne, ni) = (p.c.len(), p.g.len());
+    if let Some(lin) = &p.lin {
+        let (lo, hi) = trust_box(&p.q, radius, lb, ub);
+        let rows = crate::composite::Rows { c: &p.c, jc: &p.jc, g: &p.g, jg: &p.jg };
+        return Ok(crate::composite::step(lin, &rows, Some(b), rho, &lo, &hi)?.map(|(d, lambda, model_f, viol)| {
+            let model: Box<dyn Fn(f64) -> f64> = Box::new(move |rho| model_f + rho * viol);
+            (d, lambda, model)
+        }));
+    }
     if ne + ni == 0 {
         // Only the box max(lb − φ, −Δ) ≤ d ≤ min(ub − φ, Δ): the exact dense active set.
         let hi: Vec<f64> = (0..n).map(|k| (ub[k] - p.q[k]).min(radius).max(0.0)).collect();
@@ -505,6 +624,13 @@ fn qp_step(
     let lin = grad.dot(&d);
     let viol = c_lin.iter().map(|x| x.abs()).sum::<f64>() + g_lin.iter().map(|x| (-x).max(0.0)).sum::<f64>();
     Ok(Some((d, lambda, Box::new(move |rho| lin + quad + rho * viol))))
+}
+
+/// The box `max(lb − φ, −Δ) ≤ d ≤ min(ub − φ, Δ)` as `(lo, hi)`.
+fn trust_box(q: &[f64], radius: f64, lb: &[f64], ub: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let hi = (0..q.len()).map(|k| (ub[k] - q[k]).min(radius).max(0.0)).collect();
+    let lo = (0..q.len()).map(|k| -(q[k] - lb[k]).min(radius).max(0.0)).collect();
+    (lo, hi)
 }
 
 /// Powell-damped BFGS update of `b` (kept positive definite).

@@ -36,6 +36,9 @@ pub enum Status {
     Optimal,
     /// The best feasible point after the iteration limit.
     MaxIterations,
+    /// The best feasible point, where the local solver stopped (step or decrease below its
+    /// tolerances) without its KKT residual reaching [`crate::LocalSettings::kkt_tolerance`].
+    Stalled,
     /// No start reached a posture satisfying the constraints with admissible torques.
     Infeasible,
 }
@@ -74,6 +77,9 @@ pub struct PostureResult {
     pub start_cost: Option<f64>,
     /// Constraint residuals, re-evaluated at `q`.
     pub residuals: Residuals,
+    /// The local solver's first-order criticality measure at `q`
+    /// ([`crate::LocalResult::kkt_residual`], objective units per rad; `+∞` where undefined).
+    pub kkt_residual: f64,
     /// SQP iterations over all starts.
     pub iterations: usize,
     /// Objective evaluations over all starts.
@@ -238,6 +244,7 @@ fn run(
     let status = match best.status {
         LocalStatus::Converged => Status::Optimal,
         LocalStatus::MaxIterations => Status::MaxIterations,
+        LocalStatus::Stalled => Status::Stalled,
         LocalStatus::Infeasible => Status::Infeasible,
     };
     Ok(PostureResult {
@@ -248,6 +255,7 @@ fn run(
         cost: best.value,
         start_cost,
         residuals,
+        kkt_residual: best.kkt_residual,
         iterations: ms.results.iter().map(|r| r.iterations).sum(),
         evaluations: ms.results.iter().map(|r| r.evaluations).sum(),
         starts: ms.results.len(),

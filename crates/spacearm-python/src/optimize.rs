@@ -50,7 +50,8 @@ pub struct OptimizeResult {
 
 #[pymethods]
 impl OptimizeResult {
-    /// `"Optimal"`, `"MaxIterations"` (best feasible point at the iteration limit) or `"Infeasible"`.
+    /// `"Optimal"`, `"MaxIterations"` (best feasible point at the iteration limit), `"Stalled"`
+    /// (stopped without the KKT residual reaching its tolerance) or `"Infeasible"`.
     #[getter]
     fn status(&self) -> String {
         format!("{:?}", self.inner.status)
@@ -93,6 +94,12 @@ impl OptimizeResult {
         d.set_item("min_singular_value_bound", r.min_singular_value_bound)?;
         d.set_item("inner", format!("{:?}", r.inner))?;
         Ok(d)
+    }
+    /// The local solver's first-order criticality (KKT) measure at `q`, objective units per rad
+    /// (0 exactly at a stationary point; `inf` where undefined).
+    #[getter]
+    fn kkt_residual(&self) -> f64 {
+        self.inner.kkt_residual
     }
     #[getter]
     fn iterations(&self) -> usize {

@@ -1,0 +1,198 @@
+//! The Sℓ₁QP subproblem of the outer problem when it minimizes `Σ|τᵢ|` (docs/theory.md §5): the
+//! objective is kept as the composite `‖τ(φ, φ̈)‖₁` of smooth torques, not as the value `c*(φ)`
+//! of the inner LP.
+//!
+//! `c*(φ) = min { ‖H*(φ) φ̈ + τ₀(φ)‖₁ : A(φ) φ̈ = b, |τ| ≤ τ^lim }` is piecewise smooth: at the outer
+//! optimum several torques are typically zero, so `c*` has a V-shaped kink there, which a smooth
+//! quadratic model cannot represent (a trust region then collapses before the kink is reached —
+//! the "converged" starts that all end at different costs). Linearizing the torques instead
+//! (Fletcher's Sℓ₁QP for composite nonsmooth functions, *Practical Methods of Optimization*
+//! §14.6; Yuan 1985) represents every kink exactly in the subproblem:
+//!
+//! ```text
+//! min  Σ tᵢ + ½ dᵀB d + ρ(Σ eᵢ⁺ + eᵢ⁻ + Σ vⱼ)      over d = δφ, y, t, e, v
+//! s.t. −t ≤ τ + M d + H Z y ≤ t ≤ τ^lim,
+//!      c + ∇c d = e⁺ − e⁻,   g + ∇g d + v ≥ 0,   e, v ≥ 0,   box ∩ trust region on d
+//! ```
+//!
+//! where `δφ̈ = −A⁺ G_A δφ + Z y` keeps the linearized task `A δφ̈ + G_A δφ = 0`, `M = G_τ − H A⁺ G_A`,
+//! and `G_τ`, `G_A` are the exact data Jacobians at the inner optimum `φ̈*` ([`crate::gradient`]).
+//! At `d = 0` the inner minimum over `y` is `c*(φ)` itself, so the predicted decrease is that of
+//! the exact merit. `B` approximates the curvature in `δφ` alone (damped BFGS).
+//!
+//! With `B = 0` and a small box radius `Δ` the same program gives the first-order criticality
+//! measure `ψ_Δ(φ) = (merit − min model)/Δ` (zero exactly at a stationary point of the exact
+//! penalty, kinks included; for a smooth objective it is the ℓ₁ norm of the projected gradient).
+
+use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use nalgebra::{DMatrix, DVector};
+
+use crate::error::{OptimizeError, Result};
+use crate::inner::{Reduced, csc};
+
+/// The torques' linearization at one posture.
+#[derive(Debug, Clone)]
+pub(crate) struct Linearized {
+    /// `τ` at the inner optimum, N·m.
+    tau: DVector<f64>,
+    /// `M = G_τ − H A⁺ G_A` (n × n).
+    m: DMatrix<f64>,
+    /// `H Z` (n × k).
+    hz: DMatrix<f64>,
+    limits: DVector<f64>,
+}
+
+impl Linearized {
+    /// `Mᵀ λ_τ`: the objective part of the Lagrangian's gradient for the torques' multipliers.
+    pub(crate) fn lagrangian_gradient(&self, lambda_tau: &DVector<f64>) -> DVector<f64> {
+        self.m.transpose() * lambda_tau
+    }
+
+    /// From the inner problem's `A`, `b`, `H`, limits, its solution's `τ`, and the data Jacobians.
+    pub(crate) fn new(p: &crate::inner::TorqueProblem, tau: &[f64], gt: &DMatrix<f64>, ga: &DMatrix<f64>) -> Result<Self> {
+        let red = Reduced::new(&p.a, &p.b)?;
+        let m = gt - &p.h * (&red.a_pinv * ga);
+        Ok(Linearized { tau: DVector::from_column_slice(tau), m, hz: &p.h * &red.z, limits: p.limits.clone() })
+    }
+}
+
+/// The constraint data of one outer point (as in [`crate::outer`]).
+pub(crate) struct Rows<'a> {
+    pub(crate) c: &'a DVector<f64>,
+    pub(crate) jc: &'a DMatrix<f64>,
+    pub(crate) g: &'a DVector<f64>,
+    pub(crate) jg: &'a DMatrix<f64>,
+}
+
+/// One solve of the subproblem (module docs): `(d, [λ_c; λ_g; λ_τ], model)` with `model` the
+/// subproblem's optimal value minus `Σ|τ|` at `d = 0` (the predicted change of the objective
+/// part of the merit), and the ℓ₁ violation of the linearized constraints separately:
+/// `model_f + ρ viol` is the predicted merit change plus the current violation term.
+/// `None` if the solver fails. `b = None`: the LP of the criticality measure.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn step(
+    lin: &Linearized,
+    rows: &Rows<'_>,
+    b: Option<&DMatrix<f64>>,
+    rho: f64,
+    lo: &[f64],
+    hi: &[f64],
+) -> Result<Option<(DVector<f64>, DVector<f64>, f64, f64)>> {
+    let n = lin.tau.len();
+    let k = lin.hz.ncols();
+    let (ne, ni) = (rows.c.len(), rows.g.len());
+    // z = [d (n), y (k), u (n), t (n), e⁺ (ne), e⁻ (ne), v (ni)]: `u` the linearized torques
+    // (one dense block, so the KKT matrix stays sparse), `t ≥ |u|`, and `t ≤ τ^lim` bounds `|u|`.
+    let (oy, ou, ot, oe) = (n, n + k, 2 * n + k, 3 * n + k);
+    let ov = oe + 2 * ne;
+    let nz = ov + ni;
+    let ne_rows = ne + n;
+    let nrows = ne_rows + ni + 3 * n + 2 * n + 2 * ne + ni;
+    let mut a = DMatrix::zeros(nrows, nz);
+    let mut rhs = DVector::zeros(nrows);
+    let mut r = 0;
+    // Zero cone: ∇c d − e⁺ + e⁻ = −c, and M d + H Z y − u = −τ.
+    for i in 0..ne {
+        for j in 0..n {
+            a[(r, j)] = rows.jc[(i, j)];
+        }
+        a[(r, oe + i)] = -1.0;
+        a[(r, oe + ne + i)] = 1.0;
+        rhs[r] = -rows.c[i];
+        r += 1;
+    }
+    for i in 0..n {
+        for j in 0..n {
+            a[(r, j)] = lin.m[(i, j)];
+        }
+        for j in 0..k {
+            a[(r, oy + j)] = lin.hz[(i, j)];
+        }
+        a[(r, ou + i)] = -1.0;
+        rhs[r] = -lin.tau[i];
+        r += 1;
+    }
+    // −∇g d − v ≤ g.
+    for i in 0..ni {
+        for j in 0..n {
+            a[(r, j)] = -rows.jg[(i, j)];
+        }
+        a[(r, ov + i)] = -1.0;
+        rhs[r] = rows.g[i];
+        r += 1;
+    }
+    // ±u − t ≤ 0, t ≤ τ^lim (never below |τ|: d = 0 stays feasible on a limit).
+    for i in 0..n {
+        for sign in [1.0, -1.0] {
+            a[(r, ou + i)] = sign;
+            a[(r, ot + i)] = -1.0;
+            r += 1;
+        }
+        a[(r, ot + i)] = 1.0;
+        rhs[r] = lin.limits[i].max(lin.tau[i].abs());
+        r += 1;
+    }
+    // lo ≤ d ≤ hi.
+    for j in 0..n {
+        a[(r, j)] = 1.0;
+        rhs[r] = hi[j];
+        r += 1;
+        a[(r, j)] = -1.0;
+        rhs[r] = -lo[j];
+        r += 1;
+    }
+    // e, v ≥ 0.
+    for j in oe..nz {
+        a[(r, j)] = -1.0;
+        r += 1;
+    }
+    debug_assert_eq!(r, nrows);
+    let mut pm = DMatrix::zeros(nz, nz);
+    if let Some(b) = b {
+        pm.view_mut((0, 0), (n, n)).copy_from(b);
+    }
+    let mut q = vec![0.0; nz];
+    for v in &mut q[ot..ot + n] {
+        *v = 1.0;
+    }
+    for v in &mut q[oe..] {
+        *v = rho;
+    }
+    let cones = [SupportedConeT::ZeroConeT(ne_rows), SupportedConeT::NonnegativeConeT(nrows - ne_rows)];
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .max_iter(100)
+        .build()
+        .map_err(|e| OptimizeError::Solver(e.to_string()))?;
+    let mut solver = DefaultSolver::new(&csc(&pm, true), &q, &csc(&a, false), rhs.as_slice(), &cones, settings).map_err(|e| OptimizeError::Solver(format!("{e:?}")))?;
+    solver.solve();
+    let sol = &solver.solution;
+    if std::env::var_os("SPACEARM_DEBUG_QP").is_some() {
+        eprintln!("qp iters {} status {:?} rho {rho:.3e} nz {nz} rows {nrows}", sol.iterations, sol.status);
+    }
+    if !matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+        return Ok(None);
+    }
+    let d = DVector::from_column_slice(&sol.x[..n]);
+    // [λ_c; λ_g; λ_τ]: λ_τ the multipliers of the linearized torques (|λ_τ,i| ≤ 1, the
+    // subgradient of ‖·‖₁ the step picks), for the Lagrangian gradient `Mᵀ λ_τ` of the BFGS update.
+    let mut lambda = DVector::zeros(ne + ni + n);
+    for i in 0..ne {
+        lambda[i] = sol.z[i];
+    }
+    for i in 0..ni {
+        lambda[ne + i] = sol.z[ne_rows + i];
+    }
+    for i in 0..n {
+        lambda[ne + ni + i] = sol.z[ne + i];
+    }
+    // The model's torque part at the solution, exactly (not the solver's t).
+    let y = DVector::from_column_slice(&sol.x[oy..oy + k]);
+    let tau_lin = &lin.tau + &lin.m * &d + &lin.hz * y;
+    let f0 = lin.tau.iter().map(|t| t.abs()).sum::<f64>();
+    let quad = b.map_or(0.0, |b| 0.5 * d.dot(&(b * &d)));
+    let model_f = tau_lin.iter().map(|t| t.abs()).sum::<f64>() - f0 + quad;
+    let (c_lin, g_lin) = (rows.c + rows.jc * &d, rows.g + rows.jg * &d);
+    let viol = c_lin.iter().map(|x| x.abs()).sum::<f64>() + g_lin.iter().map(|x| (-x).max(0.0)).sum::<f64>();
+    Ok(Some((d, lambda, model_f, viol)))
+}
