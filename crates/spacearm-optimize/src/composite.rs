@@ -1,6 +1,7 @@
-//! The Sℓ₁QP subproblem of the outer problem when it minimizes `Σ|τᵢ|` (docs/theory.md §5): the
-//! objective is kept as the composite `‖τ(φ, φ̈)‖₁` of smooth torques, not as the value `c*(φ)`
-//! of the inner LP.
+//! The Sℓ₁QP subproblem of the outer problem when it minimizes `Σ|τᵢ|` or `max |τᵢ|/τᵢ^lim`
+//! (docs/theory.md §5): the objective is kept as the composite `‖τ(φ, φ̈)‖₁` (or `‖L⁻¹τ‖_∞`) of
+//! smooth torques, not as the value `c*(φ)` of the inner LP. (`max |τᵢ|/τᵢ^lim` replaces `Σ tᵢ`
+//! below by `s` with `tᵢ ≤ τᵢ^lim s`.)
 //!
 //! `c*(φ) = min { ‖H*(φ) φ̈ + τ₀(φ)‖₁ : A(φ) φ̈ = b, |τ| ≤ τ^lim }` is piecewise smooth: at the outer
 //! optimum several torques are typically zero, so `c*` has a V-shaped kink there, which a smooth
@@ -28,7 +29,7 @@ use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverSt
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::{OptimizeError, Result};
-use crate::inner::{Reduced, csc};
+use crate::inner::{Reduced, TorqueCost, csc};
 
 /// The torques' linearization at one posture.
 #[derive(Debug, Clone)]
@@ -40,6 +41,8 @@ pub(crate) struct Linearized {
     /// `H Z` (n × k).
     hz: DMatrix<f64>,
     limits: DVector<f64>,
+    /// `Σ|τᵢ|` or `max |τᵢ|/τᵢ^lim`.
+    cost: TorqueCost,
 }
 
 impl Linearized {
@@ -49,10 +52,23 @@ impl Linearized {
     }
 
     /// From the inner problem's `A`, `b`, `H`, limits, its solution's `τ`, and the data Jacobians.
-    pub(crate) fn new(p: &crate::inner::TorqueProblem, tau: &[f64], gt: &DMatrix<f64>, ga: &DMatrix<f64>) -> Result<Self> {
+    /// `cost`: [`TorqueCost::SumAbs`] or [`TorqueCost::MaxRatio`] (the LP costs; `None` for
+    /// the smooth [`TorqueCost::WeightedSquares`]).
+    pub(crate) fn new(p: &crate::inner::TorqueProblem, tau: &[f64], gt: &DMatrix<f64>, ga: &DMatrix<f64>, cost: TorqueCost) -> Result<Option<Self>> {
+        if cost == TorqueCost::WeightedSquares {
+            return Ok(None);
+        }
         let red = Reduced::new(&p.a, &p.b)?;
         let m = gt - &p.h * (&red.a_pinv * ga);
-        Ok(Linearized { tau: DVector::from_column_slice(tau), m, hz: &p.h * &red.z, limits: p.limits.clone() })
+        Ok(Some(Linearized { tau: DVector::from_column_slice(tau), m, hz: &p.h * &red.z, limits: p.limits.clone(), cost }))
+    }
+
+    /// The cost of torques `t`.
+    fn value(&self, t: &DVector<f64>) -> f64 {
+        match self.cost {
+            TorqueCost::MaxRatio => t.iter().zip(self.limits.iter()).map(|(t, l)| t.abs() / l).fold(0.0, f64::max),
+            _ => t.iter().map(|t| t.abs()).sum(),
+        }
     }
 }
 
@@ -85,9 +101,12 @@ pub(crate) fn step(
     // (one dense block, so the KKT matrix stays sparse), `t ≥ |u|`, and `t ≤ τ^lim` bounds `|u|`.
     let (oy, ou, ot, oe) = (n, n + k, 2 * n + k, 3 * n + k);
     let ov = oe + 2 * ne;
-    let nz = ov + ni;
+    // MaxRatio: one more variable `s ≥ tᵢ/τᵢ^lim`, the cost.
+    let ratio = lin.cost == TorqueCost::MaxRatio;
+    let os = ov + ni;
+    let nz = os + usize::from(ratio);
     let ne_rows = ne + n;
-    let nrows = ne_rows + ni + 3 * n + 2 * n + 2 * ne + ni;
+    let nrows = ne_rows + ni + 3 * n + 2 * n + 2 * ne + ni + if ratio { n } else { 0 };
     let mut a = DMatrix::zeros(nrows, nz);
     let mut rhs = DVector::zeros(nrows);
     let mut r = 0;
@@ -142,9 +161,17 @@ pub(crate) fn step(
         r += 1;
     }
     // e, v ≥ 0.
-    for j in oe..nz {
+    for j in oe..os {
         a[(r, j)] = -1.0;
         r += 1;
+    }
+    // tᵢ − τᵢ^lim s ≤ 0.
+    if ratio {
+        for i in 0..n {
+            a[(r, ot + i)] = 1.0;
+            a[(r, os)] = -lin.limits[i];
+            r += 1;
+        }
     }
     debug_assert_eq!(r, nrows);
     let mut pm = DMatrix::zeros(nz, nz);
@@ -152,10 +179,14 @@ pub(crate) fn step(
         pm.view_mut((0, 0), (n, n)).copy_from(b);
     }
     let mut q = vec![0.0; nz];
-    for v in &mut q[ot..ot + n] {
-        *v = 1.0;
+    if ratio {
+        q[os] = 1.0;
+    } else {
+        for v in &mut q[ot..ot + n] {
+            *v = 1.0;
+        }
     }
-    for v in &mut q[oe..] {
+    for v in &mut q[oe..os] {
         *v = rho;
     }
     let cones = [SupportedConeT::ZeroConeT(ne_rows), SupportedConeT::NonnegativeConeT(nrows - ne_rows)];
@@ -189,9 +220,8 @@ pub(crate) fn step(
     // The model's torque part at the solution, exactly (not the solver's t).
     let y = DVector::from_column_slice(&sol.x[oy..oy + k]);
     let tau_lin = &lin.tau + &lin.m * &d + &lin.hz * y;
-    let f0 = lin.tau.iter().map(|t| t.abs()).sum::<f64>();
     let quad = b.map_or(0.0, |b| 0.5 * d.dot(&(b * &d)));
-    let model_f = tau_lin.iter().map(|t| t.abs()).sum::<f64>() - f0 + quad;
+    let model_f = lin.value(&tau_lin) - lin.value(&lin.tau) + quad;
     let (c_lin, g_lin) = (rows.c + rows.jc * &d, rows.g + rows.jg * &d);
     let viol = c_lin.iter().map(|x| x.abs()).sum::<f64>() + g_lin.iter().map(|x| (-x).max(0.0)).sum::<f64>();
     Ok(Some((d, lambda, model_f, viol)))

@@ -220,6 +220,31 @@ fn is_posture_error(e: &crate::OptimizeError) -> bool {
     matches!(e, crate::OptimizeError::Dynamics(spacearm_dynamics::DynamicsError::NotPositiveDefinite { .. }) | crate::OptimizeError::Solver(_))
 }
 
+/// The data Jacobians of [`crate::gradient`]'s `data_jacobians` (`∂(H x + τ₀)/∂φ`, `∂(A x)/∂φ`
+/// at a fixed `φ̈ = x`) by forward differences of the problem data (the fixed base), for the
+/// composite subproblem of [`crate::composite`].
+pub(crate) fn difference_data_jacobians(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    task: &HandTask,
+    p0: &TorqueProblem,
+    x: &DVector<f64>,
+) -> Result<(nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>)> {
+    let n = q.len();
+    let mut gt = nalgebra::DMatrix::zeros(n, n);
+    let mut ga = nalgebra::DMatrix::zeros(p0.a.nrows(), n);
+    let mut qq = q.to_vec();
+    for k in 0..n {
+        qq[k] = q[k] + FD_STEP;
+        let pp = torque_problem(model, data, &qq, task)?;
+        qq[k] = q[k];
+        gt.set_column(k, &(((&pp.h - &p0.h) * x + (&pp.tau0 - &p0.tau0)) / FD_STEP));
+        ga.set_column(k, &(((&pp.a - &p0.a) * x) / FD_STEP));
+    }
+    Ok((gt, ga))
+}
+
 /// The envelope-theorem gradient (module docs).
 fn envelope_gradient(model: &Model, data: &mut Data, q: &[f64], task: &HandTask, p0: &TorqueProblem, s: &TorqueSolution, phase1: bool) -> Result<DVector<f64>> {
     let n = q.len();

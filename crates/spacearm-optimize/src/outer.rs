@@ -26,7 +26,7 @@ use spacearm_model::Model;
 
 use crate::constraints::Constraints;
 use crate::error::{OptimizeError, Result};
-use crate::inner::{TorqueCost, TorqueSolution, csc};
+use crate::inner::{TorqueSolution, csc};
 use crate::objective::{Evaluation, FD_STEP, PostureObjective};
 use crate::problem::HandTask;
 
@@ -179,10 +179,10 @@ impl OuterProblem<'_> {
                 Ok(local) => {
                     if exact_f {
                         self.objective.exact_gradient(&local, self.task, p.phase1, &mut p.eval)?;
-                        if let (false, PostureObjective::Torque(TorqueCost::SumAbs), Some(problem)) = (p.phase1, self.objective, problem.as_ref()) {
+                        if let (false, PostureObjective::Torque(cost), Some(problem)) = (p.phase1, self.objective, problem.as_ref()) {
                             let x = DVector::from_column_slice(&p.eval.inner.accel);
                             let (gt, ga) = local.data_jacobians(self.task, &x)?;
-                            p.lin = Some(crate::composite::Linearized::new(problem, &p.eval.inner.tau, &gt, &ga)?);
+                            p.lin = crate::composite::Linearized::new(problem, &p.eval.inner.tau, &gt, &ga, cost)?;
                         }
                     }
                     jg = self.constraints.inequality_jacobian(&local);
@@ -193,6 +193,14 @@ impl OuterProblem<'_> {
         }
         if !exact_f {
             self.objective.gradient(self.model, data, &p.q, self.task, p.phase1, problem.as_ref(), &mut p.eval)?;
+            // The composite subproblem from difference data Jacobians (fixed base).
+            if let (false, true, PostureObjective::Torque(cost), Some(problem)) = (p.phase1, p.eval.value.is_finite(), self.objective, problem.as_ref())
+                && problem.base_accel.is_none()
+            {
+                let x = DVector::from_column_slice(&p.eval.inner.accel);
+                let (gt, ga) = crate::objective::difference_data_jacobians(self.model, data, &p.q, self.task, problem, &x)?;
+                p.lin = crate::composite::Linearized::new(problem, &p.eval.inner.tau, &gt, &ga, cost)?;
+            }
         }
         p.jc = self.constraints.equality_jacobian(self.model, data, &p.q, self.task, &p.c)?;
         p.jg = match jg {

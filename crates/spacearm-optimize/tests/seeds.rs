@@ -1,0 +1,91 @@
+//! Issue 14 item 5 on the satellite (docs/theory.md §5): the default `optimize_release` of the
+//! 100 kg cube held in the hand, pushed at 0.1 m/s² along x, with `σ_min(J*) ≥ 0.1` and 32
+//! starts — against 10,000 random postures solved by the inner problem under the same
+//! constraint, and across seeds 1–10. Release mode: `cargo test --release -p spacearm-optimize --test seeds`.
+
+use nalgebra::{Matrix3, Vector3};
+use spacearm_dynamics::{ModelData, Payload};
+use spacearm_model::{Base, FrameId, Model};
+use spacearm_optimize::constraints::sigma_min;
+use spacearm_optimize::{
+    Constraints, HandTask, LocalStatus, MultiStart, Options, OuterProblem, PostureObjective, Screening, TorqueCost, joint_bounds, multi_start,
+    optimize_release, random_start, solve, torque_problem,
+};
+use spacearm_testutil::sat7_with_hand;
+
+const ACCEL: [f64; 6] = [0.1, 0.0, 0.0, 0.0, 0.0, 0.0];
+const SIGMA: f64 = 0.1;
+
+fn cube() -> Payload {
+    Payload::new(100.0, Vector3::new(0.0, 0.0, 0.25), Matrix3::from_diagonal_element(100.0 * 0.25 / 6.0)).unwrap()
+}
+
+fn options(seed: u64) -> Options {
+    Options {
+        multistart: MultiStart { seed, ..MultiStart::default() },
+        constraints: Constraints { min_singular_value: Some(SIGMA), ..Constraints::default() },
+        ..Options::default()
+    }
+}
+
+/// The least `Σ|τ|` over `count` random postures within the joint limits with `σ_min ≥ 0.1`.
+fn best_random(model: &Model, hand: FrameId, count: usize) -> f64 {
+    let task = HandTask::new(model, hand, cube(), ACCEL).unwrap();
+    let mut data = model.data();
+    let (lb, ub) = joint_bounds(model);
+    let mut best = f64::INFINITY;
+    for i in 0..count {
+        let q = random_start(12345, i, &lb, &ub);
+        if sigma_min(model, &mut data, &q, &task).unwrap() < SIGMA {
+            continue;
+        }
+        let Ok(p) = torque_problem(model, &mut data, &q, &task) else { continue };
+        let s = solve(&p, TorqueCost::SumAbs).unwrap();
+        if s.is_solved() {
+            best = best.min(s.cost);
+        }
+    }
+    best
+}
+
+#[test]
+fn the_optimum_beats_10000_random_postures() {
+    let (model, hand) = sat7_with_hand(Base::Floating);
+    let random = best_random(&model, hand, 10_000);
+    let r = optimize_release(&model, hand, &cube(), ACCEL, TorqueCost::SumAbs, &options(1), None).unwrap();
+    eprintln!("optimum {:.4} N·m ({:?}, KKT residual {:.1e}), best of 10,000 random postures {random:.4} N·m", r.cost, r.status, r.kkt_residual);
+    assert!(r.cost <= random, "{} vs {random}", r.cost);
+    assert!(r.residuals.min_singular_value >= SIGMA - 1e-8);
+    assert!(r.kkt_residual.is_finite());
+}
+
+/// Every local solve continued after screening ends at a KKT point.
+#[test]
+#[ignore = "issue 14 item 5, not yet met: about one continued start in four stops (Stalled) or runs out of iterations with a KKT residual of 3e-5 to 3e-3 N·m/rad, above the 1e-5 (1 + |f|) tolerance"]
+fn every_continued_start_converges() {
+    let (model, hand) = sat7_with_hand(Base::Floating);
+    let task = HandTask::new(&model, hand, cube(), ACCEL).unwrap();
+    let constraints = Constraints { min_singular_value: Some(SIGMA), ..Constraints::default() };
+    let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
+    let screening = Screening::default();
+    let mut failures = Vec::new();
+    for seed in 1..=10 {
+        let ms = multi_start(&outer, None, &MultiStart { seed, ..MultiStart::default() }, None).unwrap();
+        for (i, r) in ms.results.iter().enumerate() {
+            if r.iterations > screening.iterations && r.status != LocalStatus::Converged {
+                failures.push(format!("seed {seed} start {i}: {:?} at {:.4} (KKT residual {:.1e})", r.status, r.value, r.kkt_residual));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+#[ignore = "issue 14 item 5, not yet met: the best basin (1.886 N·m) holds about 1 % of random starts, and 32 starts do not find it for every seed"]
+fn seeds_1_to_10_agree_within_one_percent() {
+    let (model, hand) = sat7_with_hand(Base::Floating);
+    let costs: Vec<f64> =
+        (1..=10).map(|seed| optimize_release(&model, hand, &cube(), ACCEL, TorqueCost::SumAbs, &options(seed), None).unwrap().cost).collect();
+    let (lo, hi) = costs.iter().fold((f64::INFINITY, 0.0f64), |(l, h), &c| (l.min(c), h.max(c)));
+    assert!(hi <= lo * 1.01, "seeds 1–10: {costs:?}");
+}
