@@ -81,6 +81,25 @@ fn main() {
         }
         return;
     }
+    if args.iter().any(|a| a == "--local") {
+        // One local solve from each of 100 random starts: time and statuses.
+        let task = HandTask::new(&model, hand, payload, accel).unwrap();
+        let constraints = Constraints { min_singular_value: Some(0.1), ..Constraints::default() };
+        let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
+        let (lb, ub) = joint_bounds(&model);
+        let mut data = model.data();
+        let settings = LocalSettings::default();
+        let mut counts = std::collections::BTreeMap::new();
+        let (mut its, t) = (0, Instant::now());
+        for i in 0..100 {
+            let r = outer.local_solve(&mut data, &random_start(77, i, &lb, &ub), &settings).unwrap();
+            *counts.entry(format!("{:?}", r.status)).or_insert(0) += 1;
+            its += r.iterations;
+        }
+        let dt = t.elapsed().as_secs_f64();
+        println!("local solve: {:.2} ms mean, {:.0} µs per iteration, {:.1} iterations mean, {counts:?}", dt * 10.0, dt * 1e6 / its as f64, its as f64 / 100.0);
+        return;
+    }
     if args.iter().any(|a| a == "--parts") {
         parts(&model, &HandTask::new(&model, hand, payload, accel).unwrap());
         return;

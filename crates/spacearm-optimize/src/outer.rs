@@ -353,7 +353,7 @@ impl OuterProblem<'_> {
         }
         while *iterations < max_iterations {
             if !cur.eval.value.is_finite() {
-                *stopped = true; if std::env::var_os("SPACEARM_DEBUG_STOP").is_some() { eprintln!("stop nonfinite f {} it {}", cur.eval.value, iterations); }
+                *stopped = true;
                 break;
             }
             *iterations += 1;
@@ -363,11 +363,11 @@ impl OuterProblem<'_> {
             if let Some(m_then) = history.push(m_now)
                 && m_then - m_now <= settings.stagnation_tolerance * (1.0 + m_now.abs())
             {
-                *stopped = true; if std::env::var_os("SPACEARM_DEBUG_STOP").is_some() { eprintln!("stop stagnation f {} it {}", cur.eval.value, iterations); }
+                *stopped = true;
                 break;
             }
             let Some((d, lambda, pred_model)) = qp_step(cur, b, *rho, *radius, lb, ub)? else {
-                *stopped = true; if std::env::var_os("SPACEARM_DEBUG_STOP").is_some() { eprintln!("stop qpfail f {} it {}", cur.eval.value, iterations); }
+                *stopped = true;
                 break;
             };
             let constraint_multipliers = cur.c.len() + cur.g.len();
@@ -375,7 +375,7 @@ impl OuterProblem<'_> {
             let merit = cur.eval.value + *rho * self.violation(cur);
             let pred = merit - (cur.eval.value + pred_model(*rho));
             if pred <= settings.decrease_tolerance * (1.0 + cur.eval.value.abs()) {
-                *stopped = true; if std::env::var_os("SPACEARM_DEBUG_STOP").is_some() { eprintln!("stop pred f {} it {}", cur.eval.value, iterations); }
+                *stopped = true;
                 break;
             }
             let step_to = |d: &DVector<f64>| -> Vec<f64> { cur.q.iter().zip(d.iter()).zip(lb.iter().zip(ub.iter())).map(|((x, s), (l, u))| (x + s).clamp(*l, *u)).collect() };
@@ -443,12 +443,12 @@ impl OuterProblem<'_> {
                     }
                 }
                 if dnorm < settings.step_tolerance {
-                    *stopped = true; if std::env::var_os("SPACEARM_DEBUG_STOP").is_some() { eprintln!("stop step f {} it {}", cur.eval.value, iterations); }
+                    *stopped = true;
                     break;
                 }
             }
             if *radius < settings.step_tolerance {
-                *stopped = true; if std::env::var_os("SPACEARM_DEBUG_STOP").is_some() { eprintln!("stop radius f {} it {}", cur.eval.value, iterations); }
+                *stopped = true;
                 break;
             }
         }
