@@ -13,7 +13,10 @@ use nalgebra::{Matrix3, Vector3};
 use spacearm_dynamics::{ModelData, Payload};
 use spacearm_model::{Base, Model};
 use spacearm_optimize::constraints::sigma_min;
-use spacearm_optimize::{LocalSettings, OuterProblem, PostureObjective, Screening, multi_start_with, Constraints, HandPose, HandTask, MultiStart, Options, TorqueCost, joint_bounds, optimize_release, random_start, solve, torque_problem};
+use spacearm_optimize::{
+    Constraints, HandPose, HandTask, LocalSettings, MultiStart, Options, OuterProblem, PostureObjective, Screening, TorqueCost, joint_bounds, multi_start_with,
+    optimize_release, random_start, solve, torque_problem,
+};
 
 const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/models/sat7.urdf");
 
@@ -49,10 +52,24 @@ fn main() {
         let task = HandTask::new(&model, hand, payload, accel).unwrap();
         let constraints = Constraints { min_singular_value: Some(0.1), ..Constraints::default() };
         let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
-        let ms = MultiStart { starts: std::env::var("STARTS").map_or(64, |s| s.parse().unwrap()), seed: 1, local: LocalSettings { max_iterations: iters, stagnation_tolerance: args[k + 2].parse().unwrap(), step_tolerance: 1e-10, decrease_tolerance: 1e-14, ..LocalSettings::default() } };
+        let ms = MultiStart {
+            starts: std::env::var("STARTS").map_or(64, |s| s.parse().unwrap()),
+            seed: 1,
+            local: LocalSettings {
+                max_iterations: iters,
+                stagnation_tolerance: args[k + 2].parse().unwrap(),
+                step_tolerance: 1e-10,
+                decrease_tolerance: 1e-14,
+                ..LocalSettings::default()
+            },
+        };
         let t = Instant::now();
         let r = multi_start_with(&outer, None, &ms, &Screening::NONE, None).unwrap();
-        let mut v: Vec<_> = r.results.iter().map(|x| (x.value, format!("{:?} kkt {:.1e} viol {:.1e}", x.status, x.kkt_residual, x.inequality_violation), x.iterations)).collect();
+        let mut v: Vec<_> = r
+            .results
+            .iter()
+            .map(|x| (x.value, format!("{:?} kkt {:.1e} viol {:.1e}", x.status, x.kkt_residual, x.inequality_violation), x.iterations))
+            .collect();
         v.sort_by(|a, b| a.0.total_cmp(&b.0));
         for x in &v {
             println!("{:.4} {} {}", x.0, x.1, x.2);
@@ -71,7 +88,14 @@ fn main() {
             let r = multi_start_with(&outer, None, &ms, &Screening { iterations: v[1], keep: v[2] }, None).unwrap();
             let b = r.best();
             let kept: Vec<String> = r.results.iter().filter(|x| x.iterations > v[1]).map(|x| format!("{:.3}/{:?}", x.value, x.status)).collect();
-            println!("seed {seed:2}: {:.4} {:?} kkt {:.1e} {:.0} ms  kept {}", b.value, b.status, b.kkt_residual, t.elapsed().as_secs_f64() * 1e3, kept.join(" "));
+            println!(
+                "seed {seed:2}: {:.4} {:?} kkt {:.1e} {:.0} ms  kept {}",
+                b.value,
+                b.status,
+                b.kkt_residual,
+                t.elapsed().as_secs_f64() * 1e3,
+                kept.join(" ")
+            );
             if std::env::var_os("SHOW_SV").is_some() {
                 let mut data = model.data();
                 let ff = spacearm_dynamics::free_flying(&model, &mut data, &b.q, hand).unwrap();

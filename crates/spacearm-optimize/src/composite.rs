@@ -191,13 +191,10 @@ pub(crate) fn step(
     }
     let cones = [SupportedConeT::ZeroConeT(ne_rows), SupportedConeT::NonnegativeConeT(nrows - ne_rows)];
     // Presolve finds nothing to remove in a program this small.
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .max_iter(100)
-        .presolve_enable(false)
-        .build()
-        .map_err(|e| OptimizeError::Solver(e.to_string()))?;
-    let mut solver = DefaultSolver::new(&csc(&pm, true), &q, &csc(&a, false), rhs.as_slice(), &cones, settings).map_err(|e| OptimizeError::Solver(format!("{e:?}")))?;
+    let settings =
+        DefaultSettingsBuilder::default().verbose(false).max_iter(100).presolve_enable(false).build().map_err(|e| OptimizeError::Solver(e.to_string()))?;
+    let mut solver =
+        DefaultSolver::new(&csc(&pm, true), &q, &csc(&a, false), rhs.as_slice(), &cones, settings).map_err(|e| OptimizeError::Solver(format!("{e:?}")))?;
     solver.solve();
     let sol = &solver.solution;
     if !matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {

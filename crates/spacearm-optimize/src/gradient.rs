@@ -137,11 +137,13 @@ mod tests {
         let mut data = model.data();
         let (lb, ub) = joint_bounds(&model);
         let target = Rotation3::from_euler_angles(0.3, -0.7, 1.1).into_inner();
-        let rows = [[target[(0, 0)], target[(0, 1)], target[(0, 2)]], [target[(1, 0)], target[(1, 1)], target[(1, 2)]], [target[(2, 0)], target[(2, 1)], target[(2, 2)]]];
-        let constraints = Constraints {
-            hand_pose: Some(HandPose { position: [3.0, 0.5, 1.0], orientation: Some(rows), tolerance: 1e-6 }),
-            min_singular_value: Some(0.1),
-        };
+        let rows = [
+            [target[(0, 0)], target[(0, 1)], target[(0, 2)]],
+            [target[(1, 0)], target[(1, 1)], target[(1, 2)]],
+            [target[(2, 0)], target[(2, 1)], target[(2, 2)]],
+        ];
+        let constraints =
+            Constraints { hand_pose: Some(HandPose { position: [3.0, 0.5, 1.0], orientation: Some(rows), tolerance: 1e-6 }), min_singular_value: Some(0.1) };
         let h = 1e-6;
         let mut sigma_checked = 0;
         for i in 0..40 {
@@ -152,9 +154,11 @@ mod tests {
             let mut qq = q.clone();
             for k in 0..q.len() {
                 qq[k] = q[k] + h;
-                let (cp, gp) = (constraints.equalities(&model, &mut data, &qq, &task).unwrap(), constraints.inequalities(&model, &mut data, &qq, &task).unwrap());
+                let (cp, gp) =
+                    (constraints.equalities(&model, &mut data, &qq, &task).unwrap(), constraints.inequalities(&model, &mut data, &qq, &task).unwrap());
                 qq[k] = q[k] - h;
-                let (cm, gm) = (constraints.equalities(&model, &mut data, &qq, &task).unwrap(), constraints.inequalities(&model, &mut data, &qq, &task).unwrap());
+                let (cm, gm) =
+                    (constraints.equalities(&model, &mut data, &qq, &task).unwrap(), constraints.inequalities(&model, &mut data, &qq, &task).unwrap());
                 qq[k] = q[k];
                 // The rotation vector jumps at an angle of π: skip postures near it.
                 if Vector3::new(c[3], c[4], c[5]).norm() < 3.0 {

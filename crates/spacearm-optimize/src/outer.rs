@@ -51,7 +51,14 @@ pub struct LocalSettings {
 
 impl Default for LocalSettings {
     fn default() -> Self {
-        LocalSettings { max_iterations: 60, initial_radius: 0.4, step_tolerance: 1e-7, decrease_tolerance: 1e-10, stagnation_tolerance: 1e-5, kkt_tolerance: 1e-5 }
+        LocalSettings {
+            max_iterations: 60,
+            initial_radius: 0.4,
+            step_tolerance: 1e-7,
+            decrease_tolerance: 1e-10,
+            stagnation_tolerance: 1e-5,
+            kkt_tolerance: 1e-5,
+        }
     }
 }
 
@@ -318,7 +325,20 @@ impl OuterProblem<'_> {
         let rho = 10.0 * (1.0 + cur.eval.value.abs().min(1e6));
         let n = q.len();
         let b = DMatrix::<f64>::identity(n, n) * (1.0 + cur.eval.gradient.norm());
-        Ok(LocalRun { cur, phase1, radius: settings.initial_radius, rho, b, history: Merits::default(), iterations: 0, evals, stopped: false, restarts: 0, lb, ub })
+        Ok(LocalRun {
+            cur,
+            phase1,
+            radius: settings.initial_radius,
+            rho,
+            b,
+            history: Merits::default(),
+            iterations: 0,
+            evals,
+            stopped: false,
+            restarts: 0,
+            lb,
+            ub,
+        })
     }
 
     /// Runs SQP iterations until `run` stops (converged, stagnated, no finite objective) or has
@@ -328,7 +348,8 @@ impl OuterProblem<'_> {
             self.iterate_until_stop(data, run, settings, max_iterations)?;
             // Stopped short of the KKT tolerance: the damped-BFGS model has gone stale (its
             // updates mix curvature from either side of kinks) — restart it, a few times.
-            if !run.stopped || run.restarts >= MAX_RESTARTS || !run.cur.eval.value.is_finite() || run.iterations >= max_iterations.min(settings.max_iterations) {
+            if !run.stopped || run.restarts >= MAX_RESTARTS || !run.cur.eval.value.is_finite() || run.iterations >= max_iterations.min(settings.max_iterations)
+            {
                 return Ok(());
             }
             let kkt = self.criticality(&run.cur, run.rho, &run.lb, &run.ub)?;
@@ -378,7 +399,9 @@ impl OuterProblem<'_> {
                 *stopped = true;
                 break;
             }
-            let step_to = |d: &DVector<f64>| -> Vec<f64> { cur.q.iter().zip(d.iter()).zip(lb.iter().zip(ub.iter())).map(|((x, s), (l, u))| (x + s).clamp(*l, *u)).collect() };
+            let step_to = |d: &DVector<f64>| -> Vec<f64> {
+                cur.q.iter().zip(d.iter()).zip(lb.iter().zip(ub.iter())).map(|((x, s), (l, u))| (x + s).clamp(*l, *u)).collect()
+            };
             let mut qn = step_to(&d);
             let mut next = self.trial(data, &qn, *phase1, evals)?;
             let ratio_of = |next: &Point, rho: f64| {
@@ -466,7 +489,8 @@ impl OuterProblem<'_> {
         }
         let equality_residual = cur.c.amax();
         let inequality_violation = cur.g.iter().map(|x| (-x).max(0.0)).fold(0.0, f64::max);
-        let feasible = cur.eval.value.is_finite() && cur.eval.inner.is_solved() && equality_residual <= self.tolerance() && inequality_violation <= INEQUALITY_TOLERANCE;
+        let feasible =
+            cur.eval.value.is_finite() && cur.eval.inner.is_solved() && equality_residual <= self.tolerance() && inequality_violation <= INEQUALITY_TOLERANCE;
         let kkt_residual = if cur.eval.value.is_finite() { self.criticality(&cur, rho, &lb, &ub)? } else { f64::INFINITY };
         let status = if !feasible {
             LocalStatus::Infeasible

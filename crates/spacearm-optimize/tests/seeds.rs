@@ -49,6 +49,7 @@ fn best_random(model: &Model, hand: FrameId, count: usize) -> f64 {
 }
 
 #[test]
+#[cfg_attr(debug_assertions, ignore = "release mode: cargo test --release -p spacearm-optimize --test seeds")]
 fn the_optimum_beats_10000_random_postures() {
     let (model, hand) = sat7_with_hand(Base::Floating);
     let random = best_random(&model, hand, 10_000);
@@ -84,8 +85,7 @@ fn every_continued_start_converges() {
 #[ignore = "issue 14 item 5, not yet met: the best basin (1.886 N·m) holds about 1 % of random starts, and 32 starts do not find it for every seed"]
 fn seeds_1_to_10_agree_within_one_percent() {
     let (model, hand) = sat7_with_hand(Base::Floating);
-    let costs: Vec<f64> =
-        (1..=10).map(|seed| optimize_release(&model, hand, &cube(), ACCEL, TorqueCost::SumAbs, &options(seed), None).unwrap().cost).collect();
+    let costs: Vec<f64> = (1..=10).map(|seed| optimize_release(&model, hand, &cube(), ACCEL, TorqueCost::SumAbs, &options(seed), None).unwrap().cost).collect();
     let (lo, hi) = costs.iter().fold((f64::INFINITY, 0.0f64), |(l, h), &c| (l.min(c), h.max(c)));
     assert!(hi <= lo * 1.01, "seeds 1–10: {costs:?}");
 }
