@@ -197,7 +197,7 @@ pub struct Optimized {
     pub q: Vec<Vec<f64>>,
     /// Torques and efficiency at each optimized posture, as for A and B.
     pub torques: Torques,
-    /// Optimizer status per mass (`Optimal`, `MaxIterations`, `Infeasible`).
+    /// Optimizer status per mass (`Optimal`, `MaxIterations`, `Stalled`, `Infeasible`).
     pub status: Vec<String>,
     /// `Σ|τᵢ|` at the best of the given starting postures, per mass (N·m; null if none is admissible).
     pub start_sum_abs_tau: Vec<Option<f64>>,
