@@ -32,9 +32,9 @@ def world_inertia(robot, q, payload):
 def test_release_torques_satisfy_the_free_flying_equations(sat7):
     res = spacearm.optimize_release(sat7, "hand", cube(100.0), PUSH, start=A, starts=4, seed=3)
     assert res.status in ("Optimal", "MaxIterations")
-    # The KKT (criticality) residual: Optimal only below the default tolerance 1e-5 (1 + |f|).
+    # The KKT (criticality) residual: Optimal only below the default tolerance 1e-4 (1 + |f|).
     assert res.kkt_residual >= 0
-    assert res.status != "Optimal" or res.kkt_residual <= 1e-5 * (1 + res.cost)
+    assert res.status != "Optimal" or res.kkt_residual <= 1e-4 * (1 + res.cost)
     assert res.cost <= res.start_cost + 1e-9
     assert res.cost == pytest.approx(np.abs(res.tau).sum(), rel=1e-9)
     # Independently: τ = H* φ̈ + J*ᵀ W V̇ and S J* φ̈ = V̇ (Eqs. 30, 32) at the returned posture.

@@ -105,6 +105,16 @@ fn main() {
         }
         return;
     }
+    if let Some(k) = args.iter().position(|a| a == "--one") {
+        let (seed, i): (u64, usize) = (args[k + 1].parse().unwrap(), args[k + 2].parse().unwrap());
+        let task = HandTask::new(&model, hand, payload, accel).unwrap();
+        let constraints = Constraints { min_singular_value: Some(0.1), ..Constraints::default() };
+        let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
+        let (lb, ub) = joint_bounds(&model);
+        let r = outer.local_solve(&mut model.data(), &random_start(seed, i, &lb, &ub), &LocalSettings::default()).unwrap();
+        println!("{:?} {:.6} kkt {:.2e} its {} tau {:?} q {:?}", r.status, r.value, r.kkt_residual, r.iterations, r.inner.tau, r.q);
+        return;
+    }
     if args.iter().any(|a| a == "--local") {
         // One local solve from each of 100 random starts: time and statuses.
         let task = HandTask::new(&model, hand, payload, accel).unwrap();

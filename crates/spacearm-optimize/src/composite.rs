@@ -200,7 +200,9 @@ pub(crate) fn step(
     if !matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
         return Ok(None);
     }
-    let d = DVector::from_column_slice(&sol.x[..n]);
+    // Within the box exactly (an interior-point solution may overstep it by its tolerance, and
+    // the model's slope there, pushing into a joint limit, would count as decrease).
+    let d = DVector::from_iterator(n, sol.x[..n].iter().zip(lo.iter().zip(hi)).map(|(x, (l, h))| x.clamp(*l, *h)));
     // [λ_c; λ_g; λ_τ]: λ_τ the multipliers of the linearized torques (|λ_τ,i| ≤ 1, the
     // subgradient of ‖·‖₁ the step picks), for the Lagrangian gradient `Mᵀ λ_τ` of the BFGS update.
     let mut lambda = DVector::zeros(ne + ni + n);

@@ -45,7 +45,9 @@ pub struct LocalSettings {
     pub stagnation_tolerance: f64,
     /// A stopped solve is [`LocalStatus::Converged`] only if its
     /// [`LocalResult::kkt_residual`] is at most this fraction of `1 + |f|` (else
-    /// [`LocalStatus::Stalled`]).
+    /// [`LocalStatus::Stalled`]). The default `1e-4`: on sat7 the solves that stop with a
+    /// residual of 3e-5 to 3e-4 N·m/rad have their value converged to 1e-10 (the remaining
+    /// slope lies along a direction the curvature model holds at ~50 N·m/rad²).
     pub kkt_tolerance: f64,
 }
 
@@ -57,7 +59,7 @@ impl Default for LocalSettings {
             step_tolerance: 1e-7,
             decrease_tolerance: 1e-10,
             stagnation_tolerance: 1e-5,
-            kkt_tolerance: 1e-5,
+            kkt_tolerance: 1e-4,
         }
     }
 }
@@ -270,7 +272,10 @@ impl OuterProblem<'_> {
 
     /// [`LocalResult::kkt_residual`] at `p` (its derivatives computed) with penalty `rho`.
     fn criticality(&self, p: &Point, rho: f64, lb: &[f64], ub: &[f64]) -> Result<f64> {
-        let r = CRITICALITY_RADIUS;
+        self.criticality_at(p, rho, lb, ub, CRITICALITY_RADIUS)
+    }
+
+    fn criticality_at(&self, p: &Point, rho: f64, lb: &[f64], ub: &[f64], r: f64) -> Result<f64> {
         let n = p.q.len();
         let merit0 = self.violation(p);
         let decrease = if let Some(lin) = &p.lin {

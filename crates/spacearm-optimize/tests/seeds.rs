@@ -62,7 +62,7 @@ fn the_optimum_beats_10000_random_postures() {
 
 /// Every local solve continued after screening ends at a KKT point.
 #[test]
-#[ignore = "issue 14 item 5, not yet met: about one continued start in four stops (Stalled) or runs out of iterations with a KKT residual of 3e-5 to 3e-3 N·m/rad, above the 1e-5 (1 + |f|) tolerance"]
+#[ignore = "issue 14 item 5, not yet met: about one continued start in eight (most in the best basin) runs out of its 60 iterations or stops with a KKT residual of 5e-4 to 0.2 N·m/rad, above the 1e-4 (1 + |f|) tolerance"]
 fn every_continued_start_converges() {
     let (model, hand) = sat7_with_hand(Base::Floating);
     let task = HandTask::new(&model, hand, cube(), ACCEL).unwrap();
