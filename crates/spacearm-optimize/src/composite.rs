@@ -80,6 +80,9 @@ pub(crate) struct Rows<'a> {
     pub(crate) jg: &'a DMatrix<f64>,
 }
 
+/// A subproblem's solution: `(d, [λ_c; λ_g; λ_τ], model_f, viol)` (see [`step`]).
+pub(crate) type Step = (DVector<f64>, DVector<f64>, f64, f64);
+
 /// One solve of the subproblem (module docs): `(d, [λ_c; λ_g; λ_τ], model)` with `model` the
 /// subproblem's optimal value minus `Σ|τ|` at `d = 0` (the predicted change of the objective
 /// part of the merit), and the ℓ₁ violation of the linearized constraints separately:
@@ -93,7 +96,7 @@ pub(crate) fn step(
     rho: f64,
     lo: &[f64],
     hi: &[f64],
-) -> Result<Option<(DVector<f64>, DVector<f64>, f64, f64)>> {
+) -> Result<Option<Step>> {
     let n = lin.tau.len();
     let k = lin.hz.ncols();
     let (ne, ni) = (rows.c.len(), rows.g.len());
