@@ -89,14 +89,7 @@ pub(crate) type Step = (DVector<f64>, DVector<f64>, f64, f64);
 /// `model_f + ρ viol` is the predicted merit change plus the current violation term.
 /// `None` if the solver fails. `b = None`: the LP of the criticality measure.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn step(
-    lin: &Linearized,
-    rows: &Rows<'_>,
-    b: Option<&DMatrix<f64>>,
-    rho: f64,
-    lo: &[f64],
-    hi: &[f64],
-) -> Result<Option<Step>> {
+pub(crate) fn step(lin: &Linearized, rows: &Rows<'_>, b: Option<&DMatrix<f64>>, rho: f64, lo: &[f64], hi: &[f64]) -> Result<Option<Step>> {
     let n = lin.tau.len();
     let k = lin.hz.ncols();
     let (ne, ni) = (rows.c.len(), rows.g.len());
