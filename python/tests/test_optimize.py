@@ -69,7 +69,7 @@ def test_capture_holds_the_grasp_pose(sat7):
             sat7, "hand", cube(100.0), pose[:3, 3], approach=[-1, 0, 0], grasp_orientation=pose[:3, :3],
             relative_velocity=0.05, stop_time=0.5, objective=objective, start=A, starts=3,
         )
-        assert res.status in ("Optimal", "MaxIterations"), objective
+        assert res.status in ("Optimal", "MaxIterations", "Stalled"), objective
         got = sat7.frame_placement(res.q, "hand")
         np.testing.assert_allclose(got[:3, 3], pose[:3, 3], atol=1e-5)
         np.testing.assert_allclose(got[:3, :3], pose[:3, :3], atol=1e-5)
