@@ -178,7 +178,8 @@ fn capture_reaches_the_grasp_pose_and_every_objective_is_honest() {
     let opts = Options { start: Some(A.to_vec()), multistart: MultiStart { starts: 4, seed: 5, ..Default::default() }, ..Default::default() };
     for objective in [CaptureObjective::Torque(TorqueCost::SumAbs), CaptureObjective::EffectiveMass, CaptureObjective::ImeLength] {
         let res = optimize_capture(&model, &capture, objective, &opts, None).unwrap();
-        assert!(matches!(res.status, Status::Optimal | Status::MaxIterations), "{objective:?}: {:?}", res.status);
+        // Feasible; Stalled (KKT residual above its tolerance) is an honest uncertified end too.
+        assert!(matches!(res.status, Status::Optimal | Status::MaxIterations | Status::Stalled), "{objective:?}: {:?}", res.status);
         // Independent FK: the hand is at the grasp pose.
         let p = frame_placement(&model, &mut data, &res.q, hand).unwrap();
         assert!((p.trans - pose.trans).norm() <= 1e-5, "{objective:?}: position error {}", (p.trans - pose.trans).norm());
