@@ -271,7 +271,15 @@ pub unsafe extern "C" fn sa_data_new(model: *const sa_model, out: *mut *mut sa_d
         // The dense buffers too (Data allocates them lazily otherwise): none after this call.
         let mut data = Data::new(model);
         data.reserve_dense()?;
-        let d = sa_data { data, nq: model.nq(), nv: model.nv(), q_star: DMatrix::zeros(model.nq(), 6), d_effective_payload: Vec::new(), capability: None, direction: DVector::zeros(6) };
+        let d = sa_data {
+            data,
+            nq: model.nq(),
+            nv: model.nv(),
+            q_star: DMatrix::zeros(model.nq(), 6),
+            d_effective_payload: Vec::new(),
+            capability: None,
+            direction: DVector::zeros(6),
+        };
         *out = Box::into_raw(Box::new(d));
         Ok(())
     })

@@ -145,7 +145,24 @@ fn bad_calls_name_the_argument_and_the_second_call_allocates_nothing() {
     assert!(last_error().contains("dk_out"), "{}", last_error());
     // ∂(W·S) without a payload.
     // SAFETY: live handles; the outputs are NULL or of their stated lengths.
-    let rc = unsafe { sa_free_flying_derivatives(model, data, Q.as_ptr(), N, frame, ptr::null(), ptr::null_mut(), 0, ptr::null_mut(), 0, ptr::null_mut(), 0, out.dws.as_mut_ptr(), out.dws.len()) };
+    let rc = unsafe {
+        sa_free_flying_derivatives(
+            model,
+            data,
+            Q.as_ptr(),
+            N,
+            frame,
+            ptr::null(),
+            ptr::null_mut(),
+            0,
+            ptr::null_mut(),
+            0,
+            ptr::null_mut(),
+            0,
+            out.dws.as_mut_ptr(),
+            out.dws.len(),
+        )
+    };
     assert_eq!(rc, SA_ERR_NULL, "{}", last_error());
     let nan_q = [f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
     assert_eq!(call(model, data, &nan_q, &payload, &mut out), SA_ERR_NON_FINITE);
@@ -157,9 +174,25 @@ fn bad_calls_name_the_argument_and_the_second_call_allocates_nothing() {
     assert_ne!(first, out.dh, "another posture, other derivatives");
     // Only ∂H*: the rest NULL.
     // SAFETY: live handles; the outputs are NULL or of their stated lengths.
-    let rc = unsafe { sa_free_flying_derivatives(model, data, Q.as_ptr(), N, frame, ptr::null(), ptr::null_mut(), 0, out.dh.as_mut_ptr(), out.dh.len(), ptr::null_mut(), 0, ptr::null_mut(), 0) };
+    let rc = unsafe {
+        sa_free_flying_derivatives(
+            model,
+            data,
+            Q.as_ptr(),
+            N,
+            frame,
+            ptr::null(),
+            ptr::null_mut(),
+            0,
+            out.dh.as_mut_ptr(),
+            out.dh.len(),
+            ptr::null_mut(),
+            0,
+            ptr::null_mut(),
+            0,
+        )
+    };
     assert_eq!(rc, SA_OK, "{}", last_error());
     assert_eq!(first, out.dh);
     free(model, data);
 }
-

@@ -94,7 +94,9 @@ fn chains(c: &mut Criterion) {
         let mut data = model.data();
         let s = States::random(&model, 64, n as u64);
         let mut k = s.cycle();
-        c.bench_function(&format!("chain/jstar_hstar/{n}"), |b| b.iter(|| jstar_hstar(&model, &mut data, black_box(s.q(k.next())), hand).unwrap().j_star[(0, 0)]));
+        c.bench_function(&format!("chain/jstar_hstar/{n}"), |b| {
+            b.iter(|| jstar_hstar(&model, &mut data, black_box(s.q(k.next())), hand).unwrap().j_star[(0, 0)])
+        });
         let mut ws = ImeWorkspace::new(&model, &Task::new(hand)).unwrap();
         let kernel_in: Vec<_> = (0..s.len())
             .map(|i| free_flying_terms(&model, &mut data, s.q(i), hand).unwrap().clone())

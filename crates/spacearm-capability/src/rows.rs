@@ -166,7 +166,15 @@ mod tests {
     fn qr_solves_and_products_match_nalgebra() {
         let n = 7;
         let a = DMatrix::from_fn(n, 4, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0 + 0.1 * (i as f64));
-        let l = DMatrix::from_fn(n, n, |i, j| if i > j { 0.3 * ((i + 2 * j) % 5) as f64 - 0.5 } else if i == j { 1.0 + i as f64 } else { 0.0 });
+        let l = DMatrix::from_fn(n, n, |i, j| {
+            if i > j {
+                0.3 * ((i + 2 * j) % 5) as f64 - 0.5
+            } else if i == j {
+                1.0 + i as f64
+            } else {
+                0.0
+            }
+        });
         let inv: Vec<f64> = (0..n).map(|i| 1.0 / l[(i, i)]).collect();
         let mut x = rows::<4>(&a);
         lower_solve(l.as_slice(), &inv, &mut x);

@@ -15,7 +15,9 @@
 //! Agreement: semi-axes and index to 1e-10 relative, axes up to sign to 1e-10 / gap.
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3};
-use spacearm_capability::{Ellipsoid, ImeTerms, ImeVariant, ImeWorkspace, PayloadInertia, Task, TaskAxes, TorqueLimits, effective_payload_on_axes_into, ime, q_matrix};
+use spacearm_capability::{
+    Ellipsoid, ImeTerms, ImeVariant, ImeWorkspace, PayloadInertia, Task, TaskAxes, TorqueLimits, effective_payload_on_axes_into, ime, q_matrix,
+};
 use spacearm_dynamics::{JStarHStar, ModelData, Payload, effective_payload_of, free_flying_terms};
 use spacearm_model::Base;
 use spacearm_testutil::{Rng, States, sat7_with_hand, satellite_chain};
@@ -141,10 +143,7 @@ fn kernel_equals_the_generic_q_star_on_1024_random_sat7_states() {
                 worst_generic = worst_generic.max(dg);
                 assert!(dg < TOL, "{name} generic ime(), state {i}: {dg:e}\n{semi:?} {index}\n{g:?}");
             }
-            eprintln!(
-                "{name}, limits {:?}…: kernel vs the generic Q* {worst:e}; the generic ime() vs the same {worst_generic:e}",
-                &lim[..2]
-            );
+            eprintln!("{name}, limits {:?}…: kernel vs the generic Q* {worst:e}; the generic ime() vs the same {worst_generic:e}", &lim[..2]);
         }
     }
 }

@@ -30,12 +30,12 @@ mod svd;
 mod triangular;
 
 pub use cholesky::{
-    cholesky, cholesky_by_columns, cholesky_in_place, cholesky_solve, cholesky_solve_in_place, cholesky3, cholesky6, lower_solve, lower_solve_in_place, pivoted_cholesky,
-    solve_spd6, upper_solve,
+    cholesky, cholesky_by_columns, cholesky_in_place, cholesky_solve, cholesky_solve_in_place, cholesky3, cholesky6, lower_solve, lower_solve_in_place,
+    pivoted_cholesky, solve_spd6, upper_solve,
 };
 pub use qr::{
-    GRAM_RTOL, apply_q, apply_qt, gram, gram_accurate, gram_factor, householder_qr, householder_qr_in_place, householder_qr_pivoted, householder_qr_pivoted_in_place,
-    upper6,
+    GRAM_RTOL, apply_q, apply_qt, gram, gram_accurate, gram_factor, householder_qr, householder_qr_in_place, householder_qr_pivoted,
+    householder_qr_pivoted_in_place, upper6,
 };
 pub use svd::{descending, jacobi_svd, right_singular};
 pub use triangular::{frobenius, lower_inverse, upper_inverse};

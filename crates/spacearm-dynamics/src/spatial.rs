@@ -282,4 +282,3 @@ pub fn axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
     let k = axis.cross_matrix();
     Matrix3::identity() + k * s + k * k * (1.0 - c)
 }
-

@@ -78,11 +78,7 @@ fn rnea_reference(model: &Model, q: &[f64], v: &[f64], a: &[f64], g: Vector3<f64
     let nb = if model.is_floating() { 6 } else { 0 };
     let n = model.nq();
     let g6 = Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0);
-    let (v0, a0) = if nb == 6 {
-        (Vector6::from_column_slice(&v[..6]), Vector6::from_column_slice(&a[..6]) - g6)
-    } else {
-        (Vector6::zeros(), -g6)
-    };
+    let (v0, a0) = if nb == 6 { (Vector6::from_column_slice(&v[..6]), Vector6::from_column_slice(&a[..6]) - g6) } else { (Vector6::zeros(), -g6) };
     let (mut vs, mut as_, mut fs, mut xs) = (vec![Vector6::zeros(); n], vec![Vector6::zeros(); n], vec![Vector6::zeros(); n], vec![Matrix6::zeros(); n]);
     for (i, b) in model.bodies().iter().enumerate() {
         let ax = b.joint.axis.into_inner();

@@ -58,7 +58,11 @@ pub fn planar_2r(m: f64, l: f64) -> Model {
 /// If `n` is 0 (the model does not build otherwise).
 pub fn satellite_chain(n: usize, base: Base) -> (Model, FrameId) {
     let len = 7.0 / n as f64;
-    let mut d = ModelDescription::new(format!("chain{n}")).link(LinkSpec::new("base").with_inertia(Inertia::cuboid(1000.0, Vector3::new(2.0, 2.0, 2.0), Vector3::zeros())));
+    let mut d = ModelDescription::new(format!("chain{n}")).link(LinkSpec::new("base").with_inertia(Inertia::cuboid(
+        1000.0,
+        Vector3::new(2.0, 2.0, 2.0),
+        Vector3::zeros(),
+    )));
     let mut parent = "base".to_string();
     for k in 0..n {
         let child = format!("link{k}");
