@@ -24,6 +24,30 @@ pub fn jumping_leg() -> Model {
         .expect("the built-in jumping leg is valid")
 }
 
+/// The free-floating leg of the jump (docs/theory.md §3.1): the shank is the floating base, its
+/// frame at the foot with the bar along +x; the knee (revolute about −y, relative angle `φ₂`,
+/// 0 = straight) at 1 m; the thigh's far end is frame `hip`, where the 1 kg body sits as a point
+/// mass; frame `foot` is the shank's free end. Links 1 kg, 1 m, uniform bars of 0.05 m square
+/// cross-section; gravity 9.81 m/s² along −z. The shank's angle `φ₁` from +x is the base's
+/// rotation about −y. No joint limits or effort limit bind (the knee is driven with 300 N·m).
+pub fn jumping_leg_floating() -> Model {
+    let bar = Inertia::cuboid(1.0, Vector3::new(1.0, 0.05, 0.05), Vector3::new(0.5, 0.0, 0.0));
+    let limits = JointLimits::new(-10.0, 10.0, 1e3, 1e3);
+    let mut m = ModelDescription::new("jumping_leg_floating")
+        .link(LinkSpec::new("shank").with_inertia(bar))
+        .link(LinkSpec::new("foot"))
+        .link(LinkSpec::new("thigh").with_inertia(bar))
+        .link(LinkSpec::new("hip").with_inertia(Inertia::point(1.0, Vector3::zeros())))
+        .joint(JointSpec::fixed("foot_joint", "shank", "foot"))
+        .joint(JointSpec::revolute("knee", "shank", "thigh", [0.0, -1.0, 0.0]).origin(Placement::translation([1.0, 0.0, 0.0])).limits(limits))
+        .joint(JointSpec::fixed("hip_joint", "thigh", "hip").origin(Placement::translation([1.0, 0.0, 0.0])))
+        .build(Base::Floating)
+        // Constant, valid input (tests/jump.rs builds it): this cannot fail.
+        .expect("the built-in floating leg is valid");
+    m.set_gravity(Vector3::new(0.0, 0.0, -9.81)).expect("a finite gravity is valid");
+    m
+}
+
 /// A 7-DOF serial arm: 7 revolute joints with axes alternating z, y, z, y, z, y, z, links
 /// 1 m long along their local z and 10 kg (uniform 0.1 × 0.1 × 1 m bars: a slender rod has no
 /// inertia about its own axis, which would make `M` singular for joint 7), effort limits

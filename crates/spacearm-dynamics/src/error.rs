@@ -85,6 +85,15 @@ pub enum DynamicsError {
         /// What is wrong with it, values included.
         reason: String,
     },
+    /// A simulation event is not valid (a contact's normal or friction, a lock's joint, a
+    /// capture's target or trigger): `field` names it, `reason` says which one and why.
+    #[error("simulation event {field}: {reason}")]
+    BadEvent {
+        /// The field (`"normal"`, `"mu"`, `"joint"`, `"trigger"`, ...).
+        field: &'static str,
+        /// Which event and what is wrong, values included.
+        reason: String,
+    },
     /// Finite inputs gave a non-finite result: they are too large for double precision (e.g.
     /// rates of 1e155 rad/s square to infinity in the Coriolis terms).
     #[error("{what} is not finite (entry {index} is {value}): the inputs are too large for double precision")]
@@ -134,7 +143,8 @@ impl DynamicsError {
             | E::BadTaskRow(_)
             | E::BadBasePose(_)
             | E::FixedBase { .. }
-            | E::BadPayload { .. } => ErrorKind::InvalidInput,
+            | E::BadPayload { .. }
+            | E::BadEvent { .. } => ErrorKind::InvalidInput,
             E::NonFinite { .. } | E::Diverged { .. } => ErrorKind::NonFinite,
             E::OutOfMemory { .. } => ErrorKind::OutOfMemory,
             E::NotPositiveDefinite { .. } | E::NonFiniteResult { .. } => ErrorKind::Singular,

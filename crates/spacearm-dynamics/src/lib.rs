@@ -57,5 +57,8 @@ pub use locked_inertia::LockedInertia;
 pub use opspace::operational_space_inertia;
 pub use payload::{Payload, rotate_spatial, spatial_inertia_inverse};
 pub use rnea::{coriolis_torques, gravity_torques, nonlinear_effects, rnea};
-pub use simulate::{PayloadState, Sample, Simulator, State, Trajectory};
+pub use simulate::{
+    Capture, Contact, ContactMode, ContactSample, EVENT_TIME_TOL, Event, EventKind, Grasp, JointLock, PayloadState, Sample, Simulator, State, Target,
+    Trajectory, Trigger,
+};
 pub use spatial::{Force, Motion, Se3, SpatialInertia};

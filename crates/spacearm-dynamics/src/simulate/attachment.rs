@@ -199,6 +199,34 @@ pub(super) struct FreePayload {
 }
 
 impl FreePayload {
+    /// A free body of inertia `body` (its own frame) whose frame is at `position`, orientation
+    /// `orientation` (world from body, `[x, y, z, w]`), with twist `twist` (world `[v; ω]` at the
+    /// frame origin); positions relative to `origin`.
+    pub(super) fn new(body: &Payload, position: &Vector3<f64>, orientation: [f64; 4], twist: &Vector6<f64>, origin: &Vector3<f64>) -> Self {
+        let body = Body::new(body);
+        let q = UnitQuaternion::new_normalize(Quaternion::new(orientation[3], orientation[0], orientation[1], orientation[2]));
+        let c = q * body.com;
+        let (v, w) = (twist.fixed_rows::<3>(0).into_owned(), twist.fixed_rows::<3>(3).into_owned());
+        let mut y = SVector::<f64, 13>::zeros();
+        y.fixed_rows_mut::<3>(0).copy_from(&(position - origin + c));
+        y.fixed_rows_mut::<3>(3).copy_from(&(v + w.cross(&c)));
+        y.fixed_rows_mut::<4>(6).copy_from(&q.coords);
+        y.fixed_rows_mut::<3>(10).copy_from(&(q.inverse() * w));
+        FreePayload { body, y }
+    }
+
+    /// The body's rotation (world from body) as a matrix.
+    pub(super) fn rotation_matrix(&self) -> Matrix3<f64> {
+        *self.rotation().to_rotation_matrix().matrix()
+    }
+
+    /// Kinetic energy `½ m |v_c|² + ½ ωᵀ I ω`, J.
+    pub(super) fn kinetic_energy(&self) -> f64 {
+        let y = &self.y;
+        let (vc, w) = (y.fixed_rows::<3>(3), y.fixed_rows::<3>(10));
+        0.5 * self.body.mass * vc.norm_squared() + 0.5 * w.dot(&(self.body.inertia * w))
+    }
+
     /// `Q` of `y`, normalized.
     fn rotation(&self) -> UnitQuaternion<f64> {
         let y = &self.y;

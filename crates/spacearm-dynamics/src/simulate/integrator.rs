@@ -8,6 +8,7 @@
 use nalgebra::{DVector, Matrix3, Quaternion, UnitQuaternion, Vector3};
 use spacearm_model::Model;
 
+use super::constrained::Constraints;
 use super::state::State;
 use crate::aba::aba;
 use crate::data::Data;
@@ -134,9 +135,11 @@ pub(super) fn check_finite_state(x: &DVector<f64>, t: f64) -> Result<(), Dynamic
 
 /// `ẋ` of the robot (module docs) at time `t`: `ṗ_b = R_b v`, `Q̇_b = ½ Q_b ⊗ (0, ω)`, `q̇`, and
 /// `ν̇ = ABA(q, ν, [0; τ])` with `τ` from `torque(t, stage, τ)`, where `stage` is `x` with its
-/// quaternion normalized. `tau` is the `[0₆; τ]` buffer.
+/// quaternion normalized. `tau` is the `[0₆; τ]` buffer. With active contacts or locks,
+/// `ν̇` comes from their KKT system instead (`constrained.rs`).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn derivative<F: FnMut(f64, &State, &mut [f64])>(
+    constraints: &mut Constraints,
     model: &Model,
     data: &mut Data,
     stage: &mut State,
@@ -158,7 +161,12 @@ pub(super) fn derivative<F: FnMut(f64, &State, &mut [f64])>(
     }
     data.set_base_pose_checked(Se3 { rot, trans: stage.base_position }, stage.base_orientation);
     let nu = x.rows(JOINTS + n, 6 + n);
-    let acc = aba(model, data, joints(x, n), nu.as_slice(), tau.as_slice()).map_err(|e| match e {
+    let acc = if constraints.any_active() {
+        constraints.accelerations(model, data, joints(x, n), nu.as_slice(), tau.as_slice())
+    } else {
+        aba(model, data, joints(x, n), nu.as_slice(), tau.as_slice())
+    };
+    let acc = acc.map_err(|e| match e {
         // Finite state and torques whose accelerations overflow: the run is diverging.
         DynamicsError::NonFiniteResult { index, value, .. } => DynamicsError::Diverged { time: t, what: "the accelerations ν̇", index, value },
         e => e,

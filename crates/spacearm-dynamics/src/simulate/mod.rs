@@ -35,13 +35,18 @@
 //! (`trajectory.rs`), the payload welded or free (`attachment.rs`), the RK4 step (`integrator.rs`).
 
 mod attachment;
+mod constrained;
+mod events;
+mod impacts;
 mod integrator;
+mod located;
+mod schedule;
 mod state;
 mod trajectory;
 
 use core::num::NonZeroUsize;
 
-use nalgebra::{DVector, Vector3};
+use nalgebra::{DVector, Vector3, Vector6};
 use spacearm_model::{FrameId, Model};
 
 use crate::aba::aba;
@@ -51,10 +56,12 @@ use crate::kinematics::{update_poses, update_velocities_bias};
 use crate::payload::Payload;
 use crate::spatial::Motion;
 
-use attachment::{Attachment, Welded};
+use attachment::{Attachment, FreePayload, Welded};
+use constrained::Constraints;
+pub use events::{Capture, Contact, ContactMode, EVENT_TIME_TOL, Event, EventKind, Grasp, JointLock, Target, Trigger};
 use integrator::{JOINTS, P, QUAT, Rk4, base_position, derivative, joints, pack, set_pose, unpack, velocity};
 pub use state::{PayloadState, State};
-pub use trajectory::{Sample, Trajectory};
+pub use trajectory::{ContactSample, Sample, Trajectory};
 
 /// A release within this fraction of `dt` of a grid time happens at that grid time (no
 /// sub-step shorter than it).
@@ -80,6 +87,37 @@ pub struct Simulator {
     stage: State,
     /// Generalized forces `[0₆; τ]`.
     tau: DVector<f64>,
+    /// Contacts and locks, and their solves (`constrained.rs`).
+    constraints: Constraints,
+    /// The locks asked for, with what has happened to each (`schedule.rs`).
+    locks: Vec<LockSchedule>,
+    /// The target until its capture (`schedule.rs`).
+    capture: Option<PendingCapture>,
+    /// The events so far.
+    log: Vec<Event>,
+    /// The state-event functions at the current state and at a trial state (`located.rs`).
+    g_now: Vec<f64>,
+    g_trial: Vec<f64>,
+    /// The state at the start of a located step, and a scratch `ẋ`.
+    x_save: DVector<f64>,
+    dx: DVector<f64>,
+    /// Whether the contact modes have been settled at the current state (`impacts.rs`).
+    settled: bool,
+}
+
+/// A [`JointLock`] and what has happened to it.
+#[derive(Debug, Clone, Copy)]
+struct LockSchedule {
+    spec: JointLock,
+    locked: bool,
+    unlocked: bool,
+}
+
+/// The target before its capture: the request and the free body.
+#[derive(Debug, Clone)]
+struct PendingCapture {
+    spec: Capture,
+    body: FreePayload,
 }
 
 impl Simulator {
@@ -107,9 +145,18 @@ impl Simulator {
             steps: 0,
             t: 0.0,
             rk: Rk4::new(x.len()),
+            x_save: x.clone(),
+            dx: x.clone(),
             x,
             stage: initial.clone(),
             tau: DVector::zeros(6 + n),
+            constraints: Constraints::new(model, &[]),
+            locks: Vec::new(),
+            capture: None,
+            log: Vec::with_capacity(EVENT_LOG_CAPACITY),
+            g_now: vec![1.0; 1],
+            g_trial: vec![1.0; 1],
+            settled: true,
         })
     }
 
@@ -154,6 +201,27 @@ impl Simulator {
     pub fn is_attached(&self) -> bool {
         self.attachment.is_attached()
     }
+    /// The events so far, in time order.
+    pub fn events(&self) -> &[Event] {
+        &self.log
+    }
+    /// Each contact's mode now, in the order given to [`with_contacts`](Simulator::with_contacts).
+    pub fn contact_modes(&self) -> impl Iterator<Item = ContactMode> + '_ {
+        self.constraints.contacts.iter().map(|c| c.mode)
+    }
+    /// Each contact's mode and force on the robot (world axes, N) at the last evaluation (the
+    /// end of the last step or event), in the order given.
+    pub fn contacts(&self) -> impl Iterator<Item = ContactSample> + '_ {
+        self.constraints.contacts.iter().map(|c| ContactSample { mode: c.mode, force: c.force })
+    }
+    /// The lock torques (N·m or N; zero for free joints) at the last evaluation.
+    pub fn lock_torques(&self) -> &[f64] {
+        &self.constraints.lock_torque
+    }
+    /// Whether joint `joint` is locked now.
+    pub fn is_locked(&self, joint: usize) -> bool {
+        self.constraints.locked.get(joint).copied().unwrap_or(false)
+    }
 
     /// The current robot state (allocates).
     pub fn state(&self) -> State {
@@ -167,15 +235,21 @@ impl Simulator {
         self.attachment.free().map(|p| p.state(&self.origin))
     }
 
+    /// The target before its capture, `None` after it or without one.
+    pub fn target_state(&self) -> Option<PayloadState> {
+        self.capture.as_ref().map(|c| c.body.state(&self.origin))
+    }
+
     /// Total linear momentum (N·s) and angular momentum about the world origin (N·m·s), world
-    /// axes, of robot and payload (attached or free) at the current state.
+    /// axes, of robot, payload (attached or free) and target (before its capture) at the
+    /// current state.
     pub fn momentum(&mut self) -> (Vector3<f64>, Vector3<f64>) {
         let n = self.robot.nq();
         let (_, data) = self.attachment.dynamics(&self.robot, &mut self.robot_data);
         // About the start position o first (exact), then moved to the world origin:
         // L_O = L_o + o × P.
         let (mut p, mut l) = robot_momentum(data, &self.x, n, &self.origin);
-        if let Some(free) = self.attachment.free() {
+        for free in self.attachment.free().into_iter().chain(self.capture.as_ref().map(|c| &c.body)) {
             let (pp, lp) = free.momentum();
             p += pp;
             l += lp;
@@ -184,8 +258,8 @@ impl Simulator {
     }
 
     /// `ν̇` of the current model at the current state for joint torques `tau` (length `nq`,
-    /// N·m or N) and no base wrench: the dynamics each RK4 stage evaluates. Returns the data's
-    /// buffer.
+    /// N·m or N) and no base wrench, under the active contacts and locks: the dynamics each RK4
+    /// stage evaluates. Returns the data's buffer.
     pub fn accelerations(&mut self, tau: &[f64]) -> Result<&DVector<f64>, DynamicsError> {
         let n = self.robot.nq();
         check_vector("tau", tau, n)?;
@@ -193,10 +267,18 @@ impl Simulator {
         self.tau.rows_mut(6, n).copy_from_slice(tau);
         let (model, data) = self.attachment.dynamics(&self.robot, &mut self.robot_data);
         set_pose(data, &self.x, &self.origin);
+        if self.constraints.any_active() {
+            return self.constraints.accelerations(model, data, joints(&self.x, n), velocity(&self.x, n), self.tau.as_slice());
+        }
         aba(model, data, joints(&self.x, n), velocity(&self.x, n), self.tau.as_slice())
     }
 
-    /// Advances one step of `dt` (two RK4 sub-steps if the release falls inside it).
+    /// Advances one step of `dt`.
+    ///
+    /// The step is split at every timed event inside it (a release, a lock or unlock, a timed
+    /// grasp) and at every state event (touch-down, lift-off, slip, stick, the hand reaching
+    /// the target), each located to [`EVENT_TIME_TOL`]; the events are applied there and logged
+    /// ([`events`](Simulator::events)).
     ///
     /// `torque(t, state, tau)` fills the `nq` joint torques (N·m or N; `tau` is zeroed before
     /// each call) at time `t` for the robot `state`; it is called at every RK4 stage, with the
@@ -204,48 +286,71 @@ impl Simulator {
     /// ([`DynamicsError::NonFinite`], `index` = the joint; the failing stage lies in the step
     /// starting at [`time`](Simulator::time)), [`DynamicsError::Diverged`] (kind `NonFinite`)
     /// when the state or its accelerations stop being finite, or what [`aba`](fn@crate::aba)
-    /// reports. On error
-    /// the state is that of the last completed (sub-)step.
+    /// reports. On error the state is that of the last completed (sub-)step.
     pub fn step<F: FnMut(f64, &State, &mut [f64])>(&mut self, torque: &mut F) -> Result<(), DynamicsError> {
-        let t1 = (self.steps + 1) as f64 * self.dt;
-        let snap = RELEASE_SNAP * self.dt;
-        let release = self.attachment.pending_release();
-        match release {
-            Some(tr) if tr > self.t + snap && tr < t1 - snap => {
-                self.advance(tr - self.t, torque)?;
-                self.t = tr;
-                self.release();
-                self.advance(t1 - tr, torque)?;
-            }
-            _ => self.advance(t1 - self.t, torque)?,
-        }
-        self.t = t1;
-        self.steps += 1;
-        if release.is_some_and(|tr| tr <= t1 + snap) {
-            self.release();
-        }
+        while !self.step_until_event(torque)? {}
         Ok(())
     }
 
+    /// [`step`](Simulator::step), but stops right after the first event inside the step (the
+    /// state then is the one just after it, at its time); returns whether the step is complete.
+    /// Call it again to continue the same step: a loop of these calls until `true` is one
+    /// [`step`](Simulator::step). The way to read the state at an event (a lift-off, a grasp).
+    pub fn step_until_event<F: FnMut(f64, &State, &mut [f64])>(&mut self, torque: &mut F) -> Result<bool, DynamicsError> {
+        let t1 = (self.steps + 1) as f64 * self.dt;
+        let snap = RELEASE_SNAP * self.dt;
+        let events = self.log.len();
+        loop {
+            self.fire_timed(self.t + snap)?;
+            if !self.settled {
+                self.settle(torque)?;
+            }
+            if self.log.len() > events {
+                return Ok(false);
+            }
+            if self.t >= t1 - snap {
+                break;
+            }
+            let end = self.next_timed().filter(|&te| te < t1 - snap).unwrap_or(t1);
+            self.advance_located(end, torque)?;
+        }
+        self.t = t1;
+        self.steps += 1;
+        self.fire_timed(t1 + snap)?;
+        if !self.settled {
+            self.settle(torque)?;
+        }
+        Ok(true)
+    }
+
     /// Runs `steps` steps and records the start, every `record_every`-th step and the last one
-    /// ([`Simulator::recorded_samples`] of them, reserved up front). For a duration `T`,
-    /// `steps = (T / dt).round()`. See [`step`](Simulator::step) for `torque` and the errors;
-    /// a record too large to allocate is refused before any step with
+    /// ([`Simulator::recorded_samples`] of them, reserved up front), and the events of the run.
+    /// For a duration `T`, `steps = (T / dt).round()`. See [`step`](Simulator::step) for
+    /// `torque` and the errors; a record too large to allocate is refused before any step with
     /// [`DynamicsError::OutOfMemory`] (kind `OutOfMemory`) naming its size.
     pub fn run<F: FnMut(f64, &State, &mut [f64])>(&mut self, steps: usize, record_every: NonZeroUsize, mut torque: F) -> Result<Trajectory, DynamicsError> {
         let every = record_every.get();
         let samples = Self::recorded_samples(steps, record_every);
-        let mut traj = Trajectory::try_with_capacity(self.robot.nq(), samples).map_err(|bytes| DynamicsError::OutOfMemory {
+        let (nq, nc) = (self.robot.nq(), self.constraints.contacts.len());
+        let mut traj = Trajectory::try_with_capacity(nq, nc, samples).map_err(|bytes| DynamicsError::OutOfMemory {
             what: format!("the trajectory of {samples} samples (steps = {steps}, record_every = {every})"),
             bytes,
         })?;
+        let first_event = self.log.len();
+        if !self.settled {
+            self.settle(&mut torque)?;
+        }
         self.record(&mut traj);
         for k in 1..=steps {
-            self.step(&mut torque)?;
+            if let Err(e) = self.step(&mut torque) {
+                traj.events.extend_from_slice(&self.log[first_event..]);
+                return Err(e);
+            }
             if k % every == 0 || k == steps {
                 self.record(&mut traj);
             }
         }
+        traj.events.extend_from_slice(&self.log[first_event..]);
         Ok(traj)
     }
 
@@ -256,7 +361,8 @@ impl Simulator {
         1 + steps / every + usize::from(!steps.is_multiple_of(every))
     }
 
-    /// Appends the current state to `traj`.
+    /// Appends the current state to `traj`, with the contact forces and lock torques of the
+    /// last evaluation at it.
     fn record(&mut self, traj: &mut Trajectory) {
         let n = self.robot.nq();
         let (linear_momentum, angular_momentum) = self.momentum();
@@ -270,19 +376,25 @@ impl Simulator {
             angular_momentum,
             attached: self.attachment.is_attached(),
             payload: self.payload_state(),
+            target: self.target_state(),
         };
-        traj.push(sample, joints(x, n), &velocity(x, n)[6..]);
+        let contacts = self.constraints.contacts.iter().map(|c| ContactSample { mode: c.mode, force: c.force });
+        traj.push(sample, joints(x, n), &velocity(x, n)[6..], contacts, &self.constraints.lock_torque);
     }
 
-    /// One RK4 step of length `h` from `self.t` of the robot (welded or alone) and of the free
-    /// payload; commits only on success.
+    /// One RK4 step of length `h` from `self.t` of the robot (welded or alone), of the free
+    /// payload and of the target; commits only on success.
     fn advance<F: FnMut(f64, &State, &mut [f64])>(&mut self, h: f64, torque: &mut F) -> Result<(), DynamicsError> {
         let n = self.robot.nq();
         let (model, data) = self.attachment.dynamics(&self.robot, &mut self.robot_data);
-        let (stage, tau, origin) = (&mut self.stage, &mut self.tau, &self.origin);
-        self.rk.step(&mut self.x, self.t, h, |t, x, dx| derivative(model, data, stage, tau, torque, t, x, dx, n, origin))?;
+        let (stage, tau, origin, cons) = (&mut self.stage, &mut self.tau, &self.origin, &mut self.constraints);
+        self.rk.step(&mut self.x, self.t, h, |t, x, dx| derivative(cons, model, data, stage, tau, torque, t, x, dx, n, origin))?;
+        let g = self.robot.gravity();
         if let Some(free) = self.attachment.free_mut() {
-            free.advance(self.robot.gravity(), h);
+            free.advance(g, h);
+        }
+        if let Some(c) = self.capture.as_mut() {
+            c.body.advance(g, h);
         }
         Ok(())
     }
@@ -290,9 +402,20 @@ impl Simulator {
     /// Switches to the robot alone and launches the payload with the hand's motion (no-op
     /// unless attached).
     fn release(&mut self) {
-        self.attachment.release(&mut self.robot_data, &self.x, self.robot.nq(), &self.origin);
+        if self.attachment.is_attached() {
+            self.attachment.release(&mut self.robot_data, &self.x, self.robot.nq(), &self.origin);
+            // Contacts go back to the robot's own frames.
+            for c in &mut self.constraints.contacts {
+                c.frame = c.spec.frame;
+            }
+            self.log.push(Event { time: self.t, kind: EventKind::Release, impulse: Vector6::zeros(), energy_change: 0.0 });
+            self.settled = false;
+        }
     }
 }
+
+/// Room reserved in the event log (more events still go in, allocating).
+const EVENT_LOG_CAPACITY: usize = 64;
 
 /// `[P; L_o]` of the model of `data` at `x`: `Σᵢ ⁰Xᵢ* Iᵢ vᵢ` over the base and every body, about
 /// the point `origin` (where `x`'s base position is measured from), world axes.

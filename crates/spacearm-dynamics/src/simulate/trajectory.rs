@@ -2,6 +2,7 @@
 
 use nalgebra::{DVector, Vector3, Vector6};
 
+use super::events::{ContactMode, Event};
 use super::state::{PayloadState, State};
 
 /// One recorded time of a [`Trajectory`].
@@ -23,6 +24,17 @@ pub struct Sample {
     pub attached: bool,
     /// The free payload after its release (`None` before, or with no payload).
     pub payload: Option<PayloadState>,
+    /// The free target before its capture (`None` after it, or with no target).
+    pub target: Option<PayloadState>,
+}
+
+/// One contact at one recorded time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactSample {
+    /// Off, sticking or sliding.
+    pub mode: ContactMode,
+    /// The contact force on the robot, world axes, N (zero when off).
+    pub force: Vector3<f64>,
 }
 
 /// Samples of a simulation, with the joint positions and velocities of each.
@@ -33,14 +45,22 @@ pub struct Trajectory {
     /// Joint positions and velocities of sample `i` at `i nq .. (i + 1) nq`.
     q: Vec<f64>,
     qd: Vec<f64>,
+    /// Contacts of sample `i` at `i nc .. (i + 1) nc`.
+    nc: usize,
+    contacts: Vec<ContactSample>,
+    /// Lock torques of sample `i` (zero for free joints) at `i nq .. (i + 1) nq`.
+    lock_torques: Vec<f64>,
+    /// The events of the run, in time order.
+    pub(super) events: Vec<Event>,
 }
 
 impl Trajectory {
-    /// An empty record for `nq` joints with room for `n` samples (the only allocation of a run),
-    /// or the bytes it needs when they cannot be allocated (never an abort).
-    pub(super) fn try_with_capacity(nq: usize, n: usize) -> Result<Self, u128> {
-        let bytes = Self::bytes(nq, n);
-        let mut t = Trajectory { nq, ..Default::default() };
+    /// An empty record for `nq` joints and `nc` contacts with room for `n` samples (the only
+    /// allocation of a run but its events), or the bytes it needs when they cannot be
+    /// allocated (never an abort).
+    pub(super) fn try_with_capacity(nq: usize, nc: usize, n: usize) -> Result<Self, u128> {
+        let bytes = Self::bytes(nq, nc, n);
+        let mut t = Trajectory { nq, nc, ..Default::default() };
         let joints = n.checked_mul(nq).ok_or(bytes)?;
         // One probe of the whole size first: with overcommit, parts that each fit could
         // together exceed the memory and fail later, page by page, in the kernel.
@@ -51,20 +71,41 @@ impl Trajectory {
         t.samples.try_reserve_exact(n).map_err(|_| bytes)?;
         t.q.try_reserve_exact(joints).map_err(|_| bytes)?;
         t.qd.try_reserve_exact(joints).map_err(|_| bytes)?;
+        t.contacts.try_reserve_exact(n.checked_mul(nc).ok_or(bytes)?).map_err(|_| bytes)?;
+        t.lock_torques.try_reserve_exact(joints).map_err(|_| bytes)?;
         Ok(t)
     }
 
-    /// Bytes of a record of `n` samples for `nq` joints.
-    pub(super) fn bytes(nq: usize, n: usize) -> u128 {
-        n as u128 * (std::mem::size_of::<Sample>() as u128 + 16 * nq as u128)
+    /// Bytes of a record of `n` samples for `nq` joints and `nc` contacts.
+    pub(super) fn bytes(nq: usize, nc: usize, n: usize) -> u128 {
+        let contacts = nc as u128 * std::mem::size_of::<ContactSample>() as u128;
+        n as u128 * (std::mem::size_of::<Sample>() as u128 + 24 * nq as u128 + contacts)
     }
 
-    /// Appends a sample with its joint positions `q` and velocities `qd` (length `nq` each).
-    pub(super) fn push(&mut self, sample: Sample, q: &[f64], qd: &[f64]) {
+    /// Appends a sample with its joint positions `q` and velocities `qd` (length `nq` each),
+    /// its `nc` contacts and its lock torques (length `nq`).
+    pub(super) fn push(&mut self, sample: Sample, q: &[f64], qd: &[f64], contacts: impl Iterator<Item = ContactSample>, lock_torques: &[f64]) {
         debug_assert!(q.len() == self.nq && qd.len() == self.nq);
         self.samples.push(sample);
         self.q.extend_from_slice(q);
         self.qd.extend_from_slice(qd);
+        let before = self.contacts.len();
+        self.contacts.extend(contacts);
+        debug_assert_eq!(self.contacts.len() - before, self.nc);
+        self.lock_torques.extend_from_slice(lock_torques);
+    }
+
+    /// The contacts of sample `i`, in the order given to the simulator. Panics if `i >= len()`.
+    pub fn contacts(&self, i: usize) -> &[ContactSample] {
+        &self.contacts[i * self.nc..(i + 1) * self.nc]
+    }
+    /// The lock torques of sample `i` (N·m or N; zero for free joints). Panics if `i >= len()`.
+    pub fn lock_torques(&self, i: usize) -> &[f64] {
+        &self.lock_torques[i * self.nq..(i + 1) * self.nq]
+    }
+    /// The events of the run, in time order.
+    pub fn events(&self) -> &[Event] {
+        &self.events
     }
 
     /// Number of samples.
