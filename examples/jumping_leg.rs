@@ -5,12 +5,14 @@
 //! cargo run --release --example jumping_leg -- --help    # every option with its default
 //! ```
 //!
-//! Prints Figs. 3–7 as tables (or, with `--json`, one JSON object on stdout) and writes
-//! `fig3.svg` … `fig7.svg` under `--out DIR` (default `target/figures/jumping_leg/`). The study
-//! itself is [`spacearm::studies::jumping_leg::run`]; this program only prints and plots it.
+//! Prints Figs. 3–9 as tables (or, with `--json`, one JSON object on stdout) and writes
+//! `fig3.svg` … `fig9.svg` under `--out DIR` (default `target/figures/jumping_leg/`). The study
+//! itself is [`spacearm::studies::jumping_leg::run`] (Figs. 3–7) and [`spacearm::studies::jump`] (Figs. 8–9, the simulated jump); this program only prints and plots it.
 
 #[path = "common/cli.rs"]
 mod cli;
+#[path = "common/jump.rs"]
+mod jump;
 #[path = "common/svg.rs"]
 mod svg;
 
@@ -28,7 +30,7 @@ use svg::{LegendPos, Note, Panel, Shape};
 
 /// The jumping leg (Kurazume & Hasegawa §3.1, docs/theory.md §3).
 ///
-/// Prints Figs. 3–7 as tables, or with --json one JSON object, and writes fig3.svg … fig7.svg
+/// Prints Figs. 3–9 as tables, or with --json one JSON object, and writes fig3.svg … fig9.svg
 /// under --out.
 #[derive(Debug, Parser)]
 #[command(name = cli::PROG)]
@@ -40,6 +42,15 @@ struct Args {
     /// Run on this URDF (fixed base; needs 2 joints and a frame `hip`) [default: the built-in leg, spacearm::models::jumping_leg()]
     #[arg(long, value_name = "PATH")]
     urdf: Option<PathBuf>,
+    /// The jump (Figs. 8–9): friction coefficient at the foot
+    #[arg(long, default_value_t = 1.0)]
+    mu: f64,
+    /// The jump: knee torque while pushing, N·m (extending the knee)
+    #[arg(long, default_value_t = 300.0)]
+    knee_torque: f64,
+    /// The jump: how long the knee pushes before it locks, s
+    #[arg(long, default_value_t = 0.1)]
+    push_time: f64,
 }
 
 fn main() -> ExitCode {
@@ -66,16 +77,30 @@ fn main() -> ExitCode {
         Ok(k) => k,
         Err(e) => return fail(e, 2),
     };
+    let opts = spacearm::studies::jump::JumpOptions { mu: args.mu, knee_torque: args.knee_torque, push_time: args.push_time, ..Default::default() };
+    if !(opts.mu.is_finite() && opts.mu >= 0.0 && opts.knee_torque.is_finite() && opts.push_time.is_finite() && opts.push_time >= 0.0) {
+        return fail(
+            format!("--mu {} must be finite and ≥ 0, --knee-torque {} finite, --push-time {} finite and ≥ 0", opts.mu, opts.knee_torque, opts.push_time),
+            2,
+        );
+    }
+    let jumps = match jump::Jumps::run(opts) {
+        Ok(j) => j,
+        Err(e) => return fail(e, 2),
+    };
     let out = &args.figures.out;
-    let figures = match write_figures(out, &study, &knees) {
+    let figures = match write_figures(out, &study, &knees, &jumps) {
         Ok(f) => f,
         Err(e) => return fail(format!("writing the figures under {} failed: {e}", out.display()), 1),
     };
     if args.output.json {
-        let v = match to_json(&study, &setup, &knees, &figures, args.urdf.as_deref()) {
+        let mut v = match to_json(&study, &setup, &knees, &figures, args.urdf.as_deref()) {
             Ok(v) => v,
             Err(e) => return fail(e, 1),
         };
+        if let (Value::Object(m), Value::Object(j)) = (&mut v, jumps.to_json(study.fig4.peak_phi1)) {
+            m.extend(j);
+        }
         for f in &figures {
             eprintln!("wrote {}", f.display());
         }
@@ -83,6 +108,7 @@ fn main() -> ExitCode {
     } else {
         let mut o = String::new();
         report(&mut o, &study, &setup, &knees, args.urdf.as_deref());
+        jumps.report(&mut o, study.fig4.peak_phi1);
         w!(o);
         for f in &figures {
             w!(o, "wrote {}", f.display());
@@ -392,7 +418,7 @@ fn to_json(s: &JumpingLeg, setup: &Setup, knees: &[[f64; 2]], figures: &[PathBuf
 // ---------------------------------------------------------------------------------------------
 // Figures.
 
-fn write_figures(out: &Path, s: &JumpingLeg, knees: &[[f64; 2]]) -> Result<Vec<PathBuf>, svg::Error> {
+fn write_figures(out: &Path, s: &JumpingLeg, knees: &[[f64; 2]], jumps: &jump::Jumps) -> Result<Vec<PathBuf>, svg::Error> {
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let mut written = Vec::new();
     let mut put = |name: &str, size: (u32, u32), caption: &str, panels: &[Panel]| -> Result<(), svg::Error> {
@@ -409,6 +435,10 @@ fn write_figures(out: &Path, s: &JumpingLeg, knees: &[[f64; 2]]) -> Result<Vec<P
     put("fig6.svg", (1400, 560), &c6, &p6)?;
     let (c7, p7) = fig67(s, knees, false);
     put("fig7.svg", (1400, 560), &c7, &p7)?;
+    let (c8, p8) = jumps.fig8();
+    put("fig8.svg", (1500, 520), &c8, &p8)?;
+    let f9 = jumps.fig9(&s.fig4.phi1, &s.fig4.ime_z, s.fig4.peak_phi1);
+    put("fig9.svg", (900, 560), "Fig. 9 — jump height against φ₁ (hip above the foot at the start), over the IME of Fig. 4", &[f9])?;
     Ok(written)
 }
 

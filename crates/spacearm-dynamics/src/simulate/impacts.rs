@@ -23,8 +23,16 @@ use crate::kinematics::frame_placement;
 /// A sticking contact slips when `|f_t| > μ f_n (1 + CONE_TOL)`, so rounding at the cone's edge
 /// does not flip it.
 const CONE_TOL: f64 = 1e-9;
-/// After an impact, a sliding contact slower than this (m/s) sticks.
+/// After an impact, a sliding contact slower than this (m/s) sticks; an active contact moving
+/// along or off its plane faster than this changes mode, an off one faster into it impacts.
 const STICK_SPEED: f64 = 1e-9;
+
+/// The normal speed (m/s) below which a contact point at `v` counts as not moving off or into
+/// its plane: [`STICK_SPEED`] plus 1e-6 of its speed. The constraints hold accelerations, so
+/// RK4 lets the normal velocity of a fast-sliding point drift (~1e-9 of its speed at 1e-4 s).
+fn speed_tol(v: &nalgebra::Vector3<f64>) -> f64 {
+    STICK_SPEED + 1e-6 * v.norm()
+}
 
 /// How an active contact's point moves against what its mode allows.
 enum Motion {
@@ -95,10 +103,10 @@ impl Simulator {
             let c = &self.constraints.contacts[i];
             let vn = c.spec.normal.dot(&v);
             let vt = c.tangential(&v);
-            if vn > STICK_SPEED {
+            if vn > speed_tol(&v) {
                 return Ok(Some((i, Motion::Leaving)));
             }
-            if vn < -STICK_SPEED {
+            if vn < -speed_tol(&v) {
                 return Ok(Some((i, Motion::Into)));
             }
             if mode == ContactMode::Stick && vt.norm() > STICK_SPEED {
@@ -119,7 +127,8 @@ impl Simulator {
             set_pose(data, &self.x, &self.origin);
             let (p, v) = self.constraints.point(model, data, joints(&self.x, n), super::integrator::velocity(&self.x, n), i)?;
             let c = &self.constraints.contacts[i].spec;
-            if c.normal.dot(&p) - c.offset <= super::schedule::TOUCH_TOL && c.normal.dot(&v) < 0.0 {
+            // Faster than the drift a sliding contact's normal speed picks up (a lift-off's).
+            if c.normal.dot(&p) - c.offset <= super::schedule::TOUCH_TOL && c.normal.dot(&v) < -speed_tol(&v) {
                 return Ok(Some(i));
             }
         }
