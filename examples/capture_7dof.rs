@@ -17,10 +17,11 @@ use std::process::ExitCode;
 use clap::Parser;
 use cli::w;
 use nalgebra::DVector;
-use serde_json::json;
+use nalgebra::{UnitQuaternion, Vector3, Vector6};
+use serde_json::{Value, json};
 use spacearm::capability::free_flying::ime_at;
 use spacearm::capability::{ImeVariant, Task, TorqueLimits};
-use spacearm::dynamics::{ModelData, effective_payload_of, frame_placement, free_flying};
+use spacearm::dynamics::{Grasp, ModelData, Payload, Simulator, State, Target, effective_payload_of, frame_placement, free_flying};
 use spacearm::model::{Base, Model};
 use spacearm::optimize::{Capture, CaptureObjective, Deceleration, HandPose, HandTask, MultiStart, Options, PostureResult, TorqueCost, solve, torque_problem};
 use spacearm::studies::release::{SAT7_POSTURE_A, SAT7_POSTURE_B, payload_in_hand};
@@ -31,6 +32,52 @@ const STOP_TIME: f64 = 0.5;
 const TARGET_MASS: f64 = 100.0;
 /// The target moves along −x (toward the satellite), so the hand brakes it along +x.
 const APPROACH: [f64; 3] = [-1.0, 0.0, 0.0];
+
+/// What the capture impact does at one posture (docs/theory.md §6.1): the target, at rest
+/// relative to nothing but drifting at `APPROACH_SPEED` along `APPROACH`, is grasped by the
+/// hand of the robot at rest at `q` (joints free), then the whole drifts for `STOP_TIME`
+/// with zero joint torques.
+struct Impact {
+    /// Wrench of the target on the hand at the grasp, world axes, at the hand point (N·s, N·m·s).
+    impulse: Vector6<f64>,
+    /// Base twist `[v; ω]` right after the grasp (base frame, the model's convention).
+    base_twist_after: Vector6<f64>,
+    joint_rates_after: Vec<f64>,
+    energy_lost: f64,
+    /// The base's rotation angle over the drift after the grasp, rad.
+    base_attitude_change: f64,
+}
+
+fn impact(model: &Model, q: &[f64], target: &Payload) -> Result<Impact, Box<dyn std::error::Error>> {
+    let hand = model.frame_id("hand")?;
+    let mut s = State::new(model);
+    s.q = DVector::from_column_slice(q);
+    let mut data = model.data();
+    s.set_base_pose_of(&mut data)?;
+    // The target's frame is the hand frame at the grasp, so its own description is the hand-frame payload.
+    let pose = frame_placement(model, &mut data, q, hand)?;
+    let r = UnitQuaternion::from_matrix(&pose.rot);
+    let v = Vector3::from(APPROACH) * APPROACH_SPEED;
+    let t = Target { body: *target, position: pose.trans, orientation: [r.i, r.j, r.k, r.w], twist: Vector6::new(v.x, v.y, v.z, 0.0, 0.0, 0.0) };
+    let mut sim = Simulator::new(model, 1e-3, &s)?.with_capture(spacearm::dynamics::Capture::new(hand, t, Grasp::At(0.0)))?;
+    let mut free = |_: f64, _: &State, _: &mut [f64]| {};
+    sim.step_until_event(&mut free)?; // stops right after the grasp
+    let e = *sim.events().first().ok_or("the grasp did not happen")?;
+    let after = sim.state();
+    let steps = (STOP_TIME / sim.dt()).round() as usize;
+    let traj = sim.run(steps, std::num::NonZeroUsize::MIN.saturating_add(steps - 1), free)?;
+    let end = traj.samples().last().ok_or("no samples")?.base_orientation;
+    let q0 =
+        UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(s.base_orientation[3], s.base_orientation[0], s.base_orientation[1], s.base_orientation[2]));
+    let q1 = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(end[3], end[0], end[1], end[2]));
+    Ok(Impact {
+        impulse: e.impulse,
+        base_twist_after: after.base_twist,
+        joint_rates_after: after.qd.iter().copied().collect(),
+        energy_lost: -e.energy_change,
+        base_attitude_change: q0.angle_to(&q1),
+    })
+}
 
 struct Scores {
     sum_abs_tau: f64,
@@ -131,7 +178,36 @@ fn run(json_out: bool, starts: usize) -> Result<String, Box<dyn std::error::Erro
     {
         rows.push((name, q.clone(), scores(&model, &task, &q)?));
     }
+    let mut impacts = Vec::new();
+    for (_, q, _) in &rows {
+        impacts.push(impact(&model, q, &target)?);
+    }
+    let smallest =
+        (0..rows.len()).min_by(|&a, &b| impacts[a].impulse.fixed_rows::<3>(0).norm().total_cmp(&impacts[b].impulse.fixed_rows::<3>(0).norm())).unwrap_or(0);
     if json_out {
+        let key = |n: &str| match n {
+            "posture A" => "A".to_string(),
+            "posture B" => "B".to_string(),
+            "torque Σ|τ|" => "optimized_torque".to_string(),
+            "effective mass" => "optimized_effective_mass".to_string(),
+            "IME length" => "optimized_ime_length".to_string(),
+            other => other.to_string(),
+        };
+        let v = Vector3::from(APPROACH) * APPROACH_SPEED;
+        let mut cap = serde_json::Map::new();
+        cap.insert(
+            "target".into(),
+            json!({"mass": target.mass(), "com": target.com().as_slice(), "inertia": target.inertia().row_iter().map(|r| [r[0], r[1], r[2]]).collect::<Vec<_>>(), "twist": [v.x, v.y, v.z, 0.0, 0.0, 0.0], "frame": "the hand frame at the grasp (com and inertia in it); twist world [v; ω] at the grasp point"}),
+        );
+        cap.insert("drift".into(), json!(format!("free (zero joint torques) for {STOP_TIME} s after the grasp")));
+        for ((n, q, _), im) in rows.iter().zip(&impacts) {
+            cap.insert(
+                key(n),
+                json!({"q": q, "impulse": im.impulse.as_slice(), "base_twist_after": im.base_twist_after.as_slice(), "joint_rates_after": im.joint_rates_after, "energy_lost": im.energy_lost, "base_attitude_change_rad": im.base_attitude_change}),
+            );
+        }
+        cap.insert("smallest_impulse".into(), json!(key(rows[smallest].0)));
+        let capture_json = Value::Object(cap);
         let v: Vec<_> = rows
             .iter()
             .map(|(n, q, s)| json!({"posture": n, "q": q, "sum_abs_tau": s.sum_abs_tau, "effective_mass": s.effective_mass, "ime_along_brake": s.ime_along_brake, "max_torque_ratio": s.max_torque_ratio}))
@@ -140,7 +216,7 @@ fn run(json_out: bool, starts: usize) -> Result<String, Box<dyn std::error::Erro
         return Ok(format!(
             "{}\n",
             serde_json::to_string_pretty(
-                &json!({"target_mass": TARGET_MASS, "approach": APPROACH, "approach_speed": APPROACH_SPEED, "stop_time": STOP_TIME, "deceleration": decel, "grasp": capture.grasp, "rows": v, "optimized": opt})
+                &json!({"target_mass": TARGET_MASS, "approach": APPROACH, "approach_speed": APPROACH_SPEED, "stop_time": STOP_TIME, "deceleration": decel, "grasp": capture.grasp, "rows": v, "optimized": opt, "capture": capture_json})
             )?
         ));
     }
@@ -171,5 +247,30 @@ fn run(json_out: bool, starts: usize) -> Result<String, Box<dyn std::error::Erro
             r.cost
         );
     }
+    w!(o);
+    w!(
+        o,
+        "The capture impact (docs/theory.md §6.1): the robot at rest, the target grasped by the hand (joints free), then {STOP_TIME} s of free drift (zero joint torques)"
+    );
+    w!(
+        o,
+        "  posture                  |P| [N·s]   |M_P| [N·m·s]   energy lost [J]   |v_base| after [m/s]   |ω_base| after [rad/s]   max|q̇| after [rad/s]   base turn in {STOP_TIME} s [deg]"
+    );
+    for ((name, _, _), im) in rows.iter().zip(&impacts) {
+        let b = &im.base_twist_after;
+        w!(
+            o,
+            "  {:22} {:11.4} {:15.4} {:17.3e} {:22.3e} {:24.3e} {:22.3e} {:25.4}",
+            name,
+            im.impulse.fixed_rows::<3>(0).norm(),
+            im.impulse.fixed_rows::<3>(3).norm(),
+            im.energy_lost,
+            b.fixed_rows::<3>(0).norm(),
+            b.fixed_rows::<3>(3).norm(),
+            im.joint_rates_after.iter().fold(0.0f64, |m, x| m.max(x.abs())),
+            im.base_attitude_change.to_degrees()
+        );
+    }
+    w!(o, "  smallest impulse: {}", rows[smallest].0);
     Ok(o)
 }
