@@ -8,7 +8,7 @@ non-float or non-finite entries raise ``ValueError`` naming the argument.
 """
 
 from os import PathLike
-from typing import Callable, Literal, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Literal, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -244,6 +244,18 @@ class Trajectory:
     """(n, 6) world-aligned at the payload frame origin"""
     payload_com: F64
     """(n, 3) its CoM in the world, m"""
+    contact_modes: Any
+    """(n, nc) int8 contact modes: 0 off, 1 sticking, 2 sliding (contacts in the order given)"""
+    contact_forces: F64
+    """(n, nc, 3) contact forces on the robot, world axes, N"""
+    lock_torques: F64
+    """(n, nq) constraint torques of locked joints (0 when free), N·m or N"""
+    events: list
+    """The events in time order: dicts ``{"time": s, "kind": "capture" | "release" | "touchdown"
+    | "liftoff" | "slip" | "stick" | "lock" | "unlock", "index": contact or joint (None for capture
+    and release), "impulse": (6,), "energy_change": J}``. ``impulse``: for a capture the wrench
+    ``[f; n]`` of the target on the hand (world axes, at the hand point, N·s and N·m·s); for a
+    touch-down ``[f; 0]`` on the robot; for a lock ``[p, 0, …]`` (N·m·s); zero otherwise."""
     release_time: Optional[float]
     def __len__(self) -> int: ...
 
@@ -399,11 +411,26 @@ class Robot:
         frame: Optional[str] = None,
         release_time: Optional[float] = None,
         record_every: int = 1,
+        contacts: Optional[Sequence[Mapping[str, Any]]] = None,
+        locks: Optional[Sequence[Mapping[str, Any]]] = None,
+        capture: Optional[Mapping[str, Any]] = None,
     ) -> Trajectory:
         """Free-floating RK4 simulation (floating base) for ``duration`` s at steps ``dt``;
         ``torque`` is None, (nq,), (steps, nq) or ``torque(t, q, qd)``; a ``payload`` held at
         ``frame`` (a hand-frame ``Payload``, welded to that frame as it moves, or a mass in kg)
-        is released at ``release_time`` s."""
+        is released at ``release_time`` s.
+
+        Events (docs/theory.md §6), each located to 1e-9 s and listed in ``Trajectory.events``:
+
+        - ``contacts``: ``[{"frame": str, "normal": (3,) = (0, 0, 1), "offset": m = 0, "mu": 1.0}]``,
+          point contacts of the frame origins with the planes ``normalᵀx = offset`` (world):
+          sticking, sliding, lift-off, touch-down as a plastic impact;
+        - ``locks``: ``[{"joint": name | index, "at": s}]`` or ``{"joint": ..., "on": "liftoff",
+          "contact": k}`` or ``{"joint": ..., "on": "capture"}``, optionally ``"unlock_at": s``;
+        - ``capture``: ``{"frame": hand, "target": Payload (in the target's own frame),
+          "position": (3,), "orientation": (4,) xyzw, "twist": (6,) world [v; w] at the target
+          frame origin, "at": s | "reach_distance": m, "braked": False, "release_time": None}``:
+          a plastic grasp, then the target is the welded payload (not with ``payload``)."""
     def to_urdf(self) -> str:
         """The model as URDF (no geometry)."""
 

@@ -20,7 +20,7 @@ from typing import Any, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
-__all__ = ["ellipsoid", "ellipsoids", "curves", "ellipse_points", "ellipsoid_surface"]
+__all__ = ["ellipsoid", "ellipsoids", "curves", "trajectory", "ellipse_points", "ellipsoid_surface"]
 
 
 def _resolve_dims(e: Any, dims: Optional[Sequence[Union[int, str]]], want: int) -> list:
@@ -183,3 +183,62 @@ def curves(
         ax.legend()
     ax.grid(True, alpha=0.3)
     return lines
+
+
+_EVENT_COLORS = {
+    "capture": "tab:red",
+    "release": "tab:green",
+    "touchdown": "tab:brown",
+    "liftoff": "tab:purple",
+    "slip": "tab:orange",
+    "stick": "tab:olive",
+    "lock": "tab:gray",
+    "unlock": "tab:cyan",
+}
+
+
+def trajectory(traj: Any, axes: Optional[Sequence[Any]] = None, events: bool = True) -> list:
+    """A ``Robot.simulate`` trajectory against time: the base position (m), the joint angles
+    (rad), and, when it has contacts, their normal forces (N) — one panel each, with a dashed
+    vertical line at every event (coloured by kind, labelled once). ``axes``: the matplotlib
+    axes to draw into (as many as panels; default a new figure). Returns the axes."""
+    import matplotlib.pyplot as plt
+
+    t = np.asarray(traj.time)
+    forces = np.asarray(traj.contact_forces)
+    nc = forces.shape[1] if forces.ndim == 3 else 0
+    panels = 3 if nc else 2
+    if axes is None:
+        fig, axes = plt.subplots(panels, 1, sharex=True, figsize=(8, 2.6 * panels))
+    axes = list(np.atleast_1d(axes))
+    if len(axes) < panels:
+        raise ValueError(f"axes: {panels} panels to draw, got {len(axes)} axes")
+    p = np.asarray(traj.base_position)
+    for k, name in enumerate("xyz"):
+        axes[0].plot(t, p[:, k], label=f"base {name}")
+    axes[0].set_ylabel("base position [m]")
+    q = np.asarray(traj.q)
+    for j in range(q.shape[1]):
+        axes[1].plot(t, q[:, j], label=f"q{j}")
+    axes[1].set_ylabel("joint angles [rad]")
+    if nc:
+        modes = np.asarray(traj.contact_modes)
+        for c in range(nc):
+            # The normal force: the component against gravity's plane is not known here, so
+            # the force's norm projected on its own direction at contact; off samples are 0.
+            fn = np.where(modes[:, c] > 0, np.linalg.norm(forces[:, c, :], axis=1), 0.0)
+            axes[2].plot(t, fn, label=f"|f| contact {c}")
+        axes[2].set_ylabel("contact force [N]")
+    if events:
+        seen = set()
+        for e in traj.events:
+            kind = e["kind"]
+            for ax in axes[:panels]:
+                ax.axvline(e["time"], color=_EVENT_COLORS.get(kind, "k"), linestyle="--", linewidth=0.8, label=None if kind in seen or ax is not axes[0] else kind)
+            seen.add(kind)
+    for ax in axes[:panels]:
+        ax.grid(True, alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, loc="best")
+    axes[panels - 1].set_xlabel("t [s]")
+    return axes[:panels]

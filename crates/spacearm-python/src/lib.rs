@@ -21,6 +21,7 @@ mod robot;
 mod robot_capability;
 mod robot_dynamics;
 mod simulate;
+mod simulate_events;
 
 /// Floating-base dynamics and the Impedance Matching Ellipsoid (the Rust core of `spacearm`).
 #[pymodule]

@@ -6,9 +6,9 @@
 use std::num::NonZeroUsize;
 
 use nalgebra::{DVector, Vector6};
-use numpy::{PyArray1, PyArrayDyn};
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
-use spacearm::dynamics::{DynamicsError, Payload as RustPayload, Simulator, State};
+use spacearm::dynamics::{ContactMode, DynamicsError, Payload as RustPayload, Simulator, State};
 use spacearm::model::{FrameId, Model};
 
 use crate::convert::{array, owned_out, vector};
@@ -49,19 +49,24 @@ struct Record {
     payload_orientation: Vec<f64>,
     payload_twist: Vec<f64>,
     payload_com: Vec<f64>,
+    /// Per sample and contact: mode (0 off, 1 stick, 2 slide) and force (3).
+    nc: usize,
+    contact_modes: Vec<i8>,
+    contact_forces: Vec<f64>,
+    lock_torques: Vec<f64>,
 }
 
 impl Record {
     /// Bytes of one sample for `nq` joints: time, q, qd, base (3 + 4 + 6), momentum (3 + 3),
     /// attached, payload (3 + 4 + 6 + 3).
-    fn sample_bytes(nq: usize) -> u128 {
-        8 * (1 + 2 * nq as u128 + 13 + 6 + 16) + 1
+    fn sample_bytes(nq: usize, nc: usize) -> u128 {
+        8 * (1 + 3 * nq as u128 + 13 + 6 + 16 + 3 * nc as u128) + 1 + nc as u128
     }
 
     /// An empty record with room for `samples` samples, reserved up front; `MemoryError` naming
     /// the size and the arguments when that cannot be allocated (never an abort).
-    fn try_new(samples: usize, nq: usize, args: &str) -> PyResult<Self> {
-        let bytes = samples as u128 * Self::sample_bytes(nq);
+    fn try_new(samples: usize, nq: usize, nc: usize, args: &str) -> PyResult<Self> {
+        let bytes = samples as u128 * Self::sample_bytes(nq, nc);
         let refuse = || {
             crate::errors::kind_error(
                 spacearm::model::ErrorKind::OutOfMemory,
@@ -91,6 +96,10 @@ impl Record {
         r.payload_orientation.try_reserve_exact(k(4)?).map_err(|_| refuse())?;
         r.payload_twist.try_reserve_exact(k(6)?).map_err(|_| refuse())?;
         r.payload_com.try_reserve_exact(k(3)?).map_err(|_| refuse())?;
+        r.nc = nc;
+        r.contact_modes.try_reserve_exact(k(nc)?).map_err(|_| refuse())?;
+        r.contact_forces.try_reserve_exact(k(3 * nc)?).map_err(|_| refuse())?;
+        r.lock_torques.try_reserve_exact(k(nq)?).map_err(|_| refuse())?;
         Ok(r)
     }
 
@@ -107,6 +116,15 @@ impl Record {
         self.linear_momentum.extend_from_slice(p.as_slice());
         self.angular_momentum.extend_from_slice(l.as_slice());
         self.attached.push(sim.is_attached());
+        for c in sim.contacts() {
+            self.contact_modes.push(match c.mode {
+                ContactMode::Off => 0,
+                ContactMode::Stick => 1,
+                ContactMode::Slide => 2,
+            });
+            self.contact_forces.extend_from_slice(c.force.as_slice());
+        }
+        self.lock_torques.extend_from_slice(sim.lock_torques());
         match sim.payload_state() {
             Some(ps) => {
                 self.payload_position.extend_from_slice(ps.position.as_slice());
@@ -174,8 +192,11 @@ impl Robot {
     /// `payload` (a `spacearm.Payload`, in the hand frame (docs/theory.md §4.3), or a
     /// mass) is welded to `frame` and released at `release_time` s (None: never); from then on
     /// it flies free (torque-free rigid body) and the robot continues alone.
+    /// `contacts`, `locks`, `capture` (docs/theory.md §6): point contacts with planes, joint
+    /// locks and the capture of a free target, as dicts (see `Robot.simulate` in the stubs);
+    /// their events are located to 1e-9 s and listed in `Trajectory.events`.
     /// Records the start, every `record_every`-th step and the end into a `Trajectory`.
-    #[pyo3(signature = (duration, dt = 0.001, q = None, qd = None, base_twist = None, torque = None, payload = None, frame = None, release_time = None, record_every = 1))]
+    #[pyo3(signature = (duration, dt = 0.001, q = None, qd = None, base_twist = None, torque = None, payload = None, frame = None, release_time = None, record_every = 1, contacts = None, locks = None, capture = None))]
     #[allow(clippy::too_many_arguments)]
     fn simulate<'py>(
         &self,
@@ -190,9 +211,24 @@ impl Robot {
         frame: Option<&str>,
         release_time: Option<f64>,
         record_every: usize,
+        contacts: Option<&Bound<'py, PyAny>>,
+        locks: Option<&Bound<'py, PyAny>>,
+        capture: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Trajectory> {
-        run(self, py, duration, dt, q, qd, base_twist, torque, payload, frame, release_time, record_every)
+        let events = Events {
+            contacts: contacts.filter(|o| !o.is_none()).map(|o| crate::simulate_events::contacts_arg(self, o)).transpose()?.unwrap_or_default(),
+            locks: locks.filter(|o| !o.is_none()).map(|o| crate::simulate_events::locks_arg(self, o)).transpose()?.unwrap_or_default(),
+            capture: capture.filter(|o| !o.is_none()).map(|o| crate::simulate_events::capture_arg(self, o)).transpose()?,
+        };
+        run(self, py, duration, dt, q, qd, base_twist, torque, payload, frame, release_time, record_every, events)
     }
+}
+
+/// The contacts, locks and capture of a simulation.
+struct Events {
+    contacts: Vec<spacearm::dynamics::Contact>,
+    locks: Vec<spacearm::dynamics::JointLock>,
+    capture: Option<spacearm::dynamics::Capture>,
 }
 
 /// Simulation entry point, called from `Robot.simulate`. `payload`: a hand-frame `Payload`
@@ -212,6 +248,7 @@ fn run<'py>(
     frame: Option<&str>,
     release_time: Option<f64>,
     record_every: usize,
+    events: Events,
 ) -> PyResult<Trajectory> {
     let model_arc = robot.model();
     let model: &Model = &model_arc;
@@ -273,9 +310,22 @@ fn run<'py>(
         Some((f, p)) => Simulator::with_payload(model, dt, &initial, *f, p, release_time),
     }
     .map_err(sim_error)?;
+    if events.capture.is_some() && attachment.is_some() {
+        return Err(value_error("capture", "a capture welds the target on as the payload; give either payload or capture"));
+    }
+    let nc = events.contacts.len();
+    if nc > 0 {
+        sim = sim.with_contacts(&events.contacts).map_err(sim_error)?;
+    }
+    if let Some(c) = events.capture {
+        sim = sim.with_capture(c).map_err(sim_error)?;
+    }
+    if !events.locks.is_empty() {
+        sim = sim.with_locks(&events.locks).map_err(sim_error)?;
+    }
 
     let samples = Simulator::recorded_samples(steps, every_nz);
-    let mut rec = Record::try_new(samples, nq, &format!("duration = {duration} s, dt = {dt} s, record_every = {every}"))?;
+    let mut rec = Record::try_new(samples, nq, nc, &format!("duration = {duration} s, dt = {dt} s, record_every = {every}"))?;
     rec.push(&mut sim);
     match torque {
         Torque::Callable(f) => {
@@ -316,12 +366,14 @@ fn run<'py>(
             }
         }
     }
-    Trajectory::from_record(py, rec, nq, release_time)
+    let log = crate::simulate_events::events_out(py, sim.events())?.unbind();
+    Trajectory::from_record(py, rec, nq, release_time, log)
 }
 
 fn sim_error(e: DynamicsError) -> PyErr {
     match e {
         DynamicsError::BadPayload { field, reason } => value_error(field, reason),
+        DynamicsError::BadEvent { field, reason } => value_error(field, reason),
         DynamicsError::NonFinite { arg, index, value } => value_error("torque", format!("{arg}[{index}] is not finite ({value}) during the simulation")),
         // NonFiniteError (a ValueError) and MemoryError, by kind.
         e @ (DynamicsError::Diverged { .. } | DynamicsError::OutOfMemory { .. }) => crate::errors::kind_error(e.kind(), e.to_string()),
@@ -375,10 +427,25 @@ pub struct Trajectory {
     /// The release time asked for (s), or None.
     #[pyo3(get)]
     release_time: Option<f64>,
+    /// (n, nc) int8 contact modes: 0 off, 1 sticking, 2 sliding (contacts in the order given).
+    #[pyo3(get)]
+    contact_modes: Py<PyArrayDyn<i8>>,
+    /// (n, nc, 3) contact forces on the robot, world axes, N.
+    #[pyo3(get)]
+    contact_forces: Py<PyArrayDyn<f64>>,
+    /// (n, nq) lock torques (constraint torques of locked joints; 0 when free), N·m or N.
+    #[pyo3(get)]
+    lock_torques: Py<PyArrayDyn<f64>>,
+    /// The events, in time order: dicts `{"time": s, "kind": "capture" | "release" |
+    /// "touchdown" | "liftoff" | "slip" | "stick" | "lock" | "unlock", "index": contact or joint
+    /// (None for capture, release), "impulse": (6,) (docs: `spacearm::dynamics::Event`),
+    /// "energy_change": J}`.
+    #[pyo3(get)]
+    events: Py<pyo3::types::PyList>,
 }
 
 impl Trajectory {
-    fn from_record(py: Python<'_>, r: Record, nq: usize, release_time: Option<f64>) -> PyResult<Self> {
+    fn from_record(py: Python<'_>, r: Record, nq: usize, release_time: Option<f64>, events: Py<pyo3::types::PyList>) -> PyResult<Self> {
         let n = r.n;
         let f = |shape: &[usize], v: Vec<f64>| -> PyResult<Py<PyArrayDyn<f64>>> { Ok(owned_out(py, shape, v)?.unbind()) };
         Ok(Trajectory {
@@ -396,6 +463,10 @@ impl Trajectory {
             payload_twist: f(&[n, 6], r.payload_twist)?,
             payload_com: f(&[n, 3], r.payload_com)?,
             release_time,
+            contact_modes: numpy::PyArray1::from_vec(py, r.contact_modes).reshape(vec![n, r.nc])?.unbind(),
+            contact_forces: f(&[n, r.nc, 3], r.contact_forces)?,
+            lock_torques: f(&[n, nq], r.lock_torques)?,
+            events,
         })
     }
 }
