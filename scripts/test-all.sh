@@ -20,8 +20,19 @@ mkdir -p "$out"
 cargo run --release --quiet --example jumping_leg -- --json --out "$out/jumping_leg" > "$out/jumping_leg.json"
 python3 scripts/check_example_json.py "$out/jumping_leg.json" \
   fig3.ime.along_x fig3.ime.along_z fig3.dme.along_x fig3.dme.along_z fig3.mfe.along_x fig3.mfe.along_z \
-  fig4.phi1 fig4.ime_z fig4.peak_phi1 fig5.dme_z
-for f in fig3 fig4 fig5 fig6 fig7; do
+  fig4.phi1 fig4.ime_z fig4.peak_phi1 fig5.dme_z \
+  fig8.t fig8.hip_z fig8.phi1 fig8.phi2 fig8.normal_force fig8.tangential_force fig8.liftoff_time fig8.height \
+  fig9.phi1 fig9.height fig9.liftoff_time fig9.peak_phi1
+python3 - "$out/jumping_leg.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+f8, f9 = d["fig8"], d["fig9"]
+assert len(f8["t"]) == len(f8["in_contact"]) == len(f8["hip_z"]) and f8["in_contact"][0] and not f8["in_contact"][-1]
+assert len(f9["phi1"]) == 66 and f9["peak_phi1"] in f9["phi1"]
+assert all(h >= 0 for h in f9["height"])
+print("jumping_leg.json: Figs. 8-9 consistent")
+PY
+for f in fig3 fig4 fig5 fig6 fig7 fig8 fig9; do
   test -s "$out/jumping_leg/$f.svg" || { echo "missing $out/jumping_leg/$f.svg" >&2; exit 1; }
 done
 cargo run --release --quiet --example release_7dof -- --json --out "$out/release_7dof" > "$out/release_7dof.json"
@@ -61,7 +72,13 @@ for r in d["optimized"]:
 assert rows["torque Σ|τ|"]["sum_abs_tau"] <= a["sum_abs_tau"] + 1e-9
 assert rows["effective mass"]["effective_mass"] <= a["effective_mass"] + 1e-9
 assert rows["IME length"]["ime_along_brake"] >= a["ime_along_brake"] - 1e-9
-print("capture_7dof.json: each objective no worse than posture A, grasp pose held")
+c = d["capture"]
+assert c["target"]["mass"] == 100.0 and len(c["target"]["twist"]) == 6
+for k in ("A", "B", "optimized_torque", "optimized_effective_mass"):
+    p = c[k]
+    assert len(p["q"]) == 7 and len(p["impulse"]) == 6 and len(p["base_twist_after"]) == 6 and len(p["joint_rates_after"]) == 7, k
+    assert p["energy_lost"] > 0, (k, p["energy_lost"])
+print("capture_7dof.json: each objective no worse than posture A, grasp pose held; capture impacts reported")
 PY
 echo "examples: 4 passed, 0 failed"
 
@@ -107,7 +124,7 @@ expect_exit 2 release_7dof --urdf "$out/one_link.urdf"
 expect_output "has no joints"
 if grep -q "panicked" "$out/cli.log"; then echo "release_7dof panicked on a one-link robot" >&2; cat "$out/cli.log" >&2; exit 1; fi
 expect_exit 0 jumping_leg --help
-expect_output "Usage: jumping_leg" "--out <DIR>" "[default: target/figures/jumping_leg]" "--json" "--urdf <PATH>"
+expect_output "Usage: jumping_leg" "--out <DIR>" "[default: target/figures/jumping_leg]" "--json" "--urdf <PATH>" "--mu <MU>" "--knee-torque <KNEE_TORQUE>" "--push-time <PUSH_TIME>"
 expect_exit 2 jumping_leg --bogus
 expect_output "'--bogus'"
 expect_exit 0 capture_7dof --help
