@@ -336,3 +336,35 @@ fn stepping_with_a_sticking_contact_and_a_lock_does_not_allocate() {
     assert_ne!(sim.contact_modes().next(), Some(ContactMode::Off), "the hand pushes on the wall");
     assert_eq!(n, 0, "{n} allocations in 50 steps");
 }
+
+#[test]
+fn constrained_steps_converge_at_fourth_order() {
+    // sat7 with joint 3 locked: the KKT dynamics at every RK4 stage; halving dt divides the
+    // error at T by ~16 (the sliding block and free fall above are exact polynomials).
+    let model = sat7(Base::Floating);
+    let mut s = State::new(&model);
+    s.q = DVector::from_vec(vec![0.1, 0.4, -0.2, 0.8, 0.1, 0.5, 0.0]);
+    s.qd = DVector::from_vec(vec![0.2, -0.1, 0.0, 0.1, 0.3, -0.2, 0.1]);
+    let run = |dt: f64| {
+        let sim = Simulator::new(&model, dt, &s).unwrap().with_locks(&[JointLock { joint: 3, lock: Trigger::At(0.0), unlock: None }]).unwrap();
+        let mut sim = sim;
+        let mut f = |t: f64, st: &State, tau: &mut [f64]| {
+            for (j, x) in tau.iter_mut().enumerate() {
+                *x = 5.0 * (2.0 * t + j as f64).sin() - 0.5 * st.qd[j];
+            }
+        };
+        for _ in 0..(0.4 / dt).round() as usize {
+            sim.step(&mut f).unwrap();
+        }
+        let st = sim.state();
+        (st.q, st.qd)
+    };
+    let (q_ref, qd_ref) = run(2.5e-4);
+    let err = |dt: f64| {
+        let (q, qd) = run(dt);
+        (q - &q_ref).norm() + (qd - &qd_ref).norm()
+    };
+    let (e1, e2) = (err(4e-3), err(2e-3));
+    let order = (e1 / e2).log2();
+    assert!(order > 3.6 && order < 4.6, "observed order {order:.2} (errors {e1:.3e}, {e2:.3e})");
+}
