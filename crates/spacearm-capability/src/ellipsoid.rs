@@ -204,27 +204,30 @@ impl Ellipsoid {
         let m = self.dim();
         let unbounded_below = UNBOUNDED_RTOL * sigma[order[0]];
         self.center.fill(0.0);
-        self.factor.fill(0.0);
+        // Column-major M×M buffers, written through slices (no per-entry bounds checks).
+        let (factor, axes, semi) = (self.factor.as_mut_slice(), self.axes.as_mut_slice(), self.semi_axes.as_mut_slice());
+        let vs = v.as_slice();
         for (row, &i) in order[..m].iter().enumerate() {
-            if sigma[i] > unbounded_below {
-                for c in 0..m {
-                    self.factor[(row, c)] = v[(c, i)] * sigma[i];
-                }
+            let (vi, s) = (&vs[6 * i..6 * i + m], sigma[i]);
+            let bounded = s > unbounded_below;
+            for (c, x) in vi.iter().enumerate() {
+                factor[c * m + row] = if bounded { x * s } else { 0.0 };
             }
         }
         // Semi-axes descending = singular values ascending.
-        for k in 0..m {
+        for (k, (out, semi)) in axes.chunks_exact_mut(m).zip(semi.iter_mut()).enumerate() {
             let i = order[m - 1 - k];
-            self.semi_axes[k] = if sigma[i] > unbounded_below { 1.0 / sigma[i] } else { f64::INFINITY };
+            let vi = &vs[6 * i..6 * i + m];
+            *semi = if sigma[i] > unbounded_below { 1.0 / sigma[i] } else { f64::INFINITY };
             let mut big = 0;
             for r in 1..m {
-                if v[(r, i)].abs() > v[(big, i)].abs() {
+                if vi[r].abs() > vi[big].abs() {
                     big = r;
                 }
             }
-            let sign = if v[(big, i)] < 0.0 { -1.0 } else { 1.0 };
-            for r in 0..m {
-                self.axes[(r, k)] = sign * v[(r, i)];
+            let sign = if vi[big] < 0.0 { -1.0 } else { 1.0 };
+            for (o, x) in out.iter_mut().zip(vi) {
+                *o = sign * x;
             }
         }
         self.empty = false;
