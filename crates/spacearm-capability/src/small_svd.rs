@@ -79,13 +79,20 @@ fn rotation(alpha: f64, beta: f64, gamma: f64) -> (f64, f64, f64) {
     }
 }
 
+/// `x · y` in two interleaved partial sums (even and odd entries), so that the products and
+/// sums run two to a vector register.
+#[inline(always)]
+fn dot<const M: usize>(x: &[f64; M], y: &[f64; M]) -> f64 {
+    let mut s = [0.0f64; 2];
+    for i in 0..M {
+        s[i % 2] += x[i] * y[i];
+    }
+    s[0] + s[1]
+}
+
 #[inline(always)]
 fn norm_sq<const M: usize>(x: &[f64; M]) -> f64 {
-    let mut s = 0.0;
-    for v in x {
-        s += v * v;
-    }
-    s
+    dot(x, x)
 }
 
 /// Singular values (unsorted) and right singular vectors (columns of the returned matrix, `j` ↔
@@ -115,23 +122,21 @@ pub(crate) fn right_singular<const M: usize>(r: &Matrix6<f64>) -> Option<([f64; 
         let mut large = false;
         for &(p, q) in &pairs[..count] {
             let (alpha, beta) = (norms[p], norms[q]);
-            let mut gamma = 0.0;
-            for i in 0..M {
-                gamma += a[p][i] * a[q][i];
-            }
+            let (x, y) = (a[p], a[q]);
+            let gamma = dot(&x, &y);
             let g2 = gamma * gamma;
             if gamma == 0.0 || alpha <= floor || beta <= floor || g2 <= tol_sq * (alpha * beta) {
                 continue;
             }
             large |= g2 > small_sq * (alpha * beta);
             let (t, c, s) = rotation(alpha, beta, gamma);
-            let (head, tail) = a.split_at_mut(q);
-            let (xp, xq) = (&mut head[p], &mut tail[0]);
+            let (mut xp, mut xq) = ([0.0f64; M], [0.0f64; M]);
             for i in 0..M {
-                let (x, y) = (xp[i], xq[i]);
-                xp[i] = c * x - s * y;
-                xq[i] = s * x + c * y;
+                xp[i] = c * x[i] - s * y[i];
+                xq[i] = s * x[i] + c * y[i];
             }
+            a[p] = xp;
+            a[q] = xq;
             norms[p] = alpha - t * gamma;
             norms[q] = beta + t * gamma;
         }
