@@ -186,7 +186,7 @@ mod tests {
         let mut rng = Rng(7);
         for case in 0..400 {
             let m = 1 + case % 6;
-            let grade = [1.0, 1e-2, 1e-5][case % 3];
+            let grade: f64 = [1.0, 1e-2, 1e-5][case % 3];
             let mut r = Matrix6::zeros();
             for i in 0..m {
                 for j in i..m {
