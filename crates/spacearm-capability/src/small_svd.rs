@@ -214,13 +214,16 @@ mod tests {
             let wd = nalgebra::DMatrix::from_fn(m, m, |i, j| w[(i, j)]);
             let wtw = wd.transpose() * &wd;
             assert!((wtw - nalgebra::DMatrix::identity(m, m)).amax() < 1e-13, "case {case}: W not orthogonal");
-            // R W = U Σ with U orthogonal: (R W)ᵀ (R W) = Σ².
+            // R W = U Σ with U orthogonal: (R W)ᵀ (R W) = Σ², to the rounding of the product
+            // R W (ε‖R‖ absolute per column).
             let rw = &rd * &wd;
             let g = rw.transpose() * &rw;
+            let noise = 1e-13 * got[0];
             for i in 0..m {
                 for j in 0..m {
                     let want = if i == j { sigma[i] * sigma[i] } else { 0.0 };
-                    assert!((g[(i, j)] - want).abs() <= 1e-12 * got[0] * sigma[i].max(sigma[j]), "case {case}: ({i}, {j})");
+                    let tol = 10.0 * noise * (sigma[i].max(sigma[j]) + noise);
+                    assert!((g[(i, j)] - want).abs() <= tol, "case {case}: ({i}, {j}) {} vs {want}, σ {sigma:?}", g[(i, j)]);
                 }
             }
         }
