@@ -140,6 +140,45 @@ pub(crate) fn apply_q<const M: usize, const K: usize>(qr: &[[f64; M]], tau: &[f6
     }
 }
 
+/// Inverse of the upper-triangular leading `M × M` block of `r` (entries ±∞/NaN when `r` is
+/// singular): back substitution on `R X = I` column by column, each step one update with a
+/// contiguous column of `r` (as `spacearm_dynamics::linalg::upper_inverse`, in the column
+/// order).
+pub(crate) fn upper_inverse<const M: usize>(r: &Matrix6<f64>) -> Matrix6<f64> {
+    let rs = r.as_slice();
+    let mut inv = [0.0f64; M];
+    for (k, x) in inv.iter_mut().enumerate() {
+        *x = 1.0 / rs[7 * k];
+    }
+    let mut x = Matrix6::zeros();
+    for (j, out) in x.as_mut_slice().chunks_exact_mut(6).enumerate().take(M) {
+        let mut b = [0.0f64; M];
+        b[j] = inv[j];
+        for k in (0..j + 1).rev() {
+            if k < j {
+                b[k] *= inv[k];
+            }
+            let (xk, col) = (b[k], &rs[6 * k..6 * k + 6]);
+            for i in 0..k {
+                b[i] -= xk * col[i];
+            }
+        }
+        out[..M].copy_from_slice(&b);
+    }
+    x
+}
+
+/// Frobenius norm of the leading `M × M` block.
+pub(crate) fn frobenius<const M: usize>(a: &Matrix6<f64>) -> f64 {
+    let mut s = [0.0f64; 2];
+    for col in a.as_slice().chunks_exact(6).take(M) {
+        for (i, x) in col[..M].iter().enumerate() {
+            s[i % 2] += x * x;
+        }
+    }
+    (s[0] + s[1]).sqrt()
+}
+
 /// `XᵀX` (leading `M × M`, both triangles).
 pub(crate) fn gram<const M: usize>(x: &[[f64; M]]) -> Matrix6<f64> {
     let mut s = Matrix6::zeros();
@@ -202,6 +241,23 @@ mod tests {
         for k in 1..4 {
             assert!(r[(k, k)].abs() <= r[(k - 1, k - 1)].abs() * (1.0 + 1e-12), "graded R");
         }
+        // R⁻¹ against nalgebra's triangular inverse; ‖·‖_F against nalgebra's norm.
+        let mut r6 = nalgebra::Matrix6::zeros();
+        for i in 0..4 {
+            for j in i..4 {
+                r6[(i, j)] = r[(i, j)];
+            }
+        }
+        let inv = upper_inverse::<4>(&r6);
+        let r4 = r6.fixed_view::<4, 4>(0, 0).into_owned();
+        let want = r4.try_inverse().unwrap();
+        for i in 0..6 {
+            for j in 0..6 {
+                let w = if i < 4 && j < 4 { want[(i, j)] } else { 0.0 };
+                assert!((inv[(i, j)] - w).abs() < 1e-13 * want.amax(), "R⁻¹ ({i}, {j})");
+            }
+        }
+        assert!((frobenius::<4>(&r6) - r4.norm()).abs() < 1e-14 * r4.norm());
         let g = gram(&rows::<4>(&a));
         let want = a.transpose() * &a;
         for i in 0..4 {

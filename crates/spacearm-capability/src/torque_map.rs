@@ -21,6 +21,8 @@ use nalgebra::Matrix6;
 use spacearm_dynamics::linalg::{apply_q, cholesky_solve, frobenius, householder_qr, jacobi_svd, upper_inverse};
 use spacearm_dynamics::opspace::LambdaError;
 
+use crate::rows;
+
 /// `R_G` and `R_G⁻¹` (leading M×M) of `G = Q_G R_G`, factored in place in `g` (N×M, N ≥ M,
 /// reflectors below the diagonal and in `tau`), after the full-row-rank test on `J*` of
 /// [`spacearm_dynamics::opspace::lambda_from_g`]: `σ_min(G) > rank_rtol · σ_max(G)`, decided by
@@ -33,6 +35,19 @@ pub(crate) fn factor_g(g: &mut [f64], n: usize, m: usize, tau: &mut [f64; 6], ra
 pub(crate) fn rank_checked(r: Matrix6<f64>, m: usize, rank_rtol: f64) -> Result<(Matrix6<f64>, Matrix6<f64>), LambdaError> {
     let r_inv = upper_inverse(&r, m);
     let bound = frobenius(&r, m) * frobenius(&r_inv, m);
+    rank_test(r, r_inv, bound, m, rank_rtol)
+}
+
+/// [`rank_checked`] for a constant `M` (the kernel by rows): the inverse and the norms of
+/// [`rows`], unrolled.
+pub(crate) fn rank_checked_m<const M: usize>(r: Matrix6<f64>, rank_rtol: f64) -> Result<(Matrix6<f64>, Matrix6<f64>), LambdaError> {
+    let r_inv = rows::upper_inverse::<M>(&r);
+    let bound = rows::frobenius::<M>(&r) * rows::frobenius::<M>(&r_inv);
+    rank_test(r, r_inv, bound, M, rank_rtol)
+}
+
+/// The rank decision of [`rank_checked`] given `bound = ‖R‖_F ‖R⁻¹‖_F ≥ κ(R)`.
+fn rank_test(r: Matrix6<f64>, r_inv: Matrix6<f64>, bound: f64, m: usize, rank_rtol: f64) -> Result<(Matrix6<f64>, Matrix6<f64>), LambdaError> {
     if !(bound.is_finite() && bound * rank_rtol < 1.0) {
         let (sigma, _) = jacobi_svd(&r, m).ok_or(LambdaError::Numerical("the SVD of L_M⁻¹Jᵀ"))?;
         let (lo, hi) = sigma[..m].iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &s| (lo.min(s), hi.max(s)));

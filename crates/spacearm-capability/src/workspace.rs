@@ -304,7 +304,7 @@ impl ImeWorkspace {
         rows::lower_solve(l_h, &self.h_inv, g);
         let mut tau_g = [0.0; 6];
         let r_g = rows::householder_qr(g, &mut tau_g, None);
-        let (r_g, r_g_inv) = torque_map::rank_checked(r_g, M, SINGULAR_JACOBIAN_RTOL).map_err(rank_error)?;
+        let (r_g, r_g_inv) = torque_map::rank_checked_m::<M>(r_g, SINGULAR_JACOBIAN_RTOL).map_err(rank_error)?;
         // Q* = L_H Q_G B (Eq. 35), A = L⁻¹ Q*.
         let b = torque_map::core(&r_g, &r_g_inv, M, payload);
         let (q, _) = self.rows_q[..n * M].as_chunks_mut::<M>();
