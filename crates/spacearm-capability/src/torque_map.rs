@@ -102,6 +102,88 @@ pub(crate) fn core(r: &Matrix6<f64>, r_inv: &Matrix6<f64>, m: usize, payload: Pa
     b
 }
 
+/// [`core`] for a constant `M` (the kernel by rows), on rows of `M` entries: the same `B`, the
+/// products and the substitutions with `L_p` as row updates that unroll.
+pub(crate) fn core_m<const M: usize>(r: &Matrix6<f64>, r_inv: &Matrix6<f64>, payload: PayloadSolve<'_>) -> Matrix6<f64> {
+    let (rs, ri) = (r.as_slice(), r_inv.as_slice());
+    // Row i of R_G⁻ᵀ X is Σ_k (R_G⁻¹)_ki · row k of X (k ≤ i).
+    let mut rows = [[0.0f64; M]; M];
+    match payload {
+        PayloadSolve::None => {
+            for (i, row) in rows.iter_mut().enumerate() {
+                for (j, x) in row.iter_mut().enumerate().take(i + 1) {
+                    *x = ri[6 * i + j];
+                }
+            }
+        }
+        PayloadSolve::Cholesky { l, inv } => {
+            // Y = M_p⁻¹ R_G⁻¹ by rows (L_p Z = R_G⁻¹, L_pᵀ Y = Z), then B = R_G + Yᵀ.
+            let ls = l.as_slice();
+            let mut y = [[0.0f64; M]; M];
+            for k in 0..M {
+                let mut z = [0.0f64; M];
+                for (j, x) in z.iter_mut().enumerate() {
+                    *x = ri[6 * j + k];
+                }
+                for (l_kc, yc) in (0..k).map(|c| ls[6 * c + k]).zip(&y[..k]) {
+                    for j in 0..M {
+                        z[j] -= l_kc * yc[j];
+                    }
+                }
+                for x in &mut z {
+                    *x *= inv[k];
+                }
+                y[k] = z;
+            }
+            for k in (0..M).rev() {
+                let col = &ls[6 * k..6 * k + 6];
+                let mut z = y[k];
+                for (c, yc) in y.iter().enumerate().skip(k + 1) {
+                    for j in 0..M {
+                        z[j] -= col[c] * yc[j];
+                    }
+                }
+                for x in &mut z {
+                    *x *= inv[k];
+                }
+                y[k] = z;
+            }
+            for (i, row) in rows.iter_mut().enumerate() {
+                for (j, x) in row.iter_mut().enumerate() {
+                    *x = y[j][i];
+                }
+            }
+        }
+        PayloadSolve::Inverse(mp_inv) => {
+            // Row k of M_p⁻¹ (as given, not assumed symmetric to the last bit).
+            let ms = mp_inv.as_slice();
+            let mut m_rows = [[0.0f64; M]; M];
+            for (k, row) in m_rows.iter_mut().enumerate() {
+                for (j, x) in row.iter_mut().enumerate() {
+                    *x = ms[6 * j + k];
+                }
+            }
+            for (i, row) in rows.iter_mut().enumerate() {
+                for (k, mk) in m_rows.iter().enumerate().take(i + 1) {
+                    let c = ri[6 * i + k];
+                    for j in 0..M {
+                        row[j] += c * mk[j];
+                    }
+                }
+            }
+        }
+    }
+    let mut b = Matrix6::zeros();
+    let bs = b.as_mut_slice();
+    let dme = matches!(payload, PayloadSolve::None);
+    for (i, row) in rows.iter().enumerate() {
+        for (j, x) in row.iter().enumerate() {
+            bs[6 * j + i] = if dme { *x } else { rs[6 * j + i] + x };
+        }
+    }
+    b
+}
+
 /// `Q* = L_H Q_G B` into `q` and `A = L⁻¹ Q*` into `a` (both N×M, column-major): `[B; 0]`, the
 /// reflectors of `Q_G` (`qr_g`, `tau` from [`factor_g`]), then the lower triangle of `l_h`
 /// (N×N) column by column, then the rows scaled by `limits_inv = 1/τ^lim`.
@@ -125,6 +207,62 @@ pub(crate) fn torque_map(l_h: &[f64], qr_g: &[f64], tau: &[f64; 6], b: &Matrix6<
         }
         for ((x, y), r) in a_col.iter_mut().zip(col.iter()).zip(limits_inv) {
             *x = y * r;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use spacearm_testutil::Rng;
+
+    fn check<const M: usize>(rng: &mut Rng) {
+        let mut r = Matrix6::zeros();
+        for i in 0..M {
+            for j in i..M {
+                r[(i, j)] = rng.range(-1.0, 1.0) + if i == j { 2.0 } else { 0.0 };
+            }
+        }
+        let r_inv = rows::upper_inverse::<M>(&r);
+        let spd = rng.spd(M);
+        let mut l = Matrix6::zeros();
+        let chol = spd.clone().cholesky().unwrap().l();
+        let mp_inv_d = spd.clone().try_inverse().unwrap();
+        let mut mp_inv = Matrix6::zeros();
+        for i in 0..M {
+            for j in 0..M {
+                l[(i, j)] = chol[(i, j)];
+                mp_inv[(i, j)] = mp_inv_d[(i, j)];
+            }
+        }
+        let inv: [f64; 6] = std::array::from_fn(|k| if k < M { 1.0 / l[(k, k)] } else { 0.0 });
+        // Explicitly: B = R + R⁻ᵀ M_p⁻¹, and R⁻ᵀ for the DME.
+        let rd = nalgebra::DMatrix::from_fn(M, M, |i, j| r[(i, j)]);
+        let rit = rd.clone().try_inverse().unwrap().transpose();
+        let want_ime = &rd + &rit * &mp_inv_d;
+        let cases = [
+            (core_m::<M>(&r, &r_inv, PayloadSolve::None), rit.clone()),
+            (core_m::<M>(&r, &r_inv, PayloadSolve::Cholesky { l: &l, inv: &inv }), want_ime.clone()),
+            (core_m::<M>(&r, &r_inv, PayloadSolve::Inverse(&mp_inv)), want_ime.clone()),
+        ];
+        for (k, (got, want)) in cases.iter().enumerate() {
+            for i in 0..6 {
+                for j in 0..6 {
+                    let w = if i < M && j < M { want[(i, j)] } else { 0.0 };
+                    assert!((got[(i, j)] - w).abs() < 1e-12 * want.amax(), "M = {M}, case {k}: ({i}, {j}) {} vs {w}", got[(i, j)]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn core_m_is_r_plus_r_inverse_transpose_times_the_payload_inverse() {
+        let mut rng = Rng(3);
+        for _ in 0..20 {
+            check::<1>(&mut rng);
+            check::<3>(&mut rng);
+            check::<5>(&mut rng);
+            check::<6>(&mut rng);
         }
     }
 }

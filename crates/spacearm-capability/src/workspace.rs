@@ -306,7 +306,7 @@ impl ImeWorkspace {
         let r_g = rows::householder_qr(g, &mut tau_g, None);
         let (r_g, r_g_inv) = torque_map::rank_checked_m::<M>(r_g, SINGULAR_JACOBIAN_RTOL).map_err(rank_error)?;
         // Q* = L_H Q_G B (Eq. 35), A = L⁻¹ Q*.
-        let b = torque_map::core(&r_g, &r_g_inv, M, payload);
+        let b = torque_map::core_m::<M>(&r_g, &r_g_inv, payload);
         let (q, _) = self.rows_q[..n * M].as_chunks_mut::<M>();
         q.fill([0.0; M]);
         for (i, row) in q.iter_mut().enumerate().take(M) {
