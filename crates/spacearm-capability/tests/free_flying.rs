@@ -16,12 +16,12 @@ fn satellite(n: usize, payload: Option<&Payload>) -> Model {
     let axes = [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
     let mut d = ModelDescription::new("sat").link(LinkSpec::new("bus").with_inertia(Inertia::cuboid(500.0, Vector3::new(1.5, 1.5, 1.5), Vector3::zeros())));
     let mut parent = "bus".to_string();
-    for i in 0..n {
+    for (i, &axis) in axes.iter().enumerate().take(n) {
         let link = format!("l{i}");
         let origin = if i == 0 { Placement::new([0.75, 0.0, 0.0], [0.0, std::f64::consts::FRAC_PI_2, 0.0]) } else { Placement::translation([0.0, 0.0, 1.0]) };
-        d = d.link(LinkSpec::new(&link).with_inertia(Inertia::cuboid(8.0, Vector3::new(0.1, 0.12, 1.0), Vector3::new(0.0, 0.0, 0.5)))).joint(
-            JointSpec::revolute(&format!("j{i}"), &parent, &link, axes[i]).origin(origin).limits(JointLimits::new(-3.0, 3.0, 1.0, 40.0 + 10.0 * i as f64)),
-        );
+        d = d
+            .link(LinkSpec::new(&link).with_inertia(Inertia::cuboid(8.0, Vector3::new(0.1, 0.12, 1.0), Vector3::new(0.0, 0.0, 0.5))))
+            .joint(JointSpec::revolute(&format!("j{i}"), &parent, &link, axis).origin(origin).limits(JointLimits::new(-3.0, 3.0, 1.0, 40.0 + 10.0 * i as f64)));
         parent = link;
     }
     d = d.link(LinkSpec::new("hand")).joint(JointSpec::fixed("hand_joint", &parent, "hand").origin(Placement::translation([0.0, 0.0, 1.0])));
@@ -172,7 +172,7 @@ fn limits_in_the_payload_mass() {
     for _ in 0..20 {
         let d = unit(&mut rng, 6);
         // Along d the force in the IME is m a, with a·W for a rigid body: compare with W d̂.
-        let f = small.spatial_inertia_world(&ff.hand_rotation) * &nalgebra::Vector6::from_column_slice(d.as_slice());
+        let f = small.spatial_inertia_world(&ff.hand_rotation) * nalgebra::Vector6::from_column_slice(d.as_slice());
         let dir = DVector::from_column_slice(f.as_slice());
         let a_len = dme.length_along(&d).unwrap();
         let f_len = ime_small.length_along(&dir).unwrap();
