@@ -10,8 +10,11 @@
 //! cosine is at most [`SMALL`] = 1e-8 leaves cosines of about 1e-16 / δ: the singular values
 //! (column lengths, which move by the square of the cosines) are exact to rounding, and each
 //! singular vector is off by about 1e-16 / δ, below the rounding of the data it is computed from
-//! wherever the vector is defined by its gap. On the 1024 random states of sat7 this saves one
-//! sweep of five (6-D) and of four (3-D): the verification sweep.
+//! wherever the vector is defined by its gap. On the 1024 random states of sat7 the iteration
+//! takes 4–6 sweeps (6-D; 3–5 in 3-D), of which this drops the last, a verification sweep of
+//! `M(M−1)/2` dot products and no rotation (most of the cost is the ~37 full rotations of the
+//! first three sweeps in 6-D). Measured with the kernel's other changes: 29.8k → 26.6k
+//! instructions per 6-D kernel call (`examples/ime_count.rs`).
 
 use nalgebra::Matrix6;
 use spacearm_dynamics::linalg::jacobi_svd;
