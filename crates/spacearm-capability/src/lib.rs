@@ -105,7 +105,6 @@ mod operational_space;
 mod payload_axes;
 pub mod request;
 mod rows;
-mod small_svd;
 pub mod task;
 pub mod terms;
 mod torque_map;

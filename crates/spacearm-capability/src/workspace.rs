@@ -33,7 +33,6 @@ use crate::model_task::{Task, torque_limits};
 use crate::operational_space::SINGULAR_JACOBIAN_RTOL;
 use crate::payload_axes::{axes_of, effective_payload_on_axes_into};
 use crate::rows;
-use crate::small_svd;
 use crate::torque_map::{self, PayloadSolve};
 use crate::validate;
 use crate::variant::ImeVariant;
@@ -328,7 +327,7 @@ impl ImeWorkspace {
         // A P = Q_A R_A (column pivoting grades R_A), then one-sided Jacobi on R_A.
         let (mut tau, mut perm) = ([0.0; 6], [0; 6]);
         let r = rows::householder_qr(a, &mut tau, Some(&mut perm));
-        let (sigma, w) = small_svd::right_singular::<M>(&r).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?;
+        let (sigma, w) = right_singular(&r, M).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?;
         // Eq. 13 with Q* = L A = L Q_A R_A: w = ∏ σᵢ(A) · ∏ σᵢ(L Q_A), the second factor (τ^lim)^M
         // for equal limits, else |det R| of L Q_A (κ ≤ κ(L)) by Cholesky of its Gram matrix when
         // κ(L) allows (`gram_accurate`, the same for every posture), else by its QR.

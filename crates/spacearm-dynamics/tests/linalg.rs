@@ -460,3 +460,46 @@ fn all_finite_flags_every_non_finite_value() {
         }
     }
 }
+
+/// The Jacobi sweeps stop after the first sweep of small rotations (cosines ≤ 1e-8,
+/// `linalg/svd.rs`): the singular values still match nalgebra's, `W` is orthogonal and
+/// `(RW)ᵀ(RW) = Σ²` formed explicitly, on graded triangles (the IME kernel's factors).
+#[test]
+fn right_singular_stopping_at_small_rotations_matches_an_independent_svd_on_graded_triangles() {
+    let mut rng = Rng(7);
+    for case in 0..400 {
+        let m = 1 + case % 6;
+        let grade: f64 = [1.0, 1e-2, 1e-5][case % 3];
+        let mut r = Matrix6::zeros();
+        for i in 0..m {
+            for j in i..m {
+                r[(i, j)] = rng.range(-1.0, 1.0) * grade.powi(i as i32);
+            }
+        }
+        let (sigma, w) = linalg::right_singular(&r, m).unwrap();
+        let rd = nalgebra::DMatrix::from_fn(m, m, |i, j| r[(i, j)]);
+        let mut want: Vec<f64> = rd.singular_values().iter().copied().collect();
+        want.sort_by(|a, b| b.partial_cmp(a).unwrap());
+        let mut got: Vec<f64> = sigma[..m].to_vec();
+        got.sort_by(|a, b| b.partial_cmp(a).unwrap());
+        for k in 0..m {
+            // Golub–Kahan is accurate to ε σ_max absolute.
+            assert!((got[k] - want[k]).abs() <= 1e-13 * want[0], "case {case}: {got:?} vs {want:?}");
+        }
+        let wd = nalgebra::DMatrix::from_fn(m, m, |i, j| w[(i, j)]);
+        let wtw = wd.transpose() * &wd;
+        assert!((wtw - nalgebra::DMatrix::identity(m, m)).amax() < 1e-13, "case {case}: W not orthogonal");
+        // R W = U Σ with U orthogonal: (R W)ᵀ (R W) = Σ², to the rounding of the product
+        // R W (ε‖R‖ absolute per column).
+        let rw = &rd * &wd;
+        let g = rw.transpose() * &rw;
+        let noise = 1e-13 * got[0];
+        for i in 0..m {
+            for j in 0..m {
+                let want = if i == j { sigma[i] * sigma[i] } else { 0.0 };
+                let tol = 10.0 * noise * (sigma[i].max(sigma[j]) + noise);
+                assert!((g[(i, j)] - want).abs() <= tol, "case {case}: ({i}, {j}) {} vs {want}, σ {sigma:?}", g[(i, j)]);
+            }
+        }
+    }
+}

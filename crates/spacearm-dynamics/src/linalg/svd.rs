@@ -71,30 +71,56 @@ fn rotation(alpha: f64, beta: f64, gamma: f64) -> (f64, f64, f64) {
 /// Columns `0..M` of an `M × M` block (each of length `M`), stored as rows of the array.
 type Columns<const M: usize> = [[f64; M]; M];
 
+/// A sweep whose largest column cosine `|γ| / √(αβ)` is at most this ends the iteration.
+///
+/// Cyclic Jacobi converges quadratically once the columns are nearly orthogonal: the largest
+/// cosine `c_k` of sweep `k` gives `c_{k+1} ≲ c_k² / δ`, `δ` the relative gap of the singular
+/// values. A sweep whose cosines are all at most 1e-8 leaves cosines of about 1e-16 / δ: the
+/// singular values (column lengths, which move by the square of the cosines) are exact to
+/// rounding and each singular vector is off by about 1e-16 / δ, below the rounding of the data
+/// wherever the vector is defined by its gap. Stopping there saves the verification sweep
+/// (`M(M−1)/2` dot products, no rotation) that waiting for a sweep without rotations costs: the
+/// 6-D free-flying IME kernel went from 29.8k to 26.6k instructions per call with this and
+/// fixed-size pieces (`crates/spacearm-capability/examples/ime_count.rs`).
+const SMALL: f64 = 1e-8;
+
+/// `xᵀy` with two accumulators (two independent chains of additions).
+#[inline(always)]
+fn dot<const M: usize>(x: &[f64; M], y: &[f64; M]) -> f64 {
+    let mut s = [0.0f64; 2];
+    for i in 0..M {
+        s[i % 2] += x[i] * y[i];
+    }
+    s[0] + s[1]
+}
+
 /// One-sided (Hestenes) Jacobi sweeps: rotates the columns of `a` until they are pairwise
-/// orthogonal, applying the same rotations to the columns of `v` when given. `None` on
-/// non-finite values or no convergence in [`MAX_SWEEPS`]. `M` is a constant so that the
-/// column loops unroll (the kernel runs at `M` = 6 and 3 in the capability sets).
+/// orthogonal (a sweep with every cosine at most [`SMALL`]), applying the same rotations to the
+/// columns of `v` when given. `None` on non-finite values or no convergence in [`MAX_SWEEPS`].
+/// `M` is a constant so that the column loops unroll (the kernel runs at `M` = 6 and 3 in the
+/// capability sets).
 fn orthogonalize<const M: usize>(a: &mut Columns<M>, mut v: Option<&mut Columns<M>>) -> Option<()> {
     let mut norms = [0.0f64; M];
     for j in 0..M {
-        norms[j] = a[j].iter().map(|x| x * x).sum();
+        norms[j] = dot(&a[j], &a[j]);
     }
     let tol = f64::EPSILON * M as f64;
     let tol_sq = tol * tol;
+    let small_sq = SMALL * SMALL;
     // Columns this small against ‖B‖_F are zero to working precision: rotating them only chases
     // rounding (a rank-deficient B would never converge).
     let floor = (f64::EPSILON * f64::EPSILON) * norms.iter().sum::<f64>();
     let (pairs, count) = const { round_robin(M) };
     for _ in 0..MAX_SWEEPS {
-        let mut rotated = false;
+        let mut large = false;
         for &(p, q) in &pairs[..count] {
             let (alpha, beta) = (norms[p], norms[q]);
-            let gamma: f64 = a[p].iter().zip(&a[q]).map(|(x, y)| x * y).sum();
-            if gamma == 0.0 || alpha <= floor || beta <= floor || gamma * gamma <= tol_sq * (alpha * beta) {
+            let gamma = dot(&a[p], &a[q]);
+            let g2 = gamma * gamma;
+            if gamma == 0.0 || alpha <= floor || beta <= floor || g2 <= tol_sq * (alpha * beta) {
                 continue;
             }
-            rotated = true;
+            large |= g2 > small_sq * (alpha * beta);
             let (t, c, s) = rotation(alpha, beta, gamma);
             rotate(a, p, q, c, s)?;
             if let Some(v) = v.as_deref_mut() {
@@ -106,14 +132,14 @@ fn orthogonalize<const M: usize>(a: &mut Columns<M>, mut v: Option<&mut Columns<
         if !norms.iter().all(|x| x.is_finite()) {
             return None;
         }
-        if !rotated {
+        if !large {
             return Some(());
         }
         // The running updates `α − tγ` cancel for a column that a rotation made small (by up to
         // ε‖B‖² absolute, so a small column's norm can even turn negative and be skipped as
         // zero): the next sweep starts from norms recomputed from the columns.
         for j in 0..M {
-            norms[j] = a[j].iter().map(|x| x * x).sum();
+            norms[j] = dot(&a[j], &a[j]);
         }
     }
     None
