@@ -25,11 +25,10 @@
 //! measure `ψ_Δ(φ) = (merit − min model)/Δ` (zero exactly at a stationary point of the exact
 //! penalty, kinks included; for a smooth objective it is the ℓ₁ norm of the projected gradient).
 
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::{DMatrix, DVector};
 
-use crate::error::{OptimizeError, Result};
-use crate::inner::{Reduced, TorqueCost, csc};
+use crate::error::Result;
+use crate::inner::{Reduced, TorqueCost};
 
 /// The torques' linearization at one posture.
 #[derive(Debug, Clone)]
@@ -93,126 +92,166 @@ pub(crate) fn step(lin: &Linearized, rows: &Rows<'_>, b: Option<&DMatrix<f64>>, 
     let n = lin.tau.len();
     let k = lin.hz.ncols();
     let (ne, ni) = (rows.c.len(), rows.g.len());
-    // z = [d (n), y (k), u (n), t (n), e⁺ (ne), e⁻ (ne), v (ni)]: `u` the linearized torques
-    // (one dense block, so the KKT matrix stays sparse), `t ≥ |u|`, and `t ≤ τ^lim` bounds `|u|`.
-    let (oy, ou, ot, oe) = (n, n + k, 2 * n + k, 3 * n + k);
+    // x = [d (n), y (k), t (n), e⁺ (ne), e⁻ (ne), v (ni), s (MaxRatio only)], `t ≥ |u|` for the
+    // linearized torques `u = τ + M d + H Z y` (eliminated), `t ≤ τ^lim` bounds `|u|`.
+    let (oy, ot, oe) = (n, n + k, 2 * n + k);
     let ov = oe + 2 * ne;
-    // MaxRatio: one more variable `s ≥ tᵢ/τᵢ^lim`, the cost.
     let ratio = lin.cost == TorqueCost::MaxRatio;
     let os = ov + ni;
-    let nz = os + usize::from(ratio);
-    let ne_rows = ne + n;
-    let nrows = ne_rows + ni + 3 * n + 2 * n + 2 * ne + ni + if ratio { n } else { 0 };
-    let mut a = DMatrix::zeros(nrows, nz);
-    let mut rhs = DVector::zeros(nrows);
-    let mut r = 0;
-    // Zero cone: ∇c d − e⁺ + e⁻ = −c, and M d + H Z y − u = −τ.
-    for i in 0..ne {
-        for j in 0..n {
-            a[(r, j)] = rows.jc[(i, j)];
+    let nx = os + usize::from(ratio);
+    let nrows = ne + 3 * n + ni + 2 * n + 2 * ne + ni + if ratio { n } else { 0 };
+    WORK.with(|w| {
+        let mut w = w.borrow_mut();
+        let Work { qp, p: pm, q, a, rhs } = &mut *w;
+        resize(pm, nx, nx);
+        resize(a, nrows, nx);
+        if q.len() != nx {
+            *q = DVector::zeros(nx);
+        } else {
+            q.fill(0.0);
         }
-        a[(r, oe + i)] = -1.0;
-        a[(r, oe + ne + i)] = 1.0;
-        rhs[r] = -rows.c[i];
-        r += 1;
-    }
-    for i in 0..n {
-        for j in 0..n {
-            a[(r, j)] = lin.m[(i, j)];
+        if rhs.len() != nrows {
+            *rhs = DVector::zeros(nrows);
+        } else {
+            rhs.fill(0.0);
         }
-        for j in 0..k {
-            a[(r, oy + j)] = lin.hz[(i, j)];
+        // A tiny curvature on every variable but `d` (and on `d` too for the LP of the
+        // criticality measure) makes the QP strictly convex; it moves no solution that is unique
+        // (`t`, `e`, `v` sit on their lower bounds `|u|`, `|c + ∇c d|`, `max(0, −g − ∇g d)`).
+        let bmax = b.map_or(0.0, |b| b.diagonal().amax());
+        let delta = REGULARIZATION * (1.0 + bmax);
+        for i in 0..nx {
+            pm[(i, i)] = delta;
         }
-        a[(r, ou + i)] = -1.0;
-        rhs[r] = -lin.tau[i];
-        r += 1;
-    }
-    // −∇g d − v ≤ g.
-    for i in 0..ni {
-        for j in 0..n {
-            a[(r, j)] = -rows.jg[(i, j)];
+        if let Some(b) = b {
+            pm.view_mut((0, 0), (n, n)).copy_from(b);
         }
-        a[(r, ov + i)] = -1.0;
-        rhs[r] = rows.g[i];
-        r += 1;
-    }
-    // ±u − t ≤ 0, t ≤ τ^lim (never below |τ|: d = 0 stays feasible on a limit).
-    for i in 0..n {
-        for sign in [1.0, -1.0] {
-            a[(r, ou + i)] = sign;
-            a[(r, ot + i)] = -1.0;
+        if ratio {
+            q[os] = 1.0;
+        } else {
+            for v in q.rows_mut(ot, n).iter_mut() {
+                *v = 1.0;
+            }
+        }
+        for v in q.rows_mut(oe, os - oe).iter_mut() {
+            *v = rho;
+        }
+        let mut r = 0;
+        // ∇c d − e⁺ + e⁻ = −c.
+        for i in 0..ne {
+            for j in 0..n {
+                a[(r, j)] = rows.jc[(i, j)];
+            }
+            a[(r, oe + i)] = -1.0;
+            a[(r, oe + ne + i)] = 1.0;
+            rhs[r] = -rows.c[i];
             r += 1;
         }
-        a[(r, ot + i)] = 1.0;
-        rhs[r] = lin.limits[i].max(lin.tau[i].abs());
-        r += 1;
-    }
-    // lo ≤ d ≤ hi.
-    for j in 0..n {
-        a[(r, j)] = 1.0;
-        rhs[r] = hi[j];
-        r += 1;
-        a[(r, j)] = -1.0;
-        rhs[r] = -lo[j];
-        r += 1;
-    }
-    // e, v ≥ 0.
-    for j in oe..os {
-        a[(r, j)] = -1.0;
-        r += 1;
-    }
-    // tᵢ − τᵢ^lim s ≤ 0.
-    if ratio {
+        let rows_tau = r;
+        // t − u ≥ 0, t + u ≥ 0, −t ≥ −τ^lim (never below |τ|: d = 0 stays feasible on a limit).
         for i in 0..n {
-            a[(r, ot + i)] = 1.0;
-            a[(r, os)] = -lin.limits[i];
+            for sign in [-1.0, 1.0] {
+                for j in 0..n {
+                    a[(r, j)] = sign * lin.m[(i, j)];
+                }
+                for j in 0..k {
+                    a[(r, oy + j)] = sign * lin.hz[(i, j)];
+                }
+                a[(r, ot + i)] = 1.0;
+                rhs[r] = -sign * lin.tau[i];
+                r += 1;
+            }
+            a[(r, ot + i)] = -1.0;
+            rhs[r] = -lin.limits[i].max(lin.tau[i].abs());
             r += 1;
         }
-    }
-    debug_assert_eq!(r, nrows);
-    let mut pm = DMatrix::zeros(nz, nz);
-    if let Some(b) = b {
-        pm.view_mut((0, 0), (n, n)).copy_from(b);
-    }
-    let mut q = vec![0.0; nz];
-    if ratio {
-        q[os] = 1.0;
-    } else {
-        for v in &mut q[ot..ot + n] {
-            *v = 1.0;
+        // ∇g d + v ≥ −g.
+        let rows_g = r;
+        for i in 0..ni {
+            for j in 0..n {
+                a[(r, j)] = rows.jg[(i, j)];
+            }
+            a[(r, ov + i)] = 1.0;
+            rhs[r] = -rows.g[i];
+            r += 1;
         }
+        // lo ≤ d ≤ hi.
+        for j in 0..n {
+            a[(r, j)] = 1.0;
+            rhs[r] = lo[j];
+            r += 1;
+            a[(r, j)] = -1.0;
+            rhs[r] = -hi[j];
+            r += 1;
+        }
+        // e, v ≥ 0.
+        for j in oe..os {
+            a[(r, j)] = 1.0;
+            r += 1;
+        }
+        // τᵢ^lim s − tᵢ ≥ 0.
+        if ratio {
+            for i in 0..n {
+                a[(r, ot + i)] = -1.0;
+                a[(r, os)] = lin.limits[i];
+                r += 1;
+            }
+        }
+        debug_assert_eq!(r, nrows);
+        if !qp.solve(pm, q, a, rhs, ne) {
+            return Ok(None);
+        }
+        let x = &qp.x;
+        // Within the box exactly (rounding, and the model's slope there, pushing into a joint
+        // limit, would count as decrease).
+        let d = DVector::from_iterator(n, x.rows(0, n).iter().zip(lo.iter().zip(hi)).map(|(x, (l, h))| x.clamp(*l, *h)));
+        // [λ_c; λ_g; λ_τ] in the sign convention `B d + ∇f-part + ∇cᵀλ_c − ∇gᵀλ_g = 0`: λ_τ the
+        // multipliers of the linearized torques (|λ_τ,i| ≤ 1, the subgradient of ‖·‖₁ the step
+        // picks), for the Lagrangian gradient `Mᵀ λ_τ` of the BFGS update.
+        let lam = &qp.lambda;
+        let mut lambda = DVector::zeros(ne + ni + n);
+        for i in 0..ne {
+            lambda[i] = -lam[i];
+        }
+        for i in 0..ni {
+            lambda[ne + i] = lam[rows_g + i];
+        }
+        for i in 0..n {
+            lambda[ne + ni + i] = lam[rows_tau + 3 * i] - lam[rows_tau + 3 * i + 1];
+        }
+        let y = DVector::from_column_slice(&x.as_slice()[oy..oy + k]);
+        finish(lin, rows, b, d, y, lambda)
+    })
+}
+
+/// Regularization of the subproblems' variables without curvature, relative to `1 + max Bᵢᵢ`.
+pub(crate) const REGULARIZATION: f64 = 1e-9;
+
+/// The reusable storage of [`step`] (per thread: the multi-start runs starts in parallel).
+#[derive(Default)]
+pub(crate) struct Work {
+    pub(crate) qp: crate::denseqp::Qp,
+    pub(crate) p: DMatrix<f64>,
+    pub(crate) q: DVector<f64>,
+    pub(crate) a: DMatrix<f64>,
+    pub(crate) rhs: DVector<f64>,
+}
+
+thread_local! {
+    pub(crate) static WORK: std::cell::RefCell<Work> = std::cell::RefCell::new(Work::default());
+}
+
+/// `m` as an `r × c` zero matrix, reusing its storage.
+pub(crate) fn resize(m: &mut DMatrix<f64>, r: usize, c: usize) {
+    if m.shape() != (r, c) {
+        *m = DMatrix::zeros(r, c);
+    } else {
+        m.fill(0.0);
     }
-    for v in &mut q[oe..os] {
-        *v = rho;
-    }
-    let cones = [SupportedConeT::ZeroConeT(ne_rows), SupportedConeT::NonnegativeConeT(nrows - ne_rows)];
-    // Presolve finds nothing to remove in a program this small.
-    let settings =
-        DefaultSettingsBuilder::default().verbose(false).max_iter(100).presolve_enable(false).build().map_err(|e| OptimizeError::Solver(e.to_string()))?;
-    let mut solver =
-        DefaultSolver::new(&csc(&pm, true), &q, &csc(&a, false), rhs.as_slice(), &cones, settings).map_err(|e| OptimizeError::Solver(format!("{e:?}")))?;
-    solver.solve();
-    let sol = &solver.solution;
-    if !matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
-        return Ok(None);
-    }
-    // Within the box exactly (an interior-point solution may overstep it by its tolerance, and
-    // the model's slope there, pushing into a joint limit, would count as decrease).
-    let d = DVector::from_iterator(n, sol.x[..n].iter().zip(lo.iter().zip(hi)).map(|(x, (l, h))| x.clamp(*l, *h)));
-    // [λ_c; λ_g; λ_τ]: λ_τ the multipliers of the linearized torques (|λ_τ,i| ≤ 1, the
-    // subgradient of ‖·‖₁ the step picks), for the Lagrangian gradient `Mᵀ λ_τ` of the BFGS update.
-    let mut lambda = DVector::zeros(ne + ni + n);
-    for i in 0..ne {
-        lambda[i] = sol.z[i];
-    }
-    for i in 0..ni {
-        lambda[ne + i] = sol.z[ne_rows + i];
-    }
-    for i in 0..n {
-        lambda[ne + ni + i] = sol.z[ne + i];
-    }
+}
+
+fn finish(lin: &Linearized, rows: &Rows<'_>, b: Option<&DMatrix<f64>>, d: DVector<f64>, y: DVector<f64>, lambda: DVector<f64>) -> Result<Option<Step>> {
     // The model's torque part at the solution, exactly (not the solver's t).
-    let y = DVector::from_column_slice(&sol.x[oy..oy + k]);
     let tau_lin = &lin.tau + &lin.m * &d + &lin.hz * y;
     let quad = b.map_or(0.0, |b| 0.5 * d.dot(&(b * &d)));
     let model_f = lin.value(&tau_lin) - lin.value(&lin.tau) + quad;

@@ -8,6 +8,7 @@
 
 pub(crate) mod boxqp;
 pub(crate) mod composite;
+pub(crate) mod denseqp;
 pub mod constraints;
 pub mod error;
 pub(crate) mod gradient;

@@ -18,15 +18,14 @@
 //! onto the equality constraints (the grasp pose) by Levenberg–Marquardt inverse kinematics. Where the limits cannot be met at the
 //! start, a first phase minimizes the required `max |τᵢ|/τᵢ^lim` until it drops below 1.
 
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use spacearm_dynamics::Data;
 use spacearm_model::Model;
 
 use crate::constraints::Constraints;
-use crate::error::{OptimizeError, Result};
-use crate::inner::{TorqueSolution, csc};
+use crate::error::Result;
+use crate::inner::TorqueSolution;
 use crate::objective::{Evaluation, FD_STEP, PostureObjective};
 use crate::problem::HandTask;
 
@@ -284,7 +283,7 @@ impl OuterProblem<'_> {
             crate::composite::step(lin, &rows, None, rho, &lo, &hi)?.map(|(_, _, model_f, viol)| -model_f + rho * (merit0 - viol))
         } else {
             // A negligible curvature: the linear model's minimum over the box.
-            let b = DMatrix::<f64>::identity(n, n) * 1e-12;
+            let b = DMatrix::<f64>::identity(n, n) * crate::composite::REGULARIZATION;
             qp_step(p, &b, rho, r, lb, ub)?.map(|(_, _, model)| rho * merit0 - model(rho))
         };
         Ok(decrease.map_or(f64::INFINITY, |d| d.max(0.0) / r))
@@ -299,7 +298,7 @@ impl OuterProblem<'_> {
     }
 
     /// One local solve from `q0`, which must lie within the joint bounds ([`joint_bounds`]);
-    /// errors naming the joint otherwise ([`OptimizeError::OutOfLimits`]).
+    /// errors naming the joint otherwise ([`crate::OptimizeError::OutOfLimits`]).
     pub fn local_solve(&self, data: &mut Data, q0: &[f64], settings: &LocalSettings) -> Result<LocalResult> {
         let mut run = self.begin(data, q0, settings)?;
         self.iterate(data, &mut run, settings, settings.max_iterations)?;
@@ -598,63 +597,69 @@ fn qp_step(
             return Ok(Some((d, DVector::zeros(0), Box::new(move |_| lin + quad))));
         }
     }
-    // x = [d (n), e⁺ (ne), e⁻ (ne), v (ni)]
+    // x = [d (n), e⁺ (ne), e⁻ (ne), v (ni)], solved by the dense active set (crate::denseqp).
     let nx = n + 2 * ne + ni;
-    let rows = ne + ni + 2 * n + 2 * ne + ni;
-    let mut a = DMatrix::zeros(rows, nx);
-    let mut rhs = DVector::zeros(rows);
-    // Zero cone: ∇c d − e⁺ + e⁻ = −c
-    for i in 0..ne {
-        for k in 0..n {
-            a[(i, k)] = p.jc[(i, k)];
+    let nrows = ne + ni + 2 * n + 2 * ne + ni;
+    let (lo, hi) = trust_box(&p.q, radius, lb, ub);
+    let solved = crate::composite::WORK.with(|w| {
+        let mut w = w.borrow_mut();
+        let crate::composite::Work { qp, p: pm, q, a, rhs } = &mut *w;
+        crate::composite::resize(pm, nx, nx);
+        crate::composite::resize(a, nrows, nx);
+        *q = DVector::from_element(nx, rho);
+        *rhs = DVector::zeros(nrows);
+        let delta = crate::composite::REGULARIZATION * (1.0 + b.diagonal().amax());
+        for i in 0..nx {
+            pm[(i, i)] = delta;
         }
-        a[(i, n + i)] = -1.0;
-        a[(i, n + ne + i)] = 1.0;
-        rhs[i] = -p.c[i];
-    }
-    let mut r = ne;
-    // −∇g d − v ≤ g
-    for j in 0..ni {
-        for k in 0..n {
-            a[(r, k)] = -p.jg[(j, k)];
+        pm.view_mut((0, 0), (n, n)).copy_from(b);
+        q.rows_mut(0, n).copy_from(&p.eval.gradient);
+        let mut r = 0;
+        // ∇c d − e⁺ + e⁻ = −c.
+        for i in 0..ne {
+            for k in 0..n {
+                a[(r, k)] = p.jc[(i, k)];
+            }
+            a[(r, n + i)] = -1.0;
+            a[(r, n + ne + i)] = 1.0;
+            rhs[r] = -p.c[i];
+            r += 1;
         }
-        a[(r, n + 2 * ne + j)] = -1.0;
-        rhs[r] = p.g[j];
-        r += 1;
-    }
-    for k in 0..n {
-        a[(r, k)] = 1.0;
-        rhs[r] = (ub[k] - p.q[k]).min(radius).max(0.0);
-        r += 1;
-        a[(r, k)] = -1.0;
-        rhs[r] = (p.q[k] - lb[k]).min(radius).max(0.0);
-        r += 1;
-    }
-    for k in 0..2 * ne + ni {
-        a[(r, n + k)] = -1.0;
-        r += 1;
-    }
-    let mut pm = DMatrix::zeros(nx, nx);
-    pm.view_mut((0, 0), (n, n)).copy_from(b);
-    let mut q = vec![rho; nx];
-    q[..n].copy_from_slice(p.eval.gradient.as_slice());
-    let cones = [SupportedConeT::ZeroConeT(ne), SupportedConeT::NonnegativeConeT(rows - ne)];
-    let settings = DefaultSettingsBuilder::default().verbose(false).max_iter(100).build().map_err(|e| OptimizeError::Solver(e.to_string()))?;
-    let mut solver =
-        DefaultSolver::new(&csc(&pm, true), &q, &csc(&a, false), rhs.as_slice(), &cones, settings).map_err(|e| OptimizeError::Solver(format!("{e:?}")))?;
-    solver.solve();
-    let sol = &solver.solution;
-    if !matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
-        return Ok(None);
-    }
-    let d = DVector::from_column_slice(&sol.x[..n]);
-    let mut lambda = DVector::zeros(ne + ni);
-    for i in 0..ne {
-        lambda[i] = sol.z[i];
-    }
-    for j in 0..ni {
-        lambda[ne + j] = sol.z[ne + j];
-    }
+        // ∇g d + v ≥ −g.
+        for j in 0..ni {
+            for k in 0..n {
+                a[(r, k)] = p.jg[(j, k)];
+            }
+            a[(r, n + 2 * ne + j)] = 1.0;
+            rhs[r] = -p.g[j];
+            r += 1;
+        }
+        for k in 0..n {
+            a[(r, k)] = 1.0;
+            rhs[r] = lo[k];
+            r += 1;
+            a[(r, k)] = -1.0;
+            rhs[r] = -hi[k];
+            r += 1;
+        }
+        for k in 0..2 * ne + ni {
+            a[(r, n + k)] = 1.0;
+            r += 1;
+        }
+        if !qp.solve(pm, q, a, rhs, ne) {
+            return None;
+        }
+        let d = DVector::from_iterator(n, qp.x.rows(0, n).iter().zip(lo.iter().zip(&hi)).map(|(x, (l, h))| x.clamp(*l, *h)));
+        let mut lambda = DVector::zeros(ne + ni);
+        for i in 0..ne {
+            lambda[i] = -qp.lambda[i];
+        }
+        for j in 0..ni {
+            lambda[ne + j] = qp.lambda[ne + j];
+        }
+        Some((d, lambda))
+    });
+    let Some((d, lambda)) = solved else { return Ok(None) };
     let grad = p.eval.gradient.clone();
     let (c_lin, g_lin) = (&p.c + &p.jc * &d, &p.g + &p.jg * &d);
     let quad = 0.5 * d.dot(&(b * &d));
