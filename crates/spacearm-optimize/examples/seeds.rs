@@ -115,6 +115,59 @@ fn main() {
         println!("{:?} {:.6} kkt {:.2e} its {} tau {:?} q {:?}", r.status, r.value, r.kkt_residual, r.iterations, r.inner.tau, r.q);
         return;
     }
+    if let Some(k) = args.iter().position(|a| a == "--pool") {
+        // Local solves from the `keep` best of `pool` random postures ranked by the inner cost.
+        let (pool, keep): (usize, usize) = (args[k + 1].parse().unwrap(), args[k + 2].parse().unwrap());
+        let task = HandTask::new(&model, hand, payload, accel).unwrap();
+        let constraints = Constraints { min_singular_value: Some(0.1), ..Constraints::default() };
+        let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
+        let (lb, ub) = joint_bounds(&model);
+        let mut data = model.data();
+        for seed in 1..=10u64 {
+            let mut cands: Vec<(f64, Vec<f64>)> = (0..pool)
+                .map(|j| {
+                    let q = random_start(seed, j, &lb, &ub);
+                    let pen = (0.1 - sigma_min(&model, &mut data, &q, &task).unwrap()).max(0.0);
+                    let c = torque_problem(&model, &mut data, &q, &task).ok().map(|p| solve(&p, TorqueCost::SumAbs).unwrap().cost).unwrap_or(f64::INFINITY);
+                    (c + 100.0 * pen, q)
+                })
+                .collect();
+            cands.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let vals: Vec<String> = cands[..keep]
+                .iter()
+                .map(|(_, q)| {
+                    let r = outer.local_solve(&mut data, q, &LocalSettings::default()).unwrap();
+                    format!("{:.3}", r.value)
+                })
+                .collect();
+            let hits = vals.iter().filter(|v| v.as_str() == "1.886").count();
+            println!("seed {seed}: hits {hits}/{keep}: {}", vals.join(" "));
+        }
+        return;
+    }
+    if let Some(k) = args.iter().position(|a| a == "--hop") {
+        // Local solves from perturbations of the best of a default multi-start.
+        let amp: f64 = args[k + 1].parse().unwrap();
+        let task = HandTask::new(&model, hand, payload, accel).unwrap();
+        let constraints = Constraints { min_singular_value: Some(0.1), ..Constraints::default() };
+        let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
+        let (lb, ub) = joint_bounds(&model);
+        let mut data = model.data();
+        for seed in [1u64, 10, 2, 6] {
+            let ms = MultiStart { starts: 32, seed, local: LocalSettings::default() };
+            let r = multi_start_with(&outer, None, &ms, &Screening::default(), None).unwrap();
+            let b = r.best().clone();
+            let mut out = Vec::new();
+            for j in 0..24 {
+                let z = random_start(seed + 1000, j, &vec![-1.0; 7], &vec![1.0; 7]);
+                let q: Vec<f64> = (0..7).map(|i| (b.q[i] + amp * z[i]).clamp(lb[i], ub[i])).collect();
+                let rr = outer.local_solve(&mut data, &q, &LocalSettings::default()).unwrap();
+                out.push(format!("{:.3}", rr.value));
+            }
+            println!("seed {seed} best {:.3}: {}", b.value, out.join(" "));
+        }
+        return;
+    }
     if args.iter().any(|a| a == "--local") {
         // One local solve from each of 100 random starts: time and statuses.
         let task = HandTask::new(&model, hand, payload, accel).unwrap();

@@ -104,7 +104,7 @@ pub(crate) fn step(lin: &Linearized, rows: &Rows<'_>, b: Option<&DMatrix<f64>>, 
         let mut w = w.borrow_mut();
         let Work { qp, p: pm, q, a, rhs } = &mut *w;
         resize(pm, nx, nx);
-        resize(a, nrows, nx);
+        resize(a, nx, nrows);
         if q.len() != nx {
             *q = DVector::zeros(nx);
         } else {
@@ -140,10 +140,10 @@ pub(crate) fn step(lin: &Linearized, rows: &Rows<'_>, b: Option<&DMatrix<f64>>, 
         // ∇c d − e⁺ + e⁻ = −c.
         for i in 0..ne {
             for j in 0..n {
-                a[(r, j)] = rows.jc[(i, j)];
+                a[(j, r)] = rows.jc[(i, j)];
             }
-            a[(r, oe + i)] = -1.0;
-            a[(r, oe + ne + i)] = 1.0;
+            a[(oe + i, r)] = -1.0;
+            a[(oe + ne + i, r)] = 1.0;
             rhs[r] = -rows.c[i];
             r += 1;
         }
@@ -152,16 +152,16 @@ pub(crate) fn step(lin: &Linearized, rows: &Rows<'_>, b: Option<&DMatrix<f64>>, 
         for i in 0..n {
             for sign in [-1.0, 1.0] {
                 for j in 0..n {
-                    a[(r, j)] = sign * lin.m[(i, j)];
+                    a[(j, r)] = sign * lin.m[(i, j)];
                 }
                 for j in 0..k {
-                    a[(r, oy + j)] = sign * lin.hz[(i, j)];
+                    a[(oy + j, r)] = sign * lin.hz[(i, j)];
                 }
-                a[(r, ot + i)] = 1.0;
+                a[(ot + i, r)] = 1.0;
                 rhs[r] = -sign * lin.tau[i];
                 r += 1;
             }
-            a[(r, ot + i)] = -1.0;
+            a[(ot + i, r)] = -1.0;
             rhs[r] = -lin.limits[i].max(lin.tau[i].abs());
             r += 1;
         }
@@ -169,31 +169,31 @@ pub(crate) fn step(lin: &Linearized, rows: &Rows<'_>, b: Option<&DMatrix<f64>>, 
         let rows_g = r;
         for i in 0..ni {
             for j in 0..n {
-                a[(r, j)] = rows.jg[(i, j)];
+                a[(j, r)] = rows.jg[(i, j)];
             }
-            a[(r, ov + i)] = 1.0;
+            a[(ov + i, r)] = 1.0;
             rhs[r] = -rows.g[i];
             r += 1;
         }
         // lo ≤ d ≤ hi.
         for j in 0..n {
-            a[(r, j)] = 1.0;
+            a[(j, r)] = 1.0;
             rhs[r] = lo[j];
             r += 1;
-            a[(r, j)] = -1.0;
+            a[(j, r)] = -1.0;
             rhs[r] = -hi[j];
             r += 1;
         }
         // e, v ≥ 0.
         for j in oe..os {
-            a[(r, j)] = 1.0;
+            a[(j, r)] = 1.0;
             r += 1;
         }
         // τᵢ^lim s − tᵢ ≥ 0.
         if ratio {
             for i in 0..n {
-                a[(r, ot + i)] = -1.0;
-                a[(r, os)] = lin.limits[i];
+                a[(ot + i, r)] = -1.0;
+                a[(os, r)] = lin.limits[i];
                 r += 1;
             }
         }
@@ -233,6 +233,7 @@ pub(crate) struct Work {
     pub(crate) qp: crate::denseqp::Qp,
     pub(crate) p: DMatrix<f64>,
     pub(crate) q: DVector<f64>,
+    /// The constraints, one per column.
     pub(crate) a: DMatrix<f64>,
     pub(crate) rhs: DVector<f64>,
 }

@@ -19,11 +19,18 @@ use nalgebra::{DMatrix, DVector};
 /// The reusable factorization storage of [`Qp::solve`].
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Qp {
-    j: DMatrix<f64>,
-    r: DMatrix<f64>,
-    d: DVector<f64>,
-    z: DVector<f64>,
-    rv: DVector<f64>,
+    /// `J` (n × n, column-major).
+    j: Vec<f64>,
+    /// `R` (n × n, column-major, upper triangular in its first `nact` columns).
+    r: Vec<f64>,
+    d: Vec<f64>,
+    z: Vec<f64>,
+    rv: Vec<f64>,
+    /// The nonzeros of each constraint: `idx[start[i]..start[i + 1]]`.
+    idx: Vec<usize>,
+    start: Vec<usize>,
+    norms: Vec<f64>,
+    is_active: Vec<bool>,
     active: Vec<usize>,
     sign: Vec<f64>,
     u: Vec<f64>,
@@ -31,23 +38,36 @@ pub(crate) struct Qp {
     pub(crate) x: DVector<f64>,
     /// The multipliers, one per row (`≥ 0` for the inequalities): `P x + q = Σ λᵢ aᵢ`.
     pub(crate) lambda: DVector<f64>,
+    /// Active-set iterations of the last solve.
+    pub(crate) iterations: usize,
+}
+
+/// `(cos, sin, h)` of the rotation taking `(x0, x1)` to `(h, 0)`.
+#[inline]
+fn givens(x0: f64, x1: f64) -> (f64, f64, f64) {
+    let h = (x0 * x0 + x1 * x1).sqrt();
+    (x0 / h, x1 / h, h)
 }
 
 impl Qp {
-    /// Solves the QP with `a` (`m × n`, one constraint per row) and `b`, the first `meq` rows
-    /// equalities. `false` if `P` is not positive definite, the constraints are infeasible (or
-    /// numerically so), or the iteration limit is hit; the solution is then undefined.
-    pub(crate) fn solve(&mut self, p: &DMatrix<f64>, q: &DVector<f64>, a: &DMatrix<f64>, b: &DVector<f64>, meq: usize) -> bool {
+    /// Solves the QP with `at` (`n × m`, one constraint per COLUMN: `aᵢ = at[:, i]`) and `b`,
+    /// the first `meq` constraints equalities. `false` if `P` is not positive definite, the
+    /// constraints are infeasible (or numerically so), or the iteration limit is hit; the
+    /// solution is then undefined.
+    pub(crate) fn solve(&mut self, p: &DMatrix<f64>, q: &DVector<f64>, at: &DMatrix<f64>, b: &DVector<f64>, meq: usize) -> bool {
         let n = q.len();
-        let m = a.nrows();
-        debug_assert_eq!(a.ncols(), n);
+        let m = at.ncols();
+        debug_assert_eq!(at.nrows(), n);
         debug_assert_eq!(p.shape(), (n, n));
-        if self.j.shape() != (n, n) {
-            self.j = DMatrix::zeros(n, n);
-            self.r = DMatrix::zeros(n, n);
-            self.d = DVector::zeros(n);
-            self.z = DVector::zeros(n);
-            self.rv = DVector::zeros(n);
+        for v in [&mut self.j, &mut self.r] {
+            v.clear();
+            v.resize(n * n, 0.0);
+        }
+        for v in [&mut self.d, &mut self.z, &mut self.rv] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+        if self.x.len() != n {
             self.x = DVector::zeros(n);
         }
         if self.lambda.len() != m {
@@ -56,74 +76,97 @@ impl Qp {
         self.active.clear();
         self.sign.clear();
         self.u.clear();
-        // J = L⁻ᵀ (P = L Lᵀ), by an in-place Cholesky into `r` and a triangular inverse.
-        let l = &mut self.r;
-        l.copy_from(p);
+        self.is_active.clear();
+        self.is_active.resize(m, false);
+        self.idx.clear();
+        self.start.clear();
+        let a = at.as_slice();
+        for i in 0..m {
+            self.start.push(self.idx.len());
+            let col = &a[i * n..(i + 1) * n];
+            self.idx.extend((0..n).filter(|&k| col[k] != 0.0));
+        }
+        self.start.push(self.idx.len());
+        // P = L Lᵀ (into `r`, lower), then J = L⁻ᵀ (upper triangular).
+        let (l, j) = (&mut self.r, &mut self.j);
         for c in 0..n {
-            let mut s = l[(c, c)];
-            for k in 0..c {
-                s -= l[(c, k)] * l[(c, k)];
-            }
-            if !(s > 0.0 && s.is_finite()) {
-                return false;
-            }
-            let s = s.sqrt();
-            l[(c, c)] = s;
-            for r in c + 1..n {
-                let mut v = l[(r, c)];
+            for r in c..n {
+                let mut v = p[(r, c)];
                 for k in 0..c {
-                    v -= l[(r, k)] * l[(c, k)];
+                    v -= l[r + k * n] * l[c + k * n];
                 }
-                l[(r, c)] = v / s;
+                if r == c {
+                    if !(v > 0.0 && v.is_finite()) {
+                        return false;
+                    }
+                    l[c + c * n] = v.sqrt();
+                } else {
+                    l[r + c * n] = v / l[c + c * n];
+                }
             }
         }
-        // Lᵀ J = I with J upper triangular: column by column, back substitution.
-        let j = &mut self.j;
-        j.fill(0.0);
+        // Lᵀ J = I: column c of J by back substitution.
         for c in 0..n {
-            j[(c, c)] = 1.0 / l[(c, c)];
+            j[c + c * n] = 1.0 / l[c + c * n];
             for r in (0..c).rev() {
                 let mut v = 0.0;
                 for k in r + 1..=c {
-                    v += l[(k, r)] * j[(k, c)];
+                    v += l[k + r * n] * j[k + c * n];
                 }
-                j[(r, c)] = -v / l[(r, r)];
+                j[r + c * n] = -v / l[r + r * n];
             }
         }
         self.r.fill(0.0);
         // x = −P⁻¹ q = −J Jᵀ q.
-        let jq = j.tr_mul(q);
-        self.x.copy_from(&(-(&*j * jq)));
+        for c in 0..n {
+            let col = &self.j[c * n..(c + 1) * n];
+            self.d[c] = (0..n).map(|k| col[k] * q[k]).sum();
+        }
+        self.x.fill(0.0);
+        for c in 0..n {
+            let dc = self.d[c];
+            for k in 0..n {
+                self.x[k] -= self.j[k + c * n] * dc;
+            }
+        }
         let mut nact = 0usize;
         let max_iter = 10 * (m + n) + 20;
         let mut iter = 0;
         let mut eq_done = 0usize;
+        let x = self.x.as_mut_slice();
+        let slack = |i: usize, x: &[f64]| -> (f64, f64) {
+            let (mut s, mut scale) = (-b[i], 1.0 + b[i].abs());
+            for &k in &self.idx[self.start[i]..self.start[i + 1]] {
+                let v = a[k + i * n] * x[k];
+                s += v;
+                scale += v.abs();
+            }
+            (s, scale)
+        };
+        self.norms.clear();
+        for i in 0..m {
+            let v: f64 = self.idx[self.start[i]..self.start[i + 1]].iter().map(|&k| a[k + i * n] * a[k + i * n]).sum();
+            self.norms.push(v.sqrt());
+        }
+        let norms = &self.norms;
+        let (j, r, d, z, rv) = (&mut self.j, &mut self.r, &mut self.d, &mut self.z, &mut self.rv);
+        let (active, sign, u, is_active) = (&mut self.active, &mut self.sign, &mut self.u, &mut self.is_active);
         loop {
             // The constraint to add: the next equality, else the most violated inequality.
             let (pi, sgn) = if eq_done < meq {
                 let i = eq_done;
                 eq_done += 1;
-                let s = a.row(i).dot(&self.x.transpose()) - b[i];
-                (i, if s > 0.0 { -1.0 } else { 1.0 })
+                (i, if slack(i, x).0 > 0.0 { -1.0 } else { 1.0 })
             } else {
                 let mut worst = None;
                 let mut wv = 0.0;
                 for i in meq..m {
-                    if self.active.contains(&i) {
+                    if is_active[i] {
                         continue;
                     }
-                    let row = a.row(i);
-                    let mut s = -b[i];
-                    let mut scale = 1.0 + b[i].abs();
-                    let mut norm = 0.0;
-                    for k in 0..n {
-                        let v = row[k] * self.x[k];
-                        s += v;
-                        scale += v.abs();
-                        norm += row[k] * row[k];
-                    }
+                    let (s, scale) = slack(i, x);
                     if s < -1e-11 * scale {
-                        let v = s / norm.sqrt().max(1e-300);
+                        let v = s / norms[i].max(1e-300);
                         if v < wv {
                             wv = v;
                             worst = Some(i);
@@ -136,6 +179,7 @@ impl Qp {
                 }
             };
             let is_eq = pi < meq;
+            let nz = &self.idx[self.start[pi]..self.start[pi + 1]];
             let mut up = 0.0;
             loop {
                 iter += 1;
@@ -143,44 +187,39 @@ impl Qp {
                     return false;
                 }
                 // d = Jᵀ n, z = J₂ d₂, r = R⁻¹ d₁.
+                let (mut dnorm2, mut d2norm2) = (0.0, 0.0);
                 for c in 0..n {
-                    // J is not triangular after rotations: the full product.
-                    let mut v = 0.0;
-                    for k in 0..n {
-                        v += self.j[(k, c)] * a[(pi, k)];
-                    }
-                    self.d[c] = sgn * v;
-                }
-                let mut dnorm2 = 0.0;
-                let mut d2norm2 = 0.0;
-                for c in 0..n {
-                    dnorm2 += self.d[c] * self.d[c];
+                    let col = &j[c * n..(c + 1) * n];
+                    let v = sgn * nz.iter().map(|&k| col[k] * a[k + pi * n]).sum::<f64>();
+                    d[c] = v;
+                    dnorm2 += v * v;
                     if c >= nact {
-                        d2norm2 += self.d[c] * self.d[c];
+                        d2norm2 += v * v;
                     }
                 }
-                self.z.fill(0.0);
+                z.fill(0.0);
                 for c in nact..n {
-                    let dc = self.d[c];
+                    let dc = d[c];
                     if dc != 0.0 {
+                        let col = &j[c * n..(c + 1) * n];
                         for k in 0..n {
-                            self.z[k] += self.j[(k, c)] * dc;
+                            z[k] += col[k] * dc;
                         }
                     }
                 }
-                for r in (0..nact).rev() {
-                    let mut v = self.d[r];
-                    for c in r + 1..nact {
-                        v -= self.r[(r, c)] * self.rv[c];
+                for row in (0..nact).rev() {
+                    let mut v = d[row];
+                    for c in row + 1..nact {
+                        v -= r[row + c * n] * rv[c];
                     }
-                    self.rv[r] = v / self.r[(r, r)];
+                    rv[row] = v / r[row + row * n];
                 }
                 // Partial (dual) step: the first active inequality whose multiplier reaches 0.
                 let mut t1 = f64::INFINITY;
                 let mut drop = None;
                 for k in 0..nact {
-                    if self.active[k] >= meq && self.rv[k] > 0.0 {
-                        let t = self.u[k] / self.rv[k];
+                    if active[k] >= meq && rv[k] > 0.0 {
+                        let t = u[k] / rv[k];
                         if t < t1 {
                             t1 = t;
                             drop = Some(k);
@@ -188,8 +227,8 @@ impl Qp {
                     }
                 }
                 // Full (primal) step: the constraint satisfied.
-                let s = sgn * (a.row(pi).dot(&self.x.transpose()) - b[pi]);
-                let t2 = if d2norm2 > 1e-24 * dnorm2 && dnorm2 > 0.0 { -s / d2norm2 } else { f64::INFINITY };
+                let s = sgn * slack(pi, x).0;
+                let t2 = if dnorm2 > 0.0 && d2norm2 > 1e-24 * dnorm2 { -s / d2norm2 } else { f64::INFINITY };
                 if t2.is_infinite() && t1.is_infinite() {
                     return false;
                 }
@@ -200,84 +239,89 @@ impl Qp {
                 let t = t1.min(t2);
                 if t2.is_finite() {
                     for k in 0..n {
-                        self.x[k] += t * self.z[k];
+                        x[k] += t * z[k];
                     }
                 }
                 for k in 0..nact {
-                    self.u[k] -= t * self.rv[k];
+                    u[k] -= t * rv[k];
                 }
                 up += t;
                 if t2 <= t1 {
                     // Add the constraint: rotate d₂ onto its first entry.
                     for c in (nact + 1..n).rev() {
-                        let (x0, x1) = (self.d[c - 1], self.d[c]);
+                        let (x0, x1) = (d[c - 1], d[c]);
                         if x1 == 0.0 {
                             continue;
                         }
-                        let h = x0.hypot(x1);
-                        let (cs, sn) = (x0 / h, x1 / h);
-                        self.d[c - 1] = h;
-                        self.d[c] = 0.0;
+                        let (cs, sn, h) = givens(x0, x1);
+                        d[c - 1] = h;
+                        d[c] = 0.0;
+                        let (left, right) = j.split_at_mut(c * n);
+                        let (c0, c1) = (&mut left[(c - 1) * n..], &mut right[..n]);
                         for k in 0..n {
-                            let (a0, a1) = (self.j[(k, c - 1)], self.j[(k, c)]);
-                            self.j[(k, c - 1)] = cs * a0 + sn * a1;
-                            self.j[(k, c)] = -sn * a0 + cs * a1;
+                            let (a0, a1) = (c0[k], c1[k]);
+                            c0[k] = cs * a0 + sn * a1;
+                            c1[k] = -sn * a0 + cs * a1;
                         }
                     }
-                    for r in 0..=nact {
-                        self.r[(r, nact)] = self.d[r];
+                    for row in 0..=nact {
+                        r[row + nact * n] = d[row];
                     }
-                    self.active.push(pi);
-                    self.sign.push(sgn);
-                    self.u.push(up);
+                    active.push(pi);
+                    sign.push(sgn);
+                    u.push(up);
+                    is_active[pi] = true;
                     nact += 1;
                     break;
                 }
                 // Drop the blocking constraint and retry the step toward the same one.
                 let Some(k) = drop else { return false };
-                self.drop_active(k, nact, n);
+                is_active[active[k]] = false;
+                active.remove(k);
+                sign.remove(k);
+                u.remove(k);
+                drop_column(r, j, k, nact, n);
                 nact -= 1;
             }
         }
+        self.iterations = iter;
         self.lambda.fill(0.0);
         for (k, &i) in self.active.iter().enumerate() {
             self.lambda[i] = self.sign[k] * self.u[k];
         }
         true
     }
+}
 
-    /// Removes the `k`-th active constraint: its column leaves `R`, Givens rotations restore the
-    /// triangle and turn `J` alike.
-    fn drop_active(&mut self, k: usize, nact: usize, n: usize) {
-        self.active.remove(k);
-        self.sign.remove(k);
-        self.u.remove(k);
-        for c in k..nact - 1 {
-            for r in 0..n {
-                self.r[(r, c)] = self.r[(r, c + 1)];
-            }
+/// Removes column `k` of the `nact` active columns of `R`: Givens rotations restore the triangle
+/// and turn `J` alike (`Jᵀ N = [R; 0]` kept).
+fn drop_column(r: &mut [f64], j: &mut [f64], k: usize, nact: usize, n: usize) {
+    for c in k..nact - 1 {
+        for row in 0..n {
+            r[row + c * n] = r[row + (c + 1) * n];
         }
-        for r in 0..n {
-            self.r[(r, nact - 1)] = 0.0;
+    }
+    for row in 0..n {
+        r[row + (nact - 1) * n] = 0.0;
+    }
+    for c in k..nact - 1 {
+        let (x0, x1) = (r[c + c * n], r[c + 1 + c * n]);
+        if x1 == 0.0 {
+            continue;
         }
-        for c in k..nact - 1 {
-            let (x0, x1) = (self.r[(c, c)], self.r[(c + 1, c)]);
-            if x1 == 0.0 {
-                continue;
-            }
-            let h = x0.hypot(x1);
-            let (cs, sn) = (x0 / h, x1 / h);
-            for cc in c..nact - 1 {
-                let (a0, a1) = (self.r[(c, cc)], self.r[(c + 1, cc)]);
-                self.r[(c, cc)] = cs * a0 + sn * a1;
-                self.r[(c + 1, cc)] = -sn * a0 + cs * a1;
-            }
-            self.r[(c + 1, c)] = 0.0;
-            for r in 0..n {
-                let (a0, a1) = (self.j[(r, c)], self.j[(r, c + 1)]);
-                self.j[(r, c)] = cs * a0 + sn * a1;
-                self.j[(r, c + 1)] = -sn * a0 + cs * a1;
-            }
+        let (cs, sn, _) = givens(x0, x1);
+        for cc in c..nact - 1 {
+            let (a0, a1) = (r[c + cc * n], r[c + 1 + cc * n]);
+            r[c + cc * n] = cs * a0 + sn * a1;
+            r[c + 1 + cc * n] = -sn * a0 + cs * a1;
+        }
+        r[c + 1 + c * n] = 0.0;
+        let (left, right) = j.split_at_mut((c + 1) * n);
+        let (c0, c1) = (&mut left[c * n..], &mut right[..n]);
+        for row in 0..n {
+            let (a0, a1) = (c0[row], c1[row]);
+            c0[row] = cs * a0 + sn * a1;
+            c1[row] = -sn * a0 + cs * a1;
         }
     }
 }
@@ -322,7 +366,7 @@ mod tests {
                 let v = a.row(i).dot(&x0.transpose());
                 if i < meq || i % 4 == 0 { v } else { v - rnd().abs() }
             });
-            assert!(qp.solve(&p, &q, &a, &b, meq), "case {case}: not solved");
+            assert!(qp.solve(&p, &q, &a.transpose(), &b, meq), "case {case}: not solved");
             let x = qp.x.clone();
             let lam = qp.lambda.clone();
             let scale = 1.0 + q.amax() + x.amax();
@@ -362,6 +406,6 @@ mod tests {
         // x₀ ≥ 1 and −x₀ ≥ 0.
         let a = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, -1.0, 0.0]);
         let b = DVector::from_column_slice(&[1.0, 0.0]);
-        assert!(!Qp::default().solve(&p, &q, &a, &b, 0));
+        assert!(!Qp::default().solve(&p, &q, &a.transpose(), &b, 0));
     }
 }

@@ -113,7 +113,7 @@ const INEQUALITY_TOLERANCE: f64 = 1e-8;
 
 /// Restarts of the curvature model per local solve when a stopping test fires above the KKT
 /// tolerance.
-const MAX_RESTARTS: usize = 3;
+const MAX_RESTARTS: usize = 12;
 
 /// The box radius of the criticality measure [`LocalResult::kkt_residual`], rad.
 pub const CRITICALITY_RADIUS: f64 = 0.1;
@@ -275,18 +275,56 @@ impl OuterProblem<'_> {
     }
 
     fn criticality_at(&self, p: &Point, rho: f64, lb: &[f64], ub: &[f64], r: f64) -> Result<f64> {
+        Ok(self.descent(p, rho, lb, ub, r)?.map_or(f64::INFINITY, |(_, decrease)| decrease.max(0.0) / r))
+    }
+
+    /// The minimizer `d` of the exact penalty's first-order model within the box of radius `r`
+    /// (inside the joint bounds), and the model's decrease there (`≥ 0`); `None` if the
+    /// subproblem failed.
+    fn descent(&self, p: &Point, rho: f64, lb: &[f64], ub: &[f64], r: f64) -> Result<Option<(DVector<f64>, f64)>> {
         let n = p.q.len();
         let merit0 = self.violation(p);
-        let decrease = if let Some(lin) = &p.lin {
+        Ok(if let Some(lin) = &p.lin {
             let (lo, hi) = trust_box(&p.q, r, lb, ub);
             let rows = crate::composite::Rows { c: &p.c, jc: &p.jc, g: &p.g, jg: &p.jg };
-            crate::composite::step(lin, &rows, None, rho, &lo, &hi)?.map(|(_, _, model_f, viol)| -model_f + rho * (merit0 - viol))
+            crate::composite::step(lin, &rows, None, rho, &lo, &hi)?.map(|(d, _, model_f, viol)| (d, -model_f + rho * (merit0 - viol)))
         } else {
             // A negligible curvature: the linear model's minimum over the box.
             let b = DMatrix::<f64>::identity(n, n) * crate::composite::REGULARIZATION;
-            qp_step(p, &b, rho, r, lb, ub)?.map(|(_, _, model)| rho * merit0 - model(rho))
-        };
-        Ok(decrease.map_or(f64::INFINITY, |d| d.max(0.0) / r))
+            qp_step(p, &b, rho, r, lb, ub)?.map(|(d, _, model)| {
+                let dec = rho * merit0 - model(rho);
+                (d, dec)
+            })
+        })
+    }
+
+    /// A steepest-descent step of the exact penalty where the SQP stopped short of the KKT
+    /// tolerance: the first-order model's minimizer within the criticality box, backtracked
+    /// (Armijo, on the model decrease, which is at least `s` times the full one at a fraction
+    /// `s` of the step by convexity) until the merit falls. The model's decrease is positive
+    /// exactly where the point is not stationary, so the step makes progress wherever the
+    /// criticality measure says it can. Returns the accepted step's length, or `None`.
+    fn descent_step(&self, data: &mut Data, run: &mut LocalRun) -> Result<Option<f64>> {
+        let Some((d, decrease)) = self.descent(&run.cur, run.rho, &run.lb, &run.ub, CRITICALITY_RADIUS)? else { return Ok(None) };
+        if !(decrease > 0.0) {
+            return Ok(None);
+        }
+        let merit = run.cur.eval.value + run.rho * self.violation(&run.cur);
+        let mut s = 1.0;
+        for _ in 0..30 {
+            let q: Vec<f64> =
+                run.cur.q.iter().zip(d.iter()).zip(run.lb.iter().zip(run.ub.iter())).map(|((x, dx), (l, u))| (x + s * dx).clamp(*l, *u)).collect();
+            let next = self.trial(data, &q, run.phase1, &mut run.evals)?;
+            let m = next.eval.value + run.rho * self.violation(&next);
+            if next.eval.value.is_finite() && merit - m >= 0.1 * s * decrease {
+                let mut next = next;
+                self.complete(data, &mut next)?;
+                run.cur = next;
+                return Ok(Some(s * d.amax()));
+            }
+            s *= 0.5;
+        }
+        Ok(None)
     }
 
     fn violation(&self, p: &Point) -> f64 {
@@ -362,10 +400,15 @@ impl OuterProblem<'_> {
             }
             let n = run.cur.q.len();
             run.restarts += 1;
+            run.iterations += 1;
+            // A descent step of the exact penalty, then the curvature model afresh, scaled so
+            // that its first step is about as long as the one that worked.
+            let Some(length) = self.descent_step(data, run)? else { return Ok(()) };
             run.stopped = false;
             run.history = Merits::default();
-            run.radius = 0.25 * settings.initial_radius;
-            run.b = DMatrix::identity(n, n) * (1.0 + run.cur.eval.gradient.norm());
+            run.radius = (2.0 * length).clamp(1e-4, settings.initial_radius);
+            let scale = (kkt / length.max(1e-8)).clamp(1e-3, 1.0 + run.cur.eval.gradient.norm());
+            run.b = DMatrix::identity(n, n) * scale;
         }
     }
 
@@ -470,7 +513,7 @@ impl OuterProblem<'_> {
                     }
                 }
                 if dnorm < settings.step_tolerance {
-                    *stopped = true;
+                *stopped = true;
                     break;
                 }
             }
@@ -605,7 +648,7 @@ fn qp_step(
         let mut w = w.borrow_mut();
         let crate::composite::Work { qp, p: pm, q, a, rhs } = &mut *w;
         crate::composite::resize(pm, nx, nx);
-        crate::composite::resize(a, nrows, nx);
+        crate::composite::resize(a, nx, nrows);
         *q = DVector::from_element(nx, rho);
         *rhs = DVector::zeros(nrows);
         let delta = crate::composite::REGULARIZATION * (1.0 + b.diagonal().amax());
@@ -618,32 +661,32 @@ fn qp_step(
         // ∇c d − e⁺ + e⁻ = −c.
         for i in 0..ne {
             for k in 0..n {
-                a[(r, k)] = p.jc[(i, k)];
+                a[(k, r)] = p.jc[(i, k)];
             }
-            a[(r, n + i)] = -1.0;
-            a[(r, n + ne + i)] = 1.0;
+            a[(n + i, r)] = -1.0;
+            a[(n + ne + i, r)] = 1.0;
             rhs[r] = -p.c[i];
             r += 1;
         }
         // ∇g d + v ≥ −g.
         for j in 0..ni {
             for k in 0..n {
-                a[(r, k)] = p.jg[(j, k)];
+                a[(k, r)] = p.jg[(j, k)];
             }
-            a[(r, n + 2 * ne + j)] = 1.0;
+            a[(n + 2 * ne + j, r)] = 1.0;
             rhs[r] = -p.g[j];
             r += 1;
         }
         for k in 0..n {
-            a[(r, k)] = 1.0;
+            a[(k, r)] = 1.0;
             rhs[r] = lo[k];
             r += 1;
-            a[(r, k)] = -1.0;
+            a[(k, r)] = -1.0;
             rhs[r] = -hi[k];
             r += 1;
         }
         for k in 0..2 * ne + ni {
-            a[(r, n + k)] = 1.0;
+            a[(n + k, r)] = 1.0;
             r += 1;
         }
         if !qp.solve(pm, q, a, rhs, ne) {
