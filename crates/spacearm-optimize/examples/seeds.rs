@@ -85,7 +85,7 @@ fn main() {
         for seed in 1..=10 {
             let ms = MultiStart { starts: v[0], seed, local: LocalSettings::default() };
             let t = Instant::now();
-            let r = multi_start_with(&outer, None, &ms, &Screening { iterations: v[1], keep: v[2] }, None).unwrap();
+            let r = multi_start_with(&outer, None, &ms, &Screening { iterations: v[1], keep: v[2], ..Screening::default() }, None).unwrap();
             let b = r.best();
             let kept: Vec<String> = r.results.iter().filter(|x| x.iterations > v[1]).map(|x| format!("{:.3}/{:?}", x.value, x.status)).collect();
             println!(
@@ -136,7 +136,8 @@ fn main() {
             let vals: Vec<String> = cands[..keep]
                 .iter()
                 .map(|(_, q)| {
-                    let r = outer.local_solve(&mut data, q, &LocalSettings::default()).unwrap();
+                    let radius = std::env::var("RADIUS").map_or(LocalSettings::default().initial_radius, |s| s.parse().unwrap());
+                    let r = outer.local_solve(&mut data, q, &LocalSettings { initial_radius: radius, ..LocalSettings::default() }).unwrap();
                     format!("{:.3}", r.value)
                 })
                 .collect();
@@ -192,7 +193,12 @@ fn main() {
         return;
     }
     let pose = args.iter().any(|a| a == "--pose");
-    for seed in 1..=10 {
+    // `SEEDS=a-b`: another range of seeds (a holdout for the default's reliability).
+    let (s0, s1): (u64, u64) = std::env::var("SEEDS").map_or((1, 10), |v| {
+        let (a, b) = v.split_once('-').unwrap();
+        (a.parse().unwrap(), b.parse().unwrap())
+    });
+    for seed in s0..=s1 {
         let mut options = Options { multistart: MultiStart { seed, ..MultiStart::default() }, ..Options::default() };
         options.constraints = Constraints { min_singular_value: Some(0.1), ..Constraints::default() };
         if pose {

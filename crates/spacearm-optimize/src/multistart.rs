@@ -17,6 +17,7 @@ use serde::Serialize;
 use spacearm_dynamics::ModelData;
 
 use crate::error::{OptimizeError, Result, check_available, try_reserve};
+use crate::objective::PostureObjective;
 use crate::outer::{LocalResult, LocalRun, LocalSettings, LocalStatus, OuterProblem, joint_bounds};
 
 /// Multi-start settings.
@@ -118,17 +119,24 @@ pub struct Screening {
     pub iterations: usize,
     /// Starts continued after screening.
     pub keep: usize,
+    /// Pool factor: where the objective is the inner optimum and no hand pose is imposed, the
+    /// random starts are the best `starts` of `pool × starts` seeded random postures, ranked by
+    /// (`σ_min` bound violated, inner cost, index) — one inner solve each, about 1 % of a
+    /// local solve. `1` (or `0`): the random postures themselves. On sat7 (issue 14) a local
+    /// solve from a pooled start ends in the best basin about 3× as often.
+    pub pool: usize,
 }
 
 impl Default for Screening {
     fn default() -> Self {
-        Screening { iterations: 35, keep: 8 }
+        Screening { iterations: 35, keep: 8, pool: 16 }
     }
 }
 
 impl Screening {
-    /// Every start runs to the end (the single-phase multi-start).
-    pub const NONE: Screening = Screening { iterations: 0, keep: 0 };
+    /// Every start runs to the end (the single-phase multi-start), from the random postures
+    /// themselves.
+    pub const NONE: Screening = Screening { iterations: 0, keep: 0, pool: 1 };
 }
 
 /// Runs the local solve from `q0` (if given) and `settings.starts` random postures, with the
@@ -197,7 +205,30 @@ pub fn multi_start_with(
     let mut starts: Vec<Vec<f64>> = Vec::new();
     try_reserve(&mut starts, total, what)?;
     starts.extend(q0.map(|q| q.to_vec()));
-    starts.extend((0..settings.starts).map(|i| random_start(settings.seed, i, &lb, &ub)));
+    let pooled = screening.pool > 1 && problem.constraints.hand_pose.is_none() && matches!(problem.objective, PostureObjective::Torque(_));
+    if pooled {
+        let size = settings.starts.saturating_mul(screening.pool);
+        check_available(size as u128 * (8 * n as u128 + 64), what)?;
+        let mut keys: Vec<(bool, f64, usize)> = Vec::new();
+        try_reserve(&mut keys, size, what)?;
+        (0..size)
+            .into_par_iter()
+            .map_init(
+                || problem.model.data(),
+                |data, i| -> Result<(bool, f64, usize)> {
+                    let q = random_start(settings.seed, i, &lb, &ub);
+                    let g = problem.constraints.inequalities(problem.model, data, &q, problem.task)?;
+                    let violated = g.iter().any(|&x| x < 0.0);
+                    let value = problem.objective.value_at(problem.model, data, &q, problem.task)?;
+                    Ok((violated, value, i))
+                },
+            )
+            .collect_into_vec_result(&mut keys, &what)?;
+        keys.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));
+        starts.extend(keys.iter().take(settings.starts).map(|k| random_start(settings.seed, k.2, &lb, &ub)));
+    } else {
+        starts.extend((0..settings.starts).map(|i| random_start(settings.seed, i, &lb, &ub)));
+    }
     let done = AtomicUsize::new(0);
     let screened = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);

@@ -53,7 +53,7 @@ pub struct LocalSettings {
 impl Default for LocalSettings {
     fn default() -> Self {
         LocalSettings {
-            max_iterations: 60,
+            max_iterations: 100,
             initial_radius: 0.4,
             step_tolerance: 1e-7,
             decrease_tolerance: 1e-10,

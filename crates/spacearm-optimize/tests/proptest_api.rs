@@ -122,7 +122,7 @@ proptest! {
             if calls.fetch_add(1, std::sync::atomic::Ordering::SeqCst) >= stop_at { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
         };
         let q0 = q0.map(|v| if v.len() == 3 { v.into_iter().cycle().take(n).collect::<Vec<_>>() } else { v });
-        match multi_start_with(&outer, q0.as_deref(), &settings, &Screening { iterations: screen, keep }, Some(&observer)) {
+        match multi_start_with(&outer, q0.as_deref(), &settings, &Screening { iterations: screen, keep, pool: 1 }, Some(&observer)) {
             Ok(r) => {
                 prop_assert_eq!(r.results.len(), r.starts.len());
                 prop_assert!(r.best < r.results.len());
