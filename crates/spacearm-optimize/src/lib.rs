@@ -8,8 +8,8 @@
 
 pub(crate) mod boxqp;
 pub(crate) mod composite;
-pub(crate) mod denseqp;
 pub mod constraints;
+pub(crate) mod denseqp;
 pub mod error;
 pub(crate) mod gradient;
 pub mod inner;

@@ -513,7 +513,7 @@ impl OuterProblem<'_> {
                     }
                 }
                 if dnorm < settings.step_tolerance {
-                *stopped = true;
+                    *stopped = true;
                     break;
                 }
             }
