@@ -5,12 +5,12 @@
 //! of `B_FF`), steps to the first blocking bound, or releases the bound whose multiplier
 //! `(g + Bd)ₖ` has the wrong sign (Eq. 16.42). It is the SQP step of [`crate::outer`] when there
 //! are no general constraints (the trust region ∩ joint limits is a box): small and dense, where
-//! clarabel's setup dominates.
+//! a general solver's setup dominates.
 
 use nalgebra::{DMatrix, DVector};
 
 /// The minimizer, or `None` if a reduced Hessian is not positive definite or the iteration
-/// limit is hit (the caller falls back to clarabel).
+/// limit is hit (the caller falls back to the general dense QP, `denseqp`).
 pub(crate) fn solve(b: &DMatrix<f64>, g: &DVector<f64>, lo: &[f64], hi: &[f64]) -> Option<DVector<f64>> {
     let n = g.len();
     let mut d = DVector::zeros(n);

@@ -1,8 +1,9 @@
 //! The outer problem of docs/theory.md §5: minimize an objective over the joint angles within their
 //! limits, subject to optional constraints — a local SQP.
 //!
-//! Sℓ₁QP with a trust region (Fletcher): each iteration solves the QP (with clarabel; without
-//! equality or inequality constraints it is a box QP, solved exactly by `boxqp`)
+//! Sℓ₁QP with a trust region (Fletcher): each iteration solves the QP (exactly, by the dense
+//! dual active-set method of `denseqp`; without equality or inequality constraints it is a box
+//! QP, solved by `boxqp`)
 //!
 //! ```text
 //! min_d  ∇fᵀd + ½dᵀBd + ρ(Σ eᵢ⁺ + eᵢ⁻ + Σ vⱼ)
@@ -17,6 +18,13 @@
 //! problem build and inner solve, not the `n` more of the gradient). Each start is first moved
 //! onto the equality constraints (the grasp pose) by Levenberg–Marquardt inverse kinematics. Where the limits cannot be met at the
 //! start, a first phase minimizes the required `max |τᵢ|/τᵢ^lim` until it drops below 1.
+//!
+//! Where a stopping test (step, predicted decrease, stagnation) fires while the criticality
+//! measure [`LocalResult::kkt_residual`] is still above its tolerance, the solve takes a
+//! backtracked steepest-descent step of the exact penalty (the minimizer of its first-order
+//! model within the criticality box, which decreases the merit wherever the measure is
+//! positive), restarts the curvature model at the scale of that step, and goes on (up to
+//! `MAX_RESTARTS` times).
 
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
@@ -111,8 +119,8 @@ pub struct LocalResult {
 /// The largest accepted violation of an inequality (`σ_min` below its bound, in its units).
 const INEQUALITY_TOLERANCE: f64 = 1e-8;
 
-/// Restarts of the curvature model per local solve when a stopping test fires above the KKT
-/// tolerance.
+/// Descent steps and restarts of the curvature model per local solve when a stopping test
+/// fires above the KKT tolerance.
 const MAX_RESTARTS: usize = 12;
 
 /// The box radius of the criticality measure [`LocalResult::kkt_residual`], rad.
@@ -389,7 +397,7 @@ impl OuterProblem<'_> {
         loop {
             self.iterate_until_stop(data, run, settings, max_iterations)?;
             // Stopped short of the KKT tolerance: the damped-BFGS model has gone stale (its
-            // updates mix curvature from either side of kinks) — restart it, a few times.
+            // updates mix curvature from either side of kinks) — a descent step, then restart it.
             if !run.stopped || run.restarts >= MAX_RESTARTS || !run.cur.eval.value.is_finite() || run.iterations >= max_iterations.min(settings.max_iterations)
             {
                 return Ok(());
