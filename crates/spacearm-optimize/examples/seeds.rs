@@ -160,7 +160,7 @@ fn main() {
             let b = r.best().clone();
             let mut out = Vec::new();
             for j in 0..24 {
-                let z = random_start(seed + 1000, j, &vec![-1.0; 7], &vec![1.0; 7]);
+                let z = random_start(seed + 1000, j, &[-1.0; 7], &[1.0; 7]);
                 let q: Vec<f64> = (0..7).map(|i| (b.q[i] + amp * z[i]).clamp(lb[i], ub[i])).collect();
                 let rr = outer.local_solve(&mut data, &q, &LocalSettings::default()).unwrap();
                 out.push(format!("{:.3}", rr.value));

@@ -108,7 +108,7 @@ impl Local<'_> {
         let sv = &svd.singular_values;
         let i = sv.imin();
         let gap = (0..sv.len()).filter(|&r| r != i).map(|r| (sv[r] - sv[i]).abs()).fold(f64::INFINITY, f64::min);
-        if !(gap > 1e-6 * sv.max()) {
+        if gap.is_nan() || gap <= 1e-6 * sv.max() {
             return None;
         }
         let (ui, vi) = (u.column(i), vt.row(i).transpose());

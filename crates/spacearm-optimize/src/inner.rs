@@ -247,7 +247,7 @@ impl Reduced {
             z -= &q * c;
         }
         let zn = z.norm();
-        if !(zn > 0.1) {
+        if zn.is_nan() || zn <= 0.1 {
             return None;
         }
         z /= zn;

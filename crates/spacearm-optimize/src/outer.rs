@@ -314,7 +314,7 @@ impl OuterProblem<'_> {
     /// criticality measure says it can. Returns the accepted step's length, or `None`.
     fn descent_step(&self, data: &mut Data, run: &mut LocalRun) -> Result<Option<f64>> {
         let Some((d, decrease)) = self.descent(&run.cur, run.rho, &run.lb, &run.ub, CRITICALITY_RADIUS)? else { return Ok(None) };
-        if !(decrease > 0.0) {
+        if decrease.is_nan() || decrease <= 0.0 {
             return Ok(None);
         }
         let merit = run.cur.eval.value + run.rho * self.violation(&run.cur);
