@@ -411,12 +411,16 @@ impl OuterProblem<'_> {
             run.iterations += 1;
             // A descent step of the exact penalty, then the curvature model afresh, scaled so
             // that its first step is about as long as the one that worked.
-            let Some(length) = self.descent_step(data, run)? else { return Ok(()) };
+            let step = self.descent_step(data, run)?;
             run.stopped = false;
             run.history = Merits::default();
-            run.radius = (2.0 * length).clamp(1e-4, settings.initial_radius);
-            let scale = (kkt / length.max(1e-8)).clamp(1e-3, 1.0 + run.cur.eval.gradient.norm());
-            run.b = DMatrix::identity(n, n) * scale;
+            let full = 1.0 + run.cur.eval.gradient.norm();
+            (run.radius, run.b) = match step {
+                Some(length) => ((2.0 * length).clamp(1e-4, settings.initial_radius), DMatrix::identity(n, n) * (kkt / length.max(1e-8)).clamp(1e-3, full)),
+                // No descent along the first-order model (it misses a nonsmoothness): the
+                // curvature model afresh at the gradient's scale.
+                None => (0.25 * settings.initial_radius, DMatrix::identity(n, n) * full),
+            };
         }
     }
 
