@@ -24,7 +24,7 @@
 //! backtracked steepest-descent step of the exact penalty (the minimizer of its first-order
 //! model within the criticality box, which decreases the merit wherever the measure is
 //! positive), restarts the curvature model at the scale of that step, and goes on (up to
-//! `MAX_RESTARTS` times).
+//! `MAX_RESTARTS` times, in practice until the iteration budget ends).
 
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
@@ -51,8 +51,8 @@ pub struct LocalSettings {
     /// Stop when 8 iterations decreased the merit by less than this fraction of `1 + |f|`.
     pub stagnation_tolerance: f64,
     /// A stopped solve is [`LocalStatus::Converged`] only if its
-    /// [`LocalResult::kkt_residual`] is at most this fraction of `1 + |f|` (else
-    /// [`LocalStatus::Stalled`]). The default `1e-4`: on sat7 the solves that stop with a
+    /// [`LocalResult::kkt_residual`] is at most this fraction of `1 + |f|` (else the solve
+    /// goes on with a descent step, until its budget ends). The default `1e-4`: on sat7 the solves that stop with a
     /// residual of 3e-5 to 3e-4 N·m/rad have their value converged to 1e-10 (the remaining
     /// slope lies along a direction the curvature model holds at ~50 N·m/rad²).
     pub kkt_tolerance: f64,
@@ -78,11 +78,13 @@ pub enum LocalStatus {
     /// its tolerance whose criticality measure [`LocalResult::kkt_residual`] is at most
     /// [`LocalSettings::kkt_tolerance`] (first-order stationary, kinks of `Σ|τ|` included).
     Converged,
-    /// Iteration limit reached; the point is feasible.
+    /// Iteration limit reached (the solve's, or the screening's for a start not continued)
+    /// before the KKT tolerance; the point is feasible, not shown to be a local optimum.
     MaxIterations,
-    /// A stopping test (step, predicted decrease, stagnation) ended the solve at a feasible
-    /// point whose criticality measure [`LocalResult::kkt_residual`] is still above
-    /// [`LocalSettings::kkt_tolerance`]: not shown to be a local optimum.
+    /// The descent steps and restarts that follow a stop above
+    /// [`LocalSettings::kkt_tolerance`] ran out (`MAX_RESTARTS`) at a feasible point whose
+    /// criticality measure [`LocalResult::kkt_residual`] is still above the tolerance: not
+    /// shown to be a local optimum. (Normally the iteration budget ends first.)
     Stalled,
     /// Stopped at a point violating a constraint (or where no torque within the limits exists).
     Infeasible,
@@ -120,8 +122,9 @@ pub struct LocalResult {
 const INEQUALITY_TOLERANCE: f64 = 1e-8;
 
 /// Descent steps and restarts of the curvature model per local solve when a stopping test
-/// fires above the KKT tolerance.
-const MAX_RESTARTS: usize = 12;
+/// fires above the KKT tolerance; each counts as an iteration, so in practice the iteration
+/// budget ends such a solve first ([`LocalStatus::MaxIterations`], not certified).
+const MAX_RESTARTS: usize = 1000;
 
 /// The box radius of the criticality measure [`LocalResult::kkt_residual`], rad.
 pub const CRITICALITY_RADIUS: f64 = 0.1;
@@ -540,7 +543,7 @@ impl OuterProblem<'_> {
     /// Ends a run: its status (stopped by a criterion: converged; by the iteration budget:
     /// max iterations; either at an infeasible point: infeasible) and result.
     pub(crate) fn end(&self, data: &mut Data, run: LocalRun, settings: &LocalSettings) -> Result<LocalResult> {
-        let LocalRun { mut cur, phase1, iterations, mut evals, stopped, rho, lb, ub, .. } = run;
+        let LocalRun { mut cur, phase1, iterations, mut evals, stopped, rho, lb, ub, restarts, .. } = run;
         if phase1 {
             // Never reached a posture where the limits can be met: report it with the real
             // (infinite) objective and the inner problem's diagnosis.
@@ -553,10 +556,13 @@ impl OuterProblem<'_> {
         let kkt_residual = if cur.eval.value.is_finite() { self.criticality(&cur, rho, &lb, &ub)? } else { f64::INFINITY };
         let status = if !feasible {
             LocalStatus::Infeasible
-        } else if !stopped {
-            LocalStatus::MaxIterations
-        } else if kkt_residual <= settings.kkt_tolerance * (1.0 + cur.eval.value.abs()) {
+        } else if stopped && kkt_residual <= settings.kkt_tolerance * (1.0 + cur.eval.value.abs()) {
             LocalStatus::Converged
+        } else if !stopped || restarts < MAX_RESTARTS {
+            // A stop above the KKT tolerance is followed by a descent step and a restart
+            // ([`OuterProblem::iterate`]) as long as the budget lasts: ending here stopped means
+            // the budget (the solve's or the screening's) ran out first.
+            LocalStatus::MaxIterations
         } else {
             LocalStatus::Stalled
         };
