@@ -9,6 +9,7 @@
 pub(crate) mod boxqp;
 pub(crate) mod composite;
 pub mod constraints;
+pub(crate) mod denseqp;
 pub mod error;
 pub(crate) mod gradient;
 pub mod inner;

@@ -1,8 +1,9 @@
 //! The outer problem of docs/theory.md §5: minimize an objective over the joint angles within their
 //! limits, subject to optional constraints — a local SQP.
 //!
-//! Sℓ₁QP with a trust region (Fletcher): each iteration solves the QP (with clarabel; without
-//! equality or inequality constraints it is a box QP, solved exactly by `boxqp`)
+//! Sℓ₁QP with a trust region (Fletcher): each iteration solves the QP (exactly, by the dense
+//! dual active-set method of `denseqp`; without equality or inequality constraints it is a box
+//! QP, solved by `boxqp`)
 //!
 //! ```text
 //! min_d  ∇fᵀd + ½dᵀBd + ρ(Σ eᵢ⁺ + eᵢ⁻ + Σ vⱼ)
@@ -17,16 +18,22 @@
 //! problem build and inner solve, not the `n` more of the gradient). Each start is first moved
 //! onto the equality constraints (the grasp pose) by Levenberg–Marquardt inverse kinematics. Where the limits cannot be met at the
 //! start, a first phase minimizes the required `max |τᵢ|/τᵢ^lim` until it drops below 1.
+//!
+//! Where a stopping test (step, predicted decrease, stagnation) fires while the criticality
+//! measure [`LocalResult::kkt_residual`] is still above its tolerance, the solve takes a
+//! backtracked steepest-descent step of the exact penalty (the minimizer of its first-order
+//! model within the criticality box, which decreases the merit wherever the measure is
+//! positive), restarts the curvature model at the scale of that step, and goes on (up to
+//! `MAX_RESTARTS` times, in practice until the iteration budget ends).
 
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use spacearm_dynamics::Data;
 use spacearm_model::Model;
 
 use crate::constraints::Constraints;
-use crate::error::{OptimizeError, Result};
-use crate::inner::{TorqueSolution, csc};
+use crate::error::Result;
+use crate::inner::TorqueSolution;
 use crate::objective::{Evaluation, FD_STEP, PostureObjective};
 use crate::problem::HandTask;
 
@@ -44,8 +51,8 @@ pub struct LocalSettings {
     /// Stop when 8 iterations decreased the merit by less than this fraction of `1 + |f|`.
     pub stagnation_tolerance: f64,
     /// A stopped solve is [`LocalStatus::Converged`] only if its
-    /// [`LocalResult::kkt_residual`] is at most this fraction of `1 + |f|` (else
-    /// [`LocalStatus::Stalled`]). The default `1e-4`: on sat7 the solves that stop with a
+    /// [`LocalResult::kkt_residual`] is at most this fraction of `1 + |f|` (else the solve
+    /// goes on with a descent step, until its budget ends). The default `1e-4`: on sat7 the solves that stop with a
     /// residual of 3e-5 to 3e-4 N·m/rad have their value converged to 1e-10 (the remaining
     /// slope lies along a direction the curvature model holds at ~50 N·m/rad²).
     pub kkt_tolerance: f64,
@@ -54,7 +61,7 @@ pub struct LocalSettings {
 impl Default for LocalSettings {
     fn default() -> Self {
         LocalSettings {
-            max_iterations: 60,
+            max_iterations: 100,
             initial_radius: 0.4,
             step_tolerance: 1e-7,
             decrease_tolerance: 1e-10,
@@ -71,11 +78,13 @@ pub enum LocalStatus {
     /// its tolerance whose criticality measure [`LocalResult::kkt_residual`] is at most
     /// [`LocalSettings::kkt_tolerance`] (first-order stationary, kinks of `Σ|τ|` included).
     Converged,
-    /// Iteration limit reached; the point is feasible.
+    /// Iteration limit reached (the solve's, or the screening's for a start not continued)
+    /// before the KKT tolerance; the point is feasible, not shown to be a local optimum.
     MaxIterations,
-    /// A stopping test (step, predicted decrease, stagnation) ended the solve at a feasible
-    /// point whose criticality measure [`LocalResult::kkt_residual`] is still above
-    /// [`LocalSettings::kkt_tolerance`]: not shown to be a local optimum.
+    /// The descent steps and restarts that follow a stop above
+    /// [`LocalSettings::kkt_tolerance`] ran out (`MAX_RESTARTS`) at a feasible point whose
+    /// criticality measure [`LocalResult::kkt_residual`] is still above the tolerance: not
+    /// shown to be a local optimum. (Normally the iteration budget ends first.)
     Stalled,
     /// Stopped at a point violating a constraint (or where no torque within the limits exists).
     Infeasible,
@@ -112,9 +121,10 @@ pub struct LocalResult {
 /// The largest accepted violation of an inequality (`σ_min` below its bound, in its units).
 const INEQUALITY_TOLERANCE: f64 = 1e-8;
 
-/// Restarts of the curvature model per local solve when a stopping test fires above the KKT
-/// tolerance.
-const MAX_RESTARTS: usize = 3;
+/// Descent steps and restarts of the curvature model per local solve when a stopping test
+/// fires above the KKT tolerance; each counts as an iteration, so in practice the iteration
+/// budget ends such a solve first ([`LocalStatus::MaxIterations`], not certified).
+const MAX_RESTARTS: usize = 1000;
 
 /// The box radius of the criticality measure [`LocalResult::kkt_residual`], rad.
 pub const CRITICALITY_RADIUS: f64 = 0.1;
@@ -276,18 +286,56 @@ impl OuterProblem<'_> {
     }
 
     fn criticality_at(&self, p: &Point, rho: f64, lb: &[f64], ub: &[f64], r: f64) -> Result<f64> {
+        Ok(self.descent(p, rho, lb, ub, r)?.map_or(f64::INFINITY, |(_, decrease)| decrease.max(0.0) / r))
+    }
+
+    /// The minimizer `d` of the exact penalty's first-order model within the box of radius `r`
+    /// (inside the joint bounds), and the model's decrease there (`≥ 0`); `None` if the
+    /// subproblem failed.
+    fn descent(&self, p: &Point, rho: f64, lb: &[f64], ub: &[f64], r: f64) -> Result<Option<(DVector<f64>, f64)>> {
         let n = p.q.len();
         let merit0 = self.violation(p);
-        let decrease = if let Some(lin) = &p.lin {
+        Ok(if let Some(lin) = &p.lin {
             let (lo, hi) = trust_box(&p.q, r, lb, ub);
             let rows = crate::composite::Rows { c: &p.c, jc: &p.jc, g: &p.g, jg: &p.jg };
-            crate::composite::step(lin, &rows, None, rho, &lo, &hi)?.map(|(_, _, model_f, viol)| -model_f + rho * (merit0 - viol))
+            crate::composite::step(lin, &rows, None, rho, &lo, &hi)?.map(|(d, _, model_f, viol)| (d, -model_f + rho * (merit0 - viol)))
         } else {
             // A negligible curvature: the linear model's minimum over the box.
-            let b = DMatrix::<f64>::identity(n, n) * 1e-12;
-            qp_step(p, &b, rho, r, lb, ub)?.map(|(_, _, model)| rho * merit0 - model(rho))
-        };
-        Ok(decrease.map_or(f64::INFINITY, |d| d.max(0.0) / r))
+            let b = DMatrix::<f64>::identity(n, n) * crate::composite::REGULARIZATION;
+            qp_step(p, &b, rho, r, lb, ub)?.map(|(d, _, model)| {
+                let dec = rho * merit0 - model(rho);
+                (d, dec)
+            })
+        })
+    }
+
+    /// A steepest-descent step of the exact penalty where the SQP stopped short of the KKT
+    /// tolerance: the first-order model's minimizer within the criticality box, backtracked
+    /// (Armijo, on the model decrease, which is at least `s` times the full one at a fraction
+    /// `s` of the step by convexity) until the merit falls. The model's decrease is positive
+    /// exactly where the point is not stationary, so the step makes progress wherever the
+    /// criticality measure says it can. Returns the accepted step's length, or `None`.
+    fn descent_step(&self, data: &mut Data, run: &mut LocalRun) -> Result<Option<f64>> {
+        let Some((d, decrease)) = self.descent(&run.cur, run.rho, &run.lb, &run.ub, CRITICALITY_RADIUS)? else { return Ok(None) };
+        if decrease.is_nan() || decrease <= 0.0 {
+            return Ok(None);
+        }
+        let merit = run.cur.eval.value + run.rho * self.violation(&run.cur);
+        let mut s = 1.0;
+        for _ in 0..30 {
+            let q: Vec<f64> =
+                run.cur.q.iter().zip(d.iter()).zip(run.lb.iter().zip(run.ub.iter())).map(|((x, dx), (l, u))| (x + s * dx).clamp(*l, *u)).collect();
+            let next = self.trial(data, &q, run.phase1, &mut run.evals)?;
+            let m = next.eval.value + run.rho * self.violation(&next);
+            if next.eval.value.is_finite() && merit - m >= 0.1 * s * decrease {
+                let mut next = next;
+                self.complete(data, &mut next)?;
+                run.cur = next;
+                return Ok(Some(s * d.amax()));
+            }
+            s *= 0.5;
+        }
+        Ok(None)
     }
 
     fn violation(&self, p: &Point) -> f64 {
@@ -299,7 +347,7 @@ impl OuterProblem<'_> {
     }
 
     /// One local solve from `q0`, which must lie within the joint bounds ([`joint_bounds`]);
-    /// errors naming the joint otherwise ([`OptimizeError::OutOfLimits`]).
+    /// errors naming the joint otherwise ([`crate::OptimizeError::OutOfLimits`]).
     pub fn local_solve(&self, data: &mut Data, q0: &[f64], settings: &LocalSettings) -> Result<LocalResult> {
         let mut run = self.begin(data, q0, settings)?;
         self.iterate(data, &mut run, settings, settings.max_iterations)?;
@@ -352,7 +400,7 @@ impl OuterProblem<'_> {
         loop {
             self.iterate_until_stop(data, run, settings, max_iterations)?;
             // Stopped short of the KKT tolerance: the damped-BFGS model has gone stale (its
-            // updates mix curvature from either side of kinks) — restart it, a few times.
+            // updates mix curvature from either side of kinks) — a descent step, then restart it.
             if !run.stopped || run.restarts >= MAX_RESTARTS || !run.cur.eval.value.is_finite() || run.iterations >= max_iterations.min(settings.max_iterations)
             {
                 return Ok(());
@@ -363,10 +411,19 @@ impl OuterProblem<'_> {
             }
             let n = run.cur.q.len();
             run.restarts += 1;
+            run.iterations += 1;
+            // A descent step of the exact penalty, then the curvature model afresh, scaled so
+            // that its first step is about as long as the one that worked.
+            let step = self.descent_step(data, run)?;
             run.stopped = false;
             run.history = Merits::default();
-            run.radius = 0.25 * settings.initial_radius;
-            run.b = DMatrix::identity(n, n) * (1.0 + run.cur.eval.gradient.norm());
+            let full = 1.0 + run.cur.eval.gradient.norm();
+            (run.radius, run.b) = match step {
+                Some(length) => ((2.0 * length).clamp(1e-4, settings.initial_radius), DMatrix::identity(n, n) * (kkt / length.max(1e-8)).clamp(1e-3, full)),
+                // No descent along the first-order model (it misses a nonsmoothness): the
+                // curvature model afresh at the gradient's scale.
+                None => (0.25 * settings.initial_radius, DMatrix::identity(n, n) * full),
+            };
         }
     }
 
@@ -486,7 +543,7 @@ impl OuterProblem<'_> {
     /// Ends a run: its status (stopped by a criterion: converged; by the iteration budget:
     /// max iterations; either at an infeasible point: infeasible) and result.
     pub(crate) fn end(&self, data: &mut Data, run: LocalRun, settings: &LocalSettings) -> Result<LocalResult> {
-        let LocalRun { mut cur, phase1, iterations, mut evals, stopped, rho, lb, ub, .. } = run;
+        let LocalRun { mut cur, phase1, iterations, mut evals, stopped, rho, lb, ub, restarts, .. } = run;
         if phase1 {
             // Never reached a posture where the limits can be met: report it with the real
             // (infinite) objective and the inner problem's diagnosis.
@@ -499,10 +556,13 @@ impl OuterProblem<'_> {
         let kkt_residual = if cur.eval.value.is_finite() { self.criticality(&cur, rho, &lb, &ub)? } else { f64::INFINITY };
         let status = if !feasible {
             LocalStatus::Infeasible
-        } else if !stopped {
-            LocalStatus::MaxIterations
-        } else if kkt_residual <= settings.kkt_tolerance * (1.0 + cur.eval.value.abs()) {
+        } else if stopped && kkt_residual <= settings.kkt_tolerance * (1.0 + cur.eval.value.abs()) {
             LocalStatus::Converged
+        } else if !stopped || restarts < MAX_RESTARTS {
+            // A stop above the KKT tolerance is followed by a descent step and a restart
+            // ([`OuterProblem::iterate`]) as long as the budget lasts: ending here stopped means
+            // the budget (the solve's or the screening's) ran out first.
+            LocalStatus::MaxIterations
         } else {
             LocalStatus::Stalled
         };
@@ -598,63 +658,69 @@ fn qp_step(
             return Ok(Some((d, DVector::zeros(0), Box::new(move |_| lin + quad))));
         }
     }
-    // x = [d (n), e⁺ (ne), e⁻ (ne), v (ni)]
+    // x = [d (n), e⁺ (ne), e⁻ (ne), v (ni)], solved by the dense active set (crate::denseqp).
     let nx = n + 2 * ne + ni;
-    let rows = ne + ni + 2 * n + 2 * ne + ni;
-    let mut a = DMatrix::zeros(rows, nx);
-    let mut rhs = DVector::zeros(rows);
-    // Zero cone: ∇c d − e⁺ + e⁻ = −c
-    for i in 0..ne {
-        for k in 0..n {
-            a[(i, k)] = p.jc[(i, k)];
+    let nrows = ne + ni + 2 * n + 2 * ne + ni;
+    let (lo, hi) = trust_box(&p.q, radius, lb, ub);
+    let solved = crate::composite::WORK.with(|w| {
+        let mut w = w.borrow_mut();
+        let crate::composite::Work { qp, p: pm, q, a, rhs } = &mut *w;
+        crate::composite::resize(pm, nx, nx);
+        crate::composite::resize(a, nx, nrows);
+        *q = DVector::from_element(nx, rho);
+        *rhs = DVector::zeros(nrows);
+        let delta = crate::composite::REGULARIZATION * (1.0 + b.diagonal().amax());
+        for i in 0..nx {
+            pm[(i, i)] = delta;
         }
-        a[(i, n + i)] = -1.0;
-        a[(i, n + ne + i)] = 1.0;
-        rhs[i] = -p.c[i];
-    }
-    let mut r = ne;
-    // −∇g d − v ≤ g
-    for j in 0..ni {
-        for k in 0..n {
-            a[(r, k)] = -p.jg[(j, k)];
+        pm.view_mut((0, 0), (n, n)).copy_from(b);
+        q.rows_mut(0, n).copy_from(&p.eval.gradient);
+        let mut r = 0;
+        // ∇c d − e⁺ + e⁻ = −c.
+        for i in 0..ne {
+            for k in 0..n {
+                a[(k, r)] = p.jc[(i, k)];
+            }
+            a[(n + i, r)] = -1.0;
+            a[(n + ne + i, r)] = 1.0;
+            rhs[r] = -p.c[i];
+            r += 1;
         }
-        a[(r, n + 2 * ne + j)] = -1.0;
-        rhs[r] = p.g[j];
-        r += 1;
-    }
-    for k in 0..n {
-        a[(r, k)] = 1.0;
-        rhs[r] = (ub[k] - p.q[k]).min(radius).max(0.0);
-        r += 1;
-        a[(r, k)] = -1.0;
-        rhs[r] = (p.q[k] - lb[k]).min(radius).max(0.0);
-        r += 1;
-    }
-    for k in 0..2 * ne + ni {
-        a[(r, n + k)] = -1.0;
-        r += 1;
-    }
-    let mut pm = DMatrix::zeros(nx, nx);
-    pm.view_mut((0, 0), (n, n)).copy_from(b);
-    let mut q = vec![rho; nx];
-    q[..n].copy_from_slice(p.eval.gradient.as_slice());
-    let cones = [SupportedConeT::ZeroConeT(ne), SupportedConeT::NonnegativeConeT(rows - ne)];
-    let settings = DefaultSettingsBuilder::default().verbose(false).max_iter(100).build().map_err(|e| OptimizeError::Solver(e.to_string()))?;
-    let mut solver =
-        DefaultSolver::new(&csc(&pm, true), &q, &csc(&a, false), rhs.as_slice(), &cones, settings).map_err(|e| OptimizeError::Solver(format!("{e:?}")))?;
-    solver.solve();
-    let sol = &solver.solution;
-    if !matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
-        return Ok(None);
-    }
-    let d = DVector::from_column_slice(&sol.x[..n]);
-    let mut lambda = DVector::zeros(ne + ni);
-    for i in 0..ne {
-        lambda[i] = sol.z[i];
-    }
-    for j in 0..ni {
-        lambda[ne + j] = sol.z[ne + j];
-    }
+        // ∇g d + v ≥ −g.
+        for j in 0..ni {
+            for k in 0..n {
+                a[(k, r)] = p.jg[(j, k)];
+            }
+            a[(n + 2 * ne + j, r)] = 1.0;
+            rhs[r] = -p.g[j];
+            r += 1;
+        }
+        for k in 0..n {
+            a[(k, r)] = 1.0;
+            rhs[r] = lo[k];
+            r += 1;
+            a[(k, r)] = -1.0;
+            rhs[r] = -hi[k];
+            r += 1;
+        }
+        for k in 0..2 * ne + ni {
+            a[(n + k, r)] = 1.0;
+            r += 1;
+        }
+        if !qp.solve(pm, q, a, rhs, ne) {
+            return None;
+        }
+        let d = DVector::from_iterator(n, qp.x.rows(0, n).iter().zip(lo.iter().zip(&hi)).map(|(x, (l, h))| x.clamp(*l, *h)));
+        let mut lambda = DVector::zeros(ne + ni);
+        for i in 0..ne {
+            lambda[i] = -qp.lambda[i];
+        }
+        for j in 0..ni {
+            lambda[ne + j] = qp.lambda[ne + j];
+        }
+        Some((d, lambda))
+    });
+    let Some((d, lambda)) = solved else { return Ok(None) };
     let grad = p.eval.gradient.clone();
     let (c_lin, g_lin) = (&p.c + &p.jc * &d, &p.g + &p.jg * &d);
     let quad = 0.5 * d.dot(&(b * &d));
