@@ -46,9 +46,22 @@ struct Impact {
     energy_lost: f64,
     /// The base's rotation angle over the drift after the grasp, rad.
     base_attitude_change: f64,
+    /// The same grasp with the joints braked (docs/theory.md §6.1: `P = (W·S) Δv`).
+    impulse_braked: Vector6<f64>,
+}
+
+/// The impulse's force along the approach `d` (N·s): with the joints braked `0.05 dᵀ(W·S)d`.
+fn along(p: &Vector6<f64>) -> f64 {
+    p.fixed_rows::<3>(0).dot(&Vector3::from(APPROACH))
 }
 
 fn impact(model: &Model, q: &[f64], target: &Payload) -> Result<Impact, Box<dyn std::error::Error>> {
+    let mut im = grasp(model, q, target, false)?;
+    im.impulse_braked = grasp(model, q, target, true)?.impulse;
+    Ok(im)
+}
+
+fn grasp(model: &Model, q: &[f64], target: &Payload, braked: bool) -> Result<Impact, Box<dyn std::error::Error>> {
     let hand = model.frame_id("hand")?;
     let mut s = State::new(model);
     s.q = DVector::from_column_slice(q);
@@ -59,7 +72,9 @@ fn impact(model: &Model, q: &[f64], target: &Payload) -> Result<Impact, Box<dyn 
     let r = UnitQuaternion::from_matrix(&pose.rot);
     let v = Vector3::from(APPROACH) * APPROACH_SPEED;
     let t = Target { body: *target, position: pose.trans, orientation: [r.i, r.j, r.k, r.w], twist: Vector6::new(v.x, v.y, v.z, 0.0, 0.0, 0.0) };
-    let mut sim = Simulator::new(model, 1e-3, &s)?.with_capture(spacearm::dynamics::Capture::new(hand, t, Grasp::At(0.0)))?;
+    let mut capture = spacearm::dynamics::Capture::new(hand, t, Grasp::At(0.0));
+    capture.braked = braked;
+    let mut sim = Simulator::new(model, 1e-3, &s)?.with_capture(capture)?;
     let mut free = |_: f64, _: &State, _: &mut [f64]| {};
     sim.step_until_event(&mut free)?; // stops right after the grasp
     let e = *sim.events().first().ok_or("the grasp did not happen")?;
@@ -76,6 +91,7 @@ fn impact(model: &Model, q: &[f64], target: &Payload) -> Result<Impact, Box<dyn 
         joint_rates_after: after.qd.iter().copied().collect(),
         energy_lost: -e.energy_change,
         base_attitude_change: q0.angle_to(&q1),
+        impulse_braked: Vector6::zeros(),
     })
 }
 
@@ -183,7 +199,7 @@ fn run(json_out: bool, starts: usize) -> Result<String, Box<dyn std::error::Erro
         impacts.push(impact(&model, q, &target)?);
     }
     let smallest =
-        (0..rows.len()).min_by(|&a, &b| impacts[a].impulse.fixed_rows::<3>(0).norm().total_cmp(&impacts[b].impulse.fixed_rows::<3>(0).norm())).unwrap_or(0);
+        (0..rows.len()).min_by(|&a, &b| along(&impacts[a].impulse).total_cmp(&along(&impacts[b].impulse))).unwrap_or(0);
     if json_out {
         let key = |n: &str| match n {
             "posture A" => "A".to_string(),
@@ -203,10 +219,12 @@ fn run(json_out: bool, starts: usize) -> Result<String, Box<dyn std::error::Erro
         for ((n, q, _), im) in rows.iter().zip(&impacts) {
             cap.insert(
                 key(n),
-                json!({"q": q, "impulse": im.impulse.as_slice(), "base_twist_after": im.base_twist_after.as_slice(), "joint_rates_after": im.joint_rates_after, "energy_lost": im.energy_lost, "base_attitude_change_rad": im.base_attitude_change}),
+                json!({"q": q, "impulse": im.impulse.as_slice(), "base_twist_after": im.base_twist_after.as_slice(), "joint_rates_after": im.joint_rates_after, "energy_lost": im.energy_lost, "base_attitude_change_rad": im.base_attitude_change, "impulse_braked": im.impulse_braked.as_slice()}),
             );
         }
         cap.insert("smallest_impulse".into(), json!(key(rows[smallest].0)));
+        let smallest_braked = (0..rows.len()).min_by(|&a, &b| along(&impacts[a].impulse_braked).total_cmp(&along(&impacts[b].impulse_braked))).unwrap_or(0);
+        cap.insert("smallest_impulse_braked".into(), json!(key(rows[smallest_braked].0)));
         let capture_json = Value::Object(cap);
         let v: Vec<_> = rows
             .iter()
@@ -254,23 +272,27 @@ fn run(json_out: bool, starts: usize) -> Result<String, Box<dyn std::error::Erro
     );
     w!(
         o,
-        "  posture                  |P| [N·s]   |M_P| [N·m·s]   energy lost [J]   |v_base| after [m/s]   |ω_base| after [rad/s]   max|q̇| after [rad/s]   base turn in {STOP_TIME} s [deg]"
+        "  posture                 P·d [N·s]   |P| [N·s]   |M_P| [N·m·s]   energy lost [J]   |v_base| after [m/s]   |ω_base| after [rad/s]   max|q̇| after [rad/s]   base turn [deg]   P·d braked [N·s]"
     );
     for ((name, _, _), im) in rows.iter().zip(&impacts) {
         let b = &im.base_twist_after;
         w!(
             o,
-            "  {:22} {:11.4} {:15.4} {:17.3e} {:22.3e} {:24.3e} {:22.3e} {:25.4}",
+            "  {:22} {:10.4} {:11.4} {:15.4} {:17.3e} {:22.3e} {:24.3e} {:22.3e} {:17.4} {:18.4}",
             name,
+            along(&im.impulse),
             im.impulse.fixed_rows::<3>(0).norm(),
             im.impulse.fixed_rows::<3>(3).norm(),
             im.energy_lost,
             b.fixed_rows::<3>(0).norm(),
             b.fixed_rows::<3>(3).norm(),
             im.joint_rates_after.iter().fold(0.0f64, |m, x| m.max(x.abs())),
-            im.base_attitude_change.to_degrees()
+            im.base_attitude_change.to_degrees(),
+            along(&im.impulse_braked)
         );
     }
-    w!(o, "  smallest impulse: {}", rows[smallest].0);
+    let smallest_braked = (0..rows.len()).min_by(|&a, &b| along(&impacts[a].impulse_braked).total_cmp(&along(&impacts[b].impulse_braked))).unwrap_or(0);
+    w!(o, "  smallest impulse along the approach: {} (joints free), {} (joints braked: P = (W·S)Δv, the effective-mass objective's model)", rows[smallest].0, rows[smallest_braked].0);
+    w!(o, "  the base turn is over the {STOP_TIME} s of free drift after the grasp");
     Ok(o)
 }

@@ -78,6 +78,13 @@ for k in ("A", "B", "optimized_torque", "optimized_effective_mass"):
     p = c[k]
     assert len(p["q"]) == 7 and len(p["impulse"]) == 6 and len(p["base_twist_after"]) == 6 and len(p["joint_rates_after"]) == 7, k
     assert p["energy_lost"] > 0, (k, p["energy_lost"])
+# docs/theory.md §6.1: with the joints braked the simulator's impulse along the approach d is
+# v dᵀ(W·S)d, the capability crate's effective mass (d = -x, v = 0.05 m/s).
+names = {"A": "posture A", "B": "posture B", "optimized_torque": "torque Σ|τ|", "optimized_effective_mass": "effective mass"}
+for k, n in names.items():
+    along = -c[k]["impulse_braked"][0]
+    want = d["approach_speed"] * rows[n]["effective_mass"]
+    assert abs(along - want) < 1e-9 * want, (k, along, want)
 print("capture_7dof.json: each objective no worse than posture A, grasp pose held; capture impacts reported")
 PY
 echo "examples: 4 passed, 0 failed"
