@@ -198,8 +198,7 @@ fn run(json_out: bool, starts: usize) -> Result<String, Box<dyn std::error::Erro
     for (_, q, _) in &rows {
         impacts.push(impact(&model, q, &target)?);
     }
-    let smallest =
-        (0..rows.len()).min_by(|&a, &b| along(&impacts[a].impulse).total_cmp(&along(&impacts[b].impulse))).unwrap_or(0);
+    let smallest = (0..rows.len()).min_by(|&a, &b| along(&impacts[a].impulse).total_cmp(&along(&impacts[b].impulse))).unwrap_or(0);
     if json_out {
         let key = |n: &str| match n {
             "posture A" => "A".to_string(),
@@ -292,7 +291,12 @@ fn run(json_out: bool, starts: usize) -> Result<String, Box<dyn std::error::Erro
         );
     }
     let smallest_braked = (0..rows.len()).min_by(|&a, &b| along(&impacts[a].impulse_braked).total_cmp(&along(&impacts[b].impulse_braked))).unwrap_or(0);
-    w!(o, "  smallest impulse along the approach: {} (joints free), {} (joints braked: P = (W·S)Δv, the effective-mass objective's model)", rows[smallest].0, rows[smallest_braked].0);
+    w!(
+        o,
+        "  smallest impulse along the approach: {} (joints free), {} (joints braked: P = (W·S)Δv, the effective-mass objective's model)",
+        rows[smallest].0,
+        rows[smallest_braked].0
+    );
     w!(o, "  the base turn is over the {STOP_TIME} s of free drift after the grasp");
     Ok(o)
 }

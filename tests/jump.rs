@@ -78,3 +78,99 @@ fn the_flight_is_ballistic() {
         assert!(traj.qd(i)[0].abs() < 1e-12, "the knee stays locked");
     }
 }
+
+#[test]
+fn a_sticking_foot_reproduces_the_pinned_leg() {
+    // The same leg with its foot pinned (a fixed base and an ankle joint about −y), integrated
+    // by RK4 on its ABA here; the floating leg with μ = 1e6 keeps its foot stuck until it lifts
+    // off (after 0.05 s from 50°). Both at dt = 2.5e-5 s over 0.03 s.
+    use spacearm::dynamics::aba;
+    use spacearm::model::{Base, Inertia, JointLimits, JointSpec, LinkSpec, ModelDescription, Placement};
+    let bar = Inertia::cuboid(1.0, Vector3::new(1.0, 0.05, 0.05), Vector3::new(0.5, 0.0, 0.0));
+    let lim = JointLimits::new(-10.0, 10.0, 1e3, 1e3);
+    let mut pinned = ModelDescription::new("pinned_leg")
+        .link(LinkSpec::new("ground"))
+        .link(LinkSpec::new("shank").with_inertia(bar))
+        .link(LinkSpec::new("thigh").with_inertia(bar))
+        .link(LinkSpec::new("hip").with_inertia(spacearm::model::Inertia::point(1.0, Vector3::zeros())))
+        .joint(JointSpec::revolute("ankle", "ground", "shank", [0.0, -1.0, 0.0]).limits(lim))
+        .joint(JointSpec::revolute("knee", "shank", "thigh", [0.0, -1.0, 0.0]).origin(Placement::translation([1.0, 0.0, 0.0])).limits(lim))
+        .joint(JointSpec::fixed("hip_joint", "thigh", "hip").origin(Placement::translation([1.0, 0.0, 0.0])))
+        .build(Base::Fixed)
+        .unwrap();
+    pinned.set_gravity(Vector3::new(0.0, 0.0, -9.81)).unwrap();
+    let (phi1, dt, steps) = (50f64.to_radians(), 2.5e-5, 1200);
+    let tau = [0.0, -300.0];
+    // Pinned: x = [q; q̇], RK4.
+    let mut d = pinned.data();
+    let mut f = |x: &[f64; 4]| {
+        let a = aba(&pinned, &mut d, &x[..2], &x[2..], &tau).unwrap();
+        [x[2], x[3], a[0], a[1]]
+    };
+    let mut x = [phi1, std::f64::consts::PI - 2.0 * phi1, 0.0, 0.0];
+    let add = |x: &[f64; 4], k: &[f64; 4], h: f64| [x[0] + h * k[0], x[1] + h * k[1], x[2] + h * k[2], x[3] + h * k[3]];
+    let mut pinned_q = vec![];
+    for _ in 0..steps {
+        let k1 = f(&x);
+        let k2 = f(&add(&x, &k1, dt / 2.0));
+        let k3 = f(&add(&x, &k2, dt / 2.0));
+        let k4 = f(&add(&x, &k3, dt));
+        for i in 0..4 {
+            x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        pinned_q.push([x[0], x[1]]);
+    }
+    // Floating, sticking.
+    let model = jumping_leg_floating();
+    let foot = model.frame_id("foot").unwrap();
+    let mut s = State::new(&model);
+    let r = UnitQuaternion::from_axis_angle(&-Vector3::y_axis(), phi1);
+    s.base_orientation = [r.i, r.j, r.k, r.w];
+    s.q[0] = std::f64::consts::PI - 2.0 * phi1;
+    let mut sim = Simulator::new(&model, dt, &s).unwrap().with_contacts(&[Contact::ground(foot).with_mu(1e6)]).unwrap();
+    let mut data = model.data();
+    let mut worst: f64 = 0.0;
+    for k in 0..steps {
+        sim.step(&mut |_: f64, _: &State, t: &mut [f64]| t[0] = -300.0).unwrap();
+        assert_eq!(sim.contact_modes().next(), Some(ContactMode::Stick), "step {k}: the foot must stick");
+        let st = sim.state();
+        let q = nalgebra::Quaternion::new(st.base_orientation[3], st.base_orientation[0], st.base_orientation[1], st.base_orientation[2]);
+        let xb = UnitQuaternion::from_quaternion(q) * Vector3::x();
+        let ankle = xb.z.atan2(xb.x);
+        worst = worst.max((ankle - pinned_q[k][0]).abs()).max((st.q[0] - pinned_q[k][1]).abs());
+        st.set_base_pose_of(&mut data).unwrap();
+        let p = spacearm::dynamics::frame_placement(&model, &mut data, st.q.as_slice(), foot).unwrap().trans;
+        assert!(p.norm() < 1e-9, "step {k}: the foot moved to {p:?} (penetration or slip)");
+    }
+    assert!(worst < 1e-9, "floating-and-sticking vs pinned: {worst:.2e} rad");
+}
+
+#[test]
+fn no_event_of_a_jump_adds_energy() {
+    for deg in [20.0, 35.0, 50.0, 65.0, 80.0] {
+        let j = jump(f64::to_radians(deg), &JumpOptions::default(), 0).unwrap();
+        assert!(!j.events.is_empty());
+    }
+    // The simulator's own log, with its energy changes.
+    let model = jumping_leg_floating();
+    let foot = model.frame_id("foot").unwrap();
+    for deg in [20.0, 35.0, 50.0, 65.0, 80.0] {
+        let phi1: f64 = f64::to_radians(deg);
+        let mut s = State::new(&model);
+        let r = UnitQuaternion::from_axis_angle(&-Vector3::y_axis(), phi1);
+        s.base_orientation = [r.i, r.j, r.k, r.w];
+        s.q[0] = std::f64::consts::PI - 2.0 * phi1;
+        let sim = Simulator::new(&model, 1e-4, &s).unwrap().with_contacts(&[Contact::ground(foot)]).unwrap();
+        let mut sim = sim.with_locks(&[JointLock { joint: 0, lock: Trigger::At(0.1), unlock: None }]).unwrap();
+        let traj = sim
+            .run(3000, NonZeroUsize::new(100).unwrap(), |t: f64, _: &State, tau: &mut [f64]| {
+                if t < 0.1 {
+                    tau[0] = -300.0
+                }
+            })
+            .unwrap();
+        for e in traj.events() {
+            assert!(e.energy_change <= 1e-12, "{deg}°: {:?} at {} s adds {} J", e.kind, e.time, e.energy_change);
+        }
+    }
+}

@@ -78,7 +78,7 @@ impl Jumps {
         );
         let _ = writeln!(o, "  events: {}", j.events.iter().map(|(t, k)| format!("{k} at {t:.6} s")).collect::<Vec<_>>().join(", "));
         let _ = writeln!(o, "Fig. 9 — jump height against φ₁ ({FIG9_FROM_DEG:.0}°–{FIG9_TO_DEG:.0}° in {FIG9_STEP_DEG:.0}° steps; every 5° shown):");
-        let _ = writeln!(o, "  {:>6}  {:>10}  {:>12}  {}", "φ₁ [°]", "height [m]", "lift-off [s]", "slipped");
+        let _ = writeln!(o, "  {:>6}  {:>10}  {:>12}  slipped", "φ₁ [°]", "height [m]", "lift-off [s]");
         for s in self.fig9.iter().step_by(5) {
             let _ = writeln!(
                 o,

@@ -140,7 +140,7 @@ pub fn jump(phi1: f64, opts: &JumpOptions, record_every: usize) -> Result<Jump, 
         if complete {
             k += 1;
         }
-        if record_every > 0 && (!complete || k % record_every == 0) {
+        if record_every > 0 && (!complete || k.is_multiple_of(record_every)) {
             let c = sim.contacts().next().map(|c| (c.mode, c.force)).unwrap_or((ContactMode::Off, Vector3::zeros()));
             let rb = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
                 st.base_orientation[3],

@@ -52,6 +52,7 @@ fn free_fall_touches_down_at_the_closed_form_time_and_stops() {
     let td: Vec<_> = traj.events().iter().filter(|e| matches!(e.kind, EventKind::TouchDown(0))).collect();
     assert_eq!(td.len(), 1, "{:?}", traj.events());
     let t_star = (2.0 * h0 / G).sqrt();
+    eprintln!("touch-down located {:.2e} s from the closed form", td[0].time - t_star);
     assert!((td[0].time - t_star).abs() < 2e-9, "touch-down at {} s, closed form {t_star} s", td[0].time);
     // Plastic: the whole momentum m v is the impulse, ½ m v² is lost.
     let v = G * t_star;
@@ -78,6 +79,7 @@ fn sliding_block_decelerates_at_mu_g_and_sticks_at_the_closed_form_time() {
     assert_eq!(kinds, vec![EventKind::Slip(0), EventKind::Stick(0)], "{:?}", traj.events());
     assert_eq!(traj.events()[0].time, 0.0, "sliding from the start");
     let t_stop = v0 / (mu * G);
+    eprintln!("stick located {:.2e} s from the closed form", traj.events()[1].time - t_stop);
     assert!((traj.events()[1].time - t_stop).abs() < 1e-8, "stops at {} s, closed form {t_stop} s", traj.events()[1].time);
     // While sliding: friction −μ m g along the slip, normal m g.
     let c = traj.contacts(100)[0];
@@ -282,6 +284,7 @@ fn a_drifting_target_is_grasped_when_it_reaches_the_hand() {
     let e = traj.events()[0];
     assert_eq!(e.kind, EventKind::Capture);
     let t_star = (gap - reach) / speed;
+    eprintln!("grasp on reach located {:.2e} s from the closed form", e.time - t_star);
     assert!((e.time - t_star).abs() < 2e-9, "grasped at {} s, closed form {t_star} s", e.time);
     assert!(e.energy_change < 0.0);
     assert!(traj.samples()[0].target.is_some() && traj.samples()[traj.len() - 1].target.is_none());
@@ -367,4 +370,28 @@ fn constrained_steps_converge_at_fourth_order() {
     let (e1, e2) = (err(4e-3), err(2e-3));
     let order = (e1 / e2).log2();
     assert!(order > 3.6 && order < 4.6, "observed order {order:.2} (errors {e1:.3e}, {e2:.3e})");
+}
+
+#[test]
+fn momentum_is_the_same_just_before_and_just_after_the_grasp() {
+    let model = sat7(Base::Floating);
+    let hand = model.frame_id("hand").unwrap();
+    let mut rng = Rng::new(19);
+    for _ in 0..5 {
+        let mut s = State::new(&model);
+        s.q = DVector::from_vec(rng.vec(7, -1.0, 1.0));
+        s.qd = DVector::from_vec(rng.vec(7, -0.2, 0.2));
+        s.base_twist = Vector6::from_vec(rng.vec(6, -0.02, 0.02));
+        let pose = hand_pose(&model, &s, hand);
+        let rot = UnitQuaternion::from_scaled_axis(rng.unit_vector3() * 1.3);
+        let twist = Vector6::from_vec(rng.vec(6, -0.1, 0.1));
+        let mut sim = Simulator::new(&model, 1e-3, &s).unwrap().with_capture(Capture::new(hand, target(pose.trans, twist, rot), Grasp::At(0.0))).unwrap();
+        let (p0, l0) = sim.momentum();
+        assert!(!sim.step_until_event(&mut no_torque).unwrap(), "stops at the grasp");
+        assert_eq!(sim.events()[0].kind, EventKind::Capture);
+        let (p1, l1) = sim.momentum();
+        let (dp, dl) = ((p1 - p0).norm() / p0.norm(), (l1 - l0).norm() / l0.norm());
+        eprintln!("grasp: momentum change {dp:.1e} (linear), {dl:.1e} (angular), relative");
+        assert!(dp < 1e-12 && dl < 1e-12, "P {p0:?} → {p1:?}, L {l0:?} → {l1:?}");
+    }
 }
