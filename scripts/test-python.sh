@@ -21,7 +21,7 @@ py="$venv/bin/python"
 
 echo "== Python dependencies =="
 "$py" -m pip install --quiet --disable-pip-version-check \
-  "maturin>=1.9.4,<2" numpy pytest matplotlib pin example-robot-data
+  "maturin>=1.9.4,<2" numpy pytest matplotlib pin example-robot-data mujoco
 
 echo "== building the wheel (maturin, release) =="
 rm -f "$root"/target/wheels/spacearm-*.whl
