@@ -131,25 +131,29 @@ impl Jumps {
         )
     }
 
-    /// Fig. 9 with the Fig. 4 IME curve scaled onto the height axis (its peak at the highest jump).
+    /// Fig. 9, with the Fig. 4 IME curve on a second axis (N, right).
     pub fn fig9(&self, ime_phi1: &[f64], ime_z: &[f64], ime_peak_phi1: f64) -> Panel {
         let pts: Vec<(f64, f64)> = self.fig9.iter().filter_map(|j| j.height.map(|h| (j.phi1_start, h))).collect();
         let top = pts.iter().map(|p| p.1).fold(0.0, f64::max).max(1e-9);
         let ime_top = ime_z.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max).max(1e-9);
         let lo = FIG9_FROM_DEG.to_radians() - 0.05;
         let hi = FIG9_TO_DEG.to_radians() + 0.05;
-        let ime: Vec<(f64, f64)> = ime_phi1.iter().zip(ime_z).filter(|(p, _)| **p >= lo && **p <= hi).map(|(&p, &v)| (p, v / ime_top * top)).collect();
+        let ime: Vec<(f64, f64)> = ime_phi1.iter().zip(ime_z).filter(|(p, _)| **p >= lo && **p <= hi).map(|(&p, &v)| (p, v)).collect();
         let mut panel = Panel::new("", "φ₁ [rad]", "jump height [m]");
         panel.shapes = vec![
-            Shape::line(pts, svg::BLUE_).width(3).dots(2).label("jump height (simulated)"),
-            Shape::line(ime, svg::GREY_).dashed().label(format!("IME along +z, Fig. 4 (scaled: {ime_top:.1} N = {top:.2} m)")),
-            Shape::line(vec![(ime_peak_phi1, 0.0), (ime_peak_phi1, top)], svg::GREY_).width(1).dashed(),
+            Shape::line(pts, svg::BLUE_).width(3).dots(2).label("jump height (simulated, left)"),
+            Shape::line(vec![(ime_peak_phi1, 0.0), (ime_peak_phi1, 1.15 * top)], svg::GREY_).width(1).dashed(),
         ];
         if let Some(p) = self.peak_phi1() {
-            panel.shapes.push(Shape::line(vec![(p, 0.0), (p, top)], svg::BLUE_).width(1).dashed());
+            panel.shapes.push(Shape::line(vec![(p, 0.0), (p, 1.15 * top)], svg::BLUE_).width(1).dashed());
         }
         panel.range = Some(((lo, hi), (0.0, 1.15 * top)));
         panel.legend = Some(LegendPos::UpperRight);
+        panel.secondary = Some(svg::Secondary {
+            y_label: "IME length along +z [N]".into(),
+            range: (0.0, 1.15 * ime_top),
+            shapes: vec![Shape::line(ime, svg::GREY_).dashed().label("IME along +z, Fig. 4 (right)")],
+        });
         panel
     }
 }

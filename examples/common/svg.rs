@@ -148,6 +148,17 @@ pub struct Panel {
     /// Logarithmic x axis (ticks at the powers of 10; x must be > 0). The default range is
     /// then padded by 8 % of the span of log10 x; `equal_aspect` does not apply.
     pub log_x: bool,
+    /// A second y axis on the right with its own shapes (linear x only).
+    pub secondary: Option<Secondary>,
+}
+
+/// The right-hand y axis of a [`Panel`]: its label, its range and the shapes drawn against it
+/// (in the panel's legend with the others).
+#[derive(Debug, Clone)]
+pub struct Secondary {
+    pub y_label: String,
+    pub range: (f64, f64),
+    pub shapes: Vec<Shape>,
 }
 
 impl Panel {
@@ -164,6 +175,7 @@ impl Panel {
             zero_lines: false,
             hlines: Vec::new(),
             log_x: false,
+            secondary: None,
         }
     }
 }
@@ -290,8 +302,8 @@ where
     if panel.log_x {
         let r = panel.range.or_else(|| log_x_bbox(&panel.shapes, &panel.notes)).unwrap_or(((1.0, 10.0), (0.0, 1.0)));
         let ((x0, x1), (y0, y1)) = r;
-        let chart = builder().build_cartesian_2d((x0..x1).log_scale(), y0..y1)?;
-        return draw_chart(chart, panel, r, &|v: &f64| log_tick(*v));
+        let mut chart = builder().build_cartesian_2d((x0..x1).log_scale(), y0..y1)?;
+        return draw_chart(&mut chart, panel, r, &|v: &f64| log_tick(*v));
     }
     let mut r = match (panel.range, bbox(&panel.shapes, &panel.notes)) {
         (Some(r), _) => r,
@@ -304,8 +316,37 @@ where
         r = equal_aspect(r, probe.plotting_area().dim_in_pixel());
     }
     let ((x0, x1), (y0, y1)) = r;
-    let chart = builder().build_cartesian_2d(x0..x1, y0..y1)?;
-    draw_chart(chart, panel, r, &|v: &f64| tick(*v, x1 - x0))
+    let fx = |v: &f64| tick(*v, x1 - x0);
+    let Some(sec) = &panel.secondary else {
+        let mut chart = builder().build_cartesian_2d(x0..x1, y0..y1)?;
+        return draw_chart(&mut chart, panel, r, &fx);
+    };
+    let mut b = builder();
+    b.right_y_label_area_size(y_lab);
+    let (s0, s1) = sec.range;
+    let mut chart = b.build_cartesian_2d(x0..x1, y0..y1)?.set_secondary_coord(x0..x1, s0..s1);
+    let fs = |v: &f64| tick(*v, s1 - s0);
+    chart
+        .configure_secondary_axes()
+        .y_desc(sec.y_label.as_str())
+        .label_style((FONT, font(13)))
+        .axis_desc_style((FONT, font(15)))
+        .axis_style(GREY_.stroke_width(px(1)))
+        .y_label_formatter(&fs)
+        .y_labels(8)
+        .draw()?;
+    for s in sec.shapes.iter().filter(|s| !s.points.is_empty()) {
+        let style = s.color.stroke_width(px(s.width));
+        let drawn = if s.dashed {
+            chart.draw_secondary_series(DashedLineSeries::new(s.points.iter().copied(), pxi(6), pxi(4), style))?
+        } else {
+            chart.draw_secondary_series(LineSeries::new(s.points.iter().copied(), style))?
+        };
+        if let Some(l) = &s.label {
+            drawn.label(l.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + pxi(22), y)], style));
+        }
+    }
+    draw_chart(&mut chart, panel, r, &fx)
 }
 
 /// The default range of a panel with a log x axis: the bounding box of the points with x > 0,
@@ -320,7 +361,7 @@ fn log_x_bbox(shapes: &[Shape], notes: &[Note]) -> Option<Range2> {
 
 /// Draws the mesh, the shapes, the notes and the legend of `panel` on `chart` (linear or log x).
 fn draw_chart<'a, DB, X>(
-    mut chart: ChartContext<'a, DB, Cartesian2d<X, plotters::coord::types::RangedCoordf64>>,
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, plotters::coord::types::RangedCoordf64>>,
     panel: &Panel,
     r: Range2,
     fx: &dyn Fn(&f64) -> String,
