@@ -80,7 +80,7 @@ fn sliding_block_decelerates_at_mu_g_and_sticks_at_the_closed_form_time() {
     assert_eq!(traj.events()[0].time, 0.0, "sliding from the start");
     let t_stop = v0 / (mu * G);
     eprintln!("stick located {:.2e} s from the closed form", traj.events()[1].time - t_stop);
-    assert!((traj.events()[1].time - t_stop).abs() < 1e-8, "stops at {} s, closed form {t_stop} s", traj.events()[1].time);
+    assert!((traj.events()[1].time - t_stop).abs() < 2e-9, "stops at {} s, closed form {t_stop} s", traj.events()[1].time);
     // While sliding: friction −μ m g along the slip, normal m g.
     let c = traj.contacts(100)[0];
     assert_eq!(c.mode, ContactMode::Slide);
