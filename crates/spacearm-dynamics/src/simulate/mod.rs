@@ -26,13 +26,23 @@
 //!   payload, attached or free: in free flight (zero gravity, no base wrench) both are constant,
 //!   and RK4 conserves them to its truncation error.
 //!
+//! - **Events** (docs/theory.md §6): point contacts with planes ([`Contact`], Coulomb friction:
+//!   sticking, sliding, lift-off, touch-down as a plastic impact), joint locks ([`JointLock`]) and
+//!   the capture of a free [`Target`] ([`Capture`]: a plastic 6-D impact, then the target is the
+//!   welded payload). While a contact or lock is active, every RK4 stage solves the KKT system of
+//!   the active constraints instead of ABA (`constrained.rs`). State events are located to
+//!   [`EVENT_TIME_TOL`] by bisecting the step (`located.rs`), applied (`impacts.rs`) and logged
+//!   ([`Event`]); timed ones split the step (`schedule.rs`).
+//!
 //! Time steps are fixed (`dt`, s). A release time between two grid times splits that step at
-//! the release (two RK4 sub-steps), so the record stays on the grid `t_k = k dt`. After
-//! [`Simulator::new`] nothing allocates but [`Simulator::run`]'s one [`Trajectory`] (reserved
-//! up front).
+//! the release (two RK4 sub-steps), so the record stays on the grid `t_k = k dt`; so do the other
+//! timed events and the located state events. After [`Simulator::new`] nothing allocates
+//! between events but [`Simulator::run`]'s one [`Trajectory`] (reserved up front); an event
+//! allocates a few small vectors (a grasp, the welded model).
 //!
 //! Layout: [`State`] and [`PayloadState`] (`state.rs`), [`Sample`] and [`Trajectory`]
-//! (`trajectory.rs`), the payload welded or free (`attachment.rs`), the RK4 step (`integrator.rs`).
+//! (`trajectory.rs`), the payload welded or free (`attachment.rs`), the RK4 step (`integrator.rs`),
+//! the events (`events.rs`, `constrained.rs`, `located.rs`, `impacts.rs`, `schedule.rs`).
 
 mod attachment;
 mod constrained;
