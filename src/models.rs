@@ -44,6 +44,7 @@ pub fn jumping_leg_floating() -> Model {
         .build(Base::Floating)
         // Constant, valid input (tests/jump.rs builds it): this cannot fail.
         .expect("the built-in floating leg is valid");
+    // A constant finite gravity: set_gravity refuses only non-finite vectors, so this cannot fail.
     m.set_gravity(Vector3::new(0.0, 0.0, -9.81)).expect("a finite gravity is valid");
     m
 }

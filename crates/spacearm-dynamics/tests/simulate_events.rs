@@ -1,6 +1,6 @@
 //! Events in the simulator (docs/theory.md §6): touch-down, lift-off, slip and stick of point
 //! contacts, joint locks and the capture of a free target, against closed forms (free fall,
-//! sliding with Coulomb friction, a block on a slope), the SPEC's impulse formulas computed here
+//! sliding with Coulomb friction, a block on a slope), docs/theory.md §6's impulse formulas computed here
 //! from `M` and `J_h` independently of the simulator, and momentum conservation.
 
 use core::num::NonZeroUsize;
@@ -225,7 +225,7 @@ fn capture_impulse_matches_the_spec_formula_free_and_braked_and_momentum_is_cons
             let traj = sim.run(100, every(1), no_torque).unwrap();
             let e = traj.events()[0];
             assert_eq!(e.kind, EventKind::Capture);
-            // SPEC §6.1 from M and J_h here: P = (Λ_h⁻¹ + W_t⁻¹)⁻¹ Δv, Δv = V_t (robot at rest).
+            // docs/theory.md §6.1 from M and J_h here: P = (Λ_h⁻¹ + W_t⁻¹)⁻¹ Δv, Δv = V_t (robot at rest).
             let (m, j) = m_and_j(&model, &s, hand);
             let payload_world = {
                 let r = pose.rot;

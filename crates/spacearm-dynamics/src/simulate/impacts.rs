@@ -283,7 +283,7 @@ impl Simulator {
 
     /// The grasp (docs/theory.md §6.1): the target's momentum joins the robot's, whose model
     /// becomes the robot with the target welded to the hand; with the joints free,
-    /// `(M + J_hᵀ W_t J_h) ν⁺ = M ν⁻ + J_hᵀ W_t V_t⁻` (the SPEC's `P = (Λ_h⁻¹ + W_t⁻¹)⁻¹ Δv` in
+    /// `(M + J_hᵀ W_t J_h) ν⁺ = M ν⁻ + J_hᵀ W_t V_t⁻` (docs/theory.md §6.1's `P = (Λ_h⁻¹ + W_t⁻¹)⁻¹ Δv` in
     /// momentum form), then the active constraints' impulses.
     pub(super) fn grasp(&mut self) -> Result<(), DynamicsError> {
         let Some(pc) = self.capture.take() else { return Ok(()) };
