@@ -1,5 +1,5 @@
 //! Issue 14 item 5's measurement: the default `optimize_release` of the 100 kg cube on sat7
-//! (`min_singular_value = 0.1`, 32 starts) for seeds 1–10 — best cost, status, every local
+//! (`min_singular_value = 0.1`, 64 starts, the default) for seeds 1–10 — best cost, status, every local
 //! solve's status and KKT residual, wall time; `--random N`: the best of N random postures
 //! solved by the inner problem (σ_min ≥ 0.1), for comparison.
 //!
@@ -14,8 +14,8 @@ use spacearm_dynamics::{ModelData, Payload};
 use spacearm_model::{Base, Model};
 use spacearm_optimize::constraints::sigma_min;
 use spacearm_optimize::{
-    Constraints, HandPose, HandTask, LocalSettings, MultiStart, Options, OuterProblem, PostureObjective, Screening, TorqueCost, joint_bounds, multi_start_with,
-    optimize_release, random_start, solve, torque_problem,
+    Constraints, HandPose, HandTask, LocalSettings, LocalStatus, MultiStart, Options, OuterProblem, PostureObjective, Screening, TorqueCost, joint_bounds,
+    multi_start_with, optimize_release, random_start, solve, torque_problem,
 };
 
 const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/models/sat7.urdf");
@@ -82,8 +82,16 @@ fn main() {
         let task = HandTask::new(&model, hand, payload, accel).unwrap();
         let constraints = Constraints { min_singular_value: Some(0.1), ..Constraints::default() };
         let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
-        for seed in 1..=10 {
-            let ms = MultiStart { starts: v[0], seed, local: LocalSettings::default() };
+        let (s0, s1) = seed_range();
+        for seed in s0..=s1 {
+            let ms = MultiStart {
+                starts: v[0],
+                seed,
+                local: LocalSettings {
+                    max_iterations: std::env::var("MAXIT").map_or(LocalSettings::default().max_iterations, |s| s.parse().unwrap()),
+                    ..LocalSettings::default()
+                },
+            };
             let t = Instant::now();
             let r = multi_start_with(&outer, None, &ms, &Screening { iterations: v[1], keep: v[2], ..Screening::default() }, None).unwrap();
             let b = r.best();
@@ -154,8 +162,9 @@ fn main() {
         let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
         let (lb, ub) = joint_bounds(&model);
         let mut data = model.data();
-        for seed in [1u64, 10, 2, 6] {
-            let ms = MultiStart { starts: 32, seed, local: LocalSettings::default() };
+        let (s0, s1) = seed_range();
+        for seed in s0..=s1 {
+            let ms = MultiStart { seed, ..MultiStart::default() };
             let r = multi_start_with(&outer, None, &ms, &Screening::default(), None).unwrap();
             let b = r.best().clone();
             let mut out = Vec::new();
@@ -182,6 +191,9 @@ fn main() {
         for i in 0..100 {
             let r = outer.local_solve(&mut data, &random_start(77, i, &lb, &ub), &settings).unwrap();
             *counts.entry(format!("{:?}", r.status)).or_insert(0) += 1;
+            if r.status != LocalStatus::Converged {
+                println!("start {i}: {:?} at {:.4} (KKT residual {:.1e}, σ_min violation {:.1e})", r.status, r.value, r.kkt_residual, r.inequality_violation);
+            }
             its += r.iterations;
         }
         let dt = t.elapsed().as_secs_f64();
@@ -194,10 +206,7 @@ fn main() {
     }
     let pose = args.iter().any(|a| a == "--pose");
     // `SEEDS=a-b`: another range of seeds (a holdout for the default's reliability).
-    let (s0, s1): (u64, u64) = std::env::var("SEEDS").map_or((1, 10), |v| {
-        let (a, b) = v.split_once('-').unwrap();
-        (a.parse().unwrap(), b.parse().unwrap())
-    });
+    let (s0, s1) = seed_range();
     for seed in s0..=s1 {
         let mut options = Options { multistart: MultiStart { seed, ..MultiStart::default() }, ..Options::default() };
         options.constraints = Constraints { min_singular_value: Some(0.1), ..Constraints::default() };
@@ -217,6 +226,14 @@ fn main() {
             r.evaluations
         );
     }
+}
+
+/// `SEEDS=a-b`: the seeds to run (default 1–10).
+fn seed_range() -> (u64, u64) {
+    std::env::var("SEEDS").map_or((1, 10), |v| {
+        let (a, b) = v.split_once('-').unwrap();
+        (a.parse().unwrap(), b.parse().unwrap())
+    })
 }
 
 /// Per-call times of the pieces of one SQP iteration, µs (`--parts`).

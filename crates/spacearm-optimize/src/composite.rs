@@ -88,7 +88,18 @@ pub(crate) type Step = (DVector<f64>, DVector<f64>, f64, f64);
 /// `model_f + ρ viol` is the predicted merit change plus the current violation term.
 /// `None` if the solver fails. `b = None`: the LP of the criticality measure.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn step(lin: &Linearized, rows: &Rows<'_>, b: Option<&DMatrix<f64>>, rho: f64, lo: &[f64], hi: &[f64]) -> Result<Option<Step>> {
+///
+/// `hint`: the warm start of the active-set solver ([`crate::denseqp::Qp::hint`]), replaced by
+/// this solve's active set (empty if it failed); empty for a cold start.
+pub(crate) fn step(
+    lin: &Linearized,
+    rows: &Rows<'_>,
+    b: Option<&DMatrix<f64>>,
+    rho: f64,
+    lo: &[f64],
+    hi: &[f64],
+    hint: &mut Vec<usize>,
+) -> Result<Option<Step>> {
     let n = lin.tau.len();
     let k = lin.hz.ncols();
     let (ne, ni) = (rows.c.len(), rows.g.len());
@@ -198,7 +209,7 @@ pub(crate) fn step(lin: &Linearized, rows: &Rows<'_>, b: Option<&DMatrix<f64>>, 
             }
         }
         debug_assert_eq!(r, nrows);
-        if !qp.solve(pm, q, a, rhs, ne) {
+        if !qp.solve_from(pm, q, a, rhs, ne, hint) {
             return Ok(None);
         }
         let x = &qp.x;

@@ -126,16 +126,17 @@ fn left_jacobian_inverse(theta: &Vector3<f64>) -> Matrix3<f64> {
 pub fn sigma_min(model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<f64> {
     let j = if model.is_floating() {
         match free_flying(model, data, q, task.frame) {
-            Ok(ff) => nalgebra::DMatrix::from_column_slice(6, ff.j_star.ncols(), ff.j_star.as_slice()),
+            Ok(ff) => &ff.j_star,
             Err(_) => return Ok(0.0),
         }
     } else {
-        let j = spacearm_dynamics::frame_jacobian(model, data, q, task.frame)?;
-        nalgebra::DMatrix::from_column_slice(6, j.ncols(), j.as_slice())
+        spacearm_dynamics::frame_jacobian(model, data, q, task.frame)?
     };
-    // No joints: the hand cannot be moved at all (and nalgebra's SVD panics on an empty matrix).
+    // No joints: the hand cannot be moved at all.
     if j.ncols() == 0 {
         return Ok(0.0);
     }
-    Ok(j.singular_values().min())
+    crate::singular::min_singular(j.as_slice(), j.ncols(), false)
+        .map(|m| m.sigma)
+        .ok_or_else(|| crate::OptimizeError::Solver("the singular values of the hand Jacobian (non-finite, or no convergence)".into()))
 }

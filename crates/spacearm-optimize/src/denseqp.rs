@@ -6,7 +6,7 @@
 //!
 //! solved exactly by the dual active-set method of Goldfarb and Idnani (*Math. Programming* 27,
 //! 1983; the `J = L⁻ᵀ Q`, `R` factorization of Powell's implementation): start at the
-//! unconstrained minimum, add the most violated constraint, take the full primal step or a
+//! unconstrained minimum, add the most violated constraint (or a hinted one: [`Qp::hint`]), take the full primal step or a
 //! partial one that drops the active constraint whose multiplier would turn negative; every
 //! iterate is dual feasible and the dual objective grows, so the method ends after finitely many
 //! steps. The subproblems of the outer SQP ([`crate::composite`], [`crate::outer`]) have 8–30
@@ -40,6 +40,11 @@ pub(crate) struct Qp {
     pub(crate) lambda: DVector<f64>,
     /// Active-set iterations of the last solve.
     pub(crate) iterations: usize,
+    /// Warm start ([`Qp::solve_from`]): on entry, inequalities to add first, in this order, while violated (the
+    /// active set of a similar earlier QP — the previous SQP iteration's); on exit, the active
+    /// inequalities in the order they were added. Any hint gives the same solution (the QP is
+    /// strictly convex); a good one saves the adds and drops of wrong constraints.
+    pub(crate) hint: Vec<usize>,
 }
 
 /// `(cos, sin, h)` of the rotation taking `(x0, x1)` to `(h, 0)`.
@@ -50,11 +55,31 @@ fn givens(x0: f64, x1: f64) -> (f64, f64, f64) {
 }
 
 impl Qp {
+    /// [`Qp::solve`] warm-started from `hint` (see [`Qp::hint`]), which is replaced by this
+    /// solve's active set (cleared when it fails).
+    pub(crate) fn solve_from(&mut self, p: &DMatrix<f64>, q: &DVector<f64>, at: &DMatrix<f64>, b: &DVector<f64>, meq: usize, hint: &mut Vec<usize>) -> bool {
+        self.hint.clear();
+        self.hint.extend_from_slice(hint);
+        let solved = self.run(p, q, at, b, meq);
+        hint.clear();
+        if solved {
+            hint.extend_from_slice(&self.hint);
+        }
+        solved
+    }
+
     /// Solves the QP with `at` (`n × m`, one constraint per COLUMN: `aᵢ = at[:, i]`) and `b`,
     /// the first `meq` constraints equalities. `false` if `P` is not positive definite, the
     /// constraints are infeasible (or numerically so), or the iteration limit is hit; the
     /// solution is then undefined.
+    #[cfg(test)]
     pub(crate) fn solve(&mut self, p: &DMatrix<f64>, q: &DVector<f64>, at: &DMatrix<f64>, b: &DVector<f64>, meq: usize) -> bool {
+        self.hint.clear();
+        self.run(p, q, at, b, meq)
+    }
+
+    /// The method itself, warm-started from [`Qp::hint`].
+    fn run(&mut self, p: &DMatrix<f64>, q: &DVector<f64>, at: &DMatrix<f64>, b: &DVector<f64>, meq: usize) -> bool {
         let n = q.len();
         let m = at.ncols();
         debug_assert_eq!(at.nrows(), n);
@@ -152,7 +177,8 @@ impl Qp {
         let (j, r, d, z, rv) = (&mut self.j, &mut self.r, &mut self.d, &mut self.z, &mut self.rv);
         let (active, sign, u, is_active) = (&mut self.active, &mut self.sign, &mut self.u, &mut self.is_active);
         loop {
-            // The constraint to add: the next equality, else the most violated inequality.
+            // The constraint to add: the next equality, else the first hinted inequality still
+            // violated, else the most violated inequality.
             let (pi, sgn) = if eq_done < meq {
                 let i = eq_done;
                 eq_done += 1;
@@ -160,16 +186,27 @@ impl Qp {
             } else {
                 let mut worst = None;
                 let mut wv = 0.0;
-                for i in meq..m {
-                    if is_active[i] {
-                        continue;
-                    }
-                    let (s, scale) = slack(i, x);
-                    if s < -1e-11 * scale {
-                        let v = s / norms[i].max(1e-300);
-                        if v < wv {
-                            wv = v;
+                for &i in &self.hint {
+                    if i >= meq && i < m && !is_active[i] {
+                        let (s, scale) = slack(i, x);
+                        if s < -1e-11 * scale {
                             worst = Some(i);
+                            break;
+                        }
+                    }
+                }
+                if worst.is_none() {
+                    for i in meq..m {
+                        if is_active[i] {
+                            continue;
+                        }
+                        let (s, scale) = slack(i, x);
+                        if s < -1e-11 * scale {
+                            let v = s / norms[i].max(1e-300);
+                            if v < wv {
+                                wv = v;
+                                worst = Some(i);
+                            }
                         }
                     }
                 }
@@ -285,6 +322,8 @@ impl Qp {
             }
         }
         self.iterations = iter;
+        self.hint.clear();
+        self.hint.extend(self.active.iter().copied().filter(|&i| i >= meq));
         self.lambda.fill(0.0);
         for (k, &i) in self.active.iter().enumerate() {
             self.lambda[i] = self.sign[k] * self.u[k];

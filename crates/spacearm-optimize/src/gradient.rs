@@ -102,17 +102,12 @@ impl Local<'_> {
         if n == 0 {
             return None;
         }
-        let j = DMatrix::from_column_slice(6, n, self.j_star.as_slice());
-        let svd = j.svd(true, true);
-        let (u, vt) = (svd.u?, svd.v_t?);
-        let sv = &svd.singular_values;
-        let i = sv.imin();
-        let gap = (0..sv.len()).filter(|&r| r != i).map(|r| (sv[r] - sv[i]).abs()).fold(f64::INFINITY, f64::min);
-        if gap.is_nan() || gap <= 1e-6 * sv.max() {
+        let ms = crate::singular::min_singular(self.j_star.as_slice(), n, true)?;
+        if ms.gap.is_nan() || ms.gap <= 1e-6 * ms.sigma_max {
             return None;
         }
-        let (ui, vi) = (u.column(i), vt.row(i).transpose());
-        Some(DMatrix::from_fn(1, n, |_, k| ui.dot(&(&self.d.dj_star()[k] * &vi))))
+        let (u, v) = (nalgebra::Vector6::from(ms.u), DVector::from_vec(ms.v));
+        Some(DMatrix::from_fn(1, n, |_, k| u.dot(&(&self.d.dj_star()[k] * &v))))
     }
 }
 

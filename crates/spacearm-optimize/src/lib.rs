@@ -19,6 +19,7 @@ pub mod objective;
 pub mod outer;
 pub mod problem;
 pub mod release;
+pub(crate) mod singular;
 
 pub use constraints::{Constraints, HandPose};
 pub use error::{OptimizeError, Result};

@@ -33,7 +33,7 @@ pub struct MultiStart {
 
 impl Default for MultiStart {
     fn default() -> Self {
-        MultiStart { starts: 32, seed: 1, local: LocalSettings::default() }
+        MultiStart { starts: 64, seed: 1, local: LocalSettings::default() }
     }
 }
 

@@ -61,7 +61,7 @@ pub struct LocalSettings {
 impl Default for LocalSettings {
     fn default() -> Self {
         LocalSettings {
-            max_iterations: 100,
+            max_iterations: 150,
             initial_radius: 0.4,
             step_tolerance: 1e-7,
             decrease_tolerance: 1e-10,
@@ -74,9 +74,10 @@ impl Default for LocalSettings {
 /// How a local solve ended.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub enum LocalStatus {
-    /// Converged: a stopping test ended the solve at a point satisfying every constraint within
-    /// its tolerance whose criticality measure [`LocalResult::kkt_residual`] is at most
-    /// [`LocalSettings::kkt_tolerance`] (first-order stationary, kinks of `Σ|τ|` included).
+    /// Converged: the solve ended (by a stopping test or its budget) at a point satisfying every
+    /// constraint within its tolerance whose criticality measure [`LocalResult::kkt_residual`]
+    /// is at most [`LocalSettings::kkt_tolerance`] (first-order stationary, kinks of `Σ|τ|`
+    /// included).
     Converged,
     /// Iteration limit reached (the solve's, or the screening's for a start not continued)
     /// before the KKT tolerance; the point is feasible, not shown to be a local optimum.
@@ -120,6 +121,10 @@ pub struct LocalResult {
 
 /// The largest accepted violation of an inequality (`σ_min` below its bound, in its units).
 const INEQUALITY_TOLERANCE: f64 = 1e-8;
+
+/// The largest violation [`OuterProblem::polish`] corrects at the end of a run (beyond it the
+/// run has not converged onto the constraint).
+const POLISH_LIMIT: f64 = 1e-4;
 
 /// Descent steps and restarts of the curvature model per local solve when a stopping test
 /// fires above the KKT tolerance; each counts as an iteration, so in practice the iteration
@@ -298,11 +303,11 @@ impl OuterProblem<'_> {
         Ok(if let Some(lin) = &p.lin {
             let (lo, hi) = trust_box(&p.q, r, lb, ub);
             let rows = crate::composite::Rows { c: &p.c, jc: &p.jc, g: &p.g, jg: &p.jg };
-            crate::composite::step(lin, &rows, None, rho, &lo, &hi)?.map(|(d, _, model_f, viol)| (d, -model_f + rho * (merit0 - viol)))
+            crate::composite::step(lin, &rows, None, rho, &lo, &hi, &mut Vec::new())?.map(|(d, _, model_f, viol)| (d, -model_f + rho * (merit0 - viol)))
         } else {
             // A negligible curvature: the linear model's minimum over the box.
             let b = DMatrix::<f64>::identity(n, n) * crate::composite::REGULARIZATION;
-            qp_step(p, &b, rho, r, lb, ub)?.map(|(d, _, model)| {
+            qp_step(p, &b, rho, r, lb, ub, &mut Vec::new())?.map(|(d, _, model)| {
                 let dec = rho * merit0 - model(rho);
                 (d, dec)
             })
@@ -336,6 +341,31 @@ impl OuterProblem<'_> {
             s *= 0.5;
         }
         Ok(None)
+    }
+
+    /// A run that ends just outside an inequality (`σ_min` a few 1e-8 below its bound: the
+    /// exact penalty approaches the boundary from outside, at the rate of the last steps) moves
+    /// onto it by the least-norm step `d = ∇gᵀ(∇g∇gᵀ)⁻¹(δ − g)` over the violated rows, `δ` the
+    /// tolerance (Newton's step on the active set; its linearization error is `O(|d|²)`, about
+    /// 1e-15 here). Kept only if it lands within the tolerances with a finite objective.
+    fn polish(&self, data: &mut Data, cur: &mut Point, lb: &[f64], ub: &[f64], evals: &mut usize) -> Result<()> {
+        let rows: Vec<usize> = (0..cur.g.len()).filter(|&j| cur.g[j] < -INEQUALITY_TOLERANCE).collect();
+        let worst = rows.iter().map(|&j| -cur.g[j]).fold(0.0, f64::max);
+        if rows.is_empty() || worst > POLISH_LIMIT || cur.jg.shape() != (cur.g.len(), cur.q.len()) || !cur.eval.value.is_finite() {
+            return Ok(());
+        }
+        let a = cur.jg.select_rows(&rows);
+        let rhs = DVector::from_iterator(rows.len(), rows.iter().map(|&j| INEQUALITY_TOLERANCE - cur.g[j]));
+        let Some(ch) = (&a * a.transpose()).cholesky() else { return Ok(()) };
+        let d = a.transpose() * ch.solve(&rhs);
+        let q: Vec<f64> = cur.q.iter().zip(d.iter()).zip(lb.iter().zip(ub)).map(|((x, s), (l, u))| (x + s).clamp(*l, *u)).collect();
+        let mut next = self.trial(data, &q, false, evals)?;
+        let inside = next.g.iter().all(|&x| x >= -INEQUALITY_TOLERANCE);
+        if next.eval.value.is_finite() && inside && next.c.amax() <= cur.c.amax().max(0.1 * self.tolerance()) {
+            self.complete(data, &mut next)?;
+            *cur = next;
+        }
+        Ok(())
     }
 
     fn violation(&self, p: &Point) -> f64 {
@@ -391,6 +421,7 @@ impl OuterProblem<'_> {
             restarts: 0,
             lb,
             ub,
+            hint: Vec::new(),
         })
     }
 
@@ -430,7 +461,7 @@ impl OuterProblem<'_> {
     fn iterate_until_stop(&self, data: &mut Data, run: &mut LocalRun, settings: &LocalSettings, max_iterations: usize) -> Result<()> {
         let max_iterations = max_iterations.min(settings.max_iterations);
         let n = run.cur.q.len();
-        let LocalRun { cur, phase1, radius, rho, b, history, iterations, evals, stopped, lb, ub, .. } = run;
+        let LocalRun { cur, phase1, radius, rho, b, history, iterations, evals, stopped, lb, ub, hint, .. } = run;
         if *stopped {
             return Ok(());
         }
@@ -449,7 +480,7 @@ impl OuterProblem<'_> {
                 *stopped = true;
                 break;
             }
-            let Some((d, lambda, pred_model)) = qp_step(cur, b, *rho, *radius, lb, ub)? else {
+            let Some((d, lambda, pred_model)) = qp_step(cur, b, *rho, *radius, lb, ub, hint)? else {
                 *stopped = true;
                 break;
             };
@@ -478,7 +509,7 @@ impl OuterProblem<'_> {
                 let c_soc = &next.c - &cur.jc * &d;
                 let g_soc = &next.g - &cur.jg * &d;
                 let (c0, g0) = (std::mem::replace(&mut cur.c, c_soc), std::mem::replace(&mut cur.g, g_soc));
-                let soc = qp_step(cur, b, *rho, *radius, lb, ub);
+                let soc = qp_step(cur, b, *rho, *radius, lb, ub, hint);
                 cur.c = c0;
                 cur.g = g0;
                 if let Some((d2, _, _)) = soc? {
@@ -549,6 +580,9 @@ impl OuterProblem<'_> {
             // (infinite) objective and the inner problem's diagnosis.
             cur = self.point(data, &cur.q, false, &mut evals)?;
         }
+        if !phase1 {
+            self.polish(data, &mut cur, &lb, &ub, &mut evals)?;
+        }
         let equality_residual = cur.c.amax();
         let inequality_violation = cur.g.iter().map(|x| (-x).max(0.0)).fold(0.0, f64::max);
         let feasible =
@@ -556,7 +590,8 @@ impl OuterProblem<'_> {
         let kkt_residual = if cur.eval.value.is_finite() { self.criticality(&cur, rho, &lb, &ub)? } else { f64::INFINITY };
         let status = if !feasible {
             LocalStatus::Infeasible
-        } else if stopped && kkt_residual <= settings.kkt_tolerance * (1.0 + cur.eval.value.abs()) {
+        } else if kkt_residual <= settings.kkt_tolerance * (1.0 + cur.eval.value.abs()) {
+            // Certified stationary, however the run ended (a stop, or the budget at a KKT point).
             LocalStatus::Converged
         } else if !stopped || restarts < MAX_RESTARTS {
             // A stop above the KKT tolerance is followed by a descent step and a restart
@@ -599,6 +634,9 @@ pub(crate) struct LocalRun {
     restarts: usize,
     lb: Vec<f64>,
     ub: Vec<f64>,
+    /// The active set of the last step's QP, the next one's warm start
+    /// ([`crate::denseqp::Qp::hint`]; per run, so a run's result does not depend on the thread).
+    hint: Vec<usize>,
 }
 
 /// The merits of the last 9 iterations (a ring: the stagnation test looks 8 back), so a run
@@ -637,13 +675,14 @@ fn qp_step(
     radius: f64,
     lb: &[f64],
     ub: &[f64],
+    hint: &mut Vec<usize>,
 ) -> Result<Option<(DVector<f64>, DVector<f64>, Box<dyn Fn(f64) -> f64>)>> {
     let n = p.q.len();
     let (ne, ni) = (p.c.len(), p.g.len());
     if let Some(lin) = &p.lin {
         let (lo, hi) = trust_box(&p.q, radius, lb, ub);
         let rows = crate::composite::Rows { c: &p.c, jc: &p.jc, g: &p.g, jg: &p.jg };
-        return Ok(crate::composite::step(lin, &rows, Some(b), rho, &lo, &hi)?.map(|(d, lambda, model_f, viol)| {
+        return Ok(crate::composite::step(lin, &rows, Some(b), rho, &lo, &hi, hint)?.map(|(d, lambda, model_f, viol)| {
             let model: Box<dyn Fn(f64) -> f64> = Box::new(move |rho| model_f + rho * viol);
             (d, lambda, model)
         }));
@@ -707,7 +746,7 @@ fn qp_step(
             a[(n + k, r)] = 1.0;
             r += 1;
         }
-        if !qp.solve(pm, q, a, rhs, ne) {
+        if !qp.solve_from(pm, q, a, rhs, ne, hint) {
             return None;
         }
         let d = DVector::from_iterator(n, qp.x.rows(0, n).iter().zip(lo.iter().zip(&hi)).map(|(x, (l, h))| x.clamp(*l, *h)));

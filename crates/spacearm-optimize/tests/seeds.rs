@@ -1,6 +1,6 @@
 //! Issue 14 item 5 on the satellite (docs/theory.md §5): the default `optimize_release` of the
-//! 100 kg cube held in the hand, pushed at 0.1 m/s² along x, with `σ_min(J*) ≥ 0.1` and 32
-//! starts — against 10,000 random postures solved by the inner problem under the same
+//! 100 kg cube held in the hand, pushed at 0.1 m/s² along x, with `σ_min(J*) ≥ 0.1` and the
+//! default 64 starts — against 10,000 random postures solved by the inner problem under the same
 //! constraint, and across seeds 1–10. Release mode: `cargo test --release -p spacearm-optimize --test seeds`.
 
 use nalgebra::{Matrix3, Vector3};
@@ -62,7 +62,7 @@ fn the_optimum_beats_10000_random_postures() {
 
 /// Every local solve continued after screening ends at a KKT point.
 #[test]
-#[ignore = "issue 14 item 5, not yet met: over seeds 1–10, 1 of the 26 starts continued after screening (seed 6, in the best basin at 1.8862 N·m) runs out of its 100 iterations with a KKT residual of 4.7e-4 N·m/rad, above the 1e-4 (1 + |f|) = 2.9e-4 tolerance"]
+#[cfg_attr(debug_assertions, ignore = "release mode: cargo test --release -p spacearm-optimize --test seeds")]
 fn every_continued_start_converges() {
     let (model, hand) = sat7_with_hand(Base::Floating);
     let task = HandTask::new(&model, hand, cube(), ACCEL).unwrap();
@@ -82,7 +82,7 @@ fn every_continued_start_converges() {
 }
 
 #[test]
-#[ignore = "issue 14 item 5, not yet met: the best basin (1.886 N·m) catches about 2 % of random starts and 5–9 % of pooled ones; 32 pooled starts miss it for seed 9 (2.502 N·m) and for 8 of seeds 11–40"]
+#[cfg_attr(debug_assertions, ignore = "release mode: cargo test --release -p spacearm-optimize --test seeds")]
 fn seeds_1_to_10_agree_within_one_percent() {
     let (model, hand) = sat7_with_hand(Base::Floating);
     let costs: Vec<f64> = (1..=10).map(|seed| optimize_release(&model, hand, &cube(), ACCEL, TorqueCost::SumAbs, &options(seed), None).unwrap().cost).collect();

@@ -270,7 +270,7 @@ fn run_cancellable<T: Send>(py: Python<'_>, progress: Option<Py<PyAny>>, f: impl
 /// bound, `base_accel_bound` bounds the base's angular acceleration (rad/s²). `progress(finished,
 /// total)` is called after each local solve.
 #[pyfunction]
-#[pyo3(signature = (robot, frame, payload, accel, cost="sum_abs", torque_limits=None, start=None, starts=32, seed=1, max_iterations=100,
+#[pyo3(signature = (robot, frame, payload, accel, cost="sum_abs", torque_limits=None, start=None, starts=64, seed=1, max_iterations=150,
     grasp_position=None, grasp_orientation=None, tolerance=1e-6, min_singular_value=None, base_accel_bound=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn optimize_release(
@@ -317,7 +317,7 @@ pub fn optimize_release(
 /// `optimize_release`.
 #[pyfunction]
 #[pyo3(signature = (robot, frame, target, grasp_position, approach, grasp_orientation=None, tolerance=1e-6, deceleration=None, relative_velocity=None,
-    stop_time=None, objective="torque", cost="sum_abs", torque_limits=None, start=None, starts=32, seed=1, max_iterations=100,
+    stop_time=None, objective="torque", cost="sum_abs", torque_limits=None, start=None, starts=64, seed=1, max_iterations=150,
     min_singular_value=None, base_accel_bound=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn optimize_capture(
