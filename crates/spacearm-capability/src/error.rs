@@ -177,6 +177,32 @@ pub enum CapabilityError {
         what: &'static str,
     },
 
+    /// The box section `{F : −τ^lim ≤ Q F + b ≤ τ^lim}` of [`crate::Polytope::box_section`]
+    /// (docs/theory.md §7) is unbounded: `q` has numerical rank below the task dimension (see
+    /// [`crate::polytope::RANK_RTOL`]), so every `F` in its null space moves freely.
+    #[error(
+        "q has numerical rank {rank} but the task has {task_dim} axes: the box section \
+         {{F : |Q F + b| ≤ τ^lim}} is unbounded along the null space of q"
+    )]
+    UnboundedSection {
+        /// Numerical rank of `q`.
+        rank: usize,
+        /// The task dimension `M` (columns of `q`).
+        task_dim: usize,
+    },
+
+    /// An exact polytope would take more work than the enumeration of [`crate::polytope`] is
+    /// made for (e.g. more than [`crate::polytope::SUBSET_LIMIT`] row subsets of a box section).
+    #[error("{what}: {count} exceeds the limit of {limit} of the exact enumeration")]
+    PolytopeTooLarge {
+        /// What was counted, e.g. `"row subsets C(N, M) of the box section"`.
+        what: &'static str,
+        /// How many there are.
+        count: usize,
+        /// The largest number accepted.
+        limit: usize,
+    },
+
     /// A joint of the model has no usable effort limit and none was given.
     #[error("joint '{joint}' has effort limit {value} in the model (must be finite and > 0); pass torque limits explicitly")]
     MissingEffortLimit {
@@ -215,11 +241,14 @@ impl CapabilityError {
             | E::PayloadMass { .. }
             | E::NotSymmetric { .. }
             | E::ZeroDirection { .. }
+            | E::PolytopeTooLarge { .. }
             | E::FloatingBase => K::InvalidInput,
             // The model lacks what the call asked of it (pass the limits explicitly).
             E::MissingEffortLimit { .. } | E::TorqueLimitTooSmall { from_model: true, .. } => K::Model,
             E::NonFinite { .. } => K::NonFinite,
             E::NotPositiveDefinite { .. } | E::SingularJacobian { .. } | E::Numerical { .. } => K::Singular,
+            // Q is rank-deficient: the bounded set asked for does not exist (as a singular Jacobian).
+            E::UnboundedSection { .. } => K::Singular,
             // The payload the caller gave has no inverse on the task axes (as a singular Jacobian: the set does not exist).
             E::PayloadNotInvertibleOnAxes { .. } => K::Singular,
             // The payload is too heavy for a meaningful result.

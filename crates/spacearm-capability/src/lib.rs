@@ -64,6 +64,8 @@
 //!   and the row runner [`batch::run`].
 //! - [`task`] — [`TaskAxes`], selecting task rows from 6-D quantities.
 //! - [`ellipsoid`] — [`Ellipsoid`] from `(A, c)`, and its queries.
+//! - [`polytope`] — [`Polytope`]: the exact sets over the torque box, the zonotope and the box
+//!   section (docs/theory.md §7), with vertices, facets, volume and directional queries.
 //! - [`terms`] — the inputs [`ImeTerms`] and [`PayloadInertia`].
 //! - [`mod@ime`] — [`q_matrix`], [`ime()`], [`impedance_index`].
 //! - [`mod@dme`], [`mod@mfe`] — the two limits.
@@ -103,6 +105,7 @@ pub mod mfe;
 pub mod model_task;
 mod operational_space;
 mod payload_axes;
+pub mod polytope;
 pub mod request;
 mod rows;
 pub mod task;
@@ -122,6 +125,7 @@ pub use mfe::mfe;
 pub use model_task::{TORQUE_LIMIT_RTOL, Task, TorqueLimits};
 pub use operational_space::SINGULAR_JACOBIAN_RTOL;
 pub use payload_axes::effective_payload_on_axes_into;
+pub use polytope::Polytope;
 pub use request::{CapabilityRequest, CapabilitySet};
 pub use task::{TaskAxes, TaskAxis};
 pub use terms::{ImeTerms, PayloadInertia};

@@ -1,0 +1,178 @@
+//! The box section `{F : −τ^lim ≤ Q F + b ≤ τ^lim}`: vertices by exact enumeration of the
+//! tight row subsets, facets by their vertices.
+//!
+//! **Rows.** Each row `qᵢ` gives a slab `loᵢ ≤ q̂ᵢᵀF ≤ hiᵢ` with `q̂ᵢ = qᵢ/‖qᵢ‖`,
+//! `loᵢ = (−τᵢ − bᵢ)/‖qᵢ‖`, `hiᵢ = (τᵢ − bᵢ)/‖qᵢ‖`: `2N` half-spaces with unit normals. A zero
+//! row constrains only the bias: the set is empty if `|bᵢ| > τᵢ`, else the row is dropped. The
+//! set is bounded iff the rows span `R^M` (rank of `Q`, [`super::RANK_RTOL`]); otherwise
+//! [`crate::CapabilityError::UnboundedSection`].
+//!
+//! **Vertices, exactly.** A point of an M-dimensional polyhedron is a vertex iff the constraints
+//! tight at it have `M` linearly independent normals. Row `i` can be tight on one side only (its
+//! two sides are parallel and `τᵢ > 0` apart), so a vertex is `Q̂_S F = r` for an M-subset `S`
+//! of rows with `Q̂_S` nonsingular and each `r_j ∈ {lo_j, hi_j}`, that also satisfies every other
+//! row. Enumerating the `C(N, M)` subsets, factoring `Q̂_S` once each (LU with partial pivoting,
+//! subsets with a pivot `≤ RANK_RTOL` skipped: unit rows, so this is a test of independence), and
+//! solving for the `2^M` right-hand sides finds every vertex (7 factorizations and 448 solves
+//! for N = 7, M = 6). A candidate is kept when every row holds to
+//! `TIGHT_RTOL · (‖F‖ + |bound|)`, and once: a degenerate vertex (more than M tight rows) comes
+//! from several subsets and is deduplicated by coordinates. No vertex means the set is empty (a
+//! bounded non-empty polyhedron has one). `C(N, M) > `[`super::SUBSET_LIMIT`] is refused with
+//! [`crate::CapabilityError::PolytopeTooLarge`] rather than switching to a general method: the
+//! task spaces here have M ≤ 6 and arms N ≲ 12 (`C(12, 6) = 924`), and the enumeration costs
+//! about 10 µs per thousand solves.
+//!
+//! **Facets.** With the vertices known, a side is a facet iff the vertices tight on it span an
+//! `(M−1)`-dimensional plane; repeated rows are kept once. That removes every redundant row.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::dense::{self, Lu, MAX_DIM, Vec6};
+use super::{Parts, RANK_RTOL, SUBSET_LIMIT, TIGHT_RTOL, ZERO_GENERATOR_RTOL, hull};
+use crate::error::{CapabilityError, Result};
+use crate::validate;
+
+/// Builds the parts of the section of `q` (N×M), `b`, `tau` (N), all validated.
+pub(super) fn build(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>) -> Result<Parts> {
+    let (n, m) = q.shape();
+    let big = q.amax();
+    let row_len = |i: usize| if big > 0.0 { big * (0..m).map(|j| (q[(i, j)] / big).powi(2)).sum::<f64>().sqrt() } else { 0.0 };
+    let lens: Vec<f64> = (0..n).map(row_len).collect();
+    let longest = lens.iter().copied().fold(0.0, f64::max);
+    let mut rows: Vec<Vec6> = Vec::with_capacity(n);
+    let mut lo: Vec<f64> = Vec::with_capacity(n);
+    let mut hi: Vec<f64> = Vec::with_capacity(n);
+    let mut empty = false;
+    for i in 0..n {
+        let len = lens[i];
+        if len == 0.0 || len <= ZERO_GENERATOR_RTOL * longest {
+            // Only the bias acts on this joint.
+            empty |= b[i].abs() > tau[i];
+            continue;
+        }
+        let mut r = [0.0; MAX_DIM];
+        for j in 0..m {
+            r[j] = q[(i, j)] / len;
+        }
+        rows.push(r);
+        lo.push((-tau[i] - b[i]) / len);
+        hi.push((tau[i] - b[i]) / len);
+    }
+    validate::finite_result("the normalized rows of the box section", lo.iter().chain(&hi))?;
+    let k = rows.len();
+    let rank = if k == 0 {
+        0
+    } else {
+        let a = DMatrix::from_fn(k, m, |r, c| rows[r][c]);
+        let svd = validate::svd("the SVD of q", a, false, false)?;
+        let s = &svd.singular_values;
+        s.iter().filter(|&&x| x > RANK_RTOL * s[0]).count()
+    };
+    if rank < m {
+        return Err(CapabilityError::UnboundedSection { rank, task_dim: m });
+    }
+    let subsets = dense::binomial(k, m);
+    if subsets > SUBSET_LIMIT {
+        return Err(CapabilityError::PolytopeTooLarge { what: "row subsets C(N, M) of the box section", count: subsets, limit: SUBSET_LIMIT });
+    }
+    // The 2N sides: q̂ᵢᵀF ≤ hiᵢ and −q̂ᵢᵀF ≤ −loᵢ.
+    let mut normals: Vec<Vec6> = Vec::with_capacity(2 * k);
+    let mut offsets: Vec<f64> = Vec::with_capacity(2 * k);
+    for i in 0..k {
+        normals.push(rows[i]);
+        offsets.push(hi[i]);
+        normals.push(rows[i].map(|x| -x));
+        offsets.push(-lo[i]);
+    }
+    let vertices = if empty { Vec::new() } else { enumerate(&rows, &lo, &hi, m) };
+    if vertices.is_empty() {
+        let center = least_squares(q, b, tau)?;
+        return Ok(Parts { m, normals, offsets, vertices, center, affine_dim: 0, empty: true });
+    }
+    let scale = vertices.iter().map(|v| dense::norm(v, m)).fold(0.0, f64::max);
+    let tol = TIGHT_RTOL * scale;
+    let mut basis = [[0.0; MAX_DIM]; MAX_DIM];
+    let affine_dim = dense::affine_basis(vertices.iter(), m, tol, &mut basis);
+    let keep = if affine_dim == m {
+        hull::facets(&normals, &offsets, &vertices, m, tol)
+    } else {
+        // Flat: every distinct side (a valid, not minimal, description).
+        let mut keep: Vec<usize> = Vec::new();
+        for i in 0..normals.len() {
+            if !keep.iter().any(|&j| (0..m).all(|c| (normals[j][c] - normals[i][c]).abs() <= RANK_RTOL) && offsets[j] <= offsets[i]) {
+                keep.push(i);
+            }
+        }
+        keep
+    };
+    let normals = keep.iter().map(|&i| normals[i]).collect();
+    let offsets = keep.iter().map(|&i| offsets[i]).collect();
+    let mut center = [0.0; MAX_DIM];
+    for v in &vertices {
+        for j in 0..m {
+            center[j] += v[j] / vertices.len() as f64;
+        }
+    }
+    Ok(Parts { m, normals, offsets, vertices, center, affine_dim, empty: false })
+}
+
+/// Every vertex of `{F : loᵢ ≤ q̂ᵢᵀF ≤ hiᵢ}` (unit rows spanning `R^M`), each once.
+fn enumerate(rows: &[Vec6], lo: &[f64], hi: &[f64], m: usize) -> Vec<Vec6> {
+    let k = rows.len();
+    let mut out: Vec<Vec6> = Vec::new();
+    let mut idx = [0usize, 1, 2, 3, 4, 5];
+    let idx = &mut idx[..m];
+    let mut sub = [[0.0; MAX_DIM]; MAX_DIM];
+    loop {
+        for (t, &i) in idx.iter().enumerate() {
+            sub[t] = rows[i];
+        }
+        if let Some(lu) = Lu::new(&sub, m, RANK_RTOL) {
+            for combo in 0..1u32 << m {
+                let mut rhs = [0.0; MAX_DIM];
+                for (t, &i) in idx.iter().enumerate() {
+                    rhs[t] = if (combo >> t) & 1 == 1 { hi[i] } else { lo[i] };
+                }
+                let f = lu.solve(&rhs);
+                let fl = dense::norm(&f, m);
+                if !fl.is_finite() {
+                    continue;
+                }
+                let feasible = (0..k).all(|i| {
+                    let s = dense::dot(&rows[i], &f, m);
+                    s <= hi[i] + TIGHT_RTOL * (fl + hi[i].abs()) && s >= lo[i] - TIGHT_RTOL * (fl + lo[i].abs())
+                });
+                if feasible {
+                    let tol = TIGHT_RTOL * fl;
+                    if !out.iter().any(|o| (0..m).all(|j| (o[j] - f[j]).abs() <= tol.max(TIGHT_RTOL * dense::norm(o, m)))) {
+                        out.push(f);
+                    }
+                }
+            }
+        }
+        if !dense::next_subset(idx, k) {
+            break;
+        }
+    }
+    out
+}
+
+/// `argmin ‖L⁻¹(Q F + b)‖` (minimum norm), the center reported for an empty section.
+fn least_squares(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>) -> Result<Vec6> {
+    let (n, m) = q.shape();
+    let a = DMatrix::from_fn(n, m, |i, j| q[(i, j)] / tau[i]);
+    let rhs = DVector::from_fn(n, |i, _| -b[i] / tau[i]);
+    // Pad to square at least, so the SVD has all M right singular vectors.
+    let rows = n.max(m);
+    let mut a_pad = DMatrix::zeros(rows, m);
+    a_pad.rows_mut(0, n).copy_from(&a);
+    let mut rhs_pad = DVector::zeros(rows);
+    rhs_pad.rows_mut(0, n).copy_from(&rhs);
+    let svd = validate::svd("the least-squares center of the box section", a_pad, true, true)?;
+    let eps = RANK_RTOL * svd.singular_values.amax();
+    let x = svd.solve(&rhs_pad, eps).map_err(|_| CapabilityError::Numerical { what: "the least-squares center of the box section" })?;
+    validate::finite_result("the least-squares center of the box section", x.iter())?;
+    let mut c = [0.0; MAX_DIM];
+    c[..m].copy_from_slice(x.as_slice());
+    Ok(c)
+}

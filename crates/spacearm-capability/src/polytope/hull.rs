@@ -1,0 +1,103 @@
+//! Combinatorics shared by the constructions, from the vertices and the half-spaces together:
+//! which half-spaces are facets, which candidate points are vertices, the counter-clockwise
+//! polygon (M = 2) and the outward triangulated boundary (M = 3).
+//!
+//! A half-space `nᵀx ≤ h` is *tight* at a vertex `v` when `|nᵀv − h| ≤ tol`
+//! (`tol = TIGHT_RTOL ·` scale, see the module docs of [`super`]).
+
+use super::RANK_RTOL;
+use super::dense::{self, MAX_DIM, Vec6};
+
+/// Whether `nᵀv − h` is within `tol` of zero.
+#[inline]
+pub(super) fn is_tight(n: &Vec6, h: f64, v: &Vec6, m: usize, tol: f64) -> bool {
+    (dense::dot(n, v, m) - h).abs() <= tol
+}
+
+/// The candidates that are vertices — the normals of the half-spaces tight at them span `R^M` —
+/// each once (candidates within `tol` in every coordinate of a kept one are dropped).
+pub(super) fn true_vertices(normals: &[Vec6], offsets: &[f64], candidates: Vec<Vec6>, m: usize, tol: f64) -> Vec<Vec6> {
+    let mut out: Vec<Vec6> = Vec::with_capacity(candidates.len());
+    for v in candidates {
+        let tight = normals.iter().zip(offsets).filter(|(n, h)| is_tight(n, **h, &v, m, tol)).map(|(n, _)| n);
+        if dense::rank_of(tight, m, RANK_RTOL) == m && !out.iter().any(|o| (0..m).all(|j| (o[j] - v[j]).abs() <= tol)) {
+            out.push(v);
+        }
+    }
+    out
+}
+
+/// The indices of the half-spaces that are facets of the full-dimensional polytope with
+/// vertices `vertices`: tight at vertices whose affine hull is `(M−1)`-dimensional, and not a
+/// repeat (same normal to [`RANK_RTOL`], same offset to `tol`) of one kept before.
+pub(super) fn facets(normals: &[Vec6], offsets: &[f64], vertices: &[Vec6], m: usize, tol: f64) -> Vec<usize> {
+    let mut keep: Vec<usize> = Vec::with_capacity(normals.len());
+    let mut basis = [[0.0; MAX_DIM]; MAX_DIM];
+    for (i, (n, &h)) in normals.iter().zip(offsets).enumerate() {
+        let on = vertices.iter().filter(|v| is_tight(n, h, v, m, tol));
+        if m > 1 && dense::affine_basis(on, m, tol, &mut basis) != m - 1 {
+            continue;
+        }
+        if m == 1 && !vertices.iter().any(|v| is_tight(n, h, v, m, tol)) {
+            continue;
+        }
+        let repeat = keep.iter().any(|&k| (0..m).all(|j| (normals[k][j] - n[j]).abs() <= RANK_RTOL) && (offsets[k] - h).abs() <= tol);
+        if !repeat {
+            keep.push(i);
+        }
+    }
+    keep
+}
+
+/// The vertices of a convex polygon (M = 2) in counter-clockwise order about their centroid.
+pub(super) fn counter_clockwise(vertices: &[Vec6]) -> Vec<usize> {
+    let k = vertices.len() as f64;
+    let (cx, cy) = vertices.iter().fold((0.0, 0.0), |(x, y), v| (x + v[0] / k, y + v[1] / k));
+    let angle = |v: &Vec6| (v[1] - cy).atan2(v[0] - cx);
+    let mut order: Vec<usize> = (0..vertices.len()).collect();
+    order.sort_by(|&a, &b| angle(&vertices[a]).total_cmp(&angle(&vertices[b])));
+    order
+}
+
+/// The boundary of a full 3-D polytope as triangles, counter-clockwise seen from outside: each
+/// facet's tight vertices ordered by angle about the facet centroid in the plane basis
+/// `(u, n × u)` (counter-clockwise about the outward normal `n`), then fanned from the first.
+pub(super) fn faces_3d(normals: &[Vec6], offsets: &[f64], vertices: &[Vec6], tol: f64) -> Vec<[usize; 3]> {
+    let mut faces = Vec::new();
+    let mut on: Vec<usize> = Vec::new();
+    let mut angles: Vec<(f64, usize)> = Vec::new();
+    for (n, &h) in normals.iter().zip(offsets) {
+        on.clear();
+        on.extend((0..vertices.len()).filter(|&i| is_tight(n, h, &vertices[i], 3, tol)));
+        if on.len() < 3 {
+            continue;
+        }
+        let k = on.len() as f64;
+        let mut g = [0.0; MAX_DIM];
+        for &i in &on {
+            for j in 0..3 {
+                g[j] += vertices[i][j] / k;
+            }
+        }
+        // u: the in-plane part of the first vertex's offset from the centroid.
+        let mut u = [0.0; MAX_DIM];
+        for j in 0..3 {
+            u[j] = vertices[on[0]][j] - g[j];
+        }
+        let un = dense::dot(&u, n, 3);
+        for j in 0..3 {
+            u[j] -= un * n[j];
+        }
+        let w = [n[1] * u[2] - n[2] * u[1], n[2] * u[0] - n[0] * u[2], n[0] * u[1] - n[1] * u[0], 0.0, 0.0, 0.0];
+        angles.clear();
+        for &i in &on {
+            let d = [vertices[i][0] - g[0], vertices[i][1] - g[1], vertices[i][2] - g[2], 0.0, 0.0, 0.0];
+            angles.push((dense::dot(&d, &w, 3).atan2(dense::dot(&d, &u, 3)), i));
+        }
+        angles.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for t in 1..angles.len() - 1 {
+            faces.push([angles[0].1, angles[t].1, angles[t + 1].1]);
+        }
+    }
+    faces
+}

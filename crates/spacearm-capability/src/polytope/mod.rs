@@ -1,0 +1,338 @@
+//! Exact torque-limited capability sets: convex polytopes in an M-dimensional task space
+//! (1 ≤ M ≤ 6), docs/theory.md §7.
+//!
+//! The ellipsoids of this crate ([`crate::Ellipsoid`]) replace the torque box
+//! `|τᵢ| ≤ τᵢ^lim` of real joints by the ball `‖L⁻¹(τ − b)‖ ≤ 1` it is inscribed in. Over the
+//! box itself the capability sets are polytopes, of two kinds, and [`Polytope`] holds either:
+//!
+//! - **the forward set**, a zonotope `{c + Σᵢ gᵢ tᵢ : |tᵢ| ≤ 1}` ([`Polytope::zonotope`]): what
+//!   the joints can produce, `gᵢ` the columns of the torque-to-task map scaled by `τᵢ^lim`
+//!   (module `zonotope`);
+//! - **the inverse set**, a box section `{F : −τ^lim ≤ Q F + b ≤ τ^lim}`
+//!   ([`Polytope::box_section`]): the task quantities whose torques stay in the box (module
+//!   `box_section`).
+//!
+//! Both are built exactly, as vertices *and* irredundant half-spaces, the two descriptions
+//! checked against each other (every vertex satisfies every half-space, every half-space is tight
+//! at an `(M−1)`-dimensional set of vertices). From them: the outward triangulated boundary for
+//! M = 3 and the counter-clockwise boundary for M = 2 (module `hull`), the volume by a recursive
+//! cone decomposition over the faces (module `volume`), and the largest inscribed ball by a small
+//! dense LP (module `chebyshev`).
+//!
+//! # Tolerances
+//!
+//! All comparisons are relative. Lengths are compared with [`TIGHT_RTOL`] times the *scale* of
+//! the polytope, the largest Euclidean norm of a vertex (the size of the coordinates the
+//! vertices are computed in, hence of their round-off): a vertex is on a half-space, a candidate
+//! satisfies a row, a point is contained, two vertices coincide, when they do to within that.
+//! Generators shorter than [`ZERO_GENERATOR_RTOL`] times the longest are dropped, generators
+//! whose directions agree to [`PARALLEL_TOL`] are merged, and a matrix whose singular values fall
+//! below [`RANK_RTOL`] times the largest is rank-deficient.
+
+mod box_section;
+mod chebyshev;
+mod dense;
+mod hull;
+mod volume;
+mod zonotope;
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::ellipsoid::Reach;
+use crate::error::{CapabilityError, Result};
+use crate::validate;
+use dense::{MAX_DIM, Vec6};
+
+/// Relative tolerance of every length comparison (tight half-space, feasible candidate vertex,
+/// containment, coincident vertices): `TIGHT_RTOL ·` the polytope's scale, the largest norm of a
+/// vertex (see the module docs).
+pub const TIGHT_RTOL: f64 = 1e-9;
+
+/// A generator `gᵢ` with `‖gᵢ‖ ≤ ZERO_GENERATOR_RTOL · maxⱼ ‖gⱼ‖` is dropped (it adds nothing a
+/// double could show).
+pub const ZERO_GENERATOR_RTOL: f64 = 1e-12;
+
+/// Two generators whose unit directions differ by at most `PARALLEL_TOL` (up to sign, largest
+/// component) are parallel and merged into one of length `‖gᵢ‖ + ‖gⱼ‖`: the zonotope is the same,
+/// and its facets are then in general position along those directions.
+pub const PARALLEL_TOL: f64 = 1e-9;
+
+/// Numerical rank: singular values at or below `RANK_RTOL · σ_max` count as zero (a flat
+/// zonotope, an unbounded box section), and `M` directions are linearly independent when an LU
+/// or elimination pivot of their unit vectors exceeds it.
+pub const RANK_RTOL: f64 = 1e-10;
+
+/// The largest number of `M`-row subsets `C(N, M)` a box section enumerates
+/// ([`Polytope::box_section`] refuses more with [`CapabilityError::PolytopeTooLarge`]; 5000 ≈
+/// 50 ms). Also the limit, times 20, on the number of facets `2·C(K, M−1)` of a zonotope.
+pub const SUBSET_LIMIT: usize = 5000;
+
+/// A bounded convex polytope in an M-dimensional task space (1 ≤ M ≤ 6), given both by its
+/// vertices and by its irredundant half-spaces `A x ≤ b` (unit rows), possibly empty or flat.
+///
+/// Units are those of the task quantity (N, N·m, m/s², rad/s²), as for [`crate::Ellipsoid`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Polytope {
+    /// Unit outward normals, one row per half-space (k×M).
+    normals: DMatrix<f64>,
+    /// Offsets `b` of `A x ≤ b` (k).
+    offsets: DVector<f64>,
+    /// Vertices, one per row (V×M); counter-clockwise for a full 2-D polygon.
+    vertices: DMatrix<f64>,
+    /// For a full 3-D polytope: triangles of vertex indices, counter-clockwise seen from outside.
+    faces: Option<Vec<[usize; 3]>>,
+    /// See [`Polytope::center`].
+    center: DVector<f64>,
+    /// Dimension of the affine hull of the vertices (`M` for a full-dimensional polytope).
+    affine_dim: usize,
+    /// No point satisfies the half-spaces.
+    empty: bool,
+    /// Largest vertex norm: the reference of every [`TIGHT_RTOL`] comparison.
+    scale: f64,
+}
+
+/// What a construction hands to [`Polytope::assemble`], in stack-array form.
+pub(crate) struct Parts {
+    m: usize,
+    normals: Vec<Vec6>,
+    offsets: Vec<f64>,
+    vertices: Vec<Vec6>,
+    center: Vec6,
+    affine_dim: usize,
+    empty: bool,
+}
+
+impl Polytope {
+    /// The zonotope `{c + Σᵢ gᵢ tᵢ : |tᵢ| ≤ 1}`: the columns `gᵢ` of `generators` (M×N, already
+    /// scaled by the torque limits; 1 ≤ M ≤ 6, N ≥ 0) about `center` (M), all finite.
+    ///
+    /// Zero generators are dropped, parallel ones merged ([`ZERO_GENERATOR_RTOL`],
+    /// [`PARALLEL_TOL`]). If the remaining generators span fewer than M dimensions the zonotope is
+    /// flat ([`Polytope::affine_dim`] `< M`, volume 0); it is then built in its own span and
+    /// its half-spaces include the pairs `±u` pinning the directions `u` orthogonal to it.
+    /// Facets, vertices and their exactness: module `zonotope`.
+    pub fn zonotope(generators: &DMatrix<f64>, center: &DVector<f64>) -> Result<Polytope> {
+        let (m, n) = generators.shape();
+        check_dim("generators", (m, n), m, "M×N with 1 ≤ M ≤ 6 task axes")?;
+        validate::vector_len("center", center, m, "one entry per row of generators")?;
+        validate::finite_matrix("generators", generators)?;
+        validate::finite_vector("center", center)?;
+        Ok(Polytope::assemble(zonotope::build(generators, center)?))
+    }
+
+    /// The box section `{F : −τ^lim ≤ Q F + b ≤ τ^lim}` for `q` (N×M, 1 ≤ M ≤ 6), `b` (N) and
+    /// `tau_lim` (N, each finite and > 0), all finite.
+    ///
+    /// [`CapabilityError::UnboundedSection`] when `q` has rank below M (the set is unbounded);
+    /// [`CapabilityError::PolytopeTooLarge`] when `C(N, M) >` [`SUBSET_LIMIT`]. An empty set (the
+    /// bias `b` cannot be met) is returned as a value: [`Polytope::is_empty`], no vertices, the
+    /// `2N` normalized input rows as half-spaces. Vertex enumeration and its exactness: module
+    /// `box_section`.
+    pub fn box_section(q: &DMatrix<f64>, b: &DVector<f64>, tau_lim: &DVector<f64>) -> Result<Polytope> {
+        let (n, m) = q.shape();
+        check_dim("q", (n, m), m, "N×M with 1 ≤ M ≤ 6 task axes")?;
+        if n == 0 {
+            return Err(CapabilityError::Shape { argument: "q", found: format!("{n}×{m}"), expected: "N×M with N ≥ 1 joints".to_owned() });
+        }
+        validate::vector_len("b", b, n, "one entry per row of q")?;
+        validate::vector_len("tau_lim", tau_lim, n, "one torque limit per row of q")?;
+        validate::finite_matrix("q", q)?;
+        validate::finite_vector("b", b)?;
+        if let Some(joint) = tau_lim.iter().position(|&t| !(t.is_finite() && t > 0.0)) {
+            return Err(CapabilityError::TorqueLimit { joint, value: tau_lim[joint] });
+        }
+        Ok(Polytope::assemble(box_section::build(q, b, tau_lim)?))
+    }
+
+    /// Converts the construction's parts: orders a 2-D polygon counter-clockwise, triangulates a
+    /// 3-D boundary.
+    fn assemble(mut p: Parts) -> Polytope {
+        let m = p.m;
+        let scale = p.vertices.iter().map(|v| dense::norm(v, m)).fold(0.0, f64::max);
+        let tol = TIGHT_RTOL * scale;
+        let full = !p.empty && p.affine_dim == m;
+        if full && m == 2 {
+            let order = hull::counter_clockwise(&p.vertices);
+            p.vertices = order.iter().map(|&i| p.vertices[i]).collect();
+        }
+        let faces = (full && m == 3).then(|| hull::faces_3d(&p.normals, &p.offsets, &p.vertices, tol));
+        let normals = DMatrix::from_fn(p.normals.len(), m, |r, c| p.normals[r][c]);
+        let vertices = DMatrix::from_fn(p.vertices.len(), m, |r, c| p.vertices[r][c]);
+        Polytope {
+            normals,
+            offsets: DVector::from_vec(p.offsets),
+            vertices,
+            faces,
+            center: DVector::from_column_slice(&p.center[..m]),
+            affine_dim: p.affine_dim,
+            empty: p.empty,
+            scale,
+        }
+    }
+
+    /// Task dimension `M`.
+    pub fn dim(&self) -> usize {
+        self.center.len()
+    }
+
+    /// Dimension of the polytope itself (of the affine hull of its vertices): `M` when it is
+    /// full-dimensional, less for a flat one (a rank-deficient generator matrix, or a section
+    /// whose slabs only touch); 0 for a single point and for the empty set.
+    pub fn affine_dim(&self) -> usize {
+        self.affine_dim
+    }
+
+    /// `true` when no point satisfies the half-spaces (a box section whose bias `b` alone
+    /// already violates the torque limits); there are then no vertices.
+    pub fn is_empty(&self) -> bool {
+        self.empty
+    }
+
+    /// The vertices, one per row (V×M), each once. For a full-dimensional M = 2 polygon in
+    /// counter-clockwise order (see [`Polytope::boundary_2d`]). 0×M when empty.
+    pub fn vertices(&self) -> &DMatrix<f64> {
+        &self.vertices
+    }
+
+    /// The half-spaces `A x ≤ b`: `A` (k×M) with unit rows, `b` (k).
+    ///
+    /// For a full-dimensional polytope they are irredundant: each is a facet, tight at vertices
+    /// spanning an `(M−1)`-dimensional plane, and no two coincide. A flat zonotope lists its own
+    /// facets (lifted) and the pairs `±u` of the directions orthogonal to it; a flat box section
+    /// its distinct input rows; an empty one all `2N` normalized input rows.
+    pub fn halfspaces(&self) -> (&DMatrix<f64>, &DVector<f64>) {
+        (&self.normals, &self.offsets)
+    }
+
+    /// For a full-dimensional polytope in M = 3: its boundary as triangles of row indices into
+    /// [`Polytope::vertices`], each counter-clockwise seen from outside (normal
+    /// `(v₁ − v₀) × (v₂ − v₀)` outward). Every facet's vertices are ordered around the facet
+    /// centroid and fanned. `None` otherwise.
+    pub fn faces(&self) -> Option<&[[usize; 3]]> {
+        self.faces.as_deref()
+    }
+
+    /// For a full-dimensional polygon (M = 2): its vertices in counter-clockwise order (the rows
+    /// of [`Polytope::vertices`]). `None` otherwise.
+    pub fn boundary_2d(&self) -> Option<&DMatrix<f64>> {
+        (self.dim() == 2 && self.affine_dim == 2 && !self.empty).then_some(&self.vertices)
+    }
+
+    /// The point directional lengths are measured from: for a zonotope its center `c` (its
+    /// center of symmetry); for a box section the centroid (mean) of its vertices, interior to
+    /// it, unique and cheap (the Chebyshev center, [`Polytope::chebyshev_center`], need not be
+    /// unique). For an empty box section the torque-weighted least-squares point
+    /// `argmin ‖L⁻¹(Q F + b)‖`, as for [`crate::Ellipsoid::center`].
+    pub fn center(&self) -> &DVector<f64> {
+        &self.center
+    }
+
+    /// The tolerance of the length comparisons: [`TIGHT_RTOL`] times the largest vertex norm.
+    pub fn tolerance(&self) -> f64 {
+        TIGHT_RTOL * self.scale
+    }
+
+    /// M-dimensional volume (the product of the task units, e.g. N³): `0` when empty or flat.
+    ///
+    /// M = 1: the length. M ≥ 2: the cone decomposition `vol(P) = (1/M) Σ_F h_F · vol(F)` over
+    /// the facets `F`, `h_F` the distance of an interior point (the vertex centroid) to the
+    /// facet's plane, each `vol(F)` by the same rule one dimension down, with the centroid of the
+    /// facet's own vertices, down to edges (module `volume`). Exact up to round-off.
+    pub fn volume(&self) -> f64 {
+        if self.empty || self.affine_dim < self.dim() {
+            return 0.0;
+        }
+        volume::volume(self)
+    }
+
+    /// The support length along `d` (any non-zero finite M-vector, normalized here) measured from
+    /// [`Polytope::center`]: `max_v d̂ᵀ(v − center)` over the vertices, as
+    /// [`crate::Ellipsoid::length_along`] measures from the ellipsoid's center. `0` when empty.
+    pub fn length_along(&self, d: &DVector<f64>) -> Result<f64> {
+        let d = self.unit_direction(d)?;
+        if self.empty {
+            return Ok(0.0);
+        }
+        let mut best = f64::NEG_INFINITY;
+        for v in self.vertices.row_iter() {
+            let s: f64 = (0..self.dim()).map(|j| d[j] * (v[j] - self.center[j])).sum();
+            best = best.max(s);
+        }
+        Ok(best.max(0.0))
+    }
+
+    /// The support function `max_{x ∈ P} d̂ᵀx` (from the origin, `d` normalized here): the
+    /// half-space `d̂ᵀx ≤ h` that just touches the polytope. `−∞` when empty.
+    pub fn support(&self, d: &DVector<f64>) -> Result<f64> {
+        let d = self.unit_direction(d)?;
+        Ok(self.vertices.row_iter().map(|v| (0..self.dim()).map(|j| d[j] * v[j]).sum::<f64>()).fold(f64::NEG_INFINITY, f64::max))
+    }
+
+    /// How far one can go from the ORIGIN along `d` (normalized here) and stay inside: the
+    /// largest `t ≥ 0` with `t·d̂` in the set, `min bᵢ/(aᵢᵀd̂)` over the half-spaces with
+    /// `aᵢᵀd̂ > 0`, as [`crate::Ellipsoid::reach_along`]. [`Reach::OriginOutside`] when the origin
+    /// is not in the set (to [`Polytope::tolerance`]) or the set is empty.
+    pub fn reach_along(&self, d: &DVector<f64>) -> Result<Reach> {
+        let d = self.unit_direction(d)?;
+        if self.empty || !self.contains(&DVector::zeros(self.dim()))? {
+            return Ok(Reach::OriginOutside);
+        }
+        let mut t = f64::INFINITY;
+        for (row, &b) in self.normals.row_iter().zip(self.offsets.iter()) {
+            let ad: f64 = (0..self.dim()).map(|j| row[j] * d[j]).sum();
+            if ad > 0.0 {
+                t = t.min(b.max(0.0) / ad);
+            }
+        }
+        Ok(Reach::Feasible(t))
+    }
+
+    /// Whether `x` (M, finite) is in the set: `aᵢᵀx ≤ bᵢ + TIGHT_RTOL · max(scale, ‖x‖)` for every
+    /// half-space (scale: the largest vertex norm). Always `false` when empty.
+    pub fn contains(&self, x: &DVector<f64>) -> Result<bool> {
+        validate::vector_len("x", x, self.dim(), "one entry per task axis")?;
+        validate::finite_vector("x", x)?;
+        if self.empty {
+            return Ok(false);
+        }
+        let tol = TIGHT_RTOL * self.scale.max(x.norm());
+        Ok(self.normals.row_iter().zip(self.offsets.iter()).all(|(row, &b)| (0..self.dim()).map(|j| row[j] * x[j]).sum::<f64>() <= b + tol))
+    }
+
+    /// The largest inscribed ball: its center and radius (`max r` subject to
+    /// `aᵢᵀx + r ≤ bᵢ`, a dense LP in M + 1 variables solved by the simplex method from the
+    /// vertex centroid, module `chebyshev`). `Ok(None)` when empty; radius 0 for a flat set.
+    pub fn chebyshev_center(&self) -> Result<Option<(DVector<f64>, f64)>> {
+        if self.empty {
+            return Ok(None);
+        }
+        let m = self.dim();
+        let mut start = [0.0; MAX_DIM];
+        for v in self.vertices.row_iter() {
+            for j in 0..m {
+                start[j] += v[j] / self.vertices.nrows() as f64;
+            }
+        }
+        let (x, r) = chebyshev::solve(&self.normals, &self.offsets, &start, m).ok_or(CapabilityError::Numerical { what: "the Chebyshev center (LP)" })?;
+        Ok(Some((DVector::from_column_slice(&x[..m]), r)))
+    }
+
+    fn unit_direction(&self, d: &DVector<f64>) -> Result<DVector<f64>> {
+        validate::vector_len("d", d, self.dim(), "one entry per task axis")?;
+        validate::finite_vector("d", d)?;
+        let big = d.amax();
+        if big == 0.0 {
+            return Err(CapabilityError::ZeroDirection { argument: "d" });
+        }
+        let scaled = d / big;
+        Ok(&scaled / scaled.norm())
+    }
+}
+
+/// Errors unless `1 ≤ m ≤ 6`.
+fn check_dim(argument: &'static str, shape: (usize, usize), m: usize, expected: &str) -> Result<()> {
+    if !(1..=MAX_DIM).contains(&m) {
+        return Err(CapabilityError::Shape { argument, found: format!("{}×{}", shape.0, shape.1), expected: expected.to_owned() });
+    }
+    Ok(())
+}

@@ -1,0 +1,305 @@
+//! The zonotope `Z = {c + Σᵢ gᵢ tᵢ : |tᵢ| ≤ 1}`: facets and vertices from the generators.
+//!
+//! **Preparation.** Zero generators are dropped and parallel ones merged (a merged generator is
+//! the common unit direction times the sum of the lengths: `[−a, a]·u + [−b, b]·u =
+//! [−(a+b), a+b]·u`), leaving `K` pairwise non-parallel unit directions `uᵢ` with lengths `ℓᵢ`.
+//! If they span fewer than `M` dimensions (singular values of `[u₁ … u_K]`, [`super::RANK_RTOL`])
+//! the zonotope is flat: it is built in the span (orthonormal basis from the SVD) and lifted,
+//! with the pairs `±w` of the orthogonal directions `w` as extra half-spaces.
+//!
+//! **Facets.** A facet of a full-dimensional zonotope is the face maximizing `nᵀx` for a normal
+//! `n` orthogonal to `M − 1` linearly independent generators `S` (any other `n` is maximized at
+//! a face spanned by fewer directions). For each `(M−1)`-subset `S` the normal is the null vector
+//! of `[u_S]ᵀ` (elimination with complete pivoting; a dependent subset is skipped), and
+//! `maxₓ nᵀx = nᵀc + Σᵢ ℓᵢ |nᵀuᵢ|` — the facet `nᵀx ≤ h` and its mirror `−nᵀx ≤ −nᵀc + …`, both
+//! irredundant: `2·C(K, M−1)` facets in general position.
+//!
+//! **Vertices.** On the facet of `n` the generators off the plane sit at `tᵢ = sign(nᵀuᵢ)`; the
+//! facet is `c + Σ_{i∉Z} sign(nᵀuᵢ) gᵢ` plus the zonotope of the generators `Z` in the plane. In
+//! general position `Z = S` is a basis of the plane, so the facet is a parallelotope and its
+//! `2^{M−1}` corners (all signs on `S`) are vertices of `Z`; every vertex lies on a facet, so the
+//! union over the facets is exactly the vertex set. A vertex is identified by its sign vector (a
+//! `K`-bit key, `K ≤ 63`), so duplicates across facets are removed exactly by hashing the keys,
+//! and coordinates are computed once per vertex: `2 Σ_{k<M} C(K−1, k)` of them (126 for K = 7,
+//! M = 6). When more than `M − 1` generators lie in a facet's plane (`|nᵀuᵢ| ≤`
+//! [`super::PARALLEL_TOL`]), the facet is kept once (normals compared), all sign combinations of
+//! its `Z` become candidates, and candidates are kept only if the normals of the facets tight at
+//! them span `R^M` — the definition of a vertex.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::dense::{self, MAX_DIM, Vec6};
+use super::{PARALLEL_TOL, Parts, RANK_RTOL, SUBSET_LIMIT, TIGHT_RTOL, ZERO_GENERATOR_RTOL, hull};
+use crate::error::{CapabilityError, Result};
+use crate::validate;
+
+/// The most distinct generators: one bit each in a vertex's sign-vector key.
+const MAX_GENERATORS: usize = 63;
+
+/// The most generators in one facet plane (2^this candidates) in non-general position.
+const MAX_IN_PLANE: usize = 20;
+
+/// Builds the parts of the zonotope of the columns of `gens` (M×N) about `center` (validated).
+pub(super) fn build(gens: &DMatrix<f64>, center: &DVector<f64>) -> Result<Parts> {
+    let m = gens.nrows();
+    let mut c = [0.0; MAX_DIM];
+    c[..m].copy_from_slice(center.as_slice());
+    let (dirs, lens) = merge(gens)?;
+    if dirs.len() > MAX_GENERATORS {
+        return Err(CapabilityError::PolytopeTooLarge {
+            what: "distinct (non-parallel, non-zero) generators of the zonotope",
+            count: dirs.len(),
+            limit: MAX_GENERATORS,
+        });
+    }
+    let rank = if dirs.is_empty() { 0 } else { rank_and_basis(&dirs, m)?.0 };
+    if rank < m {
+        return flat(&dirs, &lens, &c, m);
+    }
+    full(&dirs, &lens, &c, m)
+}
+
+/// Drops the zero columns of `gens` and merges the parallel ones: unit directions and lengths.
+fn merge(gens: &DMatrix<f64>) -> Result<(Vec<Vec6>, Vec<f64>)> {
+    let m = gens.nrows();
+    let big = gens.amax();
+    let mut lens_all = Vec::with_capacity(gens.ncols());
+    for col in gens.column_iter() {
+        // Scaled by the largest entry: no overflow for any finite input.
+        let len = if big > 0.0 { big * col.iter().map(|x| (x / big).powi(2)).sum::<f64>().sqrt() } else { 0.0 };
+        lens_all.push(len);
+    }
+    validate::finite_result("the generator lengths", lens_all.iter())?;
+    let longest = lens_all.iter().copied().fold(0.0, f64::max);
+    let mut dirs: Vec<Vec6> = Vec::new();
+    let mut lens: Vec<f64> = Vec::new();
+    for (col, &len) in gens.column_iter().zip(&lens_all) {
+        if len <= ZERO_GENERATOR_RTOL * longest || len == 0.0 {
+            continue;
+        }
+        let mut u = [0.0; MAX_DIM];
+        for i in 0..m {
+            u[i] = col[i] / len;
+        }
+        let parallel = dirs.iter().position(|d| {
+            let (mut plus, mut minus) = (0.0f64, 0.0f64);
+            for i in 0..m {
+                plus = plus.max((u[i] - d[i]).abs());
+                minus = minus.max((u[i] + d[i]).abs());
+            }
+            plus.min(minus) <= PARALLEL_TOL
+        });
+        match parallel {
+            Some(k) => lens[k] += len,
+            None => {
+                dirs.push(u);
+                lens.push(len);
+            }
+        }
+    }
+    Ok((dirs, lens))
+}
+
+/// The numerical rank of `[u₁ … u_K]` (M×K) and an orthonormal basis of `R^M` (M×M, columns),
+/// its first `rank` columns spanning the directions.
+fn rank_and_basis(dirs: &[Vec6], m: usize) -> Result<(usize, DMatrix<f64>)> {
+    // Zero columns pad to M×max(K, M), so U is M×M.
+    let cols = dirs.len().max(m);
+    let a = DMatrix::from_fn(m, cols, |r, k| dirs.get(k).map_or(0.0, |d| d[r]));
+    let svd = validate::svd("the SVD of the generators", a, true, false)?;
+    let u = svd.u.ok_or(CapabilityError::Numerical { what: "the SVD of the generators" })?;
+    let s = &svd.singular_values;
+    let rank = s.iter().filter(|&&x| x > RANK_RTOL * s[0]).count();
+    Ok((rank, u.columns(0, m).into_owned()))
+}
+
+/// A zonotope whose generators span `r < M` dimensions: built in the span, lifted back.
+fn flat(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize) -> Result<Parts> {
+    let (rank, basis) = if dirs.is_empty() { (0, DMatrix::identity(m, m)) } else { rank_and_basis(dirs, m)? };
+    let mut parts = Parts { m, normals: Vec::new(), offsets: Vec::new(), vertices: Vec::new(), center: *c, affine_dim: 0, empty: false };
+    let lift = |y: &[f64]| {
+        let mut x = [0.0; MAX_DIM];
+        for i in 0..m {
+            x[i] = (0..y.len()).map(|k| basis[(i, k)] * y[k]).sum();
+        }
+        x
+    };
+    if rank == 0 {
+        parts.vertices.push(*c);
+    } else {
+        // Coordinates in the span: gᵢ ↦ Bᵀgᵢ.
+        let sub_gens = DMatrix::from_fn(rank, dirs.len(), |k, j| (0..m).map(|i| basis[(i, k)] * dirs[j][i]).sum::<f64>() * lens[j]);
+        let sub = build(&sub_gens, &DVector::zeros(rank))?;
+        for v in &sub.vertices {
+            let x = lift(&v[..rank]);
+            parts.vertices.push(std::array::from_fn(|i| if i < m { c[i] + x[i] } else { 0.0 }));
+        }
+        for (n, &h) in sub.normals.iter().zip(&sub.offsets) {
+            let nl = lift(&n[..rank]);
+            parts.offsets.push(h + dense::dot(&nl, c, m));
+            parts.normals.push(nl);
+        }
+        parts.affine_dim = sub.affine_dim;
+    }
+    // The directions orthogonal to the span pin the set to its plane.
+    for k in rank..m {
+        let mut w = [0.0; MAX_DIM];
+        for i in 0..m {
+            w[i] = basis[(i, k)];
+        }
+        let h = dense::dot(&w, c, m);
+        parts.normals.push(w);
+        parts.offsets.push(h);
+        parts.normals.push(w.map(|x| -x));
+        parts.offsets.push(-h);
+    }
+    Ok(parts)
+}
+
+/// A set of distinct 63-bit keys (open addressing; `u64::MAX` marks a free slot), remembering
+/// the insertion order.
+struct KeySet {
+    table: Vec<u64>,
+    keys: Vec<u64>,
+}
+
+impl KeySet {
+    fn with_capacity(n: usize) -> Self {
+        let size = (2 * n + 2).next_power_of_two();
+        KeySet { table: vec![u64::MAX; size], keys: Vec::with_capacity(n) }
+    }
+
+    #[inline]
+    fn slot(&self, key: u64) -> usize {
+        ((key ^ (key >> 31)).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 17) as usize & (self.table.len() - 1)
+    }
+
+    #[inline]
+    fn insert(&mut self, key: u64) {
+        if 2 * (self.keys.len() + 1) > self.table.len() {
+            let keys = std::mem::take(&mut self.keys);
+            *self = KeySet::with_capacity(2 * keys.len());
+            for k in keys {
+                self.insert(k);
+            }
+        }
+        let mask = self.table.len() - 1;
+        let mut i = self.slot(key);
+        loop {
+            let t = self.table[i];
+            if t == key {
+                return;
+            }
+            if t == u64::MAX {
+                self.table[i] = key;
+                self.keys.push(key);
+                return;
+            }
+            i = (i + 1) & mask;
+        }
+    }
+}
+
+/// A full-dimensional zonotope of the `K ≥ M` unit directions `dirs` with lengths `lens`.
+fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize) -> Result<Parts> {
+    let k = dirs.len();
+    let s = m - 1;
+    let subsets = dense::binomial(k, s);
+    if subsets > 10 * SUBSET_LIMIT {
+        return Err(CapabilityError::PolytopeTooLarge { what: "facets 2·C(K, M−1) of the zonotope", count: subsets.saturating_mul(2), limit: 20 * SUBSET_LIMIT });
+    }
+    let all: u64 = if k == 64 { u64::MAX } else { (1u64 << k) - 1 };
+    let expected: usize = 2 * (0..m).map(|j| dense::binomial(k - 1, j)).sum::<usize>();
+    let mut keys = KeySet::with_capacity(expected);
+    let mut normals: Vec<Vec6> = Vec::with_capacity(2 * subsets);
+    let mut offsets: Vec<f64> = Vec::with_capacity(2 * subsets);
+    let mut in_plane = [0usize; MAX_IN_PLANE];
+    let mut degenerate = false;
+    let mut idx = [0usize, 1, 2, 3, 4, 5];
+    let idx = &mut idx[..s];
+    let mut rows = [[0.0; MAX_DIM]; MAX_DIM];
+    let nc_of = |n: &Vec6| dense::dot(n, c, m);
+    loop {
+        for (t, &i) in idx.iter().enumerate() {
+            rows[t] = dirs[i];
+        }
+        let mut n = [0.0; MAX_DIM];
+        if dense::null_vector(&rows[..s], m, RANK_RTOL, &mut n) {
+            let (mut base, mut reach, mut zc) = (0u64, 0.0, 0usize);
+            let in_s: u64 = idx.iter().fold(0, |acc, &i| acc | 1 << i);
+            for i in 0..k {
+                let d = dense::dot(&n, &dirs[i], m);
+                if (in_s >> i) & 1 == 1 || d.abs() <= PARALLEL_TOL {
+                    if zc < MAX_IN_PLANE {
+                        in_plane[zc] = i;
+                    }
+                    zc += 1;
+                } else {
+                    reach += d.abs() * lens[i];
+                    if d > 0.0 {
+                        base |= 1 << i;
+                    }
+                }
+            }
+            let nc = nc_of(&n);
+            if zc == s {
+                // General position: the facet is the parallelotope of S.
+                normals.push(n);
+                offsets.push(nc + reach);
+                normals.push(n.map(|x| -x));
+                offsets.push(reach - nc);
+                for combo in 0..1u64 << s {
+                    let mut key = base;
+                    for (t, &i) in idx.iter().enumerate() {
+                        key |= ((combo >> t) & 1) << i;
+                    }
+                    keys.insert(key);
+                    keys.insert(!key & all);
+                }
+            } else {
+                degenerate = true;
+                if zc > MAX_IN_PLANE {
+                    return Err(CapabilityError::PolytopeTooLarge { what: "generators in one facet plane of the zonotope", count: zc, limit: MAX_IN_PLANE });
+                }
+                let seen = normals.iter().any(|o| (0..m).all(|j| (o[j] - n[j]).abs() <= PARALLEL_TOL));
+                if !seen {
+                    normals.push(n);
+                    offsets.push(nc + reach);
+                    normals.push(n.map(|x| -x));
+                    offsets.push(reach - nc);
+                    for combo in 0..1u64 << zc {
+                        let mut key = base;
+                        for (t, &i) in in_plane[..zc].iter().enumerate() {
+                            key |= ((combo >> t) & 1) << i;
+                        }
+                        keys.insert(key);
+                        keys.insert(!key & all);
+                    }
+                }
+            }
+        }
+        if !dense::next_subset(idx, k) {
+            break;
+        }
+    }
+    let mut vertices: Vec<Vec6> = keys
+        .keys
+        .iter()
+        .map(|&key| {
+            let mut v = *c;
+            for i in 0..k {
+                let t = if (key >> i) & 1 == 1 { lens[i] } else { -lens[i] };
+                for j in 0..m {
+                    v[j] += t * dirs[i][j];
+                }
+            }
+            v
+        })
+        .collect();
+    validate::finite_result("the zonotope vertices", vertices.iter().flat_map(|v| v.iter()))?;
+    if degenerate {
+        let scale = vertices.iter().map(|v| dense::norm(v, m)).fold(0.0, f64::max);
+        vertices = hull::true_vertices(&normals, &offsets, vertices, m, TIGHT_RTOL * scale);
+    }
+    Ok(Parts { m, normals, offsets, vertices, center: *c, affine_dim: m, empty: false })
+}
