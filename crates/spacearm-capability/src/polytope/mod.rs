@@ -43,6 +43,10 @@ use crate::error::{CapabilityError, Result};
 use crate::validate;
 use dense::{MAX_DIM, Vec6};
 
+/// A half-space whose unit normal has `aᵢᵀd̂` at or below this is parallel to the ray `d̂` and
+/// does not limit [`Polytope::length_along`] or [`Polytope::reach_along`].
+const PARALLEL_ROW: f64 = 1e-12;
+
 /// Relative tolerance of every length comparison (tight half-space, feasible candidate vertex,
 /// containment, coincident vertices): `TIGHT_RTOL ·` the polytope's scale, the largest norm of a
 /// vertex (see the module docs).
@@ -245,20 +249,32 @@ impl Polytope {
         volume::volume(self)
     }
 
-    /// The support length along `d` (any non-zero finite M-vector, normalized here) measured from
-    /// [`Polytope::center`]: `max_v d̂ᵀ(v − center)` over the vertices, as
-    /// [`crate::Ellipsoid::length_along`] measures from the ellipsoid's center. `0` when empty.
+    /// Distance from [`Polytope::center`] to the boundary along `d` (any non-zero finite M-vector,
+    /// normalized here): the largest `t` with `center + t·d̂` inside, `min (bᵢ − aᵢᵀcenter)/(aᵢᵀd̂)`
+    /// over the half-spaces with `aᵢᵀd̂ > 0` — the same radial length as
+    /// [`crate::Ellipsoid::length_along`], so the two compare directly about a common center (the
+    /// support function is [`Polytope::support`]). `0` when empty, and along a direction leaving
+    /// a flat polytope's plane. Rows with `aᵢᵀd̂ ≤ 1e-12` never bind.
     pub fn length_along(&self, d: &DVector<f64>) -> Result<f64> {
         let d = self.unit_direction(d)?;
         if self.empty {
             return Ok(0.0);
         }
-        let mut best = f64::NEG_INFINITY;
-        for v in self.vertices.row_iter() {
-            let s: f64 = (0..self.dim()).map(|j| d[j] * (v[j] - self.center[j])).sum();
-            best = best.max(s);
+        Ok(self.ray(&self.center, &d))
+    }
+
+    /// The largest `t ≥ 0` with `from + t·d̂` inside (`from` inside or on the boundary).
+    fn ray(&self, from: &DVector<f64>, d: &DVector<f64>) -> f64 {
+        let m = self.dim();
+        let mut t = f64::INFINITY;
+        for (row, &b) in self.normals.row_iter().zip(self.offsets.iter()) {
+            let ad: f64 = (0..m).map(|j| row[j] * d[j]).sum();
+            if ad > PARALLEL_ROW {
+                let slack: f64 = b - (0..m).map(|j| row[j] * from[j]).sum::<f64>();
+                t = t.min(slack.max(0.0) / ad);
+            }
         }
-        Ok(best.max(0.0))
+        t
     }
 
     /// The support function `max_{x ∈ P} d̂ᵀx` (from the origin, `d` normalized here): the
@@ -270,20 +286,14 @@ impl Polytope {
 
     /// How far one can go from the ORIGIN along `d` (normalized here) and stay inside: the
     /// largest `t ≥ 0` with `t·d̂` in the set, `min bᵢ/(aᵢᵀd̂)` over the half-spaces with
-    /// `aᵢᵀd̂ > 0`, as [`crate::Ellipsoid::reach_along`]. [`Reach::OriginOutside`] when the origin
+    /// `aᵢᵀd̂ > 0` (as [`Polytope::length_along`], from 0), as [`crate::Ellipsoid::reach_along`]. [`Reach::OriginOutside`] when the origin
     /// is not in the set (to [`Polytope::tolerance`]) or the set is empty.
     pub fn reach_along(&self, d: &DVector<f64>) -> Result<Reach> {
         let d = self.unit_direction(d)?;
         if self.empty || !self.contains(&DVector::zeros(self.dim()))? {
             return Ok(Reach::OriginOutside);
         }
-        let mut t = f64::INFINITY;
-        for (row, &b) in self.normals.row_iter().zip(self.offsets.iter()) {
-            let ad: f64 = (0..self.dim()).map(|j| row[j] * d[j]).sum();
-            if ad > 0.0 {
-                t = t.min(b.max(0.0) / ad);
-            }
-        }
+        let t = self.ray(&DVector::zeros(self.dim()), &d);
         Ok(Reach::Feasible(t))
     }
 
