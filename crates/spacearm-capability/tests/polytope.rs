@@ -700,3 +700,16 @@ fn too_many_subsets_is_a_clear_error() {
     let err = Polytope::box_section(&q, &DVector::zeros(n), &DVector::from_element(n, 1.0)).unwrap_err();
     assert!(matches!(err, CapabilityError::PolytopeTooLarge { count: 38760, .. }), "{err}");
 }
+
+#[test]
+fn zz_counts() {
+    let mut rng = Rng::new(5);
+    for _ in 0..5 {
+        let (q, b, tau) = random_section(&mut rng, 6, 7);
+        let p = Polytope::box_section(&q, &b, &tau).unwrap();
+        eprintln!("7x6 section: {} vertices, {} facets", p.vertices().nrows(), p.halfspaces().0.nrows());
+        let (q, b, tau) = random_section(&mut rng, 3, 7);
+        let p = Polytope::box_section(&q, &b, &tau).unwrap();
+        eprintln!("7x3 section: {} vertices, {} facets", p.vertices().nrows(), p.halfspaces().0.nrows());
+    }
+}

@@ -16,7 +16,8 @@
 //! solving for the `2^M` right-hand sides finds every vertex (7 factorizations and 448 solves
 //! for N = 7, M = 6). A candidate is kept when every row holds to
 //! `TIGHT_RTOL · (‖F‖ + |bound|)`, and once: a degenerate vertex (more than M tight rows) comes
-//! from several subsets and is deduplicated by coordinates. No vertex means the set is empty (a
+//! from several subsets and is deduplicated by coordinates (only vertices with more than M
+//! tight rows are compared, each subset giving a vertex tight exactly at its own rows once). No vertex means the set is empty (a
 //! bounded non-empty polyhedron has one). `C(N, M) > `[`super::SUBSET_LIMIT`] is refused with
 //! [`crate::CapabilityError::PolytopeTooLarge`] rather than switching to a general method: the
 //! task spaces here have M ≤ 6 and arms N ≲ 12 (`C(12, 6) = 924`), and the enumeration costs
@@ -60,14 +61,8 @@ pub(super) fn build(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>) -> R
     }
     validate::finite_result("the normalized rows of the box section", lo.iter().chain(&hi))?;
     let k = rows.len();
-    let rank = if k == 0 {
-        0
-    } else {
-        let a = DMatrix::from_fn(k, m, |r, c| rows[r][c]);
-        let svd = validate::svd("the SVD of q", a, false, false)?;
-        let s = &svd.singular_values;
-        s.iter().filter(|&&x| x > RANK_RTOL * s[0]).count()
-    };
+    // The rank of the unit rows (Gram–Schmidt remainders above RANK_RTOL).
+    let rank = dense::rank_of(rows.iter(), m, RANK_RTOL);
     if rank < m {
         return Err(CapabilityError::UnboundedSection { rank, task_dim: m });
     }
@@ -120,6 +115,8 @@ pub(super) fn build(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>) -> R
 fn enumerate(rows: &[Vec6], lo: &[f64], hi: &[f64], m: usize) -> Vec<Vec6> {
     let k = rows.len();
     let mut out: Vec<Vec6> = Vec::new();
+    // Indices (in out) of the vertices tight at more than M rows.
+    let mut shared: Vec<usize> = Vec::new();
     let mut idx = [0usize, 1, 2, 3, 4, 5];
     let idx = &mut idx[..m];
     let mut sub = [[0.0; MAX_DIM]; MAX_DIM];
@@ -138,13 +135,27 @@ fn enumerate(rows: &[Vec6], lo: &[f64], hi: &[f64], m: usize) -> Vec<Vec6> {
                 if !fl.is_finite() {
                     continue;
                 }
-                let feasible = (0..k).all(|i| {
+                let (mut feasible, mut tight) = (true, 0);
+                for i in 0..k {
                     let s = dense::dot(&rows[i], &f, m);
-                    s <= hi[i] + TIGHT_RTOL * (fl + hi[i].abs()) && s >= lo[i] - TIGHT_RTOL * (fl + lo[i].abs())
-                });
-                if feasible {
+                    let (up, down) = (TIGHT_RTOL * (fl + hi[i].abs()), TIGHT_RTOL * (fl + lo[i].abs()));
+                    if s > hi[i] + up || s < lo[i] - down {
+                        feasible = false;
+                        break;
+                    }
+                    tight += usize::from(s >= hi[i] - up || s <= lo[i] + down);
+                }
+                if !feasible {
+                    continue;
+                }
+                if tight <= m {
+                    // Exactly the rows of S are tight: no other subset gives this vertex.
+                    out.push(f);
+                } else {
+                    // Degenerate: compare with the degenerate vertices found so far.
                     let tol = TIGHT_RTOL * fl;
-                    if !out.iter().any(|o| (0..m).all(|j| (o[j] - f[j]).abs() <= tol.max(TIGHT_RTOL * dense::norm(o, m)))) {
+                    if !shared.iter().any(|&o: &usize| (0..m).all(|j| (out[o][j] - f[j]).abs() <= tol)) {
+                        shared.push(out.len());
                         out.push(f);
                     }
                 }

@@ -58,63 +58,59 @@ pub(crate) fn binomial(n: usize, k: usize) -> usize {
     c as usize
 }
 
-/// The unit vector orthogonal to the `r = m − 1` unit-length `rows` (m ≤ 6), by Gaussian
-/// elimination with complete pivoting and back substitution; `false` when the rows are
-/// linearly dependent (a pivot at or below `tol`). For `m = 1` (no rows) it is `[1]`.
+/// The unit vector orthogonal to the `r = m − 1` unit-length `rows` (m ≤ 6); `false` when the
+/// rows are linearly dependent (a Gram–Schmidt remainder at or below `tol`). The rows are
+/// orthonormalized (modified Gram–Schmidt, twice), then the coordinate axis `e_j` with the
+/// largest remainder `1 − Σₖ qₖⱼ²` (at least `1/m`, as the remainders sum to 1) is projected off
+/// them and normalized. For `m = 1` (no rows) it is `[1]`.
 pub(crate) fn null_vector(rows: &[Vec6], m: usize, tol: f64, out: &mut Vec6) -> bool {
     let r = rows.len();
     debug_assert!(r + 1 == m);
-    let mut a = [[0.0; MAX_DIM]; MAX_DIM];
-    a[..r].copy_from_slice(rows);
-    let mut perm = [0, 1, 2, 3, 4, 5];
+    let mut q = [[0.0; MAX_DIM]; MAX_DIM];
     for k in 0..r {
-        // Complete pivoting: the largest entry of the trailing block.
-        let (mut pi, mut pj, mut big) = (k, k, 0.0);
-        for (i, row) in a.iter().enumerate().take(r).skip(k) {
-            for j in k..m {
-                let v = row[perm[j]].abs();
-                if v > big {
-                    (pi, pj, big) = (i, j, v);
+        let mut d = rows[k];
+        for _ in 0..2 {
+            for b in q.iter().take(k) {
+                let c = dot(&d, b, m);
+                for i in 0..m {
+                    d[i] -= c * b[i];
                 }
             }
         }
-        if big <= tol {
+        let len = norm(&d, m);
+        if !(len > tol) {
             return false;
         }
-        a.swap(k, pi);
-        perm.swap(k, pj);
-        let pivot = a[k][perm[k]];
-        for i in k + 1..r {
-            let f = a[i][perm[k]] / pivot;
-            if f != 0.0 {
-                for j in k..m {
-                    a[i][perm[j]] -= f * a[k][perm[j]];
-                }
+        for i in 0..m {
+            d[i] /= len;
+        }
+        q[k] = d;
+    }
+    let mut best = (0, f64::NEG_INFINITY);
+    for j in 0..m {
+        let rest = 1.0 - q.iter().take(r).map(|b| b[j] * b[j]).sum::<f64>();
+        if rest > best.1 {
+            best = (j, rest);
+        }
+    }
+    let mut n = [0.0; MAX_DIM];
+    n[best.0] = 1.0;
+    for _ in 0..2 {
+        for b in q.iter().take(r) {
+            let c = dot(&n, b, m);
+            for i in 0..m {
+                n[i] -= c * b[i];
             }
         }
     }
-    // The free (last permuted) column is 1; back-substitute the pivot columns.
-    let mut y = [0.0; MAX_DIM];
-    y[m - 1] = 1.0;
-    for k in (0..r).rev() {
-        let mut s = 0.0;
-        for j in k + 1..m {
-            s += a[k][perm[j]] * y[j];
-        }
-        y[k] = -s / a[k][perm[k]];
-    }
-    let mut len = 0.0;
-    for v in &y[..m] {
-        len += v * v;
-    }
-    let len = len.sqrt();
+    let len = norm(&n, m);
     if !(len.is_finite() && len > 0.0) {
         return false;
     }
-    *out = [0.0; MAX_DIM];
-    for j in 0..m {
-        out[perm[j]] = y[j] / len;
+    for i in 0..m {
+        n[i] /= len;
     }
+    *out = n;
     true
 }
 
@@ -182,11 +178,16 @@ impl Lu {
 /// `pᵢ − p₀` of the points `pts` (`m` coordinates); a difference whose remainder is at or below
 /// `tol` adds nothing. Returns the number of basis vectors (the affine dimension), at most `m`.
 pub(crate) fn affine_basis<'a>(pts: impl IntoIterator<Item = &'a Vec6>, m: usize, tol: f64, basis: &mut [Vec6; MAX_DIM]) -> usize {
+    affine_basis_upto(pts, m, m, tol, basis)
+}
+
+/// [`affine_basis`], stopping as soon as `stop` (≤ m) basis vectors are found.
+pub(crate) fn affine_basis_upto<'a>(pts: impl IntoIterator<Item = &'a Vec6>, m: usize, stop: usize, tol: f64, basis: &mut [Vec6; MAX_DIM]) -> usize {
     let mut it = pts.into_iter();
     let Some(p0) = it.next() else { return 0 };
     let mut k = 0;
     for p in it {
-        if k == m {
+        if k == stop {
             break;
         }
         let mut d = [0.0; MAX_DIM];

@@ -34,8 +34,9 @@ pub(super) fn facets(normals: &[Vec6], offsets: &[f64], vertices: &[Vec6], m: us
     let mut keep: Vec<usize> = Vec::with_capacity(normals.len());
     let mut basis = [[0.0; MAX_DIM]; MAX_DIM];
     for (i, (n, &h)) in normals.iter().zip(offsets).enumerate() {
+        // Points on a hyperplane span at most M − 1 dimensions: stop once they do.
         let on = vertices.iter().filter(|v| is_tight(n, h, v, m, tol));
-        if m > 1 && dense::affine_basis(on, m, tol, &mut basis) != m - 1 {
+        if m > 1 && dense::affine_basis_upto(on, m, m - 1, tol, &mut basis) != m - 1 {
             continue;
         }
         if m == 1 && !vertices.iter().any(|v| is_tight(n, h, v, m, tol)) {

@@ -19,8 +19,9 @@
 //! general position `Z = S` is a basis of the plane, so the facet is a parallelotope and its
 //! `2^{M−1}` corners (all signs on `S`) are vertices of `Z`; every vertex lies on a facet, so the
 //! union over the facets is exactly the vertex set. A vertex is identified by its sign vector (a
-//! `K`-bit key, `K ≤ 63`), so duplicates across facets are removed exactly by hashing the keys,
-//! and coordinates are computed once per vertex: `2 Σ_{k<M} C(K−1, k)` of them (126 for K = 7,
+//! `K`-bit key, `K ≤ 63`), so duplicates across facets are removed exactly by hashing the keys
+//! (one per mirror pair `c ± w`, the zonotope being symmetric about `c`), and coordinates are
+//! computed once per pair: `2 Σ_{k<M} C(K−1, k)` of them (126 for K = 7,
 //! M = 6). When more than `M − 1` generators lie in a facet's plane (`|nᵀuᵢ| ≤`
 //! [`super::PARALLEL_TOL`]), the facet is kept once (normals compared), all sign combinations of
 //! its `Z` become candidates, and candidates are kept only if the normals of the facets tight at
@@ -52,8 +53,8 @@ pub(super) fn build(gens: &DMatrix<f64>, center: &DVector<f64>) -> Result<Parts>
             limit: MAX_GENERATORS,
         });
     }
-    let rank = if dirs.is_empty() { 0 } else { rank_and_basis(&dirs, m)?.0 };
-    if rank < m {
+    // Gram–Schmidt on the unit directions; the SVD only for a flat zonotope.
+    if dense::rank_of(dirs.iter(), m, RANK_RTOL) < m {
         return flat(&dirs, &lens, &c, m);
     }
     full(&dirs, &lens, &c, m)
@@ -116,6 +117,10 @@ fn rank_and_basis(dirs: &[Vec6], m: usize) -> Result<(usize, DMatrix<f64>)> {
 /// A zonotope whose generators span `r < M` dimensions: built in the span, lifted back.
 fn flat(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize) -> Result<Parts> {
     let (rank, basis) = if dirs.is_empty() { (0, DMatrix::identity(m, m)) } else { rank_and_basis(dirs, m)? };
+    if rank == m {
+        // Gram–Schmidt saw a dependence the SVD does not: full after all.
+        return full(dirs, lens, c, m);
+    }
     let mut parts = Parts { m, normals: Vec::new(), offsets: Vec::new(), vertices: Vec::new(), center: *c, affine_dim: 0, empty: false };
     let lift = |y: &[f64]| {
         let mut x = [0.0; MAX_DIM];
@@ -156,7 +161,8 @@ fn flat(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize) -> Result<Parts> {
     Ok(parts)
 }
 
-/// A set of distinct 63-bit keys (open addressing; `u64::MAX` marks a free slot), remembering
+/// A set of distinct keys (the sign vectors with bit 0 clear: a vertex and its mirror through
+/// `c` share one) (open addressing; `u64::MAX` marks a free slot), remembering
 /// the insertion order.
 struct KeySet {
     table: Vec<u64>,
@@ -210,7 +216,7 @@ fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize) -> Result<Parts> {
     }
     let all: u64 = if k == 64 { u64::MAX } else { (1u64 << k) - 1 };
     let expected: usize = 2 * (0..m).map(|j| dense::binomial(k - 1, j)).sum::<usize>();
-    let mut keys = KeySet::with_capacity(expected);
+    let mut keys = KeySet::with_capacity(expected / 2);
     let mut normals: Vec<Vec6> = Vec::with_capacity(2 * subsets);
     let mut offsets: Vec<f64> = Vec::with_capacity(2 * subsets);
     let mut in_plane = [0usize; MAX_IN_PLANE];
@@ -253,8 +259,7 @@ fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize) -> Result<Parts> {
                     for (t, &i) in idx.iter().enumerate() {
                         key |= ((combo >> t) & 1) << i;
                     }
-                    keys.insert(key);
-                    keys.insert(!key & all);
+                    keys.insert(if key & 1 == 1 { key ^ all } else { key });
                 }
             } else {
                 degenerate = true;
@@ -272,8 +277,7 @@ fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize) -> Result<Parts> {
                         for (t, &i) in in_plane[..zc].iter().enumerate() {
                             key |= ((combo >> t) & 1) << i;
                         }
-                        keys.insert(key);
-                        keys.insert(!key & all);
+                        keys.insert(if key & 1 == 1 { key ^ all } else { key });
                     }
                 }
             }
@@ -282,20 +286,19 @@ fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize) -> Result<Parts> {
             break;
         }
     }
-    let mut vertices: Vec<Vec6> = keys
-        .keys
-        .iter()
-        .map(|&key| {
-            let mut v = *c;
-            for i in 0..k {
-                let t = if (key >> i) & 1 == 1 { lens[i] } else { -lens[i] };
-                for j in 0..m {
-                    v[j] += t * dirs[i][j];
-                }
+    // Each key stands for a vertex c + w and its mirror c − w.
+    let mut vertices: Vec<Vec6> = Vec::with_capacity(2 * keys.keys.len());
+    for &key in &keys.keys {
+        let mut w = [0.0; MAX_DIM];
+        for i in 0..k {
+            let t = if (key >> i) & 1 == 1 { lens[i] } else { -lens[i] };
+            for j in 0..m {
+                w[j] += t * dirs[i][j];
             }
-            v
-        })
-        .collect();
+        }
+        vertices.push(std::array::from_fn(|j| c[j] + w[j]));
+        vertices.push(std::array::from_fn(|j| c[j] - w[j]));
+    }
     validate::finite_result("the zonotope vertices", vertices.iter().flat_map(|v| v.iter()))?;
     if degenerate {
         let scale = vertices.iter().map(|v| dense::norm(v, m)).fold(0.0, f64::max);
