@@ -13,9 +13,10 @@
 //! of rows with `Q̂_S` nonsingular and each `r_j ∈ {lo_j, hi_j}`, that also satisfies every other
 //! row. Enumerating the `C(N, M)` subsets, factoring `Q̂_S` once each (LU with partial pivoting,
 //! subsets with a pivot `≤ RANK_RTOL` skipped: unit rows, so this is a test of independence), and
-//! solving for the `2^M` right-hand sides finds every vertex (7 factorizations and 448 solves
-//! for N = 7, M = 6). A candidate is kept when every row holds to
-//! `TIGHT_RTOL · (‖F‖ + |bound|)`, and once: a degenerate vertex (more than M tight rows) comes
+//! solving for the `2^M` right-hand sides finds every vertex (7 factorizations and 448
+//! candidates for N = 7, M = 6; the candidates of one subset are walked in Gray-code order,
+//! one column update each, see `enumerate`). A candidate is kept when every row holds to
+//! `TIGHT_RTOL · (‖F‖₁ + |bound|)`, and once: a degenerate vertex (more than M tight rows) comes
 //! from several subsets and is deduplicated by coordinates (only vertices with more than M
 //! tight rows are compared, each subset giving a vertex tight exactly at its own rows once). No vertex means the set is empty (a
 //! bounded non-empty polyhedron has one). `C(N, M) > `[`super::SUBSET_LIMIT`] is refused with
@@ -112,6 +113,11 @@ pub(super) fn build(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>) -> R
 }
 
 /// Every vertex of `{F : loᵢ ≤ q̂ᵢᵀF ≤ hiᵢ}` (unit rows spanning `R^M`), each once.
+///
+/// Per subset `S`: `Q̂_S⁻¹` by M solves with one LU, the row values `P = Q̂ Q̂_S⁻¹` (k×M), and
+/// the candidate for `lo_S`; the `2^M` sign combinations then follow in Gray-code order, each
+/// flipping one `r_j` between `lo_j` and `hi_j`, so `F` and all `q̂ᵢᵀF` change by one column
+/// (`M + k` flops instead of a solve and a product). A kept vertex is recomputed directly.
 fn enumerate(rows: &[Vec6], lo: &[f64], hi: &[f64], m: usize) -> Vec<Vec6> {
     let k = rows.len();
     let mut out: Vec<Vec6> = Vec::new();
@@ -120,43 +126,73 @@ fn enumerate(rows: &[Vec6], lo: &[f64], hi: &[f64], m: usize) -> Vec<Vec6> {
     let mut idx = [0usize, 1, 2, 3, 4, 5];
     let idx = &mut idx[..m];
     let mut sub = [[0.0; MAX_DIM]; MAX_DIM];
+    // Row values: s (k) for the current combination, p (k×M) the columns of Q̂ Q̂_S⁻¹.
+    let mut s = vec![0.0; k];
+    let mut p = vec![[0.0; MAX_DIM]; k];
     loop {
         for (t, &i) in idx.iter().enumerate() {
             sub[t] = rows[i];
         }
         if let Some(lu) = Lu::new(&sub, m, RANK_RTOL) {
-            for combo in 0..1u32 << m {
-                let mut rhs = [0.0; MAX_DIM];
-                for (t, &i) in idx.iter().enumerate() {
-                    rhs[t] = if (combo >> t) & 1 == 1 { hi[i] } else { lo[i] };
+            // Columns of Q̂_S⁻¹ scaled by the slab widths, and the all-lo candidate.
+            let mut cols = [[0.0; MAX_DIM]; MAX_DIM];
+            let mut r = [0.0; MAX_DIM];
+            for (t, &i) in idx.iter().enumerate() {
+                let mut e = [0.0; MAX_DIM];
+                e[t] = hi[i] - lo[i];
+                cols[t] = lu.solve(&e);
+                r[t] = lo[i];
+            }
+            let mut f = lu.solve(&r);
+            for i in 0..k {
+                s[i] = dense::dot(&rows[i], &f, m);
+                for t in 0..m {
+                    p[i][t] = dense::dot(&rows[i], &cols[t], m);
                 }
-                let f = lu.solve(&rhs);
-                let fl = dense::norm(&f, m);
+            }
+            let mut combo = 0u32;
+            for step in 0..1u32 << m {
+                if step > 0 {
+                    let t = step.trailing_zeros() as usize;
+                    combo ^= 1 << t;
+                    let sign = if (combo >> t) & 1 == 1 { 1.0 } else { -1.0 };
+                    for j in 0..m {
+                        f[j] += sign * cols[t][j];
+                    }
+                    for i in 0..k {
+                        s[i] += sign * p[i][t];
+                    }
+                }
+                let fl: f64 = f[..m].iter().map(|x| x.abs()).sum();
                 if !fl.is_finite() {
                     continue;
                 }
                 let (mut feasible, mut tight) = (true, 0);
                 for i in 0..k {
-                    let s = dense::dot(&rows[i], &f, m);
                     let (up, down) = (TIGHT_RTOL * (fl + hi[i].abs()), TIGHT_RTOL * (fl + lo[i].abs()));
-                    if s > hi[i] + up || s < lo[i] - down {
+                    if s[i] > hi[i] + up || s[i] < lo[i] - down {
                         feasible = false;
                         break;
                     }
-                    tight += usize::from(s >= hi[i] - up || s <= lo[i] + down);
+                    tight += usize::from(s[i] >= hi[i] - up || s[i] <= lo[i] + down);
                 }
                 if !feasible {
                     continue;
                 }
+                // The vertex itself, by one solve (no accumulated round-off).
+                for (t, &i) in idx.iter().enumerate() {
+                    r[t] = if (combo >> t) & 1 == 1 { hi[i] } else { lo[i] };
+                }
+                let v = lu.solve(&r);
                 if tight <= m {
                     // Exactly the rows of S are tight: no other subset gives this vertex.
-                    out.push(f);
+                    out.push(v);
                 } else {
                     // Degenerate: compare with the degenerate vertices found so far.
                     let tol = TIGHT_RTOL * fl;
-                    if !shared.iter().any(|&o: &usize| (0..m).all(|j| (out[o][j] - f[j]).abs() <= tol)) {
+                    if !shared.iter().any(|&o| (0..m).all(|j| (out[o][j] - v[j]).abs() <= tol)) {
                         shared.push(out.len());
-                        out.push(f);
+                        out.push(v);
                     }
                 }
             }

@@ -118,6 +118,8 @@ pub(crate) fn null_vector(rows: &[Vec6], m: usize, tol: f64, out: &mut Vec6) -> 
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Lu {
     a: [Vec6; MAX_DIM],
+    /// Reciprocals of the pivots.
+    inv: Vec6,
     piv: [usize; MAX_DIM],
     m: usize,
 }
@@ -141,15 +143,20 @@ impl Lu {
             }
             a.swap(k, p);
             piv.swap(k, p);
+            let inv = 1.0 / a[k][k];
             for i in k + 1..m {
-                let f = a[i][k] / a[k][k];
+                let f = a[i][k] * inv;
                 a[i][k] = f;
                 for j in k + 1..m {
                     a[i][j] -= f * a[k][j];
                 }
             }
         }
-        Some(Lu { a, piv, m })
+        let mut inv = [0.0; MAX_DIM];
+        for k in 0..m {
+            inv[k] = 1.0 / a[k][k];
+        }
+        Some(Lu { a, inv, piv, m })
     }
 
     /// Solves `A x = rhs` (rhs in the original row order).
@@ -168,7 +175,7 @@ impl Lu {
             for j in i + 1..m {
                 s -= self.a[i][j] * x[j];
             }
-            x[i] = s / self.a[i][i];
+            x[i] = s * self.inv[i];
         }
         x
     }

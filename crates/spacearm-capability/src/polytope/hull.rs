@@ -54,7 +54,7 @@ pub(super) fn facets(normals: &[Vec6], offsets: &[f64], vertices: &[Vec6], m: us
 pub(super) fn counter_clockwise(vertices: &[Vec6]) -> Vec<usize> {
     let k = vertices.len() as f64;
     let (cx, cy) = vertices.iter().fold((0.0, 0.0), |(x, y), v| (x + v[0] / k, y + v[1] / k));
-    let angle = |v: &Vec6| (v[1] - cy).atan2(v[0] - cx);
+    let angle = |v: &Vec6| pseudo_angle(v[0] - cx, v[1] - cy);
     let mut order: Vec<usize> = (0..vertices.len()).collect();
     order.sort_by(|&a, &b| angle(&vertices[a]).total_cmp(&angle(&vertices[b])));
     order
@@ -93,7 +93,7 @@ pub(super) fn faces_3d(normals: &[Vec6], offsets: &[f64], vertices: &[Vec6], tol
         angles.clear();
         for &i in &on {
             let d = [vertices[i][0] - g[0], vertices[i][1] - g[1], vertices[i][2] - g[2], 0.0, 0.0, 0.0];
-            angles.push((dense::dot(&d, &w, 3).atan2(dense::dot(&d, &u, 3)), i));
+            angles.push((pseudo_angle(dense::dot(&d, &u, 3), dense::dot(&d, &w, 3)), i));
         }
         angles.sort_by(|a, b| a.0.total_cmp(&b.0));
         for t in 1..angles.len() - 1 {
@@ -101,4 +101,21 @@ pub(super) fn faces_3d(normals: &[Vec6], offsets: &[f64], vertices: &[Vec6], tol
         }
     }
     faces
+}
+
+/// A strictly increasing function of the angle of `(x, y)` in `(−π, π]`, without `atan2`:
+/// `p = y/(|x| + |y|)` on the right half, `±2 − p` on the left (values in `(−2, 2]`).
+fn pseudo_angle(x: f64, y: f64) -> f64 {
+    let s = x.abs() + y.abs();
+    if s == 0.0 {
+        return 0.0;
+    }
+    let p = y / s;
+    if x >= 0.0 {
+        p
+    } else if y >= 0.0 {
+        2.0 - p
+    } else {
+        -2.0 - p
+    }
 }
