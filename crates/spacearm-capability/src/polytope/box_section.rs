@@ -1,0 +1,225 @@
+//! The box section `{F : −τ^lim ≤ Q F + b ≤ τ^lim}`: vertices by exact enumeration of the
+//! tight row subsets, facets by their vertices.
+//!
+//! **Rows.** Each row `qᵢ` gives a slab `loᵢ ≤ q̂ᵢᵀF ≤ hiᵢ` with `q̂ᵢ = qᵢ/‖qᵢ‖`,
+//! `loᵢ = (−τᵢ − bᵢ)/‖qᵢ‖`, `hiᵢ = (τᵢ − bᵢ)/‖qᵢ‖`: `2N` half-spaces with unit normals. A zero
+//! row constrains only the bias: the set is empty if `|bᵢ| > τᵢ`, else the row is dropped. The
+//! set is bounded iff the rows span `R^M` (rank of `Q`, [`super::RANK_RTOL`]); otherwise
+//! [`crate::CapabilityError::UnboundedSection`].
+//!
+//! **Vertices, exactly.** A point of an M-dimensional polyhedron is a vertex iff the constraints
+//! tight at it have `M` linearly independent normals. Row `i` can be tight on one side only (its
+//! two sides are parallel and `τᵢ > 0` apart), so a vertex is `Q̂_S F = r` for an M-subset `S`
+//! of rows with `Q̂_S` nonsingular and each `r_j ∈ {lo_j, hi_j}`, that also satisfies every other
+//! row. Enumerating the `C(N, M)` subsets, factoring `Q̂_S` once each (LU with partial pivoting,
+//! subsets with a pivot `≤ RANK_RTOL` skipped: unit rows, so this is a test of independence), and
+//! solving for the `2^M` right-hand sides finds every vertex (7 factorizations and 448
+//! candidates for N = 7, M = 6; the candidates of one subset are walked in Gray-code order,
+//! one column update each, see `enumerate`). A candidate is kept when every row holds to
+//! `TIGHT_RTOL · (‖F‖₁ + |bound|)`, and once: a degenerate vertex (more than M tight rows) comes
+//! from several subsets and is deduplicated by coordinates (only vertices with more than M
+//! tight rows are compared, each subset giving a vertex tight exactly at its own rows once). No vertex means the set is empty (a
+//! bounded non-empty polyhedron has one). `C(N, M) > `[`super::SUBSET_LIMIT`] is refused with
+//! [`crate::CapabilityError::PolytopeTooLarge`] rather than switching to a general method: the
+//! task spaces here have M ≤ 6 and arms N ≲ 12 (`C(12, 6) = 924`), and the enumeration costs
+//! about 10 µs per thousand solves.
+//!
+//! **Facets.** With the vertices known, a side is a facet iff the vertices tight on it span an
+//! `(M−1)`-dimensional plane; repeated rows are kept once. That removes every redundant row.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::dense::{self, Lu, MAX_DIM, Vec6};
+use super::{Parts, RANK_RTOL, SUBSET_LIMIT, TIGHT_RTOL, ZERO_GENERATOR_RTOL, hull};
+use crate::error::{CapabilityError, Result};
+use crate::validate;
+
+/// Builds the parts of the section of `q` (N×M), `b`, `tau` (N), all validated.
+pub(super) fn build(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>) -> Result<Parts> {
+    let (n, m) = q.shape();
+    let big = q.amax();
+    let row_len = |i: usize| if big > 0.0 { big * (0..m).map(|j| (q[(i, j)] / big).powi(2)).sum::<f64>().sqrt() } else { 0.0 };
+    let lens: Vec<f64> = (0..n).map(row_len).collect();
+    let longest = lens.iter().copied().fold(0.0, f64::max);
+    let mut rows: Vec<Vec6> = Vec::with_capacity(n);
+    let mut lo: Vec<f64> = Vec::with_capacity(n);
+    let mut hi: Vec<f64> = Vec::with_capacity(n);
+    let mut empty = false;
+    for i in 0..n {
+        let len = lens[i];
+        if len == 0.0 || len <= ZERO_GENERATOR_RTOL * longest {
+            // Only the bias acts on this joint.
+            empty |= b[i].abs() > tau[i];
+            continue;
+        }
+        let mut r = [0.0; MAX_DIM];
+        for j in 0..m {
+            r[j] = q[(i, j)] / len;
+        }
+        rows.push(r);
+        lo.push((-tau[i] - b[i]) / len);
+        hi.push((tau[i] - b[i]) / len);
+    }
+    validate::finite_result("the normalized rows of the box section", lo.iter().chain(&hi))?;
+    let k = rows.len();
+    // The rank of the unit rows (Gram–Schmidt remainders above RANK_RTOL).
+    let rank = dense::rank_of(rows.iter(), m, RANK_RTOL);
+    if rank < m {
+        return Err(CapabilityError::UnboundedSection { rank, task_dim: m });
+    }
+    let subsets = dense::binomial(k, m);
+    if subsets > SUBSET_LIMIT {
+        return Err(CapabilityError::PolytopeTooLarge { what: "row subsets C(N, M) of the box section", count: subsets, limit: SUBSET_LIMIT });
+    }
+    // The 2N sides: q̂ᵢᵀF ≤ hiᵢ and −q̂ᵢᵀF ≤ −loᵢ.
+    let mut normals: Vec<Vec6> = Vec::with_capacity(2 * k);
+    let mut offsets: Vec<f64> = Vec::with_capacity(2 * k);
+    for i in 0..k {
+        normals.push(rows[i]);
+        offsets.push(hi[i]);
+        normals.push(rows[i].map(|x| -x));
+        offsets.push(-lo[i]);
+    }
+    let vertices = if empty { Vec::new() } else { enumerate(&rows, &lo, &hi, m) };
+    if vertices.is_empty() {
+        let center = least_squares(q, b, tau)?;
+        return Ok(Parts { m, normals, offsets, vertices, center, affine_dim: 0, empty: true });
+    }
+    let scale = vertices.iter().map(|v| dense::norm(v, m)).fold(0.0, f64::max);
+    let tol = TIGHT_RTOL * scale;
+    let mut basis = [[0.0; MAX_DIM]; MAX_DIM];
+    let affine_dim = dense::affine_basis(vertices.iter(), m, tol, &mut basis);
+    let keep = if affine_dim == m {
+        hull::facets(&normals, &offsets, &vertices, m, tol)
+    } else {
+        // Flat: every distinct side (a valid, not minimal, description).
+        let mut keep: Vec<usize> = Vec::new();
+        for i in 0..normals.len() {
+            if !keep.iter().any(|&j| (0..m).all(|c| (normals[j][c] - normals[i][c]).abs() <= RANK_RTOL) && offsets[j] <= offsets[i]) {
+                keep.push(i);
+            }
+        }
+        keep
+    };
+    let normals = keep.iter().map(|&i| normals[i]).collect();
+    let offsets = keep.iter().map(|&i| offsets[i]).collect();
+    let mut center = [0.0; MAX_DIM];
+    for v in &vertices {
+        for j in 0..m {
+            center[j] += v[j] / vertices.len() as f64;
+        }
+    }
+    Ok(Parts { m, normals, offsets, vertices, center, affine_dim, empty: false })
+}
+
+/// Every vertex of `{F : loᵢ ≤ q̂ᵢᵀF ≤ hiᵢ}` (unit rows spanning `R^M`), each once.
+///
+/// Per subset `S`: `Q̂_S⁻¹` by M solves with one LU, the row values `P = Q̂ Q̂_S⁻¹` (k×M), and
+/// the candidate for `lo_S`; the `2^M` sign combinations then follow in Gray-code order, each
+/// flipping one `r_j` between `lo_j` and `hi_j`, so `F` and all `q̂ᵢᵀF` change by one column
+/// (`M + k` flops instead of a solve and a product). A kept vertex is recomputed directly.
+fn enumerate(rows: &[Vec6], lo: &[f64], hi: &[f64], m: usize) -> Vec<Vec6> {
+    let k = rows.len();
+    let mut out: Vec<Vec6> = Vec::new();
+    // Indices (in out) of the vertices tight at more than M rows.
+    let mut shared: Vec<usize> = Vec::new();
+    let mut idx = [0usize, 1, 2, 3, 4, 5];
+    let idx = &mut idx[..m];
+    let mut sub = [[0.0; MAX_DIM]; MAX_DIM];
+    // Row values: s (k) for the current combination, p (k×M) the columns of Q̂ Q̂_S⁻¹.
+    let mut s = vec![0.0; k];
+    let mut p = vec![[0.0; MAX_DIM]; k];
+    loop {
+        for (t, &i) in idx.iter().enumerate() {
+            sub[t] = rows[i];
+        }
+        if let Some(lu) = Lu::new(&sub, m, RANK_RTOL) {
+            // Columns of Q̂_S⁻¹ scaled by the slab widths, and the all-lo candidate.
+            let mut cols = [[0.0; MAX_DIM]; MAX_DIM];
+            let mut r = [0.0; MAX_DIM];
+            for (t, &i) in idx.iter().enumerate() {
+                let mut e = [0.0; MAX_DIM];
+                e[t] = hi[i] - lo[i];
+                cols[t] = lu.solve(&e);
+                r[t] = lo[i];
+            }
+            let mut f = lu.solve(&r);
+            for i in 0..k {
+                s[i] = dense::dot(&rows[i], &f, m);
+                for t in 0..m {
+                    p[i][t] = dense::dot(&rows[i], &cols[t], m);
+                }
+            }
+            let mut combo = 0u32;
+            for step in 0..1u32 << m {
+                if step > 0 {
+                    let t = step.trailing_zeros() as usize;
+                    combo ^= 1 << t;
+                    let sign = if (combo >> t) & 1 == 1 { 1.0 } else { -1.0 };
+                    for j in 0..m {
+                        f[j] += sign * cols[t][j];
+                    }
+                    for i in 0..k {
+                        s[i] += sign * p[i][t];
+                    }
+                }
+                let fl: f64 = f[..m].iter().map(|x| x.abs()).sum();
+                if !fl.is_finite() {
+                    continue;
+                }
+                let (mut feasible, mut tight) = (true, 0);
+                for i in 0..k {
+                    let (up, down) = (TIGHT_RTOL * (fl + hi[i].abs()), TIGHT_RTOL * (fl + lo[i].abs()));
+                    if s[i] > hi[i] + up || s[i] < lo[i] - down {
+                        feasible = false;
+                        break;
+                    }
+                    tight += usize::from(s[i] >= hi[i] - up || s[i] <= lo[i] + down);
+                }
+                if !feasible {
+                    continue;
+                }
+                // The vertex itself, by one solve (no accumulated round-off).
+                for (t, &i) in idx.iter().enumerate() {
+                    r[t] = if (combo >> t) & 1 == 1 { hi[i] } else { lo[i] };
+                }
+                let v = lu.solve(&r);
+                if tight <= m {
+                    // Exactly the rows of S are tight: no other subset gives this vertex.
+                    out.push(v);
+                } else {
+                    // Degenerate: compare with the degenerate vertices found so far.
+                    let tol = TIGHT_RTOL * fl;
+                    if !shared.iter().any(|&o| (0..m).all(|j| (out[o][j] - v[j]).abs() <= tol)) {
+                        shared.push(out.len());
+                        out.push(v);
+                    }
+                }
+            }
+        }
+        if !dense::next_subset(idx, k) {
+            break;
+        }
+    }
+    out
+}
+
+/// `argmin ‖L⁻¹(Q F + b)‖` (minimum norm), the center reported for an empty section.
+fn least_squares(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>) -> Result<Vec6> {
+    let (n, m) = q.shape();
+    let a = DMatrix::from_fn(n, m, |i, j| q[(i, j)] / tau[i]);
+    let rhs = DVector::from_fn(n, |i, _| -b[i] / tau[i]);
+    // Pad to square at least, so the SVD has all M right singular vectors.
+    let rows = n.max(m);
+    let mut a_pad = DMatrix::zeros(rows, m);
+    a_pad.rows_mut(0, n).copy_from(&a);
+    let mut rhs_pad = DVector::zeros(rows);
+    rhs_pad.rows_mut(0, n).copy_from(&rhs);
+    let svd = validate::svd("the least-squares center of the box section", a_pad, true, true)?;
+    let eps = RANK_RTOL * svd.singular_values.amax();
+    let x = svd.solve(&rhs_pad, eps).map_err(|_| CapabilityError::Numerical { what: "the least-squares center of the box section" })?;
+    validate::finite_result("the least-squares center of the box section", x.iter())?;
+    let mut c = [0.0; MAX_DIM];
+    c[..m].copy_from_slice(x.as_slice());
+    Ok(c)
+}
