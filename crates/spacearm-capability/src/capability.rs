@@ -26,9 +26,10 @@ use spacearm_model::Model;
 
 use crate::ellipsoid::Ellipsoid;
 use crate::error::Result;
-use crate::fixed_base;
+use crate::polytope::Polytope;
 use crate::request::{CapabilityRequest, CapabilitySet};
 use crate::workspace::ImeWorkspace;
+use crate::{fixed_base, free_flying};
 
 /// Evaluates one [`CapabilityRequest`] on one model at any number of postures: make it once
 /// ([`CapabilityWorkspace::new`], which validates the request), then
@@ -161,6 +162,22 @@ impl CapabilityWorkspace {
                 *out = fixed_base::evaluate(model, data, q, qd, &request.task, &request.set, request.variant)?;
                 Ok(out)
             }
+        }
+    }
+
+    /// The requested set's exact polytope at `q` (docs/theory.md §7): over the torque box instead
+    /// of the ball — the box section of the paper's torque map ([`crate::ImeVariant::Paper`]) or
+    /// the forward zonotope ([`crate::ImeVariant::TorqueOptimal`]; [`mod@crate::polytope_sets`]).
+    /// It contains [`CapabilityWorkspace::evaluate`]'s ellipsoid of the same request and lies in
+    /// `√N` times it. Same inputs and errors as [`CapabilityWorkspace::evaluate`], plus
+    /// [`crate::CapabilityError::PolytopeTooLarge`] for more than
+    /// [`crate::polytope::SUBSET_LIMIT`] row subsets. Allocates (the generic path and the
+    /// polytope's own storage).
+    pub fn evaluate_polytope(&self, model: &Model, data: &mut Data, q: &[f64]) -> Result<Polytope> {
+        let request = &self.request;
+        match &self.kernel {
+            Kernel::FreeFlying(_) => free_flying::polytope_at(model, data, q, &request.task, &request.set, request.variant),
+            Kernel::Fixed { qd, .. } => fixed_base::polytope_at(model, data, q, qd, &request.task, &request.set, request.variant),
         }
     }
 }

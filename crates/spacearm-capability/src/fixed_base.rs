@@ -19,6 +19,7 @@ use crate::error::{CapabilityError, Result};
 use crate::free_flying::effective_payload_on_axes;
 use crate::model_task::torque_limits;
 pub use crate::model_task::{Task, TorqueLimits};
+use crate::polytope::Polytope;
 use crate::request::CapabilitySet;
 use crate::task::TaskAxes;
 use crate::terms::{ImeTerms, PayloadInertia};
@@ -130,4 +131,30 @@ fn mfe_static(model: &Model, data: &mut Data, q: &[f64], task: &Task, variant: I
     let bias = DVector::from_column_slice(gravity_torques(model, data, q)?.as_slice());
     let jacobian = task_jacobian(model, data, q, task)?;
     mfe(&jacobian, &torque_limits, &bias)
+}
+
+/// The exact polytope of `set` (docs/theory.md §7) of a fixed-base arm at `(q, q̇)` with the
+/// data's gravity: [`crate::ime_polytope`] (the hand-frame payload rotated at `q`),
+/// [`crate::dme_polytope`], or the static [`crate::mfe_polytope`] (both variants, as
+/// [`mfe_at`]). What [`crate::CapabilityWorkspace::evaluate_polytope`] runs for a fixed base.
+pub fn polytope_at(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], task: &Task, set: &CapabilitySet, variant: ImeVariant) -> Result<Polytope> {
+    match set {
+        CapabilitySet::Ime(payload) => {
+            let terms = ime_terms(model, data, q, qd, task)?;
+            crate::ime_polytope(&terms, &payload_inertia_at(model, data, q, task, payload)?, variant).map_err(|e| match e {
+                CapabilityError::PayloadNotInvertibleOnAxes { axes: None } => CapabilityError::PayloadNotInvertibleOnAxes { axes: Some(task.axes) },
+                other => other,
+            })
+        }
+        CapabilitySet::Dme => crate::dme_polytope(&ime_terms(model, data, q, qd, task)?, variant),
+        CapabilitySet::Mfe => {
+            if model.is_floating() {
+                return Err(CapabilityError::FloatingBase);
+            }
+            let torque_limits = torque_limits(model, &task.torque_limits)?;
+            let bias = DVector::from_column_slice(gravity_torques(model, data, q)?.as_slice());
+            let jacobian = task_jacobian(model, data, q, task)?;
+            crate::mfe_polytope(&jacobian, &torque_limits, &bias)
+        }
+    }
 }

@@ -9,16 +9,16 @@
 //! and use [`Ellipsoid::section`] or [`Ellipsoid::length_along`] with a pure force.
 
 use nalgebra::{DMatrix, DVector, Matrix6};
-use spacearm_dynamics::{Data, FreeFlying, Payload, free_flying};
+use spacearm_dynamics::{Data, FreeFlying, Payload, effective_payload_of, free_flying};
 use spacearm_model::Model;
 
 use crate::ellipsoid::Ellipsoid;
-#[cfg(doc)]
-use crate::error::CapabilityError;
-use crate::error::Result;
+use crate::error::{CapabilityError, Result};
 use crate::model_task::{Task, torque_limits};
+use crate::polytope::Polytope;
+use crate::request::CapabilitySet;
 use crate::task::TaskAxes;
-use crate::terms::ImeTerms;
+use crate::terms::{ImeTerms, PayloadInertia};
 use crate::variant::ImeVariant;
 use crate::workspace::ImeWorkspace;
 
@@ -81,4 +81,25 @@ pub fn dme_at(model: &Model, data: &mut Data, q: &[f64], task: &Task, variant: I
 /// `M_p = K` (on the task axes as in [`effective_payload_on_axes`]).
 pub fn mfe_at(model: &Model, data: &mut Data, q: &[f64], task: &Task, variant: ImeVariant) -> Result<Ellipsoid> {
     Ok(ImeWorkspace::new(model, task)?.mfe(model, data, q, variant)?.clone())
+}
+
+/// The exact polytope of `set` (docs/theory.md §7) of a free-flying arm at rest at `q`, by the
+/// generic path: [`crate::ime_polytope`] / [`crate::dme_polytope`] on the [`ImeTerms`] of `J*`,
+/// `H*`, with `M_p = W·S` (IME, the hand-frame payload rotated at `q`) or `K` (MFE) on the task
+/// axes ([`effective_payload_on_axes`]). What [`crate::CapabilityWorkspace::evaluate_polytope`]
+/// runs for a floating base.
+pub fn polytope_at(model: &Model, data: &mut Data, q: &[f64], task: &Task, set: &CapabilitySet, variant: ImeVariant) -> Result<Polytope> {
+    let limits = torque_limits(model, &task.torque_limits)?;
+    let ff = free_flying(model, data, q, task.frame)?;
+    let terms = terms_from(ff, task, limits)?;
+    let on_axes = |ws: &Matrix6<f64>| effective_payload_on_axes(ws, &task.axes).map(PayloadInertia::Matrix);
+    let name_axes = |e| match e {
+        CapabilityError::PayloadNotInvertibleOnAxes { axes: None } => CapabilityError::PayloadNotInvertibleOnAxes { axes: Some(task.axes) },
+        other => other,
+    };
+    match set {
+        CapabilitySet::Ime(payload) => crate::ime_polytope(&terms, &on_axes(&effective_payload_of(ff, payload)?)?, variant).map_err(name_axes),
+        CapabilitySet::Mfe => crate::ime_polytope(&terms, &on_axes(&ff.k)?, variant).map_err(name_axes),
+        CapabilitySet::Dme => crate::dme_polytope(&terms, variant),
+    }
 }

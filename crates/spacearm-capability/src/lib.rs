@@ -64,6 +64,8 @@
 //!   and the row runner [`batch::run`].
 //! - [`task`] — [`TaskAxes`], selecting task rows from 6-D quantities.
 //! - [`ellipsoid`] — [`Ellipsoid`] from `(A, c)`, and its queries.
+//! - [`mod@polytope_sets`] — the exact sets over the torque box ([`ime_polytope`], [`dme_polytope`],
+//!   [`mfe_polytope`], [`CapabilityWorkspace::evaluate_polytope`]; docs/theory.md §7).
 //! - [`polytope`] — [`Polytope`]: the exact sets over the torque box, the zonotope and the box
 //!   section (docs/theory.md §7), with vertices, facets, volume and directional queries.
 //! - [`terms`] — the inputs [`ImeTerms`] and [`PayloadInertia`].
@@ -106,6 +108,7 @@ pub mod model_task;
 mod operational_space;
 mod payload_axes;
 pub mod polytope;
+pub mod polytope_sets;
 pub mod request;
 mod rows;
 pub mod task;
@@ -126,6 +129,7 @@ pub use model_task::{TORQUE_LIMIT_RTOL, Task, TorqueLimits};
 pub use operational_space::SINGULAR_JACOBIAN_RTOL;
 pub use payload_axes::effective_payload_on_axes_into;
 pub use polytope::Polytope;
+pub use polytope_sets::{dme_polytope, ime_polytope, mfe_polytope};
 pub use request::{CapabilityRequest, CapabilitySet};
 pub use task::{TaskAxes, TaskAxis};
 pub use terms::{ImeTerms, PayloadInertia};

@@ -1,7 +1,7 @@
 //! Issue 14 item 5 on the satellite (docs/theory.md §5): the default `optimize_release` of the
 //! 100 kg cube held in the hand, pushed at 0.1 m/s² along x, with `σ_min(J*) ≥ 0.1` and the
 //! default 64 starts — against 10,000 random postures solved by the inner problem under the same
-//! constraint, and across seeds 1–10. Release mode: `cargo test --release -p spacearm-optimize --test seeds`.
+//! constraint, and across seeds 1–10 (about 7 s in the dev profile).
 
 use nalgebra::{Matrix3, Vector3};
 use spacearm_dynamics::{ModelData, Payload};
@@ -49,7 +49,6 @@ fn best_random(model: &Model, hand: FrameId, count: usize) -> f64 {
 }
 
 #[test]
-#[cfg_attr(debug_assertions, ignore = "release mode: cargo test --release -p spacearm-optimize --test seeds")]
 fn the_optimum_beats_10000_random_postures() {
     let (model, hand) = sat7_with_hand(Base::Floating);
     let random = best_random(&model, hand, 10_000);
@@ -62,7 +61,6 @@ fn the_optimum_beats_10000_random_postures() {
 
 /// Every local solve continued after screening ends at a KKT point.
 #[test]
-#[cfg_attr(debug_assertions, ignore = "release mode: cargo test --release -p spacearm-optimize --test seeds")]
 fn every_continued_start_converges() {
     let (model, hand) = sat7_with_hand(Base::Floating);
     let task = HandTask::new(&model, hand, cube(), ACCEL).unwrap();
@@ -82,7 +80,6 @@ fn every_continued_start_converges() {
 }
 
 #[test]
-#[cfg_attr(debug_assertions, ignore = "release mode: cargo test --release -p spacearm-optimize --test seeds")]
 fn seeds_1_to_10_agree_within_one_percent() {
     let (model, hand) = sat7_with_hand(Base::Floating);
     let costs: Vec<f64> = (1..=10).map(|seed| optimize_release(&model, hand, &cube(), ACCEL, TorqueCost::SumAbs, &options(seed), None).unwrap().cost).collect();
