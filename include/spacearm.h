@@ -269,6 +269,43 @@ typedef struct {
   int *valid;
 } sa_batch_out;
 
+// Where `sa_capability_polytope` writes the polytope of its request: caller-owned buffers for
+// the task dimension M (the number of bits in `sa_request.axes`), rows of M doubles, row-major,
+// coordinates in the order vx vy vz wx wy wz as for `sa_ellipsoid_out`.
+//
+// The counts are always written (when their pointers are not NULL), also when a buffer is too
+// small: the call then fails with SA_ERR_ARGUMENT naming the buffer and the rows it needs, so a
+// caller can allocate and call again. Bounds for N joints: a zonotope has at most
+// 2·C(N, M−1) facets and 2·Σ_{k<M} C(N−1, k) vertices (N = 7, M = 6: 14 and 126); a box
+// section at most 2N facets and 2^M·C(N, M) vertices.
+typedef struct {
+  // M, the row length the buffers below were sized for: must equal the number of task axes of
+  // the request (checked, SA_ERR_ARGUMENT).
+  size_t dim;
+  // Rows available in `vertices`.
+  size_t vertex_capacity;
+  // The vertices (vertex_capacity × M, row-major), each once; NULL to skip.
+  double *vertices;
+  // The number of vertices V (1); NULL to skip (then `vertices` must be NULL too).
+  size_t *vertex_count;
+  // Rows available in `normals` and `offsets`.
+  size_t halfspace_capacity;
+  // The unit outward normals a_i of the half-spaces a_i·x <= b_i (halfspace_capacity × M,
+  // row-major), irredundant (each a facet); NULL to skip.
+  double *normals;
+  // The offsets b_i (halfspace_capacity); NULL to skip.
+  double *offsets;
+  // The number of half-spaces (1); NULL to skip (then `normals`, `offsets` must be NULL too).
+  size_t *halfspace_count;
+  // The M-dimensional volume (1), in the product of the task units; 0 when empty or flat.
+  double *volume;
+  // The center lengths are measured from (M): a zonotope's center, a box section's vertex
+  // centroid; NULL to skip.
+  double *center;
+  // 1 if the set is empty (the bias torques alone exceed a limit), else 0 (1 int).
+  int *empty;
+} sa_polytope_out;
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -637,6 +674,25 @@ int sa_capability_batch(const sa_model *model,
                         const sa_batch_out *out,
                         int on_error,
                         size_t *failed_index_out);
+
+// The exact polytope of `request` at joint positions `q` (nq), fixed or floating base
+// (docs/theory.md §7): the set over the torque box |τ_i| <= τ_i^lim instead of the ellipsoid's
+// ball — for SA_IME_PAPER the box section {x : |Q x + b| <= τ^lim} of the paper's torque map,
+// for SA_IME_TORQUE_OPTIMAL the forward zonotope of what some torque in the box produces (the
+// fixed-base MFE is the static force polytope for both). It contains `sa_capability`'s
+// ellipsoid of the same request. Same inputs, bias and errors as `sa_capability`, plus
+// SA_ERR_ARGUMENT for a buffer with too few rows (the counts are written first) and for more
+// than 5000 row subsets of a box section. Allocates (the polytope is built on the heap).
+//
+// # Safety
+// Handles NULL or live; `request` and `out` NULL or readable, their pointers NULL or of their
+// stated lengths; `q` NULL or `q_len` doubles; outputs not overlapping inputs.
+int sa_capability_polytope(const sa_model *model,
+                           sa_data *data,
+                           const sa_request *request,
+                           const double *q,
+                           size_t q_len,
+                           const sa_polytope_out *out);
 
 #ifdef __cplusplus
 }  // extern "C"

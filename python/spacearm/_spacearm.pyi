@@ -119,6 +119,64 @@ class Ellipsoid:
     def section(self, axes: Axes) -> "Ellipsoid":
         """The slice with every component not in ``axes`` held at zero (e.g. pure forces)."""
 
+class Polytope:
+    """The exact capability set over the torque box ``|τᵢ| <= τᵢ^lim`` at one posture
+    (docs/theory.md §7): the paper variant's box section ``{x : |Q x + b| <= τ^lim}`` or the
+    torque-optimal forward zonotope; contains the ``Ellipsoid`` of the same call."""
+
+    @property
+    def vertices(self) -> F64:
+        """(V, M), each once; counter-clockwise for a 2-D polygon; (0, M) when empty."""
+    @property
+    def halfspaces(self) -> Tuple[F64, F64]:
+        """``(A, b)``: ``A x <= b``, A (k, M) with unit rows (facets), b (k,)."""
+    @property
+    def faces(self) -> Optional[npt.NDArray[np.int64]]:
+        """(F, 3) vertex indices of the outward triangulated boundary (M = 3 only)."""
+    @property
+    def boundary(self) -> Optional[F64]:
+        """(V, 2) counter-clockwise polygon (M = 2 only)."""
+    @property
+    def volume(self) -> float:
+        """M-dimensional volume (area for M = 2); 0 when empty or flat."""
+    @property
+    def center(self) -> F64:
+        """(M,): a zonotope's center of symmetry, a box section's vertex centroid."""
+    @property
+    def empty(self) -> bool:
+        """True when the bias torque alone exceeds a limit."""
+    @property
+    def dim(self) -> int:
+        """Task dimension M."""
+    @property
+    def affine_dim(self) -> int:
+        """Dimension of the polytope itself (M when full)."""
+    @property
+    def task_axes(self) -> list[str]:
+        """The task axes."""
+    @property
+    def kind(self) -> Literal["ime", "dme", "mfe"]:
+        """Which set."""
+    @property
+    def variant(self) -> Variant:
+        """``"paper"`` (box section) or ``"torque_optimal"`` (zonotope)."""
+    @property
+    def ellipsoid(self) -> Optional[Ellipsoid]:
+        """The ``Ellipsoid`` of the same call (inside the polytope)."""
+    @property
+    def units(self) -> list[str]:
+        """Unit of each component."""
+    def length_along(self, d: ArrayLike) -> float:
+        """Center-to-boundary distance along ``d`` (M,), as ``Ellipsoid.length_along``."""
+    def support(self, d: ArrayLike) -> float:
+        """``max dᵀx`` over the set (``d`` normalized)."""
+    def reach_along(self, d: ArrayLike) -> Optional[float]:
+        """Distance from the origin to the boundary along ``d``; None when the origin is outside."""
+    def contains(self, x: ArrayLike) -> bool:
+        """Whether ``x`` (M,) is in the set."""
+    def chebyshev_center(self) -> Optional[Tuple[F64, float]]:
+        """Center and radius of the largest inscribed ball; None when empty."""
+
 class EllipsoidBatch:
     """Stacked results of ``ime_batch``/``dme_batch``/``mfe_batch`` over k postures."""
 
@@ -391,6 +449,57 @@ class Robot:
         on_error: OnError = "raise",
     ) -> EllipsoidBatch:
         """``mfe`` over (k, nq) postures."""
+    def ime_polytope(
+        self,
+        q: ArrayLike,
+        frame: str,
+        payload: PayloadLike,
+        torque_limits: TorqueLimits = None,
+        axes: Axes = None,
+        variant: Variant = "torque_optimal",
+        qd: Optional[ArrayLike] = None,
+    ) -> Polytope:
+        """The exact IME over the torque box (docs/theory.md §7); arguments as ``ime``."""
+    def dme_polytope(
+        self, q: ArrayLike, frame: str, torque_limits: TorqueLimits = None, axes: Axes = None, variant: Variant = "torque_optimal", qd: Optional[ArrayLike] = None
+    ) -> Polytope:
+        """The exact DME (the acceleration polytope for ``"torque_optimal"``); arguments as ``dme``."""
+    def mfe_polytope(self, q: ArrayLike, frame: str, torque_limits: TorqueLimits = None, axes: Axes = None, variant: Variant = "torque_optimal") -> Polytope:
+        """The exact MFE (fixed base: the force polytope ``|JᵀF + G| <= τ^lim``); arguments as ``mfe``."""
+    def ime_polytope_batch(
+        self,
+        qs: ArrayLike,
+        frame: str,
+        payload: PayloadLike,
+        torque_limits: TorqueLimits = None,
+        axes: Axes = None,
+        variant: Variant = "torque_optimal",
+        direction: Optional[ArrayLike] = None,
+        on_error: OnError = "raise",
+    ) -> dict[str, Any]:
+        """``ime_polytope`` over (k, nq) postures: ``volume``, ``vertex_count``, ``valid`` (k,) and, with ``direction``, ``length`` (k,)."""
+    def dme_polytope_batch(
+        self,
+        qs: ArrayLike,
+        frame: str,
+        torque_limits: TorqueLimits = None,
+        axes: Axes = None,
+        variant: Variant = "torque_optimal",
+        direction: Optional[ArrayLike] = None,
+        on_error: OnError = "raise",
+    ) -> dict[str, Any]:
+        """``dme_polytope`` over (k, nq) postures (see ``ime_polytope_batch``)."""
+    def mfe_polytope_batch(
+        self,
+        qs: ArrayLike,
+        frame: str,
+        torque_limits: TorqueLimits = None,
+        axes: Axes = None,
+        variant: Variant = "torque_optimal",
+        direction: Optional[ArrayLike] = None,
+        on_error: OnError = "raise",
+    ) -> dict[str, Any]:
+        """``mfe_polytope`` over (k, nq) postures (see ``ime_polytope_batch``)."""
     def free_flying_batch(self, qs: ArrayLike, frame: str, on_error: OnError = "raise") -> FreeFlyingBatch:
         """``free_flying`` over (k, nq) postures."""
     def mass_matrix_batch(self, qs: ArrayLike) -> F64:

@@ -12,6 +12,10 @@ An ellipsoid is drawn from its ``center``, ``radii`` and ``axes``. A set with mo
 (or three) task axes is drawn through ``dims``: ``mode="section"`` (default) is the slice with
 every other component at zero (``Ellipsoid.section``), ``mode="projection"`` its shadow on those
 coordinates. Empty sets draw nothing; unbounded ones raise ``ValueError``.
+
+``polytope(ax, p)`` draws an exact ``spacearm.Polytope`` (docs/theory.md §7) the same way — its
+2-D boundary, its 3-D faces, or a section / projection of a larger one — over the ellipsoid of
+the same call by default.
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ from typing import Any, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
-__all__ = ["ellipsoid", "ellipsoids", "curves", "trajectory", "ellipse_points", "ellipsoid_surface"]
+__all__ = ["ellipsoid", "ellipsoids", "polytope", "polygon_section", "curves", "trajectory", "ellipse_points", "ellipsoid_surface"]
 
 
 def _resolve_dims(e: Any, dims: Optional[Sequence[Union[int, str]]], want: int) -> list:
@@ -148,6 +152,131 @@ def ellipsoids(ax: Any, sets: Mapping[str, Any], **kwargs: Any) -> dict:
     out = {label: ellipsoid(ax, e, label=label, **kwargs) for label, e in sets.items()}
     ax.legend()
     return out
+
+
+def polygon_section(a: Any, b: Any, idx: Sequence[int]) -> np.ndarray:
+    """The polygon ``{x : A x <= b}`` in the two coordinates ``idx`` with every other coordinate
+    at zero, counter-clockwise (V, 2): every pair of its edge lines intersected, the points
+    inside all half-spaces kept. Empty (0, 2) when the section is empty or degenerate."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    a2 = a[:, list(idx)]
+    scale = max(1.0, float(np.max(np.abs(b)))) if b.size else 1.0
+    pts = []
+    for i in range(len(b)):
+        for j in range(i + 1, len(b)):
+            m = np.array([a2[i], a2[j]])
+            if abs(np.linalg.det(m)) < 1e-12:
+                continue
+            x = np.linalg.solve(m, [b[i], b[j]])
+            if np.all(a2 @ x <= b + 1e-9 * scale):
+                pts.append(x)
+    if len(pts) < 3:
+        return np.zeros((0, 2))
+    pts = np.unique(np.round(np.array(pts), 12), axis=0)
+    c = pts.mean(axis=0)
+    order = np.argsort(np.arctan2(pts[:, 1] - c[1], pts[:, 0] - c[0]))
+    return pts[order]
+
+
+def _hull_2d(pts: np.ndarray) -> np.ndarray:
+    """Convex hull (counter-clockwise) of 2-D points, by Andrew's monotone chain."""
+    pts = np.unique(pts, axis=0)
+    if len(pts) < 3:
+        return pts
+    pts = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
+
+    def cross(o, p, q):
+        return (p[0] - o[0]) * (q[1] - o[1]) - (p[1] - o[1]) * (q[0] - o[0])
+
+    lower, upper = [], []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    for p in pts[::-1]:
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def polytope(
+    ax: Any,
+    p: Any,
+    dims: Optional[Sequence[Union[int, str]]] = None,
+    mode: str = "section",
+    scale: float = 1.0,
+    ellipsoid_too: bool = True,
+    label: Optional[str] = None,
+    **kwargs: Any,
+):
+    """Draws the exact capability polytope ``p`` (a ``spacearm.Polytope``) on ``ax``, over the
+    ellipsoid of the same call (``p.ellipsoid``, dashed) unless ``ellipsoid_too=False``.
+
+    A 2-D axes gets the boundary polygon of two task components (``dims``; default the set's own
+    two): for a larger set ``mode="section"`` (default) slices it with every other component at
+    zero (from its half-spaces, like ``Ellipsoid.section``), ``mode="projection"`` draws the hull
+    of its vertices' shadow. A 3-D axes (``projection="3d"``) gets the faces of a 3-D polytope.
+    ``scale`` multiplies the coordinates; extra keyword arguments go to ``ax.fill`` (2-D) or the
+    ``Poly3DCollection`` (3-D). Returns the artists drawn (none for an empty set).
+    """
+    is3d = hasattr(ax, "plot_surface") and getattr(ax, "name", "") == "3d"
+    want = 3 if is3d else 2
+    dims = _resolve_dims(p, dims, want)
+    artists: list = []
+    if p.empty:
+        return artists
+    names = list(p.task_axes)
+    idx = [names.index(d) for d in dims]
+    units = dict(zip(p.task_axes, p.units))
+    e = p.ellipsoid if ellipsoid_too else None
+    if is3d:
+        if p.dim != 3 or p.faces is None:
+            raise ValueError(f"a 3-D plot needs a full 3-D polytope; this one has {p.dim} task axes {names} (ask axes=[...] of three)")
+        from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+        v = np.asarray(p.vertices)[:, idx] * scale
+        opts = {"alpha": 0.25, "edgecolor": "k", "linewidth": 0.4}
+        opts.update(kwargs)
+        coll = Poly3DCollection([v[list(f)] for f in np.asarray(p.faces)], label=label, **opts)
+        ax.add_collection3d(coll)
+        artists.append(coll)
+        lo, hi = v.min(axis=0), v.max(axis=0)
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_zlim(lo[2], hi[2])
+        if e is not None:
+            artists += ellipsoid(ax, e, dims=dims, scale=scale, center=False, color="C1")
+        for setter, getter, d in ((ax.set_xlabel, ax.get_xlabel, dims[0]), (ax.set_ylabel, ax.get_ylabel, dims[1]), (ax.set_zlabel, ax.get_zlabel, dims[2])):
+            if not getter():
+                setter(f"{d} [{units[d]}]")
+        return artists
+    if p.dim == 2 and list(dims) == names:
+        poly = np.asarray(p.boundary if p.boundary is not None else p.vertices)
+    elif mode == "section":
+        a, b = p.halfspaces
+        poly = polygon_section(a, b, idx)
+    elif mode == "projection":
+        poly = _hull_2d(np.asarray(p.vertices)[:, idx])
+    else:
+        raise ValueError(f"mode: {mode!r} is not one of 'section', 'projection'")
+    if len(poly) < 3:
+        return artists
+    poly = poly * scale
+    opts = {"alpha": 0.25}
+    opts.update(kwargs)
+    artists += ax.fill(poly[:, 0], poly[:, 1], label=label, **opts)
+    closed = np.vstack([poly, poly[:1]])
+    artists += ax.plot(closed[:, 0], closed[:, 1], color=artists[0].get_facecolor(), linewidth=1.0, alpha=1.0)
+    if e is not None and not e.empty:
+        artists += ellipsoid(ax, e, dims=dims, mode=mode, scale=scale, center=False, linestyle="--", color="k", linewidth=0.8)
+    if not ax.get_xlabel():
+        ax.set_xlabel(f"{dims[0]} [{units[dims[0]]}]")
+    if not ax.get_ylabel():
+        ax.set_ylabel(f"{dims[1]} [{units[dims[1]]}]")
+    ax.set_aspect("equal", adjustable="datalim")
+    return artists
 
 
 def curves(

@@ -59,7 +59,9 @@
 //! - `request`: [`sa_request`] and its flags (`SA_SET_*`, `SA_AXIS_*`, `SA_IME_*`), checked and
 //!   compared with the data's workspace request without allocating;
 //! - `capability`: [`sa_ellipsoid_out`], [`sa_capability`] and [`sa_free_flying_ime`];
-//! - `batch`: `SA_ON_ERROR_*`, [`sa_batch_out`] and [`sa_capability_batch`].
+//! - `batch`: `SA_ON_ERROR_*`, [`sa_batch_out`] and [`sa_capability_batch`];
+//! - `polytope`: [`sa_polytope_out`] and [`sa_capability_polytope`], the exact set over the
+//!   torque box (docs/theory.md §7).
 
 #![allow(non_camel_case_types)]
 #![warn(missing_docs)]
@@ -86,6 +88,8 @@ mod capability; // sa_ellipsoid_out, sa_capability, sa_free_flying_ime
 
 mod batch; // SA_ON_ERROR_*, sa_batch_out, sa_capability_batch
 
+mod polytope; // sa_polytope_out, sa_capability_polytope
+
 pub use batch::*;
 pub use capability::*;
 pub use derivatives::*;
@@ -93,5 +97,6 @@ pub use dynamics::*;
 pub use free_flying::*;
 pub use handles::*;
 pub use payload::*;
+pub use polytope::*;
 pub use request::*;
 pub use status::*;

@@ -26,7 +26,7 @@ impl Kind {
         }
     }
     /// Units of the linear and the angular components.
-    fn units(self) -> (&'static str, &'static str) {
+    pub(crate) fn units(self) -> (&'static str, &'static str) {
         match self {
             Kind::Ime | Kind::Mfe => ("N", "N·m"),
             Kind::Dme => ("m/s²", "rad/s²"),

@@ -17,9 +17,11 @@ mod errors;
 mod free_flying;
 mod optimize;
 mod payload;
+mod polytope;
 mod robot;
 mod robot_capability;
 mod robot_dynamics;
+mod robot_polytope;
 mod simulate;
 mod simulate_events;
 
@@ -30,6 +32,7 @@ fn _spacearm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::Robot>()?;
     m.add_class::<payload::Payload>()?;
     m.add_class::<ellipsoid::Ellipsoid>()?;
+    m.add_class::<polytope::Polytope>()?;
     m.add_class::<free_flying::FreeFlying>()?;
     m.add_class::<batch_results::EllipsoidBatch>()?;
     m.add_class::<batch_results::FreeFlyingBatch>()?;
