@@ -13,6 +13,8 @@
 mod cli;
 #[path = "common/jump.rs"]
 mod jump;
+#[path = "common/poly.rs"]
+mod poly;
 #[path = "common/svg.rs"]
 mod svg;
 
@@ -23,7 +25,8 @@ use std::process::ExitCode;
 use clap::Parser;
 use cli::{emit, fail, w};
 use serde_json::{Value, json};
-use spacearm::dynamics::{ModelData, forward_kinematics};
+use spacearm::capability::{CapabilityError, CapabilityRequest, CapabilityWorkspace};
+use spacearm::dynamics::{ModelData, Payload, forward_kinematics};
 use spacearm::model::{Base, Model};
 use spacearm::studies::jumping_leg::{self, BODY_MASS, Ellipse, JumpingLeg, Posture, TORQUE_LIMIT};
 use svg::{LegendPos, Note, Panel, Shape};
@@ -73,6 +76,10 @@ fn main() -> ExitCode {
         Ok(s) => s,
         Err(e) => return fail(e, 2),
     };
+    let fig3_poly = match Fig3Polytope::of(&model, &study.fig3) {
+        Ok(p) => p,
+        Err(e) => return fail(format!("the Fig. 3 polytope: {e}"), 2),
+    };
     let knees = match study.fig67.iter().map(|p| knee(&model, p)).collect::<Result<Vec<_>, _>>() {
         Ok(k) => k,
         Err(e) => return fail(e, 2),
@@ -89,12 +96,12 @@ fn main() -> ExitCode {
         Err(e) => return fail(e, 2),
     };
     let out = &args.figures.out;
-    let figures = match write_figures(out, &study, &knees, &jumps) {
+    let figures = match write_figures(out, &study, &fig3_poly, &knees, &jumps) {
         Ok(f) => f,
         Err(e) => return fail(format!("writing the figures under {} failed: {e}", out.display()), 1),
     };
     if args.output.json {
-        let mut v = match to_json(&study, &setup, &knees, &figures, args.urdf.as_deref()) {
+        let mut v = match to_json(&study, &fig3_poly, &setup, &knees, &figures, args.urdf.as_deref()) {
             Ok(v) => v,
             Err(e) => return fail(e, 1),
         };
@@ -107,7 +114,7 @@ fn main() -> ExitCode {
         emit(&format!("{v}\n"))
     } else {
         let mut o = String::new();
-        report(&mut o, &study, &setup, &knees, args.urdf.as_deref());
+        report(&mut o, &study, &fig3_poly, &setup, &knees, args.urdf.as_deref());
         jumps.report(&mut o, study.fig4.peak_phi1);
         w!(o);
         for f in &figures {
@@ -136,6 +143,52 @@ impl Setup {
         let f = data.body_pose(0).ok_or("the model has no first body")?.trans;
         let mass = |i: usize| model.bodies().get(i).map_or(0.0, |b| b.inertia.mass);
         Ok(Setup { link_mass: [mass(0), mass(1)], link_length: [(k - f).norm(), (h - k).norm()] })
+    }
+}
+
+/// The push direction `[x, z]` of the jump (the body pushed up, as Figs. 4 and 9): +z.
+const PUSH: [f64; 2] = [0.0, 1.0];
+
+/// The exact IME of Fig. 3 (docs/theory.md §7) beside its ellipse: the box section
+/// `{F : |Q F + b| ≤ τ^lim}` of the paper variant, a polygon in `[x, z]`.
+struct Fig3Polytope {
+    /// Its vertices, counter-clockwise `(x, z)`, N.
+    boundary: Vec<(f64, f64)>,
+    /// Its area, N².
+    area: f64,
+    /// `Polytope::length_along` [`PUSH`] (from the polygon's own center, the vertex centroid), N.
+    length_along_push: f64,
+    /// Its length along [`PUSH`] from the IME's center, N.
+    length_from_ime_center: f64,
+    /// The IME's length along [`PUSH`] (from its center), N.
+    ime_length: f64,
+}
+
+impl Fig3Polytope {
+    /// The polytope of the request the study's Fig. 3 IME uses ([`jumping_leg::Leg`]): frame `hip`,
+    /// task `[vx, vz]`, `τ^lim` = [`TORQUE_LIMIT`], the [`BODY_MASS`] point mass, at rest, no
+    /// gravity, paper variant.
+    fn of(model: &Model, p: &Posture) -> Result<Self, CapabilityError> {
+        let mut leg = jumping_leg::Leg::new(model.clone())?;
+        let request = CapabilityRequest::ime(leg.task.clone(), Payload::point_mass(BODY_MASS)?);
+        let mut ws = CapabilityWorkspace::new(&leg.model, &request)?;
+        let q = [p.phi1, p.phi2];
+        let poly = ws.evaluate_polytope(&leg.model, &mut leg.data, &q)?;
+        // The ellipse of the same request (the study's `fig3.ime`), for its center and length.
+        let e = ws.evaluate(&leg.model, &mut leg.data, &q)?;
+        Ok(Fig3Polytope {
+            boundary: poly::polygon(&poly),
+            area: poly.volume(),
+            length_along_push: poly.length_along(&poly::dir(&PUSH))?,
+            length_from_ime_center: poly::length_from(&poly, e.center().as_slice(), &PUSH),
+            ime_length: e.length_along(&poly::dir(&PUSH))?,
+        })
+    }
+
+    /// IME length / polytope length along [`PUSH`], both from the IME's center: how conservative
+    /// the ellipse is (≤ 1, the ellipse lies in the polygon).
+    fn ratio(&self) -> f64 {
+        self.ime_length / self.length_from_ime_center
     }
 }
 
@@ -230,7 +283,7 @@ fn table_rows(phi1: &[f64]) -> Vec<usize> {
 // ---------------------------------------------------------------------------------------------
 // Text report.
 
-fn report(o: &mut String, s: &JumpingLeg, setup: &Setup, knees: &[[f64; 2]], urdf: Option<&Path>) {
+fn report(o: &mut String, s: &JumpingLeg, poly3: &Fig3Polytope, setup: &Setup, knees: &[[f64; 2]], urdf: Option<&Path>) {
     let model = match urdf {
         Some(p) => format!("URDF {}", p.display()),
         None => "built-in spacearm::models::jumping_leg()".to_string(),
@@ -282,6 +335,14 @@ fn report(o: &mut String, s: &JumpingLeg, setup: &Setup, knees: &[[f64; 2]], urd
         axis_deg(p.mfe.axes[0]),
         yes_no(ime_axis_between(p))
     );
+    w!(
+        o,
+        "  IME polytope   exact (box section |Q F + b| ≤ τ^lim, docs/theory.md §7): {} vertices, area {:.3} N², along +z {:.3} N",
+        poly3.boundary.len(),
+        poly3.area,
+        poly3.length_along_push
+    );
+    w!(o, "                 IME / polytope along +z {:.4} (both from the IME's centre, the origin here: b = 0) → the ellipse's margin", poly3.ratio());
 
     let w = &s.fig4;
     let rows = table_rows(&w.phi1);
@@ -359,7 +420,7 @@ fn yes_no(b: bool) -> &'static str {
 // ---------------------------------------------------------------------------------------------
 // JSON.
 
-fn to_json(s: &JumpingLeg, setup: &Setup, knees: &[[f64; 2]], figures: &[PathBuf], urdf: Option<&Path>) -> Result<Value, String> {
+fn to_json(s: &JumpingLeg, poly3: &Fig3Polytope, setup: &Setup, knees: &[[f64; 2]], figures: &[PathBuf], urdf: Option<&Path>) -> Result<Value, String> {
     let err = |e: serde_json::Error| format!("cannot serialize the study: {e}");
     let c = containment(&s.fig3);
     let mut fig3 = serde_json::to_value(&s.fig3).map_err(err)?;
@@ -375,6 +436,20 @@ fn to_json(s: &JumpingLeg, setup: &Setup, knees: &[[f64; 2]], figures: &[PathBuf
             }),
         );
         m.insert("ime_major_axis_between_dme_and_mfe".into(), json!(ime_axis_between(&s.fig3)));
+        m.insert(
+            "polytope".into(),
+            json!({
+                "set": "IME box section |Q F + b| <= tau_lim (paper variant, docs/theory.md §7)",
+                "vertices": poly3.boundary.len(),
+                "boundary": poly3.boundary.iter().map(|v| [v.0, v.1]).collect::<Vec<_>>(),
+                "volume": poly3.area,
+                "push_direction": PUSH,
+                "length_along_push": poly3.length_along_push,
+                "length_along_push_from_ime_center": poly3.length_from_ime_center,
+                "ime_length_along_push": poly3.ime_length,
+                "ime_to_polytope_length_ratio": poly3.ratio(),
+            }),
+        );
     }
     let mut fig67 = Vec::with_capacity(s.fig67.len());
     for (p, k) in s.fig67.iter().zip(knees) {
@@ -418,7 +493,7 @@ fn to_json(s: &JumpingLeg, setup: &Setup, knees: &[[f64; 2]], figures: &[PathBuf
 // ---------------------------------------------------------------------------------------------
 // Figures.
 
-fn write_figures(out: &Path, s: &JumpingLeg, knees: &[[f64; 2]], jumps: &jump::Jumps) -> Result<Vec<PathBuf>, svg::Error> {
+fn write_figures(out: &Path, s: &JumpingLeg, poly3: &Fig3Polytope, knees: &[[f64; 2]], jumps: &jump::Jumps) -> Result<Vec<PathBuf>, svg::Error> {
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let mut written = Vec::new();
     let mut put = |name: &str, size: (u32, u32), caption: &str, panels: &[Panel]| -> Result<(), svg::Error> {
@@ -427,7 +502,7 @@ fn write_figures(out: &Path, s: &JumpingLeg, knees: &[[f64; 2]], jumps: &jump::J
         written.push(path);
         Ok(())
     };
-    let (c3, p3) = fig3(&s.fig3);
+    let (c3, p3) = fig3(&s.fig3, poly3);
     put("fig3.svg", (1200, 620), &c3, &p3)?;
     put("fig4.svg", (900, 560), "Fig. 4 — vertical force from the IME (foot under the hip, φ₂ = π − 2φ₁)", &[fig4(s)])?;
     put("fig5.svg", (900, 560), "Fig. 5 — vertical acceleration from the DME (same sweep)", &[fig5(s)])?;
@@ -451,7 +526,7 @@ fn major_axis(e: &Ellipse, color: svg::RGBColor) -> Shape {
     Shape::line(svg::axis_segment(e.center, e.axes[0], e.semi_axes[0]), color).width(1).dashed()
 }
 
-fn fig3(p: &Posture) -> (String, Vec<Panel>) {
+fn fig3(p: &Posture, poly3: &Fig3Polytope) -> (String, Vec<Panel>) {
     let caption = format!("Fig. 3 — IME, MFE and DME at φ₁ = {:.0}°, φ₂ = {:.0}° (body 1 kg, τ^lim = 10 N·m)", p.phi1.to_degrees(), p.phi2.to_degrees());
     let mut force = Panel::new("force on the body [N]", "x [N]", "z [N]");
     force.shapes = vec![
@@ -459,6 +534,10 @@ fn fig3(p: &Posture) -> (String, Vec<Panel>) {
         ellipse_shape(&p.ime, [0.0; 2], 1.0, svg::BLUE_).label(format!("IME (major axis {:.0}°)", axis_deg(p.ime.axes[0]))),
         major_axis(&p.mfe, svg::ORANGE_),
         major_axis(&p.ime, svg::BLUE_),
+        Shape::line(svg::polygon_outline(&poly3.boundary), svg::PURPLE_)
+            .width(2)
+            .dashed()
+            .label(format!("exact IME polytope (|τ| ≤ τ^lim), {:.2} N along +z; IME/polytope {:.3}", poly3.length_along_push, poly3.ratio())),
     ];
     force.equal_aspect = true;
     force.zero_lines = true;

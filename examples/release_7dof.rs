@@ -16,6 +16,8 @@
 
 #[path = "common/cli.rs"]
 mod cli;
+#[path = "common/poly.rs"]
+mod poly;
 #[path = "common/svg.rs"]
 mod svg;
 
@@ -26,8 +28,9 @@ use clap::Parser;
 use clap::builder::NonEmptyStringValueParser;
 use cli::{fail, w};
 use serde_json::{Value, json};
+use spacearm::capability::{CapabilityError, CapabilityRequest, CapabilityWorkspace, Task, TorqueLimits};
 use spacearm::dynamics::ModelData;
-use spacearm::model::{Base, Model};
+use spacearm::model::{Base, FrameId, Model};
 use spacearm::studies::release::{self, ACCEL, FIG12_MASS, MASSES, Optimized, PAYLOAD_EDGE, Release, SAT7_POSTURE_A, SAT7_POSTURE_B};
 use svg::{Key, LegendPos, Note, Panel, Shape};
 
@@ -146,6 +149,9 @@ fn main() -> ExitCode {
         }
     }
     let Some(study) = study else { return fail("no posture", 2) };
+    // The exact polytope beside each IME; a robot too large for it (more than SUBSET_LIMIT row
+    // subsets) still gets everything else.
+    let polys: Vec<Result<Fig12Polytope, String>> = study.postures.iter().map(|p| fig12_polytope(&model, frame, &p.q).map_err(|e| e.to_string())).collect();
     // --min-sigma 0: no singularity margin.
     let min_sigma = (args.min_sigma > 0.0).then_some(args.min_sigma);
     let optimized = if !args.no_optimize {
@@ -156,18 +162,67 @@ fn main() -> ExitCode {
     } else {
         None
     };
-    let figures = match write_figures(&args.figures.out, &study, optimized.as_ref()) {
+    let figures = match write_figures(&args.figures.out, &study, &polys, optimized.as_ref()) {
         Ok(f) => f,
         Err(e) => return fail(format!("writing the figures under {} failed: {e}", args.figures.out.display()), 1),
     };
     if args.output.json {
-        match serde_json::to_string_pretty(&to_json(&study, optimized.as_ref(), urdf.as_deref(), &figures)) {
+        match serde_json::to_string_pretty(&to_json(&study, &polys, optimized.as_ref(), urdf.as_deref(), &figures)) {
             Ok(s) => cli::emit(&format!("{s}\n")),
             Err(e) => fail(e, 1),
         }
     } else {
-        cli::emit(&tables(&study, optimized.as_ref(), urdf.as_deref(), &figures))
+        cli::emit(&tables(&study, &polys, optimized.as_ref(), urdf.as_deref(), &figures))
     }
+}
+
+/// The exact IME of Fig. 12 at one posture (docs/theory.md §7) beside its ellipsoid: the box
+/// section `{F : |Q* F| ≤ τ^lim}` of the paper variant, six task axes.
+struct Fig12Polytope {
+    /// Number of vertices of the 6-D polytope.
+    vertices: usize,
+    /// Its 6-D volume, N³·(N·m)³.
+    volume: f64,
+    /// `Polytope::length_along` the push direction (from the polytope's own center), N.
+    length_along_push: f64,
+    /// The polytope's length along the push direction from the IME's center, N.
+    length_from_ime_center: f64,
+    /// The IME's length along the push direction (from its center), N.
+    ime_length: f64,
+    /// The section with zero moment and `f_y = 0` (as the ellipse drawn): counter-clockwise `(f_x, f_z)`, N.
+    xz: Vec<(f64, f64)>,
+    /// Area of that section, N².
+    xz_area: f64,
+}
+
+impl Fig12Polytope {
+    /// IME length / polytope length along the push direction, both from the IME's center: how
+    /// conservative the ellipsoid is (≤ 1, the ellipsoid lies in the polytope).
+    fn ratio(&self) -> f64 {
+        self.ime_length / self.length_from_ime_center
+    }
+}
+
+/// The polytope of the request the study's Fig. 12 IME uses ([`release::run`]): hand `frame`, six
+/// task axes, `τ^lim` from the model, the [`FIG12_MASS`] payload in the hand, the paper variant.
+fn fig12_polytope(model: &Model, frame: FrameId, q: &[f64]) -> Result<Fig12Polytope, CapabilityError> {
+    let task = Task::new(frame).torque_limits(TorqueLimits::FromModel);
+    let mut ws = CapabilityWorkspace::new(model, &CapabilityRequest::ime(task, release::payload_in_hand(FIG12_MASS)?))?;
+    let mut data = model.data();
+    let p = ws.evaluate_polytope(model, &mut data, q)?;
+    let e = ws.evaluate(model, &mut data, q)?;
+    let ime_length = e.length_along(&poly::dir(&ACCEL))?;
+    let length_from_ime_center = poly::length_from(&p, e.center().as_slice(), &ACCEL);
+    let xz = p.section(&[0, 2])?;
+    Ok(Fig12Polytope {
+        vertices: p.vertices().nrows(),
+        volume: p.volume(),
+        length_along_push: p.length_along(&poly::dir(&ACCEL))?,
+        length_from_ime_center,
+        ime_length,
+        xz: poly::polygon(&xz),
+        xz_area: xz.volume(),
+    })
 }
 
 /// The optimizer for every mass, with a progress bar on stderr (hidden when it is not a terminal).
@@ -222,7 +277,7 @@ fn winner(s: &Release, k: usize) -> &str {
     }
 }
 
-fn tables(s: &Release, opt: Option<&Optimized>, urdf: Option<&Path>, figures: &[PathBuf]) -> String {
+fn tables(s: &Release, polys: &[Result<Fig12Polytope, String>], opt: Option<&Optimized>, urdf: Option<&Path>, figures: &[PathBuf]) -> String {
     let mut o = String::new();
     let src = urdf.map_or("the built-in spacearm::models::sat7".to_string(), |p| p.display().to_string());
     w!(o, "Releasing a payload from a free-flying robot (docs/theory.md §4.6): {src}");
@@ -255,6 +310,26 @@ fn tables(s: &Release, opt: Option<&Optimized>, urdf: Option<&Path>, figures: &[
             fmt_list(&e.semi_axes, 2)
         );
     }
+    w!(o, "  exact polytope of the same request (box section |Q* F| ≤ τ^lim, docs/theory.md §7), push direction V̇_h:");
+    w!(o, "  posture   vertices   6-D volume [N³(N·m)³]   along push [N]   IME / polytope along push   x–z section: vertices, area [N²]");
+    for (p, r) in s.postures.iter().zip(polys) {
+        match r {
+            Ok(x) => w!(
+                o,
+                "  {:7} {:10}   {:19.4e}   {:14.3}   {:25.4}   {:9}, {:.4e}",
+                p.name,
+                x.vertices,
+                x.volume,
+                x.length_along_push,
+                x.ratio(),
+                x.xz.len(),
+                x.xz_area
+            ),
+            Err(e) => w!(o, "  {:7} no polytope: {e}", p.name),
+        }
+    }
+    w!(o, "  (the ratio compares the two lengths on one ray, from the IME's centre (the origin here: at rest in orbit, b = 0);");
+    w!(o, "   the IME lies inside the polytope, so it is ≤ 1: how conservative the ellipsoid is along the push)");
     w!(o);
     w!(o, "Fig. 13 — torque-to-force efficiency, τ = Q* W V̇_h (Eq. 35)");
     w!(o, "  mass [kg]   ‖f_h‖ [N]   Σ|τ| A [N·m]   Σ|τ| B [N·m]   eff. A [N/N·m]   eff. B [N/N·m]   better   max|τ|/τ^lim A, B");
@@ -313,15 +388,35 @@ fn fmt_list(v: &[f64], digits: usize) -> String {
     v.iter().map(|x| format!("{x:.digits$}")).collect::<Vec<_>>().join(", ")
 }
 
-fn to_json(s: &Release, opt: Option<&Optimized>, urdf: Option<&Path>, figures: &[PathBuf]) -> Value {
+fn to_json(s: &Release, polys: &[Result<Fig12Polytope, String>], opt: Option<&Optimized>, urdf: Option<&Path>, figures: &[PathBuf]) -> Value {
     let mut postures = serde_json::Map::new();
     let mut fig12 = serde_json::Map::new();
     let mut fig13 = serde_json::Map::new();
     fig13.insert("masses".into(), json!(s.masses));
     fig13.insert("payloads".into(), json!(s.payloads));
-    for p in &s.postures {
+    for (p, r) in s.postures.iter().zip(polys) {
         postures.insert(p.name.clone(), json!({ "q": p.q, "hand": p.hand, "chain": p.chain }));
-        fig12.insert(p.name.clone(), json!(p.ime));
+        let mut ime = json!(p.ime);
+        if let Value::Object(m) = &mut ime {
+            match r {
+                Ok(x) => m.insert(
+                    "polytope".into(),
+                    json!({
+                        "set": "box section |Q* F| <= tau_lim (paper variant, docs/theory.md §7)",
+                        "vertices": x.vertices,
+                        "volume": x.volume,
+                        "push_direction": ACCEL,
+                        "length_along_push": x.length_along_push,
+                        "length_along_push_from_ime_center": x.length_from_ime_center,
+                        "ime_length_along_push": x.ime_length,
+                        "ime_to_polytope_length_ratio": x.ratio(),
+                        "xz_section": { "vertices": x.xz.len(), "area": x.xz_area, "boundary": x.xz.iter().map(|v| [v.0, v.1]).collect::<Vec<_>>() },
+                    }),
+                ),
+                Err(e) => m.insert("polytope_error".into(), json!(e)),
+            };
+        }
+        fig12.insert(p.name.clone(), ime);
         fig13.insert(p.name.clone(), json!(p.torques));
     }
     fig13.insert("winner".into(), json!((0..s.masses.len()).map(|k| winner(s, k)).collect::<Vec<_>>()));
@@ -362,21 +457,21 @@ fn to_json(s: &Release, opt: Option<&Optimized>, urdf: Option<&Path>, figures: &
 
 const COLORS: [svg::RGBColor; 2] = [svg::BLUE_, svg::ORANGE_];
 
-fn write_figures(out: &Path, s: &Release, opt: Option<&Optimized>) -> Result<Vec<PathBuf>, svg::Error> {
+fn write_figures(out: &Path, s: &Release, polys: &[Result<Fig12Polytope, String>], opt: Option<&Optimized>) -> Result<Vec<PathBuf>, svg::Error> {
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let fig12 = out.join("fig12.svg");
     svg::write(
         &fig12,
         (1300, 600),
         &format!("Fig. 11–12 — postures A and B, and the x–z force section of the IME ({FIG12_MASS} kg payload)"),
-        &fig12_panels(s),
+        &fig12_panels(s, polys),
     )?;
     let fig13 = out.join("fig13.svg");
     svg::write(&fig13, (1300, 560), "Fig. 13 — torque-to-force efficiency ‖f_h‖ / Σ|τᵢ| when pushing the payload at 0.1 m/s²", &fig13_panels(s, opt))?;
     Ok(vec![fig12, fig13])
 }
 
-fn fig12_panels(s: &Release) -> Vec<Panel> {
+fn fig12_panels(s: &Release, polys: &[Result<Fig12Polytope, String>]) -> Vec<Panel> {
     let mut arm = Panel::new("postures (x–z plane)", "x [m]", "z [m]");
     arm.equal_aspect = true;
     arm.legend = Some(LegendPos::LowerRight);
@@ -393,7 +488,7 @@ fn fig12_panels(s: &Release) -> Vec<Panel> {
     ime.equal_aspect = true;
     ime.zero_lines = true;
     ime.legend = Some(LegendPos::UpperRight);
-    for (p, &c) in s.postures.iter().zip(&COLORS) {
+    for ((p, &c), r) in s.postures.iter().zip(&COLORS).zip(polys) {
         arm.shapes.push(Shape::line(p.chain.iter().skip(1).map(|x| (x[0], x[2])).collect(), c).width(3).dots(3).label(format!("posture {}", p.name)));
         arm.notes.push(Note::new((p.hand[0], p.hand[2]), "hand", c).marker(4).offset(8, -8));
         ime.shapes.push(
@@ -401,6 +496,17 @@ fn fig12_panels(s: &Release) -> Vec<Panel> {
                 .width(3)
                 .label(format!("{}: {:.1} N along x", p.name, p.ime.along_x)),
         );
+        // The exact polytope's section in the same plane (zero moment, f_y = 0), dashed.
+        if let Ok(x) = r
+            && !x.xz.is_empty()
+        {
+            ime.shapes.push(
+                Shape::line(svg::polygon_outline(&x.xz), c)
+                    .width(2)
+                    .dashed()
+                    .label(format!("{}: exact polytope, {:.1} N along x (IME/polytope {:.3})", p.name, x.length_along_push, x.ratio())),
+            );
+        }
         ime.notes.push(Note::new((p.ime.along_x, 0.0), format!("{:.1}", p.ime.along_x), c).marker(4).offset(6, if p.name == "A" { -14 } else { 14 }));
     }
     vec![arm, ime]

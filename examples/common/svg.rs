@@ -197,6 +197,16 @@ pub fn ellipse_boundary(center: [f64; 2], semi_axes: [f64; 2], axes: [[f64; 2]; 
         .collect()
 }
 
+/// Closed outline of a polygon given by its vertices in order (e.g. a polytope's
+/// counter-clockwise `boundary_2d`): the vertices, then the first again. Empty for no vertices.
+pub fn polygon_outline(vertices: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut v = vertices.to_vec();
+    if let Some(&first) = vertices.first() {
+        v.push(first);
+    }
+    v
+}
+
 /// Segment through `center` along unit `dir`, half-length `len`.
 pub fn axis_segment(center: [f64; 2], dir: [f64; 2], len: f64) -> Vec<(f64, f64)> {
     vec![(center[0] - len * dir[0], center[1] - len * dir[1]), (center[0] + len * dir[0], center[1] + len * dir[1])]

@@ -33,6 +33,7 @@ mod box_section;
 mod chebyshev;
 mod dense;
 mod hull;
+mod section;
 mod volume;
 mod zonotope;
 
