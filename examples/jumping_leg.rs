@@ -342,7 +342,12 @@ fn report(o: &mut String, s: &JumpingLeg, poly3: &Fig3Polytope, setup: &Setup, k
         poly3.area,
         poly3.length_along_push
     );
-    w!(o, "                 IME / polytope along +z {:.4} (both from the IME's centre, the origin here: b = 0) → the ellipse's margin", poly3.ratio());
+    w!(
+        o,
+        "                 IME / polytope along +z {:.4}: the ellipse reaches {:.1} % of the exact set along the push (both from the IME's centre, here 0)",
+        poly3.ratio(),
+        100.0 * poly3.ratio()
+    );
 
     let w = &s.fig4;
     let rows = table_rows(&w.phi1);
@@ -534,10 +539,11 @@ fn fig3(p: &Posture, poly3: &Fig3Polytope) -> (String, Vec<Panel>) {
         ellipse_shape(&p.ime, [0.0; 2], 1.0, svg::BLUE_).label(format!("IME (major axis {:.0}°)", axis_deg(p.ime.axes[0]))),
         major_axis(&p.mfe, svg::ORANGE_),
         major_axis(&p.ime, svg::BLUE_),
-        Shape::line(svg::polygon_outline(&poly3.boundary), svg::PURPLE_)
-            .width(2)
-            .dashed()
-            .label(format!("exact IME polytope (|τ| ≤ τ^lim), {:.2} N along +z; IME/polytope {:.3}", poly3.length_along_push, poly3.ratio())),
+        Shape::line(svg::polygon_outline(&poly3.boundary), svg::PURPLE_).width(2).dashed().label(format!(
+            "exact IME polytope (dashed, |τ| ≤ τ^lim): {:.2} N along +z; IME/polytope {:.3}",
+            poly3.length_along_push,
+            poly3.ratio()
+        )),
     ];
     force.equal_aspect = true;
     force.zero_lines = true;

@@ -500,12 +500,12 @@ fn fig12_panels(s: &Release, polys: &[Result<Fig12Polytope, String>]) -> Vec<Pan
         if let Ok(x) = r
             && !x.xz.is_empty()
         {
-            ime.shapes.push(
-                Shape::line(svg::polygon_outline(&x.xz), c)
-                    .width(2)
-                    .dashed()
-                    .label(format!("{}: exact polytope, {:.1} N along x (IME/polytope {:.3})", p.name, x.length_along_push, x.ratio())),
-            );
+            ime.shapes.push(Shape::line(svg::polygon_outline(&x.xz), c).width(2).dashed().label(format!(
+                "{}: exact polytope (dashed), {:.1} N along x; IME/polytope {:.3}",
+                p.name,
+                x.length_along_push,
+                x.ratio()
+            )));
         }
         ime.notes.push(Note::new((p.ime.along_x, 0.0), format!("{:.1}", p.ime.along_x), c).marker(4).offset(6, if p.name == "A" { -14 } else { 14 }));
     }

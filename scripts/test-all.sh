@@ -22,7 +22,8 @@ python3 scripts/check_example_json.py "$out/jumping_leg.json" \
   fig3.ime.along_x fig3.ime.along_z fig3.dme.along_x fig3.dme.along_z fig3.mfe.along_x fig3.mfe.along_z \
   fig4.phi1 fig4.ime_z fig4.peak_phi1 fig5.dme_z \
   fig8.t fig8.hip_z fig8.phi1 fig8.phi2 fig8.normal_force fig8.tangential_force fig8.liftoff_time fig8.height \
-  fig9.phi1 fig9.height fig9.liftoff_time fig9.peak_phi1
+  fig9.phi1 fig9.height fig9.liftoff_time fig9.peak_phi1 \
+  fig3.polytope.vertices fig3.polytope.volume fig3.polytope.length_along_push fig3.polytope.ime_to_polytope_length_ratio
 python3 - "$out/jumping_leg.json" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
@@ -31,7 +32,15 @@ assert len(f8["t"]) == len(f8["in_contact"]) == len(f8["hip_z"]) and f8["in_cont
 assert len(f9["phi1"]) == 66 and f9["peak_phi1"] in f9["phi1"]
 assert all(h >= 0 for h in f9["height"])
 print("jumping_leg.json: Figs. 8-9 consistent")
+# The exact IME polygon (docs/theory.md §7) contains the ellipse: along the push, from the
+# ellipse's centre, the ratio of their lengths is in (0, 1].
+p = d["fig3"]["polytope"]
+assert p["vertices"] >= 3 and len(p["boundary"]) == p["vertices"] and p["volume"] > 0, p
+assert 0 < p["ime_to_polytope_length_ratio"] <= 1 + 1e-9, p["ime_to_polytope_length_ratio"]
+assert abs(p["ime_length_along_push"] - d["fig3"]["ime"]["along_z"]) <= 1e-9 * d["fig3"]["ime"]["along_z"], p
+print("jumping_leg.json: Fig. 3 polytope contains the IME along the push")
 PY
+grep -q "exact IME polytope" "$out/jumping_leg/fig3.svg" || { echo "fig3.svg: no polytope outline" >&2; exit 1; }
 for f in fig3 fig4 fig5 fig6 fig7 fig8 fig9; do
   test -s "$out/jumping_leg/$f.svg" || { echo "missing $out/jumping_leg/$f.svg" >&2; exit 1; }
 done
@@ -39,7 +48,9 @@ cargo run --release --quiet --example release_7dof -- --json --out "$out/release
 python3 scripts/check_example_json.py "$out/release_7dof.json" \
   postures.A.q postures.B.q fig12.A.semi_axes fig12.A.along_x fig12.B.semi_axes fig12.B.along_x \
   fig13.masses fig13.payloads.0.mass fig13.payloads.0.com fig13.payloads.0.inertia fig13.payloads.0.accel \
-  fig13.A.tau fig13.A.sum_abs_tau fig13.A.efficiency fig13.B.tau fig13.B.sum_abs_tau fig13.B.efficiency
+  fig13.A.tau fig13.A.sum_abs_tau fig13.A.efficiency fig13.B.tau fig13.B.sum_abs_tau fig13.B.efficiency \
+  fig12.A.polytope.vertices fig12.A.polytope.volume fig12.A.polytope.length_along_push fig12.A.polytope.ime_to_polytope_length_ratio \
+  fig12.B.polytope.vertices fig12.B.polytope.volume fig12.B.polytope.length_along_push fig12.B.polytope.ime_to_polytope_length_ratio
 python3 - "$out/release_7dof.json" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
@@ -47,7 +58,19 @@ assert d["model_urdf"].endswith("examples/models/sat7.urdf") and d["frame"] == "
 assert len(d["fig13"]["payloads"]) == len(d["fig13"]["masses"]) == len(d["fig13"]["A"]["tau"])
 assert all(a < b for a, b in zip(d["fig13"]["A"]["sum_abs_tau"], d["fig13"]["B"]["sum_abs_tau"])), "posture A must need less torque"
 print("release_7dof.json: model_urdf, frame, payload table consistent")
+# The exact IME polytopes (docs/theory.md §7) contain the ellipsoids: along the push, from the
+# ellipsoid's centre, the ratio of their lengths is in (0, 1]; the x-z section is a polygon.
+for k in ("A", "B"):
+    f = d["fig12"][k]
+    p = f["polytope"]
+    assert p["vertices"] > 6 and p["volume"] > 0, (k, p["vertices"], p["volume"])
+    assert 0 < p["ime_to_polytope_length_ratio"] <= 1 + 1e-9, (k, p["ime_to_polytope_length_ratio"])
+    assert abs(p["ime_length_along_push"] - f["along_x"]) <= 1e-9 * f["along_x"], (k, p["ime_length_along_push"], f["along_x"])
+    x = p["xz_section"]
+    assert x["vertices"] >= 3 and len(x["boundary"]) == x["vertices"] and x["area"] > 0, (k, x["vertices"], x["area"])
+print("release_7dof.json: Fig. 12 polytopes contain the IMEs along the push")
 PY
+grep -q "exact polytope" "$out/release_7dof/fig12.svg" || { echo "fig12.svg: no polytope outline" >&2; exit 1; }
 for f in fig12 fig13; do
   test -s "$out/release_7dof/$f.svg" || { echo "missing $out/release_7dof/$f.svg" >&2; exit 1; }
 done

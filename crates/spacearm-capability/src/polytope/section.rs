@@ -54,15 +54,7 @@ impl Polytope {
             offsets.push(b / len);
         }
         if empty || rows.is_empty() {
-            return Ok(Polytope::assemble(Parts {
-                m: k,
-                normals: rows,
-                offsets,
-                vertices: Vec::new(),
-                center: [0.0; MAX_DIM],
-                affine_dim: 0,
-                empty: true,
-            }));
+            return Ok(Polytope::assemble(Parts { m: k, normals: rows, offsets, vertices: Vec::new(), center: [0.0; MAX_DIM], affine_dim: 0, empty: true }));
         }
         // âᵀx ≤ β̂ as the slab −τ ≤ âᵀx + y ≤ τ with τ = R + |β̂| and y = τ − β̂: the lower side
         // β̂ − 2(R + |β̂|) ≤ −R − |β̂| lies outside the polytope's ball of radius R.
