@@ -5,7 +5,8 @@
 //! cargo run --release --example jumping_leg -- --help    # every option with its default
 //! ```
 //!
-//! Prints Figs. 3–9 as tables (or, with `--json`, one JSON object on stdout) and writes
+//! Prints Figs. 3–9 as tables (or, with `--json`, one JSON object on stdout; Fig. 3 also with the
+//! exact IME polygon, docs/theory.md §7, and the IME's share of it along the push +z) and writes
 //! `fig3.svg` … `fig9.svg` under `--out DIR` (default `target/figures/jumping_leg/`). The study
 //! itself is [`spacearm::studies::jumping_leg::run`] (Figs. 3–7) and [`spacearm::studies::jump`] (Figs. 8–9, the simulated jump); this program only prints and plots it.
 

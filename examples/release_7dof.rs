@@ -8,9 +8,10 @@
 //! cargo run --release --example release_7dof -- --help    # every option with its default
 //! ```
 //!
-//! Prints Fig. 12 (the free-flying IME of postures A and B) and the Fig. 13 table (payload
-//! 10–1000 kg: `Σ|τᵢ|`, `‖f_h‖`, efficiency `‖f_h‖/Σ|τᵢ|`) beside the optimizer's posture for
-//! each mass (least `Σ|τᵢ|`, docs/theory.md §5), or with `--json` one JSON object,
+//! Prints Fig. 12 (the free-flying IME of postures A and B, beside the exact polytope of the same
+//! request, docs/theory.md §7: its vertices, volume, length along the push and the IME's share of
+//! it) and the Fig. 13 table (payload 10–1000 kg: `Σ|τᵢ|`, `‖f_h‖`, efficiency `‖f_h‖/Σ|τᵢ|`)
+//! beside the optimizer's posture for each mass (least `Σ|τᵢ|`, docs/theory.md §5), or with `--json` one JSON object,
 //! and writes `fig12.svg`, `fig13.svg` under `--out DIR` (default
 //! `target/figures/release_7dof/`). The study itself is [`spacearm::studies::release::run`].
 
