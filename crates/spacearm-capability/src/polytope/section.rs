@@ -8,8 +8,10 @@
 //! handed to the exact vertex enumeration of the box section (module `box_section`) as one-sided
 //! slabs `loᵢ ≤ âᵢᵀx_c ≤ β̂ᵢ` whose lower side lies beyond the polytope's scale `R` (the largest
 //! vertex norm: every point of the section has `âᵢᵀx_c ≥ −R`), so it never binds. The section
-//! then has exact vertices and irredundant half-spaces like any [`Polytope`]; its
-//! [`Polytope::center`] is the centroid of its own vertices.
+//! then has exact vertices and irredundant half-spaces like any full-dimensional [`Polytope`]; its
+//! [`Polytope::center`] is the centroid of its own vertices. An empty or flat section (the plane
+//! misses the polytope, or only touches it) lists, as a flat or empty box section does, its
+//! restricted rows and their never-binding lower sides; an empty one's center is not meaningful.
 
 use nalgebra::{DMatrix, DVector};
 
