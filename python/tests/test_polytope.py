@@ -108,7 +108,7 @@ def test_free_flying_zonotope_support_is_the_sum_of_generators():
         q = rng.uniform(-2.5, 2.5, size=robot.nq)
         p = robot.ime_polytope(q, "hand", payload, torque_limits=tau)
         ff = robot.free_flying(q, "hand")
-        js, h = np.asarray(ff.j_star), np.asarray(ff.h_star)
+        js, h = np.asarray(ff.J_star), np.asarray(ff.H_star)
         ws = np.asarray(ff.effective_payload(payload))
         hinv = np.linalg.inv(h)
         g = np.linalg.solve(np.linalg.inv(ws) + js @ hinv @ js.T, js @ hinv) * tau
@@ -184,7 +184,8 @@ def test_plot_draws_polygon_section_and_faces():
 
     robot = spacearm.Robot.from_urdf(SAT7, base="floating")
     q = np.linspace(-1.0, 1.0, robot.nq)
-    p6 = robot.ime_polytope(q, "hand", 30.0, torque_limits=10.0)
+    cube = spacearm.Payload(30.0, com=[0.0, 0.0, 0.2], inertia=np.diag([0.5, 0.5, 0.5]))
+    p6 = robot.ime_polytope(q, "hand", cube, torque_limits=10.0)
     fig, ax = plt.subplots()
     artists = plot.polytope(ax, p6, dims=["vx", "vz"])
     assert len(artists) >= 3  # fill, outline, the ellipsoid's section
