@@ -193,7 +193,15 @@ fn box_section_support_matches_lp() {
                 // The radial length from the center, row by row from the inequalities.
                 let (qd, qc) = (&q * &du, &q * p.center() + &b);
                 let radial = (0..n)
-                    .map(|i| if qd[i] > 0.0 { (tau[i] - qc[i]) / qd[i] } else if qd[i] < 0.0 { (-tau[i] - qc[i]) / qd[i] } else { f64::INFINITY })
+                    .map(|i| {
+                        if qd[i] > 0.0 {
+                            (tau[i] - qc[i]) / qd[i]
+                        } else if qd[i] < 0.0 {
+                            (-tau[i] - qc[i]) / qd[i]
+                        } else {
+                            f64::INFINITY
+                        }
+                    })
                     .fold(f64::INFINITY, f64::min);
                 let len = p.length_along(&d).unwrap();
                 assert!((len - radial).abs() < 1e-9 * (1.0 + radial), "{what}: length_along {len} vs {radial}");
@@ -240,7 +248,7 @@ fn vertices_are_extreme_points() {
             a.rows_mut(m + 1, m + 1).copy_from(&(-&eq));
             a.rows_mut(2 * (m + 1), others.len()).copy_from(&(-DMatrix::identity(others.len(), others.len())));
             let mut r = DVector::zeros(a.nrows());
-            r.rows_mut(0, m + 1).copy_from(&(&rhs.add_scalar(1e-7)));
+            r.rows_mut(0, m + 1).copy_from(&rhs.add_scalar(1e-7));
             r.rows_mut(m + 1, m + 1).copy_from(&(-rhs.add_scalar(-1e-7)));
             // Feasible (a combination exists) would mean vᵢ is not a vertex.
             let feasible = lp(&DVector::zeros(others.len()), &a, &r).is_some();
@@ -493,7 +501,17 @@ fn reach_and_contains() {
             let Reach::Feasible(t) = p.reach_along(&d).unwrap() else { panic!("origin is inside") };
             // Reference: the largest t with |Q t d + b| ≤ τ, row by row.
             let qd = &q * &d;
-            let reference = (0..n).map(|i| if qd[i] > 0.0 { (tau[i] - b[i]) / qd[i] } else if qd[i] < 0.0 { (-tau[i] - b[i]) / qd[i] } else { f64::INFINITY }).fold(f64::INFINITY, f64::min);
+            let reference = (0..n)
+                .map(|i| {
+                    if qd[i] > 0.0 {
+                        (tau[i] - b[i]) / qd[i]
+                    } else if qd[i] < 0.0 {
+                        (-tau[i] - b[i]) / qd[i]
+                    } else {
+                        f64::INFINITY
+                    }
+                })
+                .fold(f64::INFINITY, f64::min);
             assert!((t - reference).abs() < 1e-10 * reference, "M={m}: reach {t} vs {reference}");
             assert!(p.contains(&(&d * (t * (1.0 - 1e-6)))).unwrap());
             assert!(!p.contains(&(&d * (t * (1.0 + 1e-6)))).unwrap());

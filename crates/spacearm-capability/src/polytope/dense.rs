@@ -2,6 +2,10 @@
 //! `M − 1` directions, an LU factorization with partial pivoting, affine bases of point sets and
 //! the next `k`-subset. Nothing here allocates.
 
+// Loops over the first `m` coordinates of fixed arrays index several of them at once, as the
+// formulas do.
+#![allow(clippy::needless_range_loop)]
+
 /// The largest task dimension the polytopes support (a spatial wrench or twist).
 pub(crate) const MAX_DIM: usize = 6;
 
@@ -78,7 +82,7 @@ pub(crate) fn null_vector(rows: &[Vec6], m: usize, tol: f64, out: &mut Vec6) -> 
             }
         }
         let len = norm(&d, m);
-        if !(len > tol) {
+        if len.is_nan() || len <= tol {
             return false;
         }
         for i in 0..m {

@@ -80,8 +80,8 @@ fn face_volume(set: &[u64], d: usize, ctx: &Ctx, memo: &mut HashMap<Vec<u64>, f6
     } else {
         let mut g = [0.0; MAX_DIM];
         for &i in &pts {
-            for j in 0..m {
-                g[j] += ctx.verts[i][j] / pts.len() as f64;
+            for (gj, vj) in g.iter_mut().zip(&ctx.verts[i]).take(m) {
+                *gj += vj / pts.len() as f64;
             }
         }
         let mut seen: Vec<Vec<u64>> = Vec::new();

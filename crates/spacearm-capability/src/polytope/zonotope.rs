@@ -212,7 +212,11 @@ fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize) -> Result<Parts> {
     let s = m - 1;
     let subsets = dense::binomial(k, s);
     if subsets > 10 * SUBSET_LIMIT {
-        return Err(CapabilityError::PolytopeTooLarge { what: "facets 2·C(K, M−1) of the zonotope", count: subsets.saturating_mul(2), limit: 20 * SUBSET_LIMIT });
+        return Err(CapabilityError::PolytopeTooLarge {
+            what: "facets 2·C(K, M−1) of the zonotope",
+            count: subsets.saturating_mul(2),
+            limit: 20 * SUBSET_LIMIT,
+        });
     }
     let all: u64 = if k == 64 { u64::MAX } else { (1u64 << k) - 1 };
     let expected: usize = 2 * (0..m).map(|j| dense::binomial(k - 1, j)).sum::<usize>();
