@@ -719,15 +719,38 @@ fn too_many_subsets_is_a_clear_error() {
     assert!(matches!(err, CapabilityError::PolytopeTooLarge { count: 38760, .. }), "{err}");
 }
 
+/// Extreme magnitudes: an answer that scales with the input, or a `Numerical` error; never a
+/// panic or NaN.
 #[test]
-fn zz_counts() {
-    let mut rng = Rng::new(5);
-    for _ in 0..5 {
-        let (q, b, tau) = random_section(&mut rng, 6, 7);
-        let p = Polytope::box_section(&q, &b, &tau).unwrap();
-        eprintln!("7x6 section: {} vertices, {} facets", p.vertices().nrows(), p.halfspaces().0.nrows());
-        let (q, b, tau) = random_section(&mut rng, 3, 7);
-        let p = Polytope::box_section(&q, &b, &tau).unwrap();
-        eprintln!("7x3 section: {} vertices, {} facets", p.vertices().nrows(), p.halfspaces().0.nrows());
+fn extreme_scales_scale_or_fail_cleanly() {
+    let mut rng = Rng::new(34);
+    for m in [2, 3, 6] {
+        let (g, c) = random_zonotope(&mut rng, m, m + 1);
+        let (q, b, tau) = random_section(&mut rng, m, m + 1);
+        let z1 = Polytope::zonotope(&g, &c).unwrap();
+        let s1 = Polytope::box_section(&q, &b, &tau).unwrap();
+        for s in [1e-300, 1e-150, 1e-50, 1e50, 1e150, 1e300, 1e307] {
+            let d = rng.normal_vector(m);
+            match Polytope::zonotope(&(&g * s), &(&c * s)) {
+                Ok(z) => {
+                    assert_eq!(z.vertices().nrows(), z1.vertices().nrows(), "M={m} s={s}");
+                    assert_eq!(z.halfspaces().0.nrows(), z1.halfspaces().0.nrows(), "M={m} s={s}");
+                    let (h, h1) = (z.support(&d).unwrap(), z1.support(&d).unwrap());
+                    assert!((h / s - h1).abs() < 1e-9 * (1.0 + h1.abs()), "M={m} s={s}: {h} vs {h1}·s");
+                }
+                Err(e) => assert!(matches!(e, CapabilityError::Numerical { .. }), "M={m} s={s}: {e}"),
+            }
+            // F ↦ F·s: Q/s, same b and limits.
+            match Polytope::box_section(&(&q / s), &b, &tau) {
+                Ok(p) => {
+                    assert_eq!(p.vertices().nrows(), s1.vertices().nrows(), "M={m} s={s}");
+                    assert_eq!(p.halfspaces().0.nrows(), s1.halfspaces().0.nrows(), "M={m} s={s}");
+                    let (h, h1) = (p.support(&d).unwrap(), s1.support(&d).unwrap());
+                    assert!((h / s - h1).abs() < 1e-9 * (1.0 + h1.abs()), "M={m} s={s}: {h} vs {h1}·s");
+                    assert!(p.vertices().iter().chain(p.halfspaces().1.iter()).all(|x| x.is_finite()));
+                }
+                Err(e) => assert!(matches!(e, CapabilityError::Numerical { .. }), "M={m} s={s}: {e}"),
+            }
+        }
     }
 }

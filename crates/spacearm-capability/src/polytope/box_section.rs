@@ -85,7 +85,7 @@ pub(super) fn build(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>) -> R
         let center = least_squares(q, b, tau)?;
         return Ok(Parts { m, normals, offsets, vertices, center, affine_dim: 0, empty: true });
     }
-    let scale = vertices.iter().map(|v| dense::norm(v, m)).fold(0.0, f64::max);
+    let scale = dense::scale_of(&vertices, m);
     let tol = TIGHT_RTOL * scale;
     let mut basis = [[0.0; MAX_DIM]; MAX_DIM];
     let affine_dim = dense::affine_basis(vertices.iter(), m, tol, &mut basis);

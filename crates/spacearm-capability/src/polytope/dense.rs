@@ -28,6 +28,11 @@ pub(crate) fn norm(a: &Vec6, m: usize) -> f64 {
     dot(a, a, m).sqrt()
 }
 
+/// The largest `|vᵢⱼ|` over the points (first `m` coordinates): the scale of the tolerances.
+pub(crate) fn scale_of(points: &[Vec6], m: usize) -> f64 {
+    points.iter().flat_map(|v| v[..m].iter()).fold(0.0, |a: f64, x| a.max(x.abs()))
+}
+
 /// Advances `idx` (strictly increasing, each `< n`) to the next `k`-subset of `0..n` in
 /// lexicographic order; `false` after the last one.
 pub(crate) fn next_subset(idx: &mut [usize], n: usize) -> bool {

@@ -22,8 +22,8 @@
 //! # Tolerances
 //!
 //! All comparisons are relative. Lengths are compared with [`TIGHT_RTOL`] times the *scale* of
-//! the polytope, the largest Euclidean norm of a vertex (the size of the coordinates the
-//! vertices are computed in, hence of their round-off): a vertex is on a half-space, a candidate
+//! the polytope, the largest magnitude of a vertex coordinate (the size of the numbers the
+//! vertices are computed in, hence of their round-off; no overflow for any finite vertex): a vertex is on a half-space, a candidate
 //! satisfies a row, a point is contained, two vertices coincide, when they do to within that.
 //! Generators shorter than [`ZERO_GENERATOR_RTOL`] times the longest are dropped, generators
 //! whose directions agree to [`PARALLEL_TOL`] are merged, and a matrix whose singular values fall
@@ -48,8 +48,8 @@ use dense::{MAX_DIM, Vec6};
 const PARALLEL_ROW: f64 = 1e-12;
 
 /// Relative tolerance of every length comparison (tight half-space, feasible candidate vertex,
-/// containment, coincident vertices): `TIGHT_RTOL ·` the polytope's scale, the largest norm of a
-/// vertex (see the module docs).
+/// containment, coincident vertices): `TIGHT_RTOL ·` the polytope's scale, the largest magnitude
+/// of a vertex coordinate (see the module docs).
 pub const TIGHT_RTOL: f64 = 1e-9;
 
 /// A generator `gᵢ` with `‖gᵢ‖ ≤ ZERO_GENERATOR_RTOL · maxⱼ ‖gⱼ‖` is dropped (it adds nothing a
@@ -91,7 +91,7 @@ pub struct Polytope {
     affine_dim: usize,
     /// No point satisfies the half-spaces.
     empty: bool,
-    /// Largest vertex norm: the reference of every [`TIGHT_RTOL`] comparison.
+    /// Largest vertex coordinate magnitude: the reference of every [`TIGHT_RTOL`] comparison.
     scale: f64,
 }
 
@@ -104,6 +104,29 @@ pub(crate) struct Parts {
     center: Vec6,
     affine_dim: usize,
     empty: bool,
+}
+
+impl Parts {
+    /// The same parts for coordinates `x = σ x'` (vertices, offsets, center times `σ`).
+    fn scaled(mut self, sigma: f64) -> Result<Parts> {
+        if sigma != 1.0 {
+            for v in self.vertices.iter_mut().chain(std::iter::once(&mut self.center)) {
+                v.iter_mut().for_each(|x| *x *= sigma);
+            }
+            self.offsets.iter_mut().for_each(|h| *h *= sigma);
+        }
+        let values = self.vertices.iter().flat_map(|v| v.iter()).chain(&self.offsets).chain(&self.center);
+        validate::finite_result("the polytope at the scale of its input", values)?;
+        Ok(self)
+    }
+}
+
+/// `2^round(e)`, `e` clamped to the normal range of `f64`; `1` for a non-finite `e` (zero input).
+fn power_of_two(e: f64) -> f64 {
+    if !e.is_finite() {
+        return 1.0;
+    }
+    2f64.powi(e.round().clamp(-1000.0, 1000.0) as i32)
 }
 
 impl Polytope {
@@ -121,7 +144,10 @@ impl Polytope {
         validate::vector_len("center", center, m, "one entry per row of generators")?;
         validate::finite_matrix("generators", generators)?;
         validate::finite_vector("center", center)?;
-        Ok(Polytope::assemble(zonotope::build(generators, center)?))
+        // Work at unit scale (a power of two: exact), so no intermediate under- or overflows.
+        let sigma = power_of_two(generators.amax().max(center.amax()).log2());
+        let parts = zonotope::build(&(generators / sigma), &(center / sigma))?;
+        Ok(Polytope::assemble(parts.scaled(sigma)?))
     }
 
     /// The box section `{F : −τ^lim ≤ Q F + b ≤ τ^lim}` for `q` (N×M, 1 ≤ M ≤ 6), `b` (N) and
@@ -145,14 +171,19 @@ impl Polytope {
         if let Some(joint) = tau_lim.iter().position(|&t| !(t.is_finite() && t > 0.0)) {
             return Err(CapabilityError::TorqueLimit { joint, value: tau_lim[joint] });
         }
-        Ok(Polytope::assemble(box_section::build(q, b, tau_lim)?))
+        // F = σ F' with σ a power of two near the size of the vertices, (τ + |b|)/|Q|: the
+        // enumeration works at unit scale, exactly the same set.
+        let reach = tau_lim.amax().max(b.amax());
+        let sigma = power_of_two(reach.log2() - q.amax().log2());
+        let parts = box_section::build(&(q * sigma), b, tau_lim)?;
+        Ok(Polytope::assemble(parts.scaled(sigma)?))
     }
 
     /// Converts the construction's parts: orders a 2-D polygon counter-clockwise, triangulates a
     /// 3-D boundary.
     fn assemble(mut p: Parts) -> Polytope {
         let m = p.m;
-        let scale = p.vertices.iter().map(|v| dense::norm(v, m)).fold(0.0, f64::max);
+        let scale = dense::scale_of(&p.vertices, m);
         let tol = TIGHT_RTOL * scale;
         let full = !p.empty && p.affine_dim == m;
         if full && m == 2 {
@@ -231,7 +262,8 @@ impl Polytope {
         &self.center
     }
 
-    /// The tolerance of the length comparisons: [`TIGHT_RTOL`] times the largest vertex norm.
+    /// The tolerance of the length comparisons: [`TIGHT_RTOL`] times the largest magnitude of a
+    /// vertex coordinate.
     pub fn tolerance(&self) -> f64 {
         TIGHT_RTOL * self.scale
     }
@@ -297,15 +329,15 @@ impl Polytope {
         Ok(Reach::Feasible(t))
     }
 
-    /// Whether `x` (M, finite) is in the set: `aᵢᵀx ≤ bᵢ + TIGHT_RTOL · max(scale, ‖x‖)` for every
-    /// half-space (scale: the largest vertex norm). Always `false` when empty.
+    /// Whether `x` (M, finite) is in the set: `aᵢᵀx ≤ bᵢ + TIGHT_RTOL · max(scale, ‖x‖∞)` for every
+    /// half-space (scale: the largest magnitude of a vertex coordinate). Always `false` when empty.
     pub fn contains(&self, x: &DVector<f64>) -> Result<bool> {
         validate::vector_len("x", x, self.dim(), "one entry per task axis")?;
         validate::finite_vector("x", x)?;
         if self.empty {
             return Ok(false);
         }
-        let tol = TIGHT_RTOL * self.scale.max(x.norm());
+        let tol = TIGHT_RTOL * self.scale.max(x.amax());
         Ok(self.normals.row_iter().zip(self.offsets.iter()).all(|(row, &b)| (0..self.dim()).map(|j| row[j] * x[j]).sum::<f64>() <= b + tol))
     }
 

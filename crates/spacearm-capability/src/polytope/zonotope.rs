@@ -303,9 +303,9 @@ fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize) -> Result<Parts> {
         vertices.push(std::array::from_fn(|j| c[j] + w[j]));
         vertices.push(std::array::from_fn(|j| c[j] - w[j]));
     }
-    validate::finite_result("the zonotope vertices", vertices.iter().flat_map(|v| v.iter()))?;
+    validate::finite_result("the zonotope vertices", vertices.iter().flat_map(|v| v.iter()).chain(&offsets))?;
     if degenerate {
-        let scale = vertices.iter().map(|v| dense::norm(v, m)).fold(0.0, f64::max);
+        let scale = dense::scale_of(&vertices, m);
         vertices = hull::true_vertices(&normals, &offsets, vertices, m, TIGHT_RTOL * scale);
     }
     Ok(Parts { m, normals, offsets, vertices, center: *c, affine_dim: m, empty: false })
