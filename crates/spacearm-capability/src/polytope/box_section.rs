@@ -120,9 +120,11 @@ pub(super) fn build(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>) -> R
 /// (`M + k` flops instead of a solve and a product). A kept vertex is recomputed directly.
 fn enumerate(rows: &[Vec6], lo: &[f64], hi: &[f64], m: usize) -> Vec<Vec6> {
     let k = rows.len();
-    let mut out: Vec<Vec6> = Vec::new();
+    // Room for every candidate (bounded), so the loops below do not allocate.
+    let candidates = (dense::binomial(k, m) << m).min(1 << 14);
+    let mut out: Vec<Vec6> = Vec::with_capacity(candidates);
     // Indices (in out) of the vertices tight at more than M rows.
-    let mut shared: Vec<usize> = Vec::new();
+    let mut shared: Vec<usize> = Vec::with_capacity(candidates);
     let mut idx = [0usize, 1, 2, 3, 4, 5];
     let idx = &mut idx[..m];
     let mut sub = [[0.0; MAX_DIM]; MAX_DIM];

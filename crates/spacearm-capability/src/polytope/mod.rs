@@ -156,7 +156,7 @@ impl Polytope {
     /// [`CapabilityError::UnboundedSection`] when `q` has rank below M (the set is unbounded);
     /// [`CapabilityError::PolytopeTooLarge`] when `C(N, M) >` [`SUBSET_LIMIT`]. An empty set (the
     /// bias `b` cannot be met) is returned as a value: [`Polytope::is_empty`], no vertices, the
-    /// `2N` normalized input rows as half-spaces. Vertex enumeration and its exactness: module
+    /// `2N` normalized input rows (zero rows left out) as half-spaces. Vertex enumeration and its exactness: module
     /// `box_section`.
     pub fn box_section(q: &DMatrix<f64>, b: &DVector<f64>, tau_lim: &DVector<f64>) -> Result<Polytope> {
         let (n, m) = q.shape();
