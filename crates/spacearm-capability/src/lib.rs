@@ -65,7 +65,8 @@
 //! - [`task`] — [`TaskAxes`], selecting task rows from 6-D quantities.
 //! - [`ellipsoid`] — [`Ellipsoid`] from `(A, c)`, and its queries.
 //! - [`polytope`] — [`Polytope`]: the exact sets over the torque box, the zonotope and the box
-//!   section (docs/theory.md §7), with vertices, facets, volume and directional queries.
+//!   section (docs/theory.md §7), with vertices, facets, volume and directional queries;
+//!   [`PolytopeWorkspace`] builds them on reused buffers.
 //! - [`terms`] — the inputs [`ImeTerms`] and [`PayloadInertia`].
 //! - [`mod@ime`] — [`q_matrix`], [`ime()`], [`impedance_index`].
 //! - [`mod@dme`], [`mod@mfe`] — the two limits.
@@ -125,7 +126,7 @@ pub use mfe::mfe;
 pub use model_task::{TORQUE_LIMIT_RTOL, Task, TorqueLimits};
 pub use operational_space::SINGULAR_JACOBIAN_RTOL;
 pub use payload_axes::effective_payload_on_axes_into;
-pub use polytope::Polytope;
+pub use polytope::{Polytope, PolytopeWorkspace};
 pub use request::{CapabilityRequest, CapabilitySet};
 pub use task::{TaskAxes, TaskAxis};
 pub use terms::{ImeTerms, PayloadInertia};

@@ -754,3 +754,27 @@ fn extreme_scales_scale_or_fail_cleanly() {
         }
     }
 }
+
+/// A workspace reused across kinds, sizes and degenerate cases gives exactly what the one-shot
+/// constructors give (no stale buffer leaks into a later result).
+#[test]
+fn workspace_matches_one_shot_constructors() {
+    let mut rng = Rng::new(35);
+    let mut ws = spacearm_capability::PolytopeWorkspace::new();
+    for round in 0..3 {
+        for (m, n) in [(6, 7), (3, 7), (2, 5), (1, 3), (4, 9)] {
+            let (g, c) = random_zonotope(&mut rng, m, n);
+            assert_eq!(ws.zonotope(&g, &c).unwrap(), &Polytope::zonotope(&g, &c).unwrap(), "round {round} zonotope {m}×{n}");
+            let (q, b, tau) = random_section(&mut rng, m, n);
+            assert_eq!(ws.box_section(&q, &b, &tau).unwrap(), &Polytope::box_section(&q, &b, &tau).unwrap(), "round {round} section {n}×{m}");
+            // An empty section and a flat zonotope in between.
+            let far = DVector::from_element(n, 1e3);
+            assert!(ws.box_section(&q, &far, &tau).unwrap().is_empty());
+            let flat = g.columns(0, 1) * rng.normal_matrix(1, n);
+            assert_eq!(ws.zonotope(&flat, &c).unwrap(), &Polytope::zonotope(&flat, &c).unwrap(), "round {round} flat {m}×{n}");
+            // A failed call leaves the last good polytope.
+            assert!(ws.box_section(&DMatrix::zeros(n, m), &b, &tau).is_err());
+            assert_eq!(ws.polytope(), &Polytope::zonotope(&flat, &c).unwrap());
+        }
+    }
+}

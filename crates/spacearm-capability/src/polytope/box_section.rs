@@ -30,20 +30,22 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::dense::{self, Lu, MAX_DIM, Vec6};
-use super::{Parts, RANK_RTOL, SUBSET_LIMIT, TIGHT_RTOL, ZERO_GENERATOR_RTOL, hull};
+use super::{RANK_RTOL, SUBSET_LIMIT, Scratch, TIGHT_RTOL, ZERO_GENERATOR_RTOL, hull};
 use crate::error::{CapabilityError, Result};
 use crate::validate;
 
-/// Builds the parts of the section of `q` (N×M), `b`, `tau` (N), all validated.
-pub(super) fn build(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>) -> Result<Parts> {
+/// Builds the section of `q · sigma` (N×M), `b`, `tau` (N), all validated, into `s.parts`.
+pub(super) fn build(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>, sigma: f64, s: &mut Scratch) -> Result<()> {
     let (n, m) = q.shape();
-    let big = q.amax();
-    let row_len = |i: usize| if big > 0.0 { big * (0..m).map(|j| (q[(i, j)] / big).powi(2)).sum::<f64>().sqrt() } else { 0.0 };
-    let lens: Vec<f64> = (0..n).map(row_len).collect();
+    let big = q.amax() * sigma;
+    let entry = |i: usize, j: usize| q[(i, j)] * sigma;
+    let Scratch { rows, lo, hi, lens_all: lens, sides, side_offsets, shared, sv, pv, keep, parts, .. } = s;
+    lens.clear();
+    lens.extend((0..n).map(|i| if big > 0.0 { big * (0..m).map(|j| (entry(i, j) / big).powi(2)).sum::<f64>().sqrt() } else { 0.0 }));
     let longest = lens.iter().copied().fold(0.0, f64::max);
-    let mut rows: Vec<Vec6> = Vec::with_capacity(n);
-    let mut lo: Vec<f64> = Vec::with_capacity(n);
-    let mut hi: Vec<f64> = Vec::with_capacity(n);
+    rows.clear();
+    lo.clear();
+    hi.clear();
     let mut empty = false;
     for i in 0..n {
         let len = lens[i];
@@ -52,15 +54,12 @@ pub(super) fn build(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>) -> R
             empty |= b[i].abs() > tau[i];
             continue;
         }
-        let mut r = [0.0; MAX_DIM];
-        for j in 0..m {
-            r[j] = q[(i, j)] / len;
-        }
+        let r: Vec6 = std::array::from_fn(|j| if j < m { entry(i, j) / len } else { 0.0 });
         rows.push(r);
         lo.push((-tau[i] - b[i]) / len);
         hi.push((tau[i] - b[i]) / len);
     }
-    validate::finite_result("the normalized rows of the box section", lo.iter().chain(&hi))?;
+    validate::finite_result("the normalized rows of the box section", lo.iter().chain(hi.iter()))?;
     let k = rows.len();
     // The rank of the unit rows (Gram–Schmidt remainders above RANK_RTOL).
     let rank = dense::rank_of(rows.iter(), m, RANK_RTOL);
@@ -72,44 +71,52 @@ pub(super) fn build(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>) -> R
         return Err(CapabilityError::PolytopeTooLarge { what: "row subsets C(N, M) of the box section", count: subsets, limit: SUBSET_LIMIT });
     }
     // The 2N sides: q̂ᵢᵀF ≤ hiᵢ and −q̂ᵢᵀF ≤ −loᵢ.
-    let mut normals: Vec<Vec6> = Vec::with_capacity(2 * k);
-    let mut offsets: Vec<f64> = Vec::with_capacity(2 * k);
+    sides.clear();
+    side_offsets.clear();
     for i in 0..k {
-        normals.push(rows[i]);
-        offsets.push(hi[i]);
-        normals.push(rows[i].map(|x| -x));
-        offsets.push(-lo[i]);
+        sides.push(rows[i]);
+        side_offsets.push(hi[i]);
+        sides.push(rows[i].map(|x| -x));
+        side_offsets.push(-lo[i]);
     }
-    let vertices = if empty { Vec::new() } else { enumerate(&rows, &lo, &hi, m) };
-    if vertices.is_empty() {
-        let center = least_squares(q, b, tau)?;
-        return Ok(Parts { m, normals, offsets, vertices, center, affine_dim: 0, empty: true });
+    parts.reset(m, &[0.0; MAX_DIM]);
+    if !empty {
+        enumerate(rows, lo, hi, m, sv, pv, shared, &mut parts.vertices);
     }
-    let scale = dense::scale_of(&vertices, m);
+    if parts.vertices.is_empty() {
+        parts.center = least_squares(q, b, tau, sigma)?;
+        parts.normals.extend_from_slice(sides);
+        parts.offsets.extend_from_slice(side_offsets);
+        parts.empty = true;
+        return Ok(());
+    }
+    let vertices = &parts.vertices;
+    let scale = dense::scale_of(vertices, m);
     let tol = TIGHT_RTOL * scale;
     let mut basis = [[0.0; MAX_DIM]; MAX_DIM];
     let affine_dim = dense::affine_basis(vertices.iter(), m, tol, &mut basis);
-    let keep = if affine_dim == m {
-        hull::facets(&normals, &offsets, &vertices, m, tol)
+    if affine_dim == m {
+        hull::facets(sides, side_offsets, vertices, m, tol, keep);
     } else {
         // Flat: every distinct side (a valid, not minimal, description).
-        let mut keep: Vec<usize> = Vec::new();
-        for i in 0..normals.len() {
-            if !keep.iter().any(|&j| (0..m).all(|c| (normals[j][c] - normals[i][c]).abs() <= RANK_RTOL) && offsets[j] <= offsets[i]) {
+        keep.clear();
+        for i in 0..sides.len() {
+            if !keep.iter().any(|&j| (0..m).all(|c| (sides[j][c] - sides[i][c]).abs() <= RANK_RTOL) && side_offsets[j] <= side_offsets[i]) {
                 keep.push(i);
             }
         }
-        keep
-    };
-    let normals = keep.iter().map(|&i| normals[i]).collect();
-    let offsets = keep.iter().map(|&i| offsets[i]).collect();
+    }
     let mut center = [0.0; MAX_DIM];
-    for v in &vertices {
+    for v in vertices {
         for j in 0..m {
             center[j] += v[j] / vertices.len() as f64;
         }
     }
-    Ok(Parts { m, normals, offsets, vertices, center, affine_dim, empty: false })
+    parts.normals.extend(keep.iter().map(|&i| sides[i]));
+    parts.offsets.extend(keep.iter().map(|&i| side_offsets[i]));
+    parts.center = center;
+    parts.affine_dim = affine_dim;
+    Ok(())
 }
 
 /// Every vertex of `{F : loᵢ ≤ q̂ᵢᵀF ≤ hiᵢ}` (unit rows spanning `R^M`), each once.
@@ -118,19 +125,24 @@ pub(super) fn build(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>) -> R
 /// the candidate for `lo_S`; the `2^M` sign combinations then follow in Gray-code order, each
 /// flipping one `r_j` between `lo_j` and `hi_j`, so `F` and all `q̂ᵢᵀF` change by one column
 /// (`M + k` flops instead of a solve and a product). A kept vertex is recomputed directly.
-fn enumerate(rows: &[Vec6], lo: &[f64], hi: &[f64], m: usize) -> Vec<Vec6> {
+#[allow(clippy::too_many_arguments)]
+fn enumerate(rows: &[Vec6], lo: &[f64], hi: &[f64], m: usize, s: &mut Vec<f64>, p: &mut Vec<Vec6>, shared: &mut Vec<usize>, out: &mut Vec<Vec6>) {
     let k = rows.len();
     // Room for every candidate (bounded), so the loops below do not allocate.
     let candidates = (dense::binomial(k, m) << m).min(1 << 14);
-    let mut out: Vec<Vec6> = Vec::with_capacity(candidates);
+    out.clear();
+    out.reserve(candidates);
     // Indices (in out) of the vertices tight at more than M rows.
-    let mut shared: Vec<usize> = Vec::with_capacity(candidates);
+    shared.clear();
+    shared.reserve(candidates);
     let mut idx = [0usize, 1, 2, 3, 4, 5];
     let idx = &mut idx[..m];
     let mut sub = [[0.0; MAX_DIM]; MAX_DIM];
     // Row values: s (k) for the current combination, p (k×M) the columns of Q̂ Q̂_S⁻¹.
-    let mut s = vec![0.0; k];
-    let mut p = vec![[0.0; MAX_DIM]; k];
+    s.clear();
+    s.resize(k, 0.0);
+    p.clear();
+    p.resize(k, [0.0; MAX_DIM]);
     loop {
         for (t, &i) in idx.iter().enumerate() {
             sub[t] = rows[i];
@@ -203,13 +215,12 @@ fn enumerate(rows: &[Vec6], lo: &[f64], hi: &[f64], m: usize) -> Vec<Vec6> {
             break;
         }
     }
-    out
 }
 
-/// `argmin ‖L⁻¹(Q F + b)‖` (minimum norm), the center reported for an empty section.
-fn least_squares(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>) -> Result<Vec6> {
+/// `argmin ‖L⁻¹(σ Q F + b)‖` (minimum norm), the center reported for an empty section.
+fn least_squares(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>, sigma: f64) -> Result<Vec6> {
     let (n, m) = q.shape();
-    let a = DMatrix::from_fn(n, m, |i, j| q[(i, j)] / tau[i]);
+    let a = DMatrix::from_fn(n, m, |i, j| q[(i, j)] * sigma / tau[i]);
     let rhs = DVector::from_fn(n, |i, _| -b[i] / tau[i]);
     // Pad to square at least, so the SVD has all M right singular vectors.
     let rows = n.max(m);

@@ -30,8 +30,8 @@ pub(super) fn true_vertices(normals: &[Vec6], offsets: &[f64], candidates: Vec<V
 /// The indices of the half-spaces that are facets of the full-dimensional polytope with
 /// vertices `vertices`: tight at vertices whose affine hull is `(M−1)`-dimensional, and not a
 /// repeat (same normal to [`RANK_RTOL`], same offset to `tol`) of one kept before.
-pub(super) fn facets(normals: &[Vec6], offsets: &[f64], vertices: &[Vec6], m: usize, tol: f64) -> Vec<usize> {
-    let mut keep: Vec<usize> = Vec::with_capacity(normals.len());
+pub(super) fn facets(normals: &[Vec6], offsets: &[f64], vertices: &[Vec6], m: usize, tol: f64, keep: &mut Vec<usize>) {
+    keep.clear();
     let mut basis = [[0.0; MAX_DIM]; MAX_DIM];
     for (i, (n, &h)) in normals.iter().zip(offsets).enumerate() {
         // Points on a hyperplane span at most M − 1 dimensions: stop once they do.
@@ -47,26 +47,30 @@ pub(super) fn facets(normals: &[Vec6], offsets: &[f64], vertices: &[Vec6], m: us
             keep.push(i);
         }
     }
-    keep
 }
 
-/// The vertices of a convex polygon (M = 2) in counter-clockwise order about their centroid.
-pub(super) fn counter_clockwise(vertices: &[Vec6]) -> Vec<usize> {
+/// Sorts the vertices of a convex polygon (M = 2) counter-clockwise about their centroid, in
+/// place (the angles of distinct vertices differ, so an unstable sort is deterministic).
+pub(super) fn counter_clockwise(vertices: &mut [Vec6]) {
     let k = vertices.len() as f64;
     let (cx, cy) = vertices.iter().fold((0.0, 0.0), |(x, y), v| (x + v[0] / k, y + v[1] / k));
     let angle = |v: &Vec6| pseudo_angle(v[0] - cx, v[1] - cy);
-    let mut order: Vec<usize> = (0..vertices.len()).collect();
-    order.sort_by(|&a, &b| angle(&vertices[a]).total_cmp(&angle(&vertices[b])));
-    order
+    vertices.sort_unstable_by(|a, b| angle(a).total_cmp(&angle(b)));
 }
 
 /// The boundary of a full 3-D polytope as triangles, counter-clockwise seen from outside: each
 /// facet's tight vertices ordered by angle about the facet centroid in the plane basis
 /// `(u, n × u)` (counter-clockwise about the outward normal `n`), then fanned from the first.
-pub(super) fn faces_3d(normals: &[Vec6], offsets: &[f64], vertices: &[Vec6], tol: f64) -> Vec<[usize; 3]> {
-    let mut faces = Vec::new();
-    let mut on: Vec<usize> = Vec::new();
-    let mut angles: Vec<(f64, usize)> = Vec::new();
+pub(super) fn faces_3d(
+    normals: &[Vec6],
+    offsets: &[f64],
+    vertices: &[Vec6],
+    tol: f64,
+    on: &mut Vec<usize>,
+    angles: &mut Vec<(f64, usize)>,
+    faces: &mut Vec<[usize; 3]>,
+) {
+    faces.clear();
     for (n, &h) in normals.iter().zip(offsets) {
         on.clear();
         on.extend((0..vertices.len()).filter(|&i| is_tight(n, h, &vertices[i], 3, tol)));
@@ -75,7 +79,7 @@ pub(super) fn faces_3d(normals: &[Vec6], offsets: &[f64], vertices: &[Vec6], tol
         }
         let k = on.len() as f64;
         let mut g = [0.0; MAX_DIM];
-        for &i in &on {
+        for &i in on.iter() {
             for j in 0..3 {
                 g[j] += vertices[i][j] / k;
             }
@@ -91,16 +95,15 @@ pub(super) fn faces_3d(normals: &[Vec6], offsets: &[f64], vertices: &[Vec6], tol
         }
         let w = [n[1] * u[2] - n[2] * u[1], n[2] * u[0] - n[0] * u[2], n[0] * u[1] - n[1] * u[0], 0.0, 0.0, 0.0];
         angles.clear();
-        for &i in &on {
+        for &i in on.iter() {
             let d = [vertices[i][0] - g[0], vertices[i][1] - g[1], vertices[i][2] - g[2], 0.0, 0.0, 0.0];
             angles.push((pseudo_angle(dense::dot(&d, &u, 3), dense::dot(&d, &w, 3)), i));
         }
-        angles.sort_by(|a, b| a.0.total_cmp(&b.0));
+        angles.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
         for t in 1..angles.len() - 1 {
             faces.push([angles[0].1, angles[t].1, angles[t + 1].1]);
         }
     }
-    faces
 }
 
 /// A strictly increasing function of the angle of `(x, y)` in `(−π, π]`, without `atan2`:

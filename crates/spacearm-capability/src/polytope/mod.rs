@@ -95,7 +95,8 @@ pub struct Polytope {
     scale: f64,
 }
 
-/// What a construction hands to [`Polytope::assemble`], in stack-array form.
+/// What a construction leaves for [`Polytope::assemble_into`], in stack-array form.
+#[derive(Debug, Clone, Default)]
 pub(crate) struct Parts {
     m: usize,
     normals: Vec<Vec6>,
@@ -107,8 +108,19 @@ pub(crate) struct Parts {
 }
 
 impl Parts {
+    /// Empties the parts (keeping the buffers) for a polytope in `m` dimensions centered at `c`.
+    fn reset(&mut self, m: usize, c: &Vec6) {
+        self.m = m;
+        self.normals.clear();
+        self.offsets.clear();
+        self.vertices.clear();
+        self.center = *c;
+        self.affine_dim = 0;
+        self.empty = false;
+    }
+
     /// The same parts for coordinates `x = σ x'` (vertices, offsets, center times `σ`).
-    fn scaled(mut self, sigma: f64) -> Result<Parts> {
+    fn scale_by(&mut self, sigma: f64) -> Result<()> {
         if sigma != 1.0 {
             for v in self.vertices.iter_mut().chain(std::iter::once(&mut self.center)) {
                 v.iter_mut().for_each(|x| *x *= sigma);
@@ -116,8 +128,115 @@ impl Parts {
             self.offsets.iter_mut().for_each(|h| *h *= sigma);
         }
         let values = self.vertices.iter().flat_map(|v| v.iter()).chain(&self.offsets).chain(&self.center);
-        validate::finite_result("the polytope at the scale of its input", values)?;
-        Ok(self)
+        validate::finite_result("the polytope at the scale of its input", values)
+    }
+}
+
+/// Every buffer the constructions use, kept by a [`PolytopeWorkspace`] between calls.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Scratch {
+    parts: Parts,
+    // Zonotope: all generator lengths (also the box section's row lengths), the merged unit
+    // directions and lengths, the vertex keys.
+    lens_all: Vec<f64>,
+    dirs: Vec<Vec6>,
+    lens: Vec<f64>,
+    keys: zonotope::KeySet,
+    // Box section: unit rows and slab bounds, the 2N candidate sides, the enumeration's row
+    // values, degenerate vertices, kept sides.
+    rows: Vec<Vec6>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    sides: Vec<Vec6>,
+    side_offsets: Vec<f64>,
+    sv: Vec<f64>,
+    pv: Vec<Vec6>,
+    shared: Vec<usize>,
+    keep: Vec<usize>,
+    // The 3-D boundary.
+    on: Vec<usize>,
+    angles: Vec<(f64, usize)>,
+}
+
+/// Builds polytopes on buffers kept between calls: after a first call, constructing a
+/// zonotope or box section of the same sizes (generators or rows N, dimension M, and the same
+/// vertex and facet counts — always so for zonotopes in general position) allocates nothing.
+/// [`Polytope::zonotope`] and [`Polytope::box_section`] run one of these once.
+#[derive(Debug, Clone)]
+pub struct PolytopeWorkspace {
+    scratch: Scratch,
+    polytope: Polytope,
+}
+
+impl Default for PolytopeWorkspace {
+    fn default() -> Self {
+        PolytopeWorkspace::new()
+    }
+}
+
+impl PolytopeWorkspace {
+    /// An empty workspace (its buffers grow on the first call).
+    pub fn new() -> Self {
+        let polytope = Polytope {
+            normals: DMatrix::zeros(0, 0),
+            offsets: DVector::zeros(0),
+            vertices: DMatrix::zeros(0, 0),
+            faces: None,
+            center: DVector::zeros(0),
+            affine_dim: 0,
+            empty: true,
+            scale: 0.0,
+        };
+        PolytopeWorkspace { scratch: Scratch::default(), polytope }
+    }
+
+    /// [`Polytope::zonotope`] into this workspace; the result lives until the next call.
+    pub fn zonotope(&mut self, generators: &DMatrix<f64>, center: &DVector<f64>) -> Result<&Polytope> {
+        let (m, n) = generators.shape();
+        check_dim("generators", (m, n), m, "M×N with 1 ≤ M ≤ 6 task axes")?;
+        validate::vector_len("center", center, m, "one entry per row of generators")?;
+        validate::finite_matrix("generators", generators)?;
+        validate::finite_vector("center", center)?;
+        // Work at unit scale (a power of two: exact), so no intermediate under- or overflows.
+        let sigma = power_of_two(generators.amax().max(center.amax()).log2());
+        zonotope::build(generators, center, sigma, &mut self.scratch)?;
+        self.scratch.parts.scale_by(sigma)?;
+        self.polytope.assemble_into(&mut self.scratch);
+        Ok(&self.polytope)
+    }
+
+    /// [`Polytope::box_section`] into this workspace; the result lives until the next call.
+    pub fn box_section(&mut self, q: &DMatrix<f64>, b: &DVector<f64>, tau_lim: &DVector<f64>) -> Result<&Polytope> {
+        let (n, m) = q.shape();
+        check_dim("q", (n, m), m, "N×M with 1 ≤ M ≤ 6 task axes")?;
+        if n == 0 {
+            return Err(CapabilityError::Shape { argument: "q", found: format!("{n}×{m}"), expected: "N×M with N ≥ 1 joints".to_owned() });
+        }
+        validate::vector_len("b", b, n, "one entry per row of q")?;
+        validate::vector_len("tau_lim", tau_lim, n, "one torque limit per row of q")?;
+        validate::finite_matrix("q", q)?;
+        validate::finite_vector("b", b)?;
+        if let Some(joint) = tau_lim.iter().position(|&t| !(t.is_finite() && t > 0.0)) {
+            return Err(CapabilityError::TorqueLimit { joint, value: tau_lim[joint] });
+        }
+        // F = σ F' with σ a power of two near the size of the vertices, (τ + |b|)/|Q|: the
+        // enumeration works at unit scale, exactly the same set.
+        let reach = tau_lim.amax().max(b.amax());
+        let sigma = power_of_two(reach.log2() - q.amax().log2());
+        box_section::build(q, b, tau_lim, sigma, &mut self.scratch)?;
+        self.scratch.parts.scale_by(sigma)?;
+        self.polytope.assemble_into(&mut self.scratch);
+        Ok(&self.polytope)
+    }
+
+    /// The polytope of the last successful call (the empty 0-dimensional placeholder before).
+    pub fn polytope(&self) -> &Polytope {
+        &self.polytope
+    }
+
+    /// Takes the polytope of the last successful call out of the workspace.
+    pub fn into_polytope(self) -> Polytope {
+        self.polytope
     }
 }
 
@@ -139,15 +258,9 @@ impl Polytope {
     /// its half-spaces include the pairs `±u` pinning the directions `u` orthogonal to it.
     /// Facets, vertices and their exactness: module `zonotope`.
     pub fn zonotope(generators: &DMatrix<f64>, center: &DVector<f64>) -> Result<Polytope> {
-        let (m, n) = generators.shape();
-        check_dim("generators", (m, n), m, "M×N with 1 ≤ M ≤ 6 task axes")?;
-        validate::vector_len("center", center, m, "one entry per row of generators")?;
-        validate::finite_matrix("generators", generators)?;
-        validate::finite_vector("center", center)?;
-        // Work at unit scale (a power of two: exact), so no intermediate under- or overflows.
-        let sigma = power_of_two(generators.amax().max(center.amax()).log2());
-        let parts = zonotope::build(&(generators / sigma), &(center / sigma))?;
-        Ok(Polytope::assemble(parts.scaled(sigma)?))
+        let mut ws = PolytopeWorkspace::new();
+        ws.zonotope(generators, center)?;
+        Ok(ws.into_polytope())
     }
 
     /// The box section `{F : −τ^lim ≤ Q F + b ≤ τ^lim}` for `q` (N×M, 1 ≤ M ≤ 6), `b` (N) and
@@ -159,50 +272,44 @@ impl Polytope {
     /// `2N` normalized input rows (zero rows left out) as half-spaces. Vertex enumeration and its exactness: module
     /// `box_section`.
     pub fn box_section(q: &DMatrix<f64>, b: &DVector<f64>, tau_lim: &DVector<f64>) -> Result<Polytope> {
-        let (n, m) = q.shape();
-        check_dim("q", (n, m), m, "N×M with 1 ≤ M ≤ 6 task axes")?;
-        if n == 0 {
-            return Err(CapabilityError::Shape { argument: "q", found: format!("{n}×{m}"), expected: "N×M with N ≥ 1 joints".to_owned() });
-        }
-        validate::vector_len("b", b, n, "one entry per row of q")?;
-        validate::vector_len("tau_lim", tau_lim, n, "one torque limit per row of q")?;
-        validate::finite_matrix("q", q)?;
-        validate::finite_vector("b", b)?;
-        if let Some(joint) = tau_lim.iter().position(|&t| !(t.is_finite() && t > 0.0)) {
-            return Err(CapabilityError::TorqueLimit { joint, value: tau_lim[joint] });
-        }
-        // F = σ F' with σ a power of two near the size of the vertices, (τ + |b|)/|Q|: the
-        // enumeration works at unit scale, exactly the same set.
-        let reach = tau_lim.amax().max(b.amax());
-        let sigma = power_of_two(reach.log2() - q.amax().log2());
-        let parts = box_section::build(&(q * sigma), b, tau_lim)?;
-        Ok(Polytope::assemble(parts.scaled(sigma)?))
+        let mut ws = PolytopeWorkspace::new();
+        ws.box_section(q, b, tau_lim)?;
+        Ok(ws.into_polytope())
     }
 
-    /// Converts the construction's parts: orders a 2-D polygon counter-clockwise, triangulates a
-    /// 3-D boundary.
-    fn assemble(mut p: Parts) -> Polytope {
+    /// Writes the construction's parts into `self`, reusing its matrices when the shapes
+    /// agree: orders a 2-D polygon counter-clockwise, triangulates a 3-D boundary.
+    fn assemble_into(&mut self, s: &mut Scratch) {
+        let p = &mut s.parts;
         let m = p.m;
         let scale = dense::scale_of(&p.vertices, m);
         let tol = TIGHT_RTOL * scale;
         let full = !p.empty && p.affine_dim == m;
         if full && m == 2 {
-            let order = hull::counter_clockwise(&p.vertices);
-            p.vertices = order.iter().map(|&i| p.vertices[i]).collect();
+            hull::counter_clockwise(&mut p.vertices);
         }
-        let faces = (full && m == 3).then(|| hull::faces_3d(&p.normals, &p.offsets, &p.vertices, tol));
-        let normals = DMatrix::from_fn(p.normals.len(), m, |r, c| p.normals[r][c]);
-        let vertices = DMatrix::from_fn(p.vertices.len(), m, |r, c| p.vertices[r][c]);
-        Polytope {
-            normals,
-            offsets: DVector::from_vec(p.offsets),
-            vertices,
-            faces,
-            center: DVector::from_column_slice(&p.center[..m]),
-            affine_dim: p.affine_dim,
-            empty: p.empty,
-            scale,
+        if full && m == 3 {
+            let mut faces = self.faces.take().unwrap_or_default();
+            hull::faces_3d(&p.normals, &p.offsets, &p.vertices, tol, &mut s.on, &mut s.angles, &mut faces);
+            self.faces = Some(faces);
+        } else {
+            self.faces = None;
         }
+        fill_rows(&mut self.normals, &p.normals, m);
+        fill_rows(&mut self.vertices, &p.vertices, m);
+        if self.offsets.len() == p.offsets.len() {
+            self.offsets.as_mut_slice().copy_from_slice(&p.offsets);
+        } else {
+            self.offsets = DVector::from_column_slice(&p.offsets);
+        }
+        if self.center.len() == m {
+            self.center.as_mut_slice().copy_from_slice(&p.center[..m]);
+        } else {
+            self.center = DVector::from_column_slice(&p.center[..m]);
+        }
+        self.affine_dim = p.affine_dim;
+        self.empty = p.empty;
+        self.scale = scale;
     }
 
     /// Task dimension `M`.
@@ -368,6 +475,18 @@ impl Polytope {
         }
         let scaled = d / big;
         Ok(&scaled / scaled.norm())
+    }
+}
+
+/// `out` (k×M) with the rows `rows`, reallocated only when its shape changes.
+fn fill_rows(out: &mut DMatrix<f64>, rows: &[Vec6], m: usize) {
+    if out.shape() != (rows.len(), m) {
+        *out = DMatrix::zeros(rows.len(), m);
+    }
+    for (r, row) in rows.iter().enumerate() {
+        for c in 0..m {
+            out[(r, c)] = row[c];
+        }
     }
 }
 

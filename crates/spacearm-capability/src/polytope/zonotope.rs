@@ -30,7 +30,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::dense::{self, MAX_DIM, Vec6};
-use super::{PARALLEL_TOL, Parts, RANK_RTOL, SUBSET_LIMIT, TIGHT_RTOL, ZERO_GENERATOR_RTOL, hull};
+use super::{PARALLEL_TOL, Parts, RANK_RTOL, SUBSET_LIMIT, Scratch, TIGHT_RTOL, ZERO_GENERATOR_RTOL, hull};
 use crate::error::{CapabilityError, Result};
 use crate::validate;
 
@@ -40,49 +40,54 @@ const MAX_GENERATORS: usize = 63;
 /// The most generators in one facet plane (2^this candidates) in non-general position.
 const MAX_IN_PLANE: usize = 20;
 
-/// Builds the parts of the zonotope of the columns of `gens` (M×N) about `center` (validated).
-pub(super) fn build(gens: &DMatrix<f64>, center: &DVector<f64>) -> Result<Parts> {
+/// Builds the zonotope of the columns of `gens / sigma` (M×N) about `center / sigma`
+/// (validated) into `s.parts`.
+pub(super) fn build(gens: &DMatrix<f64>, center: &DVector<f64>, sigma: f64, s: &mut Scratch) -> Result<()> {
     let m = gens.nrows();
     let mut c = [0.0; MAX_DIM];
-    c[..m].copy_from_slice(center.as_slice());
-    let (dirs, lens) = merge(gens)?;
-    if dirs.len() > MAX_GENERATORS {
+    for i in 0..m {
+        c[i] = center[i] / sigma;
+    }
+    merge(gens, sigma, s)?;
+    if s.dirs.len() > MAX_GENERATORS {
         return Err(CapabilityError::PolytopeTooLarge {
             what: "distinct (non-parallel, non-zero) generators of the zonotope",
-            count: dirs.len(),
+            count: s.dirs.len(),
             limit: MAX_GENERATORS,
         });
     }
+    let Scratch { dirs, lens, keys, parts, .. } = s;
     // Gram–Schmidt on the unit directions; the SVD only for a flat zonotope.
     if dense::rank_of(dirs.iter(), m, RANK_RTOL) < m {
-        return flat(&dirs, &lens, &c, m);
+        return flat(dirs, lens, &c, m, keys, parts);
     }
-    full(&dirs, &lens, &c, m)
+    full(dirs, lens, &c, m, keys, parts)
 }
 
-/// Drops the zero columns of `gens` and merges the parallel ones: unit directions and lengths.
-fn merge(gens: &DMatrix<f64>) -> Result<(Vec<Vec6>, Vec<f64>)> {
+/// Drops the zero columns of `gens / sigma` and merges the parallel ones into `s.dirs` (unit
+/// directions) and `s.lens` (lengths).
+fn merge(gens: &DMatrix<f64>, sigma: f64, s: &mut Scratch) -> Result<()> {
     let m = gens.nrows();
-    let big = gens.amax();
-    let mut lens_all = Vec::with_capacity(gens.ncols());
+    let big = gens.amax() / sigma;
+    s.lens_all.clear();
     for col in gens.column_iter() {
         // Scaled by the largest entry: no overflow for any finite input.
-        let len = if big > 0.0 { big * col.iter().map(|x| (x / big).powi(2)).sum::<f64>().sqrt() } else { 0.0 };
-        lens_all.push(len);
+        let len = if big > 0.0 { big * col.iter().map(|x| (x / sigma / big).powi(2)).sum::<f64>().sqrt() } else { 0.0 };
+        s.lens_all.push(len);
     }
-    validate::finite_result("the generator lengths", lens_all.iter())?;
-    let longest = lens_all.iter().copied().fold(0.0, f64::max);
-    let mut dirs: Vec<Vec6> = Vec::new();
-    let mut lens: Vec<f64> = Vec::new();
-    for (col, &len) in gens.column_iter().zip(&lens_all) {
+    validate::finite_result("the generator lengths", s.lens_all.iter())?;
+    let longest = s.lens_all.iter().copied().fold(0.0, f64::max);
+    s.dirs.clear();
+    s.lens.clear();
+    for (col, &len) in gens.column_iter().zip(&s.lens_all) {
         if len <= ZERO_GENERATOR_RTOL * longest || len == 0.0 {
             continue;
         }
         let mut u = [0.0; MAX_DIM];
         for i in 0..m {
-            u[i] = col[i] / len;
+            u[i] = col[i] / sigma / len;
         }
-        let parallel = dirs.iter().position(|d| {
+        let parallel = s.dirs.iter().position(|d| {
             let (mut plus, mut minus) = (0.0f64, 0.0f64);
             for i in 0..m {
                 plus = plus.max((u[i] - d[i]).abs());
@@ -91,14 +96,14 @@ fn merge(gens: &DMatrix<f64>) -> Result<(Vec<Vec6>, Vec<f64>)> {
             plus.min(minus) <= PARALLEL_TOL
         });
         match parallel {
-            Some(k) => lens[k] += len,
+            Some(k) => s.lens[k] += len,
             None => {
-                dirs.push(u);
-                lens.push(len);
+                s.dirs.push(u);
+                s.lens.push(len);
             }
         }
     }
-    Ok((dirs, lens))
+    Ok(())
 }
 
 /// The numerical rank of `[u₁ … u_K]` (M×K) and an orthonormal basis of `R^M` (M×M, columns),
@@ -114,14 +119,15 @@ fn rank_and_basis(dirs: &[Vec6], m: usize) -> Result<(usize, DMatrix<f64>)> {
     Ok((rank, u.columns(0, m).into_owned()))
 }
 
-/// A zonotope whose generators span `r < M` dimensions: built in the span, lifted back.
-fn flat(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize) -> Result<Parts> {
+/// A zonotope whose generators span `r < M` dimensions: built in the span, lifted back (into
+/// `parts`; this degenerate path allocates).
+fn flat(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize, keys: &mut KeySet, parts: &mut Parts) -> Result<()> {
     let (rank, basis) = if dirs.is_empty() { (0, DMatrix::identity(m, m)) } else { rank_and_basis(dirs, m)? };
     if rank == m {
         // Gram–Schmidt saw a dependence the SVD does not: full after all.
-        return full(dirs, lens, c, m);
+        return full(dirs, lens, c, m, keys, parts);
     }
-    let mut parts = Parts { m, normals: Vec::new(), offsets: Vec::new(), vertices: Vec::new(), center: *c, affine_dim: 0, empty: false };
+    parts.reset(m, c);
     let lift = |y: &[f64]| {
         let mut x = [0.0; MAX_DIM];
         for i in 0..m {
@@ -134,7 +140,9 @@ fn flat(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize) -> Result<Parts> {
     } else {
         // Coordinates in the span: gᵢ ↦ Bᵀgᵢ.
         let sub_gens = DMatrix::from_fn(rank, dirs.len(), |k, j| (0..m).map(|i| basis[(i, k)] * dirs[j][i]).sum::<f64>() * lens[j]);
-        let sub = build(&sub_gens, &DVector::zeros(rank))?;
+        let mut sub = Scratch::default();
+        build(&sub_gens, &DVector::zeros(rank), 1.0, &mut sub)?;
+        let sub = sub.parts;
         for v in &sub.vertices {
             let x = lift(&v[..rank]);
             parts.vertices.push(std::array::from_fn(|i| if i < m { c[i] + x[i] } else { 0.0 }));
@@ -158,21 +166,26 @@ fn flat(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize) -> Result<Parts> {
         parts.normals.push(w.map(|x| -x));
         parts.offsets.push(-h);
     }
-    Ok(parts)
+    Ok(())
 }
 
 /// A set of distinct keys (the sign vectors with bit 0 clear: a vertex and its mirror through
 /// `c` share one) (open addressing; `u64::MAX` marks a free slot), remembering
 /// the insertion order.
-struct KeySet {
+#[derive(Debug, Clone, Default)]
+pub(super) struct KeySet {
     table: Vec<u64>,
     keys: Vec<u64>,
 }
 
 impl KeySet {
-    fn with_capacity(n: usize) -> Self {
+    /// Empties the set, with room for `n` keys (reusing the buffers).
+    fn reset(&mut self, n: usize) {
         let size = (2 * n + 2).next_power_of_two();
-        KeySet { table: vec![u64::MAX; size], keys: Vec::with_capacity(n) }
+        self.table.clear();
+        self.table.resize(size, u64::MAX);
+        self.keys.clear();
+        self.keys.reserve(n);
     }
 
     #[inline]
@@ -184,7 +197,7 @@ impl KeySet {
     fn insert(&mut self, key: u64) {
         if 2 * (self.keys.len() + 1) > self.table.len() {
             let keys = std::mem::take(&mut self.keys);
-            *self = KeySet::with_capacity(2 * keys.len());
+            self.reset(2 * keys.len());
             for k in keys {
                 self.insert(k);
             }
@@ -207,7 +220,7 @@ impl KeySet {
 }
 
 /// A full-dimensional zonotope of the `K ≥ M` unit directions `dirs` with lengths `lens`.
-fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize) -> Result<Parts> {
+fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize, keys: &mut KeySet, parts: &mut Parts) -> Result<()> {
     let k = dirs.len();
     let s = m - 1;
     let subsets = dense::binomial(k, s);
@@ -220,9 +233,11 @@ fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize) -> Result<Parts> {
     }
     let all: u64 = if k == 64 { u64::MAX } else { (1u64 << k) - 1 };
     let expected: usize = 2 * (0..m).map(|j| dense::binomial(k - 1, j)).sum::<usize>();
-    let mut keys = KeySet::with_capacity(expected / 2);
-    let mut normals: Vec<Vec6> = Vec::with_capacity(2 * subsets);
-    let mut offsets: Vec<f64> = Vec::with_capacity(2 * subsets);
+    keys.reset(expected / 2);
+    parts.reset(m, c);
+    let Parts { normals, offsets, vertices, .. } = parts;
+    normals.reserve(2 * subsets);
+    offsets.reserve(2 * subsets);
     let mut in_plane = [0usize; MAX_IN_PLANE];
     let mut degenerate = false;
     let mut idx = [0usize, 1, 2, 3, 4, 5];
@@ -291,7 +306,7 @@ fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize) -> Result<Parts> {
         }
     }
     // Each key stands for a vertex c + w and its mirror c − w.
-    let mut vertices: Vec<Vec6> = Vec::with_capacity(2 * keys.keys.len());
+    vertices.reserve(2 * keys.keys.len());
     for &key in &keys.keys {
         let mut w = [0.0; MAX_DIM];
         for i in 0..k {
@@ -303,10 +318,11 @@ fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize) -> Result<Parts> {
         vertices.push(std::array::from_fn(|j| c[j] + w[j]));
         vertices.push(std::array::from_fn(|j| c[j] - w[j]));
     }
-    validate::finite_result("the zonotope vertices", vertices.iter().flat_map(|v| v.iter()).chain(&offsets))?;
+    validate::finite_result("the zonotope vertices", vertices.iter().flat_map(|v| v.iter()).chain(offsets.iter()))?;
     if degenerate {
-        let scale = dense::scale_of(&vertices, m);
-        vertices = hull::true_vertices(&normals, &offsets, vertices, m, TIGHT_RTOL * scale);
+        let scale = dense::scale_of(vertices, m);
+        *vertices = hull::true_vertices(normals, offsets, std::mem::take(vertices), m, TIGHT_RTOL * scale);
     }
-    Ok(Parts { m, normals, offsets, vertices, center: *c, affine_dim: m, empty: false })
+    parts.affine_dim = m;
+    Ok(())
 }
