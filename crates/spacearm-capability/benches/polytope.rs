@@ -7,6 +7,10 @@
 //! - `polytope/box_section_7x3`, `polytope/box_section_7x6`: the box sections of 7×3 and 7×6
 //!   torque maps `Q` with a bias `b` (7 and 35 row subsets).
 //!
+//! - `polytope/workspace/*`: the 6-D zonotope and the 7×6 section on one reused
+//!   `PolytopeWorkspace` (no allocation per call);
+//! - `polytope/volume_6x7`: the volume of the 6-D zonotopes (cone decomposition).
+//!
 //! Each bench cycles through 1024 seeded random inputs (normal entries, limits in [0.5, 2], a
 //! bias that keeps the section non-empty), one per iteration, so no single lucky matrix is timed.
 
@@ -14,7 +18,7 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{DMatrix, DVector};
-use spacearm_capability::Polytope;
+use spacearm_capability::{Polytope, PolytopeWorkspace};
 use spacearm_testutil::Rng;
 
 const INPUTS: usize = 1024;
@@ -70,6 +74,26 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    // The same on a reused PolytopeWorkspace (allocation-free after the first call).
+    let mut ws = PolytopeWorkspace::new();
+    let inputs = zonotopes(6, 7, 106);
+    let mut k = 0;
+    c.bench_function("polytope/workspace/zonotope_6x7", |b| {
+        b.iter(|| {
+            let (g, center) = &inputs[k % INPUTS];
+            k += 1;
+            ws.zonotope(black_box(g), black_box(center)).unwrap().vertices().nrows()
+        })
+    });
+    let inputs = sections(7, 6, 206);
+    let mut k = 0;
+    c.bench_function("polytope/workspace/box_section_7x6", |b| {
+        b.iter(|| {
+            let (q, bias, tau) = &inputs[k % INPUTS];
+            k += 1;
+            ws.box_section(black_box(q), black_box(bias), black_box(tau)).unwrap().vertices().nrows()
+        })
+    });
     // The volume (cone decomposition) of the 6-D zonotope, for scale.
     let inputs = zonotopes(6, 7, 106);
     let polys: Vec<Polytope> = inputs.iter().map(|(g, c)| Polytope::zonotope(g, c).unwrap()).collect();

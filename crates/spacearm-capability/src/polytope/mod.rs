@@ -17,7 +17,8 @@
 //! at an `(M−1)`-dimensional set of vertices). From them: the outward triangulated boundary for
 //! M = 3 and the counter-clockwise boundary for M = 2 (module `hull`), the volume by a recursive
 //! cone decomposition over the faces (module `volume`), and the largest inscribed ball by a small
-//! dense LP (module `chebyshev`).
+//! dense LP (module `chebyshev`). [`PolytopeWorkspace`] runs the constructions on buffers kept
+//! between calls.
 //!
 //! # Tolerances
 //!
