@@ -16,13 +16,15 @@
 //! solving for the `2^M` right-hand sides finds every vertex (7 factorizations and 448
 //! candidates for N = 7, M = 6; the candidates of one subset are walked in Gray-code order,
 //! one column update each, see `enumerate`). A candidate is kept when every row holds to
-//! `TIGHT_RTOL · (‖F‖₁ + |bound|)`, and once: a degenerate vertex (more than M tight rows) comes
-//! from several subsets and is deduplicated by coordinates (only vertices with more than M
-//! tight rows are compared, each subset giving a vertex tight exactly at its own rows once). No vertex means the set is empty (a
-//! bounded non-empty polyhedron has one). `C(N, M) > `[`super::SUBSET_LIMIT`] is refused with
+//! `TIGHT_RTOL · (B + |bound|)`, `B ≥ ‖F‖₁` a bound over the subset's candidates, and kept once:
+//! a degenerate vertex (more than M tight rows) comes from several subsets and is deduplicated by
+//! coordinates (only such vertices are compared; a vertex tight exactly at the rows of its subset
+//! comes from that subset alone). No vertex means the set is empty (a bounded non-empty
+//! polyhedron has one). `C(N, M) > `[`super::SUBSET_LIMIT`] is refused with
 //! [`crate::CapabilityError::PolytopeTooLarge`] rather than switching to a general method: the
-//! task spaces here have M ≤ 6 and arms N ≲ 12 (`C(12, 6) = 924`), and the enumeration costs
-//! about 10 µs per thousand solves.
+//! task spaces here have M ≤ 6 and arms N ≲ 12 (`C(12, 6) = 924`, about 60 000 candidates), and
+//! 5000 subsets of 64 candidates each take some milliseconds; a double-description fallback
+//! would add code without a use today.
 //!
 //! **Facets.** With the vertices known, a side is a facet iff the vertices tight on it span an
 //! `(M−1)`-dimensional plane; repeated rows are kept once. That removes every redundant row.
@@ -126,7 +128,7 @@ pub(super) fn build(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>, sigm
 /// flipping one `r_j` between `lo_j` and `hi_j`, so `F` and all `q̂ᵢᵀF` change by one column
 /// (`M + k` flops instead of a solve and a product). A kept vertex is recomputed directly.
 #[allow(clippy::too_many_arguments)]
-fn enumerate(rows: &[Vec6], lo: &[f64], hi: &[f64], m: usize, s: &mut Vec<f64>, p: &mut Vec<Vec6>, shared: &mut Vec<usize>, out: &mut Vec<Vec6>) {
+fn enumerate(rows: &[Vec6], lo: &[f64], hi: &[f64], m: usize, s: &mut Vec<[f64; 3]>, p: &mut Vec<Vec6>, shared: &mut Vec<usize>, out: &mut Vec<Vec6>) {
     let k = rows.len();
     // Room for every candidate (bounded), so the loops below do not allocate.
     let candidates = (dense::binomial(k, m) << m).min(1 << 14);
@@ -138,9 +140,10 @@ fn enumerate(rows: &[Vec6], lo: &[f64], hi: &[f64], m: usize, s: &mut Vec<f64>, 
     let mut idx = [0usize, 1, 2, 3, 4, 5];
     let idx = &mut idx[..m];
     let mut sub = [[0.0; MAX_DIM]; MAX_DIM];
-    // Row values: s (k) for the current combination, p (k×M) the columns of Q̂ Q̂_S⁻¹.
+    // Per row: its value q̂ᵢᵀF for the current combination and the two feasibility thresholds
+    // of this subset; p (k×M) the columns of Q̂ Q̂_S⁻¹.
     s.clear();
-    s.resize(k, 0.0);
+    s.resize(k, [0.0; 3]);
     p.clear();
     p.resize(k, [0.0; MAX_DIM]);
     loop {
@@ -158,8 +161,13 @@ fn enumerate(rows: &[Vec6], lo: &[f64], hi: &[f64], m: usize, s: &mut Vec<f64>, 
                 r[t] = lo[i];
             }
             let mut f = lu.solve(&r);
+            // ‖F‖₁ ≤ bound for every combination: one tolerance per row and subset.
+            let bound = f[..m].iter().chain(cols[..m].iter().flat_map(|c| c[..m].iter())).map(|x| x.abs()).sum::<f64>();
+            if !bound.is_finite() {
+                continue;
+            }
             for i in 0..k {
-                s[i] = dense::dot(&rows[i], &f, m);
+                s[i] = [dense::dot(&rows[i], &f, m), lo[i] - TIGHT_RTOL * (bound + lo[i].abs()), hi[i] + TIGHT_RTOL * (bound + hi[i].abs())];
                 for t in 0..m {
                     p[i][t] = dense::dot(&rows[i], &cols[t], m);
                 }
@@ -174,24 +182,18 @@ fn enumerate(rows: &[Vec6], lo: &[f64], hi: &[f64], m: usize, s: &mut Vec<f64>, 
                         f[j] += sign * cols[t][j];
                     }
                     for i in 0..k {
-                        s[i] += sign * p[i][t];
+                        s[i][0] += sign * p[i][t];
                     }
                 }
-                let fl: f64 = f[..m].iter().map(|x| x.abs()).sum();
-                if !fl.is_finite() {
+                if !s.iter().all(|&[v, down, up]| v >= down && v <= up) {
                     continue;
                 }
-                let (mut feasible, mut tight) = (true, 0);
+                // A vertex: how many rows are tight at it (to this candidate's own tolerance)?
+                let fl: f64 = f[..m].iter().map(|x| x.abs()).sum();
+                let mut tight = 0;
                 for i in 0..k {
                     let (up, down) = (TIGHT_RTOL * (fl + hi[i].abs()), TIGHT_RTOL * (fl + lo[i].abs()));
-                    if s[i] > hi[i] + up || s[i] < lo[i] - down {
-                        feasible = false;
-                        break;
-                    }
-                    tight += usize::from(s[i] >= hi[i] - up || s[i] <= lo[i] + down);
-                }
-                if !feasible {
-                    continue;
+                    tight += usize::from(s[i][0] >= hi[i] - up || s[i][0] <= lo[i] + down);
                 }
                 // The vertex itself, by one solve (no accumulated round-off).
                 for (t, &i) in idx.iter().enumerate() {

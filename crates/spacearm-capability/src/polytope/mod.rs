@@ -150,7 +150,7 @@ pub(crate) struct Scratch {
     hi: Vec<f64>,
     sides: Vec<Vec6>,
     side_offsets: Vec<f64>,
-    sv: Vec<f64>,
+    sv: Vec<[f64; 3]>,
     pv: Vec<Vec6>,
     shared: Vec<usize>,
     keep: Vec<usize>,
