@@ -23,7 +23,7 @@
 //! polyhedron has one). `C(N, M) > `[`super::SUBSET_LIMIT`] is refused with
 //! [`crate::CapabilityError::PolytopeTooLarge`] rather than switching to a general method: the
 //! task spaces here have M ≤ 6 and arms N ≲ 12 (`C(12, 6) = 924`, about 60 000 candidates), and
-//! 5000 subsets of 64 candidates each take some milliseconds; a double-description fallback
+//! 5000 subsets of 64 candidates each take tens of milliseconds; a double-description fallback
 //! would add code without a use today.
 //!
 //! **Facets.** With the vertices known, a side is a facet iff the vertices tight on it span an
