@@ -20,15 +20,21 @@
 //! dense LP (module `chebyshev`). [`PolytopeWorkspace`] runs the constructions on buffers kept
 //! between calls.
 //!
+//! Why the enumerations are exact (every vertex found, every redundant half-space removed) is
+//! argued in docs/theory.md §7 and, in detail, at the top of the (private) modules `zonotope` and
+//! `box_section`.
+//!
 //! # Tolerances
 //!
 //! All comparisons are relative. Lengths are compared with [`TIGHT_RTOL`] times the *scale* of
 //! the polytope, the largest magnitude of a vertex coordinate (the size of the numbers the
-//! vertices are computed in, hence of their round-off; no overflow for any finite vertex): a vertex is on a half-space, a candidate
-//! satisfies a row, a point is contained, two vertices coincide, when they do to within that.
-//! Generators shorter than [`ZERO_GENERATOR_RTOL`] times the longest are dropped, generators
-//! whose directions agree to [`PARALLEL_TOL`] are merged, and a matrix whose singular values fall
-//! below [`RANK_RTOL`] times the largest is rank-deficient.
+//! vertices are computed in, hence of their round-off; it cannot overflow): a vertex is on a
+//! half-space, a candidate satisfies a row, a point is contained, two vertices coincide, when
+//! they do to within that. Generators shorter than [`ZERO_GENERATOR_RTOL`] times the longest are
+//! dropped, generators whose directions agree to [`PARALLEL_TOL`] are merged, and unit vectors
+//! are linearly dependent when a Gram–Schmidt remainder (or a pivot, or a singular value relative
+//! to the largest) is at most [`RANK_RTOL`]. The constructions run at unit scale (the input
+//! rescaled by a power of two, exactly), so the tolerances hold for any finite magnitude.
 
 mod box_section;
 mod chebyshev;
@@ -62,9 +68,10 @@ pub const ZERO_GENERATOR_RTOL: f64 = 1e-12;
 /// and its facets are then in general position along those directions.
 pub const PARALLEL_TOL: f64 = 1e-9;
 
-/// Numerical rank: singular values at or below `RANK_RTOL · σ_max` count as zero (a flat
-/// zonotope, an unbounded box section), and `M` directions are linearly independent when an LU
-/// or elimination pivot of their unit vectors exceeds it.
+/// Numerical rank: unit vectors (generator directions, normalized rows of `Q`) are linearly
+/// dependent when a Gram–Schmidt remainder, an LU pivot, or a singular value relative to the
+/// largest, is at or below `RANK_RTOL` (a flat zonotope, an unbounded box section, a skipped
+/// row subset).
 pub const RANK_RTOL: f64 = 1e-10;
 
 /// The largest number of `M`-row subsets `C(N, M)` a box section enumerates
