@@ -193,14 +193,20 @@ impl KeySet {
         ((key ^ (key >> 31)).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 17) as usize & (self.table.len() - 1)
     }
 
+    /// Doubles the table (only when more keys come than were reserved for).
+    #[cold]
+    fn grow(&mut self) {
+        let keys = std::mem::take(&mut self.keys);
+        self.reset(2 * keys.len());
+        for k in keys {
+            self.insert(k);
+        }
+    }
+
     #[inline]
     fn insert(&mut self, key: u64) {
         if 2 * (self.keys.len() + 1) > self.table.len() {
-            let keys = std::mem::take(&mut self.keys);
-            self.reset(2 * keys.len());
-            for k in keys {
-                self.insert(k);
-            }
+            self.grow();
         }
         let mask = self.table.len() - 1;
         let mut i = self.slot(key);
@@ -273,11 +279,11 @@ fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize, keys: &mut KeySet, part
                 offsets.push(nc + reach);
                 normals.push(n.map(|x| -x));
                 offsets.push(reach - nc);
-                for combo in 0..1u64 << s {
-                    let mut key = base;
-                    for (t, &i) in idx.iter().enumerate() {
-                        key |= ((combo >> t) & 1) << i;
-                    }
+                // The 2^(M−1) sign patterns on S in Gray-code order: one bit flips per step.
+                let mut key = base;
+                keys.insert(if key & 1 == 1 { key ^ all } else { key });
+                for step in 1..1u64 << s {
+                    key ^= 1 << idx[step.trailing_zeros() as usize];
                     keys.insert(if key & 1 == 1 { key ^ all } else { key });
                 }
             } else {
