@@ -313,10 +313,20 @@ fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize, keys: &mut KeySet, part
     }
     // Each key stands for a vertex c + w and its mirror c − w.
     vertices.reserve(2 * keys.keys.len());
+    // w = Σᵢ ±gᵢ = −Σᵢ gᵢ + 2 Σ_{bit i set} gᵢ.
+    let mut minus = [0.0; MAX_DIM];
+    for i in 0..k {
+        for j in 0..m {
+            minus[j] -= lens[i] * dirs[i][j];
+        }
+    }
     for &key in &keys.keys {
-        let mut w = [0.0; MAX_DIM];
-        for i in 0..k {
-            let t = if (key >> i) & 1 == 1 { lens[i] } else { -lens[i] };
+        let mut w = minus;
+        let mut bits = key;
+        while bits != 0 {
+            let i = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let t = 2.0 * lens[i];
             for j in 0..m {
                 w[j] += t * dirs[i][j];
             }
