@@ -72,8 +72,15 @@ pub(super) fn faces_3d(
 ) {
     faces.clear();
     for (n, &h) in normals.iter().zip(offsets) {
+        // Branch-free collection of the tight vertices (most are not).
         on.clear();
-        on.extend((0..vertices.len()).filter(|&i| is_tight(n, h, &vertices[i], 3, tol)));
+        on.resize(vertices.len(), 0);
+        let mut count = 0;
+        for (i, v) in vertices.iter().enumerate() {
+            on[count] = i;
+            count += usize::from(is_tight(n, h, v, 3, tol));
+        }
+        on.truncate(count);
         if on.len() < 3 {
             continue;
         }
