@@ -248,7 +248,7 @@ fn vertices_are_extreme_points() {
             a.rows_mut(m + 1, m + 1).copy_from(&(-&eq));
             a.rows_mut(2 * (m + 1), others.len()).copy_from(&(-DMatrix::identity(others.len(), others.len())));
             let mut r = DVector::zeros(a.nrows());
-            r.rows_mut(0, m + 1).copy_from(&(&rhs.add_scalar(1e-7)));
+            r.rows_mut(0, m + 1).copy_from(&rhs.add_scalar(1e-7));
             r.rows_mut(m + 1, m + 1).copy_from(&(-rhs.add_scalar(-1e-7)));
             // Feasible (a combination exists) would mean vᵢ is not a vertex.
             let feasible = lp(&DVector::zeros(others.len()), &a, &r).is_some();
@@ -719,15 +719,62 @@ fn too_many_subsets_is_a_clear_error() {
     assert!(matches!(err, CapabilityError::PolytopeTooLarge { count: 38760, .. }), "{err}");
 }
 
+/// Extreme magnitudes: an answer that scales with the input, or a `Numerical` error; never a
+/// panic or NaN.
 #[test]
-fn zz_counts() {
-    let mut rng = Rng::new(5);
-    for _ in 0..5 {
-        let (q, b, tau) = random_section(&mut rng, 6, 7);
-        let p = Polytope::box_section(&q, &b, &tau).unwrap();
-        eprintln!("7x6 section: {} vertices, {} facets", p.vertices().nrows(), p.halfspaces().0.nrows());
-        let (q, b, tau) = random_section(&mut rng, 3, 7);
-        let p = Polytope::box_section(&q, &b, &tau).unwrap();
-        eprintln!("7x3 section: {} vertices, {} facets", p.vertices().nrows(), p.halfspaces().0.nrows());
+fn extreme_scales_scale_or_fail_cleanly() {
+    let mut rng = Rng::new(34);
+    for m in [2, 3, 6] {
+        let (g, c) = random_zonotope(&mut rng, m, m + 1);
+        let (q, b, tau) = random_section(&mut rng, m, m + 1);
+        let z1 = Polytope::zonotope(&g, &c).unwrap();
+        let s1 = Polytope::box_section(&q, &b, &tau).unwrap();
+        for s in [1e-300, 1e-150, 1e-50, 1e50, 1e150, 1e300, 1e307] {
+            let d = rng.normal_vector(m);
+            match Polytope::zonotope(&(&g * s), &(&c * s)) {
+                Ok(z) => {
+                    assert_eq!(z.vertices().nrows(), z1.vertices().nrows(), "M={m} s={s}");
+                    assert_eq!(z.halfspaces().0.nrows(), z1.halfspaces().0.nrows(), "M={m} s={s}");
+                    let (h, h1) = (z.support(&d).unwrap(), z1.support(&d).unwrap());
+                    assert!((h / s - h1).abs() < 1e-9 * (1.0 + h1.abs()), "M={m} s={s}: {h} vs {h1}·s");
+                }
+                Err(e) => assert!(matches!(e, CapabilityError::Numerical { .. }), "M={m} s={s}: {e}"),
+            }
+            // F ↦ F·s: Q/s, same b and limits.
+            match Polytope::box_section(&(&q / s), &b, &tau) {
+                Ok(p) => {
+                    assert_eq!(p.vertices().nrows(), s1.vertices().nrows(), "M={m} s={s}");
+                    assert_eq!(p.halfspaces().0.nrows(), s1.halfspaces().0.nrows(), "M={m} s={s}");
+                    let (h, h1) = (p.support(&d).unwrap(), s1.support(&d).unwrap());
+                    assert!((h / s - h1).abs() < 1e-9 * (1.0 + h1.abs()), "M={m} s={s}: {h} vs {h1}·s");
+                    assert!(p.vertices().iter().chain(p.halfspaces().1.iter()).all(|x| x.is_finite()));
+                }
+                Err(e) => assert!(matches!(e, CapabilityError::Numerical { .. }), "M={m} s={s}: {e}"),
+            }
+        }
+    }
+}
+
+/// A workspace reused across kinds, sizes and degenerate cases gives exactly what the one-shot
+/// constructors give (no stale buffer leaks into a later result).
+#[test]
+fn workspace_matches_one_shot_constructors() {
+    let mut rng = Rng::new(35);
+    let mut ws = spacearm_capability::PolytopeWorkspace::new();
+    for round in 0..3 {
+        for (m, n) in [(6, 7), (3, 7), (2, 5), (1, 3), (4, 9)] {
+            let (g, c) = random_zonotope(&mut rng, m, n);
+            assert_eq!(ws.zonotope(&g, &c).unwrap(), &Polytope::zonotope(&g, &c).unwrap(), "round {round} zonotope {m}×{n}");
+            let (q, b, tau) = random_section(&mut rng, m, n);
+            assert_eq!(ws.box_section(&q, &b, &tau).unwrap(), &Polytope::box_section(&q, &b, &tau).unwrap(), "round {round} section {n}×{m}");
+            // An empty section and a flat zonotope in between.
+            let far = DVector::from_element(n, 1e3);
+            assert!(ws.box_section(&q, &far, &tau).unwrap().is_empty());
+            let flat = g.columns(0, 1) * rng.normal_matrix(1, n);
+            assert_eq!(ws.zonotope(&flat, &c).unwrap(), &Polytope::zonotope(&flat, &c).unwrap(), "round {round} flat {m}×{n}");
+            // A failed call leaves the last good polytope.
+            assert!(ws.box_section(&DMatrix::zeros(n, m), &b, &tau).is_err());
+            assert_eq!(ws.polytope(), &Polytope::zonotope(&flat, &c).unwrap());
+        }
     }
 }

@@ -2,6 +2,10 @@
 //! `M − 1` directions, an LU factorization with partial pivoting, affine bases of point sets and
 //! the next `k`-subset. Nothing here allocates.
 
+// Loops over the first `m` coordinates of fixed arrays index several of them at once, as the
+// formulas do.
+#![allow(clippy::needless_range_loop)]
+
 /// The largest task dimension the polytopes support (a spatial wrench or twist).
 pub(crate) const MAX_DIM: usize = 6;
 
@@ -22,6 +26,11 @@ pub(crate) fn dot(a: &Vec6, b: &Vec6, m: usize) -> f64 {
 #[inline]
 pub(crate) fn norm(a: &Vec6, m: usize) -> f64 {
     dot(a, a, m).sqrt()
+}
+
+/// The largest `|vᵢⱼ|` over the points (first `m` coordinates): the scale of the tolerances.
+pub(crate) fn scale_of(points: &[Vec6], m: usize) -> f64 {
+    points.iter().flat_map(|v| v[..m].iter()).fold(0.0, |a: f64, x| a.max(x.abs()))
 }
 
 /// Advances `idx` (strictly increasing, each `< n`) to the next `k`-subset of `0..n` in
@@ -78,7 +87,7 @@ pub(crate) fn null_vector(rows: &[Vec6], m: usize, tol: f64, out: &mut Vec6) -> 
             }
         }
         let len = norm(&d, m);
-        if !(len > tol) {
+        if len.is_nan() || len <= tol {
             return false;
         }
         for i in 0..m {

@@ -17,17 +17,24 @@
 //! at an `(M−1)`-dimensional set of vertices). From them: the outward triangulated boundary for
 //! M = 3 and the counter-clockwise boundary for M = 2 (module `hull`), the volume by a recursive
 //! cone decomposition over the faces (module `volume`), and the largest inscribed ball by a small
-//! dense LP (module `chebyshev`).
+//! dense LP (module `chebyshev`). [`PolytopeWorkspace`] runs the constructions on buffers kept
+//! between calls.
+//!
+//! Why the enumerations are exact (every vertex found, every redundant half-space removed) is
+//! argued in docs/theory.md §7 and, in detail, at the top of the (private) modules `zonotope` and
+//! `box_section`.
 //!
 //! # Tolerances
 //!
 //! All comparisons are relative. Lengths are compared with [`TIGHT_RTOL`] times the *scale* of
-//! the polytope, the largest Euclidean norm of a vertex (the size of the coordinates the
-//! vertices are computed in, hence of their round-off): a vertex is on a half-space, a candidate
-//! satisfies a row, a point is contained, two vertices coincide, when they do to within that.
-//! Generators shorter than [`ZERO_GENERATOR_RTOL`] times the longest are dropped, generators
-//! whose directions agree to [`PARALLEL_TOL`] are merged, and a matrix whose singular values fall
-//! below [`RANK_RTOL`] times the largest is rank-deficient.
+//! the polytope, the largest magnitude of a vertex coordinate (the size of the numbers the
+//! vertices are computed in, hence of their round-off; it cannot overflow): a vertex is on a
+//! half-space, a candidate satisfies a row, a point is contained, two vertices coincide, when
+//! they do to within that. Generators shorter than [`ZERO_GENERATOR_RTOL`] times the longest are
+//! dropped, generators whose directions agree to [`PARALLEL_TOL`] are merged, and unit vectors
+//! are linearly dependent when a Gram–Schmidt remainder (or a pivot, or a singular value relative
+//! to the largest) is at most [`RANK_RTOL`]. The constructions run at unit scale (the input
+//! rescaled by a power of two, exactly), so the tolerances hold for any finite magnitude.
 
 mod box_section;
 mod chebyshev;
@@ -49,8 +56,8 @@ use dense::{MAX_DIM, Vec6};
 const PARALLEL_ROW: f64 = 1e-12;
 
 /// Relative tolerance of every length comparison (tight half-space, feasible candidate vertex,
-/// containment, coincident vertices): `TIGHT_RTOL ·` the polytope's scale, the largest norm of a
-/// vertex (see the module docs).
+/// containment, coincident vertices): `TIGHT_RTOL ·` the polytope's scale, the largest magnitude
+/// of a vertex coordinate (see the module docs).
 pub const TIGHT_RTOL: f64 = 1e-9;
 
 /// A generator `gᵢ` with `‖gᵢ‖ ≤ ZERO_GENERATOR_RTOL · maxⱼ ‖gⱼ‖` is dropped (it adds nothing a
@@ -62,9 +69,10 @@ pub const ZERO_GENERATOR_RTOL: f64 = 1e-12;
 /// and its facets are then in general position along those directions.
 pub const PARALLEL_TOL: f64 = 1e-9;
 
-/// Numerical rank: singular values at or below `RANK_RTOL · σ_max` count as zero (a flat
-/// zonotope, an unbounded box section), and `M` directions are linearly independent when an LU
-/// or elimination pivot of their unit vectors exceeds it.
+/// Numerical rank: unit vectors (generator directions, normalized rows of `Q`) are linearly
+/// dependent when a Gram–Schmidt remainder, an LU pivot, or a singular value relative to the
+/// largest, is at or below `RANK_RTOL` (a flat zonotope, an unbounded box section, a skipped
+/// row subset).
 pub const RANK_RTOL: f64 = 1e-10;
 
 /// The largest number of `M`-row subsets `C(N, M)` a box section enumerates
@@ -92,11 +100,12 @@ pub struct Polytope {
     affine_dim: usize,
     /// No point satisfies the half-spaces.
     empty: bool,
-    /// Largest vertex norm: the reference of every [`TIGHT_RTOL`] comparison.
+    /// Largest vertex coordinate magnitude: the reference of every [`TIGHT_RTOL`] comparison.
     scale: f64,
 }
 
-/// What a construction hands to [`Polytope::assemble`], in stack-array form.
+/// What a construction leaves for [`Polytope::assemble_into`], in stack-array form.
+#[derive(Debug, Clone, Default)]
 pub(crate) struct Parts {
     m: usize,
     normals: Vec<Vec6>,
@@ -107,33 +116,106 @@ pub(crate) struct Parts {
     empty: bool,
 }
 
-impl Polytope {
-    /// The zonotope `{c + Σᵢ gᵢ tᵢ : |tᵢ| ≤ 1}`: the columns `gᵢ` of `generators` (M×N, already
-    /// scaled by the torque limits; 1 ≤ M ≤ 6, N ≥ 0) about `center` (M), all finite.
-    ///
-    /// Zero generators are dropped, parallel ones merged ([`ZERO_GENERATOR_RTOL`],
-    /// [`PARALLEL_TOL`]). If the remaining generators span fewer than M dimensions the zonotope is
-    /// flat ([`Polytope::affine_dim`] `< M`, volume 0); it is then built in its own span and
-    /// its half-spaces include the pairs `±u` pinning the directions `u` orthogonal to it.
-    /// Facets, vertices and their exactness: module `zonotope`.
-    pub fn zonotope(generators: &DMatrix<f64>, center: &DVector<f64>) -> Result<Polytope> {
+impl Parts {
+    /// Empties the parts (keeping the buffers) for a polytope in `m` dimensions centered at `c`.
+    fn reset(&mut self, m: usize, c: &Vec6) {
+        self.m = m;
+        self.normals.clear();
+        self.offsets.clear();
+        self.vertices.clear();
+        self.center = *c;
+        self.affine_dim = 0;
+        self.empty = false;
+    }
+
+    /// The same parts for coordinates `x = σ x'` (vertices, offsets, center times `σ`).
+    fn scale_by(&mut self, sigma: f64) -> Result<()> {
+        if sigma != 1.0 {
+            for v in self.vertices.iter_mut().chain(std::iter::once(&mut self.center)) {
+                v.iter_mut().for_each(|x| *x *= sigma);
+            }
+            self.offsets.iter_mut().for_each(|h| *h *= sigma);
+        }
+        let values = self.vertices.iter().flat_map(|v| v.iter()).chain(&self.offsets).chain(&self.center);
+        validate::finite_result("the polytope at the scale of its input", values)
+    }
+}
+
+/// Every buffer the constructions use, kept by a [`PolytopeWorkspace`] between calls.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Scratch {
+    parts: Parts,
+    // Zonotope: all generator lengths (also the box section's row lengths), the merged unit
+    // directions and lengths, the vertex keys.
+    lens_all: Vec<f64>,
+    dirs: Vec<Vec6>,
+    lens: Vec<f64>,
+    keys: zonotope::KeySet,
+    // Box section: unit rows and slab bounds, the 2N candidate sides, the enumeration's row
+    // values, degenerate vertices, kept sides.
+    rows: Vec<Vec6>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    sides: Vec<Vec6>,
+    side_offsets: Vec<f64>,
+    sv: Vec<[f64; 3]>,
+    pv: Vec<Vec6>,
+    shared: Vec<usize>,
+    keep: Vec<usize>,
+    // The 3-D boundary.
+    on: Vec<usize>,
+    angles: Vec<(f64, usize)>,
+}
+
+/// Builds polytopes on buffers kept between calls: after a first call, constructing a
+/// zonotope or box section of the same sizes (generators or rows N, dimension M, and the same
+/// vertex and facet counts — always so for zonotopes in general position) allocates nothing.
+/// [`Polytope::zonotope`] and [`Polytope::box_section`] run one of these once.
+#[derive(Debug, Clone)]
+pub struct PolytopeWorkspace {
+    scratch: Scratch,
+    polytope: Polytope,
+}
+
+impl Default for PolytopeWorkspace {
+    fn default() -> Self {
+        PolytopeWorkspace::new()
+    }
+}
+
+impl PolytopeWorkspace {
+    /// An empty workspace (its buffers grow on the first call).
+    pub fn new() -> Self {
+        let polytope = Polytope {
+            normals: DMatrix::zeros(0, 0),
+            offsets: DVector::zeros(0),
+            vertices: DMatrix::zeros(0, 0),
+            faces: None,
+            center: DVector::zeros(0),
+            affine_dim: 0,
+            empty: true,
+            scale: 0.0,
+        };
+        PolytopeWorkspace { scratch: Scratch::default(), polytope }
+    }
+
+    /// [`Polytope::zonotope`] into this workspace; the result lives until the next call.
+    pub fn zonotope(&mut self, generators: &DMatrix<f64>, center: &DVector<f64>) -> Result<&Polytope> {
         let (m, n) = generators.shape();
         check_dim("generators", (m, n), m, "M×N with 1 ≤ M ≤ 6 task axes")?;
         validate::vector_len("center", center, m, "one entry per row of generators")?;
         validate::finite_matrix("generators", generators)?;
         validate::finite_vector("center", center)?;
-        Ok(Polytope::assemble(zonotope::build(generators, center)?))
+        // Work at unit scale (a power of two: exact), so no intermediate under- or overflows.
+        let sigma = power_of_two(generators.amax().max(center.amax()).log2());
+        zonotope::build(generators, center, sigma, &mut self.scratch)?;
+        self.scratch.parts.scale_by(sigma)?;
+        self.polytope.assemble_into(&mut self.scratch);
+        Ok(&self.polytope)
     }
 
-    /// The box section `{F : −τ^lim ≤ Q F + b ≤ τ^lim}` for `q` (N×M, 1 ≤ M ≤ 6), `b` (N) and
-    /// `tau_lim` (N, each finite and > 0), all finite.
-    ///
-    /// [`CapabilityError::UnboundedSection`] when `q` has rank below M (the set is unbounded);
-    /// [`CapabilityError::PolytopeTooLarge`] when `C(N, M) >` [`SUBSET_LIMIT`]. An empty set (the
-    /// bias `b` cannot be met) is returned as a value: [`Polytope::is_empty`], no vertices, the
-    /// `2N` normalized input rows as half-spaces. Vertex enumeration and its exactness: module
-    /// `box_section`.
-    pub fn box_section(q: &DMatrix<f64>, b: &DVector<f64>, tau_lim: &DVector<f64>) -> Result<Polytope> {
+    /// [`Polytope::box_section`] into this workspace; the result lives until the next call.
+    pub fn box_section(&mut self, q: &DMatrix<f64>, b: &DVector<f64>, tau_lim: &DVector<f64>) -> Result<&Polytope> {
         let (n, m) = q.shape();
         check_dim("q", (n, m), m, "N×M with 1 ≤ M ≤ 6 task axes")?;
         if n == 0 {
@@ -146,33 +228,97 @@ impl Polytope {
         if let Some(joint) = tau_lim.iter().position(|&t| !(t.is_finite() && t > 0.0)) {
             return Err(CapabilityError::TorqueLimit { joint, value: tau_lim[joint] });
         }
-        Ok(Polytope::assemble(box_section::build(q, b, tau_lim)?))
+        // F = σ F' with σ a power of two near the size of the vertices, (τ + |b|)/|Q|: the
+        // enumeration works at unit scale, exactly the same set.
+        let reach = tau_lim.amax().max(b.amax());
+        let sigma = power_of_two(reach.log2() - q.amax().log2());
+        box_section::build(q, b, tau_lim, sigma, &mut self.scratch)?;
+        self.scratch.parts.scale_by(sigma)?;
+        self.polytope.assemble_into(&mut self.scratch);
+        Ok(&self.polytope)
     }
 
-    /// Converts the construction's parts: orders a 2-D polygon counter-clockwise, triangulates a
-    /// 3-D boundary.
-    fn assemble(mut p: Parts) -> Polytope {
+    /// The polytope of the last successful call (the empty 0-dimensional placeholder before).
+    pub fn polytope(&self) -> &Polytope {
+        &self.polytope
+    }
+
+    /// Takes the polytope of the last successful call out of the workspace.
+    pub fn into_polytope(self) -> Polytope {
+        self.polytope
+    }
+}
+
+/// `2^round(e)`, `e` clamped to the normal range of `f64`; `1` for a non-finite `e` (zero input).
+fn power_of_two(e: f64) -> f64 {
+    if !e.is_finite() {
+        return 1.0;
+    }
+    2f64.powi(e.round().clamp(-1000.0, 1000.0) as i32)
+}
+
+impl Polytope {
+    /// The zonotope `{c + Σᵢ gᵢ tᵢ : |tᵢ| ≤ 1}`: the columns `gᵢ` of `generators` (M×N, already
+    /// scaled by the torque limits; 1 ≤ M ≤ 6, N ≥ 0) about `center` (M), all finite.
+    ///
+    /// Zero generators are dropped, parallel ones merged ([`ZERO_GENERATOR_RTOL`],
+    /// [`PARALLEL_TOL`]). If the remaining generators span fewer than M dimensions the zonotope is
+    /// flat ([`Polytope::affine_dim`] `< M`, volume 0); it is then built in its own span and
+    /// its half-spaces include the pairs `±u` pinning the directions `u` orthogonal to it.
+    /// Facets, vertices and their exactness: module `zonotope`.
+    pub fn zonotope(generators: &DMatrix<f64>, center: &DVector<f64>) -> Result<Polytope> {
+        let mut ws = PolytopeWorkspace::new();
+        ws.zonotope(generators, center)?;
+        Ok(ws.into_polytope())
+    }
+
+    /// The box section `{F : −τ^lim ≤ Q F + b ≤ τ^lim}` for `q` (N×M, 1 ≤ M ≤ 6), `b` (N) and
+    /// `tau_lim` (N, each finite and > 0), all finite.
+    ///
+    /// [`CapabilityError::UnboundedSection`] when `q` has rank below M (the set is unbounded);
+    /// [`CapabilityError::PolytopeTooLarge`] when `C(N, M) >` [`SUBSET_LIMIT`]. An empty set (the
+    /// bias `b` cannot be met) is returned as a value: [`Polytope::is_empty`], no vertices, the
+    /// `2N` normalized input rows (zero rows left out) as half-spaces. Vertex enumeration and its exactness: module
+    /// `box_section`.
+    pub fn box_section(q: &DMatrix<f64>, b: &DVector<f64>, tau_lim: &DVector<f64>) -> Result<Polytope> {
+        let mut ws = PolytopeWorkspace::new();
+        ws.box_section(q, b, tau_lim)?;
+        Ok(ws.into_polytope())
+    }
+
+    /// Writes the construction's parts into `self`, reusing its matrices when the shapes
+    /// agree: orders a 2-D polygon counter-clockwise, triangulates a 3-D boundary.
+    fn assemble_into(&mut self, s: &mut Scratch) {
+        let p = &mut s.parts;
         let m = p.m;
-        let scale = p.vertices.iter().map(|v| dense::norm(v, m)).fold(0.0, f64::max);
+        let scale = dense::scale_of(&p.vertices, m);
         let tol = TIGHT_RTOL * scale;
         let full = !p.empty && p.affine_dim == m;
         if full && m == 2 {
-            let order = hull::counter_clockwise(&p.vertices);
-            p.vertices = order.iter().map(|&i| p.vertices[i]).collect();
+            hull::counter_clockwise(&mut p.vertices);
         }
-        let faces = (full && m == 3).then(|| hull::faces_3d(&p.normals, &p.offsets, &p.vertices, tol));
-        let normals = DMatrix::from_fn(p.normals.len(), m, |r, c| p.normals[r][c]);
-        let vertices = DMatrix::from_fn(p.vertices.len(), m, |r, c| p.vertices[r][c]);
-        Polytope {
-            normals,
-            offsets: DVector::from_vec(p.offsets),
-            vertices,
-            faces,
-            center: DVector::from_column_slice(&p.center[..m]),
-            affine_dim: p.affine_dim,
-            empty: p.empty,
-            scale,
+        if full && m == 3 {
+            let mut faces = self.faces.take().unwrap_or_default();
+            hull::faces_3d(&p.normals, &p.offsets, &p.vertices, tol, &mut s.on, &mut s.angles, &mut faces);
+            self.faces = Some(faces);
+        } else {
+            self.faces = None;
         }
+        fill_rows(&mut self.normals, &p.normals, m);
+        fill_rows(&mut self.vertices, &p.vertices, m);
+        if self.offsets.len() == p.offsets.len() {
+            self.offsets.as_mut_slice().copy_from_slice(&p.offsets);
+        } else {
+            self.offsets = DVector::from_column_slice(&p.offsets);
+        }
+        if self.center.len() == m {
+            self.center.as_mut_slice().copy_from_slice(&p.center[..m]);
+        } else {
+            self.center = DVector::from_column_slice(&p.center[..m]);
+        }
+        self.affine_dim = p.affine_dim;
+        self.empty = p.empty;
+        self.scale = scale;
     }
 
     /// Task dimension `M`.
@@ -232,7 +378,8 @@ impl Polytope {
         &self.center
     }
 
-    /// The tolerance of the length comparisons: [`TIGHT_RTOL`] times the largest vertex norm.
+    /// The tolerance of the length comparisons: [`TIGHT_RTOL`] times the largest magnitude of a
+    /// vertex coordinate.
     pub fn tolerance(&self) -> f64 {
         TIGHT_RTOL * self.scale
     }
@@ -298,15 +445,15 @@ impl Polytope {
         Ok(Reach::Feasible(t))
     }
 
-    /// Whether `x` (M, finite) is in the set: `aᵢᵀx ≤ bᵢ + TIGHT_RTOL · max(scale, ‖x‖)` for every
-    /// half-space (scale: the largest vertex norm). Always `false` when empty.
+    /// Whether `x` (M, finite) is in the set: `aᵢᵀx ≤ bᵢ + TIGHT_RTOL · max(scale, ‖x‖∞)` for every
+    /// half-space (scale: the largest magnitude of a vertex coordinate). Always `false` when empty.
     pub fn contains(&self, x: &DVector<f64>) -> Result<bool> {
         validate::vector_len("x", x, self.dim(), "one entry per task axis")?;
         validate::finite_vector("x", x)?;
         if self.empty {
             return Ok(false);
         }
-        let tol = TIGHT_RTOL * self.scale.max(x.norm());
+        let tol = TIGHT_RTOL * self.scale.max(x.amax());
         Ok(self.normals.row_iter().zip(self.offsets.iter()).all(|(row, &b)| (0..self.dim()).map(|j| row[j] * x[j]).sum::<f64>() <= b + tol))
     }
 
@@ -337,6 +484,18 @@ impl Polytope {
         }
         let scaled = d / big;
         Ok(&scaled / scaled.norm())
+    }
+}
+
+/// `out` (k×M) with the rows `rows`, reallocated only when its shape changes.
+fn fill_rows(out: &mut DMatrix<f64>, rows: &[Vec6], m: usize) {
+    if out.shape() != (rows.len(), m) {
+        *out = DMatrix::zeros(rows.len(), m);
+    }
+    for (r, row) in rows.iter().enumerate() {
+        for c in 0..m {
+            out[(r, c)] = row[c];
+        }
     }
 }
 
