@@ -15,9 +15,9 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::PARALLEL_ROW;
 use super::Polytope;
 use super::dense::{MAX_DIM, Vec6};
-use super::{PARALLEL_ROW, Parts};
 use crate::error::{CapabilityError, Result};
 
 impl Polytope {
@@ -56,7 +56,16 @@ impl Polytope {
             offsets.push(b / len);
         }
         if empty || rows.is_empty() {
-            return Ok(Polytope::assemble(Parts { m: k, normals: rows, offsets, vertices: Vec::new(), center: [0.0; MAX_DIM], affine_dim: 0, empty: true }));
+            return Ok(Polytope {
+                normals: DMatrix::from_fn(rows.len(), k, |i, j| rows[i][j]),
+                offsets: DVector::from_vec(offsets),
+                vertices: DMatrix::zeros(0, k),
+                faces: None,
+                center: DVector::zeros(k),
+                affine_dim: 0,
+                empty: true,
+                scale: 0.0,
+            });
         }
         // âᵀx ≤ β̂ as the slab −τ ≤ âᵀx + y ≤ τ with τ = R + |β̂| and y = τ − β̂: the lower side
         // β̂ − 2(R + |β̂|) ≤ −R − |β̂| lies outside the polytope's ball of radius R.
