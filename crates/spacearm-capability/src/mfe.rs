@@ -21,6 +21,18 @@ use crate::validate;
 /// along the null space of `Jᵀ`. The result's [`Ellipsoid::index`] is `σ₁⋯σ_M` of `Jᵀ`, the
 /// `M_p → ∞` limit of the impedance index.
 pub fn mfe(jacobian: &DMatrix<f64>, torque_limits: &DVector<f64>, bias: &DVector<f64>) -> Result<Ellipsoid> {
+    check_inputs(jacobian, torque_limits, bias)?;
+    let (m, n) = jacobian.shape();
+    let jt = jacobian.transpose();
+    let index = impedance_index(&jt)?;
+    let a = DMatrix::from_fn(n, m, |r, c| jt[(r, c)] / torque_limits[r]);
+    let c = bias.component_div(torque_limits);
+    Ok(Ellipsoid::from_torque_map(&a, &c)?.with_index(index))
+}
+
+/// The checks of [`mfe`]'s inputs (shared with [`crate::mfe_polytope`]): `J` M×N with both
+/// non-zero and finite, valid torque limits, a finite bias of N entries.
+pub(crate) fn check_inputs(jacobian: &DMatrix<f64>, torque_limits: &DVector<f64>, bias: &DVector<f64>) -> Result<()> {
     let (m, n) = jacobian.shape();
     if m == 0 || n == 0 {
         return Err(CapabilityError::Shape {
@@ -33,10 +45,5 @@ pub fn mfe(jacobian: &DMatrix<f64>, torque_limits: &DVector<f64>, bias: &DVector
     validate::torque_limits(torque_limits, n)?;
     let per_joint = format!("one per joint, N = {n} from the jacobian's columns");
     validate::vector_len("bias", bias, n, &per_joint)?;
-    validate::finite_vector("bias", bias)?;
-    let jt = jacobian.transpose();
-    let index = impedance_index(&jt)?;
-    let a = DMatrix::from_fn(n, m, |r, c| jt[(r, c)] / torque_limits[r]);
-    let c = bias.component_div(torque_limits);
-    Ok(Ellipsoid::from_torque_map(&a, &c)?.with_index(index))
+    validate::finite_vector("bias", bias)
 }

@@ -60,18 +60,7 @@ pub fn dme_polytope(terms: &ImeTerms, variant: ImeVariant) -> Result<Polytope> {
 /// the box section of Eq. 21's map (pycapacity's force polytope for `bias = 0`). Arguments as
 /// [`crate::mfe()`]; a rank-deficient `J` gives [`CapabilityError::UnboundedSection`].
 pub fn mfe_polytope(jacobian: &DMatrix<f64>, torque_limits: &DVector<f64>, bias: &DVector<f64>) -> Result<Polytope> {
-    let (m, n) = jacobian.shape();
-    if m == 0 || n == 0 {
-        return Err(CapabilityError::Shape {
-            argument: "jacobian",
-            found: format!("{m}×{n}"),
-            expected: "M×N with M ≥ 1 task axes and N ≥ 1 joints".to_owned(),
-        });
-    }
-    validate::finite_matrix("jacobian", jacobian)?;
-    validate::torque_limits(torque_limits, n)?;
-    validate::vector_len("bias", bias, n, &format!("one per joint, N = {n} from the jacobian's columns"))?;
-    validate::finite_vector("bias", bias)?;
+    crate::mfe::check_inputs(jacobian, torque_limits, bias)?;
     Polytope::box_section(&jacobian.transpose(), bias, torque_limits)
 }
 
