@@ -234,6 +234,16 @@ fn vertices_are_extreme_points() {
     let sum = g.column(0) + g.column(1);
     g.set_column(2, &sum);
     cases.push(Polytope::zonotope(&g, &DVector::zeros(4)).unwrap());
+    // sat7's structure (6-D, 7 generators, five of them dependent: 2⁷ − 2·2² = 120 vertices and
+    // 2·(C(5,3) + 2) = 24 facets): every facet plane through g₅ or g₆ and four of the five holds
+    // all five, one circuit (the single-dependency path of the construction).
+    let mut g = rng.normal_matrix(6, 7);
+    let dep = g.column(0) * 0.8 - g.column(1) * 1.3 + g.column(2) * 0.4 + g.column(3) * 2.1;
+    g.set_column(4, &dep);
+    let z = Polytope::zonotope(&g, &DVector::zeros(6)).unwrap();
+    assert_eq!((z.vertices().nrows(), z.halfspaces().1.len()), (120, 24));
+    check_descriptions(&z, "five dependent generators");
+    cases.push(z);
     for (c, p) in cases.iter().enumerate() {
         let v = p.vertices();
         let k = v.nrows();

@@ -25,7 +25,12 @@
 //! M = 6). When more than `M − 1` generators lie in a facet's plane (`|nᵀuᵢ| ≤`
 //! [`super::PARALLEL_TOL`]), the facet is kept once (normals compared), all sign combinations of
 //! its `Z` become candidates, and candidates are kept only if the normals of the facets tight at
-//! them span `R^M` — the definition of a vertex.
+//! them span `R^M` — the definition of a vertex. The common degenerate case, `M` generators in
+//! the plane with one dependency `Σ cₜ gₜ = 0` (sat7's free-flying IME: the arm's null-space
+//! motion needs no torque at its last two joints, so five generators depend), needs no test: a
+//! sign pattern on `Z` is a vertex of the facet exactly when some functional realizes it, and by
+//! Farkas' lemma the only patterns none realizes are `±sign(c)` on `supp(c)` (a functional with
+//! `sign(uᵀgₜ) = sign(cₜ)` there would give `Σ cₜ uᵀgₜ > 0`).
 
 use nalgebra::{DMatrix, DVector};
 
@@ -39,6 +44,36 @@ const MAX_GENERATORS: usize = 63;
 
 /// The most generators in one facet plane (2^this candidates) in non-general position.
 const MAX_IN_PLANE: usize = 20;
+
+/// Entries of a circuit (the dependency of `M` generators in a plane) at or below this fraction
+/// of its largest are zero: those generators are not in it.
+const CIRCUIT_RTOL: f64 = 1e-9;
+
+/// The dependency `c` (`Σₜ cₜ gₜ = 0`, `c ≠ 0`) of the `M` unit directions `dirs[idx[t]]` when
+/// they span exactly `M − 1` dimensions (the null vector of the `M × M` matrix of them as
+/// columns, from `M − 1` of its rows that are independent); `None` otherwise.
+fn circuit(dirs: &[Vec6], idx: &[usize], m: usize) -> Option<Vec6> {
+    let rows: Vec6x6 = std::array::from_fn(|j| std::array::from_fn(|t| if t < idx.len() && j < m { dirs[idx[t]][j] } else { 0.0 }));
+    for drop in 0..m {
+        let mut sub = [[0.0; MAX_DIM]; MAX_DIM];
+        let mut r = 0;
+        for (j, row) in rows.iter().enumerate().take(m) {
+            if j != drop {
+                sub[r] = *row;
+                r += 1;
+            }
+        }
+        let mut c = [0.0; MAX_DIM];
+        if dense::null_vector(&sub[..m - 1], m, RANK_RTOL, &mut c) {
+            // The dropped row must be in the span of the others: the columns then depend by c.
+            let residual = dense::dot(&rows[drop], &c, m).abs();
+            return (residual <= 1e3 * RANK_RTOL).then_some(c);
+        }
+    }
+    None
+}
+
+type Vec6x6 = [Vec6; MAX_DIM];
 
 /// Builds the zonotope of the columns of `gens / sigma` (M×N) about `center / sigma`
 /// (validated) into `s.parts`.
@@ -287,7 +322,6 @@ fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize, keys: &mut KeySet, part
                     keys.insert(if key & 1 == 1 { key ^ all } else { key });
                 }
             } else {
-                degenerate = true;
                 if zc > MAX_IN_PLANE {
                     return Err(CapabilityError::PolytopeTooLarge { what: "generators in one facet plane of the zonotope", count: zc, limit: MAX_IN_PLANE });
                 }
@@ -297,7 +331,28 @@ fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize, keys: &mut KeySet, part
                     offsets.push(nc + reach);
                     normals.push(n.map(|x| -x));
                     offsets.push(reach - nc);
+                    // M generators in the (M−1)-dimensional plane with a single dependency
+                    // Σ cₜ gₜ = 0: the facet's vertices are exactly the sign patterns other than
+                    // ±sign(c) on supp(c) (module docs), so no candidate needs the vertex test.
+                    let single = if zc == m { circuit(dirs, &in_plane[..zc], m) } else { None };
+                    let (mut plus, mut support) = (0u64, 0u64);
+                    if let Some(c) = &single {
+                        let big = c[..zc].iter().fold(0.0f64, |a, x| a.max(x.abs()));
+                        for (t, &x) in c[..zc].iter().enumerate() {
+                            if x.abs() > CIRCUIT_RTOL * big {
+                                support |= 1 << t;
+                                if x > 0.0 {
+                                    plus |= 1 << t;
+                                }
+                            }
+                        }
+                    } else {
+                        degenerate = true;
+                    }
                     for combo in 0..1u64 << zc {
+                        if single.is_some() && (combo & support == plus || combo & support == support & !plus) {
+                            continue;
+                        }
                         let mut key = base;
                         for (t, &i) in in_plane[..zc].iter().enumerate() {
                             key |= ((combo >> t) & 1) << i;
