@@ -4,7 +4,11 @@
 use nalgebra::DVector;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
-use spacearm::capability::{Ellipsoid as RustEllipsoid, Polytope as RustPolytope, Reach, TaskAxes};
+use std::sync::Arc;
+
+use spacearm::capability::{CapabilityRequest, CapabilityWorkspace, Ellipsoid as RustEllipsoid, Polytope as RustPolytope, Reach, TaskAxes};
+use spacearm::dynamics::Data;
+use spacearm::model::Model;
 
 use crate::convert::{na_out, vec_out, vector};
 use crate::ellipsoid::{Ellipsoid, Kind};
@@ -25,13 +29,30 @@ pub struct Polytope {
     pub(crate) task_axes: TaskAxes,
     /// `"paper"` or `"torque_optimal"`.
     pub(crate) variant: &'static str,
-    /// The ellipsoid of the same request (what `spacearm.plot.polytope` draws under it).
-    pub(crate) ellipsoid: Option<RustEllipsoid>,
+    /// Where the ellipsoid of the same request comes from (computed when asked for).
+    pub(crate) source: Source,
+}
+
+/// The inputs of the call that made a polytope, for its `ellipsoid` (computed on access: most
+/// callers never ask, and it costs as much again as a small polytope).
+pub(crate) struct Source {
+    pub(crate) model: Arc<Model>,
+    pub(crate) data: Data,
+    pub(crate) request: CapabilityRequest,
+    pub(crate) q: Vec<f64>,
+}
+
+impl Source {
+    fn ellipsoid(&self) -> Option<RustEllipsoid> {
+        let mut data = self.data.clone();
+        let mut ws = CapabilityWorkspace::new(&self.model, &self.request).ok()?;
+        ws.evaluate(&self.model, &mut data, &self.q).ok().cloned()
+    }
 }
 
 impl Polytope {
-    pub(crate) fn new(inner: RustPolytope, kind: Kind, task_axes: TaskAxes, variant: &'static str, ellipsoid: Option<RustEllipsoid>) -> Self {
-        Polytope { inner, kind, task_axes, variant, ellipsoid }
+    pub(crate) fn new(inner: RustPolytope, kind: Kind, task_axes: TaskAxes, variant: &'static str, source: Source) -> Self {
+        Polytope { inner, kind, task_axes, variant, source }
     }
 
     fn point(&self, d: &Bound<'_, PyAny>, arg: &str) -> PyResult<DVector<f64>> {
@@ -124,11 +145,11 @@ impl Polytope {
         self.variant
     }
 
-    /// The `Ellipsoid` of the same call (the ball the box replaces), which lies inside; `None`
-    /// where it could not be computed.
+    /// The `Ellipsoid` of the same call (the ball the box replaces), which lies inside, computed
+    /// on access from the call's inputs; `None` where it could not be computed.
     #[getter]
     fn ellipsoid(&self) -> Option<Ellipsoid> {
-        self.ellipsoid.clone().map(|e| Ellipsoid::new(e, self.kind, self.task_axes))
+        self.source.ellipsoid().map(|e| Ellipsoid::new(e, self.kind, self.task_axes))
     }
 
     /// Unit of each component, e.g. `["N", "N", "N·m"]`.

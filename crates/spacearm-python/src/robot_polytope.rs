@@ -3,6 +3,8 @@
 //! robot's kept workspace) and their batches of volumes and lengths over a stack of postures
 //! (`crate::batch::run`, the GIL released).
 
+use std::sync::Arc;
+
 use nalgebra::DVector;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -14,7 +16,7 @@ use crate::capability_args::{Asked, request, request_error};
 use crate::convert::vector;
 use crate::ellipsoid::Kind;
 use crate::errors::Error;
-use crate::polytope::Polytope;
+use crate::polytope::{Polytope, Source};
 use crate::robot::Robot;
 
 fn kind_of(set: &CapabilitySet) -> Kind {
@@ -34,21 +36,21 @@ fn variant_name(v: ImeVariant) -> &'static str {
 
 impl Robot {
     /// The polytope of `req` at `q`, by the robot's kept workspace.
-    fn polytope_one(&self, model: &Model, q: &Bound<'_, PyAny>, req: CapabilityRequest) -> PyResult<Polytope> {
+    fn polytope_one(&self, model: &Arc<Model>, q: &Bound<'_, PyAny>, req: CapabilityRequest) -> PyResult<Polytope> {
         let q_vec = self.q_arg(q)?;
         let (kind, axes, variant) = (kind_of(&req.set), req.task.axes, req.variant);
         let mut guard = self.lock(q.py());
         let s = &mut *guard;
         let ws = match &mut s.ws {
             Some(ws) => {
-                ws.set_request(model, req).map_err(|e| request_error(model, e))?;
+                ws.set_request(model, req.clone()).map_err(|e| request_error(model, e))?;
                 ws
             }
             None => s.ws.insert(CapabilityWorkspace::new(model, &req).map_err(|e| request_error(model, e))?),
         };
         let p = ws.evaluate_polytope(model, &mut s.data, &q_vec).map_err(Error::from)?;
-        let e = ws.evaluate(model, &mut s.data, &q_vec).ok().cloned();
-        Ok(Polytope::new(p, kind, axes, variant_name(variant), e))
+        let source = Source { model: Arc::clone(model), data: s.data.clone(), request: req, q: q_vec };
+        Ok(Polytope::new(p, kind, axes, variant_name(variant), source))
     }
 
     /// `volume` (k,), `vertex_count` (k,), `valid` (k,) and, with `direction`, `length` (k,) of
