@@ -68,58 +68,82 @@ pub(crate) fn binomial(n: usize, k: usize) -> usize {
 }
 
 /// The unit vector orthogonal to the `r = m − 1` unit-length `rows` (m ≤ 6); `false` when the
-/// rows are linearly dependent (a Gram–Schmidt remainder at or below `tol`). The rows are
-/// orthonormalized (modified Gram–Schmidt, twice), then the coordinate axis `e_j` with the
-/// largest remainder `1 − Σₖ qₖⱼ²` (at least `1/m`, as the remainders sum to 1) is projected off
-/// them and normalized. For `m = 1` (no rows) it is `[1]`.
+/// rows are linearly dependent (the remainder of a row after projecting off the previous ones,
+/// `|R_kk|`, at or below `tol`). Householder QR of the `m × r` matrix with the rows as columns:
+/// the last column of `Q = H₁ ⋯ H_r` is orthogonal to them, and is computed as `H₁(⋯(H_r e_m))`
+/// (`≈ 2m r²` flops, backward stable; the dimension is a constant of each monomorphized copy).
+/// For `m = 1` (no rows) it is `[1]`.
 pub(crate) fn null_vector(rows: &[Vec6], m: usize, tol: f64, out: &mut Vec6) -> bool {
-    let r = rows.len();
-    debug_assert!(r + 1 == m);
-    let mut q = [[0.0; MAX_DIM]; MAX_DIM];
+    debug_assert!(rows.len() + 1 == m);
+    match m {
+        1 => null_vector_of::<1>(rows, tol, out),
+        2 => null_vector_of::<2>(rows, tol, out),
+        3 => null_vector_of::<3>(rows, tol, out),
+        4 => null_vector_of::<4>(rows, tol, out),
+        5 => null_vector_of::<5>(rows, tol, out),
+        6 => null_vector_of::<6>(rows, tol, out),
+        _ => false,
+    }
+}
+
+fn null_vector_of<const M: usize>(rows: &[Vec6], tol: f64, out: &mut Vec6) -> bool {
+    let r = M - 1;
+    // a[k] holds column k (row k of the input); reflector k is stored in a[k][k..] with its
+    // scale β in beta[k].
+    let mut a = [[0.0; M]; M];
     for k in 0..r {
-        let mut d = rows[k];
-        for _ in 0..2 {
-            for b in q.iter().take(k) {
-                let c = dot(&d, b, m);
-                for i in 0..m {
-                    d[i] -= c * b[i];
-                }
-            }
+        a[k].copy_from_slice(&rows[k][..M]);
+    }
+    let mut beta = [0.0; M];
+    for k in 0..r {
+        let mut norm2 = 0.0;
+        for i in k..M {
+            norm2 += a[k][i] * a[k][i];
         }
-        let len = norm(&d, m);
-        if len.is_nan() || len <= tol {
+        let norm = norm2.sqrt();
+        // The remainder of row k off the span of rows 0..k is R_kk = ∓‖a[k][k..]‖.
+        if norm.is_nan() || norm <= tol {
             return false;
         }
-        for i in 0..m {
-            d[i] /= len;
-        }
-        q[k] = d;
-    }
-    let mut best = (0, f64::NEG_INFINITY);
-    for j in 0..m {
-        let rest = 1.0 - q.iter().take(r).map(|b| b[j] * b[j]).sum::<f64>();
-        if rest > best.1 {
-            best = (j, rest);
-        }
-    }
-    let mut n = [0.0; MAX_DIM];
-    n[best.0] = 1.0;
-    for _ in 0..2 {
-        for b in q.iter().take(r) {
-            let c = dot(&n, b, m);
-            for i in 0..m {
-                n[i] -= c * b[i];
+        let alpha = if a[k][k] >= 0.0 { -norm } else { norm };
+        // v = x − α e₁ (no cancellation: α has the opposite sign of x₁), H = I − β v vᵀ.
+        a[k][k] -= alpha;
+        let vtv = norm2 - 2.0 * alpha * (a[k][k] + alpha) + alpha * alpha;
+        beta[k] = 2.0 / vtv;
+        let (done, rest) = a.split_at_mut(k + 1);
+        let v = &done[k];
+        for col in rest.iter_mut().take(r - k - 1) {
+            let mut d = 0.0;
+            for i in k..M {
+                d += v[i] * col[i];
+            }
+            let f = beta[k] * d;
+            for i in k..M {
+                col[i] -= f * v[i];
             }
         }
     }
-    let len = norm(&n, m);
+    let mut n = [0.0; M];
+    n[M - 1] = 1.0;
+    for k in (0..r).rev() {
+        let v = &a[k];
+        let mut d = 0.0;
+        for i in k..M {
+            d += v[i] * n[i];
+        }
+        let f = beta[k] * d;
+        for i in k..M {
+            n[i] -= f * v[i];
+        }
+    }
+    let len = n.iter().map(|x| x * x).sum::<f64>().sqrt();
     if !(len.is_finite() && len > 0.0) {
         return false;
     }
-    for i in 0..m {
-        n[i] /= len;
+    *out = [0.0; MAX_DIM];
+    for i in 0..M {
+        out[i] = n[i] / len;
     }
-    *out = n;
     true
 }
 
@@ -272,6 +296,48 @@ mod tests {
         assert!((norm(&n, 3) - 1.0).abs() < 1e-14);
         assert!(!null_vector(&[rows[0], rows[0]], 3, 1e-12, &mut n));
         assert!(null_vector(&[], 1, 1e-12, &mut n) && n[0] == 1.0);
+    }
+
+    #[test]
+    fn null_vector_of_random_rows_in_every_dimension() {
+        // Unit rows from a small LCG; in every dimension the null vector is unit and orthogonal
+        // to every row, and a row in the span of the others is reported dependent.
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for m in 2..=MAX_DIM {
+            for _ in 0..200 {
+                let mut rows = [[0.0; MAX_DIM]; MAX_DIM];
+                for row in rows.iter_mut().take(m - 1) {
+                    for x in row.iter_mut().take(m) {
+                        *x = next();
+                    }
+                    let l = norm(row, m);
+                    row.iter_mut().for_each(|x| *x /= l);
+                }
+                let mut n = [0.0; MAX_DIM];
+                assert!(null_vector(&rows[..m - 1], m, 1e-12, &mut n));
+                assert!((norm(&n, m) - 1.0).abs() < 1e-14);
+                assert!(n[m..].iter().all(|&x| x == 0.0));
+                for row in &rows[..m - 1] {
+                    assert!(dot(&n, row, m).abs() < 1e-14, "m = {m}: {}", dot(&n, row, m));
+                }
+                if m > 2 {
+                    // The last row a combination of the first two (of the first alone for m = 3).
+                    let w = if m > 3 { -0.8 } else { 0.0 };
+                    let mut d = [0.0; MAX_DIM];
+                    for i in 0..m {
+                        d[i] = 0.6 * rows[0][i] + w * rows[1][i];
+                    }
+                    let l = norm(&d, m);
+                    d.iter_mut().for_each(|x| *x /= l);
+                    rows[m - 2] = d;
+                    assert!(!null_vector(&rows[..m - 1], m, 1e-12, &mut n), "m = {m}");
+                }
+            }
+        }
     }
 
     #[test]

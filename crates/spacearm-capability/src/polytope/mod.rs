@@ -490,7 +490,8 @@ impl Polytope {
 /// `out` (k×M) with the rows `rows`, reallocated only when its shape changes.
 fn fill_rows(out: &mut DMatrix<f64>, rows: &[Vec6], m: usize) {
     if out.shape() != (rows.len(), m) {
-        *out = DMatrix::zeros(rows.len(), m);
+        *out = DMatrix::from_fn(rows.len(), m, |r, c| rows[r][c]);
+        return;
     }
     for (r, row) in rows.iter().enumerate() {
         for c in 0..m {

@@ -45,6 +45,9 @@ const MAX_GENERATORS: usize = 63;
 /// The most generators in one facet plane (2^this candidates) in non-general position.
 const MAX_IN_PLANE: usize = 20;
 
+/// The most facet planes holding more than `M − 1` generators remembered by [`full`].
+const MAX_PLANES: usize = 64;
+
 /// Entries of a circuit (the dependency of `M` generators in a plane) at or below this fraction
 /// of its largest are zero: those generators are not in it.
 const CIRCUIT_RTOL: f64 = 1e-9;
@@ -205,20 +208,31 @@ fn flat(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize, keys: &mut KeySet, part
 }
 
 /// A set of distinct keys (the sign vectors with bit 0 clear: a vertex and its mirror through
-/// `c` share one) (open addressing; `u64::MAX` marks a free slot), remembering
-/// the insertion order.
+/// `c` share one), remembering the insertion order: a bitmap of all `2^K` keys for
+/// `K ≤` [`BITMAP_GENERATORS`], else open addressing (`u64::MAX` marks a free slot).
 #[derive(Debug, Clone, Default)]
 pub(super) struct KeySet {
     table: Vec<u64>,
+    /// One bit per possible key (bitmap mode: `table` empty).
+    bits: Vec<u64>,
     keys: Vec<u64>,
 }
 
+/// Up to this many generators the keys are kept in a bitmap (`2^K` bits: 512 bytes at 12).
+const BITMAP_GENERATORS: usize = 12;
+
 impl KeySet {
-    /// Empties the set, with room for `n` keys (reusing the buffers).
-    fn reset(&mut self, n: usize) {
-        let size = (2 * n + 2).next_power_of_two();
+    /// Empties the set for keys of `generators` bits, with room for `n` keys (reusing the
+    /// buffers).
+    fn reset(&mut self, generators: usize, n: usize) {
         self.table.clear();
-        self.table.resize(size, u64::MAX);
+        self.bits.clear();
+        if generators <= BITMAP_GENERATORS {
+            self.bits.resize((1usize << generators).div_ceil(64), 0);
+        } else {
+            let size = (2 * n + 2).next_power_of_two();
+            self.table.resize(size, u64::MAX);
+        }
         self.keys.clear();
         self.keys.reserve(n);
     }
@@ -232,7 +246,10 @@ impl KeySet {
     #[cold]
     fn grow(&mut self) {
         let keys = std::mem::take(&mut self.keys);
-        self.reset(2 * keys.len());
+        let size = (4 * keys.len() + 2).next_power_of_two();
+        self.table.clear();
+        self.table.resize(size, u64::MAX);
+        self.keys.reserve(2 * keys.len());
         for k in keys {
             self.insert(k);
         }
@@ -240,6 +257,14 @@ impl KeySet {
 
     #[inline]
     fn insert(&mut self, key: u64) {
+        if !self.bits.is_empty() {
+            let (word, bit) = ((key >> 6) as usize, 1u64 << (key & 63));
+            if self.bits[word] & bit == 0 {
+                self.bits[word] |= bit;
+                self.keys.push(key);
+            }
+            return;
+        }
         if 2 * (self.keys.len() + 1) > self.table.len() {
             self.grow();
         }
@@ -260,8 +285,21 @@ impl KeySet {
     }
 }
 
-/// A full-dimensional zonotope of the `K ≥ M` unit directions `dirs` with lengths `lens`.
+/// A full-dimensional zonotope of the `K ≥ M` unit directions `dirs` with lengths `lens`
+/// (monomorphized per dimension: the loops over the `M` coordinates have constant bounds).
 fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize, keys: &mut KeySet, parts: &mut Parts) -> Result<()> {
+    match m {
+        1 => full_of::<1>(dirs, lens, c, keys, parts),
+        2 => full_of::<2>(dirs, lens, c, keys, parts),
+        3 => full_of::<3>(dirs, lens, c, keys, parts),
+        4 => full_of::<4>(dirs, lens, c, keys, parts),
+        5 => full_of::<5>(dirs, lens, c, keys, parts),
+        _ => full_of::<6>(dirs, lens, c, keys, parts),
+    }
+}
+
+fn full_of<const M: usize>(dirs: &[Vec6], lens: &[f64], c: &Vec6, keys: &mut KeySet, parts: &mut Parts) -> Result<()> {
+    let m = M;
     let k = dirs.len();
     let s = m - 1;
     let subsets = dense::binomial(k, s);
@@ -274,7 +312,7 @@ fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize, keys: &mut KeySet, part
     }
     let all: u64 = if k == 64 { u64::MAX } else { (1u64 << k) - 1 };
     let expected: usize = 2 * (0..m).map(|j| dense::binomial(k - 1, j)).sum::<usize>();
-    keys.reset(expected / 2);
+    keys.reset(k, expected / 2);
     parts.reset(m, c);
     let Parts { normals, offsets, vertices, .. } = parts;
     normals.reserve(2 * subsets);
@@ -285,14 +323,22 @@ fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize, keys: &mut KeySet, part
     let idx = &mut idx[..s];
     let mut rows = [[0.0; MAX_DIM]; MAX_DIM];
     let nc_of = |n: &Vec6| dense::dot(n, c, m);
+    // The generators in each facet plane holding more than M − 1 of them (bit masks): a subset
+    // inside one spans that plane, whose facet pair is already listed.
+    // (At most MAX_PLANES kept: past them a subset is only found listed by its normal.)
+    let (mut planes, mut np) = ([0u64; MAX_PLANES], 0);
     loop {
-        for (t, &i) in idx.iter().enumerate() {
-            rows[t] = dirs[i];
-        }
+        let in_s: u64 = idx.iter().fold(0, |acc, &i| acc | 1 << i);
+        let listed = planes[..np].iter().any(|&p| in_s & !p == 0);
         let mut n = [0.0; MAX_DIM];
-        if dense::null_vector(&rows[..s], m, RANK_RTOL, &mut n) {
+        let facet = !listed && {
+            for (t, &i) in idx.iter().enumerate() {
+                rows[t] = dirs[i];
+            }
+            dense::null_vector(&rows[..s], m, RANK_RTOL, &mut n)
+        };
+        if facet {
             let (mut base, mut reach, mut zc) = (0u64, 0.0, 0usize);
-            let in_s: u64 = idx.iter().fold(0, |acc, &i| acc | 1 << i);
             for i in 0..k {
                 let d = dense::dot(&n, &dirs[i], m);
                 if (in_s >> i) & 1 == 1 || d.abs() <= PARALLEL_TOL {
@@ -327,6 +373,10 @@ fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize, keys: &mut KeySet, part
                 }
                 let seen = normals.iter().any(|o| (0..m).all(|j| (o[j] - n[j]).abs() <= PARALLEL_TOL));
                 if !seen {
+                    if np < MAX_PLANES {
+                        planes[np] = in_plane[..zc].iter().fold(0, |acc, &i| acc | 1 << i);
+                        np += 1;
+                    }
                     normals.push(n);
                     offsets.push(nc + reach);
                     normals.push(n.map(|x| -x));
@@ -349,13 +399,16 @@ fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize, keys: &mut KeySet, part
                     } else {
                         degenerate = true;
                     }
-                    for combo in 0..1u64 << zc {
+                    // Every sign pattern on Z, in Gray-code order (one bit flips per step).
+                    let (mut combo, mut key) = (0u64, base);
+                    for step in 0..1u64 << zc {
+                        if step > 0 {
+                            let t = step.trailing_zeros() as usize;
+                            combo ^= 1 << t;
+                            key ^= 1 << in_plane[t];
+                        }
                         if single.is_some() && (combo & support == plus || combo & support == support & !plus) {
                             continue;
-                        }
-                        let mut key = base;
-                        for (t, &i) in in_plane[..zc].iter().enumerate() {
-                            key |= ((combo >> t) & 1) << i;
                         }
                         keys.insert(if key & 1 == 1 { key ^ all } else { key });
                     }
