@@ -26,6 +26,7 @@ pub use spacearm_model as model;
 pub use spacearm_optimize as optimize;
 
 pub mod models;
+pub mod scenario;
 pub mod studies;
 
 /// The names most programs need.
