@@ -28,6 +28,9 @@ work, never an abort).
 
 Posture optimization (docs/theory.md §5): ``spacearm.optimize_release`` and ``spacearm.optimize_capture``.
 
+Mission studies (docs/scenarios.md): ``spacearm.Scenario`` loads a TOML scenario file and
+evaluates ranges of its map points (``ScenarioError``, a ``ValueError``, names the key and line).
+
 Plots: ``spacearm.plot`` (matplotlib, imported on use).
 """
 
@@ -42,6 +45,8 @@ from ._spacearm import (
     Payload,
     Polytope,
     Robot,
+    Scenario,
+    ScenarioError,
     SingularError,
     SolverError,
     Trajectory,
@@ -65,6 +70,8 @@ __all__ = [
     "Payload",
     "Polytope",
     "Robot",
+    "Scenario",
+    "ScenarioError",
     "SingularError",
     "SolverError",
     "Trajectory",

@@ -37,6 +37,13 @@ class NonFiniteError(ValueError):
 class SolverError(RuntimeError):
     """The optimizer's conic solver failed to run (an infeasible problem is a status, not an error)."""
 
+class ScenarioError(ValueError):
+    """A scenario file that cannot be loaded; ``.key`` (dotted, e.g. ``sampling.x.count``) and
+    ``.line`` (1-based, or None) name the place; the message reads ``file:line: key: what``."""
+
+    key: str
+    line: Optional[int]
+
 class Payload:
     """A rigid payload held at the hand, described in the frame that holds it (the hand frame).
 
@@ -542,6 +549,9 @@ class Robot:
           a plastic grasp, then the target is the welded payload (not with ``payload``)."""
     def to_urdf(self) -> str:
         """The model as URDF (no geometry)."""
+    @staticmethod
+    def _from_model_json(json: str, base_position: Optional[ArrayLike] = None, base_quaternion: Optional[ArrayLike] = None) -> Robot:
+        """The pickled form: a robot from the model's JSON and its base pose (reads no file)."""
 
 
 class OptimizeResult:
@@ -634,3 +644,60 @@ def optimize_capture(
     once grasped) at the grasp pose while braking it along
     ``-approach`` (``deceleration`` m/s², or ``relative_velocity`` m/s within ``stop_time`` s).
     ``objective``: "torque", "effective_mass" (dᵀ(W·S)d along the approach) or "ime_length"."""
+
+
+class Scenario:
+    """A mission study from a scenario file (docs/scenarios.md): robot, payload mass sweep,
+    task (release or capture), points (a grid of hand poses or sampled postures) and outputs.
+    Pickles with its model: unpickling reads no file."""
+
+    @staticmethod
+    def from_file(path: Union[str, PathLike[str]]) -> Scenario:
+        """Loads a TOML scenario; ``robot.urdf`` is relative to the file's folder. Raises
+        ``ScenarioError`` (key and line)."""
+    @staticmethod
+    def from_toml(text: str, base_dir: Union[str, PathLike[str], None] = ".") -> Scenario:
+        """A scenario from TOML text; relative paths from ``base_dir``."""
+    @staticmethod
+    def _from_state(text: str, model_json: str) -> Scenario:
+        """The pickled form (normalized TOML and the model's JSON)."""
+    @property
+    def path(self) -> Optional[str]:
+        """The file it was read from, or None."""
+    def to_toml(self) -> str:
+        """The normalized scenario (defaults filled in, ``robot.urdf`` absolute); round-trips."""
+    @property
+    def robot(self) -> Robot:
+        """The robot model (torque limits: ``torque_limits``)."""
+    @property
+    def torque_limits(self) -> F64:
+        """Torque limits used, N·m (nq,)."""
+    @property
+    def kind(self) -> Literal["release", "capture"]:
+        """The task."""
+    @property
+    def frame(self) -> str:
+        """The hand frame."""
+    @property
+    def direction(self) -> F64:
+        """The task's unit world direction (3,)."""
+    @property
+    def dims(self) -> dict[str, int]:
+        """Ordered dims: grid mass, x, y, z, orientation; postures mass, sample (C order)."""
+    @property
+    def n_points(self) -> int:
+        """Number of points."""
+    @property
+    def coords(self) -> dict[str, F64]:
+        """``mass`` (kg), ``x``/``y``/``z`` (m), ``orientation`` (no, 4) xyzw | ``sample`` (n, nq) rad."""
+    @property
+    def outputs(self) -> list[tuple[str, tuple[int, ...], str, str]]:
+        """(name, trailing shape, units, description) per output, status first."""
+    @property
+    def status_legend(self) -> dict[int, str]:
+        """Status codes: 0 optimal, 1 max_iterations, 2 stalled, 3 infeasible, 4 failed."""
+    def evaluate(self, start: int, stop: int) -> dict[str, npt.NDArray[Any]]:
+        """Points ``start:stop`` on this thread, GIL released: arrays (stop - start, *trailing);
+        status int8, within_limits bool, floats NaN where a point failed."""
+    def evaluate_point(self, i: int) -> dict[str, Any]:
+        """Point ``i``: scalars and arrays of the trailing shapes."""

@@ -42,6 +42,16 @@ pyo3::create_exception!(
      not an error but a status of the result. A subclass of RuntimeError."
 );
 
+pyo3::create_exception!(
+    spacearm,
+    ScenarioError,
+    PyValueError,
+    "A scenario file that cannot be loaded (docs/scenarios.md): an unknown key, a wrong type, \
+     a value out of range, a missing URDF or frame. `.key` is the dotted key at fault \
+     (`sampling.x.count`), `.line` its 1-based line (None where unknown); the message reads \
+     `file:line: key: what`. A subclass of ValueError."
+);
+
 /// The Python exception of an [`ErrorKind`], one to one (the classification of every Rust
 /// variant is the crates' own `kind()`, never the message text).
 pub(crate) fn kind_error(kind: ErrorKind, msg: String) -> PyErr {

@@ -22,6 +22,7 @@ mod robot;
 mod robot_capability;
 mod robot_dynamics;
 mod robot_polytope;
+mod scenario;
 mod simulate;
 mod simulate_events;
 
@@ -38,12 +39,14 @@ fn _spacearm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<batch_results::FreeFlyingBatch>()?;
     m.add_class::<simulate::Trajectory>()?;
     m.add_class::<optimize::OptimizeResult>()?;
+    m.add_class::<scenario::Scenario>()?;
     m.add_function(wrap_pyfunction!(optimize::optimize_release, m)?)?;
     m.add_function(wrap_pyfunction!(optimize::optimize_capture, m)?)?;
     m.add("ModelError", py.get_type::<errors::ModelError>())?;
     m.add("SingularError", py.get_type::<errors::SingularError>())?;
     m.add("NonFiniteError", py.get_type::<errors::NonFiniteError>())?;
     m.add("SolverError", py.get_type::<errors::SolverError>())?;
+    m.add("ScenarioError", py.get_type::<errors::ScenarioError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -275,6 +275,30 @@ impl Robot {
         vec_out(py, &self.model().neutral())
     }
 
+    /// A robot from `Model.to_json` text (the pickled form; `__reduce__`), with its base pose.
+    #[staticmethod]
+    #[pyo3(signature = (json, base_position = None, base_quaternion = None))]
+    fn _from_model_json(json: &str, base_position: Option<&Bound<'_, PyAny>>, base_quaternion: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let robot = Robot::from_model(Model::from_json(json).map_err(model_error)?);
+        if let Some(p) = base_position {
+            robot.set_base_pose(p, base_quaternion)?;
+        }
+        Ok(robot)
+    }
+
+    /// Pickles the model itself (JSON: description, base, gravity, limits) and the base pose,
+    /// so that unpickling reads no file.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let ctor = slf.get_type().getattr("_from_model_json")?;
+        let (p, quat) = {
+            let s = slf.get().lock(py);
+            (s.base_position, s.base_quaternion)
+        };
+        let args = PyTuple::new(py, [slf.get().model().to_json().into_pyobject(py)?.into_any(), vec_out(py, &p).into_any(), vec_out(py, &quat).into_any()])?;
+        Ok((ctor, args))
+    }
+
     /// The model as a URDF document (geometry dropped).
     fn to_urdf(&self) -> String {
         self.model().to_urdf_string()
