@@ -693,6 +693,9 @@ class Scenario:
     @property
     def outputs(self) -> list[tuple[str, tuple[int, ...], str, str]]:
         """(name, trailing shape, units, description) per output, status first."""
+    def point_pose(self, i: int) -> Optional[Tuple[F64, F64]]:
+        """Grid point ``i``'s hand pose as the optimizer gets it: (position (3,), rotation (3, 3)),
+        world; None for sampled postures."""
     @property
     def status_legend(self) -> dict[int, str]:
         """Status codes: 0 optimal, 1 max_iterations, 2 stalled, 3 infeasible, 4 failed."""

@@ -27,6 +27,14 @@ const DT: f64 = 1e-3;
 /// Slack on `max |τᵢ|/τᵢ^lim ≤ 1` for `within_limits` (the solvers' own tolerance).
 const LIMIT_SLACK: f64 = 1e-9;
 
+/// The rotation matrix (rows) of the unit quaternion `[x, y, z, w]`.
+fn rotation_rows(q: [f64; 4]) -> [[f64; 3]; 3] {
+    let [x, y, z, w] = q;
+    let r = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)).to_rotation_matrix();
+    let m = r.matrix();
+    [[m[(0, 0)], m[(0, 1)], m[(0, 2)]], [m[(1, 0)], m[(1, 1)], m[(1, 2)]], [m[(2, 0)], m[(2, 1)], m[(2, 2)]]]
+}
+
 /// One point's values, NaN where not computed.
 #[derive(Debug, Clone)]
 struct Point {
@@ -152,11 +160,7 @@ impl Scenario {
     /// the given limits, `solver` settings, the hand pose as a constraint for a release (a
     /// capture adds it itself).
     pub fn options(&self, position: [f64; 3], orientation: [f64; 4]) -> (Options, HandPose) {
-        let [x, y, z, w] = orientation;
-        let r = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)).to_rotation_matrix();
-        let m = r.matrix();
-        let rows = [[m[(0, 0)], m[(0, 1)], m[(0, 2)]], [m[(1, 0)], m[(1, 1)], m[(1, 2)]], [m[(2, 0)], m[(2, 1)], m[(2, 2)]]];
-        let pose = HandPose { position, orientation: Some(rows), tolerance: self.tolerance };
+        let pose = HandPose { position, orientation: Some(rotation_rows(orientation)), tolerance: self.tolerance };
         let hand_pose = (self.kind == TaskKind::Release).then(|| pose.clone());
         let options = Options {
             limits: Some(self.limits.clone()),
@@ -166,6 +170,17 @@ impl Scenario {
             base_accel_bound: None,
         };
         (options, pose)
+    }
+
+    /// The hand pose of grid point `i`: world position (m) and rotation matrix (row-major),
+    /// exactly as the optimizer gets it; `None` for sampled postures or `i` out of range.
+    pub fn grid_pose(&self, i: usize) -> Option<([f64; 3], [[f64; 3]; 3])> {
+        let Sampling::Grid { x, y, z, orientations } = &self.sampling else { return None };
+        if i >= self.n_points() {
+            return None;
+        }
+        let idx = self.unravel(i);
+        Some(([x[idx[1]], y[idx[2]], z[idx[3]]], rotation_rows(orientations[idx[4]])))
     }
 
     fn torque_cost(&self) -> TorqueCost {

@@ -176,6 +176,19 @@ impl Scenario {
         self.inner.outputs().into_iter().map(|v| Ok((v.name.to_owned(), PyTuple::new(py, v.shape)?, v.units.to_owned(), v.description))).collect()
     }
 
+    /// The hand pose of grid point `i` as the optimizer gets it: `(position (3,), rotation
+    /// matrix (3, 3))`, world; None for sampled postures. (For calling `optimize_release`
+    /// with `grasp_position` / `grasp_orientation` exactly as `evaluate` does.)
+    fn point_pose<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Option<(Bound<'py, PyArray1<f64>>, Bound<'py, PyAny>)>> {
+        match self.inner.grid_pose(i) {
+            None if matches!(self.inner.sampling(), Sampling::Grid { .. }) => {
+                Err(PyValueError::new_err(format!("i: {i} is not a point index (n_points = {})", self.inner.n_points())))
+            }
+            None => Ok(None),
+            Some((p, r)) => Ok(Some((PyArray1::from_slice(py, &p), array_of(py, vec![3, 3], r.iter().flatten().copied().collect())?))),
+        }
+    }
+
     /// Status codes and their names.
     #[getter]
     fn status_legend<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
