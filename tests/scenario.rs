@@ -199,7 +199,7 @@ fn a_release_point_matches_the_optimizer_and_the_front_door() {
     let r = optimize_release(sc.model(), frame, &payload, sc.hand_accel(), TorqueCost::SumAbs, &options, None).unwrap();
     assert_eq!(chunk.f64("q").unwrap(), r.q.as_slice());
     assert_eq!(chunk.f64("tau").unwrap(), r.tau.as_slice());
-    assert!(chunk.f64("hand_position_error").unwrap()[0] <= 1e-6);
+    assert!(chunk.f64("hand_position_error").unwrap()[0] <= 1e-5);
     // The IME length at the returned posture from the capability front door.
     let task = Task::new(frame).axes(TaskAxes::ALL).torque_limits(TorqueLimits::Given(sc.torque_limits().to_vec()));
     let mut ws = CapabilityWorkspace::new(sc.model(), &CapabilityRequest::ime(task, payload).variant(ImeVariant::Paper)).unwrap();

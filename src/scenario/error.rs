@@ -39,7 +39,7 @@ impl Source<'_> {
 
     /// A deserialization error of the `toml` crate: its span gives the line and the key path
     /// ([`key_at`]); "missing field `x`" and "unknown field `x`" name the field.
-    pub(crate) fn from_toml(&self, e: &toml::de::Error) -> ScenarioError {
+    pub(crate) fn toml_error(&self, e: &toml::de::Error) -> ScenarioError {
         let span = e.span();
         let message = e.message().trim().to_owned();
         let mut key = span.as_ref().map(|s| key_at(self.text, s.start)).unwrap_or_default();

@@ -293,8 +293,11 @@ impl Scenario {
             // Six task axes with a rigid payload; a point mass has no rotational inertia, so its
             // IME lives on the force axes (docs/theory.md §4.5).
             let point_mass = self.payload_inertia.iter().all(|&x| x == 0.0);
-            let (axes, dir) =
-                if point_mass { (TaskAxes::LINEAR, DVector::from_column_slice(&d)) } else { (TaskAxes::ALL, DVector::from_vec(vec![d[0], d[1], d[2], 0.0, 0.0, 0.0])) };
+            let (axes, dir) = if point_mass {
+                (TaskAxes::LINEAR, DVector::from_column_slice(&d))
+            } else {
+                (TaskAxes::ALL, DVector::from_vec(vec![d[0], d[1], d[2], 0.0, 0.0, 0.0]))
+            };
             let task = Task::new(self.frame).axes(axes).torque_limits(TorqueLimits::Given(self.limits.clone()));
             let mut data = self.model.data();
             if self.ime_length {

@@ -1,6 +1,9 @@
 //! Parsing and validating a scenario file into a [`Scenario`] (docs/scenarios.md): every
 //! check names the key and the line.
 
+// `!(x > 0.0)`: NaN fails every check (it would pass `x <= 0.0`).
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use std::path::Path;
 
 use nalgebra::{Matrix3, Unit, UnitQuaternion, Vector3};
@@ -18,7 +21,7 @@ type Result<T> = std::result::Result<T, ScenarioError>;
 /// or `model` when given).
 pub(crate) fn load(text: &str, base_dir: &Path, name: &str, model: Option<Model>) -> Result<Scenario> {
     let src = Source { text, file: name };
-    let mut file: File = toml::from_str(text).map_err(|e| src.from_toml(&e))?;
+    let mut file: File = toml::from_str(text).map_err(|e| src.toml_error(&e))?;
     let base = match file.robot.base.unwrap_or(BaseKind::Floating) {
         BaseKind::Fixed => Base::Fixed,
         BaseKind::Floating => Base::Floating,
@@ -210,7 +213,11 @@ fn torque_limits(src: &Source<'_>, file: &mut File, model: &Model) -> Result<Vec
             }
             for (i, &x) in v.iter().enumerate() {
                 if !(x.is_finite() && x > 0.0) {
-                    return Err(src.error(format!("robot.torque_limits[{i}]"), Some(l.span()), format!("joint '{}': must be finite and > 0 N·m, got {x}", joints[i])));
+                    return Err(src.error(
+                        format!("robot.torque_limits[{i}]"),
+                        Some(l.span()),
+                        format!("joint '{}': must be finite and > 0 N·m, got {x}", joints[i]),
+                    ));
                 }
             }
             Ok(v.clone())

@@ -117,8 +117,12 @@ impl Scenario {
     pub fn from_file(path: impl AsRef<Path>) -> Result<Scenario, ScenarioError> {
         let path = path.as_ref();
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ScenarioError { file: name.clone(), key: "(file)".into(), line: None, message: format!("cannot read the scenario file: {e}") })?;
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+            file: name.clone(),
+            key: "(file)".into(),
+            line: None,
+            message: format!("cannot read the scenario file: {e}"),
+        })?;
         let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let mut sc = load::load(&text, &base_dir, &name, None)?;
         sc.path = Some(path.to_path_buf());

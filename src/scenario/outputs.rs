@@ -174,7 +174,13 @@ pub(crate) fn variables(sc: &Scenario) -> Vec<Variable> {
             TaskKind::Release => "during the push (the kick)",
             TaskKind::Capture => "while braking the target",
         };
-        v.push(var("base_accel", &[6], "m/s², rad/s²", format!("base spatial acceleration [v̇; ω̇] in the base frame {what}, from τ on the robot holding the payload"), f));
+        v.push(var(
+            "base_accel",
+            &[6],
+            "m/s², rad/s²",
+            format!("base spatial acceleration [v̇; ω̇] in the base frame {what}, from τ on the robot holding the payload"),
+            f,
+        ));
     }
     if sc.impulse {
         v.push(var("impulse", &[], "N·s", "grasp impulse on the target along the approach, joints braked (docs/theory.md §6.1)", f));

@@ -16,6 +16,11 @@ use spacearm::scenario::{Column, STATUS_LEGEND, Sampling, Scenario as RustScenar
 use crate::errors::{ScenarioError, model_error};
 use crate::robot::Robot;
 
+/// One entry of `outputs`: name, trailing shape, units, description.
+type Output<'py> = (String, Bound<'py, PyTuple>, String, String);
+/// A hand pose: position (3,) and rotation matrix (3, 3).
+type Pose<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyAny>);
+
 /// `spacearm.ScenarioError` with `.key` and `.line` (None where unknown).
 fn scenario_error(py: Python<'_>, e: RustScenarioError) -> PyErr {
     let err = ScenarioError::new_err(e.to_string());
@@ -172,14 +177,14 @@ impl Scenario {
 
     /// `(name, trailing shape, units, description)` of every output, status first.
     #[getter]
-    fn outputs<'py>(&self, py: Python<'py>) -> PyResult<Vec<(String, Bound<'py, PyTuple>, String, String)>> {
+    fn outputs<'py>(&self, py: Python<'py>) -> PyResult<Vec<Output<'py>>> {
         self.inner.outputs().into_iter().map(|v| Ok((v.name.to_owned(), PyTuple::new(py, v.shape)?, v.units.to_owned(), v.description))).collect()
     }
 
     /// The hand pose of grid point `i` as the optimizer gets it: `(position (3,), rotation
     /// matrix (3, 3))`, world; None for sampled postures. (For calling `optimize_release`
     /// with `grasp_position` / `grasp_orientation` exactly as `evaluate` does.)
-    fn point_pose<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Option<(Bound<'py, PyArray1<f64>>, Bound<'py, PyAny>)>> {
+    fn point_pose<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Option<Pose<'py>>> {
         match self.inner.grid_pose(i) {
             None if matches!(self.inner.sampling(), Sampling::Grid { .. }) => {
                 Err(PyValueError::new_err(format!("i: {i} is not a point index (n_points = {})", self.inner.n_points())))
