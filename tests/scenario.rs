@@ -99,6 +99,8 @@ fn grid_coordinates_and_flat_order() {
     assert_eq!(x, &[4.2, 4.5, 4.8]);
     assert_eq!(y, &[0.0]);
     assert_eq!(z, &[1.2, 1.6]);
+    let c = sc.coords();
+    assert_eq!((c.mass.as_slice(), c.x.as_slice(), c.orientation.len(), c.sample.len()), (&[10.0, 100.0][..], &x[..], 1, 0));
     // Default pointing: the hand's z axis along the (normalized) direction +x.
     let q = orientations[0];
     let s = std::f64::consts::FRAC_1_SQRT_2;
@@ -119,6 +121,12 @@ fn unknown_key_names_key_and_line() {
     assert!(e.message.contains("unknown field"), "{e}");
     let t = text("x = { start = 4.2, stop = 4.8, cnt = 3 }\ny = 0.0\nz = 1.0");
     assert_error(&t, "sampling.x.cnt", Some("cnt"));
+}
+
+#[test]
+fn a_syntax_error_names_the_key_on_its_line() {
+    let t = text(GRID).replace("accel = 0.1", "accel = = 0.1");
+    assert_error(&t, "task.accel", Some("accel = = 0.1"));
 }
 
 #[test]
@@ -229,6 +237,7 @@ fn sampled_postures_and_a_capture() {
     let t = text("kind = \"postures\"\ncount = 3\nseed = 5");
     let sc = load(&t).unwrap();
     assert_eq!(sc.dims(), vec![("mass", 2), ("sample", 3)]);
+    assert_eq!(sc.coords().sample.len(), 3);
     let c = sc.evaluate(0..6).unwrap();
     let q = c.f64("q").unwrap();
     assert_eq!(&q[..7], sc.sample_posture(0).unwrap().as_slice());

@@ -47,10 +47,31 @@ impl Source<'_> {
             key = if key.is_empty() { field.to_owned() } else { format!("{key}.{field}") };
         }
         if key.is_empty() {
-            key = "(document)".to_owned();
+            key = span.as_ref().and_then(|s| key_on_line(self.text, s.start)).unwrap_or_else(|| "(document)".to_owned());
         }
         self.error(key, span, message)
     }
+}
+
+/// For a syntax error (no parsed tree): the key written on the line of byte `at`, after the
+/// table header above it (`[task]` then `accel = = 1` gives `task.accel`).
+fn key_on_line(text: &str, at: usize) -> Option<String> {
+    let at = at.min(text.len());
+    let start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[start..].lines().next().unwrap_or("").trim();
+    let bare = |k: &str| !k.is_empty() && k.chars().all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c));
+    let header = text[..start].lines().rev().map(str::trim).find(|l| l.starts_with('[')).map(|h| h.trim_matches(['[', ']', ' ']).to_owned());
+    if line.starts_with('[') {
+        return Some(line.trim_matches(['[', ']', ' ']).to_owned()).filter(|k| bare(k));
+    }
+    let left = line.split('=').next().unwrap_or("").trim();
+    if !bare(left) {
+        return header.filter(|h| bare(h));
+    }
+    Some(match header {
+        Some(h) if bare(&h) => format!("{h}.{left}"),
+        _ => left.to_owned(),
+    })
 }
 
 fn backticked_after<'m>(message: &'m str, prefix: &str) -> Option<&'m str> {

@@ -71,6 +71,24 @@ pub enum Sampling {
     },
 }
 
+/// The coordinates of [`Scenario::dims`]: `mass` always; a grid's `x`, `y`, `z` and
+/// `orientation`, or the sampled postures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Coords {
+    /// Payload masses, kg.
+    pub mass: Vec<f64>,
+    /// Grid positions, m (empty for postures).
+    pub x: Vec<f64>,
+    /// m.
+    pub y: Vec<f64>,
+    /// m.
+    pub z: Vec<f64>,
+    /// Hand orientations, unit quaternions `[x, y, z, w]` (empty for postures).
+    pub orientation: Vec<[f64; 4]>,
+    /// Sampled postures, rad, `count` rows of `nq` (empty for a grid).
+    pub sample: Vec<Vec<f64>>,
+}
+
 /// A loaded, validated scenario: the model, the point set and the evaluation settings.
 #[derive(Debug, Clone)]
 pub struct Scenario {
@@ -229,6 +247,18 @@ impl Scenario {
             }
             Sampling::Grid { .. } => None,
         }
+    }
+
+    /// The coordinate values of every dimension.
+    pub fn coords(&self) -> Coords {
+        let mut c = Coords { mass: self.masses.clone(), x: vec![], y: vec![], z: vec![], orientation: vec![], sample: vec![] };
+        match &self.sampling {
+            Sampling::Grid { x, y, z, orientations } => {
+                (c.x, c.y, c.z, c.orientation) = (x.clone(), y.clone(), z.clone(), orientations.clone());
+            }
+            Sampling::Postures { count, .. } => c.sample = (0..*count).filter_map(|i| self.sample_posture(i)).collect(),
+        }
+        c
     }
 
     /// The variables [`Scenario::evaluate`] returns, in order (status first).
