@@ -250,3 +250,28 @@ fn sampled_postures_and_a_capture() {
     assert!(impulse > 0.0 && impulse < 100.0 * 0.05 + 1e-9, "impulse {impulse}");
     assert!(c.f64("energy_lost").unwrap()[0] > 0.0);
 }
+
+#[test]
+fn a_fixed_base_scenario_evaluates() {
+    // sat7 bolted down: with the fixed base's default gravity (−9.81 m/s² along z) the 7 m arm
+    // cannot hold itself within 100 N·m; in orbit (gravity 0) it can push and catch.
+    let fixed = text(GRID).replace("frame = \"hand\"", "frame = \"hand\"\nbase = \"fixed\"");
+    let sc = load(&fixed).unwrap();
+    let Some(Column::I8(status)) = sc.evaluate(0..1).unwrap().column("status").cloned() else { panic!() };
+    assert_eq!(status, [3]);
+    let t = fixed.replace("frame = \"hand\"", "frame = \"hand\"\ngravity = [0.0, 0.0, 0.0]");
+    assert_error(&t.replace("[solver]", "[compute]\neffective_mass = true\n\n[solver]"), "compute.effective_mass", None);
+    let sc = load(&t).unwrap();
+    let c = sc.evaluate(0..4).unwrap();
+    let Some(Column::I8(status)) = c.column("status") else { panic!() };
+    assert!(status.iter().any(|&s| s <= 2), "{status:?}");
+    assert!(c.column("base_accel").is_none());
+    let t = t.replace("kind = \"release\"", "kind = \"capture\"").replace("accel = 0.1", "speed = 0.05\nstop_time = 0.5");
+    let sc = load(&t).unwrap();
+    let c = sc.evaluate(0..2).unwrap();
+    let Some(Column::I8(status)) = c.column("status") else { panic!() };
+    assert!(status.iter().any(|&s| s <= 2), "{status:?}");
+    assert!(c.column("impulse").is_none() && c.column("effective_mass").is_none());
+    let t = t.replace("[solver]", "[compute]\nimpulse = true\n\n[solver]");
+    assert_error(&t, "compute.impulse", Some("impulse = true"));
+}

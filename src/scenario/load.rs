@@ -26,10 +26,17 @@ pub(crate) fn load(text: &str, base_dir: &Path, name: &str, model: Option<Model>
         BaseKind::Fixed => Base::Fixed,
         BaseKind::Floating => Base::Floating,
     };
-    let model = match model {
+    let mut model = match model {
         Some(m) => m,
         None => read_model(&src, &mut file, base_dir, base)?,
     };
+    match &file.robot.gravity {
+        Some(g) => {
+            finite_all(&src, "robot.gravity", Some(g.span()), g.get_ref())?;
+            model.set_gravity(Vector3::from(*g.get_ref())).map_err(|e| src.error("robot.gravity", Some(g.span()), e.to_string()))?;
+        }
+        None => file.robot.gravity = Some(filled(model.gravity().into())),
+    }
     if model.base() != base {
         return Err(src.error("robot.base", None, format!("the model given has a {:?} base, the file asks for {base:?}", model.base())));
     }
@@ -115,11 +122,21 @@ pub(crate) fn load(text: &str, base_dir: &Path, name: &str, model: Option<Model>
     let optimize_span = optimize.span();
     let ime_length = *c.ime_length.get_or_insert(true);
     let polytope_length = *c.polytope_length.get_or_insert(false);
-    let effective_mass = *c.effective_mass.get_or_insert(true);
-    let impulse_field = c.impulse.get_or_insert_with(|| filled(kind == TaskKind::Capture));
+    // The effective mass W·S and the impact simulation are free-flying quantities
+    // (docs/theory.md §4.4, §6.1).
+    let floating = model.is_floating();
+    let given = c.effective_mass.is_some();
+    let effective_mass = *c.effective_mass.get_or_insert(floating);
+    if effective_mass && !floating && given {
+        return Err(src.error("compute.effective_mass", None, "dᵀ(W·S)d is a free-flying quantity: needs robot.base = \"floating\""));
+    }
+    let impulse_field = c.impulse.get_or_insert_with(|| filled(kind == TaskKind::Capture && floating));
     let impulse = *impulse_field.get_ref();
     if impulse && kind == TaskKind::Release {
         return Err(src.error("compute.impulse", Some(impulse_field.span()), "the capture impulse needs task.kind = \"capture\""));
+    }
+    if impulse && !floating {
+        return Err(src.error("compute.impulse", Some(impulse_field.span()), "the grasp impact is simulated free-floating: needs robot.base = \"floating\""));
     }
 
     // [sampling]

@@ -39,6 +39,8 @@ pub struct RobotSection {
     pub base: Option<BaseKind>,
     pub frame: Spanned<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gravity: Option<Spanned<[f64; 3]>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub torque_limits: Option<Spanned<Vec<f64>>>,
 }
 
