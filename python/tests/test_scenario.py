@@ -127,6 +127,11 @@ def test_evaluate_shapes_and_dtypes(tiny, tiny_map):
         tiny.evaluate(5, n + 1)
     with pytest.raises(ValueError):
         tiny.evaluate(4, 2)
+    with pytest.raises(ValueError):
+        tiny.evaluate(-1, 2)
+    with pytest.raises(ValueError):
+        tiny.evaluate_point(n)
+    assert all(v.shape[0] == 0 for v in tiny.evaluate(3, 3).values())
 
 
 def test_chunks_concatenate_to_the_whole(tiny, tiny_map):

@@ -56,11 +56,10 @@ impl Source<'_> {
 /// For a syntax error (no parsed tree): the key written on the line of byte `at`, after the
 /// table header above it (`[task]` then `accel = = 1` gives `task.accel`).
 fn key_on_line(text: &str, at: usize) -> Option<String> {
-    let at = at.min(text.len());
-    let start = text[..at].rfind('\n').map_or(0, |i| i + 1);
-    let line = text[start..].lines().next().unwrap_or("").trim();
+    let start = text.get(..at)?.rfind('\n').map_or(0, |i| i + 1);
+    let line = text.get(start..)?.lines().next().unwrap_or("").trim();
     let bare = |k: &str| !k.is_empty() && k.chars().all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c));
-    let header = text[..start].lines().rev().map(str::trim).find(|l| l.starts_with('[')).map(|h| h.trim_matches(['[', ']', ' ']).to_owned());
+    let header = text.get(..start)?.lines().rev().map(str::trim).find(|l| l.starts_with('[')).map(|h| h.trim_matches(['[', ']', ' ']).to_owned());
     if line.starts_with('[') {
         return Some(line.trim_matches(['[', ']', ' ']).to_owned()).filter(|k| bare(k));
     }

@@ -27,6 +27,13 @@ const DT: f64 = 1e-3;
 /// Slack on `max |τᵢ|/τᵢ^lim ≤ 1` for `within_limits` (the solvers' own tolerance).
 const LIMIT_SLACK: f64 = 1e-9;
 
+/// An empty vector with room for `n` entries, or `None` when the memory is not there.
+fn reserved<T>(n: usize) -> Option<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).ok()?;
+    Some(v)
+}
+
 /// The rotation matrix (rows) of the unit quaternion `[x, y, z, w]`.
 fn rotation_rows(q: [f64; 4]) -> [[f64; 3]; 3] {
     let [x, y, z, w] = q;
@@ -112,14 +119,21 @@ impl Scenario {
         }
         let variables = self.outputs();
         let len = range.len();
-        let mut columns: Vec<Column> = variables
-            .iter()
-            .map(|v| match v.dtype {
-                Dtype::I8 => Column::I8(Vec::with_capacity(len)),
-                Dtype::Bool => Column::Bool(Vec::with_capacity(len)),
-                Dtype::F64 => Column::F64(Vec::with_capacity(len * v.len())),
-            })
-            .collect();
+        let too_large = |what: &str| ScenarioError {
+            file: self.name.clone(),
+            key: "range".into(),
+            line: None,
+            message: format!("{len} points: {what} does not fit in memory (evaluate fewer points per call)"),
+        };
+        let mut columns = Vec::with_capacity(variables.len());
+        for v in &variables {
+            let column = match v.dtype {
+                Dtype::I8 => reserved(len).map(Column::I8),
+                Dtype::Bool => reserved(len).map(Column::Bool),
+                Dtype::F64 => len.checked_mul(v.len()).and_then(reserved).map(Column::F64),
+            };
+            columns.push(column.ok_or_else(|| too_large(v.name))?);
+        }
         // The multi-start runs its starts in a rayon pool; one thread here (one process per
         // core is the caller's parallelism). The answer does not depend on the thread count.
         let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().map_err(|e| ScenarioError {

@@ -168,7 +168,16 @@ impl Scenario {
                 let nq = self.inner.model().nq();
                 let inner = Arc::clone(&self.inner);
                 let n = *count;
-                let flat: Vec<f64> = py.detach(move || (0..n).flat_map(|i| inner.sample_posture(i).unwrap_or_default()).collect());
+                let mut flat: Vec<f64> = Vec::new();
+                if n.checked_mul(nq).is_none_or(|k| flat.try_reserve_exact(k).is_err()) {
+                    return Err(pyo3::exceptions::PyMemoryError::new_err(format!("coords: {n} sampled postures of {nq} joints do not fit in memory")));
+                }
+                let flat = py.detach(move || {
+                    for i in 0..n {
+                        flat.extend(inner.sample_posture(i).unwrap_or_default());
+                    }
+                    flat
+                });
                 d.set_item("sample", array_of(py, vec![n, nq], flat)?)?;
             }
         }
@@ -207,7 +216,11 @@ impl Scenario {
     /// Evaluates points `start:stop` on this thread with the GIL released: a dict of arrays of
     /// shape `(stop - start, *trailing)` (status int8, within_limits bool, the rest float64,
     /// NaN where a point failed). Deterministic: independent of the chunking.
-    fn evaluate<'py>(&self, py: Python<'py>, start: usize, stop: usize) -> PyResult<Bound<'py, PyDict>> {
+    fn evaluate<'py>(&self, py: Python<'py>, start: i64, stop: i64) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.inner.n_points();
+        let (Ok(start), Ok(stop)) = (usize::try_from(start), usize::try_from(stop)) else {
+            return Err(PyValueError::new_err(format!("range: {start}..{stop} is not a range of points within 0..{n}")));
+        };
         let inner = Arc::clone(&self.inner);
         let chunk = py.detach(move || inner.evaluate(start..stop)).map_err(|e| PyValueError::new_err(e.to_string()))?;
         let d = PyDict::new(py);
@@ -225,9 +238,12 @@ impl Scenario {
     }
 
     /// Point `i` alone: scalars (int, bool, float) and arrays of the trailing shapes.
-    fn evaluate_point<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
-        let stop = i.checked_add(1).ok_or_else(|| PyValueError::new_err("i: too large"))?;
-        let rows = self.evaluate(py, i, stop)?;
+    fn evaluate_point<'py>(&self, py: Python<'py>, i: i64) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.inner.n_points();
+        if !(0..n as i64).contains(&i) {
+            return Err(PyValueError::new_err(format!("i: {i} is not a point index (n_points = {n})")));
+        }
+        let rows = self.evaluate(py, i, i + 1)?;
         let d = PyDict::new(py);
         for (k, v) in rows.iter() {
             d.set_item(k, v.get_item(0)?)?;
