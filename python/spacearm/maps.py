@@ -107,7 +107,7 @@ def default_chunk_size(t_point_s: float, n_points: int, threads: int, bytes_per_
     """ceil(TARGET_TASK_S / t_point), capped so that there are >= MIN_CHUNKS_PER_THREAD chunks
     per worker thread and a chunk holds <= MAX_CHUNK_BYTES; at least 1."""
     chunk = math.ceil(TARGET_TASK_S / t_point_s)
-    chunk = min(chunk, math.ceil(n_points / (MIN_CHUNKS_PER_THREAD * max(1, threads))))
+    chunk = min(chunk, max(1, n_points // (MIN_CHUNKS_PER_THREAD * max(1, threads))))
     chunk = min(chunk, max(1, MAX_CHUNK_BYTES // max(1, bytes_per_point)))
     return max(1, int(chunk))
 
@@ -135,10 +135,10 @@ def _store_dtypes(path: Path) -> dict:
 
 
 def _resume_layout(sc: Any, path: Path, chunk_size: Optional[int]) -> Layout:
-    from ._map_store import read_attrs
     from ._map_layout import FORMAT
+    from ._map_store import is_map_store, read_attrs
 
-    attrs = read_attrs(path)
+    attrs = read_attrs(path) if is_map_store(path) else {}
     if attrs.get("format") != FORMAT:
         raise ValueError(f"{path} exists and is not a spacearm map store; pass another out (--out) or overwrite=True (--overwrite)")
     if attrs.get("scenario_toml") != sc.to_toml():
