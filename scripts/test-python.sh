@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the `spacearm` Python wheel (release mode) and runs its pytest suite against Pinocchio.
 # From a fresh clone: creates a venv in target/venv (reused when present), installs maturin,
-# numpy, pytest, matplotlib, pin, example-robot-data, mujoco, scipy and pycapacity, builds the wheel with maturin into
+# numpy, pytest, matplotlib, pin, example-robot-data, mujoco, scipy, pycapacity and, for spacearm.maps and the
+# `spacearm` command, dask[distributed], xarray and zarr; builds the wheel with maturin into
 # target/wheels, installs it, runs python/tests. Idempotent; a second run rebuilds only what
 # changed. Usage: bash scripts/test-python.sh [pytest args...]
 set -euo pipefail
@@ -21,7 +22,8 @@ py="$venv/bin/python"
 
 echo "== Python dependencies =="
 "$py" -m pip install --quiet --disable-pip-version-check \
-  "maturin>=1.9.4,<2" numpy pytest matplotlib pin example-robot-data mujoco scipy pycapacity
+  "maturin>=1.9.4,<2" numpy pytest matplotlib pin example-robot-data mujoco scipy pycapacity \
+  "dask[distributed]" xarray zarr
 
 echo "== building the wheel (maturin, release) =="
 rm -f "$root"/target/wheels/spacearm-*.whl
