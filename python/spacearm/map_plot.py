@@ -2,15 +2,15 @@
 
 ``write_figures(ds, out_dir)`` draws, for a grid map (dims mass, x, y, z, orientation):
 
-- per payload mass, x–y heatmaps of the torque measure (``sum_abs_tau`` if the map has it,
-  else ``cost``) at each z slice (the middle one when there are more than ``MAX_Z_PANELS``),
-  at one hand orientation; points whose value is NaN (the status says the point failed) are
+- per payload mass, x–y heatmaps of the torque measure (the first of ``sum_abs_tau``,
+  ``cost``, ``max_torque_ratio``, ``ime_length``, ``effective_mass`` the map has) at each z
+  slice (the middle one when there are more than ``MAX_Z_PANELS``), at one hand orientation; points whose value is NaN (the status says the point failed) are
   masked and marked with a grey ×; colour bars carry the variable's units;
 - the same for ``ime_length`` when the map has it;
-- ``cost`` against payload mass at the centre point of the grid.
+- ``cost`` (else the measure) against payload mass at the centre point of the grid.
 
 For a posture-sample map (dims mass, sample): the measure and ``ime_length`` against the sample
-index, one line per mass, and ``cost`` against mass at the middle sample.
+index, one line per mass, and ``cost`` (else the measure) against mass at the middle sample.
 """
 
 from __future__ import annotations
@@ -34,11 +34,15 @@ def _plt():
     return plt
 
 
+MEASURES = ("sum_abs_tau", "cost", "max_torque_ratio", "ime_length", "effective_mass")
+
+
 def measure_name(ds: Any) -> str:
-    for name in ("sum_abs_tau", "cost"):
+    """The variable the heatmaps show: the first of MEASURES the map has."""
+    for name in MEASURES:
         if name in ds.data_vars:
             return name
-    raise ValueError(f"the map has neither 'sum_abs_tau' nor 'cost' (variables: {sorted(ds.data_vars)})")
+    raise ValueError(f"the map has none of {list(MEASURES)} (variables: {sorted(ds.data_vars)})")
 
 
 def _label(ds: Any, name: str) -> str:
@@ -92,7 +96,7 @@ def _centre(ds: Any, skip=("mass",)) -> dict:
     return {d: ds.sizes[d] // 2 for d in ds.status.dims if d not in skip}
 
 
-def cost_vs_mass(ds: Any, out: Path, name: str = "cost") -> Path:
+def cost_vs_mass(ds: Any, out: Path, name: str) -> Path:
     """One PNG: ``name`` against payload mass at the centre point of the other dims; failed
     masses marked at the bottom of the axes."""
     plt = _plt()
@@ -143,7 +147,7 @@ def write_figures(ds: Any, out_dir: Path, orientation_index: int = 0) -> List[Pa
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     measure = measure_name(ds)
-    names = [measure] + (["ime_length"] if "ime_length" in ds.data_vars else [])
+    names = [measure] + (["ime_length"] if "ime_length" in ds.data_vars and measure != "ime_length" else [])
     files: List[Path] = []
     if "sample" in ds.status.dims:
         for name in names:
