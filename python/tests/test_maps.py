@@ -18,7 +18,16 @@ pytest.importorskip("zarr")
 import spacearm  # noqa: E402
 from spacearm import maps  # noqa: E402
 
-from _fake_scenario import FakeScenario  # noqa: E402
+from conftest import REPO  # noqa: E402
+
+TINY = REPO / "python" / "tests" / "data" / "tiny_map.toml"  # 2 masses x 3 x 1 x 2 x 1 = 12 points
+FAILED = {3, 4}  # status_legend: infeasible, failed (NaN floats)
+
+
+def tiny_with(old: str, new: str):
+    text = TINY.read_text()
+    assert old in text
+    return spacearm.Scenario.from_toml(text.replace(old, new), base_dir=str(TINY.parent))
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +40,7 @@ def client():
 
 @pytest.fixture(scope="module")
 def sc():
-    return FakeScenario()
+    return spacearm.Scenario.from_file(TINY)
 
 
 def serial(sc) -> dict:
@@ -50,7 +59,7 @@ def assert_map_equals(ds, ref: dict, sc) -> None:
 
 def test_map_equals_serial_bit_for_bit(client, sc, tmp_path):
     ref = serial(sc)
-    assert (ref["status"] != 0).any() and (ref["status"] == 0).any()  # both kinds of points
+    assert np.isin(ref["status"], list(FAILED)).any() and (ref["status"] == 0).any()  # both kinds of points
     mem = maps.run(sc, client=client, chunk_size=5, progress=False)  # 12 points: a short last chunk
     assert_map_equals(mem, ref, sc)
     assert mem.attrs["tasks_submitted"] == 3 and mem.attrs["points_computed"] == sc.n_points
@@ -62,8 +71,8 @@ def test_map_equals_serial_bit_for_bit(client, sc, tmp_path):
     assert np.array_equal(disk.x.values, sc.coords["x"]) and disk.x.attrs["units"] == "m"
     assert np.array_equal(disk.orientation_xyzw.values, sc.coords["orientation"])
     assert list(disk.joint.values) == list(sc.robot.joint_names)
-    assert disk.tau.dims[-1] == "joint" and disk.hand_wrench.dims[-1] == "axis6"
-    assert disk.tau.attrs["units"] == "N·m" and disk.status.attrs["flag_values"] == [0, 1, 2]
+    assert disk.tau.dims[-1] == "joint" and disk.base_accel.dims[-1] == "axis6"
+    assert disk.tau.attrs["units"] == "N·m" and disk.status.attrs["flag_values"] == [0, 1, 2, 3, 4]
     assert disk.attrs["scenario_toml"] == sc.to_toml() and disk.attrs["status_legend"] == sc.status_legend
 
 
@@ -78,10 +87,14 @@ def test_flat_store_reads_with_xarray(client, sc, tmp_path):
 
 def test_nan_only_where_the_point_failed(client, sc):
     ds = maps.run(sc, client=client, chunk_size=3, progress=False)
-    failed = ds.status.values != 0
-    for name in ("sum_abs_tau", "cost", "ime_length"):
-        assert np.array_equal(np.isnan(ds[name].values), failed), name
-    assert np.array_equal(np.isnan(ds.tau.values).all(axis=-1), failed)
+    failed = np.isin(ds.status.values, list(FAILED))
+    assert failed.any()
+    for name, shape, _, _ in sc.outputs:
+        v = ds[name].values
+        if v.dtype.kind != "f":
+            continue
+        nan = np.isnan(v).reshape(failed.shape + (-1,))
+        assert nan[failed].all() and not nan[~failed].any(), name
 
 
 def test_resume_recomputes_only_missing_chunks(client, sc, tmp_path):
@@ -95,7 +108,7 @@ def test_resume_recomputes_only_missing_chunks(client, sc, tmp_path):
     # The chunks not done hold the not-computed values: status -1, NaN floats.
     for c in np.flatnonzero(~done):
         assert (part.status.values[2 * c:2 * c + 2] == -1).all()
-        assert np.isnan(part.cost.values[2 * c:2 * c + 2]).all()
+        assert np.isnan(part.sum_abs_tau.values[2 * c:2 * c + 2]).all()
     ds = maps.run(sc, client=client, out=out, progress=False)  # chunk size taken from the store
     assert ds.attrs["tasks_submitted"] == n_chunks - k
     assert ds.attrs["chunks_done_before"] == k
@@ -108,7 +121,7 @@ def test_resume_recomputes_only_missing_chunks(client, sc, tmp_path):
 def test_resume_refuses_another_scenario(client, sc, tmp_path):
     out = tmp_path / "m.zarr"
     maps.run(sc, client=client, out=out, chunk_size=6, progress=False)
-    other = FakeScenario(masses=(20.0,))
+    other = tiny_with("masses = [10.0, 100.0]", "masses = [20.0]")
     with pytest.raises(ValueError, match=r"different scenario.*--out.*--overwrite"):
         maps.run(other, client=client, out=out, progress=False)
     with pytest.raises(ValueError, match="chunk_size=6"):
@@ -131,7 +144,7 @@ def test_overwrite_refuses_a_directory_that_is_not_a_store(client, sc, tmp_path)
 def test_progress_on_stderr(client, sc, capsys):
     maps.run(sc, client=client, chunk_size=4, progress=True)
     err = capsys.readouterr().err
-    assert "12/12 points" in err and "points/s" in err and "ETA" in err
+    assert f"{sc.n_points}/{sc.n_points} points" in err and "points/s" in err and "ETA" in err
     maps.run(sc, client=client, chunk_size=4, progress=False)
     assert capsys.readouterr().err == ""
 
@@ -168,12 +181,12 @@ def test_import_spacearm_does_not_import_dask():
 def test_missing_dependency_message(monkeypatch):
     monkeypatch.setitem(sys.modules, "zarr", None)  # `import zarr` raises ImportError
     with pytest.raises(ImportError, match=r'pip install "dask\[distributed\]" xarray zarr'):
-        maps.run(FakeScenario())
+        maps.run(spacearm.Scenario.from_file(TINY))
 
 
 # Last in the module: it kills one worker of the shared cluster (its nanny starts a new one).
 def test_worker_killed_mid_run(client, tmp_path):
-    slow = FakeScenario(xs=(0.5, 1.0, 1.5, 2.0), delay_s=0.15)  # 16 points, 0.15 s each
+    slow = tiny_with("starts = 4", "starts = 32")  # 12 points of ~0.1 s: tasks still running after the first
     killed = {}
 
     def kill_a_busy_worker(c, written, cl):
