@@ -9,7 +9,7 @@ For the scenario (default examples/scenarios/sat7_release_map.toml, needs the re
 - cluster: ``spacearm.maps.run`` on a ``LocalCluster`` of ``--workers`` processes (one thread
   each, started before the clock), in memory, with the default (calibrated) chunk size and each
   ``--chunk-size``; rate = n / wall of the whole ``run`` call (calibration and task set-up
-  included);
+  included; "w/o calib." = ``attrs["points_per_s"]``, from the first task on);
 - efficiency = rate_cluster / (workers · rate_serial);
 - overhead, from the task stream and the Rust time measured inside each task:
   in-task = 1 − Σ evaluate / Σ task compute (the worker's wall time of each task),
@@ -38,7 +38,7 @@ def main() -> None:
     args = ap.parse_args()
 
     import spacearm
-    from distributed import Client, LocalCluster
+    from distributed import Client, LocalCluster, get_task_stream
 
     from spacearm import maps
 
@@ -60,7 +60,7 @@ def main() -> None:
         client.run(lambda: __import__("spacearm"))  # the import is not the map's cost
         for chunk in [None] + list(args.chunk_size):
             t0 = time.perf_counter()
-            with client.get_task_stream() as ts:
+            with get_task_stream(client=client) as ts:
                 ds = maps.run(sc, client=client, chunk_size=chunk, progress=False)
             wall = time.perf_counter() - t0
             tasks = [t for t in ts.data if str(t["key"]).startswith("spacearm-chunk-")]
@@ -68,6 +68,7 @@ def main() -> None:
             ev = ds.attrs["evaluate_s"]
             rows.append({
                 "chunk": ds.attrs["chunk_size"], "tasks": ds.attrs["tasks_submitted"], "wall": wall, "rate": n / wall,
+                "rate_run": ds.attrs["points_per_s"],
                 "eff": (n / wall) / (args.workers * rate1), "in_task": 1 - ev / compute if compute else float("nan"),
                 "overall": 1 - ev / (wall * args.workers), "task_s": compute / max(1, len(tasks)),
             })
@@ -76,9 +77,9 @@ def main() -> None:
           f"{os.cpu_count()} cores")
     print(f"serial sc.evaluate(0, {n}): {serial_s:.2f} s, {rate1:.1f} points/s ({1e3 / rate1:.1f} ms/point)")
     print(f"Scenario pickle: {len(blob)} bytes, dumps+loads {pickle_s * 1e3:.2f} ms")
-    print(f"{'workers':>7} {'chunk':>5} {'tasks':>5} {'wall s':>7} {'points/s':>9} {'effic.':>7} {'task s':>7} {'in-task ovh':>11} {'overall ovh':>11}")
+    print(f"{'workers':>7} {'chunk':>5} {'tasks':>5} {'wall s':>7} {'points/s':>9} {'w/o calib.':>10} {'effic.':>7} {'task s':>7} {'in-task ovh':>11} {'overall ovh':>11}")
     for r in rows:
-        print(f"{args.workers:>7} {r['chunk']:>5} {r['tasks']:>5} {r['wall']:>7.2f} {r['rate']:>9.1f} {r['eff']:>7.1%} {r['task_s']:>7.3f} "
+        print(f"{args.workers:>7} {r['chunk']:>5} {r['tasks']:>5} {r['wall']:>7.2f} {r['rate']:>9.1f} {r['rate_run']:>10.1f} {r['eff']:>7.1%} {r['task_s']:>7.3f} "
               f"{r['in_task']:>11.2%} {r['overall']:>11.1%}")
 
 

@@ -229,6 +229,9 @@ def main(argv: Optional[List[str]] = None) -> int:
         # spacearm.ScenarioError is a ValueError: its message is "file:line: key: ...".
         print(f"spacearm {args.command}: error: {e}", file=sys.stderr)
         return EXIT_USAGE
+    except BrokenPipeError:  # stdout closed early (`spacearm plot ... | head`)
+        sys.stderr.close()
+        return 0
     except OSError as e:
         print(f"spacearm {args.command}: error: {e.filename or ''}: {e.strerror or e}", file=sys.stderr)
         return EXIT_USAGE

@@ -5,7 +5,7 @@
 - per payload mass, x–y heatmaps of the torque measure (the first of ``sum_abs_tau``,
   ``cost``, ``max_torque_ratio``, ``ime_length``, ``effective_mass`` the map has) at each z
   slice (the middle one when there are more than ``MAX_Z_PANELS``), at one hand orientation; points whose value is NaN (the status says the point failed) are
-  masked and marked with a grey ×; colour bars carry the variable's units;
+  masked and marked by status (× infeasible, ○ failed, … as in ``status_legend``); colour bars carry the variable's units;
 - the same for ``ime_length`` when the map has it;
 - ``cost`` (else the measure) against payload mass at the centre point of the grid.
 
@@ -50,6 +50,19 @@ def _label(ds: Any, name: str) -> str:
     return f"{name} [{units}]" if units else name
 
 
+def _legend(ds: Any) -> dict:
+    """{status code: name}, with -1 (or the unsigned maximum) "not computed"."""
+    import json
+
+    legend = ds.attrs.get("status_legend", {})
+    if isinstance(legend, str):
+        legend = json.loads(legend)
+    out = {int(k): v for k, v in legend.items()}
+    if "not_computed" in ds.status.attrs:
+        out[int(ds.status.attrs["not_computed"])] = "not computed"
+    return out
+
+
 def _edges(v: np.ndarray) -> np.ndarray:
     """Cell edges around the grid values (a single value gets a cell 0.1 wide)."""
     v = np.asarray(v, float)
@@ -66,6 +79,8 @@ def grid_heatmaps(ds: Any, name: str, mass_index: int, out: Path, orientation_in
     z_idx = list(range(len(zs))) if len(zs) <= MAX_Z_PANELS else [len(zs) // 2]
     sel = ds[name].isel(mass=mass_index, orientation=orientation_index)
     vals = np.asarray(sel.values, float)  # (x, y, z)
+    status = np.asarray(ds.status.isel(mass=mass_index, orientation=orientation_index).values)
+    legend = _legend(ds)
     finite = vals[np.isfinite(vals)]
     vmin, vmax = (finite.min(), finite.max()) if finite.size else (0.0, 1.0)
     fig, axes = plt.subplots(1, len(z_idx), figsize=(4.2 * len(z_idx) + 1.2, 3.8), squeeze=False, constrained_layout=True)
@@ -77,7 +92,10 @@ def grid_heatmaps(ds: Any, name: str, mass_index: int, out: Path, orientation_in
         bad = ~np.isfinite(v)
         if bad.any():
             gx, gy = np.meshgrid(ds.x.values, ds.y.values)
-            ax.plot(gx[bad], gy[bad], "x", color="0.5", ms=6, label="failed")
+            st = status[:, :, k].T
+            for code, marker in zip(np.unique(st[bad]), "xo+sd^v"):
+                sel_ = bad & (st == code)
+                ax.plot(gx[sel_], gy[sel_], marker, color="0.4", ms=6, mfc="none", label=legend.get(int(code), f"status {code}"))
             ax.legend(loc="upper right", fontsize="small")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
