@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 from pathlib import Path
 from typing import Any, List, Optional
@@ -139,9 +140,14 @@ def cmd_single(args: argparse.Namespace) -> int:
         "status_legend": {str(k): v for k, v in sorted(legend.items())},
         "results": results,
     }
-    json.dump(doc, sys.stdout, indent=1, ensure_ascii=False)
-    sys.stdout.write("\n")
+    sys.stdout.write(dumps(doc) + "\n")
     return 0
+
+
+def dumps(doc: Any) -> str:
+    """JSON with one key per line and each list of numbers on one line."""
+    text = json.dumps(doc, indent=1, ensure_ascii=False)
+    return re.sub(r"\[\s+([-+0-9.eE, \n]*?|[^\[\]{}\"]*?)\s+\]", lambda m: "[" + " ".join(m.group(1).split()) + "]", text)
 
 
 # --- plot ----------------------------------------------------------------------------------

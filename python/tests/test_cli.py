@@ -157,3 +157,27 @@ def test_release_prints_json(capsys):
 def test_capture_refuses_a_release_scenario(capsys):
     assert cli.main(["capture", str(TINY)]) == 2
     assert "spacearm release" in capsys.readouterr().err
+
+
+def test_capture_prints_json(capsys):
+    assert cli.main(["capture", str(CAPTURE), "--point", "0"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    sc = spacearm.Scenario.from_file(CAPTURE)
+    assert doc["kind"] == "capture" and doc["point"]["index"] == 0
+    assert doc["point"]["coords"]["x"]["value"] == sc.coords["x"][0]
+    (r,) = doc["results"]  # one target mass
+    ref = sc.evaluate_point(0)
+    assert r["status"] == int(ref["status"]) and r["impulse"] == float(ref["impulse"])
+
+
+def test_release_map_example(tmp_path):
+    script = REPO / "python" / "examples" / "release_map.py"
+    r = subprocess.run([sys.executable, str(script), "--help"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and "--workers" in r.stdout
+    r = subprocess.run([sys.executable, str(script), "--scenario", str(TINY), "--out", str(tmp_path), "--workers", "2"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "release_map.zarr").is_dir()
+    pngs = sorted(tmp_path.glob("*.png"))
+    assert len(pngs) == 5 and all(p.read_bytes()[:8] == PNG_MAGIC for p in pngs)
+    assert "12 points" in r.stdout
