@@ -10,7 +10,10 @@ For the scenario (default examples/scenarios/sat7_release_map.toml, needs the re
   each, started before the clock), in memory, with the default (calibrated) chunk size and each
   ``--chunk-size``; rate = n / wall of the whole ``run`` call (calibration and task set-up
   included; "w/o calib." = ``attrs["points_per_s"]``, from the first task on);
-- efficiency = rate_cluster / (workers · rate_serial);
+- plain processes: ``workers`` spawned processes each evaluating a contiguous share, no Dask —
+  what the machine itself allows (on a shared VM two vCPUs may not give twice one);
+- efficiency = rate_cluster / (workers · rate_serial), and vs plain = rate_cluster / rate_plain
+  (the part Dask and the map's bookkeeping cost);
 - overhead, from the task stream and the Rust time measured inside each task:
   in-task = 1 − Σ evaluate / Σ task compute (the worker's wall time of each task),
   overall = 1 − Σ evaluate / (wall · workers) (scheduling, transfers, the client's writes,
@@ -22,12 +25,24 @@ For the scenario (default examples/scenarios/sat7_release_map.toml, needs the re
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import os
 import pickle
 import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
+
+
+def _share(args) -> float:
+    """Worker of the plain-process baseline: load the scenario, evaluate [start, stop)."""
+    import spacearm
+
+    path, start, stop = args
+    sc = spacearm.Scenario.from_file(path)
+    t0 = time.perf_counter()
+    sc.evaluate(start, stop)
+    return time.perf_counter() - t0
 
 
 def main() -> None:
@@ -49,6 +64,18 @@ def main() -> None:
     serial_s = time.perf_counter() - t0
     rate1 = n / serial_s
 
+    bounds = [n * k // args.workers for k in range(args.workers + 1)]
+    with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
+        pool.map(_share, [(str(args.scenario), 0, 1)] * args.workers)  # start and import first
+        t0 = time.perf_counter()
+        pool.map(_share, [(str(args.scenario), a, b) for a, b in zip(bounds, bounds[1:])])
+        plain_s = time.perf_counter() - t0
+    rate_plain = n / plain_s
+
+    maps._require_deps()
+    import xarray  # noqa: F401  (the first import is not the map's cost)
+    import zarr  # noqa: F401
+
     blob = pickle.dumps(sc, protocol=pickle.HIGHEST_PROTOCOL)
     t0 = time.perf_counter()
     for _ in range(10):
@@ -69,17 +96,18 @@ def main() -> None:
             rows.append({
                 "chunk": ds.attrs["chunk_size"], "tasks": ds.attrs["tasks_submitted"], "wall": wall, "rate": n / wall,
                 "rate_run": ds.attrs["points_per_s"],
-                "eff": (n / wall) / (args.workers * rate1), "in_task": 1 - ev / compute if compute else float("nan"),
+                "eff": (n / wall) / (args.workers * rate1), "vs_plain": (n / wall) / rate_plain, "in_task": 1 - ev / compute if compute else float("nan"),
                 "overall": 1 - ev / (wall * args.workers), "task_s": compute / max(1, len(tasks)),
             })
 
     print(f"scenario {args.scenario.relative_to(REPO) if args.scenario.is_relative_to(REPO) else args.scenario}: {n} points {dict(sc.dims)}, "
           f"{os.cpu_count()} cores")
     print(f"serial sc.evaluate(0, {n}): {serial_s:.2f} s, {rate1:.1f} points/s ({1e3 / rate1:.1f} ms/point)")
+    print(f"{args.workers} plain processes: {plain_s:.2f} s, {rate_plain:.1f} points/s (= {rate_plain / rate1:.2f} x serial)")
     print(f"Scenario pickle: {len(blob)} bytes, dumps+loads {pickle_s * 1e3:.2f} ms")
-    print(f"{'workers':>7} {'chunk':>5} {'tasks':>5} {'wall s':>7} {'points/s':>9} {'w/o calib.':>10} {'effic.':>7} {'task s':>7} {'in-task ovh':>11} {'overall ovh':>11}")
+    print(f"{'workers':>7} {'chunk':>5} {'tasks':>5} {'wall s':>7} {'points/s':>9} {'w/o calib.':>10} {'effic.':>7} {'vs plain':>8} {'task s':>7} {'in-task ovh':>11} {'overall ovh':>11}")
     for r in rows:
-        print(f"{args.workers:>7} {r['chunk']:>5} {r['tasks']:>5} {r['wall']:>7.2f} {r['rate']:>9.1f} {r['rate_run']:>10.1f} {r['eff']:>7.1%} {r['task_s']:>7.3f} "
+        print(f"{args.workers:>7} {r['chunk']:>5} {r['tasks']:>5} {r['wall']:>7.2f} {r['rate']:>9.1f} {r['rate_run']:>10.1f} {r['eff']:>7.1%} {r['vs_plain']:>8.1%} {r['task_s']:>7.3f} "
               f"{r['in_task']:>11.2%} {r['overall']:>11.1%}")
 
 

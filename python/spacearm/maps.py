@@ -240,7 +240,10 @@ def _compute(sc, layout, sink, todo, client, threads, progress, points_before, s
         token = uuid.uuid4().hex[:12]
         # The scenario reaches each worker once: a task that unpickles it, which the tasks of
         # the chunks depend on (the scheduler copies its result to each worker that needs it,
-        # and recomputes it from the pickle if every worker holding it dies).
+        # and recomputes it from the pickle if every worker holding it dies, which a scattered
+        # object could not survive). sat7's pickles to 9 kB in 0.1 ms (bench_maps.py), so
+        # pickling it into every task would cost little too, but would grow with the model
+        # and with the number of tasks the scheduler holds.
         sc_future = client.submit(_load_pickled, pickle.dumps(sc, protocol=pickle.HIGHEST_PROTOCOL), key=f"spacearm-scenario-{token}")
         # A bounded window of tasks in flight: enough to keep every thread busy while the client
         # writes, without holding 10⁵ futures (or their results) at once.
