@@ -192,10 +192,11 @@ def test_worker_killed_mid_run(client, tmp_path):
     def kill_a_busy_worker(c, written, cl):
         if killed:
             return
-        busy = [w for w, keys in cl.processing().items() if keys]
-        pid = cl.run(os.getpid, workers=busy[:1])[busy[0]]
+        busy = {w: keys for w, keys in cl.processing().items() if keys}
+        worker = next(iter(busy))
+        pid = cl.run(os.getpid, workers=[worker])[worker]
         os.kill(pid, signal.SIGKILL)
-        killed.update(pid=pid, worker=busy[0], tasks=len(cl.processing()[busy[0]]))
+        killed.update(pid=pid, worker=worker, tasks=len(busy[worker]))
 
     before = set(client.run(os.getpid).values())
     ds = maps.run(slow, client=client, out=tmp_path / "k.zarr", chunk_size=1, progress=False, _on_chunk=kill_a_busy_worker)
