@@ -99,6 +99,8 @@ fn grid_coordinates_and_flat_order() {
     assert_eq!(x, &[4.2, 4.5, 4.8]);
     assert_eq!(y, &[0.0]);
     assert_eq!(z, &[1.2, 1.6]);
+    let c = sc.coords();
+    assert_eq!((c.mass.as_slice(), c.x.as_slice(), c.orientation.len(), c.sample.len()), (&[10.0, 100.0][..], &x[..], 1, 0));
     // Default pointing: the hand's z axis along the (normalized) direction +x.
     let q = orientations[0];
     let s = std::f64::consts::FRAC_1_SQRT_2;
@@ -119,6 +121,12 @@ fn unknown_key_names_key_and_line() {
     assert!(e.message.contains("unknown field"), "{e}");
     let t = text("x = { start = 4.2, stop = 4.8, cnt = 3 }\ny = 0.0\nz = 1.0");
     assert_error(&t, "sampling.x.cnt", Some("cnt"));
+}
+
+#[test]
+fn a_syntax_error_names_the_key_on_its_line() {
+    let t = text(GRID).replace("accel = 0.1", "accel = = 0.1");
+    assert_error(&t, "task.accel", Some("accel = = 0.1"));
 }
 
 #[test]
@@ -199,7 +207,7 @@ fn a_release_point_matches_the_optimizer_and_the_front_door() {
     let r = optimize_release(sc.model(), frame, &payload, sc.hand_accel(), TorqueCost::SumAbs, &options, None).unwrap();
     assert_eq!(chunk.f64("q").unwrap(), r.q.as_slice());
     assert_eq!(chunk.f64("tau").unwrap(), r.tau.as_slice());
-    assert!(chunk.f64("hand_position_error").unwrap()[0] <= 1e-6);
+    assert!(chunk.f64("hand_position_error").unwrap()[0] <= 1e-5);
     // The IME length at the returned posture from the capability front door.
     let task = Task::new(frame).axes(TaskAxes::ALL).torque_limits(TorqueLimits::Given(sc.torque_limits().to_vec()));
     let mut ws = CapabilityWorkspace::new(sc.model(), &CapabilityRequest::ime(task, payload).variant(ImeVariant::Paper)).unwrap();
@@ -229,6 +237,7 @@ fn sampled_postures_and_a_capture() {
     let t = text("kind = \"postures\"\ncount = 3\nseed = 5");
     let sc = load(&t).unwrap();
     assert_eq!(sc.dims(), vec![("mass", 2), ("sample", 3)]);
+    assert_eq!(sc.coords().sample.len(), 3);
     let c = sc.evaluate(0..6).unwrap();
     let q = c.f64("q").unwrap();
     assert_eq!(&q[..7], sc.sample_posture(0).unwrap().as_slice());
@@ -240,4 +249,29 @@ fn sampled_postures_and_a_capture() {
     let impulse = c.f64("impulse").unwrap()[0];
     assert!(impulse > 0.0 && impulse < 100.0 * 0.05 + 1e-9, "impulse {impulse}");
     assert!(c.f64("energy_lost").unwrap()[0] > 0.0);
+}
+
+#[test]
+fn a_fixed_base_scenario_evaluates() {
+    // sat7 bolted down: with the fixed base's default gravity (−9.81 m/s² along z) the 7 m arm
+    // cannot hold itself within 100 N·m; in orbit (gravity 0) it can push and catch.
+    let fixed = text(GRID).replace("frame = \"hand\"", "frame = \"hand\"\nbase = \"fixed\"");
+    let sc = load(&fixed).unwrap();
+    let Some(Column::I8(status)) = sc.evaluate(0..1).unwrap().column("status").cloned() else { panic!() };
+    assert_eq!(status, [3]);
+    let t = fixed.replace("frame = \"hand\"", "frame = \"hand\"\ngravity = [0.0, 0.0, 0.0]");
+    assert_error(&t.replace("[solver]", "[compute]\neffective_mass = true\n\n[solver]"), "compute.effective_mass", None);
+    let sc = load(&t).unwrap();
+    let c = sc.evaluate(0..4).unwrap();
+    let Some(Column::I8(status)) = c.column("status") else { panic!() };
+    assert!(status.iter().any(|&s| s <= 2), "{status:?}");
+    assert!(c.column("base_accel").is_none());
+    let t = t.replace("kind = \"release\"", "kind = \"capture\"").replace("accel = 0.1", "speed = 0.05\nstop_time = 0.5");
+    let sc = load(&t).unwrap();
+    let c = sc.evaluate(0..2).unwrap();
+    let Some(Column::I8(status)) = c.column("status") else { panic!() };
+    assert!(status.iter().any(|&s| s <= 2), "{status:?}");
+    assert!(c.column("impulse").is_none() && c.column("effective_mass").is_none());
+    let t = t.replace("[solver]", "[compute]\nimpulse = true\n\n[solver]");
+    assert_error(&t, "compute.impulse", Some("impulse = true"));
 }

@@ -1,6 +1,9 @@
 //! Parsing and validating a scenario file into a [`Scenario`] (docs/scenarios.md): every
 //! check names the key and the line.
 
+// `!(x > 0.0)`: NaN fails every check (it would pass `x <= 0.0`).
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use std::path::Path;
 
 use nalgebra::{Matrix3, Unit, UnitQuaternion, Vector3};
@@ -18,15 +21,22 @@ type Result<T> = std::result::Result<T, ScenarioError>;
 /// or `model` when given).
 pub(crate) fn load(text: &str, base_dir: &Path, name: &str, model: Option<Model>) -> Result<Scenario> {
     let src = Source { text, file: name };
-    let mut file: File = toml::from_str(text).map_err(|e| src.from_toml(&e))?;
+    let mut file: File = toml::from_str(text).map_err(|e| src.toml_error(&e))?;
     let base = match file.robot.base.unwrap_or(BaseKind::Floating) {
         BaseKind::Fixed => Base::Fixed,
         BaseKind::Floating => Base::Floating,
     };
-    let model = match model {
+    let mut model = match model {
         Some(m) => m,
         None => read_model(&src, &mut file, base_dir, base)?,
     };
+    match &file.robot.gravity {
+        Some(g) => {
+            finite_all(&src, "robot.gravity", Some(g.span()), g.get_ref())?;
+            model.set_gravity(Vector3::from(*g.get_ref())).map_err(|e| src.error("robot.gravity", Some(g.span()), e.to_string()))?;
+        }
+        None => file.robot.gravity = Some(filled(model.gravity().into())),
+    }
     if model.base() != base {
         return Err(src.error("robot.base", None, format!("the model given has a {:?} base, the file asks for {base:?}", model.base())));
     }
@@ -112,11 +122,21 @@ pub(crate) fn load(text: &str, base_dir: &Path, name: &str, model: Option<Model>
     let optimize_span = optimize.span();
     let ime_length = *c.ime_length.get_or_insert(true);
     let polytope_length = *c.polytope_length.get_or_insert(false);
-    let effective_mass = *c.effective_mass.get_or_insert(true);
-    let impulse_field = c.impulse.get_or_insert_with(|| filled(kind == TaskKind::Capture));
+    // The effective mass W·S and the impact simulation are free-flying quantities
+    // (docs/theory.md §4.4, §6.1).
+    let floating = model.is_floating();
+    let given = c.effective_mass.is_some();
+    let effective_mass = *c.effective_mass.get_or_insert(floating);
+    if effective_mass && !floating && given {
+        return Err(src.error("compute.effective_mass", None, "dᵀ(W·S)d is a free-flying quantity: needs robot.base = \"floating\""));
+    }
+    let impulse_field = c.impulse.get_or_insert_with(|| filled(kind == TaskKind::Capture && floating));
     let impulse = *impulse_field.get_ref();
     if impulse && kind == TaskKind::Release {
         return Err(src.error("compute.impulse", Some(impulse_field.span()), "the capture impulse needs task.kind = \"capture\""));
+    }
+    if impulse && !floating {
+        return Err(src.error("compute.impulse", Some(impulse_field.span()), "the grasp impact is simulated free-floating: needs robot.base = \"floating\""));
     }
 
     // [sampling]
@@ -210,7 +230,11 @@ fn torque_limits(src: &Source<'_>, file: &mut File, model: &Model) -> Result<Vec
             }
             for (i, &x) in v.iter().enumerate() {
                 if !(x.is_finite() && x > 0.0) {
-                    return Err(src.error(format!("robot.torque_limits[{i}]"), Some(l.span()), format!("joint '{}': must be finite and > 0 N·m, got {x}", joints[i])));
+                    return Err(src.error(
+                        format!("robot.torque_limits[{i}]"),
+                        Some(l.span()),
+                        format!("joint '{}': must be finite and > 0 N·m, got {x}", joints[i]),
+                    ));
                 }
             }
             Ok(v.clone())
