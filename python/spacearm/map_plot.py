@@ -5,7 +5,7 @@
 - per payload mass, x–y heatmaps of the torque measure (the first of ``sum_abs_tau``,
   ``cost``, ``max_torque_ratio``, ``ime_length``, ``effective_mass`` the map has) at each z
   slice (the middle one when there are more than ``MAX_Z_PANELS``), at one hand orientation; points whose value is NaN (the status says the point failed) are
-  masked and marked by status (× infeasible, ○ failed, … as in ``status_legend``); colour bars carry the variable's units;
+  masked and marked by status (× infeasible, ○ failed, · not computed); colour bars carry the variable's units;
 - the same for ``ime_length`` when the map has it;
 - ``cost`` (else the measure) against payload mass at the centre point of the grid.
 
@@ -23,6 +23,8 @@ import numpy as np
 __all__ = ["write_figures", "measure_name", "grid_heatmaps", "cost_vs_mass", "sample_lines"]
 
 MAX_Z_PANELS = 6
+# Markers of the points without a value, by status name (others: a square).
+MARKERS = {"infeasible": "x", "failed": "o", "not computed": "."}
 
 
 def _plt():
@@ -93,9 +95,10 @@ def grid_heatmaps(ds: Any, name: str, mass_index: int, out: Path, orientation_in
         if bad.any():
             gx, gy = np.meshgrid(ds.x.values, ds.y.values)
             st = status[:, :, k].T
-            for code, marker in zip(np.unique(st[bad]), "xo+sd^v"):
+            for code in np.unique(st[bad]):
                 sel_ = bad & (st == code)
-                ax.plot(gx[sel_], gy[sel_], marker, color="0.4", ms=6, mfc="none", label=legend.get(int(code), f"status {code}"))
+                name = legend.get(int(code), f"status {code}")
+                ax.plot(gx[sel_], gy[sel_], MARKERS.get(name, "s"), color="0.4", ms=6, mfc="none", label=name)
             ax.legend(loc="upper right", fontsize="small")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
