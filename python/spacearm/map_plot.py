@@ -4,8 +4,9 @@
 
 - per payload mass, x–y heatmaps of the torque measure (the first of ``sum_abs_tau``,
   ``cost``, ``max_torque_ratio``, ``ime_length``, ``effective_mass`` the map has) at each z
-  slice (the middle one when there are more than ``MAX_Z_PANELS``), at one hand orientation; points whose value is NaN (the status says the point failed) are
-  masked and marked by status (× infeasible, ○ failed, · not computed); colour bars carry the variable's units;
+  slice (the middle one when there are more than ``MAX_Z_PANELS``), at one hand orientation;
+  points whose value is NaN (the status says the point failed) are masked and marked by status
+  (× infeasible, ○ failed, · not computed); colour bars carry the variable's units;
 - the same for ``ime_length`` when the map has it;
 - ``cost`` (else the measure) against payload mass at the centre point of the grid.
 
