@@ -181,3 +181,17 @@ def test_release_map_example(tmp_path):
     pngs = sorted(tmp_path.glob("*.png"))
     assert len(pngs) == 5 and all(p.read_bytes()[:8] == PNG_MAGIC for p in pngs)
     assert "12 points" in r.stdout
+
+
+def test_plot_of_an_interrupted_map(scheduler, tmp_path, capsys):
+    from distributed import Client
+
+    from spacearm import maps
+
+    out = tmp_path / "part.zarr"
+    with Client(scheduler) as client, pytest.raises(maps.MapInterrupted):
+        maps.run(str(TINY), client=client, out=out, chunk_size=4, progress=False, _stop_after_chunks=1)
+    assert cli.main(["plot", str(out), "--out", str(tmp_path / "fig")]) == 0
+    cap = capsys.readouterr()
+    assert "incomplete (1/3 chunks)" in cap.err
+    assert all(Path(f).read_bytes()[:8] == PNG_MAGIC for f in cap.out.split())
