@@ -28,11 +28,31 @@ fn main() {
     let variant = if mode.starts_with("section") { ImeVariant::Paper } else { ImeVariant::TorqueOptimal };
     let request = CapabilityRequest::ime(Task::new(hand).axes(axes), payload).variant(variant);
     let ws = CapabilityWorkspace::new(&model, &request).unwrap();
+    // PER_STATE=1 prints `state vertices facets volume` per call; DUMP=i (or `all`) prints the
+    // vertices (`V`) and half-spaces (`H a b`) of state i, for checks against an external hull.
+    let per_state = std::env::var_os("PER_STATE").is_some();
+    let dump = std::env::var("DUMP").ok();
+    let dumps = |i: usize| dump.as_deref().is_some_and(|d| d == "all" || d.parse::<usize>().ok() == Some(i));
     let (mut acc, mut failed) = (0usize, 0usize);
     for _ in 0..reps {
         for i in 0..s.len() {
             match ws.evaluate_polytope(&model, &mut data, black_box(s.q(i))) {
-                Ok(p) => acc += p.vertices().nrows(),
+                Ok(p) => {
+                    acc += p.vertices().nrows();
+                    if per_state {
+                        println!("{i} {} {} {:.12e}", p.vertices().nrows(), p.halfspaces().0.nrows(), p.volume());
+                    }
+                    if dumps(i) {
+                        println!("S {i}");
+                        for v in p.vertices().row_iter() {
+                            println!("V {:?}", v.iter().collect::<Vec<_>>());
+                        }
+                        let (a, b) = p.halfspaces();
+                        for (r, row) in a.row_iter().enumerate() {
+                            println!("H {:?} {:?}", row.iter().collect::<Vec<_>>(), b[r]);
+                        }
+                    }
+                }
                 Err(_) => failed += 1,
             }
         }

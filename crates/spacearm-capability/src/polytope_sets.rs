@@ -20,7 +20,7 @@
 //! The fixed-base MFE is a static hold (no null-space motion, [`crate::fixed_base::mfe_at`]), so
 //! both variants give its box section `{F : |JᵀF + G| ≤ τ^lim}` — pycapacity's force polytope.
 
-use nalgebra::{DMatrix, DVector, QR};
+use nalgebra::{DMatrix, DVector};
 
 use crate::error::{CapabilityError, Result};
 use crate::operational_space::OperationalSpace;
@@ -71,21 +71,21 @@ fn from_torque_map(checked: &CheckedTerms<'_>, ops: &OperationalSpace, x: &DMatr
     if variant == ImeVariant::Paper || n == m {
         return Polytope::box_section(x, y, limits);
     }
-    // Y: orthonormal basis of range(L M⁻¹ Jᵀ) (N×M, full column rank; as variant::apply).
-    let mut d = ops.minv_jt.clone();
-    for (r, mut row) in d.row_iter_mut().enumerate() {
-        row *= limits[r];
-    }
-    validate::finite_result("L M⁻¹ Jᵀ", d.iter())?;
-    let y_t = QR::new(d).q().transpose();
-    // Ã = Yᵀ L⁻¹ X (M×M), c̃ = Yᵀ L⁻¹ y.
-    let a_tilde = &y_t * checked.normalize_torque(x);
-    let c_tilde = &y_t * checked.normalize_torque_vector(y);
-    let lu = a_tilde.lu();
-    // G = Ã⁻¹ Yᵀ (the generators, per unit normalized torque), center −Ã⁻¹ c̃.
-    let (Some(g), Some(center)) = (lu.solve(&y_t), lu.solve(&c_tilde)) else {
-        return Err(CapabilityError::Numerical { what: "the forward map (Yᵀ L⁻¹ X)⁻¹ of the zonotope" });
+    // The forward map F = G L⁻¹ (τ − y) is the left inverse of X that annihilates the null-space
+    // torques M Z (module docs). Its rows lie in the row space of J M⁻¹ (J M⁻¹ M Z = J Z = 0),
+    // which that condition spans exactly, so G L⁻¹ = (J M⁻¹ X)⁻¹ J M⁻¹: the `Yᵀ` form with
+    // `L M⁻¹ Jᵀ = Y R` cancelled (`YᵀL⁻¹X = R⁻ᵀ J M⁻¹ X`), without the QR.
+    let jm = ops.minv_jt.transpose();
+    let lu = (&jm * x).lu();
+    let (Some(gl), Some(center)) = (lu.solve(&jm), lu.solve(&(&jm * y))) else {
+        return Err(CapabilityError::Numerical { what: "the forward map (J M⁻¹ X)⁻¹ J M⁻¹ of the zonotope" });
     };
-    validate::finite_result("the zonotope generators", g.iter())?;
+    debug_assert_eq!(gl.shape(), (m, n));
+    // G = (G L⁻¹) L: per unit normalized torque (column i scaled by τᵢ^lim).
+    let mut g = gl;
+    for (mut col, l) in g.column_iter_mut().zip(limits.iter()) {
+        col *= *l;
+    }
+    validate::finite_result("the zonotope generators", g.iter().chain(center.iter()))?;
     Polytope::zonotope(&g, &(-center))
 }

@@ -67,13 +67,14 @@ pub(crate) fn binomial(n: usize, k: usize) -> usize {
     c as usize
 }
 
-/// The unit vector orthogonal to the `r = m − 1` unit-length `rows` (m ≤ 6); `false` when the
-/// rows are linearly dependent (the remainder of a row after projecting off the previous ones,
-/// `|R_kk|`, at or below `tol`). Householder QR of the `m × r` matrix with the rows as columns:
+/// The unit vector orthogonal to the `r = m − 1` unit-length `rows` (m ≤ 6) into `out`, and the
+/// smallest remainder `min_k |R_kk|` (of a row after projecting off the previous ones: how far
+/// the rows are from dependent, which bounds the normal's sensitivity `≈ ε / min |R_kk|`); `None`
+/// when the rows are linearly dependent (a remainder at or below `tol`). Householder QR of the `m × r` matrix with the rows as columns:
 /// the last column of `Q = H₁ ⋯ H_r` is orthogonal to them, and is computed as `H₁(⋯(H_r e_m))`
 /// (`≈ 2m r²` flops, backward stable; the dimension is a constant of each monomorphized copy).
 /// For `m = 1` (no rows) it is `[1]`.
-pub(crate) fn null_vector(rows: &[Vec6], m: usize, tol: f64, out: &mut Vec6) -> bool {
+pub(crate) fn null_vector(rows: &[Vec6], m: usize, tol: f64, out: &mut Vec6) -> Option<f64> {
     debug_assert!(rows.len() + 1 == m);
     match m {
         1 => null_vector_of::<1>(rows, tol, out),
@@ -82,12 +83,13 @@ pub(crate) fn null_vector(rows: &[Vec6], m: usize, tol: f64, out: &mut Vec6) -> 
         4 => null_vector_of::<4>(rows, tol, out),
         5 => null_vector_of::<5>(rows, tol, out),
         6 => null_vector_of::<6>(rows, tol, out),
-        _ => false,
+        _ => None,
     }
 }
 
-fn null_vector_of<const M: usize>(rows: &[Vec6], tol: f64, out: &mut Vec6) -> bool {
+fn null_vector_of<const M: usize>(rows: &[Vec6], tol: f64, out: &mut Vec6) -> Option<f64> {
     let r = M - 1;
+    let mut margin = f64::INFINITY;
     // a[k] holds column k (row k of the input); reflector k is stored in a[k][k..] with its
     // scale β in beta[k].
     let mut a = [[0.0; M]; M];
@@ -103,8 +105,9 @@ fn null_vector_of<const M: usize>(rows: &[Vec6], tol: f64, out: &mut Vec6) -> bo
         let norm = norm2.sqrt();
         // The remainder of row k off the span of rows 0..k is R_kk = ∓‖a[k][k..]‖.
         if norm.is_nan() || norm <= tol {
-            return false;
+            return None;
         }
+        margin = margin.min(norm);
         let alpha = if a[k][k] >= 0.0 { -norm } else { norm };
         // v = x − α e₁ (no cancellation: α has the opposite sign of x₁), H = I − β v vᵀ.
         a[k][k] -= alpha;
@@ -138,13 +141,13 @@ fn null_vector_of<const M: usize>(rows: &[Vec6], tol: f64, out: &mut Vec6) -> bo
     }
     let len = n.iter().map(|x| x * x).sum::<f64>().sqrt();
     if !(len.is_finite() && len > 0.0) {
-        return false;
+        return None;
     }
     *out = [0.0; MAX_DIM];
     for i in 0..M {
         out[i] = n[i] / len;
     }
-    true
+    Some(margin)
 }
 
 /// An `m×m` LU factorization with partial pivoting, `P A = L U` in place.
@@ -190,6 +193,11 @@ impl Lu {
             inv[k] = 1.0 / a[k][k];
         }
         Some(Lu { a, inv, piv, m })
+    }
+
+    /// `|det A|`: the product of the pivots' magnitudes.
+    pub(crate) fn abs_det(&self) -> f64 {
+        self.inv[..self.m].iter().map(|i| 1.0 / i.abs()).product()
     }
 
     /// Solves `A x = rhs` (rhs in the original row order).
@@ -291,11 +299,11 @@ mod tests {
     fn null_vector_is_orthogonal() {
         let rows = [[1.0, 2.0, 0.5, 0.0, 0.0, 0.0], [0.0, 1.0, -1.0, 0.0, 0.0, 0.0]];
         let mut n = [0.0; 6];
-        assert!(null_vector(&rows, 3, 1e-12, &mut n));
+        assert!(null_vector(&rows, 3, 1e-12, &mut n).is_some());
         assert!(dot(&n, &rows[0], 3).abs() < 1e-14 && dot(&n, &rows[1], 3).abs() < 1e-14);
         assert!((norm(&n, 3) - 1.0).abs() < 1e-14);
-        assert!(!null_vector(&[rows[0], rows[0]], 3, 1e-12, &mut n));
-        assert!(null_vector(&[], 1, 1e-12, &mut n) && n[0] == 1.0);
+        assert!(null_vector(&[rows[0], rows[0]], 3, 1e-12, &mut n).is_none());
+        assert!(null_vector(&[], 1, 1e-12, &mut n).is_some() && n[0] == 1.0);
     }
 
     #[test]
@@ -318,7 +326,7 @@ mod tests {
                     row.iter_mut().for_each(|x| *x /= l);
                 }
                 let mut n = [0.0; MAX_DIM];
-                assert!(null_vector(&rows[..m - 1], m, 1e-12, &mut n));
+                assert!(null_vector(&rows[..m - 1], m, 1e-12, &mut n).is_some());
                 assert!((norm(&n, m) - 1.0).abs() < 1e-14);
                 assert!(n[m..].iter().all(|&x| x == 0.0));
                 for row in &rows[..m - 1] {
@@ -334,7 +342,7 @@ mod tests {
                     let l = norm(&d, m);
                     d.iter_mut().for_each(|x| *x /= l);
                     rows[m - 2] = d;
-                    assert!(!null_vector(&rows[..m - 1], m, 1e-12, &mut n), "m = {m}");
+                    assert!(null_vector(&rows[..m - 1], m, 1e-12, &mut n).is_none(), "m = {m}");
                 }
             }
         }

@@ -102,6 +102,10 @@ pub struct Polytope {
     empty: bool,
     /// Largest vertex coordinate magnitude: the reference of every [`TIGHT_RTOL`] comparison.
     scale: f64,
+    /// For a zonotope: its merged generators as unit directions and lengths (for the exact
+    /// volume, [`Polytope::volume`]); empty for every other polytope.
+    generator_dirs: Vec<Vec6>,
+    generator_lens: Vec<f64>,
 }
 
 /// What a construction leaves for [`Polytope::assemble_into`], in stack-array form.
@@ -195,6 +199,8 @@ impl PolytopeWorkspace {
             affine_dim: 0,
             empty: true,
             scale: 0.0,
+            generator_dirs: Vec::new(),
+            generator_lens: Vec::new(),
         };
         PolytopeWorkspace { scratch: Scratch::default(), polytope }
     }
@@ -211,6 +217,10 @@ impl PolytopeWorkspace {
         zonotope::build(generators, center, sigma, &mut self.scratch)?;
         self.scratch.parts.scale_by(sigma)?;
         self.polytope.assemble_into(&mut self.scratch);
+        let p = &mut self.polytope;
+        p.generator_dirs.clone_from(&self.scratch.dirs);
+        p.generator_lens.clear();
+        p.generator_lens.extend(self.scratch.lens.iter().map(|l| l * sigma));
         Ok(&self.polytope)
     }
 
@@ -235,6 +245,8 @@ impl PolytopeWorkspace {
         box_section::build(q, b, tau_lim, sigma, &mut self.scratch)?;
         self.scratch.parts.scale_by(sigma)?;
         self.polytope.assemble_into(&mut self.scratch);
+        self.polytope.generator_dirs.clear();
+        self.polytope.generator_lens.clear();
         Ok(&self.polytope)
     }
 
@@ -386,13 +398,20 @@ impl Polytope {
 
     /// M-dimensional volume (the product of the task units, e.g. N³): `0` when empty or flat.
     ///
-    /// M = 1: the length. M ≥ 2: the cone decomposition `vol(P) = (1/M) Σ_F h_F · vol(F)` over
+    /// A zonotope: `2^M Σ_S |det g_S|` over the M-subsets of its (merged) generators — exact
+    /// whatever the facets' combinatorics near a degenerate structure (module `volume`).
+    /// Otherwise M = 1: the length. M ≥ 2: the cone decomposition `vol(P) = (1/M) Σ_F h_F · vol(F)` over
     /// the facets `F`, `h_F` the distance of an interior point (the vertex centroid) to the
     /// facet's plane, each `vol(F)` by the same rule one dimension down, with the centroid of the
     /// facet's own vertices, down to edges (module `volume`). Exact up to round-off.
     pub fn volume(&self) -> f64 {
         if self.empty || self.affine_dim < self.dim() {
             return 0.0;
+        }
+        if !self.generator_dirs.is_empty()
+            && let Some(v) = volume::zonotope_volume(&self.generator_dirs, &self.generator_lens, self.dim())
+        {
+            return v;
         }
         volume::volume(self)
     }

@@ -65,6 +65,8 @@ impl Polytope {
                 affine_dim: 0,
                 empty: true,
                 scale: 0.0,
+                generator_dirs: Vec::new(),
+                generator_lens: Vec::new(),
             });
         }
         // âᵀx ≤ β̂ as the slab −τ ≤ âᵀx + y ≤ τ with τ = R + |β̂| and y = τ − β̂: the lower side

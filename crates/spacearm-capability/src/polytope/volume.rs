@@ -21,6 +21,37 @@ use super::Polytope;
 use super::dense::{self, MAX_DIM, Vec6};
 use super::hull::is_tight;
 
+/// The most M-subsets the zonotope formula sums (beyond: the cone decomposition).
+const FORMULA_SUBSETS: usize = 1_000_000;
+
+/// The volume `2^M Σ_S |det[ℓᵢuᵢ]_{i∈S}|` of the zonotope with unit directions `dirs` and
+/// lengths `lens` (K ≥ M; Shephard's formula, via the parallelotopes tiling it), computed as
+/// `(2L)^M Σ_S |det u_S| Π_{i∈S} ℓᵢ/L` with `L` the longest length (no overflow unless the
+/// volume itself overflows); `None` when there are more than [`FORMULA_SUBSETS`] subsets.
+pub(super) fn zonotope_volume(dirs: &[Vec6], lens: &[f64], m: usize) -> Option<f64> {
+    let k = dirs.len();
+    if k < m || dense::binomial(k, m) > FORMULA_SUBSETS {
+        return None;
+    }
+    let longest = lens.iter().copied().fold(0.0, f64::max);
+    let mut idx = [0usize, 1, 2, 3, 4, 5];
+    let idx = &mut idx[..m];
+    let mut rows = [[0.0; MAX_DIM]; MAX_DIM];
+    let mut total = 0.0;
+    loop {
+        for (t, &i) in idx.iter().enumerate() {
+            rows[t] = dirs[i];
+        }
+        if let Some(lu) = dense::Lu::new(&rows, m, 0.0) {
+            total += lu.abs_det() * idx.iter().map(|&i| lens[i] / longest).product::<f64>();
+        }
+        if !dense::next_subset(idx, k) {
+            break;
+        }
+    }
+    Some(total * (2.0 * longest).powi(m as i32))
+}
+
 struct Ctx {
     verts: Vec<Vec6>,
     facets: Vec<Vec<u64>>,

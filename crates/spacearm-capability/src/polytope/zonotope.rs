@@ -48,6 +48,27 @@ const MAX_IN_PLANE: usize = 20;
 /// The most facet planes holding more than `M − 1` generators remembered by [`full`].
 const MAX_PLANES: usize = 64;
 
+/// A facet subset this close to dependent (smallest QR remainder of its unit directions), or
+/// a generator this close to a facet plane without being in it (`|nᵀuᵢ|`), marks a near-
+/// degenerate zonotope whose sliver facets rounding decides: its candidate vertices are then
+/// checked ([`hull::true_vertices`]) as in non-general position. Exact structures computed through
+/// a factorization of condition `κ` arrive `≈ κ·ε` off (sat7's dependency: up to ~2e-10).
+const NEAR_PLANE_TOL: f64 = 1e-6;
+
+/// The relative accuracy assumed of the generators' directions (rounding through the forward
+/// map's factorizations, `≈ κ·ε`): a facet normal from a subset with QR margin `r` is known to
+/// `INPUT_RTOL / r`, and generators within that of its plane are in it.
+const INPUT_RTOL: f64 = 1e-13;
+
+/// The QR margin at or below which a facet subset of unit directions is dependent (above the
+/// rounding an exact dependency shows after a factorization of condition `κ`: `≈ κ·ε`, up to
+/// 2e-9 on sat7's).
+const SUBSET_RTOL: f64 = 1e-8;
+
+/// A facet subset with a QR margin below this, in a plane holding more generators, has its
+/// normal recomputed from the best-conditioned subset of them.
+const REFINE_MARGIN: f64 = 1e-3;
+
 /// Entries of a circuit (the dependency of `M` generators in a plane) at or below this fraction
 /// of its largest are zero: those generators are not in it.
 const CIRCUIT_RTOL: f64 = 1e-9;
@@ -67,7 +88,7 @@ fn circuit(dirs: &[Vec6], idx: &[usize], m: usize) -> Option<Vec6> {
             }
         }
         let mut c = [0.0; MAX_DIM];
-        if dense::null_vector(&sub[..m - 1], m, RANK_RTOL, &mut c) {
+        if dense::null_vector(&sub[..m - 1], m, RANK_RTOL, &mut c).is_some() {
             // The dropped row must be in the span of the others: the columns then depend by c.
             let residual = dense::dot(&rows[drop], &c, m).abs();
             return (residual <= 1e3 * RANK_RTOL).then_some(c);
@@ -77,6 +98,30 @@ fn circuit(dirs: &[Vec6], idx: &[usize], m: usize) -> Option<Vec6> {
 }
 
 type Vec6x6 = [Vec6; MAX_DIM];
+
+/// The generators of the plane `nᵀx = 0` (those of `in_s` and those within `tol` of it) into
+/// `in_plane` (the first [`MAX_IN_PLANE`]), and of the others the sign key `base` (bit i set when
+/// `nᵀuᵢ > 0`), the reach `Σ ℓᵢ |nᵀuᵢ|`; returns `(base, reach, count in plane, near)`, `near`
+/// when one of the others is within [`NEAR_PLANE_TOL`] of the plane.
+fn classify(n: &Vec6, dirs: &[Vec6], lens: &[f64], in_s: u64, tol: f64, m: usize, in_plane: &mut [usize; MAX_IN_PLANE]) -> (u64, f64, usize, bool) {
+    let (mut base, mut reach, mut zc, mut near) = (0u64, 0.0, 0usize, false);
+    for (i, (u, l)) in dirs.iter().zip(lens).enumerate() {
+        let d = dense::dot(n, u, m);
+        if (in_s >> i) & 1 == 1 || d.abs() <= tol {
+            if zc < MAX_IN_PLANE {
+                in_plane[zc] = i;
+            }
+            zc += 1;
+        } else {
+            near |= d.abs() <= NEAR_PLANE_TOL;
+            reach += d.abs() * l;
+            if d > 0.0 {
+                base |= 1 << i;
+            }
+        }
+    }
+    (base, reach, zc, near)
+}
 
 /// Builds the zonotope of the columns of `gens / sigma` (M×N) about `center / sigma`
 /// (validated) into `s.parts`.
@@ -94,12 +139,12 @@ pub(super) fn build(gens: &DMatrix<f64>, center: &DVector<f64>, sigma: f64, s: &
             limit: MAX_GENERATORS,
         });
     }
-    let Scratch { dirs, lens, keys, parts, .. } = s;
+    let Scratch { dirs, lens, keys, parts, keep, .. } = s;
     // Gram–Schmidt on the unit directions; the SVD only for a flat zonotope.
     if dense::rank_of(dirs.iter(), m, RANK_RTOL) < m {
-        return flat(dirs, lens, &c, m, keys, parts);
+        return flat(dirs, lens, &c, m, keys, keep, parts);
     }
-    full(dirs, lens, &c, m, keys, parts)
+    full(dirs, lens, &c, m, keys, keep, parts)
 }
 
 /// Drops the zero columns of `gens / sigma` and merges the parallel ones into `s.dirs` (unit
@@ -159,11 +204,11 @@ fn rank_and_basis(dirs: &[Vec6], m: usize) -> Result<(usize, DMatrix<f64>)> {
 
 /// A zonotope whose generators span `r < M` dimensions: built in the span, lifted back (into
 /// `parts`; this degenerate path allocates).
-fn flat(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize, keys: &mut KeySet, parts: &mut Parts) -> Result<()> {
+fn flat(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize, keys: &mut KeySet, keep: &mut Vec<usize>, parts: &mut Parts) -> Result<()> {
     let (rank, basis) = if dirs.is_empty() { (0, DMatrix::identity(m, m)) } else { rank_and_basis(dirs, m)? };
     if rank == m {
         // Gram–Schmidt saw a dependence the SVD does not: full after all.
-        return full(dirs, lens, c, m, keys, parts);
+        return full(dirs, lens, c, m, keys, keep, parts);
     }
     parts.reset(m, c);
     let lift = |y: &[f64]| {
@@ -287,18 +332,18 @@ impl KeySet {
 
 /// A full-dimensional zonotope of the `K ≥ M` unit directions `dirs` with lengths `lens`
 /// (monomorphized per dimension: the loops over the `M` coordinates have constant bounds).
-fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize, keys: &mut KeySet, parts: &mut Parts) -> Result<()> {
+fn full(dirs: &[Vec6], lens: &[f64], c: &Vec6, m: usize, keys: &mut KeySet, keep: &mut Vec<usize>, parts: &mut Parts) -> Result<()> {
     match m {
-        1 => full_of::<1>(dirs, lens, c, keys, parts),
-        2 => full_of::<2>(dirs, lens, c, keys, parts),
-        3 => full_of::<3>(dirs, lens, c, keys, parts),
-        4 => full_of::<4>(dirs, lens, c, keys, parts),
-        5 => full_of::<5>(dirs, lens, c, keys, parts),
-        _ => full_of::<6>(dirs, lens, c, keys, parts),
+        1 => full_of::<1>(dirs, lens, c, keys, keep, parts),
+        2 => full_of::<2>(dirs, lens, c, keys, keep, parts),
+        3 => full_of::<3>(dirs, lens, c, keys, keep, parts),
+        4 => full_of::<4>(dirs, lens, c, keys, keep, parts),
+        5 => full_of::<5>(dirs, lens, c, keys, keep, parts),
+        _ => full_of::<6>(dirs, lens, c, keys, keep, parts),
     }
 }
 
-fn full_of<const M: usize>(dirs: &[Vec6], lens: &[f64], c: &Vec6, keys: &mut KeySet, parts: &mut Parts) -> Result<()> {
+fn full_of<const M: usize>(dirs: &[Vec6], lens: &[f64], c: &Vec6, keys: &mut KeySet, keep: &mut Vec<usize>, parts: &mut Parts) -> Result<()> {
     let m = M;
     let k = dirs.len();
     let s = m - 1;
@@ -331,28 +376,47 @@ fn full_of<const M: usize>(dirs: &[Vec6], lens: &[f64], c: &Vec6, keys: &mut Key
         let in_s: u64 = idx.iter().fold(0, |acc, &i| acc | 1 << i);
         let listed = planes[..np].iter().any(|&p| in_s & !p == 0);
         let mut n = [0.0; MAX_DIM];
-        let facet = !listed && {
+        let margin = if listed {
+            None
+        } else {
             for (t, &i) in idx.iter().enumerate() {
                 rows[t] = dirs[i];
             }
-            dense::null_vector(&rows[..s], m, RANK_RTOL, &mut n)
+            // A subset this close to dependent is dependent: its normal would be known to no
+            // better than ε / margin, and its face is lower-dimensional but for rounding.
+            dense::null_vector(&rows[..s], m, SUBSET_RTOL, &mut n)
         };
-        if facet {
-            let (mut base, mut reach, mut zc) = (0u64, 0.0, 0usize);
-            for i in 0..k {
-                let d = dense::dot(&n, &dirs[i], m);
-                if (in_s >> i) & 1 == 1 || d.abs() <= PARALLEL_TOL {
-                    if zc < MAX_IN_PLANE {
-                        in_plane[zc] = i;
+        if let Some(margin) = margin {
+            // Nearly dependent: the normal carries ≈ ε / margin of rounding into the signs.
+            degenerate |= margin <= NEAR_PLANE_TOL;
+            // A generator is in the plane to within what the normal is known to: rounding of
+            // the inputs (INPUT_RTOL) amplified by the subset's conditioning.
+            let mut in_plane_tol = PARALLEL_TOL.max(INPUT_RTOL / margin);
+            let (mut base, mut reach, mut zc, mut near) = classify(&n, dirs, lens, in_s, in_plane_tol, m, &mut in_plane);
+            if zc > s && zc <= MAX_IN_PLANE && margin < REFINE_MARGIN {
+                // More generators in the plane than S, and S ill-conditioned: its normal is the
+                // best-conditioned (M−1)-subset's of them (the plane is the same, its normal
+                // known to ε / margin; sat7 near a singular posture: 1.9e-9 off from S's).
+                let (members, mut best) = (in_plane, margin);
+                let mut sub = [0usize, 1, 2, 3, 4, 5];
+                let sub = &mut sub[..s];
+                let mut refined = [0.0; MAX_DIM];
+                loop {
+                    for (t, &j) in sub.iter().enumerate() {
+                        rows[t] = dirs[members[j]];
                     }
-                    zc += 1;
-                } else {
-                    reach += d.abs() * lens[i];
-                    if d > 0.0 {
-                        base |= 1 << i;
+                    if let Some(r) = dense::null_vector(&rows[..s], m, PARALLEL_TOL, &mut refined).filter(|&r| r > best) {
+                        best = r;
+                        n = refined;
+                    }
+                    if !dense::next_subset(sub, zc) {
+                        break;
                     }
                 }
+                in_plane_tol = PARALLEL_TOL.max(INPUT_RTOL / best);
+                (base, reach, zc, near) = classify(&n, dirs, lens, in_s, in_plane_tol, m, &mut in_plane);
             }
+            degenerate |= near;
             let nc = nc_of(&n);
             if zc == s {
                 // General position: the facet is the parallelotope of S.
@@ -371,7 +435,7 @@ fn full_of<const M: usize>(dirs: &[Vec6], lens: &[f64], c: &Vec6, keys: &mut Key
                 if zc > MAX_IN_PLANE {
                     return Err(CapabilityError::PolytopeTooLarge { what: "generators in one facet plane of the zonotope", count: zc, limit: MAX_IN_PLANE });
                 }
-                let seen = normals.iter().any(|o| (0..m).all(|j| (o[j] - n[j]).abs() <= PARALLEL_TOL));
+                let seen = normals.iter().any(|o| (0..m).all(|j| (o[j] - n[j]).abs() <= in_plane_tol));
                 if !seen {
                     if np < MAX_PLANES {
                         planes[np] = in_plane[..zc].iter().fold(0, |acc, &i| acc | 1 << i);
@@ -445,7 +509,19 @@ fn full_of<const M: usize>(dirs: &[Vec6], lens: &[f64], c: &Vec6, keys: &mut Key
     validate::finite_result("the zonotope vertices", vertices.iter().flat_map(|v| v.iter()).chain(offsets.iter()))?;
     if degenerate {
         let scale = dense::scale_of(vertices, m);
-        *vertices = hull::true_vertices(normals, offsets, std::mem::take(vertices), m, TIGHT_RTOL * scale);
+        let tol = TIGHT_RTOL * scale;
+        *vertices = hull::true_vertices(normals, offsets, std::mem::take(vertices), m, tol);
+        // A subset dependent but for rounding gives the supporting plane of a lower face: only
+        // the half-spaces tight on an (M−1)-dimensional set of vertices are facets.
+        hull::facets(normals, offsets, vertices, m, tol, keep);
+        if keep.len() < normals.len() {
+            for (to, &from) in keep.iter().enumerate() {
+                normals[to] = normals[from];
+                offsets[to] = offsets[from];
+            }
+            normals.truncate(keep.len());
+            offsets.truncate(keep.len());
+        }
     }
     parts.affine_dim = m;
     Ok(())
