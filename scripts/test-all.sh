@@ -8,11 +8,14 @@ cd "$(dirname "$0")/.."
 
 command -v cargo >/dev/null || { echo "cargo is required (Rust 1.89 or newer)" >&2; exit 1; }
 
-echo "== cargo test (workspace: unit, integration, doc tests) =="
-cargo test --workspace
+# One build for every target (unit, integration, examples, benchmarks in criterion's test mode):
+# separate `cargo test` and `cargo test --benches` runs resolve different feature sets for the
+# proc-macro crates (the benches do not build the pyo3 crate) and rebuild the tree twice.
+echo "== cargo test (workspace: unit, integration, examples; benchmarks run once in test mode) =="
+cargo test --workspace --all-targets
 
-echo "== benchmarks compile and run once (criterion test mode) =="
-cargo test --workspace --benches
+echo "== doc tests =="
+cargo test --workspace --doc
 
 echo "== examples end to end =="
 out=target/ci

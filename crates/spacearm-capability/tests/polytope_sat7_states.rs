@@ -41,7 +41,7 @@ fn sat7_free_flying_zonotopes_match_their_generators() {
     let mut data = model.data();
     let states = States::bench(&model);
     let payload = Payload::new(100.0, Vector3::new(0.0, 0.0, 0.25), Matrix3::identity() * 10.4).unwrap();
-    let request = CapabilityRequest::ime(Task::new(hand).axes(TaskAxes::ALL), payload.clone()).variant(ImeVariant::TorqueOptimal);
+    let request = CapabilityRequest::ime(Task::new(hand).axes(TaskAxes::ALL), payload).variant(ImeVariant::TorqueOptimal);
     let ws = CapabilityWorkspace::new(&model, &request).unwrap();
     let limits = DMatrix::from_diagonal(&DVector::from_vec(model.effort_limits()));
     let n = 7;
