@@ -98,8 +98,8 @@ def grid_heatmaps(ds: Any, name: str, mass_index: int, out: Path, orientation_in
             st = status[:, :, k].T
             for code in np.unique(st[bad]):
                 sel_ = bad & (st == code)
-                name = legend.get(int(code), f"status {code}")
-                ax.plot(gx[sel_], gy[sel_], MARKERS.get(name, "s"), color="0.4", ms=6, mfc="none", label=name)
+                status_name = legend.get(int(code), f"status {code}")
+                ax.plot(gx[sel_], gy[sel_], MARKERS.get(status_name, "s"), color="0.4", ms=6, mfc="none", label=status_name)
             ax.legend(loc="upper right", fontsize="small")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")

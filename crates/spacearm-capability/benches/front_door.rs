@@ -10,6 +10,10 @@
 //! seeded random postures within the joint limits), one per iteration; the postures where a call
 //! fails (a singular `J*` or Jacobian) are counted (printed) and removed before timing, per bench.
 //! The batch takes 4096 random postures of another seed.
+//!
+//! `front_door/free_flying/ime_zonotope_*` and `ime_box_section_*`: the exact polytope of the
+//! same IME request (`evaluate_polytope`: the forward zonotope, the paper's box section) with its
+//! vertices and half-spaces, from `q`.
 
 use std::hint::black_box;
 
@@ -52,6 +56,15 @@ fn bench(c: &mut Criterion) {
             let ok = passing(&id, &s, |q| ws.evaluate(&model, &mut data, q).is_ok());
             let mut k = ok.cycle();
             c.bench_function(&id, |b| b.iter(|| ws.evaluate(&model, &mut data, black_box(ok.q(k.next()))).unwrap().semi_axes()[0]));
+        }
+        // The exact sets of the same IME request (docs/theory.md §7): the forward zonotope
+        // (torque-optimal) and the box section (paper), J*, H*, W·S included.
+        for (variant, shape) in [(ImeVariant::TorqueOptimal, "zonotope"), (ImeVariant::Paper, "box_section")] {
+            let ws = CapabilityWorkspace::new(&model, &CapabilityRequest::ime(task.clone(), payload).variant(variant)).unwrap();
+            let id = format!("front_door/free_flying/ime_{shape}_{name}");
+            let ok = passing(&id, &s, |q| ws.evaluate_polytope(&model, &mut data, q).is_ok());
+            let mut k = ok.cycle();
+            c.bench_function(&id, |b| b.iter(|| ws.evaluate_polytope(&model, &mut data, black_box(ok.q(k.next()))).unwrap().vertices().nrows()));
         }
     }
 

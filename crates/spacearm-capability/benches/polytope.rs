@@ -9,7 +9,7 @@
 //!
 //! - `polytope/workspace/*`: the 6-D zonotope and the 7×6 section on one reused
 //!   `PolytopeWorkspace` (no allocation per call);
-//! - `polytope/volume_6x7`: the volume of the 6-D zonotopes (cone decomposition).
+//! - `polytope/volume_6x7`: the volume of the 6-D zonotopes (`2^M Σ|det g_S|`).
 //!
 //! Each bench cycles through 1024 seeded random inputs (normal entries, limits in [0.5, 2], a
 //! bias that keeps the section non-empty), one per iteration, so no single lucky matrix is timed.
@@ -94,7 +94,7 @@ fn bench(c: &mut Criterion) {
             ws.box_section(black_box(q), black_box(bias), black_box(tau)).unwrap().vertices().nrows()
         })
     });
-    // The volume (cone decomposition) of the 6-D zonotope, for scale.
+    // The volume of the 6-D zonotope (the determinant formula), for scale.
     let inputs = zonotopes(6, 7, 106);
     let polys: Vec<Polytope> = inputs.iter().map(|(g, c)| Polytope::zonotope(g, c).unwrap()).collect();
     let mut k = 0;
