@@ -43,7 +43,6 @@ pub(crate) fn check_inputs(jacobian: &DMatrix<f64>, torque_limits: &DVector<f64>
     }
     validate::finite_matrix("jacobian", jacobian)?;
     validate::torque_limits(torque_limits, n)?;
-    let per_joint = format!("one per joint, N = {n} from the jacobian's columns");
-    validate::vector_len("bias", bias, n, &per_joint)?;
+    validate::vector_len("bias", bias, n, format_args!("one per joint, N = {n} from the jacobian's columns"))?;
     validate::finite_vector("bias", bias)
 }

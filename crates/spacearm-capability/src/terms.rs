@@ -48,13 +48,10 @@ impl ImeTerms {
                 expected: "M×N with M ≥ 1 task axes and N ≥ 1 joints".to_owned(),
             });
         }
-        let joints = format!("N×N, N = {n} joints from the jacobian's columns");
-        validate::matrix_shape("mass_matrix", &self.mass_matrix, n, n, &joints)?;
-        let per_joint = format!("one per joint, N = {n} from the jacobian's columns");
-        validate::vector_len("bias", &self.bias, n, &per_joint)?;
-        let per_axis = format!("one per task axis, M = {m} from the jacobian's rows");
-        validate::vector_len("jdot_qdot", &self.jdot_qdot, m, &per_axis)?;
-        validate::vector_len("gravity", &self.gravity, m, &per_axis)?;
+        validate::matrix_shape("mass_matrix", &self.mass_matrix, n, n, format_args!("N×N, N = {n} joints from the jacobian's columns"))?;
+        validate::vector_len("bias", &self.bias, n, format_args!("one per joint, N = {n} from the jacobian's columns"))?;
+        validate::vector_len("jdot_qdot", &self.jdot_qdot, m, format_args!("one per task axis, M = {m} from the jacobian's rows"))?;
+        validate::vector_len("gravity", &self.gravity, m, format_args!("one per task axis, M = {m} from the jacobian's rows"))?;
         validate::finite_matrix("jacobian", &self.jacobian)?;
         validate::finite_vector("bias", &self.bias)?;
         validate::finite_vector("jdot_qdot", &self.jdot_qdot)?;
@@ -106,8 +103,7 @@ impl PayloadInertia {
                 Ok(PayloadFactor::Mass(*mass))
             }
             PayloadInertia::Matrix(mp) => {
-                let why = format!("M×M, M = {m} task axes");
-                validate::matrix_shape("payload", mp, m, m, &why)?;
+                validate::matrix_shape("payload", mp, m, m, format_args!("M×M, M = {m} task axes"))?;
                 let chol = validate::spd("payload", mp).map_err(|e| match e {
                     CapabilityError::NotPositiveDefinite { .. } => CapabilityError::PayloadNotInvertibleOnAxes { axes: None },
                     other => other,

@@ -8,16 +8,18 @@ use crate::error::{CapabilityError, Result};
 /// Relative tolerance of the symmetry check: `|a_ij − a_ji| ≤ 1e-9 · max |a_kl|`.
 const SYMMETRY_RTOL: f64 = 1e-9;
 
-/// Errors unless `m` is `rows×cols`; `expected` explains the required shape.
-pub(crate) fn matrix_shape(argument: &'static str, m: &DMatrix<f64>, rows: usize, cols: usize, why: &str) -> Result<()> {
+/// Errors unless `m` is `rows×cols`; `why` explains the required shape (formatted only on error:
+/// pass `format_args!`, not a `format!`ed string, on hot paths).
+pub(crate) fn matrix_shape(argument: &'static str, m: &DMatrix<f64>, rows: usize, cols: usize, why: impl std::fmt::Display) -> Result<()> {
     if m.shape() != (rows, cols) {
         return Err(CapabilityError::Shape { argument, found: format!("{}×{}", m.nrows(), m.ncols()), expected: format!("{rows}×{cols} ({why})") });
     }
     Ok(())
 }
 
-/// Errors unless `v` has length `len`; `why` explains the required length.
-pub(crate) fn vector_len(argument: &'static str, v: &DVector<f64>, len: usize, why: &str) -> Result<()> {
+/// Errors unless `v` has length `len`; `why` explains the required length (formatted only on
+/// error).
+pub(crate) fn vector_len(argument: &'static str, v: &DVector<f64>, len: usize, why: impl std::fmt::Display) -> Result<()> {
     if v.len() != len {
         return Err(CapabilityError::Shape { argument, found: format!("of length {}", v.len()), expected: format!("of length {len} ({why})") });
     }
@@ -63,7 +65,8 @@ pub(crate) fn torque_limits(limits: &DVector<f64>, n: usize) -> Result<()> {
 pub(crate) fn spd(argument: &'static str, m: &DMatrix<f64>) -> Result<Cholesky<f64, Dyn>> {
     finite_matrix(argument, m)?;
     let scale = m.amax();
-    let asymmetry = (m - m.transpose()).amax();
+    let n = m.nrows().min(m.ncols());
+    let asymmetry = (0..n).flat_map(|c| (0..c).map(move |r| (r, c))).map(|(r, c)| (m[(r, c)] - m[(c, r)]).abs()).fold(0.0, f64::max);
     let tolerance = SYMMETRY_RTOL * scale;
     if asymmetry > tolerance {
         return Err(CapabilityError::NotSymmetric { argument, asymmetry, tolerance });
