@@ -321,8 +321,8 @@ impl Scenario {
             }
             if self.polytope_length {
                 let request = CapabilityRequest::ime(task, *payload).variant(ImeVariant::TorqueOptimal);
-                let ws = CapabilityWorkspace::new(&self.model, &request)?;
-                p.polytope_length = ws.evaluate_polytope(&self.model, &mut data, &q)?.length_along(&dir)?;
+                let mut ws = CapabilityWorkspace::new(&self.model, &request)?;
+                p.polytope_length = ws.evaluate_polytope_into(&self.model, &mut data, &q)?.length_along(&dir)?;
             }
         }
         if self.effective_mass {

@@ -149,8 +149,8 @@ pub unsafe extern "C" fn sa_capability_polytope(
             return Err(fail(SA_ERR_ARGUMENT, format!("out.dim is {}, expected {m} (the number of task axes in request.axes)", out.dim)));
         }
         let ws = workspace(model, &mut d.capability, &mut d.direction, &asked)?;
-        let p = ws.evaluate_polytope(model, &mut d.data, q)?;
+        let p = ws.evaluate_polytope_into(model, &mut d.data, q)?;
         // SAFETY: contract (the output struct's pointers).
-        unsafe { write(&p, out) }
+        unsafe { write(p, out) }
     })
 }

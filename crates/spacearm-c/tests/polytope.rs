@@ -62,12 +62,12 @@ fn matches_the_rust_front_door_bit_for_bit() {
                 req.variant = c_variant;
                 let task = Task::new(FrameId(frame)).axes(axes).torque_limits(TorqueLimits::Given(limits.clone()));
                 let p = Payload::new(payload.mass, Vector3::from(payload.com), Matrix3::from_column_slice(&payload.inertia)).unwrap();
-                let ws = CapabilityWorkspace::new(&rust_model, &CapabilityRequest::ime(task, p).variant(variant)).unwrap();
+                let mut ws = CapabilityWorkspace::new(&rust_model, &CapabilityRequest::ime(task, p).variant(variant)).unwrap();
                 for q in [POSTURE_A, [0.3, -1.1, 0.4, 1.9, -0.5, 0.7, 0.2]] {
                     let m = axes.dim();
                     let (rc, o) = call(model, data, &req, &q, m, 600);
                     assert_eq!(rc, SA_OK, "{}", last_error());
-                    let r = ws.evaluate_polytope(&rust_model, &mut rust_data, &q).unwrap();
+                    let r = ws.evaluate_polytope_into(&rust_model, &mut rust_data, &q).unwrap();
                     assert_eq!(o.nv, r.vertices().nrows());
                     assert_eq!(o.nh, r.halfspaces().1.len());
                     for k in 0..o.nv {

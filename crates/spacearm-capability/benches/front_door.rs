@@ -12,8 +12,9 @@
 //! The batch takes 4096 random postures of another seed.
 //!
 //! `front_door/free_flying/ime_zonotope_*` and `ime_box_section_*`: the exact polytope of the
-//! same IME request (`evaluate_polytope`: the forward zonotope, the paper's box section) with its
-//! vertices and half-spaces, from `q`.
+//! same IME request (`evaluate_polytope_into`, the kernel's route: the forward zonotope, the
+//! paper's box section) with its vertices and half-spaces, from `q`; `*_generic` the same set by
+//! `evaluate_polytope` (the generic path).
 
 use std::hint::black_box;
 
@@ -60,11 +61,15 @@ fn bench(c: &mut Criterion) {
         // The exact sets of the same IME request (docs/theory.md §7): the forward zonotope
         // (torque-optimal) and the box section (paper), J*, H*, W·S included.
         for (variant, shape) in [(ImeVariant::TorqueOptimal, "zonotope"), (ImeVariant::Paper, "box_section")] {
-            let ws = CapabilityWorkspace::new(&model, &CapabilityRequest::ime(task.clone(), payload).variant(variant)).unwrap();
+            let mut ws = CapabilityWorkspace::new(&model, &CapabilityRequest::ime(task.clone(), payload).variant(variant)).unwrap();
             let id = format!("front_door/free_flying/ime_{shape}_{name}");
-            let ok = passing(&id, &s, |q| ws.evaluate_polytope(&model, &mut data, q).is_ok());
+            let ok = passing(&id, &s, |q| ws.evaluate_polytope_into(&model, &mut data, q).is_ok());
             let mut k = ok.cycle();
-            c.bench_function(&id, |b| b.iter(|| ws.evaluate_polytope(&model, &mut data, black_box(ok.q(k.next()))).unwrap().vertices().nrows()));
+            c.bench_function(&id, |b| b.iter(|| ws.evaluate_polytope_into(&model, &mut data, black_box(ok.q(k.next()))).unwrap().vertices().nrows()));
+            // The generic path (`J*`, `H*`, `W·S` through `ImeTerms`), the kernel's reference.
+            let generic = format!("front_door/free_flying/ime_{shape}_{name}_generic");
+            let mut k = ok.cycle();
+            c.bench_function(&generic, |b| b.iter(|| ws.evaluate_polytope(&model, &mut data, black_box(ok.q(k.next()))).unwrap().vertices().nrows()));
         }
     }
 

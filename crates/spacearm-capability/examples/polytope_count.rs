@@ -1,5 +1,5 @@
 //! A deterministic harness for instruction counts (`valgrind --tool=callgrind`) of the exact IME
-//! polytopes through the front door (`CapabilityWorkspace::evaluate_polytope`) on the 1024
+//! polytopes through the front door (`CapabilityWorkspace::evaluate_polytope_into`) on the 1024
 //! `States::bench` states of free-flying sat7, `reps` times:
 //! `cargo build --release -p spacearm-capability --example polytope_count`, then
 //! `valgrind --tool=callgrind target/release/examples/polytope_count zonotope6 1` and `… 3`:
@@ -27,7 +27,7 @@ fn main() {
     let axes = if mode.ends_with('3') { TaskAxes::LINEAR } else { TaskAxes::ALL };
     let variant = if mode.starts_with("section") { ImeVariant::Paper } else { ImeVariant::TorqueOptimal };
     let request = CapabilityRequest::ime(Task::new(hand).axes(axes), payload).variant(variant);
-    let ws = CapabilityWorkspace::new(&model, &request).unwrap();
+    let mut ws = CapabilityWorkspace::new(&model, &request).unwrap();
     // PER_STATE=1 prints `state vertices facets volume` per call; DUMP=i (or `all`) prints the
     // vertices (`V`) and half-spaces (`H a b`) of state i, for checks against an external hull.
     let per_state = std::env::var_os("PER_STATE").is_some();
@@ -36,7 +36,7 @@ fn main() {
     let (mut acc, mut failed) = (0usize, 0usize);
     for _ in 0..reps {
         for i in 0..s.len() {
-            match ws.evaluate_polytope(&model, &mut data, black_box(s.q(i))) {
+            match ws.evaluate_polytope_into(&model, &mut data, black_box(s.q(i))) {
                 Ok(p) => {
                     acc += p.vertices().nrows();
                     if per_state {

@@ -77,8 +77,8 @@ pub struct CapabilityWorkspace {
 enum Kernel {
     /// Floating base: the allocation-free kernel.
     FreeFlying(Box<ImeWorkspace>),
-    /// Fixed base: the generic path, with `q̇` (zeros at rest) and the last result.
-    Fixed { qd: Vec<f64>, out: Ellipsoid },
+    /// Fixed base: the generic path, with `q̇` (zeros at rest) and the last results.
+    Fixed { qd: Vec<f64>, out: Box<Ellipsoid>, poly: Box<Polytope> },
 }
 
 impl CapabilityWorkspace {
@@ -96,7 +96,11 @@ impl CapabilityWorkspace {
             Kernel::FreeFlying(Box::new(ImeWorkspace::new(model, &request.task)?))
         } else {
             let qd = request.qd.clone().unwrap_or_else(|| vec![0.0; model.nq()]);
-            Kernel::Fixed { qd, out: Ellipsoid::with_dim(request.task.axes.dim()) }
+            Kernel::Fixed {
+                qd,
+                out: Box::new(Ellipsoid::with_dim(request.task.axes.dim())),
+                poly: Box::new(crate::polytope::PolytopeWorkspace::new().into_polytope()),
+            }
         })
     }
 
@@ -158,8 +162,8 @@ impl CapabilityWorkspace {
                 CapabilitySet::Dme => ws.dme(model, data, q, request.variant),
                 CapabilitySet::Mfe => ws.mfe(model, data, q, request.variant),
             },
-            Kernel::Fixed { qd, out } => {
-                *out = fixed_base::evaluate(model, data, q, qd, &request.task, &request.set, request.variant)?;
+            Kernel::Fixed { qd, out, .. } => {
+                **out = fixed_base::evaluate(model, data, q, qd, &request.task, &request.set, request.variant)?;
                 Ok(out)
             }
         }
@@ -178,6 +182,27 @@ impl CapabilityWorkspace {
         match &self.kernel {
             Kernel::FreeFlying(_) => free_flying::polytope_at(model, data, q, &request.task, &request.set, request.variant),
             Kernel::Fixed { qd, .. } => fixed_base::polytope_at(model, data, q, qd, &request.task, &request.set, request.variant),
+        }
+    }
+
+    /// [`CapabilityWorkspace::evaluate_polytope`] into the workspace (the result lives until the
+    /// next call). On a floating base by the kernel of [`CapabilityWorkspace::evaluate`]
+    /// ([`ImeWorkspace::ime_polytope`]: the torque map and the zonotope's generators from its
+    /// factors), allocation-free after the first call unless the polytope is degenerate enough
+    /// for its vertex checks; the same set as the generic path to rounding
+    /// (`tests/polytope_kernel.rs`). On a fixed base the generic path (it allocates).
+    pub fn evaluate_polytope_into(&mut self, model: &Model, data: &mut Data, q: &[f64]) -> Result<&Polytope> {
+        let request = &self.request;
+        match &mut self.kernel {
+            Kernel::FreeFlying(ws) => match &request.set {
+                CapabilitySet::Ime(payload) => ws.ime_polytope(model, data, q, payload, request.variant),
+                CapabilitySet::Dme => ws.dme_polytope(model, data, q, request.variant),
+                CapabilitySet::Mfe => ws.mfe_polytope(model, data, q, request.variant),
+            },
+            Kernel::Fixed { qd, poly, .. } => {
+                **poly = fixed_base::polytope_at(model, data, q, qd, &request.task, &request.set, request.variant)?;
+                Ok(poly)
+            }
         }
     }
 }

@@ -19,7 +19,7 @@
 
 use nalgebra::{DMatrix, DVector, Matrix6};
 use spacearm_dynamics::linalg::{
-    Pivot, all_finite, apply_qt, cholesky, cholesky_by_columns, cholesky_in_place, descending, frobenius, gram_accurate, gram_factor, householder_qr,
+    Pivot, all_finite, apply_q, apply_qt, cholesky, cholesky_by_columns, cholesky_in_place, descending, frobenius, gram_accurate, gram_factor, householder_qr,
     lower_solve, right_singular, upper_inverse, upper_solve,
 };
 use spacearm_dynamics::opspace::{LambdaError, lambda_from_g};
@@ -32,6 +32,7 @@ use crate::free_flying::PAYLOAD_RANK_RTOL;
 use crate::model_task::{Task, torque_limits};
 use crate::operational_space::SINGULAR_JACOBIAN_RTOL;
 use crate::payload_axes::{axes_of, effective_payload_on_axes_into};
+use crate::polytope::{Polytope, PolytopeWorkspace};
 use crate::rows;
 use crate::torque_map::{self, PayloadSolve};
 use crate::validate;
@@ -70,6 +71,12 @@ pub struct ImeWorkspace {
     a: DMatrix<f64>,
     scratch: DMatrix<f64>,
     out: Ellipsoid,
+    /// The exact sets (docs/theory.md §7): the zonotope's generators `G` (M×N), zero vectors
+    /// (the bias in orbit, N; the centre, M) and the polytope's own buffers.
+    gens: DMatrix<f64>,
+    zeros_n: DVector<f64>,
+    zeros_m: DVector<f64>,
+    poly: PolytopeWorkspace,
     /// The last payload and its `W_h⁻¹` in hand axes ([`Payload::spatial_inertia_inverse`];
     /// posture independent, rotated into world axes at each posture).
     payload_inverse: Option<(Payload, Option<Matrix6<f64>>)>,
@@ -105,6 +112,10 @@ impl ImeWorkspace {
             a: buf(),
             scratch: buf(),
             out: Ellipsoid::with_dim(m),
+            gens: DMatrix::zeros(m, n),
+            zeros_n: DVector::zeros(n),
+            zeros_m: DVector::zeros(m),
+            poly: PolytopeWorkspace::new(),
             payload_inverse: None,
         })
     }
@@ -123,6 +134,41 @@ impl ImeWorkspace {
     /// [`free_flying_terms`], `M_p` = `W·S` of `payload` (hand frame, turned into world axes at
     /// the hand rotation of this posture, docs/theory.md §4.3) on the task axes, then the kernel.
     pub fn ime(&mut self, model: &Model, data: &mut Data, q: &[f64], payload: &Payload, variant: ImeVariant) -> Result<&Ellipsoid> {
+        self.ime_to(model, data, q, payload, variant, Target::Ellipsoid)?;
+        Ok(&self.out)
+    }
+
+    /// The exact IME at `q` (docs/theory.md §7; the set [`ImeWorkspace::ime`] bounds, over the
+    /// torque box instead of the ball): the box section of `τ = Q* F` ([`ImeVariant::Paper`], and
+    /// for `N = M`) or the forward zonotope ([`ImeVariant::TorqueOptimal`], generators
+    /// `B⁻¹ Q_Gᵀ L_H⁻¹ L` from this kernel's factors). The same set as the generic path of
+    /// [`crate::CapabilityWorkspace::evaluate_polytope`]; allocates nothing after the first call
+    /// unless the polytope is degenerate enough for its vertex checks.
+    pub fn ime_polytope(&mut self, model: &Model, data: &mut Data, q: &[f64], payload: &Payload, variant: ImeVariant) -> Result<&Polytope> {
+        self.ime_to(model, data, q, payload, variant, Target::Polytope)?;
+        Ok(self.poly.polytope())
+    }
+
+    /// [`ImeWorkspace::mfe`]'s exact set (as [`ImeWorkspace::ime_polytope`], `M_p = K`).
+    pub fn mfe_polytope(&mut self, model: &Model, data: &mut Data, q: &[f64], variant: ImeVariant) -> Result<&Polytope> {
+        self.mfe_to(model, data, q, variant, Target::Polytope)?;
+        Ok(self.poly.polytope())
+    }
+
+    /// [`ImeWorkspace::dme`]'s exact set: hand accelerations within the torque box (the
+    /// acceleration polytope `{J* H*⁻¹ τ}` for [`ImeVariant::TorqueOptimal`]).
+    pub fn dme_polytope(&mut self, model: &Model, data: &mut Data, q: &[f64], variant: ImeVariant) -> Result<&Polytope> {
+        let ff = jstar_hstar(model, data, q, self.task.frame)?;
+        self.solve_with(ff, PayloadTerm::None, variant, Target::Polytope)?;
+        Ok(self.poly.polytope())
+    }
+
+    /// The polytope of the last `*_polytope` call.
+    pub fn polytope(&self) -> &Polytope {
+        self.poly.polytope()
+    }
+
+    fn ime_to(&mut self, model: &Model, data: &mut Data, q: &[f64], payload: &Payload, variant: ImeVariant, target: Target) -> Result<()> {
         let ff = free_flying_terms(model, data, q, self.task.frame)?;
         // (W·S)⁻¹ = W⁻¹ + K⁻¹ (Eq. 35) in closed form when both are safely invertible, so that
         // M_p⁻¹ = ((W·S)⁻¹)_tt; else the Schur complement of W·S = W − W (K + W)⁻¹ W.
@@ -137,22 +183,27 @@ impl ImeWorkspace {
         if let (Some(w_inv), Some(k_inv)) = (w_inv, ff.k_inverse())
             && let Some(mp_inv) = task_block(&(w_inv + k_inv), &self.t, self.m)
         {
-            return self.solve_with(ff, PayloadTerm::Inverse(&mp_inv), variant);
+            return self.solve_with(ff, PayloadTerm::Inverse(&mp_inv), variant, target);
         }
         let ws = effective_payload_any_mass(ff, payload)?;
         let mp = effective_payload_on_axes_into(&ws, &self.task.axes)?;
-        self.solve(ff, Some(&mp), variant)
+        self.solve_with(ff, PayloadTerm::Inertia(&mp), variant, target)
     }
 
     /// The free-flying MFE at `q` (as [`crate::free_flying::mfe_at`]): the IME with `M_p = K`
     /// (`M_p⁻¹ = (K⁻¹)_tt` in closed form when `I_g` allows).
     pub fn mfe(&mut self, model: &Model, data: &mut Data, q: &[f64], variant: ImeVariant) -> Result<&Ellipsoid> {
+        self.mfe_to(model, data, q, variant, Target::Ellipsoid)?;
+        Ok(&self.out)
+    }
+
+    fn mfe_to(&mut self, model: &Model, data: &mut Data, q: &[f64], variant: ImeVariant, target: Target) -> Result<()> {
         let ff = free_flying_terms(model, data, q, self.task.frame)?;
         if let Some(mp_inv) = ff.k_inverse().and_then(|k_inv| task_block(&k_inv, &self.t, self.m)) {
-            return self.solve_with(ff, PayloadTerm::Inverse(&mp_inv), variant);
+            return self.solve_with(ff, PayloadTerm::Inverse(&mp_inv), variant, target);
         }
         let mp = effective_payload_on_axes_into(&ff.k, &self.task.axes)?;
-        self.solve(ff, Some(&mp), variant)
+        self.solve_with(ff, PayloadTerm::Inertia(&mp), variant, target)
     }
 
     /// The free-flying DME at `q` (as [`crate::free_flying::dme_at`]); needs `J*`, `H*` only.
@@ -165,10 +216,11 @@ impl ImeWorkspace {
     /// inertia on the task axes (leading M×M block; e.g. [`effective_payload_on_axes_into`] of
     /// `W·S`), or `None` for the DME (`A = L⁻¹ J*ᵀ Λ*`).
     pub fn solve(&mut self, ff: &JStarHStar, mp: Option<&Matrix6<f64>>, variant: ImeVariant) -> Result<&Ellipsoid> {
-        self.solve_with(ff, mp.map_or(PayloadTerm::None, PayloadTerm::Inertia), variant)
+        self.solve_with(ff, mp.map_or(PayloadTerm::None, PayloadTerm::Inertia), variant, Target::Ellipsoid)?;
+        Ok(&self.out)
     }
 
-    fn solve_with(&mut self, ff: &JStarHStar, mp: PayloadTerm<'_>, variant: ImeVariant) -> Result<&Ellipsoid> {
+    fn solve_with(&mut self, ff: &JStarHStar, mp: PayloadTerm<'_>, variant: ImeVariant, target: Target) -> Result<()> {
         let (n, m) = (self.n, self.m);
         if ff.j_star.ncols() != n || n == 0 {
             return Err(CapabilityError::Shape {
@@ -233,7 +285,7 @@ impl ImeWorkspace {
             (PayloadTerm::Inverse(mp_inv), None) => PayloadSolve::Inverse(mp_inv),
             _ => PayloadSolve::None,
         };
-        if matches!(variant, ImeVariant::Paper) && n >= m {
+        if matches!(variant, ImeVariant::Paper) && n >= m && target == Target::Ellipsoid {
             let dme = matches!(mp, PayloadTerm::None);
             return match m {
                 1 => self.paper::<1>(payload, dme),
@@ -242,7 +294,8 @@ impl ImeWorkspace {
                 4 => self.paper::<4>(payload, dme),
                 5 => self.paper::<5>(payload, dme),
                 _ => self.paper::<6>(payload, dme),
-            };
+            }
+            .map(|_| ());
         }
         // The torque-optimal variant (and the rank error when N < M), by columns.
         // G = L_H⁻¹ J*ᵀ = Q_G R_G (the copy in `qr_g`; the torque-optimal variant reads G).
@@ -267,6 +320,9 @@ impl ImeWorkspace {
         if !all_finite(self.q.as_slice()) {
             return Err(CapabilityError::Numerical { what: if matches!(mp, PayloadTerm::None) { "Jᵀ Λ" } else { "Q" } });
         }
+        if target == Target::Polytope {
+            return self.polytope_of(&b, &tau_g, variant);
+        }
         let b = self.torque_optimal(n, m)?;
         let (sigma, w) = right_singular(&b, m).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?;
         let index = self.index(n, m)?;
@@ -279,7 +335,45 @@ impl ImeWorkspace {
             }
         }
         self.out.set_centered(&sigma, &v, &descending(&sigma, m), index);
-        Ok(&self.out)
+        Ok(())
+    }
+
+    /// The exact set of the torque map `τ = Q* x` now in `q` (`Q* = L_H Q_G B`, Eq. 35; no bias
+    /// in orbit): its box section for [`ImeVariant::Paper`] and for `N = M` (where the two
+    /// agree), else the forward zonotope. Its map `F = (J* H*⁻¹ Q*)⁻¹ J* H*⁻¹ τ` (docs/theory.md
+    /// §7) simplifies with `J* H*⁻¹ = Gᵀ L_H⁻¹`, `G = L_H⁻¹ J*ᵀ = Q_G R_G`: `J* H*⁻¹ Q* = R_Gᵀ B`,
+    /// so `F = B⁻¹ Q_Gᵀ L_H⁻¹ τ` — generators `B⁻¹ Yᵀ L` with `Y = L_H⁻ᵀ Q_G` (N×M), no other
+    /// factorization.
+    fn polytope_of(&mut self, b: &Matrix6<f64>, tau_g: &[f64; 6], variant: ImeVariant) -> Result<()> {
+        let (n, m) = (self.n, self.m);
+        if matches!(variant, ImeVariant::Paper) || n == m {
+            self.poly.box_section(&self.q, &self.zeros_n, &self.limits)?;
+            return Ok(());
+        }
+        // Y = L_H⁻ᵀ Q_G: the thin Q_G (Q applied to [I; 0]), then the back substitution.
+        let y = self.scratch.as_mut_slice();
+        y.fill(0.0);
+        for j in 0..m {
+            y[j * n + j] = 1.0;
+        }
+        apply_q(self.qr_g.as_slice(), tau_g, n, m, y);
+        upper_solve(self.h_chol.as_slice(), n, &self.h_inv, n, y, n);
+        // B⁻¹ (leading M×M block; identity on the rest).
+        let mut b6 = *b;
+        for i in m..6 {
+            b6[(i, i)] = 1.0;
+        }
+        let b_inv = b6.try_inverse().ok_or(CapabilityError::Numerical { what: "the forward map B⁻¹ of the zonotope" })?;
+        for (i, (mut col, lim)) in self.gens.column_iter_mut().zip(self.limits.iter()).enumerate() {
+            for (r, g) in col.iter_mut().enumerate() {
+                *g = lim * (0..m).map(|k| b_inv[(r, k)] * y[k * n + i]).sum::<f64>();
+            }
+        }
+        if !all_finite(self.gens.as_slice()) {
+            return Err(CapabilityError::Numerical { what: "the zonotope generators" });
+        }
+        self.poly.zonotope(&self.gens, &self.zeros_m)?;
+        Ok(())
     }
 
     /// The paper's IME (and the DME, MFE) by rows ([`crate::rows`], `M` task axes, `N ≥ M`), the
@@ -451,6 +545,13 @@ fn effective_payload_any_mass(ff: &FreeFlyingTerms, payload: &Payload) -> Result
 const CHOLESKY_BY_COLUMNS_FROM: usize = 16;
 
 /// What the kernel knows of the payload on the task axes.
+/// What [`ImeWorkspace::solve_with`] computes: the ellipsoid, or the exact polytope.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Target {
+    Ellipsoid,
+    Polytope,
+}
+
 enum PayloadTerm<'a> {
     /// The DME: no payload.
     None,

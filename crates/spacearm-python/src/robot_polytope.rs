@@ -48,7 +48,7 @@ impl Robot {
             }
             None => s.ws.insert(CapabilityWorkspace::new(model, &req).map_err(|e| request_error(model, e))?),
         };
-        let p = ws.evaluate_polytope(model, &mut s.data, &q_vec).map_err(Error::from)?;
+        let p = ws.evaluate_polytope_into(model, &mut s.data, &q_vec).map_err(Error::from)?.clone();
         let source = Source { model: Arc::clone(model), data: s.data.clone(), request: req, q: q_vec };
         Ok(Polytope::new(p, kind, axes, variant_name(variant), source))
     }
@@ -77,7 +77,7 @@ impl Robot {
         let mut records = py
             .detach(|| {
                 crate::batch::run(&template, &qs, nq, k, [1, 1, 1], on_error, |(ws, data), q, out| {
-                    let p = ws.evaluate_polytope(model, data, q)?;
+                    let p = ws.evaluate_polytope_into(model, data, q)?;
                     out[0][0] = p.volume();
                     out[1][0] = p.vertices().nrows() as f64;
                     out[2][0] = match &direction {

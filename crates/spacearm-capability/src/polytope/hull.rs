@@ -14,17 +14,20 @@ pub(super) fn is_tight(n: &Vec6, h: f64, v: &Vec6, m: usize, tol: f64) -> bool {
     (dense::dot(n, v, m) - h).abs() <= tol
 }
 
-/// The candidates that are vertices — the normals of the half-spaces tight at them span `R^M` —
-/// each once (candidates within `tol` in every coordinate of a kept one are dropped).
-pub(super) fn true_vertices(normals: &[Vec6], offsets: &[f64], candidates: Vec<Vec6>, m: usize, tol: f64) -> Vec<Vec6> {
-    let mut out: Vec<Vec6> = Vec::with_capacity(candidates.len());
-    for v in candidates {
+/// Keeps of the candidates `points` those that are vertices — the normals of the half-spaces
+/// tight at them span `R^M` — each once (a candidate within `tol` in every coordinate of a kept
+/// one is dropped); in place, in order, allocation-free.
+pub(super) fn retain_true_vertices(normals: &[Vec6], offsets: &[f64], points: &mut Vec<Vec6>, m: usize, tol: f64) {
+    let mut kept = 0;
+    for i in 0..points.len() {
+        let v = points[i];
         let tight = normals.iter().zip(offsets).filter(|(n, h)| is_tight(n, **h, &v, m, tol)).map(|(n, _)| n);
-        if dense::rank_of(tight, m, RANK_RTOL) == m && !out.iter().any(|o| (0..m).all(|j| (o[j] - v[j]).abs() <= tol)) {
-            out.push(v);
+        if dense::rank_of(tight, m, RANK_RTOL) == m && !points[..kept].iter().any(|o| (0..m).all(|j| (o[j] - v[j]).abs() <= tol)) {
+            points[kept] = v;
+            kept += 1;
         }
     }
-    out
+    points.truncate(kept);
 }
 
 /// The indices of the half-spaces that are facets of the full-dimensional polytope with

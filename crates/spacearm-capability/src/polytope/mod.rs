@@ -318,16 +318,8 @@ impl Polytope {
         }
         fill_rows(&mut self.normals, &p.normals, m);
         fill_rows(&mut self.vertices, &p.vertices, m);
-        if self.offsets.len() == p.offsets.len() {
-            self.offsets.as_mut_slice().copy_from_slice(&p.offsets);
-        } else {
-            self.offsets = DVector::from_column_slice(&p.offsets);
-        }
-        if self.center.len() == m {
-            self.center.as_mut_slice().copy_from_slice(&p.center[..m]);
-        } else {
-            self.center = DVector::from_column_slice(&p.center[..m]);
-        }
+        fill_vector(&mut self.offsets, &p.offsets);
+        fill_vector(&mut self.center, &p.center[..m]);
         self.affine_dim = p.affine_dim;
         self.empty = p.empty;
         self.scale = scale;
@@ -508,15 +500,32 @@ impl Polytope {
 
 /// `out` (k×M) with the rows `rows`, reallocated only when its shape changes.
 fn fill_rows(out: &mut DMatrix<f64>, rows: &[Vec6], m: usize) {
-    if out.shape() != (rows.len(), m) {
-        *out = DMatrix::from_fn(rows.len(), m, |r, c| rows[r][c]);
-        return;
+    let k = rows.len();
+    if out.shape() != (k, m) {
+        // Reuse the storage (its capacity only grows): the vertex and facet counts of a box
+        // section change from posture to posture.
+        let mut buf: Vec<f64> = std::mem::replace(out, DMatrix::zeros(0, 0)).data.into();
+        buf.clear();
+        buf.resize(k * m, 0.0);
+        *out = DMatrix::from_vec(k, m, buf);
     }
     for (r, row) in rows.iter().enumerate() {
         for c in 0..m {
             out[(r, c)] = row[c];
         }
     }
+}
+
+/// `out ← values`, reusing its storage.
+fn fill_vector(out: &mut DVector<f64>, values: &[f64]) {
+    if out.len() != values.len() {
+        let mut buf: Vec<f64> = std::mem::replace(out, DVector::zeros(0)).data.into();
+        buf.clear();
+        buf.extend_from_slice(values);
+        *out = DVector::from_vec(buf);
+        return;
+    }
+    out.as_mut_slice().copy_from_slice(values);
 }
 
 /// Errors unless `1 ≤ m ≤ 6`.

@@ -51,7 +51,7 @@ const MAX_PLANES: usize = 64;
 /// A facet subset this close to dependent (smallest QR remainder of its unit directions), or
 /// a generator this close to a facet plane without being in it (`|nᵀuᵢ|`), marks a near-
 /// degenerate zonotope whose sliver facets rounding decides: its candidate vertices are then
-/// checked ([`hull::true_vertices`]) as in non-general position. Exact structures computed through
+/// checked ([`hull::retain_true_vertices`]) as in non-general position. Exact structures computed through
 /// a factorization of condition `κ` arrive `≈ κ·ε` off (sat7's dependency: up to ~2e-10).
 const NEAR_PLANE_TOL: f64 = 1e-6;
 
@@ -510,7 +510,7 @@ fn full_of<const M: usize>(dirs: &[Vec6], lens: &[f64], c: &Vec6, keys: &mut Key
     if degenerate {
         let scale = dense::scale_of(vertices, m);
         let tol = TIGHT_RTOL * scale;
-        *vertices = hull::true_vertices(normals, offsets, std::mem::take(vertices), m, tol);
+        hull::retain_true_vertices(normals, offsets, vertices, m, tol);
         // A subset dependent but for rounding gives the supporting plane of a lower face: only
         // the half-spaces tight on an (M−1)-dimensional set of vertices are facets.
         hull::facets(normals, offsets, vertices, m, tol, keep);
