@@ -53,32 +53,48 @@ pub struct Ellipsoid {
     index: Option<f64>,
 }
 
-/// The SVD `A = U Σ Vᵀ` of the padded `a` (rows ≥ `m`) as the ellipsoid needs it: `σ`
-/// descending (M), `Vᵀ` (M×M) and `Uᵀc` (M). For `m ≤ 6`, Householder QR `A = Q R` and one-sided
-/// Jacobi on `R` (`R V = U_R Σ`, so `uᵢᵀc = (R vᵢ)ᵀ (Qᵀc) / σᵢ`): each `σᵢ` to a small relative
-/// error. nalgebra's Golub–Kahan SVD, kept for `m > 6`, can return singular values off by 1e-3
-/// when it also computes `V` (dimforge/nalgebra#1211; seen on 7×6 free-flying torque maps).
+/// The SVD `A = U Σ Vᵀ` of the padded `a` (rows ≥ `m`) as the ellipsoid needs it for `m > 6`:
+/// `σ` descending (M), `Vᵀ` (M×M) and `Uᵀc` (M), by nalgebra's Golub–Kahan SVD. (For `m ≤ 6`,
+/// [`Ellipsoid::set_torque_map`] takes Householder QR `A = Q R` and one-sided Jacobi on `R`
+/// instead: each `σᵢ` to a small relative error, where the Golub–Kahan SVD can return singular
+/// values off by 1e-3 when it also computes `V` — dimforge/nalgebra#1211; seen on 7×6
+/// free-flying torque maps.)
 fn singular_parts(a: DMatrix<f64>, c: &DVector<f64>, m: usize) -> Result<(DVector<f64>, DMatrix<f64>, DVector<f64>)> {
-    if m > 6 {
-        let svd = validate::svd("the SVD of a", a, true, true)?;
-        let (Some(u), Some(v_t)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
-            return Err(CapabilityError::Numerical { what: "the SVD of a" });
-        };
-        let utc = DVector::from_fn(m, |i, _| u.column(i).dot(c));
-        return Ok((svd.singular_values.clone(), v_t.clone(), utc));
+    let svd = validate::svd("the SVD of a", a, true, true)?;
+    let (Some(u), Some(v_t)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
+        return Err(CapabilityError::Numerical { what: "the SVD of a" });
+    };
+    let utc = DVector::from_fn(m, |i, _| u.column(i).dot(c));
+    Ok((svd.singular_values.clone(), v_t.clone(), utc))
+}
+
+/// The SVD parts of `{F : ‖A F + c‖ ≤ 1}` for `m ≤ 6` without allocating: `a` (`rows × m`
+/// column-major, `rows ≥ m`), `c` (`rows`); `qr`, `qtc` scratch of the same sizes. Householder QR
+/// `A/s = Q R` (`s = max|aᵢⱼ|`), one-sided Jacobi on `R` (`R V = U_R Σ`): `σ` descending (scaled
+/// back), `Vᵀ` by rows, `uᵢᵀc = (R vᵢ)ᵀ (Qᵀc) / σᵢ`; each `σᵢ` to a small relative error.
+pub(crate) fn singular_parts6(
+    a: &[f64],
+    c: &[f64],
+    rows: usize,
+    m: usize,
+    qr: &mut [f64],
+    qtc: &mut [f64],
+) -> Result<([f64; 6], nalgebra::Matrix6<f64>, [f64; 6])> {
+    debug_assert!(m <= 6 && rows >= m && a.len() == rows * m && c.len() == rows);
+    let scale = a.iter().fold(0.0f64, |s, x| s.max(x.abs()));
+    let qr = &mut qr[..rows * m];
+    for (q, x) in qr.iter_mut().zip(a) {
+        *q = if scale > 0.0 { x / scale } else { *x };
     }
-    let rows = a.nrows();
-    let scale = a.amax();
-    let mut qr = if scale > 0.0 { a / scale } else { a };
     let mut tau = [0.0; 6];
-    let r = householder_qr(qr.as_mut_slice(), rows, m, &mut tau);
-    let mut qtc = c.clone();
-    apply_qt(qr.as_slice(), &tau, rows, m, qtc.as_mut_slice());
+    let r = householder_qr(qr, rows, m, &mut tau);
+    let qtc = &mut qtc[..rows];
+    qtc.copy_from_slice(c);
+    apply_qt(qr, &tau, rows, m, qtc);
     let (sigma, v) = jacobi_svd(&r, m).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?;
     let order = descending(&sigma, m);
-    let mut sorted = DVector::zeros(m);
-    let mut v_t = DMatrix::zeros(m, m);
-    let mut utc = DVector::zeros(m);
+    // σ descending (scaled back), Vᵀ by rows, Uᵀc.
+    let (mut sorted, mut v_t, mut utc) = ([0.0f64; 6], nalgebra::Matrix6::<f64>::zeros(), [0.0f64; 6]);
     for (k, &i) in order[..m].iter().enumerate() {
         sorted[k] = sigma[i] * scale;
         for j in 0..m {
@@ -90,7 +106,7 @@ fn singular_parts(a: DMatrix<f64>, c: &DVector<f64>, m: usize) -> Result<(DVecto
             utc[k] = rv_qtc / sigma[i];
         }
     }
-    if !(sorted.iter().all(|x| x.is_finite()) && utc.iter().all(|x| x.is_finite())) {
+    if !(sorted[..m].iter().all(|x| x.is_finite()) && utc[..m].iter().all(|x| x.is_finite())) {
         return Err(CapabilityError::Numerical { what: "the SVD of a" });
     }
     Ok((sorted, v_t, utc))
@@ -142,6 +158,13 @@ impl Ellipsoid {
         a_pad.rows_mut(0, n).copy_from(a);
         let mut c_pad = DVector::zeros(rows);
         c_pad.rows_mut(0, n).copy_from(c);
+        if m <= 6 {
+            let mut out = Ellipsoid::with_dim(m);
+            let mut scratch = (a_pad.clone(), c_pad.clone());
+            out.set_torque_map(a_pad.as_slice(), c_pad.as_slice(), rows, scratch.0.as_mut_slice(), scratch.1.as_mut_slice())?;
+            out.index = None;
+            return Ok(out);
+        }
         let (sigma, v_t, utc) = singular_parts(a_pad, &c_pad, m)?;
         let unbounded_below = UNBOUNDED_RTOL * sigma[0];
         let bounded = |i: usize| sigma[i] > unbounded_below;
@@ -180,6 +203,72 @@ impl Ellipsoid {
         }
 
         Ok(Ellipsoid { center, semi_axes, axes, empty, residual_sq, factor, unbounded_below, index: None })
+    }
+
+    /// Overwrites `self` (dimension `M ≤ 6`, from [`Ellipsoid::with_dim`]) with
+    /// `{F : ‖A F + c‖² ≤ 1}`: what [`Ellipsoid::from_torque_map`] computes for `M ≤ 6` (it calls
+    /// this), allocation-free. `a` is `rows × M` column-major and `c` has `rows` entries
+    /// (`rows ≥ M`, both finite: checked by the caller); `qr` (`rows × M`) and `qtc` (`rows`) are
+    /// scratch. Householder QR `A/s = Q R` (`s = max|aᵢⱼ|`), one-sided Jacobi on `R`
+    /// (`R V = U_R Σ`, `uᵢᵀc = (R vᵢ)ᵀ (Qᵀc) / σᵢ`); then centre, residual, semi-axes and axes
+    /// exactly as the module documentation states. The index is left to the caller.
+    pub(crate) fn set_torque_map(&mut self, a: &[f64], c: &[f64], rows: usize, qr: &mut [f64], qtc: &mut [f64]) -> Result<()> {
+        let m = self.dim();
+        let (sorted, v_t, utc) = singular_parts6(a, c, rows, m, qr, qtc)?;
+        let unbounded_below = UNBOUNDED_RTOL * sorted[0];
+        let bounded = |i: usize| sorted[i] > unbounded_below;
+
+        // F₀ = −A⁺c = −Σ vᵢ (uᵢᵀc)/σᵢ over the non-zero σᵢ.
+        self.center.fill(0.0);
+        self.factor.fill(0.0);
+        for i in (0..m).filter(|&i| bounded(i)) {
+            let coeff = utc[i] / sorted[i];
+            for j in 0..m {
+                self.center[j] -= v_t[(i, j)] * coeff;
+                self.factor[(i, j)] = v_t[(i, j)] * sorted[i];
+            }
+        }
+        // r² = ‖c + A F₀‖².
+        let mut residual_sq = 0.0;
+        for (row, ci) in c.iter().enumerate() {
+            let af: f64 = (0..m).map(|j| a[j * rows + row] * self.center[j]).sum();
+            residual_sq += (ci + af) * (ci + af);
+        }
+        if !(self.center.iter().all(|x| x.is_finite()) && residual_sq.is_finite()) {
+            return Err(CapabilityError::Numerical { what: "the ellipsoid center" });
+        }
+        let empty = residual_sq >= 1.0;
+
+        // Semi-axes descending = singular values ascending: walk the SVD backwards.
+        for (k, i) in (0..m).rev().enumerate() {
+            self.semi_axes[k] = if empty {
+                0.0
+            } else if bounded(i) {
+                (1.0 - residual_sq).sqrt() / sorted[i]
+            } else {
+                f64::INFINITY
+            };
+            // Deterministic sign: the largest-magnitude component is positive.
+            let mut big = 0;
+            for j in 1..m {
+                if v_t[(i, j)].abs() > v_t[(i, big)].abs() {
+                    big = j;
+                }
+            }
+            let sign = if v_t[(i, big)] < 0.0 { -1.0 } else { 1.0 };
+            for j in 0..m {
+                self.axes[(j, k)] = sign * v_t[(i, j)];
+            }
+        }
+        self.empty = empty;
+        self.residual_sq = residual_sq;
+        self.unbounded_below = unbounded_below;
+        Ok(())
+    }
+
+    /// Sets the index (see [`Ellipsoid::index`]) in place.
+    pub(crate) fn set_index(&mut self, index: Option<f64>) {
+        self.index = index;
     }
 
     /// An `m`-dimensional ellipsoid to be filled by [`Ellipsoid::set_centered`] (buffers only).

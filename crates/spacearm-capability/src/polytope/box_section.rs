@@ -41,7 +41,7 @@ pub(super) fn build(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>, sigm
     let (n, m) = q.shape();
     let big = q.amax() * sigma;
     let entry = |i: usize, j: usize| q[(i, j)] * sigma;
-    let Scratch { rows, lo, hi, lens_all: lens, sides, side_offsets, shared, sv, pv, keep, parts, .. } = s;
+    let Scratch { rows, lo, hi, lens_all: lens, sides, side_offsets, shared, sv, pv, keep, parts, ls, .. } = s;
     lens.clear();
     lens.extend((0..n).map(|i| if big > 0.0 { big * (0..m).map(|j| (entry(i, j) / big).powi(2)).sum::<f64>().sqrt() } else { 0.0 }));
     let longest = lens.iter().copied().fold(0.0, f64::max);
@@ -86,7 +86,7 @@ pub(super) fn build(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>, sigm
         enumerate(rows, lo, hi, m, sv, pv, shared, &mut parts.vertices);
     }
     if parts.vertices.is_empty() {
-        parts.center = least_squares(q, b, tau, sigma)?;
+        parts.center = least_squares(q, b, tau, sigma, ls)?;
         parts.normals.extend_from_slice(sides);
         parts.offsets.extend_from_slice(side_offsets);
         parts.empty = true;
@@ -219,22 +219,37 @@ fn enumerate(rows: &[Vec6], lo: &[f64], hi: &[f64], m: usize, s: &mut Vec<[f64; 
     }
 }
 
-/// `argmin ‖L⁻¹(σ Q F + b)‖` (minimum norm), the center reported for an empty section.
-fn least_squares(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>, sigma: f64) -> Result<Vec6> {
+/// `argmin ‖L⁻¹(σ Q F + b)‖` (minimum norm), the center reported for an empty section: with
+/// `A = σ L⁻¹ Q`, `c = L⁻¹ b`, `−A⁺c` by the SVD parts of the ellipsoid
+/// ([`crate::ellipsoid::singular_parts6`]), singular values up to `RANK_RTOL · σ_max` dropped. On
+/// the buffers `ls` (A, c and their scratch; allocation-free once grown).
+fn least_squares(q: &DMatrix<f64>, b: &DVector<f64>, tau: &DVector<f64>, sigma: f64, ls: &mut [Vec<f64>; 4]) -> Result<Vec6> {
     let (n, m) = q.shape();
-    let a = DMatrix::from_fn(n, m, |i, j| q[(i, j)] * sigma / tau[i]);
-    let rhs = DVector::from_fn(n, |i, _| -b[i] / tau[i]);
-    // Pad to square at least, so the SVD has all M right singular vectors.
+    // Padded to square at least, so the SVD has all M right singular vectors.
     let rows = n.max(m);
-    let mut a_pad = DMatrix::zeros(rows, m);
-    a_pad.rows_mut(0, n).copy_from(&a);
-    let mut rhs_pad = DVector::zeros(rows);
-    rhs_pad.rows_mut(0, n).copy_from(&rhs);
-    let svd = validate::svd("the least-squares center of the box section", a_pad, true, true)?;
-    let eps = RANK_RTOL * svd.singular_values.amax();
-    let x = svd.solve(&rhs_pad, eps).map_err(|_| CapabilityError::Numerical { what: "the least-squares center of the box section" })?;
-    validate::finite_result("the least-squares center of the box section", x.iter())?;
-    let mut c = [0.0; MAX_DIM];
-    c[..m].copy_from_slice(x.as_slice());
-    Ok(c)
+    let [a, c, qr, qtc] = ls;
+    for (v, len) in [(&mut *a, rows * m), (&mut *c, rows), (&mut *qr, rows * m), (&mut *qtc, rows)] {
+        v.clear();
+        v.resize(len, 0.0);
+    }
+    for j in 0..m {
+        for i in 0..n {
+            a[j * rows + i] = q[(i, j)] * sigma / tau[i];
+        }
+    }
+    for i in 0..n {
+        c[i] = b[i] / tau[i];
+    }
+    let what = "the least-squares center of the box section";
+    let (s, v_t, utc) = crate::ellipsoid::singular_parts6(a, c, rows, m, qr, qtc).map_err(|_| CapabilityError::Numerical { what })?;
+    let eps = RANK_RTOL * s[0];
+    let mut x = [0.0; MAX_DIM];
+    for k in (0..m).filter(|&k| s[k] > eps) {
+        let coeff = utc[k] / s[k];
+        for (j, xj) in x.iter_mut().enumerate().take(m) {
+            *xj -= v_t[(k, j)] * coeff;
+        }
+    }
+    validate::finite_result(what, x.iter())?;
+    Ok(x)
 }

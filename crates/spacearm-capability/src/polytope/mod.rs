@@ -166,9 +166,12 @@ pub(crate) struct Scratch {
     pv: Vec<Vec6>,
     shared: Vec<usize>,
     keep: Vec<usize>,
-    // The 3-D boundary.
+    // The 3-D boundary, and its triangles kept while a polytope has none.
     on: Vec<usize>,
     angles: Vec<(f64, usize)>,
+    spare_faces: Vec<[usize; 3]>,
+    // The least-squares center of an empty box section: A, c and their QR scratch.
+    ls: [Vec<f64>; 4],
 }
 
 /// Builds polytopes on buffers kept between calls: after a first call, constructing a
@@ -310,11 +313,12 @@ impl Polytope {
             hull::counter_clockwise(&mut p.vertices);
         }
         if full && m == 3 {
-            let mut faces = self.faces.take().unwrap_or_default();
+            let mut faces = self.faces.take().unwrap_or_else(|| std::mem::take(&mut s.spare_faces));
             hull::faces_3d(&p.normals, &p.offsets, &p.vertices, tol, &mut s.on, &mut s.angles, &mut faces);
             self.faces = Some(faces);
-        } else {
-            self.faces = None;
+        } else if let Some(faces) = self.faces.take() {
+            // Kept for the next full 3-D polytope (no allocation when the shape comes back).
+            s.spare_faces = faces;
         }
         fill_rows(&mut self.normals, &p.normals, m);
         fill_rows(&mut self.vertices, &p.vertices, m);
