@@ -12,11 +12,19 @@
 //! with the DME (`M_p → 0`) and the MFE (`M_p → ∞`; in orbit `W·S → K`) as limits (§2.2, §4.5),
 //! and the torque-optimal variant projecting `(A, c)` off the null-space torques (§2.3).
 //!
-//! - Floating base: the allocation-free [`ImeWorkspace`] (nothing allocated per evaluation).
-//! - Fixed base: the generic path, [`crate::fixed_base::ime_terms`] then [`crate::ime()`],
-//!   [`crate::dme()`] or [`crate::mfe()`], with `M_p` from the hand-frame payload rotated at each
-//!   posture ([`crate::fixed_base::payload_inertia`]). The fixed-base MFE is the static Eq. 21
-//!   for both variants ([`crate::fixed_base::mfe_at`] says why).
+//! Both bases run the allocation-free kernel of [`ImeWorkspace`] (nothing allocated per
+//! evaluation after the first, ellipsoids and polytopes):
+//!
+//! - Floating base: `J*`, `H*` and `M_p = W·S` (or `K`), no bias.
+//! - Fixed base: `J`, `M`, the bias `b` from `C + G` at the request's `q̇`, `J̇q̇` and the data's
+//!   gravity (`Jᵀ Λ v` from the kernel's factors, `Λ` never formed), and `M_p` from the
+//!   hand-frame payload rotated at each posture. The fixed-base MFE is the static Eq. 21 with
+//!   the bias `G(q)` for both variants ([`crate::fixed_base::mfe_at`] says why).
+//!
+//! The generic path ([`crate::fixed_base`]: [`crate::fixed_base::ime_terms`] then [`crate::ime()`],
+//! [`crate::dme()`] or [`crate::mfe()`]; [`crate::free_flying`]) is the independent reference:
+//! [`CapabilityWorkspace::evaluate_polytope`] runs it, and `tests/fixed_kernel.rs`,
+//! `tests/front_door.rs` and `tests/polytope_kernel.rs` compare the kernel with it.
 //!
 //! Batches of postures: [`CapabilityWorkspace::evaluate_batch`] and
 //! [`CapabilityWorkspace::evaluate_batch_into`] ([`crate::batch`]).
@@ -77,14 +85,13 @@ pub struct CapabilityWorkspace {
 enum Kernel {
     /// Floating base: the allocation-free kernel.
     FreeFlying(Box<ImeWorkspace>),
-    /// Fixed base: the generic path, with `q̇` (zeros at rest) and the last results.
-    Fixed { qd: Vec<f64>, out: Box<Ellipsoid>, poly: Box<Polytope> },
+    /// Fixed base: the same kernel with the bias, and `q̇` (zeros at rest).
+    Fixed { qd: Vec<f64>, ws: Box<ImeWorkspace> },
 }
 
 impl CapabilityWorkspace {
     /// The workspace for `request` on `model`, after [`CapabilityRequest::validate`] (errors name
-    /// the field at fault). A floating-base model gets the allocation-free kernel, a fixed-base
-    /// one the generic path.
+    /// the field at fault). Either base gets the allocation-free kernel ([`ImeWorkspace`]).
     pub fn new(model: &Model, request: &CapabilityRequest) -> Result<Self> {
         let kernel = Self::kernel_for(model, request)?;
         Ok(CapabilityWorkspace { request: request.clone(), kernel })
@@ -96,24 +103,20 @@ impl CapabilityWorkspace {
             Kernel::FreeFlying(Box::new(ImeWorkspace::new(model, &request.task)?))
         } else {
             let qd = request.qd.clone().unwrap_or_else(|| vec![0.0; model.nq()]);
-            Kernel::Fixed {
-                qd,
-                out: Box::new(Ellipsoid::with_dim(request.task.axes.dim())),
-                poly: Box::new(crate::polytope::PolytopeWorkspace::new().into_polytope()),
-            }
+            Kernel::Fixed { qd, ws: Box::new(ImeWorkspace::new(model, &request.task)?) }
         })
     }
 
     /// Replaces the request (validated as in [`CapabilityWorkspace::new`]; on error the
     /// workspace keeps the old one). `model` must be the model the workspace was made for. A
     /// request with the same task keeps the kernel and its buffers (the task was validated
-    /// already; only `qd` is checked): on a floating base, changing only the set, the payload or
-    /// the variant allocates nothing.
+    /// already; only `qd` is checked): changing only the set, the payload, the variant or (fixed
+    /// base) `qd` allocates nothing.
     pub fn set_request(&mut self, model: &Model, request: CapabilityRequest) -> Result<()> {
         let same_task = request.task == self.request.task;
         match &mut self.kernel {
             Kernel::FreeFlying(ws) if model.is_floating() && ws.task() == &request.task => request.check_qd(model)?,
-            Kernel::Fixed { qd, .. } if !model.is_floating() && same_task && qd.len() == model.nq() => {
+            Kernel::Fixed { qd, ws } if !model.is_floating() && same_task && ws.task() == &request.task && qd.len() == model.nq() => {
                 request.check_qd(model)?;
                 match &request.qd {
                     Some(v) => qd.copy_from_slice(v),
@@ -140,8 +143,7 @@ impl CapabilityWorkspace {
     /// before the first.
     pub fn ellipsoid(&self) -> &Ellipsoid {
         match &self.kernel {
-            Kernel::FreeFlying(ws) => ws.ellipsoid(),
-            Kernel::Fixed { out, .. } => out,
+            Kernel::FreeFlying(ws) | Kernel::Fixed { ws, .. } => ws.ellipsoid(),
         }
     }
 
@@ -149,7 +151,8 @@ impl CapabilityWorkspace {
     /// (a fixed base's bias uses `data`'s gravity and the request's `q̇`; a floating base is at
     /// rest in orbit). `model` must be the model the workspace was made for.
     ///
-    /// Floating base: allocates nothing. Errors: bad `q` or data
+    /// Allocates nothing after the first call (same model and request; a fixed-base MFE with more
+    /// task axes than joints excepted). Errors: bad `q` or data
     /// ([`crate::CapabilityError::Dynamics`]), a singular posture
     /// ([`crate::CapabilityError::SingularJacobian`]), a payload with no inertia on a task axis
     /// (`NotPositiveDefinite` naming `payload`), a model of the other base type.
@@ -162,10 +165,7 @@ impl CapabilityWorkspace {
                 CapabilitySet::Dme => ws.dme(model, data, q, request.variant),
                 CapabilitySet::Mfe => ws.mfe(model, data, q, request.variant),
             },
-            Kernel::Fixed { qd, out, .. } => {
-                **out = fixed_base::evaluate(model, data, q, qd, &request.task, &request.set, request.variant)?;
-                Ok(out)
-            }
+            Kernel::Fixed { qd, ws } => ws.fixed_ellipsoid(model, data, q, qd, &request.set, request.variant),
         }
     }
 
@@ -175,8 +175,9 @@ impl CapabilityWorkspace {
     /// It contains [`CapabilityWorkspace::evaluate`]'s ellipsoid of the same request and lies in
     /// `√N` times it. Same inputs and errors as [`CapabilityWorkspace::evaluate`], plus
     /// [`crate::CapabilityError::PolytopeTooLarge`] for more than
-    /// [`crate::polytope::SUBSET_LIMIT`] row subsets. Allocates (the generic path and the
-    /// polytope's own storage).
+    /// [`crate::polytope::SUBSET_LIMIT`] row subsets. By the generic path ([`crate::fixed_base::polytope_at`],
+    /// [`crate::free_flying::polytope_at`]), the reference of [`CapabilityWorkspace::evaluate_polytope_into`];
+    /// allocates.
     pub fn evaluate_polytope(&self, model: &Model, data: &mut Data, q: &[f64]) -> Result<Polytope> {
         let request = &self.request;
         match &self.kernel {
@@ -186,11 +187,11 @@ impl CapabilityWorkspace {
     }
 
     /// [`CapabilityWorkspace::evaluate_polytope`] into the workspace (the result lives until the
-    /// next call). On a floating base by the kernel of [`CapabilityWorkspace::evaluate`]
-    /// ([`ImeWorkspace::ime_polytope`]: the torque map and the zonotope's generators from its
-    /// factors), allocation-free after the first call unless the polytope is degenerate enough
-    /// for its vertex checks; the same set as the generic path to rounding
-    /// (`tests/polytope_kernel.rs`). On a fixed base the generic path (it allocates).
+    /// next call), by the kernel of [`CapabilityWorkspace::evaluate`] ([`ImeWorkspace::ime_polytope`]:
+    /// the torque map and the zonotope's generators from its factors; on a fixed base with the
+    /// bias `b` and the zonotope's centre `−B⁻¹ Q_Gᵀ L_M⁻¹ b`), allocation-free after the first
+    /// call unless the polytope is degenerate enough for its vertex checks; the same set as the
+    /// generic path to rounding (`tests/polytope_kernel.rs`, `tests/fixed_kernel.rs`).
     pub fn evaluate_polytope_into(&mut self, model: &Model, data: &mut Data, q: &[f64]) -> Result<&Polytope> {
         let request = &self.request;
         match &mut self.kernel {
@@ -199,10 +200,7 @@ impl CapabilityWorkspace {
                 CapabilitySet::Dme => ws.dme_polytope(model, data, q, request.variant),
                 CapabilitySet::Mfe => ws.mfe_polytope(model, data, q, request.variant),
             },
-            Kernel::Fixed { qd, poly, .. } => {
-                **poly = fixed_base::polytope_at(model, data, q, qd, &request.task, &request.set, request.variant)?;
-                Ok(poly)
-            }
+            Kernel::Fixed { qd, ws } => ws.fixed_polytope(model, data, q, qd, &request.set, request.variant),
         }
     }
 }

@@ -197,16 +197,21 @@ pub(crate) fn torque_map(l_h: &[f64], qr_g: &[f64], tau: &[f64; 6], b: &Matrix6<
     }
     apply_q(qr_g, tau, n, m, q);
     for (col, a_col) in q.chunks_exact_mut(n).zip(a.chunks_exact_mut(n)).take(m) {
-        // y ← L_H y, last column of L_H first (each step reads the still unchanged y_k).
-        for (k, l_col) in l_h.chunks_exact(n).enumerate().rev() {
-            let yk = col[k];
-            col[k] = l_col[k] * yk;
-            for (y, l) in col[k + 1..].iter_mut().zip(&l_col[k + 1..]) {
-                *y += l * yk;
-            }
-        }
+        lower_multiply(l_h, n, col);
         for ((x, y), r) in a_col.iter_mut().zip(col.iter()).zip(limits_inv) {
             *x = y * r;
+        }
+    }
+}
+
+/// `y ← L y` for the lower triangle of the column-major `l` (N×N) and `y` (N): the last column
+/// of `L` first (each step reads the still unchanged `y_k`).
+pub(crate) fn lower_multiply(l: &[f64], n: usize, y: &mut [f64]) {
+    for (k, l_col) in l.chunks_exact(n).enumerate().rev() {
+        let yk = y[k];
+        y[k] = l_col[k] * yk;
+        for (y, l) in y[k + 1..].iter_mut().zip(&l_col[k + 1..]) {
+            *y += l * yk;
         }
     }
 }

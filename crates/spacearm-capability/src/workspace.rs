@@ -16,8 +16,17 @@
 //! for the rest.
 //!
 //! At rest in orbit the bias is zero, so the center is 0 and the set is never empty.
+//!
+//! The same kernel serves a fixed base (module `fixed`, through [`crate::CapabilityWorkspace`]):
+//! `J`, `M` in place of `J*`, `H*`, and the bias `b = C + G − Jᵀ Λ v` (`v = J̇q̇ − a_grav` on the
+//! task rows for the IME, `J̇q̇` for the DME; docs/theory.md §2) with `Jᵀ Λ v = L_M Q_G R_G⁻ᵀ v`,
+//! so the centre, the residual and the emptiness of docs/theory.md §2.1 come from `(A, L⁻¹ b)`
+//! ([`Ellipsoid::set_torque_map`], the code of [`Ellipsoid::from_torque_map`]), and the zonotope
+//! of §7 has the centre `−B⁻¹ Q_Gᵀ L_M⁻¹ b`.
 
-use nalgebra::{DMatrix, DVector, Matrix6};
+mod fixed;
+
+use nalgebra::{DMatrix, DVector, Matrix6, Matrix6xX};
 use spacearm_dynamics::linalg::{
     Pivot, all_finite, apply_q, apply_qt, cholesky, cholesky_by_columns, cholesky_in_place, descending, frobenius, gram_accurate, gram_factor, householder_qr,
     lower_solve, right_singular, upper_inverse, upper_solve,
@@ -71,12 +80,19 @@ pub struct ImeWorkspace {
     a: DMatrix<f64>,
     scratch: DMatrix<f64>,
     out: Ellipsoid,
-    /// The exact sets (docs/theory.md §7): the zonotope's generators `G` (M×N), zero vectors
-    /// (the bias in orbit, N; the centre, M) and the polytope's own buffers.
+    /// The exact sets (docs/theory.md §7): the zonotope's generators `G` (M×N), a zero vector
+    /// (the bias in orbit, N) and the polytope's own buffers.
     gens: DMatrix<f64>,
     zeros_n: DVector<f64>,
-    zeros_m: DVector<f64>,
     poly: PolytopeWorkspace,
+    /// A fixed base's bias (module `fixed`): `C + G` (the MFE: `G`), `b = C + G − Jᵀ Λ v`,
+    /// `c = L⁻¹ b` (then `Yᵀ c` in its first `M` entries for the torque-optimal variant), the
+    /// zonotope's centre (M) and `Qᵀc` scratch of the ellipsoid (N).
+    nle: DVector<f64>,
+    tau_bias: DVector<f64>,
+    c: DVector<f64>,
+    centre: DVector<f64>,
+    qtc: DVector<f64>,
     /// The last payload and its `W_h⁻¹` in hand axes ([`Payload::spatial_inertia_inverse`];
     /// posture independent, rotated into world axes at each posture).
     payload_inverse: Option<(Payload, Option<Matrix6<f64>>)>,
@@ -114,8 +130,12 @@ impl ImeWorkspace {
             out: Ellipsoid::with_dim(m),
             gens: DMatrix::zeros(m, n),
             zeros_n: DVector::zeros(n),
-            zeros_m: DVector::zeros(m),
             poly: PolytopeWorkspace::new(),
+            nle: DVector::zeros(n),
+            tau_bias: DVector::zeros(n),
+            c: DVector::zeros(n),
+            centre: DVector::zeros(m),
+            qtc: DVector::zeros(n),
             payload_inverse: None,
         })
     }
@@ -159,7 +179,7 @@ impl ImeWorkspace {
     /// acceleration polytope `{J* H*⁻¹ τ}` for [`ImeVariant::TorqueOptimal`]).
     pub fn dme_polytope(&mut self, model: &Model, data: &mut Data, q: &[f64], variant: ImeVariant) -> Result<&Polytope> {
         let ff = jstar_hstar(model, data, q, self.task.frame)?;
-        self.solve_with(ff, PayloadTerm::None, variant, Target::Polytope)?;
+        self.solve_with(&ff.j_star, &ff.h_star, PayloadTerm::None, variant, Target::Polytope, None)?;
         Ok(self.poly.polytope())
     }
 
@@ -183,11 +203,11 @@ impl ImeWorkspace {
         if let (Some(w_inv), Some(k_inv)) = (w_inv, ff.k_inverse())
             && let Some(mp_inv) = task_block(&(w_inv + k_inv), &self.t, self.m)
         {
-            return self.solve_with(ff, PayloadTerm::Inverse(&mp_inv), variant, target);
+            return self.solve_with(&ff.j_star, &ff.h_star, PayloadTerm::Inverse(&mp_inv), variant, target, None);
         }
         let ws = effective_payload_any_mass(ff, payload)?;
         let mp = effective_payload_on_axes_into(&ws, &self.task.axes)?;
-        self.solve_with(ff, PayloadTerm::Inertia(&mp), variant, target)
+        self.solve_with(&ff.j_star, &ff.h_star, PayloadTerm::Inertia(&mp), variant, target, None)
     }
 
     /// The free-flying MFE at `q` (as [`crate::free_flying::mfe_at`]): the IME with `M_p = K`
@@ -200,10 +220,10 @@ impl ImeWorkspace {
     fn mfe_to(&mut self, model: &Model, data: &mut Data, q: &[f64], variant: ImeVariant, target: Target) -> Result<()> {
         let ff = free_flying_terms(model, data, q, self.task.frame)?;
         if let Some(mp_inv) = ff.k_inverse().and_then(|k_inv| task_block(&k_inv, &self.t, self.m)) {
-            return self.solve_with(ff, PayloadTerm::Inverse(&mp_inv), variant, target);
+            return self.solve_with(&ff.j_star, &ff.h_star, PayloadTerm::Inverse(&mp_inv), variant, target, None);
         }
         let mp = effective_payload_on_axes_into(&ff.k, &self.task.axes)?;
-        self.solve_with(ff, PayloadTerm::Inertia(&mp), variant, target)
+        self.solve_with(&ff.j_star, &ff.h_star, PayloadTerm::Inertia(&mp), variant, target, None)
     }
 
     /// The free-flying DME at `q` (as [`crate::free_flying::dme_at`]); needs `J*`, `H*` only.
@@ -216,33 +236,27 @@ impl ImeWorkspace {
     /// inertia on the task axes (leading M×M block; e.g. [`effective_payload_on_axes_into`] of
     /// `W·S`), or `None` for the DME (`A = L⁻¹ J*ᵀ Λ*`).
     pub fn solve(&mut self, ff: &JStarHStar, mp: Option<&Matrix6<f64>>, variant: ImeVariant) -> Result<&Ellipsoid> {
-        self.solve_with(ff, mp.map_or(PayloadTerm::None, PayloadTerm::Inertia), variant, Target::Ellipsoid)?;
+        self.solve_with(&ff.j_star, &ff.h_star, mp.map_or(PayloadTerm::None, PayloadTerm::Inertia), variant, Target::Ellipsoid, None)?;
         Ok(&self.out)
     }
 
-    fn solve_with(&mut self, ff: &JStarHStar, mp: PayloadTerm<'_>, variant: ImeVariant, target: Target) -> Result<()> {
+    /// The kernel on `j` (6 × N: `J*`, or a fixed base's `J`) and `h` (N × N: `H*`, or `M`).
+    /// `bias`: `None` in orbit (`b = 0`); a fixed base's `Some(v)`, `b = C + G − Jᵀ Λ v` with
+    /// `C + G` in `self.nle` (module `fixed`).
+    fn solve_with(
+        &mut self,
+        j: &Matrix6xX<f64>,
+        h: &DMatrix<f64>,
+        mp: PayloadTerm<'_>,
+        variant: ImeVariant,
+        target: Target,
+        bias: Option<[f64; 6]>,
+    ) -> Result<()> {
         let (n, m) = (self.n, self.m);
-        if ff.j_star.ncols() != n || n == 0 {
-            return Err(CapabilityError::Shape {
-                argument: "jacobian",
-                found: format!("{}×{}", m, ff.j_star.ncols()),
-                expected: format!("M×N with M ≥ 1 task axes and N = {n} ≥ 1 joints (the workspace's model)"),
-            });
-        }
-        // J*ᵀ on the task rows, column k = row t_k of J*.
-        let js = ff.j_star.as_slice();
-        for (k, col) in self.jt.as_mut_slice().chunks_exact_mut(n).enumerate() {
-            let row = self.t[k];
-            for (x, j) in col.iter_mut().zip(js.chunks_exact(6)) {
-                *x = j[row];
-            }
-        }
-        if !all_finite(self.jt.as_slice()) {
-            finite("jacobian", &self.jt, true)?;
-        }
-        let hs = ff.h_star.as_slice();
+        self.task_rows_of(j)?;
+        let hs = h.as_slice();
         if !all_finite(hs) {
-            finite("mass_matrix", &ff.h_star, false)?;
+            finite("mass_matrix", h, false)?;
         }
         // H* = L_H L_Hᵀ (the checks of validate::spd).
         let h_chol = self.h_chol.as_mut_slice();
@@ -285,7 +299,7 @@ impl ImeWorkspace {
             (PayloadTerm::Inverse(mp_inv), None) => PayloadSolve::Inverse(mp_inv),
             _ => PayloadSolve::None,
         };
-        if matches!(variant, ImeVariant::Paper) && n >= m && target == Target::Ellipsoid {
+        if matches!(variant, ImeVariant::Paper) && n >= m && target == Target::Ellipsoid && bias.is_none() {
             let dme = matches!(mp, PayloadTerm::None);
             return match m {
                 1 => self.paper::<1>(payload, dme),
@@ -320,10 +334,27 @@ impl ImeWorkspace {
         if !all_finite(self.q.as_slice()) {
             return Err(CapabilityError::Numerical { what: if matches!(mp, PayloadTerm::None) { "Jᵀ Λ" } else { "Q" } });
         }
-        if target == Target::Polytope {
-            return self.polytope_of(&b, &tau_g, variant);
+        if let Some(v) = bias {
+            // b = C + G − Jᵀ Λ v, Jᵀ Λ v = L_M Q_G R_G⁻ᵀ v (module `torque_map`).
+            let y = self.tau_bias.as_mut_slice();
+            y.fill(0.0);
+            for (i, x) in y.iter_mut().enumerate().take(m) {
+                *x = (0..=i).map(|k| r_g_inv[(k, i)] * v[k]).sum();
+            }
+            apply_q(self.qr_g.as_slice(), &tau_g, n, m, y);
+            torque_map::lower_multiply(self.h_chol.as_slice(), n, y);
+            for (x, g) in y.iter_mut().zip(self.nle.iter()) {
+                *x = g - *x;
+            }
+            validate::finite_result(if matches!(mp, PayloadTerm::None) { "C + G − Jᵀ Λ J̇q̇" } else { "b" }, y.iter())?;
         }
-        let b = self.torque_optimal(n, m)?;
+        if target == Target::Polytope {
+            return self.polytope_of(&b, &tau_g, variant, bias.is_some());
+        }
+        if bias.is_some() {
+            return self.biased_ellipsoid(n, m, variant);
+        }
+        let b = self.torque_optimal(n, m, false)?;
         let (sigma, w) = right_singular(&b, m).ok_or(CapabilityError::Numerical { what: "the SVD of a" })?;
         let index = self.index(n, m)?;
         let perm = [0, 1, 2, 3, 4, 5];
@@ -344,10 +375,14 @@ impl ImeWorkspace {
     /// §7) simplifies with `J* H*⁻¹ = Gᵀ L_H⁻¹`, `G = L_H⁻¹ J*ᵀ = Q_G R_G`: `J* H*⁻¹ Q* = R_Gᵀ B`,
     /// so `F = B⁻¹ Q_Gᵀ L_H⁻¹ τ` — generators `B⁻¹ Yᵀ L` with `Y = L_H⁻ᵀ Q_G` (N×M), no other
     /// factorization.
-    fn polytope_of(&mut self, b: &Matrix6<f64>, tau_g: &[f64; 6], variant: ImeVariant) -> Result<()> {
+    ///
+    /// With a fixed base's bias (`biased`: `b` in `tau_bias`) the box section is of `τ = Q x + b`
+    /// and the zonotope has the centre `−B⁻¹ Yᵀ b` (the generic `−(J M⁻¹ X)⁻¹ J M⁻¹ b`).
+    fn polytope_of(&mut self, b: &Matrix6<f64>, tau_g: &[f64; 6], variant: ImeVariant, biased: bool) -> Result<()> {
         let (n, m) = (self.n, self.m);
+        let y_bias = if biased { &self.tau_bias } else { &self.zeros_n };
         if matches!(variant, ImeVariant::Paper) || n == m {
-            self.poly.box_section(&self.q, &self.zeros_n, &self.limits)?;
+            self.poly.box_section(&self.q, y_bias, &self.limits)?;
             return Ok(());
         }
         // Y = L_H⁻ᵀ Q_G: the thin Q_G (Q applied to [I; 0]), then the back substitution.
@@ -369,10 +404,69 @@ impl ImeWorkspace {
                 *g = lim * (0..m).map(|k| b_inv[(r, k)] * y[k * n + i]).sum::<f64>();
             }
         }
-        if !all_finite(self.gens.as_slice()) {
+        self.centre.fill(0.0);
+        if biased {
+            let mut yb = [0.0; 6];
+            for (r, x) in yb.iter_mut().enumerate().take(m) {
+                *x = y[r * n..(r + 1) * n].iter().zip(self.tau_bias.iter()).map(|(a, b)| a * b).sum();
+            }
+            for (k, c) in self.centre.iter_mut().enumerate() {
+                *c = -(0..m).map(|r| b_inv[(k, r)] * yb[r]).sum::<f64>();
+            }
+        }
+        if !all_finite(self.gens.as_slice()) || !all_finite(self.centre.as_slice()) {
             return Err(CapabilityError::Numerical { what: "the zonotope generators" });
         }
-        self.poly.zonotope(&self.gens, &self.zeros_m)?;
+        self.poly.zonotope(&self.gens, &self.centre)?;
+        Ok(())
+    }
+
+    /// `J`'s task rows transposed into `jt` (column `k` = row `t_k` of `j`, 6 × N), checked finite.
+    fn task_rows_of(&mut self, j: &Matrix6xX<f64>) -> Result<()> {
+        let (n, m) = (self.n, self.m);
+        if j.ncols() != n || n == 0 {
+            return Err(CapabilityError::Shape {
+                argument: "jacobian",
+                found: format!("{}×{}", m, j.ncols()),
+                expected: format!("M×N with M ≥ 1 task axes and N = {n} ≥ 1 joints (the workspace's model)"),
+            });
+        }
+        let js = j.as_slice();
+        for (k, col) in self.jt.as_mut_slice().chunks_exact_mut(n).enumerate() {
+            let row = self.t[k];
+            for (x, j) in col.iter_mut().zip(js.chunks_exact(6)) {
+                *x = j[row];
+            }
+        }
+        if !all_finite(self.jt.as_slice()) {
+            finite("jacobian", &self.jt, true)?;
+        }
+        Ok(())
+    }
+
+    /// The set `{x : ‖A x + c‖ ≤ 1}` of a fixed base (docs/theory.md §2.1) into `out`, with
+    /// `Q` in `q`, `A = L⁻¹ Q` in `a` (and `G = L_M⁻¹ Jᵀ` in `g`), `b` in `tau_bias`: `c = L⁻¹ b`,
+    /// the torque-optimal variant's `(Yᵀ A, Yᵀ c)` (docs/theory.md §2.3), the index `w(Q)`.
+    fn biased_ellipsoid(&mut self, n: usize, m: usize, variant: ImeVariant) -> Result<()> {
+        for ((c, b), r) in self.c.iter_mut().zip(self.tau_bias.iter()).zip(&self.limits_inv) {
+            *c = b * r;
+        }
+        let index = self.index(n, m)?;
+        match variant {
+            ImeVariant::Paper => self.out.set_torque_map(self.a.as_slice(), self.c.as_slice(), n, self.scratch.as_mut_slice(), self.qtc.as_mut_slice())?,
+            ImeVariant::TorqueOptimal => {
+                let ya = self.torque_optimal(n, m, true)?;
+                let mut a = [0.0; 36];
+                for j in 0..m {
+                    for i in 0..m {
+                        a[j * m + i] = ya[(i, j)];
+                    }
+                }
+                let (mut qr, mut qtc) = ([0.0; 36], [0.0; 6]);
+                self.out.set_torque_map(&a[..m * m], &self.c.as_slice()[..m], m, &mut qr, &mut qtc)?;
+            }
+        }
+        self.out.set_index(Some(index));
         Ok(())
     }
 
@@ -475,8 +569,9 @@ impl ImeWorkspace {
         if index.is_finite() { Ok(index) } else { Err(CapabilityError::Numerical { what: "the impedance index" }) }
     }
 
-    /// docs/theory.md §2.3: `Yᵀ A` (M×M) with `Y` an orthonormal basis of `range(L H*⁻¹ J*ᵀ)` (QR).
-    fn torque_optimal(&mut self, n: usize, m: usize) -> Result<Matrix6<f64>> {
+    /// docs/theory.md §2.3: `Yᵀ A` (M×M) with `Y` an orthonormal basis of `range(L H*⁻¹ J*ᵀ)` (QR);
+    /// `with_c`: also `c ← Qᵀ c` in place (`Yᵀ c` its first `M` entries).
+    fn torque_optimal(&mut self, n: usize, m: usize, with_c: bool) -> Result<Matrix6<f64>> {
         // H*⁻¹ J*ᵀ = L_H⁻ᵀ G.
         let d = self.scratch.as_mut_slice();
         d.copy_from_slice(self.g.as_slice());
@@ -490,6 +585,9 @@ impl ImeWorkspace {
         let mut tau = [0.0; 6];
         householder_qr(d, n, m, &mut tau);
         apply_qt(d, &tau, n, m, self.a.as_mut_slice());
+        if with_c {
+            apply_qt(d, &tau, n, m, self.c.as_mut_slice());
+        }
         let mut b = Matrix6::zeros();
         for i in 0..m {
             for j in 0..m {
