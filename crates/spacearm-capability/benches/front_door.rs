@@ -15,6 +15,10 @@
 //! same IME request (`evaluate_polytope_into`, the kernel's route: the forward zonotope, the
 //! paper's box section) with its vertices and half-spaces, from `q`; `*_generic` the same set by
 //! `evaluate_polytope` (the generic path).
+//!
+//! `front_door/fixed/*_kernel` against `*_generic`: the fixed-base kernel (sat7 with its bus
+//! fixed, gravity, 2000 N·m limits, at rest) and the generic path, the IME ellipsoid (6-D, 3-D)
+//! and the 3-D force polytope, IME box section and IME zonotope.
 
 use std::hint::black_box;
 
@@ -98,6 +102,48 @@ fn bench(c: &mut Criterion) {
     let ok = passing("front_door/fixed/ime_3d", &States::bench(&arm), |q| ws.evaluate(&arm, &mut arm_data, q).is_ok());
     let mut k = ok.cycle();
     c.bench_function("front_door/fixed/ime_3d", |b| b.iter(|| ws.evaluate(&arm, &mut arm_data, black_box(ok.q(k.next()))).unwrap().semi_axes()[0]));
+
+    // Fixed base, limits of 2000 N·m (the sets mostly non-empty under gravity), at rest: the
+    // kernel (`evaluate`, `evaluate_polytope_into`) and the generic path it is tested against
+    // (`fixed_base::ime_at`, `evaluate_polytope`) on the same states.
+    let limits = TorqueLimits::Given(vec![2000.0; 7]);
+    for (axes, name) in [(TaskAxes::ALL, "6d"), (TaskAxes::LINEAR, "3d")] {
+        let task = Task::new(arm_hand).axes(axes).torque_limits(limits.clone());
+        let request = CapabilityRequest::ime(task.clone(), payload);
+        let mut ws = CapabilityWorkspace::new(&arm, &request).unwrap();
+        let id = format!("front_door/fixed/ime_{name}_kernel");
+        let ok = passing(&id, &States::bench(&arm), |q| ws.evaluate(&arm, &mut arm_data, q).is_ok());
+        let mut k = ok.cycle();
+        c.bench_function(&id, |b| b.iter(|| ws.evaluate(&arm, &mut arm_data, black_box(ok.q(k.next()))).unwrap().semi_axes()[0]));
+        let mut k = ok.cycle();
+        let zeros = vec![0.0; 7];
+        c.bench_function(&format!("front_door/fixed/ime_{name}_generic"), |b| {
+            b.iter(|| {
+                spacearm_capability::fixed_base::ime_at(&arm, &mut arm_data, black_box(ok.q(k.next())), &zeros, &task, &payload, ImeVariant::Paper)
+                    .unwrap()
+                    .semi_axes()[0]
+            })
+        });
+    }
+    // The exact 3-D sets: the force polytope (static MFE box section), the IME's box section and zonotope.
+    let task = Task::new(arm_hand).axes(TaskAxes::LINEAR).torque_limits(limits);
+    for (request, shape) in [
+        (CapabilityRequest::mfe(task.clone()), "force_polytope_3d"),
+        (CapabilityRequest::ime(task.clone(), payload), "ime_box_section_3d"),
+        (CapabilityRequest::ime(task.clone(), payload).variant(ImeVariant::TorqueOptimal), "ime_zonotope_3d"),
+    ] {
+        let mut ws = CapabilityWorkspace::new(&arm, &request).unwrap();
+        let id = format!("front_door/fixed/{shape}");
+        let ok = passing(&id, &States::bench(&arm), |q| ws.evaluate_polytope_into(&arm, &mut arm_data, q).is_ok());
+        let mut k = ok.cycle();
+        c.bench_function(&format!("{id}_kernel"), |b| {
+            b.iter(|| ws.evaluate_polytope_into(&arm, &mut arm_data, black_box(ok.q(k.next()))).unwrap().vertices().nrows())
+        });
+        let mut k = ok.cycle();
+        c.bench_function(&format!("{id}_generic"), |b| {
+            b.iter(|| ws.evaluate_polytope(&arm, &mut arm_data, black_box(ok.q(k.next()))).unwrap().vertices().nrows())
+        });
+    }
 }
 
 criterion_group!(benches, bench);
