@@ -579,10 +579,10 @@ int sa_free_flying_derivatives(const sa_model *model,
 //
 // The data keeps one workspace for the last request: the first call for a request makes it;
 // a call with a different set, payload, variant or q̇ but the same task (frame, axes, torque
-// limits) keeps its buffers; a new task remakes it. On a floating base repeated calls with the
+// limits) keeps its buffers; a new task remakes it. On either base repeated calls with the
 // same request allocate nothing, nor do changes of only the set, payload or variant with the
-// model's torque limits (given limits are copied into the new request: one small
-// allocation); on a fixed base the generic Rust path allocates its temporaries on every call.
+// model's torque limits (given limits and a fixed base's q̇ are copied into the new request:
+// small allocations).
 //
 // Errors: SA_ERR_NULL (`request`, `out`, `q`, the IME's `request.payload`, `out.length` with a
 // direction), SA_ERR_ARGUMENT (a flag, `request.axes` 0 or above SA_AXES_ALL, a payload for the

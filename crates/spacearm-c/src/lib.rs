@@ -18,10 +18,9 @@
 //! Allocation: [`sa_model_from_urdf_file`], [`sa_model_from_urdf_string`] and [`sa_data_new`]
 //! allocate; the dynamics calls do not on success (`tests/no_alloc.rs` checks it).
 //! [`sa_capability`] and [`sa_free_flying_ime`] keep one workspace in the data, made on the first
-//! call for a request: on a floating base later calls with the same request, or with only the
-//! set, payload or variant changed and the model's torque limits (given limits are copied into
-//! the new request: one small allocation), allocate nothing; on a fixed base the generic Rust path
-//! allocates temporaries on every call. [`sa_capability_batch`] allocates on every call. A
+//! call for a request: on either base later calls with the same request, or with only the set,
+//! payload or variant changed and the model's torque limits (given limits and a fixed base's q̇
+//! are copied into the new request: small allocations), allocate nothing (one kernel for both). [`sa_capability_batch`] allocates on every call. A
 //! failure may allocate its message.
 //!
 //! Payloads: an [`sa_payload`] is described in the hand frame, the frame that holds it

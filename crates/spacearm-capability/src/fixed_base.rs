@@ -7,8 +7,11 @@
 //! axes with no wrench on the others, `W_tt − W_tn W_nn⁺ W_nt` ([`payload_inertia`]): the same
 //! rule as the free-flying `W·S`. So `M_p` depends on the posture.
 //!
-//! [`ime_at`], [`dme_at`] and [`mfe_at`] are one-call forms of [`crate::CapabilityWorkspace`];
-//! [`ime_terms`] and [`payload_inertia`] expose the two halves of the generic path.
+//! This is the generic path, kept as the independent reference: [`ime_at`], [`dme_at`],
+//! [`mfe_at`] and [`polytope_at`] give the sets [`crate::CapabilityWorkspace`] computes for a fixed
+//! base by the allocation-free kernel of [`crate::ImeWorkspace`] (equal to rounding,
+//! `tests/fixed_kernel.rs`), allocating per call; [`ime_terms`] and [`payload_inertia`] expose
+//! its two halves.
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector6};
 use spacearm_dynamics::{Data, Payload, crba, frame_jacobian, frame_jdot_qdot, frame_placement, gravity_torques, nonlinear_effects};
@@ -76,8 +79,8 @@ pub fn payload_inertia_at(model: &Model, data: &mut Data, q: &[f64], task: &Task
     payload_inertia(payload, &rotation, &task.axes)
 }
 
-/// The set `set` of a fixed-base arm at `(q, q̇)` by the generic path: what
-/// [`crate::CapabilityWorkspace`] runs for a fixed base.
+/// The set `set` of a fixed-base arm at `(q, q̇)` by the generic path (the reference of the
+/// kernel behind [`crate::CapabilityWorkspace`]).
 pub(crate) fn evaluate(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], task: &Task, set: &CapabilitySet, variant: ImeVariant) -> Result<Ellipsoid> {
     match set {
         CapabilitySet::Ime(payload) => {
@@ -96,7 +99,8 @@ pub(crate) fn evaluate(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], ta
 /// The IME (docs/theory.md §2.1) of a fixed-base arm at `(q, q̇)` carrying `payload` (hand frame,
 /// docs/theory.md §4.3) at `task.frame`, with the data's gravity. Wrenches in N, N·m.
 ///
-/// One call of [`crate::CapabilityWorkspace`]: keep one of those for repeated calls.
+/// The generic path (it allocates): for repeated calls keep a [`crate::CapabilityWorkspace`],
+/// whose kernel gives the same set allocation-free.
 pub fn ime_at(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], task: &Task, payload: &Payload, variant: ImeVariant) -> Result<Ellipsoid> {
     evaluate(model, data, q, qd, task, &CapabilitySet::Ime(*payload), variant)
 }
