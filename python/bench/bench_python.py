@@ -27,6 +27,7 @@ import argparse
 import json
 import os
 import platform
+import re
 import statistics
 import sys
 import time
@@ -173,10 +174,13 @@ def main():
     # --- Panda, fixed base ---------------------------------------------------------------------
     panda = erd_panda()
     if panda is not None and panda.exists():
-        rp = spacearm.Robot.from_urdf(panda, base="fixed")
+        # The fingers' <mimic> coupling is refused by spacearm's strict URDF reader (docs/robustness.md);
+        # both libraries read the file without it (the second finger an independent joint).
+        xml = re.sub(r"<mimic\b[^>]*/>", "", panda.read_text())
+        rp = spacearm.Robot.from_urdf_string(xml, base="fixed")
         qa = rng.uniform(-0.5, 0.5, rp.nq)
         if pin is not None:
-            mp_ = pin.buildModelFromUrdf(str(panda))
+            mp_ = pin.buildModelFromXML(xml)
             dp = mp_.createData()
             qpp = np.zeros(mp_.nq)
             for jn, x in zip(rp.joint_names, qa):
