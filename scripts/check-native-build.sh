@@ -3,7 +3,7 @@
 # computes what the baseline x86-64 build computes, bit for bit: the dynamics rows of the 1024
 # bench states of sat7 (RNEA, CRBA, ABA, Jacobian, gravity, Coriolis; fixed and floating base,
 # `crates/spacearm-dynamics/examples/bench_states.rs`) and the free-flying IME, DME and J*/H*
-# sums of `crates/spacearm-capability/examples/ime_count.rs`. Rust 1.95's LLVM once turned a
+# sums of `crates/spacearm-capability/examples/ime_count.rs` (sat7 and 28-, 112-joint chains). Rust 1.95's LLVM once turned a
 # parallel-axis product into wrong mass matrices with AVX2 enabled (README, "Building for your
 # CPU"); run this before trusting a native build.
 # Usage: bash scripts/check-native-build.sh        (CPU=x86-64-v3 bash … for another target)
@@ -31,10 +31,13 @@ for base in fixed floating; do
     status=1
   fi
 done
-for mode in ime6 ime3 kernel6 kernel3 jh terms; do
-  a=$(target/release/examples/ime_count "$mode" 1)
-  b=$("$out/build/release/examples/ime_count" "$mode" 1)
-  if [ "$a" = "$b" ]; then echo "capability $mode: identical ($a)"; else echo "capability $mode: DIFFERENT ($a vs $b)" >&2; status=1; fi
+# sat7's 1024 bench states, then the 28- and 112-joint satellite chains (H*'s column Cholesky).
+for spec in "ime6 1" "ime3 1" "kernel6 1" "kernel3 1" "jh 1" "terms 1" "kernel 1 28" "jh 1 112" "kernel 1 112"; do
+  # shellcheck disable=SC2086
+  a=$(target/release/examples/ime_count $spec)
+  # shellcheck disable=SC2086
+  b=$("$out/build/release/examples/ime_count" $spec)
+  if [ "$a" = "$b" ]; then echo "capability $spec: identical ($a)"; else echo "capability $spec: DIFFERENT ($a vs $b)" >&2; status=1; fi
 done
 [ "$status" = 0 ] && echo "the -C target-cpu=$cpu build agrees with the baseline" || echo "the -C target-cpu=$cpu build does NOT agree with the baseline: do not use it" >&2
 exit "$status"
