@@ -225,9 +225,10 @@ impl Qp {
                 }
                 // d = Jᵀ n, z = J₂ d₂, r = R⁻¹ d₁.
                 let (mut dnorm2, mut d2norm2) = (0.0, 0.0);
+                let api = &a[pi * n..(pi + 1) * n];
                 for c in 0..n {
                     let col = &j[c * n..(c + 1) * n];
-                    let v = sgn * nz.iter().map(|&k| col[k] * a[k + pi * n]).sum::<f64>();
+                    let v = sgn * nz.iter().map(|&k| col[k] * api[k]).sum::<f64>();
                     d[c] = v;
                     dnorm2 += v * v;
                     if c >= nact {
@@ -235,12 +236,10 @@ impl Qp {
                     }
                 }
                 z.fill(0.0);
-                for c in nact..n {
-                    let dc = d[c];
+                for (col, &dc) in j.chunks_exact(n).zip(d.iter()).skip(nact) {
                     if dc != 0.0 {
-                        let col = &j[c * n..(c + 1) * n];
-                        for k in 0..n {
-                            z[k] += col[k] * dc;
+                        for (z, c) in z.iter_mut().zip(col) {
+                            *z += c * dc;
                         }
                     }
                 }
@@ -275,8 +274,8 @@ impl Qp {
                 }
                 let t = t1.min(t2);
                 if t2.is_finite() {
-                    for k in 0..n {
-                        x[k] += t * z[k];
+                    for (x, z) in x.iter_mut().zip(z.iter()) {
+                        *x += t * z;
                     }
                 }
                 for k in 0..nact {
@@ -294,12 +293,7 @@ impl Qp {
                         d[c - 1] = h;
                         d[c] = 0.0;
                         let (left, right) = j.split_at_mut(c * n);
-                        let (c0, c1) = (&mut left[(c - 1) * n..], &mut right[..n]);
-                        for k in 0..n {
-                            let (a0, a1) = (c0[k], c1[k]);
-                            c0[k] = cs * a0 + sn * a1;
-                            c1[k] = -sn * a0 + cs * a1;
-                        }
+                        rotate_pair(&mut left[(c - 1) * n..], &mut right[..n], cs, sn);
                     }
                     for row in 0..=nact {
                         r[row + nact * n] = d[row];
@@ -332,6 +326,17 @@ impl Qp {
     }
 }
 
+/// Columns `(c0, c1)` of `J` ← `(cs c0 + sn c1, −sn c0 + cs c1)` over the shorter length (the
+/// plane rotation of [`givens`]; zipped, so the loop has no bounds checks and vectorizes).
+#[inline]
+fn rotate_pair(c0: &mut [f64], c1: &mut [f64], cs: f64, sn: f64) {
+    for (x0, x1) in c0.iter_mut().zip(c1.iter_mut()) {
+        let (a0, a1) = (*x0, *x1);
+        *x0 = cs * a0 + sn * a1;
+        *x1 = -sn * a0 + cs * a1;
+    }
+}
+
 /// Removes column `k` of the `nact` active columns of `R`: Givens rotations restore the triangle
 /// and turn `J` alike (`Jᵀ N = [R; 0]` kept).
 fn drop_column(r: &mut [f64], j: &mut [f64], k: usize, nact: usize, n: usize) {
@@ -356,12 +361,7 @@ fn drop_column(r: &mut [f64], j: &mut [f64], k: usize, nact: usize, n: usize) {
         }
         r[c + 1 + c * n] = 0.0;
         let (left, right) = j.split_at_mut((c + 1) * n);
-        let (c0, c1) = (&mut left[c * n..], &mut right[..n]);
-        for row in 0..n {
-            let (a0, a1) = (c0[row], c1[row]);
-            c0[row] = cs * a0 + sn * a1;
-            c1[row] = -sn * a0 + cs * a1;
-        }
+        rotate_pair(&mut left[c * n..], &mut right[..n], cs, sn);
     }
 }
 
