@@ -53,11 +53,18 @@ impl Linearized {
     /// From the inner problem's `A`, `b`, `H`, limits, its solution's `τ`, and the data Jacobians.
     /// `cost`: [`TorqueCost::SumAbs`] or [`TorqueCost::MaxRatio`] (the LP costs; `None` for
     /// the smooth [`TorqueCost::WeightedSquares`]).
-    pub(crate) fn new(p: &crate::inner::TorqueProblem, tau: &[f64], gt: &DMatrix<f64>, ga: &DMatrix<f64>, cost: TorqueCost) -> Result<Option<Self>> {
+    /// `red`: the task's solution set of `p` (the inner solve's, [`crate::inner::solve_reduced`]).
+    pub(crate) fn new(
+        p: &crate::inner::TorqueProblem,
+        red: &Reduced,
+        tau: &[f64],
+        gt: &DMatrix<f64>,
+        ga: &DMatrix<f64>,
+        cost: TorqueCost,
+    ) -> Result<Option<Self>> {
         if cost == TorqueCost::WeightedSquares {
             return Ok(None);
         }
-        let red = Reduced::new(&p.a, &p.b)?;
         let m = gt - &p.h * (&red.a_pinv * ga);
         Ok(Some(Linearized { tau: DVector::from_column_slice(tau), m, hz: &p.h * &red.z, limits: p.limits.clone(), cost }))
     }

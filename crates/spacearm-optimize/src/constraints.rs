@@ -2,7 +2,7 @@
 //! from singularity `σ_min(J*) ≥ ε`. (The base angular-acceleration bound lives in the inner
 //! problem, [`crate::HandTask::base_accel_bound`], where it is linear in `φ̈`.)
 
-use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Rotation3, Vector3};
 use spacearm_dynamics::{Data, frame_placement, free_flying};
 use spacearm_model::Model;
 
@@ -108,8 +108,25 @@ impl Constraints {
 
     /// Inequality residuals `g(φ) ≥ 0`.
     pub(crate) fn inequalities(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<DVector<f64>> {
+        self.inequalities_with(model, data, q, task, None)
+    }
+
+    /// [`Constraints::inequalities`], from `J*` at `q` where it is already known (the inner
+    /// problem's, [`crate::problem::FreeFlyingParts`]).
+    pub(crate) fn inequalities_with(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        task: &HandTask,
+        j_star: Option<&Matrix6xX<f64>>,
+    ) -> Result<DVector<f64>> {
         let Some(eps) = self.min_singular_value else { return Ok(DVector::zeros(0)) };
-        Ok(DVector::from_vec(vec![sigma_min(model, data, q, task)? - eps]))
+        let sigma = match j_star {
+            Some(j) => sigma_min_of(j)?,
+            None => sigma_min(model, data, q, task)?,
+        };
+        Ok(DVector::from_vec(vec![sigma - eps]))
     }
 }
 
@@ -132,6 +149,11 @@ pub fn sigma_min(model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> 
     } else {
         spacearm_dynamics::frame_jacobian(model, data, q, task.frame)?
     };
+    sigma_min_of(j)
+}
+
+/// `σ_min` of a hand Jacobian (`J*` or `J`); 0 without joints.
+fn sigma_min_of(j: &Matrix6xX<f64>) -> Result<f64> {
     // No joints: the hand cannot be moved at all.
     if j.ncols() == 0 {
         return Ok(0.0);

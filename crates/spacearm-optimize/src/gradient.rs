@@ -21,7 +21,7 @@ use spacearm_model::Model;
 
 use crate::error::Result;
 use crate::inner::TorqueSolution;
-use crate::problem::HandTask;
+use crate::problem::{FreeFlyingParts, HandTask};
 
 /// `J*`, `K`, `W` at one posture and their derivatives.
 pub(crate) struct Local<'d> {
@@ -33,10 +33,16 @@ pub(crate) struct Local<'d> {
 
 /// The terms and derivatives of `task`'s hand at `q` (free-flying models only: the caller checks).
 pub(crate) fn local<'d>(model: &Model, data: &'d mut Data, q: &[f64], task: &HandTask) -> Result<Local<'d>> {
-    let (j_star, k, w) = {
+    let parts = {
         let ff = free_flying_terms(model, data, q, task.frame)?;
-        (ff.j_star.clone(), ff.k, task.payload.spatial_inertia_world(&ff.hand_rotation))
+        FreeFlyingParts { j_star: ff.j_star.clone(), k: ff.k, w: task.payload.spatial_inertia_world(&ff.hand_rotation) }
     };
+    local_from(model, data, q, task, parts)
+}
+
+/// [`local`] with `J*`, `K`, `W` at `q` already known (from the inner problem built there).
+pub(crate) fn local_from<'d>(model: &Model, data: &'d mut Data, q: &[f64], task: &HandTask, parts: FreeFlyingParts) -> Result<Local<'d>> {
+    let FreeFlyingParts { j_star, k, w } = parts;
     let d = free_flying_derivatives(model, data, q, task.frame)?;
     Ok(Local { j_star, k, w, d })
 }

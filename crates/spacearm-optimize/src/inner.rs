@@ -187,6 +187,7 @@ impl TorqueProblem {
 
 /// The task's solution set `{φ̈ : A φ̈ = b} = {x_p + Z y}` (SVD: `x_p = A⁺ b`, `Z` an orthonormal
 /// basis of `null(A)`), `A⁺`, and the residual `‖b − A x_p‖` (non-zero: `b ∉ range(A)`).
+#[derive(Debug, Clone)]
 pub(crate) struct Reduced {
     pub(crate) xp: DVector<f64>,
     pub(crate) z: DMatrix<f64>,
@@ -269,28 +270,39 @@ pub fn solve_clarabel(p: &TorqueProblem, cost: TorqueCost) -> Result<TorqueSolut
 }
 
 fn solve_by(p: &TorqueProblem, cost: TorqueCost, exact: bool) -> Result<TorqueSolution> {
+    Ok(solve_reduced(p, cost, exact)?.0)
+}
+
+/// [`solve`] with the task's solution set it solved over, for the outer problem's
+/// linearization at the same posture ([`crate::composite::Linearized::new`]).
+pub(crate) fn solve_reduced(p: &TorqueProblem, cost: TorqueCost, exact: bool) -> Result<(TorqueSolution, Reduced)> {
     let (m, n) = p.check()?;
     let red = Reduced::new(&p.a, &p.b)?;
+    let s = solve_over(p, &red, cost, exact, m, n)?;
+    Ok((s, red))
+}
+
+fn solve_over(p: &TorqueProblem, red: &Reduced, cost: TorqueCost, exact: bool, m: usize, n: usize) -> Result<TorqueSolution> {
     if red.residual > TASK_RESIDUAL_RTOL * p.b.norm() + 1e-12 {
         return Ok(TorqueSolution::failed(n, m, InnerStatus::TaskUnreachable { residual: red.residual }));
     }
     if red.z.ncols() == 0 {
         // A unique φ̈ (as many independent task rows as joints): nothing to optimize.
         let linv = DVector::from_iterator(n, p.limits.iter().map(|l| 1.0 / l));
-        return Ok(unique(p, &red, cost, true, &linv));
+        return Ok(unique(p, red, cost, true, &linv));
     }
     if exact && red.z.ncols() == 1 && p.base_accel.is_none() {
-        return Ok(crate::null1d::solve(p, &red, cost));
+        return Ok(crate::null1d::solve(p, red, cost));
     }
     if cost == TorqueCost::WeightedSquares
         && p.base_accel.is_none()
-        && let Some(s) = closed_form(p, &red)
+        && let Some(s) = closed_form(p, red)
     {
         return Ok(s);
     }
-    let s = conic(p, &red, cost, true)?;
+    let s = conic(p, red, cost, true)?;
     if matches!(s.status, InnerStatus::Infeasible { .. }) {
-        return diagnose(p, &red, m, n);
+        return diagnose(p, red, m, n);
     }
     Ok(s)
 }

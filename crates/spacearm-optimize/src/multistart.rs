@@ -217,9 +217,7 @@ pub fn multi_start_with(
                 || problem.model.data(),
                 |data, i| -> Result<(bool, f64, usize)> {
                     let q = random_start(settings.seed, i, &lb, &ub);
-                    let g = problem.constraints.inequalities(problem.model, data, &q, problem.task)?;
-                    let violated = g.iter().any(|&x| x < 0.0);
-                    let value = problem.objective.value_at(problem.model, data, &q, problem.task)?;
+                    let (violated, value) = problem.screening_key(data, &q)?;
                     Ok((violated, value, i))
                 },
             )

@@ -21,8 +21,8 @@ use spacearm_model::Model;
 
 use crate::error::Result;
 use crate::gradient::Local;
-use crate::inner::{InnerStatus, TorqueCost, TorqueProblem, TorqueSolution, solve};
-use crate::problem::{HandTask, payload_inertia_at, torque_problem};
+use crate::inner::{InnerStatus, Reduced, TorqueCost, TorqueProblem, TorqueSolution, solve_reduced};
+use crate::problem::{FreeFlyingParts, HandTask, payload_inertia_at, torque_problem, torque_problem_parts};
 
 /// Central-difference step on joint angles, rad.
 pub const FD_STEP: f64 = 1e-6;
@@ -51,27 +51,36 @@ pub struct Evaluation {
     pub solves: usize,
 }
 
+/// The inner problem built and solved at one posture, with what the outer problem reuses at
+/// that posture: the task's solution set (the torques' linearization) and the free-flying
+/// terms (`σ_min(J*)` and the exact derivatives).
+pub(crate) struct Built {
+    pub(crate) problem: TorqueProblem,
+    pub(crate) reduced: Reduced,
+    pub(crate) parts: Option<FreeFlyingParts>,
+}
+
 impl PostureObjective {
     /// The value at `q` with a zero gradient, and the inner problem it solved (for
     /// [`PostureObjective::gradient`]): the SQP needs the gradient only at accepted points.
     /// `phase1`: minimize the least `max |τᵢ|/τᵢ^lim` without limits instead (used to reach a
     /// posture where the limits can be met).
-    pub(crate) fn value(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask, phase1: bool) -> Result<(Evaluation, Option<TorqueProblem>)> {
+    pub(crate) fn value(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask, phase1: bool) -> Result<(Evaluation, Option<Built>)> {
         let n = q.len();
-        let p = match torque_problem(model, data, q, task) {
+        let (p, parts) = match torque_problem_parts(model, data, q, task) {
             Ok(p) => p,
             Err(e) if is_posture_error(&e) => return Ok((undefined(n), None)),
             Err(e) => return Err(e),
         };
         let (p, cost) = if phase1 { (relaxed(&p), TorqueCost::MaxRatio) } else { (p, self.torque_cost()) };
-        let inner = solve(&p, cost)?;
+        let (inner, reduced) = solve_reduced(&p, cost, true)?;
         let value = match self {
             PostureObjective::Torque(_) if !inner.is_solved() => f64::INFINITY,
             PostureObjective::Torque(_) if phase1 => inner.cost * RELAX,
             PostureObjective::Torque(_) => inner.cost,
             _ => self.scalar(model, data, q, task)?,
         };
-        Ok((Evaluation { value, gradient: DVector::zeros(n), inner, solves: 1 }, Some(p)))
+        Ok((Evaluation { value, gradient: DVector::zeros(n), inner, solves: 1 }, Some(Built { problem: p, reduced, parts })))
     }
 
     /// Fills in `e.gradient` at `q` (zero where the value is not finite); `p` is the inner problem
@@ -134,12 +143,13 @@ impl PostureObjective {
     /// The value and the gradient at `q` (exact where [`crate::gradient`] covers the problem,
     /// else by differences as in the module docs); `+∞` and a zero gradient where undefined.
     pub fn evaluate(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<Evaluation> {
-        let (mut e, p) = self.value(model, data, q, task, false)?;
-        if e.value.is_finite() && self.has_exact_gradient(model, p.as_ref()) {
+        let (mut e, built) = self.value(model, data, q, task, false)?;
+        let p = built.as_ref().map(|b| &b.problem);
+        if e.value.is_finite() && self.has_exact_gradient(model, p) {
             let local = crate::gradient::local(model, data, q, task)?;
             self.exact_gradient(&local, task, false, &mut e)?;
         } else {
-            self.gradient(model, data, q, task, false, p.as_ref(), &mut e)?;
+            self.gradient(model, data, q, task, false, p, &mut e)?;
         }
         Ok(e)
     }
@@ -147,8 +157,8 @@ impl PostureObjective {
     /// The gradient at `q` by the forward-difference envelope formula of the module docs (the
     /// path the base bound and the fixed base take), for cross-checks.
     pub fn difference_gradient(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<Evaluation> {
-        let (mut e, p) = self.value(model, data, q, task, false)?;
-        self.gradient(model, data, q, task, false, p.as_ref(), &mut e)?;
+        let (mut e, built) = self.value(model, data, q, task, false)?;
+        self.gradient(model, data, q, task, false, built.as_ref().map(|b| &b.problem), &mut e)?;
         Ok(e)
     }
 

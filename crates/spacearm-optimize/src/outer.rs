@@ -150,8 +150,9 @@ pub fn joint_bounds(model: &Model) -> (Vec<f64>, Vec<f64>) {
 struct Point {
     q: Vec<f64>,
     eval: Evaluation,
-    /// The inner problem at `q`, kept until the gradient is computed.
-    problem: Option<crate::inner::TorqueProblem>,
+    /// The inner problem at `q` (with its solution set and free-flying terms), kept until the
+    /// gradient is computed.
+    built: Option<crate::objective::Built>,
     phase1: bool,
     c: DVector<f64>,
     g: DVector<f64>,
@@ -184,29 +185,49 @@ impl OuterProblem<'_> {
     /// A trial point: objective value and constraint residuals only (a rejected step needs no
     /// derivatives; [`OuterProblem::complete`] adds them on acceptance).
     fn trial(&self, data: &mut Data, q: &[f64], phase1: bool, evals: &mut usize) -> Result<Point> {
-        let (eval, problem) = self.objective.value(self.model, data, q, self.task, phase1)?;
+        let (eval, built) = self.objective.value(self.model, data, q, self.task, phase1)?;
         *evals += 1;
         let c = self.constraints.equalities(self.model, data, q, self.task)?;
-        let g = self.constraints.inequalities(self.model, data, q, self.task)?;
+        let j_star = built.as_ref().and_then(|b| b.parts.as_ref()).map(|p| &p.j_star);
+        let g = self.constraints.inequalities_with(self.model, data, q, self.task, j_star)?;
         let (jc, jg) = (DMatrix::zeros(0, 0), DMatrix::zeros(0, 0));
-        Ok(Point { q: q.to_vec(), eval, problem, phase1, c, g, jc, jg, lin: None })
+        Ok(Point { q: q.to_vec(), eval, built, phase1, c, g, jc, jg, lin: None })
+    }
+
+    /// The pool's ranking of a random posture ([`crate::Screening::pool`]): whether an
+    /// inequality is violated there, and the objective (one inner solve; `σ_min` from the same
+    /// `J*`).
+    pub(crate) fn screening_key(&self, data: &mut Data, q: &[f64]) -> Result<(bool, f64)> {
+        let (eval, built) = self.objective.value(self.model, data, q, self.task, false)?;
+        let j_star = built.as_ref().and_then(|b| b.parts.as_ref()).map(|p| &p.j_star);
+        let g = self.constraints.inequalities_with(self.model, data, q, self.task, j_star)?;
+        Ok((g.iter().any(|&x| x < 0.0), eval.value))
     }
 
     /// The objective's gradient and the constraint Jacobians at a trial point.
     fn complete(&self, data: &mut Data, p: &mut Point) -> Result<()> {
-        let problem = p.problem.take();
+        let mut built = p.built.take();
+        let parts = built.as_mut().and_then(|b| b.parts.take());
+        let (problem, reduced) = match &built {
+            Some(b) => (Some(&b.problem), Some(&b.reduced)),
+            None => (None, None),
+        };
         // One pass of exact derivatives serves the objective and σ_min (crate::gradient).
-        let exact_f = p.eval.value.is_finite() && self.objective.has_exact_gradient(self.model, problem.as_ref());
+        let exact_f = p.eval.value.is_finite() && self.objective.has_exact_gradient(self.model, problem);
         let mut jg = None;
         if self.model.is_floating() && (exact_f || !p.g.is_empty()) {
-            match crate::gradient::local(self.model, data, &p.q, self.task) {
+            let local = match parts {
+                Some(parts) => crate::gradient::local_from(self.model, data, &p.q, self.task, parts),
+                None => crate::gradient::local(self.model, data, &p.q, self.task),
+            };
+            match local {
                 Ok(local) => {
                     if exact_f {
                         self.objective.exact_gradient(&local, self.task, p.phase1, &mut p.eval)?;
-                        if let (false, PostureObjective::Torque(cost), Some(problem)) = (p.phase1, self.objective, problem.as_ref()) {
+                        if let (false, PostureObjective::Torque(cost), Some(problem), Some(red)) = (p.phase1, self.objective, problem, reduced) {
                             let x = DVector::from_column_slice(&p.eval.inner.accel);
                             let (gt, ga) = local.data_jacobians(self.task, &x)?;
-                            p.lin = crate::composite::Linearized::new(problem, &p.eval.inner.tau, &gt, &ga, cost)?;
+                            p.lin = crate::composite::Linearized::new(problem, red, &p.eval.inner.tau, &gt, &ga, cost)?;
                         }
                     }
                     jg = self.constraints.inequality_jacobian(&local);
@@ -216,14 +237,15 @@ impl OuterProblem<'_> {
             }
         }
         if !exact_f {
-            self.objective.gradient(self.model, data, &p.q, self.task, p.phase1, problem.as_ref(), &mut p.eval)?;
+            self.objective.gradient(self.model, data, &p.q, self.task, p.phase1, problem, &mut p.eval)?;
             // The composite subproblem from difference data Jacobians (fixed base).
-            if let (false, true, PostureObjective::Torque(cost), Some(problem)) = (p.phase1, p.eval.value.is_finite(), self.objective, problem.as_ref())
+            if let (false, true, PostureObjective::Torque(cost), Some(problem), Some(red)) =
+                (p.phase1, p.eval.value.is_finite(), self.objective, problem, reduced)
                 && problem.base_accel.is_none()
             {
                 let x = DVector::from_column_slice(&p.eval.inner.accel);
                 let (gt, ga) = crate::objective::difference_data_jacobians(self.model, data, &p.q, self.task, problem, &x)?;
-                p.lin = crate::composite::Linearized::new(problem, &p.eval.inner.tau, &gt, &ga, cost)?;
+                p.lin = crate::composite::Linearized::new(problem, red, &p.eval.inner.tau, &gt, &ga, cost)?;
             }
         }
         p.jc = self.constraints.equality_jacobian(self.model, data, &p.q, self.task, &p.c)?;
@@ -287,27 +309,30 @@ impl OuterProblem<'_> {
 
     /// [`LocalResult::kkt_residual`] at `p` (its derivatives computed) with penalty `rho`.
     fn criticality(&self, p: &Point, rho: f64, lb: &[f64], ub: &[f64]) -> Result<f64> {
-        self.criticality_at(p, rho, lb, ub, CRITICALITY_RADIUS)
-    }
-
-    fn criticality_at(&self, p: &Point, rho: f64, lb: &[f64], ub: &[f64], r: f64) -> Result<f64> {
+        let r = CRITICALITY_RADIUS;
         Ok(self.descent(p, rho, lb, ub, r)?.map_or(f64::INFINITY, |(_, decrease)| decrease.max(0.0) / r))
     }
 
     /// The minimizer `d` of the exact penalty's first-order model within the box of radius `r`
     /// (inside the joint bounds), and the model's decrease there (`≥ 0`); `None` if the
     /// subproblem failed.
+    ///
+    /// Solved from a cold start: warm-started from the last step's active set, the LP's
+    /// solution (the same in exact arithmetic) measured 5–90 % less decrease on the runs of
+    /// a default multi-start — the regularized LP starts from `−q/δ` (≈ 1e9) and its rounding
+    /// depends on the order of the adds; the cold start's is the larger (the conservative) one.
     fn descent(&self, p: &Point, rho: f64, lb: &[f64], ub: &[f64], r: f64) -> Result<Option<(DVector<f64>, f64)>> {
         let n = p.q.len();
         let merit0 = self.violation(p);
+        let hint = &mut Vec::new();
         Ok(if let Some(lin) = &p.lin {
             let (lo, hi) = trust_box(&p.q, r, lb, ub);
             let rows = crate::composite::Rows { c: &p.c, jc: &p.jc, g: &p.g, jg: &p.jg };
-            crate::composite::step(lin, &rows, None, rho, &lo, &hi, &mut Vec::new())?.map(|(d, _, model_f, viol)| (d, -model_f + rho * (merit0 - viol)))
+            crate::composite::step(lin, &rows, None, rho, &lo, &hi, hint)?.map(|(d, _, model_f, viol)| (d, -model_f + rho * (merit0 - viol)))
         } else {
             // A negligible curvature: the linear model's minimum over the box.
             let b = DMatrix::<f64>::identity(n, n) * crate::composite::REGULARIZATION;
-            qp_step(p, &b, rho, r, lb, ub, &mut Vec::new())?.map(|(d, _, model)| {
+            qp_step(p, &b, rho, r, lb, ub, hint)?.map(|(d, _, model)| {
                 let dec = rho * merit0 - model(rho);
                 (d, dec)
             })

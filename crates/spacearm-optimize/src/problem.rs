@@ -106,6 +106,21 @@ fn dm(m: &nalgebra::Matrix6xX<f64>) -> DMatrix<f64> {
 
 /// The inner problem of `task` at posture `q` (base pose from `data`).
 pub fn torque_problem(model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<TorqueProblem> {
+    Ok(torque_problem_parts(model, data, q, task)?.0)
+}
+
+/// The free-flying terms an inner problem was built from, `J*`, `K` and `W` at its posture:
+/// the outer problem's `σ_min(J*)` and exact derivatives at the same posture reuse them
+/// instead of computing them again ([`crate::gradient::local_from`]).
+#[derive(Debug, Clone)]
+pub(crate) struct FreeFlyingParts {
+    pub(crate) j_star: nalgebra::Matrix6xX<f64>,
+    pub(crate) k: Matrix6<f64>,
+    pub(crate) w: Matrix6<f64>,
+}
+
+/// [`torque_problem`] with the free-flying terms it was built from (`None` on a fixed base).
+pub(crate) fn torque_problem_parts(model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<(TorqueProblem, Option<FreeFlyingParts>)> {
     if task.limits.len() != model.nq() {
         return Err(OptimizeError::Shape {
             argument: "limits",
@@ -126,7 +141,7 @@ pub fn torque_problem(model: &Model, data: &mut Data, q: &[f64], task: &HandTask
         let gq = DVector::from_column_slice(gravity_torques(model, data, q)?.as_slice());
         let j = dm(frame_jacobian(model, data, q, task.frame)?);
         let tau0 = gq + j.transpose() * DVector::from_column_slice(f.as_slice());
-        return Ok(TorqueProblem { a: task.axes.select_rows(&j)?, b: task.axes.select(&task.accel), h, tau0, limits, base_accel: None });
+        return Ok((TorqueProblem { a: task.axes.select_rows(&j)?, b: task.axes.select(&task.accel), h, tau0, limits, base_accel: None }, None));
     }
     // `J*`, `H*`, `K` and the hand rotation: the `H*` factorization of `free_flying` is not
     // needed here. Then `W` at this posture and `F_h` (Eq. 29, at rest).
@@ -154,7 +169,7 @@ pub fn torque_problem(model: &Model, data: &mut Data, q: &[f64], task: &HandTask
     let tau0 = DVector::from_fn(n, |c, _| (0..6).map(|i| j_star[(i, c)] * f_h[i]).sum::<f64>()); // Eq. 32
     let a = if task.axes == TaskAxes::ALL { a } else { task.axes.select_rows(&a)? };
     let b = if task.axes == TaskAxes::ALL { DVector::from_column_slice(task.accel.as_slice()) } else { task.axes.select(&task.accel) };
-    Ok(TorqueProblem { a, b, h: h_star, tau0, limits, base_accel })
+    Ok((TorqueProblem { a, b, h: h_star, tau0, limits, base_accel }, Some(FreeFlyingParts { j_star, k, w })))
 }
 
 /// The base's angular acceleration (world) at rest as `C φ̈ + d`: the base rows of
