@@ -58,7 +58,7 @@ pub(crate) fn min_singular(j: &[f64], n: usize, vectors: bool) -> Option<MinSing
     if !vectors {
         return Some(out);
     }
-    if !(s > 0.0) {
+    if s.is_nan() || s <= 0.0 {
         return None;
     }
     // `R = U_R Σ V_Rᵀ`: `R v_R = σ u_R` (`u_R` from the rotated columns), then the thin Q.
