@@ -8,6 +8,7 @@ use spacearm_model::Model;
 
 use crate::error::{OptimizeError, Result, check_finite};
 use crate::problem::HandTask;
+use crate::singular::{MinSingular, min_singular};
 
 /// The hand frame's pose to reach (world, with the base pose of the `Data`).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -99,20 +100,21 @@ impl Constraints {
     }
 
     /// `∂g/∂φ` of [`Constraints::inequalities`] at a free-flying posture from its exact
-    /// derivatives (`σ_min`: [`crate::gradient`]); `None` where not available (the caller then
-    /// uses central differences).
-    pub(crate) fn inequality_jacobian(&self, local: &crate::gradient::Local<'_>) -> Option<DMatrix<f64>> {
+    /// derivatives (`σ_min`: [`crate::gradient`]; `sv`: `J*`'s smallest singular triple there,
+    /// if already known); `None` where not available (the caller then uses central differences).
+    pub(crate) fn inequality_jacobian(&self, local: &crate::gradient::Local<'_>, sv: Option<&MinSingular>) -> Option<DMatrix<f64>> {
         self.min_singular_value?;
-        local.sigma_min_gradient()
+        local.sigma_min_gradient(sv)
     }
 
     /// Inequality residuals `g(φ) ≥ 0`.
     pub(crate) fn inequalities(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<DVector<f64>> {
-        self.inequalities_with(model, data, q, task, None)
+        Ok(self.inequalities_with(model, data, q, task, None)?.0)
     }
 
     /// [`Constraints::inequalities`], from `J*` at `q` where it is already known (the inner
-    /// problem's, [`crate::problem::FreeFlyingParts`]).
+    /// problem's, [`crate::problem::FreeFlyingParts`]); then also `J*`'s smallest singular
+    /// triple (for the gradient at the same posture, [`Constraints::inequality_jacobian`]).
     pub(crate) fn inequalities_with(
         &self,
         model: &Model,
@@ -120,13 +122,16 @@ impl Constraints {
         q: &[f64],
         task: &HandTask,
         j_star: Option<&Matrix6xX<f64>>,
-    ) -> Result<DVector<f64>> {
-        let Some(eps) = self.min_singular_value else { return Ok(DVector::zeros(0)) };
-        let sigma = match j_star {
-            Some(j) => sigma_min_of(j)?,
-            None => sigma_min(model, data, q, task)?,
+    ) -> Result<(DVector<f64>, Option<MinSingular>)> {
+        let Some(eps) = self.min_singular_value else { return Ok((DVector::zeros(0), None)) };
+        let (sigma, sv) = match j_star {
+            Some(j) => match min_singular(j.as_slice(), j.ncols(), true) {
+                Some(sv) => (sv.sigma, Some(sv)),
+                None => (sigma_min_of(j)?, None),
+            },
+            None => (sigma_min(model, data, q, task)?, None),
         };
-        Ok(DVector::from_vec(vec![sigma - eps]))
+        Ok((DVector::from_vec(vec![sigma - eps]), sv))
     }
 }
 

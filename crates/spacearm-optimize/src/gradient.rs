@@ -103,16 +103,24 @@ impl Local<'_> {
 
     /// `∂σ_min(J*)/∂φ` (1 × n), or `None` where the two smallest singular values are too close
     /// for `σ_min` to be differentiable (the caller falls back to finite differences).
-    pub(crate) fn sigma_min_gradient(&self) -> Option<DMatrix<f64>> {
+    /// `sv`: `J*`'s smallest singular triple at this posture if already known (with its vectors).
+    pub(crate) fn sigma_min_gradient(&self, sv: Option<&crate::singular::MinSingular>) -> Option<DMatrix<f64>> {
         let n = self.j_star.ncols();
         if n == 0 {
             return None;
         }
-        let ms = crate::singular::min_singular(self.j_star.as_slice(), n, true)?;
+        let computed;
+        let ms = match sv {
+            Some(sv) if sv.v.len() == n => sv,
+            _ => {
+                computed = crate::singular::min_singular(self.j_star.as_slice(), n, true)?;
+                &computed
+            }
+        };
         if ms.gap.is_nan() || ms.gap <= 1e-6 * ms.sigma_max {
             return None;
         }
-        let (u, v) = (nalgebra::Vector6::from(ms.u), DVector::from_vec(ms.v));
+        let (u, v) = (nalgebra::Vector6::from(ms.u), DVector::from_column_slice(&ms.v));
         Some(DMatrix::from_fn(1, n, |_, k| u.dot(&(&self.d.dj_star()[k] * &v))))
     }
 }
@@ -151,7 +159,7 @@ mod tests {
             let q = random_start(3, i, &lb, &ub);
             let c = constraints.equalities(&model, &mut data, &q, &task).unwrap();
             let jc = constraints.equality_jacobian(&model, &mut data, &q, &task, &c).unwrap();
-            let jg = super::local(&model, &mut data, &q, &task).ok().and_then(|l| constraints.inequality_jacobian(&l));
+            let jg = super::local(&model, &mut data, &q, &task).ok().and_then(|l| constraints.inequality_jacobian(&l, None));
             let mut qq = q.clone();
             for k in 0..q.len() {
                 qq[k] = q[k] + h;

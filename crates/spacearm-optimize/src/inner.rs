@@ -23,8 +23,9 @@
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
-use nalgebra::{DMatrix, DVector, Matrix3xX, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6, Vector3};
 use serde::Serialize;
+use spacearm_dynamics::linalg::{apply_q, householder_qr};
 
 use crate::error::{OptimizeError, Result, check_finite};
 use crate::null1d::sign;
@@ -225,36 +226,48 @@ impl Reduced {
         Ok(Reduced { xp, z, a_pinv, residual })
     }
 
-    /// The common case of one task row fewer than joints, without the SVD: `Aᵀ = Q R` (thin),
-    /// `A⁺ = Q R⁻ᵀ`, and `z` the unit vector orthogonal to `range(Q)`. Only when `A` is
-    /// certainly of full row rank (`σ_min ≥ 1/‖R⁻¹‖_F` above `1e-8 ‖R‖_F`, far above the SVD's
-    /// [`TASK_RANK_RTOL`], so both paths agree on the rank); `None` otherwise (the SVD decides).
+    /// The common case of one task row fewer than joints, without the SVD: the Householder QR
+    /// `Aᵀ = Q [R; 0]` (`Q` n × n), `A⁺ = Q₁ R⁻ᵀ` (`Q₁` its first `m` columns) and `z = Q eₙ`,
+    /// the unit vector orthogonal to `range(Aᵀ)`. Only when `A` is certainly of full row rank
+    /// (`σ_min ≥ 1/‖R⁻¹‖_F` above `1e-8 ‖R‖_F`, far above the SVD's [`TASK_RANK_RTOL`], so both
+    /// paths agree on the rank); `None` otherwise (the SVD decides).
     fn by_qr(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<Self> {
         let (m, n) = a.shape();
-        let qr = a.transpose().qr();
-        let (q, r) = (qr.q(), qr.r());
-        let r_inv = r.solve_upper_triangular(&DMatrix::identity(m, m))?;
+        if m > 6 {
+            return None;
+        }
+        let mut qr = a.transpose();
+        let mut tau = [0.0; 6];
+        let r = householder_qr(qr.as_mut_slice(), n, m, &mut tau);
+        // R⁻¹ (upper triangular) by back substitution, column by column.
+        let mut r_inv = Matrix6::<f64>::zeros();
+        for c in 0..m {
+            for row in (0..=c).rev() {
+                let mut v = if row == c { 1.0 } else { 0.0 };
+                for k in row + 1..=c {
+                    v -= r[(row, k)] * r_inv[(k, c)];
+                }
+                r_inv[(row, c)] = v / r[(row, row)];
+            }
+        }
         let (rn, rin) = (r.norm(), r_inv.norm());
         if !(rn.is_finite() && rin.is_finite() && rn > 0.0 && 1.0 / rin > 1e-8 * rn) {
             return None;
         }
-        let a_pinv = &q * r_inv.transpose();
-        // The basis vector least in range(Q), projected out twice (re-orthogonalization).
-        let j = (0..n).min_by(|&i, &k| q.row(i).norm_squared().total_cmp(&q.row(k).norm_squared()))?;
-        let mut z = DVector::zeros(n);
-        z[j] = 1.0;
-        for _ in 0..2 {
-            let c = q.transpose() * &z;
-            z -= &q * c;
+        // A⁺ = Q [R⁻ᵀ; 0] and z = Q eₙ: the reflectors applied to the columns of [R⁻ᵀ 0; 0 1].
+        let mut qx = DMatrix::<f64>::zeros(n, m + 1);
+        for c in 0..m {
+            for row in c..m {
+                qx[(row, c)] = r_inv[(c, row)];
+            }
         }
-        let zn = z.norm();
-        if zn.is_nan() || zn <= 0.1 {
-            return None;
-        }
-        z /= zn;
+        qx[(n - 1, m)] = 1.0;
+        apply_q(qr.as_slice(), &tau, n, m, qx.as_mut_slice());
+        let a_pinv = qx.columns(0, m).into_owned();
+        let z = qx.columns(m, 1).into_owned();
         let xp = &a_pinv * b;
         let residual = (b - a * &xp).norm();
-        Some(Reduced { xp, z: DMatrix::from_column_slice(n, 1, z.as_slice()), a_pinv, residual })
+        Some(Reduced { xp, z, a_pinv, residual })
     }
 }
 

@@ -156,6 +156,8 @@ struct Point {
     phase1: bool,
     c: DVector<f64>,
     g: DVector<f64>,
+    /// `J*`'s smallest singular triple at `q` where `g` came from it (for `∂σ_min/∂φ`).
+    sv: Option<crate::singular::MinSingular>,
     jc: DMatrix<f64>,
     jg: DMatrix<f64>,
     /// The torques' linearization for the composite subproblem ([`crate::composite`]; `Σ|τ|`
@@ -189,9 +191,9 @@ impl OuterProblem<'_> {
         *evals += 1;
         let c = self.constraints.equalities(self.model, data, q, self.task)?;
         let j_star = built.as_ref().and_then(|b| b.parts.as_ref()).map(|p| &p.j_star);
-        let g = self.constraints.inequalities_with(self.model, data, q, self.task, j_star)?;
+        let (g, sv) = self.constraints.inequalities_with(self.model, data, q, self.task, j_star)?;
         let (jc, jg) = (DMatrix::zeros(0, 0), DMatrix::zeros(0, 0));
-        Ok(Point { q: q.to_vec(), eval, built, phase1, c, g, jc, jg, lin: None })
+        Ok(Point { q: q.to_vec(), eval, built, phase1, c, g, sv, jc, jg, lin: None })
     }
 
     /// The pool's ranking of a random posture ([`crate::Screening::pool`]): whether an
@@ -200,7 +202,7 @@ impl OuterProblem<'_> {
     pub(crate) fn screening_key(&self, data: &mut Data, q: &[f64]) -> Result<(bool, f64)> {
         let (eval, built) = self.objective.value(self.model, data, q, self.task, false)?;
         let j_star = built.as_ref().and_then(|b| b.parts.as_ref()).map(|p| &p.j_star);
-        let g = self.constraints.inequalities_with(self.model, data, q, self.task, j_star)?;
+        let (g, _) = self.constraints.inequalities_with(self.model, data, q, self.task, j_star)?;
         Ok((g.iter().any(|&x| x < 0.0), eval.value))
     }
 
@@ -230,7 +232,7 @@ impl OuterProblem<'_> {
                             p.lin = crate::composite::Linearized::new(problem, red, &p.eval.inner.tau, &gt, &ga, cost)?;
                         }
                     }
-                    jg = self.constraints.inequality_jacobian(&local);
+                    jg = self.constraints.inequality_jacobian(&local, p.sv.as_ref());
                 }
                 Err(e) if exact_f => return Err(e),
                 Err(_) => {}
