@@ -126,12 +126,12 @@ pub(crate) fn step(
         if q.len() != nx {
             *q = DVector::zeros(nx);
         } else {
-            q.fill(0.0);
+            q.as_mut_slice().fill(0.0);
         }
         if rhs.len() != nrows {
             *rhs = DVector::zeros(nrows);
         } else {
-            rhs.fill(0.0);
+            rhs.as_mut_slice().fill(0.0);
         }
         // A tiny curvature on every variable but `d` (and on `d` too for the LP of the
         // criticality measure) makes the QP strictly convex; it moves no solution that is unique
@@ -265,7 +265,8 @@ pub(crate) fn resize(m: &mut DMatrix<f64>, r: usize, c: usize) {
     if m.shape() != (r, c) {
         *m = DMatrix::zeros(r, c);
     } else {
-        m.fill(0.0);
+        // A memset (nalgebra's `fill` goes element by element through its iterator).
+        m.as_mut_slice().fill(0.0);
     }
 }
 

@@ -47,6 +47,14 @@ pub(crate) fn local_from<'d>(model: &Model, data: &'d mut Data, q: &[f64], task:
     Ok(Local { j_star, k, w, d })
 }
 
+/// `∂c*/∂φ = G_τᵀ g − G_Aᵀ p` of the inner solution `s` from its data Jacobians at `φ̈*`
+/// ([`Local::data_jacobians`]).
+pub(crate) fn torque_gradient_from(gt: &DMatrix<f64>, ga: &DMatrix<f64>, s: &TorqueSolution) -> DVector<f64> {
+    let g = DVector::from_column_slice(&s.d_cost_d_tau0);
+    let p = DVector::from_column_slice(&s.d_cost_d_b);
+    gt.transpose() * g - ga.transpose() * p
+}
+
 /// `Ω v` for `Ω = diag(ω̃, ω̃)`.
 fn omega6(w: &Vector3<f64>, v: &Vector6<f64>) -> Vector6<f64> {
     let a = w.cross(&v.fixed_rows::<3>(0));
@@ -60,9 +68,7 @@ impl Local<'_> {
     pub(crate) fn torque_gradient(&self, task: &HandTask, s: &TorqueSolution) -> Result<DVector<f64>> {
         let x = DVector::from_column_slice(&s.accel);
         let (gt, ga) = self.data_jacobians(task, &x)?;
-        let g = DVector::from_column_slice(&s.d_cost_d_tau0);
-        let p = DVector::from_column_slice(&s.d_cost_d_b);
-        Ok(gt.transpose() * g - ga.transpose() * p)
+        Ok(torque_gradient_from(&gt, &ga, s))
     }
 
     /// The data Jacobians at a fixed `φ̈ = x`: `G_τ = ∂(H* x + τ₀)/∂φ` (n × n, column k
@@ -83,17 +89,24 @@ impl Local<'_> {
         let rows = task.axes.indices();
         let mut gt = DMatrix::zeros(n, n);
         let mut ga = DMatrix::zeros(rows.len(), n);
+        // `W v` for the two `v` of `∂W v` below (the same for every k).
+        let w_sjx = self.w * sjx;
+        let xs = x.as_slice();
         for k in 0..n {
             let (dj, dh, dk, om) = (&self.d.dj_star()[k], &self.d.dh_star()[k], &self.d.dk()[k], &self.d.hand_angular_rates()[k]);
             // ∂W v = Ω W v − W Ω v.
-            let dw = |v: &Vector6<f64>| omega6(om, &(self.w * v)) - self.w * omega6(om, v);
-            // ∂ₖτ₀ = ∂ₖJ*ᵀ f_h + J*ᵀ ∂ₖW V̇_h.
-            let dtau0 = dj.transpose() * f_h + self.j_star.transpose() * dw(&a);
-            let col = dh * x + dtau0;
-            gt.set_column(k, &col);
+            let dw = |v: &Vector6<f64>, wv: &Vector6<f64>| omega6(om, wv) - self.w * omega6(om, v);
+            // Column k of G_τ: ∂ₖH* x + ∂ₖτ₀, ∂ₖτ₀ = ∂ₖJ*ᵀ f_h + J*ᵀ ∂ₖW V̇_h (no temporaries).
+            let dwa = dw(&a, &f_h);
+            let col = gt.column_mut(k);
+            for (i, out) in col.into_iter().enumerate() {
+                let h_x: f64 = dh.row(i).iter().zip(xs).map(|(h, x)| h * x).sum();
+                let (dji, ji) = (dj.column(i), self.j_star.column(i));
+                *out = h_x + (dji.dot(&f_h) + ji.dot(&dwa));
+            }
             // ∂ₖA x = ∂ₖS J* x + S ∂ₖJ* x, ∂ₖS J* x = (K + W)⁻¹(∂ₖK J* x − (∂ₖK + ∂ₖW) S J* x).
             let djx: Vector6<f64> = dj * x;
-            let dax = kw.solve(&(dk * jx - dk * sjx - dw(&sjx))) + s_mat * djx;
+            let dax = kw.solve(&(dk * jx - dk * sjx - dw(&sjx, &w_sjx))) + s_mat * djx;
             for (r, &i) in rows.iter().enumerate() {
                 ga[(r, k)] = dax[i];
             }

@@ -140,6 +140,15 @@ impl PostureObjective {
         Ok(())
     }
 
+    /// [`PostureObjective::exact_gradient`] from the data Jacobians at the inner solution's
+    /// `φ̈*` ([`crate::gradient::Local::data_jacobians`]) when the caller has them already.
+    pub(crate) fn exact_gradient_from(&self, gt: &nalgebra::DMatrix<f64>, ga: &nalgebra::DMatrix<f64>, phase1: bool, e: &mut Evaluation) {
+        if e.value.is_finite() {
+            let gradient = crate::gradient::torque_gradient_from(gt, ga, &e.inner);
+            e.gradient = if phase1 { gradient * RELAX } else { gradient };
+        }
+    }
+
     /// The value and the gradient at `q` (exact where [`crate::gradient`] covers the problem,
     /// else by differences as in the module docs); `+∞` and a zero gradient where undefined.
     pub fn evaluate(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<Evaluation> {

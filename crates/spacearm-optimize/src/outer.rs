@@ -225,10 +225,11 @@ impl OuterProblem<'_> {
             match local {
                 Ok(local) => {
                     if exact_f {
-                        self.objective.exact_gradient(&local, self.task, p.phase1, &mut p.eval)?;
+                        // The data Jacobians at φ̈* serve the gradient and the torques' linearization.
+                        let x = DVector::from_column_slice(&p.eval.inner.accel);
+                        let (gt, ga) = local.data_jacobians(self.task, &x)?;
+                        self.objective.exact_gradient_from(&gt, &ga, p.phase1, &mut p.eval);
                         if let (false, PostureObjective::Torque(cost), Some(problem), Some(red)) = (p.phase1, self.objective, problem, reduced) {
-                            let x = DVector::from_column_slice(&p.eval.inner.accel);
-                            let (gt, ga) = local.data_jacobians(self.task, &x)?;
                             p.lin = crate::composite::Linearized::new(problem, red, &p.eval.inner.tau, &gt, &ga, cost)?;
                         }
                     }
