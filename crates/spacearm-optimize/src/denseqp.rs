@@ -13,6 +13,15 @@
 //! variables and 20–60 rows: a few µs here, where an interior-point solver's setup alone takes
 //! hundreds. The workspace is reused across calls (no allocation once it has grown to the
 //! largest problem).
+//!
+//! Structural zeros are skipped, never assumed: the constraints are stored as runs of nonzero
+//! coefficients, `P`'s envelope (the first nonzero of each row, which the Cholesky factor keeps)
+//! bounds the work of `L` and of `J = L⁻ᵀ`, and every column of `J` carries a row span outside
+//! which it is zero (a plane rotation of two columns spans their union, or only one of them when
+//! its cosine or sine is exactly zero). The subproblems' `P = diag(B, δ I)` and their short rows
+//! (`±d`, `t ± (τ + M d + H Z y)`) then cost a fraction of the dense work. Only products with an
+//! exact zero factor are left out, so every value is that of the dense method (up to the sign of
+//! an exact zero).
 
 use nalgebra::{DMatrix, DVector};
 
@@ -21,14 +30,18 @@ use nalgebra::{DMatrix, DVector};
 pub(crate) struct Qp {
     /// `J` (n × n, column-major).
     j: Vec<f64>,
+    /// Per column of `J`: the rows `lo..hi` outside which it is zero.
+    span: Vec<(usize, usize)>,
     /// `R` (n × n, column-major, upper triangular in its first `nact` columns).
     r: Vec<f64>,
     d: Vec<f64>,
     z: Vec<f64>,
     rv: Vec<f64>,
-    /// The nonzeros of each constraint: `idx[start[i]..start[i + 1]]`.
-    idx: Vec<usize>,
+    /// The nonzeros of each constraint: the row runs `lo..hi` in `runs[start[i]..start[i + 1]]`.
+    runs: Vec<(usize, usize)>,
     start: Vec<usize>,
+    /// The envelope of `P` (and `L`): the first nonzero column of each row of the lower triangle.
+    first: Vec<usize>,
     norms: Vec<f64>,
     is_active: Vec<bool>,
     active: Vec<usize>,
@@ -52,6 +65,30 @@ pub(crate) struct Qp {
 fn givens(x0: f64, x1: f64) -> (f64, f64, f64) {
     let h = (x0 * x0 + x1 * x1).sqrt();
     (x0 / h, x1 / h, h)
+}
+
+/// The empty row span.
+const EMPTY: (usize, usize) = (usize::MAX, 0);
+
+/// The smallest span holding both.
+#[inline]
+fn union(s: (usize, usize), t: (usize, usize)) -> (usize, usize) {
+    (s.0.min(t.0), s.1.max(t.1))
+}
+
+/// `(aᵀx − b, 1 + |b| + Σ|aₖxₖ|)`: the slack of a constraint and the scale of its rounding, over
+/// the runs of `a`'s nonzeros.
+#[inline(always)]
+fn slack(a: &[f64], runs: &[(usize, usize)], b: f64, x: &[f64]) -> (f64, f64) {
+    let (mut s, mut scale) = (-b, 1.0 + b.abs());
+    for &(lo, hi) in runs {
+        for (a, x) in a[lo..hi].iter().zip(&x[lo..hi]) {
+            let v = a * x;
+            s += v;
+            scale += v.abs();
+        }
+    }
+    (s, scale)
 }
 
 impl Qp {
@@ -82,8 +119,20 @@ impl Qp {
     fn run(&mut self, p: &DMatrix<f64>, q: &DVector<f64>, at: &DMatrix<f64>, b: &DVector<f64>, meq: usize) -> bool {
         let n = q.len();
         let m = at.ncols();
-        debug_assert_eq!(at.nrows(), n);
-        debug_assert_eq!(p.shape(), (n, n));
+        if at.nrows() != n || p.shape() != (n, n) || b.len() != m {
+            return false;
+        }
+        if n == 0 {
+            // No step can satisfy a violated row (nor any equality).
+            let feasible = meq == 0 && b.iter().all(|&b| -b >= -1e-11 * (1.0 + b.abs()));
+            if feasible {
+                self.x = DVector::zeros(0);
+                self.lambda = DVector::zeros(m);
+                self.iterations = 0;
+                self.hint.clear();
+            }
+            return feasible;
+        }
         for v in [&mut self.j, &mut self.r] {
             v.clear();
             v.resize(n * n, 0.0);
@@ -103,21 +152,41 @@ impl Qp {
         self.u.clear();
         self.is_active.clear();
         self.is_active.resize(m, false);
-        self.idx.clear();
+        self.runs.clear();
         self.start.clear();
+        self.norms.clear();
         let a = at.as_slice();
-        for i in 0..m {
-            self.start.push(self.idx.len());
-            let col = &a[i * n..(i + 1) * n];
-            self.idx.extend((0..n).filter(|&k| col[k] != 0.0));
+        for col in a.chunks_exact(n) {
+            self.start.push(self.runs.len());
+            let (mut lo, mut norm2) = (None, -0.0);
+            for (k, &v) in col.iter().enumerate() {
+                if v != 0.0 {
+                    norm2 += v * v;
+                    lo = lo.or(Some(k));
+                } else if let Some(l) = lo.take() {
+                    self.runs.push((l, k));
+                }
+            }
+            if let Some(l) = lo {
+                self.runs.push((l, n));
+            }
+            self.norms.push(norm2.sqrt());
         }
-        self.start.push(self.idx.len());
-        // P = L Lᵀ (into `r`, lower), then J = L⁻ᵀ (upper triangular).
+        self.start.push(self.runs.len());
+        let ps = p.as_slice();
+        self.first.clear();
+        self.first.extend((0..n).map(|r| (0..r).find(|&k| ps[r + k * n] != 0.0).unwrap_or(r)));
+        let first = &self.first;
+        // P = L Lᵀ (into `r`, lower; the envelope Cholesky: L[r, k] = 0 for k < first[r]), then
+        // J = L⁻ᵀ (upper triangular).
         let (l, j) = (&mut self.r, &mut self.j);
         for c in 0..n {
             for r in c..n {
-                let mut v = p[(r, c)];
-                for k in 0..c {
+                if first[r] > c {
+                    continue;
+                }
+                let mut v = ps[r + c * n];
+                for k in first[r].max(first[c])..c {
                     v -= l[r + k * n] * l[c + k * n];
                 }
                 if r == c {
@@ -130,10 +199,14 @@ impl Qp {
                 }
             }
         }
-        // Lᵀ J = I: column c of J by back substitution.
+        // Lᵀ J = I: column c of J by back substitution. Row c of L⁻¹ combines e_c and the rows
+        // first[c]..c of L⁻¹, so column c of J is zero above the least row of their spans.
+        self.span.clear();
         for c in 0..n {
+            let lo = (first[c]..c).map(|k| self.span[k].0).fold(c, usize::min);
+            self.span.push((lo, c + 1));
             j[c + c * n] = 1.0 / l[c + c * n];
-            for r in (0..c).rev() {
+            for r in (lo..c).rev() {
                 let mut v = 0.0;
                 for k in r + 1..=c {
                     v += l[k + r * n] * j[k + c * n];
@@ -143,38 +216,27 @@ impl Qp {
         }
         self.r.fill(0.0);
         // x = −P⁻¹ q = −J Jᵀ q.
+        let qs = q.as_slice();
         for c in 0..n {
-            let col = &self.j[c * n..(c + 1) * n];
-            self.d[c] = (0..n).map(|k| col[k] * q[k]).sum();
+            let (lo, hi) = self.span[c];
+            self.d[c] = self.j[c * n + lo..c * n + hi].iter().zip(&qs[lo..hi]).map(|(j, q)| j * q).sum();
         }
-        self.x.fill(0.0);
+        let x = self.x.as_mut_slice();
+        x.fill(0.0);
         for c in 0..n {
-            let dc = self.d[c];
-            for k in 0..n {
-                self.x[k] -= self.j[k + c * n] * dc;
+            let (dc, (lo, hi)) = (self.d[c], self.span[c]);
+            for (x, j) in x[lo..hi].iter_mut().zip(&self.j[c * n + lo..c * n + hi]) {
+                *x -= j * dc;
             }
         }
         let mut nact = 0usize;
         let max_iter = 10 * (m + n) + 20;
         let mut iter = 0;
         let mut eq_done = 0usize;
-        let x = self.x.as_mut_slice();
-        let slack = |i: usize, x: &[f64]| -> (f64, f64) {
-            let (mut s, mut scale) = (-b[i], 1.0 + b[i].abs());
-            for &k in &self.idx[self.start[i]..self.start[i + 1]] {
-                let v = a[k + i * n] * x[k];
-                s += v;
-                scale += v.abs();
-            }
-            (s, scale)
-        };
-        self.norms.clear();
-        for i in 0..m {
-            let v: f64 = self.idx[self.start[i]..self.start[i + 1]].iter().map(|&k| a[k + i * n] * a[k + i * n]).sum();
-            self.norms.push(v.sqrt());
-        }
-        let norms = &self.norms;
-        let (j, r, d, z, rv) = (&mut self.j, &mut self.r, &mut self.d, &mut self.z, &mut self.rv);
+        let (runs, start, norms) = (&self.runs, &self.start, &self.norms);
+        let bs = b.as_slice();
+        let row = |i: usize| (&a[i * n..(i + 1) * n], &runs[start[i]..start[i + 1]], bs[i]);
+        let (j, r, d, z, rv, span) = (&mut self.j, &mut self.r, &mut self.d, &mut self.z, &mut self.rv, &mut self.span);
         let (active, sign, u, is_active) = (&mut self.active, &mut self.sign, &mut self.u, &mut self.is_active);
         loop {
             // The constraint to add: the next equality, else the first hinted inequality still
@@ -182,13 +244,15 @@ impl Qp {
             let (pi, sgn) = if eq_done < meq {
                 let i = eq_done;
                 eq_done += 1;
-                (i, if slack(i, x).0 > 0.0 { -1.0 } else { 1.0 })
+                let (ai, ri, bi) = row(i);
+                (i, if slack(ai, ri, bi, x).0 > 0.0 { -1.0 } else { 1.0 })
             } else {
                 let mut worst = None;
                 let mut wv = 0.0;
                 for &i in &self.hint {
                     if i >= meq && i < m && !is_active[i] {
-                        let (s, scale) = slack(i, x);
+                        let (ai, ri, bi) = row(i);
+                        let (s, scale) = slack(ai, ri, bi, x);
                         if s < -1e-11 * scale {
                             worst = Some(i);
                             break;
@@ -196,11 +260,12 @@ impl Qp {
                     }
                 }
                 if worst.is_none() {
-                    for i in meq..m {
-                        if is_active[i] {
+                    let rows = a.chunks_exact(n).zip(start.windows(2)).zip(bs.iter().zip(is_active.iter()));
+                    for (i, ((ai, w), (&bi, &act))) in rows.enumerate().skip(meq) {
+                        if act {
                             continue;
                         }
-                        let (s, scale) = slack(i, x);
+                        let (s, scale) = slack(ai, &runs[w[0]..w[1]], bi, x);
                         if s < -1e-11 * scale {
                             let v = s / norms[i].max(1e-300);
                             if v < wv {
@@ -216,37 +281,42 @@ impl Qp {
                 }
             };
             let is_eq = pi < meq;
-            let nz = &self.idx[self.start[pi]..self.start[pi + 1]];
+            let (api, pruns, bpi) = row(pi);
             let mut up = 0.0;
             loop {
                 iter += 1;
                 if iter > max_iter {
                     return false;
                 }
-                // d = Jᵀ n, z = J₂ d₂, r = R⁻¹ d₁.
+                // d = Jᵀ n (run by run, each column's sum in increasing rows), r = R⁻¹ d₁.
+                d.fill(-0.0);
+                for &(r0, r1) in pruns {
+                    for ((dc, col), &(lo, hi)) in d.iter_mut().zip(j.chunks_exact(n)).zip(span.iter()) {
+                        let (k0, k1) = (r0.max(lo), r1.min(hi));
+                        if k0 < k1 {
+                            let mut v = *dc;
+                            for (c, a) in col[k0..k1].iter().zip(&api[k0..k1]) {
+                                v += c * a;
+                            }
+                            *dc = v;
+                        }
+                    }
+                }
                 let (mut dnorm2, mut d2norm2) = (0.0, 0.0);
-                let api = &a[pi * n..(pi + 1) * n];
-                for c in 0..n {
-                    let col = &j[c * n..(c + 1) * n];
-                    let v = sgn * nz.iter().map(|&k| col[k] * api[k]).sum::<f64>();
-                    d[c] = v;
+                for (c, dc) in d.iter_mut().enumerate() {
+                    let v = sgn * *dc;
+                    *dc = v;
                     dnorm2 += v * v;
                     if c >= nact {
                         d2norm2 += v * v;
                     }
                 }
-                z.fill(0.0);
-                for (col, &dc) in j.chunks_exact(n).zip(d.iter()).skip(nact) {
-                    if dc != 0.0 {
-                        for (z, c) in z.iter_mut().zip(col) {
-                            *z += c * dc;
-                        }
-                    }
-                }
                 for row in (0..nact).rev() {
                     let mut v = d[row];
-                    for c in row + 1..nact {
-                        v -= r[row + c * n] * rv[c];
+                    if row + 1 < nact {
+                        for (rc, rvc) in r[row + (row + 1) * n..].iter().step_by(n).zip(&rv[row + 1..nact]) {
+                            v -= rc * rvc;
+                        }
                     }
                     rv[row] = v / r[row + row * n];
                 }
@@ -263,7 +333,7 @@ impl Qp {
                     }
                 }
                 // Full (primal) step: the constraint satisfied.
-                let s = sgn * slack(pi, x).0;
+                let s = sgn * slack(api, pruns, bpi, x).0;
                 let t2 = if dnorm2 > 0.0 && d2norm2 > 1e-24 * dnorm2 { -s / d2norm2 } else { f64::INFINITY };
                 if t2.is_infinite() && t1.is_infinite() {
                     return false;
@@ -274,12 +344,22 @@ impl Qp {
                 }
                 let t = t1.min(t2);
                 if t2.is_finite() {
+                    // z = J₂ d₂, the primal direction.
+                    z.fill(0.0);
+                    for c in nact..n {
+                        let (dc, (lo, hi)) = (d[c], span[c]);
+                        if dc != 0.0 {
+                            for (z, jc) in z[lo..hi].iter_mut().zip(&j[c * n + lo..c * n + hi]) {
+                                *z += jc * dc;
+                            }
+                        }
+                    }
                     for (x, z) in x.iter_mut().zip(z.iter()) {
                         *x += t * z;
                     }
                 }
-                for k in 0..nact {
-                    u[k] -= t * rv[k];
+                for (u, rv) in u.iter_mut().zip(rv.iter()) {
+                    *u -= t * rv;
                 }
                 up += t;
                 if t2 <= t1 {
@@ -292,12 +372,9 @@ impl Qp {
                         let (cs, sn, h) = givens(x0, x1);
                         d[c - 1] = h;
                         d[c] = 0.0;
-                        let (left, right) = j.split_at_mut(c * n);
-                        rotate_pair(&mut left[(c - 1) * n..], &mut right[..n], cs, sn);
+                        rotate_columns(j, span, c - 1, cs, sn, n);
                     }
-                    for row in 0..=nact {
-                        r[row + nact * n] = d[row];
-                    }
+                    r[nact * n..nact * n + nact + 1].copy_from_slice(&d[..=nact]);
                     active.push(pi);
                     sign.push(sgn);
                     u.push(up);
@@ -311,7 +388,7 @@ impl Qp {
                 active.remove(k);
                 sign.remove(k);
                 u.remove(k);
-                drop_column(r, j, k, nact, n);
+                drop_column(r, j, span, k, nact, n);
                 nact -= 1;
             }
         }
@@ -326,8 +403,27 @@ impl Qp {
     }
 }
 
-/// Columns `(c0, c1)` of `J` ← `(cs c0 + sn c1, −sn c0 + cs c1)` over the shorter length (the
-/// plane rotation of [`givens`]; zipped, so the loop has no bounds checks and vectorizes).
+/// Columns `(c, c + 1)` of `J` ← `(cs J_c + sn J_{c+1}, −sn J_c + cs J_{c+1})` over the rows
+/// where either may be nonzero (the plane rotation of [`givens`]), and their spans.
+#[inline(always)]
+fn rotate_columns(j: &mut [f64], span: &mut [(usize, usize)], c: usize, cs: f64, sn: f64, n: usize) {
+    let (s0, s1) = (span[c], span[c + 1]);
+    let (lo, hi) = union(s0, s1);
+    if lo < hi {
+        let (left, right) = j.split_at_mut((c + 1) * n);
+        rotate_pair(&mut left[c * n + lo..c * n + hi], &mut right[lo..hi], cs, sn);
+    }
+    if cs != 0.0 && sn != 0.0 {
+        (span[c], span[c + 1]) = ((lo, hi), (lo, hi));
+    } else {
+        // An exactly zero cosine or sine leaves a column out of the other's combination.
+        let keep = |w: f64, s: (usize, usize)| if w != 0.0 { s } else { EMPTY };
+        span[c] = union(keep(cs, s0), keep(sn, s1));
+        span[c + 1] = union(keep(sn, s0), keep(cs, s1));
+    }
+}
+
+/// `(c0, c1)` ← `(cs c0 + sn c1, −sn c0 + cs c1)` (zipped, so the loop has no bounds checks).
 #[inline]
 fn rotate_pair(c0: &mut [f64], c1: &mut [f64], cs: f64, sn: f64) {
     for (x0, x1) in c0.iter_mut().zip(c1.iter_mut()) {
@@ -339,15 +435,9 @@ fn rotate_pair(c0: &mut [f64], c1: &mut [f64], cs: f64, sn: f64) {
 
 /// Removes column `k` of the `nact` active columns of `R`: Givens rotations restore the triangle
 /// and turn `J` alike (`Jᵀ N = [R; 0]` kept).
-fn drop_column(r: &mut [f64], j: &mut [f64], k: usize, nact: usize, n: usize) {
-    for c in k..nact - 1 {
-        for row in 0..n {
-            r[row + c * n] = r[row + (c + 1) * n];
-        }
-    }
-    for row in 0..n {
-        r[row + (nact - 1) * n] = 0.0;
-    }
+fn drop_column(r: &mut [f64], j: &mut [f64], span: &mut [(usize, usize)], k: usize, nact: usize, n: usize) {
+    r.copy_within((k + 1) * n..nact * n, k * n);
+    r[(nact - 1) * n..nact * n].fill(0.0);
     for c in k..nact - 1 {
         let (x0, x1) = (r[c + c * n], r[c + 1 + c * n]);
         if x1 == 0.0 {
@@ -360,8 +450,7 @@ fn drop_column(r: &mut [f64], j: &mut [f64], k: usize, nact: usize, n: usize) {
             r[c + 1 + cc * n] = -sn * a0 + cs * a1;
         }
         r[c + 1 + c * n] = 0.0;
-        let (left, right) = j.split_at_mut((c + 1) * n);
-        rotate_pair(&mut left[c * n..], &mut right[..n], cs, sn);
+        rotate_columns(j, span, c, cs, sn, n);
     }
 }
 
@@ -436,6 +525,286 @@ mod tests {
             }
         }
         assert!(compared > 350, "{compared}");
+    }
+
+    /// The dense method without the structure (the previous implementation, kept as the
+    /// oracle): `(x, λ, iterations, hint)`.
+    #[allow(clippy::type_complexity)]
+    fn dense_reference(
+        p: &DMatrix<f64>,
+        q: &DVector<f64>,
+        at: &DMatrix<f64>,
+        b: &DVector<f64>,
+        meq: usize,
+        hint: &[usize],
+    ) -> Option<(DVector<f64>, DVector<f64>, usize, Vec<usize>)> {
+        let (n, m) = (q.len(), at.ncols());
+        let a = at.as_slice();
+        let (mut j, mut l, mut r) = (vec![0.0; n * n], vec![0.0; n * n], vec![0.0; n * n]);
+        let (mut d, mut z, mut rv) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for c in 0..n {
+            for rr in c..n {
+                let mut v = p[(rr, c)];
+                for k in 0..c {
+                    v -= l[rr + k * n] * l[c + k * n];
+                }
+                if rr == c {
+                    if !(v > 0.0 && v.is_finite()) {
+                        return None;
+                    }
+                    l[c + c * n] = v.sqrt();
+                } else {
+                    l[rr + c * n] = v / l[c + c * n];
+                }
+            }
+        }
+        for c in 0..n {
+            j[c + c * n] = 1.0 / l[c + c * n];
+            for rr in (0..c).rev() {
+                let mut v = 0.0;
+                for k in rr + 1..=c {
+                    v += l[k + rr * n] * j[k + c * n];
+                }
+                j[rr + c * n] = -v / l[rr + rr * n];
+            }
+        }
+        for c in 0..n {
+            d[c] = (0..n).map(|k| j[k + c * n] * q[k]).sum();
+        }
+        let mut x = vec![0.0; n];
+        for c in 0..n {
+            for k in 0..n {
+                x[k] -= j[k + c * n] * d[c];
+            }
+        }
+        let slack = |i: usize, x: &[f64]| {
+            let (mut s, mut scale) = (-b[i], 1.0 + b[i].abs());
+            for k in (0..n).filter(|&k| a[k + i * n] != 0.0) {
+                let v = a[k + i * n] * x[k];
+                s += v;
+                scale += v.abs();
+            }
+            (s, scale)
+        };
+        let norms: Vec<f64> = (0..m).map(|i| (0..n).filter(|&k| a[k + i * n] != 0.0).map(|k| a[k + i * n] * a[k + i * n]).sum::<f64>().sqrt()).collect();
+        let (mut active, mut sign, mut u, mut is_active) = (Vec::new(), Vec::new(), Vec::<f64>::new(), vec![false; m]);
+        let (mut nact, mut iter, mut eq_done) = (0, 0, 0);
+        loop {
+            let (pi, sgn) = if eq_done < meq {
+                eq_done += 1;
+                (eq_done - 1, if slack(eq_done - 1, &x).0 > 0.0 { -1.0 } else { 1.0 })
+            } else {
+                let mut worst = hint.iter().copied().find(|&i| {
+                    i >= meq && i < m && !is_active[i] && {
+                        let (s, scale) = slack(i, &x);
+                        s < -1e-11 * scale
+                    }
+                });
+                if worst.is_none() {
+                    let mut wv = 0.0;
+                    for i in (meq..m).filter(|&i| !is_active[i]) {
+                        let (s, scale) = slack(i, &x);
+                        if s < -1e-11 * scale && s / norms[i].max(1e-300) < wv {
+                            wv = s / norms[i].max(1e-300);
+                            worst = Some(i);
+                        }
+                    }
+                }
+                match worst {
+                    None => break,
+                    Some(i) => (i, 1.0),
+                }
+            };
+            let mut up = 0.0;
+            loop {
+                iter += 1;
+                if iter > 10 * (m + n) + 20 {
+                    return None;
+                }
+                let (mut dnorm2, mut d2norm2) = (0.0, 0.0);
+                for c in 0..n {
+                    let v = sgn * (0..n).filter(|&k| a[k + pi * n] != 0.0).map(|k| j[k + c * n] * a[k + pi * n]).sum::<f64>();
+                    d[c] = v;
+                    dnorm2 += v * v;
+                    if c >= nact {
+                        d2norm2 += v * v;
+                    }
+                }
+                z.fill(0.0);
+                for c in (nact..n).filter(|&c| d[c] != 0.0) {
+                    for k in 0..n {
+                        z[k] += j[k + c * n] * d[c];
+                    }
+                }
+                for row in (0..nact).rev() {
+                    let mut v = d[row];
+                    for c in row + 1..nact {
+                        v -= r[row + c * n] * rv[c];
+                    }
+                    rv[row] = v / r[row + row * n];
+                }
+                let (mut t1, mut drop) = (f64::INFINITY, None);
+                for k in 0..nact {
+                    if active[k] >= meq && rv[k] > 0.0 && u[k] / rv[k] < t1 {
+                        t1 = u[k] / rv[k];
+                        drop = Some(k);
+                    }
+                }
+                let s = sgn * slack(pi, &x).0;
+                let t2 = if dnorm2 > 0.0 && d2norm2 > 1e-24 * dnorm2 { -s / d2norm2 } else { f64::INFINITY };
+                if t2.is_infinite() && t1.is_infinite() {
+                    return None;
+                }
+                if t2 <= 0.0 && pi >= meq {
+                    break;
+                }
+                let t = t1.min(t2);
+                if t2.is_finite() {
+                    for k in 0..n {
+                        x[k] += t * z[k];
+                    }
+                }
+                for k in 0..nact {
+                    u[k] -= t * rv[k];
+                }
+                up += t;
+                let rot = |j: &mut [f64], c0: usize, cs: f64, sn: f64| {
+                    for k in 0..n {
+                        let (a0, a1) = (j[k + c0 * n], j[k + (c0 + 1) * n]);
+                        j[k + c0 * n] = cs * a0 + sn * a1;
+                        j[k + (c0 + 1) * n] = -sn * a0 + cs * a1;
+                    }
+                };
+                if t2 <= t1 {
+                    for c in (nact + 1..n).rev() {
+                        if d[c] != 0.0 {
+                            let (cs, sn, h) = super::givens(d[c - 1], d[c]);
+                            d[c - 1] = h;
+                            d[c] = 0.0;
+                            rot(&mut j, c - 1, cs, sn);
+                        }
+                    }
+                    for row in 0..=nact {
+                        r[row + nact * n] = d[row];
+                    }
+                    active.push(pi);
+                    sign.push(sgn);
+                    u.push(up);
+                    is_active[pi] = true;
+                    nact += 1;
+                    break;
+                }
+                let k = drop?;
+                is_active[active[k]] = false;
+                active.remove(k);
+                sign.remove(k);
+                u.remove(k);
+                for c in k..nact - 1 {
+                    for row in 0..n {
+                        r[row + c * n] = r[row + (c + 1) * n];
+                    }
+                }
+                for row in 0..n {
+                    r[row + (nact - 1) * n] = 0.0;
+                }
+                for c in k..nact - 1 {
+                    if r[c + 1 + c * n] != 0.0 {
+                        let (cs, sn, _) = super::givens(r[c + c * n], r[c + 1 + c * n]);
+                        for cc in c..nact - 1 {
+                            let (a0, a1) = (r[c + cc * n], r[c + 1 + cc * n]);
+                            r[c + cc * n] = cs * a0 + sn * a1;
+                            r[c + 1 + cc * n] = -sn * a0 + cs * a1;
+                        }
+                        r[c + 1 + c * n] = 0.0;
+                        rot(&mut j, c, cs, sn);
+                    }
+                }
+                nact -= 1;
+            }
+        }
+        let mut lambda = DVector::zeros(m);
+        for (k, &i) in active.iter().enumerate() {
+            lambda[i] = sign[k] * u[k];
+        }
+        Some((DVector::from_vec(x), lambda, iter, active.into_iter().filter(|&i| i >= meq).collect()))
+    }
+
+    /// The structured solver against the dense method on QPs shaped like the SQP's
+    /// (`P = diag(B, δ I)`, rows dense in the `B` block plus one slack, single-entry bounds,
+    /// fully dense rows and matrices too), each warm-started from the previous one's active set:
+    /// the same `x`, `λ`, iterations and active set, bit for bit but for the signs of zeros.
+    #[test]
+    fn structured_solver_matches_the_dense_method() {
+        let mut state = 123456789u64;
+        let mut rnd = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let mut qp = Qp::default();
+        let (mut solved, mut hinted, mut drops) = (0, 0, 0);
+        for case in 0..300 {
+            let nb = 1 + case % 9;
+            let n = nb + [0, 1, 3, 8][case % 4];
+            let meq = case % 3;
+            let m = meq + 3 + (case * 5) % 40;
+            let f = DMatrix::from_fn(nb, nb, |_, _| rnd());
+            let mut p = DMatrix::zeros(n, n);
+            p.view_mut((0, 0), (nb, nb)).copy_from(&(f.transpose() * &f + DMatrix::identity(nb, nb) * 1e-3));
+            for i in nb..n {
+                p[(i, i)] = if case % 5 == 0 { 1e-9 } else { 0.5 + rnd().abs() };
+            }
+            if case % 7 == 0 {
+                // An off-diagonal coupling of the tail: an envelope that is not a block.
+                p[(n - 1, 0)] = 0.1;
+                p[(0, n - 1)] = 0.1;
+                p[(n - 1, n - 1)] += 1.0;
+            }
+            let mut a = DMatrix::<f64>::zeros(m, n);
+            for i in 0..m {
+                match (i + case) % 4 {
+                    0 => a[(i, (i * 3) % n)] = if i % 2 == 0 { 1.0 } else { -1.0 },
+                    1 => {
+                        for k in 0..nb {
+                            a[(i, k)] = rnd();
+                        }
+                        a[(i, if n > nb { nb + i % (n - nb) } else { nb - 1 })] = 1.0;
+                    }
+                    2 => {
+                        for k in 0..n {
+                            if rnd() > 0.0 {
+                                a[(i, k)] = rnd();
+                            }
+                        }
+                    }
+                    _ => {
+                        for k in 0..n {
+                            a[(i, k)] = rnd();
+                        }
+                    }
+                }
+            }
+            let x0 = DVector::from_fn(n, |_, _| rnd());
+            let mut hint = Vec::new();
+            for sweep in 0..3 {
+                let q = DVector::from_fn(n, |_, _| 10.0 * rnd());
+                let b = DVector::from_fn(m, |i, _| {
+                    let v = a.row(i).dot(&x0.transpose());
+                    if i < meq || (i + sweep) % 4 == 0 { v } else { v - rnd().abs() }
+                });
+                let reference = dense_reference(&p, &q, &a.transpose(), &b, meq, &hint);
+                hinted += usize::from(!hint.is_empty());
+                let ok = qp.solve_from(&p, &q, &a.transpose(), &b, meq, &mut hint);
+                assert_eq!(ok, reference.is_some(), "case {case} sweep {sweep}");
+                let Some((x, lambda, iterations, active)) = reference else { continue };
+                solved += 1;
+                drops += iterations - active.len() - meq;
+                assert_eq!(qp.iterations, iterations, "case {case} sweep {sweep}");
+                assert_eq!(hint, active, "case {case} sweep {sweep}");
+                assert_eq!(qp.x, x, "case {case} sweep {sweep}");
+                assert_eq!(qp.lambda, lambda, "case {case} sweep {sweep}");
+            }
+        }
+        assert!(solved > 800 && hinted > 500 && drops > 100, "{solved} {hinted} {drops}");
     }
 
     #[test]
