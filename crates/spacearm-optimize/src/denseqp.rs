@@ -32,7 +32,8 @@ pub(crate) struct Qp {
     j: Vec<f64>,
     /// Per column of `J`: the rows `lo..hi` outside which it is zero.
     span: Vec<(usize, usize)>,
-    /// `R` (n × n, column-major, upper triangular in its first `nact` columns).
+    /// `R` (n × n, ROW-major — its rows are what the back substitution and the rotations of a
+    /// drop read — upper triangular in its first `nact` columns).
     r: Vec<f64>,
     d: Vec<f64>,
     z: Vec<f64>,
@@ -42,7 +43,6 @@ pub(crate) struct Qp {
     start: Vec<usize>,
     /// The envelope of `P` (and `L`): the first nonzero column of each row of the lower triangle.
     first: Vec<usize>,
-    norms: Vec<f64>,
     is_active: Vec<bool>,
     active: Vec<usize>,
     sign: Vec<f64>,
@@ -65,6 +65,17 @@ pub(crate) struct Qp {
 fn givens(x0: f64, x1: f64) -> (f64, f64, f64) {
     let h = (x0 * x0 + x1 * x1).sqrt();
     (x0 / h, x1 / h, h)
+}
+
+/// `‖a‖` over the runs of its nonzeros.
+fn norm(a: &[f64], runs: &[(usize, usize)]) -> f64 {
+    let mut s = -0.0;
+    for &(lo, hi) in runs {
+        for a in &a[lo..hi] {
+            s += a * a;
+        }
+    }
+    s.sqrt()
 }
 
 /// The empty row span.
@@ -154,23 +165,15 @@ impl Qp {
         self.is_active.resize(m, false);
         self.runs.clear();
         self.start.clear();
-        self.norms.clear();
         let a = at.as_slice();
         for col in a.chunks_exact(n) {
             self.start.push(self.runs.len());
-            let (mut lo, mut norm2) = (None, -0.0);
-            for (k, &v) in col.iter().enumerate() {
-                if v != 0.0 {
-                    norm2 += v * v;
-                    lo = lo.or(Some(k));
-                } else if let Some(l) = lo.take() {
-                    self.runs.push((l, k));
-                }
+            let mut k = 0;
+            while let Some(lo) = col[k..].iter().position(|&v| v != 0.0) {
+                let lo = k + lo;
+                k = col[lo..].iter().position(|&v| v == 0.0).map_or(n, |hi| lo + hi);
+                self.runs.push((lo, k));
             }
-            if let Some(l) = lo {
-                self.runs.push((l, n));
-            }
-            self.norms.push(norm2.sqrt());
         }
         self.start.push(self.runs.len());
         let ps = p.as_slice();
@@ -233,7 +236,7 @@ impl Qp {
         let max_iter = 10 * (m + n) + 20;
         let mut iter = 0;
         let mut eq_done = 0usize;
-        let (runs, start, norms) = (&self.runs, &self.start, &self.norms);
+        let (runs, start) = (&self.runs, &self.start);
         let bs = b.as_slice();
         let row = |i: usize| (&a[i * n..(i + 1) * n], &runs[start[i]..start[i + 1]], bs[i]);
         let (j, r, d, z, rv, span) = (&mut self.j, &mut self.r, &mut self.d, &mut self.z, &mut self.rv, &mut self.span);
@@ -265,9 +268,10 @@ impl Qp {
                         if act {
                             continue;
                         }
-                        let (s, scale) = slack(ai, &runs[w[0]..w[1]], bi, x);
+                        let ri = &runs[w[0]..w[1]];
+                        let (s, scale) = slack(ai, ri, bi, x);
                         if s < -1e-11 * scale {
-                            let v = s / norms[i].max(1e-300);
+                            let v = s / norm(ai, ri).max(1e-300);
                             if v < wv {
                                 wv = v;
                                 worst = Some(i);
@@ -291,6 +295,15 @@ impl Qp {
                 // d = Jᵀ n (run by run, each column's sum in increasing rows), r = R⁻¹ d₁.
                 d.fill(-0.0);
                 for &(r0, r1) in pruns {
+                    if r1 == r0 + 1 {
+                        let ak = api[r0];
+                        for ((dc, col), &(lo, hi)) in d.iter_mut().zip(j.chunks_exact(n)).zip(span.iter()) {
+                            if lo <= r0 && r0 < hi {
+                                *dc += col[r0] * ak;
+                            }
+                        }
+                        continue;
+                    }
                     for ((dc, col), &(lo, hi)) in d.iter_mut().zip(j.chunks_exact(n)).zip(span.iter()) {
                         let (k0, k1) = (r0.max(lo), r1.min(hi));
                         if k0 < k1 {
@@ -313,12 +326,10 @@ impl Qp {
                 }
                 for row in (0..nact).rev() {
                     let mut v = d[row];
-                    if row + 1 < nact {
-                        for (rc, rvc) in r[row + (row + 1) * n..].iter().step_by(n).zip(&rv[row + 1..nact]) {
-                            v -= rc * rvc;
-                        }
+                    for (rc, rvc) in r[row * n + row + 1..row * n + nact].iter().zip(&rv[row + 1..nact]) {
+                        v -= rc * rvc;
                     }
-                    rv[row] = v / r[row + row * n];
+                    rv[row] = v / r[row * n + row];
                 }
                 // Partial (dual) step: the first active inequality whose multiplier reaches 0.
                 let mut t1 = f64::INFINITY;
@@ -374,7 +385,9 @@ impl Qp {
                         d[c] = 0.0;
                         rotate_columns(j, span, c - 1, cs, sn, n);
                     }
-                    r[nact * n..nact * n + nact + 1].copy_from_slice(&d[..=nact]);
+                    for (row, &dr) in d[..=nact].iter().enumerate() {
+                        r[row * n + nact] = dr;
+                    }
                     active.push(pi);
                     sign.push(sgn);
                     u.push(up);
@@ -436,20 +449,19 @@ fn rotate_pair(c0: &mut [f64], c1: &mut [f64], cs: f64, sn: f64) {
 /// Removes column `k` of the `nact` active columns of `R`: Givens rotations restore the triangle
 /// and turn `J` alike (`Jᵀ N = [R; 0]` kept).
 fn drop_column(r: &mut [f64], j: &mut [f64], span: &mut [(usize, usize)], k: usize, nact: usize, n: usize) {
-    r.copy_within((k + 1) * n..nact * n, k * n);
-    r[(nact - 1) * n..nact * n].fill(0.0);
+    for row in r.chunks_exact_mut(n) {
+        row.copy_within(k + 1..nact, k);
+        row[nact - 1] = 0.0;
+    }
     for c in k..nact - 1 {
-        let (x0, x1) = (r[c + c * n], r[c + 1 + c * n]);
+        let (x0, x1) = (r[c * n + c], r[(c + 1) * n + c]);
         if x1 == 0.0 {
             continue;
         }
         let (cs, sn, _) = givens(x0, x1);
-        for cc in c..nact - 1 {
-            let (a0, a1) = (r[c + cc * n], r[c + 1 + cc * n]);
-            r[c + cc * n] = cs * a0 + sn * a1;
-            r[c + 1 + cc * n] = -sn * a0 + cs * a1;
-        }
-        r[c + 1 + c * n] = 0.0;
+        let (upper, lower) = r.split_at_mut((c + 1) * n);
+        rotate_pair(&mut upper[c * n + c..c * n + nact - 1], &mut lower[c..nact - 1], cs, sn);
+        r[(c + 1) * n + c] = 0.0;
         rotate_columns(j, span, c, cs, sn, n);
     }
 }
