@@ -318,8 +318,9 @@ impl FreeFlyingDerivatives {
             //  i ⪯ j ≺ k: Sᵢ, Sⱼ fixed, ∂M_ij = Sᵢᵀ (S_k ×* Iᶜ_k − Iᶜ_k S_k ×ₘ) Sⱼ;
             // zero when k is on another branch than j. The base's rows are the case i ≺ k.
             let dh = &mut self.dh_star[k];
-            dh.fill(0.0);
-            s.dhbm.fill(0.0);
+            // Memsets (nalgebra's `fill` walks its element iterator).
+            dh.as_mut_slice().fill(0.0);
+            s.dhbm.as_mut_slice().fill(0.0);
             for j in 0..n {
                 if s.sub[j] {
                     let g = sk.cross_force(&s.f[j]);

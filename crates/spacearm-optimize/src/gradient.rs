@@ -98,9 +98,10 @@ impl Local<'_> {
             let dw = |v: &Vector6<f64>, wv: &Vector6<f64>| omega6(om, wv) - self.w * omega6(om, v);
             // Column k of G_τ: ∂ₖH* x + ∂ₖτ₀, ∂ₖτ₀ = ∂ₖJ*ᵀ f_h + J*ᵀ ∂ₖW V̇_h (no temporaries).
             let dwa = dw(&a, &f_h);
-            let col = gt.column_mut(k);
-            for (i, out) in col.into_iter().enumerate() {
-                let h_x: f64 = dh.row(i).iter().zip(xs).map(|(h, x)| h * x).sum();
+            // `∂ₖH*` is exactly symmetric: its row i is its (contiguous) column i.
+            let (dhs, gts) = (dh.as_slice(), &mut gt.as_mut_slice()[k * n..(k + 1) * n]);
+            for (i, out) in gts.iter_mut().enumerate() {
+                let h_x: f64 = dhs[i * n..(i + 1) * n].iter().zip(xs).map(|(h, x)| h * x).sum();
                 let (dji, ji) = (dj.column(i), self.j_star.column(i));
                 *out = h_x + (dji.dot(&f_h) + ji.dot(&dwa));
             }
