@@ -591,6 +591,11 @@ class OptimizeResult:
     @property
     def starts(self) -> int: ...
     @property
+    def best_found_by(self) -> int:
+        """Starts that ended at ``cost`` (within 0.1 %; 0 when no start is feasible). A count,
+        not a certificate: a local optimum can be reached by several starts too; compare
+        another ``seed``."""
+    @property
     def wall_time_s(self) -> float: ...
 
 def optimize_release(

@@ -37,6 +37,10 @@ def test_release_torques_satisfy_the_free_flying_equations(sat7):
     assert res.status != "Optimal" or res.kkt_residual <= 1e-4 * (1 + res.cost)
     assert res.cost <= res.start_cost + 1e-9
     assert res.cost == pytest.approx(np.abs(res.tau).sum(), rel=1e-9)
+    # The starts that reached the best cost (the best one at least), and the same count from Rust's
+    # side of the repr.
+    assert 1 <= res.best_found_by <= res.starts == 5
+    assert f"best_found_by={res.best_found_by}" in repr(res)
     # Independently: τ = H* φ̈ + J*ᵀ W V̇ and S J* φ̈ = V̇ (Eqs. 30, 32) at the returned posture.
     ff = sat7.free_flying(res.q, "hand")
     w = world_inertia(sat7, res.q, cube(100.0))

@@ -217,13 +217,14 @@ fn main() {
         let r = optimize_release(&model, hand, &payload, accel, TorqueCost::SumAbs, &options, None).unwrap();
         let dt = t.elapsed().as_secs_f64();
         println!(
-            "seed {seed:2}: cost {:.4} N·m  {:?}  KKT residual {:.1e}  {:.1} ms  iterations {}  evaluations {}",
+            "seed {seed:2}: cost {:.4} N·m  {:?}  KKT residual {:.1e}  {:.1} ms  iterations {}  evaluations {}  found by {}",
             r.cost,
             r.status,
             r.kkt_residual,
             dt * 1e3,
             r.iterations,
-            r.evaluations
+            r.evaluations,
+            r.best_found_by
         );
     }
 }

@@ -24,7 +24,9 @@ pub(crate) mod singular;
 pub use constraints::{Constraints, HandPose};
 pub use error::{OptimizeError, Result};
 pub use inner::{BaseAccelBound, InnerStatus, TorqueCost, TorqueProblem, TorqueSolution, solve, solve_clarabel};
-pub use multistart::{MultiStart, MultiStartResult, Observer, Progress, Screening, Stage, cancel_on, multi_start, multi_start_with, random_start};
+pub use multistart::{
+    AGREEMENT_RTOL, MultiStart, MultiStartResult, Observer, Progress, Screening, Stage, cancel_on, multi_start, multi_start_with, random_start,
+};
 pub use objective::{Evaluation, PostureObjective};
 pub use outer::{CRITICALITY_RADIUS, LocalResult, LocalSettings, LocalStatus, OuterProblem, joint_bounds};
 pub use problem::{HandTask, torque_problem};

@@ -89,7 +89,26 @@ impl MultiStartResult {
     pub fn best(&self) -> &LocalResult {
         &self.results[self.best]
     }
+
+    /// How many starts ended at the best value: feasible local results within
+    /// [`AGREEMENT_RTOL`] of the best's objective, the best included (0 when no start is
+    /// feasible). A count, not a certificate: on sat7's release problem (issue 14, seeds 1–40,
+    /// 64 starts) the least value 1.8862 N·m was reached by 1–6 starts, and the local value
+    /// 2.5023 by 2–3 starts on the two seeds where it won. Comparing a second seed is the check.
+    pub fn found_best(&self) -> usize {
+        let best = self.best();
+        if best.status == LocalStatus::Infeasible || !best.value.is_finite() {
+            return 0;
+        }
+        let tol = AGREEMENT_RTOL * best.value.abs().max(f64::MIN_POSITIVE);
+        self.results.iter().filter(|r| r.status != LocalStatus::Infeasible && (r.value - best.value).abs() <= tol).count()
+    }
 }
+
+/// The relative agreement of [`MultiStartResult::found_best`]: 0.1 %, a tenth of the spread
+/// across seeds that issue 14 asks for, far above what separates a converged local solve from
+/// its limit (1e-6 relative on sat7) and far below what separates sat7's local optima (≥ 2 %).
+pub const AGREEMENT_RTOL: f64 = 1e-3;
 
 struct SplitMix(u64);
 

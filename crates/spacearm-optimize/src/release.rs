@@ -86,6 +86,10 @@ pub struct PostureResult {
     pub evaluations: usize,
     /// Local solves run: the caller's posture (if given) and the random starts.
     pub starts: usize,
+    /// Starts that ended at `cost` (within 0.1 %, [`crate::MultiStartResult::found_best`]; 0 when
+    /// no start is feasible). A count, not a certificate: a local optimum can be reached by
+    /// several starts too; compare another `multistart.seed` to check an answer.
+    pub best_found_by: usize,
     /// Wall-clock time of the multi-start, s.
     pub wall_time_s: f64,
 }
@@ -259,6 +263,7 @@ fn run(
         iterations: ms.results.iter().map(|r| r.iterations).sum(),
         evaluations: ms.results.iter().map(|r| r.evaluations).sum(),
         starts: ms.results.len(),
+        best_found_by: ms.found_best(),
         wall_time_s: ms.wall_time_s,
     })
 }

@@ -8,7 +8,7 @@ use spacearm_dynamics::{ModelData, Payload};
 use spacearm_model::{Base, FrameId, Model};
 use spacearm_optimize::constraints::sigma_min;
 use spacearm_optimize::{
-    Constraints, HandTask, LocalStatus, MultiStart, Options, OuterProblem, PostureObjective, Screening, TorqueCost, joint_bounds, multi_start,
+    AGREEMENT_RTOL, Constraints, HandTask, LocalStatus, MultiStart, Options, OuterProblem, PostureObjective, Screening, TorqueCost, joint_bounds, multi_start,
     optimize_release, random_start, solve, torque_problem,
 };
 use spacearm_testutil::sat7_with_hand;
@@ -85,4 +85,29 @@ fn seeds_1_to_10_agree_within_one_percent() {
     let costs: Vec<f64> = (1..=10).map(|seed| optimize_release(&model, hand, &cube(), ACCEL, TorqueCost::SumAbs, &options(seed), None).unwrap().cost).collect();
     let (lo, hi) = costs.iter().fold((f64::INFINITY, 0.0f64), |(l, h), &c| (l.min(c), h.max(c)));
     assert!(hi <= lo * 1.01, "seeds 1–10: {costs:?}");
+}
+
+/// `found_best` counts the feasible starts within 0.1 % of the best value — against a count of
+/// the results themselves — and `optimize_release` reports the same; no feasible start: 0.
+#[test]
+fn found_best_counts_the_starts_at_the_best_value() {
+    let (model, hand) = sat7_with_hand(Base::Floating);
+    let task = HandTask::new(&model, hand, cube(), ACCEL).unwrap();
+    let constraints = Constraints { min_singular_value: Some(SIGMA), ..Constraints::default() };
+    let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
+    let ms = multi_start(&outer, None, &MultiStart { seed: 2, ..MultiStart::default() }, None).unwrap();
+    let best = ms.best().value;
+    let count = ms.results.iter().filter(|r| r.status != LocalStatus::Infeasible && r.value <= best * (1.0 + AGREEMENT_RTOL)).count();
+    assert!(count >= 1);
+    assert_eq!(ms.found_best(), count);
+    let r = optimize_release(&model, hand, &cube(), ACCEL, TorqueCost::SumAbs, &options(2), None).unwrap();
+    assert_eq!(r.best_found_by, count, "optimize_release runs the same multi-start");
+    assert!(r.best_found_by <= r.starts);
+    // Limits no posture meets: every start infeasible.
+    let mut tiny = options(2);
+    tiny.limits = Some(vec![1e-6; model.nq()]);
+    tiny.multistart.starts = 4;
+    let r = optimize_release(&model, hand, &cube(), ACCEL, TorqueCost::SumAbs, &tiny, None).unwrap();
+    assert_eq!(r.status, spacearm_optimize::Status::Infeasible);
+    assert_eq!(r.best_found_by, 0);
 }

@@ -113,14 +113,20 @@ impl OptimizeResult {
     fn starts(&self) -> usize {
         self.inner.starts
     }
+    /// Starts that ended at `cost` (within 0.1 %; 0 when no start is feasible). A count, not a
+    /// certificate: a local optimum can be reached by several starts too; compare another `seed`.
+    #[getter]
+    fn best_found_by(&self) -> usize {
+        self.inner.best_found_by
+    }
     #[getter]
     fn wall_time_s(&self) -> f64 {
         self.inner.wall_time_s
     }
     fn __repr__(&self) -> String {
         format!(
-            "OptimizeResult(status={:?}, cost={}, starts={}, wall_time_s={:.3})",
-            self.inner.status, self.inner.cost, self.inner.starts, self.inner.wall_time_s
+            "OptimizeResult(status={:?}, cost={}, starts={}, best_found_by={}, wall_time_s={:.3})",
+            self.inner.status, self.inner.cost, self.inner.starts, self.inner.best_found_by, self.inner.wall_time_s
         )
     }
 }
