@@ -374,16 +374,29 @@ impl Qp {
                 }
                 up += t;
                 if t2 <= t1 {
-                    // Add the constraint: rotate d₂ onto its first entry.
-                    for c in (nact + 1..n).rev() {
+                    // Add the constraint: rotate d₂ onto its first entry (Goldfarb–Idnani's
+                    // Givens sequence from the last column down). Two successive rotations share
+                    // a column: they are applied in one pass over J's rows.
+                    let mut c = n - 1;
+                    while c > nact {
                         let (x0, x1) = (d[c - 1], d[c]);
                         if x1 == 0.0 {
+                            c -= 1;
                             continue;
                         }
                         let (cs, sn, h) = givens(x0, x1);
                         d[c - 1] = h;
                         d[c] = 0.0;
-                        rotate_columns(j, span, c - 1, cs, sn, n);
+                        if c - 1 > nact && h != 0.0 {
+                            let (cs2, sn2, h2) = givens(d[c - 2], h);
+                            d[c - 2] = h2;
+                            d[c - 1] = 0.0;
+                            rotate_columns2(j, span, c - 2, (cs, sn), (cs2, sn2), n);
+                            c -= 2;
+                        } else {
+                            rotate_columns(j, span, c - 1, cs, sn, n);
+                            c -= 1;
+                        }
                     }
                     for (row, &dr) in d[..=nact].iter().enumerate() {
                         r[row * n + nact] = dr;
@@ -420,12 +433,18 @@ impl Qp {
 /// where either may be nonzero (the plane rotation of [`givens`]), and their spans.
 #[inline(always)]
 fn rotate_columns(j: &mut [f64], span: &mut [(usize, usize)], c: usize, cs: f64, sn: f64, n: usize) {
-    let (s0, s1) = (span[c], span[c + 1]);
-    let (lo, hi) = union(s0, s1);
+    let (lo, hi) = rotate_spans(span, c, cs, sn);
     if lo < hi {
         let (left, right) = j.split_at_mut((c + 1) * n);
         rotate_pair(&mut left[c * n + lo..c * n + hi], &mut right[lo..hi], cs, sn);
     }
+}
+
+/// The span update of [`rotate_columns`] alone: `(lo, hi)` of the rows the rotation touches.
+#[inline(always)]
+fn rotate_spans(span: &mut [(usize, usize)], c: usize, cs: f64, sn: f64) -> (usize, usize) {
+    let (s0, s1) = (span[c], span[c + 1]);
+    let (lo, hi) = union(s0, s1);
     if cs != 0.0 && sn != 0.0 {
         (span[c], span[c + 1]) = ((lo, hi), (lo, hi));
     } else {
@@ -433,6 +452,33 @@ fn rotate_columns(j: &mut [f64], span: &mut [(usize, usize)], c: usize, cs: f64,
         let keep = |w: f64, s: (usize, usize)| if w != 0.0 { s } else { EMPTY };
         span[c] = union(keep(cs, s0), keep(sn, s1));
         span[c + 1] = union(keep(sn, s0), keep(cs, s1));
+    }
+    (lo, hi)
+}
+
+/// [`rotate_columns`] on columns `(c + 1, c + 2)` with `r1`, then on `(c, c + 1)` with `r2`, in
+/// one pass over the rows of either (column `c + 1` read and written once). On a row outside a
+/// rotation's own span both of its entries are exact zeros, so are its results: the values are
+/// those of the two passes.
+#[inline(always)]
+fn rotate_columns2(j: &mut [f64], span: &mut [(usize, usize)], c: usize, r1: (f64, f64), r2: (f64, f64), n: usize) {
+    let s1 = rotate_spans(span, c + 1, r1.0, r1.1);
+    let s2 = rotate_spans(span, c, r2.0, r2.1);
+    let (lo, hi) = union(s1, s2);
+    if lo >= hi {
+        return;
+    }
+    let (left, rest) = j.split_at_mut((c + 1) * n);
+    let (mid, right) = rest.split_at_mut(n);
+    let (c0, c1, c2) = (&mut left[c * n + lo..c * n + hi], &mut mid[lo..hi], &mut right[lo..hi]);
+    let ((cs1, sn1), (cs2, sn2)) = (r1, r2);
+    for ((x0, x1), x2) in c0.iter_mut().zip(c1.iter_mut()).zip(c2.iter_mut()) {
+        let (a1, a2) = (*x1, *x2);
+        let b1 = cs1 * a1 + sn1 * a2;
+        *x2 = -sn1 * a1 + cs1 * a2;
+        let a0 = *x0;
+        *x0 = cs2 * a0 + sn2 * b1;
+        *x1 = -sn2 * a0 + cs2 * b1;
     }
 }
 
@@ -453,16 +499,51 @@ fn drop_column(r: &mut [f64], j: &mut [f64], span: &mut [(usize, usize)], k: usi
         row.copy_within(k + 1..nact, k);
         row[nact - 1] = 0.0;
     }
+    // R's rotations first, J's (independent of R) two at a time.
+    let mut pending = None;
     for c in k..nact - 1 {
         let (x0, x1) = (r[c * n + c], r[(c + 1) * n + c]);
         if x1 == 0.0 {
+            if let Some((c0, cs, sn)) = pending.take() {
+                rotate_columns(j, span, c0, cs, sn, n);
+            }
             continue;
         }
         let (cs, sn, _) = givens(x0, x1);
         let (upper, lower) = r.split_at_mut((c + 1) * n);
         rotate_pair(&mut upper[c * n + c..c * n + nact - 1], &mut lower[c..nact - 1], cs, sn);
         r[(c + 1) * n + c] = 0.0;
-        rotate_columns(j, span, c, cs, sn, n);
+        match pending.take() {
+            Some((c0, cs0, sn0)) => rotate_columns2_up(j, span, c0, (cs0, sn0), (cs, sn), n),
+            None => pending = Some((c, cs, sn)),
+        }
+    }
+    if let Some((c0, cs, sn)) = pending {
+        rotate_columns(j, span, c0, cs, sn, n);
+    }
+}
+
+/// [`rotate_columns`] on columns `(c, c + 1)` with `r1`, then on `(c + 1, c + 2)` with `r2`, in
+/// one pass over the rows (as [`rotate_columns2`]).
+#[inline(always)]
+fn rotate_columns2_up(j: &mut [f64], span: &mut [(usize, usize)], c: usize, r1: (f64, f64), r2: (f64, f64), n: usize) {
+    let s1 = rotate_spans(span, c, r1.0, r1.1);
+    let s2 = rotate_spans(span, c + 1, r2.0, r2.1);
+    let (lo, hi) = union(s1, s2);
+    if lo >= hi {
+        return;
+    }
+    let (left, rest) = j.split_at_mut((c + 1) * n);
+    let (mid, right) = rest.split_at_mut(n);
+    let (c0, c1, c2) = (&mut left[c * n + lo..c * n + hi], &mut mid[lo..hi], &mut right[lo..hi]);
+    let ((cs1, sn1), (cs2, sn2)) = (r1, r2);
+    for ((x0, x1), x2) in c0.iter_mut().zip(c1.iter_mut()).zip(c2.iter_mut()) {
+        let (a0, a1) = (*x0, *x1);
+        *x0 = cs1 * a0 + sn1 * a1;
+        let b1 = -sn1 * a0 + cs1 * a1;
+        let a2 = *x2;
+        *x1 = cs2 * b1 + sn2 * a2;
+        *x2 = -sn2 * b1 + cs2 * a2;
     }
 }
 
