@@ -1,6 +1,6 @@
 //! Issue 14 item 5's timings on the satellite (docs/theory.md §5), the 100 kg cube at 0.1 m/s²
 //! along x with `σ_min(J*) ≥ 0.1`: `local/sat7` one local solve (composite Sℓ₁QP) from a
-//! fixed generic posture, `release/sat7` the whole default `optimize_release` (32 starts,
+//! fixed generic posture, `release/sat7` the whole default `optimize_release` (64 starts,
 //! screened), `release_pose/sat7` the release with the hand at a given position as well.
 //! One core: `RAYON_NUM_THREADS=1 cargo bench -p spacearm-optimize --bench release`.
 
