@@ -94,10 +94,13 @@ pub(crate) type Step = (DVector<f64>, DVector<f64>, f64, f64);
 /// part of the merit), and the ℓ₁ violation of the linearized constraints separately:
 /// `model_f + ρ viol` is the predicted merit change plus the current violation term.
 /// `None` if the solver fails. `b = None`: the LP of the criticality measure.
-#[allow(clippy::too_many_arguments)]
 ///
 /// `hint`: the warm start of the active-set solver ([`crate::denseqp::Qp::hint`]), replaced by
 /// this solve's active set (empty if it failed); empty for a cold start.
+///
+/// `elastic: false` imposes the linearized equalities `c + ∇c d = 0` exactly (no `e`): the
+/// subproblem [`step_exact_equalities`] tries first.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn step(
     lin: &Linearized,
     rows: &Rows<'_>,
@@ -106,18 +109,21 @@ pub(crate) fn step(
     lo: &[f64],
     hi: &[f64],
     hint: &mut Vec<usize>,
+    elastic: bool,
 ) -> Result<Option<Step>> {
     let n = lin.tau.len();
     let k = lin.hz.ncols();
     let (ne, ni) = (rows.c.len(), rows.g.len());
+    // The elastic variables e⁺, e⁻ (none when the equalities are imposed exactly).
+    let ne_e = if elastic { ne } else { 0 };
     // x = [d (n), y (k), t (n), e⁺ (ne), e⁻ (ne), v (ni), s (MaxRatio only)], `t ≥ |u|` for the
     // linearized torques `u = τ + M d + H Z y` (eliminated), `t ≤ τ^lim` bounds `|u|`.
     let (oy, ot, oe) = (n, n + k, 2 * n + k);
-    let ov = oe + 2 * ne;
+    let ov = oe + 2 * ne_e;
     let ratio = lin.cost == TorqueCost::MaxRatio;
     let os = ov + ni;
     let nx = os + usize::from(ratio);
-    let nrows = ne + 3 * n + ni + 2 * n + 2 * ne + ni + if ratio { n } else { 0 };
+    let nrows = ne + 3 * n + ni + 2 * n + 2 * ne_e + ni + if ratio { n } else { 0 };
     WORK.with(|w| {
         let mut w = w.borrow_mut();
         let Work { qp, p: pm, q, a, rhs } = &mut *w;
@@ -155,13 +161,15 @@ pub(crate) fn step(
             *v = rho;
         }
         let mut r = 0;
-        // ∇c d − e⁺ + e⁻ = −c.
+        // ∇c d − e⁺ + e⁻ = −c (∇c d = −c without elastic variables).
         for i in 0..ne {
             for j in 0..n {
                 a[(j, r)] = rows.jc[(i, j)];
             }
-            a[(oe + i, r)] = -1.0;
-            a[(oe + ne + i, r)] = 1.0;
+            if elastic {
+                a[(oe + i, r)] = -1.0;
+                a[(oe + ne + i, r)] = 1.0;
+            }
             rhs[r] = -rows.c[i];
             r += 1;
         }
@@ -240,6 +248,36 @@ pub(crate) fn step(
         let y = DVector::from_column_slice(&x.as_slice()[oy..oy + k]);
         finish(lin, rows, b, d, y, lambda)
     })
+}
+
+/// The SQP step ([`step`] with the curvature `b`) with the linearized equalities imposed exactly
+/// where that answers the elastic subproblem: when the exact subproblem is feasible within the
+/// box and its equality multipliers are below `ρ` in magnitude, its solution with `e = 0`
+/// satisfies the elastic subproblem's optimality conditions (the ℓ₁ penalty is exact; Fletcher,
+/// *Practical Methods of Optimization* §12.3), and the elastic one, strictly convex, has no other
+/// solution. Otherwise (or without equalities) the elastic subproblem itself. The exact one has
+/// `2 ne` variables and rows fewer.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn step_exact_equalities(
+    lin: &Linearized,
+    rows: &Rows<'_>,
+    b: &DMatrix<f64>,
+    rho: f64,
+    lo: &[f64],
+    hi: &[f64],
+    hint: &mut Vec<usize>,
+) -> Result<Option<Step>> {
+    let ne = rows.c.len();
+    if ne > 0 {
+        let mut exact_hint = hint.clone();
+        if let Some(st) = step(lin, rows, Some(b), rho, lo, hi, &mut exact_hint, false)?
+            && st.1.rows(0, ne).amax() < rho
+        {
+            *hint = exact_hint;
+            return Ok(Some(st));
+        }
+    }
+    step(lin, rows, Some(b), rho, lo, hi, hint, true)
 }
 
 /// Regularization of the subproblems' variables without curvature, relative to `1 + max Bᵢᵢ`.

@@ -331,7 +331,7 @@ impl OuterProblem<'_> {
         Ok(if let Some(lin) = &p.lin {
             let (lo, hi) = trust_box(&p.q, r, lb, ub);
             let rows = crate::composite::Rows { c: &p.c, jc: &p.jc, g: &p.g, jg: &p.jg };
-            crate::composite::step(lin, &rows, None, rho, &lo, &hi, hint)?.map(|(d, _, model_f, viol)| (d, -model_f + rho * (merit0 - viol)))
+            crate::composite::step(lin, &rows, None, rho, &lo, &hi, hint, true)?.map(|(d, _, model_f, viol)| (d, -model_f + rho * (merit0 - viol)))
         } else {
             // A negligible curvature: the linear model's minimum over the box.
             let b = DMatrix::<f64>::identity(n, n) * crate::composite::REGULARIZATION;
@@ -710,7 +710,7 @@ fn qp_step(
     if let Some(lin) = &p.lin {
         let (lo, hi) = trust_box(&p.q, radius, lb, ub);
         let rows = crate::composite::Rows { c: &p.c, jc: &p.jc, g: &p.g, jg: &p.jg };
-        return Ok(crate::composite::step(lin, &rows, Some(b), rho, &lo, &hi, hint)?.map(|(d, lambda, model_f, viol)| {
+        return Ok(crate::composite::step_exact_equalities(lin, &rows, b, rho, &lo, &hi, hint)?.map(|(d, lambda, model_f, viol)| {
             let model: Box<dyn Fn(f64) -> f64> = Box::new(move |rho| model_f + rho * viol);
             (d, lambda, model)
         }));
