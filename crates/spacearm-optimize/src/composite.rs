@@ -98,8 +98,8 @@ pub(crate) type Step = (DVector<f64>, DVector<f64>, f64, f64);
 /// `hint`: the warm start of the active-set solver ([`crate::denseqp::Qp::hint`]), replaced by
 /// this solve's active set (empty if it failed); empty for a cold start.
 ///
-/// `elastic: false` imposes the linearized equalities `c + ∇c d = 0` exactly (no `e`): the
-/// subproblem [`step_exact_equalities`] tries first.
+/// `elastic: false` imposes the linearized constraints `c + ∇c d = 0`, `g + ∇g d ≥ 0` exactly
+/// (no `e`, `v`): the subproblem [`step_exact`] tries first.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn step(
     lin: &Linearized,
@@ -114,16 +114,16 @@ pub(crate) fn step(
     let n = lin.tau.len();
     let k = lin.hz.ncols();
     let (ne, ni) = (rows.c.len(), rows.g.len());
-    // The elastic variables e⁺, e⁻ (none when the equalities are imposed exactly).
-    let ne_e = if elastic { ne } else { 0 };
+    // The elastic variables e⁺, e⁻, v (none when the constraints are imposed exactly).
+    let (ne_e, ni_e) = if elastic { (ne, ni) } else { (0, 0) };
     // x = [d (n), y (k), t (n), e⁺ (ne), e⁻ (ne), v (ni), s (MaxRatio only)], `t ≥ |u|` for the
     // linearized torques `u = τ + M d + H Z y` (eliminated), `t ≤ τ^lim` bounds `|u|`.
     let (oy, ot, oe) = (n, n + k, 2 * n + k);
     let ov = oe + 2 * ne_e;
     let ratio = lin.cost == TorqueCost::MaxRatio;
-    let os = ov + ni;
+    let os = ov + ni_e;
     let nx = os + usize::from(ratio);
-    let nrows = ne + 3 * n + ni + 2 * n + 2 * ne_e + ni + if ratio { n } else { 0 };
+    let nrows = ne + 3 * n + ni + 2 * n + 2 * ne_e + ni_e + if ratio { n } else { 0 };
     WORK.with(|w| {
         let mut w = w.borrow_mut();
         let Work { qp, p: pm, q, a, rhs } = &mut *w;
@@ -191,13 +191,15 @@ pub(crate) fn step(
             rhs[r] = -lin.limits[i].max(lin.tau[i].abs());
             r += 1;
         }
-        // ∇g d + v ≥ −g.
+        // ∇g d + v ≥ −g (∇g d ≥ −g without elastic variables).
         let rows_g = r;
         for i in 0..ni {
             for j in 0..n {
                 a[(j, r)] = rows.jg[(i, j)];
             }
-            a[(ov + i, r)] = 1.0;
+            if elastic {
+                a[(ov + i, r)] = 1.0;
+            }
             rhs[r] = -rows.g[i];
             r += 1;
         }
@@ -250,28 +252,20 @@ pub(crate) fn step(
     })
 }
 
-/// The SQP step ([`step`] with the curvature `b`) with the linearized equalities imposed exactly
-/// where that answers the elastic subproblem: when the exact subproblem is feasible within the
-/// box and its equality multipliers are below `ρ` in magnitude, its solution with `e = 0`
-/// satisfies the elastic subproblem's optimality conditions (the ℓ₁ penalty is exact; Fletcher,
-/// *Practical Methods of Optimization* §12.3), and the elastic one, strictly convex, has no other
-/// solution. Otherwise (or without equalities) the elastic subproblem itself. The exact one has
-/// `2 ne` variables and rows fewer.
+/// The SQP step ([`step`] with the curvature `b`) with the linearized constraints imposed exactly
+/// where that answers the elastic subproblem: when the exact subproblem (`c + ∇c d = 0`,
+/// `g + ∇g d ≥ 0`) is feasible within the box and its constraint multipliers are below `ρ` in
+/// magnitude, its solution with `e = v = 0` satisfies the elastic subproblem's optimality
+/// conditions (the ℓ₁ penalty is exact; Fletcher, *Practical Methods of Optimization* §12.3),
+/// and the elastic one, strictly convex, has no other solution. Otherwise the elastic
+/// subproblem itself (two solves then). The exact one has `2 ne + ni` variables and rows fewer.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn step_exact_equalities(
-    lin: &Linearized,
-    rows: &Rows<'_>,
-    b: &DMatrix<f64>,
-    rho: f64,
-    lo: &[f64],
-    hi: &[f64],
-    hint: &mut Vec<usize>,
-) -> Result<Option<Step>> {
-    let ne = rows.c.len();
-    if ne > 0 {
+pub(crate) fn step_exact(lin: &Linearized, rows: &Rows<'_>, b: &DMatrix<f64>, rho: f64, lo: &[f64], hi: &[f64], hint: &mut Vec<usize>) -> Result<Option<Step>> {
+    let (ne, ni) = (rows.c.len(), rows.g.len());
+    if ne + ni > 0 {
         let mut exact_hint = hint.clone();
         if let Some(st) = step(lin, rows, Some(b), rho, lo, hi, &mut exact_hint, false)?
-            && st.1.rows(0, ne).amax() < rho
+            && st.1.rows(0, ne + ni).amax() < rho
         {
             *hint = exact_hint;
             return Ok(Some(st));

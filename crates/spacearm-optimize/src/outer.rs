@@ -11,7 +11,9 @@
 //!        max(lb − φ, −Δ) ≤ d ≤ min(ub − φ, Δ)
 //! ```
 //!
-//! (always feasible), and accepts the step by the ratio of actual to predicted decrease of the
+//! (always feasible; tried first with `e = v = 0` imposed, which gives the same step whenever
+//! that is feasible and `ρ` bounds its multipliers: [`crate::composite::step_exact`]), and
+//! accepts the step by the ratio of actual to predicted decrease of the
 //! exact penalty `f + ρ(‖c‖₁ + ‖min(g, 0)‖₁)`. `B` is a damped-BFGS (Powell) approximation of
 //! the Lagrangian's Hessian; `∇f` comes from [`crate::objective`], `∇c`, `∇g` by central
 //! differences of kinematics — both only at accepted points (a rejected trial point costs one
@@ -710,7 +712,7 @@ fn qp_step(
     if let Some(lin) = &p.lin {
         let (lo, hi) = trust_box(&p.q, radius, lb, ub);
         let rows = crate::composite::Rows { c: &p.c, jc: &p.jc, g: &p.g, jg: &p.jg };
-        return Ok(crate::composite::step_exact_equalities(lin, &rows, b, rho, &lo, &hi, hint)?.map(|(d, lambda, model_f, viol)| {
+        return Ok(crate::composite::step_exact(lin, &rows, b, rho, &lo, &hi, hint)?.map(|(d, lambda, model_f, viol)| {
             let model: Box<dyn Fn(f64) -> f64> = Box::new(move |rho| model_f + rho * viol);
             (d, lambda, model)
         }));
