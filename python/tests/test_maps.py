@@ -40,7 +40,9 @@ def client():
 
 @pytest.fixture(scope="module")
 def sc():
-    return spacearm.Scenario.from_file(TINY)
+    # x = 17.1 and 30 m lie outside sat7's reach: failed points (NaN, status infeasible) beside
+    # solved ones. (The reachable tiny map itself is now solved at every point with 4 starts.)
+    return tiny_with("x = { start = 4.2, stop = 4.8, count = 3 }", "x = { start = 4.2, stop = 30.0, count = 3 }")
 
 
 def serial(sc) -> dict:
