@@ -2,11 +2,11 @@
 //! the constraint `σ_min ≥ ε` and its gradient `∂σ/∂φₖ = uᵀ ∂ₖJ v` (docs/theory.md §5).
 //!
 //! Householder QR of the tall side (`Jᵀ = Q R` for `n ≥ 6`, `J = Q R` otherwise), then the
-//! one-sided Jacobi SVD of the square `R` (`spacearm_dynamics::linalg`): each singular value to a
+//! one-sided Jacobi SVD of the square `R` (`spacearm_dynamics::linalg::right_singular`): each singular value to a
 //! small relative error, where nalgebra's Golub–Kahan SVD with vectors can be off by 1e-3
 //! (dimforge/nalgebra#1211), and without its allocations.
 
-use spacearm_dynamics::linalg::{apply_q, householder_qr, jacobi_svd};
+use spacearm_dynamics::linalg::{apply_q, householder_qr, right_singular};
 
 /// `σ_min` of `J` with its unit singular vectors (`J v = σ u`) and the distance to the nearest
 /// other singular value.
@@ -44,7 +44,10 @@ pub(crate) fn min_singular(j: &[f64], n: usize, vectors: bool) -> Option<MinSing
     }
     let mut tau = [0.0; 6];
     let r = householder_qr(&mut a, rows, m, &mut tau);
-    let (sigma, vr) = jacobi_svd(&r, m)?;
+    // One-sided Jacobi on the rows of `R` (its right singular vectors are the normalized final
+    // rows, no rotation accumulated): 15 % fewer instructions in `min_singular` than on its
+    // columns with `V` accumulated (callgrind, the default `optimize_release` of sat7).
+    let (sigma, vr) = right_singular(&r, m)?;
     let (mut imin, mut smax) = (0, 0.0f64);
     for k in 0..m {
         if sigma[k] < sigma[imin] {
