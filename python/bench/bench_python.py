@@ -168,6 +168,19 @@ def main():
     row("sat7", "ime (6-D, call only)", per_call_us(lambda: r.ime(q, frame, payload), number, repeat), None)
     row("sat7", "dme (3-D, call only)", per_call_us(lambda: r.dme(q, frame, axes=axes), number, repeat), None)
     row("sat7", "mfe (3-D, call only)", per_call_us(lambda: r.mfe(q, frame, axes=axes), number, repeat), None)
+    # The same calls cycling through 1000 seeded random postures (uniform in [−π, π]): what a
+    # user sweeping postures sees (the one-posture rows above can sit on a cheap posture).
+    postures = list(np.random.default_rng(7).uniform(-np.pi, np.pi, size=(1000, r.nq)))
+
+    def over_postures(call):
+        def loop():
+            for qi in postures:
+                call(qi)
+
+        return per_call_us(loop, max(1, number // len(postures)), repeat) / len(postures)
+
+    row("sat7", "ime (6-D, random postures)", over_postures(lambda qi: r.ime(qi, frame, payload)), None, "1000 postures; target ≤ 4 µs")
+    row("sat7", "ime (3-D, random postures)", over_postures(lambda qi: r.ime(qi, frame, payload, axes=axes)), None, "1000 postures")
     ff_only = per_call_us(lambda: r.free_flying(q, frame), number, repeat)
     row("sat7", "free_flying (call only)", ff_only, None)
 

@@ -29,7 +29,7 @@ def positive(x) -> bool:
 def test_bench_python_times_every_row(tmp_path):
     d = run("bench_python.py", tmp_path)
     rows = {(r["robot"], r["what"]): r for r in d["per_call"]}
-    for what in ("mass_matrix", "jacobian", "free_flying (J*, H*, K)", "ime (6-D, call only)"):
+    for what in ("mass_matrix", "jacobian", "free_flying (J*, H*, K)", "ime (6-D, call only)", "ime (6-D, random postures)", "ime (3-D, random postures)"):
         assert positive(rows[("sat7", what)]["spacearm_us"]), (what, rows.get(("sat7", what)))
     if erd_robots_dir() is not None:
         assert positive(rows[("panda", "mass_matrix")]["spacearm_us"]), sorted(rows)
