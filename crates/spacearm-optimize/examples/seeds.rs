@@ -5,7 +5,10 @@
 //!
 //! ```text
 //! RAYON_NUM_THREADS=1 cargo run --release -p spacearm-optimize --example seeds [-- --random 10000] [-- --pose]
+//! SEEDS=1-40 POOL=16 cargo run --release -p spacearm-optimize --example seeds -- --ms STARTS ITERATIONS KEEP
 //! ```
+//!
+//! `--ms`: a screening schedule of your own (`POOL`: the pool factor, default 16).
 
 use std::time::Instant;
 
@@ -93,7 +96,8 @@ fn main() {
                 },
             };
             let t = Instant::now();
-            let r = multi_start_with(&outer, None, &ms, &Screening { iterations: v[1], keep: v[2], ..Screening::default() }, None).unwrap();
+            let pool = std::env::var("POOL").map_or(Screening::default().pool, |s| s.parse().unwrap());
+            let r = multi_start_with(&outer, None, &ms, &Screening { iterations: v[1], keep: v[2], pool }, None).unwrap();
             let b = r.best();
             let kept: Vec<String> = r.results.iter().filter(|x| x.iterations > v[1]).map(|x| format!("{:.3}/{:?}", x.value, x.status)).collect();
             println!(
