@@ -65,9 +65,18 @@ pub(crate) fn min_singular(j: &[f64], n: usize, vectors: bool) -> Option<MinSing
         return None;
     }
     // `R = U_R Σ V_Rᵀ`: `R v_R = σ u_R` (`u_R` from the rotated columns), then the thin Q.
+    // Normalized by its length rather than by `σ`: the two agree to `ε σ_max/σ_min`, which
+    // near a singular `J` (σ ratio 1e-12) left `|u| − 1` at 1e-4.
     let mut ur = vec![0.0; rows];
     for (i, x) in ur.iter_mut().take(m).enumerate() {
-        *x = (0..m).map(|c| r[(i, c)] * vr[(c, imin)]).sum::<f64>() / s;
+        *x = (0..m).map(|c| r[(i, c)] * vr[(c, imin)]).sum::<f64>();
+    }
+    let len = ur.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if !(len > 0.0 && len.is_finite()) {
+        return None;
+    }
+    for x in &mut ur {
+        *x /= len;
     }
     apply_q(&a, &tau, rows, m, &mut ur);
     if wide {
@@ -113,5 +122,40 @@ mod tests {
         }
         assert!(min_singular(&[], 0, true).is_none());
         assert!(min_singular(&[f64::NAN; 12], 2, false).is_none());
+    }
+
+    /// Near a singular `J` (`σ_min/σ_max` down to 1e-12) the vectors still satisfy both
+    /// definitions to the conditioning of the pair, `ε σ_max/σ_min` (an error in `v` along `v₁`
+    /// shows as `σ₁ |δ|` in `J v − σ u`, one in `u` along `u₁` in `Jᵀu − σ v`). Measured worst,
+    /// this route and the accumulated-rotations one alike: 3.6e-13 at 1e-3, 3.2e-10 at 1e-6,
+    /// 9.8e-8 at 1e-9.
+    #[test]
+    fn vectors_hold_near_a_singular_jacobian() {
+        let mut state = 777u64;
+        let mut rnd = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        for case in 0..60 {
+            let n = [4, 6, 7, 9][case % 4];
+            let ratio = [1e-3, 1e-6, 1e-9, 1e-12][(case / 4) % 4];
+            let a = DMatrix::from_fn(6, n, |_, _| rnd());
+            let svd = a.svd(true, true);
+            let k = svd.singular_values.len();
+            let mut sigma = nalgebra::DVector::from_fn(k, |i, _| 1.0 - 0.15 * i as f64);
+            sigma[k - 1] = ratio;
+            let j = svd.u.as_ref().unwrap() * DMatrix::from_diagonal(&sigma) * svd.v_t.as_ref().unwrap();
+            let ms = min_singular(j.as_slice(), n, true).unwrap();
+            let v = nalgebra::DVector::from_column_slice(&ms.v);
+            let u = nalgebra::DVector::from_column_slice(&ms.u);
+            assert!((v.norm() - 1.0).abs() < 1e-12 && (u.norm() - 1.0).abs() < 1e-12, "case {case}");
+            let tol = 1e-13 + 1e-15 / ratio;
+            assert!((&j * &v - &u * ms.sigma).amax() < tol, "case {case} (n {n}, ratio {ratio:e}): J v ≠ σ u by {:e}", (&j * &v - &u * ms.sigma).amax());
+            assert!(
+                (j.transpose() * &u - &v * ms.sigma).amax() < tol,
+                "case {case} (n {n}, ratio {ratio:e}): Jᵀ u ≠ σ v by {:e}",
+                (j.transpose() * &u - &v * ms.sigma).amax()
+            );
+        }
     }
 }
