@@ -226,7 +226,7 @@ pub(crate) fn step(
             }
         }
         debug_assert_eq!(r, nrows);
-        if !qp.solve_from(pm, q, a, rhs, ne, hint) {
+        if !qp.solve_hinted(pm, q, a, rhs, ne, hint) {
             return Ok(None);
         }
         let x = &qp.x;

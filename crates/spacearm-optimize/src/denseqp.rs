@@ -58,6 +58,8 @@ pub(crate) struct Qp {
     /// inequalities in the order they were added. Any hint gives the same solution (the QP is
     /// strictly convex); a good one saves the adds and drops of wrong constraints.
     pub(crate) hint: Vec<usize>,
+    /// The direct solve on a hinted active set ([`Qp::solve_hinted`]).
+    eqp: crate::eqp::Eqp,
 }
 
 /// `(cos, sin, h)` of the rotation taking `(x0, x1)` to `(h, 0)`.
@@ -102,6 +104,35 @@ fn slack(a: &[f64], runs: &[(usize, usize)], b: f64, x: &[f64]) -> (f64, f64) {
     (s, scale)
 }
 
+/// `P = L Lᵀ` of the column-major `ps` (n × n) into the lower triangle of `l` (n × n, zeroed
+/// by the caller), within `P`'s envelope: `first[r]` (written here) is the first nonzero column
+/// of row `r`, and `L[r, k] = 0` for `k < first[r]`. `false` if a pivot is not positive and
+/// finite (`P` not positive definite).
+pub(crate) fn envelope_cholesky(ps: &[f64], n: usize, first: &mut Vec<usize>, l: &mut [f64]) -> bool {
+    first.clear();
+    first.extend((0..n).map(|r| (0..r).find(|&k| ps[r + k * n] != 0.0).unwrap_or(r)));
+    for c in 0..n {
+        for r in c..n {
+            if first[r] > c {
+                continue;
+            }
+            let mut v = ps[r + c * n];
+            for k in first[r].max(first[c])..c {
+                v -= l[r + k * n] * l[c + k * n];
+            }
+            if r == c {
+                if !(v > 0.0 && v.is_finite()) {
+                    return false;
+                }
+                l[c + c * n] = v.sqrt();
+            } else {
+                l[r + c * n] = v / l[c + c * n];
+            }
+        }
+    }
+    true
+}
+
 impl Qp {
     /// [`Qp::solve`] warm-started from `hint` (see [`Qp::hint`]), which is replaced by this
     /// solve's active set (cleared when it fails).
@@ -114,6 +145,20 @@ impl Qp {
             hint.extend_from_slice(&self.hint);
         }
         solved
+    }
+
+    /// [`Qp::solve_from`], first tried on `hint` as the active set itself ([`crate::eqp`]): when
+    /// the equality-constrained solution on it satisfies the KKT conditions it is the QP's
+    /// solution (`iterations = 0`, `hint` = its inequalities), else the dual method runs from
+    /// the hint as before.
+    pub(crate) fn solve_hinted(&mut self, p: &DMatrix<f64>, q: &DVector<f64>, at: &DMatrix<f64>, b: &DVector<f64>, meq: usize, hint: &mut Vec<usize>) -> bool {
+        if !hint.is_empty() && self.eqp.solve(p, q, at, b, meq, hint, &mut self.x, &mut self.lambda) {
+            self.iterations = 0;
+            hint.clear();
+            hint.extend(self.eqp.active_inequalities(meq));
+            return true;
+        }
+        self.solve_from(p, q, at, b, meq, hint)
     }
 
     /// Solves the QP with `at` (`n × m`, one constraint per COLUMN: `aᵢ = at[:, i]`) and `b`,
@@ -176,32 +221,11 @@ impl Qp {
             }
         }
         self.start.push(self.runs.len());
-        let ps = p.as_slice();
-        self.first.clear();
-        self.first.extend((0..n).map(|r| (0..r).find(|&k| ps[r + k * n] != 0.0).unwrap_or(r)));
-        let first = &self.first;
-        // P = L Lᵀ (into `r`, lower; the envelope Cholesky: L[r, k] = 0 for k < first[r]), then
-        // J = L⁻ᵀ (upper triangular).
-        let (l, j) = (&mut self.r, &mut self.j);
-        for c in 0..n {
-            for r in c..n {
-                if first[r] > c {
-                    continue;
-                }
-                let mut v = ps[r + c * n];
-                for k in first[r].max(first[c])..c {
-                    v -= l[r + k * n] * l[c + k * n];
-                }
-                if r == c {
-                    if !(v > 0.0 && v.is_finite()) {
-                        return false;
-                    }
-                    l[c + c * n] = v.sqrt();
-                } else {
-                    l[r + c * n] = v / l[c + c * n];
-                }
-            }
+        // P = L Lᵀ (into `r`, lower), then J = L⁻ᵀ (upper triangular).
+        if !envelope_cholesky(p.as_slice(), n, &mut self.first, &mut self.r) {
+            return false;
         }
+        let (first, l, j) = (&self.first, &self.r, &mut self.j);
         // Lᵀ J = I: column c of J by back substitution. Row c of L⁻¹ combines e_c and the rows
         // first[c]..c of L⁻¹, so column c of J is zero above the least row of their spans.
         self.span.clear();
@@ -620,6 +644,53 @@ mod tests {
         assert!(compared > 350, "{compared}");
     }
 
+    /// The QPs of the structured tests: case `case` of `P = diag(B, δ I)` (`δ` = 1e-9 for every
+    /// fifth case; an off-diagonal coupling of the tail every seventh), rows dense in the `B`
+    /// block plus one slack, single-entry bounds, sparse and dense rows: `(P, A, meq)`.
+    fn structured_qp(case: usize, rnd: &mut impl FnMut() -> f64) -> (DMatrix<f64>, DMatrix<f64>, usize) {
+        let nb = 1 + case % 9;
+        let n = nb + [0, 1, 3, 8][case % 4];
+        let meq = case % 3;
+        let m = meq + 3 + (case * 5) % 40;
+        let f = DMatrix::from_fn(nb, nb, |_, _| rnd());
+        let mut p = DMatrix::zeros(n, n);
+        p.view_mut((0, 0), (nb, nb)).copy_from(&(f.transpose() * &f + DMatrix::identity(nb, nb) * 1e-3));
+        for i in nb..n {
+            p[(i, i)] = if case.is_multiple_of(5) { 1e-9 } else { 0.5 + rnd().abs() };
+        }
+        if case.is_multiple_of(7) {
+            // An off-diagonal coupling of the tail: an envelope that is not a block.
+            p[(n - 1, 0)] = 0.1;
+            p[(0, n - 1)] = 0.1;
+            p[(n - 1, n - 1)] += 1.0;
+        }
+        let mut a = DMatrix::<f64>::zeros(m, n);
+        for i in 0..m {
+            match (i + case) % 4 {
+                0 => a[(i, (i * 3) % n)] = if i % 2 == 0 { 1.0 } else { -1.0 },
+                1 => {
+                    for k in 0..nb {
+                        a[(i, k)] = rnd();
+                    }
+                    a[(i, if n > nb { nb + i % (n - nb) } else { nb - 1 })] = 1.0;
+                }
+                2 => {
+                    for k in 0..n {
+                        if rnd() > 0.0 {
+                            a[(i, k)] = rnd();
+                        }
+                    }
+                }
+                _ => {
+                    for k in 0..n {
+                        a[(i, k)] = rnd();
+                    }
+                }
+            }
+        }
+        (p, a, meq)
+    }
+
     /// The dense method without the structure (the previous implementation, kept as the
     /// oracle): `(x, λ, iterations, hint)`.
     #[allow(clippy::type_complexity)]
@@ -836,46 +907,8 @@ mod tests {
         let mut qp = Qp::default();
         let (mut solved, mut hinted, mut drops) = (0, 0, 0);
         for case in 0..300 {
-            let nb = 1 + case % 9;
-            let n = nb + [0, 1, 3, 8][case % 4];
-            let meq = case % 3;
-            let m = meq + 3 + (case * 5) % 40;
-            let f = DMatrix::from_fn(nb, nb, |_, _| rnd());
-            let mut p = DMatrix::zeros(n, n);
-            p.view_mut((0, 0), (nb, nb)).copy_from(&(f.transpose() * &f + DMatrix::identity(nb, nb) * 1e-3));
-            for i in nb..n {
-                p[(i, i)] = if case % 5 == 0 { 1e-9 } else { 0.5 + rnd().abs() };
-            }
-            if case % 7 == 0 {
-                // An off-diagonal coupling of the tail: an envelope that is not a block.
-                p[(n - 1, 0)] = 0.1;
-                p[(0, n - 1)] = 0.1;
-                p[(n - 1, n - 1)] += 1.0;
-            }
-            let mut a = DMatrix::<f64>::zeros(m, n);
-            for i in 0..m {
-                match (i + case) % 4 {
-                    0 => a[(i, (i * 3) % n)] = if i % 2 == 0 { 1.0 } else { -1.0 },
-                    1 => {
-                        for k in 0..nb {
-                            a[(i, k)] = rnd();
-                        }
-                        a[(i, if n > nb { nb + i % (n - nb) } else { nb - 1 })] = 1.0;
-                    }
-                    2 => {
-                        for k in 0..n {
-                            if rnd() > 0.0 {
-                                a[(i, k)] = rnd();
-                            }
-                        }
-                    }
-                    _ => {
-                        for k in 0..n {
-                            a[(i, k)] = rnd();
-                        }
-                    }
-                }
-            }
+            let (p, a, meq) = structured_qp(case, &mut rnd);
+            let (n, m) = (p.nrows(), a.nrows());
             let x0 = DVector::from_fn(n, |_, _| rnd());
             let mut hint = Vec::new();
             for sweep in 0..3 {
@@ -898,6 +931,92 @@ mod tests {
             }
         }
         assert!(solved > 800 && hinted > 500 && drops > 100, "{solved} {hinted} {drops}");
+    }
+
+    /// [`Qp::solve_hinted`] on the QPs of `structured_solver_matches_the_dense_method`, hinted
+    /// with the previous QP's active set (a guess, sometimes wrong) and with the QP's own (the
+    /// right one): the same solution as the cold dual method to rounding, and the direct solve
+    /// taken for most right guesses.
+    #[test]
+    fn hinted_active_set_gives_the_dual_methods_solution() {
+        let mut state = 987654321u64;
+        let mut rnd = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let (mut qp, mut cold) = (Qp::default(), Qp::default());
+        let (mut solved, mut direct, mut right, mut right_direct) = (0, 0, 0, 0);
+        for case in 0..300 {
+            let (p, a, meq) = structured_qp(case, &mut rnd);
+            let (n, m) = (p.nrows(), a.nrows());
+            let x0 = DVector::from_fn(n, |_, _| rnd());
+            let mut hint = Vec::new();
+            for sweep in 0..4 {
+                let q = DVector::from_fn(n, |_, _| 10.0 * rnd());
+                let b = DVector::from_fn(m, |i, _| {
+                    let v = a.row(i).dot(&x0.transpose());
+                    if i < meq || (i + sweep) % 4 == 0 { v } else { v - 0.1 * rnd().abs() }
+                });
+                let at = a.transpose();
+                let ok_cold = cold.solve(&p, &q, &at, &b, meq);
+                solved += usize::from(ok_cold);
+                let tol = |x: &DVector<f64>| 1e-7 * (1.0 + x.amax());
+                for with_own in [false, true] {
+                    let mut h = if with_own { cold.hint.clone() } else { hint.clone() };
+                    if with_own && !ok_cold {
+                        continue;
+                    }
+                    right += usize::from(with_own);
+                    let ok = qp.solve_hinted(&p, &q, &at, &b, meq, &mut h);
+                    // Where the direct solve declined, this is `solve_from` (its own test above).
+                    if !ok || qp.iterations > 0 {
+                        continue;
+                    }
+                    assert!(ok_cold, "case {case} sweep {sweep} own {with_own}: solved directly, not by the dual method");
+                    direct += 1;
+                    right_direct += usize::from(with_own);
+                    // Where `P` has 1e-9 entries the dual method starts at `−P⁻¹q` (≈ 1e10) and ends
+                    // up to ~2e-6 off its active rows, so below the true minimum by up to λ times
+                    // that: no yardstick there. The KKT conditions below, checked tightly where
+                    // the direct solve answered, pin the solution (the QP is strictly convex).
+                    if !case.is_multiple_of(5) {
+                        let dx = (&qp.x - &cold.x).amax();
+                        assert!(dx <= tol(&cold.x), "case {case} sweep {sweep} own {with_own}: x off by {dx:e}");
+                    }
+                    // λ is unique only where the active rows are independent (these QPs have
+                    // degenerate vertices by construction): the KKT conditions instead.
+                    let l = &qp.lambda;
+                    let stat = (&p * &qp.x + &q - &at * l).amax();
+                    let scale = 1.0 + q.amax() + l.amax() + p.amax() * qp.x.amax();
+                    assert!(stat <= 1e-12 * scale, "case {case} sweep {sweep} own {with_own}: P x + q − A λ = {stat:e} (scale {scale:e})");
+                    // (Relative to `|x|`: a 1e-9 curvature with nothing pinning the variable leaves
+                    // it at ~1e10.)
+                    let ktol = 1e-9 * (1.0 + qp.x.amax());
+                    for i in 0..m {
+                        let slack = at.column(i).dot(&qp.x) - b[i];
+                        let ok = if i < meq { slack.abs() <= ktol } else { l[i] >= 0.0 && slack >= -ktol && (l[i] * slack).abs() <= 1e2 * ktol };
+                        assert!(ok, "case {case} sweep {sweep} own {with_own}: row {i} λ {} slack {slack:e}", l[i]);
+                    }
+                    if !with_own {
+                        hint = h;
+                    }
+                }
+            }
+        }
+        assert!(solved > 1000 && direct > 300 && right_direct * 10 > right * 8, "{solved} {direct} {right} {right_direct}");
+    }
+
+    /// An indefinite `P` whose reduced Hessian on the hinted set is positive: `x = 0` satisfies
+    /// the KKT conditions there but is no minimum (`−x₀²` is unbounded along `x₀ ≥ 0`). The
+    /// direct solve must refuse it, as the dual method does.
+    #[test]
+    fn hinted_solve_refuses_an_indefinite_p() {
+        let p = DMatrix::from_row_slice(2, 2, &[-1.0, 0.0, 0.0, 1.0]);
+        let q = DVector::zeros(2);
+        let a = DMatrix::from_row_slice(1, 2, &[1.0, 0.0]);
+        let b = DVector::from_column_slice(&[0.0]);
+        let mut hint = vec![0];
+        assert!(!Qp::default().solve_hinted(&p, &q, &a.transpose(), &b, 0, &mut hint));
     }
 
     #[test]

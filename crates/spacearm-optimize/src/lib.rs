@@ -10,6 +10,7 @@ pub(crate) mod boxqp;
 pub(crate) mod composite;
 pub mod constraints;
 pub(crate) mod denseqp;
+mod eqp;
 pub mod error;
 pub(crate) mod gradient;
 pub mod inner;

@@ -776,7 +776,7 @@ fn qp_step(
             a[(n + k, r)] = 1.0;
             r += 1;
         }
-        if !qp.solve_from(pm, q, a, rhs, ne, hint) {
+        if !qp.solve_hinted(pm, q, a, rhs, ne, hint) {
             return None;
         }
         let d = DVector::from_iterator(n, qp.x.rows(0, n).iter().zip(lo.iter().zip(&hi)).map(|(x, (l, h))| x.clamp(*l, *h)));
