@@ -255,12 +255,14 @@ def test_a_progress_that_is_not_callable_is_a_type_error(sat7, kind, progress):
 @POSIX
 def test_ctrl_c_stops_an_optimization_within_one_local_solve():
     # Before: Ctrl-C during optimize_capture(starts=3000) was honoured only after 9.5 s, at the
-    # end of the run, whose result was lost.
+    # end of the run, whose result was lost. The run must outlast the 1.5 s before the signal on
+    # any machine (3000 starts took 1.48 s once the optimizer had become faster): 30000 starts,
+    # ~15 s uninterrupted here, so a signal honoured only at the end fails the latency bound.
     code = CHILD_PRELUDE + (
         "print('ready', flush=True)\n"
         "t0 = time.time()\n"
         "try:\n"
-        "    capture(starts=3000, seed=2)\n"
+        "    capture(starts=30000, seed=2)\n"
         "    print(f'completed after {time.time() - t0:.2f} s', flush=True)\n"
         "except KeyboardInterrupt:\n"
         "    print('interrupted', repr(time.time()), flush=True)\n"
