@@ -89,10 +89,14 @@ fn union(s: (usize, usize), t: (usize, usize)) -> (usize, usize) {
     (s.0.min(t.0), s.1.max(t.1))
 }
 
+/// A row counts as satisfied when its slack is at least `−FEASIBILITY_RTOL` times the scale of
+/// its rounding ([`slack`]); shared with the direct solve of [`crate::eqp`].
+pub(crate) const FEASIBILITY_RTOL: f64 = 1e-11;
+
 /// `(aᵀx − b, 1 + |b| + Σ|aₖxₖ|)`: the slack of a constraint and the scale of its rounding, over
 /// the runs of `a`'s nonzeros.
 #[inline(always)]
-fn slack(a: &[f64], runs: &[(usize, usize)], b: f64, x: &[f64]) -> (f64, f64) {
+pub(crate) fn slack(a: &[f64], runs: &[(usize, usize)], b: f64, x: &[f64]) -> (f64, f64) {
     let (mut s, mut scale) = (-b, 1.0 + b.abs());
     for &(lo, hi) in runs {
         for (a, x) in a[lo..hi].iter().zip(&x[lo..hi]) {
@@ -180,7 +184,7 @@ impl Qp {
         }
         if n == 0 {
             // No step can satisfy a violated row (nor any equality).
-            let feasible = meq == 0 && b.iter().all(|&b| -b >= -1e-11 * (1.0 + b.abs()));
+            let feasible = meq == 0 && b.iter().all(|&b| -b >= -FEASIBILITY_RTOL * (1.0 + b.abs()));
             if feasible {
                 self.x = DVector::zeros(0);
                 self.lambda = DVector::zeros(m);
@@ -280,7 +284,7 @@ impl Qp {
                     if i >= meq && i < m && !is_active[i] {
                         let (ai, ri, bi) = row(i);
                         let (s, scale) = slack(ai, ri, bi, x);
-                        if s < -1e-11 * scale {
+                        if s < -FEASIBILITY_RTOL * scale {
                             worst = Some(i);
                             break;
                         }
@@ -294,7 +298,7 @@ impl Qp {
                         }
                         let ri = &runs[w[0]..w[1]];
                         let (s, scale) = slack(ai, ri, bi, x);
-                        if s < -1e-11 * scale {
+                        if s < -FEASIBILITY_RTOL * scale {
                             let v = s / norm(ai, ri).max(1e-300);
                             if v < wv {
                                 wv = v;

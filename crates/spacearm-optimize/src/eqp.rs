@@ -17,6 +17,7 @@
 //! set repeats from one iteration to the next, so this costs one QR where the dual method adds
 //! the same constraints one by one (a Givens sequence each) from `−P⁻¹q`.
 
+use crate::denseqp::{FEASIBILITY_RTOL, slack};
 use nalgebra::{DMatrix, DVector};
 use spacearm_dynamics::linalg::{apply_q, apply_qt, cholesky, householder_qr_in_place, lower_solve, upper_solve};
 
@@ -254,13 +255,8 @@ impl Eqp {
             if self.in_w[i] {
                 continue;
             }
-            let (mut s, mut scale) = (-bi, 1.0 + bi.abs());
-            for (a, x) in col.iter().zip(&self.x) {
-                let t = a * x;
-                s += t;
-                scale += t.abs();
-            }
-            if s < -1e-11 * scale && s / scale < worst_v {
+            let (s, scale) = slack(col, &[(0, n)], bi, &self.x);
+            if s < -FEASIBILITY_RTOL * scale && s / scale < worst_v {
                 worst_v = s / scale;
                 worst = Some(i);
             }
