@@ -282,3 +282,35 @@ pub fn axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
     let k = axis.cross_matrix();
     Matrix3::identity() + k * s + k * k * (1.0 - c)
 }
+
+/// The rotation vector `θ a` of a rotation matrix `R = exp(θ ã)` (the logarithm of SO(3)),
+/// `θ ∈ [0, π]`: the inverse of [`axis_angle`].
+///
+/// Accurate to rounding at every angle. `θ = atan2(‖s‖, c)` with `s = vee(R − Rᵀ)/2 = sin θ a`
+/// and `c = (tr R − 1)/2 = cos θ`; up to `π/2` the vector is `s θ / sin θ`; beyond, where `s`
+/// loses relative accuracy, the axis comes from the symmetric part
+/// `(R + Rᵀ)/2 − c I = (1 − c) a aᵀ` (its largest column), signed as `s`. (`acos(c)` alone, as
+/// nalgebra 0.35's `Rotation3::angle` and `scaled_axis` compute it, resolves no angle below
+/// `√(2ε) ≈ 2e-8` rad: a residual of 1e-10 rad reads as 0 or 2e-8.)
+pub fn rotation_vector(r: &Matrix3<f64>) -> Vector3<f64> {
+    let s = 0.5 * Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]);
+    let c = 0.5 * (r.trace() - 1.0);
+    let sn = s.norm();
+    let theta = sn.atan2(c);
+    if c >= 0.0 {
+        // θ ≤ π/2: θ / sin θ ∈ [1, π/2]; at θ = 0 exactly, s = 0.
+        return if sn > 0.0 { s * (theta / sn) } else { Vector3::zeros() };
+    }
+    // θ > π/2: `(1 − c) aᵢ aⱼ` from the symmetric part, column of the largest `aᵢ²`.
+    let sym = |i: usize, j: usize| 0.5 * (r[(i, j)] + r[(j, i)]) - if i == j { c } else { 0.0 };
+    let k = (0..3).max_by(|&i, &j| sym(i, i).total_cmp(&sym(j, j))).unwrap_or(0);
+    let col = Vector3::new(sym(0, k), sym(1, k), sym(2, k));
+    let norm = col.norm();
+    if norm == 0.0 {
+        return Vector3::zeros();
+    }
+    let axis = col / norm;
+    // The sign of `a` is that of `s` (sin θ > 0); at θ = π exactly both signs are the same rotation.
+    let sign = if axis.dot(&s) < 0.0 { -1.0 } else { 1.0 };
+    axis * (sign * theta)
+}

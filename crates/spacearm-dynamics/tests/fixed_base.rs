@@ -332,3 +332,32 @@ fn gravity_pass_equals_the_rnea_at_rest() {
     }
     println!("gravity pass vs RNEA at rest: worst relative difference {worst:e}");
 }
+
+/// `rotation_vector` inverts `axis_angle` to rounding at every angle from 1e-14 rad to π:
+/// `‖v̂ − v‖ ≤ 4ε (1 + ‖v‖)` (nalgebra's `scaled_axis`, by `acos`, is off by up to 2e-8 near 0
+/// and fails this), and `axis_angle(v̂)` reproduces `R`.
+#[test]
+fn rotation_vector_inverts_axis_angle_at_every_angle() {
+    use spacearm_dynamics::spatial::{axis_angle, rotation_vector};
+    let mut rng = Rng::new(71);
+    let pi = std::f64::consts::PI;
+    let mut angles = vec![0.0, 1e-14, 1e-12, 1e-10, 1e-8, 1e-6, 1e-3, 0.5, 1.0, pi / 2.0 - 1e-9, pi / 2.0 + 1e-9, 2.0, 3.0, pi - 1e-6, pi - 1e-9, pi];
+    angles.extend((0..200).map(|_| rng.range(0.0, pi)));
+    let mut nalgebra_worst = 0.0f64;
+    for (i, &theta) in angles.iter().enumerate() {
+        let axis = rng.unit_vector3();
+        let r = axis_angle(&axis, theta);
+        let v = rotation_vector(&r);
+        let want = axis * theta;
+        // At θ = π, a and −a are the same rotation.
+        let err = if theta == pi { (v - want).norm().min((v + want).norm()) } else { (v - want).norm() };
+        assert!(err <= 4.0 * f64::EPSILON * (1.0 + theta), "case {i}: θ = {theta:e}, error {err:e}");
+        assert!((axis_angle(&v.normalize(), v.norm()) - r).amax() <= 1e-15 || theta == 0.0, "case {i}: θ = {theta:e}");
+        if theta > 0.0 && theta < 1e-6 {
+            let na = nalgebra::Rotation3::from_matrix_unchecked(r).scaled_axis();
+            nalgebra_worst = nalgebra_worst.max((na - want).norm() / theta);
+        }
+    }
+    // What the test guards against: the acos route's relative error below 1e-6 rad.
+    assert!(nalgebra_worst > 1e-3, "nalgebra's scaled_axis is accurate here after all: {nalgebra_worst:e}");
+}

@@ -2,7 +2,8 @@
 //! from singularity `σ_min(J*) ≥ ε`. (The base angular-acceleration bound lives in the inner
 //! problem, [`crate::HandTask::base_accel_bound`], where it is linear in `φ̈`.)
 
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Rotation3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector3};
+use spacearm_dynamics::spatial::rotation_vector;
 use spacearm_dynamics::{Data, frame_placement, free_flying};
 use spacearm_model::Model;
 
@@ -66,7 +67,9 @@ impl Constraints {
         let mut c = (pose.trans - Vector3::from(h.position)).as_slice().to_vec();
         if let Some(r) = &h.orientation {
             let target = Matrix3::from_row_slice(&r.iter().flatten().copied().collect::<Vec<_>>());
-            let err = Rotation3::from_matrix_unchecked(pose.rot * target.transpose()).scaled_axis();
+            // Accurate near zero, where the SQP ends (`acos` would leave a 2e-8 rad floor that
+            // the exact penalty's ρ turns into a merit increase on every step).
+            let err = rotation_vector(&(pose.rot * target.transpose()));
             c.extend_from_slice(err.as_slice());
         }
         Ok(DVector::from_vec(c))

@@ -280,7 +280,7 @@ fn residuals(model: &Model, data: &mut spacearm_dynamics::Data, q: &[f64], task:
         hand_position = (pose.trans - Vector3::from(h.position)).norm();
         if let Some(r) = &h.orientation {
             let target = Matrix3::from_row_slice(&r.iter().flatten().copied().collect::<Vec<_>>());
-            hand_orientation = nalgebra::Rotation3::from_matrix_unchecked(pose.rot * target.transpose()).angle();
+            hand_orientation = spacearm_dynamics::spatial::rotation_vector(&(pose.rot * target.transpose())).norm();
         }
     }
     Ok(Residuals {
