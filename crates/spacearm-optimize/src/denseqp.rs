@@ -154,7 +154,8 @@ impl Qp {
     /// [`Qp::solve_from`], first tried on `hint` as the active set itself ([`crate::eqp`]): when
     /// the equality-constrained solution on it satisfies the KKT conditions it is the QP's
     /// solution (`iterations = 0`, `hint` = its inequalities), else the dual method runs from
-    /// the hint as before.
+    /// the hint as before. A cold solve (empty `hint`) is then re-solved on the active set it
+    /// found, which puts it on its active rows to rounding.
     pub(crate) fn solve_hinted(&mut self, p: &DMatrix<f64>, q: &DVector<f64>, at: &DMatrix<f64>, b: &DVector<f64>, meq: usize, hint: &mut Vec<usize>) -> bool {
         if !hint.is_empty() && self.eqp.solve(p, q, at, b, meq, hint, &mut self.x, &mut self.lambda) {
             self.iterations = 0;
@@ -162,7 +163,21 @@ impl Qp {
             hint.extend(self.eqp.active_inequalities(meq));
             return true;
         }
-        self.solve_from(p, q, at, b, meq, hint)
+        let cold = hint.is_empty();
+        if !self.solve_from(p, q, at, b, meq, hint) {
+            return false;
+        }
+        if cold {
+            // A cold start begins at `−P⁻¹q` (≈ 1e10 on the variables of 1e-9 curvature) and can
+            // end ~1e-6 off its active rows; the same active set solved directly lands on them
+            // (kept only if it passes the KKT test, which the exact answer does; `x`, `λ`
+            // untouched otherwise).
+            if self.eqp.solve(p, q, at, b, meq, hint, &mut self.x, &mut self.lambda) {
+                hint.clear();
+                hint.extend(self.eqp.active_inequalities(meq));
+            }
+        }
+        true
     }
 
     /// Solves the QP with `at` (`n × m`, one constraint per COLUMN: `aᵢ = at[:, i]`) and `b`,
@@ -1031,5 +1046,48 @@ mod tests {
         let a = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, -1.0, 0.0]);
         let b = DVector::from_column_slice(&[1.0, 0.0]);
         assert!(!Qp::default().solve(&p, &q, &a.transpose(), &b, 0));
+    }
+
+    /// A cold [`Qp::solve_hinted`] ends on the active set it found: on the structured QPs with
+    /// 1e-9 curvature, where the dual method alone ends up to ~1e-6 off its active rows, the
+    /// active rows hold to 1e-12 relative (and never worse than the dual method's).
+    #[test]
+    fn cold_solves_land_on_their_active_rows() {
+        let mut state = 555u64;
+        let mut rnd = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let (mut qp, mut dual) = (Qp::default(), Qp::default());
+        let (mut solved, mut off_before, mut on_after) = (0, 0, 0);
+        // The largest |aᵢᵀx − bᵢ| over the rows with λᵢ ≠ 0 (and the equalities), relative.
+        let off = |x: &DVector<f64>, lambda: &DVector<f64>, at: &DMatrix<f64>, b: &DVector<f64>, meq: usize| {
+            (0..b.len())
+                .filter(|&i| i < meq || lambda[i] != 0.0)
+                .map(|i| (at.column(i).dot(x) - b[i]).abs() / (1.0 + b[i].abs() + x.amax()))
+                .fold(0.0, f64::max)
+        };
+        for case in (0..300).filter(|c| c % 5 == 0) {
+            let (p, a, meq) = structured_qp(case, &mut rnd);
+            let (n, m) = (p.nrows(), a.nrows());
+            let x0 = DVector::from_fn(n, |_, _| rnd());
+            let q = DVector::from_fn(n, |_, _| 10.0 * rnd());
+            let b = DVector::from_fn(m, |i, _| {
+                let v = a.row(i).dot(&x0.transpose());
+                if i < meq || i % 4 == 0 { v } else { v - rnd().abs() }
+            });
+            let at = a.transpose();
+            if !dual.solve(&p, &q, &at, &b, meq) {
+                continue;
+            }
+            let mut hint = Vec::new();
+            assert!(qp.solve_hinted(&p, &q, &at, &b, meq, &mut hint), "case {case}");
+            solved += 1;
+            let (before, after) = (off(&dual.x, &dual.lambda, &at, &b, meq), off(&qp.x, &qp.lambda, &at, &b, meq));
+            assert!(after <= before.max(1e-12), "case {case}: {after:e} off its active rows, the dual method {before:e}");
+            off_before += usize::from(before > 1e-10);
+            on_after += usize::from(after <= 1e-12);
+        }
+        assert!(solved > 40 && off_before > 5 && on_after * 10 >= solved * 9, "{solved} {off_before} {on_after}");
     }
 }

@@ -322,10 +322,12 @@ impl OuterProblem<'_> {
     /// (inside the joint bounds), and the model's decrease there (`≥ 0`); `None` if the
     /// subproblem failed.
     ///
-    /// Solved from a cold start: warm-started from the last step's active set, the LP's
-    /// solution (the same in exact arithmetic) measured 5–90 % less decrease on the runs of
-    /// a default multi-start — the regularized LP starts from `−q/δ` (≈ 1e9) and its rounding
-    /// depends on the order of the adds; the cold start's is the larger (the conservative) one.
+    /// Solved from a cold start, then on the active set it found ([`crate::eqp`], through
+    /// [`crate::denseqp::Qp::solve_hinted`]): the regularized LP's dual method starts from `−q/δ`
+    /// (≈ 1e9), and its answer alone carried an absolute rounding of about 1e-6 in the
+    /// decrease — at the ends of the runs of seeds 1–3, 187 of 425 decreases came out negative,
+    /// where the LP's exact value is ≥ 0 (`d = 0` is feasible). On the active set the value is
+    /// exact to rounding (1e-13 at stationary points).
     fn descent(&self, p: &Point, rho: f64, lb: &[f64], ub: &[f64], r: f64) -> Result<Option<(DVector<f64>, f64)>> {
         let n = p.q.len();
         let merit0 = self.violation(p);

@@ -191,6 +191,95 @@ fn capture_reaches_the_grasp_pose_and_every_objective_is_honest() {
     }
 }
 
+/// The reported KKT residual is the first-order criticality measure, computed here without the
+/// solver: with the grasp pose fixed (6 equalities, 7 joints) the feasible postures near the
+/// answer form a curve, so within the measure's box of radius `r` the linear model decreases by
+/// `|f'| r / ‖t‖∞` along its unit tangent `t` (no joint bound near). The slope `f' = ∇f·t` comes
+/// from central differences of the effective mass along the curve (points projected back onto
+/// the grasp pose by Gauss–Newton), `t` from the SVD of the pose residual's difference Jacobian.
+/// Before the measure was solved on its active set, a point with `f'` = 0.025 kg/rad was
+/// reported `Optimal` with a residual of exactly 0 (rounding of ~1e-6 in the decrease, clamped).
+#[test]
+fn capture_kkt_residual_is_the_slope_along_the_grasp_curve() {
+    use nalgebra::{DMatrix, DVector};
+    use spacearm_dynamics::spatial::rotation_vector;
+    use spacearm_dynamics::{effective_payload_of, free_flying};
+    let model = sat7(Base::Floating);
+    let hand = model.frame_id("hand").unwrap();
+    let mut data = model.data();
+    let pose = frame_placement(&model, &mut data, &A, hand).unwrap();
+    let r = pose.rot;
+    let grasp = HandPose {
+        position: [pose.trans.x, pose.trans.y, pose.trans.z],
+        orientation: Some([[r[(0, 0)], r[(0, 1)], r[(0, 2)]], [r[(1, 0)], r[(1, 1)], r[(1, 2)]], [r[(2, 0)], r[(2, 1)], r[(2, 2)]]]),
+        tolerance: 1e-6,
+    };
+    let target = cube(100.0);
+    let capture =
+        Capture { frame: hand, target, grasp, approach: [-1.0, 0.0, 0.0], deceleration: Deceleration::StopWithin { relative_velocity: 0.05, time: 0.5 } };
+    let residual = |data: &mut spacearm_dynamics::Data, q: &[f64]| {
+        let p = frame_placement(&model, data, q, hand).unwrap();
+        let mut c = (p.trans - pose.trans).as_slice().to_vec();
+        c.extend_from_slice(rotation_vector(&(p.rot * pose.rot.transpose())).as_slice());
+        DVector::from_vec(c)
+    };
+    // The approach is −x: dᵀ(W·S)d = (W·S)ₓₓ.
+    let mass = |data: &mut spacearm_dynamics::Data, q: &[f64]| effective_payload_of(free_flying(&model, data, q, hand).unwrap(), &target).unwrap()[(0, 0)];
+    let jacobian = |data: &mut spacearm_dynamics::Data, q: &[f64]| {
+        let h = 1e-6;
+        let mut j = DMatrix::zeros(6, 7);
+        for k in 0..7 {
+            let (mut a, mut b) = (q.to_vec(), q.to_vec());
+            a[k] += h;
+            b[k] -= h;
+            j.set_column(k, &((residual(data, &a) - residual(data, &b)) / (2.0 * h)));
+        }
+        j
+    };
+    let project = |data: &mut spacearm_dynamics::Data, q: &[f64]| {
+        let mut q = q.to_vec();
+        for _ in 0..20 {
+            let c = residual(data, &q);
+            if c.amax() < 1e-14 {
+                break;
+            }
+            let j = jacobian(data, &q);
+            let d = j.transpose() * (&j * j.transpose()).cholesky().unwrap().solve(&c);
+            q.iter_mut().zip(d.iter()).for_each(|(x, d)| *x -= d);
+        }
+        q
+    };
+    for (starts, seed) in [(0, 1), (6, 11)] {
+        let opts = Options { start: Some(A.to_vec()), multistart: MultiStart { starts, seed, ..Default::default() }, ..Default::default() };
+        let res = optimize_capture(&model, &capture, CaptureObjective::EffectiveMass, &opts, None).unwrap();
+        let q = &res.q;
+        assert!((mass(&mut data, q) - res.cost).abs() <= 1e-9 * res.cost, "the objective is the effective mass along x");
+        let svd = jacobian(&mut data, q).insert_row(6, 0.0).svd(false, true);
+        let v_t = svd.v_t.unwrap();
+        let k = (0..7).min_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b])).unwrap();
+        let t = v_t.row(k).transpose();
+        let (r, t_max) = (spacearm_optimize::CRITICALITY_RADIUS, t.amax());
+        assert!(q.iter().zip(t.iter()).all(|(q, t)| q.abs() + r * t.abs() / t_max < 3.0), "a joint bound within the box: {q:?}");
+        let s = 1e-3;
+        let mut along = |s: f64| project(&mut data, &q.iter().zip(t.iter()).map(|(q, t)| q + s * t).collect::<Vec<_>>());
+        let (qp, qm) = (along(s), along(-s));
+        let slope = (mass(&mut data, &qp) - mass(&mut data, &qm)) / (2.0 * s);
+        // The model's decrease |f'| r / ‖t‖∞ per unit of box radius.
+        let want = slope.abs() / t_max;
+        // The measure is that of the exact penalty `f + ρ‖c‖₁`: a point off the pose by ‖c‖₁
+        // adds up to `ρ‖c‖₁ / r` (the step back onto the pose), with ρ < 1e4 here.
+        let off = 1e4 * residual(&mut data, q).lp_norm(1) / r;
+        assert!(
+            res.kkt_residual >= (1.0 - 1e-3) * want - 1e-9 && res.kkt_residual <= (1.0 + 1e-3) * want + off + 1e-9,
+            "starts {starts}: KKT residual {:e} reported, {want:e} (+ at most {off:e}) from the slope {slope:e} kg/rad along the curve ({:?})",
+            res.kkt_residual,
+            res.status
+        );
+        let tol = spacearm_optimize::LocalSettings::default().kkt_tolerance * (1.0 + res.cost);
+        assert!(res.status != Status::Optimal || want <= tol, "starts {starts}: Optimal with the slope {slope:e} kg/rad, tolerance {tol:e}");
+    }
+}
+
 #[test]
 fn bad_input_is_an_error() {
     let model = sat7(Base::Floating);
