@@ -25,7 +25,8 @@
 //! measure [`LocalResult::kkt_residual`] is still above its tolerance, the solve takes a
 //! backtracked steepest-descent step of the exact penalty (the minimizer of its first-order
 //! model within the criticality box, which decreases the merit wherever the measure is
-//! positive), restarts the curvature model at the scale of that step, and goes on (up to
+//! positive), lowers `ρ` to twice the last multipliers, restarts the curvature model at the
+//! scale of that step, and goes on (up to
 //! `MAX_RESTARTS` times, in practice until the iteration budget ends).
 
 use nalgebra::{DMatrix, DVector};
@@ -132,6 +133,19 @@ const POLISH_LIMIT: f64 = 1e-4;
 /// fires above the KKT tolerance; each counts as an iteration, so in practice the iteration
 /// budget ends such a solve first ([`LocalStatus::MaxIterations`], not certified).
 const MAX_RESTARTS: usize = 1000;
+
+/// The exact penalty's initial `ρ`, relative to `1 + |f|` at the start; each QP step raises it
+/// to twice its largest constraint multiplier if that is more.
+const INITIAL_PENALTY: f64 = 10.0;
+
+/// At a restart ([`OuterProblem::iterate`]) `ρ` comes down to twice the last step's largest
+/// constraint multiplier — the least the exact penalty needs to be exact — but not below this
+/// fraction of `1 + |f|`. A `ρ` far above the multipliers makes each step's constraint error
+/// (third order after the second-order correction) outweigh a small slope: capture_7dof's
+/// effective-mass run (f ≈ 86 kg, ρ = 875 from the start's 10 (1 + |f|)) crawled along its
+/// grasp curve at a slope of 0.02 kg/rad and ended at `MaxIterations` 0.003 kg above the
+/// curve's minimum, which it now reaches (`Optimal`).
+const PENALTY_FLOOR: f64 = 0.1;
 
 /// The box radius of the criticality measure [`LocalResult::kkt_residual`], rad.
 pub const CRITICALITY_RADIUS: f64 = 0.1;
@@ -437,7 +451,7 @@ impl OuterProblem<'_> {
                 cur = p1;
             }
         }
-        let rho = 10.0 * (1.0 + cur.eval.value.abs().min(1e6));
+        let rho = INITIAL_PENALTY * (1.0 + cur.eval.value.abs().min(1e6));
         let n = q.len();
         let b = DMatrix::<f64>::identity(n, n) * (1.0 + cur.eval.gradient.norm());
         Ok(LocalRun {
@@ -445,6 +459,7 @@ impl OuterProblem<'_> {
             phase1,
             radius: settings.initial_radius,
             rho,
+            multiplier: 0.0,
             b,
             history: Merits::default(),
             iterations: 0,
@@ -473,6 +488,8 @@ impl OuterProblem<'_> {
                 return Ok(());
             }
             let n = run.cur.q.len();
+            // ρ back down to what exactness needs ([`PENALTY_FLOOR`]).
+            run.rho = run.rho.min((2.0 * run.multiplier).max(PENALTY_FLOOR * (1.0 + run.cur.eval.value.abs())));
             run.restarts += 1;
             run.iterations += 1;
             // A descent step of the exact penalty, then the curvature model afresh, scaled so
@@ -493,7 +510,7 @@ impl OuterProblem<'_> {
     fn iterate_until_stop(&self, data: &mut Data, run: &mut LocalRun, settings: &LocalSettings, max_iterations: usize) -> Result<()> {
         let max_iterations = max_iterations.min(settings.max_iterations);
         let n = run.cur.q.len();
-        let LocalRun { cur, phase1, radius, rho, b, history, iterations, evals, stopped, lb, ub, hint, .. } = run;
+        let LocalRun { cur, phase1, radius, rho, multiplier, b, history, iterations, evals, stopped, lb, ub, hint, .. } = run;
         if *stopped {
             return Ok(());
         }
@@ -517,7 +534,8 @@ impl OuterProblem<'_> {
                 break;
             };
             let constraint_multipliers = cur.c.len() + cur.g.len();
-            *rho = rho.max(2.0 * lambda.iter().take(constraint_multipliers).fold(0.0, |m: f64, x| m.max(x.abs())));
+            *multiplier = lambda.iter().take(constraint_multipliers).fold(0.0, |m: f64, x| m.max(x.abs()));
+            *rho = rho.max(2.0 * *multiplier);
             let merit = cur.eval.value + *rho * self.violation(cur);
             let pred = merit - (cur.eval.value + pred_model(*rho));
             if pred <= settings.decrease_tolerance * (1.0 + cur.eval.value.abs()) {
@@ -585,7 +603,7 @@ impl OuterProblem<'_> {
                     if real.eval.value.is_finite() {
                         *phase1 = false;
                         *cur = real;
-                        *rho = rho.max(10.0 * (1.0 + cur.eval.value.abs()));
+                        *rho = rho.max(INITIAL_PENALTY * (1.0 + cur.eval.value.abs()));
                         *b = DMatrix::identity(n, n) * (1.0 + cur.eval.gradient.norm());
                         *radius = settings.initial_radius;
                     }
@@ -655,6 +673,8 @@ pub(crate) struct LocalRun {
     phase1: bool,
     radius: f64,
     rho: f64,
+    /// The largest constraint multiplier of the last QP step.
+    multiplier: f64,
     /// The damped-BFGS Hessian approximation.
     b: DMatrix<f64>,
     history: Merits,
