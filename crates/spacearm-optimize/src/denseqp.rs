@@ -598,15 +598,19 @@ mod tests {
     use super::Qp;
     use crate::inner::csc;
 
+    /// Uniform draws in [−1, 1) from a 64-bit LCG (Knuth's MMIX constants) seeded with `state`.
+    fn uniform(mut state: u64) -> impl FnMut() -> f64 {
+        move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
     /// Random feasible QPs (equalities, inequalities, degenerate rows) against clarabel, and the
     /// KKT conditions of the active-set solution itself.
     #[test]
     fn random_qps_match_clarabel_and_satisfy_kkt() {
-        let mut state = 987654321u64;
-        let mut rnd = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        let mut rnd = uniform(987654321u64);
         let mut qp = Qp::default();
         let mut compared = 0;
         for case in 0..400 {
@@ -918,11 +922,7 @@ mod tests {
     /// the same `x`, `λ`, iterations and active set, bit for bit but for the signs of zeros.
     #[test]
     fn structured_solver_matches_the_dense_method() {
-        let mut state = 123456789u64;
-        let mut rnd = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        let mut rnd = uniform(123456789u64);
         let mut qp = Qp::default();
         let (mut solved, mut hinted, mut drops) = (0, 0, 0);
         for case in 0..300 {
@@ -958,11 +958,7 @@ mod tests {
     /// taken for most right guesses.
     #[test]
     fn hinted_active_set_gives_the_dual_methods_solution() {
-        let mut state = 987654321u64;
-        let mut rnd = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        let mut rnd = uniform(987654321u64);
         let (mut qp, mut cold) = (Qp::default(), Qp::default());
         let (mut solved, mut direct, mut right, mut right_direct) = (0, 0, 0, 0);
         for case in 0..300 {
@@ -1053,11 +1049,7 @@ mod tests {
     /// active rows hold to 1e-12 relative (and never worse than the dual method's).
     #[test]
     fn cold_solves_land_on_their_active_rows() {
-        let mut state = 555u64;
-        let mut rnd = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        let mut rnd = uniform(555u64);
         let (mut qp, mut dual) = (Qp::default(), Qp::default());
         let (mut solved, mut off_before, mut on_after) = (0, 0, 0);
         // The largest |aᵢᵀx − bᵢ| over the rows with λᵢ ≠ 0 (and the equalities), relative.

@@ -155,19 +155,25 @@ fn infeasible_release_is_reported_not_returned_as_optimal() {
     assert!(r.residuals.max_torque_ratio > 1.0, "{:?}", r.residuals);
 }
 
-#[test]
-fn capture_reaches_the_grasp_pose_and_every_objective_is_honest() {
-    let model = sat7(Base::Floating);
-    let hand = model.frame_id("hand").unwrap();
-    let mut data = model.data();
-    // The grasp pose: where posture A puts the hand, pointing +x; the target comes in along −x.
-    let pose = frame_placement(&model, &mut data, &A, hand).unwrap();
+/// The hand's placement at posture A, and the grasp pose constraint that holds it there (1e-6).
+fn grasp_at_a(model: &Model, data: &mut spacearm_dynamics::Data, hand: spacearm_model::FrameId) -> (spacearm_dynamics::spatial::Se3, HandPose) {
+    let pose = frame_placement(model, data, &A, hand).unwrap();
     let r = pose.rot;
     let grasp = HandPose {
         position: [pose.trans.x, pose.trans.y, pose.trans.z],
         orientation: Some([[r[(0, 0)], r[(0, 1)], r[(0, 2)]], [r[(1, 0)], r[(1, 1)], r[(1, 2)]], [r[(2, 0)], r[(2, 1)], r[(2, 2)]]]),
         tolerance: 1e-6,
     };
+    (pose, grasp)
+}
+
+#[test]
+fn capture_reaches_the_grasp_pose_and_every_objective_is_honest() {
+    let model = sat7(Base::Floating);
+    let hand = model.frame_id("hand").unwrap();
+    let mut data = model.data();
+    // The grasp pose: where posture A puts the hand, pointing +x; the target comes in along −x.
+    let (pose, grasp) = grasp_at_a(&model, &mut data, hand);
     let capture = Capture {
         frame: hand,
         target: cube(100.0),
@@ -207,13 +213,7 @@ fn capture_kkt_residual_is_the_slope_along_the_grasp_curve() {
     let model = sat7(Base::Floating);
     let hand = model.frame_id("hand").unwrap();
     let mut data = model.data();
-    let pose = frame_placement(&model, &mut data, &A, hand).unwrap();
-    let r = pose.rot;
-    let grasp = HandPose {
-        position: [pose.trans.x, pose.trans.y, pose.trans.z],
-        orientation: Some([[r[(0, 0)], r[(0, 1)], r[(0, 2)]], [r[(1, 0)], r[(1, 1)], r[(1, 2)]], [r[(2, 0)], r[(2, 1)], r[(2, 2)]]]),
-        tolerance: 1e-6,
-    };
+    let (pose, grasp) = grasp_at_a(&model, &mut data, hand);
     let target = cube(100.0);
     let capture =
         Capture { frame: hand, target, grasp, approach: [-1.0, 0.0, 0.0], deceleration: Deceleration::StopWithin { relative_velocity: 0.05, time: 0.5 } };
