@@ -180,8 +180,11 @@ def test_ctrl_c_interrupts_a_long_batch():
         "r = spacearm.Robot.builtin('sat7')\n"
         "qs = np.random.default_rng(0).uniform(-2, 2, (3_000_000, 7))\n"
         "print('ready', flush=True)\n"
+        # In a loop, so that no machine is fast enough to finish before the signal (one batch of
+        # 3M postures: ~4.6 s on 2 cores; the gaps between calls are microseconds).
         "try:\n"
-        "    r.ime_batch(qs, 'hand', 100.0, axes=['vx', 'vy', 'vz'], on_error='nan')\n"
+        "    while True:\n"
+        "        r.ime_batch(qs, 'hand', 100.0, axes=['vx', 'vy', 'vz'], on_error='nan')\n"
         "except KeyboardInterrupt:\n"
         "    print('interrupted', flush=True); sys.exit(3)\n"
     )

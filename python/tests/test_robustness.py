@@ -256,14 +256,16 @@ def test_a_progress_that_is_not_callable_is_a_type_error(sat7, kind, progress):
 def test_ctrl_c_stops_an_optimization_within_one_local_solve():
     # Before: Ctrl-C during optimize_capture(starts=3000) was honoured only after 9.5 s, at the
     # end of the run, whose result was lost. The run must outlast the 1.5 s before the signal on
-    # any machine (3000 starts took 1.48 s once the optimizer had become faster): 30000 starts,
-    # ~15 s uninterrupted here, so a signal honoured only at the end fails the latency bound.
+    # any machine (3000 starts took 1.48 s once the optimizer had become faster): runs of 30000
+    # starts (~15 s each here) in a loop, so a signal honoured only at the end of a run fails the
+    # latency bound, and no machine finishes first.
     code = CHILD_PRELUDE + (
         "print('ready', flush=True)\n"
         "t0 = time.time()\n"
         "try:\n"
-        "    capture(starts=30000, seed=2)\n"
-        "    print(f'completed after {time.time() - t0:.2f} s', flush=True)\n"
+        "    while True:\n"
+        "        capture(starts=30000, seed=2)\n"
+        "        print(f'completed after {time.time() - t0:.2f} s', flush=True)\n"
         "except KeyboardInterrupt:\n"
         "    print('interrupted', repr(time.time()), flush=True)\n"
         "res = capture(start=A, starts=2)\n"
@@ -279,7 +281,8 @@ def test_ctrl_c_stops_an_optimization_within_one_local_solve():
     finally:
         p.kill()
     assert p.returncode == 0, (p.returncode, out, err[-2000:])
-    lines = out.splitlines()
+    # Runs that completed before the signal (a fast machine) print "completed" lines first.
+    lines = [line for line in out.splitlines() if not line.startswith("completed after ")]
     assert lines and lines[0].startswith("interrupted"), out + err
     latency = float(lines[0].split()[1]) - sent
     print(f"Ctrl-C to KeyboardInterrupt: {latency:.3f} s")
