@@ -226,7 +226,9 @@ pub(crate) fn step(
             }
         }
         debug_assert_eq!(r, nrows);
-        if !qp.solve_hinted(pm, q, a, rhs, ne, hint) {
+        // The criticality measure's LP (`b = None`) exact to rounding from any start.
+        let solved = if b.is_none() { qp.solve_exact(pm, q, a, rhs, ne, hint) } else { qp.solve_hinted(pm, q, a, rhs, ne, hint) };
+        if !solved {
             return Ok(None);
         }
         let x = &qp.x;

@@ -157,19 +157,41 @@ impl Qp {
     /// the hint as before. A cold solve (empty `hint`) is then re-solved on the active set it
     /// found, which puts it on its active rows to rounding.
     pub(crate) fn solve_hinted(&mut self, p: &DMatrix<f64>, q: &DVector<f64>, at: &DMatrix<f64>, b: &DVector<f64>, meq: usize, hint: &mut Vec<usize>) -> bool {
+        self.solve_guided(p, q, at, b, meq, hint, false)
+    }
+
+    /// [`Qp::solve_hinted`] with the answer of a warm-started dual method re-solved on its
+    /// active set too (not only a cold one's): exact to rounding whatever the hint, for the
+    /// values that must be (the criticality measure, [`crate::outer`]).
+    pub(crate) fn solve_exact(&mut self, p: &DMatrix<f64>, q: &DVector<f64>, at: &DMatrix<f64>, b: &DVector<f64>, meq: usize, hint: &mut Vec<usize>) -> bool {
+        self.solve_guided(p, q, at, b, meq, hint, true)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn solve_guided(
+        &mut self,
+        p: &DMatrix<f64>,
+        q: &DVector<f64>,
+        at: &DMatrix<f64>,
+        b: &DVector<f64>,
+        meq: usize,
+        hint: &mut Vec<usize>,
+        exact: bool,
+    ) -> bool {
         if !hint.is_empty() && self.eqp.solve(p, q, at, b, meq, hint, &mut self.x, &mut self.lambda) {
             self.iterations = 0;
             hint.clear();
             hint.extend(self.eqp.active_inequalities(meq));
             return true;
         }
-        let cold = hint.is_empty();
+        let polish = exact || hint.is_empty();
         if !self.solve_from(p, q, at, b, meq, hint) {
             return false;
         }
-        if cold {
+        if polish {
             // A cold start begins at `−P⁻¹q` (≈ 1e10 on the variables of 1e-9 curvature) and can
-            // end ~1e-6 off its active rows; the same active set solved directly lands on them
+            // end ~1e-6 off its active rows (a warm one too, by its path's rounding); the same
+            // active set solved directly lands on them
             // (kept only if it passes the KKT test, which the exact answer does; `x`, `λ`
             // untouched otherwise).
             if self.eqp.solve(p, q, at, b, meq, hint, &mut self.x, &mut self.lambda) {
@@ -1046,12 +1068,13 @@ mod tests {
 
     /// A cold [`Qp::solve_hinted`] ends on the active set it found: on the structured QPs with
     /// 1e-9 curvature, where the dual method alone ends up to ~1e-6 off its active rows, the
-    /// active rows hold to 1e-12 relative (and never worse than the dual method's).
+    /// active rows hold to 1e-12 relative (and never worse than the dual method's); so does
+    /// [`Qp::solve_exact`] from another QP's active set, with the cold solve's value.
     #[test]
     fn cold_solves_land_on_their_active_rows() {
         let mut rnd = uniform(555u64);
-        let (mut qp, mut dual) = (Qp::default(), Qp::default());
-        let (mut solved, mut off_before, mut on_after) = (0, 0, 0);
+        let (mut qp, mut dual, mut warm) = (Qp::default(), Qp::default(), Qp::default());
+        let (mut solved, mut off_before, mut on_after, mut warm_dual) = (0, 0, 0, 0);
         // The largest |aᵢᵀx − bᵢ| over the rows with λᵢ ≠ 0 (and the equalities), relative.
         let off = |x: &DVector<f64>, lambda: &DVector<f64>, at: &DMatrix<f64>, b: &DVector<f64>, meq: usize| {
             (0..b.len())
@@ -1079,7 +1102,25 @@ mod tests {
             assert!(after <= before.max(1e-12), "case {case}: {after:e} off its active rows, the dual method {before:e}");
             off_before += usize::from(before > 1e-10);
             on_after += usize::from(after <= 1e-12);
+            // [`Qp::solve_exact`] warm-started from the active set of a perturbed QP (often the
+            // wrong one, so the dual method runs from it): the cold solve's answer, on its rows.
+            let q_near = DVector::from_fn(n, |i, _| q[i] + 5.0 * rnd());
+            let mut near_hint = Vec::new();
+            if warm.solve_hinted(&p, &q_near, &at, &b, meq, &mut near_hint) {
+                assert!(warm.solve_exact(&p, &q, &at, &b, meq, &mut near_hint), "case {case}");
+                warm_dual += usize::from(warm.iterations > 0);
+                // The value, not `x`: along the 1e-9-curvature variables a KKT test at rounding
+                // level leaves `x` free by rounding / 1e-9 (1e-7 seen), the value by far less.
+                let value = |x: &DVector<f64>| 0.5 * x.dot(&(&p * x)) + q.dot(x);
+                let (vw, vc) = (value(&warm.x), value(&qp.x));
+                let warm_off = off(&warm.x, &warm.lambda, &at, &b, meq);
+                assert!(
+                    (vw - vc).abs() <= 1e-10 * (1.0 + vc.abs()) && warm_off <= after.max(1e-12),
+                    "case {case}: warm exact value {vw:e} against the cold {vc:e}, {warm_off:e} off its rows"
+                );
+            }
         }
         assert!(solved > 40 && off_before > 5 && on_after * 10 >= solved * 9, "{solved} {off_before} {on_after}");
+        assert!(warm_dual > 10, "the warm dual method ran {warm_dual} times");
     }
 }

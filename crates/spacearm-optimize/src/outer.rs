@@ -327,25 +327,27 @@ impl OuterProblem<'_> {
     }
 
     /// [`LocalResult::kkt_residual`] at `p` (its derivatives computed) with penalty `rho`.
-    fn criticality(&self, p: &Point, rho: f64, lb: &[f64], ub: &[f64]) -> Result<f64> {
+    fn criticality(&self, p: &Point, rho: f64, lb: &[f64], ub: &[f64], hint: &mut Vec<usize>) -> Result<f64> {
         let r = CRITICALITY_RADIUS;
-        Ok(self.descent(p, rho, lb, ub, r)?.map_or(f64::INFINITY, |(_, decrease)| decrease.max(0.0) / r))
+        Ok(self.descent(p, rho, lb, ub, r, hint)?.map_or(f64::INFINITY, |(_, decrease)| decrease.max(0.0) / r))
     }
 
     /// The minimizer `d` of the exact penalty's first-order model within the box of radius `r`
     /// (inside the joint bounds), and the model's decrease there (`≥ 0`); `None` if the
     /// subproblem failed.
     ///
-    /// Solved from a cold start, then on the active set it found ([`crate::eqp`], through
-    /// [`crate::denseqp::Qp::solve_hinted`]): the regularized LP's dual method starts from `−q/δ`
+    /// Warm-started from `hint`, the run's last criticality LP's active set (replaced by this
+    /// one's), and always re-solved on the active set it ends on
+    /// ([`crate::denseqp::Qp::solve_exact`]): the regularized LP's dual method starts from `−q/δ`
     /// (≈ 1e9), and its answer alone carried an absolute rounding of about 1e-6 in the
     /// decrease — at the ends of the runs of seeds 1–3, 187 of 425 decreases came out negative,
-    /// where the LP's exact value is ≥ 0 (`d = 0` is feasible). On the active set the value is
-    /// exact to rounding (1e-13 at stationary points).
-    fn descent(&self, p: &Point, rho: f64, lb: &[f64], ub: &[f64], r: f64) -> Result<Option<(DVector<f64>, f64)>> {
+    /// where the LP's exact value is ≥ 0 (`d = 0` is feasible) — and depended on the start (a
+    /// warm start measured 5–90 % less decrease). On the active set the value is exact to
+    /// rounding (1e-13 at stationary points) from either start; warm, the measure costs 4–6 %
+    /// less of a whole multi-start.
+    fn descent(&self, p: &Point, rho: f64, lb: &[f64], ub: &[f64], r: f64, hint: &mut Vec<usize>) -> Result<Option<(DVector<f64>, f64)>> {
         let n = p.q.len();
         let merit0 = self.violation(p);
-        let hint = &mut Vec::new();
         Ok(if let Some(lin) = &p.lin {
             let (lo, hi) = trust_box(&p.q, r, lb, ub);
             let rows = crate::composite::Rows { c: &p.c, jc: &p.jc, g: &p.g, jg: &p.jg };
@@ -353,7 +355,7 @@ impl OuterProblem<'_> {
         } else {
             // A negligible curvature: the linear model's minimum over the box.
             let b = DMatrix::<f64>::identity(n, n) * crate::composite::REGULARIZATION;
-            qp_step(p, &b, rho, r, lb, ub, hint)?.map(|(d, _, model)| {
+            qp_step(p, &b, rho, r, lb, ub, hint, true)?.map(|(d, _, model)| {
                 let dec = rho * merit0 - model(rho);
                 (d, dec)
             })
@@ -367,7 +369,7 @@ impl OuterProblem<'_> {
     /// exactly where the point is not stationary, so the step makes progress wherever the
     /// criticality measure says it can. Returns the accepted step's length, or `None`.
     fn descent_step(&self, data: &mut Data, run: &mut LocalRun) -> Result<Option<f64>> {
-        let Some((d, decrease)) = self.descent(&run.cur, run.rho, &run.lb, &run.ub, CRITICALITY_RADIUS)? else { return Ok(None) };
+        let Some((d, decrease)) = self.descent(&run.cur, run.rho, &run.lb, &run.ub, CRITICALITY_RADIUS, &mut run.crit_hint)? else { return Ok(None) };
         if decrease.is_nan() || decrease <= 0.0 {
             return Ok(None);
         }
@@ -469,6 +471,7 @@ impl OuterProblem<'_> {
             lb,
             ub,
             hint: Vec::new(),
+            crit_hint: Vec::new(),
         })
     }
 
@@ -483,7 +486,7 @@ impl OuterProblem<'_> {
             {
                 return Ok(());
             }
-            let kkt = self.criticality(&run.cur, run.rho, &run.lb, &run.ub)?;
+            let kkt = self.criticality(&run.cur, run.rho, &run.lb, &run.ub, &mut run.crit_hint)?;
             if kkt <= settings.kkt_tolerance * (1.0 + run.cur.eval.value.abs()) {
                 return Ok(());
             }
@@ -529,7 +532,7 @@ impl OuterProblem<'_> {
                 *stopped = true;
                 break;
             }
-            let Some((d, lambda, pred_model)) = qp_step(cur, b, *rho, *radius, lb, ub, hint)? else {
+            let Some((d, lambda, pred_model)) = qp_step(cur, b, *rho, *radius, lb, ub, hint, false)? else {
                 *stopped = true;
                 break;
             };
@@ -559,7 +562,7 @@ impl OuterProblem<'_> {
                 let c_soc = &next.c - &cur.jc * &d;
                 let g_soc = &next.g - &cur.jg * &d;
                 let (c0, g0) = (std::mem::replace(&mut cur.c, c_soc), std::mem::replace(&mut cur.g, g_soc));
-                let soc = qp_step(cur, b, *rho, *radius, lb, ub, hint);
+                let soc = qp_step(cur, b, *rho, *radius, lb, ub, hint, false);
                 cur.c = c0;
                 cur.g = g0;
                 if let Some((d2, _, _)) = soc? {
@@ -624,7 +627,7 @@ impl OuterProblem<'_> {
     /// Ends a run: its status (stopped by a criterion: converged; by the iteration budget:
     /// max iterations; either at an infeasible point: infeasible) and result.
     pub(crate) fn end(&self, data: &mut Data, run: LocalRun, settings: &LocalSettings) -> Result<LocalResult> {
-        let LocalRun { mut cur, phase1, iterations, mut evals, stopped, rho, lb, ub, restarts, .. } = run;
+        let LocalRun { mut cur, phase1, iterations, mut evals, stopped, rho, lb, ub, restarts, mut crit_hint, .. } = run;
         if phase1 {
             // Never reached a posture where the limits can be met: report it with the real
             // (infinite) objective and the inner problem's diagnosis.
@@ -637,7 +640,7 @@ impl OuterProblem<'_> {
         let inequality_violation = cur.g.iter().map(|x| (-x).max(0.0)).fold(0.0, f64::max);
         let feasible =
             cur.eval.value.is_finite() && cur.eval.inner.is_solved() && equality_residual <= self.tolerance() && inequality_violation <= INEQUALITY_TOLERANCE;
-        let kkt_residual = if cur.eval.value.is_finite() { self.criticality(&cur, rho, &lb, &ub)? } else { f64::INFINITY };
+        let kkt_residual = if cur.eval.value.is_finite() { self.criticality(&cur, rho, &lb, &ub, &mut crit_hint)? } else { f64::INFINITY };
         let status = if !feasible {
             LocalStatus::Infeasible
         } else if kkt_residual <= settings.kkt_tolerance * (1.0 + cur.eval.value.abs()) {
@@ -689,6 +692,8 @@ pub(crate) struct LocalRun {
     /// The active set of the last step's QP, the next one's warm start
     /// ([`crate::denseqp::Qp::hint`]; per run, so a run's result does not depend on the thread).
     hint: Vec<usize>,
+    /// The active set of the run's last criticality LP, the next one's warm start.
+    crit_hint: Vec<usize>,
 }
 
 /// The merits of the last 9 iterations (a ring: the stagnation test looks 8 back), so a run
@@ -719,7 +724,8 @@ impl LocalRun {
 
 /// The Sℓ₁QP step: `(d, multipliers [λ_c; λ_g], model(ρ))`, where `model(ρ)` is the QP's
 /// predicted objective `∇fᵀd + ½dᵀBd + ρ(‖c + ∇c d‖₁ + ‖min(g + ∇g d, 0)‖₁)` without `f`.
-#[allow(clippy::type_complexity)]
+/// `exact`: the QP is the criticality measure's ([`crate::denseqp::Qp::solve_exact`]).
+#[allow(clippy::type_complexity, clippy::too_many_arguments)]
 fn qp_step(
     p: &Point,
     b: &DMatrix<f64>,
@@ -728,6 +734,7 @@ fn qp_step(
     lb: &[f64],
     ub: &[f64],
     hint: &mut Vec<usize>,
+    exact: bool,
 ) -> Result<Option<(DVector<f64>, DVector<f64>, Box<dyn Fn(f64) -> f64>)>> {
     let n = p.q.len();
     let (ne, ni) = (p.c.len(), p.g.len());
@@ -798,7 +805,8 @@ fn qp_step(
             a[(n + k, r)] = 1.0;
             r += 1;
         }
-        if !qp.solve_hinted(pm, q, a, rhs, ne, hint) {
+        let solved = if exact { qp.solve_exact(pm, q, a, rhs, ne, hint) } else { qp.solve_hinted(pm, q, a, rhs, ne, hint) };
+        if !solved {
             return None;
         }
         let d = DVector::from_iterator(n, qp.x.rows(0, n).iter().zip(lo.iter().zip(&hi)).map(|(x, (l, h))| x.clamp(*l, *h)));

@@ -269,8 +269,11 @@ fn capture_kkt_residual_is_the_slope_along_the_grasp_curve() {
         // The measure is that of the exact penalty `f + ρ‖c‖₁`: a point off the pose by ‖c‖₁
         // adds up to `ρ‖c‖₁ / r` (the step back onto the pose), with ρ < 1e4 here.
         let off = 1e4 * residual(&mut data, q).lp_norm(1) / r;
+        // At a stationary point both are rounding: the measure's LP and the difference slope
+        // each carry ~1e-8 kg/rad there (86 kg, the 1e-9 regularization), 1e-6 of the tolerance.
+        let noise = 1e-7;
         assert!(
-            res.kkt_residual >= (1.0 - 1e-3) * want - 1e-9 && res.kkt_residual <= (1.0 + 1e-3) * want + off + 1e-9,
+            res.kkt_residual >= (1.0 - 1e-3) * want - noise && res.kkt_residual <= (1.0 + 1e-3) * want + off + noise,
             "starts {starts}: KKT residual {:e} reported, {want:e} (+ at most {off:e}) from the slope {slope:e} kg/rad along the curve ({:?})",
             res.kkt_residual,
             res.status
