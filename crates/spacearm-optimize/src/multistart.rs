@@ -146,6 +146,9 @@ pub struct Screening {
     pub pool: usize,
 }
 
+/// Screened-out runs solved again when one of them ends best ([`multi_start_with`]).
+const RERUNS: usize = 4;
+
 impl Default for Screening {
     fn default() -> Self {
         Screening { iterations: 35, keep: 8, pool: 16 }
@@ -288,6 +291,7 @@ pub fn multi_start_with(
     if q0.is_some() {
         keep[0] = true;
     }
+    let kept = keep.clone();
     // Phase 2: continue the kept runs; end every run.
     let mut results = Vec::new();
     runs.into_par_iter()
@@ -306,13 +310,34 @@ pub fn multi_start_with(
         )
         .collect_into_vec_result(&mut results, &what)?;
     let rank = |r: &LocalResult| (r.status == LocalStatus::Infeasible, r.value);
-    let best = (0..results.len())
-        .min_by(|&a, &b| {
-            let (fa, va) = rank(&results[a]);
-            let (fb, vb) = rank(&results[b]);
-            fa.cmp(&fb).then(va.total_cmp(&vb)).then(a.cmp(&b))
-        })
-        .ok_or(OptimizeError::NoStarts)?;
+    let best_of = |results: &[LocalResult]| {
+        (0..results.len())
+            .min_by(|&a, &b| {
+                let (fa, va) = rank(&results[a]);
+                let (fb, vb) = rank(&results[b]);
+                fa.cmp(&fb).then(va.total_cmp(&vb)).then(a.cmp(&b))
+            })
+            .ok_or(OptimizeError::NoStarts)
+    };
+    let mut best = best_of(&results)?;
+    // A screened-out run can end best without having been continued: ranked low at screening
+    // (just outside an inequality there), it is moved onto it when it ends
+    // ([`OuterProblem::end`]'s polish) and then beats every continued run, uncertified. Such a
+    // run is solved again from its start with the full budget (the same first iterations,
+    // deterministic), a few times at most.
+    let mut rerun = kept;
+    for _ in 0..RERUNS {
+        if rerun[best] || results[best].status == LocalStatus::Converged {
+            break;
+        }
+        cancelled(&stop, &done, total)?;
+        let mut data = problem.model.data();
+        let mut run = problem.begin(&mut data, &starts[best], local)?;
+        problem.iterate(&mut data, &mut run, local, local.max_iterations)?;
+        results[best] = problem.end(&mut data, run, local)?;
+        rerun[best] = true;
+        best = best_of(&results)?;
+    }
     Ok(MultiStartResult { best, results, starts, wall_time_s: clock.elapsed().as_secs_f64() })
 }
 

@@ -111,3 +111,20 @@ fn found_best_counts_the_starts_at_the_best_value() {
     assert_eq!(r.status, spacearm_optimize::Status::Infeasible);
     assert_eq!(r.best_found_by, 0);
 }
+
+/// The answer is a continued, converged run. On seed 38 (held out from seeds 1–10) a start
+/// screened out just outside the `σ_min` bound was moved onto it when it ended and beat every
+/// continued run: reported `MaxIterations` at 1.9247 N·m with a KKT residual of 0.78, before
+/// such a run was solved again with the full budget (now 1.8862 N·m, `Optimal`).
+#[test]
+fn the_best_start_is_always_run_to_convergence() {
+    let (model, hand) = sat7_with_hand(Base::Floating);
+    let task = HandTask::new(&model, hand, cube(), ACCEL).unwrap();
+    let constraints = Constraints { min_singular_value: Some(SIGMA), ..Constraints::default() };
+    let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
+    let reference = optimize_release(&model, hand, &cube(), ACCEL, TorqueCost::SumAbs, &options(1), None).unwrap().cost;
+    let ms = multi_start(&outer, None, &MultiStart { seed: 38, ..MultiStart::default() }, None).unwrap();
+    let best = ms.best();
+    assert_eq!(best.status, LocalStatus::Converged, "seed 38: {:?} at {:.4} (KKT residual {:.1e})", best.status, best.value, best.kkt_residual);
+    assert!(best.value <= reference * (1.0 + AGREEMENT_RTOL), "seed 38: {:.4} against seed 1's {reference:.4}", best.value);
+}
