@@ -126,9 +126,16 @@ pub(crate) fn step(
     let nrows = ne + 3 * n + ni + 2 * n + 2 * ne_e + ni_e + if ratio { n } else { 0 };
     WORK.with(|w| {
         let mut w = w.borrow_mut();
-        let Work { qp, p: pm, q, a, rhs } = &mut *w;
-        resize(pm, nx, nx);
-        resize(a, nx, nrows);
+        let Work { qp, p: pm, q, a, rhs, layout } = &mut *w;
+        // Every entry outside the structure below is zero; the structure is the same for the
+        // same key, so a matrix laid out for it last time needs no clearing (each structural
+        // entry is written again).
+        let key = Layout::Composite { n, k, ne, ni, elastic, ratio, curvature: b.is_some() };
+        if *layout != Some(key) || pm.shape() != (nx, nx) || a.shape() != (nx, nrows) {
+            resize(pm, nx, nx);
+            resize(a, nx, nrows);
+            *layout = Some(key);
+        }
         if q.len() != nx {
             *q = DVector::zeros(nx);
         } else {
@@ -288,6 +295,18 @@ pub(crate) struct Work {
     /// The constraints, one per column.
     pub(crate) a: DMatrix<f64>,
     pub(crate) rhs: DVector<f64>,
+    /// The subproblem whose structure `p` and `a` hold (zero elsewhere), if any.
+    pub(crate) layout: Option<Layout>,
+}
+
+/// What fixes the nonzero structure of a subproblem's `P` and constraints in [`Work`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Layout {
+    /// [`step`]'s: `n` joints, `k` null-space coordinates, `ne` equalities, `ni` inequalities,
+    /// with the elastic variables or not, the max-ratio cost or not, with `B` or not.
+    Composite { n: usize, k: usize, ne: usize, ni: usize, elastic: bool, ratio: bool, curvature: bool },
+    /// The plain Sℓ₁QP of `crate::outer` (`n` joints, `ne`, `ni`).
+    Plain { n: usize, ne: usize, ni: usize },
 }
 
 thread_local! {
