@@ -130,14 +130,14 @@ fn a_sticking_foot_reproduces_the_pinned_leg() {
     let mut sim = Simulator::new(&model, dt, &s).unwrap().with_contacts(&[Contact::ground(foot).with_mu(1e6)]).unwrap();
     let mut data = model.data();
     let mut worst: f64 = 0.0;
-    for k in 0..steps {
+    for (k, pinned) in pinned_q.iter().enumerate() {
         sim.step(&mut |_: f64, _: &State, t: &mut [f64]| t[0] = -300.0).unwrap();
         assert_eq!(sim.contact_modes().next(), Some(ContactMode::Stick), "step {k}: the foot must stick");
         let st = sim.state();
         let q = nalgebra::Quaternion::new(st.base_orientation[3], st.base_orientation[0], st.base_orientation[1], st.base_orientation[2]);
         let xb = UnitQuaternion::from_quaternion(q) * Vector3::x();
         let ankle = xb.z.atan2(xb.x);
-        worst = worst.max((ankle - pinned_q[k][0]).abs()).max((st.q[0] - pinned_q[k][1]).abs());
+        worst = worst.max((ankle - pinned[0]).abs()).max((st.q[0] - pinned[1]).abs());
         st.set_base_pose_of(&mut data).unwrap();
         let p = spacearm::dynamics::frame_placement(&model, &mut data, st.q.as_slice(), foot).unwrap().trans;
         assert!(p.norm() < 1e-9, "step {k}: the foot moved to {p:?} (penetration or slip)");

@@ -57,7 +57,7 @@ fn the_torques_push_the_welded_payload_at_the_commanded_acceleration() {
             let mut data = welded.data();
             let mut tau = vec![0.0; 6];
             tau.extend_from_slice(&p.torques.tau[k]);
-            let nu_dot = DVector::from_column_slice(aba(&welded, &mut data, &p.q, &vec![0.0; 13], &tau).unwrap().as_slice());
+            let nu_dot = DVector::from_column_slice(aba(&welded, &mut data, &p.q, &[0.0; 13], &tau).unwrap().as_slice());
             let hand = welded.frame_id("hand").unwrap();
             let j = frame_jacobian(&welded, &mut data, &p.q, hand).unwrap().clone();
             let a = &j * &nu_dot;

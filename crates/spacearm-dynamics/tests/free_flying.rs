@@ -815,7 +815,9 @@ fn spatial_inertia_inverses_invert_w_and_k() {
 fn effective_payload_inverse_form(ff: &FreeFlyingTerms, w: &Matrix6<f64>) -> Result<Matrix6<f64>, DynamicsError> {
     let eig = SymmetricEigen::new(*w).eigenvalues;
     let not_pd = DynamicsError::NotPositiveDefinite { what: "W", pivot: 0, value: eig.min(), hint: "the inverse form needs W⁻¹" };
-    if !(eig.min() > 1e-9 * eig.max()) {
+    // (NaN-aware: a NaN eigenvalue fails the comparison and refuses too.)
+    let well_posed = eig.min() > 1e-9 * eig.max();
+    if !well_posed {
         return Err(not_pd);
     }
     let w_inv = w.try_inverse().ok_or(not_pd.clone())?;

@@ -334,18 +334,35 @@ pub(crate) fn finish(
     closed_form: bool,
 ) -> TorqueSolution {
     let tau = &p.h * &accel + &p.tau0;
+    finish_at(p, red, accel, tau, cost, g, pd, iterations, closed_form)
+}
+
+/// [`finish`] with the torques `τ = H φ̈ + τ₀` at `φ̈ = accel` already formed.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn finish_at(
+    p: &TorqueProblem,
+    red: &Reduced,
+    accel: DVector<f64>,
+    tau: DVector<f64>,
+    cost: f64,
+    g: DVector<f64>,
+    pd: Vector3<f64>,
+    iterations: u32,
+    closed_form: bool,
+) -> TorqueSolution {
     let mut w = p.h.transpose() * &g;
     if let Some(bb) = &p.base_accel {
         w += bb.c.transpose() * pd;
     }
     let pb = red.a_pinv.transpose() * w;
+    // (The vectors' storage moves into the solution, no copies.)
     TorqueSolution {
         status: InnerStatus::Solved,
         cost,
-        accel: accel.iter().copied().collect(),
-        tau: tau.iter().copied().collect(),
-        d_cost_d_tau0: g.iter().copied().collect(),
-        d_cost_d_b: pb.iter().copied().collect(),
+        accel: accel.data.into(),
+        tau: tau.data.into(),
+        d_cost_d_tau0: g.data.into(),
+        d_cost_d_b: pb.data.into(),
         d_cost_d_base: [pd.x, pd.y, pd.z],
         iterations,
         closed_form,

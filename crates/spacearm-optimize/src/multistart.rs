@@ -82,12 +82,28 @@ pub struct MultiStartResult {
     pub starts: Vec<Vec<f64>>,
     /// Wall-clock time of the whole run, s.
     pub wall_time_s: f64,
+    /// SQP iterations and objective evaluations of runs solved again from their start (a
+    /// screened-out run that ended best, [`multi_start_with`]): their first results were
+    /// replaced in `results`, but the work was done. [`MultiStartResult::iterations`] and
+    /// [`MultiStartResult::evaluations`] include them.
+    pub discarded: (usize, usize),
 }
 
 impl MultiStartResult {
     /// The best local result, `results[best]`.
     pub fn best(&self) -> &LocalResult {
         &self.results[self.best]
+    }
+
+    /// SQP iterations done in all: every result's, and those of the results replaced by a
+    /// second solve ([`MultiStartResult::discarded`]).
+    pub fn iterations(&self) -> usize {
+        self.results.iter().map(|r| r.iterations).sum::<usize>() + self.discarded.0
+    }
+
+    /// Objective evaluations done in all (as [`MultiStartResult::iterations`]).
+    pub fn evaluations(&self) -> usize {
+        self.results.iter().map(|r| r.evaluations).sum::<usize>() + self.discarded.1
     }
 
     /// How many starts ended at the best value: feasible local results within
@@ -326,6 +342,7 @@ pub fn multi_start_with(
     // run is solved again from its start with the full budget (the same first iterations,
     // deterministic), a few times at most.
     let mut rerun = kept;
+    let mut discarded = (0, 0);
     for _ in 0..RERUNS {
         if rerun[best] || results[best].status == LocalStatus::Converged {
             break;
@@ -334,11 +351,12 @@ pub fn multi_start_with(
         let mut data = problem.model.data();
         let mut run = problem.begin(&mut data, &starts[best], local)?;
         problem.iterate(&mut data, &mut run, local, local.max_iterations)?;
-        results[best] = problem.end(&mut data, run, local)?;
+        let first = std::mem::replace(&mut results[best], problem.end(&mut data, run, local)?);
+        discarded = (discarded.0 + first.iterations, discarded.1 + first.evaluations);
         rerun[best] = true;
         best = best_of(&results)?;
     }
-    Ok(MultiStartResult { best, results, starts, wall_time_s: clock.elapsed().as_secs_f64() })
+    Ok(MultiStartResult { best, results, starts, wall_time_s: clock.elapsed().as_secs_f64(), discarded })
 }
 
 fn cancelled(stop: &AtomicBool, done: &AtomicUsize, total: usize) -> Result<()> {

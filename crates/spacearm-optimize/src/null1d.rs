@@ -29,7 +29,7 @@
 
 use nalgebra::{DVector, Vector3};
 
-use crate::inner::{InnerStatus, Reduced, TorqueCost, TorqueProblem, TorqueSolution, finish};
+use crate::inner::{InnerStatus, Reduced, TorqueCost, TorqueProblem, TorqueSolution, finish_at};
 
 /// `y ∈ [lo, hi]` from the torque limits; at each end, the joint whose limit sets it and the
 /// sign of its torque there.
@@ -245,5 +245,5 @@ pub(crate) fn solve(p: &TorqueProblem, red: &Reduced, cost: TorqueCost) -> Torqu
         TorqueCost::MaxRatio => tau.iter().zip(p.limits.iter()).map(|(t, l)| (t / l).abs()).fold(0.0, f64::max),
         TorqueCost::WeightedSquares => tau.component_div(&p.limits).norm_squared(),
     };
-    finish(p, red, accel, value, w, Vector3::zeros(), 0, true)
+    finish_at(p, red, accel, tau, value, w, Vector3::zeros(), 0, true)
 }

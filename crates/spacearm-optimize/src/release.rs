@@ -80,9 +80,10 @@ pub struct PostureResult {
     /// The local solver's first-order criticality measure at `q`
     /// ([`crate::LocalResult::kkt_residual`], objective units per rad; `+∞` where undefined).
     pub kkt_residual: f64,
-    /// SQP iterations over all starts.
+    /// SQP iterations over all starts, a start solved again included
+    /// ([`crate::MultiStartResult::iterations`]).
     pub iterations: usize,
-    /// Objective evaluations over all starts.
+    /// Objective evaluations over all starts (counted the same way).
     pub evaluations: usize,
     /// Local solves run: the caller's posture (if given) and the random starts.
     pub starts: usize,
@@ -260,8 +261,8 @@ fn run(
         start_cost,
         residuals,
         kkt_residual: best.kkt_residual,
-        iterations: ms.results.iter().map(|r| r.iterations).sum(),
-        evaluations: ms.results.iter().map(|r| r.evaluations).sum(),
+        iterations: ms.iterations(),
+        evaluations: ms.evaluations(),
         starts: ms.results.len(),
         best_found_by: ms.found_best(),
         wall_time_s: ms.wall_time_s,

@@ -127,4 +127,13 @@ fn the_best_start_is_always_run_to_convergence() {
     let best = ms.best();
     assert_eq!(best.status, LocalStatus::Converged, "seed 38: {:?} at {:.4} (KKT residual {:.1e})", best.status, best.value, best.kkt_residual);
     assert!(best.value <= reference * (1.0 + AGREEMENT_RTOL), "seed 38: {:.4} against seed 1's {reference:.4}", best.value);
+    // The screened run solved again was work done: it stays in the totals. Its screening
+    // iterations (35) and their evaluations are the discarded part, and the same seed through
+    // `optimize_release` reports the same totals.
+    assert_eq!(ms.discarded.0, Screening::default().iterations, "seed 38: the replaced run's iterations");
+    assert!(ms.discarded.1 >= ms.discarded.0, "seed 38: {:?}", ms.discarded);
+    let listed: usize = ms.results.iter().map(|r| r.iterations).sum();
+    assert_eq!(ms.iterations(), listed + ms.discarded.0);
+    let r = optimize_release(&model, hand, &cube(), ACCEL, TorqueCost::SumAbs, &options(38), None).unwrap();
+    assert_eq!((r.iterations, r.evaluations), (ms.iterations(), ms.evaluations()));
 }

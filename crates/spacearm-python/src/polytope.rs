@@ -75,6 +75,7 @@ impl Polytope {
 
     /// `(A, b)`: the half-spaces `A x ≤ b`, `A` (k, M) with unit rows (each a facet), `b` (k,).
     #[getter]
+    #[allow(clippy::type_complexity)] // the (A, b) pair of arrays Python receives
     fn halfspaces<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
         let (a, b) = self.inner.halfspaces();
         Ok((na_out(py, a)?, vec_out(py, b.as_slice())))
