@@ -45,9 +45,10 @@ pub(crate) struct Linearized {
 }
 
 impl Linearized {
-    /// `Mᵀ λ_τ`: the objective part of the Lagrangian's gradient for the torques' multipliers.
-    pub(crate) fn lagrangian_gradient(&self, lambda_tau: &DVector<f64>) -> DVector<f64> {
-        self.m.transpose() * lambda_tau
+    /// `Mᵀ λ_τ` into `out`: the objective part of the Lagrangian's gradient for the torques'
+    /// multipliers.
+    pub(crate) fn lagrangian_gradient_into(&self, lambda_tau: &[f64], out: &mut [f64]) {
+        crate::matvec::tr_mul_into(out, &self.m, lambda_tau);
     }
 
     /// From the inner problem's `A`, `b`, `H`, limits, its solution's `τ`, and the data Jacobians.
@@ -70,7 +71,7 @@ impl Linearized {
     }
 
     /// The cost of torques `t`.
-    fn value(&self, t: &DVector<f64>) -> f64 {
+    fn value(&self, t: &[f64]) -> f64 {
         match self.cost {
             TorqueCost::MaxRatio => t.iter().zip(self.limits.iter()).map(|(t, l)| t.abs() / l).fold(0.0, f64::max),
             _ => t.iter().map(|t| t.abs()).sum(),
@@ -324,11 +325,27 @@ pub(crate) fn resize(m: &mut DMatrix<f64>, r: usize, c: usize) {
 }
 
 fn finish(lin: &Linearized, rows: &Rows<'_>, b: Option<&DMatrix<f64>>, d: DVector<f64>, y: DVector<f64>, lambda: DVector<f64>) -> Result<Option<Step>> {
-    // The model's torque part at the solution, exactly (not the solver's t).
-    let tau_lin = &lin.tau + &lin.m * &d + &lin.hz * y;
-    let quad = b.map_or(0.0, |b| 0.5 * d.dot(&(b * &d)));
-    let model_f = lin.value(&tau_lin) - lin.value(&lin.tau) + quad;
-    let (c_lin, g_lin) = (rows.c + rows.jc * &d, rows.g + rows.jg * &d);
-    let viol = c_lin.iter().map(|x| x.abs()).sum::<f64>() + g_lin.iter().map(|x| (-x).max(0.0)).sum::<f64>();
-    Ok(Some((d, lambda, model_f, viol)))
+    // The model's torque part at the solution, exactly (not the solver's t): `τ + M d + H Z y`,
+    // then the linearized constraints, each product into one buffer (`crate::matvec`, the same
+    // arithmetic as nalgebra's operators).
+    let n = lin.tau.len();
+    let (ne, ni) = (rows.c.len(), rows.g.len());
+    let mut buf = vec![0.0; 2 * n + ne.max(ni)];
+    let (tau_lin, rest) = buf.split_at_mut(n);
+    let (hzy, prod) = rest.split_at_mut(n);
+    crate::matvec::mul_into(tau_lin, &lin.m, d.as_slice());
+    crate::matvec::mul_into(hzy, &lin.hz, y.as_slice());
+    for ((u, t), h) in tau_lin.iter_mut().zip(lin.tau.iter()).zip(hzy.iter()) {
+        *u = (t + *u) + h;
+    }
+    let quad = b.map_or(0.0, |b| {
+        crate::matvec::mul_into(hzy, b, d.as_slice());
+        0.5 * d.dot(&nalgebra::DVectorView::from_slice(hzy, n))
+    });
+    let model_f = lin.value(tau_lin) - lin.value(lin.tau.as_slice()) + quad;
+    crate::matvec::mul_into(&mut prod[..ne], rows.jc, d.as_slice());
+    let c_viol = rows.c.iter().zip(prod.iter()).map(|(c, p)| (c + p).abs()).sum::<f64>();
+    crate::matvec::mul_into(&mut prod[..ni], rows.jg, d.as_slice());
+    let g_viol = rows.g.iter().zip(prod.iter()).map(|(g, p)| (-(g + p)).max(0.0)).sum::<f64>();
+    Ok(Some((d, lambda, model_f, c_viol + g_viol)))
 }

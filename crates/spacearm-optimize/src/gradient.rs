@@ -50,9 +50,14 @@ pub(crate) fn local_from<'d>(model: &Model, data: &'d mut Data, q: &[f64], task:
 /// `∂c*/∂φ = G_τᵀ g − G_Aᵀ p` of the inner solution `s` from its data Jacobians at `φ̈*`
 /// ([`Local::data_jacobians`]).
 pub(crate) fn torque_gradient_from(gt: &DMatrix<f64>, ga: &DMatrix<f64>, s: &TorqueSolution) -> DVector<f64> {
-    let g = DVector::from_column_slice(&s.d_cost_d_tau0);
-    let p = DVector::from_column_slice(&s.d_cost_d_b);
-    gt.transpose() * g - ga.transpose() * p
+    let n = gt.ncols();
+    let (mut out, mut a) = (DVector::zeros(n), vec![0.0; n]);
+    crate::matvec::tr_mul_into(out.as_mut_slice(), gt, &s.d_cost_d_tau0);
+    crate::matvec::tr_mul_into(&mut a, ga, &s.d_cost_d_b);
+    for (o, a) in out.iter_mut().zip(&a) {
+        *o -= a;
+    }
+    out
 }
 
 /// `Ω v` for `Ω = diag(ω̃, ω̃)`.

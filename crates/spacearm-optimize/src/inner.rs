@@ -265,8 +265,15 @@ impl Reduced {
         apply_q(qr.as_slice(), &tau, n, m, qx.as_mut_slice());
         let a_pinv = qx.columns(0, m).into_owned();
         let z = qx.columns(m, 1).into_owned();
-        let xp = &a_pinv * b;
-        let residual = (b - a * &xp).norm();
+        // x_p = A⁺ b and ‖b − A x_p‖ (products as nalgebra's, `crate::matvec`; m ≤ 6).
+        let mut xp = DVector::zeros(n);
+        crate::matvec::mul_into(xp.as_mut_slice(), &a_pinv, b.as_slice());
+        let mut r = [0.0; 6];
+        crate::matvec::mul_into(&mut r[..m], a, xp.as_slice());
+        for (r, b) in r.iter_mut().zip(b.iter()) {
+            *r = b - *r;
+        }
+        let residual = nalgebra::DVectorView::from_slice(&r[..m], m).norm();
         Some(Reduced { xp, z, a_pinv, residual })
     }
 }
@@ -350,11 +357,14 @@ pub(crate) fn finish_at(
     iterations: u32,
     closed_form: bool,
 ) -> TorqueSolution {
-    let mut w = p.h.transpose() * &g;
+    // `w = Hᵀ g (+ Cᵀ p_d)`, `∂c*/∂b = A⁺ᵀ w` (into their buffers, as nalgebra's products).
+    let mut w = DVector::zeros(p.h.ncols());
+    crate::matvec::tr_mul_into(w.as_mut_slice(), &p.h, g.as_slice());
     if let Some(bb) = &p.base_accel {
         w += bb.c.transpose() * pd;
     }
-    let pb = red.a_pinv.transpose() * w;
+    let mut pb = vec![0.0; red.a_pinv.ncols()];
+    crate::matvec::tr_mul_into(&mut pb, &red.a_pinv, w.as_slice());
     // (The vectors' storage moves into the solution, no copies.)
     TorqueSolution {
         status: InnerStatus::Solved,
@@ -362,7 +372,7 @@ pub(crate) fn finish_at(
         accel: accel.data.into(),
         tau: tau.data.into(),
         d_cost_d_tau0: g.data.into(),
-        d_cost_d_b: pb.data.into(),
+        d_cost_d_b: pb,
         d_cost_d_base: [pd.x, pd.y, pd.z],
         iterations,
         closed_form,

@@ -14,6 +14,7 @@ mod eqp;
 pub mod error;
 pub(crate) mod gradient;
 pub mod inner;
+pub(crate) mod matvec;
 pub mod multistart;
 pub(crate) mod null1d;
 pub mod objective;

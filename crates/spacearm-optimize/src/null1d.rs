@@ -224,8 +224,12 @@ fn infeasible(p: &TorqueProblem, red: &Reduced, tau_p: &DVector<f64>, g: &DVecto
 pub(crate) fn solve(p: &TorqueProblem, red: &Reduced, cost: TorqueCost) -> TorqueSolution {
     debug_assert!(red.z.ncols() == 1 && p.base_accel.is_none());
     let z = red.z.column(0);
-    let tau_p = &p.h * &red.xp + &p.tau0;
-    let g = &p.h * z;
+    // `τ_p = H x_p + τ₀`, `g = H z` (products as nalgebra's, `crate::matvec`).
+    let n = p.h.nrows();
+    let (mut tau_p, mut g) = (DVector::zeros(n), DVector::zeros(n));
+    crate::matvec::mul_into(tau_p.as_mut_slice(), &p.h, red.xp.as_slice());
+    tau_p += &p.tau0;
+    crate::matvec::mul_into(g.as_mut_slice(), &p.h, &red.z.as_slice()[..n]);
     let Some(iv) = interval(&tau_p, &g, &p.limits) else { return infeasible(p, red, &tau_p, &g) };
     let (y, w) = match cost {
         TorqueCost::SumAbs => sum_abs(&tau_p, &g, &iv),
@@ -239,7 +243,9 @@ pub(crate) fn solve(p: &TorqueProblem, red: &Reduced, cost: TorqueCost) -> Torqu
         }
     };
     let accel = &red.xp + z * y;
-    let tau = &p.h * &accel + &p.tau0;
+    let mut tau = DVector::zeros(n);
+    crate::matvec::mul_into(tau.as_mut_slice(), &p.h, accel.as_slice());
+    tau += &p.tau0;
     let value = match cost {
         TorqueCost::SumAbs => tau.iter().map(|t| t.abs()).sum(),
         TorqueCost::MaxRatio => tau.iter().zip(p.limits.iter()).map(|(t, l)| (t / l).abs()).fold(0.0, f64::max),

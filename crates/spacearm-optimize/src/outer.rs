@@ -590,12 +590,25 @@ impl OuterProblem<'_> {
                 // the step's multipliers (not the envelope gradients, which jump across kinks).
                 let (ne, ni) = (cur.c.len(), cur.g.len());
                 let composite = lambda.len() == ne + ni + n && cur.lin.is_some() && next.lin.is_some();
-                let lag = |p: &Point| {
-                    let f = match (&p.lin, composite) {
-                        (Some(lin), true) => lin.lagrangian_gradient(&lambda.rows(ne + ni, n).into_owned()),
+                // (Products into one buffer each, in nalgebra's order: `crate::matvec`.)
+                let mut work = vec![0.0; 2 * n];
+                let (wc, wg) = work.split_at_mut(n);
+                let ls = lambda.as_slice();
+                let mut lag = |p: &Point| {
+                    let mut f = match (&p.lin, composite) {
+                        (Some(lin), true) => {
+                            let mut f = DVector::zeros(n);
+                            lin.lagrangian_gradient_into(&ls[ne + ni..ne + ni + n], f.as_mut_slice());
+                            f
+                        }
                         _ => p.eval.gradient.clone(),
                     };
-                    f + p.jc.transpose() * lambda.rows(0, ne) - p.jg.transpose() * lambda.rows(ne, ni)
+                    crate::matvec::tr_mul_into(wc, &p.jc, &ls[..ne]);
+                    crate::matvec::tr_mul_into(wg, &p.jg, &ls[ne..ne + ni]);
+                    for ((f, c), g) in f.iter_mut().zip(wc.iter()).zip(wg.iter()) {
+                        *f = (*f + c) - g;
+                    }
+                    f
                 };
                 let y = lag(&next) - lag(cur);
                 bfgs_update(b, &s, &y);
