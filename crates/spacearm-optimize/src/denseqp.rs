@@ -60,6 +60,35 @@ pub(crate) struct Qp {
     pub(crate) hint: Vec<usize>,
     /// The direct solve on a hinted active set ([`Qp::solve_hinted`]).
     eqp: crate::eqp::Eqp,
+    /// The last `P` factored, for the direct solve and the dual method of one subproblem.
+    chol: Factor,
+}
+
+/// `P = L Lᵀ` within `P`'s envelope ([`envelope_cholesky`]) of the last `P` given, kept so that
+/// the direct solve, the dual method and the re-solve on the active set of one subproblem (the
+/// same `P` up to three times) factor it once.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Factor {
+    p: Vec<f64>,
+    l: Vec<f64>,
+    first: Vec<usize>,
+    positive: bool,
+}
+
+impl Factor {
+    /// `(L, first)` of `P` (n × n, column-major; the lower triangle of `L`, zero above), or
+    /// `None` if `P` is not positive definite; recomputed only when `P` differs (bit for bit)
+    /// from the last one.
+    pub(crate) fn of(&mut self, ps: &[f64], n: usize) -> Option<(&[f64], &[usize])> {
+        if self.p.len() != ps.len() || self.p.iter().zip(ps).any(|(a, b)| a.to_bits() != b.to_bits()) || self.l.len() != n * n {
+            self.p.clear();
+            self.p.extend_from_slice(ps);
+            self.l.clear();
+            self.l.resize(n * n, 0.0);
+            self.positive = envelope_cholesky(ps, n, &mut self.first, &mut self.l);
+        }
+        self.positive.then_some((&self.l, &self.first))
+    }
 }
 
 /// `(cos, sin, h)` of the rotation taking `(x0, x1)` to `(h, 0)`.
@@ -178,7 +207,7 @@ impl Qp {
         hint: &mut Vec<usize>,
         exact: bool,
     ) -> bool {
-        if !hint.is_empty() && self.eqp.solve(p, q, at, b, meq, hint, &mut self.x, &mut self.lambda) {
+        if !hint.is_empty() && self.eqp.solve(&mut self.chol, p, q, at, b, meq, hint, &mut self.x, &mut self.lambda) {
             self.iterations = 0;
             hint.clear();
             hint.extend(self.eqp.active_inequalities(meq));
@@ -194,7 +223,7 @@ impl Qp {
             // active set solved directly lands on them
             // (kept only if it passes the KKT test, which the exact answer does; `x`, `λ`
             // untouched otherwise).
-            if self.eqp.solve(p, q, at, b, meq, hint, &mut self.x, &mut self.lambda) {
+            if self.eqp.solve(&mut self.chol, p, q, at, b, meq, hint, &mut self.x, &mut self.lambda) {
                 hint.clear();
                 hint.extend(self.eqp.active_inequalities(meq));
             }
@@ -262,10 +291,12 @@ impl Qp {
             }
         }
         self.start.push(self.runs.len());
-        // P = L Lᵀ (into `r`, lower), then J = L⁻ᵀ (upper triangular).
-        if !envelope_cholesky(p.as_slice(), n, &mut self.first, &mut self.r) {
-            return false;
-        }
+        // P = L Lᵀ (into `r`, lower; factored once per P, [`Factor`]), then J = L⁻ᵀ (upper
+        // triangular).
+        let Some((l, first)) = self.chol.of(p.as_slice(), n) else { return false };
+        self.r.copy_from_slice(l);
+        self.first.clear();
+        self.first.extend_from_slice(first);
         let (first, l, j) = (&self.first, &self.r, &mut self.j);
         // Lᵀ J = I: column c of J by back substitution. Row c of L⁻¹ combines e_c and the rows
         // first[c]..c of L⁻¹, so column c of J is zero above the least row of their spans.

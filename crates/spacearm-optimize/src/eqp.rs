@@ -58,10 +58,8 @@ pub(crate) struct Eqp {
     /// The rows of `W` in order, and which rows are in it.
     rows: Vec<usize>,
     in_w: Vec<bool>,
-    /// Per column of `P`: the rows `lo..hi` outside which it is zero; per row, its first
-    /// nonzero column (the envelope of its Cholesky).
+    /// Per column of `P`: the rows `lo..hi` outside which it is zero.
     p_span: Vec<(usize, usize)>,
-    first: Vec<usize>,
 }
 
 impl Eqp {
@@ -73,6 +71,7 @@ impl Eqp {
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn solve(
         &mut self,
+        chol: &mut crate::denseqp::Factor,
         p: &DMatrix<f64>,
         q: &DVector<f64>,
         at: &DMatrix<f64>,
@@ -101,10 +100,9 @@ impl Eqp {
             }
         }
         // The contract of the dual method: P positive definite (else a KKT point need not be
-        // the minimum). Its Cholesky within its envelope (`diag(B, δI)`: B's), in `h`.
-        self.h.clear();
-        self.h.resize(n * n, 0.0);
-        if !crate::denseqp::envelope_cholesky(p.as_slice(), n, &mut self.first, &mut self.h) {
+        // the minimum). Its Cholesky within its envelope (`diag(B, δI)`: B's), which the dual
+        // method then reuses.
+        if chol.of(p.as_slice(), n).is_none() {
             return false;
         }
         self.p_span.clear();
