@@ -127,16 +127,8 @@ pub(crate) fn step(
     let nrows = ne + 3 * n + ni + 2 * n + 2 * ne_e + ni_e + if ratio { n } else { 0 };
     WORK.with(|w| {
         let mut w = w.borrow_mut();
-        let Work { qp, p: pm, q, a, rhs, layout } = &mut *w;
-        // Every entry outside the structure below is zero; the structure is the same for the
-        // same key, so a matrix laid out for it last time needs no clearing (each structural
-        // entry is written again).
-        let key = Layout::Composite { n, k, ne, ni, elastic, ratio, curvature: b.is_some() };
-        if *layout != Some(key) || pm.shape() != (nx, nx) || a.shape() != (nx, nrows) {
-            resize(pm, nx, nx);
-            resize(a, nx, nrows);
-            *layout = Some(key);
-        }
+        w.lay_out(Layout::Composite { n, k, ne, ni, elastic, ratio, curvature: b.is_some() }, nx, nrows);
+        let Work { qp, p: pm, q, a, rhs, .. } = &mut *w;
         if q.len() != nx {
             *q = DVector::zeros(nx);
         } else {
@@ -298,6 +290,19 @@ pub(crate) struct Work {
     pub(crate) rhs: DVector<f64>,
     /// The subproblem whose structure `p` and `a` hold (zero elsewhere), if any.
     pub(crate) layout: Option<Layout>,
+}
+
+impl Work {
+    /// `p` (nx × nx) and `a` (nx × nrows) zero outside the structure `key`. The structure is the
+    /// same for the same key and each subproblem writes every structural entry again, so
+    /// matrices laid out for `key` last time are not cleared.
+    pub(crate) fn lay_out(&mut self, key: Layout, nx: usize, nrows: usize) {
+        if self.layout != Some(key) || self.p.shape() != (nx, nx) || self.a.shape() != (nx, nrows) {
+            resize(&mut self.p, nx, nx);
+            resize(&mut self.a, nx, nrows);
+            self.layout = Some(key);
+        }
+    }
 }
 
 /// What fixes the nonzero structure of a subproblem's `P` and constraints in [`Work`].

@@ -775,14 +775,8 @@ fn qp_step(
     let (lo, hi) = trust_box(&p.q, radius, lb, ub);
     let solved = crate::composite::WORK.with(|w| {
         let mut w = w.borrow_mut();
-        let crate::composite::Work { qp, p: pm, q, a, rhs, layout } = &mut *w;
-        // (No clearing when laid out for this structure last time: see `composite::step`.)
-        let key = crate::composite::Layout::Plain { n, ne, ni };
-        if *layout != Some(key) || pm.shape() != (nx, nx) || a.shape() != (nx, nrows) {
-            crate::composite::resize(pm, nx, nx);
-            crate::composite::resize(a, nx, nrows);
-            *layout = Some(key);
-        }
+        w.lay_out(crate::composite::Layout::Plain { n, ne, ni }, nx, nrows);
+        let crate::composite::Work { qp, p: pm, q, a, rhs, .. } = &mut *w;
         *q = DVector::from_element(nx, rho);
         *rhs = DVector::zeros(nrows);
         let delta = crate::composite::REGULARIZATION * (1.0 + b.diagonal().amax());
