@@ -61,7 +61,7 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("optimizer");
     group.sample_size(10);
     group.bench_function("local/sat7", |b| b.iter(|| outer.local_solve(&mut data, black_box(&q), &settings).unwrap().value));
-    let ms = MultiStart { starts: 32, seed: 1, local: settings.clone() };
+    let ms = MultiStart { starts: Some(32), seed: 1, local: settings.clone() };
     group.bench_function("multistart32/sat7", |b| b.iter(|| multi_start(&outer, None, &ms, None).unwrap().best().value));
     group.bench_function("multistart32_unscreened/sat7", |b| b.iter(|| multi_start_with(&outer, None, &ms, &Screening::NONE, None).unwrap().best().value));
     group.finish();

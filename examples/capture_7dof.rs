@@ -176,7 +176,11 @@ fn run(json_out: bool, starts: usize) -> Result<String, Box<dyn std::error::Erro
     let mut results: Vec<(&str, PostureResult)> = Vec::new();
     for (k, (name, objective)) in objectives.iter().enumerate() {
         bar.set_message(name.to_string());
-        let opts = Options { start: Some(SAT7_POSTURE_A.to_vec()), multistart: MultiStart { starts, seed: 11, ..Default::default() }, ..Default::default() };
+        let opts = Options {
+            start: Some(SAT7_POSTURE_A.to_vec()),
+            multistart: MultiStart { starts: Some(starts), seed: 11, ..Default::default() },
+            ..Default::default()
+        };
         let per = starts + 1;
         let progress = |p: spacearm::optimize::Progress| {
             if p.stage == spacearm::optimize::multistart::Stage::Solving {

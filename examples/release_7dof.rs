@@ -247,7 +247,7 @@ fn optimize(
             bar.set_message(format!("{} kg", MASSES[k]));
         }
     };
-    let ms = spacearm::optimize::MultiStart { starts, seed: 2026, ..Default::default() };
+    let ms = spacearm::optimize::MultiStart { starts: Some(starts), seed: 2026, ..Default::default() };
     // The hand stays where posture A holds it (A and B of sat7 share that pose): the optimizer
     // chooses how to fold the arm behind the same grasp, as the paper's comparison does.
     let mut data = model.data();

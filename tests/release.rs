@@ -106,7 +106,7 @@ fn a_robot_without_joints_is_an_error_never_a_panic() {
     // σ_min of the 6×0 J* is 0 now; the IME after it refuses a Jacobian without columns.
     let e = release::run(&model, frame, &[("A", &[])], &MASSES).unwrap_err();
     assert!(e.to_string().contains("6×0") && e.to_string().contains("joints"), "{e}");
-    let ms = spacearm::optimize::MultiStart { starts: 2, ..Default::default() };
+    let ms = spacearm::optimize::MultiStart { starts: Some(2), ..Default::default() };
     let e = release::optimize(&model, frame, &MASSES[..1], &[&[]], &ms, &Default::default(), None).unwrap_err();
     assert!(e.to_string().contains("6×0") && e.to_string().contains("joints"), "{e}");
 }

@@ -276,15 +276,17 @@ fn a_fixed_base_scenario_evaluates() {
     assert_error(&t, "compute.impulse", Some("impulse = true"));
 }
 
-/// Without `[solver]` keys a scenario takes the optimizer's own defaults (starts, seed,
-/// iterations), so a map and `optimize_release` at their defaults solve the same problem.
+/// Without `[solver]` keys a scenario takes the optimizer's own defaults for a hand-pose problem
+/// (starts, seed, iterations), so a map and `optimize_release` at their defaults solve the same
+/// problem.
 #[test]
 fn solver_defaults_are_the_optimizers() {
     let t = text(GRID).replace("starts = 2\nmax_iterations = 60\n", "");
     let filled = load(&t).unwrap().to_toml();
     let d = spacearm::optimize::MultiStart::default();
     let solver = filled.split("[solver]").nth(1).expect("a [solver] table in the filled-in file");
-    for (key, value) in [("starts", d.starts as u64), ("seed", d.seed), ("max_iterations", d.local.max_iterations as u64)] {
+    let starts = spacearm::optimize::MultiStart::DIRECT_STARTS as u64;
+    for (key, value) in [("starts", starts), ("seed", d.seed), ("max_iterations", d.local.max_iterations as u64)] {
         assert!(solver.lines().any(|l| l.replace(' ', "") == format!("{key}={value}")), "{key} = {value} not in\n{solver}");
     }
 }

@@ -179,7 +179,11 @@ impl Scenario {
         let options = Options {
             limits: Some(self.limits.clone()),
             start: None,
-            multistart: MultiStart { starts: self.starts, seed: self.seed, local: LocalSettings { max_iterations: self.max_iterations, ..Default::default() } },
+            multistart: MultiStart {
+                starts: Some(self.starts),
+                seed: self.seed,
+                local: LocalSettings { max_iterations: self.max_iterations, ..Default::default() },
+            },
             constraints: Constraints { hand_pose, min_singular_value: self.min_singular_value },
             base_accel_bound: None,
         };

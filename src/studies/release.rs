@@ -253,7 +253,7 @@ pub fn optimize(
         }
         for (i, s) in candidates.iter().enumerate() {
             // The random starts run once, with the first candidate.
-            let ms = if i == 0 { multistart.clone() } else { spacearm_optimize::MultiStart { starts: 0, ..multistart.clone() } };
+            let ms = if i == 0 { multistart.clone() } else { spacearm_optimize::MultiStart { starts: Some(0), ..multistart.clone() } };
             let opts = Options { start: Some(s.clone()), multistart: ms, constraints: constraints.clone(), ..Default::default() };
             let cb = progress.map(|f| {
                 move |p: spacearm_optimize::Progress| {
@@ -287,7 +287,7 @@ pub fn optimize(
         let payload = payload_in_hand(masses[k])?;
         let opts = Options {
             start: Some(results[k + 1].q.clone()),
-            multistart: spacearm_optimize::MultiStart { starts: 0, ..multistart.clone() },
+            multistart: spacearm_optimize::MultiStart { starts: Some(0), ..multistart.clone() },
             constraints: constraints.clone(),
             ..Default::default()
         };

@@ -1,5 +1,5 @@
 //! Issue 14 item 5's measurement: the default `optimize_release` of the 100 kg cube on sat7
-//! (`min_singular_value = 0.1`, 64 starts, the default) for seeds 1–10 — best cost, status, every local
+//! (`min_singular_value = 0.1`, 128 starts, the default) for seeds 1–10 — best cost, status, every local
 //! solve's status and KKT residual, wall time; `--random N`: the best of N random postures
 //! solved by the inner problem (σ_min ≥ 0.1), for comparison.
 //!
@@ -56,7 +56,7 @@ fn main() {
         let constraints = Constraints { min_singular_value: Some(0.1), ..Constraints::default() };
         let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
         let ms = MultiStart {
-            starts: std::env::var("STARTS").map_or(64, |s| s.parse().unwrap()),
+            starts: Some(std::env::var("STARTS").map_or(64, |s| s.parse().unwrap())),
             seed: 1,
             local: LocalSettings {
                 max_iterations: iters,
@@ -83,12 +83,15 @@ fn main() {
     if let Some(k) = args.iter().position(|a| a == "--ms") {
         let v: Vec<usize> = args[k + 1..k + 4].iter().map(|a| a.parse().unwrap()).collect();
         let task = HandTask::new(&model, hand, payload, accel).unwrap();
-        let constraints = Constraints { min_singular_value: Some(0.1), ..Constraints::default() };
+        let mut constraints = Constraints { min_singular_value: Some(0.1), ..Constraints::default() };
+        if args.iter().any(|a| a == "--pose") {
+            constraints.hand_pose = Some(HandPose { position: [3.5, 0.5, 1.0], orientation: None, tolerance: 1e-6 });
+        }
         let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
         let (s0, s1) = seed_range();
         for seed in s0..=s1 {
             let ms = MultiStart {
-                starts: v[0],
+                starts: Some(v[0]),
                 seed,
                 local: LocalSettings {
                     max_iterations: std::env::var("MAXIT").map_or(LocalSettings::default().max_iterations, |s| s.parse().unwrap()),
@@ -96,12 +99,14 @@ fn main() {
                 },
             };
             let t = Instant::now();
-            let pool = std::env::var("POOL").map_or(Screening::default().pool, |s| s.parse().unwrap());
+            let pool = std::env::var("POOL").map_or(Screening::POOLED.pool, |s| s.parse().unwrap());
             let r = multi_start_with(&outer, None, &ms, &Screening { iterations: v[1], keep: v[2], pool }, None).unwrap();
             let b = r.best();
             let kept: Vec<String> = r.results.iter().filter(|x| x.iterations > v[1]).map(|x| format!("{:.3}/{:?}", x.value, x.status)).collect();
+            let (screen_its, kept_its): (usize, usize) =
+                r.results.iter().fold((0, 0), |(s, k), x| if x.iterations > v[1] { (s + v[1], k + x.iterations - v[1]) } else { (s + x.iterations, k) });
             println!(
-                "seed {seed:2}: {:.4} {:?} kkt {:.1e} {:.0} ms  kept {}",
+                "seed {seed:2}: {:.4} {:?} kkt {:.1e} {:.0} ms  iterations {screen_its} + {kept_its}  kept {}",
                 b.value,
                 b.status,
                 b.kkt_residual,
@@ -169,7 +174,7 @@ fn main() {
         let (s0, s1) = seed_range();
         for seed in s0..=s1 {
             let ms = MultiStart { seed, ..MultiStart::default() };
-            let r = multi_start_with(&outer, None, &ms, &Screening::default(), None).unwrap();
+            let r = multi_start_with(&outer, None, &ms, &Screening::for_problem(&outer), None).unwrap();
             let b = r.best().clone();
             let mut out = Vec::new();
             for j in 0..24 {

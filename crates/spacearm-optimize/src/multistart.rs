@@ -23,8 +23,9 @@ use crate::outer::{LocalResult, LocalRun, LocalSettings, LocalStatus, OuterProbl
 /// Multi-start settings.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MultiStart {
-    /// Number of random starts (besides the caller's posture).
-    pub starts: usize,
+    /// Number of random starts (besides the caller's posture); `None`: the problem's default,
+    /// [`MultiStart::default_starts`] (128 where the starts come from a pool, 64 elsewhere).
+    pub starts: Option<usize>,
     /// Seed of the random starts: the same seed gives the same starts and the same result.
     pub seed: u64,
     /// Settings of each local SQP solve.
@@ -33,7 +34,27 @@ pub struct MultiStart {
 
 impl Default for MultiStart {
     fn default() -> Self {
-        MultiStart { starts: 64, seed: 1, local: LocalSettings::default() }
+        MultiStart { starts: None, seed: 1, local: LocalSettings::default() }
+    }
+}
+
+impl MultiStart {
+    /// Random starts where the problem's starts come from a pool ([`Screening::pools`]).
+    pub const POOLED_STARTS: usize = 128;
+    /// Random starts elsewhere (a hand pose imposed, or an objective other than the inner optimum).
+    pub const DIRECT_STARTS: usize = 64;
+
+    /// The default number of random starts for `problem`, with [`Screening::for_problem`]'s
+    /// schedule: [`MultiStart::POOLED_STARTS`] or [`MultiStart::DIRECT_STARTS`]. Each start of a
+    /// hand-pose problem begins by moving onto the pose (about 3 SQP iterations' work), and
+    /// screening ranks them only after more iterations; pooled starts were ranked already.
+    pub fn default_starts(problem: &OuterProblem<'_>) -> usize {
+        if Screening::POOLED.pools(problem) { Self::POOLED_STARTS } else { Self::DIRECT_STARTS }
+    }
+
+    /// The random starts this run makes on `problem`: `starts`, or the problem's default.
+    pub fn starts_for(&self, problem: &OuterProblem<'_>) -> usize {
+        self.starts.unwrap_or_else(|| Self::default_starts(problem))
     }
 }
 
@@ -148,39 +169,64 @@ pub fn random_start(seed: u64, i: usize, lb: &[f64], ub: &[f64]) -> Vec<f64> {
 /// iterations (screening), then the `keep` best of them (ranked by admissibility, objective,
 /// start index) and the caller's posture continue to the full [`LocalSettings::max_iterations`].
 /// The others end with [`LocalStatus::MaxIterations`] unless they already converged.
+///
+/// [`multi_start`] takes [`Screening::for_problem`]: [`Screening::POOLED`] where the starts come
+/// from a pool, [`Screening::DIRECT`] elsewhere.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Screening {
     /// Screening iterations per start; `0`: no screening (every start runs to the end).
     pub iterations: usize,
     /// Starts continued after screening.
     pub keep: usize,
-    /// Pool factor: where the objective is the inner optimum and no hand pose is imposed, the
-    /// random starts are the best `starts` of `pool × starts` seeded random postures, ranked by
-    /// (`σ_min` bound violated, inner cost, index) — one inner solve each, about 1 % of a
-    /// local solve. `1` (or `0`): the random postures themselves. On sat7 (issue 14) a local
-    /// solve from a pooled start ends in the best basin about 3× as often.
+    /// Pool factor: where the objective is the inner optimum and no hand pose is imposed
+    /// ([`Screening::pools`]), the random starts are the best `starts` of `pool × starts`
+    /// seeded random postures, ranked by (`σ_min` bound violated, inner cost, index) — one
+    /// inner solve each, about 1 % of a local solve. `1` (or `0`): the random postures
+    /// themselves. On sat7 (issue 14) a local solve from a pooled start ends in the best basin
+    /// about 3× as often.
     pub pool: usize,
 }
 
 /// Screened-out runs solved again when one of them ends best ([`multi_start_with`]).
 const RERUNS: usize = 4;
 
-impl Default for Screening {
-    fn default() -> Self {
-        Screening { iterations: 35, keep: 8, pool: 16 }
-    }
-}
-
 impl Screening {
     /// Every start runs to the end (the single-phase multi-start), from the random postures
     /// themselves.
     pub const NONE: Screening = Screening { iterations: 0, keep: 0, pool: 1 };
+
+    /// The default where the starts come from a pool ([`Screening::pools`]), with
+    /// [`MultiStart::POOLED_STARTS`]: they were already ranked by their inner cost, so a short
+    /// screening of many of them ranks them best. On sat7's release (issue 14, seeds 1–400) 393
+    /// of 400 seeds reach the least `Σ|τ|` (1.8862 N·m), against 377 with 64 starts screened
+    /// for 35 iterations ([`Screening::DIRECT`]), at the same instruction count.
+    pub const POOLED: Screening = Screening { iterations: 6, keep: 12, pool: 16 };
+
+    /// The default for random starts without a pool (a hand pose imposed, or an objective other
+    /// than the inner optimum), with [`MultiStart::DIRECT_STARTS`]: their first iterations move
+    /// them onto the constraints, and a ranking needs many more. On sat7's hand-pose release
+    /// (issue 14; 64 starts) every one of seeds 1–400 reaches the least `Σ|τ|` (4.5768 N·m);
+    /// screened for 10 iterations, 5 of seeds 101–300 miss it.
+    pub const DIRECT: Screening = Screening { iterations: 35, keep: 8, pool: 16 };
+
+    /// Whether `problem`'s random starts come from a pool of `pool` × as many postures ranked
+    /// by their inner problem: the objective is the inner optimum and no hand pose is imposed
+    /// (a random posture then is an admissible point of the outer problem, and its inner cost
+    /// is its objective).
+    pub fn pools(&self, problem: &OuterProblem<'_>) -> bool {
+        self.pool > 1 && problem.constraints.hand_pose.is_none() && matches!(problem.objective, PostureObjective::Torque(_))
+    }
+
+    /// The default schedule for `problem`: [`Screening::POOLED`] or [`Screening::DIRECT`].
+    pub fn for_problem(problem: &OuterProblem<'_>) -> Screening {
+        if Screening::POOLED.pools(problem) { Screening::POOLED } else { Screening::DIRECT }
+    }
 }
 
-/// Runs the local solve from `q0` (if given) and `settings.starts` random postures, with the
-/// default [`Screening`].
+/// Runs the local solve from `q0` (if given) and [`MultiStart::starts_for`] random postures, with the
+/// default schedule for the problem ([`Screening::for_problem`]).
 pub fn multi_start(problem: &OuterProblem<'_>, q0: Option<&[f64]>, settings: &MultiStart, progress: Option<Observer<'_>>) -> Result<MultiStartResult> {
-    multi_start_with(problem, q0, settings, &Screening::default(), progress)
+    multi_start_with(problem, q0, settings, &Screening::for_problem(problem), progress)
 }
 
 /// Bytes one start can hold at once during a run of `n` joints (its posture, its local run's
@@ -233,8 +279,9 @@ pub fn multi_start_with(
         check_posture(problem, "q0", q)?;
     }
     let n = problem.model.nq();
-    let what = || format!("the starts (multistart.starts = {}, {} joints)", settings.starts, n);
-    let total = settings.starts.checked_add(usize::from(q0.is_some())).ok_or_else(|| OptimizeError::OutOfMemory { what: what(), bytes: u128::MAX })?;
+    let count = settings.starts_for(problem);
+    let what = || format!("the starts (multistart.starts = {count}, {n} joints)");
+    let total = count.checked_add(usize::from(q0.is_some())).ok_or_else(|| OptimizeError::OutOfMemory { what: what(), bytes: u128::MAX })?;
     if total == 0 {
         return Err(OptimizeError::NoStarts);
     }
@@ -243,9 +290,8 @@ pub fn multi_start_with(
     let mut starts: Vec<Vec<f64>> = Vec::new();
     try_reserve(&mut starts, total, what)?;
     starts.extend(q0.map(|q| q.to_vec()));
-    let pooled = screening.pool > 1 && problem.constraints.hand_pose.is_none() && matches!(problem.objective, PostureObjective::Torque(_));
-    if pooled {
-        let size = settings.starts.saturating_mul(screening.pool);
+    if screening.pools(problem) {
+        let size = count.saturating_mul(screening.pool);
         check_available(size as u128 * (8 * n as u128 + 64), what)?;
         let mut keys: Vec<(bool, f64, usize)> = Vec::new();
         try_reserve(&mut keys, size, what)?;
@@ -261,9 +307,9 @@ pub fn multi_start_with(
             )
             .collect_into_vec_result(&mut keys, &what)?;
         keys.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));
-        starts.extend(keys.iter().take(settings.starts).map(|k| random_start(settings.seed, k.2, &lb, &ub)));
+        starts.extend(keys.iter().take(count).map(|k| random_start(settings.seed, k.2, &lb, &ub)));
     } else {
-        starts.extend((0..settings.starts).map(|i| random_start(settings.seed, i, &lb, &ub)));
+        starts.extend((0..count).map(|i| random_start(settings.seed, i, &lb, &ub)));
     }
     let done = AtomicUsize::new(0);
     let screened = AtomicUsize::new(0);

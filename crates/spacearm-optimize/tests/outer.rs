@@ -61,7 +61,7 @@ fn planar_arm_matches_a_grid_search() {
         for cost in [TorqueCost::SumAbs, TorqueCost::MaxRatio, TorqueCost::WeightedSquares] {
             let task = HandTask::new(&model, hand, payload, accel).unwrap().with_axes(axes);
             let (grid, at) = grid_min(&model, &task, cost, 240);
-            let mut opts = Options { multistart: MultiStart { starts: 12, seed: 3, ..Default::default() }, ..Default::default() };
+            let mut opts = Options { multistart: MultiStart { starts: Some(12), seed: 3, ..Default::default() }, ..Default::default() };
             // Start near the grid's optimum, inside the joint limits (a start outside them is refused).
             let inside = |i: usize, x: f64| {
                 let l = &model.bodies()[i].joint.limits;
@@ -115,7 +115,7 @@ fn satellite_beats_random_postures_and_the_papers_postures() {
         let random_best =
             if mass == 100.0 { (0..2000).map(|i| eval(&mut data, &random_start(99, i, &lb, &ub))).fold(f64::INFINITY, f64::min) } else { f64::INFINITY };
         let (ca, cb) = (eval(&mut data, &A), eval(&mut data, &B));
-        let opts = Options { start: Some(A.to_vec()), multistart: MultiStart { starts: 8, seed: 7, ..Default::default() }, ..Default::default() };
+        let opts = Options { start: Some(A.to_vec()), multistart: MultiStart { starts: Some(8), seed: 7, ..Default::default() }, ..Default::default() };
         let r = optimize_release(&model, hand, &cube(mass), PUSH, TorqueCost::SumAbs, &opts, None).unwrap();
         assert!(matches!(r.status, Status::Optimal | Status::MaxIterations), "{:?}", r.status);
         assert!(r.cost <= random_best * (1.0 + 1e-9), "m={mass}: {} vs best random {random_best}", r.cost);
@@ -132,7 +132,7 @@ fn satellite_beats_random_postures_and_the_papers_postures() {
 fn runs_are_reproducible_whatever_the_thread_count() {
     let model = sat7(Base::Floating);
     let hand = model.frame_id("hand").unwrap();
-    let opts = Options { multistart: MultiStart { starts: 6, seed: 42, ..Default::default() }, ..Default::default() };
+    let opts = Options { multistart: MultiStart { starts: Some(6), seed: 42, ..Default::default() }, ..Default::default() };
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| optimize_release(&model, hand, &cube(100.0), PUSH, TorqueCost::MaxRatio, &opts, None).unwrap())
@@ -149,7 +149,7 @@ fn infeasible_release_is_reported_not_returned_as_optimal() {
     let model = sat7(Base::Floating);
     let hand = model.frame_id("hand").unwrap();
     // 1000 kg at 5 m/s² needs 5 kN at the hand: far beyond 100 N·m joints anywhere.
-    let opts = Options { multistart: MultiStart { starts: 3, seed: 1, ..Default::default() }, ..Default::default() };
+    let opts = Options { multistart: MultiStart { starts: Some(3), seed: 1, ..Default::default() }, ..Default::default() };
     let r = optimize_release(&model, hand, &cube(1000.0), [5.0, 0.0, 0.0, 0.0, 0.0, 0.0], TorqueCost::SumAbs, &opts, None).unwrap();
     assert_eq!(r.status, Status::Infeasible);
     assert!(r.residuals.max_torque_ratio > 1.0, "{:?}", r.residuals);
@@ -181,7 +181,7 @@ fn capture_reaches_the_grasp_pose_and_every_objective_is_honest() {
         approach: [-1.0, 0.0, 0.0],
         deceleration: Deceleration::StopWithin { relative_velocity: 0.05, time: 1.0 },
     };
-    let opts = Options { start: Some(A.to_vec()), multistart: MultiStart { starts: 4, seed: 5, ..Default::default() }, ..Default::default() };
+    let opts = Options { start: Some(A.to_vec()), multistart: MultiStart { starts: Some(4), seed: 5, ..Default::default() }, ..Default::default() };
     for objective in [CaptureObjective::Torque(TorqueCost::SumAbs), CaptureObjective::EffectiveMass, CaptureObjective::ImeLength] {
         let res = optimize_capture(&model, &capture, objective, &opts, None).unwrap();
         // Feasible; Stalled (KKT residual above its tolerance) is an honest uncertified end too.
@@ -250,7 +250,7 @@ fn capture_kkt_residual_is_the_slope_along_the_grasp_curve() {
         q
     };
     for (starts, seed) in [(0, 1), (6, 11)] {
-        let opts = Options { start: Some(A.to_vec()), multistart: MultiStart { starts, seed, ..Default::default() }, ..Default::default() };
+        let opts = Options { start: Some(A.to_vec()), multistart: MultiStart { starts: Some(starts), seed, ..Default::default() }, ..Default::default() };
         let res = optimize_capture(&model, &capture, CaptureObjective::EffectiveMass, &opts, None).unwrap();
         let q = &res.q;
         assert!((mass(&mut data, q) - res.cost).abs() <= 1e-9 * res.cost, "the objective is the effective mass along x");

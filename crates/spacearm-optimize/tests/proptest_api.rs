@@ -47,7 +47,7 @@ fn small_options(starts: usize, start: Option<Vec<f64>>, limits: Option<Vec<f64>
     Options {
         limits,
         start,
-        multistart: MultiStart { starts, seed: 3, local: LocalSettings { max_iterations: 4, ..Default::default() } },
+        multistart: MultiStart { starts: Some(starts), seed: 3, local: LocalSettings { max_iterations: 4, ..Default::default() } },
         constraints: Constraints { hand_pose: None, min_singular_value: sigma },
         base_accel_bound,
     }
@@ -116,7 +116,7 @@ proptest! {
         let Ok(task) = HandTask::new(&model, frame, Payload::point_mass(2.0).unwrap(), [0.1, 0.0, 0.0, 0.0, 0.0, 0.0]) else { return Ok(()) };
         let constraints = Constraints::default();
         let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
-        let settings = MultiStart { starts, seed: 1, local: LocalSettings { max_iterations: 4, ..Default::default() } };
+        let settings = MultiStart { starts: Some(starts), seed: 1, local: LocalSettings { max_iterations: 4, ..Default::default() } };
         let calls = std::sync::atomic::AtomicUsize::new(0);
         let observer = |_: Progress| {
             if calls.fetch_add(1, std::sync::atomic::Ordering::SeqCst) >= stop_at { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }

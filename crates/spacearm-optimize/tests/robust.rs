@@ -22,7 +22,7 @@ fn release(model: &Model, frame: FrameId, options: &Options) -> Result<spacearm_
 fn options(starts: usize, start: Option<Vec<f64>>) -> Options {
     Options {
         start,
-        multistart: MultiStart { starts, local: LocalSettings { max_iterations: 5, ..Default::default() }, ..Default::default() },
+        multistart: MultiStart { starts: Some(starts), local: LocalSettings { max_iterations: 5, ..Default::default() }, ..Default::default() },
         ..Default::default()
     }
 }

@@ -1,6 +1,6 @@
 //! Issue 14 item 5 on the satellite (docs/theory.md §5): the default `optimize_release` of the
 //! 100 kg cube held in the hand, pushed at 0.1 m/s² along x, with `σ_min(J*) ≥ 0.1` and the
-//! default 64 starts — against 10,000 random postures solved by the inner problem under the same
+//! default 128 starts — against 10,000 random postures solved by the inner problem under the same
 //! constraint, and across seeds 1–10 (about 7 s in the dev profile).
 
 use nalgebra::{Matrix3, Vector3};
@@ -9,7 +9,7 @@ use spacearm_model::{Base, FrameId, Model};
 use spacearm_optimize::constraints::sigma_min;
 use spacearm_optimize::{
     AGREEMENT_RTOL, Constraints, HandTask, LocalStatus, MultiStart, Options, OuterProblem, PostureObjective, Screening, TorqueCost, joint_bounds, multi_start,
-    optimize_release, random_start, solve, torque_problem,
+    multi_start_with, optimize_release, random_start, solve, torque_problem,
 };
 use spacearm_testutil::sat7_with_hand;
 
@@ -66,7 +66,8 @@ fn every_continued_start_converges() {
     let task = HandTask::new(&model, hand, cube(), ACCEL).unwrap();
     let constraints = Constraints { min_singular_value: Some(SIGMA), ..Constraints::default() };
     let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
-    let screening = Screening::default();
+    let screening = Screening::for_problem(&outer);
+    assert_eq!(screening, Screening::POOLED, "the release's starts come from a pool");
     let mut failures = Vec::new();
     for seed in 1..=10 {
         let ms = multi_start(&outer, None, &MultiStart { seed, ..MultiStart::default() }, None).unwrap();
@@ -106,13 +107,14 @@ fn found_best_counts_the_starts_at_the_best_value() {
     // Limits no posture meets: every start infeasible.
     let mut tiny = options(2);
     tiny.limits = Some(vec![1e-6; model.nq()]);
-    tiny.multistart.starts = 4;
+    tiny.multistart.starts = Some(4);
     let r = optimize_release(&model, hand, &cube(), ACCEL, TorqueCost::SumAbs, &tiny, None).unwrap();
     assert_eq!(r.status, spacearm_optimize::Status::Infeasible);
     assert_eq!(r.best_found_by, 0);
 }
 
-/// The answer is a continued, converged run. On seed 38 (held out from seeds 1–10) a start
+/// The answer is a continued, converged run. On seed 38 (held out from seeds 1–10), with 64
+/// starts screened for 35 iterations (the default schedule before `Screening::POOLED`), a start
 /// screened out just outside the `σ_min` bound was moved onto it when it ended and beat every
 /// continued run: reported `MaxIterations` at 1.9247 N·m with a KKT residual of 0.78, before
 /// such a run was solved again with the full budget (now 1.8862 N·m, `Optimal`).
@@ -123,17 +125,20 @@ fn the_best_start_is_always_run_to_convergence() {
     let constraints = Constraints { min_singular_value: Some(SIGMA), ..Constraints::default() };
     let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
     let reference = optimize_release(&model, hand, &cube(), ACCEL, TorqueCost::SumAbs, &options(1), None).unwrap().cost;
-    let ms = multi_start(&outer, None, &MultiStart { seed: 38, ..MultiStart::default() }, None).unwrap();
+    let schedule = Screening { iterations: 35, keep: 8, pool: 16 };
+    let settings = MultiStart { seed: 38, starts: Some(64), ..MultiStart::default() };
+    let ms = multi_start_with(&outer, None, &settings, &schedule, None).unwrap();
     let best = ms.best();
     assert_eq!(best.status, LocalStatus::Converged, "seed 38: {:?} at {:.4} (KKT residual {:.1e})", best.status, best.value, best.kkt_residual);
     assert!(best.value <= reference * (1.0 + AGREEMENT_RTOL), "seed 38: {:.4} against seed 1's {reference:.4}", best.value);
     // The screened run solved again was work done: it stays in the totals. Its screening
-    // iterations (35) and their evaluations are the discarded part, and the same seed through
-    // `optimize_release` reports the same totals.
-    assert_eq!(ms.discarded.0, Screening::default().iterations, "seed 38: the replaced run's iterations");
+    // iterations (35) and their evaluations are the discarded part.
+    assert_eq!(ms.discarded.0, schedule.iterations, "seed 38: the replaced run's iterations");
     assert!(ms.discarded.1 >= ms.discarded.0, "seed 38: {:?}", ms.discarded);
     let listed: usize = ms.results.iter().map(|r| r.iterations).sum();
     assert_eq!(ms.iterations(), listed + ms.discarded.0);
+    // `optimize_release` reports the multi-start's totals (the default schedule, seed 38).
+    let ms = multi_start(&outer, None, &MultiStart { seed: 38, ..MultiStart::default() }, None).unwrap();
     let r = optimize_release(&model, hand, &cube(), ACCEL, TorqueCost::SumAbs, &options(38), None).unwrap();
     assert_eq!((r.iterations, r.evaluations), (ms.iterations(), ms.evaluations()));
 }

@@ -136,7 +136,7 @@ fn options(
     robot: &Robot,
     torque_limits: Option<&Bound<'_, PyAny>>,
     start: Option<&Bound<'_, PyAny>>,
-    starts: usize,
+    starts: Option<usize>,
     seed: u64,
     max_iterations: usize,
     min_singular_value: Option<f64>,
@@ -271,12 +271,13 @@ fn run_cancellable<T: Send>(py: Python<'_>, progress: Option<Py<PyAny>>, f: impl
 /// `I_c = R I_h Rᵀ`, docs/theory.md §4.3), or a mass in kg (a point mass at the hand point). `cost`: "sum_abs" | "max_ratio" |
 /// "weighted_squares". `torque_limits`: None (the model's effort limits) or (nq,). `start`: a
 /// posture to start from and compare with. `starts` seeded random starts (reproducible for the
-/// same `seed`, whatever the thread count). Optional `grasp_position` (3,) / `grasp_orientation`
+/// same `seed`, whatever the thread count); None: 128 without a grasp pose (pooled starts, a short
+/// screening), 64 with one. Optional `grasp_position` (3,) / `grasp_orientation`
 /// (3, 3) keep the hand at a pose (to `tolerance`), `min_singular_value` keeps σ_min(J*) above a
 /// bound, `base_accel_bound` bounds the base's angular acceleration (rad/s²). `progress(finished,
 /// total)` is called after each local solve.
 #[pyfunction]
-#[pyo3(signature = (robot, frame, payload, accel, cost="sum_abs", torque_limits=None, start=None, starts=64, seed=1, max_iterations=150,
+#[pyo3(signature = (robot, frame, payload, accel, cost="sum_abs", torque_limits=None, start=None, starts=None, seed=1, max_iterations=150,
     grasp_position=None, grasp_orientation=None, tolerance=1e-6, min_singular_value=None, base_accel_bound=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn optimize_release(
@@ -288,7 +289,7 @@ pub fn optimize_release(
     cost: &str,
     torque_limits: Option<&Bound<'_, PyAny>>,
     start: Option<&Bound<'_, PyAny>>,
-    starts: usize,
+    starts: Option<usize>,
     seed: u64,
     max_iterations: usize,
     grasp_position: Option<&Bound<'_, PyAny>>,
@@ -323,7 +324,7 @@ pub fn optimize_release(
 /// `optimize_release`.
 #[pyfunction]
 #[pyo3(signature = (robot, frame, target, grasp_position, approach, grasp_orientation=None, tolerance=1e-6, deceleration=None, relative_velocity=None,
-    stop_time=None, objective="torque", cost="sum_abs", torque_limits=None, start=None, starts=64, seed=1, max_iterations=150,
+    stop_time=None, objective="torque", cost="sum_abs", torque_limits=None, start=None, starts=None, seed=1, max_iterations=150,
     min_singular_value=None, base_accel_bound=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn optimize_capture(
@@ -342,7 +343,7 @@ pub fn optimize_capture(
     cost: &str,
     torque_limits: Option<&Bound<'_, PyAny>>,
     start: Option<&Bound<'_, PyAny>>,
-    starts: usize,
+    starts: Option<usize>,
     seed: u64,
     max_iterations: usize,
     min_singular_value: Option<f64>,
