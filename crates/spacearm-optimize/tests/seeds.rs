@@ -104,6 +104,7 @@ fn found_best_counts_the_starts_at_the_best_value() {
     let r = optimize_release(&model, hand, &cube(), ACCEL, TorqueCost::SumAbs, &options(2), None).unwrap();
     assert_eq!(r.best_found_by, count, "optimize_release runs the same multi-start");
     assert!(r.best_found_by <= r.starts);
+    assert_eq!(r.starts, MultiStart::POOLED_STARTS, "the default release pools its starts");
     // Limits no posture meets: every start infeasible.
     let mut tiny = options(2);
     tiny.limits = Some(vec![1e-6; model.nq()]);
@@ -141,4 +142,24 @@ fn the_best_start_is_always_run_to_convergence() {
     let ms = multi_start(&outer, None, &MultiStart { seed: 38, ..MultiStart::default() }, None).unwrap();
     let r = optimize_release(&model, hand, &cube(), ACCEL, TorqueCost::SumAbs, &options(38), None).unwrap();
     assert_eq!((r.iterations, r.evaluations), (ms.iterations(), ms.evaluations()));
+}
+
+/// The defaults follow the problem: pooled starts (the torque objective, no hand pose) get
+/// `Screening::POOLED` and 128 starts; a hand pose, or an explicit count, changes that.
+#[test]
+fn defaults_follow_the_problem() {
+    let (model, hand) = sat7_with_hand(Base::Floating);
+    let task = HandTask::new(&model, hand, cube(), ACCEL).unwrap();
+    let free = Constraints { min_singular_value: Some(SIGMA), ..Constraints::default() };
+    let posed = Constraints { hand_pose: Some(spacearm_optimize::HandPose { position: [3.5, 0.5, 1.0], orientation: None, tolerance: 1e-6 }), ..free.clone() };
+    let objective = PostureObjective::Torque(TorqueCost::SumAbs);
+    let pooled = OuterProblem { model: &model, task: &task, objective, constraints: &free };
+    let direct = OuterProblem { model: &model, task: &task, objective, constraints: &posed };
+    assert_eq!((Screening::for_problem(&pooled), MultiStart::default_starts(&pooled)), (Screening::POOLED, 128));
+    assert_eq!((Screening::for_problem(&direct), MultiStart::default_starts(&direct)), (Screening::DIRECT, 64));
+    assert!(Screening::POOLED.pools(&pooled) && !Screening::POOLED.pools(&direct) && !Screening::NONE.pools(&pooled));
+    let explicit = MultiStart { starts: Some(5), ..MultiStart::default() };
+    assert_eq!((explicit.starts_for(&pooled), explicit.starts_for(&direct)), (5, 5));
+    let ms = multi_start(&direct, None, &MultiStart { starts: Some(3), ..MultiStart::default() }, None).unwrap();
+    assert_eq!(ms.results.len(), 3);
 }
