@@ -168,7 +168,7 @@ pub fn random_start(seed: u64, i: usize, lb: &[f64], ub: &[f64]) -> Vec<f64> {
 /// The two-phase schedule of [`multi_start_with`]: every start runs `iterations` SQP
 /// iterations (screening), then the `keep` best of them (ranked by admissibility, objective,
 /// start index) and the caller's posture continue to the full [`LocalSettings::max_iterations`].
-/// The others end with [`LocalStatus::MaxIterations`] unless they already converged.
+/// The others end [`LocalStatus::Screened`] (not certified), unless they stopped on their own.
 ///
 /// [`multi_start`] takes [`Screening::for_problem`]: [`Screening::POOLED`] where the starts come
 /// from a pool, [`Screening::DIRECT`] elsewhere.
@@ -365,7 +365,8 @@ pub fn multi_start_with(
                 if keep {
                     problem.iterate(data, &mut run, local, local.max_iterations)?;
                 }
-                let r = problem.end(data, run, local)?;
+                // A start not continued is not certified ([`LocalStatus::Screened`]).
+                let r = problem.end(data, run, local, keep)?;
                 observe(Stage::Solving, &done)?;
                 Ok(r)
             },
@@ -397,7 +398,7 @@ pub fn multi_start_with(
         let mut data = problem.model.data();
         let mut run = problem.begin(&mut data, &starts[best], local)?;
         problem.iterate(&mut data, &mut run, local, local.max_iterations)?;
-        let first = std::mem::replace(&mut results[best], problem.end(&mut data, run, local)?);
+        let first = std::mem::replace(&mut results[best], problem.end(&mut data, run, local, true)?);
         discarded = (discarded.0 + first.iterations, discarded.1 + first.evaluations);
         rerun[best] = true;
         best = best_of(&results)?;

@@ -82,9 +82,14 @@ pub enum LocalStatus {
     /// is at most [`LocalSettings::kkt_tolerance`] (first-order stationary, kinks of `Σ|τ|`
     /// included).
     Converged,
-    /// Iteration limit reached (the solve's, or the screening's for a start not continued)
-    /// before the KKT tolerance; the point is feasible, not shown to be a local optimum.
+    /// Iteration limit reached (the solve's) before the KKT tolerance; the point is feasible,
+    /// not shown to be a local optimum.
     MaxIterations,
+    /// A start the multi-start's screening ([`crate::Screening`]) did not continue, stopped by
+    /// the screening's budget: the point is feasible, not shown to be a local optimum, and its
+    /// criticality measure was not computed ([`LocalResult::kkt_residual`] is `+∞`). A start
+    /// that stopped on its own within the screening is certified as any other.
+    Screened,
     /// The descent steps and restarts that follow a stop above
     /// [`LocalSettings::kkt_tolerance`] ran out (`MAX_RESTARTS`) at a feasible point whose
     /// criticality measure [`LocalResult::kkt_residual`] is still above the tolerance: not
@@ -118,7 +123,9 @@ pub struct LocalResult {
     /// the exact penalty's linear model within a box of [`CRITICALITY_RADIUS`] around `q`
     /// (inside the joint bounds), divided by that radius ([`crate::composite`]). Zero exactly at
     /// a KKT point, a kink of `Σ|τ|` included; for a smooth objective without constraints it is
-    /// the ℓ₁ norm of the gradient projected on the bounds. `+∞` where it could not be computed.
+    /// the ℓ₁ norm of the gradient projected on the bounds. `+∞` where it could not be computed,
+    /// or was not: a start the multi-start's screening did not continue and that did not stop on
+    /// its own ([`LocalStatus::Screened`], or [`LocalStatus::Infeasible`] there).
     pub kkt_residual: f64,
 }
 
@@ -429,7 +436,7 @@ impl OuterProblem<'_> {
     pub fn local_solve(&self, data: &mut Data, q0: &[f64], settings: &LocalSettings) -> Result<LocalResult> {
         let mut run = self.begin(data, q0, settings)?;
         self.iterate(data, &mut run, settings, settings.max_iterations)?;
-        self.end(data, run, settings)
+        self.end(data, run, settings, true)
     }
 
     /// Starts a local solve at `q0` (within the bounds): restores the equality constraints, evaluates, and
@@ -639,8 +646,12 @@ impl OuterProblem<'_> {
 
     /// Ends a run: its status (stopped by a criterion: converged; by the iteration budget:
     /// max iterations; either at an infeasible point: infeasible) and result.
-    pub(crate) fn end(&self, data: &mut Data, run: LocalRun, settings: &LocalSettings) -> Result<LocalResult> {
+    /// Ends `run`: the polish onto violated inequalities, the residuals and the status.
+    /// `certify`: compute the criticality measure (else a feasible run that did not stop on its
+    /// own ends [`LocalStatus::Screened`], a start the screening did not continue).
+    pub(crate) fn end(&self, data: &mut Data, run: LocalRun, settings: &LocalSettings, certify: bool) -> Result<LocalResult> {
         let LocalRun { mut cur, phase1, iterations, mut evals, stopped, rho, lb, ub, restarts, mut crit_hint, .. } = run;
+        let certify = certify || stopped;
         if phase1 {
             // Never reached a posture where the limits can be met: report it with the real
             // (infinite) objective and the inner problem's diagnosis.
@@ -653,9 +664,11 @@ impl OuterProblem<'_> {
         let inequality_violation = cur.g.iter().map(|x| (-x).max(0.0)).fold(0.0, f64::max);
         let feasible =
             cur.eval.value.is_finite() && cur.eval.inner.is_solved() && equality_residual <= self.tolerance() && inequality_violation <= INEQUALITY_TOLERANCE;
-        let kkt_residual = if cur.eval.value.is_finite() { self.criticality(&cur, rho, &lb, &ub, &mut crit_hint)? } else { f64::INFINITY };
+        let kkt_residual = if cur.eval.value.is_finite() && certify { self.criticality(&cur, rho, &lb, &ub, &mut crit_hint)? } else { f64::INFINITY };
         let status = if !feasible {
             LocalStatus::Infeasible
+        } else if !certify {
+            LocalStatus::Screened
         } else if kkt_residual <= settings.kkt_tolerance * (1.0 + cur.eval.value.abs()) {
             // Certified stationary, however the run ended (a stop, or the budget at a KKT point).
             LocalStatus::Converged

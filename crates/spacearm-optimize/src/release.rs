@@ -248,7 +248,7 @@ fn run(
     let residuals = residuals(model, &mut data, &best.q, task, constraints)?;
     let status = match best.status {
         LocalStatus::Converged => Status::Optimal,
-        LocalStatus::MaxIterations => Status::MaxIterations,
+        LocalStatus::MaxIterations | LocalStatus::Screened => Status::MaxIterations,
         LocalStatus::Stalled => Status::Stalled,
         LocalStatus::Infeasible => Status::Infeasible,
     };

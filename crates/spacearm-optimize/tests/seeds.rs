@@ -71,11 +71,19 @@ fn every_continued_start_converges() {
     let mut failures = Vec::new();
     for seed in 1..=10 {
         let ms = multi_start(&outer, None, &MultiStart { seed, ..MultiStart::default() }, None).unwrap();
+        let mut screened = 0;
         for (i, r) in ms.results.iter().enumerate() {
             if r.iterations > screening.iterations && r.status != LocalStatus::Converged {
                 failures.push(format!("seed {seed} start {i}: {:?} at {:.4} (KKT residual {:.1e})", r.status, r.value, r.kkt_residual));
             }
+            // A start not continued ran the screening's budget and is not certified.
+            if r.status == LocalStatus::Screened {
+                screened += 1;
+                assert_eq!((r.iterations, r.kkt_residual), (screening.iterations, f64::INFINITY), "seed {seed} start {i}");
+            }
         }
+        // The others are the 12 kept and those that stopped on their own (certified).
+        assert!((1..=ms.results.len() - screening.keep).contains(&screened), "seed {seed}: {screened} screened");
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
