@@ -138,6 +138,48 @@ impl Constraints {
     }
 }
 
+impl Constraints {
+    /// Whether an inequality is violated at `q`: [`Constraints::inequalities_with`]'s sign
+    /// alone. With `J*` known (and finite), `σ_min(J*) < ε` is decided by the Cholesky of the
+    /// Gram matrix less `ε²` (`J*J*ᵀ − ε²I`, or `J*ᵀJ* − ε²I` with fewer than 6 joints), which
+    /// is positive definite exactly when every singular value exceeds `ε`: no SVD. It can only
+    /// disagree with the SVD within rounding of `σ_min = ε` (about `1e-15 ‖J*‖²` in `σ_min²`).
+    pub(crate) fn violated_with(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask, j_star: Option<&Matrix6xX<f64>>) -> Result<bool> {
+        let Some(eps) = self.min_singular_value else { return Ok(false) };
+        match j_star {
+            Some(j) if j.ncols() > 0 && j.iter().all(|x| x.is_finite()) => Ok(!gram_exceeds(j, eps * eps)),
+            _ => Ok(self.inequalities_with(model, data, q, task, j_star)?.0.iter().any(|&x| x < 0.0)),
+        }
+    }
+}
+
+/// Whether `G − s I` is positive definite for the Gram matrix `G` of `j` (6 × n): `J Jᵀ` for
+/// `n ≥ 6`, `JᵀJ` otherwise, i.e. whether `σ_min(J)² > s`. Cholesky in place, lower triangle.
+fn gram_exceeds(j: &Matrix6xX<f64>, s: f64) -> bool {
+    let n = j.ncols();
+    let m = n.min(6);
+    let js = j.as_slice();
+    let mut g = [[0.0f64; 6]; 6];
+    for a in 0..m {
+        for b in 0..=a {
+            g[a][b] = if n >= 6 { (0..n).map(|k| js[a + 6 * k] * js[b + 6 * k]).sum() } else { (0..6).map(|r| js[r + 6 * a] * js[r + 6 * b]).sum() };
+        }
+        g[a][a] -= s;
+    }
+    for c in 0..m {
+        let d = g[c][c] - (0..c).map(|k| g[c][k] * g[c][k]).sum::<f64>();
+        if !(d > 0.0) {
+            return false;
+        }
+        let l = d.sqrt();
+        g[c][c] = l;
+        for r in c + 1..m {
+            g[r][c] = (g[r][c] - (0..c).map(|k| g[r][k] * g[c][k]).sum::<f64>()) / l;
+        }
+    }
+    true
+}
+
 /// `J_l⁻¹(θ) = I − ½θ̃ + (1/θ² − (1 + cos θ)/(2θ sin θ)) θ̃²` (the series `1/12` near 0).
 fn left_jacobian_inverse(theta: &Vector3<f64>) -> Matrix3<f64> {
     let t = theta.norm();
@@ -169,4 +211,45 @@ fn sigma_min_of(j: &Matrix6xX<f64>) -> Result<f64> {
     crate::singular::min_singular(j.as_slice(), j.ncols(), false)
         .map(|m| m.sigma)
         .ok_or_else(|| crate::OptimizeError::Solver("the singular values of the hand Jacobian (non-finite, or no convergence)".into()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use spacearm_testutil::Rng;
+
+    /// The Gram test agrees with the SVD's `σ_min` on random 6 × n Jacobians (n = 1 … 9, entries
+    /// over six decades), with bounds just below and above `σ_min` (1e-9 relative, wider by the
+    /// Gram matrix's rounding `1e-13 κ²`) and far from it; rank-deficient and zero matrices are
+    /// violated for any bound above rounding.
+    #[test]
+    fn the_gram_test_agrees_with_the_svd() {
+        let mut rng = Rng(17);
+        for trial in 0..600 {
+            let n = 1 + trial % 9;
+            let scale = 10f64.powf(rng.range(-3.0, 3.0));
+            let mut j = Matrix6xX::from_fn(n, |_, _| scale * rng.range(-1.0, 1.0));
+            if trial % 7 == 0 && n > 1 {
+                // A repeated column: σ_min = 0 when n ≤ 6.
+                let c = j.column(0).into_owned();
+                j.set_column(1, &c);
+            }
+            let dense = DMatrix::from_column_slice(6, n, j.as_slice());
+            let sv = dense.singular_values();
+            let sigma = sv.min();
+            let smax = sv.max();
+            if sigma <= 1e-12 * smax {
+                // Rank deficient: violated for any bound above rounding.
+                assert!(!gram_exceeds(&j, (1e-6 * smax).powi(2)), "trial {trial}: n = {n}, rank deficient");
+                continue;
+            }
+            // The Gram matrix's rounding, relative to σ_min²: about ε κ².
+            let band = 1e-9 + 1e-13 * (smax / sigma).powi(2);
+            for f in [0.5, 1.0 - band, 1.0 + band, 2.0] {
+                let eps = f * sigma;
+                assert_eq!(gram_exceeds(&j, eps * eps), sigma > eps, "trial {trial}: n = {n}, σ_min {sigma:e}, ε {eps:e}");
+            }
+        }
+        assert!(!gram_exceeds(&Matrix6xX::zeros(7), 1e-30));
+    }
 }

@@ -220,13 +220,12 @@ impl OuterProblem<'_> {
     }
 
     /// The pool's ranking of a random posture ([`crate::Screening::pool`]): whether an
-    /// inequality is violated there, and the objective (one inner solve; `σ_min` from the same
-    /// `J*`).
+    /// inequality is violated there, and the objective (one inner solve; the `σ_min` bound
+    /// tested on the same `J*`, [`Constraints::violated_with`]).
     pub(crate) fn screening_key(&self, data: &mut Data, q: &[f64]) -> Result<(bool, f64)> {
         let (eval, built) = self.objective.value(self.model, data, q, self.task, false)?;
         let j_star = built.as_ref().and_then(|b| b.parts.as_ref()).map(|p| &p.j_star);
-        let (g, _) = self.constraints.inequalities_with(self.model, data, q, self.task, j_star)?;
-        Ok((g.iter().any(|&x| x < 0.0), eval.value))
+        Ok((self.constraints.violated_with(self.model, data, q, self.task, j_star)?, eval.value))
     }
 
     /// The objective's gradient and the constraint Jacobians at a trial point.
