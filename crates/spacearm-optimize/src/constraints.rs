@@ -168,7 +168,8 @@ fn gram_exceeds(j: &Matrix6xX<f64>, s: f64) -> bool {
     }
     for c in 0..m {
         let d = g[c][c] - (0..c).map(|k| g[c][k] * g[c][k]).sum::<f64>();
-        if !(d > 0.0) {
+        // Not positive, or NaN.
+        if d.is_nan() || d <= 0.0 {
             return false;
         }
         let l = d.sqrt();
