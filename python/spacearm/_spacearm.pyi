@@ -606,7 +606,7 @@ def optimize_release(
     cost: str = "sum_abs",
     torque_limits: ArrayLike | None = None,
     start: ArrayLike | None = None,
-    starts: Optional[int] = None,
+    starts: int | None = None,
     seed: int = 1,
     max_iterations: int = 150,
     grasp_position: ArrayLike | None = None,
@@ -619,8 +619,9 @@ def optimize_release(
     """Least-torque posture for pushing ``payload`` (com and inertia in the HAND frame) held at
     ``frame`` with hand acceleration ``accel`` (world, (6,), m/s² and rad/s²) from rest.
     ``cost``: "sum_abs" (Σ|τᵢ|), "max_ratio" (max |τᵢ|/τᵢ^lim), "weighted_squares" (‖L⁻¹τ‖²).
-    Seeded multi-start (``starts`` random postures plus ``start``), reproducible whatever the
-    thread count; optional grasp pose, σ_min(J*) bound and base angular-acceleration bound;
+    Seeded multi-start (``starts`` random postures plus ``start``; None: 128 without a grasp
+    pose, from a pool of 16 times as many ranked by their inner cost, or 64 with one),
+    reproducible whatever the thread count; optional grasp pose, σ_min(J*) bound and base angular-acceleration bound;
     ``progress(finished, total)`` after each local solve."""
 
 def optimize_capture(
@@ -638,7 +639,7 @@ def optimize_capture(
     cost: str = "sum_abs",
     torque_limits: ArrayLike | None = None,
     start: ArrayLike | None = None,
-    starts: Optional[int] = None,
+    starts: int | None = None,
     seed: int = 1,
     max_iterations: int = 150,
     min_singular_value: float | None = None,
