@@ -301,11 +301,18 @@ pub fn multi_start_with(
                 || problem.model.data(),
                 |data, i| -> Result<(bool, f64, usize)> {
                     let q = random_start(settings.seed, i, &lb, &ub);
-                    let (violated, value) = problem.screening_key(data, &q)?;
+                    let (violated, value) = problem.screening_key(data, &q, false)?;
                     Ok((violated, value, i))
                 },
             )
             .collect_into_vec_result(&mut keys, &what)?;
+        // Fewer admissible postures than starts: the violated ones are taken too, by their values.
+        if keys.iter().filter(|k| !k.0).count() < count {
+            let mut data = problem.model.data();
+            for k in keys.iter_mut().filter(|k| k.0) {
+                k.1 = problem.screening_key(&mut data, &random_start(settings.seed, k.2, &lb, &ub), true)?.1;
+            }
+        }
         keys.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));
         starts.extend(keys.iter().take(count).map(|k| random_start(settings.seed, k.2, &lb, &ub)));
     } else {

@@ -83,6 +83,37 @@ impl PostureObjective {
         Ok((Evaluation { value, gradient: DVector::zeros(n), inner, solves: 1 }, Some(Built { problem: p, reduced, parts })))
     }
 
+    /// The pool's key at `q` ([`crate::outer::OuterProblem::screening_key`]): `violated` (given
+    /// the problem's `J*` when it was built) and the value [`PostureObjective::value`] gives —
+    /// except that a violated posture's inner solve is skipped (value `NaN`) unless
+    /// `value_if_violated`. The torque objective only (the pool's); the others take `value`.
+    pub(crate) fn pool_key(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        task: &HandTask,
+        value_if_violated: bool,
+        violated: impl FnOnce(&mut Data, Option<&nalgebra::Matrix6xX<f64>>) -> Result<bool>,
+    ) -> Result<(bool, f64)> {
+        if !matches!(self, PostureObjective::Torque(_)) {
+            let (eval, built) = self.value(model, data, q, task, false)?;
+            let j_star = built.as_ref().and_then(|b| b.parts.as_ref()).map(|p| &p.j_star);
+            return Ok((violated(data, j_star)?, eval.value));
+        }
+        let (p, parts) = match torque_problem_parts(model, data, q, task) {
+            Ok(p) => p,
+            Err(e) if is_posture_error(&e) => return Ok((violated(data, None)?, f64::INFINITY)),
+            Err(e) => return Err(e),
+        };
+        let bad = violated(data, parts.as_ref().map(|p| &p.j_star))?;
+        if bad && !value_if_violated {
+            return Ok((true, f64::NAN));
+        }
+        let (inner, _) = solve_reduced(&p, self.torque_cost(), true)?;
+        Ok((bad, if inner.is_solved() { inner.cost } else { f64::INFINITY }))
+    }
+
     /// Fills in `e.gradient` at `q` (zero where the value is not finite); `p` is the inner problem
     /// [`PostureObjective::value`] returned.
     #[allow(clippy::too_many_arguments)]

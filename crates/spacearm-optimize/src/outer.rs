@@ -221,11 +221,12 @@ impl OuterProblem<'_> {
 
     /// The pool's ranking of a random posture ([`crate::Screening::pool`]): whether an
     /// inequality is violated there, and the objective (one inner solve; the `σ_min` bound
-    /// tested on the same `J*`, [`Constraints::violated_with`]).
-    pub(crate) fn screening_key(&self, data: &mut Data, q: &[f64]) -> Result<(bool, f64)> {
-        let (eval, built) = self.objective.value(self.model, data, q, self.task, false)?;
-        let j_star = built.as_ref().and_then(|b| b.parts.as_ref()).map(|p| &p.j_star);
-        Ok((self.constraints.violated_with(self.model, data, q, self.task, j_star)?, eval.value))
+    /// tested on the same `J*`, [`Constraints::violated_with`]). Where violated, the objective
+    /// is `NaN` (not solved) unless `value_if_violated`: the pool ranks violated postures last,
+    /// so their values matter only when fewer than the starts asked for are admissible.
+    pub(crate) fn screening_key(&self, data: &mut Data, q: &[f64], value_if_violated: bool) -> Result<(bool, f64)> {
+        self.objective
+            .pool_key(self.model, data, q, self.task, value_if_violated, |data, j_star| self.constraints.violated_with(self.model, data, q, self.task, j_star))
     }
 
     /// The objective's gradient and the constraint Jacobians at a trial point.

@@ -171,3 +171,34 @@ fn defaults_follow_the_problem() {
     let ms = multi_start(&direct, None, &MultiStart { starts: Some(3), ..MultiStart::default() }, None).unwrap();
     assert_eq!(ms.results.len(), 3);
 }
+
+/// The pool skips the inner solve of a posture that violates the `σ_min` bound, unless fewer
+/// postures than the starts asked for meet it: then every violated one is ranked by its inner
+/// cost too. With a bound no posture meets, the starts are the 4 of 16 pooled postures of least
+/// inner cost (computed here by the public inner solver), ties by index.
+#[test]
+fn a_pool_without_admissible_postures_ranks_them_by_cost() {
+    let (model, hand) = sat7_with_hand(Base::Floating);
+    let task = HandTask::new(&model, hand, cube(), ACCEL).unwrap();
+    let constraints = Constraints { min_singular_value: Some(100.0), ..Constraints::default() };
+    let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
+    let settings = MultiStart { starts: Some(4), seed: 5, ..MultiStart::default() };
+    let ms = multi_start_with(&outer, None, &settings, &Screening { iterations: 1, keep: 1, pool: 4 }, None).unwrap();
+    let (lb, ub) = joint_bounds(&model);
+    let mut data = model.data();
+    let mut ranked: Vec<(f64, usize)> = (0..16)
+        .map(|i| {
+            let q = random_start(5, i, &lb, &ub);
+            assert!(sigma_min(&model, &mut data, &q, &task).unwrap() < 100.0);
+            let cost = torque_problem(&model, &mut data, &q, &task)
+                .ok()
+                .map(|p| solve(&p, TorqueCost::SumAbs).unwrap())
+                .filter(|s| s.is_solved())
+                .map_or(f64::INFINITY, |s| s.cost);
+            (cost, i)
+        })
+        .collect();
+    ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let want: Vec<Vec<f64>> = ranked[..4].iter().map(|&(_, i)| random_start(5, i, &lb, &ub)).collect();
+    assert_eq!(ms.starts, want, "ranked {ranked:?}");
+}
