@@ -3,6 +3,7 @@
 //! problem, [`crate::HandTask::base_accel_bound`], where it is linear in `φ̈`.)
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector3};
+use spacearm_dynamics::linalg::cholesky;
 use spacearm_dynamics::spatial::rotation_vector;
 use spacearm_dynamics::{Data, frame_placement, free_flying};
 use spacearm_model::Model;
@@ -136,9 +137,7 @@ impl Constraints {
         };
         Ok((DVector::from_vec(vec![sigma - eps]), sv))
     }
-}
 
-impl Constraints {
     /// Whether an inequality is violated at `q`: [`Constraints::inequalities_with`]'s sign
     /// alone. With `J*` known (and finite), `σ_min(J*) < ε` is decided by the Cholesky of the
     /// Gram matrix less `ε²` (`J*J*ᵀ − ε²I`, or `J*ᵀJ* − ε²I` with fewer than 6 joints), which
@@ -154,31 +153,20 @@ impl Constraints {
 }
 
 /// Whether `G − s I` is positive definite for the Gram matrix `G` of `j` (6 × n): `J Jᵀ` for
-/// `n ≥ 6`, `JᵀJ` otherwise, i.e. whether `σ_min(J)² > s`. Cholesky in place, lower triangle.
+/// `n ≥ 6`, `JᵀJ` otherwise, i.e. whether `σ_min(J)² > s`. Its lower triangle, column-major,
+/// through the shared [`cholesky`].
 fn gram_exceeds(j: &Matrix6xX<f64>, s: f64) -> bool {
     let n = j.ncols();
     let m = n.min(6);
     let js = j.as_slice();
-    let mut g = [[0.0f64; 6]; 6];
-    for a in 0..m {
-        for b in 0..=a {
-            g[a][b] = if n >= 6 { (0..n).map(|k| js[a + 6 * k] * js[b + 6 * k]).sum() } else { (0..6).map(|r| js[r + 6 * a] * js[r + 6 * b]).sum() };
+    let mut g = [0.0f64; 36];
+    for b in 0..m {
+        for a in b..m {
+            g[6 * b + a] = if n >= 6 { (0..n).map(|k| js[a + 6 * k] * js[b + 6 * k]).sum() } else { (0..6).map(|r| js[r + 6 * a] * js[r + 6 * b]).sum() };
         }
-        g[a][a] -= s;
+        g[7 * b] -= s;
     }
-    for c in 0..m {
-        let d = g[c][c] - (0..c).map(|k| g[c][k] * g[c][k]).sum::<f64>();
-        // Not positive, or NaN.
-        if d.is_nan() || d <= 0.0 {
-            return false;
-        }
-        let l = d.sqrt();
-        g[c][c] = l;
-        for r in c + 1..m {
-            g[r][c] = (g[r][c] - (0..c).map(|k| g[r][k] * g[c][k]).sum::<f64>()) / l;
-        }
-    }
-    true
+    cholesky(&mut g, 6, m, 0.0, |_, _| {}).is_ok()
 }
 
 /// `J_l⁻¹(θ) = I − ½θ̃ + (1/θ² − (1 + cos θ)/(2θ sin θ)) θ̃²` (the series `1/12` near 0).

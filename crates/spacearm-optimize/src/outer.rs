@@ -644,11 +644,11 @@ impl OuterProblem<'_> {
         Ok(())
     }
 
-    /// Ends a run: its status (stopped by a criterion: converged; by the iteration budget:
-    /// max iterations; either at an infeasible point: infeasible) and result.
-    /// Ends `run`: the polish onto violated inequalities, the residuals and the status.
-    /// `certify`: compute the criticality measure (else a feasible run that did not stop on its
-    /// own ends [`LocalStatus::Screened`], a start the screening did not continue).
+    /// Ends a run: the polish onto violated inequalities, the residuals, its status (stopped by a
+    /// criterion: converged; by the iteration budget: max iterations; either at an infeasible
+    /// point: infeasible) and result. `certify`: compute the criticality measure (else a
+    /// feasible run that did not stop on its own ends [`LocalStatus::Screened`], a start the
+    /// screening did not continue).
     pub(crate) fn end(&self, data: &mut Data, run: LocalRun, settings: &LocalSettings, certify: bool) -> Result<LocalResult> {
         let LocalRun { mut cur, phase1, iterations, mut evals, stopped, rho, lb, ub, restarts, mut crit_hint, .. } = run;
         let certify = certify || stopped;
