@@ -32,6 +32,24 @@ fn main() {
     let ffs: Vec<_> = (0..s.len()).map(|i| free_flying_terms(&model, &mut data, s.q(i), hand).unwrap().clone()).collect();
     let mps: Vec<_> = ffs.iter().map(|ff| effective_payload_on_axes_into(&effective_payload_of(ff, &payload).unwrap(), &axes).unwrap()).collect();
     let mut acc = 0.0;
+    // `IME_DIGEST=1`: print a digest of every bit of every ellipsoid (semi-axes, axes, index)
+    // instead of the sum of the largest semi-axes, to check a change bit for bit.
+    if std::env::var_os("IME_DIGEST").is_some() {
+        let mut h = 0xcbf2_9ce4_8422_2325u64;
+        let mut fold = |x: f64| h = (h ^ x.to_bits()).wrapping_mul(0x0000_0100_0000_01b3);
+        for variant in [ImeVariant::Paper, ImeVariant::TorqueOptimal] {
+            for i in 0..s.len() {
+                let e = match mode.as_str() {
+                    "kernel6" | "kernel3" | "kernel" => ws.solve(&ffs[i], Some(&mps[i]), variant).unwrap(),
+                    _ => ws.ime(&model, &mut data, s.q(i), &payload, variant).unwrap(),
+                };
+                e.semi_axes().iter().chain(e.axes().iter()).chain(e.center().iter()).for_each(|&x| fold(x));
+                fold(e.index().unwrap_or(f64::NAN));
+            }
+        }
+        println!("{h:016x}");
+        return;
+    }
     for _ in 0..reps {
         for i in 0..s.len() {
             acc += match mode.as_str() {

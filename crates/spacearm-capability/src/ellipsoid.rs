@@ -290,26 +290,43 @@ impl Ellipsoid {
     /// right singular vectors (columns of `v`), in the order `order` (descending `σ`), exactly as
     /// [`Ellipsoid::from_torque_map`] lays them out. Allocates nothing.
     pub(crate) fn set_centered(&mut self, sigma: &[f64; 6], v: &nalgebra::Matrix6<f64>, order: &[usize; 6], index: f64) {
-        let m = self.dim();
+        match self.dim() {
+            1 => self.set_centered_m::<1>(sigma, v, order, index),
+            2 => self.set_centered_m::<2>(sigma, v, order, index),
+            3 => self.set_centered_m::<3>(sigma, v, order, index),
+            4 => self.set_centered_m::<4>(sigma, v, order, index),
+            5 => self.set_centered_m::<5>(sigma, v, order, index),
+            _ => self.set_centered_m::<6>(sigma, v, order, index),
+        }
+    }
+
+    /// [`Ellipsoid::set_centered`] for the constant dimension `M` (fixed-size loops, no bounds
+    /// checks; the 6-D free-flying IME spent 1.6k instructions here with a run-time `m`).
+    pub(crate) fn set_centered_m<const M: usize>(&mut self, sigma: &[f64; 6], v: &nalgebra::Matrix6<f64>, order: &[usize; 6], index: f64) {
+        debug_assert_eq!(self.dim(), M);
         let unbounded_below = UNBOUNDED_RTOL * sigma[order[0]];
         self.center.fill(0.0);
-        // Column-major M×M buffers, written through slices (no per-entry bounds checks).
-        let (factor, axes, semi) = (self.factor.as_mut_slice(), self.axes.as_mut_slice(), self.semi_axes.as_mut_slice());
+        let (Some(factor), Some(axes), Some(semi)) =
+            (self.factor.as_mut_slice().as_chunks_mut::<M>().0.first_chunk_mut::<M>(), self.axes.as_mut_slice().as_chunks_mut::<M>().0.first_chunk_mut::<M>(), self.semi_axes.as_mut_slice().first_chunk_mut::<M>())
+        else {
+            return;
+        };
         let vs = v.as_slice();
-        for (row, &i) in order[..m].iter().enumerate() {
-            let (vi, s) = (&vs[6 * i..6 * i + m], sigma[i]);
+        // Column `c` of the factor (column-major M×M): row `k` is `σ v_c` of the k-th largest σ.
+        for (row, &i) in order[..M].iter().enumerate() {
+            let (Some(vi), s) = (vs[6 * i..].first_chunk::<M>(), sigma[i]) else { continue };
             let bounded = s > unbounded_below;
             for (c, x) in vi.iter().enumerate() {
-                factor[c * m + row] = if bounded { x * s } else { 0.0 };
+                factor[c][row] = if bounded { x * s } else { 0.0 };
             }
         }
-        // Semi-axes descending = singular values ascending.
-        for (k, (out, semi)) in axes.chunks_exact_mut(m).zip(semi.iter_mut()).enumerate() {
-            let i = order[m - 1 - k];
-            let vi = &vs[6 * i..6 * i + m];
+        // Semi-axes descending = singular values ascending; each axis's largest entry positive.
+        for (k, (out, semi)) in axes.iter_mut().zip(semi.iter_mut()).enumerate() {
+            let i = order[M - 1 - k];
+            let Some(vi) = vs[6 * i..].first_chunk::<M>() else { continue };
             *semi = if sigma[i] > unbounded_below { 1.0 / sigma[i] } else { f64::INFINITY };
             let mut big = 0;
-            for r in 1..m {
+            for r in 1..M {
                 if vi[r].abs() > vi[big].abs() {
                     big = r;
                 }

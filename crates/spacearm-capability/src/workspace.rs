@@ -549,7 +549,7 @@ impl ImeWorkspace {
                 v[(perm[k], j)] = w[(k, j)];
             }
         }
-        self.out.set_centered(&sigma, &v, &descending(&sigma, M), index);
+        self.out.set_centered_m::<M>(&sigma, &v, &descending(&sigma, M), index);
         Ok(&self.out)
     }
 
