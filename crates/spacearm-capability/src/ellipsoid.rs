@@ -306,9 +306,11 @@ impl Ellipsoid {
         debug_assert_eq!(self.dim(), M);
         let unbounded_below = UNBOUNDED_RTOL * sigma[order[0]];
         self.center.fill(0.0);
-        let (Some(factor), Some(axes), Some(semi)) =
-            (self.factor.as_mut_slice().as_chunks_mut::<M>().0.first_chunk_mut::<M>(), self.axes.as_mut_slice().as_chunks_mut::<M>().0.first_chunk_mut::<M>(), self.semi_axes.as_mut_slice().first_chunk_mut::<M>())
-        else {
+        let (Some(factor), Some(axes), Some(semi)) = (
+            self.factor.as_mut_slice().as_chunks_mut::<M>().0.first_chunk_mut::<M>(),
+            self.axes.as_mut_slice().as_chunks_mut::<M>().0.first_chunk_mut::<M>(),
+            self.semi_axes.as_mut_slice().first_chunk_mut::<M>(),
+        ) else {
             return;
         };
         let vs = v.as_slice();

@@ -302,7 +302,8 @@ impl OuterProblem<'_> {
     }
 
     /// Feasibility restoration for the equality constraints (the grasp pose: inverse
-    /// kinematics): Levenberg–Marquardt on `½‖c(φ)‖²` within the joint bounds, from `q`.
+    /// kinematics): Levenberg–Marquardt on `½‖c(φ)‖²` within the joint bounds, from `q`, holding
+    /// a joint at a bound while the step would push it further out.
     fn restore(&self, data: &mut Data, q: &[f64], lb: &[f64], ub: &[f64]) -> Result<Vec<f64>> {
         let mut q = q.to_vec();
         let mut c = self.constraints.equalities(self.model, data, &q, self.task)?;
@@ -314,9 +315,27 @@ impl OuterProblem<'_> {
             if c.amax() <= 0.1 * self.tolerance() {
                 break;
             }
-            let jc = self.constraints.equality_jacobian(self.model, data, &q, self.task, &c)?;
-            let jjt = &jc * jc.transpose() + DMatrix::identity(c.len(), c.len()) * mu;
-            let Some(step) = jjt.cholesky().map(|ch| jc.transpose() * ch.solve(&c)) else { break };
+            let mut jc = self.constraints.equality_jacobian(self.model, data, &q, self.task, &c)?;
+            // A joint at a bound that the step pushes further out is held there (its column
+            // dropped, then the step solved again; at most one pass per joint). Clamped, the
+            // step is not the LM step, its decrease test fails and μ grows until the loop gives
+            // up off the pose: 24 of seed 1's 64 hand-pose starts did, none now.
+            let step = loop {
+                let jjt = &jc * jc.transpose() + DMatrix::identity(c.len(), c.len()) * mu;
+                let Some(step) = jjt.cholesky().map(|ch| jc.transpose() * ch.solve(&c)) else { break None };
+                let mut held = false;
+                for k in 0..q.len() {
+                    let x = q[k] - step[k];
+                    if jc.column(k).iter().any(|v| *v != 0.0) && ((x < lb[k] && q[k] <= lb[k]) || (x > ub[k] && q[k] >= ub[k])) {
+                        jc.column_mut(k).fill(0.0);
+                        held = true;
+                    }
+                }
+                if !held {
+                    break Some(step);
+                }
+            };
+            let Some(step) = step else { break };
             let trial: Vec<f64> = q.iter().zip(step.iter()).zip(lb.iter().zip(ub)).map(|((x, d), (l, u))| (x - d).clamp(*l, *u)).collect();
             let ct = self.constraints.equalities(self.model, data, &trial, self.task)?;
             if ct.norm() < c.norm() {
@@ -877,5 +896,40 @@ fn bfgs_update(b: &mut DMatrix<f64>, s: &DVector<f64>, y: &DVector<f64>) {
     let upd = &*b - (&bs * bs.transpose()) / sbs + (&r * r.transpose()) / sr;
     if upd.iter().all(|x| x.is_finite()) {
         *b = upd;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use spacearm_dynamics::{ModelData, Payload};
+    use spacearm_model::Base;
+    use spacearm_testutil::sat7_with_hand;
+
+    use super::*;
+    use crate::{Constraints, HandPose, HandTask, TorqueCost, random_start};
+
+    /// The restoration onto the hand pose holds the joints at a bound that its step pushes
+    /// further out: from the 64 random starts of seed 1 (the hand-pose release of issue 14),
+    /// every one of them ends on the pose.
+    #[test]
+    fn restore_reaches_the_pose_from_starts_at_joint_limits() {
+        let (model, hand) = sat7_with_hand(Base::Floating);
+        let payload = Payload::new(100.0, nalgebra::Vector3::new(0.0, 0.0, 0.25), nalgebra::Matrix3::identity() * 10.4).unwrap();
+        let task = HandTask::new(&model, hand, payload, [0.1, 0.0, 0.0, 0.0, 0.0, 0.0]).unwrap();
+        let constraints =
+            Constraints { hand_pose: Some(HandPose { position: [3.5, 0.5, 1.0], orientation: None, tolerance: 1e-6 }), min_singular_value: Some(0.1) };
+        let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
+        let (lb, ub) = joint_bounds(&model);
+        let mut data = model.data();
+        let mut reached = 0;
+        for i in 0..64 {
+            let q = outer.restore(&mut data, &random_start(1, i, &lb, &ub), &lb, &ub).unwrap();
+            let c = outer.constraints.equalities(&model, &mut data, &q, &task).unwrap();
+            if c.amax() <= 0.1 * outer.tolerance() {
+                reached += 1;
+            }
+        }
+        // Clamping the LM step instead (the code before) leaves 24 of the 64 off the pose.
+        assert_eq!(reached, 64, "restored onto the hand pose");
     }
 }
