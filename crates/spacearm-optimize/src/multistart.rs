@@ -206,8 +206,9 @@ impl Screening {
     /// than the inner optimum), with [`MultiStart::DIRECT_STARTS`]: their first iterations move
     /// them onto the constraints, and a ranking needs many more. On sat7's hand-pose release
     /// (issue 14; 64 starts) 999 of seeds 1–1000 reach the least `Σ|τ|` (4.5768 N·m; seed 103
-    /// ends at 7.2521); screened for 10 iterations, 5 of seeds 101–300 miss it, for 28, 2 of
-    /// seeds 401–1000.
+    /// ends at 7.2521). Fewer screening iterations miss more (measured with the clamped
+    /// restoration before the present one: 10 iterations, 5 of seeds 101–300; 28, 2 of seeds
+    /// 401–1000).
     pub const DIRECT: Screening = Screening { iterations: 35, keep: 8, pool: 16 };
 
     /// Whether `problem`'s random starts come from a pool of `pool` × as many postures ranked
