@@ -18,8 +18,11 @@
 //! the Lagrangian's Hessian; `∇f` comes from [`crate::objective`], `∇c`, `∇g` by central
 //! differences of kinematics — both only at accepted points (a rejected trial point costs one
 //! problem build and inner solve, not the `n` more of the gradient). Each start is first moved
-//! onto the equality constraints (the grasp pose) by Levenberg–Marquardt inverse kinematics. Where the limits cannot be met at the
-//! start, a first phase minimizes the required `max |τᵢ|/τᵢ^lim` until it drops below 1.
+//! onto the equality constraints (the grasp pose) by Levenberg–Marquardt inverse kinematics
+//! (joints at their bounds held there). Where the limits cannot be met at the start, a first
+//! phase minimizes the required `max |τᵢ|/τᵢ^lim` until it drops below 0.95, or until it stops
+//! anywhere below 1 (a local minimum of the ratio where the limits can be met); the real
+//! objective takes over from there.
 //!
 //! Where a stopping test (step, predicted decrease, stagnation) fires while the criticality
 //! measure [`LocalResult::kkt_residual`] is still above its tolerance, the solve takes a
@@ -506,6 +509,17 @@ impl OuterProblem<'_> {
     pub(crate) fn iterate(&self, data: &mut Data, run: &mut LocalRun, settings: &LocalSettings, max_iterations: usize) -> Result<()> {
         loop {
             self.iterate_until_stop(data, run, settings, max_iterations)?;
+            // Phase 1 stopped where the limits can be met, but short of the margin that ends it
+            // on the way (a local minimum of max |τᵢ|/τᵢ^lim between 0.95 and 1): go on with the
+            // real objective from there, rather than spend the budget at the phase-1 optimum.
+            if run.stopped && run.phase1 && run.cur.eval.value < 1.0 && run.iterations < max_iterations.min(settings.max_iterations) {
+                let LocalRun { cur, phase1, rho, b, radius, evals, .. } = run;
+                if self.leave_phase1(data, cur, phase1, rho, b, radius, settings, evals)? {
+                    run.stopped = false;
+                    run.history = Merits::default();
+                    continue;
+                }
+            }
             // Stopped short of the KKT tolerance: the damped-BFGS model has gone stale (its
             // updates mix curvature from either side of kinks) — a descent step, then restart it.
             if !run.stopped || run.restarts >= MAX_RESTARTS || !run.cur.eval.value.is_finite() || run.iterations >= max_iterations.min(settings.max_iterations)
@@ -534,6 +548,34 @@ impl OuterProblem<'_> {
                 None => (0.25 * settings.initial_radius, DMatrix::identity(n, n) * full),
             };
         }
+    }
+
+    /// Ends phase 1 at `cur` when the real objective is finite there (the limits can be met):
+    /// `cur` becomes that point, with the penalty, the curvature model and the radius afresh.
+    /// `false`, nothing changed, otherwise.
+    #[allow(clippy::too_many_arguments)]
+    fn leave_phase1(
+        &self,
+        data: &mut Data,
+        cur: &mut Point,
+        phase1: &mut bool,
+        rho: &mut f64,
+        b: &mut DMatrix<f64>,
+        radius: &mut f64,
+        settings: &LocalSettings,
+        evals: &mut usize,
+    ) -> Result<bool> {
+        let real = self.point(data, &cur.q, false, evals)?;
+        if !real.eval.value.is_finite() {
+            return Ok(false);
+        }
+        let n = cur.q.len();
+        *phase1 = false;
+        *cur = real;
+        *rho = rho.max(INITIAL_PENALTY * (1.0 + cur.eval.value.abs()));
+        *b = DMatrix::identity(n, n) * (1.0 + cur.eval.gradient.norm());
+        *radius = settings.initial_radius;
+        Ok(true)
     }
 
     fn iterate_until_stop(&self, data: &mut Data, run: &mut LocalRun, settings: &LocalSettings, max_iterations: usize) -> Result<()> {
@@ -640,15 +682,8 @@ impl OuterProblem<'_> {
                 bfgs_update(b, &s, &y);
                 *cur = next;
                 if *phase1 && cur.eval.value < 0.95 {
-                    // The limits can now be met: switch to the real objective.
-                    let real = self.point(data, &cur.q, false, evals)?;
-                    if real.eval.value.is_finite() {
-                        *phase1 = false;
-                        *cur = real;
-                        *rho = rho.max(INITIAL_PENALTY * (1.0 + cur.eval.value.abs()));
-                        *b = DMatrix::identity(n, n) * (1.0 + cur.eval.gradient.norm());
-                        *radius = settings.initial_radius;
-                    }
+                    // The limits can now be met with a margin: switch to the real objective.
+                    self.leave_phase1(data, cur, phase1, rho, b, radius, settings, evals)?;
                 }
                 if dnorm < settings.step_tolerance {
                     *stopped = true;

@@ -296,3 +296,32 @@ fn bad_input_is_an_error() {
     let bad = Options { constraints: Constraints { min_singular_value: Some(-1.0), hand_pose: None }, ..Default::default() };
     assert!(optimize_release(&model, hand, &cube(1.0), PUSH, TorqueCost::SumAbs, &bad, None).is_err());
 }
+
+/// A local solve whose phase 1 (least `max |τᵢ|/τᵢ^lim`, where the limits cannot be met at the
+/// start) ends at a local minimum between 0.95 and 1 goes on with the real objective. Here, the
+/// release of sat7's `examples/scenarios/sat7_release_map.toml` point 140 (1000 kg, hand at
+/// (5.5, 0, 2.0) m pointing +x), from seed 1's start 20: phase 1 stops at 0.966. It then spent
+/// its 150 iterations there and ended `MaxIterations` at Σ|τ| = 320.216 N·m (KKT residual 99.8),
+/// as did 11 more of the 64 starts. Now it converges to 318.913 N·m, the least of the 64 starts.
+#[test]
+fn phase_one_ending_within_the_limits_goes_on_with_the_real_objective() {
+    use spacearm_optimize::{LocalSettings, LocalStatus, OuterProblem, PostureObjective, joint_bounds};
+    let model = sat7(Base::Floating);
+    let hand = model.frame_id("hand").unwrap();
+    let payload = Payload::new(1000.0, Vector3::new(0.0, 0.0, 0.25), Matrix3::from_diagonal_element(1000.0 * 0.25 / 6.0)).unwrap();
+    let task = HandTask::new(&model, hand, payload, [0.1, 0.0, 0.0, 0.0, 0.0, 0.0]).unwrap().with_limits(vec![100.0; 7]);
+    // The hand's z axis along world +x (row-major world ← hand rotation).
+    let pointing = [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]];
+    let constraints =
+        Constraints { hand_pose: Some(HandPose { position: [5.5, 0.0, 2.0], orientation: Some(pointing), tolerance: 1e-6 }), min_singular_value: None };
+    let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
+    let (lb, ub) = joint_bounds(&model);
+    let mut data = model.data();
+    let r = outer.local_solve(&mut data, &random_start(1, 20, &lb, &ub), &LocalSettings::default()).unwrap();
+    assert_eq!(r.status, LocalStatus::Converged, "{r:?}");
+    assert!(r.iterations < 100, "{} iterations", r.iterations);
+    // Σ|τ| recomputed by the inner problem at the answer, and the limits held.
+    let s = solve(&torque_problem(&model, &mut data, &r.q, &task).unwrap(), TorqueCost::SumAbs).unwrap();
+    assert!((s.cost - r.value).abs() <= 1e-9 * r.value && r.value < 319.0, "{} vs {}", s.cost, r.value);
+    assert!(s.tau.iter().all(|t| t.abs() <= 100.0 * (1.0 + 1e-9)));
+}
