@@ -8,7 +8,8 @@
 //! SEEDS=1-40 POOL=16 cargo run --release -p spacearm-optimize --example seeds -- --ms STARTS ITERATIONS KEEP
 //! ```
 //!
-//! `--ms`: a screening schedule of your own (`POOL`: the pool factor, default 16).
+//! `--ms`: a screening schedule of your own (`POOL`: the pool factor, default 16). `MASS`: the
+//! cube's mass in kg (default 100; its inertia `m·a²/6` scales with it).
 
 use std::time::Instant;
 
@@ -27,8 +28,9 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let model = Model::from_urdf_file(URDF, Base::Floating).unwrap();
     let hand = model.frame_id("hand").unwrap();
-    let i = 100.0 * 0.25 / 6.0;
-    let payload = Payload::new(100.0, Vector3::new(0.0, 0.0, 0.25), Matrix3::from_diagonal_element(i)).unwrap();
+    let mass: f64 = std::env::var("MASS").map_or(100.0, |s| s.parse().unwrap());
+    let i = mass * 0.25 / 6.0;
+    let payload = Payload::new(mass, Vector3::new(0.0, 0.0, 0.25), Matrix3::from_diagonal_element(i)).unwrap();
     let accel = [0.1, 0.0, 0.0, 0.0, 0.0, 0.0];
     if let Some(k) = args.iter().position(|a| a == "--random") {
         let count: usize = args[k + 1].parse().unwrap();
