@@ -2,7 +2,7 @@
 //! and a status count: the serial reference of a capability map, and its timing.
 //!
 //! ```text
-//! cargo run --release --example scenario_map -- [FILE] [--points N]
+//! cargo run --release --example scenario_map -- [FILE] [--points N] [--digest]
 //! ```
 
 #[path = "common/cli.rs"]
@@ -26,6 +26,10 @@ struct Args {
     /// Evaluate only the first N points (default: all)
     #[arg(long, value_name = "N", value_parser = cli::count)]
     points: Option<usize>,
+    /// Also print a digest of every output value of every point (the bits, FNV-1a): two runs,
+    /// or two builds, that give the same digest give the same map
+    #[arg(long)]
+    digest: bool,
 }
 
 fn main() -> ExitCode {
@@ -52,6 +56,21 @@ fn run(args: &Args) -> Result<String, Box<dyn std::error::Error>> {
     }
     if let Some(Column::Bool(ok)) = chunk.column("within_limits") {
         w!(out, "  within the torque limits: {}", ok.iter().filter(|&&b| b).count());
+    }
+    if args.digest {
+        let (mut h, mut count) = (0xcbf2_9ce4_8422_2325u64, 0usize);
+        let mut fold = |bits: u64| {
+            h = (h ^ bits).wrapping_mul(0x0000_0100_0000_01b3);
+            count += 1;
+        };
+        for column in &chunk.columns {
+            match column {
+                Column::F64(v) => v.iter().for_each(|x| fold(x.to_bits())),
+                Column::I8(v) => v.iter().for_each(|&x| fold(x as u64)),
+                Column::Bool(v) => v.iter().for_each(|&x| fold(x as u64)),
+            }
+        }
+        w!(out, "digest {h:016x} of {count} values");
     }
     Ok(out)
 }

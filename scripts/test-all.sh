@@ -166,6 +166,12 @@ expect_exit 2 capture_7dof --bogus
 expect_output "'--bogus'"
 expect_exit 2 capture_7dof --starts abc
 expect_output "'abc'" "--starts"
+# The map is deterministic: two runs of the same points give the same digest of every value.
+expect_exit 0 scenario_map examples/scenarios/sat7_capture.toml --points 2 --digest
+expect_output "digest " "of 70 values"
+first=$(grep "^digest " "$out/cli.log")
+expect_exit 0 scenario_map examples/scenarios/sat7_capture.toml --points 2 --digest
+expect_output "$first"
 echo "example command lines: $cli_checks passed, 0 failed"
 
 echo "== Python wheel: build with maturin into target/venv, pytest against Pinocchio =="
