@@ -15,6 +15,7 @@ use std::time::Instant;
 use clap::Parser;
 use cli::w;
 use spacearm::scenario::{Column, STATUS_LEGEND, Scenario};
+use spacearm_testutil::Fingerprint;
 
 /// Evaluates a scenario file point by point on one thread and reports ms/point.
 #[derive(Debug, Parser)]
@@ -58,19 +59,24 @@ fn run(args: &Args) -> Result<String, Box<dyn std::error::Error>> {
         w!(out, "  within the torque limits: {}", ok.iter().filter(|&&b| b).count());
     }
     if args.digest {
-        let (mut h, mut count) = (0xcbf2_9ce4_8422_2325u64, 0usize);
-        let mut fold = |bits: u64| {
-            h = (h ^ bits).wrapping_mul(0x0000_0100_0000_01b3);
-            count += 1;
-        };
+        let (mut h, mut count) = (Fingerprint::new(), 0usize);
         for column in &chunk.columns {
-            match column {
-                Column::F64(v) => v.iter().for_each(|x| fold(x.to_bits())),
-                Column::I8(v) => v.iter().for_each(|&x| fold(x as u64)),
-                Column::Bool(v) => v.iter().for_each(|&x| fold(x as u64)),
-            }
+            count += match column {
+                Column::F64(v) => {
+                    h.fs(v);
+                    v.len()
+                }
+                Column::I8(v) => {
+                    v.iter().for_each(|&x| h.u64(x as u64));
+                    v.len()
+                }
+                Column::Bool(v) => {
+                    v.iter().for_each(|&x| h.u64(x as u64));
+                    v.len()
+                }
+            };
         }
-        w!(out, "digest {h:016x} of {count} values");
+        w!(out, "digest {:016x} of {count} values", h.0);
     }
     Ok(out)
 }

@@ -11,7 +11,7 @@ use nalgebra::{Matrix3, Vector3};
 use spacearm_capability::{ImeVariant, ImeWorkspace, Task, TaskAxes, effective_payload_on_axes_into};
 use spacearm_dynamics::{ModelData, Payload, effective_payload_of, free_flying_terms, jstar_hstar};
 use spacearm_model::{Base, FrameId, Model};
-use spacearm_testutil::{States, satellite_chain};
+use spacearm_testutil::{Fingerprint, States, satellite_chain};
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -35,19 +35,18 @@ fn main() {
     // `IME_DIGEST=1`: print a digest of every bit of every ellipsoid (semi-axes, axes, index)
     // instead of the sum of the largest semi-axes, to check a change bit for bit.
     if std::env::var_os("IME_DIGEST").is_some() {
-        let mut h = 0xcbf2_9ce4_8422_2325u64;
-        let mut fold = |x: f64| h = (h ^ x.to_bits()).wrapping_mul(0x0000_0100_0000_01b3);
+        let mut h = Fingerprint::new();
         for variant in [ImeVariant::Paper, ImeVariant::TorqueOptimal] {
             for i in 0..s.len() {
                 let e = match mode.as_str() {
                     "kernel6" | "kernel3" | "kernel" => ws.solve(&ffs[i], Some(&mps[i]), variant).unwrap(),
                     _ => ws.ime(&model, &mut data, s.q(i), &payload, variant).unwrap(),
                 };
-                e.semi_axes().iter().chain(e.axes().iter()).chain(e.center().iter()).for_each(|&x| fold(x));
-                fold(e.index().unwrap_or(f64::NAN));
+                h.fs(e.semi_axes().iter().chain(e.axes().iter()).chain(e.center().iter()));
+                h.f(e.index().unwrap_or(f64::NAN));
             }
         }
-        println!("{h:016x}");
+        println!("{:016x}", h.0);
         return;
     }
     for _ in 0..reps {

@@ -947,10 +947,10 @@ mod tests {
     /// further out: from the 64 random starts of seed 1 (the hand-pose release of issue 14),
     /// every one of them ends on the pose.
     #[test]
-    fn restore_reaches_the_pose_from_starts_at_joint_limits() {
+    fn restore_reaches_the_pose_from_starts_at_joint_limits() -> Result<()> {
         let (model, hand) = sat7_with_hand(Base::Floating);
-        let payload = Payload::new(100.0, nalgebra::Vector3::new(0.0, 0.0, 0.25), nalgebra::Matrix3::identity() * 10.4).unwrap();
-        let task = HandTask::new(&model, hand, payload, [0.1, 0.0, 0.0, 0.0, 0.0, 0.0]).unwrap();
+        let payload = Payload::new(100.0, nalgebra::Vector3::new(0.0, 0.0, 0.25), nalgebra::Matrix3::identity() * 10.4)?;
+        let task = HandTask::new(&model, hand, payload, [0.1, 0.0, 0.0, 0.0, 0.0, 0.0])?;
         let constraints =
             Constraints { hand_pose: Some(HandPose { position: [3.5, 0.5, 1.0], orientation: None, tolerance: 1e-6 }), min_singular_value: Some(0.1) };
         let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
@@ -958,13 +958,14 @@ mod tests {
         let mut data = model.data();
         let mut reached = 0;
         for i in 0..64 {
-            let q = outer.restore(&mut data, &random_start(1, i, &lb, &ub), &lb, &ub).unwrap();
-            let c = outer.constraints.equalities(&model, &mut data, &q, &task).unwrap();
+            let q = outer.restore(&mut data, &random_start(1, i, &lb, &ub), &lb, &ub)?;
+            let c = outer.constraints.equalities(&model, &mut data, &q, &task)?;
             if c.amax() <= 0.1 * outer.tolerance() {
                 reached += 1;
             }
         }
         // Clamping the LM step instead (the code before) leaves 24 of the 64 off the pose.
         assert_eq!(reached, 64, "restored onto the hand pose");
+        Ok(())
     }
 }

@@ -4,7 +4,7 @@
 //! the seeded random-tree generators ([`random_tree`], [`random_tree_description`]), small
 //! hand-built and shipped models ([`planar_2r`], [`sat7`]), hand-written rotations
 //! ([`rpy_matrix`]), a [`CountingAllocator`] with [`count`], and the seeded random robot
-//! [`States`] every benchmark cycles through.
+//! [`States`] every benchmark cycles through, and a [`Fingerprint`] (FNV-1a) of computed numbers.
 //!
 //! A dev-dependency only (`publish = false`): it depends on `spacearm-model` and nothing else of
 //! the workspace, and none of the crates depends on it outside `[dev-dependencies]`. Nothing
@@ -20,6 +20,7 @@
 #![warn(missing_docs)]
 
 pub mod alloc;
+pub mod fingerprint;
 pub mod models;
 pub mod prop;
 pub mod rng;
@@ -28,6 +29,7 @@ pub mod states;
 pub mod trees;
 
 pub use alloc::{CountingAllocator, allocations, count, heap_bytes_of};
+pub use fingerprint::Fingerprint;
 pub use models::{SAT7_URDF, planar_2r, sat7, sat7_with_hand, satellite_chain};
 pub use rng::Rng;
 pub use rotations::{rot_x, rot_y, rot_z, rpy_matrix};

@@ -3,37 +3,7 @@
 //! seeds and tolerances were chosen with these numbers; a change here changes what they test.
 
 use spacearm_model::{Base, ModelDescription};
-use spacearm_testutil::{Rng, planar_2r, random_inertial, random_tree, random_tree_description, rot_x, rot_y, rot_z, rpy_matrix};
-
-/// FNV-1a, 64 bits.
-struct Fp(u64);
-
-impl Fp {
-    fn new() -> Self {
-        Fp(0xcbf2_9ce4_8422_2325)
-    }
-    fn bytes(&mut self, b: &[u8]) {
-        for x in b {
-            self.0 ^= *x as u64;
-            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    fn u64(&mut self, x: u64) {
-        self.bytes(&x.to_le_bytes());
-    }
-    fn f(&mut self, x: f64) {
-        self.u64(x.to_bits());
-    }
-    fn fs<'a>(&mut self, xs: impl IntoIterator<Item = &'a f64>) {
-        for x in xs {
-            self.f(*x);
-        }
-    }
-    fn s(&mut self, s: &str) {
-        self.u64(s.len() as u64);
-        self.bytes(s.as_bytes());
-    }
-}
+use spacearm_testutil::{Fingerprint as Fp, Rng, planar_2r, random_inertial, random_tree, random_tree_description, rot_x, rot_y, rot_z, rpy_matrix};
 
 /// A fingerprint of every name and number of `d`.
 fn description(d: &ModelDescription) -> u64 {
