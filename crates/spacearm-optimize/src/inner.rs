@@ -199,9 +199,8 @@ pub(crate) struct Reduced {
 impl Reduced {
     pub(crate) fn new(a: &DMatrix<f64>, b: &DVector<f64>) -> Result<Self> {
         let (m, n) = a.shape();
-        if n == m + 1
-            && let Some(r) = Self::by_qr(a, b)
-        {
+        let mut r = Reduced::empty();
+        if n == m + 1 && r.by_qr(a, b, &mut QrScratch::new()) {
             return Ok(r);
         }
         // Pad to at least n rows so that the SVD returns all n right singular vectors.
@@ -226,17 +225,36 @@ impl Reduced {
         Ok(Reduced { xp, z, a_pinv, residual })
     }
 
+    /// No task yet: the buffers of [`Reduced::set`].
+    pub(crate) fn empty() -> Self {
+        Reduced { xp: DVector::zeros(0), z: DMatrix::zeros(0, 0), a_pinv: DMatrix::zeros(0, 0), residual: 0.0 }
+    }
+
+    /// [`Reduced::new`] into `self`, reusing its buffers and `scratch` on the QR route (no
+    /// allocation once their shapes match `a`'s).
+    pub(crate) fn set(&mut self, a: &DMatrix<f64>, b: &DVector<f64>, scratch: &mut QrScratch) -> Result<()> {
+        let (m, n) = a.shape();
+        if !(n == m + 1 && self.by_qr(a, b, scratch)) {
+            *self = Reduced::new(a, b)?;
+        }
+        Ok(())
+    }
+
     /// The common case of one task row fewer than joints, without the SVD: the Householder QR
     /// `Aᵀ = Q [R; 0]` (`Q` n × n), `A⁺ = Q₁ R⁻ᵀ` (`Q₁` its first `m` columns) and `z = Q eₙ`,
     /// the unit vector orthogonal to `range(Aᵀ)`. Only when `A` is certainly of full row rank
     /// (`σ_min ≥ 1/‖R⁻¹‖_F` above `1e-8 ‖R‖_F`, far above the SVD's [`TASK_RANK_RTOL`], so both
-    /// paths agree on the rank); `None` otherwise (the SVD decides).
-    fn by_qr(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<Self> {
+    /// paths agree on the rank); `false` otherwise (the SVD decides; `self` is then stale).
+    fn by_qr(&mut self, a: &DMatrix<f64>, b: &DVector<f64>, scratch: &mut QrScratch) -> bool {
         let (m, n) = a.shape();
         if m > 6 {
-            return None;
+            return false;
         }
-        let mut qr = a.transpose();
+        let qr = &mut scratch.qr;
+        if qr.shape() != (n, m) {
+            *qr = DMatrix::zeros(n, m);
+        }
+        a.transpose_to(qr);
         let mut tau = [0.0; 6];
         let r = householder_qr(qr.as_mut_slice(), n, m, &mut tau);
         // R⁻¹ (upper triangular) by back substitution, column by column.
@@ -252,10 +270,14 @@ impl Reduced {
         }
         let (rn, rin) = (r.norm(), r_inv.norm());
         if !(rn.is_finite() && rin.is_finite() && rn > 0.0 && 1.0 / rin > 1e-8 * rn) {
-            return None;
+            return false;
         }
         // A⁺ = Q [R⁻ᵀ; 0] and z = Q eₙ: the reflectors applied to the columns of [R⁻ᵀ 0; 0 1].
-        let mut qx = DMatrix::<f64>::zeros(n, m + 1);
+        let qx = &mut scratch.qx;
+        if qx.shape() != (n, m + 1) {
+            *qx = DMatrix::zeros(n, m + 1);
+        }
+        qx.fill(0.0);
         for c in 0..m {
             for row in c..m {
                 qx[(row, c)] = r_inv[(c, row)];
@@ -263,18 +285,40 @@ impl Reduced {
         }
         qx[(n - 1, m)] = 1.0;
         apply_q(qr.as_slice(), &tau, n, m, qx.as_mut_slice());
-        let a_pinv = qx.columns(0, m).into_owned();
-        let z = qx.columns(m, 1).into_owned();
+        if self.a_pinv.shape() != (n, m) {
+            self.a_pinv = DMatrix::zeros(n, m);
+        }
+        self.a_pinv.copy_from(&qx.columns(0, m));
+        if self.z.shape() != (n, 1) {
+            self.z = DMatrix::zeros(n, 1);
+        }
+        self.z.copy_from(&qx.columns(m, 1));
         // x_p = A⁺ b and ‖b − A x_p‖ (products as nalgebra's, `crate::matvec`; m ≤ 6).
-        let mut xp = DVector::zeros(n);
-        crate::matvec::mul_into(xp.as_mut_slice(), &a_pinv, b.as_slice());
+        if self.xp.len() != n {
+            self.xp = DVector::zeros(n);
+        }
+        crate::matvec::mul_into(self.xp.as_mut_slice(), &self.a_pinv, b.as_slice());
         let mut r = [0.0; 6];
-        crate::matvec::mul_into(&mut r[..m], a, xp.as_slice());
+        crate::matvec::mul_into(&mut r[..m], a, self.xp.as_slice());
         for (r, b) in r.iter_mut().zip(b.iter()) {
             *r = b - *r;
         }
-        let residual = nalgebra::DVectorView::from_slice(&r[..m], m).norm();
-        Some(Reduced { xp, z, a_pinv, residual })
+        self.residual = nalgebra::DVectorView::from_slice(&r[..m], m).norm();
+        true
+    }
+}
+
+/// The QR route's buffers of [`Reduced::set`]: `Aᵀ` and its QR in place, and the columns
+/// `Q [R⁻ᵀ 0; 0 1]`.
+#[derive(Debug, Clone)]
+pub(crate) struct QrScratch {
+    qr: DMatrix<f64>,
+    qx: DMatrix<f64>,
+}
+
+impl QrScratch {
+    pub(crate) fn new() -> Self {
+        QrScratch { qr: DMatrix::zeros(0, 0), qx: DMatrix::zeros(0, 0) }
     }
 }
 
@@ -300,6 +344,32 @@ pub(crate) fn solve_reduced(p: &TorqueProblem, cost: TorqueCost, exact: bool) ->
     let red = Reduced::new(&p.a, &p.b)?;
     let s = solve_over(p, &red, cost, exact, m, n)?;
     Ok((s, red))
+}
+
+/// [`solve_reduced`]'s cost alone, in buffers, where the exact one-dimensional solver gives it
+/// ([`crate::null1d::sum_abs_value`]: `Σ|τ|`, a one-dimensional `null(A)`, no base bound; the
+/// same value to the bit, `+∞` where [`solve_reduced`] reports a failure); `None` elsewhere (the
+/// caller solves). The same checks and errors as [`solve_reduced`].
+pub(crate) fn solve_reduced_cost(
+    p: &TorqueProblem,
+    cost: TorqueCost,
+    red: &mut Reduced,
+    qr: &mut QrScratch,
+    work: &mut crate::null1d::ValueWork,
+) -> Result<Option<f64>> {
+    p.check()?;
+    if cost != TorqueCost::SumAbs || p.base_accel.is_some() {
+        return Ok(None);
+    }
+    red.set(&p.a, &p.b, qr)?;
+    // As `solve_over`: an unreachable task fails, a unique φ̈ is left to it.
+    if red.residual > TASK_RESIDUAL_RTOL * p.b.norm() + 1e-12 {
+        return Ok(Some(f64::INFINITY));
+    }
+    if red.z.ncols() != 1 {
+        return Ok(None);
+    }
+    Ok(Some(crate::null1d::sum_abs_value(p, red, work)))
 }
 
 fn solve_over(p: &TorqueProblem, red: &Reduced, cost: TorqueCost, exact: bool, m: usize, n: usize) -> Result<TorqueSolution> {

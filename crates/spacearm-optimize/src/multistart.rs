@@ -17,7 +17,7 @@ use serde::Serialize;
 use spacearm_dynamics::ModelData;
 
 use crate::error::{OptimizeError, Result, check_available, try_reserve};
-use crate::objective::PostureObjective;
+use crate::objective::{PoolWork, PostureObjective};
 use crate::outer::{LocalResult, LocalRun, LocalSettings, LocalStatus, OuterProblem, joint_bounds};
 
 /// Multi-start settings.
@@ -161,8 +161,16 @@ impl SplitMix {
 
 /// The `i`-th random start within `[lb, ub]` for `seed` (reproducible).
 pub fn random_start(seed: u64, i: usize, lb: &[f64], ub: &[f64]) -> Vec<f64> {
+    let mut q = Vec::with_capacity(lb.len());
+    random_start_into(seed, i, lb, ub, &mut q);
+    q
+}
+
+/// [`random_start`] into `q`'s buffer.
+fn random_start_into(seed: u64, i: usize, lb: &[f64], ub: &[f64], q: &mut Vec<f64>) {
     let mut rng = SplitMix(seed ^ (i as u64).wrapping_mul(0xD1B5_4A32_D192_ED03));
-    lb.iter().zip(ub).map(|(l, u)| l + (u - l) * rng.next()).collect()
+    q.clear();
+    q.extend(lb.iter().zip(ub).map(|(l, u)| l + (u - l) * rng.next()));
 }
 
 /// The two-phase schedule of [`multi_start_with`]: every start runs `iterations` SQP
@@ -300,19 +308,19 @@ pub fn multi_start_with(
         (0..size)
             .into_par_iter()
             .map_init(
-                || problem.model.data(),
-                |data, i| -> Result<(bool, f64, usize)> {
-                    let q = random_start(settings.seed, i, &lb, &ub);
-                    let (violated, value) = problem.screening_key(data, &q, false)?;
+                || (problem.model.data(), PoolWork::new(problem.model), Vec::with_capacity(n)),
+                |(data, work, q), i| -> Result<(bool, f64, usize)> {
+                    random_start_into(settings.seed, i, &lb, &ub, q);
+                    let (violated, value) = problem.screening_key(data, work, q, false)?;
                     Ok((violated, value, i))
                 },
             )
             .collect_into_vec_result(&mut keys, &what)?;
         // Fewer admissible postures than starts: the violated ones are taken too, by their values.
         if keys.iter().filter(|k| !k.0).count() < count {
-            let mut data = problem.model.data();
+            let (mut data, mut work) = (problem.model.data(), PoolWork::new(problem.model));
             for k in keys.iter_mut().filter(|k| k.0) {
-                k.1 = problem.screening_key(&mut data, &random_start(settings.seed, k.2, &lb, &ub), true)?.1;
+                k.1 = problem.screening_key(&mut data, &mut work, &random_start(settings.seed, k.2, &lb, &ub), true)?.1;
             }
         }
         keys.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));

@@ -101,21 +101,7 @@ fn balance_with_limit(g: &DVector<f64>, w: &mut DVector<f64>, active: Option<(us
 /// `min Σ|τ_p + g y|` on the interval: the weighted median (module docs) and `w = ∂c*/∂τ₀`.
 fn sum_abs(tau_p: &DVector<f64>, g: &DVector<f64>, iv: &Interval) -> (f64, DVector<f64>) {
     let n = tau_p.len();
-    let mut bp: Vec<(f64, f64)> = (0..n).filter(|&i| g[i] != 0.0).map(|i| (-tau_p[i] / g[i], g[i].abs())).collect();
-    bp.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let total: f64 = bp.iter().map(|b| b.1).sum();
-    // The first breakpoint where the cumulative weight reaches half (the left end of a flat
-    // piece, if the weights balance exactly there).
-    let mut y_med = 0.0;
-    let mut acc = 0.0;
-    for &(y, wt) in &bp {
-        acc += wt;
-        if acc >= 0.5 * total {
-            y_med = y;
-            break;
-        }
-    }
-    let (y, active) = iv.clamp(y_med);
+    let (y, active) = weighted_median(tau_p, g, iv, &mut Vec::new());
     // Kinked joints: τᵢ(y*) = 0 to rounding.
     let kink = |i: usize| g[i] != 0.0 && (tau_p[i] + g[i] * y).abs() <= 1e-12 * (tau_p[i].abs() + (g[i] * y).abs());
     let mut w = DVector::from_fn(n, |i, _| if kink(i) { 0.0 } else { sign(tau_p[i] + g[i] * y) });
@@ -130,6 +116,28 @@ fn sum_abs(tau_p: &DVector<f64>, g: &DVector<f64>, iv: &Interval) -> (f64, DVect
     }
     balance_with_limit(g, &mut w, active);
     (y, w)
+}
+
+/// The minimizer of `Σ|τ_p + g y|` on the interval (the weighted median of the breakpoints,
+/// clamped) and the limit that became active; `bp`: a buffer for the breakpoints.
+fn weighted_median(tau_p: &DVector<f64>, g: &DVector<f64>, iv: &Interval, bp: &mut Vec<(f64, f64)>) -> (f64, Option<(usize, f64)>) {
+    let n = tau_p.len();
+    bp.clear();
+    bp.extend((0..n).filter(|&i| g[i] != 0.0).map(|i| (-tau_p[i] / g[i], g[i].abs())));
+    bp.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let total: f64 = bp.iter().map(|b| b.1).sum();
+    // The first breakpoint where the cumulative weight reaches half (the left end of a flat
+    // piece, if the weights balance exactly there).
+    let mut y_med = 0.0;
+    let mut acc = 0.0;
+    for &(y, wt) in bp.iter() {
+        acc += wt;
+        if acc >= 0.5 * total {
+            y_med = y;
+            break;
+        }
+    }
+    iv.clamp(y_med)
 }
 
 /// `min max |τ_p,ᵢ + gᵢ y|/τᵢ^lim` over all `y` (no limits): `(y*, c*, w = ∂c*/∂τ₀)`.
@@ -223,13 +231,9 @@ fn infeasible(p: &TorqueProblem, red: &Reduced, tau_p: &DVector<f64>, g: &DVecto
 /// bound (the caller checks both).
 pub(crate) fn solve(p: &TorqueProblem, red: &Reduced, cost: TorqueCost) -> TorqueSolution {
     debug_assert!(red.z.ncols() == 1 && p.base_accel.is_none());
-    let z = red.z.column(0);
-    // `τ_p = H x_p + τ₀`, `g = H z` (products as nalgebra's, `crate::matvec`).
     let n = p.h.nrows();
     let (mut tau_p, mut g) = (DVector::zeros(n), DVector::zeros(n));
-    crate::matvec::mul_into(tau_p.as_mut_slice(), &p.h, red.xp.as_slice());
-    tau_p += &p.tau0;
-    crate::matvec::mul_into(g.as_mut_slice(), &p.h, &red.z.as_slice()[..n]);
+    affine(p, red, &mut tau_p, &mut g);
     let Some(iv) = interval(&tau_p, &g, &p.limits) else { return infeasible(p, red, &tau_p, &g) };
     let (y, w) = match cost {
         TorqueCost::SumAbs => sum_abs(&tau_p, &g, &iv),
@@ -242,14 +246,62 @@ pub(crate) fn solve(p: &TorqueProblem, red: &Reduced, cost: TorqueCost) -> Torqu
             (y, w)
         }
     };
-    let accel = &red.xp + z * y;
-    let mut tau = DVector::zeros(n);
-    crate::matvec::mul_into(tau.as_mut_slice(), &p.h, accel.as_slice());
-    tau += &p.tau0;
+    let (mut accel, mut tau) = (DVector::zeros(n), DVector::zeros(n));
+    torques_at(p, red, y, &mut accel, &mut tau);
     let value = match cost {
         TorqueCost::SumAbs => tau.iter().map(|t| t.abs()).sum(),
         TorqueCost::MaxRatio => tau.iter().zip(p.limits.iter()).map(|(t, l)| (t / l).abs()).fold(0.0, f64::max),
         TorqueCost::WeightedSquares => tau.component_div(&p.limits).norm_squared(),
     };
     finish_at(p, red, accel, tau, value, w, Vector3::zeros(), 0, true)
+}
+
+/// `τ_p = H x_p + τ₀` and `g = H z` (products as nalgebra's, `crate::matvec`).
+fn affine(p: &TorqueProblem, red: &Reduced, tau_p: &mut DVector<f64>, g: &mut DVector<f64>) {
+    let n = p.h.nrows();
+    crate::matvec::mul_into(tau_p.as_mut_slice(), &p.h, red.xp.as_slice());
+    *tau_p += &p.tau0;
+    crate::matvec::mul_into(g.as_mut_slice(), &p.h, &red.z.as_slice()[..n]);
+}
+
+/// `φ̈ = x_p + z y` and `τ = H φ̈ + τ₀`.
+fn torques_at(p: &TorqueProblem, red: &Reduced, y: f64, accel: &mut DVector<f64>, tau: &mut DVector<f64>) {
+    for ((a, x), z) in accel.iter_mut().zip(red.xp.iter()).zip(red.z.column(0).iter()) {
+        *a = x + z * y;
+    }
+    crate::matvec::mul_into(tau.as_mut_slice(), &p.h, accel.as_slice());
+    *tau += &p.tau0;
+}
+
+/// Buffers of [`sum_abs_value`] (`n` each, and the breakpoints).
+#[derive(Debug, Clone)]
+pub(crate) struct ValueWork {
+    tau_p: DVector<f64>,
+    g: DVector<f64>,
+    accel: DVector<f64>,
+    tau: DVector<f64>,
+    bp: Vec<(f64, f64)>,
+}
+
+impl ValueWork {
+    pub(crate) fn new(n: usize) -> Self {
+        ValueWork { tau_p: DVector::zeros(n), g: DVector::zeros(n), accel: DVector::zeros(n), tau: DVector::zeros(n), bp: Vec::with_capacity(n) }
+    }
+}
+
+/// The cost [`solve`] finds for `Σ|τ|` (`+∞` where it reports a failure), without its
+/// multipliers and in `work`'s buffers: the same operations in the same order, so the same
+/// value to the bit. The pool's ranking ([`crate::objective::PoolWork`]).
+pub(crate) fn sum_abs_value(p: &TorqueProblem, red: &Reduced, work: &mut ValueWork) -> f64 {
+    debug_assert!(red.z.ncols() == 1 && p.base_accel.is_none());
+    let n = p.h.nrows();
+    if work.tau_p.len() != n {
+        *work = ValueWork::new(n);
+    }
+    let w = work;
+    affine(p, red, &mut w.tau_p, &mut w.g);
+    let Some(iv) = interval(&w.tau_p, &w.g, &p.limits) else { return f64::INFINITY };
+    let (y, _) = weighted_median(&w.tau_p, &w.g, &iv, &mut w.bp);
+    torques_at(p, red, y, &mut w.accel, &mut w.tau);
+    w.tau.iter().map(|t| t.abs()).sum()
 }

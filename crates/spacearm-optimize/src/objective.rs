@@ -21,8 +21,9 @@ use spacearm_model::Model;
 
 use crate::error::Result;
 use crate::gradient::Local;
-use crate::inner::{InnerStatus, Reduced, TorqueCost, TorqueProblem, TorqueSolution, solve_reduced};
-use crate::problem::{FreeFlyingParts, HandTask, payload_inertia_at, torque_problem, torque_problem_parts};
+use crate::inner::{InnerStatus, QrScratch, Reduced, TorqueCost, TorqueProblem, TorqueSolution, solve_reduced, solve_reduced_cost};
+use crate::null1d::ValueWork;
+use crate::problem::{FreeFlyingParts, HandTask, free_flying_problem_into, payload_inertia_at, torque_problem, torque_problem_parts};
 
 /// Central-difference step on joint angles, rad.
 pub const FD_STEP: f64 = 1e-6;
@@ -60,6 +61,39 @@ pub(crate) struct Built {
     pub(crate) parts: Option<FreeFlyingParts>,
 }
 
+/// The buffers of the pool's evaluations ([`PostureObjective::pool_key`]), one per thread: a
+/// free-flying pool posture's problem, its solution set and its cost are formed in them,
+/// without allocating, for the default `Σ|τ|` (the other costs solve as
+/// [`PostureObjective::value`] does).
+#[derive(Debug, Clone)]
+pub(crate) struct PoolWork {
+    problem: TorqueProblem,
+    parts: FreeFlyingParts,
+    reduced: Reduced,
+    qr: QrScratch,
+    value: ValueWork,
+}
+
+impl PoolWork {
+    pub(crate) fn new(model: &Model) -> Self {
+        let n = model.nq();
+        PoolWork {
+            problem: TorqueProblem {
+                a: nalgebra::DMatrix::zeros(6, n),
+                b: DVector::zeros(6),
+                h: nalgebra::DMatrix::zeros(n, n),
+                tau0: DVector::zeros(n),
+                limits: DVector::zeros(n),
+                base_accel: None,
+            },
+            parts: FreeFlyingParts { j_star: nalgebra::Matrix6xX::zeros(n), k: nalgebra::Matrix6::zeros(), w: nalgebra::Matrix6::zeros() },
+            reduced: Reduced::empty(),
+            qr: QrScratch::new(),
+            value: ValueWork::new(n),
+        }
+    }
+}
+
 impl PostureObjective {
     /// The value at `q` with a zero gradient, and the inner problem it solved (for
     /// [`PostureObjective::gradient`]): the SQP needs the gradient only at accepted points.
@@ -87,10 +121,12 @@ impl PostureObjective {
     /// the problem's `J*` when it was built) and the value [`PostureObjective::value`] gives —
     /// except that a violated posture's inner solve is skipped (value `NaN`) unless
     /// `value_if_violated`. The torque objective only (the pool's); the others take `value`.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn pool_key(
         &self,
         model: &Model,
         data: &mut Data,
+        work: &mut PoolWork,
         q: &[f64],
         task: &HandTask,
         value_if_violated: bool,
@@ -101,17 +137,39 @@ impl PostureObjective {
             let j_star = built.as_ref().and_then(|b| b.parts.as_ref()).map(|p| &p.j_star);
             return Ok((violated(data, j_star)?, eval.value));
         }
-        let (p, parts) = match torque_problem_parts(model, data, q, task) {
-            Ok(p) => p,
+        if !model.is_floating() {
+            let (p, parts) = match torque_problem_parts(model, data, q, task) {
+                Ok(p) => p,
+                Err(e) if is_posture_error(&e) => return Ok((violated(data, None)?, f64::INFINITY)),
+                Err(e) => return Err(e),
+            };
+            let bad = violated(data, parts.as_ref().map(|p| &p.j_star))?;
+            if bad && !value_if_violated {
+                return Ok((true, f64::NAN));
+            }
+            let (inner, _) = solve_reduced(&p, self.torque_cost(), true)?;
+            return Ok((bad, if inner.is_solved() { inner.cost } else { f64::INFINITY }));
+        }
+        // Free-flying: the same problem, solve and value as above in `work`'s buffers.
+        match free_flying_problem_into(model, data, q, task, &mut work.problem, &mut work.parts) {
+            Ok(()) => {}
             Err(e) if is_posture_error(&e) => return Ok((violated(data, None)?, f64::INFINITY)),
             Err(e) => return Err(e),
-        };
-        let bad = violated(data, parts.as_ref().map(|p| &p.j_star))?;
+        }
+        let bad = violated(data, Some(&work.parts.j_star))?;
         if bad && !value_if_violated {
             return Ok((true, f64::NAN));
         }
-        let (inner, _) = solve_reduced(&p, self.torque_cost(), true)?;
-        Ok((bad, if inner.is_solved() { inner.cost } else { f64::INFINITY }))
+        let cost = self.torque_cost();
+        let p = &work.problem;
+        let value = match solve_reduced_cost(p, cost, &mut work.reduced, &mut work.qr, &mut work.value)? {
+            Some(v) => v,
+            None => {
+                let (inner, _) = solve_reduced(p, cost, true)?;
+                if inner.is_solved() { inner.cost } else { f64::INFINITY }
+            }
+        };
+        Ok((bad, value))
     }
 
     /// Fills in `e.gradient` at `q` (zero where the value is not finite); `p` is the inner problem
@@ -324,4 +382,80 @@ fn envelope_gradient(model: &Model, data: &mut Data, q: &[f64], task: &HandTask,
         grad[k] = v;
     }
     Ok(grad)
+}
+
+#[cfg(test)]
+mod tests {
+    use spacearm_dynamics::{ModelData, Payload};
+    use spacearm_model::Base;
+    use spacearm_testutil::sat7_with_hand;
+
+    use super::*;
+    use crate::{Constraints, joint_bounds, random_start, solve};
+
+    #[global_allocator]
+    static GLOBAL: spacearm_testutil::CountingAllocator = spacearm_testutil::CountingAllocator;
+
+    /// A pool evaluation allocates nothing once its workspace has been used (the `σ_min` test on
+    /// the same `J*` included): 2,048 of them per default release.
+    #[test]
+    fn pool_key_allocates_nothing_after_the_first_call() -> Result<()> {
+        let (model, hand) = sat7_with_hand(Base::Floating);
+        let payload = Payload::new(100.0, nalgebra::Vector3::new(0.0, 0.0, 0.25), nalgebra::Matrix3::identity() * (100.0 * 0.25 / 6.0))?;
+        let task = HandTask::new(&model, hand, payload, [0.1, 0.0, 0.0, 0.0, 0.0, 0.0])?;
+        let constraints = Constraints { min_singular_value: Some(0.1), ..Constraints::default() };
+        let objective = PostureObjective::Torque(TorqueCost::SumAbs);
+        let (lb, ub) = joint_bounds(&model);
+        let qs: Vec<Vec<f64>> = (0..100).map(|i| random_start(4, i, &lb, &ub)).collect();
+        let mut data = model.data();
+        let mut work = PoolWork::new(&model);
+        let mut keys = Vec::with_capacity(qs.len());
+        let key = |q: &[f64], data: &mut Data, work: &mut PoolWork| {
+            objective.pool_key(&model, data, work, q, &task, true, |data, j| constraints.violated_with(&model, data, q, &task, j))
+        };
+        key(&qs[0], &mut data, &mut work)?;
+        let mut result = Ok(());
+        let allocations = spacearm_testutil::count(|| {
+            for q in &qs {
+                match key(q, &mut data, &mut work) {
+                    Ok(k) => keys.push(k),
+                    Err(e) => result = Err(e),
+                }
+            }
+        });
+        result?;
+        assert_eq!(allocations, 0, "allocations in 100 pool evaluations");
+        assert!(keys.iter().any(|k| k.0) && keys.iter().any(|k| !k.0 && k.1.is_finite()), "both kinds of posture: {keys:?}");
+        Ok(())
+    }
+
+    /// The pool's key, formed in [`PoolWork`]'s buffers by the cost-only route, is the cost of
+    /// the full inner solve to the bit at every posture (feasible or not), for the default
+    /// `Σ|τ|` and for the other costs (which take the full route), with one workspace reused
+    /// across postures and payloads of different masses.
+    #[test]
+    fn pool_key_is_the_inner_cost_to_the_bit() -> Result<()> {
+        let (model, hand) = sat7_with_hand(Base::Floating);
+        let (lb, ub) = joint_bounds(&model);
+        let mut data = model.data();
+        let mut work = PoolWork::new(&model);
+        let (mut finite, mut infinite) = (0, 0);
+        for (mass, cost) in [(100.0, TorqueCost::SumAbs), (3000.0, TorqueCost::SumAbs), (100.0, TorqueCost::MaxRatio), (100.0, TorqueCost::WeightedSquares)] {
+            let payload = Payload::new(mass, nalgebra::Vector3::new(0.0, 0.0, 0.25), nalgebra::Matrix3::identity() * (mass * 0.25 / 6.0))?;
+            let task = HandTask::new(&model, hand, payload, [0.1, 0.0, 0.0, 0.0, 0.02, 0.0])?;
+            let objective = PostureObjective::Torque(cost);
+            for i in 0..200 {
+                let q = random_start(9, i, &lb, &ub);
+                let (violated, key) = objective.pool_key(&model, &mut data, &mut work, &q, &task, true, |_, _| Ok(false))?;
+                assert!(!violated);
+                let s = solve(&torque_problem(&model, &mut model.data(), &q, &task)?, cost)?;
+                let want = if s.is_solved() { s.cost } else { f64::INFINITY };
+                assert_eq!(key.to_bits(), want.to_bits(), "posture {i}, {mass} kg, {cost:?}: pool key {key} against the inner cost {want}");
+                if want.is_finite() { finite += 1 } else { infinite += 1 }
+            }
+        }
+        // Both branches were exercised (the 3000 kg payload is beyond the limits at many postures).
+        assert!(finite > 100 && infinite > 10, "{finite} finite and {infinite} infinite keys");
+        Ok(())
+    }
 }

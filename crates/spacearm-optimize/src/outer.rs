@@ -227,9 +227,10 @@ impl OuterProblem<'_> {
     /// tested on the same `J*`, [`Constraints::violated_with`]). Where violated, the objective
     /// is `NaN` (not solved) unless `value_if_violated`: the pool ranks violated postures last,
     /// so their values matter only when fewer than the starts asked for are admissible.
-    pub(crate) fn screening_key(&self, data: &mut Data, q: &[f64], value_if_violated: bool) -> Result<(bool, f64)> {
-        self.objective
-            .pool_key(self.model, data, q, self.task, value_if_violated, |data, j_star| self.constraints.violated_with(self.model, data, q, self.task, j_star))
+    pub(crate) fn screening_key(&self, data: &mut Data, work: &mut crate::objective::PoolWork, q: &[f64], value_if_violated: bool) -> Result<(bool, f64)> {
+        self.objective.pool_key(self.model, data, work, q, self.task, value_if_violated, |data, j_star| {
+            self.constraints.violated_with(self.model, data, q, self.task, j_star)
+        })
     }
 
     /// The objective's gradient and the constraint Jacobians at a trial point.

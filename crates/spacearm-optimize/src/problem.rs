@@ -121,6 +121,26 @@ pub(crate) struct FreeFlyingParts {
 
 /// [`torque_problem`] with the free-flying terms it was built from (`None` on a fixed base).
 pub(crate) fn torque_problem_parts(model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<(TorqueProblem, Option<FreeFlyingParts>)> {
+    let n = model.nq();
+    let mut p = TorqueProblem {
+        a: DMatrix::zeros(0, n),
+        b: DVector::zeros(0),
+        h: DMatrix::zeros(n, n),
+        tau0: DVector::zeros(n),
+        limits: DVector::zeros(n),
+        base_accel: None,
+    };
+    if !model.is_floating() {
+        fixed_base_problem(model, data, q, task, &mut p)?;
+        return Ok((p, None));
+    }
+    let mut parts = FreeFlyingParts { j_star: nalgebra::Matrix6xX::zeros(n), k: Matrix6::zeros(), w: Matrix6::zeros() };
+    free_flying_problem_into(model, data, q, task, &mut p, &mut parts)?;
+    Ok((p, Some(parts)))
+}
+
+/// The limits' length against the model's joints.
+fn check_limits_len(model: &Model, task: &HandTask) -> Result<()> {
     if task.limits.len() != model.nq() {
         return Err(OptimizeError::Shape {
             argument: "limits",
@@ -128,29 +148,60 @@ pub(crate) fn torque_problem_parts(model: &Model, data: &mut Data, q: &[f64], ta
             expected: format!("of length {} (joints)", model.nq()),
         });
     }
-    let limits = DVector::from_column_slice(&task.limits);
-    if !model.is_floating() {
-        let w = payload_inertia_at(model, data, q, task)?;
-        if task.base_accel_bound.is_some() {
-            return Err(OptimizeError::NotApplicable { argument: "base_accel_bound", reason: "a fixed base does not move" });
-        }
-        // Eqs. 5–7 at rest: τ = M q̈ + G + Jᵀ W (V̇_h − a_grav), V̇_h = J q̈.
-        let g = model.gravity();
-        let f = w * (task.accel - Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0));
-        let h = crba(model, data, q)?.clone();
-        let gq = DVector::from_column_slice(gravity_torques(model, data, q)?.as_slice());
-        let j = dm(frame_jacobian(model, data, q, task.frame)?);
-        let tau0 = gq + j.transpose() * DVector::from_column_slice(f.as_slice());
-        return Ok((TorqueProblem { a: task.axes.select_rows(&j)?, b: task.axes.select(&task.accel), h, tau0, limits, base_accel: None }, None));
+    Ok(())
+}
+
+/// The fixed-base inner problem of `task` at `q` into `p`.
+fn fixed_base_problem(model: &Model, data: &mut Data, q: &[f64], task: &HandTask, p: &mut TorqueProblem) -> Result<()> {
+    check_limits_len(model, task)?;
+    let w = payload_inertia_at(model, data, q, task)?;
+    if task.base_accel_bound.is_some() {
+        return Err(OptimizeError::NotApplicable { argument: "base_accel_bound", reason: "a fixed base does not move" });
     }
+    // Eqs. 5–7 at rest: τ = M q̈ + G + Jᵀ W (V̇_h − a_grav), V̇_h = J q̈.
+    let g = model.gravity();
+    let f = w * (task.accel - Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0));
+    let h = crba(model, data, q)?.clone();
+    let gq = DVector::from_column_slice(gravity_torques(model, data, q)?.as_slice());
+    let j = dm(frame_jacobian(model, data, q, task.frame)?);
+    let tau0 = gq + j.transpose() * DVector::from_column_slice(f.as_slice());
+    *p = TorqueProblem {
+        a: task.axes.select_rows(&j)?,
+        b: task.axes.select(&task.accel),
+        h,
+        tau0,
+        limits: DVector::from_column_slice(&task.limits),
+        base_accel: None,
+    };
+    Ok(())
+}
+
+/// The free-flying inner problem of `task` at `q` into `p` and the terms it was built from into
+/// `parts`, in their buffers: no allocation once they have the shapes of this model and task
+/// (all six task axes, no base bound; otherwise `A`, `b` and the bound are allocated anew). The
+/// pool's evaluations ([`crate::objective::PoolWork`]) reuse one `p` and `parts`.
+pub(crate) fn free_flying_problem_into(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    task: &HandTask,
+    p: &mut TorqueProblem,
+    parts: &mut FreeFlyingParts,
+) -> Result<()> {
+    check_limits_len(model, task)?;
+    let n = model.nq();
     // `J*`, `H*`, `K` and the hand rotation: the `H*` factorization of `free_flying` is not
     // needed here. Then `W` at this posture and `F_h` (Eq. 29, at rest).
-    let (j_star, h_star, k, w) = {
+    {
         let ff = free_flying_terms(model, data, q, task.frame)?;
-        (ff.j_star.clone(), ff.h_star.clone(), ff.k, task.payload.spatial_inertia_world(&ff.hand_rotation))
-    };
+        copy_into(&mut parts.j_star, &ff.j_star);
+        copy_into(&mut p.h, &ff.h_star);
+        parts.k = ff.k;
+        parts.w = task.payload.spatial_inertia_world(&ff.hand_rotation);
+    }
+    let (j_star, k, w) = (&parts.j_star, parts.k, parts.w);
     let f_h = w * task.accel;
-    let base_accel = match task.base_accel_bound {
+    p.base_accel = match task.base_accel_bound {
         None => None,
         Some(bound) => Some(base_angular_accel(model, data, q, task, &f_h, bound)?),
     };
@@ -164,12 +215,49 @@ pub(crate) fn torque_problem_parts(model: &Model, data: &mut Data, q: &[f64], ta
             hint: "K (the locked robot at the hand) must be positive definite and W positive semidefinite",
         })?
         .solve(&k);
-    let n = j_star.ncols();
-    let a = DMatrix::from_fn(6, n, |r, c| (0..6).map(|i| s[(r, i)] * j_star[(i, c)]).sum::<f64>()); // Eq. 30
-    let tau0 = DVector::from_fn(n, |c, _| (0..6).map(|i| j_star[(i, c)] * f_h[i]).sum::<f64>()); // Eq. 32
-    let a = if task.axes == TaskAxes::ALL { a } else { task.axes.select_rows(&a)? };
-    let b = if task.axes == TaskAxes::ALL { DVector::from_column_slice(task.accel.as_slice()) } else { task.axes.select(&task.accel) };
-    Ok((TorqueProblem { a, b, h: h_star, tau0, limits, base_accel }, Some(FreeFlyingParts { j_star, k, w })))
+    let all = task.axes == TaskAxes::ALL;
+    if all {
+        // Eq. 30, into `A`'s buffer.
+        if p.a.shape() != (6, n) {
+            p.a = DMatrix::zeros(6, n);
+        }
+        for c in 0..n {
+            for r in 0..6 {
+                p.a[(r, c)] = (0..6).map(|i| s[(r, i)] * j_star[(i, c)]).sum::<f64>();
+            }
+        }
+        if p.b.len() != 6 {
+            p.b = DVector::zeros(6);
+        }
+        p.b.as_mut_slice().copy_from_slice(task.accel.as_slice());
+    } else {
+        let a = DMatrix::from_fn(6, n, |r, c| (0..6).map(|i| s[(r, i)] * j_star[(i, c)]).sum::<f64>()); // Eq. 30
+        p.a = task.axes.select_rows(&a)?;
+        p.b = task.axes.select(&task.accel);
+    }
+    if p.tau0.len() != n {
+        p.tau0 = DVector::zeros(n);
+    }
+    for c in 0..n {
+        p.tau0[c] = (0..6).map(|i| j_star[(i, c)] * f_h[i]).sum::<f64>(); // Eq. 32
+    }
+    if p.limits.len() != n {
+        p.limits = DVector::zeros(n);
+    }
+    p.limits.as_mut_slice().copy_from_slice(&task.limits);
+    Ok(())
+}
+
+/// `dst ← src`, reusing `dst`'s storage when the shapes agree.
+fn copy_into<R: nalgebra::Dim, C: nalgebra::Dim>(dst: &mut nalgebra::OMatrix<f64, R, C>, src: &nalgebra::OMatrix<f64, R, C>)
+where
+    nalgebra::DefaultAllocator: nalgebra::allocator::Allocator<R, C>,
+{
+    if dst.shape() == src.shape() {
+        dst.copy_from(src);
+    } else {
+        *dst = src.clone();
+    }
 }
 
 /// The base's angular acceleration (world) at rest as `C φ̈ + d`: the base rows of
