@@ -251,10 +251,11 @@ impl Reduced {
             return false;
         }
         let qr = &mut scratch.qr;
-        if qr.shape() != (n, m) {
-            *qr = DMatrix::zeros(n, m);
+        if qr.shape() == (n, m) {
+            a.transpose_to(qr);
+        } else {
+            *qr = a.transpose();
         }
-        a.transpose_to(qr);
         let mut tau = [0.0; 6];
         let r = householder_qr(qr.as_mut_slice(), n, m, &mut tau);
         // R⁻¹ (upper triangular) by back substitution, column by column.
@@ -285,14 +286,16 @@ impl Reduced {
         }
         qx[(n - 1, m)] = 1.0;
         apply_q(qr.as_slice(), &tau, n, m, qx.as_mut_slice());
-        if self.a_pinv.shape() != (n, m) {
-            self.a_pinv = DMatrix::zeros(n, m);
+        if self.a_pinv.shape() == (n, m) {
+            self.a_pinv.copy_from(&qx.columns(0, m));
+        } else {
+            self.a_pinv = qx.columns(0, m).into_owned();
         }
-        self.a_pinv.copy_from(&qx.columns(0, m));
-        if self.z.shape() != (n, 1) {
-            self.z = DMatrix::zeros(n, 1);
+        if self.z.shape() == (n, 1) {
+            self.z.copy_from(&qx.columns(m, 1));
+        } else {
+            self.z = qx.columns(m, 1).into_owned();
         }
-        self.z.copy_from(&qx.columns(m, 1));
         // x_p = A⁺ b and ‖b − A x_p‖ (products as nalgebra's, `crate::matvec`; m ≤ 6).
         if self.xp.len() != n {
             self.xp = DVector::zeros(n);

@@ -121,20 +121,20 @@ pub(crate) struct FreeFlyingParts {
 
 /// [`torque_problem`] with the free-flying terms it was built from (`None` on a fixed base).
 pub(crate) fn torque_problem_parts(model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<(TorqueProblem, Option<FreeFlyingParts>)> {
-    let n = model.nq();
+    // Empty buffers: each is made at its size as it is first written.
     let mut p = TorqueProblem {
-        a: DMatrix::zeros(0, n),
+        a: DMatrix::zeros(0, 0),
         b: DVector::zeros(0),
-        h: DMatrix::zeros(n, n),
-        tau0: DVector::zeros(n),
-        limits: DVector::zeros(n),
+        h: DMatrix::zeros(0, 0),
+        tau0: DVector::zeros(0),
+        limits: DVector::zeros(0),
         base_accel: None,
     };
     if !model.is_floating() {
         fixed_base_problem(model, data, q, task, &mut p)?;
         return Ok((p, None));
     }
-    let mut parts = FreeFlyingParts { j_star: nalgebra::Matrix6xX::zeros(n), k: Matrix6::zeros(), w: Matrix6::zeros() };
+    let mut parts = FreeFlyingParts { j_star: nalgebra::Matrix6xX::zeros(0), k: Matrix6::zeros(), w: Matrix6::zeros() };
     free_flying_problem_into(model, data, q, task, &mut p, &mut parts)?;
     Ok((p, Some(parts)))
 }
@@ -216,35 +216,34 @@ pub(crate) fn free_flying_problem_into(
         })?
         .solve(&k);
     let all = task.axes == TaskAxes::ALL;
-    if all {
-        // Eq. 30, into `A`'s buffer.
-        if p.a.shape() != (6, n) {
-            p.a = DMatrix::zeros(6, n);
-        }
+    let a = |r: usize, c: usize| (0..6).map(|i| s[(r, i)] * j_star[(i, c)]).sum::<f64>(); // Eq. 30
+    if !all {
+        p.a = task.axes.select_rows(&DMatrix::from_fn(6, n, a))?;
+        p.b = task.axes.select(&task.accel);
+    } else if p.a.shape() == (6, n) && p.b.len() == 6 {
         for c in 0..n {
             for r in 0..6 {
-                p.a[(r, c)] = (0..6).map(|i| s[(r, i)] * j_star[(i, c)]).sum::<f64>();
+                p.a[(r, c)] = a(r, c);
             }
-        }
-        if p.b.len() != 6 {
-            p.b = DVector::zeros(6);
         }
         p.b.as_mut_slice().copy_from_slice(task.accel.as_slice());
     } else {
-        let a = DMatrix::from_fn(6, n, |r, c| (0..6).map(|i| s[(r, i)] * j_star[(i, c)]).sum::<f64>()); // Eq. 30
-        p.a = task.axes.select_rows(&a)?;
-        p.b = task.axes.select(&task.accel);
+        p.a = DMatrix::from_fn(6, n, a);
+        p.b = DVector::from_column_slice(task.accel.as_slice());
     }
-    if p.tau0.len() != n {
-        p.tau0 = DVector::zeros(n);
+    let tau0 = |c: usize| (0..6).map(|i| j_star[(i, c)] * f_h[i]).sum::<f64>(); // Eq. 32
+    if p.tau0.len() == n {
+        for c in 0..n {
+            p.tau0[c] = tau0(c);
+        }
+    } else {
+        p.tau0 = DVector::from_fn(n, |c, _| tau0(c));
     }
-    for c in 0..n {
-        p.tau0[c] = (0..6).map(|i| j_star[(i, c)] * f_h[i]).sum::<f64>(); // Eq. 32
+    if p.limits.len() == n {
+        p.limits.as_mut_slice().copy_from_slice(&task.limits);
+    } else {
+        p.limits = DVector::from_column_slice(&task.limits);
     }
-    if p.limits.len() != n {
-        p.limits = DVector::zeros(n);
-    }
-    p.limits.as_mut_slice().copy_from_slice(&task.limits);
     Ok(())
 }
 
