@@ -227,7 +227,10 @@ pub(crate) fn step(
         }
         debug_assert_eq!(r, nrows);
         // The criticality measure's LP (`b = None`) exact to rounding from any start.
+        // `t` (P diagonal there, each tᵢ in its own rows only): eliminated in the direct QP.
+        qp.set_slacks(ot..ot + n);
         let solved = if b.is_none() { qp.solve_exact(pm, q, a, rhs, ne, hint) } else { qp.solve_hinted(pm, q, a, rhs, ne, hint) };
+        qp.set_slacks(0..0);
         if !solved {
             return Ok(None);
         }

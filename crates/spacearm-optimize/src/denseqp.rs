@@ -185,6 +185,11 @@ impl Qp {
     /// solution (`iterations = 0`, `hint` = its inequalities), else the dual method runs from
     /// the hint as before. A cold solve (empty `hint`) is then re-solved on the active set it
     /// found, which puts it on its active rows to rounding.
+    /// The slack variables of the next solves' direct QP ([`crate::eqp::Eqp::set_slacks`]).
+    pub(crate) fn set_slacks(&mut self, range: std::ops::Range<usize>) {
+        self.eqp.set_slacks(range);
+    }
+
     pub(crate) fn solve_hinted(&mut self, p: &DMatrix<f64>, q: &DVector<f64>, at: &DMatrix<f64>, b: &DVector<f64>, meq: usize, hint: &mut Vec<usize>) -> bool {
         self.solve_guided(p, q, at, b, meq, hint, false)
     }
@@ -1011,12 +1016,26 @@ mod tests {
     /// taken for most right guesses.
     #[test]
     fn hinted_active_set_gives_the_dual_methods_solution() {
+        hinted_matches_the_dual_method(false);
+    }
+
+    /// The same with the tail variables declared slacks ([`Qp::set_slacks`]): the direct solve
+    /// eliminates those with a pivot row (`crate::eqp`'s `eliminate`; the rows with one slack
+    /// entry), the rest as before (the coupled tail of every seventh case is refused there and
+    /// solved by the plain method).
+    #[test]
+    fn hinted_active_set_with_slacks_eliminated_gives_the_dual_methods_solution() {
+        hinted_matches_the_dual_method(true);
+    }
+
+    fn hinted_matches_the_dual_method(slacks: bool) {
         let mut rnd = uniform(987654321u64);
         let (mut qp, mut cold) = (Qp::default(), Qp::default());
         let (mut solved, mut direct, mut right, mut right_direct) = (0, 0, 0, 0);
         for case in 0..300 {
             let (p, a, meq) = structured_qp(case, &mut rnd);
             let (n, m) = (p.nrows(), a.nrows());
+            qp.set_slacks(if slacks { 1 + case % 9..n } else { 0..0 });
             let x0 = DVector::from_fn(n, |_, _| rnd());
             let mut hint = Vec::new();
             for sweep in 0..4 {

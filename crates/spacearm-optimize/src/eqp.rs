@@ -16,6 +16,15 @@
 //! with the feasibility tolerance of [`crate::denseqp`]. In an SQP near convergence the active
 //! set repeats from one iteration to the next, so this costs one QR where the dual method adds
 //! the same constraints one by one (a Givens sequence each) from `−P⁻¹q`.
+//!
+//! The ℓ₁ subproblems of [`crate::composite`] carry a slack `tᵢ ≥ |uᵢ|` per joint, about half
+//! their variables, each in its own rows with a tiny curvature. Declared ([`Eqp::set_slacks`]),
+//! each slack with an active row that holds no other slack is eliminated through it (module
+//! `eliminate`), and the null-space method runs on the other variables only (8 instead of 15
+//! on sat7's release); the multipliers of the eliminating rows follow from stationarity in the
+//! slack. The KKT test is the same, on the full QP.
+
+mod eliminate;
 
 use crate::denseqp::{FEASIBILITY_RTOL, slack};
 use nalgebra::{DMatrix, DVector};
@@ -60,6 +69,22 @@ pub(crate) struct Eqp {
     in_w: Vec<bool>,
     /// Per column of `P`: the rows `lo..hi` outside which it is zero.
     p_span: Vec<(usize, usize)>,
+    /// The variables eliminated through their active rows where they can be ([`Eqp::slacks`]).
+    slacks: std::ops::Range<usize>,
+    /// The working set with the slacks eliminated ([`Eqp::try_eliminated`]): per slack its pivot
+    /// (position in `rows`, or none), the kept variables' indices, then the reduced `P`, `q`,
+    /// rows (columns of `ñ` entries) and right-hand sides, and `P`'s spans there.
+    pivot: Vec<Option<usize>>,
+    is_pivot: Vec<bool>,
+    kept: Vec<usize>,
+    gamma: Vec<f64>,
+    rp: Vec<f64>,
+    rq: Vec<f64>,
+    rb: Vec<f64>,
+    r_span: Vec<(usize, usize)>,
+    /// The full solution (`x`, `λ_W`) from the reduced one.
+    full_x: Vec<f64>,
+    full_y: Vec<f64>,
 }
 
 impl Eqp {
@@ -114,7 +139,11 @@ impl Eqp {
         // A few steps of the primal active-set method from the guess: drop the inequality of
         // most negative multiplier, or add the most violated row, and solve again.
         for _ in 0..TRIES {
-            match self.try_rows(p, q, at, b, meq) {
+            let outcome = match self.try_eliminated(p, q, at, b, meq) {
+                Some(o) => o,
+                None => self.try_rows(p, q, at, b, meq),
+            };
+            match outcome {
                 Outcome::Solved => {
                     if x_out.len() != n {
                         *x_out = DVector::zeros(n);
@@ -151,13 +180,35 @@ impl Eqp {
         if nw == 0 || nw > n {
             return Outcome::Fail;
         }
-        let k = n - nw;
-        // A_W = Q [R; 0].
         let a = at.as_slice();
         self.qr.clear();
         for &i in &self.rows {
             self.qr.extend_from_slice(&a[i * n..(i + 1) * n]);
         }
+        let mut bw = std::mem::take(&mut self.rb);
+        bw.clear();
+        bw.extend(self.rows.iter().map(|&i| b[i]));
+        let spans = std::mem::take(&mut self.p_span);
+        let solved = self.null_space(n, p.as_slice(), &spans, q.as_slice(), &bw);
+        self.p_span = spans;
+        self.rb = bw;
+        if solved.is_none() {
+            return Outcome::Fail;
+        }
+        self.kkt(at, b, meq)
+    }
+
+    /// The equality-constrained QP `min ½xᵀPx + qᵀx, A_Wᵀx = b_W` (`n` variables, `P` column-major
+    /// with its columns' nonzero `spans`, the columns of `A_W` in `self.qr`) by the null-space
+    /// method (module docs): `x` in `self.x`, `λ_W` in `self.y`; `None` if `A_W` is rank deficient
+    /// or `ZᵀPZ` not positive definite.
+    fn null_space(&mut self, n: usize, ps: &[f64], spans: &[(usize, usize)], q: &[f64], bw: &[f64]) -> Option<()> {
+        let nw = bw.len();
+        if nw > n {
+            return None;
+        }
+        let k = n - nw;
+        // A_W = Q [R; 0] (its columns in `self.qr`).
         self.tau.clear();
         self.tau.resize(nw, 0.0);
         householder_qr_in_place(&mut self.qr, n, nw, &mut self.tau);
@@ -165,12 +216,12 @@ impl Eqp {
         let r = |i: usize, j: usize| qr[i + j * n];
         let r_max = (0..nw).map(|j| r(j, j).abs()).fold(0.0, f64::max);
         if !(r_max.is_finite() && (0..nw).all(|j| r(j, j).abs() > RANK_RTOL * r_max)) {
-            return Outcome::Fail;
+            return None;
         }
         // x_W = Y R⁻ᵀ b_W: the forward substitution with Rᵀ, then Q [y; 0].
         self.y.clear();
-        for (j, &i) in self.rows.iter().enumerate() {
-            let s = (0..j).fold(b[i], |s, l| s - r(l, j) * self.y[l]);
+        for (j, &bj) in bw.iter().enumerate() {
+            let s = (0..j).fold(bj, |s, l| s - r(l, j) * self.y[l]);
             self.y.push(s / r(j, j));
         }
         self.x.clear();
@@ -179,10 +230,9 @@ impl Eqp {
         apply_q(qr, &self.tau, n, nw, &mut self.x);
         // g = P x_W + q.
         // Products with P over each column's nonzero rows (`diag(B, δI)`: mostly one entry).
-        let (ps, spans) = (p.as_slice(), &self.p_span);
         let prod = |x: &[f64], out: &mut Vec<f64>| {
             out.clear();
-            out.extend_from_slice(q.as_slice());
+            out.extend_from_slice(q);
             for ((col, &xc), &(lo, hi)) in ps.chunks_exact(n).zip(x).zip(spans) {
                 for (o, pc) in out[lo..hi].iter_mut().zip(&col[lo..hi]) {
                     *o += pc * xc;
@@ -217,7 +267,7 @@ impl Eqp {
             self.h_inv.resize(k, 0.0);
             let h_inv = &mut self.h_inv;
             if cholesky(&mut self.h, k, k, 0.0, |j, v| h_inv[j] = v).is_err() {
-                return Outcome::Fail;
+                return None;
             }
             // (ZᵀPZ) u = −Zᵀ g, x = x_W + Z u.
             self.u.clear();
@@ -239,8 +289,14 @@ impl Eqp {
             let s = (j + 1..nw).fold(self.y[j], |s, l| s - r(j, l) * self.y[l]);
             self.y[j] = s / r(j, j);
         }
-        // The KKT conditions left: λ ≥ 0 on W's inequalities, every other row satisfied
-        // (within the feasibility tolerance of the dual method), everything finite.
+        Some(())
+    }
+
+    /// The KKT conditions left at `self.x`, `self.y` (`λ_W`): λ ≥ 0 on W's inequalities, every
+    /// other row satisfied (within the feasibility tolerance of the dual method), everything
+    /// finite.
+    fn kkt(&self, at: &DMatrix<f64>, b: &DVector<f64>, meq: usize) -> Outcome {
+        let (n, nw, a) = (at.nrows(), self.rows.len(), at.as_slice());
         if !self.x.iter().chain(&self.y).all(|v| v.is_finite()) {
             return Outcome::Fail;
         }
@@ -264,6 +320,15 @@ impl Eqp {
             Some(_) => Outcome::Fail,
             None => Outcome::Solved,
         }
+    }
+
+    /// Declares the variables `range` as slacks: `P` diagonal on them (no coupling with the
+    /// others), each appearing in rows that hold no other slack (the ℓ₁ subproblems' `t`,
+    /// [`crate::composite`]). [`Eqp::solve`] then eliminates each slack through one of its active
+    /// rows and solves the smaller QP on the other variables; the KKT test is the same on the
+    /// full QP, so only the linear algebra changes. An empty range: the plain null-space method.
+    pub(crate) fn set_slacks(&mut self, range: std::ops::Range<usize>) {
+        self.slacks = range;
     }
 
     /// The inequalities of the last successful [`Eqp::solve`]'s active set, in order.
