@@ -227,8 +227,9 @@ pub(crate) fn step(
         }
         debug_assert_eq!(r, nrows);
         // The criticality measure's LP (`b = None`) exact to rounding from any start.
-        // `t` (P diagonal there, each tᵢ in its own rows only): eliminated in the direct QP.
-        qp.set_slacks(ot..ot + n);
+        // `t`, `e`, `v` (P diagonal there): eliminated in the direct QP where an active row
+        // holds one of them alone (`t − u ≥ 0`, `e ≥ 0`, `∇g d + v ≥ −g`).
+        qp.set_slacks(ot..os);
         let solved = if b.is_none() { qp.solve_exact(pm, q, a, rhs, ne, hint) } else { qp.solve_hinted(pm, q, a, rhs, ne, hint) };
         qp.set_slacks(0..0);
         if !solved {
