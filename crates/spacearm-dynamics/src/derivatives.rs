@@ -352,14 +352,12 @@ impl FreeFlyingDerivatives {
             // ∂H* = ∂H_m − ∂H_bmᵀ X − Xᵀ ∂H_bm + Xᵀ ∂H_b X = ∂H_m − ∂H_bmᵀ X − Xᵀ D (the product
             // rule on H_bmᵀ H_b⁻¹ H_bm with ∂H_b⁻¹ = −H_b⁻¹ ∂H_b H_b⁻¹); symmetric, so the lower
             // triangle is formed and mirrored: exactly symmetric.
-            let (xs, hs, ds) = (x.as_slice(), s.dhbm.as_slice(), s.d.as_slice());
+            // The 6-row columns of X, ∂H_bm and D as arrays (6 × n each).
+            let (xs, hs, ds) = (x.as_slice().as_chunks::<6>().0, s.dhbm.as_slice().as_chunks::<6>().0, s.d.as_slice().as_chunks::<6>().0);
             let dhs = dh.as_mut_slice();
-            let col6 = |a: &[f64], c: usize| a.get(6 * c..6 * c + 6).and_then(|a| a.first_chunk::<6>()).copied().unwrap_or([0.0; 6]);
-            for c in 0..n {
-                let (xc, dc) = (col6(xs, c), col6(ds, c));
-                for r in c..n {
-                    let (xr, hr) = (col6(xs, r), col6(hs, r));
-                    let v = dhs[n * c + r] - (dot6(&hr, &xc) + dot6(&xr, &dc));
+            for (c, (xc, dc)) in xs.iter().zip(ds).enumerate().take(n) {
+                for (r, (xr, hr)) in xs.iter().zip(hs).enumerate().take(n).skip(c) {
+                    let v = dhs[n * c + r] - (dot6(hr, xc) + dot6(xr, dc));
                     dhs[n * c + r] = v;
                     dhs[n * r + c] = v;
                 }
