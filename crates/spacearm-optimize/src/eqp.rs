@@ -69,11 +69,12 @@ pub(crate) struct Eqp {
     in_w: Vec<bool>,
     /// Per column of `P`: the rows `lo..hi` outside which it is zero.
     p_span: Vec<(usize, usize)>,
-    /// The variables eliminated through their active rows where they can be ([`Eqp::slacks`]).
+    /// The variables eliminated through their active rows where they can be ([`Eqp::set_slacks`]).
     slacks: std::ops::Range<usize>,
-    /// The working set with the slacks eliminated ([`Eqp::try_eliminated`]): per slack its pivot
-    /// (position in `rows`, or none), the kept variables' indices, then the reduced `P`, `q`,
-    /// rows (columns of `ñ` entries) and right-hand sides, and `P`'s spans there.
+    /// The working set with the slacks eliminated (module `eliminate`): per slack its pivot
+    /// (position in `rows`, or none) and per position whether it is one, the kept variables'
+    /// indices, `γ`, the reduced `P` and `q`, the right-hand sides `b_W` (of the reduced rows,
+    /// whose columns go to `qr`; the plain method's too), and the reduced `P`'s spans.
     pivot: Vec<Option<usize>>,
     is_pivot: Vec<bool>,
     kept: Vec<usize>,
@@ -322,11 +323,11 @@ impl Eqp {
         }
     }
 
-    /// Declares the variables `range` as slacks: `P` diagonal on them (no coupling with the
-    /// others), each appearing in rows that hold no other slack (the ℓ₁ subproblems' `t`,
-    /// [`crate::composite`]). [`Eqp::solve`] then eliminates each slack through one of its active
-    /// rows and solves the smaller QP on the other variables; the KKT test is the same on the
-    /// full QP, so only the linear algebra changes. An empty range: the plain null-space method.
+    /// Declares the variables `range` as slacks (the ℓ₁ subproblems' `t`, `e`, `v`,
+    /// [`crate::composite`]). [`Eqp::solve`] then eliminates each slack that has an active row
+    /// holding it alone (and `P` diagonal in its column) through that row, and solves the smaller
+    /// QP on the other variables; the KKT test is the same on the full QP, so only the linear
+    /// algebra changes. An empty range: the plain null-space method.
     pub(crate) fn set_slacks(&mut self, range: std::ops::Range<usize>) {
         self.slacks = range;
     }

@@ -148,6 +148,19 @@ impl TorqueSolution {
 }
 
 impl TorqueProblem {
+    /// No problem yet: buffers that take their sizes when first written
+    /// ([`crate::problem::free_flying_problem_into`]).
+    pub(crate) fn empty() -> Self {
+        TorqueProblem {
+            a: DMatrix::zeros(0, 0),
+            b: DVector::zeros(0),
+            h: DMatrix::zeros(0, 0),
+            tau0: DVector::zeros(0),
+            limits: DVector::zeros(0),
+            base_accel: None,
+        }
+    }
+
     fn check(&self) -> Result<(usize, usize)> {
         let (m, n) = self.a.shape();
         let shape = |argument, found: String, expected: String| Err(OptimizeError::Shape { argument, found, expected });
@@ -198,11 +211,14 @@ pub(crate) struct Reduced {
 
 impl Reduced {
     pub(crate) fn new(a: &DMatrix<f64>, b: &DVector<f64>) -> Result<Self> {
-        let (m, n) = a.shape();
         let mut r = Reduced::empty();
-        if n == m + 1 && r.by_qr(a, b, &mut QrScratch::new()) {
-            return Ok(r);
-        }
+        r.set(a, b, &mut QrScratch::new())?;
+        Ok(r)
+    }
+
+    /// The SVD route of [`Reduced::new`] (any shape and rank).
+    fn by_svd(a: &DMatrix<f64>, b: &DVector<f64>) -> Result<Self> {
+        let (m, n) = a.shape();
         // Pad to at least n rows so that the SVD returns all n right singular vectors.
         let mut padded = DMatrix::zeros(m.max(n), n);
         padded.view_mut((0, 0), (m, n)).copy_from(a);
@@ -235,7 +251,7 @@ impl Reduced {
     pub(crate) fn set(&mut self, a: &DMatrix<f64>, b: &DVector<f64>, scratch: &mut QrScratch) -> Result<()> {
         let (m, n) = a.shape();
         if !(n == m + 1 && self.by_qr(a, b, scratch)) {
-            *self = Reduced::new(a, b)?;
+            *self = Reduced::by_svd(a, b)?;
         }
         Ok(())
     }
@@ -286,16 +302,8 @@ impl Reduced {
         }
         qx[(n - 1, m)] = 1.0;
         apply_q(qr.as_slice(), &tau, n, m, qx.as_mut_slice());
-        if self.a_pinv.shape() == (n, m) {
-            self.a_pinv.copy_from(&qx.columns(0, m));
-        } else {
-            self.a_pinv = qx.columns(0, m).into_owned();
-        }
-        if self.z.shape() == (n, 1) {
-            self.z.copy_from(&qx.columns(m, 1));
-        } else {
-            self.z = qx.columns(m, 1).into_owned();
-        }
+        crate::matvec::copy_into(&mut self.a_pinv, &qx.columns(0, m));
+        crate::matvec::copy_into(&mut self.z, &qx.columns(m, 1));
         // x_p = A⁺ b and ‖b − A x_p‖ (products as nalgebra's, `crate::matvec`; m ≤ 6).
         if self.xp.len() != n {
             self.xp = DVector::zeros(n);

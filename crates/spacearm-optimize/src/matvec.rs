@@ -1,9 +1,22 @@
 //! Matrix–vector products into caller storage for the SQP's small dense matrices, in the order
 //! of nalgebra's `gemv` (column by column, the first column setting each entry, then
 //! `yᵢ ← aᵢⱼ xⱼ + yᵢ`): replacing `&a * &x` or `a.transpose() * &x` by them changes no bit, and
-//! forms no transpose and no temporary.
+//! forms no transpose and no temporary. Also [`copy_into`], a copy into caller storage.
 
-use nalgebra::DMatrix;
+use nalgebra::allocator::Allocator;
+use nalgebra::{DMatrix, DefaultAllocator, Dim, Matrix, OMatrix, Storage};
+
+/// `dst ← src`, reusing `dst`'s storage when the shapes agree (else a fresh copy of `src`).
+pub(crate) fn copy_into<R: Dim, C: Dim, S: Storage<f64, R, C>>(dst: &mut OMatrix<f64, R, C>, src: &Matrix<f64, R, C, S>)
+where
+    DefaultAllocator: Allocator<R, C>,
+{
+    if dst.shape() == src.shape() {
+        dst.copy_from(src);
+    } else {
+        *dst = src.clone_owned();
+    }
+}
 
 /// `y ← A x` (`y.len() = A.nrows()`, `x.len() = A.ncols()`); `0` for an empty `x`.
 pub(crate) fn mul_into(y: &mut [f64], a: &DMatrix<f64>, x: &[f64]) {

@@ -308,7 +308,7 @@ pub fn multi_start_with(
         (0..size)
             .into_par_iter()
             .map_init(
-                || (problem.model.data(), PoolWork::new(problem.model), Vec::with_capacity(n)),
+                || (problem.model.data(), PoolWork::new(), Vec::with_capacity(n)),
                 |(data, work, q), i| -> Result<(bool, f64, usize)> {
                     random_start_into(settings.seed, i, &lb, &ub, q);
                     let (violated, value) = problem.screening_key(data, work, q, false)?;
@@ -318,7 +318,7 @@ pub fn multi_start_with(
             .collect_into_vec_result(&mut keys, &what)?;
         // Fewer admissible postures than starts: the violated ones are taken too, by their values.
         if keys.iter().filter(|k| !k.0).count() < count {
-            let (mut data, mut work) = (problem.model.data(), PoolWork::new(problem.model));
+            let (mut data, mut work) = (problem.model.data(), PoolWork::new());
             for k in keys.iter_mut().filter(|k| k.0) {
                 k.1 = problem.screening_key(&mut data, &mut work, &random_start(settings.seed, k.2, &lb, &ub), true)?.1;
             }

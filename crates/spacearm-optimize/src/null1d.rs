@@ -292,13 +292,12 @@ impl ValueWork {
 /// The cost [`solve`] finds for `Σ|τ|` (`+∞` where it reports a failure), without its
 /// multipliers and in `work`'s buffers: the same operations in the same order, so the same
 /// value to the bit. The pool's ranking ([`crate::objective::PoolWork`]).
-pub(crate) fn sum_abs_value(p: &TorqueProblem, red: &Reduced, work: &mut ValueWork) -> f64 {
+pub(crate) fn sum_abs_value(p: &TorqueProblem, red: &Reduced, w: &mut ValueWork) -> f64 {
     debug_assert!(red.z.ncols() == 1 && p.base_accel.is_none());
     let n = p.h.nrows();
-    if work.tau_p.len() != n {
-        *work = ValueWork::new(n);
+    if w.tau_p.len() != n {
+        *w = ValueWork::new(n);
     }
-    let w = work;
     affine(p, red, &mut w.tau_p, &mut w.g);
     let Some(iv) = interval(&w.tau_p, &w.g, &p.limits) else { return f64::INFINITY };
     let (y, _) = weighted_median(&w.tau_p, &w.g, &iv, &mut w.bp);

@@ -23,7 +23,7 @@ use crate::error::Result;
 use crate::gradient::Local;
 use crate::inner::{InnerStatus, QrScratch, Reduced, TorqueCost, TorqueProblem, TorqueSolution, solve_reduced, solve_reduced_cost};
 use crate::null1d::ValueWork;
-use crate::problem::{FreeFlyingParts, HandTask, free_flying_problem_into, payload_inertia_at, torque_problem, torque_problem_parts};
+use crate::problem::{FreeFlyingParts, HandTask, fixed_base_problem, free_flying_problem_into, payload_inertia_at, torque_problem, torque_problem_parts};
 
 /// Central-difference step on joint angles, rad.
 pub const FD_STEP: f64 = 1e-6;
@@ -63,8 +63,8 @@ pub(crate) struct Built {
 
 /// The buffers of the pool's evaluations ([`PostureObjective::pool_key`]), one per thread: a
 /// free-flying pool posture's problem, its solution set and its cost are formed in them,
-/// without allocating, for the default `Σ|τ|` (the other costs solve as
-/// [`PostureObjective::value`] does).
+/// without allocating once they have their sizes (the first call), for the default `Σ|τ|` (the
+/// other costs solve as [`PostureObjective::value`] does).
 #[derive(Debug, Clone)]
 pub(crate) struct PoolWork {
     problem: TorqueProblem,
@@ -75,22 +75,8 @@ pub(crate) struct PoolWork {
 }
 
 impl PoolWork {
-    pub(crate) fn new(model: &Model) -> Self {
-        let n = model.nq();
-        PoolWork {
-            problem: TorqueProblem {
-                a: nalgebra::DMatrix::zeros(6, n),
-                b: DVector::zeros(6),
-                h: nalgebra::DMatrix::zeros(n, n),
-                tau0: DVector::zeros(n),
-                limits: DVector::zeros(n),
-                base_accel: None,
-            },
-            parts: FreeFlyingParts { j_star: nalgebra::Matrix6xX::zeros(n), k: nalgebra::Matrix6::zeros(), w: nalgebra::Matrix6::zeros() },
-            reduced: Reduced::empty(),
-            qr: QrScratch::new(),
-            value: ValueWork::new(n),
-        }
+    pub(crate) fn new() -> Self {
+        PoolWork { problem: TorqueProblem::empty(), parts: FreeFlyingParts::empty(), reduced: Reduced::empty(), qr: QrScratch::new(), value: ValueWork::new(0) }
     }
 }
 
@@ -137,26 +123,20 @@ impl PostureObjective {
             let j_star = built.as_ref().and_then(|b| b.parts.as_ref()).map(|p| &p.j_star);
             return Ok((violated(data, j_star)?, eval.value));
         }
-        if !model.is_floating() {
-            let (p, parts) = match torque_problem_parts(model, data, q, task) {
-                Ok(p) => p,
-                Err(e) if is_posture_error(&e) => return Ok((violated(data, None)?, f64::INFINITY)),
-                Err(e) => return Err(e),
-            };
-            let bad = violated(data, parts.as_ref().map(|p| &p.j_star))?;
-            if bad && !value_if_violated {
-                return Ok((true, f64::NAN));
-            }
-            let (inner, _) = solve_reduced(&p, self.torque_cost(), true)?;
-            return Ok((bad, if inner.is_solved() { inner.cost } else { f64::INFINITY }));
-        }
-        // Free-flying: the same problem, solve and value as above in `work`'s buffers.
-        match free_flying_problem_into(model, data, q, task, &mut work.problem, &mut work.parts) {
+        // The problem in `work`'s buffers (a fixed base's is allocated anew), then the value
+        // [`PostureObjective::value`] gives.
+        let floating = model.is_floating();
+        let built = if floating {
+            free_flying_problem_into(model, data, q, task, &mut work.problem, &mut work.parts)
+        } else {
+            fixed_base_problem(model, data, q, task, &mut work.problem)
+        };
+        match built {
             Ok(()) => {}
             Err(e) if is_posture_error(&e) => return Ok((violated(data, None)?, f64::INFINITY)),
             Err(e) => return Err(e),
         }
-        let bad = violated(data, Some(&work.parts.j_star))?;
+        let bad = violated(data, floating.then_some(&work.parts.j_star))?;
         if bad && !value_if_violated {
             return Ok((true, f64::NAN));
         }
@@ -408,7 +388,7 @@ mod tests {
         let (lb, ub) = joint_bounds(&model);
         let qs: Vec<Vec<f64>> = (0..100).map(|i| random_start(4, i, &lb, &ub)).collect();
         let mut data = model.data();
-        let mut work = PoolWork::new(&model);
+        let mut work = PoolWork::new();
         let mut keys = Vec::with_capacity(qs.len());
         let key = |q: &[f64], data: &mut Data, work: &mut PoolWork| {
             objective.pool_key(&model, data, work, q, &task, true, |data, j| constraints.violated_with(&model, data, q, &task, j))
@@ -438,7 +418,7 @@ mod tests {
         let (model, hand) = sat7_with_hand(Base::Floating);
         let (lb, ub) = joint_bounds(&model);
         let mut data = model.data();
-        let mut work = PoolWork::new(&model);
+        let mut work = PoolWork::new();
         let (mut finite, mut infinite) = (0, 0);
         for (mass, cost) in [(100.0, TorqueCost::SumAbs), (3000.0, TorqueCost::SumAbs), (100.0, TorqueCost::MaxRatio), (100.0, TorqueCost::WeightedSquares)] {
             let payload = Payload::new(mass, nalgebra::Vector3::new(0.0, 0.0, 0.25), nalgebra::Matrix3::identity() * (mass * 0.25 / 6.0))?;

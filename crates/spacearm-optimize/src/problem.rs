@@ -119,22 +119,21 @@ pub(crate) struct FreeFlyingParts {
     pub(crate) w: Matrix6<f64>,
 }
 
+impl FreeFlyingParts {
+    /// No terms yet (`J*` takes its size when first written).
+    pub(crate) fn empty() -> Self {
+        FreeFlyingParts { j_star: nalgebra::Matrix6xX::zeros(0), k: Matrix6::zeros(), w: Matrix6::zeros() }
+    }
+}
+
 /// [`torque_problem`] with the free-flying terms it was built from (`None` on a fixed base).
 pub(crate) fn torque_problem_parts(model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<(TorqueProblem, Option<FreeFlyingParts>)> {
-    // Empty buffers: each is made at its size as it is first written.
-    let mut p = TorqueProblem {
-        a: DMatrix::zeros(0, 0),
-        b: DVector::zeros(0),
-        h: DMatrix::zeros(0, 0),
-        tau0: DVector::zeros(0),
-        limits: DVector::zeros(0),
-        base_accel: None,
-    };
+    let mut p = TorqueProblem::empty();
     if !model.is_floating() {
         fixed_base_problem(model, data, q, task, &mut p)?;
         return Ok((p, None));
     }
-    let mut parts = FreeFlyingParts { j_star: nalgebra::Matrix6xX::zeros(0), k: Matrix6::zeros(), w: Matrix6::zeros() };
+    let mut parts = FreeFlyingParts::empty();
     free_flying_problem_into(model, data, q, task, &mut p, &mut parts)?;
     Ok((p, Some(parts)))
 }
@@ -151,8 +150,8 @@ fn check_limits_len(model: &Model, task: &HandTask) -> Result<()> {
     Ok(())
 }
 
-/// The fixed-base inner problem of `task` at `q` into `p`.
-fn fixed_base_problem(model: &Model, data: &mut Data, q: &[f64], task: &HandTask, p: &mut TorqueProblem) -> Result<()> {
+/// The fixed-base inner problem of `task` at `q` into `p` (allocated anew).
+pub(crate) fn fixed_base_problem(model: &Model, data: &mut Data, q: &[f64], task: &HandTask, p: &mut TorqueProblem) -> Result<()> {
     check_limits_len(model, task)?;
     let w = payload_inertia_at(model, data, q, task)?;
     if task.base_accel_bound.is_some() {
@@ -194,8 +193,8 @@ pub(crate) fn free_flying_problem_into(
     // needed here. Then `W` at this posture and `F_h` (Eq. 29, at rest).
     {
         let ff = free_flying_terms(model, data, q, task.frame)?;
-        copy_into(&mut parts.j_star, &ff.j_star);
-        copy_into(&mut p.h, &ff.h_star);
+        crate::matvec::copy_into(&mut parts.j_star, &ff.j_star);
+        crate::matvec::copy_into(&mut p.h, &ff.h_star);
         parts.k = ff.k;
         parts.w = task.payload.spatial_inertia_world(&ff.hand_rotation);
     }
@@ -245,18 +244,6 @@ pub(crate) fn free_flying_problem_into(
         p.limits = DVector::from_column_slice(&task.limits);
     }
     Ok(())
-}
-
-/// `dst ← src`, reusing `dst`'s storage when the shapes agree.
-fn copy_into<R: nalgebra::Dim, C: nalgebra::Dim>(dst: &mut nalgebra::OMatrix<f64, R, C>, src: &nalgebra::OMatrix<f64, R, C>)
-where
-    nalgebra::DefaultAllocator: nalgebra::allocator::Allocator<R, C>,
-{
-    if dst.shape() == src.shape() {
-        dst.copy_from(src);
-    } else {
-        *dst = src.clone();
-    }
 }
 
 /// The base's angular acceleration (world) at rest as `C φ̈ + d`: the base rows of
