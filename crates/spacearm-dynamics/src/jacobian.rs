@@ -6,16 +6,24 @@ use spacearm_model::{FrameId, Model};
 use crate::data::Data;
 use crate::error::{DynamicsError, check_vector};
 use crate::kinematics::{check_q, frame_pose_updated, update_poses, update_velocities_bias};
+use crate::spatial::Se3;
 
 /// `J(q)` of `frame` (6 × nv): `[ṗ; ω] = J ν` with `ṗ` the velocity of the frame origin and
 /// `ω` the angular velocity, both in world axes. Floating base: the first 6 columns map the
 /// base twist (base frame). Returns `data.jacobian`.
 pub fn frame_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: FrameId) -> Result<&'d Matrix6xX<f64>, DynamicsError> {
+    Ok(frame_placement_jacobian(model, data, q, frame)?.1)
+}
+
+/// The world pose of `frame` ([`crate::frame_placement`]) and its Jacobian ([`frame_jacobian`])
+/// from one kinematic pass: what an inverse-kinematics step needs. Returns `data.jacobian`.
+pub fn frame_placement_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], frame: FrameId) -> Result<(Se3, &'d Matrix6xX<f64>), DynamicsError> {
     data.check_frame(frame)?;
     check_q(model, data, q)?;
     update_poses(data, q);
     fill_jacobian(data, frame);
-    Ok(&data.jacobian)
+    let pose = data.world_pose(&frame_pose_updated(data, frame));
+    Ok((pose, &data.jacobian))
 }
 
 /// Fills `data.jacobian` (world axes) from up-to-date poses; returns the frame origin in the

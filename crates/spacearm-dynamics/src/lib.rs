@@ -11,7 +11,7 @@
 //! | function | computes |
 //! |---|---|
 //! | [`forward_kinematics`], [`frame_placement`], [`center_of_mass`] | body and frame poses, CoM |
-//! | [`frame_jacobian`], [`frame_jdot_qdot`] | `J`, `J̇ν` (Eq. 7) |
+//! | [`frame_jacobian`], [`frame_jdot_qdot`], [`frame_placement_jacobian`] | `J`, `J̇ν` (Eq. 7), pose and `J` in one pass |
 //! | [`rnea`](fn@rnea), [`nonlinear_effects`], [`gravity_torques`], [`coriolis_torques`] | `τ = Mν̇ + Cν + G` (Eq. 5) |
 //! | [`crba`](fn@crba) | `M(q)` |
 //! | [`aba`](fn@aba) | `ν̇ = M⁻¹(τ − Cν − G)` (forward dynamics, O(n)) |
@@ -51,7 +51,7 @@ pub use free_flying::{
     FreeFlying, FreeFlyingTerms, JStarHStar, effective_payload, effective_payload_of, free_flying, free_flying_terms, jstar_hstar, q_star, q_star_eq35_into,
     q_star_into, q_star_of_into, q_star_range_into, s_matrix,
 };
-pub use jacobian::{frame_jacobian, frame_jdot_qdot};
+pub use jacobian::{frame_jacobian, frame_jdot_qdot, frame_placement_jacobian};
 pub use kinematics::{center_of_mass, forward_kinematics, frame_placement};
 pub use locked_inertia::LockedInertia;
 pub use opspace::operational_space_inertia;

@@ -9,7 +9,8 @@
 //! ```
 //!
 //! `--ms`: a screening schedule of your own (`POOL`: the pool factor, default 16). `MASS`: the
-//! cube's mass in kg (default 100; its inertia `m·a²/6` scales with it).
+//! cube's mass in kg (default 100; its inertia `m·a²/6` scales with it). `POSE=x,y,z`: the
+//! `--pose` target (m; default 3.5,0.5,1.0).
 
 use std::time::Instant;
 
@@ -87,7 +88,7 @@ fn main() {
         let task = HandTask::new(&model, hand, payload, accel).unwrap();
         let mut constraints = Constraints { min_singular_value: Some(0.1), ..Constraints::default() };
         if args.iter().any(|a| a == "--pose") {
-            constraints.hand_pose = Some(HandPose { position: [3.5, 0.5, 1.0], orientation: None, tolerance: 1e-6 });
+            constraints.hand_pose = Some(hand_pose());
         }
         let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
         let (s0, s1) = seed_range();
@@ -222,7 +223,7 @@ fn main() {
         let mut options = Options { multistart: MultiStart { seed, ..MultiStart::default() }, ..Options::default() };
         options.constraints = Constraints { min_singular_value: Some(0.1), ..Constraints::default() };
         if pose {
-            options.constraints.hand_pose = Some(HandPose { position: [3.5, 0.5, 1.0], orientation: None, tolerance: 1e-6 });
+            options.constraints.hand_pose = Some(hand_pose());
         }
         let t = Instant::now();
         let r = optimize_release(&model, hand, &payload, accel, TorqueCost::SumAbs, &options, None).unwrap();
@@ -238,6 +239,15 @@ fn main() {
             r.best_found_by
         );
     }
+}
+
+/// The `--pose` target: the hand at (3.5, 0.5, 1.0) m, or `POSE=x,y,z` (m).
+fn hand_pose() -> HandPose {
+    let position = std::env::var("POSE").map_or([3.5, 0.5, 1.0], |v| {
+        let p: Vec<f64> = v.split(',').map(|x| x.parse().unwrap()).collect();
+        [p[0], p[1], p[2]]
+    });
+    HandPose { position, orientation: None, tolerance: 1e-6 }
 }
 
 /// `SEEDS=a-b`: the seeds to run (default 1–10).

@@ -4,8 +4,8 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector3};
 use spacearm_dynamics::linalg::cholesky;
-use spacearm_dynamics::spatial::rotation_vector;
-use spacearm_dynamics::{Data, frame_placement, free_flying};
+use spacearm_dynamics::spatial::{Se3, rotation_vector};
+use spacearm_dynamics::{Data, frame_jacobian, frame_placement, frame_placement_jacobian, free_flying};
 use spacearm_model::Model;
 
 use crate::error::{OptimizeError, Result, check_finite};
@@ -21,6 +21,13 @@ pub struct HandPose {
     pub orientation: Option<[[f64; 3]; 3]>,
     /// Accepted residual: m for position, rad for the orientation error angle.
     pub tolerance: f64,
+}
+
+impl HandPose {
+    /// Rows of its residual: 3 (position), 6 with an orientation.
+    pub(crate) fn rows(&self) -> usize {
+        if self.orientation.is_some() { 6 } else { 3 }
+    }
 }
 
 /// The outer problem's constraints.
@@ -65,15 +72,9 @@ impl Constraints {
     pub(crate) fn equalities(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<DVector<f64>> {
         let Some(h) = &self.hand_pose else { return Ok(DVector::zeros(0)) };
         let pose = frame_placement(model, data, q, task.frame)?;
-        let mut c = (pose.trans - Vector3::from(h.position)).as_slice().to_vec();
-        if let Some(r) = &h.orientation {
-            let target = Matrix3::from_row_slice(&r.iter().flatten().copied().collect::<Vec<_>>());
-            // Accurate near zero, where the SQP ends (`acos` would leave a 2e-8 rad floor that
-            // the exact penalty's ρ turns into a merit increase on every step).
-            let err = rotation_vector(&(pose.rot * target.transpose()));
-            c.extend_from_slice(err.as_slice());
-        }
-        Ok(DVector::from_vec(c))
+        let mut c = DVector::zeros(h.rows());
+        pose_residual(h, &pose, c.as_mut_slice());
+        Ok(c)
     }
 
     /// `∂c/∂φ` of [`Constraints::equalities`] (rows as there, n columns), exact: the hand's
@@ -83,24 +84,37 @@ impl Constraints {
     pub(crate) fn equality_jacobian(&self, model: &Model, data: &mut Data, q: &[f64], task: &HandTask, c: &DVector<f64>) -> Result<DMatrix<f64>> {
         let n = q.len();
         let Some(h) = &self.hand_pose else { return Ok(DMatrix::zeros(0, n)) };
-        let j = spacearm_dynamics::frame_jacobian(model, data, q, task.frame)?;
-        let off = j.ncols() - n;
-        let rows = if h.orientation.is_some() { 6 } else { 3 };
-        let mut out = DMatrix::zeros(rows, n);
-        for k in 0..n {
-            for r in 0..3 {
-                out[(r, k)] = j[(r, off + k)];
-            }
-        }
-        if rows == 6 {
-            let theta = Vector3::new(c[3], c[4], c[5]);
-            let jl_inv = left_jacobian_inverse(&theta);
-            for k in 0..n {
-                let w = jl_inv * Vector3::new(j[(3, off + k)], j[(4, off + k)], j[(5, off + k)]);
-                out.view_mut((3, k), (3, 1)).copy_from(&w);
-            }
-        }
+        let j = frame_jacobian(model, data, q, task.frame)?;
+        let mut out = DMatrix::zeros(h.rows(), n);
+        pose_jacobian(j, c.as_slice(), &mut out);
         Ok(out)
+    }
+
+    /// [`Constraints::equalities`] and [`Constraints::equality_jacobian`] from one kinematic
+    /// pass, into `c` and `jc` (reshaped only when their shapes differ: no allocation once they
+    /// have them). Without a hand pose both are empty.
+    pub(crate) fn equalities_with_jacobian(
+        &self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        task: &HandTask,
+        c: &mut DVector<f64>,
+        jc: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        let n = q.len();
+        let rows = self.hand_pose.as_ref().map_or(0, HandPose::rows);
+        if c.len() != rows {
+            *c = DVector::zeros(rows);
+        }
+        if jc.shape() != (rows, n) {
+            *jc = DMatrix::zeros(rows, n);
+        }
+        let Some(h) = &self.hand_pose else { return Ok(()) };
+        let (pose, j) = frame_placement_jacobian(model, data, q, task.frame)?;
+        pose_residual(h, &pose, c.as_mut_slice());
+        pose_jacobian(j, c.as_slice(), jc);
+        Ok(())
     }
 
     /// `∂g/∂φ` of [`Constraints::inequalities`] at a free-flying posture from its exact
@@ -177,6 +191,39 @@ fn left_jacobian_inverse(theta: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::identity() - 0.5 * x + c * x * x
 }
 
+/// The hand-pose residual at the hand's world pose `pose` into `c` ([`HandPose::rows`]
+/// entries): the position error, then (with an orientation) the rotation vector of `R Rₜᵀ`.
+fn pose_residual(h: &HandPose, pose: &Se3, c: &mut [f64]) {
+    let e = pose.trans - Vector3::from(h.position);
+    c[..3].copy_from_slice(e.as_slice());
+    if let Some(r) = &h.orientation {
+        let target = Matrix3::from_fn(|i, k| r[i][k]);
+        // Accurate near zero, where the SQP ends (`acos` would leave a 2e-8 rad floor that
+        // the exact penalty's ρ turns into a merit increase on every step).
+        let err = rotation_vector(&(pose.rot * target.transpose()));
+        c[3..6].copy_from_slice(err.as_slice());
+    }
+}
+
+/// `∂c/∂φ` ([`Constraints::equality_jacobian`]) into `out` (`c.len()` × n) from the hand's
+/// Jacobian `j` (its last n columns are the joints') and the residual `c` (its rotation vector).
+fn pose_jacobian(j: &Matrix6xX<f64>, c: &[f64], out: &mut DMatrix<f64>) {
+    let n = out.ncols();
+    let off = j.ncols() - n;
+    for k in 0..n {
+        for r in 0..3 {
+            out[(r, k)] = j[(r, off + k)];
+        }
+    }
+    if c.len() == 6 {
+        let jl_inv = left_jacobian_inverse(&Vector3::new(c[3], c[4], c[5]));
+        for k in 0..n {
+            let w = jl_inv * Vector3::new(j[(3, off + k)], j[(4, off + k)], j[(5, off + k)]);
+            out.view_mut((3, k), (3, 1)).copy_from(&w);
+        }
+    }
+}
+
 /// `σ_min` of `J*` (floating) or `J` (fixed) at the hand; 0 where undefined (a singular `H*`,
 /// no joints).
 pub fn sigma_min(model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> Result<f64> {
@@ -186,7 +233,7 @@ pub fn sigma_min(model: &Model, data: &mut Data, q: &[f64], task: &HandTask) -> 
             Err(_) => return Ok(0.0),
         }
     } else {
-        spacearm_dynamics::frame_jacobian(model, data, q, task.frame)?
+        frame_jacobian(model, data, q, task.frame)?
     };
     sigma_min_of(j)
 }

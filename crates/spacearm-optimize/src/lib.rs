@@ -21,6 +21,7 @@ pub mod objective;
 pub mod outer;
 pub mod problem;
 pub mod release;
+pub(crate) mod restore;
 pub(crate) mod singular;
 
 pub use constraints::{Constraints, HandPose};

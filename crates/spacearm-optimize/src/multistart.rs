@@ -19,12 +19,14 @@ use spacearm_dynamics::ModelData;
 use crate::error::{OptimizeError, Result, check_available, try_reserve};
 use crate::objective::{PoolWork, PostureObjective};
 use crate::outer::{LocalResult, LocalRun, LocalSettings, LocalStatus, OuterProblem, joint_bounds};
+use crate::restore::Restore;
 
 /// Multi-start settings.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MultiStart {
     /// Number of random starts (besides the caller's posture); `None`: the problem's default,
-    /// [`MultiStart::default_starts`] (128 where the starts come from a pool, 64 elsewhere).
+    /// [`MultiStart::default_starts`] (128 where the starts come from a pool, 24 where they come
+    /// from a pool restored onto a hand pose, 64 elsewhere).
     pub starts: Option<usize>,
     /// Seed of the random starts: the same seed gives the same starts and the same result.
     pub seed: u64,
@@ -39,17 +41,22 @@ impl Default for MultiStart {
 }
 
 impl MultiStart {
-    /// Random starts where the problem's starts come from a pool ([`Screening::pools`]).
+    /// Random starts where the problem's starts come from a pool ([`Screening::POOLED`]).
     pub const POOLED_STARTS: usize = 128;
-    /// Random starts elsewhere (a hand pose imposed, or an objective other than the inner optimum).
+    /// Random starts where they come from a pool restored onto a hand pose ([`Screening::POSED`]).
+    pub const POSED_STARTS: usize = 24;
+    /// Random starts elsewhere (an objective other than the inner optimum, [`Screening::DIRECT`]).
     pub const DIRECT_STARTS: usize = 64;
 
     /// The default number of random starts for `problem`, with [`Screening::for_problem`]'s
-    /// schedule: [`MultiStart::POOLED_STARTS`] or [`MultiStart::DIRECT_STARTS`]. Each start of a
-    /// hand-pose problem begins by moving onto the pose (about 3 SQP iterations' work), and
-    /// screening ranks them only after more iterations; pooled starts were ranked already.
+    /// schedule: [`MultiStart::POOLED_STARTS`], [`MultiStart::POSED_STARTS`] or
+    /// [`MultiStart::DIRECT_STARTS`].
     pub fn default_starts(problem: &OuterProblem<'_>) -> usize {
-        if Screening::POOLED.pools(problem) { Self::POOLED_STARTS } else { Self::DIRECT_STARTS }
+        match Screening::for_problem(problem) {
+            Screening::POOLED => Self::POOLED_STARTS,
+            Screening::POSED => Self::POSED_STARTS,
+            _ => Self::DIRECT_STARTS,
+        }
     }
 
     /// The random starts this run makes on `problem`: `starts`, or the problem's default.
@@ -186,12 +193,13 @@ pub struct Screening {
     pub iterations: usize,
     /// Starts continued after screening.
     pub keep: usize,
-    /// Pool factor: where the objective is the inner optimum and no hand pose is imposed
-    /// ([`Screening::pools`]), the random starts are the best `starts` of `pool × starts`
-    /// seeded random postures, ranked by (`σ_min` bound violated, inner cost, index) — one
-    /// inner solve each, about 1 % of a local solve. `1` (or `0`): the random postures
-    /// themselves. On sat7 (issue 14) a local solve from a pooled start ends in the best basin
-    /// about 3× as often.
+    /// Pool factor: where the objective is the inner optimum ([`Screening::pools`]), the
+    /// random starts are the best `starts` of `pool × starts` seeded random postures, ranked by
+    /// (a constraint violated, inner cost, index) — one inner solve each, about 1 % of a local
+    /// solve. With a hand pose each posture is first restored onto it (inverse kinematics, about
+    /// as much again) and ranked there. `1` (or `0`): the random postures themselves. On sat7
+    /// (issue 14) a local solve from a pooled start ends in the best basin about 3× as often
+    /// without a hand pose, and with one most pooled starts do.
     pub pool: usize,
 }
 
@@ -210,26 +218,42 @@ impl Screening {
     /// for 35 iterations ([`Screening::DIRECT`]), at the same instruction count.
     pub const POOLED: Screening = Screening { iterations: 6, keep: 12, pool: 16 };
 
-    /// The default for random starts without a pool (a hand pose imposed, or an objective other
-    /// than the inner optimum), with [`MultiStart::DIRECT_STARTS`]: their first iterations move
-    /// them onto the constraints, and a ranking needs many more. On sat7's hand-pose release
-    /// (issue 14; 64 starts) 999 of seeds 1–1000 reach the least `Σ|τ|` (4.5768 N·m; seed 103
-    /// ends at 7.2521). Fewer screening iterations miss more (measured with the clamped
-    /// restoration before the present one: 10 iterations, 5 of seeds 101–300; 28, 2 of seeds
-    /// 401–1000).
-    pub const DIRECT: Screening = Screening { iterations: 35, keep: 8, pool: 16 };
+    /// The default where the starts come from a pool restored onto a hand pose, with
+    /// [`MultiStart::POSED_STARTS`]: every start runs to the end. Restored onto the pose and
+    /// ranked by their inner cost there, most of them already sit in good basins, and each
+    /// converges in about 7 SQP iterations. On sat7's hand-pose release (issue 14) seeds 1–1000
+    /// all reach the least `Σ|τ|` (4.5768 N·m), and seeds 1–300 reach the best cost at each of
+    /// six other hand positions, in 165–520 SQP iterations per call — against 1000–1400 with
+    /// [`Screening::DIRECT`]'s 64 unranked starts, which missed seed 103 at (3.5, 0.5, 1.0) m.
+    /// Fewer starts miss some (on seeds 1–300: 16 of a pool of 512 missed 1–3 seeds at three
+    /// of the seven positions).
+    pub const POSED: Screening = Screening { iterations: 0, keep: 0, pool: 24 };
+
+    /// The default for random starts without a pool (an objective other than the inner
+    /// optimum), with [`MultiStart::DIRECT_STARTS`]: their first iterations move them onto the
+    /// constraints, and a ranking needs many more. On sat7's hand-pose release (issue 14; 64
+    /// starts, before [`Screening::POSED`]) 999 of seeds 1–1000 reached the least `Σ|τ|`
+    /// (4.5768 N·m; seed 103 ended at 7.2521). Fewer screening iterations miss more (measured
+    /// with the clamped restoration before the present one: 10 iterations, 5 of seeds 101–300;
+    /// 28, 2 of seeds 401–1000).
+    pub const DIRECT: Screening = Screening { iterations: 35, keep: 8, pool: 1 };
 
     /// Whether `problem`'s random starts come from a pool of `pool` × as many postures ranked
-    /// by their inner problem: the objective is the inner optimum and no hand pose is imposed
-    /// (a random posture then is an admissible point of the outer problem, and its inner cost
-    /// is its objective).
+    /// by their inner problem: the objective is the inner optimum (a random posture, restored
+    /// onto the hand pose if there is one, then is an admissible point of the outer problem,
+    /// and its inner cost is its objective).
     pub fn pools(&self, problem: &OuterProblem<'_>) -> bool {
-        self.pool > 1 && problem.constraints.hand_pose.is_none() && matches!(problem.objective, PostureObjective::Torque(_))
+        self.pool > 1 && matches!(problem.objective, PostureObjective::Torque(_))
     }
 
-    /// The default schedule for `problem`: [`Screening::POOLED`] or [`Screening::DIRECT`].
+    /// The default schedule for `problem`: [`Screening::POOLED`], [`Screening::POSED`] (a hand
+    /// pose imposed) or [`Screening::DIRECT`].
     pub fn for_problem(problem: &OuterProblem<'_>) -> Screening {
-        if Screening::POOLED.pools(problem) { Screening::POOLED } else { Screening::DIRECT }
+        match (Screening::POOLED.pools(problem), problem.constraints.hand_pose.is_some()) {
+            (true, false) => Screening::POOLED,
+            (true, true) => Screening::POSED,
+            (false, _) => Screening::DIRECT,
+        }
     }
 }
 
@@ -308,19 +332,19 @@ pub fn multi_start_with(
         (0..size)
             .into_par_iter()
             .map_init(
-                || (problem.model.data(), PoolWork::new(), Vec::with_capacity(n)),
-                |(data, work, q), i| -> Result<(bool, f64, usize)> {
+                || (problem.model.data(), PoolWork::new(), Restore::default(), Vec::with_capacity(n)),
+                |(data, work, restore, q), i| -> Result<(bool, f64, usize)> {
                     random_start_into(settings.seed, i, &lb, &ub, q);
-                    let (violated, value) = problem.screening_key(data, work, q, false)?;
+                    let (violated, value) = problem.screening_key(data, work, restore, q, &lb, &ub, false)?;
                     Ok((violated, value, i))
                 },
             )
             .collect_into_vec_result(&mut keys, &what)?;
         // Fewer admissible postures than starts: the violated ones are taken too, by their values.
         if keys.iter().filter(|k| !k.0).count() < count {
-            let (mut data, mut work) = (problem.model.data(), PoolWork::new());
+            let (mut data, mut work, mut restore) = (problem.model.data(), PoolWork::new(), Restore::default());
             for k in keys.iter_mut().filter(|k| k.0) {
-                k.1 = problem.screening_key(&mut data, &mut work, &random_start(settings.seed, k.2, &lb, &ub), true)?.1;
+                k.1 = problem.screening_key(&mut data, &mut work, &mut restore, &random_start(settings.seed, k.2, &lb, &ub), &lb, &ub, true)?.1;
             }
         }
         keys.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));
@@ -450,5 +474,92 @@ impl<T: Send, I: IndexedParallelIterator<Item = Result<T>>> CollectResult<T> for
             }
         }
         cancel.map_or(Ok(()), Err)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use spacearm_dynamics::{ModelData, Payload};
+    use spacearm_model::Base;
+    use spacearm_testutil::sat7_with_hand;
+
+    use super::*;
+    use crate::constraints::sigma_min;
+    use crate::{Constraints, HandPose, HandTask, TorqueCost, solve, torque_problem};
+
+    fn posed_release(model: &spacearm_model::Model, hand: spacearm_model::FrameId) -> Result<(HandTask, Constraints)> {
+        let payload = Payload::new(100.0, nalgebra::Vector3::new(0.0, 0.0, 0.25), nalgebra::Matrix3::identity() * (100.0 * 0.25 / 6.0))?;
+        let task = HandTask::new(model, hand, payload, [0.1, 0.0, 0.0, 0.0, 0.0, 0.0])?;
+        let pose = HandPose { position: [3.5, 0.5, 1.0], orientation: None, tolerance: 1e-6 };
+        Ok((task, Constraints { hand_pose: Some(pose), min_singular_value: Some(0.1) }))
+    }
+
+    /// With a hand pose the pool ranks each random posture where its restoration lands: the
+    /// starts are those whose restored postures have the least inner cost (the public inner
+    /// solver at the restored posture; a posture off the pose or below the `σ_min` bound last),
+    /// ties by index. Ranking the random postures themselves would choose other starts.
+    #[test]
+    fn a_posed_pool_ranks_the_restored_postures() -> Result<()> {
+        let (model, hand) = sat7_with_hand(Base::Floating);
+        let (task, constraints) = posed_release(&model, hand)?;
+        let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
+        let local = LocalSettings { max_iterations: 1, ..LocalSettings::default() };
+        let ms = multi_start_with(&outer, None, &MultiStart { starts: Some(4), seed: 7, local }, &Screening { iterations: 0, keep: 0, pool: 8 }, None)?;
+        let (lb, ub) = joint_bounds(&model);
+        let (mut data, mut restore) = (model.data(), Restore::default());
+        let cost_at = |data: &mut spacearm_dynamics::Data, q: &[f64]| -> Result<f64> {
+            Ok(torque_problem(&model, data, q, &task)
+                .ok()
+                .map(|p| solve(&p, TorqueCost::SumAbs))
+                .transpose()?
+                .filter(|s| s.is_solved())
+                .map_or(f64::INFINITY, |s| s.cost))
+        };
+        let (mut restored, mut unrestored) = (Vec::new(), Vec::new());
+        for i in 0..32 {
+            let q = random_start(7, i, &lb, &ub);
+            outer.restore(&mut data, &mut restore, &q, &lb, &ub)?;
+            let r = restore.q().to_vec();
+            let off = constraints.equalities(&model, &mut data, &r, &task)?.amax() > 1e-6;
+            let violated = off || sigma_min(&model, &mut data, &r, &task)? < 0.1;
+            restored.push((violated, if violated { f64::INFINITY } else { cost_at(&mut data, &r)? }, i));
+            let violated = sigma_min(&model, &mut data, &q, &task)? < 0.1;
+            unrestored.push((violated, if violated { f64::INFINITY } else { cost_at(&mut data, &q)? }, i));
+        }
+        let top4 = |keys: &mut Vec<(bool, f64, usize)>| -> Vec<Vec<f64>> {
+            keys.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));
+            keys[..4].iter().map(|k| random_start(7, k.2, &lb, &ub)).collect()
+        };
+        assert!(restored.iter().filter(|k| !k.0).count() >= 4, "too few admissible restored postures: {restored:?}");
+        assert_eq!(ms.starts, top4(&mut restored), "ranked {restored:?}");
+        assert_ne!(ms.starts, top4(&mut unrestored), "the restoration changes the ranking here");
+        Ok(())
+    }
+
+    /// A posed pool evaluation (the restoration, the inner cost, the `σ_min` test) allocates
+    /// nothing once its workspaces have been used.
+    #[test]
+    fn a_posed_pool_key_allocates_nothing_after_the_first_call() -> Result<()> {
+        let (model, hand) = sat7_with_hand(Base::Floating);
+        let (task, constraints) = posed_release(&model, hand)?;
+        let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
+        let (lb, ub) = joint_bounds(&model);
+        let qs: Vec<Vec<f64>> = (0..50).map(|i| random_start(4, i, &lb, &ub)).collect();
+        let (mut data, mut work, mut restore) = (model.data(), PoolWork::new(), Restore::default());
+        let mut keys = Vec::with_capacity(qs.len());
+        outer.screening_key(&mut data, &mut work, &mut restore, &qs[0], &lb, &ub, true)?;
+        let mut result = Ok(());
+        let allocations = spacearm_testutil::count(|| {
+            for q in &qs {
+                match outer.screening_key(&mut data, &mut work, &mut restore, q, &lb, &ub, true) {
+                    Ok(k) => keys.push(k),
+                    Err(e) => result = Err(e),
+                }
+            }
+        });
+        result?;
+        assert_eq!(allocations, 0, "allocations in 50 posed pool evaluations");
+        assert!(keys.iter().filter(|k| !k.0 && k.1.is_finite()).count() > 10, "admissible postures: {keys:?}");
+        Ok(())
     }
 }

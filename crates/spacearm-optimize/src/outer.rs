@@ -42,6 +42,7 @@ use crate::error::Result;
 use crate::inner::TorqueSolution;
 use crate::objective::{Evaluation, FD_STEP, PostureObjective};
 use crate::problem::HandTask;
+use crate::restore::Restore;
 
 /// Settings of one local solve.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -222,14 +223,33 @@ impl OuterProblem<'_> {
         Ok(Point { q: q.to_vec(), eval, built, phase1, c, g, sv, jc, jg, lin: None })
     }
 
-    /// The pool's ranking of a random posture ([`crate::Screening::pool`]): whether an
-    /// inequality is violated there, and the objective (one inner solve; the `σ_min` bound
-    /// tested on the same `J*`, [`Constraints::violated_with`]). Where violated, the objective
-    /// is `NaN` (not solved) unless `value_if_violated`: the pool ranks violated postures last,
-    /// so their values matter only when fewer than the starts asked for are admissible.
-    pub(crate) fn screening_key(&self, data: &mut Data, work: &mut crate::objective::PoolWork, q: &[f64], value_if_violated: bool) -> Result<(bool, f64)> {
+    /// The pool's ranking of a random posture `q` ([`crate::Screening::pool`]): whether a
+    /// constraint is violated there, and the objective (one inner solve; the `σ_min` bound
+    /// tested on the same `J*`, [`Constraints::violated_with`]). With a hand pose, `q` is first
+    /// restored onto it in `restore` ([`Restore::run`], within `lb`, `ub`) and ranked where it
+    /// lands, where its local solve will start; one that does not reach the pose counts as
+    /// violated. Where violated, the objective is `NaN` (not solved) unless `value_if_violated`:
+    /// the pool ranks violated postures last, so their values matter only when fewer than the
+    /// starts asked for are admissible.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn screening_key(
+        &self,
+        data: &mut Data,
+        work: &mut crate::objective::PoolWork,
+        restore: &mut Restore,
+        q: &[f64],
+        lb: &[f64],
+        ub: &[f64],
+        value_if_violated: bool,
+    ) -> Result<(bool, f64)> {
+        let (q, off_pose) = if self.constraints.hand_pose.is_some() {
+            self.restore(data, restore, q, lb, ub)?;
+            (restore.q(), restore.residual() > self.tolerance())
+        } else {
+            (q, false)
+        };
         self.objective.pool_key(self.model, data, work, q, self.task, value_if_violated, |data, j_star| {
-            self.constraints.violated_with(self.model, data, q, self.task, j_star)
+            Ok(off_pose || self.constraints.violated_with(self.model, data, q, self.task, j_star)?)
         })
     }
 
@@ -305,55 +325,10 @@ impl OuterProblem<'_> {
         Ok(j)
     }
 
-    /// Feasibility restoration for the equality constraints (the grasp pose: inverse
-    /// kinematics): Levenberg–Marquardt on `½‖c(φ)‖²` within the joint bounds, from `q`, holding
-    /// a joint at a bound while the step would push it further out.
-    fn restore(&self, data: &mut Data, q: &[f64], lb: &[f64], ub: &[f64]) -> Result<Vec<f64>> {
-        let mut q = q.to_vec();
-        let mut c = self.constraints.equalities(self.model, data, &q, self.task)?;
-        if c.is_empty() {
-            return Ok(q);
-        }
-        let mut mu = 1e-2;
-        for _ in 0..100 {
-            if c.amax() <= 0.1 * self.tolerance() {
-                break;
-            }
-            let mut jc = self.constraints.equality_jacobian(self.model, data, &q, self.task, &c)?;
-            // A joint at a bound that the step pushes further out is held there (its column
-            // dropped, then the step solved again; at most one pass per joint). Clamped, the
-            // step is not the LM step, its decrease test fails and μ grows until the loop gives
-            // up off the pose: 24 of seed 1's 64 hand-pose starts did, none now.
-            let step = loop {
-                let jjt = &jc * jc.transpose() + DMatrix::identity(c.len(), c.len()) * mu;
-                let Some(step) = jjt.cholesky().map(|ch| jc.transpose() * ch.solve(&c)) else { break None };
-                let mut held = false;
-                for k in 0..q.len() {
-                    let x = q[k] - step[k];
-                    if jc.column(k).iter().any(|v| *v != 0.0) && ((x < lb[k] && q[k] <= lb[k]) || (x > ub[k] && q[k] >= ub[k])) {
-                        jc.column_mut(k).fill(0.0);
-                        held = true;
-                    }
-                }
-                if !held {
-                    break Some(step);
-                }
-            };
-            let Some(step) = step else { break };
-            let trial: Vec<f64> = q.iter().zip(step.iter()).zip(lb.iter().zip(ub)).map(|((x, d), (l, u))| (x - d).clamp(*l, *u)).collect();
-            let ct = self.constraints.equalities(self.model, data, &trial, self.task)?;
-            if ct.norm() < c.norm() {
-                q = trial;
-                c = ct;
-                mu = (mu * 0.3).max(1e-12);
-            } else {
-                mu *= 10.0;
-                if mu > 1e6 {
-                    break;
-                }
-            }
-        }
-        Ok(q)
+    /// Feasibility restoration of `q` onto the equality constraints (the grasp pose: inverse
+    /// kinematics within the joint bounds `lb`, `ub`) in `work` ([`Restore::run`]).
+    pub(crate) fn restore(&self, data: &mut Data, work: &mut Restore, q: &[f64], lb: &[f64], ub: &[f64]) -> Result<()> {
+        work.run(self.constraints, self.model, data, self.task, q, lb, ub, self.tolerance())
     }
 
     /// [`LocalResult::kkt_residual`] at `p` (its derivatives computed) with penalty `rho`.
@@ -468,9 +443,10 @@ impl OuterProblem<'_> {
         self.constraints.check()?;
         crate::multistart::check_posture(self, "q0", q0)?;
         let (lb, ub) = joint_bounds(self.model);
-        let q = q0.to_vec();
         // Start on the constraint manifold (e.g. the hand at the grasp pose).
-        let q = self.restore(data, &q, &lb, &ub)?;
+        let mut restore = Restore::default();
+        self.restore(data, &mut restore, q0, &lb, &ub)?;
+        let q = restore.q().to_vec();
         let mut evals = 0;
         let is_torque = matches!(self.objective, PostureObjective::Torque(_));
         // Phase 1 when the limits cannot be met at the start.
@@ -957,10 +933,11 @@ mod tests {
         let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
         let (lb, ub) = joint_bounds(&model);
         let mut data = model.data();
-        let mut reached = 0;
+        let (mut reached, mut work) = (0, Restore::default());
         for i in 0..64 {
-            let q = outer.restore(&mut data, &random_start(1, i, &lb, &ub), &lb, &ub)?;
-            let c = outer.constraints.equalities(&model, &mut data, &q, &task)?;
+            outer.restore(&mut data, &mut work, &random_start(1, i, &lb, &ub), &lb, &ub)?;
+            let c = outer.constraints.equalities(&model, &mut data, work.q(), &task)?;
+            assert_eq!(c.amax(), work.residual(), "the workspace's residual is the constraint's");
             if c.amax() <= 0.1 * outer.tolerance() {
                 reached += 1;
             }

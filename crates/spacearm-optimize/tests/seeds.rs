@@ -153,7 +153,8 @@ fn the_best_start_is_always_run_to_convergence() {
 }
 
 /// The defaults follow the problem: pooled starts (the torque objective, no hand pose) get
-/// `Screening::POOLED` and 128 starts; a hand pose, or an explicit count, changes that.
+/// `Screening::POOLED` and 128 starts; with a hand pose `Screening::POSED` and 24; another
+/// objective `Screening::DIRECT` and 64, without a pool; an explicit count changes the count.
 #[test]
 fn defaults_follow_the_problem() {
     let (model, hand) = sat7_with_hand(Base::Floating);
@@ -162,10 +163,13 @@ fn defaults_follow_the_problem() {
     let posed = Constraints { hand_pose: Some(spacearm_optimize::HandPose { position: [3.5, 0.5, 1.0], orientation: None, tolerance: 1e-6 }), ..free.clone() };
     let objective = PostureObjective::Torque(TorqueCost::SumAbs);
     let pooled = OuterProblem { model: &model, task: &task, objective, constraints: &free };
-    let direct = OuterProblem { model: &model, task: &task, objective, constraints: &posed };
+    let restored = OuterProblem { model: &model, task: &task, objective, constraints: &posed };
+    let direct = OuterProblem { model: &model, task: &task, objective: PostureObjective::EffectiveMass([1.0, 0.0, 0.0]), constraints: &posed };
     assert_eq!((Screening::for_problem(&pooled), MultiStart::default_starts(&pooled)), (Screening::POOLED, 128));
+    assert_eq!((Screening::for_problem(&restored), MultiStart::default_starts(&restored)), (Screening::POSED, 24));
     assert_eq!((Screening::for_problem(&direct), MultiStart::default_starts(&direct)), (Screening::DIRECT, 64));
-    assert!(Screening::POOLED.pools(&pooled) && !Screening::POOLED.pools(&direct) && !Screening::NONE.pools(&pooled));
+    assert!(Screening::POOLED.pools(&pooled) && Screening::POSED.pools(&restored) && !Screening::POOLED.pools(&direct));
+    assert!(!Screening::NONE.pools(&pooled) && !Screening::DIRECT.pools(&pooled));
     let explicit = MultiStart { starts: Some(5), ..MultiStart::default() };
     assert_eq!((explicit.starts_for(&pooled), explicit.starts_for(&direct)), (5, 5));
     let ms = multi_start(&direct, None, &MultiStart { starts: Some(3), ..MultiStart::default() }, None).unwrap();
@@ -201,4 +205,38 @@ fn a_pool_without_admissible_postures_ranks_them_by_cost() {
     ranked.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let want: Vec<Vec<f64>> = ranked[..4].iter().map(|&(_, i)| random_start(5, i, &lb, &ub)).collect();
     assert_eq!(ms.starts, want, "ranked {ranked:?}");
+}
+
+/// The hand-pose release (the hand held at (3.5, 0.5, 1.0) m, the default 24 starts pooled and
+/// restored onto the pose, `Screening::POSED`): seeds 1–10 agree within 1 %, every start runs
+/// to the end and converges, the hand ends on the pose, and the answer is at least as good as
+/// the schedule before it (64 unranked starts screened for 35 iterations) on seed 1.
+#[test]
+fn the_hand_pose_release_agrees_across_seeds() {
+    let (model, hand) = sat7_with_hand(Base::Floating);
+    let task = HandTask::new(&model, hand, cube(), ACCEL).unwrap();
+    let pose = spacearm_optimize::HandPose { position: pose_position(), orientation: None, tolerance: 1e-6 };
+    let constraints = Constraints { hand_pose: Some(pose), min_singular_value: Some(SIGMA) };
+    let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
+    assert_eq!(Screening::for_problem(&outer), Screening::POSED);
+    let mut costs = Vec::new();
+    for seed in 1..=10 {
+        let ms = multi_start(&outer, None, &MultiStart { seed, ..MultiStart::default() }, None).unwrap();
+        assert_eq!(ms.results.len(), MultiStart::POSED_STARTS);
+        for (i, r) in ms.results.iter().enumerate() {
+            assert_eq!(r.status, LocalStatus::Converged, "seed {seed} start {i}: {:?} at {:.4} (KKT residual {:.1e})", r.status, r.value, r.kkt_residual);
+        }
+        let best = ms.best();
+        let at = spacearm_dynamics::frame_placement(&model, &mut model.data(), &best.q, hand).unwrap().trans;
+        assert!((at - Vector3::from(pose_position())).amax() <= 1e-6, "seed {seed}: the hand at {at:?}");
+        costs.push(best.value);
+    }
+    let (lo, hi) = costs.iter().fold((f64::INFINITY, 0.0f64), |(l, h), &c| (l.min(c), h.max(c)));
+    assert!(hi <= lo * 1.01, "seeds 1–10: {costs:?}");
+    let before = multi_start_with(&outer, None, &MultiStart { seed: 1, starts: Some(64), ..MultiStart::default() }, &Screening::DIRECT, None).unwrap();
+    assert!(costs[0] <= before.best().value * (1.0 + AGREEMENT_RTOL), "seed 1: {:.4} against {:.4} before", costs[0], before.best().value);
+}
+
+fn pose_position() -> [f64; 3] {
+    [3.5, 0.5, 1.0]
 }
