@@ -52,8 +52,12 @@ pub(crate) fn fill_jacobian(data: &mut Data, frame: FrameId) -> nalgebra::Vector
         data.jacobian.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-p_f.cross_matrix()));
         data.jacobian.fixed_view_mut::<3, 3>(3, 3).fill_with_identity();
     }
-    // To world axes: J = diag(R_b, R_b) ᵇJ.
+    // To world axes: J = diag(R_b, R_b) ᵇJ (nothing to do for the identity, the default base
+    // pose: the product would return every entry unchanged).
     let r: Matrix3<f64> = data.base_pose.rot;
+    if r == Matrix3::identity() {
+        return p_f;
+    }
     for mut col in data.jacobian.column_iter_mut() {
         let lin = r * col.fixed_rows::<3>(0);
         let ang = r * col.fixed_rows::<3>(3);

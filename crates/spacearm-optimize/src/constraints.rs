@@ -208,18 +208,14 @@ fn pose_residual(h: &HandPose, pose: &Se3, c: &mut [f64]) {
 /// `∂c/∂φ` ([`Constraints::equality_jacobian`]) into `out` (`c.len()` × n) from the hand's
 /// Jacobian `j` (its last n columns are the joints') and the residual `c` (its rotation vector).
 fn pose_jacobian(j: &Matrix6xX<f64>, c: &[f64], out: &mut DMatrix<f64>) {
-    let n = out.ncols();
-    let off = j.ncols() - n;
-    for k in 0..n {
-        for r in 0..3 {
-            out[(r, k)] = j[(r, off + k)];
-        }
-    }
-    if c.len() == 6 {
-        let jl_inv = left_jacobian_inverse(&Vector3::new(c[3], c[4], c[5]));
-        for k in 0..n {
-            let w = jl_inv * Vector3::new(j[(3, off + k)], j[(4, off + k)], j[(5, off + k)]);
-            out.view_mut((3, k), (3, 1)).copy_from(&w);
+    let (m, n) = out.shape();
+    let joints = &j.as_slice()[6 * (j.ncols() - n)..];
+    let jl_inv = (m == 6).then(|| left_jacobian_inverse(&Vector3::new(c[3], c[4], c[5])));
+    for (col, jk) in out.as_mut_slice().chunks_exact_mut(m).zip(joints.chunks_exact(6)) {
+        col[..3].copy_from_slice(&jk[..3]);
+        if let Some(jl_inv) = &jl_inv {
+            let w = jl_inv * Vector3::new(jk[3], jk[4], jk[5]);
+            col[3..].copy_from_slice(w.as_slice());
         }
     }
 }

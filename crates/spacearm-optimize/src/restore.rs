@@ -5,9 +5,8 @@
 //! trial (the residual and the Jacobian together), no allocation once the workspace has its
 //! shapes.
 
-use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
+use nalgebra::{DMatrix, DVector};
 use spacearm_dynamics::Data;
-use spacearm_dynamics::linalg::{cholesky_in_place, cholesky_solve_in_place};
 use spacearm_model::Model;
 
 use crate::constraints::Constraints;
@@ -70,43 +69,9 @@ impl Restore {
             if self.c.amax() <= 0.1 * tolerance {
                 break;
             }
-            // The LM step `Jᵀ(J Jᵀ + μI)⁻¹ c` with the held joints' columns zero (in `jt`).
-            if self.jt.shape() == self.jc.shape() {
-                self.jt.copy_from(&self.jc);
-            } else {
-                self.jt = self.jc.clone();
-            }
-            let step = loop {
-                let mut a = Matrix6::<f64>::identity() * mu;
-                for r in 0..m {
-                    for s in 0..=r {
-                        a[(r, s)] += self.jt.row(r).dot(&self.jt.row(s));
-                    }
-                }
-                let mut y = Vector6::zeros();
-                y.as_mut_slice()[..m].copy_from_slice(self.c.as_slice());
-                if cholesky_in_place(&mut a, m).is_err() {
-                    break None;
-                }
-                cholesky_solve_in_place(&a, m, &mut y, 1);
-                let mut held = false;
-                for k in 0..self.q.len() {
-                    let d: f64 = (0..m).map(|r| self.jt[(r, k)] * y[r]).sum();
-                    let x = self.q[k] - d;
-                    if self.jt.column(k).iter().any(|v| *v != 0.0) && ((x < lb[k] && self.q[k] <= lb[k]) || (x > ub[k] && self.q[k] >= ub[k])) {
-                        self.jt.column_mut(k).fill(0.0);
-                        held = true;
-                    }
-                }
-                if !held {
-                    break Some(y);
-                }
-            };
-            let Some(y) = step else { break };
-            self.trial.clear();
-            for k in 0..self.q.len() {
-                let d: f64 = (0..m).map(|r| self.jt[(r, k)] * y[r]).sum();
-                self.trial.push((self.q[k] - d).clamp(lb[k], ub[k]));
+            let stepped = if m == 3 { self.step::<3>(mu, lb, ub) } else { self.step::<6>(mu, lb, ub) };
+            if !stepped {
+                break;
             }
             constraints.equalities_with_jacobian(model, data, &self.trial, task, &mut self.ct, &mut self.jt)?;
             if self.ct.norm() < self.c.norm() {
@@ -123,4 +88,90 @@ impl Restore {
         }
         Ok(())
     }
+
+    /// The trial `φ − Jᵀ(J Jᵀ + μI)⁻¹ c` into `trial`, clamped to the bounds, for a residual of
+    /// `M` rows, with the held joints' columns zero (in `jt`, column-major: a column of `M`
+    /// entries per joint). `false` where `J Jᵀ + μI` is not positive definite to rounding.
+    fn step<const M: usize>(&mut self, mu: f64, lb: &[f64], ub: &[f64]) -> bool {
+        if self.jt.shape() == self.jc.shape() {
+            self.jt.copy_from(&self.jc);
+        } else {
+            self.jt = self.jc.clone();
+        }
+        let Ok(c) = <&[f64; M]>::try_from(self.c.as_slice()) else { return false };
+        let y = loop {
+            let mut a = [[0.0; M]; M];
+            for col in self.jt.as_slice().as_chunks::<M>().0 {
+                for r in 0..M {
+                    for s in 0..=r {
+                        a[r][s] += col[r] * col[s];
+                    }
+                }
+            }
+            let Some(y) = solve_damped(a, mu, c) else { return false };
+            let mut held = false;
+            for (k, col) in self.jt.as_mut_slice().as_chunks_mut::<M>().0.iter_mut().enumerate() {
+                let x = self.q[k] - dot(col, &y);
+                if col.iter().any(|v| *v != 0.0) && ((x < lb[k] && self.q[k] <= lb[k]) || (x > ub[k] && self.q[k] >= ub[k])) {
+                    *col = [0.0; M];
+                    held = true;
+                }
+            }
+            if !held {
+                break y;
+            }
+        };
+        self.trial.clear();
+        let cols = self.jt.as_slice().as_chunks::<M>().0;
+        self.trial.extend(cols.iter().enumerate().map(|(k, col)| (self.q[k] - dot(col, &y)).clamp(lb[k], ub[k])));
+        true
+    }
+}
+
+/// `(A + μI)⁻¹ c` for the lower triangle `a` of a symmetric positive semi-definite `A`
+/// (Cholesky); `None` where a pivot is not positive (or not finite).
+// Indexed as the textbook factorization and substitutions are written.
+#[allow(clippy::needless_range_loop)]
+fn solve_damped<const M: usize>(mut a: [[f64; M]; M], mu: f64, c: &[f64; M]) -> Option<[f64; M]> {
+    for r in 0..M {
+        a[r][r] += mu;
+    }
+    // a[r][s], s ≤ r, becomes L (row r, column s).
+    for j in 0..M {
+        let mut d = a[j][j];
+        for k in 0..j {
+            d -= a[j][k] * a[j][k];
+        }
+        if !(d > 0.0 && d.is_finite()) {
+            return None;
+        }
+        let l = d.sqrt();
+        a[j][j] = l;
+        for i in j + 1..M {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s -= a[i][k] * a[j][k];
+            }
+            a[i][j] = s / l;
+        }
+    }
+    let mut y = *c;
+    for i in 0..M {
+        for k in 0..i {
+            y[i] -= a[i][k] * y[k];
+        }
+        y[i] /= a[i][i];
+    }
+    for i in (0..M).rev() {
+        for k in i + 1..M {
+            y[i] -= a[k][i] * y[k];
+        }
+        y[i] /= a[i][i];
+    }
+    Some(y)
+}
+
+/// `colᵀ y`.
+fn dot<const M: usize>(col: &[f64; M], y: &[f64; M]) -> f64 {
+    col.iter().zip(y).map(|(a, b)| a * b).sum()
 }
