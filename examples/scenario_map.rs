@@ -2,7 +2,7 @@
 //! and a status count: the serial reference of a capability map, and its timing.
 //!
 //! ```text
-//! cargo run --release --example scenario_map -- [FILE] [--points N] [--digest]
+//! cargo run --release --example scenario_map -- [FILE] [--points N] [--digest] [--column NAME]
 //! ```
 
 #[path = "common/cli.rs"]
@@ -31,6 +31,10 @@ struct Args {
     /// or two builds, that give the same digest give the same map
     #[arg(long)]
     digest: bool,
+    /// Also print one output column, point by point (e.g. `sum_abs_tau`, `status`): to see
+    /// where two builds' maps differ
+    #[arg(long, value_name = "NAME")]
+    column: Option<String>,
 }
 
 fn main() -> ExitCode {
@@ -57,6 +61,15 @@ fn run(args: &Args) -> Result<String, Box<dyn std::error::Error>> {
     }
     if let Some(Column::Bool(ok)) = chunk.column("within_limits") {
         w!(out, "  within the torque limits: {}", ok.iter().filter(|&&b| b).count());
+    }
+    if let Some(name) = &args.column {
+        let text: Vec<String> = match chunk.column(name) {
+            Some(Column::F64(v)) => v.iter().map(|x| format!("{x:.6}")).collect(),
+            Some(Column::I8(v)) => v.iter().map(|x| x.to_string()).collect(),
+            Some(Column::Bool(v)) => v.iter().map(|x| x.to_string()).collect(),
+            None => return Err(format!("no output column {name:?} in this scenario").into()),
+        };
+        w!(out, "{name}: {}", text.join(" "));
     }
     if args.digest {
         let (mut h, mut count) = (Fingerprint::new(), 0usize);

@@ -285,7 +285,7 @@ fn solver_defaults_are_the_optimizers() {
     let filled = load(&t).unwrap().to_toml();
     let d = spacearm::optimize::MultiStart::default();
     let solver = filled.split("[solver]").nth(1).expect("a [solver] table in the filled-in file");
-    let starts = spacearm::optimize::MultiStart::DIRECT_STARTS as u64;
+    let starts = spacearm::optimize::MultiStart::POSED_STARTS as u64;
     for (key, value) in [("starts", starts), ("seed", d.seed), ("max_iterations", d.local.max_iterations as u64)] {
         assert!(solver.lines().any(|l| l.replace(' ', "") == format!("{key}={value}")), "{key} = {value} not in\n{solver}");
     }

@@ -620,7 +620,8 @@ def optimize_release(
     ``frame`` with hand acceleration ``accel`` (world, (6,), m/s² and rad/s²) from rest.
     ``cost``: "sum_abs" (Σ|τᵢ|), "max_ratio" (max |τᵢ|/τᵢ^lim), "weighted_squares" (‖L⁻¹τ‖²).
     Seeded multi-start (``starts`` random postures plus ``start``; None: 128 without a grasp
-    pose, from a pool of 16 times as many ranked by their inner cost, or 64 with one),
+    pose, from a pool of 16 times as many ranked by their inner cost, or 24 with one, from a
+    pool of 24 times as many restored onto the pose and ranked there),
     reproducible whatever the thread count; optional grasp pose, σ_min(J*) bound and base angular-acceleration bound;
     ``progress(finished, total)`` after each local solve."""
 

@@ -105,9 +105,9 @@ def test_capture_needs_one_deceleration(sat7):
 
 
 def test_default_starts_follow_the_problem(sat7):
-    # starts=None: 128 pooled starts for a free release, 64 when a grasp pose is imposed (as Rust's
+    # starts=None: 128 pooled starts for a free release, 24 when a grasp pose is imposed (as Rust's
     # MultiStart::default_starts); an explicit count is taken as given.
     free = spacearm.optimize_release(sat7, "hand", cube(100.0), PUSH, min_singular_value=0.1, max_iterations=1)
     posed = spacearm.optimize_release(sat7, "hand", cube(100.0), PUSH, grasp_position=[3.5, 0.5, 1.0], max_iterations=1)
     given = spacearm.optimize_release(sat7, "hand", cube(100.0), PUSH, starts=7, max_iterations=1)
-    assert (free.starts, posed.starts, given.starts) == (128, 64, 7)
+    assert (free.starts, posed.starts, given.starts) == (128, 24, 7)

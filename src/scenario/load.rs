@@ -144,11 +144,11 @@ pub(crate) fn load(text: &str, base_dir: &Path, name: &str, model: Option<Model>
 
     // [solver]
     let s = &mut file.solver;
-    // The optimizer's own defaults for a hand-pose problem (every point imposes its pose: 64
-    // starts, 150 iterations): 8 starts left 41 of the shipped release map's 133 feasible points
-    // more than 1 % above the least Σ|τ| (docs/scenarios.md).
+    // The optimizer's own defaults for a hand-pose problem (every point imposes its pose: 24
+    // starts from a restored pool, 150 iterations): they give the shipped release map's least
+    // Σ|τ| at every point (docs/scenarios.md).
     let defaults = spacearm_optimize::MultiStart::default();
-    let starts = count(&src, "solver.starts", s.starts.get_or_insert_with(|| filled(spacearm_optimize::MultiStart::DIRECT_STARTS as i64)), 1)?;
+    let starts = count(&src, "solver.starts", s.starts.get_or_insert_with(|| filled(spacearm_optimize::MultiStart::POSED_STARTS as i64)), 1)?;
     let seed = *s.seed.get_or_insert(defaults.seed);
     let max_iterations = count(&src, "solver.max_iterations", s.max_iterations.get_or_insert_with(|| filled(defaults.local.max_iterations as i64)), 1)?;
     let tolerance = positive(&src, "solver.tolerance", s.tolerance.get_or_insert_with(|| filled(1e-6)))?;

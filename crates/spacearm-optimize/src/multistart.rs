@@ -6,7 +6,9 @@
 //!
 //! Two phases (a standard screening scheme): every start runs a few SQP iterations, then only
 //! the best few (and the caller's posture) are continued to convergence ([`Screening`]); most
-//! random starts fall into poor basins that a short run already reveals.
+//! random starts fall into poor basins that a short run already reveals. For the inner optimum
+//! the random starts are the best of a larger pool ranked by their inner cost, restored onto
+//! the hand pose first where one is imposed ([`Screening::pool`]).
 
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -518,7 +520,7 @@ mod tests {
         let (mut restored, mut unrestored) = (Vec::new(), Vec::new());
         for i in 0..32 {
             let q = random_start(7, i, &lb, &ub);
-            outer.restore(&mut data, &mut restore, &q, &lb, &ub)?;
+            outer.restore(&mut data, &mut restore, &q, &lb, &ub, crate::restore::POOL_ITERATIONS)?;
             let r = restore.q().to_vec();
             let off = constraints.equalities(&model, &mut data, &r, &task)?.amax() > 1e-6;
             let violated = off || sigma_min(&model, &mut data, &r, &task)? < 0.1;

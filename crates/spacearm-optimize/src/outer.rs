@@ -226,7 +226,8 @@ impl OuterProblem<'_> {
     /// The pool's ranking of a random posture `q` ([`crate::Screening::pool`]): whether a
     /// constraint is violated there, and the objective (one inner solve; the `σ_min` bound
     /// tested on the same `J*`, [`Constraints::violated_with`]). With a hand pose, `q` is first
-    /// restored onto it in `restore` ([`Restore::run`], within `lb`, `ub`) and ranked where it
+    /// restored onto it in `restore` ([`Restore::run`], within `lb`, `ub`, with at most
+    /// [`crate::restore::POOL_ITERATIONS`]) and ranked where it
     /// lands, where its local solve will start; one that does not reach the pose counts as
     /// violated. Where violated, the objective is `NaN` (not solved) unless `value_if_violated`:
     /// the pool ranks violated postures last, so their values matter only when fewer than the
@@ -243,7 +244,7 @@ impl OuterProblem<'_> {
         value_if_violated: bool,
     ) -> Result<(bool, f64)> {
         let (q, off_pose) = if self.constraints.hand_pose.is_some() {
-            self.restore(data, restore, q, lb, ub)?;
+            self.restore(data, restore, q, lb, ub, crate::restore::POOL_ITERATIONS)?;
             (restore.q(), restore.residual() > self.tolerance())
         } else {
             (q, false)
@@ -326,9 +327,11 @@ impl OuterProblem<'_> {
     }
 
     /// Feasibility restoration of `q` onto the equality constraints (the grasp pose: inverse
-    /// kinematics within the joint bounds `lb`, `ub`) in `work` ([`Restore::run`]).
-    pub(crate) fn restore(&self, data: &mut Data, work: &mut Restore, q: &[f64], lb: &[f64], ub: &[f64]) -> Result<()> {
-        work.run(self.constraints, self.model, data, self.task, q, lb, ub, self.tolerance())
+    /// kinematics within the joint bounds `lb`, `ub`) in `work` ([`Restore::run`]), with at most
+    /// `max_iterations` ([`crate::restore::MAX_ITERATIONS`] where a local solve starts,
+    /// [`crate::restore::POOL_ITERATIONS`] for a pool posture).
+    pub(crate) fn restore(&self, data: &mut Data, work: &mut Restore, q: &[f64], lb: &[f64], ub: &[f64], max_iterations: usize) -> Result<()> {
+        work.run(self.constraints, self.model, data, self.task, q, lb, ub, self.tolerance(), max_iterations)
     }
 
     /// [`LocalResult::kkt_residual`] at `p` (its derivatives computed) with penalty `rho`.
@@ -445,7 +448,7 @@ impl OuterProblem<'_> {
         let (lb, ub) = joint_bounds(self.model);
         // Start on the constraint manifold (e.g. the hand at the grasp pose).
         let mut restore = Restore::default();
-        self.restore(data, &mut restore, q0, &lb, &ub)?;
+        self.restore(data, &mut restore, q0, &lb, &ub, crate::restore::MAX_ITERATIONS)?;
         let q = restore.q().to_vec();
         let mut evals = 0;
         let is_torque = matches!(self.objective, PostureObjective::Torque(_));
@@ -935,7 +938,7 @@ mod tests {
         let mut data = model.data();
         let (mut reached, mut work) = (0, Restore::default());
         for i in 0..64 {
-            outer.restore(&mut data, &mut work, &random_start(1, i, &lb, &ub), &lb, &ub)?;
+            outer.restore(&mut data, &mut work, &random_start(1, i, &lb, &ub), &lb, &ub, crate::restore::MAX_ITERATIONS)?;
             let c = outer.constraints.equalities(&model, &mut data, work.q(), &task)?;
             assert_eq!(c.amax(), work.residual(), "the workspace's residual is the constraint's");
             if c.amax() <= 0.1 * outer.tolerance() {

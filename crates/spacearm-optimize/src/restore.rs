@@ -13,8 +13,14 @@ use crate::constraints::Constraints;
 use crate::error::Result;
 use crate::problem::HandTask;
 
-/// The restoration's iterations at most (steps accepted or not).
-const MAX_ITERATIONS: usize = 100;
+/// The restoration's iterations at most (steps accepted or not) at the start of a local solve.
+pub(crate) const MAX_ITERATIONS: usize = 100;
+
+/// The same for a pool posture, which is only ranked ([`crate::Screening::pool`]): on the
+/// release map's 6-D grid poses (`examples/scenarios/sat7_release_map.toml`, its first 12
+/// points) 38 % of the pool's restorations do not reach the pose, after 51 iterations on average,
+/// and 93 % of those that do take at most 30.
+pub(crate) const POOL_ITERATIONS: usize = 30;
 
 /// A restoration's workspace and result: the posture reached ([`Restore::q`]) and its residual.
 #[derive(Debug, Clone, Default)]
@@ -40,7 +46,7 @@ impl Restore {
     }
 
     /// Restores `q0` (within `lb`, `ub`) until `max |cᵢ| ≤ 0.1·tolerance`, or until no step
-    /// decreases `‖c‖` (the damping above 1e6), or [`MAX_ITERATIONS`]. A joint at a bound that
+    /// decreases `‖c‖` (the damping above 1e6), or `max_iterations`. A joint at a bound that
     /// the step pushes further out is held there: its column is dropped and the step solved again
     /// (at most one pass per joint). Clamped instead, the step is not the LM step, its decrease
     /// test fails and μ grows until the loop gives up off the pose (24 of seed 1's 64 hand-pose
@@ -56,6 +62,7 @@ impl Restore {
         lb: &[f64],
         ub: &[f64],
         tolerance: f64,
+        max_iterations: usize,
     ) -> Result<()> {
         self.q.clear();
         self.q.extend_from_slice(q0);
@@ -65,7 +72,7 @@ impl Restore {
             return Ok(());
         }
         let mut mu = 1e-2;
-        for _ in 0..MAX_ITERATIONS {
+        for _ in 0..max_iterations {
             if self.c.amax() <= 0.1 * tolerance {
                 break;
             }

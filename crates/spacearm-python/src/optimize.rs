@@ -272,7 +272,7 @@ fn run_cancellable<T: Send>(py: Python<'_>, progress: Option<Py<PyAny>>, f: impl
 /// "weighted_squares". `torque_limits`: None (the model's effort limits) or (nq,). `start`: a
 /// posture to start from and compare with. `starts` seeded random starts (reproducible for the
 /// same `seed`, whatever the thread count); None: 128 without a grasp pose (pooled starts, a short
-/// screening), 64 with one. Optional `grasp_position` (3,) / `grasp_orientation`
+/// screening), 24 with one (the best of a pool restored onto the pose, each solved to the end). Optional `grasp_position` (3,) / `grasp_orientation`
 /// (3, 3) keep the hand at a pose (to `tolerance`), `min_singular_value` keeps σ_min(J*) above a
 /// bound, `base_accel_bound` bounds the base's angular acceleration (rad/s²). `progress(finished,
 /// total)` is called after each local solve.
