@@ -47,7 +47,8 @@ impl MultiStart {
     pub const POOLED_STARTS: usize = 128;
     /// Random starts where they come from a pool restored onto a hand pose ([`Screening::POSED`]).
     pub const POSED_STARTS: usize = 24;
-    /// Random starts elsewhere (an objective other than the inner optimum, [`Screening::DIRECT`]).
+    /// Random starts elsewhere (an objective other than the inner optimum without a hand pose,
+    /// [`Screening::DIRECT`]).
     pub const DIRECT_STARTS: usize = 64;
 
     /// The default number of random starts for `problem`, with [`Screening::for_problem`]'s
@@ -187,8 +188,8 @@ fn random_start_into(seed: u64, i: usize, lb: &[f64], ub: &[f64], q: &mut Vec<f6
 /// start index) and the caller's posture continue to the full [`LocalSettings::max_iterations`].
 /// The others end [`LocalStatus::Screened`] (not certified), unless they stopped on their own.
 ///
-/// [`multi_start`] takes [`Screening::for_problem`]: [`Screening::POOLED`] where the starts come
-/// from a pool, [`Screening::DIRECT`] elsewhere.
+/// [`multi_start`] takes [`Screening::for_problem`]: [`Screening::POSED`] with a hand pose,
+/// [`Screening::POOLED`] for the inner optimum without one, [`Screening::DIRECT`] elsewhere.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Screening {
     /// Screening iterations per start; `0`: no screening (every start runs to the end).
@@ -228,12 +229,14 @@ impl Screening {
     /// six other hand positions, in 165–520 SQP iterations per call — against 1000–1400 with
     /// [`Screening::DIRECT`]'s 64 unranked starts, which missed seed 103 at (3.5, 0.5, 1.0) m.
     /// Fewer starts miss some (on seeds 1–300: 16 of a pool of 512 missed 1–3 seeds at three
-    /// of the seven positions).
+    /// of the seven positions). The other objectives take it too where a hand pose is imposed,
+    /// ranked by their value at the restored posture: `capture_7dof`'s 16 starts find the least
+    /// effective mass (86.474 kg) that 16 unranked starts found only by chance (32 missed it).
     pub const POSED: Screening = Screening { iterations: 0, keep: 0, pool: 24 };
 
     /// The default for random starts without a pool (an objective other than the inner
-    /// optimum), with [`MultiStart::DIRECT_STARTS`]: their first iterations move them onto the
-    /// constraints, and a ranking needs many more. On sat7's hand-pose release (issue 14; 64
+    /// optimum, no hand pose), with [`MultiStart::DIRECT_STARTS`]: a ranking needs many
+    /// iterations. On sat7's hand-pose release (issue 14; 64
     /// starts, before [`Screening::POSED`]) 999 of seeds 1–1000 reached the least `Σ|τ|`
     /// (4.5768 N·m; seed 103 ended at 7.2521). Fewer screening iterations miss more (measured
     /// with the clamped restoration before the present one: 10 iterations, 5 of seeds 101–300;
@@ -241,20 +244,23 @@ impl Screening {
     pub const DIRECT: Screening = Screening { iterations: 35, keep: 8, pool: 1 };
 
     /// Whether `problem`'s random starts come from a pool of `pool` × as many postures ranked
-    /// by their inner problem: the objective is the inner optimum (a random posture, restored
-    /// onto the hand pose if there is one, then is an admissible point of the outer problem,
-    /// and its inner cost is its objective).
+    /// by their objective: the objective is the inner optimum, or a hand pose is imposed. A
+    /// random posture (restored onto the hand pose if there is one) is then an admissible point
+    /// of the outer problem, and for the inner optimum its inner cost is its objective. Without
+    /// a hand pose the other objectives are not pooled: a posture's effective mass or IME length
+    /// says little of its basin there.
     pub fn pools(&self, problem: &OuterProblem<'_>) -> bool {
-        self.pool > 1 && matches!(problem.objective, PostureObjective::Torque(_))
+        self.pool > 1 && (matches!(problem.objective, PostureObjective::Torque(_)) || problem.constraints.hand_pose.is_some())
     }
 
-    /// The default schedule for `problem`: [`Screening::POOLED`], [`Screening::POSED`] (a hand
-    /// pose imposed) or [`Screening::DIRECT`].
+    /// The default schedule for `problem`: [`Screening::POSED`] where a hand pose is imposed
+    /// (any objective), else [`Screening::POOLED`] for the inner optimum and
+    /// [`Screening::DIRECT`] for the other objectives.
     pub fn for_problem(problem: &OuterProblem<'_>) -> Screening {
-        match (Screening::POOLED.pools(problem), problem.constraints.hand_pose.is_some()) {
-            (true, false) => Screening::POOLED,
-            (true, true) => Screening::POSED,
-            (false, _) => Screening::DIRECT,
+        match (problem.constraints.hand_pose.is_some(), Screening::POOLED.pools(problem)) {
+            (true, _) => Screening::POSED,
+            (false, true) => Screening::POOLED,
+            (false, false) => Screening::DIRECT,
         }
     }
 }

@@ -153,8 +153,9 @@ fn the_best_start_is_always_run_to_convergence() {
 }
 
 /// The defaults follow the problem: pooled starts (the torque objective, no hand pose) get
-/// `Screening::POOLED` and 128 starts; with a hand pose `Screening::POSED` and 24; another
-/// objective `Screening::DIRECT` and 64, without a pool; an explicit count changes the count.
+/// `Screening::POOLED` and 128 starts; with a hand pose (any objective) `Screening::POSED` and
+/// 24; another objective without one `Screening::DIRECT` and 64, without a pool; an explicit
+/// count changes the count.
 #[test]
 fn defaults_follow_the_problem() {
     let (model, hand) = sat7_with_hand(Base::Floating);
@@ -164,11 +165,14 @@ fn defaults_follow_the_problem() {
     let objective = PostureObjective::Torque(TorqueCost::SumAbs);
     let pooled = OuterProblem { model: &model, task: &task, objective, constraints: &free };
     let restored = OuterProblem { model: &model, task: &task, objective, constraints: &posed };
-    let direct = OuterProblem { model: &model, task: &task, objective: PostureObjective::EffectiveMass([1.0, 0.0, 0.0]), constraints: &posed };
+    let mass = PostureObjective::EffectiveMass([1.0, 0.0, 0.0]);
+    let direct = OuterProblem { model: &model, task: &task, objective: mass, constraints: &free };
+    let posed_mass = OuterProblem { model: &model, task: &task, objective: mass, constraints: &posed };
     assert_eq!((Screening::for_problem(&pooled), MultiStart::default_starts(&pooled)), (Screening::POOLED, 128));
     assert_eq!((Screening::for_problem(&restored), MultiStart::default_starts(&restored)), (Screening::POSED, 24));
     assert_eq!((Screening::for_problem(&direct), MultiStart::default_starts(&direct)), (Screening::DIRECT, 64));
-    assert!(Screening::POOLED.pools(&pooled) && Screening::POSED.pools(&restored) && !Screening::POOLED.pools(&direct));
+    assert_eq!((Screening::for_problem(&posed_mass), MultiStart::default_starts(&posed_mass)), (Screening::POSED, 24));
+    assert!(Screening::POOLED.pools(&pooled) && Screening::POSED.pools(&restored) && Screening::POSED.pools(&posed_mass) && !Screening::POOLED.pools(&direct));
     assert!(!Screening::NONE.pools(&pooled) && !Screening::DIRECT.pools(&pooled));
     let explicit = MultiStart { starts: Some(5), ..MultiStart::default() };
     assert_eq!((explicit.starts_for(&pooled), explicit.starts_for(&direct)), (5, 5));
