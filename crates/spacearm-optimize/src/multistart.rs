@@ -71,14 +71,17 @@ impl MultiStart {
 /// Which phase of the multi-start a [`Progress`] report comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Stage {
+    /// The pool ([`Screening::pool`]): `finished` of its `total` postures ranked, reported every
+    /// [`POOL_REPORT`] postures and at the end, so that an observer can cancel a long pool.
+    Pool,
     /// A start finished its screening iterations ([`Screening`]).
     Screening,
     /// A start's local solve ended (its result is final).
     Solving,
 }
 
-/// Progress of a multi-start run, passed to the observer after each start's screening and
-/// after each finished local solve.
+/// Progress of a multi-start run, passed to the observer while the pool is ranked, after each
+/// start's screening and after each finished local solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
 pub struct Progress {
@@ -206,6 +209,9 @@ pub struct Screening {
     pub pool: usize,
 }
 
+/// Pool postures ranked between two [`Stage::Pool`] reports.
+pub const POOL_REPORT: usize = 64;
+
 /// Screened-out runs solved again when one of them ends best ([`multi_start_with`]).
 const RERUNS: usize = 4;
 
@@ -332,18 +338,30 @@ pub fn multi_start_with(
     let mut starts: Vec<Vec<f64>> = Vec::new();
     try_reserve(&mut starts, total, what)?;
     starts.extend(q0.map(|q| q.to_vec()));
+    let done = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
     if screening.pools(problem) {
         let size = count.saturating_mul(screening.pool);
         check_available(size as u128 * (8 * n as u128 + 64), what)?;
         let mut keys: Vec<(bool, f64, usize)> = Vec::new();
         try_reserve(&mut keys, size, what)?;
+        let ranked = AtomicUsize::new(0);
         (0..size)
             .into_par_iter()
             .map_init(
                 || (problem.model.data(), PoolWork::new(), Restore::default(), Vec::with_capacity(n)),
                 |(data, work, restore, q), i| -> Result<(bool, f64, usize)> {
+                    cancelled(&stop, &done, total)?;
                     random_start_into(settings.seed, i, &lb, &ub, q);
                     let (violated, value) = problem.screening_key(data, work, restore, q, &lb, &ub, false)?;
+                    let finished = ranked.fetch_add(1, Ordering::Relaxed) + 1;
+                    if let Some(cb) = progress
+                        && (finished.is_multiple_of(POOL_REPORT) || finished == size)
+                        && !stop.load(Ordering::Relaxed)
+                        && cb(Progress { stage: Stage::Pool, finished, total: size }).is_break()
+                    {
+                        stop.store(true, Ordering::Relaxed);
+                    }
                     Ok((violated, value, i))
                 },
             )
@@ -360,9 +378,7 @@ pub fn multi_start_with(
     } else {
         starts.extend((0..count).map(|i| random_start(settings.seed, i, &lb, &ub)));
     }
-    let done = AtomicUsize::new(0);
     let screened = AtomicUsize::new(0);
-    let stop = AtomicBool::new(false);
     // The observer's verdict after a start: `Err(Cancelled)` once it (or another job) said stop.
     let observe = |stage: Stage, counter: &AtomicUsize| -> Result<()> {
         let finished = counter.fetch_add(1, Ordering::Relaxed) + 1;

@@ -115,6 +115,11 @@ fn an_observer_that_breaks_cancels_within_one_local_solve() {
     let o = options(64, None);
     let calls = AtomicUsize::new(0);
     let stop_after = |p: Progress| {
+        // The pool's reports come first (its 64 × 16 postures); the starts' reports are counted.
+        if p.stage == Stage::Pool {
+            assert_eq!(p.total, 64 * 16);
+            return ControlFlow::Continue(());
+        }
         assert_eq!(p.total, 64);
         let n = calls.fetch_add(1, Ordering::SeqCst) + 1;
         if n >= 3 { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
@@ -128,7 +133,7 @@ fn an_observer_that_breaks_cancels_within_one_local_solve() {
 }
 
 #[test]
-fn the_observer_sees_both_stages() {
+fn the_observer_sees_every_stage() {
     let (model, hand) = sat7_with_hand(Base::Floating);
     let o = options(4, None);
     let seen = std::sync::Mutex::new(Vec::new());
@@ -145,6 +150,27 @@ fn the_observer_sees_both_stages() {
     };
     assert_eq!(of(Stage::Screening), vec![1, 2, 3, 4]);
     assert_eq!(of(Stage::Solving), vec![1, 2, 3, 4]);
+    // The pool of 4 × 16 postures, reported every 64 and at its end.
+    assert_eq!(of(Stage::Pool), vec![64]);
+}
+
+/// A long pool (a hand pose: each posture restored first) is cancelled from its reports, before
+/// any local solve: the observer's `Break` at the first `Stage::Pool` report.
+#[test]
+fn a_pool_is_cancelled_from_its_reports() {
+    let (model, hand) = sat7_with_hand(Base::Floating);
+    let mut o = options(2000, None);
+    o.constraints.hand_pose = Some(spacearm_optimize::HandPose { position: [3.5, 0.5, 1.0], orientation: None, tolerance: 1e-6 });
+    let reports = AtomicUsize::new(0);
+    let stop = |p: Progress| {
+        assert_eq!(p.stage, Stage::Pool, "no start begins once the pool was cancelled");
+        reports.fetch_add(1, Ordering::SeqCst);
+        ControlFlow::Break(())
+    };
+    let e = optimize_release(&model, hand, &Payload::point_mass(10.0).unwrap(), PUSH, TorqueCost::SumAbs, &o, Some(&stop)).unwrap_err();
+    assert!(matches!(e, spacearm_optimize::OptimizeError::Cancelled { finished: 0, .. }), "{e}");
+    // Each worker stops at its next posture: a few reports at most, not one per 64 of 48,000.
+    assert!(reports.load(Ordering::SeqCst) <= rayon::current_num_threads().max(2), "{} reports", reports.load(Ordering::SeqCst));
 }
 
 #[test]
