@@ -506,6 +506,7 @@ impl OuterProblem<'_> {
             {
                 return Ok(());
             }
+            seed_hint(&run.cur, &run.hint, &mut run.crit_hint);
             let kkt = self.criticality(&run.cur, run.rho, &run.lb, &run.ub, &mut run.crit_hint)?;
             if kkt <= settings.kkt_tolerance * (1.0 + run.cur.eval.value.abs()) {
                 return Ok(());
@@ -684,7 +685,7 @@ impl OuterProblem<'_> {
     /// feasible run that did not stop on its own ends [`LocalStatus::Screened`], a start the
     /// screening did not continue).
     pub(crate) fn end(&self, data: &mut Data, run: LocalRun, settings: &LocalSettings, certify: bool) -> Result<LocalResult> {
-        let LocalRun { mut cur, phase1, iterations, mut evals, stopped, rho, lb, ub, restarts, mut crit_hint, .. } = run;
+        let LocalRun { mut cur, phase1, iterations, mut evals, stopped, rho, lb, ub, restarts, mut crit_hint, hint, .. } = run;
         let certify = certify || stopped;
         if phase1 {
             // Never reached a posture where the limits can be met: report it with the real
@@ -698,7 +699,12 @@ impl OuterProblem<'_> {
         let inequality_violation = cur.g.iter().map(|x| (-x).max(0.0)).fold(0.0, f64::max);
         let feasible =
             cur.eval.value.is_finite() && cur.eval.inner.is_solved() && equality_residual <= self.tolerance() && inequality_violation <= INEQUALITY_TOLERANCE;
-        let kkt_residual = if cur.eval.value.is_finite() && certify { self.criticality(&cur, rho, &lb, &ub, &mut crit_hint)? } else { f64::INFINITY };
+        let kkt_residual = if cur.eval.value.is_finite() && certify {
+            seed_hint(&cur, &hint, &mut crit_hint);
+            self.criticality(&cur, rho, &lb, &ub, &mut crit_hint)?
+        } else {
+            f64::INFINITY
+        };
         let status = if !feasible {
             LocalStatus::Infeasible
         } else if !certify {
@@ -887,6 +893,31 @@ fn qp_step(
     Ok(Some((d, lambda, Box::new(move |rho| lin + quad + rho * viol))))
 }
 
+/// The warm start of a run's first criticality LP at `p` (`crit` empty, else left as it is):
+/// the active set `sqp` of the run's last SQP subproblem, and every bound `e, v ≥ 0` of the
+/// elastic variables. At a stop the LP (`B = 0`, box of radius [`CRITICALITY_RADIUS`]) mostly
+/// shares the subproblem's active rows (constraints, torques `t ≥ ±u`), and the elastic
+/// variables sit at zero. The composite layouts share their first `ne + 5n + ni` rows; the
+/// rows after them differ between the exact and the elastic subproblem (the max-ratio rows),
+/// so only those of `sqp` before them are kept. A hint only orders the dual method's first adds
+/// (any hint gives the same solution, [`crate::denseqp::Qp::hint`]), and a right one ends the LP in
+/// one factorization. Cold, the regularized LP's dual method starts from `−q/δ` (≈ 1e9) and
+/// took 45–69 iterations (≈ 620k instructions) at each of the 24 stops of sat7's hand-pose
+/// release; seeded, 71 of its 72 criticality LPs end in the direct solve (issue 14).
+fn seed_hint(p: &Point, sqp: &[usize], crit: &mut Vec<usize>) {
+    if !crit.is_empty() {
+        return;
+    }
+    let (n, ne, ni) = (p.q.len(), p.c.len(), p.g.len());
+    if p.lin.is_some() {
+        let shared = ne + 5 * n + ni;
+        crit.extend(sqp.iter().copied().filter(|&i| i < shared));
+        crit.extend(shared..shared + 2 * ne + ni);
+    } else {
+        crit.extend_from_slice(sqp);
+    }
+}
+
 /// The box `max(lb − φ, −Δ) ≤ d ≤ min(ub − φ, Δ)` as `(lo, hi)`.
 fn trust_box(q: &[f64], radius: f64, lb: &[f64], ub: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let hi = (0..q.len()).map(|k| (ub[k] - q[k]).min(radius).max(0.0)).collect();
@@ -947,6 +978,53 @@ mod tests {
         }
         // Clamping the LM step instead (the code before) leaves 24 of the 64 off the pose.
         assert_eq!(reached, 64, "restored onto the hand pose");
+        Ok(())
+    }
+
+    /// The first criticality LP of a run, at its stop, seeded from the last SQP subproblem
+    /// ([`seed_hint`]): the value of the cold LP, and for most stops one direct solve
+    /// (`iterations = 0`) where the cold dual method takes dozens of iterations. The hand-pose
+    /// release of issue 14 (equalities, the `σ_min` bound, the elastic rows) and the release
+    /// without a pose.
+    #[test]
+    fn the_first_criticality_lp_starts_from_the_last_subproblem() -> Result<()> {
+        let (model, hand) = sat7_with_hand(Base::Floating);
+        let payload = Payload::new(100.0, nalgebra::Vector3::new(0.0, 0.0, 0.25), nalgebra::Matrix3::identity() * 10.4)?;
+        let task = HandTask::new(&model, hand, payload, [0.1, 0.0, 0.0, 0.0, 0.0, 0.0])?;
+        let pose = HandPose { position: [3.5, 0.5, 1.0], orientation: None, tolerance: 1e-6 };
+        let settings = LocalSettings::default();
+        for hand_pose in [Some(pose), None] {
+            let constraints = Constraints { hand_pose, min_singular_value: Some(0.1) };
+            let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
+            let (lb, ub) = joint_bounds(&model);
+            let mut data = model.data();
+            let (mut stops, mut direct, mut cold_iterations, mut seeded_iterations) = (0, 0, 0, 0);
+            for i in 0..12 {
+                let mut run = outer.begin(&mut data, &random_start(2, i, &lb, &ub), &settings)?;
+                outer.iterate_until_stop(&mut data, &mut run, &settings, settings.max_iterations)?;
+                if !run.stopped || run.phase1 || !run.cur.eval.value.is_finite() {
+                    continue;
+                }
+                stops += 1;
+                let iterations = || crate::composite::WORK.with(|w| w.borrow().qp.iterations);
+                let cold = outer.criticality(&run.cur, run.rho, &run.lb, &run.ub, &mut Vec::new())?;
+                cold_iterations += iterations();
+                let mut hint = Vec::new();
+                seed_hint(&run.cur, &run.hint, &mut hint);
+                assert!(!hint.is_empty(), "start {i}: a seed");
+                let seeded = outer.criticality(&run.cur, run.rho, &run.lb, &run.ub, &mut hint)?;
+                direct += usize::from(iterations() == 0);
+                seeded_iterations += iterations();
+                let scale = 1.0 + run.cur.eval.value.abs();
+                assert!((seeded - cold).abs() <= 1e-10 * scale, "start {i}: seeded {seeded:e}, cold {cold:e}");
+            }
+            assert!(stops >= 8, "{stops} stops");
+            assert!(cold_iterations >= 10 * stops, "the cold LPs: {cold_iterations} iterations in {stops}");
+            let pose = constraints.hand_pose.is_some();
+            assert!(direct * 2 >= stops, "{direct} of {stops} seeded LPs solved directly (pose {pose})");
+            assert!(4 * seeded_iterations <= cold_iterations, "dual iterations: {seeded_iterations} seeded, {cold_iterations} cold (pose {pose})");
+            eprintln!("pose {pose}: {stops} stops, {direct} direct; dual iterations {seeded_iterations} seeded, {cold_iterations} cold");
+        }
         Ok(())
     }
 }
