@@ -981,6 +981,55 @@ mod tests {
         Ok(())
     }
 
+    /// The restoration does not depend on the unit of length: sat7 with every joint origin ten
+    /// times as far (and a tenth), the pose and its tolerance scaled alike, gives the same joint
+    /// angles from the same random postures. Its damping is relative to `J Jᵀ`
+    /// (`restore::INITIAL_DAMPING`); the absolute 0.01 m² of before gave other postures.
+    #[test]
+    fn the_restoration_does_not_depend_on_the_unit_of_length() -> Result<()> {
+        let xml = std::fs::read_to_string(spacearm_testutil::SAT7_URDF).expect("the shipped sat7");
+        let scaled = |s: f64| -> String {
+            let mut out = String::new();
+            let mut rest = xml.as_str();
+            let key = "<origin xyz=\"";
+            while let Some(i) = rest.find(key) {
+                let (head, tail) = rest.split_at(i + key.len());
+                let end = tail.find('"').expect("a closed attribute");
+                let v: Vec<String> = tail[..end].split_whitespace().map(|x| format!("{:e}", x.parse::<f64>().expect("a number") * s)).collect();
+                out.push_str(head);
+                out.push_str(&v.join(" "));
+                rest = &tail[end..];
+            }
+            out.push_str(rest);
+            out
+        };
+        let restored = |s: f64| -> Result<Vec<Vec<f64>>> {
+            let model = spacearm_model::Model::from_urdf_str(&scaled(s), Base::Floating)?;
+            let hand = model.frame_id("hand").expect("a hand");
+            let payload = Payload::new(100.0, nalgebra::Vector3::new(0.0, 0.0, 0.25 * s), nalgebra::Matrix3::identity() * 10.4 * s * s)?;
+            let task = HandTask::new(&model, hand, payload, [0.1, 0.0, 0.0, 0.0, 0.0, 0.0])?;
+            let pose = HandPose { position: [3.5 * s, 0.5 * s, 1.0 * s], orientation: None, tolerance: 1e-6 * s };
+            let constraints = Constraints { hand_pose: Some(pose), min_singular_value: None };
+            let outer = OuterProblem { model: &model, task: &task, objective: PostureObjective::Torque(TorqueCost::SumAbs), constraints: &constraints };
+            let (lb, ub) = joint_bounds(&model);
+            let (mut data, mut work) = (model.data(), Restore::default());
+            (0..24)
+                .map(|i| {
+                    outer.restore(&mut data, &mut work, &random_start(4, i, &lb, &ub), &lb, &ub, crate::restore::POOL_ITERATIONS)?;
+                    Ok(work.q().to_vec())
+                })
+                .collect()
+        };
+        let one = restored(1.0)?;
+        for s in [10.0, 0.1] {
+            for (i, (a, b)) in one.iter().zip(restored(s)?).enumerate() {
+                let d = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+                assert!(d < 1e-8, "scale {s}, posture {i}: the restored joints differ by {d:.2e} rad");
+            }
+        }
+        Ok(())
+    }
+
     /// The first criticality LP of a run, at its stop, seeded from the last SQP subproblem
     /// ([`seed_hint`]): the value of the cold LP, and for most stops one direct solve
     /// (`iterations = 0`) where the cold dual method takes dozens of iterations. The hand-pose

@@ -22,6 +22,21 @@ pub(crate) const MAX_ITERATIONS: usize = 100;
 /// and 93 % of those that do take at most 30.
 pub(crate) const POOL_ITERATIONS: usize = 30;
 
+/// The first step's damping `μ₀` relative to the largest diagonal entry of `J Jᵀ` at the start
+/// (Marquardt's scaling, as in Nielsen's choice of `μ₀`), so that the restoration does not
+/// depend on the unit of length. The absolute `μ₀ = 0.01` m² used before was about 0.0003 of
+/// `(J Jᵀ)ᵢᵢ` on sat7, and a robot ten times larger took other steps and other postures. From
+/// random postures, far from the pose, that nearly Gauss–Newton first step overshot: on sat7's
+/// hand-pose release (issue 14, the 576 pool postures of seeds 1–3) the restorations took 9.2
+/// kinematic passes each, 8.2 with this (0.003 gave 8.7, 0.03 8.2), and reached the pose a
+/// little more often (1721 against 1714 of 1728). The releases at six hand positions × seeds
+/// 1–1000 miss the best cost as often as before (2 of 6000 each).
+const INITIAL_DAMPING: f64 = 0.02;
+
+/// The damping, relative as [`INITIAL_DAMPING`], above which no step decreases `‖c‖` (a local
+/// minimum off the pose): the restoration gives up. About the absolute 1e6 m² of before on sat7.
+const MAX_DAMPING: f64 = 1e5;
+
 /// A restoration's workspace and result: the posture reached ([`Restore::q`]) and its residual.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Restore {
@@ -46,7 +61,7 @@ impl Restore {
     }
 
     /// Restores `q0` (within `lb`, `ub`) until `max |cᵢ| ≤ 0.1·tolerance`, or until no step
-    /// decreases `‖c‖` (the damping above 1e6), or `max_iterations`. A joint at a bound that
+    /// decreases `‖c‖` (the damping above [`MAX_DAMPING`]), or `max_iterations`. A joint at a bound that
     /// the step pushes further out is held there: its column is dropped and the step solved again
     /// (at most one pass per joint). Clamped instead, the step is not the LM step, its decrease
     /// test fails and μ grows until the loop gives up off the pose (24 of seed 1's 64 hand-pose
@@ -71,7 +86,9 @@ impl Restore {
         if m == 0 {
             return Ok(());
         }
-        let mut mu = 1e-2;
+        // Marquardt's damping scaled to the problem: fractions of the largest `(J Jᵀ)ᵢᵢ`.
+        let scale = self.jc.row_iter().map(|r| r.norm_squared()).fold(0.0, f64::max);
+        let mut mu = INITIAL_DAMPING * scale;
         for _ in 0..max_iterations {
             if self.c.amax() <= 0.1 * tolerance {
                 break;
@@ -85,10 +102,10 @@ impl Restore {
                 std::mem::swap(&mut self.q, &mut self.trial);
                 std::mem::swap(&mut self.c, &mut self.ct);
                 std::mem::swap(&mut self.jc, &mut self.jt);
-                mu = (mu * 0.3).max(1e-12);
+                mu = (mu * 0.3).max(1e-12 * scale);
             } else {
                 mu *= 10.0;
-                if mu > 1e6 {
+                if mu > MAX_DAMPING * scale {
                     break;
                 }
             }
