@@ -914,7 +914,10 @@ fn seed_hint(p: &Point, sqp: &[usize], crit: &mut Vec<usize>) {
         crit.extend(sqp.iter().copied().filter(|&i| i < shared));
         crit.extend(shared..shared + 2 * ne + ni);
     } else {
-        crit.extend_from_slice(sqp);
+        // The plain layout (`qp_step`) is the LP's own; a hint from another layout (a run that
+        // left phase 1) keeps only rows that exist.
+        let rows = 3 * ne + 2 * ni + 2 * n;
+        crit.extend(sqp.iter().copied().filter(|&i| i < rows));
     }
 }
 
