@@ -231,8 +231,9 @@ impl Screening {
     /// [`MultiStart::POSED_STARTS`]: every start runs to the end. Restored onto the pose and
     /// ranked by their inner cost there, most of them already sit in good basins, and each
     /// converges in about 7 SQP iterations. On sat7's hand-pose release (issue 14) seeds 1–1000
-    /// all reach the least `Σ|τ|` (4.5768 N·m), and seeds 1–300 reach the best cost at each of
-    /// six other hand positions, in 165–520 SQP iterations per call — against 1000–1400 with
+    /// all reach the least `Σ|τ|` (4.5768 N·m), and at six other hand positions 5998 of seeds
+    /// 1–1000 × 6 reach the best cost found at each (two seeds at (4, 0, 0.5) m end 33 % above),
+    /// in 165–520 SQP iterations per call — against 1000–1400 with
     /// [`Screening::DIRECT`]'s 64 unranked starts, which missed seed 103 at (3.5, 0.5, 1.0) m.
     /// Fewer starts miss some (on seeds 1–300: 16 of a pool of 512 missed 1–3 seeds at three
     /// of the seven positions). The other objectives take it too where a hand pose is imposed,
