@@ -1,7 +1,8 @@
 //! Bad input to the optimizer's front ends is an error naming what is wrong, never a panic
 //! (issue 13): no starts at all, a start outside the joint limits (named by the model's joint
 //! name), a grasp orientation that is not a rotation, more starts than memory holds, an
-//! observer that cancels, an iteration budget of `usize::MAX`, a robot without joints.
+//! observer that cancels, an iteration budget of `usize::MAX`, a robot without joints, a hand
+//! pose on a frame that no joint moves.
 
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -237,4 +238,23 @@ fn the_ime_length_objective_refuses_a_tiny_torque_limit() {
     let e = optimize_capture(&model, &capture, CaptureObjective::ImeLength, &opts, None).unwrap_err();
     assert!(e.to_string().contains("torque_limits[1] (joint 'joint2') is 1e-10"), "{e}");
     assert_eq!(e.kind(), ErrorKind::InvalidInput);
+}
+
+/// A hand pose on a frame that no joint moves (the base): `∂c/∂φ = 0`, so the restoration's
+/// damping, relative to `J Jᵀ`, is zero. Each start gives up off the pose at once: the run
+/// reports no feasible posture, with finite joint angles, and never panics.
+#[test]
+fn a_hand_pose_on_a_frame_no_joint_moves_is_infeasible_not_a_panic() {
+    let (model, _) = sat7_with_hand(Base::Floating);
+    let base = model.frame_id("satellite").expect("the base link's frame");
+    let mut o = options(4, None);
+    o.constraints.hand_pose = Some(HandPose { position: [3.5, 0.5, 1.0], orientation: None, tolerance: 1e-6 });
+    match release(&model, base, &o) {
+        Ok(r) => {
+            assert!(r.q.iter().all(|x| x.is_finite()), "{:?}", r.q);
+            assert!(r.residuals.hand_position > 1.0, "the base frame cannot reach the pose: {:?}", r.residuals);
+            assert_eq!(format!("{:?}", r.status), "Infeasible");
+        }
+        Err(e) => assert!(!e.to_string().is_empty()),
+    }
 }
