@@ -124,7 +124,7 @@ pub(crate) fn step(
     let ratio = lin.cost == TorqueCost::MaxRatio;
     let os = ov + ni_e;
     let nx = os + usize::from(ratio);
-    let nrows = ne + 3 * n + ni + 2 * n + 2 * ne_e + ni_e + if ratio { n } else { 0 };
+    let nrows = rows_before_elastic(n, ne, ni) + 2 * ne_e + ni_e + if ratio { n } else { 0 };
     WORK.with(|w| {
         let mut w = w.borrow_mut();
         w.lay_out(Layout::Composite { n, k, ne, ni, elastic, ratio, curvature: b.is_some() }, nx, nrows);
@@ -278,6 +278,13 @@ pub(crate) fn step_exact(lin: &Linearized, rows: &Rows<'_>, b: &DMatrix<f64>, rh
         }
     }
     step(lin, rows, Some(b), rho, lo, hi, hint, true)
+}
+
+/// The rows of [`step`]'s subproblem before the bounds `e, v ≥ 0` of its elastic variables:
+/// the equalities (ne), the torques' three rows each (3n), the inequalities (ni) and the box
+/// (2n). The exact and the elastic subproblem share them; the max-ratio rows come after.
+pub(crate) fn rows_before_elastic(n: usize, ne: usize, ni: usize) -> usize {
+    ne + 3 * n + ni + 2 * n
 }
 
 /// Regularization of the subproblems' variables without curvature, relative to `1 + max Bᵢᵢ`.

@@ -334,8 +334,11 @@ impl OuterProblem<'_> {
         work.run(self.constraints, self.model, data, self.task, q, lb, ub, self.tolerance(), max_iterations)
     }
 
-    /// [`LocalResult::kkt_residual`] at `p` (its derivatives computed) with penalty `rho`.
-    fn criticality(&self, p: &Point, rho: f64, lb: &[f64], ub: &[f64], hint: &mut Vec<usize>) -> Result<f64> {
+    /// [`LocalResult::kkt_residual`] at `p` (its derivatives computed) with penalty `rho`,
+    /// warm-started from `hint` (the run's last criticality LP's active set), or where that is
+    /// empty from `sqp`, the run's last subproblem's ([`seed_hint`]).
+    fn criticality(&self, p: &Point, rho: f64, lb: &[f64], ub: &[f64], sqp: &[usize], hint: &mut Vec<usize>) -> Result<f64> {
+        seed_hint(p, sqp, hint);
         let r = CRITICALITY_RADIUS;
         Ok(self.descent(p, rho, lb, ub, r, hint)?.map_or(f64::INFINITY, |(_, decrease)| decrease.max(0.0) / r))
     }
@@ -506,8 +509,7 @@ impl OuterProblem<'_> {
             {
                 return Ok(());
             }
-            seed_hint(&run.cur, &run.hint, &mut run.crit_hint);
-            let kkt = self.criticality(&run.cur, run.rho, &run.lb, &run.ub, &mut run.crit_hint)?;
+            let kkt = self.criticality(&run.cur, run.rho, &run.lb, &run.ub, &run.hint, &mut run.crit_hint)?;
             if kkt <= settings.kkt_tolerance * (1.0 + run.cur.eval.value.abs()) {
                 return Ok(());
             }
@@ -699,12 +701,7 @@ impl OuterProblem<'_> {
         let inequality_violation = cur.g.iter().map(|x| (-x).max(0.0)).fold(0.0, f64::max);
         let feasible =
             cur.eval.value.is_finite() && cur.eval.inner.is_solved() && equality_residual <= self.tolerance() && inequality_violation <= INEQUALITY_TOLERANCE;
-        let kkt_residual = if cur.eval.value.is_finite() && certify {
-            seed_hint(&cur, &hint, &mut crit_hint);
-            self.criticality(&cur, rho, &lb, &ub, &mut crit_hint)?
-        } else {
-            f64::INFINITY
-        };
+        let kkt_residual = if cur.eval.value.is_finite() && certify { self.criticality(&cur, rho, &lb, &ub, &hint, &mut crit_hint)? } else { f64::INFINITY };
         let status = if !feasible {
             LocalStatus::Infeasible
         } else if !certify {
@@ -824,7 +821,7 @@ fn qp_step(
     }
     // x = [d (n), e⁺ (ne), e⁻ (ne), v (ni)], solved by the dense active set (crate::denseqp).
     let nx = n + 2 * ne + ni;
-    let nrows = ne + ni + 2 * n + 2 * ne + ni;
+    let nrows = plain_rows(n, ne, ni);
     let (lo, hi) = trust_box(&p.q, radius, lb, ub);
     let solved = crate::composite::WORK.with(|w| {
         let mut w = w.borrow_mut();
@@ -893,11 +890,18 @@ fn qp_step(
     Ok(Some((d, lambda, Box::new(move |rho| lin + quad + rho * viol))))
 }
 
+/// The rows of `qp_step`'s plain subproblem: `∇c d − e⁺ + e⁻ = −c` (ne), `∇g d + v ≥ −g` (ni),
+/// the box (2n), `e, v ≥ 0` (2ne + ni).
+fn plain_rows(n: usize, ne: usize, ni: usize) -> usize {
+    ne + ni + 2 * n + 2 * ne + ni
+}
+
 /// The warm start of a run's first criticality LP at `p` (`crit` empty, else left as it is):
 /// the active set `sqp` of the run's last SQP subproblem, and every bound `e, v ≥ 0` of the
 /// elastic variables. At a stop the LP (`B = 0`, box of radius [`CRITICALITY_RADIUS`]) mostly
 /// shares the subproblem's active rows (constraints, torques `t ≥ ±u`), and the elastic
-/// variables sit at zero. The composite layouts share their first `ne + 5n + ni` rows; the
+/// variables sit at zero. The composite layouts share their first `ne + 5n + ni` rows
+/// ([`crate::composite::rows_before_elastic`]); the
 /// rows after them differ between the exact and the elastic subproblem (the max-ratio rows),
 /// so only those of `sqp` before them are kept. A hint only orders the dual method's first adds
 /// (any hint gives the same solution, [`crate::denseqp::Qp::hint`]), and a right one ends the LP in
@@ -910,13 +914,13 @@ fn seed_hint(p: &Point, sqp: &[usize], crit: &mut Vec<usize>) {
     }
     let (n, ne, ni) = (p.q.len(), p.c.len(), p.g.len());
     if p.lin.is_some() {
-        let shared = ne + 5 * n + ni;
+        let shared = crate::composite::rows_before_elastic(n, ne, ni);
         crit.extend(sqp.iter().copied().filter(|&i| i < shared));
         crit.extend(shared..shared + 2 * ne + ni);
     } else {
         // The plain layout (`qp_step`) is the LP's own; a hint from another layout (a run that
         // left phase 1) keeps only rows that exist.
-        let rows = 3 * ne + 2 * ni + 2 * n;
+        let rows = plain_rows(n, ne, ni);
         crit.extend(sqp.iter().copied().filter(|&i| i < rows));
     }
 }
@@ -1059,12 +1063,12 @@ mod tests {
                 }
                 stops += 1;
                 let iterations = || crate::composite::WORK.with(|w| w.borrow().qp.iterations);
-                let cold = outer.criticality(&run.cur, run.rho, &run.lb, &run.ub, &mut Vec::new())?;
+                let cold = outer.criticality(&run.cur, run.rho, &run.lb, &run.ub, &[], &mut Vec::new())?;
                 cold_iterations += iterations();
                 let mut hint = Vec::new();
                 seed_hint(&run.cur, &run.hint, &mut hint);
                 assert!(!hint.is_empty(), "start {i}: a seed");
-                let seeded = outer.criticality(&run.cur, run.rho, &run.lb, &run.ub, &mut hint)?;
+                let seeded = outer.criticality(&run.cur, run.rho, &run.lb, &run.ub, &[], &mut hint)?;
                 direct += usize::from(iterations() == 0);
                 seeded_iterations += iterations();
                 let scale = 1.0 + run.cur.eval.value.abs();
